@@ -1,0 +1,127 @@
+# voxwarp - build with GNU make.
+#
+#   make                 build/libvoxwarp.a and build/voxwarp
+#   make test            build and run the cmocka test suite
+#   make SANITIZE=1 test the same under AddressSanitizer + UBSan (build-san/)
+#   make THREADS=0       no pthreads: everything runs on the calling thread
+#   make OIIO=0          never use OpenImageIO even if pkg-config finds it
+#   make install PREFIX=/usr/local [DESTDIR=...]
+#   make bench           scripts/bench.sh (not part of the tests)
+
+PREFIX  ?= /usr/local
+CC      ?= cc
+CXX     ?= c++
+OPT     ?= -O2
+SANITIZE ?= 0
+THREADS ?= 1
+OIIO    ?= auto
+
+ifeq ($(OIIO),auto)
+  OIIO := $(shell pkg-config --exists OpenImageIO 2>/dev/null && echo 1 || echo 0)
+endif
+
+VARIANT :=
+ifeq ($(SANITIZE),1)
+  VARIANT := $(VARIANT)-san
+endif
+ifeq ($(THREADS),0)
+  VARIANT := $(VARIANT)-nothreads
+endif
+ifeq ($(origin OIIO)$(OIIO),command line0)
+  VARIANT := $(VARIANT)-nooiio
+endif
+BUILD ?= build$(VARIANT)
+
+WARN     := -Wall -Wextra
+CPPFLAGS += -Iinclude -Isrc -D_DEFAULT_SOURCE
+CFLAGS   ?= -g
+CFLAGS   += -std=c11 $(OPT) $(WARN)
+CXXFLAGS ?= -g
+CXXFLAGS += -std=c++17 $(OPT) $(WARN)
+LDLIBS   := $(shell pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm
+
+ifeq ($(SANITIZE),1)
+  SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+  CFLAGS   += $(SANFLAGS)
+  CXXFLAGS += $(SANFLAGS)
+  LDFLAGS  += $(SANFLAGS)
+endif
+ifeq ($(THREADS),0)
+  CPPFLAGS += -DVW_NO_THREADS
+else
+  CFLAGS   += -pthread
+  LDLIBS   += -pthread
+endif
+ifeq ($(OIIO),1)
+  CPPFLAGS += -DVW_HAVE_OIIO
+  OIIO_CFLAGS := $(shell pkg-config --cflags OpenImageIO)
+  LDLIBS   += $(shell pkg-config --libs OpenImageIO) -lstdc++
+endif
+
+LIB_SRC  := $(filter-out src/oiio.cpp,$(wildcard src/*.c))
+LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
+ifeq ($(OIIO),1)
+  ifneq ($(wildcard src/oiio.cpp),)
+    LIB_OBJ += $(BUILD)/obj/oiio.o
+  endif
+endif
+CLI_SRC  := $(wildcard src/cli/*.c)
+CLI_OBJ  := $(CLI_SRC:src/cli/%.c=$(BUILD)/obj/cli/%.o)
+TEST_SRC := $(wildcard tests/test_*.c)
+TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+TEST_LIB := $(BUILD)/obj/tests/testutil.o
+HDRS     := include/voxwarp.h src/vw_internal.h $(wildcard src/*.h)
+
+LIB := $(BUILD)/libvoxwarp.a
+BIN := $(BUILD)/voxwarp
+
+.PHONY: all test install clean bench fuzz
+all: $(LIB) $(BIN)
+
+$(BUILD)/obj/%.o: src/%.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/obj/oiio.o: src/oiio.cpp $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CXX) $(CPPFLAGS) $(OIIO_CFLAGS) $(CXXFLAGS) -c $< -o $@
+
+$(BUILD)/obj/cli/%.o: src/cli/%.c src/cli/cli.h $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(LIB): $(LIB_OBJ)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
+$(BIN): $(CLI_OBJ) $(LIB)
+	$(CC) $(LDFLAGS) $(CLI_OBJ) $(LIB) $(LDLIBS) -o $@
+
+$(BUILD)/obj/tests/%.o: tests/%.c tests/testutil.h $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $< $(TEST_LIB) $(LIB) -lcmocka $(LDLIBS) -o $@
+
+test: $(LIB) $(BIN) $(TEST_BIN)
+	@VW_BIN=$(BUILD)/voxwarp sh tests/run.sh $(TEST_BIN)
+
+install: $(LIB) $(BIN)
+	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig \
+	    $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1
+	install -m 644 include/voxwarp.h $(DESTDIR)$(PREFIX)/include/
+	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
+	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/
+	[ ! -f doc/voxwarp.1 ] || install -m 644 doc/voxwarp.1 $(DESTDIR)$(PREFIX)/share/man/man1/
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(shell sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)|' \
+	    -e 's|@LIBS@|$(LDLIBS)|' voxwarp.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/voxwarp.pc
+
+bench: $(LIB) $(BIN)
+	bash scripts/bench.sh
+
+clean:
+	rm -rf build build-*
+
+.SECONDARY:

@@ -1,0 +1,300 @@
+/*
+ * voxwarp.h - volume rendering of surfaces from sampled 3-D data.
+ *
+ * This is the only public header, and it is the manual.  The pipeline
+ * follows M. Levoy, "Display of Surfaces from Volume Data" (IEEE CG&A,
+ * 1988) and renders with the shear-warp factorization of P. Lacroute and
+ * M. Levoy (SIGGRAPH 1994):
+ *
+ *   file --read--> vw_volume --prep--> vw_volume (float, [0,1])
+ *        --gradient/shade/classify--> vw_classified (color + opacity)
+ *        --rle--> vw_rle (three run-length encodings)
+ *   vw_view --camera--> object-to-image matrix
+ *   vw_rle + view --shear-warp--> vw_image      (fast path)
+ *   vw_classified + view --raycast--> vw_image  (reference)
+ *
+ * Conventions used everywhere:
+ *  - Status: every function that can fail returns an int status: VW_OK (0)
+ *    or a negative vw_status code.  The function that detects the problem
+ *    writes one message into its context (vw_ctx_error()), starting with
+ *    what was being done ("reading head.nrrd: ...").  Callers propagate the
+ *    code.  Nothing in the library calls exit() or abort(); running out of
+ *    memory is an error like any other (VW_ERR_NOMEM).
+ *  - Ownership: every _new / _read has a _free that accepts NULL.  An
+ *    object remembers its context; the context must outlive it.
+ *  - Voxel index space: voxel (i, j, k), i fastest in memory, centers at
+ *    integer coordinates; physical position = index * spacing.
+ *  - Opacity reference length L0: a classified voxel's opacity is the
+ *    opacity of a path of length L0 = the smallest voxel spacing.  A sample
+ *    spacing L (physical) turns opacity a into 1 - (1 - a)^(L / L0), and
+ *    the (opacity-weighted) color is scaled by the same factor.
+ *  - Both renderers interpolate opacity-corrected, opacity-weighted
+ *    (premultiplied) voxel values; the classified volume itself stores
+ *    straight (not premultiplied) 8-bit color, which keeps the color of a
+ *    faint voxel exact.
+ *
+ * Prototypes are grouped by source file under comments naming it.
+ */
+#ifndef VOXWARP_H
+#define VOXWARP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VW_VERSION_STRING "0.1.0"
+
+/* ------------------------------------------------------------------ */
+/* core.c: contexts, errors, allocation                               */
+/* ------------------------------------------------------------------ */
+
+typedef enum vw_status {
+    VW_OK = 0,
+    VW_ERR_IO = -1,          /* cannot open, read or write a file */
+    VW_ERR_FORMAT = -2,      /* a file's content is malformed */
+    VW_ERR_NOMEM = -3,       /* an allocation failed */
+    VW_ERR_ARG = -4,         /* an invalid argument or parameter */
+    VW_ERR_LIMIT = -5,       /* a size or memory limit would be exceeded */
+    VW_ERR_UNSUPPORTED = -6, /* valid but not supported (or not built in) */
+    VW_ERR_INTERRUPTED = -7  /* stopped by vw_ctx_interrupt() */
+} vw_status;
+
+/* Allocation hooks.  NULL members fall back to the C library.  `user` is
+ * passed to every call.  The library allocates only through these. */
+typedef struct vw_allocator {
+    void *(*malloc_fn)(size_t size, void *user);
+    void *(*realloc_fn)(void *ptr, size_t size, void *user);
+    void (*free_fn)(void *ptr, void *user);
+    void *user;
+} vw_allocator;
+
+typedef struct vw_ctx vw_ctx;
+
+/* A context: allocator, error message, thread count, memory limit.  There
+ * is no global mutable state: two contexts may be used from two threads at
+ * once.  One context must not be used by two threads at once.  Returns NULL
+ * only if its own allocation fails.  `alloc` is copied; NULL = libc. */
+vw_ctx *vw_ctx_new(const vw_allocator *alloc);
+void vw_ctx_free(vw_ctx *ctx);
+
+/* The message of the most recent error ("" if none).  Owned by ctx. */
+const char *vw_ctx_error(const vw_ctx *ctx);
+/* The status of the most recent error (VW_OK if none). */
+int vw_ctx_status(const vw_ctx *ctx);
+void vw_ctx_clear_error(vw_ctx *ctx);
+
+/* Warnings (e.g. a non-orthogonal MRC cell): by default printed to stderr
+ * as "voxwarp: warning: ...".  A NULL handler silences them. */
+typedef void (*vw_warn_fn)(const char *message, void *user);
+void vw_ctx_set_warning_handler(vw_ctx *ctx, vw_warn_fn fn, void *user);
+
+/* Worker threads used by the renderers and the precompute (0 = all
+ * online cores, the default).  Images are bit-identical for any count. */
+void vw_ctx_set_threads(vw_ctx *ctx, int threads);
+int vw_ctx_threads(const vw_ctx *ctx);
+
+/* Upper bound on the bytes the library holds allocated at once through
+ * this context (0 = no limit, the default).  An allocation that would
+ * exceed it fails with VW_ERR_LIMIT and a message naming the limit. */
+void vw_ctx_set_max_memory(vw_ctx *ctx, size_t bytes);
+size_t vw_ctx_max_memory(const vw_ctx *ctx);
+/* Bytes currently allocated through the context, and the peak so far. */
+size_t vw_ctx_memory_in_use(const vw_ctx *ctx);
+size_t vw_ctx_memory_peak(const vw_ctx *ctx);
+/* Number of successful allocations (malloc + realloc) made so far. */
+size_t vw_ctx_alloc_count(const vw_ctx *ctx);
+
+/* Ask long-running work (a render, a rotation sequence) to stop at its next
+ * check; it then returns VW_ERR_INTERRUPTED.  Async-signal-safe. */
+void vw_ctx_interrupt(vw_ctx *ctx);
+int vw_ctx_interrupted(const vw_ctx *ctx);
+
+const char *vw_status_name(int status);
+const char *vw_version(void);
+
+/* ------------------------------------------------------------------ */
+/* volume.c: the volume model                                         */
+/* ------------------------------------------------------------------ */
+
+typedef enum vw_type {
+    VW_U8 = 1, VW_I8, VW_U16, VW_I16, VW_U32, VW_I32, VW_F32, VW_F64
+} vw_type;
+
+size_t vw_type_size(vw_type type);      /* bytes per voxel, 0 if unknown */
+const char *vw_type_name(vw_type type); /* "u8", "i16", "f32", ... */
+/* Parses "u8", "uint8", "int16", "float", "f32", "double", ...; returns
+ * VW_OK or VW_ERR_ARG (no message written: the caller knows the context). */
+int vw_type_parse(const char *name, vw_type *out);
+
+/* A scalar volume.  Values are kept exactly as read (no conversion), in the
+ * machine's byte order, i fastest: voxel (i,j,k) is element
+ * (k * dim[1] + j) * dim[0] + i of `data`. */
+typedef struct vw_volume {
+    vw_ctx *ctx;
+    size_t dim[3];      /* each >= 1 */
+    double spacing[3];  /* physical size of a voxel, finite and > 0 */
+    vw_type type;
+    void *data;         /* owned by the volume */
+    char format[16];    /* reader that produced it ("nrrd", ...), or "" */
+} vw_volume;
+
+/* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for
+ * overflow and against the memory limit before allocating. */
+int vw_volume_new(vw_ctx *ctx, vw_volume **out, const size_t dim[3],
+                  vw_type type);
+void vw_volume_free(vw_volume *vol);
+size_t vw_volume_count(const vw_volume *vol); /* number of voxels */
+/* Value of voxel (i, j, k) as a double (no bounds check). */
+double vw_volume_get(const vw_volume *vol, size_t i, size_t j, size_t k);
+/* Value of the n-th voxel in memory order as a double. */
+double vw_volume_get_index(const vw_volume *vol, size_t n);
+
+/* ------------------------------------------------------------------ */
+/* image.c: images                                                    */
+/* ------------------------------------------------------------------ */
+
+/* An 8- or 16-bit image, row 0 at the top, `stride` bytes between rows,
+ * channels interleaved (1 gray, 2 gray+alpha, 3 RGB, 4 RGBA); 16-bit
+ * samples in the machine's byte order.  A caller may fill one in with its
+ * own buffer (owned = 0) and render into it. */
+typedef struct vw_image {
+    vw_ctx *ctx;
+    int width, height;
+    int channels;  /* 1..4 */
+    int depth;     /* bits per sample: 8 or 16 */
+    size_t stride; /* bytes per row, >= width * channels * depth / 8 */
+    void *data;
+    int owned;     /* 1: data is freed by vw_image_free */
+} vw_image;
+
+int vw_image_new(vw_ctx *ctx, vw_image **out, int width, int height,
+                 int channels, int depth);
+void vw_image_free(vw_image *img);
+
+/* ------------------------------------------------------------------ */
+/* threads.c: the worker pool (used by the library's own stages)      */
+/* ------------------------------------------------------------------ */
+
+/* Number of online cores (at least 1). */
+int vw_cpu_count(void);
+
+/* ================================================================== */
+/* Readers and writers of volumes (read*.c, write_nrrd.c), statistics */
+/* (stats.c), PNG (png.c).                                            */
+/* ================================================================== */
+
+/* stats.c */
+typedef struct vw_stats {
+    size_t count;   /* voxels */
+    size_t finite;  /* voxels with a finite value (NaN / inf are skipped) */
+    double min, max, mean, stddev; /* over the finite values (0 if none) */
+} vw_stats;
+
+int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st);
+/* Exact percentiles (p[q] in 0..100) of the finite values, linearly
+ * interpolated between ranks: out[q] for each of the np entries of p.
+ * Integer types up to 16 bits use a histogram (no copy); others sort a
+ * double copy (8 bytes per voxel, counted against the memory limit). */
+int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, int np,
+                          double *out);
+
+/* ================================================================== */
+/* Levoy's pipeline: prep.c, gradient.c, shade.c, classify.c,         */
+/* classified.c, cache.c, preset.c, phantom.c                         */
+/* ================================================================== */
+
+/* The classified volume: the output of the pipeline and the only input of
+ * both renderers.  Per voxel an 8-bit straight (not premultiplied) color
+ * and an 8-bit opacity: `color` = 1 (gray; 2 bytes per voxel: g, a) or
+ * 3 (RGB; 4 bytes per voxel: r, g, b, a).  Voxel (i,j,k) starts at byte
+ * ((k * dim[1] + j) * dim[0] + i) * (color + 1).  Opacity is for the
+ * reference length L0 = min(spacing) (see the conventions above). */
+typedef struct vw_classified {
+    vw_ctx *ctx;
+    size_t dim[3];
+    double spacing[3];
+    int color;      /* 1 or 3 */
+    uint8_t *data;  /* owned */
+} vw_classified;
+
+/* A zero (transparent) classified volume. */
+int vw_classified_new(vw_ctx *ctx, vw_classified **out, const size_t dim[3],
+                      const double spacing[3], int color);
+void vw_classified_free(vw_classified *cv);
+
+/* ================================================================== */
+/* camera.c: the view and the object-to-image matrix                  */
+/* ================================================================== */
+
+/* An orthographic view.  Object space: the volume centered at the origin,
+ * physical units (index * spacing minus the center).  The base orientation
+ * puts the `up` axis of the volume on the eye's +y (screen up) and the next
+ * axis in cyclic order (up = z: x; up = x: y; up = y: z) on the eye's +x
+ * (screen right); the viewer looks along eye -z.  Then, in this order:
+ * azimuth turns the volume about its up axis (a positive angle moves the
+ * viewer toward the eye's +x side), elevation raises the viewer above the
+ * horizon, roll turns the picture counterclockwise. */
+typedef struct vw_view {
+    double azimuth, elevation, roll; /* degrees */
+    int up_axis;   /* 0 = x, 1 = y, 2 = z (default 2) */
+    int up_sign;   /* +1 or -1 (default +1) */
+    double zoom;   /* 1 = the bounding sphere of the voxel centers fills the
+                      smaller image side; 2 = twice as large */
+    double pan[2]; /* image offset in pixels, +x right, +y up */
+    int width, height; /* image size in pixels */
+} vw_view;
+
+void vw_view_init(vw_view *view); /* 0 degrees, up +z, zoom 1, 256x256 */
+
+/* The object-to-image matrix M (3 rows of [R | t]) taking a voxel index
+ * position (i, j, k, 1) to image coordinates (x, y, z): x to the right and
+ * y down in pixels, pixel (u, v) covering [u, u+1) x [v, v+1) (center at
+ * u + 0.5, v + 0.5); z toward the viewer (larger is nearer), in the same
+ * pixel units.  The linear part is a rotation times the spacing times one
+ * uniform scale (pixels per physical unit).  Returns VW_ERR_ARG for a bad
+ * view (size < 1, zoom <= 0, bad up axis, non-finite angle). */
+int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view,
+                   const size_t dim[3], const double spacing[3]);
+
+/* Pixels per physical unit of the view (the uniform scale inside M). */
+double vw_view_scale(const vw_view *view, const size_t dim[3],
+                     const double spacing[3]);
+
+/* ================================================================== */
+/* Rendering options shared by both renderers                         */
+/* ================================================================== */
+
+typedef struct vw_render_opts {
+    double background[3];     /* opaque background color, 0..1 (black) */
+    double early_termination; /* stop a ray once its opacity >= this (1.0:
+                                 exact, never stop early) */
+    double min_opacity;       /* voxels with opacity <= this (0..1) are
+                                 transparent (0.0: exact) */
+    double step;              /* ray caster: sample spacing in units of L0
+                                 (default 1) */
+    int rays_per_pixel;       /* ray caster: N x N rays per pixel (1) */
+    int threads;              /* 0 = the context's setting */
+} vw_render_opts;
+
+void vw_render_opts_init(vw_render_opts *opts);
+
+/* ================================================================== */
+/* raycast.c: the reference ray caster (Levoy 1988, section 2)        */
+/* ================================================================== */
+
+/* ================================================================== */
+/* Shear-warp: factor.c, rle.c, composite.c, warp.c, shearwarp.c      */
+/* ================================================================== */
+
+/* ================================================================== */
+/* compare.c: image comparison                                        */
+/* ================================================================== */
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* VOXWARP_H */

@@ -1,0 +1,107 @@
+/* camera.c - the orthographic view and the one object-to-image matrix that
+ * both renderers use. */
+#include "vw_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+void vw_view_init(vw_view *view)
+{
+    memset(view, 0, sizeof *view);
+    view->up_axis = 2;
+    view->up_sign = 1;
+    view->zoom = 1.0;
+    view->width = view->height = 256;
+}
+
+static void matmul3(double out[3][3], const double a[3][3], const double b[3][3])
+{
+    double t[3][3];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            t[r][c] = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
+    memcpy(out, t, sizeof t);
+}
+
+/* Radius of the bounding sphere of the voxel centers, never zero. */
+static double bounding_radius(const size_t dim[3], const double spacing[3])
+{
+    double r2 = 0, smin = spacing[0];
+    for (int a = 0; a < 3; a++) {
+        double e = (double)(dim[a] - 1) * spacing[a];
+        r2 += e * e;
+        if (spacing[a] < smin)
+            smin = spacing[a];
+    }
+    double r = 0.5 * sqrt(r2);
+    return r > 0.5 * smin ? r : 0.5 * smin;
+}
+
+double vw_view_scale(const vw_view *view, const size_t dim[3], const double spacing[3])
+{
+    int side = view->width < view->height ? view->width : view->height;
+    return view->zoom * side / (2.0 * bounding_radius(dim, spacing));
+}
+
+int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_t dim[3],
+                   const double spacing[3])
+{
+    if (view->width < 1 || view->height < 1)
+        return vw__err(ctx, VW_ERR_ARG, "image size %dx%d: must be at least 1x1", view->width,
+                       view->height);
+    if (!(view->zoom > 0) || !isfinite(view->zoom))
+        return vw__err(ctx, VW_ERR_ARG, "zoom %g: must be a positive number", view->zoom);
+    if (view->up_axis < 0 || view->up_axis > 2 || (view->up_sign != 1 && view->up_sign != -1))
+        return vw__err(ctx, VW_ERR_ARG, "up axis: must be one of +x -x +y -y +z -z");
+    if (!isfinite(view->azimuth) || !isfinite(view->elevation) || !isfinite(view->roll) ||
+        !isfinite(view->pan[0]) || !isfinite(view->pan[1]))
+        return vw__err(ctx, VW_ERR_ARG, "view angles and pan must be finite numbers");
+    for (int a = 0; a < 3; a++)
+        if (dim[a] < 1 || !(spacing[a] > 0) || !isfinite(spacing[a]))
+            return vw__err(ctx, VW_ERR_ARG, "volume axis %d: size %zu, spacing %g: invalid", a,
+                           dim[a], spacing[a]);
+
+    /* Base orientation: eye x = the axis after `up`, eye y = +-up, eye z =
+     * their cross product (right-handed, so the determinant stays +1). */
+    int u = view->up_axis, r = (u + 1) % 3, f = (u + 2) % 3;
+    double s = view->up_sign;
+    double B[3][3] = { { 0 } };
+    B[0][r] = 1;
+    B[1][u] = s;
+    /* e_r x e_u = e_f for cyclic (r, u, f)?  r = u+1, f = u+2: e_{u+1} x e_u
+     * = -e_{u+2}. */
+    B[2][f] = -s;
+
+    const double d2r = M_PI / 180.0;
+    double az = -view->azimuth * d2r, el = view->elevation * d2r, ro = view->roll * d2r;
+    double Ry[3][3] = { { cos(az), 0, sin(az) }, { 0, 1, 0 }, { -sin(az), 0, cos(az) } };
+    double Rx[3][3] = { { 1, 0, 0 }, { 0, cos(el), -sin(el) }, { 0, sin(el), cos(el) } };
+    double Rz[3][3] = { { cos(ro), -sin(ro), 0 }, { sin(ro), cos(ro), 0 }, { 0, 0, 1 } };
+    double R[3][3];
+    matmul3(R, Ry, B);
+    matmul3(R, Rx, R);
+    matmul3(R, Rz, R);
+
+    double sc = vw_view_scale(view, dim, spacing);
+    const double flip[3] = { sc, -sc, sc }; /* image y runs down */
+    const double origin[3] = { 0.5 * view->width + view->pan[0],
+                               0.5 * view->height - view->pan[1], 0.0 };
+    for (int row = 0; row < 3; row++) {
+        double t = origin[row];
+        for (int c = 0; c < 3; c++) {
+            M[row][c] = flip[row] * R[row][c] * spacing[c];
+            t -= M[row][c] * 0.5 * (double)(dim[c] - 1);
+        }
+        M[row][3] = t;
+    }
+    return VW_OK;
+}
+
+void vw_render_opts_init(vw_render_opts *opts)
+{
+    memset(opts, 0, sizeof *opts);
+    opts->early_termination = 1.0;
+    opts->min_opacity = 0.0;
+    opts->step = 1.0;
+    opts->rays_per_pixel = 1;
+}

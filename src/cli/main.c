@@ -1,0 +1,58 @@
+/* main.c - voxwarp: dispatch to one subcommand per file. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+/* Adding a command = one file defining cmd_NAME + one line here. */
+int cmd_info(int argc, char **argv);
+
+static const cli_command commands[] = {
+    { "info", "print a volume's format, size, spacing and value statistics", cmd_info },
+};
+
+static const size_t ncommands = sizeof commands / sizeof commands[0];
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: voxwarp COMMAND [options] [arguments]\n"
+            "\n"
+            "Renders surfaces from sampled 3-D data (CT, MRI, electron density maps)\n"
+            "after Levoy (1988), with the shear-warp factorization (Lacroute & Levoy 1994).\n"
+            "\n"
+            "Commands:\n");
+    for (size_t c = 0; c < ncommands; c++)
+        fprintf(fp, "  %-10s %s\n", commands[c].name, commands[c].summary);
+    fprintf(fp,
+            "\n"
+            "Run 'voxwarp COMMAND --help' for a command's options and examples.\n"
+            "\n"
+            "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
+            "130 / 143 interrupted by SIGINT / SIGTERM.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
+        strcmp(argv[1], "help") == 0) {
+        usage(stdout);
+        return CLI_OK;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("voxwarp %s\n", vw_version());
+        return CLI_OK;
+    }
+    for (size_t c = 0; c < ncommands; c++)
+        if (strcmp(argv[1], commands[c].name) == 0)
+            return commands[c].run(argc - 1, argv + 1);
+    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", argv[1]);
+    for (size_t c = 0; c < ncommands; c++)
+        fprintf(stderr, " %s", commands[c].name);
+    fprintf(stderr, "\n");
+    return CLI_USAGE;
+}

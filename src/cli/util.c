@@ -1,0 +1,259 @@
+/* util.c - argument parsing and error reporting for the subcommands. */
+#include "cli.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const cli_opt *find_opt(const cli_group *groups, int ngroups, const char *name,
+                               size_t len, const cli_group **group)
+{
+    for (int g = 0; g < ngroups; g++)
+        for (const cli_opt *o = groups[g].opts; o->name; o++)
+            if (strlen(o->name) == len && strncmp(o->name, name, len) == 0) {
+                *group = &groups[g];
+                return o;
+            }
+    return NULL;
+}
+
+static void list_options(const char *cmd, const cli_group *groups, int ngroups)
+{
+    fprintf(stderr, "voxwarp %s: valid options:", cmd);
+    for (int g = 0; g < ngroups; g++)
+        for (const cli_opt *o = groups[g].opts; o->name; o++)
+            fprintf(stderr, " --%s", o->name);
+    fprintf(stderr, " --help\n");
+}
+
+int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, int ngroups,
+              char **pos, int max_pos, int *npos, int *help)
+{
+    int only_pos = 0;
+    *npos = 0;
+    *help = 0;
+    for (int a = 1; a < argc; a++) {
+        const char *w = argv[a];
+        if (only_pos || w[0] != '-' || strcmp(w, "-") == 0) {
+            if (*npos >= max_pos)
+                return cli_usage_error(cmd, "unexpected argument '%s'", w);
+            pos[(*npos)++] = argv[a];
+            continue;
+        }
+        if (strcmp(w, "--") == 0) {
+            only_pos = 1;
+            continue;
+        }
+        if (strcmp(w, "-h") == 0 || strcmp(w, "--help") == 0) {
+            *help = 1;
+            return 0;
+        }
+        const char *name, *eq;
+        size_t len;
+        if (strcmp(w, "-o") == 0) {
+            name = "output";
+            len = 6;
+            eq = NULL;
+        } else if (w[1] == '-') {
+            name = w + 2;
+            eq = strchr(name, '=');
+            len = eq ? (size_t)(eq - name) : strlen(name);
+        } else {
+            cli_usage_error(cmd, "unknown option '%s'", w);
+            list_options(cmd, groups, ngroups);
+            return CLI_USAGE;
+        }
+        const cli_group *g = NULL;
+        const cli_opt *o = find_opt(groups, ngroups, name, len, &g);
+        if (!o) {
+            cli_usage_error(cmd, "unknown option '--%.*s'", (int)len, name);
+            list_options(cmd, groups, ngroups);
+            return CLI_USAGE;
+        }
+        const char *value = NULL;
+        if (o->arg) {
+            if (eq)
+                value = eq + 1;
+            else if (a + 1 < argc)
+                value = argv[++a];
+            else
+                return cli_usage_error(cmd, "option --%s needs a value (%s)", o->name, o->arg);
+        } else if (eq) {
+            return cli_usage_error(cmd, "option --%s takes no value", o->name);
+        }
+        int st = g->handle(g->state, o->name, value);
+        if (st)
+            return st;
+    }
+    return 0;
+}
+
+void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
+{
+    for (int g = 0; g < ngroups; g++) {
+        fprintf(fp, "\n%s:\n", groups[g].title);
+        for (const cli_opt *o = groups[g].opts; o->name; o++) {
+            char left[64];
+            snprintf(left, sizeof left, "--%s%s%s", o->name, o->arg ? " " : "",
+                     o->arg ? o->arg : "");
+            if (strlen(left) > 26)
+                fprintf(fp, "  %s\n  %-26s %s\n", left, "", o->help);
+            else
+                fprintf(fp, "  %-26s %s\n", left, o->help);
+        }
+    }
+}
+
+int cli_usage_error(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "voxwarp %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "\n");
+    va_end(ap);
+    return CLI_USAGE;
+}
+
+int cli_fail(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "voxwarp %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "\n");
+    va_end(ap);
+    return CLI_FAIL;
+}
+
+int cli_lib_error(const char *cmd, vw_ctx *ctx)
+{
+    int st = vw_ctx_status(ctx);
+    fprintf(stderr, "voxwarp %s: %s\n", cmd, vw_ctx_error(ctx));
+    if (st == VW_ERR_INTERRUPTED) {
+        int s = cli_signal_status();
+        return s ? s : CLI_SIGINT;
+    }
+    return CLI_FAIL;
+}
+
+int cli_parse_double(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end || errno == ERANGE || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int cli_parse_int(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end || errno == ERANGE || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int cli_parse_doubles(const char *s, double *out, int n)
+{
+    char buf[256];
+    if (strlen(s) >= sizeof buf)
+        return -1;
+    strcpy(buf, s);
+    char *p = buf;
+    for (int i = 0; i < n; i++) {
+        char *c = strchr(p, ',');
+        if ((c == NULL) != (i == n - 1))
+            return -1;
+        if (c)
+            *c = 0;
+        if (cli_parse_double(p, &out[i]))
+            return -1;
+        p = c ? c + 1 : p;
+    }
+    return 0;
+}
+
+int cli_parse_size(const char *s, int *w, int *h)
+{
+    char buf[64];
+    long a, b;
+    if (strlen(s) >= sizeof buf)
+        return -1;
+    strcpy(buf, s);
+    char *x = strchr(buf, 'x');
+    if (!x)
+        x = strchr(buf, 'X');
+    if (x)
+        *x = 0;
+    if (cli_parse_int(buf, 1, 32768, &a))
+        return -1;
+    if (x) {
+        if (cli_parse_int(x + 1, 1, 32768, &b))
+            return -1;
+    } else {
+        b = a;
+    }
+    *w = (int)a;
+    *h = (int)b;
+    return 0;
+}
+
+static vw_ctx *signal_ctx;
+static volatile sig_atomic_t signal_seen;
+
+static void on_signal(int sig)
+{
+    signal_seen = sig;
+    if (signal_ctx)
+        vw_ctx_interrupt(signal_ctx);
+}
+
+void cli_install_signals(vw_ctx *ctx)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    signal_ctx = ctx;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+int cli_signal_status(void)
+{
+    return signal_seen == SIGINT ? CLI_SIGINT : signal_seen == SIGTERM ? CLI_SIGTERM : 0;
+}
+
+static void cli_warn(const char *msg, void *user)
+{
+    fprintf(stderr, "voxwarp %s: warning: %s\n", (const char *)user, msg);
+}
+
+vw_ctx *cli_ctx_new(const char *cmd)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    if (!ctx) {
+        fprintf(stderr, "voxwarp %s: out of memory\n", cmd);
+        return NULL;
+    }
+    vw_ctx_set_warning_handler(ctx, cli_warn, (void *)cmd);
+    return ctx;
+}
+
+double cli_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}

@@ -1,0 +1,233 @@
+/* core.c - contexts, errors, accounted allocation. */
+#include "vw_internal.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* Every block carries its size in a header so that frees can be accounted
+ * against the memory limit; 16 bytes keeps the payload aligned for any
+ * type including SSE/AVX loads of 16 bytes. */
+#define VW_HDR 16
+
+static void *libc_malloc(size_t n, void *u) { (void)u; return malloc(n); }
+static void *libc_realloc(void *p, size_t n, void *u) { (void)u; return realloc(p, n); }
+static void libc_free(void *p, void *u) { (void)u; free(p); }
+
+static void default_warn(const char *msg, void *user)
+{
+    (void)user;
+    fprintf(stderr, "voxwarp: warning: %s\n", msg);
+}
+
+vw_ctx *vw_ctx_new(const vw_allocator *alloc)
+{
+    vw_allocator a = { libc_malloc, libc_realloc, libc_free, NULL };
+    if (alloc) {
+        if (alloc->malloc_fn) a.malloc_fn = alloc->malloc_fn;
+        if (alloc->realloc_fn) a.realloc_fn = alloc->realloc_fn;
+        if (alloc->free_fn) a.free_fn = alloc->free_fn;
+        a.user = alloc->user;
+    }
+    vw_ctx *ctx = a.malloc_fn(sizeof *ctx, a.user);
+    if (!ctx)
+        return NULL;
+    memset(ctx, 0, sizeof *ctx);
+    ctx->alloc = a;
+    ctx->warn = default_warn;
+    atomic_init(&ctx->in_use, 0);
+    atomic_init(&ctx->peak, 0);
+    atomic_init(&ctx->nalloc, 0);
+    return ctx;
+}
+
+void vw_ctx_free(vw_ctx *ctx)
+{
+    if (!ctx)
+        return;
+    vw__pool_free(ctx);
+    ctx->alloc.free_fn(ctx, ctx->alloc.user);
+}
+
+const char *vw_ctx_error(const vw_ctx *ctx) { return ctx ? ctx->err : "no context"; }
+int vw_ctx_status(const vw_ctx *ctx) { return ctx ? ctx->status : VW_ERR_ARG; }
+void vw_ctx_clear_error(vw_ctx *ctx) { ctx->status = VW_OK; ctx->err[0] = 0; }
+
+void vw_ctx_set_warning_handler(vw_ctx *ctx, vw_warn_fn fn, void *user)
+{
+    ctx->warn = fn;
+    ctx->warn_user = user;
+}
+
+void vw_ctx_set_threads(vw_ctx *ctx, int threads) { ctx->threads = threads < 0 ? 0 : threads; }
+int vw_ctx_threads(const vw_ctx *ctx) { return vw__threads(ctx, 0); }
+void vw_ctx_set_max_memory(vw_ctx *ctx, size_t bytes) { ctx->max_memory = bytes; }
+size_t vw_ctx_max_memory(const vw_ctx *ctx) { return ctx->max_memory; }
+size_t vw_ctx_memory_in_use(const vw_ctx *ctx) { return atomic_load(&ctx->in_use); }
+size_t vw_ctx_memory_peak(const vw_ctx *ctx) { return atomic_load(&ctx->peak); }
+size_t vw_ctx_alloc_count(const vw_ctx *ctx) { return atomic_load(&ctx->nalloc); }
+void vw_ctx_interrupt(vw_ctx *ctx) { ctx->interrupted = 1; }
+int vw_ctx_interrupted(const vw_ctx *ctx) { return ctx->interrupted != 0; }
+
+const char *vw_version(void) { return VW_VERSION_STRING; }
+
+const char *vw_status_name(int status)
+{
+    switch (status) {
+    case VW_OK: return "ok";
+    case VW_ERR_IO: return "i/o error";
+    case VW_ERR_FORMAT: return "format error";
+    case VW_ERR_NOMEM: return "out of memory";
+    case VW_ERR_ARG: return "invalid argument";
+    case VW_ERR_LIMIT: return "limit exceeded";
+    case VW_ERR_UNSUPPORTED: return "unsupported";
+    case VW_ERR_INTERRUPTED: return "interrupted";
+    default: return "unknown error";
+    }
+}
+
+int vw__err(vw_ctx *ctx, int status, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(ctx->err, sizeof ctx->err, fmt, ap);
+    va_end(ap);
+    ctx->status = status;
+    return status;
+}
+
+int vw__err_prefix(vw_ctx *ctx, const char *fmt, ...)
+{
+    char prefix[VW_ERRLEN];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(prefix, sizeof prefix, fmt, ap);
+    va_end(ap);
+    size_t pl = strlen(prefix), ol = strlen(ctx->err);
+    if (pl > VW_ERRLEN - 3)
+        pl = VW_ERRLEN - 3;
+    if (pl + 2 + ol > VW_ERRLEN - 1)
+        ol = VW_ERRLEN - 1 - pl - 2;
+    memmove(ctx->err + pl + 2, ctx->err, ol);
+    memcpy(ctx->err, prefix, pl);
+    ctx->err[pl] = ':';
+    ctx->err[pl + 1] = ' ';
+    ctx->err[pl + 2 + ol] = 0;
+    return ctx->status;
+}
+
+void vw__warn(vw_ctx *ctx, const char *fmt, ...)
+{
+    char msg[VW_ERRLEN];
+    va_list ap;
+    if (!ctx->warn)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    ctx->warn(msg, ctx->warn_user);
+}
+
+int vw__mul(size_t a, size_t b, size_t *out) { return !__builtin_mul_overflow(a, b, out); }
+int vw__add(size_t a, size_t b, size_t *out) { return !__builtin_add_overflow(a, b, out); }
+int vw__mul3(size_t a, size_t b, size_t c, size_t *out)
+{
+    size_t t;
+    return vw__mul(a, b, &t) && vw__mul(t, c, out);
+}
+
+int vw__check_budget(vw_ctx *ctx, size_t size, const char *what)
+{
+    size_t used = atomic_load(&ctx->in_use), total;
+    if (ctx->max_memory && (!vw__add(used, size, &total) || total > ctx->max_memory))
+        return vw__err(ctx, VW_ERR_LIMIT,
+                       "%s needs %zu bytes, which exceeds the memory limit of %zu bytes "
+                       "(%zu already in use)", what, size, ctx->max_memory, used);
+    return VW_OK;
+}
+
+static void account(vw_ctx *ctx, size_t add, size_t sub)
+{
+    size_t now = atomic_fetch_add(&ctx->in_use, add) + add;
+    if (sub)
+        now = atomic_fetch_sub(&ctx->in_use, sub) - sub;
+    size_t peak = atomic_load(&ctx->peak);
+    while (now > peak && !atomic_compare_exchange_weak(&ctx->peak, &peak, now))
+        ;
+}
+
+void *vw__malloc(vw_ctx *ctx, size_t size)
+{
+    size_t total;
+    if (!vw__add(size, VW_HDR, &total)) {
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory: %zu bytes requested", size);
+        return NULL;
+    }
+    if (vw__check_budget(ctx, size, "an allocation") != VW_OK)
+        return NULL;
+    unsigned char *p = ctx->alloc.malloc_fn(total, ctx->alloc.user);
+    if (!p) {
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
+        return NULL;
+    }
+    memcpy(p, &size, sizeof size);
+    atomic_fetch_add(&ctx->nalloc, 1);
+    account(ctx, size, 0);
+    return p + VW_HDR;
+}
+
+void *vw__calloc(vw_ctx *ctx, size_t n, size_t size)
+{
+    size_t total;
+    if (!vw__mul(n, size, &total)) {
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory: %zu x %zu bytes overflows", n, size);
+        return NULL;
+    }
+    void *p = vw__malloc(ctx, total);
+    if (p)
+        memset(p, 0, total);
+    return p;
+}
+
+void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
+{
+    if (!ptr)
+        return vw__malloc(ctx, size);
+    unsigned char *base = (unsigned char *)ptr - VW_HDR;
+    size_t old, total;
+    memcpy(&old, base, sizeof old);
+    if (!vw__add(size, VW_HDR, &total)) {
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory: %zu bytes requested", size);
+        return NULL;
+    }
+    if (size > old && vw__check_budget(ctx, size - old, "an allocation") != VW_OK)
+        return NULL;
+    unsigned char *p = ctx->alloc.realloc_fn(base, total, ctx->alloc.user);
+    if (!p) {
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
+        return NULL;
+    }
+    memcpy(p, &size, sizeof size);
+    atomic_fetch_add(&ctx->nalloc, 1);
+    account(ctx, size, old);
+    return p + VW_HDR;
+}
+
+void vw__free(vw_ctx *ctx, void *ptr)
+{
+    if (!ptr)
+        return;
+    unsigned char *base = (unsigned char *)ptr - VW_HDR;
+    size_t size;
+    memcpy(&size, base, sizeof size);
+    atomic_fetch_sub(&ctx->in_use, size);
+    ctx->alloc.free_fn(base, ctx->alloc.user);
+}
+
+char *vw__strdup(vw_ctx *ctx, const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = vw__malloc(ctx, n);
+    if (d)
+        memcpy(d, s, n);
+    return d;
+}

@@ -1,0 +1,117 @@
+/* stats.c - value statistics of a volume: min, max, mean, standard
+ * deviation and exact percentiles. */
+#include "vw_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
+{
+    size_t n = vw_volume_count(vol);
+    double lo = INFINITY, hi = -INFINITY, sum = 0, sum2 = 0;
+    size_t finite = 0;
+    (void)ctx;
+    /* Two-level summation keeps the mean accurate for 10^8 voxels. */
+    for (size_t b = 0; b < n; b += 65536) {
+        size_t e = b + 65536 < n ? b + 65536 : n;
+        double s = 0, s2 = 0;
+        for (size_t i = b; i < e; i++) {
+            double v = vw_volume_get_index(vol, i);
+            if (!isfinite(v))
+                continue;
+            finite++;
+            if (v < lo) lo = v;
+            if (v > hi) hi = v;
+            s += v;
+            s2 += v * v;
+        }
+        sum += s;
+        sum2 += s2;
+    }
+    memset(st, 0, sizeof *st);
+    st->count = n;
+    st->finite = finite;
+    if (finite) {
+        st->min = lo;
+        st->max = hi;
+        st->mean = sum / (double)finite;
+        double var = sum2 / (double)finite - st->mean * st->mean;
+        st->stddev = var > 0 ? sqrt(var) : 0;
+    }
+    return VW_OK;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Value at rank r (0-based) of the sorted finite values, with linear
+ * interpolation between ranks for fractional positions. */
+static double at_rank(const double *sorted, size_t n, double pos)
+{
+    size_t r = (size_t)floor(pos);
+    if (r + 1 >= n)
+        return sorted[n - 1];
+    double f = pos - (double)r;
+    return sorted[r] + f * (sorted[r + 1] - sorted[r]);
+}
+
+int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, int np,
+                          double *out)
+{
+    size_t n = vw_volume_count(vol);
+    for (int q = 0; q < np; q++)
+        if (!(p[q] >= 0 && p[q] <= 100))
+            return vw__err(ctx, VW_ERR_ARG, "percentile %g: must be in 0..100", p[q]);
+    if (vol->type == VW_U8 || vol->type == VW_I8 || vol->type == VW_U16 || vol->type == VW_I16) {
+        /* Exact, by a histogram over every possible value. */
+        size_t nb = (vol->type == VW_U8 || vol->type == VW_I8) ? 256 : 65536;
+        double off = (vol->type == VW_I8) ? 128 : (vol->type == VW_I16) ? 32768 : 0;
+        size_t *h = vw__calloc(ctx, nb, sizeof *h);
+        if (!h)
+            return ctx->status;
+        for (size_t i = 0; i < n; i++)
+            h[(size_t)(vw_volume_get_index(vol, i) + off)]++;
+        for (int q = 0; q < np; q++) {
+            double pos = p[q] / 100.0 * (double)(n - 1);
+            size_t r = (size_t)floor(pos), acc = 0, b = 0;
+            while (acc + h[b] <= r)
+                acc += h[b++];
+            double v0 = (double)b - off;
+            /* the next rank's value, for interpolation */
+            double v1 = v0;
+            if (acc + h[b] == r + 1 && r + 1 < n) {
+                size_t c = b + 1;
+                while (c < nb && h[c] == 0)
+                    c++;
+                if (c < nb)
+                    v1 = (double)c - off;
+            }
+            out[q] = v0 + (pos - (double)r) * (v1 - v0);
+        }
+        vw__free(ctx, h);
+        return VW_OK;
+    }
+    double *all = vw__malloc(ctx, (n ? n : 1) * sizeof *all);
+    if (!all)
+        return vw__err_prefix(ctx, "computing percentiles");
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++) {
+        double v = vw_volume_get_index(vol, i);
+        if (isfinite(v))
+            all[m++] = v;
+    }
+    if (m == 0) {
+        for (int q = 0; q < np; q++)
+            out[q] = NAN;
+    } else {
+        qsort(all, m, sizeof *all, cmp_double);
+        for (int q = 0; q < np; q++)
+            out[q] = at_rank(all, m, p[q] / 100.0 * (double)(m - 1));
+    }
+    vw__free(ctx, all);
+    return VW_OK;
+}

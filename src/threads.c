@@ -1,0 +1,195 @@
+/* threads.c - a persistent worker pool per context.
+ *
+ * Workers are started on first use and kept for the context's lifetime,
+ * so a rotation sequence does not pay thread creation per frame.  The
+ * calling thread works too (as worker 0).  Items are dealt in chunks from
+ * an atomic counter, which balances uneven scanlines; determinism comes
+ * from each item's result not depending on who computes it. */
+#include "vw_internal.h"
+
+#include <unistd.h>
+
+int vw_cpu_count(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : (int)n;
+}
+
+int vw__threads(const vw_ctx *ctx, int requested)
+{
+    int n = requested > 0 ? requested : ctx->threads;
+    if (n <= 0)
+        n = vw_cpu_count();
+#ifdef VW_NO_THREADS
+    n = 1;
+#endif
+    return n > 256 ? 256 : n;
+}
+
+static void run_serial(size_t n, size_t chunk, vw_range_fn fn, void *arg)
+{
+    for (size_t b = 0; b < n; b += chunk)
+        fn(arg, b, b + chunk < n ? b + chunk : n, 0);
+}
+
+#ifdef VW_NO_THREADS
+
+void vw__pool_free(vw_ctx *ctx) { (void)ctx; }
+
+int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_fn fn, void *arg)
+{
+    (void)ctx; (void)threads;
+    run_serial(n, chunk ? chunk : 1, fn, arg);
+    return VW_OK;
+}
+
+#else
+
+#include <pthread.h>
+
+struct vw_pool {
+    int nthreads;          /* helper threads (excluding the caller) */
+    pthread_t *tid;
+    pthread_mutex_t mu;
+    pthread_cond_t start_cv, done_cv;
+    unsigned long generation;
+    int quit;
+    /* the current job */
+    vw_range_fn fn;
+    void *arg;
+    size_t n, chunk;
+    int helpers;           /* helpers taking part in this job */
+    int pending;           /* helpers still working on it */
+    atomic_size_t next;
+    vw_ctx *ctx;
+};
+
+typedef struct { vw_pool *pool; int id; } worker_arg;
+
+static void drain(vw_pool *p, int worker)
+{
+    for (;;) {
+        size_t b = atomic_fetch_add(&p->next, p->chunk);
+        if (b >= p->n)
+            break;
+        size_t e = b + p->chunk < p->n ? b + p->chunk : p->n;
+        p->fn(p->arg, b, e, worker);
+    }
+}
+
+static void *worker_main(void *varg)
+{
+    worker_arg *wa = varg;
+    vw_pool *p = wa->pool;
+    int id = wa->id;
+    unsigned long seen = 0;
+    vw__free(p->ctx, wa);
+    pthread_mutex_lock(&p->mu);
+    for (;;) {
+        while (!p->quit && p->generation == seen)
+            pthread_cond_wait(&p->start_cv, &p->mu);
+        if (p->quit)
+            break;
+        seen = p->generation;
+        if (id > p->helpers)
+            continue;
+        pthread_mutex_unlock(&p->mu);
+        drain(p, id);
+        pthread_mutex_lock(&p->mu);
+        if (--p->pending == 0)
+            pthread_cond_signal(&p->done_cv);
+    }
+    pthread_mutex_unlock(&p->mu);
+    return NULL;
+}
+
+void vw__pool_free(vw_ctx *ctx)
+{
+    vw_pool *p = ctx->pool;
+    if (!p)
+        return;
+    pthread_mutex_lock(&p->mu);
+    p->quit = 1;
+    pthread_cond_broadcast(&p->start_cv);
+    pthread_mutex_unlock(&p->mu);
+    for (int t = 0; t < p->nthreads; t++)
+        pthread_join(p->tid[t], NULL);
+    pthread_mutex_destroy(&p->mu);
+    pthread_cond_destroy(&p->start_cv);
+    pthread_cond_destroy(&p->done_cv);
+    vw__free(ctx, p->tid);
+    vw__free(ctx, p);
+    ctx->pool = NULL;
+}
+
+static int pool_start(vw_ctx *ctx, int helpers)
+{
+    vw_pool *p = vw__calloc(ctx, 1, sizeof *p);
+    if (!p)
+        return ctx->status;
+    p->tid = vw__calloc(ctx, (size_t)helpers, sizeof *p->tid);
+    if (!p->tid) {
+        vw__free(ctx, p);
+        return ctx->status;
+    }
+    p->ctx = ctx;
+    pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->start_cv, NULL);
+    pthread_cond_init(&p->done_cv, NULL);
+    atomic_init(&p->next, 0);
+    ctx->pool = p;
+    for (int t = 0; t < helpers; t++) {
+        worker_arg *wa = vw__malloc(ctx, sizeof *wa);
+        if (!wa)
+            return ctx->status;
+        wa->pool = p;
+        wa->id = t + 1;
+        if (pthread_create(&p->tid[t], NULL, worker_main, wa) != 0) {
+            vw__free(ctx, wa);
+            return vw__err(ctx, VW_ERR_NOMEM, "cannot start worker thread %d", t + 1);
+        }
+        p->nthreads++;
+    }
+    return VW_OK;
+}
+
+int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_fn fn, void *arg)
+{
+    int nt = vw__threads(ctx, threads);
+    if (chunk == 0)
+        chunk = 1;
+    if (nt <= 1 || n <= chunk) {
+        run_serial(n, chunk, fn, arg);
+        return VW_OK;
+    }
+    if (ctx->pool && ctx->pool->nthreads < nt - 1)
+        vw__pool_free(ctx);
+    if (!ctx->pool) {
+        int st = pool_start(ctx, nt - 1);
+        if (st != VW_OK) {
+            vw__pool_free(ctx);
+            run_serial(n, chunk, fn, arg);
+            return st;
+        }
+    }
+    vw_pool *p = ctx->pool;
+    pthread_mutex_lock(&p->mu);
+    p->fn = fn;
+    p->arg = arg;
+    p->n = n;
+    p->chunk = chunk;
+    p->helpers = nt - 1;
+    p->pending = nt - 1;
+    atomic_store(&p->next, 0);
+    p->generation++;
+    pthread_cond_broadcast(&p->start_cv);
+    pthread_mutex_unlock(&p->mu);
+    drain(p, 0);
+    pthread_mutex_lock(&p->mu);
+    while (p->pending > 0)
+        pthread_cond_wait(&p->done_cv, &p->mu);
+    pthread_mutex_unlock(&p->mu);
+    return VW_OK;
+}
+
+#endif

@@ -1,0 +1,96 @@
+/* vw_internal.h - declarations shared by the library's sources only. */
+#ifndef VW_INTERNAL_H
+#define VW_INTERNAL_H
+
+#include "voxwarp.h"
+
+#include <stdarg.h>
+#include <stdatomic.h>
+#include <signal.h>
+#include <stdio.h>
+
+#define VW_ERRLEN 1024
+
+typedef struct vw_pool vw_pool;
+
+struct vw_ctx {
+    vw_allocator alloc;
+    int status;
+    char err[VW_ERRLEN];
+    vw_warn_fn warn;
+    void *warn_user;
+    int threads;
+    size_t max_memory;
+    atomic_size_t in_use;
+    atomic_size_t peak;
+    atomic_size_t nalloc;
+    volatile sig_atomic_t interrupted;
+    vw_pool *pool;
+};
+
+/* ---- core.c ---- */
+/* Sets the context's error and returns `status` (so: return vw__err(...)).
+ * The message is formatted like printf. */
+int vw__err(vw_ctx *ctx, int status, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* Prefixes the context's current message with "what: ", keeping status. */
+int vw__err_prefix(vw_ctx *ctx, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+void vw__warn(vw_ctx *ctx, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+/* Allocation through the context's hooks, with memory accounting against
+ * the limit.  On failure these write the error ("out of memory allocating N
+ * bytes" / "... exceeds the memory limit") and return NULL. */
+void *vw__malloc(vw_ctx *ctx, size_t size);
+void *vw__calloc(vw_ctx *ctx, size_t n, size_t size); /* zeroed, n*size checked */
+void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size);
+void vw__free(vw_ctx *ctx, void *ptr);
+char *vw__strdup(vw_ctx *ctx, const char *s);
+/* Would `size` more bytes stay within the memory limit?  Writes the error
+ * (VW_ERR_LIMIT, naming `what`) and returns it if not, else VW_OK.  Use it
+ * before work whose size a header promises (e.g. decompression). */
+int vw__check_budget(vw_ctx *ctx, size_t size, const char *what);
+
+/* Overflow-checked size arithmetic: return 0 on overflow. */
+int vw__mul(size_t a, size_t b, size_t *out);
+int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
+int vw__add(size_t a, size_t b, size_t *out);
+
+/* ---- threads.c ---- */
+/* Calls fn(arg, begin, end, worker) over [0, n) in chunks of `chunk` items
+ * taken in order by up to `threads` workers (0 = the context's setting).
+ * `worker` is in [0, threads) and identifies per-worker scratch.  Chunks
+ * are dealt dynamically, so fn must make each item's result independent of
+ * which worker computes it (that is what keeps images bit-identical).
+ * Returns VW_OK, or an error if the pool could not be started (then fn was
+ * run serially). */
+typedef void (*vw_range_fn)(void *arg, size_t begin, size_t end, int worker);
+int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk,
+                     vw_range_fn fn, void *arg);
+/* Effective thread count for a request (0 = the context's setting). */
+int vw__threads(const vw_ctx *ctx, int requested);
+void vw__pool_free(vw_ctx *ctx);
+
+/* ---- fileio.c: atomic output ---- */
+/* An output file written to "<path>.XXXXXX.tmp" in the same folder and
+ * renamed over `path` only by vw__out_commit, so an interrupted or failed
+ * write never leaves a partial file and never destroys an existing one. */
+typedef struct vw_outfile {
+    FILE *fp;
+    char *path;
+    char *tmp;
+} vw_outfile;
+int vw__out_open(vw_ctx *ctx, vw_outfile *out, const char *path);
+/* Flushes, fsyncs, closes and renames.  On any error removes the temporary
+ * file and returns the error. */
+int vw__out_commit(vw_ctx *ctx, vw_outfile *out);
+/* Closes and removes the temporary file (no error possible). */
+void vw__out_abort(vw_ctx *ctx, vw_outfile *out);
+
+/* Reads a whole file into memory (through the context's allocator), at most
+ * `max` bytes (0 = the memory limit, if any); errors name the path. */
+int vw__read_file(vw_ctx *ctx, const char *path, unsigned char **data,
+                  size_t *len, size_t max);
+
+#endif

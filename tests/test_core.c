@@ -1,0 +1,193 @@
+/* test_core.c - contexts, allocation accounting, the worker pool, camera. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vw_internal.h"
+
+static void test_memory_limit(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_ctx_set_max_memory(ctx, 1000);
+    void *a = vw__malloc(ctx, 600);
+    assert_non_null(a);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 600);
+    assert_null(vw__malloc(ctx, 600));
+    assert_int_equal(vw_ctx_status(ctx), VW_ERR_LIMIT);
+    assert_non_null(strstr(vw_ctx_error(ctx), "memory limit"));
+    vw__free(ctx, a);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    assert_int_equal(vw_ctx_memory_peak(ctx), 600);
+    vw_ctx_free(ctx);
+}
+
+static void test_calloc_overflow(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    assert_null(vw__calloc(ctx, SIZE_MAX / 2, 4));
+    assert_int_equal(vw_ctx_status(ctx), VW_ERR_NOMEM);
+    vw_ctx_free(ctx);
+}
+
+typedef struct { int calls; int fail_at; } counting;
+static void *count_malloc(size_t n, void *u)
+{
+    counting *c = u;
+    if (++c->calls == c->fail_at)
+        return NULL;
+    return malloc(n);
+}
+
+static void test_alloc_hook_failure(void **state)
+{
+    (void)state;
+    counting c = { 0, 3 };
+    vw_allocator a = { count_malloc, NULL, NULL, &c };
+    vw_ctx *ctx = vw_ctx_new(&a);
+    assert_non_null(ctx);
+    vw_volume *v = NULL;
+    size_t dim[3] = { 4, 4, 4 };
+    /* call 2 is the volume struct, call 3 its data: it must fail cleanly */
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U8), VW_ERR_NOMEM);
+    assert_null(v);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
+static void test_volume_overflow(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = NULL;
+    size_t dim[3] = { SIZE_MAX / 4, 4, 4 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U16), VW_ERR_LIMIT);
+    size_t zero[3] = { 0, 4, 4 };
+    assert_int_equal(vw_volume_new(ctx, &v, zero, VW_U16), VW_ERR_ARG);
+    vw_ctx_free(ctx);
+}
+
+typedef struct { long *out; } sq_arg;
+static void square(void *arg, size_t b, size_t e, int w)
+{
+    (void)w;
+    sq_arg *a = arg;
+    for (size_t n = b; n < e; n++)
+        a->out[n] = (long)(n * n);
+}
+
+static void test_parallel_for(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    long out[1000];
+    for (int t = 1; t <= 4; t++) {
+        memset(out, 0, sizeof out);
+        sq_arg a = { out };
+        assert_int_equal(vw__parallel_for(ctx, t, 1000, 7, square, &a), VW_OK);
+        for (size_t n = 0; n < 1000; n++)
+            assert_int_equal(out[n], (long)(n * n));
+    }
+    vw_ctx_free(ctx);
+}
+
+/* Apply M to a voxel position. */
+static void apply(const double M[3][4], const double p[3], double q[3])
+{
+    for (int r = 0; r < 3; r++)
+        q[r] = M[r][0] * p[0] + M[r][1] * p[1] + M[r][2] * p[2] + M[r][3];
+}
+
+static void test_camera_axis_view(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = 100;
+    size_t dim[3] = { 11, 11, 11 };
+    double sp[3] = { 1, 1, 1 }, M[3][4], q[3];
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+    /* Up = +z, default: x to the right, z up, the viewer on the -y side. */
+    double s = 100.0 / (2 * 0.5 * sqrt(300.0));
+    double corner[3] = { 10, 0, 10 }; /* +x, -y, +z corner: right, top, near */
+    apply(M, corner, q);
+    assert_true(fabs(q[0] - (50 + 5 * s)) < 1e-9);
+    assert_true(fabs(q[1] - (50 - 5 * s)) < 1e-9);
+    assert_true(fabs(q[2] - 5 * s) < 1e-9);
+    double center[3] = { 5, 5, 5 };
+    apply(M, center, q);
+    assert_true(fabs(q[0] - 50) < 1e-9 && fabs(q[1] - 50) < 1e-9 && fabs(q[2]) < 1e-9);
+    /* azimuth 90: the viewer moves to the +x side, so +x comes nearest */
+    v.azimuth = 90;
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+    double px[3] = { 10, 5, 5 };
+    apply(M, px, q);
+    assert_true(fabs(q[2] - 5 * s) < 1e-9 && fabs(q[0] - 50) < 1e-9);
+    /* elevation 90: the viewer above, looking down: +z is nearest */
+    v.azimuth = 0;
+    v.elevation = 90;
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+    double pz[3] = { 5, 5, 10 };
+    apply(M, pz, q);
+    assert_true(fabs(q[2] - 5 * s) < 1e-9);
+    vw_ctx_free(ctx);
+}
+
+static void test_camera_oblique_is_similarity(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_view v;
+    vw_view_init(&v);
+    v.azimuth = 33;
+    v.elevation = -21;
+    v.roll = 17;
+    v.width = 300;
+    v.height = 200;
+    size_t dim[3] = { 20, 30, 10 };
+    double sp[3] = { 1, 0.5, 2.5 }, M[3][4], q[3];
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+    double s = vw_view_scale(&v, dim, sp);
+    /* columns of M / spacing are orthogonal with length s */
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+            double d = 0;
+            for (int r = 0; r < 3; r++)
+                d += M[r][a] / sp[a] * M[r][b] / sp[b];
+            assert_true(fabs(d - (a == b ? s * s : 0)) < 1e-9 * s * s);
+        }
+    /* every corner lies inside the image (the bounding sphere fits) */
+    for (int c = 0; c < 8; c++) {
+        double p[3] = { (c & 1) ? 19 : 0, (c & 2) ? 29 : 0, (c & 4) ? 9 : 0 };
+        apply(M, p, q);
+        assert_true(q[0] >= 0 && q[0] <= 300 && q[1] >= 0 && q[1] <= 200);
+    }
+    /* the determinant keeps handedness: (x right, y down, z near) is a
+     * left-handed frame, so det(M) < 0 */
+    double det = M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
+                 M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+                 M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]);
+    assert_true(det < 0);
+    vw_view bad = v;
+    bad.zoom = 0;
+    assert_int_equal(vw_view_matrix(ctx, M, &bad, dim, sp), VW_ERR_ARG);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_memory_limit),
+        cmocka_unit_test(test_calloc_overflow),
+        cmocka_unit_test(test_alloc_hook_failure),
+        cmocka_unit_test(test_volume_overflow),
+        cmocka_unit_test(test_parallel_for),
+        cmocka_unit_test(test_camera_axis_view),
+        cmocka_unit_test(test_camera_oblique_is_similarity),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,72 @@
+/* test_stats.c - statistics and percentiles, histogram and sort paths. */
+#include "testutil.h"
+
+#include <math.h>
+
+static void check_ramp(vw_type type)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v;
+    size_t dim[3] = { 10, 5, 2 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, type), VW_OK);
+    for (int n = 0; n < 100; n++) {
+        /* values 99, 98, ..., 0 in memory: order must not matter */
+        double x = 99 - n;
+        switch (type) {
+        case VW_U8: ((uint8_t *)v->data)[n] = (uint8_t)x; break;
+        case VW_I16: ((int16_t *)v->data)[n] = (int16_t)(x - 50); break;
+        case VW_F32: ((float *)v->data)[n] = (float)x; break;
+        default: fail();
+        }
+    }
+    double off = type == VW_I16 ? -50 : 0;
+    vw_stats st;
+    assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
+    assert_true(fabs(st.min - off) < 1e-12 && fabs(st.max - (99 + off)) < 1e-12);
+    assert_true(fabs(st.mean - (49.5 + off)) < 1e-12);
+    /* population standard deviation of 0..99 */
+    assert_true(fabs(st.stddev - sqrt((100.0 * 100.0 - 1) / 12.0)) < 1e-9);
+    double p[4] = { 0, 1, 50, 100 }, q[4];
+    assert_int_equal(vw_volume_percentiles(ctx, v, p, 4, q), VW_OK);
+    assert_true(fabs(q[0] - off) < 1e-12);
+    assert_true(fabs(q[1] - (0.99 + off)) < 1e-9);
+    assert_true(fabs(q[2] - (49.5 + off)) < 1e-9);
+    assert_true(fabs(q[3] - (99 + off)) < 1e-12);
+    double bad = 101;
+    assert_int_equal(vw_volume_percentiles(ctx, v, &bad, 1, q), VW_ERR_ARG);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_u8(void **s) { (void)s; check_ramp(VW_U8); }
+static void test_i16(void **s) { (void)s; check_ramp(VW_I16); }
+static void test_f32(void **s) { (void)s; check_ramp(VW_F32); }
+
+static void test_nan_skipped(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v;
+    size_t dim[3] = { 3, 1, 1 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_F32), VW_OK);
+    float *f = v->data;
+    f[0] = 1; f[1] = NAN; f[2] = 3;
+    vw_stats st;
+    assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
+    assert_int_equal(st.finite, 2);
+    assert_true(st.mean == 2.0);
+    double p = 50, q;
+    assert_int_equal(vw_volume_percentiles(ctx, v, &p, 1, &q), VW_OK);
+    assert_true(q == 2.0);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_u8), cmocka_unit_test(test_i16),
+        cmocka_unit_test(test_f32), cmocka_unit_test(test_nan_skipped),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,115 @@
+/* testutil.c - helpers shared by the cmocka tests. */
+#include "testutil.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+static char path_buf[4096];
+static char tmpdir[256];
+
+const char *tu_data(const char *name)
+{
+    const char *dir = getenv("VW_TEST_DATA");
+    snprintf(path_buf, sizeof path_buf, "%s/%s", dir ? dir : "tests/data", name);
+    return path_buf;
+}
+
+const char *tu_shared(const char *name)
+{
+    const char *dir = getenv("VW_SHARED_DATA");
+    snprintf(path_buf, sizeof path_buf, "%s/%s", dir ? dir : "../shared/data", name);
+    return access(path_buf, R_OK) == 0 ? path_buf : NULL;
+}
+
+static void remove_tmpdir(void)
+{
+    char cmd[512];
+    if (tmpdir[0]) {
+        snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
+        if (system(cmd) != 0)
+            fprintf(stderr, "could not remove %s\n", tmpdir);
+    }
+}
+
+const char *tu_tmpdir(void)
+{
+    if (!tmpdir[0]) {
+        const char *base = getenv("TMPDIR");
+        snprintf(tmpdir, sizeof tmpdir, "%s/vwtest.XXXXXX", base ? base : "/tmp");
+        if (!mkdtemp(tmpdir)) {
+            perror("mkdtemp");
+            abort();
+        }
+        atexit(remove_tmpdir);
+    }
+    return tmpdir;
+}
+
+const char *tu_tmp(const char *name)
+{
+    snprintf(path_buf, sizeof path_buf, "%s/%s", tu_tmpdir(), name);
+    return path_buf;
+}
+
+void tu_write(const char *path, const void *data, size_t n)
+{
+    FILE *fp = fopen(path, "wb");
+    assert_non_null(fp);
+    assert_int_equal(fwrite(data, 1, n, fp), n);
+    assert_int_equal(fclose(fp), 0);
+}
+
+const char *tu_bin(void)
+{
+    const char *b = getenv("VW_BIN");
+    return b ? b : "build/voxwarp";
+}
+
+static char *slurp(const char *path)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return NULL;
+    size_t cap = 4096, n = 0;
+    char *buf = malloc(cap);
+    size_t got;
+    while ((got = fread(buf + n, 1, cap - n - 1, fp)) > 0) {
+        n += got;
+        if (cap - n < 2) {
+            cap *= 2;
+            buf = realloc(buf, cap);
+        }
+    }
+    fclose(fp);
+    buf[n] = 0;
+    return buf;
+}
+
+int tu_run(char **out, char **err, const char *fmt, ...)
+{
+    char args[8192], cmd[16384], outp[512], errp[512];
+    static int serial;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    snprintf(outp, sizeof outp, "%s/run%d.out", tu_tmpdir(), serial);
+    snprintf(errp, sizeof errp, "%s/run%d.err", tu_tmpdir(), serial++);
+    snprintf(cmd, sizeof cmd, "%s %s >'%s' 2>'%s' </dev/null", tu_bin(), args, outp, errp);
+    int st = system(cmd);
+    if (out)
+        *out = slurp(outp);
+    if (err)
+        *err = slurp(errp);
+    unlink(outp);
+    unlink(errp);
+    if (st == -1)
+        return -1;
+    if (WIFEXITED(st))
+        return WEXITSTATUS(st);
+    return 128 + WTERMSIG(st);
+}

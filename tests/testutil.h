@@ -1,0 +1,31 @@
+/* testutil.h - helpers shared by the cmocka tests. */
+#ifndef VW_TESTUTIL_H
+#define VW_TESTUTIL_H
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "voxwarp.h"
+
+/* Path of a file in tests/data (static buffer, valid until the next call). */
+const char *tu_data(const char *name);
+/* Path of a file in ../shared/data (or $VW_SHARED_DATA), or NULL if it is
+ * not there; tests that need it call skip() then. */
+const char *tu_shared(const char *name);
+/* A fresh temporary folder for this test process (created once, removed at
+ * exit), and a path inside it (static buffer). */
+const char *tu_tmpdir(void);
+const char *tu_tmp(const char *name);
+/* Writes n bytes to path; fails the test on error. */
+void tu_write(const char *path, const void *data, size_t n);
+/* Runs "$VW_BIN args..." through sh with stdout and stderr captured into
+ * *out and *err (malloc'd, may be NULL to discard); returns the exit status
+ * (or 128 + signal). */
+int tu_run(char **out, char **err, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+/* Path of the voxwarp tool under test. */
+const char *tu_bin(void);
+
+#endif
