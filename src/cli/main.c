@@ -5,10 +5,17 @@
 #include "cli.h"
 
 /* Adding a command = one file defining cmd_NAME + one line here. */
-int cmd_info(int argc, char **argv);
+static int cmd_version(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    printf("voxwarp %s\n", vw_version());
+    return CLI_OK;
+}
+
 
 static const cli_command commands[] = {
-    { "info", "print a volume's format, size, spacing and value statistics", cmd_info },
+    { "version", "print the version", cmd_version },
 };
 
 static const size_t ncommands = sizeof commands / sizeof commands[0];
