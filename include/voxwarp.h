@@ -22,6 +22,9 @@
  *    memory is an error like any other (VW_ERR_NOMEM).
  *  - Ownership: every _new / _read has a _free that accepts NULL.  An
  *    object remembers its context; the context must outlive it.
+ *  - Threads: a context is used by one thread at a time; finished objects
+ *    (volumes, classified volumes, encodings) are read-only and may be read
+ *    by several threads at once, each rendering with its own context.
  *  - Voxel index space: voxel (i, j, k), i fastest in memory, centers at
  *    integer coordinates; physical position = index * spacing.
  *  - Opacity reference length L0: a classified voxel's opacity is the
@@ -285,9 +288,36 @@ void vw_render_opts_init(vw_render_opts *opts);
 /* raycast.c: the reference ray caster (Levoy 1988, section 2)        */
 /* ================================================================== */
 
+/* Renders `view` of `cv` into `out`, which the caller provides:
+ * view->width x view->height, cv->color channels (1 gray or 3 RGB), depth
+ * 8.  One ray per pixel center (opts->rays_per_pixel N: an N x N grid per
+ * pixel, averaged), samples every opts->step * L0 along the ray,
+ * trilinear interpolation, equation 1 over an opaque background.  Safe to
+ * call from several threads with distinct contexts on the same cv. */
+int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
+               const vw_render_opts *opts);
+
 /* ================================================================== */
 /* Shear-warp: factor.c, rle.c, composite.c, warp.c, shearwarp.c      */
 /* ================================================================== */
+
+/* Three run-length encodings of a classified volume, one per principal
+ * axis, skipping voxels with opacity <= min_opacity.  Built once, reused
+ * for every view; read-only after building (may be shared by threads). */
+typedef struct vw_rle vw_rle;
+int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_opacity);
+void vw_rle_free(vw_rle *rle);
+
+/* A shear-warp renderer over one vw_rle: holds the per-view buffers
+ * (intermediate image, ...) so that rendering a sequence of views does not
+ * allocate per frame.  One renderer per thread; several renderers may
+ * share one vw_rle. */
+typedef struct vw_shearwarp vw_shearwarp;
+int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle);
+void vw_shearwarp_free(vw_shearwarp *sw);
+/* Renders `view` into `out` (caller-provided, as for vw_raycast). */
+int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
+                        const vw_render_opts *opts);
 
 /* ================================================================== */
 /* compare.c: image comparison                                        */
