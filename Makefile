@@ -101,6 +101,9 @@ $(BUILD)/obj/tests/%.o: tests/%.c tests/testutil.h $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
+# test_stream compiles the CLI sources it tests into itself
+$(BUILD)/obj/tests/test_stream.o: $(CLI_SRC) src/cli/cli.h
+
 $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $< $(TEST_LIB) $(LIB) -lcmocka $(LDLIBS) -o $@

@@ -3,6 +3,7 @@
 #ifndef VW_CLI_H
 #define VW_CLI_H
 
+#include <stdint.h>
 #include <stdio.h>
 
 #include "voxwarp.h"
@@ -113,5 +114,74 @@ int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_c
  * 8 bits).  Returns a vw_status. */
 int cli_renderer_render(cli_renderer *r, vw_image *img, const vw_view *view);
 void cli_renderer_free(cli_renderer *r);
+
+/* ---- frames.c: rotation sequences (rotate) ---- */
+/* Checks an output name pattern: exactly one frame-number field %d, %Nd or
+ * %0Nd (and any number of "%%").  Returns 0, or -1 with a reason in why. */
+int cli_frame_pattern_check(const char *pattern, char *why, size_t n);
+/* The name of frame k (a checked pattern); -1 if it does not fit in n. */
+int cli_frame_name(char *buf, size_t n, const char *pattern, long k);
+/* Parses --frame-range "I:J" (frames I .. J-1, like a Python slice), "I:"
+ * (to the end), ":J" or "I" (one frame), for a sequence of `frames`
+ * frames; J beyond the end is clamped so fixed-size pieces split any
+ * sequence.  Returns 0, or -1 if the range is malformed or empty. */
+int cli_parse_frame_range(const char *s, long frames, long *first, long *end);
+/* The azimuth of frame k of n in equal steps from `from` toward `to`, the
+ * end excluded (a closed loop): from + (to - from) * k / n.  rotate and the
+ * tests use this one expression, so frame k matches `render --azimuth`. */
+double cli_frame_angle(double from, double to, long n, long k);
+
+/* The frame scheduler: frames [first, end) are dealt in order to `workers`
+ * threads.  frame(user, worker, k) renders (and for files writes) frame k;
+ * when `ordered`, emit(user, worker, k) is then called in frame order, one
+ * at a time (streams to stdout).  done(user, count) is called after each
+ * finished frame, serialized.  stop(user) is polled before each frame: once
+ * it returns nonzero no new frame starts, the frames in flight finish.
+ * Returns 0, or the first nonzero status a callback returned. */
+typedef struct cli_schedule {
+    long first, end;
+    int workers;
+    int ordered;
+    void *user;
+    int (*frame)(void *user, int worker, long k);
+    int (*emit)(void *user, int worker, long k);   /* NULL unless ordered */
+    void (*done)(void *user, long count);          /* may be NULL */
+    int (*stop)(void *user);                       /* may be NULL */
+} cli_schedule;
+int cli_schedule_run(const cli_schedule *s);
+
+/* ---- stream.c: raw and YUV4MPEG2 frame streams (rotate -o -) ---- */
+enum { CLI_STREAM_RAW = 1, CLI_STREAM_Y4M = 2 };
+typedef struct cli_stream {
+    int kind;           /* CLI_STREAM_RAW or CLI_STREAM_Y4M */
+    int width, height;
+    int channels;       /* raw: bytes per pixel written, 1 gray, 3 rgb24, 4 rgba */
+    int chroma;         /* y4m: 420 (C420jpeg) or 444 */
+    int fps_num, fps_den; /* y4m frame rate */
+} cli_stream;
+/* Bytes of one frame record (y4m: including its "FRAME\n" line). */
+size_t cli_stream_frame_bytes(const cli_stream *s);
+/* Writes the stream header (y4m), nothing for raw.  0 or -1 (errno). */
+int cli_stream_header(const cli_stream *s, FILE *fp);
+/* Converts an 8-bit image (1 gray or 3 RGB channels, any stride, size
+ * s->width x s->height) into one frame record of cli_stream_frame_bytes. */
+void cli_stream_convert(const cli_stream *s, const vw_image *img, uint8_t *rec);
+/* "30", "25", "30000/1001" -> num/den.  0 or -1. */
+int cli_parse_fps(const char *s, int *num, int *den);
+
+/* ---- progress.c: the progress line on stderr ---- */
+typedef struct cli_progress {
+    int on;             /* print at all (stderr is a terminal, no --quiet) */
+    const char *cmd;
+    long total;
+    double start, last;
+} cli_progress;
+/* on: show the line (callers pass !quiet && isatty(2)). */
+void cli_progress_start(cli_progress *p, const char *cmd, long total, int on);
+/* `done` frames finished: redraws "done/total, fps, time left" at most
+ * ten times a second (and always for the last frame). */
+void cli_progress_update(cli_progress *p, long done);
+/* Ends the line (newline) if anything was drawn. */
+void cli_progress_end(cli_progress *p);
 
 #endif
