@@ -189,6 +189,69 @@ int vw_cpu_count(void);
 /* (stats.c), PNG (png.c).                                            */
 /* ================================================================== */
 
+/* read.c: reading a volume.  Formats (auto-detected from the magic bytes,
+ * then from the file name's extension; `format` forces one):
+ *   "nrrd"   NRRD .nrrd / .nhdr (attached or detached data; raw, gzip and
+ *            text encodings; every scalar type except 64-bit integers)
+ *   "nifti"  NIfTI-1 .nii / .nii.gz (scl_slope/scl_inter applied -> f32)
+ *   "meta"   MetaImage .mha / .mhd (+ data file; CompressedData = zlib)
+ *   "mrc"    MRC2014 / CCP4 maps .mrc .map .ccp4 (modes 0,1,2,6; axes
+ *            permuted to x, y, z order)
+ *   "den"    VolPack .den (uint8)
+ *   "raw"    headerless: raw_dim, raw_type, raw_big_endian, raw_offset
+ * 4-D files with size-1 axes are squeezed to 3-D; 2-D files become one
+ * slice.  Values are kept exactly (no conversion) except NIfTI scaling. */
+typedef struct vw_read_opts {
+    const char *format;   /* NULL = auto-detect; else one of the names above */
+    size_t raw_dim[3];    /* "raw": dimensions (each >= 1) */
+    vw_type raw_type;     /* "raw": voxel type */
+    int raw_big_endian;   /* "raw": 1 = most significant byte first */
+    size_t raw_offset;    /* "raw": bytes to skip before the data */
+    double spacing[3];    /* used when spacing_set: replaces the file's */
+    int spacing_set;
+    int allow_detached;   /* 1 (default): NRRD / MetaImage headers may name
+                             a separate data file (relative to the header);
+                             0 forbids it (fuzzing, untrusted input) */
+} vw_read_opts;
+
+void vw_read_opts_init(vw_read_opts *opts); /* auto, u8 raw, detached ok */
+
+/* Reads the volume in `path` into a new volume (*out, free with
+ * vw_volume_free).  opts may be NULL (defaults).  Errors name the file and
+ * the field: "reading a.nrrd: sizes: 3 values expected, found 2". */
+int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path,
+                   const vw_read_opts *opts);
+/* The same parsers on a buffer of len bytes (not modified, not kept).
+ * `name` is used in messages and for extension-based detection (may be
+ * NULL); detached data files are refused (no folder to resolve them in). */
+int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len,
+                       const char *name, const vw_read_opts *opts);
+/* Parses the CLI's raw spec "X,Y,Z:TYPE[:little|big][:OFFSET]" into
+ * opts (format "raw").  Returns VW_OK or VW_ERR_ARG (no message). */
+int vw_read_opts_parse_raw(vw_read_opts *opts, const char *spec);
+/* The name of a format detected for a buffer ("nrrd", ...), or NULL. */
+const char *vw_format_detect(const void *buf, size_t len, const char *name);
+
+/* write_nrrd.c: writes vol as NRRD0004 (attached data, spacings, the
+ * machine's byte order; gzip = 1 compresses with zlib).  Atomic: the file
+ * appears complete or not at all. */
+int vw_volume_write_nrrd(vw_ctx *ctx, const vw_volume *vol, const char *path, int gzip);
+
+/* png.c: PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
+ * honouring img->stride.  `level` is the zlib level 0..9 (-1 = default 6;
+ * 1..3 is much faster for rotation sequences at a few % larger files).
+ * vw_png_write is atomic (temporary file in the same folder + rename). */
+int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level);
+/* Writes a PNG through a callback (streaming: a pipe, a socket, memory):
+ * write(user, data, n) must consume all n bytes and return 0, or nonzero
+ * to stop with VW_ERR_IO.  Not atomic. */
+typedef int (*vw_write_fn)(void *user, const void *data, size_t n);
+int vw_png_write_cb(vw_ctx *ctx, vw_write_fn write, void *user, const vw_image *img,
+                    int level);
+/* Reads a PNG (any libpng-supported kind: palette and < 8 bits are
+ * expanded; 16-bit kept as 16-bit in machine order) into a new image. */
+int vw_png_read(vw_ctx *ctx, vw_image **out, const char *path);
+
 /* stats.c */
 typedef struct vw_stats {
     size_t count;   /* voxels */

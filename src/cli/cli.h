@@ -79,6 +79,20 @@ typedef struct cli_timings {
     double load, prep, classify, encode, render, write;
 } cli_timings;
 
+/* ---- input_opts.c: the "Input" option group (--format, --raw,
+ * --spacing), shared by info and the pipeline commands. ---- */
+typedef struct cli_input {
+    vw_read_opts ropts;
+    const char *cmd; /* command name for option errors (cli_input_init: "") */
+} cli_input;
+void cli_input_init(cli_input *in);
+/* Fills up to `max` option groups (one: "Input"); returns how many. */
+int cli_input_groups(cli_input *in, cli_group *groups, int max);
+/* Reads the volume in `path` with the options given; prints errors as
+ * "voxwarp CMD: ..." and returns CLI_OK or CLI_FAIL. */
+int cli_input_read(const char *cmd, cli_input *in, vw_ctx *ctx, const char *path,
+                   vw_volume **out);
+
 /* ---- pipeline_opts.c: input, preparation, classification and shading
  * options (--preset, --window, --iso, ...), shared by prep, render and
  * rotate. ---- */

@@ -1,0 +1,57 @@
+/* input_opts.c - the "Input" option group: how to read a volume file. */
+#include <string.h>
+
+#include "cli.h"
+
+static const cli_opt input_opts[] = {
+    { "format", "NAME", "force the reader: nrrd, nifti, meta, mrc, den, raw (default: "
+                        "detected from the magic bytes, then the extension)" },
+    { "raw", "X,Y,Z:TYPE[:little|big][:OFFSET]",
+      "headerless data: dimensions, voxel type (u8 i8 u16 i16 u32 i32 f32 f64), byte order "
+      "(little), bytes to skip (0)" },
+    { "spacing", "A,B,C", "voxel spacing along x, y, z, replacing the file's" },
+    { NULL, NULL, NULL },
+};
+
+static int input_handle(void *state, const char *name, const char *value)
+{
+    cli_input *in = state;
+    if (strcmp(name, "format") == 0) {
+        in->ropts.format = value;
+    } else if (strcmp(name, "raw") == 0) {
+        if (vw_read_opts_parse_raw(&in->ropts, value))
+            return cli_usage_error(in->cmd, "--raw '%s': expected X,Y,Z:TYPE[:little|big]"
+                                   "[:OFFSET], e.g. 256,256,128:u16:big", value);
+    } else if (strcmp(name, "spacing") == 0) {
+        double s[3];
+        if (cli_parse_doubles(value, s, 3) || !(s[0] > 0 && s[1] > 0 && s[2] > 0))
+            return cli_usage_error(in->cmd, "--spacing '%s': expected three numbers > 0, "
+                                   "e.g. 1,1,2.5", value);
+        memcpy(in->ropts.spacing, s, sizeof s);
+        in->ropts.spacing_set = 1;
+    }
+    return 0;
+}
+
+void cli_input_init(cli_input *in)
+{
+    memset(in, 0, sizeof *in);
+    vw_read_opts_init(&in->ropts);
+    in->cmd = "";
+}
+
+int cli_input_groups(cli_input *in, cli_group *groups, int max)
+{
+    if (max < 1)
+        return 0;
+    groups[0] = (cli_group){ "Input", input_opts, input_handle, in };
+    return 1;
+}
+
+int cli_input_read(const char *cmd, cli_input *in, vw_ctx *ctx, const char *path,
+                   vw_volume **out)
+{
+    if (vw_volume_read(ctx, out, path, &in->ropts))
+        return cli_lib_error(cmd, ctx);
+    return CLI_OK;
+}
