@@ -356,7 +356,34 @@ void vw_render_opts_init(vw_render_opts *opts);
  * 8.  One ray per pixel center (opts->rays_per_pixel N: an N x N grid per
  * pixel, averaged), samples every opts->step * L0 along the ray,
  * trilinear interpolation, equation 1 over an opaque background.  Safe to
- * call from several threads with distinct contexts on the same cv. */
+ * call from several threads with distinct contexts on the same cv.
+ * opts NULL = the defaults of vw_render_opts_init.  Returns VW_ERR_ARG for
+ * a bad image, view or option, VW_ERR_INTERRUPTED if interrupted (the
+ * image is then incomplete).
+ *
+ * THE CONVENTION BOTH RENDERERS SHARE (so that their images can be
+ * compared pixel by pixel):
+ *  1. Per voxel, before any interpolation: with a = opacity / 255 and
+ *     c = color / 255 (straight 8-bit values), and L the sample spacing
+ *     (physical) against the reference L0 = min(spacing):
+ *        a <= opts->min_opacity  ->  a' = 0, c' = 0 (fully transparent);
+ *        otherwise  a' = 1 - (1 - a)^(L / L0),  c' = c * a'.
+ *     (A 256-entry table per render; the ray caster's L / L0 = opts->step.)
+ *  2. c' and a' are interpolated (trilinearly here, bilinearly within a
+ *     slice in shear-warp) from the 8 (4) nearest voxels.
+ *  3. Equation 1, front to back, which is the same sum as back to front:
+ *        C += (1 - A) c',  A += (1 - A) a',
+ *     stopping once A >= opts->early_termination (1.0 = never early).
+ *  4. Pixel = C + (1 - A) * background, times 255, rounded to nearest
+ *     (halves up) and clamped to 0..255.  A gray image's background is the
+ *     mean of the three background components.
+ * Ray caster geometry: the ray through an image point is clipped to the
+ * box of the voxel centers, [0, dim - 1] per axis; samples lie on the
+ * planes of image depth m * step * L0 * scale (m integer, depth 0 through
+ * the volume center, scale = vw_view_scale), the same planes for every
+ * ray; positions are interpolated from the 8 voxels around them.  With
+ * N rays per pixel the N x N sub-pixel centers (u + (s + 0.5) / N, v +
+ * (t + 0.5) / N) are averaged before rounding. */
 int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
                const vw_render_opts *opts);
 
@@ -385,6 +412,22 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
 /* ================================================================== */
 /* compare.c: image comparison                                        */
 /* ================================================================== */
+
+/* How two images differ, in sample units (0..255 for 8-bit images,
+ * 0..65535 for 16-bit). */
+typedef struct vw_image_diff {
+    size_t pixels;    /* width * height */
+    double rmse;      /* root mean square difference over all samples */
+    double psnr;      /* 20 log10(peak / rmse) in dB; INFINITY if identical */
+    double max_abs;   /* largest absolute difference of one sample */
+    size_t differing; /* pixels with some channel differing by > threshold */
+} vw_image_diff;
+
+/* Compares two images of the same size, channel count and depth (anything
+ * else is VW_ERR_ARG, with a message giving both shapes).  `threshold` is
+ * in sample units (>= 0). */
+int vw_image_compare(vw_ctx *ctx, vw_image_diff *out, const vw_image *a, const vw_image *b,
+                     double threshold);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,296 @@
+/* raycast.c - the reference ray caster (Levoy 1988, section 2).
+ *
+ * It favours clarity over speed: it is the standard the shear-warp renderer
+ * is checked against.  The convention it implements (per-voxel opacity
+ * correction and premultiplication, then trilinear interpolation, then
+ * equation 1) is written out in voxwarp.h next to vw_raycast.
+ *
+ * Geometry: the inverse of the view's object-to-image matrix M takes an
+ * image point (x, y, z) back to voxel index space, so the ray through
+ * pixel position (x, y) is p(z) = p0 + z * dz with p0 the voxel position
+ * of (x, y, 0) and dz the voxel displacement per unit of image depth.
+ * Samples sit at the image depths z = m * zstep (m integer, depth 0 = the
+ * volume center), the same sample planes for every ray of a view, so that
+ * neighbouring pixels never see a different sampling phase.  Rays are
+ * traced front to back (decreasing z) so that early termination can stop
+ * them; without it this is exactly the back-to-front sum of equation 1. */
+#include "vw_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Rays may start or end this far (in voxels) outside the box of the voxel
+ * centers, so that a sample plane through the first or last slice is not
+ * lost to rounding of the inverse matrix; positions are clamped into the
+ * box before interpolation. */
+#define RC_EPS 1e-6
+
+typedef struct rc_job {
+    vw_ctx *ctx;
+    const vw_classified *cv;
+    vw_image *out;
+    int nc;                   /* color channels: 1 or 3 */
+    double lim[3];            /* dim - 1 per axis */
+    size_t stride[3];         /* bytes between neighbours along each axis */
+    double base[3];           /* voxel position of image point (0, 0, 0) */
+    double dx[3], dy[3], dz[3]; /* voxel displacement per image unit */
+    double zstep;             /* image depth between samples */
+    int nray;                 /* N: N x N rays per pixel */
+    double et;                /* early termination opacity */
+    double bg[3];             /* background per output channel */
+    double alpha[256];        /* corrected opacity a' per 8-bit opacity */
+    double cscale[256];       /* a' / 255: straight 8-bit color -> c' */
+} rc_job;
+
+/* Inverse of the 3x3 linear part of M (a scaled rotation, never singular
+ * for a valid view). */
+static void invert3(double out[3][3], const double M[3][4])
+{
+    double a = M[0][0], b = M[0][1], c = M[0][2];
+    double d = M[1][0], e = M[1][1], f = M[1][2];
+    double g = M[2][0], h = M[2][1], i = M[2][2];
+    double det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
+    out[0][0] = (e * i - f * h) / det;
+    out[0][1] = (c * h - b * i) / det;
+    out[0][2] = (b * f - c * e) / det;
+    out[1][0] = (f * g - d * i) / det;
+    out[1][1] = (a * i - c * g) / det;
+    out[1][2] = (c * d - a * f) / det;
+    out[2][0] = (d * h - e * g) / det;
+    out[2][1] = (b * g - a * h) / det;
+    out[2][2] = (a * e - b * d) / det;
+}
+
+/* Index of the lower corner of the interpolation cell along one axis, its
+ * fractional weight, and the byte offset to the upper neighbour (0 for an
+ * axis of one voxel). */
+static size_t cell(double p, double lim, size_t stride, double *frac, size_t *step)
+{
+    if (lim <= 0) {
+        *frac = 0;
+        *step = 0;
+        return 0;
+    }
+    if (p < 0)
+        p = 0;
+    if (p > lim)
+        p = lim;
+    size_t i = (size_t)p;
+    if ((double)i >= lim)
+        i = (size_t)lim - 1;
+    *frac = p - (double)i;
+    *step = stride;
+    return i;
+}
+
+/* Trilinear interpolation (paper figure 2) of the opacity-corrected,
+ * premultiplied values of the eight voxels around p: color into c[0..nc),
+ * opacity returned. */
+static double sample(const rc_job *j, const double p[3], double c[3])
+{
+    double f[3];
+    size_t s[3], off = 0;
+    for (int a = 0; a < 3; a++)
+        off += cell(p[a], j->lim[a], j->stride[a], &f[a], &s[a]) * j->stride[a];
+    const uint8_t *v0 = j->cv->data + off;
+    int nc = j->nc;
+    double acc = 0;
+    c[0] = c[1] = c[2] = 0;
+    for (int corner = 0; corner < 8; corner++) {
+        double w = 1;
+        const uint8_t *v = v0;
+        for (int a = 0; a < 3; a++) {
+            if (corner & (1 << a)) {
+                w *= f[a];
+                v += s[a];
+            } else {
+                w *= 1 - f[a];
+            }
+        }
+        uint8_t a8 = v[nc];
+        if (j->alpha[a8] == 0 || w == 0)
+            continue;
+        acc += w * j->alpha[a8];
+        double cw = w * j->cscale[a8];
+        for (int ch = 0; ch < nc; ch++)
+            c[ch] += cw * v[ch];
+    }
+    return acc;
+}
+
+/* One ray through image point (x, y): the composited color over the
+ * background, in 0..1, into out[0..nc). */
+static void cast(const rc_job *j, double x, double y, double out[3])
+{
+    double p0[3], zlo = -INFINITY, zhi = INFINITY;
+    double C[3] = { 0, 0, 0 }, A = 0;
+    for (int a = 0; a < 3; a++) {
+        p0[a] = j->base[a] + x * j->dx[a] + y * j->dy[a];
+        double lo = -RC_EPS, hi = j->lim[a] + RC_EPS;
+        if (fabs(j->dz[a]) < 1e-12) {
+            if (p0[a] < lo || p0[a] > hi)
+                zhi = -INFINITY; /* parallel to this slab and outside it */
+            continue;
+        }
+        double z1 = (lo - p0[a]) / j->dz[a], z2 = (hi - p0[a]) / j->dz[a];
+        if (z1 > z2) {
+            double t = z1;
+            z1 = z2;
+            z2 = t;
+        }
+        if (z1 > zlo)
+            zlo = z1;
+        if (z2 < zhi)
+            zhi = z2;
+    }
+    if (zlo <= zhi) {
+        long mhi = (long)floor(zhi / j->zstep), mlo = (long)ceil(zlo / j->zstep);
+        for (long m = mhi; m >= mlo; m--) {
+            double z = (double)m * j->zstep, p[3], c[3];
+            for (int a = 0; a < 3; a++)
+                p[a] = p0[a] + z * j->dz[a];
+            double alpha = sample(j, p, c);
+            if (alpha <= 0)
+                continue;
+            /* equation 1, front to back: the same sum as back to front */
+            double t = 1 - A;
+            for (int ch = 0; ch < j->nc; ch++)
+                C[ch] += t * c[ch];
+            A += t * alpha;
+            if (A >= j->et)
+                break;
+        }
+    }
+    for (int ch = 0; ch < j->nc; ch++)
+        out[ch] = C[ch] + (1 - A) * j->bg[ch];
+}
+
+static uint8_t to8(double v)
+{
+    v = v * 255.0 + 0.5;
+    if (v <= 0)
+        return 0;
+    if (v >= 255)
+        return 255;
+    return (uint8_t)v;
+}
+
+static void render_rows(void *arg, size_t begin, size_t end, int worker)
+{
+    (void)worker;
+    const rc_job *j = arg;
+    int N = j->nray, nc = j->nc;
+    double inv = 1.0 / ((double)N * N);
+    for (size_t row = begin; row < end; row++) {
+        if (j->ctx->interrupted)
+            return;
+        uint8_t *dst = (uint8_t *)j->out->data + row * j->out->stride;
+        for (int u = 0; u < j->out->width; u++) {
+            double sum[3] = { 0, 0, 0 }, c[3];
+            for (int sy = 0; sy < N; sy++)
+                for (int sx = 0; sx < N; sx++) {
+                    cast(j, u + (sx + 0.5) / N, (double)row + (sy + 0.5) / N, c);
+                    for (int ch = 0; ch < nc; ch++)
+                        sum[ch] += c[ch];
+                }
+            for (int ch = 0; ch < nc; ch++)
+                dst[(size_t)u * nc + ch] = to8(sum[ch] * inv);
+        }
+    }
+}
+
+static int check_args(vw_ctx *ctx, const vw_image *out, const vw_classified *cv,
+                      const vw_view *view, const vw_render_opts *o)
+{
+    if (!out || !cv || !view || !cv->data || !out->data)
+        return vw__err(ctx, VW_ERR_ARG, "ray casting: missing image, volume or view");
+    if (out->width != view->width || out->height != view->height || out->depth != 8 ||
+        out->channels != cv->color || out->stride < (size_t)out->width * out->channels)
+        return vw__err(ctx, VW_ERR_ARG,
+                       "ray casting: the image must be %dx%d with %d channel(s) of 8 bits, "
+                       "not %dx%d with %d of %d bits", view->width, view->height, cv->color,
+                       out->width, out->height, out->channels, out->depth);
+    if (!(o->step >= 1e-3 && o->step <= 1e3))
+        return vw__err(ctx, VW_ERR_ARG, "ray casting: step %g: must be in 0.001..1000", o->step);
+    if (o->rays_per_pixel < 1 || o->rays_per_pixel > 16)
+        return vw__err(ctx, VW_ERR_ARG, "ray casting: %d rays per pixel: must be 1..16",
+                       o->rays_per_pixel);
+    if (!(o->early_termination > 0 && o->early_termination <= 1))
+        return vw__err(ctx, VW_ERR_ARG, "ray casting: early termination %g: must be in (0, 1]",
+                       o->early_termination);
+    if (!(o->min_opacity >= 0 && o->min_opacity < 1))
+        return vw__err(ctx, VW_ERR_ARG, "ray casting: minimum opacity %g: must be in [0, 1)",
+                       o->min_opacity);
+    for (int c = 0; c < 3; c++)
+        if (!(o->background[c] >= 0 && o->background[c] <= 1))
+            return vw__err(ctx, VW_ERR_ARG, "ray casting: background %g: must be in 0..1",
+                           o->background[c]);
+    return VW_OK;
+}
+
+int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
+               const vw_render_opts *opts)
+{
+    vw_render_opts defaults;
+    if (!opts) {
+        vw_render_opts_init(&defaults);
+        opts = &defaults;
+    }
+    int st = check_args(ctx, out, cv, view, opts);
+    if (st != VW_OK)
+        return st;
+    double M[3][4], Ai[3][3];
+    st = vw_view_matrix(ctx, M, view, cv->dim, cv->spacing);
+    if (st != VW_OK)
+        return vw__err_prefix(ctx, "ray casting");
+
+    rc_job j;
+    memset(&j, 0, sizeof j);
+    j.ctx = ctx;
+    j.cv = cv;
+    j.out = out;
+    j.nc = cv->color;
+    j.nray = opts->rays_per_pixel;
+    j.et = opts->early_termination;
+    invert3(Ai, M);
+    size_t vb = (size_t)cv->color + 1;
+    j.stride[0] = vb;
+    j.stride[1] = vb * cv->dim[0];
+    j.stride[2] = vb * cv->dim[0] * cv->dim[1];
+    for (int a = 0; a < 3; a++) {
+        j.lim[a] = (double)(cv->dim[a] - 1);
+        j.dx[a] = Ai[a][0];
+        j.dy[a] = Ai[a][1];
+        j.dz[a] = Ai[a][2];
+        j.base[a] = -(Ai[a][0] * M[0][3] + Ai[a][1] * M[1][3] + Ai[a][2] * M[2][3]);
+    }
+    /* The sample spacing L = step * L0 (physical); image units are pixels,
+     * scale pixels per physical unit. */
+    double L0 = cv->spacing[0];
+    for (int a = 1; a < 3; a++)
+        if (cv->spacing[a] < L0)
+            L0 = cv->spacing[a];
+    j.zstep = opts->step * L0 * vw_view_scale(view, cv->dim, cv->spacing);
+
+    /* Per-voxel opacity correction for L / L0 = step, once per render. */
+    for (int a = 0; a < 256; a++) {
+        double a0 = a / 255.0;
+        j.alpha[a] = a0 <= opts->min_opacity ? 0.0 : 1.0 - pow(1.0 - a0, opts->step);
+        j.cscale[a] = j.alpha[a] / 255.0;
+    }
+    if (j.nc == 1) {
+        j.bg[0] = (opts->background[0] + opts->background[1] + opts->background[2]) / 3.0;
+    } else {
+        for (int c = 0; c < 3; c++)
+            j.bg[c] = opts->background[c];
+    }
+
+    int nt = vw__threads(ctx, opts->threads);
+    /* If the pool cannot start, the rows were rendered serially: the image
+     * is complete and the same, so that is not an error of the render. */
+    if (vw__parallel_for(ctx, nt, (size_t)out->height, 1, render_rows, &j) != VW_OK)
+        vw_ctx_clear_error(ctx);
+    if (ctx->interrupted)
+        return vw__err(ctx, VW_ERR_INTERRUPTED, "ray casting: interrupted");
+    return VW_OK;
+}
