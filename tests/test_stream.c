@@ -63,16 +63,35 @@ static void test_frame_range_forms(void **state)
     assert_int_equal(cli_parse_frame_range(":3", 360, &a, &b), 0);
     assert_int_equal(a, 0);
     assert_int_equal(b, 3);
+    assert_int_equal(cli_parse_frame_range("2/4", 10, &a, &b), 0);
+    assert_int_equal(a, 5);
+    assert_int_equal(b, 7);
     assert_int_equal(cli_parse_frame_range("300:", 360, &a, &b), 0);
     assert_int_equal(a, 300);
     assert_int_equal(b, 360);
+}
+
+static void test_frame_range_pieces_tile(void **state)
+{
+    (void)state;
+    for (long q = 1; q <= 7; q++) {
+        long next = 0, a, b;
+        for (long piece = 0; piece < q; piece++) {
+            char spec[32];
+            snprintf(spec, sizeof spec, "%ld/%ld", piece, q);
+            assert_int_equal(cli_parse_frame_range(spec, 23, &a, &b), 0);
+            assert_int_equal(a, next);
+            next = b;
+        }
+        assert_int_equal(next, 23);
+    }
 }
 
 static void test_frame_range_rejects(void **state)
 {
     (void)state;
     long a = -1, b = -1;
-    const char *bad[] = { "10:5", "5:5", "a:b", "360:400", "-1:3", "1:2:3", "", "1x:4", "360" };
+    const char *bad[] = { "10:5", "5:5", "a:b", "360:400", "-1:3", "1:2:3", "", "1x:4", "360", "4/4", "1/0", "/2", "1/" };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
         assert_int_equal(cli_parse_frame_range(bad[i], 360, &a, &b), -1);
 }
@@ -359,6 +378,7 @@ int main(void)
         cmocka_unit_test(test_pattern_rejects_others),
         cmocka_unit_test(test_frame_names),
         cmocka_unit_test(test_frame_range_forms),
+        cmocka_unit_test(test_frame_range_pieces_tile),
         cmocka_unit_test(test_frame_range_rejects),
         cmocka_unit_test(test_angles_equal_steps_end_excluded),
         cmocka_unit_test(test_schedule_every_frame_once),

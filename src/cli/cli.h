@@ -136,9 +136,10 @@ int cli_frame_pattern_check(const char *pattern, char *why, size_t n);
 /* The name of frame k (a checked pattern); -1 if it does not fit in n. */
 int cli_frame_name(char *buf, size_t n, const char *pattern, long k);
 /* Parses --frame-range "I:J" (frames I .. J-1, like a Python slice), "I:"
- * (to the end), ":J" or "I" (one frame), for a sequence of `frames`
- * frames; J beyond the end is clamped so fixed-size pieces split any
- * sequence.  Returns 0, or -1 if the range is malformed or empty. */
+ * (to the end), ":J", "I" (one frame) or "P/Q" (piece P of Q, P from 0:
+ * frames P*N/Q .. (P+1)*N/Q - 1, so Q pieces tile the sequence), for a
+ * sequence of N = `frames` frames; J beyond the end is clamped so
+ * fixed-size pieces split any sequence.  Returns 0, or -1 if the range is malformed or empty. */
 int cli_parse_frame_range(const char *s, long frames, long *first, long *end);
 /* The azimuth of frame k of n in equal steps from `from` toward `to`, the
  * end excluded (a closed loop): from + (to - from) * k / n.  rotate and the

@@ -81,9 +81,17 @@ static int parse_index(const char *s, size_t len, long *out)
 
 int cli_parse_frame_range(const char *s, long frames, long *first, long *end)
 {
-    const char *c = strchr(s, ':');
+    const char *c = strchr(s, ':'), *slash = strchr(s, '/');
     long a = 0, b = frames;
-    if (!c) {
+    if (slash && !c) {
+        /* piece P of Q: [P N / Q, (P + 1) N / Q), so the pieces tile 0..N */
+        long piece, pieces;
+        if (parse_index(s, (size_t)(slash - s), &piece) ||
+            parse_index(slash + 1, strlen(slash + 1), &pieces) || pieces < 1 || piece >= pieces)
+            return -1;
+        a = (long)((long long)piece * frames / pieces);
+        b = (long)((long long)(piece + 1) * frames / pieces);
+    } else if (!c) {
         if (parse_index(s, strlen(s), &a))
             return -1;
         b = a + 1;
