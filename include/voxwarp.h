@@ -409,6 +409,49 @@ void vw_shearwarp_free(vw_shearwarp *sw);
 int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
                         const vw_render_opts *opts);
 
+/* The warp's resampling filter: bilinear (the default), or Catmull-Rom
+ * bicubic, sharper when the view magnifies the intermediate image (zoom
+ * above about one pixel per voxel).  Returns VW_ERR_ARG for another value. */
+typedef enum vw_warp_filter { VW_WARP_BILINEAR = 0, VW_WARP_BICUBIC = 1 } vw_warp_filter;
+int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
+
+/* factor.c: the shear-warp factorization of an object-to-image matrix M
+ * (Lacroute and Levoy 1994, section 3).  With the principal axis c (the
+ * voxel index axis most parallel to the viewing direction) and the
+ * permutation i' = axis perm[0], j' = perm[1], k' = perm[2] = c, voxel
+ * (i', j') of slice k' lands on the intermediate image at
+ *     u = i' + si * k' + ti,   v = j' + sj * k' + tj
+ * (every offset >= 0), and the image position of the voxel is
+ *     x = warp[0] . (u, v, 1),  y = warp[1] . (u, v, 1),
+ *     z = depth . (u, v, k', 1).
+ * Slices are composited front to back from k' = kfirst in steps kstep. */
+typedef struct vw_factor {
+    int axis;               /* principal axis c: 0 = i, 1 = j, 2 = k */
+    int perm[3];            /* (c+1)%3, (c+2)%3, c */
+    size_t ni, nj, nk;      /* volume size along i', j', k' */
+    double si, sj, ti, tj;  /* shear and translation; |si|, |sj| <= 1 */
+    int width, height;      /* intermediate image size in pixels */
+    double warp[2][3];      /* intermediate (u, v, 1) -> image (x, y) */
+    double depth[4];        /* (u, v, k', 1) -> image z (toward viewer) */
+    long kfirst, kstep;     /* front-to-back slice order: kstep = +-1 */
+    double sample_length;   /* physical distance between slices along a ray */
+} vw_factor;
+
+/* Fills *f from M (see vw_view_matrix) for a volume of size dim, spacing
+ * `spacing`.  VW_ERR_ARG if M is singular. */
+int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
+                   const double spacing[3]);
+
+/* rle.c: the size of the encodings.  Bytes held by the encoding of
+ * principal axis `axis` (runs, voxel data and scanline index), and the
+ * number of non-transparent voxels (the same for every axis). */
+size_t vw_rle_bytes(const vw_rle *rle, int axis);
+size_t vw_rle_voxels(const vw_rle *rle);
+/* Decodes the encoding of `axis` back into a dense classified volume
+ * (caller-provided, same size and color as the source): non-transparent
+ * voxels as stored, transparent ones all zero.  For tests. */
+int vw_rle_decode(const vw_rle *rle, int axis, vw_classified *out);
+
 /* ================================================================== */
 /* compare.c: image comparison                                        */
 /* ================================================================== */

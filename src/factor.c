@@ -1,0 +1,75 @@
+/* factor.c - the shear-warp factorization of the object-to-image matrix
+ * (Lacroute and Levoy, SIGGRAPH 1994, section 3, for the orthographic
+ * case): M = warp * shear * permutation.
+ *
+ * The viewing direction in voxel index space is the d with M3 d = (0,0,1)
+ * (M3 the linear part of M): the index-space vector along which image x
+ * and y stay fixed.  The principal axis is the index axis with the largest
+ * |d| component; after permuting it to k', rays advance (-si, -sj) voxels
+ * per slice in (i', j'), so sliding slice k' by (si k', sj k') makes every
+ * ray perpendicular to the slices.  What remains of M is a 2-D affine map
+ * of the sheared (intermediate) image. */
+#include "vw_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
+                   const double spacing[3])
+{
+    memset(f, 0, sizeof *f);
+    /* d = cross(row x, row y) is orthogonal to both image rows, so x and y
+     * do not change along it (the third column of M3^-1, up to scale). */
+    const double *rx = M[0], *ry = M[1];
+    double d[3] = { rx[1] * ry[2] - rx[2] * ry[1], rx[2] * ry[0] - rx[0] * ry[2],
+                    rx[0] * ry[1] - rx[1] * ry[0] };
+    double dmax = 0;
+    int c = 2;
+    for (int a = 2; a >= 0; a--)
+        if (fabs(d[a]) > dmax) {
+            dmax = fabs(d[a]);
+            c = a;
+        }
+    if (!(dmax > 0) || !isfinite(dmax))
+        return vw__err(ctx, VW_ERR_ARG, "factoring the view: the view matrix is singular");
+    int pi = (c + 1) % 3, pj = (c + 2) % 3, pk = c;
+    f->axis = c;
+    f->perm[0] = pi;
+    f->perm[1] = pj;
+    f->perm[2] = pk;
+    f->ni = dim[pi];
+    f->nj = dim[pj];
+    f->nk = dim[pk];
+    f->si = -d[pi] / d[pk];
+    f->sj = -d[pj] / d[pk];
+    double kmax = (double)(f->nk - 1);
+    f->ti = f->si < 0 ? -f->si * kmax : 0.0;
+    f->tj = f->sj < 0 ? -f->sj * kmax : 0.0;
+    /* pixel u of the image holds slice offsets in [0, |si| kmax]: the last
+     * voxel lands at most at ni - 1 + ceil(|si| kmax). */
+    f->width = (int)f->ni + (int)ceil(fabs(f->si) * kmax) + 1;
+    f->height = (int)f->nj + (int)ceil(fabs(f->sj) * kmax) + 1;
+
+    /* Substitute i' = u - si k' - ti, j' = v - sj k' - tj into M. */
+    for (int r = 0; r < 2; r++) {
+        f->warp[r][0] = M[r][pi];
+        f->warp[r][1] = M[r][pj];
+        f->warp[r][2] = M[r][3] - M[r][pi] * f->ti - M[r][pj] * f->tj;
+    }
+    f->depth[0] = M[2][pi];
+    f->depth[1] = M[2][pj];
+    f->depth[2] = M[2][pk] - M[2][pi] * f->si - M[2][pj] * f->sj;
+    f->depth[3] = M[2][3] - M[2][pi] * f->ti - M[2][pj] * f->tj;
+    /* z grows toward the viewer: if it grows with k', the last slice is the
+     * front one. */
+    if (f->depth[2] > 0) {
+        f->kfirst = (long)f->nk - 1;
+        f->kstep = -1;
+    } else {
+        f->kfirst = 0;
+        f->kstep = 1;
+    }
+    double li = f->si * spacing[pi], lj = f->sj * spacing[pj], lk = spacing[pk];
+    f->sample_length = sqrt(li * li + lj * lj + lk * lk);
+    return VW_OK;
+}

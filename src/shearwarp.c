@@ -1,0 +1,173 @@
+/* shearwarp.c - the shear-warp renderer object: factor the view, build the
+ * per-view opacity tables, composite the slices, warp.  The intermediate
+ * image and the per-worker scratch are sized on the first frame for the
+ * largest view of any principal axis, so a rotation sequence allocates
+ * nothing after its first frame. */
+#include "shearwarp.h"
+
+#include <math.h>
+#include <string.h>
+
+struct vw_shearwarp {
+    vw_ctx *ctx;
+    const vw_rle *rle;
+    int filter;
+    float *img;          /* intermediate image (premultiplied, padded) */
+    size_t img_floats;
+    char *scratch;       /* per-worker compositor scratch */
+    size_t scratch_bytes; /* per worker */
+    int workers;
+    size_t ni_max, w_max, h_max;
+    /* the last frame, for the tests */
+    vw_factor f;
+    size_t stride;
+    int have_frame;
+};
+
+int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle)
+{
+    *out = NULL;
+    if (!rle)
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp renderer: no run-length encoding");
+    vw_shearwarp *sw = vw__calloc(ctx, 1, sizeof *sw);
+    if (!sw)
+        return ctx->status;
+    sw->ctx = ctx;
+    sw->rle = rle;
+    /* Bounds over the three axes: |shear| <= 1, so the intermediate image
+     * is at most (ni + nk + 1) x (nj + nk + 1). */
+    for (int c = 0; c < 3; c++) {
+        const vw__rle_axis *ax = &rle->axis[c];
+        size_t w = ax->ni + ax->nk + 2, h = ax->nj + ax->nk + 2;
+        if (ax->ni > sw->ni_max)
+            sw->ni_max = ax->ni;
+        if (w > sw->w_max)
+            sw->w_max = w;
+        if (h > sw->h_max)
+            sw->h_max = h;
+    }
+    *out = sw;
+    return VW_OK;
+}
+
+void vw_shearwarp_free(vw_shearwarp *sw)
+{
+    if (!sw)
+        return;
+    vw__free(sw->ctx, sw->img);
+    vw__free(sw->ctx, sw->scratch);
+    vw__free(sw->ctx, sw);
+}
+
+int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter)
+{
+    if (filter != VW_WARP_BILINEAR && filter != VW_WARP_BICUBIC)
+        return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: unknown warp filter %d", (int)filter);
+    sw->filter = filter;
+    return VW_OK;
+}
+
+/* Makes sure the buffers hold a frame for `workers` workers. */
+static int size_buffers(vw_shearwarp *sw, int workers, int nc)
+{
+    vw_ctx *ctx = sw->ctx;
+    size_t floats;
+    if (!vw__mul3(sw->w_max + 2 * VW__PAD, sw->h_max + 2 * VW__PAD, (size_t)nc, &floats))
+        return vw__err(ctx, VW_ERR_LIMIT, "shear-warp: intermediate image too large");
+    if (floats > sw->img_floats) {
+        float *p = vw__realloc(ctx, sw->img, floats * sizeof(float));
+        if (!p)
+            return vw__err_prefix(ctx, "allocating the intermediate image");
+        sw->img = p;
+        sw->img_floats = floats;
+    }
+    if (workers > sw->workers) {
+        size_t per = vw__composite_scratch(sw->ni_max, sw->w_max), all;
+        if (!vw__mul(per, (size_t)workers, &all))
+            return vw__err(ctx, VW_ERR_LIMIT, "shear-warp: scratch too large");
+        char *p = vw__realloc(ctx, sw->scratch, all);
+        if (!p)
+            return vw__err_prefix(ctx, "allocating the compositing scratch");
+        sw->scratch = p;
+        sw->scratch_bytes = per;
+        sw->workers = workers;
+    }
+    return VW_OK;
+}
+
+int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
+                        const vw_render_opts *opts)
+{
+    vw_ctx *ctx = sw->ctx;
+    const vw_rle *rle = sw->rle;
+    vw_render_opts def;
+    if (!opts) {
+        vw_render_opts_init(&def);
+        opts = &def;
+    }
+    if (!out || !out->data || out->width != view->width || out->height != view->height ||
+        out->channels != rle->color || out->depth != 8)
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: the output image must be %dx%d, %d "
+                       "channel(s), 8 bits", view->width, view->height, rle->color);
+    if (!(opts->early_termination > 0) || !(opts->min_opacity >= 0 && opts->min_opacity <= 1))
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: early termination %g must be > 0 and "
+                       "minimum opacity %g in 0..1", opts->early_termination,
+                       opts->min_opacity);
+    double M[3][4];
+    int st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
+    if (st != VW_OK)
+        return st;
+    vw_factor *f = &sw->f;
+    st = vw_factor_view(ctx, f, M, rle->dim, rle->spacing);
+    if (st != VW_OK)
+        return st;
+    int nc = rle->color + 1;
+    int threads = vw__threads(ctx, opts->threads);
+    st = size_buffers(sw, threads, nc);
+    if (st != VW_OK)
+        return st;
+
+    /* Opacity correction for the sheared sample spacing, once per view. */
+    double l0 = rle->spacing[0];
+    for (int a = 1; a < 3; a++)
+        if (rle->spacing[a] < l0)
+            l0 = rle->spacing[a];
+    float alpha[256], cscale[256];
+    int min_byte = vw__opacity_threshold(opts->min_opacity);
+    if (min_byte < rle->min_byte)
+        min_byte = rle->min_byte;
+    vw__opacity_tables(alpha, cscale, f->sample_length / l0, min_byte);
+
+    sw->stride = (size_t)(f->width + 2 * VW__PAD) * nc;
+    memset(sw->img, 0, sw->stride * (size_t)(f->height + 2 * VW__PAD) * sizeof(float));
+    vw__composite_job job = {
+        .ax = &rle->axis[f->axis], .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
+        .early = (float)opts->early_termination, .img = sw->img, .stride = sw->stride,
+        .scratch = sw->scratch, .scratch_bytes = sw->scratch_bytes, .ctx = ctx,
+    };
+    /* early termination at exactly 1 must never stop a ray that can still
+     * gain opacity; A reaches 1.0f only when nothing more can add */
+    st = vw__composite(&job, threads);
+    if (st != VW_OK)
+        return st;
+    if (vw_ctx_interrupted(ctx))
+        return vw__err(ctx, VW_ERR_INTERRUPTED, "shear-warp: interrupted");
+    sw->have_frame = 1;
+    st = vw__warp(ctx, out, sw->img, sw->stride, nc, f, opts->background, sw->filter, threads);
+    if (st != VW_OK)
+        return st;
+    if (vw_ctx_interrupted(ctx))
+        return vw__err(ctx, VW_ERR_INTERRUPTED, "shear-warp: interrupted");
+    return VW_OK;
+}
+
+const float *vw__shearwarp_intermediate(const vw_shearwarp *sw, size_t *stride, int *nc,
+                                        vw_factor *f)
+{
+    if (!sw->have_frame)
+        return NULL;
+    *stride = sw->stride;
+    *nc = sw->rle->color + 1;
+    *f = sw->f;
+    return sw->img + (size_t)VW__PAD * sw->stride + (size_t)VW__PAD * *nc;
+}

@@ -1,0 +1,78 @@
+/* shearwarp.h - private pieces of the shear-warp renderer shared by
+ * rle.c, composite.c, warp.c, shearwarp.c and the tests. */
+#ifndef VW_SHEARWARP_H
+#define VW_SHEARWARP_H
+
+#include "vw_internal.h"
+
+/* One principal axis's encoding.  Scanline s = k' * nj + j' (slice k',
+ * row j') is a list of byte run lengths along i', alternately transparent
+ * and non-transparent, starting with a transparent run (possibly of length
+ * 0); a run longer than 255 is split by a zero-length run of the other
+ * kind.  Its runs start at runs[run_off[s]] and its non-transparent voxels
+ * (vbytes each, as in vw_classified: g,a or r,g,b,a) at
+ * vox[vox_off[s] * vbytes], contiguous in i' order; scanline s is empty
+ * when vox_off[s + 1] == vox_off[s]. */
+typedef struct vw__rle_axis {
+    size_t ni, nj, nk;
+    uint32_t *run_off; /* nj * nk + 1 */
+    uint32_t *vox_off; /* nj * nk + 1 */
+    uint8_t *runs;
+    uint8_t *vox;
+    size_t nruns;
+} vw__rle_axis;
+
+struct vw_rle {
+    vw_ctx *ctx;
+    size_t dim[3];
+    double spacing[3];
+    int color;          /* 1 or 3 */
+    int vbytes;         /* 2 or 4 */
+    int min_byte;       /* opacity bytes <= this are transparent */
+    size_t nvox;        /* non-transparent voxels */
+    vw__rle_axis axis[3];
+};
+
+/* The largest 8-bit opacity a with a / 255 <= min_opacity (-1 if none):
+ * the one comparison both renderers use for "transparent". */
+int vw__opacity_threshold(double min_opacity);
+
+/* Per-view tables of the shared convention: for opacity byte a,
+ * alpha[a] = 1 - (1 - a/255)^(L/L0) and cscale[a] = alpha[a] / 255 (so a
+ * color byte c premultiplies to c * cscale[a]); bytes <= min_byte are 0. */
+void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte);
+
+/* The compositor (composite.c).  The intermediate image is nc floats per
+ * pixel (nc = 2: g, a; nc = 4: r, g, b, a; premultiplied), `pad` zero
+ * pixels on each side, `stride` floats per row; pixel (u, v) is at
+ * img[(v + pad) * stride + (u + pad) * nc]. */
+#define VW__PAD 2
+typedef struct vw__composite_job {
+    const vw__rle_axis *ax;
+    const vw_factor *f;
+    int nc;
+    const float *alpha, *cscale;
+    float early;       /* early-termination opacity */
+    float *img;
+    size_t stride;
+    char *scratch;     /* per worker */
+    size_t scratch_bytes;
+    vw_ctx *ctx;
+} vw__composite_job;
+/* Scratch bytes one worker needs for intermediate images up to width w
+ * along scanlines of up to ni voxels. */
+size_t vw__composite_scratch(size_t ni, size_t w);
+/* Composites all slices into the (zeroed) intermediate image, threads
+ * over bands of scanlines. */
+int vw__composite(vw__composite_job *job, int threads);
+
+/* The warp (warp.c): resamples the intermediate image into out (8 bits,
+ * nc - 1 color channels) over the background. */
+int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc,
+             const vw_factor *f, const double background[3], int filter, int threads);
+
+/* The last intermediate image a renderer made (for the tests). */
+const float *vw__shearwarp_intermediate(const vw_shearwarp *sw, size_t *stride, int *nc,
+                                        vw_factor *f);
+
+#endif

@@ -1,0 +1,304 @@
+/* test_shearwarp.c - the shear-warp renderer: the compositor against a
+ * slice-aligned ray caster (exact up to float rounding), the axis-aligned
+ * slab against its closed form, thread-count independence, no allocation
+ * per frame. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "shearwarp.h"
+
+/* A soft ball with a hollow core, colored by position: opacity ramps over
+ * two voxels at each shell surface, like a classified isosurface. */
+static vw_classified *ball(vw_ctx *ctx, const size_t dim[3], const double sp[3], int color)
+{
+    vw_classified *cv;
+    assert_int_equal(vw_classified_new(ctx, &cv, dim, sp, color), VW_OK);
+    int vb = color + 1;
+    double r0 = 0.42 * (double)(dim[0] < dim[1] ? dim[0] : dim[1]) * sp[0];
+    for (size_t k = 0; k < dim[2]; k++)
+        for (size_t j = 0; j < dim[1]; j++)
+            for (size_t i = 0; i < dim[0]; i++) {
+                double x = (i - 0.5 * (dim[0] - 1)) * sp[0], y = (j - 0.5 * (dim[1] - 1)) * sp[1],
+                       z = (k - 0.5 * (dim[2] - 1)) * sp[2];
+                double r = sqrt(x * x + y * y + z * z);
+                double a = fmin(fmax((r0 - r) / 2.0, 0), 1) * fmin(fmax((r - 0.5 * r0) / 2, 0), 1);
+                uint8_t *p = cv->data + ((k * dim[1] + j) * dim[0] + i) * vb;
+                p[0] = (uint8_t)(128 + 127 * x / (r0 + 1));
+                if (color == 3) {
+                    p[1] = (uint8_t)(128 + 127 * y / (r0 + 1));
+                    p[2] = (uint8_t)(200 - 60 * z / (r0 + 1));
+                }
+                p[color] = (uint8_t)(a * 180 + (i + j + k) % 7 * 10 * (a > 0));
+            }
+    return cv;
+}
+
+/* The slice-aligned ray caster of DESIGN.md: a ray through the center of
+ * each intermediate pixel, one sample on each slice plane (there
+ * trilinear interpolation is bilinear within the slice), the same
+ * premultiplied, opacity-corrected voxel values, front to back.  Returns
+ * the largest difference from the compositor's intermediate image. */
+static double slice_aligned_error(const vw_classified *cv, vw_shearwarp *sw,
+                                  const vw_render_opts *o)
+{
+    size_t stride;
+    int nc;
+    vw_factor f;
+    const float *img = vw__shearwarp_intermediate(sw, &stride, &nc, &f);
+    assert_non_null(img);
+    double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    float alpha[256], cs[256];
+    vw__opacity_tables(alpha, cs, f.sample_length / l0, vw__opacity_threshold(o->min_opacity));
+    size_t st[3] = { 1, cv->dim[0], cv->dim[0] * cv->dim[1] };
+    int vb = cv->color + 1;
+    double kmax = (double)f.nk - 1, worst = 0;
+    for (int v = 0; v < f.height; v++)
+        for (int u = 0; u < f.width; u++) {
+            double C[4] = { 0 }, A = 0;
+            long k = f.kfirst;
+            for (size_t n = 0; n < f.nk && A < o->early_termination; n++, k += f.kstep) {
+                double ou = fmin(fmax(f.si * k + f.ti, 0), fabs(f.si) * kmax);
+                double ov = fmin(fmax(f.sj * k + f.tj, 0), fabs(f.sj) * kmax);
+                double x = u - ou, y = v - ov, s[4] = { 0 };
+                long x0 = (long)floor(x), y0 = (long)floor(y);
+                for (int t = 0; t < 4; t++) {
+                    long xi = x0 + (t & 1), yi = y0 + (t >> 1);
+                    if (xi < 0 || yi < 0 || xi >= (long)f.ni || yi >= (long)f.nj)
+                        continue;
+                    double w = ((t & 1) ? x - x0 : 1 - (x - x0)) * ((t >> 1) ? y - y0 : 1 - (y - y0));
+                    const uint8_t *p = cv->data + (xi * st[f.perm[0]] + yi * st[f.perm[1]] +
+                                                   k * st[f.perm[2]]) * vb;
+                    int a = p[vb - 1];
+                    for (int c = 0; c < nc - 1; c++)
+                        s[c] += w * p[c] * cs[a];
+                    s[nc - 1] += w * alpha[a];
+                }
+                for (int c = 0; c < nc - 1; c++)
+                    C[c] += (1 - A) * s[c];
+                A += (1 - A) * s[nc - 1];
+            }
+            const float *px = img + (size_t)v * stride + (size_t)u * nc;
+            for (int c = 0; c < nc - 1; c++)
+                worst = fmax(worst, fabs(px[c] - C[c]));
+            worst = fmax(worst, fabs(px[nc - 1] - A));
+        }
+    return worst;
+}
+
+static vw_image *image_for(vw_ctx *ctx, const vw_view *view, int color)
+{
+    vw_image *img;
+    assert_int_equal(vw_image_new(ctx, &img, view->width, view->height, color, 8), VW_OK);
+    return img;
+}
+
+static void check_slice_aligned(int color, const double sp[3], double early, double min_op)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 24, 20, 18 };
+    vw_classified *cv = ball(ctx, dim, sp, color);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, min_op), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.early_termination = early;
+    o.min_opacity = min_op;
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 48;
+    vw_image *img = image_for(ctx, &view, color);
+    const double angles[] = { 0, 30, 45, 60, 89, 91, 135, 180, 225, 300 };
+    srand(11);
+    for (int a = 0; a < 3; a++)
+        for (size_t n = 0; n < sizeof angles / sizeof *angles + 4; n++) {
+            view.up_axis = a;
+            view.azimuth = n < 10 ? angles[n] : rand() % 360;
+            view.elevation = n < 10 ? 0 : rand() % 180 - 90;
+            view.roll = n < 10 ? 0 : rand() % 360;
+            assert_int_equal(vw_shearwarp_render(sw, img, &view, &o), VW_OK);
+            assert_true(slice_aligned_error(cv, sw, &o) < 2e-5);
+        }
+    vw_image_free(img);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+static void test_slice_aligned_gray(void **state)
+{
+    (void)state;
+    double sp[3] = { 1, 1, 1 };
+    check_slice_aligned(1, sp, 1.0, 0.0);
+}
+
+static void test_slice_aligned_rgb_thresholds(void **state)
+{
+    (void)state;
+    double sp[3] = { 1, 1, 1 };
+    check_slice_aligned(3, sp, 0.95, 0.05);
+}
+
+static void test_slice_aligned_anisotropic(void **state)
+{
+    (void)state;
+    double sp[3] = { 0.8, 1, 1.7 };
+    check_slice_aligned(3, sp, 1.0, 0.0);
+    check_slice_aligned(1, sp, 0.9, 0.1);
+}
+
+/* Viewed along an axis, a uniform slab n voxels thick gives
+ * C = c (1 - (1 - a)^n), A = 1 - (1 - a)^n, over the background. */
+static void test_slab_closed_form(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 20, 20, 20 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv;
+    assert_int_equal(vw_classified_new(ctx, &cv, dim, sp, 3), VW_OK);
+    const int nslab = 6, rgb[3] = { 250, 120, 30 }, a8 = 60;
+    for (size_t k = 0; k < 20; k++)
+        for (size_t j = 7; j < 7 + (size_t)nslab; j++)
+            for (size_t i = 0; i < 20; i++) {
+                uint8_t *p = cv->data + ((k * 20 + j) * 20 + i) * 4;
+                p[0] = rgb[0];
+                p[1] = rgb[1];
+                p[2] = rgb[2];
+                p[3] = a8;
+            }
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    vw_view view;
+    vw_view_init(&view); /* the viewer looks along the j axis */
+    view.width = view.height = 64;
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.background[0] = 0.2;
+    o.background[1] = 0.5;
+    o.background[2] = 1.0;
+    vw_image *img = image_for(ctx, &view, 3);
+    assert_int_equal(vw_shearwarp_render(sw, img, &view, &o), VW_OK);
+    double T = pow(1 - a8 / 255.0, nslab);
+    const uint8_t *px = (const uint8_t *)img->data + 32 * img->stride + 32 * 3;
+    for (int c = 0; c < 3; c++) {
+        double want = 255 * (rgb[c] / 255.0 * (1 - T) + T * o.background[c]);
+        assert_true(fabs(px[c] - want) <= 0.5 + 1e-3);
+    }
+    /* a corner pixel misses the volume: background */
+    px = (const uint8_t *)img->data;
+    assert_int_equal(px[0], 51);
+    assert_int_equal(px[2], 255);
+    vw_image_free(img);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+/* Renders a few views with `threads` workers into buffers of `out`. */
+static void render_views(vw_ctx *ctx, vw_shearwarp *sw, int threads, uint8_t *out, size_t each)
+{
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.threads = threads;
+    o.early_termination = 0.95;
+    vw_view view;
+    vw_view_init(&view);
+    view.width = 70;
+    view.height = 50;
+    vw_image *img = image_for(ctx, &view, 3);
+    for (int n = 0; n < 6; n++) {
+        view.azimuth = 37 * n + 5;
+        view.elevation = 23 * n - 50;
+        assert_int_equal(vw_shearwarp_render(sw, img, &view, &o), VW_OK);
+        for (int y = 0; y < view.height; y++)
+            memcpy(out + n * each + (size_t)y * view.width * 3,
+                   (uint8_t *)img->data + y * img->stride, (size_t)view.width * 3);
+    }
+    vw_image_free(img);
+}
+
+static void test_threads_bit_identical(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 40, 36, 30 };
+    double sp[3] = { 1, 1, 1.2 };
+    vw_classified *cv = ball(ctx, dim, sp, 3);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    size_t each = 70 * 50 * 3;
+    uint8_t *ref = malloc(6 * each), *got = malloc(6 * each);
+    render_views(ctx, sw, 1, ref, each);
+    for (int t = 2; t <= 3; t++) {
+        render_views(ctx, sw, t, got, each);
+        assert_memory_equal(ref, got, 6 * each);
+    }
+    free(ref);
+    free(got);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+/* After the first frame, frames of any view (any principal axis) make no
+ * allocation. */
+static void test_no_allocation_per_frame(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_ctx_set_threads(ctx, 2);
+    size_t dim[3] = { 30, 20, 16 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = ball(ctx, dim, sp, 1);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 40;
+    vw_image *img = image_for(ctx, &view, 1);
+    assert_int_equal(vw_shearwarp_render(sw, img, &view, NULL), VW_OK);
+    size_t count = vw_ctx_alloc_count(ctx);
+    for (int n = 0; n < 12; n++) {
+        view.azimuth = 31 * n;
+        view.elevation = 17 * n - 80;
+        view.zoom = 0.5 + 0.3 * n;
+        assert_int_equal(vw_shearwarp_render(sw, img, &view, NULL), VW_OK);
+    }
+    assert_int_equal(vw_ctx_alloc_count(ctx), count);
+    /* a wrong output image is refused with a message */
+    view.width = 41;
+    assert_int_equal(vw_shearwarp_render(sw, img, &view, NULL), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "output image"));
+    vw_image_free(img);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_slice_aligned_gray),
+        cmocka_unit_test(test_slice_aligned_rgb_thresholds),
+        cmocka_unit_test(test_slice_aligned_anisotropic),
+        cmocka_unit_test(test_slab_closed_form),
+        cmocka_unit_test(test_threads_bit_identical),
+        cmocka_unit_test(test_no_allocation_per_frame),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
