@@ -219,8 +219,8 @@ const char *vw_format_detect(const void *buf, size_t len, const char *name)
 
 typedef int (*reader_fn)(const vw__src *, vw_volume **);
 static const struct { const char *name; reader_fn fn; } readers[] = {
-    { "raw", vw__read_raw },   { "nrrd", vw__read_nrrd }, /* { "nifti", vw__read_nifti }, */
-    /* { "meta", vw__read_meta }, { "mrc", vw__read_mrc },   { "den", vw__read_den }, */
+    { "raw", vw__read_raw },   { "nrrd", vw__read_nrrd }, { "nifti", vw__read_nifti },
+    { "meta", vw__read_meta }, { "mrc", vw__read_mrc },   { "den", vw__read_den },
 };
 
 static int read_src(const vw__src *src, vw_volume **out)

@@ -14,7 +14,10 @@ static int cmd_version(int argc, char **argv)
 }
 
 
+int cmd_info(int argc, char **argv);
+
 static const cli_command commands[] = {
+    { "info", "print a volume's format, size, type, spacing and value statistics", cmd_info },
     { "version", "print the version", cmd_version },
 };
 
