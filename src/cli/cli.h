@@ -115,12 +115,17 @@ typedef struct cli_view {
     vw_view view;
     vw_render_opts ropts;
     int renderer;   /* CLI_SHEARWARP (default) or CLI_RAYCAST */
+    const char *cmd; /* command name for option errors (cli_view_init: "") */
+    int up_given;   /* --up was given (else the default up axis applies) */
 } cli_view;
 void cli_view_init(cli_view *v);
 int cli_view_groups(cli_view *v, cli_group *groups, int max);
 
 /* A renderer chosen by the options: shear-warp (builds the run-length
- * encodings once) or the ray caster.  Renders any number of views. */
+ * encodings once) or the ray caster.  Renders any number of views; one
+ * renderer per thread (several may share cv, each with its own ctx).
+ * cli_renderer_new prints its errors as "voxwarp CMD: ..." and returns
+ * CLI_OK or CLI_FAIL; cv and ctx must outlive the renderer. */
 typedef struct cli_renderer cli_renderer;
 int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_classified *cv,
                      cli_renderer **out);

@@ -15,10 +15,12 @@ static int cmd_version(int argc, char **argv)
 
 
 int cmd_info(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
 
 static const cli_command commands[] = {
     { "info", "print a volume's format, size, type, spacing and value statistics", cmd_info },
     { "version", "print the version", cmd_version },
+    { "compare", "compare two images (RMSE, PSNR, differing pixels)", cmd_compare },
 };
 
 static const size_t ncommands = sizeof commands / sizeof commands[0];

@@ -1,0 +1,178 @@
+/* view_opts.c - the camera and renderer options shared by render and
+ * rotate, and the renderer they choose (ray caster or shear-warp). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+static const cli_opt camera_opts[] = {
+    { "azimuth", "DEG", "turn the volume about its up axis; positive moves the viewer to "
+                        "the right (0)" },
+    { "elevation", "DEG", "raise the viewer above the horizon; 90 looks down the up axis (0)" },
+    { "roll", "DEG", "turn the picture counterclockwise (0)" },
+    { "up", "AXIS", "volume axis shown upright: +x -x +y -y +z -z (+z: the slice axis of "
+                    "CT and MRI points to the head)" },
+    { "zoom", "Z", "magnification; 1 = the volume's bounding sphere fills the image (1)" },
+    { "pan", "X,Y", "shift the picture by X pixels right and Y pixels up (0,0)" },
+    { "size", "WxH", "image size in pixels, or N for NxN (256x256)" },
+    { NULL, NULL, NULL },
+};
+
+static const cli_opt render_opts[] = {
+    { "renderer", "NAME", "shearwarp (fast) or raycast (the reference); default raycast until "
+                          "shear-warp is built in" },
+    { "background", "R,G,B", "opaque background color, components 0..1 (0,0,0: black)" },
+    { "early-termination", "A", "stop a ray once its opacity reaches A (1: exact)" },
+    { "min-opacity", "A", "treat voxels with opacity <= A as transparent (0: exact)" },
+    { "step", "S", "raycast: sample spacing in voxels (smallest spacing) (1)" },
+    { "rays-per-pixel", "N", "raycast: N x N rays per pixel, averaged (1)" },
+    { "threads", "N", "worker threads; 0 = all cores (0)" },
+    { NULL, NULL, NULL },
+};
+
+static int parse_up(const char *s, vw_view *v)
+{
+    if (strlen(s) != 2 || (s[0] != '+' && s[0] != '-') || s[1] < 'x' || s[1] > 'z')
+        return -1;
+    v->up_sign = s[0] == '+' ? 1 : -1;
+    v->up_axis = s[1] - 'x';
+    return 0;
+}
+
+static int camera_handle(void *state, const char *name, const char *value)
+{
+    cli_view *cv = state;
+    vw_view *v = &cv->view;
+    double d;
+    if (strcmp(name, "up") == 0) {
+        if (parse_up(value, v))
+            return cli_usage_error(cv->cmd, "--up '%s': expected one of +x -x +y -y +z -z",
+                                   value);
+        cv->up_given = 1;
+    } else if (strcmp(name, "pan") == 0) {
+        if (cli_parse_doubles(value, v->pan, 2))
+            return cli_usage_error(cv->cmd, "--pan '%s': expected X,Y in pixels, e.g. 10,-5",
+                                   value);
+    } else if (strcmp(name, "size") == 0) {
+        if (cli_parse_size(value, &v->width, &v->height))
+            return cli_usage_error(cv->cmd, "--size '%s': expected WxH (1..32768), e.g. "
+                                   "512x384", value);
+    } else if (cli_parse_double(value, &d)) {
+        return cli_usage_error(cv->cmd, "--%s '%s': expected a number", name, value);
+    } else if (strcmp(name, "zoom") == 0) {
+        if (!(d > 0))
+            return cli_usage_error(cv->cmd, "--zoom %s: must be > 0", value);
+        v->zoom = d;
+    } else if (strcmp(name, "azimuth") == 0) {
+        v->azimuth = d;
+    } else if (strcmp(name, "elevation") == 0) {
+        v->elevation = d;
+    } else {
+        v->roll = d;
+    }
+    return 0;
+}
+
+static int opacity_value(const char *cmd, const char *name, const char *value, double lo,
+                         int lo_open, double hi, int hi_open, double *out)
+{
+    double d;
+    if (cli_parse_double(value, &d) || (lo_open ? d <= lo : d < lo) ||
+        (hi_open ? d >= hi : d > hi))
+        return cli_usage_error(cmd, "--%s '%s': expected a number in %c%g, %g%c", name, value,
+                               lo_open ? '(' : '[', lo, hi, hi_open ? ')' : ']');
+    *out = d;
+    return 0;
+}
+
+static int render_handle(void *state, const char *name, const char *value)
+{
+    cli_view *cv = state;
+    vw_render_opts *o = &cv->ropts;
+    long n;
+    if (strcmp(name, "renderer") == 0) {
+        if (strcmp(value, "raycast") == 0)
+            cv->renderer = CLI_RAYCAST;
+        else if (strcmp(value, "shearwarp") == 0 || strcmp(value, "shear-warp") == 0)
+            cv->renderer = CLI_SHEARWARP;
+        else
+            return cli_usage_error(cv->cmd, "--renderer '%s': expected shearwarp or raycast",
+                                   value);
+    } else if (strcmp(name, "background") == 0) {
+        double b[3];
+        if (cli_parse_doubles(value, b, 3) || b[0] < 0 || b[0] > 1 || b[1] < 0 || b[1] > 1 ||
+            b[2] < 0 || b[2] > 1)
+            return cli_usage_error(cv->cmd, "--background '%s': expected R,G,B each in 0..1, "
+                                   "e.g. 1,1,1 for white", value);
+        memcpy(o->background, b, sizeof b);
+    } else if (strcmp(name, "early-termination") == 0) {
+        return opacity_value(cv->cmd, name, value, 0, 1, 1, 0, &o->early_termination);
+    } else if (strcmp(name, "min-opacity") == 0) {
+        return opacity_value(cv->cmd, name, value, 0, 0, 1, 1, &o->min_opacity);
+    } else if (strcmp(name, "step") == 0) {
+        return opacity_value(cv->cmd, name, value, 0.001, 0, 1000, 0, &o->step);
+    } else if (strcmp(name, "rays-per-pixel") == 0) {
+        if (cli_parse_int(value, 1, 16, &n))
+            return cli_usage_error(cv->cmd, "--rays-per-pixel '%s': expected 1..16", value);
+        o->rays_per_pixel = (int)n;
+    } else {
+        if (cli_parse_int(value, 0, 256, &n))
+            return cli_usage_error(cv->cmd, "--threads '%s': expected 0..256", value);
+        o->threads = (int)n;
+    }
+    return 0;
+}
+
+void cli_view_init(cli_view *v)
+{
+    memset(v, 0, sizeof *v);
+    vw_view_init(&v->view);
+    vw_render_opts_init(&v->ropts);
+    v->renderer = CLI_RAYCAST;
+    v->cmd = "";
+}
+
+int cli_view_groups(cli_view *v, cli_group *groups, int max)
+{
+    int n = 0;
+    if (n < max)
+        groups[n++] = (cli_group){ "Camera", camera_opts, camera_handle, v };
+    if (n < max)
+        groups[n++] = (cli_group){ "Rendering", render_opts, render_handle, v };
+    return n;
+}
+
+struct cli_renderer {
+    int kind;
+    vw_ctx *ctx;
+    const vw_classified *cv;
+    vw_render_opts ropts;
+};
+
+int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_classified *cv,
+                     cli_renderer **out)
+{
+    *out = NULL;
+    if (v->renderer == CLI_SHEARWARP)
+        return cli_fail(cmd, "the shear-warp renderer is not built in yet; use "
+                        "--renderer raycast");
+    cli_renderer *r = calloc(1, sizeof *r);
+    if (!r)
+        return cli_fail(cmd, "out of memory");
+    r->kind = v->renderer;
+    r->ctx = ctx;
+    r->cv = cv;
+    r->ropts = v->ropts;
+    *out = r;
+    return CLI_OK;
+}
+
+int cli_renderer_render(cli_renderer *r, vw_image *img, const vw_view *view)
+{
+    return vw_raycast(r->ctx, img, r->cv, view, &r->ropts);
+}
+
+void cli_renderer_free(cli_renderer *r)
+{
+    free(r);
+}
