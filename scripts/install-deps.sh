@@ -3,6 +3,7 @@
 #   scripts/install-deps.sh          build + tests
 #   scripts/install-deps.sh --oiio   also OpenImageIO (more image formats)
 #   scripts/install-deps.sh --bench  also VolPack, VTK and Xvfb (scripts/bench.sh)
+#   scripts/install-deps.sh --volpack  only VolPack (scripts/bench.sh --smoke, CI)
 # Elsewhere: a C11 compiler, make, pkg-config, zlib, libpng and cmocka
 # (Fedora: gcc make pkgconf zlib-devel libpng-devel libcmocka-devel;
 #  Homebrew: pkg-config libpng cmocka; Alpine: build-base pkgconf zlib-dev
@@ -12,7 +13,8 @@ pkgs="build-essential pkg-config zlib1g-dev libpng-dev libcmocka-dev"
 for a in "$@"; do
     case "$a" in
     --oiio) pkgs="$pkgs libopenimageio-dev" ;;
-    --bench) pkgs="$pkgs libvolpack1-dev python3-vtk9 xvfb time" ;;
+    --bench) pkgs="$pkgs libvolpack1-dev python3-vtk9 xvfb xauth time" ;;
+    --volpack) pkgs="$pkgs libvolpack1-dev" ;;
     *) echo "install-deps.sh: unknown option $a" >&2; exit 2 ;;
     esac
 done
