@@ -120,6 +120,9 @@ typedef struct cli_view {
 } cli_view;
 void cli_view_init(cli_view *v);
 int cli_view_groups(cli_view *v, cli_group *groups, int max);
+/* Unless --up was given, sets the up axis that shows the volume in `path`
+ * upright: +z, or -y for VolPack .den files.  Call after parsing. */
+void cli_view_default_up(cli_view *v, const char *path);
 
 /* A renderer chosen by the options: shear-warp (builds the run-length
  * encodings once) or the ray caster.  Renders any number of views; one

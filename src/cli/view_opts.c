@@ -1,5 +1,6 @@
 /* view_opts.c - the camera and renderer options shared by render and
  * rotate, and the renderer they choose (ray caster or shear-warp). */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -10,8 +11,8 @@ static const cli_opt camera_opts[] = {
                         "the right (0)" },
     { "elevation", "DEG", "raise the viewer above the horizon; 90 looks down the up axis (0)" },
     { "roll", "DEG", "turn the picture counterclockwise (0)" },
-    { "up", "AXIS", "volume axis shown upright: +x -x +y -y +z -z (+z: the slice axis of "
-                    "CT and MRI points to the head)" },
+    { "up", "AXIS", "volume axis shown upright: +x -x +y -y +z -z (default +z, the head "
+                    "end of CT and MRI slices; -y for VolPack .den files)" },
     { "zoom", "Z", "magnification; 1 = the volume's bounding sphere fills the image (1)" },
     { "pan", "X,Y", "shift the picture by X pixels right and Y pixels up (0,0)" },
     { "size", "WxH", "image size in pixels, or N for NxN (256x256)" },
@@ -19,8 +20,7 @@ static const cli_opt camera_opts[] = {
 };
 
 static const cli_opt render_opts[] = {
-    { "renderer", "NAME", "shearwarp (fast) or raycast (the reference); default raycast until "
-                          "shear-warp is built in" },
+    { "renderer", "NAME", "shearwarp (fast, the default) or raycast (the reference)" },
     { "background", "R,G,B", "opaque background color, components 0..1 (0,0,0: black)" },
     { "early-termination", "A", "stop a ray once its opacity reaches A (1: exact)" },
     { "min-opacity", "A", "treat voxels with opacity <= A as transparent (0: exact)" },
@@ -128,7 +128,7 @@ void cli_view_init(cli_view *v)
     memset(v, 0, sizeof *v);
     vw_view_init(&v->view);
     vw_render_opts_init(&v->ropts);
-    v->renderer = CLI_RAYCAST;
+    v->renderer = CLI_SHEARWARP;
     v->cmd = "";
 }
 
@@ -142,20 +142,43 @@ int cli_view_groups(cli_view *v, cli_group *groups, int max)
     return n;
 }
 
+/* Which volume axis stands upright by default.  CT and MRI in NRRD, NIfTI
+ * and MetaImage files keep the slice axis k along the body's long axis
+ * with +z superior (LPS / RAS), so +z shows them upright; checked by eye on
+ * lung1_image.nrrd (CT, LPS) and ch2.nii.gz (MRI, RAS).  VolPack's .den
+ * head (brainsmall.den) stores the head's long axis along -y instead, so
+ * .den files default to -y.  The format is detected from the file's first
+ * bytes and name, as the readers do; --up always wins. */
+void cli_view_default_up(cli_view *v, const char *path)
+{
+    if (v->up_given)
+        return;
+    unsigned char buf[1024];
+    size_t n = 0;
+    FILE *fp = fopen(path, "rb");
+    if (fp) {
+        n = fread(buf, 1, sizeof buf, fp);
+        fclose(fp);
+    }
+    const char *fmt = vw_format_detect(buf, n, path);
+    int den = fmt && strcmp(fmt, "den") == 0;
+    v->view.up_axis = den ? 1 : 2;
+    v->view.up_sign = den ? -1 : 1;
+}
+
 struct cli_renderer {
     int kind;
     vw_ctx *ctx;
     const vw_classified *cv;
     vw_render_opts ropts;
+    vw_rle *rle;          /* shear-warp: the encodings, built once */
+    vw_shearwarp *sw;     /* shear-warp: per-view buffers */
 };
 
 int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_classified *cv,
                      cli_renderer **out)
 {
     *out = NULL;
-    if (v->renderer == CLI_SHEARWARP)
-        return cli_fail(cmd, "the shear-warp renderer is not built in yet; use "
-                        "--renderer raycast");
     cli_renderer *r = calloc(1, sizeof *r);
     if (!r)
         return cli_fail(cmd, "out of memory");
@@ -163,16 +186,28 @@ int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_c
     r->ctx = ctx;
     r->cv = cv;
     r->ropts = v->ropts;
+    if (r->kind == CLI_SHEARWARP &&
+        (vw_rle_build(ctx, &r->rle, cv, r->ropts.min_opacity) != VW_OK ||
+         vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK)) {
+        cli_renderer_free(r);
+        return cli_lib_error(cmd, ctx);
+    }
     *out = r;
     return CLI_OK;
 }
 
 int cli_renderer_render(cli_renderer *r, vw_image *img, const vw_view *view)
 {
+    if (r->kind == CLI_SHEARWARP)
+        return vw_shearwarp_render(r->sw, img, view, &r->ropts);
     return vw_raycast(r->ctx, img, r->cv, view, &r->ropts);
 }
 
 void cli_renderer_free(cli_renderer *r)
 {
+    if (!r)
+        return;
+    vw_shearwarp_free(r->sw);
+    vw_rle_free(r->rle);
     free(r);
 }
