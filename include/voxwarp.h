@@ -200,7 +200,12 @@ int vw_cpu_count(void);
  *   "den"    VolPack .den (uint8)
  *   "raw"    headerless: raw_dim, raw_type, raw_big_endian, raw_offset
  * 4-D files with size-1 axes are squeezed to 3-D; 2-D files become one
- * slice.  Values are kept exactly (no conversion) except NIfTI scaling. */
+ * slice.  Values are kept exactly (no conversion) except NIfTI scaling.
+ * Image formats (section "Image formats via OpenImageIO" below): a folder,
+ * a glob or a printf pattern is a slice stack or DICOM series
+ * (vw_stack_read); .dcm files "dicom"; .tif/.tiff "tiff" (every page a
+ * slice); .vdb "vdb"; .png, .jpg and other 2-D images "stack" (one slice);
+ * `format` "stack", "dicom", "tiff" or "vdb" forces one of those. */
 typedef struct vw_read_opts {
     const char *format;   /* NULL = auto-detect; else one of the names above */
     size_t raw_dim[3];    /* "raw": dimensions (each >= 1) */
@@ -212,6 +217,8 @@ typedef struct vw_read_opts {
     int allow_detached;   /* 1 (default): NRRD / MetaImage headers may name
                              a separate data file (relative to the header);
                              0 forbids it (fuzzing, untrusted input) */
+    const char *series;   /* DICOM series UID (see vw_dicom_read), or NULL */
+    int channel;          /* slices: 0 luma (default), 1..4 one channel */
 } vw_read_opts;
 
 void vw_read_opts_init(vw_read_opts *opts); /* auto, u8 raw, detached ok */
@@ -471,6 +478,117 @@ typedef struct vw_image_diff {
  * in sample units (>= 0). */
 int vw_image_compare(vw_ctx *ctx, vw_image_diff *out, const vw_image *a, const vw_image *b,
                      double threshold);
+
+/* ================================================================== */
+/* Image formats via OpenImageIO: oiio.cpp, read_stack.c,             */
+/* read_dicom.c, write_image.c                                        */
+/* ================================================================== */
+
+/* OpenImageIO is optional (make OIIO=0 leaves it out).  Without it, every
+ * format below that needs it fails with VW_ERR_UNSUPPORTED and a message
+ * saying "built without OpenImageIO"; PNG slice stacks, DICOM series and
+ * PNG output work in both builds.  1 if this build has OpenImageIO. */
+int vw_have_oiio(void);
+
+/* How color slices become scalars. */
+#define VW_CHANNEL_LUMA 0
+
+typedef struct vw_stack_opts {
+    double spacing[3];  /* > 0: use this spacing for that axis; 0: from the
+                           files' metadata if they carry it, else 1 */
+    int channel;        /* VW_CHANNEL_LUMA (default): gray slices as they
+                           are (an alpha channel is dropped); RGB(A) slices
+                           become the Rec. 709 luma 0.2126 R + 0.7152 G +
+                           0.0722 B of the stored values, rounded to the
+                           nearest integer for integer types.  1..4: that
+                           channel only (1 = red or gray). */
+    const char *series; /* DICOM: the SeriesInstanceUID to read when a
+                           folder holds several series (NULL: it must hold
+                           exactly one).  Not copied. */
+} vw_stack_opts;
+
+void vw_stack_opts_init(vw_stack_opts *opts); /* zero spacing, luma, NULL */
+
+/* read_stack.c: a stack of 2-D slices as a volume (slice k = the k-th
+ * file; row 0 of each file is j = 0).  `spec` is
+ *  - a folder: its image files (by extension: png, tif, tiff, jpg, jpeg,
+ *    exr, bmp, pgm, ppm, pnm, tga, webp, ...; hidden files skipped),
+ *  - a glob: "scan/slice*.png",
+ *  - or a printf pattern with one integer conversion: "img_%03d.png",
+ *    numbered from 0 (or 1 if there is no 0) up to the first gap.
+ * Files are taken in natural order ("img2" before "img10").  All slices
+ * must have the same size, channel count and sample type; a mismatch is
+ * VW_ERR_FORMAT naming the offending file.  PNG slices are read with
+ * libpng (both builds), other formats through OpenImageIO.  A folder or
+ * glob whose files are DICOM (.dcm, or "DICM" at byte 128) is read as a
+ * DICOM series (vw_dicom_read).  Sample types are kept (u8, u16, f32 ...).
+ * opts may be NULL (defaults).  *out is owned by the caller. */
+int vw_stack_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack_opts *opts);
+
+/* read_stack.c: a multi-page image file (multi-page TIFF as written by
+ * microscopes and ImageJ; any format with several subimages) as a volume,
+ * page k = slice k.  Needs OpenImageIO. */
+int vw_multipage_read(vw_ctx *ctx, vw_volume **out, const char *path,
+                      const vw_stack_opts *opts);
+
+/* read_stack.c: a volume stored as a 3-D image (OpenVDB grids through
+ * OpenImageIO's dense access): the first grid's first channel as f32.
+ * Needs OpenImageIO. */
+int vw_volume3d_read(vw_ctx *ctx, vw_volume **out, const char *path);
+
+/* read_dicom.c: a DICOM series: a folder (every file that is DICOM), a
+ * glob, or a single file.  Own parser (no OpenImageIO or DCMTK needed):
+ * uncompressed little-endian transfer syntaxes only (implicit VR
+ * 1.2.840.10008.1.2, explicit VR 1.2.840.10008.1.2.1); others are
+ * VW_ERR_UNSUPPORTED naming the syntax.  Monochrome, 8 or 16 bits
+ * allocated, one frame per file.
+ *  - Slices are ordered by Image Position (Patient) projected on the
+ *    slice normal (row x column of Image Orientation (Patient)), not by
+ *    file name or Instance Number; without position, by Instance Number.
+ *  - Spacing: Pixel Spacing (row spacing -> j, column spacing -> i) and
+ *    the distance between consecutive slice positions (not Slice
+ *    Thickness); unevenly spaced slices are an error.
+ *  - Rescale Slope / Intercept are applied: CT values come out in
+ *    Hounsfield units.  The result is i16 when every rescaled value is an
+ *    integer that fits (the usual CT), else f32; without rescale the
+ *    stored type (u8, u16, i16) is kept.
+ *  - Several series (SeriesInstanceUID) and opts->series NULL: VW_ERR_ARG
+ *    with a message listing each UID with its slice count and description.
+ *  - Not supported: gantry tilt / sheared stacks (an error when the slice
+ *    positions do not lie along the normal), compressed pixel data,
+ *    multi-frame files, color.
+ * The volume's axes are the image's: i along a row, j down the columns,
+ * k along the normal in increasing position. */
+int vw_dicom_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack_opts *opts);
+
+/* write_image.c: output by extension. */
+typedef struct vw_image_write_opts {
+    int quality; /* JPEG quality 1..100 (0 = 90) */
+} vw_image_write_opts;
+
+/* Writes `img` to `path`, the format chosen by the extension: .png with
+ * libpng (both builds); anything else through OpenImageIO: .tif/.tiff
+ * (8 or 16 bits as the image), .exr (float 0..1), .jpg/.jpeg (8 bits),
+ * .bmp, .tga, .webp, ...  The file appears atomically (temporary file,
+ * then rename): a failure leaves no partial file.  opts may be NULL. */
+int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
+                   const vw_image_write_opts *opts);
+
+/* write_image.c: an animated GIF written frame by frame (rotation
+ * sequences: `voxwarp rotate -o spin.gif --fps 24`).  Needs OpenImageIO
+ * (its GIF writer: per-frame 256-color palette with dithering, loops
+ * forever).  GIF stores the frame delay in 1/100 s, so the rate is
+ * 100 / round(100 / fps) (24 fps -> 25 fps).  Frames must all be
+ * width x height; gray frames are written as gray RGB, alpha is dropped.
+ * Nothing appears at `path` until vw_gif_close succeeds. */
+typedef struct vw_gif vw_gif;
+int vw_gif_open(vw_ctx *ctx, vw_gif **out, const char *path, int width, int height,
+                double fps);
+int vw_gif_add(vw_gif *gif, const vw_image *frame);
+/* Finishes the file and renames it into place; frees the writer. */
+int vw_gif_close(vw_gif *gif);
+/* Discards an unfinished GIF (no file left behind); accepts NULL. */
+void vw_gif_free(vw_gif *gif);
 
 #ifdef __cplusplus
 }

@@ -1,5 +1,6 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
+#include "vw_oiio.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -300,6 +301,10 @@ int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read
     }
     int st = check_opts(ctx, opts, base_name(path));
     if (st)
+        return st;
+    int handled = 0;
+    st = vw__read_image_formats(ctx, out, path, opts, &handled); /* read_stack.c */
+    if (handled)
         return st;
     st = vw__read_file(ctx, path, &buf, &len, 0);
     if (st)

@@ -4,8 +4,12 @@
 #include "cli.h"
 
 static const cli_opt input_opts[] = {
-    { "format", "NAME", "force the reader: nrrd, nifti, meta, mrc, den, raw (default: "
-                        "detected from the magic bytes, then the extension)" },
+    { "format", "NAME", "force the reader: nrrd, nifti, meta, mrc, den, raw, stack, dicom, "
+                        "tiff, vdb (default: detected from the magic bytes, then the "
+                        "extension; a folder, glob or %03d pattern is a slice stack)" },
+    { "series", "UID", "DICOM: the SeriesInstanceUID to read from a folder of several" },
+    { "channel", "N", "color slices: use channel N (1..4) instead of the luma "
+                      "0.2126 R + 0.7152 G + 0.0722 B" },
     { "raw", "X,Y,Z:TYPE[:little|big][:OFFSET]",
       "headerless data: dimensions, voxel type (u8 i8 u16 i16 u32 i32 f32 f64), byte order "
       "(little), bytes to skip (0)" },
@@ -22,6 +26,13 @@ static int input_handle(void *state, const char *name, const char *value)
         if (vw_read_opts_parse_raw(&in->ropts, value))
             return cli_usage_error(in->cmd, "--raw '%s': expected X,Y,Z:TYPE[:little|big]"
                                    "[:OFFSET], e.g. 256,256,128:u16:big", value);
+    } else if (strcmp(name, "series") == 0) {
+        in->ropts.series = value;
+    } else if (strcmp(name, "channel") == 0) {
+        long c;
+        if (cli_parse_int(value, 1, 4, &c))
+            return cli_usage_error(in->cmd, "--channel '%s': expected 1..4", value);
+        in->ropts.channel = (int)c;
     } else if (strcmp(name, "spacing") == 0) {
         double s[3];
         if (cli_parse_doubles(value, s, 3) || !(s[0] > 0 && s[1] > 0 && s[2] > 0))

@@ -1,0 +1,94 @@
+/* vw_oiio.h - the C interface of src/oiio.cpp (the only file that sees
+ * OpenImageIO) and of the slice helpers shared by read_stack.c,
+ * read_dicom.c and write_image.c.  Library-private.
+ *
+ * Every vw__oiio_* function exists in both builds: without OpenImageIO
+ * (make OIIO=0) the stubs in read_stack.c return VW_ERR_UNSUPPORTED with
+ * "built without OpenImageIO".  No C++ exception crosses this interface:
+ * oiio.cpp catches everything and turns it into a status and a message. */
+#ifndef VW_OIIO_H
+#define VW_OIIO_H
+
+#include "voxwarp.h"
+
+#ifdef __cplusplus
+extern "C" {
+/* vw_internal.h uses <stdatomic.h>, which C++17 cannot include: the few
+ * core helpers oiio.cpp needs are declared again here (same signatures). */
+int vw__err(vw_ctx *ctx, int status, const char *fmt, ...);
+void *vw__malloc(vw_ctx *ctx, size_t size);
+void vw__free(vw_ctx *ctx, void *ptr);
+int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
+#endif
+
+/* One 2-D image: channels interleaved, row 0 first, no padding.  `data`
+ * is allocated with vw__malloc (free with vw__slice_free). */
+typedef struct vw__slice {
+    int width, height, channels;
+    vw_type type;
+    void *data;
+    double spacing[3]; /* physical pixel size from the file's metadata, in
+                          mm (x, y; z = distance between pages for an
+                          ImageJ stack); 0 where unknown */
+} vw__slice;
+
+void vw__slice_free(vw_ctx *ctx, vw__slice *s);
+
+/* Number of pages (subimages) of an image file, or a negative status. */
+int vw__oiio_pages(vw_ctx *ctx, const char *path, int *npages);
+/* Reads page `page` (0-based) of an image file, in its native sample type
+ * (half is widened to f32).  A volume page (depth > 1, e.g. OpenVDB) is
+ * refused here; see vw__oiio_read_volume. */
+int vw__oiio_read(vw_ctx *ctx, const char *path, int page, vw__slice *out);
+/* Reads a file whose first page is itself a 3-D image (depth > 1: OpenVDB
+ * grids through OpenImageIO's dense volume access) as f32, channel 0. */
+int vw__oiio_read_volume(vw_ctx *ctx, const char *path, vw_volume **out);
+
+/* Writes `img` to `path` in the format named by `ext` ("tif", "exr",
+ * "jpg", ...; OpenImageIO's choice by extension).  `path` is usually a
+ * temporary name; the caller renames it.  exr: samples are written as
+ * float in 0..1.  quality: JPEG quality 1..100. */
+int vw__oiio_write(vw_ctx *ctx, const char *path, const char *ext, const vw_image *img,
+                   int quality);
+
+/* An animated GIF being written frame by frame (OpenImageIO's GIF writer,
+ * subimages appended; 3-channel 8-bit frames). */
+typedef struct vw__oiio_gif vw__oiio_gif;
+int vw__oiio_gif_open(vw_ctx *ctx, vw__oiio_gif **out, const char *path, int width,
+                      int height, double fps);
+int vw__oiio_gif_add(vw_ctx *ctx, vw__oiio_gif *g, const uint8_t *rgb);
+/* Finishes the file (commit = 1) or just releases everything. */
+int vw__oiio_gif_close(vw_ctx *ctx, vw__oiio_gif *g);
+
+/* ---- read_stack.c ---- */
+/* Natural order of file names: runs of digits compare by value ("img2" <
+ * "img10"), everything else bytewise.  strcmp-like result. */
+int vw__natcmp(const char *a, const char *b);
+/* Expands a slice specification into file paths in natural order: a
+ * folder (its regular files, hidden ones skipped, filtered by `accept` if
+ * not NULL), a glob ("dir/slice*.png"), or a printf pattern with one integer
+ * conversion ("img_%03d.png": numbers from 0 or 1 up to the first missing
+ * one).  *paths and each string are vw__malloc'd: free with
+ * vw__paths_free. */
+int vw__stack_list(vw_ctx *ctx, const char *spec, int (*accept)(const char *path),
+                   char ***paths, size_t *n);
+void vw__paths_free(vw_ctx *ctx, char **paths, size_t n);
+/* The hook of vw_volume_read: reads `path` and sets *handled when it is a
+ * folder, a glob, a pattern, an image or DICOM file, or opts->format names
+ * one of "stack", "dicom", "tiff", "vdb"; else leaves *handled 0. */
+int vw__read_image_formats(vw_ctx *ctx, vw_volume **out, const char *path,
+                           const vw_read_opts *opts, int *handled);
+
+/* ---- read_dicom.c ---- */
+/* 1 if the file starts with a DICOM preamble ("DICM" at byte 128) or is
+ * named *.dcm. */
+int vw__is_dicom(const char *path);
+/* Reads the series among `paths` (spec names them in messages). */
+int vw__dicom_read_list(vw_ctx *ctx, vw_volume **out, const char *spec, char **paths,
+                        size_t n, const vw_stack_opts *opts);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
