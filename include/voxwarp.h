@@ -298,6 +298,295 @@ int vw_classified_new(vw_ctx *ctx, vw_classified **out, const size_t dim[3],
                       const double spacing[3], int color);
 void vw_classified_free(vw_classified *cv);
 
+/* ---- phantom.c: analytic test volumes ---- */
+
+/* An f32 volume of n x n x n voxels (n >= 2), spacing 1, sampled on
+ * [-1, 1]^3 (voxel i at u = 2 i / (n - 1) - 1).  `kind`:
+ *  "sphere": 1 inside radius 0.6, 0 outside, with a linear edge one voxel
+ *            wide (value 0.5 on the radius);
+ *  "shells": nested spheres of radii 0.8, 0.55, 0.3 adding 1/3 each (values
+ *            1/3, 2/3, 1 from the outside in; one-voxel linear edges), for
+ *            several isosurfaces;
+ *  "slab":   1 where |u_x| < 0.5 (a slab perpendicular to x), same edges;
+ *  "ramp":   u -> (u_x + 1) / 2, i.e. i / (n - 1), linear along x;
+ *  "ml":     the Marschner-Lobb signal (f_M = 6, alpha = 0.25), in [0, 1].
+ * Unknown kinds are VW_ERR_ARG with a message listing the valid ones. */
+int vw_phantom(vw_ctx *ctx, vw_volume **out, const char *kind, size_t n);
+/* The name of the i-th phantom kind, NULL past the end. */
+const char *vw_phantom_name(int i);
+
+/* ---- prep.c: data preparation f0 -> f1 (paper sections 5.2, 6) ---- */
+
+enum {
+    VW_WINDOW_PERCENTILE = 0, /* window[] are percentiles of the values */
+    VW_WINDOW_VALUE = 1,      /* window[] are data values */
+    VW_WINDOW_SIGMA = 2       /* window[] are mean + window[] * stddev */
+};
+
+typedef struct vw_prep_opts {
+    int window_mode;        /* VW_WINDOW_* (default PERCENTILE) */
+    double window[2];       /* low, high: mapped to 0 and 1, clamped
+                               (default 0.1, 99.9 percentiles) */
+    double blur;            /* Gaussian sigma in input voxels, 0 = none */
+    double supersample[3];  /* resampling factor per axis (1 = none,
+                               0.1..16; e.g. 1,1,4 for thick z slices) */
+    int isotropic;          /* 1: resample every axis to the smallest
+                               spacing (multiplies supersample) */
+    int crop;               /* 1: keep only crop_lo <= index < crop_hi */
+    size_t crop_lo[3], crop_hi[3];
+} vw_prep_opts;
+
+void vw_prep_opts_init(vw_prep_opts *o);
+
+/* What vw_prep did, so that transfer-function values given in data or
+ * sigma units can be mapped to the working range. */
+typedef struct vw_prep_info {
+    double lo, hi;        /* the data values mapped to 0 and 1 */
+    double mean, stddev;  /* of the input's finite values (after crop) */
+} vw_prep_info;
+
+/* f1 = clamp((f0 - lo) / (hi - lo), 0, 1) over the cropped input, then
+ * blurred, then resampled (in this order: crop, window, blur, resample).
+ * The result is f32 in [0, 1] with the new spacing; non-finite input
+ * values become 0.  `info` may be NULL.  A window with lo >= hi (e.g. a
+ * constant volume) maps everything to 0 after a warning-free adjustment
+ * hi = lo + 1. */
+int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *in,
+            const vw_prep_opts *o);
+
+/* The steps, each making a new f32 volume.  Border rules: the blur
+ * extends the volume by half-sample mirroring (... f1 f0 | f0 f1 ...),
+ * which keeps the sum (and so the mean) exactly; the kernel is a sampled
+ * Gaussian cut at 3 sigma and normalized.  The resampling uses the
+ * approximating cubic B-spline (weights (1-t)^3/6, (3t^3-6t^2+4)/6, ...;
+ * no prefilter, so it smooths slightly and never rings) with antisymmetric
+ * extension at the borders (f(-k) = 2 f(0) - f(k)), so constants and
+ * linear ramps are reproduced exactly everywhere.  An axis of n voxels
+ * and factor s becomes floor((n - 1) s + 1e-9) + 1 voxels at index
+ * positions x / s, spacing / s (the end voxels keep their positions). */
+int vw_volume_window(vw_ctx *ctx, vw_volume **out, const vw_volume *in, double lo, double hi);
+int vw_volume_blur(vw_ctx *ctx, vw_volume **out, const vw_volume *in, double sigma);
+int vw_volume_resample(vw_ctx *ctx, vw_volume **out, const vw_volume *in,
+                       const double factor[3]);
+/* Keeps lo[a] <= index < hi[a] (same type as the input). */
+int vw_volume_crop(vw_ctx *ctx, vw_volume **out, const vw_volume *in, const size_t lo[3],
+                   const size_t hi[3]);
+
+/* ---- gradient.c: the paper's central-difference gradient ---- */
+
+/* grad f at voxel (i, j, k) of an f32 volume, in value units per physical
+ * unit: (f(i+1) - f(i-1)) / (2 h_x) inside; at a border voxel the
+ * one-sided difference (f(1) - f(0)) / h_x (so a linear function is exact
+ * everywhere); 0 along an axis of one voxel.  The pipeline multiplies it
+ * by L0 (gradient per reference length). */
+void vw_gradient_at(const vw_volume *f, size_t i, size_t j, size_t k, double g[3]);
+
+/* ---- shade.c: Phong shading, equation 2 ---- */
+
+/* Equation 2 of the paper, per color channel lambda:
+ *   c = c_p k_a + c_p / (k1 + k2 d) [k_d (N.L) + k_s (N.H)^n]
+ * with N the unit surface normal, L the unit direction toward a parallel
+ * light, V the unit direction toward the viewer, H = (V + L) / |V + L|,
+ * d in [0, 1] the depth from the picture plane (0 at the volume's point
+ * nearest the viewer, 1 at the farthest).  The pipeline stores the factor
+ * S = c / c_p per voxel, so material colors can change without
+ * reshading.
+ * Normal: N = -grad f / |grad f|, pointing from high values to low (out of
+ * bright material: the paper writes +grad f / |grad f|, which with a
+ * light on the viewer's side lights the far side of a bright object).
+ * One-sided lighting: N.L < 0 gives no diffuse term and no specular term,
+ * (N.H)^n uses max(N.H, 0).  Two-sided: N is flipped toward the viewer
+ * first (N.V < 0 -> -N), so both sides of a surface are lit as front
+ * faces.  A zero gradient gives the ambient term only.
+ * Reference view: lights are fixed to the volume (as in the paper: in a
+ * rotation sequence the light sources travel with the data).  The
+ * defaults are for the default view of camera.c (vw_view_init: up +z,
+ * azimuth 0, viewer on the -y side): viewer = (0, -1, 0) in object axes. */
+typedef struct vw_shading {
+    double ambient[3];   /* k_a per channel r, g, b (0.15) */
+    double diffuse[3];   /* k_d (0.7) */
+    double specular[3];  /* k_s (0.3) */
+    double shininess;    /* n (20), 1..1000 */
+    double depth_cue[2]; /* k1 > 0, k2 >= 0 (1, 0: no depth cueing) */
+    double light[3];     /* toward the light, object axes, need not be
+                            unit; default (-1, -2, 1) = upper left,
+                            in front of the reference viewer */
+    double viewer[3];    /* toward the viewer, object axes (0, -1, 0) */
+    int two_sided;       /* 1 (default) two-sided, 0 one-sided */
+} vw_shading;
+
+void vw_shading_init(vw_shading *s);
+/* S[c] = c / c_p for unit normal n (or n = 0: no gradient) at depth d. */
+void vw_shade(const vw_shading *s, const double n[3], double d, double S[3]);
+/* Checks the coefficients (finite, k >= 0, k1 > 0, ...); VW_ERR_ARG with a
+ * message naming the bad one. */
+int vw_shading_check(vw_ctx *ctx, const vw_shading *s);
+
+/* ---- classify.c: opacity and material color (paper section 4) ---- */
+
+/* Units of a value in a transfer function. */
+enum {
+    VW_UNIT_DATA = 0,   /* the data's own values (HU, density, ...) */
+    VW_UNIT_WINDOW = 1, /* the working range: 0 = window low, 1 = high */
+    VW_UNIT_SIGMA = 2   /* mean + x * stddev of the input data */
+};
+
+#define VW_MAX_ISO 8
+#define VW_MAX_TISSUE 8
+#define VW_MAX_RAMP 16
+
+/* An isovalue contour surface, equation 3:
+ *   alpha = alpha_v                          if |grad f| = 0 and f = f_v
+ *         = alpha_v (1 - |f_v - f| / (r |grad f|))
+ *                                            if |grad f| > 0 and
+ *                                            |f_v - f| <= r |grad f|
+ *         = 0                                otherwise,
+ * with |grad f| per reference length L0 (so r is in voxels for cubic
+ * voxels).  Several are combined as alpha = 1 - prod(1 - alpha_n). */
+typedef struct vw_iso {
+    double value;    /* f_v */
+    int unit;        /* VW_UNIT_* of value */
+    double alpha;    /* alpha_v, 0..1 */
+    double r;        /* transition thickness in voxels (L0), > 0 */
+    double color[3]; /* material color, 0..1 */
+} vw_iso;
+
+/* A tissue of a region-boundary classification, equation 4: with tissue
+ * values f_v1 < ... < f_vN (sorted after unit conversion), for
+ * f_vn <= f <= f_vn+1:
+ *   alpha = G [alpha_vn+1 (f - f_vn) + alpha_vn (f_vn+1 - f)]
+ *           / (f_vn+1 - f_vn)
+ * and 0 outside [f_v1, f_vN], where G = min(1, |grad f| / gradient_max).
+ * The color is interpolated the same way between the tissue colors. */
+typedef struct vw_tissue {
+    double value;
+    int unit;
+    double alpha;
+    double color[3];
+} vw_tissue;
+
+/* The transfer function: any of three parts, combined as
+ * alpha = 1 - prod(1 - alpha_part); color = sum(alpha_part color_part) /
+ * sum(alpha_part).  Part 3, the product form of VolPack and VTK:
+ *   alpha = ramp_o(f) * ramp_g(|grad f| / gradient_max)
+ * with piecewise-linear ramps through (x, a) points (x increasing,
+ * constant beyond the ends); no gradient points = factor 1.
+ * gradient_max: the |grad f| (working units per L0) that normalizes
+ * gradients to [0, 1]; 0 = automatic, the 99th percentile of the nonzero
+ * gradient magnitudes.  Gray mode uses the luminance 0.299 r + 0.587 g +
+ * 0.114 b of the colors. */
+typedef struct vw_transfer {
+    int niso;
+    vw_iso iso[VW_MAX_ISO];
+    int ntissue;
+    vw_tissue tissue[VW_MAX_TISSUE];
+    int nopacity;                  /* points of ramp_o (0 = no part 3) */
+    double opacity_x[VW_MAX_RAMP], opacity_a[VW_MAX_RAMP];
+    int opacity_unit;              /* VW_UNIT_* of opacity_x */
+    int ngradient;                 /* points of ramp_g */
+    double gradient_x[VW_MAX_RAMP], gradient_a[VW_MAX_RAMP];
+    double ramp_color[3];          /* material color of part 3 (white) */
+    double gradient_max;
+} vw_transfer;
+
+/* An empty transfer function (everything transparent). */
+void vw_transfer_init(vw_transfer *t);
+/* Converts every value to VW_UNIT_WINDOW using `info`, sorts the tissues,
+ * checks ranges (alpha in 0..1, r > 0, ramps increasing); VW_ERR_ARG naming
+ * the problem.  gradient_max stays as given. */
+int vw_transfer_resolve(vw_ctx *ctx, vw_transfer *out, const vw_transfer *in,
+                        const vw_prep_info *info);
+/* The direct formula: opacity and color of a voxel of working value f
+ * (0..1) and gradient magnitude g (per L0) under a resolved transfer
+ * function whose gradient_max is > 0. */
+void vw_transfer_eval(const vw_transfer *t, double f, double g, double *alpha,
+                      double color[3]);
+
+/* ---- the two-stage precompute of section 5.1 ---- */
+
+/* Per voxel: the quantized working value, the quantized gradient magnitude
+ * and the shading factor S of equation 2 (one byte per channel).  Built
+ * once; reclassifying with a new transfer function is then one table
+ * lookup per voxel, with no gradient or shading recomputation.
+ * Quantization (the lookup table has 256 x 256 cells):
+ *   value q_f = round(255 f), so f is known within 1/510 of the window;
+ *   gradient q_g = round(255 sqrt(min(g, 1))) with g per L0 (interior
+ *   central differences of [0, 1] data never exceed sqrt(3)/2), so the
+ *   cell of q_g stands for g = (q_g / 255)^2, relative error <= 1/q_g;
+ *   S = round(255 S / S_max), S_max = max over channels of
+ *   k_a + (k_d + k_s) / k1.
+ * A lookup-table cell holds the direct formula evaluated at its cell's
+ * (f, g); the opacity is then rounded to 8 bits. */
+typedef struct vw_shaded vw_shaded;
+
+/* Shades `f1` (the f32 output of vw_prep) for `color` = 1 (gray) or 3
+ * (RGB); `info` is copied (NULL: window units are the only valid ones).
+ * Threads: the context's setting. */
+int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
+                  const vw_shading *shading, int color);
+void vw_shaded_free(vw_shaded *sh);
+/* The automatic gradient_max of this volume (see vw_transfer). */
+double vw_shaded_gradient_max(const vw_shaded *sh);
+
+/* Classifies: builds the lookup table for `t` (any units; resolved here)
+ * and maps every voxel.  If *cv is a classified volume of the same dims
+ * and color it is overwritten in place (no allocation: the fast path of a
+ * transfer-function change), else a new one is made (*cv must then be
+ * NULL).  blur_opacity > 0: the opacities (not the colors) are then
+ * blurred with that Gaussian sigma in voxels (section 5.2). */
+int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
+                       const vw_transfer *t, double blur_opacity);
+
+/* ---- the whole precompute in one call ---- */
+
+typedef struct vw_params {
+    vw_prep_opts prep;
+    vw_shading shading;
+    vw_transfer transfer;
+    int color;            /* 1 gray (default), 3 RGB */
+    double blur_opacity;  /* 0 = none */
+} vw_params;
+
+/* Defaults: percentile window 0.1..99.9, default shading, gray, and the
+ * default classification (a surface on CT, MRI and density maps alike):
+ * the product form with ramp_o through (0.2, 0), (0.5, 0.9) in window
+ * units and ramp_g through (0, 0), (0.25, 1) of gradient_max: voxels
+ * brighter than the middle of the window, where the value changes. */
+void vw_params_init(vw_params *p);
+/* vw_prep + vw_shaded_new + vw_shaded_classify. */
+int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
+                       const vw_params *p);
+/* A one-line description of the parameters (stored in caches).  Returns
+ * the length it needed (like snprintf). */
+int vw_params_describe(const vw_params *p, char *buf, size_t size);
+
+/* ---- preset.c: named starting points ---- */
+
+/* Sets the parts of *p that preset `name` defines (window, transfer
+ * function, color mode, shading); other fields are left as they are.
+ * Unknown name: VW_ERR_ARG, the message lists the valid ones. */
+int vw_preset_apply(vw_ctx *ctx, vw_params *p, const char *name);
+/* The i-th preset's name and one-line summary; NULL past the end. */
+const char *vw_preset_name(int i);
+const char *vw_preset_summary(int i);
+
+/* ---- cache.c: the .vwc classified-volume cache ---- */
+
+/* Layout (little-endian): "VWCACHE\0", u32 version (1), u32 color,
+ * u64 dim[3], f64 spacing[3], u32 length of the parameter text, the text
+ * (not terminated), u64 payload length, the payload (vw_classified data),
+ * then u32 CRC-32 (zlib) of everything before it.  Written atomically.
+ * params: the text to store (e.g. from vw_params_describe), may be NULL. */
+int vw_cache_write(vw_ctx *ctx, const char *path, const vw_classified *cv, const char *params);
+/* Reads a cache; a truncated file, a wrong magic or version, inconsistent
+ * sizes or a checksum mismatch are VW_ERR_FORMAT with a message naming the
+ * file.  The parameter text is copied into params (size bytes, always
+ * terminated, truncated if needed); params may be NULL. */
+int vw_cache_read(vw_ctx *ctx, vw_classified **out, const char *path, char *params,
+                  size_t size);
+/* 1 if the file at path starts with the cache magic, else 0. */
+int vw_cache_probe(const char *path);
+
 /* ================================================================== */
 /* camera.c: the view and the object-to-image matrix                  */
 /* ================================================================== */

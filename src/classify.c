@@ -1,0 +1,462 @@
+/* classify.c - opacity and material color from (value, |grad f|): the
+ * isovalue contour surfaces of equation 3, the region boundaries of
+ * equation 4 and the ramp-product form of VolPack and VTK, evaluated into a
+ * 256 x 256 lookup table and applied with one table reference per voxel
+ * (section 5.1). */
+#include "pipeline.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void vw_transfer_init(vw_transfer *t)
+{
+    memset(t, 0, sizeof *t);
+    t->opacity_unit = VW_UNIT_WINDOW;
+    for (int c = 0; c < 3; c++)
+        t->ramp_color[c] = 1.0;
+}
+
+void vw_params_init(vw_params *p)
+{
+    memset(p, 0, sizeof *p);
+    vw_prep_opts_init(&p->prep);
+    vw_shading_init(&p->shading);
+    vw_transfer_init(&p->transfer);
+    p->color = 1;
+    vw_transfer *t = &p->transfer;
+    t->nopacity = 2;
+    t->opacity_x[0] = 0.2;
+    t->opacity_a[0] = 0.0;
+    t->opacity_x[1] = 0.5;
+    t->opacity_a[1] = 0.9;
+    t->opacity_unit = VW_UNIT_WINDOW;
+    t->ngradient = 2;
+    t->gradient_x[0] = 0.0;
+    t->gradient_a[0] = 0.0;
+    t->gradient_x[1] = 0.25;
+    t->gradient_a[1] = 1.0;
+}
+
+/* ---- units and checks ---- */
+
+static double to_window(double v, int unit, const vw_prep_info *info)
+{
+    switch (unit) {
+    case VW_UNIT_WINDOW: return v;
+    case VW_UNIT_SIGMA: v = info->mean + v * info->stddev; break;
+    default: break;
+    }
+    return (v - info->lo) / (info->hi - info->lo);
+}
+
+static int check_unit(vw_ctx *ctx, int unit, const vw_prep_info *info, const char *what)
+{
+    if (unit < VW_UNIT_DATA || unit > VW_UNIT_SIGMA)
+        return vw__err(ctx, VW_ERR_ARG, "transfer function: %s has unknown unit %d", what, unit);
+    if (unit != VW_UNIT_WINDOW && !info)
+        return vw__err(ctx, VW_ERR_ARG, "transfer function: %s is in data or sigma units but "
+                       "the window is unknown", what);
+    return VW_OK;
+}
+
+static int check_color(vw_ctx *ctx, const double c[3], const char *what, int n)
+{
+    for (int k = 0; k < 3; k++)
+        if (!(c[k] >= 0 && c[k] <= 1))
+            return vw__err(ctx, VW_ERR_ARG, "transfer function: %s %d color component %g "
+                           "must be 0..1", what, n + 1, c[k]);
+    return VW_OK;
+}
+
+static int check_ramp(vw_ctx *ctx, int n, const double *x, const double *a, const char *what)
+{
+    if (n < 0 || n > VW_MAX_RAMP)
+        return vw__err(ctx, VW_ERR_ARG, "transfer function: %s has %d points (at most %d)",
+                       what, n, VW_MAX_RAMP);
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(x[i]) || !(a[i] >= 0 && a[i] <= 1))
+            return vw__err(ctx, VW_ERR_ARG, "transfer function: %s point %d (%g, %g) needs "
+                           "a finite position and an opacity 0..1", what, i + 1, x[i], a[i]);
+        if (i > 0 && !(x[i] > x[i - 1]))
+            return vw__err(ctx, VW_ERR_ARG, "transfer function: %s positions must increase "
+                           "(%g after %g)", what, x[i], x[i - 1]);
+    }
+    return VW_OK;
+}
+
+static int cmp_tissue(const void *a, const void *b)
+{
+    double x = ((const vw_tissue *)a)->value, y = ((const vw_tissue *)b)->value;
+    return (x > y) - (x < y);
+}
+
+int vw_transfer_resolve(vw_ctx *ctx, vw_transfer *out, const vw_transfer *in,
+                        const vw_prep_info *info)
+{
+    vw_transfer t = *in;
+    int st;
+    if (t.niso < 0 || t.niso > VW_MAX_ISO || t.ntissue < 0 || t.ntissue > VW_MAX_TISSUE)
+        return vw__err(ctx, VW_ERR_ARG, "transfer function: %d isovalues and %d tissues (at "
+                       "most %d and %d)", t.niso, t.ntissue, VW_MAX_ISO, VW_MAX_TISSUE);
+    for (int n = 0; n < t.niso; n++) {
+        vw_iso *s = &t.iso[n];
+        if ((st = check_unit(ctx, s->unit, info, "an isovalue")) ||
+            (st = check_color(ctx, s->color, "isovalue", n)))
+            return st;
+        if (!isfinite(s->value) || !(s->alpha >= 0 && s->alpha <= 1) || !(s->r > 0) ||
+            !(s->r <= 1000))
+            return vw__err(ctx, VW_ERR_ARG, "transfer function: isovalue %d needs a finite "
+                           "value, opacity 0..1 and thickness r in (0, 1000] (got %g, %g, %g)",
+                           n + 1, s->value, s->alpha, s->r);
+        s->value = to_window(s->value, s->unit, info);
+        s->unit = VW_UNIT_WINDOW;
+    }
+    for (int n = 0; n < t.ntissue; n++) {
+        vw_tissue *s = &t.tissue[n];
+        if ((st = check_unit(ctx, s->unit, info, "a tissue value")) ||
+            (st = check_color(ctx, s->color, "tissue", n)))
+            return st;
+        if (!isfinite(s->value) || !(s->alpha >= 0 && s->alpha <= 1))
+            return vw__err(ctx, VW_ERR_ARG, "transfer function: tissue %d needs a finite value "
+                           "and an opacity 0..1 (got %g, %g)", n + 1, s->value, s->alpha);
+        s->value = to_window(s->value, s->unit, info);
+        s->unit = VW_UNIT_WINDOW;
+    }
+    qsort(t.tissue, (size_t)t.ntissue, sizeof t.tissue[0], cmp_tissue);
+    for (int n = 1; n < t.ntissue; n++)
+        if (!(t.tissue[n].value > t.tissue[n - 1].value))
+            return vw__err(ctx, VW_ERR_ARG, "transfer function: two tissues have the same "
+                           "value");
+    if ((st = check_ramp(ctx, t.nopacity, t.opacity_x, t.opacity_a, "the opacity ramp")) ||
+        (st = check_ramp(ctx, t.ngradient, t.gradient_x, t.gradient_a, "the gradient ramp")) ||
+        (st = check_color(ctx, t.ramp_color, "ramp", 0)))
+        return st;
+    if (t.nopacity) {
+        if ((st = check_unit(ctx, t.opacity_unit, info, "the opacity ramp")))
+            return st;
+        for (int i = 0; i < t.nopacity; i++)
+            t.opacity_x[i] = to_window(t.opacity_x[i], t.opacity_unit, info);
+        t.opacity_unit = VW_UNIT_WINDOW;
+    }
+    if (!(t.gradient_max >= 0) || !isfinite(t.gradient_max))
+        return vw__err(ctx, VW_ERR_ARG, "transfer function: gradient_max %g must be >= 0 "
+                       "(0 = automatic)", t.gradient_max);
+    *out = t;
+    return VW_OK;
+}
+
+/* ---- the direct formula ---- */
+
+static double ramp_eval(int n, const double *x, const double *a, double v)
+{
+    if (v <= x[0])
+        return a[0];
+    for (int i = 1; i < n; i++)
+        if (v <= x[i])
+            return a[i - 1] + (a[i] - a[i - 1]) * (v - x[i - 1]) / (x[i] - x[i - 1]);
+    return a[n - 1];
+}
+
+/* Equation 3 for one isovalue. */
+static double iso_alpha(const vw_iso *s, double f, double g)
+{
+    double d = fabs(s->value - f);
+    if (g <= 0)
+        return d == 0 ? s->alpha : 0.0;
+    if (d <= s->r * g)
+        return s->alpha * (1.0 - d / (s->r * g));
+    return 0.0;
+}
+
+/* Equation 4: alpha and color between the two tissues around f. */
+static double tissue_alpha(const vw_transfer *t, double f, double G, double color[3])
+{
+    const vw_tissue *ts = t->tissue;
+    int n = t->ntissue;
+    if (n == 0 || f < ts[0].value || f > ts[n - 1].value)
+        return 0.0;
+    if (n == 1) {
+        memcpy(color, ts[0].color, 3 * sizeof *color);
+        return G * ts[0].alpha;
+    }
+    int k = 0;
+    while (k + 2 < n && f > ts[k + 1].value)
+        k++;
+    double w = (f - ts[k].value) / (ts[k + 1].value - ts[k].value);
+    for (int c = 0; c < 3; c++)
+        color[c] = ts[k].color[c] * (1 - w) + ts[k + 1].color[c] * w;
+    return G * (ts[k + 1].alpha * w + ts[k].alpha * (1 - w));
+}
+
+void vw_transfer_eval(const vw_transfer *t, double f, double g, double *alpha,
+                      double color[3])
+{
+    double keep = 1.0, wsum = 0.0, c[3] = { 0, 0, 0 }, tc[3];
+    double G = t->gradient_max > 0 ? fmin(1.0, g / t->gradient_max) : 0.0;
+    for (int n = 0; n < t->niso; n++) {
+        double a = iso_alpha(&t->iso[n], f, g);
+        keep *= 1.0 - a;
+        wsum += a;
+        for (int k = 0; k < 3; k++)
+            c[k] += a * t->iso[n].color[k];
+    }
+    double a = tissue_alpha(t, f, G, tc);
+    keep *= 1.0 - a;
+    wsum += a;
+    for (int k = 0; k < 3 && a > 0; k++)
+        c[k] += a * tc[k];
+    if (t->nopacity) {
+        a = ramp_eval(t->nopacity, t->opacity_x, t->opacity_a, f);
+        if (t->ngradient)
+            a *= ramp_eval(t->ngradient, t->gradient_x, t->gradient_a, G);
+        keep *= 1.0 - a;
+        wsum += a;
+        for (int k = 0; k < 3; k++)
+            c[k] += a * t->ramp_color[k];
+    }
+    *alpha = 1.0 - keep;
+    for (int k = 0; k < 3; k++)
+        color[k] = wsum > 0 ? c[k] / wsum : 0.0;
+}
+
+/* ---- the lookup-table path ---- */
+
+typedef struct classify_job {
+    const vw_shaded *sh;
+    uint8_t *out;
+    const uint32_t *lut1;  /* gray: (K << 8) | alpha */
+    const uint64_t *lut3;  /* RGB: Kb << 40 | Kg << 24 | Kr << 8 | alpha */
+} classify_job;
+
+static inline uint8_t scale_color(uint32_t K, uint32_t S)
+{
+    uint32_t c = (K * S + 128) >> 8;
+    return (uint8_t)(c > 255 ? 255 : c);
+}
+
+static void classify_range(void *arg, size_t b, size_t e, int worker)
+{
+    const classify_job *job = arg;
+    const uint16_t *vg = job->sh->vg;
+    const uint8_t *S = job->sh->shade;
+    uint8_t *o = job->out;
+    (void)worker;
+    if (job->lut1) {
+        for (size_t n = b; n < e; n++) {
+            uint32_t x = job->lut1[vg[n]];
+            o[2 * n] = scale_color(x >> 8, S[n]);
+            o[2 * n + 1] = (uint8_t)x;
+        }
+    } else if (job->sh->nshade == 1) {
+        for (size_t n = b; n < e; n++) {
+            uint64_t x = job->lut3[vg[n]];
+            uint32_t s = S[n];
+            o[4 * n] = scale_color((uint32_t)(x >> 8) & 0xffff, s);
+            o[4 * n + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, s);
+            o[4 * n + 2] = scale_color((uint32_t)(x >> 40) & 0xffff, s);
+            o[4 * n + 3] = (uint8_t)x;
+        }
+    } else {
+        for (size_t n = b; n < e; n++) {
+            uint64_t x = job->lut3[vg[n]];
+            o[4 * n] = scale_color((uint32_t)(x >> 8) & 0xffff, S[3 * n]);
+            o[4 * n + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, S[3 * n + 1]);
+            o[4 * n + 2] = scale_color((uint32_t)(x >> 40) & 0xffff, S[3 * n + 2]);
+            o[4 * n + 3] = (uint8_t)x;
+        }
+    }
+}
+
+static uint32_t color_fixed(double c, double smax)
+{
+    double K = c * smax * 256.0 + 0.5;
+    return K > 65535 ? 65535 : (uint32_t)K;
+}
+
+/* Fills the 65536-cell table: cell (q_f, q_g) = the direct formula at the
+ * cell's value and gradient, color pre-scaled by S_max (so that color byte
+ * = K * S_byte / 256). */
+static void build_lut(const vw_transfer *t, const vw_shaded *sh, uint32_t *lut1, uint64_t *lut3)
+{
+    for (int qf = 0; qf < 256; qf++)
+        for (int qg = 0; qg < 256; qg++) {
+            double a, c[3];
+            vw_transfer_eval(t, vw__dequant_value(qf), vw__dequant_grad(qg), &a, c);
+            uint32_t a8 = (uint32_t)(a * 255.0 + 0.5);
+            size_t cell = (size_t)qf << 8 | (size_t)qg;
+            if (lut1) {
+                double lum = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+                lut1[cell] = color_fixed(lum, sh->shade_max) << 8 | a8;
+            } else {
+                lut3[cell] = (uint64_t)color_fixed(c[2], sh->shade_max) << 40 |
+                             (uint64_t)color_fixed(c[1], sh->shade_max) << 24 |
+                             (uint64_t)color_fixed(c[0], sh->shade_max) << 8 | a8;
+            }
+        }
+}
+
+typedef struct unpack_job {
+    uint8_t *data;
+    float *alpha;
+    int stride;
+    int to_float;
+} unpack_job;
+
+static void unpack_range(void *arg, size_t b, size_t e, int worker)
+{
+    const unpack_job *job = arg;
+    (void)worker;
+    for (size_t n = b; n < e; n++) {
+        uint8_t *p = job->data + n * (size_t)job->stride + (size_t)job->stride - 1;
+        if (job->to_float) {
+            job->alpha[n] = *p;
+        } else {
+            float v = job->alpha[n] + 0.5f;
+            *p = (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : v);
+        }
+    }
+}
+
+/* Section 5.2: blur the opacities only, leaving the colors sharp. */
+static int blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma)
+{
+    vw_volume *a, *b;
+    int st = vw_volume_new(ctx, &a, cv->dim, VW_F32);
+    if (st)
+        return st;
+    memcpy(a->spacing, cv->spacing, sizeof a->spacing);
+    size_t count = vw_volume_count(a);
+    unpack_job job = { cv->data, a->data, cv->color + 1, 1 };
+    vw__parallel_for(ctx, 0, count, 65536, unpack_range, &job);
+    st = vw_volume_blur(ctx, &b, a, sigma);
+    vw_volume_free(a);
+    if (st)
+        return st;
+    job.alpha = b->data;
+    job.to_float = 0;
+    vw__parallel_for(ctx, 0, count, 65536, unpack_range, &job);
+    vw_volume_free(b);
+    return VW_OK;
+}
+
+int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
+                       const vw_transfer *tin, double blur)
+{
+    vw_transfer t;
+    int st = vw_transfer_resolve(ctx, &t, tin, sh->have_info ? &sh->info : NULL);
+    if (st)
+        return vw__err_prefix(ctx, "classifying");
+    if (!(blur >= 0 && blur <= 64))
+        return vw__err(ctx, VW_ERR_ARG, "classifying: opacity blur sigma %g must be 0..64",
+                       blur);
+    if (t.gradient_max == 0)
+        t.gradient_max = vw_shaded_gradient_max(sh);
+    vw_classified *c = *cv;
+    if (c && (memcmp(c->dim, sh->dim, sizeof c->dim) != 0 || c->color != sh->color))
+        return vw__err(ctx, VW_ERR_ARG, "classifying: the given classified volume does not "
+                       "match the shaded volume's dimensions and color");
+    size_t cells = 65536;
+    void *lut = vw__malloc(ctx, cells * (sh->color == 1 ? sizeof(uint32_t) : sizeof(uint64_t)));
+    if (!lut)
+        return vw__err_prefix(ctx, "classifying");
+    if (!c && (st = vw_classified_new(ctx, &c, sh->dim, sh->spacing, sh->color))) {
+        vw__free(ctx, lut);
+        return vw__err_prefix(ctx, "classifying");
+    }
+    build_lut(&t, sh, sh->color == 1 ? lut : NULL, sh->color == 1 ? NULL : lut);
+    classify_job job = { sh, c->data, sh->color == 1 ? lut : NULL,
+                         sh->color == 1 ? NULL : lut };
+    vw__parallel_for(ctx, 0, sh->dim[0] * sh->dim[1] * sh->dim[2], 65536, classify_range, &job);
+    vw__free(ctx, lut);
+    if (blur > 0 && (st = blur_opacity(ctx, c, blur))) {
+        if (!*cv)
+            vw_classified_free(c);
+        return vw__err_prefix(ctx, "classifying");
+    }
+    *cv = c;
+    return VW_OK;
+}
+
+/* ---- the whole precompute ---- */
+
+int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
+                       const vw_params *p)
+{
+    vw_volume *f1;
+    vw_prep_info info;
+    vw_shaded *sh;
+    *out = NULL;
+    int st = vw_prep(ctx, &f1, &info, vol, &p->prep);
+    if (st)
+        return st;
+    st = vw_shaded_new(ctx, &sh, f1, &info, &p->shading, p->color);
+    vw_volume_free(f1);
+    if (st)
+        return st;
+    st = vw_shaded_classify(ctx, out, sh, &p->transfer, p->blur_opacity);
+    vw_shaded_free(sh);
+    return st;
+}
+
+/* ---- description for caches ---- */
+
+static const char *unit_suffix(int unit)
+{
+    return unit == VW_UNIT_WINDOW ? "w" : unit == VW_UNIT_SIGMA ? "s" : "";
+}
+
+#define APPEND(...)                                                                    \
+    do {                                                                               \
+        int n_ = snprintf(buf + (len < size ? len : size), len < size ? size - len : 0, \
+                          __VA_ARGS__);                                                \
+        len += n_ > 0 ? (size_t)n_ : 0;                                                \
+    } while (0)
+
+int vw_params_describe(const vw_params *p, char *buf, size_t size)
+{
+    static const char *const modes[] = { "percentile", "value", "sigma" };
+    size_t len = 0;
+    const vw_prep_opts *o = &p->prep;
+    const vw_shading *s = &p->shading;
+    const vw_transfer *t = &p->transfer;
+    if (size)
+        buf[0] = 0;
+    APPEND("window=%s:%g,%g", modes[o->window_mode >= 0 && o->window_mode < 3 ? o->window_mode : 0],
+           o->window[0], o->window[1]);
+    if (o->blur > 0) APPEND(" blur=%g", o->blur);
+    APPEND(" supersample=%g,%g,%g%s", o->supersample[0], o->supersample[1], o->supersample[2],
+           o->isotropic ? " isotropic" : "");
+    if (o->crop)
+        APPEND(" crop=%zu:%zu,%zu:%zu,%zu:%zu", o->crop_lo[0], o->crop_hi[0], o->crop_lo[1],
+               o->crop_hi[1], o->crop_lo[2], o->crop_hi[2]);
+    for (int n = 0; n < t->niso; n++)
+        APPEND(" iso=%g%s:%g:%g:%g,%g,%g", t->iso[n].value, unit_suffix(t->iso[n].unit),
+               t->iso[n].alpha, t->iso[n].r, t->iso[n].color[0], t->iso[n].color[1],
+               t->iso[n].color[2]);
+    for (int n = 0; n < t->ntissue; n++)
+        APPEND(" tissue=%g%s:%g:%g,%g,%g", t->tissue[n].value, unit_suffix(t->tissue[n].unit),
+               t->tissue[n].alpha, t->tissue[n].color[0], t->tissue[n].color[1],
+               t->tissue[n].color[2]);
+    if (t->nopacity) {
+        APPEND(" opacity-ramp=");
+        for (int i = 0; i < t->nopacity; i++)
+            APPEND("%s%g%s:%g", i ? "," : "", t->opacity_x[i], unit_suffix(t->opacity_unit),
+                   t->opacity_a[i]);
+    }
+    if (t->ngradient) {
+        APPEND(" gradient-ramp=");
+        for (int i = 0; i < t->ngradient; i++)
+            APPEND("%s%g:%g", i ? "," : "", t->gradient_x[i], t->gradient_a[i]);
+    }
+    if (t->gradient_max > 0) APPEND(" gradient-max=%g", t->gradient_max);
+    if (p->blur_opacity > 0) APPEND(" blur-opacity=%g", p->blur_opacity);
+    APPEND(" color=%s light=%g,%g,%g viewer=%g,%g,%g ambient=%g,%g,%g diffuse=%g,%g,%g "
+           "specular=%g,%g,%g shininess=%g depth-cue=%g,%g %s",
+           p->color == 3 ? "rgb" : "gray", s->light[0], s->light[1], s->light[2], s->viewer[0],
+           s->viewer[1], s->viewer[2], s->ambient[0], s->ambient[1], s->ambient[2],
+           s->diffuse[0], s->diffuse[1], s->diffuse[2], s->specular[0], s->specular[1],
+           s->specular[2], s->shininess, s->depth_cue[0], s->depth_cue[1],
+           s->two_sided ? "two-sided" : "one-sided");
+    return (int)len;
+}

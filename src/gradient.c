@@ -1,0 +1,58 @@
+/* gradient.c - the paper's central-difference gradient operator (section
+ * 3), using the voxel spacing.  Border rule: one-sided differences at the
+ * first and last voxel of an axis, so a linear function's gradient is exact
+ * everywhere; an axis of one voxel has derivative 0. */
+#include "pipeline.h"
+
+/* One axis of a row: the difference between the neighbours at offsets
+ * -stride and +stride of each voxel, where `pos` (the voxel's coordinate
+ * along that axis) decides whether a neighbour exists. */
+static inline float diff1(const float *p, size_t pos, size_t n, size_t stride, float s)
+{
+    if (n == 1)
+        return 0.0f;
+    if (pos == 0)
+        return (p[stride] - p[0]) * 2.0f * s;
+    if (pos == n - 1)
+        return (p[0] - p[-(ptrdiff_t)stride]) * 2.0f * s;
+    return (p[stride] - p[-(ptrdiff_t)stride]) * s;
+}
+
+void vw__gradient_row(const float *f, const size_t dim[3], size_t j, size_t k,
+                      const float s[3], float *gx, float *gy, float *gz)
+{
+    size_t nx = dim[0], ny = dim[1], nz = dim[2], sy = nx, sz = nx * ny;
+    const float *row = f + (k * ny + j) * nx;
+    /* y and z: whole rows at once (the compiler vectorizes these). */
+    if (ny == 1) {
+        for (size_t i = 0; i < nx; i++) gy[i] = 0.0f;
+    } else {
+        const float *a = j == 0 ? row : row - sy, *b = j == ny - 1 ? row : row + sy;
+        float c = (j == 0 || j == ny - 1) ? 2.0f * s[1] : s[1];
+        for (size_t i = 0; i < nx; i++) gy[i] = (b[i] - a[i]) * c;
+    }
+    if (nz == 1) {
+        for (size_t i = 0; i < nx; i++) gz[i] = 0.0f;
+    } else {
+        const float *a = k == 0 ? row : row - sz, *b = k == nz - 1 ? row : row + sz;
+        float c = (k == 0 || k == nz - 1) ? 2.0f * s[2] : s[2];
+        for (size_t i = 0; i < nx; i++) gz[i] = (b[i] - a[i]) * c;
+    }
+    if (nx == 1) {
+        gx[0] = 0.0f;
+        return;
+    }
+    gx[0] = (row[1] - row[0]) * 2.0f * s[0];
+    for (size_t i = 1; i + 1 < nx; i++) gx[i] = (row[i + 1] - row[i - 1]) * s[0];
+    gx[nx - 1] = (row[nx - 1] - row[nx - 2]) * 2.0f * s[0];
+}
+
+void vw_gradient_at(const vw_volume *f, size_t i, size_t j, size_t k, double g[3])
+{
+    const float *d = f->data;
+    size_t pos[3] = { i, j, k };
+    size_t stride[3] = { 1, f->dim[0], f->dim[0] * f->dim[1] };
+    const float *p = d + (k * f->dim[1] + j) * f->dim[0] + i;
+    for (int a = 0; a < 3; a++)
+        g[a] = diff1(p, pos[a], f->dim[a], stride[a], (float)(0.5 / f->spacing[a]));
+}

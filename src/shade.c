@@ -1,0 +1,329 @@
+/* shade.c - Phong shading of every voxel, equation 2 of the paper, and the
+ * per-voxel store of section 5.1 (quantized value, quantized gradient
+ * magnitude, shading factor) that classification then maps with one table
+ * lookup per voxel. */
+#include "pipeline.h"
+
+#include <math.h>
+#include <string.h>
+
+void vw_shading_init(vw_shading *s)
+{
+    memset(s, 0, sizeof *s);
+    for (int c = 0; c < 3; c++) {
+        s->ambient[c] = 0.15;
+        s->diffuse[c] = 0.7;
+        s->specular[c] = 0.3;
+    }
+    s->shininess = 20;
+    s->depth_cue[0] = 1;
+    s->depth_cue[1] = 0;
+    /* Upper left, in front of the reference viewer (eye (-1, 1, 2) with eye
+     * x = object x, eye y = object z, eye z = object -y). */
+    s->light[0] = -1;
+    s->light[1] = -2;
+    s->light[2] = 1;
+    s->viewer[0] = 0;
+    s->viewer[1] = -1;
+    s->viewer[2] = 0;
+    s->two_sided = 1;
+}
+
+static int unit3(const double in[3], double out[3])
+{
+    double n = sqrt(in[0] * in[0] + in[1] * in[1] + in[2] * in[2]);
+    if (!(n > 0) || !isfinite(n))
+        return -1;
+    for (int a = 0; a < 3; a++)
+        out[a] = in[a] / n;
+    return 0;
+}
+
+int vw_shading_check(vw_ctx *ctx, const vw_shading *s)
+{
+    static const char *const names[3] = { "ambient", "diffuse", "specular" };
+    const double *k[3] = { s->ambient, s->diffuse, s->specular };
+    double u[3];
+    for (int t = 0; t < 3; t++)
+        for (int c = 0; c < 3; c++)
+            if (!(k[t][c] >= 0 && k[t][c] <= 10))
+                return vw__err(ctx, VW_ERR_ARG, "shading: %s coefficient %g must be 0..10",
+                               names[t], k[t][c]);
+    if (!(s->shininess >= 1 && s->shininess <= 1000))
+        return vw__err(ctx, VW_ERR_ARG, "shading: shininess %g must be 1..1000", s->shininess);
+    if (!(s->depth_cue[0] >= 0.1 && s->depth_cue[0] <= 100) ||
+        !(s->depth_cue[1] >= 0 && s->depth_cue[1] <= 100))
+        return vw__err(ctx, VW_ERR_ARG, "shading: depth cue k1 %g must be 0.1..100 and k2 %g "
+                       "0..100", s->depth_cue[0], s->depth_cue[1]);
+    if (unit3(s->light, u))
+        return vw__err(ctx, VW_ERR_ARG, "shading: the light direction must be a nonzero "
+                       "finite vector");
+    if (unit3(s->viewer, u))
+        return vw__err(ctx, VW_ERR_ARG, "shading: the viewer direction must be a nonzero "
+                       "finite vector");
+    return VW_OK;
+}
+
+/* H = (V + L) / |V + L|; if the light is exactly behind the viewer's
+ * opposite (V = -L) there is no highlight direction: use V. */
+static void halfway(const double l[3], const double v[3], double h[3])
+{
+    double s[3] = { l[0] + v[0], l[1] + v[1], l[2] + v[2] };
+    if (unit3(s, h))
+        memcpy(h, v, sizeof s);
+}
+
+void vw_shade(const vw_shading *s, const double n[3], double d, double S[3])
+{
+    double l[3], v[3], h[3];
+    unit3(s->light, l);
+    unit3(s->viewer, v);
+    halfway(l, v, h);
+    double nn[3] = { n[0], n[1], n[2] };
+    int zero = n[0] == 0 && n[1] == 0 && n[2] == 0;
+    if (s->two_sided && nn[0] * v[0] + nn[1] * v[1] + nn[2] * v[2] < 0)
+        for (int a = 0; a < 3; a++)
+            nn[a] = -nn[a];
+    double nl = nn[0] * l[0] + nn[1] * l[1] + nn[2] * l[2];
+    double nh = nn[0] * h[0] + nn[1] * h[1] + nn[2] * h[2];
+    double diff = 0, spec = 0;
+    if (!zero && nl > 0) {
+        diff = nl;
+        spec = nh > 0 ? pow(nh, s->shininess) : 0;
+    }
+    double cue = 1.0 / (s->depth_cue[0] + s->depth_cue[1] * d);
+    for (int c = 0; c < 3; c++)
+        S[c] = s->ambient[c] + cue * (s->diffuse[c] * diff + s->specular[c] * spec);
+}
+
+/* ---- the fast path: the store of section 5.1 ---- */
+
+#define SPEC_N 4096
+
+typedef struct shade_job {
+    const vw_volume *f1;
+    vw_shaded *sh;
+    float gs[3];              /* gradient scales L0 / (2 h) */
+    float l[3], v[3], h[3];
+    float ka[3], kd[3], ks[3];
+    float k1, k2;
+    float d0, dstep[3];       /* depth d = d0 + sum dstep[a] * index[a] */
+    float to_byte;            /* 255 / S_max */
+    int nch;                  /* shading channels computed: 1 or 3 */
+    int two_sided;
+    float spec[SPEC_N + 1];   /* x^n for x = t / SPEC_N */
+    float *scratch;           /* 3 * nx floats per worker */
+    size_t (*hist)[256];      /* per worker */
+} shade_job;
+
+static void shade_slices(void *arg, size_t k0, size_t k1, int worker)
+{
+    shade_job *job = arg;
+    vw_shaded *sh = job->sh;
+    const size_t nx = sh->dim[0], ny = sh->dim[1];
+    const float *f = job->f1->data;
+    float *gx = job->scratch + (size_t)worker * 3 * nx, *gy = gx + nx, *gz = gy + nx;
+    size_t *hist = job->hist[worker];
+    const int nch = job->nch;
+    for (size_t k = k0; k < k1; k++)
+        for (size_t j = 0; j < ny; j++) {
+            size_t base = (k * ny + j) * nx;
+            vw__gradient_row(f, sh->dim, j, k, job->gs, gx, gy, gz);
+            const float *row = f + base;
+            uint16_t *vg = sh->vg + base;
+            uint8_t *out = sh->shade + base * (size_t)nch;
+            float drow = job->d0 + job->dstep[1] * (float)j + job->dstep[2] * (float)k;
+            for (size_t i = 0; i < nx; i++) {
+                float x = gx[i], y = gy[i], z = gz[i];
+                float m2 = x * x + y * y + z * z;
+                float diff = 0.0f, spec = 0.0f;
+                int qg = 0;
+                if (m2 > 1e-20f) {
+                    float inv = 1.0f / sqrtf(m2), m = m2 * inv;
+                    /* N = -grad / |grad| (see vw_shading) */
+                    float n0 = -x * inv, n1 = -y * inv, n2 = -z * inv;
+                    float nl = n0 * job->l[0] + n1 * job->l[1] + n2 * job->l[2];
+                    float nh = n0 * job->h[0] + n1 * job->h[1] + n2 * job->h[2];
+                    if (job->two_sided &&
+                        n0 * job->v[0] + n1 * job->v[1] + n2 * job->v[2] < 0.0f) {
+                        nl = -nl;
+                        nh = -nh;
+                    }
+                    if (nl > 0.0f) {
+                        diff = nl;
+                        spec = nh > 0.0f ? job->spec[(int)(fminf(nh, 1.0f) * SPEC_N + 0.5f)] : 0.0f;
+                    }
+                    qg = (int)(255.0f * sqrtf(m < 1.0f ? m : 1.0f) + 0.5f);
+                }
+                hist[qg]++;
+                vg[i] = (uint16_t)(vw__quant_value(row[i]) << 8 | qg);
+                float cue = job->k2 == 0.0f ? 1.0f / job->k1
+                            : 1.0f / (job->k1 + job->k2 * (drow + job->dstep[0] * (float)i));
+                for (int c = 0; c < nch; c++) {
+                    float S = job->ka[c] + cue * (job->kd[c] * diff + job->ks[c] * spec);
+                    int q = (int)(S * job->to_byte + 0.5f);
+                    out[(size_t)nch * i + c] = (uint8_t)(q > 255 ? 255 : q);
+                }
+            }
+        }
+}
+
+/* The depth d of equation 2 as a linear function of the voxel index:
+ * distance from the picture plane (perpendicular to the viewer direction),
+ * 0 at the nearest voxel, 1 at the farthest. */
+static void depth_plane(shade_job *job, const double v[3], const size_t dim[3],
+                        const double sp[3])
+{
+    double dmin = INFINITY, dmax = -INFINITY;
+    for (int c = 0; c < 8; c++) {
+        double e = 0;
+        for (int a = 0; a < 3; a++)
+            e -= ((c >> a) & 1 ? (double)(dim[a] - 1) * sp[a] : 0.0) * v[a];
+        dmin = fmin(dmin, e);
+        dmax = fmax(dmax, e);
+    }
+    double span = dmax - dmin > 0 ? dmax - dmin : 1.0;
+    job->d0 = (float)(-dmin / span);
+    for (int a = 0; a < 3; a++)
+        job->dstep[a] = (float)(-v[a] * sp[a] / span);
+}
+
+static int shaded_alloc(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, int color,
+                        int nshade)
+{
+    size_t count = vw_volume_count(f1);
+    vw_shaded *sh = vw__calloc(ctx, 1, sizeof *sh);
+    if (!sh)
+        return ctx->status;
+    sh->ctx = ctx;
+    sh->vg = vw__malloc(ctx, count * sizeof *sh->vg);
+    sh->shade = sh->vg ? vw__calloc(ctx, count, (size_t)nshade) : NULL;
+    if (!sh->shade) {
+        vw_shaded_free(sh);
+        return ctx->status;
+    }
+    memcpy(sh->dim, f1->dim, sizeof sh->dim);
+    memcpy(sh->spacing, f1->spacing, sizeof sh->spacing);
+    sh->color = color;
+    sh->nshade = nshade;
+    *out = sh;
+    return VW_OK;
+}
+
+/* Channel coefficients used: gray = the mean of r, g, b; RGB with equal
+ * coefficients per channel = one shading byte serves all three. */
+static int setup_coefficients(shade_job *job, const vw_shading *s, int color)
+{
+    int same = 1;
+    for (int c = 1; c < 3; c++)
+        if (s->ambient[c] != s->ambient[0] || s->diffuse[c] != s->diffuse[0] ||
+            s->specular[c] != s->specular[0])
+            same = 0;
+    int nch = color == 3 && !same ? 3 : 1;
+    for (int c = 0; c < nch; c++) {
+        const int k = nch == 3 ? c : 0;
+        double ka = nch == 3 || same ? s->ambient[k]
+                    : (s->ambient[0] + s->ambient[1] + s->ambient[2]) / 3;
+        double kd = nch == 3 || same ? s->diffuse[k]
+                    : (s->diffuse[0] + s->diffuse[1] + s->diffuse[2]) / 3;
+        double ks = nch == 3 || same ? s->specular[k]
+                    : (s->specular[0] + s->specular[1] + s->specular[2]) / 3;
+        job->ka[c] = (float)ka;
+        job->kd[c] = (float)kd;
+        job->ks[c] = (float)ks;
+    }
+    job->nch = nch;
+    return nch;
+}
+
+int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
+                  const vw_shading *s, int color)
+{
+    *out = NULL;
+    if (f1->type != VW_F32)
+        return vw__err(ctx, VW_ERR_ARG, "shading: needs the f32 output of vw_prep, not %s",
+                       vw_type_name(f1->type));
+    if (color != 1 && color != 3)
+        return vw__err(ctx, VW_ERR_ARG, "shading: color must be 1 (gray) or 3 (RGB), not %d",
+                       color);
+    int st = vw_shading_check(ctx, s);
+    if (st)
+        return st;
+    int threads = vw__threads(ctx, 0);
+    shade_job *job = vw__calloc(ctx, 1, sizeof *job);
+    if (!job)
+        return vw__err_prefix(ctx, "shading");
+    int nch = setup_coefficients(job, s, color);
+    st = shaded_alloc(ctx, out, f1, color, nch);
+    job->scratch = st ? NULL : vw__malloc(ctx, (size_t)threads * 3 * f1->dim[0] * sizeof(float));
+    job->hist = job->scratch ? vw__calloc(ctx, (size_t)threads, sizeof *job->hist) : NULL;
+    if (!job->hist) {
+        vw_shaded_free(*out);
+        *out = NULL;
+        vw__free(ctx, job->scratch);
+        vw__free(ctx, job);
+        return vw__err_prefix(ctx, "shading");
+    }
+    vw_shaded *sh = *out;
+    if (info) {
+        sh->info = *info;
+        sh->have_info = 1;
+    }
+    double l[3], v[3], h[3], smin = fmin(f1->spacing[0], fmin(f1->spacing[1], f1->spacing[2]));
+    unit3(s->light, l);
+    unit3(s->viewer, v);
+    halfway(l, v, h);
+    double smax = 0;
+    for (int a = 0; a < 3; a++) {
+        job->gs[a] = (float)(smin / (2.0 * f1->spacing[a]));
+        job->l[a] = (float)l[a];
+        job->v[a] = (float)v[a];
+        job->h[a] = (float)h[a];
+    }
+    for (int c = 0; c < nch; c++)
+        smax = fmax(smax, job->ka[c] + (job->kd[c] + job->ks[c]) / s->depth_cue[0]);
+    sh->shade_max = smax > 0 ? smax : 1.0;
+    job->to_byte = (float)(255.0 / sh->shade_max);
+    job->k1 = (float)s->depth_cue[0];
+    job->k2 = (float)s->depth_cue[1];
+    job->two_sided = s->two_sided;
+    depth_plane(job, v, f1->dim, f1->spacing);
+    for (int t = 0; t <= SPEC_N; t++)
+        job->spec[t] = (float)pow((double)t / SPEC_N, s->shininess);
+    job->f1 = f1;
+    job->sh = sh;
+    vw__parallel_for(ctx, threads, f1->dim[2], 1, shade_slices, job);
+    for (int w = 0; w < threads; w++)
+        for (int q = 0; q < 256; q++)
+            sh->ghist[q] += job->hist[w][q];
+    vw__free(ctx, job->hist);
+    vw__free(ctx, job->scratch);
+    vw__free(ctx, job);
+    return VW_OK;
+}
+
+void vw_shaded_free(vw_shaded *sh)
+{
+    if (!sh)
+        return;
+    vw__free(sh->ctx, sh->vg);
+    vw__free(sh->ctx, sh->shade);
+    vw__free(sh->ctx, sh);
+}
+
+double vw_shaded_gradient_max(const vw_shaded *sh)
+{
+    /* the 99th percentile of the nonzero gradient magnitudes */
+    size_t nonzero = 0, acc = 0;
+    for (int q = 1; q < 256; q++)
+        nonzero += sh->ghist[q];
+    if (!nonzero)
+        return 1.0;
+    size_t want = (size_t)ceil(0.99 * (double)nonzero);
+    for (int q = 1; q < 256; q++) {
+        acc += sh->ghist[q];
+        if (acc >= want)
+            return vw__dequant_grad(q);
+    }
+    return 1.0;
+}
