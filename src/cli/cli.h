@@ -107,6 +107,13 @@ int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max);
  * "voxwarp CMD: ..."; returns CLI_OK, CLI_FAIL or CLI_USAGE. */
 int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out, cli_timings *t);
+/* Optional, before cli_parse: the command name for option errors, which
+ * are then reported while parsing; without it they are reported by
+ * cli_pipeline_load (still exit status 2, naming the option). */
+void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd);
+/* The parameters the last successful load used, as one line of text
+ * ("" after loading a cache); owned by p. */
+const char *cli_pipeline_params(const cli_pipeline *p);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */

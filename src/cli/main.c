@@ -13,6 +13,8 @@ static int cmd_version(int argc, char **argv)
     return CLI_OK;
 }
 
+int cmd_prep(int argc, char **argv);
+int cmd_phantom(int argc, char **argv);
 
 int cmd_info(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
@@ -21,6 +23,8 @@ static const cli_command commands[] = {
     { "info", "print a volume's format, size, type, spacing and value statistics", cmd_info },
     { "version", "print the version", cmd_version },
     { "compare", "compare two images (RMSE, PSNR, differing pixels)", cmd_compare },
+    { "prep", "precompute a classified volume into a .vwc cache", cmd_prep },
+    { "phantom", "write an analytic test volume (sphere, shells, slab, ramp, ml)", cmd_phantom },
 };
 
 static const size_t ncommands = sizeof commands / sizeof commands[0];

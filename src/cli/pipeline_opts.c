@@ -1,0 +1,553 @@
+/* pipeline_opts.c - the Input, Preparation, Classification and Shading
+ * option groups shared by prep, render and rotate, and the one call that
+ * turns a file (volume or .vwc cache) into a classified volume.
+ *
+ * Options are checked when parsed (on a scratch copy of the parameters)
+ * and recorded; at load time the defaults, then the preset, then the
+ * recorded options in command-line order are applied, so an explicit
+ * option overrides that part of a preset whatever the order. */
+#include <ctype.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+#define MAX_RECORDED 64
+
+struct cli_pipeline {
+    cli_input input;
+    const char *cmd;
+    const char *preset;
+    int nrec;
+    const char *rec_name[MAX_RECORDED];
+    const char *rec_value[MAX_RECORDED];
+    vw_params scratch;      /* options applied as parsed, to check them */
+    char error[512];        /* the first bad option, reported by load when
+                               no command name was known at parse time */
+    int classification_given;
+    char desc[2048];        /* the parameters of the last load */
+};
+
+static const cli_opt prep_opts[] = {
+    { "window", "LO,HI", "data values mapped to 0 and 1 (e.g. -1000,2000 for CT in HU); "
+                         "LO%,HI% for percentiles (default 0.1%,99.9%)" },
+    { "sigma-window", "LO,HI", "window in standard deviations about the mean (e.g. -1,8)" },
+    { "blur", "SIGMA", "Gaussian blur of the values, sigma in voxels (default 0: none)" },
+    { "supersample", "X,Y,Z", "cubic B-spline resampling factors per axis (e.g. 1,1,4)" },
+    { "isotropic", NULL, "resample every axis to the smallest voxel spacing" },
+    { "crop", "X0:X1,Y0:Y1,Z0:Z1", "keep voxels X0 <= x < X1 ...; an empty bound is the edge "
+                                   "(e.g. :,:,20:)" },
+    { NULL, NULL, NULL },
+};
+
+static const cli_opt class_opts[] = {
+    { "preset", "NAME", "ct-skin, ct-bone, ct-skin-bone, mri-head, density-iso, "
+                        "density-shells; later options override its parts" },
+    { "iso", "VALUE:ALPHA:R[:COLOR]", "isovalue surface (eq. 3), thickness R voxels; "
+                                      "repeatable, combined as 1-prod(1-alpha)" },
+    { "tissue", "VALUE:ALPHA[:COLOR]", "region-boundary tissue (eq. 4); repeatable" },
+    { "opacity-ramp", "V:A,V:A,...", "opacity over the value (product form)" },
+    { "gradient-ramp", "G:A,G:A,...", "factor over |grad f| / gradient-max, G in 0..1" },
+    { "gradient-max", "G", "|grad f| per voxel (working units) that normalizes to 1 "
+                           "(default: 99th percentile)" },
+    { "ramp-color", "COLOR", "material color of the ramp surface (default white)" },
+    { "blur-opacity", "SIGMA", "blur the opacities only, sigma in voxels (colors stay sharp)" },
+    { "color", "gray|rgb", "classified volume and image colors (default gray)" },
+    { NULL, NULL, NULL },
+};
+
+static const cli_opt shade_opts[] = {
+    { "light", "X,Y,Z", "toward the light in the reference view: x right, y up, z toward "
+                        "the viewer (default -1,1,2)" },
+    { "ambient", "K|R,G,B", "ambient coefficient k_a (0.15), one or per channel" },
+    { "diffuse", "K|R,G,B", "diffuse coefficient k_d (0.7)" },
+    { "specular", "K|R,G,B", "specular coefficient k_s (0.3)" },
+    { "shininess", "N", "specular exponent n, 1..1000 (20)" },
+    { "depth-cue", "K1,K2", "depth cueing 1 / (K1 + K2 d), d 0 (near) .. 1 (far); (1,0)" },
+    { "two-sided", NULL, "light both sides of a surface (default)" },
+    { "one-sided", NULL, "light only the side the normal -grad f faces" },
+    { NULL, NULL, NULL },
+};
+
+/* ---- value parsers ---- */
+
+/* A number with an optional unit: "1.5s" sigma, "0.4w" window, else data. */
+static int parse_value(const char *s, double *v, int *unit)
+{
+    char buf[64];
+    size_t n = strlen(s);
+    if (n == 0 || n >= sizeof buf)
+        return -1;
+    memcpy(buf, s, n + 1);
+    *unit = 0;
+    if (buf[n - 1] == 's' || buf[n - 1] == 'w') {
+        *unit = buf[n - 1] == 's' ? VW_UNIT_SIGMA : VW_UNIT_WINDOW;
+        buf[n - 1] = 0;
+    }
+    return cli_parse_double(buf, v);
+}
+
+static const struct { const char *name; double c[3]; } colors[] = {
+    { "white", { 1, 1, 1 } },       { "gray", { 0.6, 0.6, 0.6 } },
+    { "red", { 1, 0.2, 0.15 } },    { "green", { 0.25, 0.9, 0.3 } },
+    { "blue", { 0.3, 0.5, 1 } },    { "yellow", { 1, 0.9, 0.3 } },
+    { "cyan", { 0.3, 0.9, 1 } },    { "magenta", { 1, 0.3, 0.9 } },
+    { "orange", { 1, 0.6, 0.2 } },  { "skin", { 0.95, 0.78, 0.65 } },
+    { "bone", { 1, 0.98, 0.9 } },
+};
+
+/* A color name, #rrggbb / rrggbb, or R,G,B in 0..1. */
+static int parse_color(const char *s, double c[3])
+{
+    for (size_t i = 0; i < sizeof colors / sizeof colors[0]; i++)
+        if (strcmp(s, colors[i].name) == 0) {
+            memcpy(c, colors[i].c, sizeof colors[i].c);
+            return 0;
+        }
+    const char *h = s[0] == '#' ? s + 1 : s;
+    if (strlen(h) == 6 && strspn(h, "0123456789abcdefABCDEF") == 6) {
+        unsigned long x = strtoul(h, NULL, 16);
+        for (int k = 0; k < 3; k++)
+            c[k] = (double)((x >> (16 - 8 * k)) & 255) / 255.0;
+        return 0;
+    }
+    if (cli_parse_doubles(s, c, 3) == 0 && c[0] >= 0 && c[0] <= 1 && c[1] >= 0 && c[1] <= 1 &&
+        c[2] >= 0 && c[2] <= 1)
+        return 0;
+    return -1;
+}
+
+/* Splits s at `sep` into at most max fields (copied into buf). */
+static int split(const char *s, char sep, char *buf, size_t size, char **f, int max)
+{
+    if (strlen(s) >= size)
+        return -1;
+    strcpy(buf, s);
+    int n = 0;
+    char *p = buf;
+    for (;;) {
+        if (n == max)
+            return -1;
+        f[n++] = p;
+        char *c = strchr(p, sep);
+        if (!c)
+            break;
+        *c = 0;
+        p = c + 1;
+    }
+    return n;
+}
+
+/* "V:A,V:A,..." with increasing V; values may carry a unit (all the same). */
+static int parse_ramp(const char *s, int units_ok, int *n, double *x, double *a, int *unit)
+{
+    char buf[1024], *pts[VW_MAX_RAMP];
+    int np = split(s, ',', buf, sizeof buf, pts, VW_MAX_RAMP);
+    if (np < 1)
+        return -1;
+    for (int i = 0; i < np; i++) {
+        char *colon = strchr(pts[i], ':');
+        int u = 0;
+        if (!colon)
+            return -1;
+        *colon = 0;
+        if (units_ok ? parse_value(pts[i], &x[i], &u) : cli_parse_double(pts[i], &x[i]))
+            return -1;
+        if (cli_parse_double(colon + 1, &a[i]) || !(a[i] >= 0 && a[i] <= 1))
+            return -1;
+        if (i > 0 && (!(x[i] > x[i - 1]) || u != *unit))
+            return -1;
+        *unit = u;
+    }
+    *n = np;
+    return 0;
+}
+
+/* One coefficient or three. */
+static int parse_k(const char *s, double k[3])
+{
+    double v;
+    if (cli_parse_double(s, &v) == 0) {
+        k[0] = k[1] = k[2] = v;
+    } else if (cli_parse_doubles(s, k, 3)) {
+        return -1;
+    }
+    for (int c = 0; c < 3; c++)
+        if (!(k[c] >= 0 && k[c] <= 10))
+            return -1;
+    return 0;
+}
+
+/* "A:B" with empty parts = the edge (SIZE_MAX for the high end). */
+static int parse_range(const char *s, size_t *lo, size_t *hi)
+{
+    char buf[64], *f[2];
+    long v;
+    if (split(s, ':', buf, sizeof buf, f, 2) != 2)
+        return -1;
+    *lo = 0;
+    *hi = SIZE_MAX;
+    if (f[0][0]) {
+        if (cli_parse_int(f[0], 0, 1L << 30, &v))
+            return -1;
+        *lo = (size_t)v;
+    }
+    if (f[1][0]) {
+        if (cli_parse_int(f[1], 1, 1L << 30, &v))
+            return -1;
+        *hi = (size_t)v;
+    }
+    return *lo < *hi ? 0 : -1;
+}
+
+/* ---- applying one option to parameters ---- */
+
+#define BAD(...) (snprintf(err, errsize, __VA_ARGS__), -1)
+
+static int apply_prep(vw_params *p, const char *name, const char *value, char *err,
+                      size_t errsize)
+{
+    vw_prep_opts *o = &p->prep;
+    if (strcmp(name, "window") == 0 || strcmp(name, "sigma-window") == 0) {
+        char buf[128], *f[2];
+        double w[2];
+        int pct = 0;
+        if (split(value, ',', buf, sizeof buf, f, 2) != 2)
+            return BAD("--%s '%s': expected LO,HI", name, value);
+        for (int k = 0; k < 2; k++) {
+            size_t n = strlen(f[k]);
+            int has = n > 0 && f[k][n - 1] == '%';
+            if (has)
+                f[k][n - 1] = 0;
+            if (k == 1 && has != pct)
+                return BAD("--window '%s': give both bounds as percentiles or neither", value);
+            pct = has;
+            if (cli_parse_double(f[k], &w[k]))
+                return BAD("--%s '%s': '%s' is not a number", name, value, f[k]);
+        }
+        if (!(w[0] < w[1]))
+            return BAD("--%s '%s': LO must be below HI", name, value);
+        if (pct && (*name == 's' || !(w[0] >= 0 && w[1] <= 100)))
+            return BAD("--%s '%s': percentiles must be 0..100", name, value);
+        o->window_mode = *name == 's' ? VW_WINDOW_SIGMA
+                         : pct        ? VW_WINDOW_PERCENTILE
+                                      : VW_WINDOW_VALUE;
+        o->window[0] = w[0];
+        o->window[1] = w[1];
+    } else if (strcmp(name, "blur") == 0) {
+        if (cli_parse_double(value, &o->blur) || !(o->blur >= 0 && o->blur <= 64))
+            return BAD("--blur '%s': expected a sigma 0..64 (voxels)", value);
+    } else if (strcmp(name, "supersample") == 0) {
+        double f[3];
+        if (cli_parse_doubles(value, f, 3) || !(f[0] >= 0.1 && f[0] <= 16) ||
+            !(f[1] >= 0.1 && f[1] <= 16) || !(f[2] >= 0.1 && f[2] <= 16))
+            return BAD("--supersample '%s': expected three factors 0.1..16, e.g. 1,1,4",
+                       value);
+        memcpy(o->supersample, f, sizeof f);
+    } else if (strcmp(name, "isotropic") == 0) {
+        o->isotropic = 1;
+    } else if (strcmp(name, "crop") == 0) {
+        char buf[192], *f[3];
+        if (split(value, ',', buf, sizeof buf, f, 3) != 3)
+            return BAD("--crop '%s': expected X0:X1,Y0:Y1,Z0:Z1", value);
+        for (int a = 0; a < 3; a++)
+            if (parse_range(f[a], &o->crop_lo[a], &o->crop_hi[a]))
+                return BAD("--crop '%s': '%s' is not a range A:B with A < B", value, f[a]);
+        o->crop = 1;
+    } else {
+        return 1;
+    }
+    return 0;
+}
+
+static int apply_class(vw_params *p, const char *name, const char *value, char *err,
+                       size_t errsize)
+{
+    vw_transfer *t = &p->transfer;
+    char buf[256], *f[4];
+    if (strcmp(name, "iso") == 0) {
+        int n = split(value, ':', buf, sizeof buf, f, 4);
+        vw_iso s = { 0 };
+        s.color[0] = s.color[1] = s.color[2] = 1;
+        if (n < 3 || parse_value(f[0], &s.value, &s.unit))
+            return BAD("--iso '%s': expected VALUE:ALPHA:R[:COLOR], e.g. 1.5s:1:1:yellow",
+                       value);
+        if (cli_parse_double(f[1], &s.alpha) || !(s.alpha >= 0 && s.alpha <= 1))
+            return BAD("--iso '%s': ALPHA must be 0..1", value);
+        if (cli_parse_double(f[2], &s.r) || !(s.r > 0 && s.r <= 1000))
+            return BAD("--iso '%s': R must be a thickness in (0, 1000] voxels", value);
+        if (n == 4 && parse_color(f[3], s.color))
+            return BAD("--iso '%s': unknown color '%s' (a name, #rrggbb or R,G,B)", value,
+                       f[3]);
+        if (t->niso >= VW_MAX_ISO)
+            return BAD("--iso: at most %d isovalues", VW_MAX_ISO);
+        t->iso[t->niso++] = s;
+    } else if (strcmp(name, "tissue") == 0) {
+        int n = split(value, ':', buf, sizeof buf, f, 3);
+        vw_tissue s = { 0 };
+        s.color[0] = s.color[1] = s.color[2] = 1;
+        if (n < 2 || parse_value(f[0], &s.value, &s.unit))
+            return BAD("--tissue '%s': expected VALUE:ALPHA[:COLOR], e.g. 400:1:bone", value);
+        if (cli_parse_double(f[1], &s.alpha) || !(s.alpha >= 0 && s.alpha <= 1))
+            return BAD("--tissue '%s': ALPHA must be 0..1", value);
+        if (n == 3 && parse_color(f[2], s.color))
+            return BAD("--tissue '%s': unknown color '%s'", value, f[2]);
+        if (t->ntissue >= VW_MAX_TISSUE)
+            return BAD("--tissue: at most %d tissues", VW_MAX_TISSUE);
+        t->tissue[t->ntissue++] = s;
+    } else if (strcmp(name, "opacity-ramp") == 0) {
+        if (parse_ramp(value, 1, &t->nopacity, t->opacity_x, t->opacity_a, &t->opacity_unit))
+            return BAD("--opacity-ramp '%s': expected V:A,V:A,... with increasing V (one "
+                       "unit for all) and A in 0..1", value);
+    } else if (strcmp(name, "gradient-ramp") == 0) {
+        int unit = 0;
+        if (parse_ramp(value, 0, &t->ngradient, t->gradient_x, t->gradient_a, &unit))
+            return BAD("--gradient-ramp '%s': expected G:A,G:A,... with increasing G and A "
+                       "in 0..1", value);
+    } else if (strcmp(name, "gradient-max") == 0) {
+        if (cli_parse_double(value, &t->gradient_max) || !(t->gradient_max > 0))
+            return BAD("--gradient-max '%s': expected a number > 0", value);
+    } else if (strcmp(name, "ramp-color") == 0) {
+        if (parse_color(value, t->ramp_color))
+            return BAD("--ramp-color '%s': unknown color (a name, #rrggbb or R,G,B)", value);
+    } else if (strcmp(name, "blur-opacity") == 0) {
+        if (cli_parse_double(value, &p->blur_opacity) ||
+            !(p->blur_opacity >= 0 && p->blur_opacity <= 64))
+            return BAD("--blur-opacity '%s': expected a sigma 0..64 (voxels)", value);
+    } else if (strcmp(name, "color") == 0) {
+        if (strcmp(value, "gray") == 0 || strcmp(value, "grey") == 0)
+            p->color = 1;
+        else if (strcmp(value, "rgb") == 0)
+            p->color = 3;
+        else
+            return BAD("--color '%s': expected gray or rgb", value);
+    } else {
+        return 1;
+    }
+    return 0;
+}
+
+static int apply_shade(vw_params *p, const char *name, const char *value, char *err,
+                       size_t errsize)
+{
+    vw_shading *s = &p->shading;
+    if (strcmp(name, "light") == 0) {
+        double e[3];
+        if (cli_parse_doubles(value, e, 3) || (e[0] == 0 && e[1] == 0 && e[2] == 0))
+            return BAD("--light '%s': expected a nonzero direction X,Y,Z", value);
+        /* reference eye -> object: x = x, y (up) = z, z (toward viewer) = -y */
+        s->light[0] = e[0];
+        s->light[1] = -e[2];
+        s->light[2] = e[1];
+    } else if (strcmp(name, "ambient") == 0 || strcmp(name, "diffuse") == 0 ||
+               strcmp(name, "specular") == 0) {
+        double *k = *name == 'a' ? s->ambient : *name == 'd' ? s->diffuse : s->specular;
+        if (parse_k(value, k))
+            return BAD("--%s '%s': expected K or R,G,B, each 0..10", name, value);
+    } else if (strcmp(name, "shininess") == 0) {
+        if (cli_parse_double(value, &s->shininess) ||
+            !(s->shininess >= 1 && s->shininess <= 1000))
+            return BAD("--shininess '%s': expected an exponent 1..1000", value);
+    } else if (strcmp(name, "depth-cue") == 0) {
+        double k[2];
+        if (cli_parse_doubles(value, k, 2) || !(k[0] >= 0.1 && k[0] <= 100) ||
+            !(k[1] >= 0 && k[1] <= 100))
+            return BAD("--depth-cue '%s': expected K1,K2 with K1 0.1..100, K2 0..100", value);
+        s->depth_cue[0] = k[0];
+        s->depth_cue[1] = k[1];
+    } else if (strcmp(name, "two-sided") == 0) {
+        s->two_sided = 1;
+    } else if (strcmp(name, "one-sided") == 0) {
+        s->two_sided = 0;
+    } else {
+        return 1;
+    }
+    return 0;
+}
+
+static int apply_option(vw_params *p, const char *name, const char *value, char *err,
+                        size_t errsize)
+{
+    int r = apply_prep(p, name, value, err, errsize);
+    if (r == 1)
+        r = apply_class(p, name, value, err, errsize);
+    if (r == 1)
+        r = apply_shade(p, name, value, err, errsize);
+    return r == 1 ? BAD("--%s: unknown option", name) : r;
+}
+
+static int is_classification(const char *name)
+{
+    return strcmp(name, "iso") == 0 || strcmp(name, "tissue") == 0 ||
+           strcmp(name, "opacity-ramp") == 0;
+}
+
+/* ---- the option groups ---- */
+
+static int report(cli_pipeline *p, const char *msg)
+{
+    if (p->cmd)
+        return cli_usage_error(p->cmd, "%s", msg);
+    if (!p->error[0])
+        snprintf(p->error, sizeof p->error, "%s", msg);
+    return 0;
+}
+
+static int pipeline_handle(void *state, const char *name, const char *value)
+{
+    cli_pipeline *p = state;
+    char err[400];
+    if (strcmp(name, "preset") == 0) {
+        for (int i = 0; vw_preset_name(i); i++)
+            if (strcmp(value, vw_preset_name(i)) == 0) {
+                p->preset = value;
+                return 0;
+            }
+        char list[256] = "";
+        for (int i = 0; vw_preset_name(i); i++) {
+            strncat(list, i ? ", " : "", sizeof list - strlen(list) - 1);
+            strncat(list, vw_preset_name(i), sizeof list - strlen(list) - 1);
+        }
+        snprintf(err, sizeof err, "--preset '%s': unknown preset (valid: %s)", value, list);
+        return report(p, err);
+    }
+    if (p->nrec >= MAX_RECORDED)
+        return report(p, "too many preparation, classification and shading options");
+    if (apply_option(&p->scratch, name, value, err, sizeof err))
+        return report(p, err);
+    if (is_classification(name))
+        p->classification_given = 1;
+    p->rec_name[p->nrec] = name;
+    p->rec_value[p->nrec++] = value;
+    return 0;
+}
+
+cli_pipeline *cli_pipeline_new(void)
+{
+    cli_pipeline *p = calloc(1, sizeof *p);
+    if (!p)
+        return NULL;
+    cli_input_init(&p->input);
+    vw_params_init(&p->scratch);
+    return p;
+}
+
+void cli_pipeline_free(cli_pipeline *p) { free(p); }
+
+void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd)
+{
+    p->cmd = cmd;
+    p->input.cmd = cmd;
+}
+
+int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max)
+{
+    int n = cli_input_groups(&p->input, groups, max);
+    const cli_group mine[3] = {
+        { "Preparation", prep_opts, pipeline_handle, p },
+        { "Classification", class_opts, pipeline_handle, p },
+        { "Shading", shade_opts, pipeline_handle, p },
+    };
+    for (int g = 0; g < 3 && n < max; g++)
+        groups[n++] = mine[g];
+    return n;
+}
+
+/* ---- loading ---- */
+
+/* Defaults, then the preset, then the recorded options (a classification
+ * option replaces the preset's whole classification). */
+static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params *par,
+                        const vw_volume *vol)
+{
+    char err[400];
+    vw_params_init(par);
+    if (p->preset && vw_preset_apply(ctx, par, p->preset))
+        return cli_lib_error(cmd, ctx);
+    if (p->classification_given) {
+        par->transfer.niso = par->transfer.ntissue = par->transfer.nopacity = 0;
+        par->transfer.ngradient = 0;
+    }
+    for (int r = 0; r < p->nrec; r++)
+        if (apply_option(par, p->rec_name[r], p->rec_value[r], err, sizeof err))
+            return cli_usage_error(cmd, "%s", err);
+    if (par->prep.crop)
+        for (int a = 0; a < 3; a++) {
+            if (par->prep.crop_hi[a] == SIZE_MAX)
+                par->prep.crop_hi[a] = vol->dim[a];
+            if (par->prep.crop_hi[a] > vol->dim[a] || par->prep.crop_lo[a] >= par->prep.crop_hi[a])
+                return cli_usage_error(cmd, "--crop: axis %c range %zu:%zu is outside the "
+                                       "volume's 0:%zu", "xyz"[a], par->prep.crop_lo[a],
+                                       par->prep.crop_hi[a], vol->dim[a]);
+        }
+    return CLI_OK;
+}
+
+static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                      vw_classified **out)
+{
+    if (p->nrec || p->preset)
+        return cli_usage_error(cmd, "%s is a classified-volume cache: preparation, "
+                               "classification and shading options (--%s) cannot change it; "
+                               "run voxwarp prep again", path,
+                               p->nrec ? p->rec_name[0] : "preset");
+    if (vw_cache_read(ctx, out, path, NULL, 0))
+        return cli_lib_error(cmd, ctx);
+    return CLI_OK;
+}
+
+int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                      vw_classified **out, cli_timings *t)
+{
+    cli_timings dummy;
+    vw_volume *vol = NULL, *f1 = NULL;
+    vw_shaded *sh = NULL;
+    vw_params par;
+    vw_prep_info info;
+    int rc;
+    *out = NULL;
+    if (!t)
+        t = &dummy;
+    if (p->error[0])
+        return cli_usage_error(cmd, "%s", p->error);
+    double t0 = cli_now();
+    if (vw_cache_probe(path)) {
+        rc = load_cache(cmd, p, ctx, path, out);
+        t->load = cli_now() - t0;
+        return rc;
+    }
+    p->input.cmd = cmd;
+    if ((rc = cli_input_read(cmd, &p->input, ctx, path, &vol)))
+        return rc;
+    double t1 = cli_now();
+    t->load = t1 - t0;
+    if ((rc = build_params(cmd, p, ctx, &par, vol))) {
+        vw_volume_free(vol);
+        return rc;
+    }
+    int st = vw_prep(ctx, &f1, &info, vol, &par.prep);
+    vw_volume_free(vol);
+    if (st)
+        return cli_lib_error(cmd, ctx);
+    double t2 = cli_now();
+    t->prep = t2 - t1;
+    st = vw_shaded_new(ctx, &sh, f1, &info, &par.shading, par.color);
+    vw_volume_free(f1);
+    if (!st)
+        st = vw_shaded_classify(ctx, out, sh, &par.transfer, par.blur_opacity);
+    vw_shaded_free(sh);
+    t->classify = cli_now() - t2;
+    if (st) {
+        /* a parameter the library rejects (e.g. two tissues at one value
+         * once converted to the same units) is a usage error */
+        int bad_param = vw_ctx_status(ctx) == VW_ERR_ARG;
+        rc = cli_lib_error(cmd, ctx);
+        return bad_param ? CLI_USAGE : rc;
+    }
+    vw_params_describe(&par, p->desc, sizeof p->desc);
+    return CLI_OK;
+}
+
+const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }

@@ -1,0 +1,389 @@
+/* test_classify.c - equations 3 and 4, the ramp product, the combination
+ * rule, the transition thickness on a ramp and the lookup-table path. */
+#include "testutil.h"
+
+#include <math.h>
+#include <string.h>
+
+#define NEAR(a, b, tol) assert_true(fabs((a) - (b)) <= (tol))
+
+static vw_iso make_iso(double v, double a, double r)
+{
+    vw_iso s = { v, VW_UNIT_WINDOW, a, r, { 1, 1, 1 } };
+    return s;
+}
+
+static void test_eq3_cases(void **state)
+{
+    (void)state;
+    vw_transfer t;
+    double a, c[3];
+    vw_transfer_init(&t);
+    t.gradient_max = 1;
+    t.iso[t.niso++] = make_iso(0.5, 0.8, 2);
+    vw_transfer_eval(&t, 0.5, 0.1, &a, c);   /* at the isovalue */
+    NEAR(a, 0.8, 1e-12);
+    vw_transfer_eval(&t, 0.55, 0.1, &a, c);  /* inside: 0.8 (1 - 0.05 / 0.2) */
+    NEAR(a, 0.6, 1e-12);
+    vw_transfer_eval(&t, 0.45, 0.1, &a, c);  /* the other side */
+    NEAR(a, 0.6, 1e-12);
+    vw_transfer_eval(&t, 0.75, 0.1, &a, c);  /* outside: 0.25 > r |grad| */
+    NEAR(a, 0.0, 0);
+    vw_transfer_eval(&t, 0.5, 0.0, &a, c);   /* zero gradient at f_v */
+    NEAR(a, 0.8, 1e-12);
+    vw_transfer_eval(&t, 0.51, 0.0, &a, c);  /* zero gradient elsewhere */
+    NEAR(a, 0.0, 0);
+}
+
+static void test_combination_rule(void **state)
+{
+    (void)state;
+    vw_transfer t;
+    double a, c[3];
+    vw_transfer_init(&t);
+    t.gradient_max = 1;
+    t.iso[0] = make_iso(0.5, 0.8, 2);
+    t.iso[1] = make_iso(0.6, 0.5, 2);
+    t.iso[0].color[1] = t.iso[0].color[2] = 0;   /* red */
+    t.iso[1].color[0] = t.iso[1].color[1] = 0;   /* blue */
+    t.niso = 2;
+    /* f = 0.55, |grad| = 0.1: a1 = 0.8 * 0.75 = 0.6, a2 = 0.5 * 0.75 = 0.375 */
+    vw_transfer_eval(&t, 0.55, 0.1, &a, c);
+    NEAR(a, 1 - (1 - 0.6) * (1 - 0.375), 1e-12);
+    NEAR(c[0], 0.6 / 0.975, 1e-12);
+    NEAR(c[2], 0.375 / 0.975, 1e-12);
+    NEAR(c[1], 0, 1e-12);
+}
+
+static void test_eq4_at_and_between_tissues(void **state)
+{
+    (void)state;
+    vw_transfer in, t;
+    vw_prep_info info = { 0, 1, 0, 1 };
+    double a, c[3];
+    vw_transfer_init(&in);
+    /* given out of order: resolve sorts them */
+    vw_tissue t3 = { 1.0, VW_UNIT_WINDOW, 0.5, { 0, 0, 1 } };
+    vw_tissue t1 = { 0.2, VW_UNIT_WINDOW, 0.0, { 1, 0, 0 } };
+    vw_tissue t2 = { 0.6, VW_UNIT_WINDOW, 1.0, { 0, 1, 0 } };
+    in.tissue[0] = t3;
+    in.tissue[1] = t1;
+    in.tissue[2] = t2;
+    in.ntissue = 3;
+    in.gradient_max = 0.4;
+    assert_int_equal(vw_transfer_resolve(NULL, &t, &in, &info), VW_OK);
+    assert_true(t.tissue[0].value == 0.2 && t.tissue[2].value == 1.0);
+    vw_transfer_eval(&t, 0.6, 0.4, &a, c);   /* at tissue 2, G = 1 */
+    NEAR(a, 1.0, 1e-12);
+    NEAR(c[1], 1.0, 1e-12);
+    vw_transfer_eval(&t, 0.4, 0.2, &a, c);   /* halfway 1-2, G = 0.5 */
+    NEAR(a, 0.5 * (1.0 * 0.5 + 0.0 * 0.5), 1e-12);
+    NEAR(c[0], 0.5, 1e-12);
+    NEAR(c[1], 0.5, 1e-12);
+    vw_transfer_eval(&t, 0.8, 0.8, &a, c);   /* halfway 2-3, G clamped to 1 */
+    NEAR(a, 0.75, 1e-12);
+    vw_transfer_eval(&t, 0.1, 0.4, &a, c);   /* below the first tissue */
+    NEAR(a, 0.0, 0);
+}
+
+static void test_ramp_product(void **state)
+{
+    (void)state;
+    vw_transfer t;
+    double a, c[3];
+    vw_transfer_init(&t);
+    t.nopacity = 2;
+    t.opacity_x[0] = 0.2; t.opacity_a[0] = 0;
+    t.opacity_x[1] = 0.6; t.opacity_a[1] = 0.8;
+    t.ngradient = 2;
+    t.gradient_x[0] = 0; t.gradient_a[0] = 0;
+    t.gradient_x[1] = 0.5; t.gradient_a[1] = 1;
+    t.gradient_max = 0.2;
+    /* f = 0.5 -> 0.6; |grad| 0.03 -> G 0.15 -> 0.3: product 0.18 */
+    vw_transfer_eval(&t, 0.5, 0.03, &a, c);
+    NEAR(a, 0.18, 1e-12);
+    vw_transfer_eval(&t, 0.9, 1.0, &a, c);   /* beyond both ends */
+    NEAR(a, 0.8, 1e-12);
+    NEAR(c[0], 1.0, 1e-12);
+}
+
+static void test_units_resolve(void **state)
+{
+    (void)state;
+    vw_transfer in, t;
+    vw_prep_info info = { -1000, 2000, 10, 100 };
+    vw_transfer_init(&in);
+    in.iso[0] = make_iso(500, 1, 1);
+    in.iso[0].unit = VW_UNIT_DATA;
+    in.iso[1] = make_iso(2, 1, 1);
+    in.iso[1].unit = VW_UNIT_SIGMA;
+    in.niso = 2;
+    assert_int_equal(vw_transfer_resolve(NULL, &t, &in, &info), VW_OK);
+    NEAR(t.iso[0].value, 0.5, 1e-12);
+    NEAR(t.iso[1].value, (10 + 200 + 1000) / 3000.0, 1e-12);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    in.iso[0].alpha = 1.5;
+    assert_int_equal(vw_transfer_resolve(ctx, &t, &in, &info), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "isovalue 1"));
+    vw_ctx_free(ctx);
+}
+
+/* The classified opacities along x of a ramp phantom (f = i / 64) with one
+ * isovalue at f = 0.5 (voxel 32), alpha_v = 1: a triangle of half-width r
+ * voxels.  Returns the sum of the samples (= r for an integer r) and in
+ * *next the opacity one voxel from the center, 1 - 1/r. */
+static double measured_thickness(double r, int use_lut, double *next, size_t n)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *ramp, *f1;
+    vw_prep_info info;
+    vw_prep_opts po;
+    assert_int_equal(vw_phantom(ctx, &ramp, "ramp", n), VW_OK);
+    vw_prep_opts_init(&po);
+    po.window_mode = VW_WINDOW_VALUE;
+    po.window[0] = 0;
+    po.window[1] = 1;
+    assert_int_equal(vw_prep(ctx, &f1, &info, ramp, &po), VW_OK);
+    vw_transfer t;
+    vw_transfer_init(&t);
+    t.iso[t.niso++] = make_iso(0.5, 1.0, r);
+    t.gradient_max = 1;
+    double sum = 0;
+    if (use_lut) {
+        vw_shading sh;
+        vw_shaded *s;
+        vw_classified *cv = NULL;
+        vw_shading_init(&sh);
+        assert_int_equal(vw_shaded_new(ctx, &s, f1, &info, &sh, 1), VW_OK);
+        assert_int_equal(vw_shaded_classify(ctx, &cv, s, &t, 0), VW_OK);
+        for (size_t i = 0; i < n; i++) /* row j = 5, k = 7 */
+        {
+            double a = cv->data[2 * ((7 * n + 5) * n + i) + 1] / 255.0;
+            sum += a;
+            if (i == n / 2 + 1)
+                *next = a;
+        }
+        vw_classified_free(cv);
+        vw_shaded_free(s);
+    } else {
+        for (size_t i = 0; i < n; i++) {
+            double g[3], a, c[3], f = ((float *)f1->data)[(7 * n + 5) * n + i];
+            vw_gradient_at(f1, i, 5, 7, g);
+            vw_transfer_eval(&t, f, sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]), &a, c);
+            sum += a;
+            if (i == n / 2 + 1)
+                *next = a;
+        }
+    }
+    vw_volume_free(f1);
+    vw_volume_free(ramp);
+    vw_ctx_free(ctx);
+    return sum;
+}
+
+static void test_transition_thickness_equals_r(void **state)
+{
+    (void)state;
+    double a1;
+    NEAR(measured_thickness(3, 0, &a1, 65), 3, 1e-5);
+    NEAR(measured_thickness(2, 0, &a1, 65), 2, 1e-5);
+    measured_thickness(1.5, 0, &a1, 65);
+    NEAR(1 / (1 - a1), 1.5, 1e-5);
+    /* Through the table, on a ramp of 1/16 per voxel.  Each sample's error
+     * is at most (|df| + |df_v|) / (r g) + (relative error of q_g) +
+     * 0.5/255, with |df| <= 1/510 (voxwarp.h), over 2r + 1 samples. */
+    double g = 1.0 / 16, qg = round(255 * sqrt(g)) / 255;
+    for (double r = 2; r <= 3; r++) {
+        double per = (2.0 / 510) / (r * g) + fabs(qg * qg - g) / g + 0.5 / 255;
+        NEAR(measured_thickness(r, 1, &a1, 17), r, (2 * r + 1) * per);
+    }
+}
+
+static double ramp_slope(int n, const double *x, const double *a)
+{
+    double s = 0;
+    for (int i = 1; i < n; i++)
+        s = fmax(s, fabs(a[i] - a[i - 1]) / (x[i] - x[i - 1]));
+    return s;
+}
+
+/* Every voxel of a Marschner-Lobb volume: table opacity vs the direct
+ * formula at the exact value and gradient, within the error the
+ * quantization allows: 0.5/255 (8-bit opacity) + slope_f |df| +
+ * slope_g |dg|, with df, dg the documented quantization of each voxel. */
+static void test_lut_agrees_with_direct_formula(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *ml, *f1;
+    vw_prep_info info;
+    vw_prep_opts po;
+    vw_prep_opts_init(&po);
+    po.window_mode = VW_WINDOW_VALUE;
+    po.window[1] = 1;
+    assert_int_equal(vw_phantom(ctx, &ml, "ml", 32), VW_OK);
+    assert_int_equal(vw_prep(ctx, &f1, &info, ml, &po), VW_OK);
+    vw_transfer t;
+    vw_transfer_init(&t);
+    t.nopacity = 3;
+    t.opacity_x[0] = 0.3; t.opacity_a[0] = 0;
+    t.opacity_x[1] = 0.5; t.opacity_a[1] = 0.9;
+    t.opacity_x[2] = 0.8; t.opacity_a[2] = 0.4;
+    t.ngradient = 2;
+    t.gradient_x[0] = 0.0; t.gradient_a[0] = 0.1;
+    t.gradient_x[1] = 0.6; t.gradient_a[1] = 1.0;
+    t.gradient_max = 0.2;
+    vw_shading sh;
+    vw_shaded *s;
+    vw_classified *cv = NULL;
+    vw_shading_init(&sh);
+    assert_int_equal(vw_shaded_new(ctx, &s, f1, &info, &sh, 1), VW_OK);
+    assert_int_equal(vw_shaded_classify(ctx, &cv, s, &t, 0), VW_OK);
+    double sf = ramp_slope(3, t.opacity_x, t.opacity_a);
+    double sg = ramp_slope(2, t.gradient_x, t.gradient_a) / t.gradient_max;
+    double worst = 0;
+    for (size_t k = 0; k < 32; k++)
+        for (size_t j = 0; j < 32; j++)
+            for (size_t i = 0; i < 32; i++) {
+                size_t n = (k * 32 + j) * 32 + i;
+                double f = ((float *)f1->data)[n], g3[3], a, c[3];
+                vw_gradient_at(f1, i, j, k, g3);
+                double g = sqrt(g3[0] * g3[0] + g3[1] * g3[1] + g3[2] * g3[2]);
+                vw_transfer_eval(&t, f, g, &a, c);
+                double qf = round(255 * f) / 255, qg = round(255 * sqrt(fmin(g, 1))) / 255;
+                double bound = 0.5 / 255 + sf * fabs(f - qf) + sg * fabs(g - qg * qg) + 1e-4;
+                double err = fabs(cv->data[2 * n + 1] / 255.0 - a);
+                worst = fmax(worst, err);
+                if (err > bound)
+                    fail_msg("voxel %zu,%zu,%zu: table %g direct %g bound %g", i, j, k,
+                             cv->data[2 * n + 1] / 255.0, a, bound);
+            }
+    assert_true(worst > 0);  /* the comparison saw quantization */
+    vw_classified_free(cv);
+    vw_shaded_free(s);
+    vw_volume_free(f1);
+    vw_volume_free(ml);
+    vw_ctx_free(ctx);
+}
+
+/* Reclassifying in place: a second transfer function on the same store
+ * gives the same volume as classifying from scratch, with no allocation of
+ * a new classified volume. */
+static void test_reclassify_in_place(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *f1;
+    vw_prep_info info;
+    vw_prep_opts po;
+    vw_prep_opts_init(&po);
+    assert_int_equal(vw_phantom(ctx, &v, "shells", 24), VW_OK);
+    assert_int_equal(vw_prep(ctx, &f1, &info, v, &po), VW_OK);
+    vw_shading sh;
+    vw_shaded *s;
+    vw_shading_init(&sh);
+    assert_int_equal(vw_shaded_new(ctx, &s, f1, &info, &sh, 3), VW_OK);
+    vw_transfer t1, t2;
+    vw_transfer_init(&t1);
+    t1.iso[t1.niso++] = make_iso(0.5, 1, 1);
+    vw_transfer_init(&t2);
+    t2.iso[t2.niso++] = make_iso(0.2, 0.5, 2);
+    t2.iso[0].color[0] = 0;
+    vw_classified *a = NULL, *b = NULL;
+    assert_int_equal(vw_shaded_classify(ctx, &a, s, &t1, 0), VW_OK);
+    vw_classified *keep = a;
+    assert_int_equal(vw_shaded_classify(ctx, &a, s, &t2, 0), VW_OK);
+    assert_ptr_equal(a, keep);
+    assert_int_equal(vw_shaded_classify(ctx, &b, s, &t2, 0), VW_OK);
+    assert_memory_equal(a->data, b->data, 24 * 24 * 24 * 4);
+    vw_classified_free(a);
+    vw_classified_free(b);
+    vw_shaded_free(s);
+    vw_volume_free(f1);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_opacity_blur_keeps_colors(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v;
+    vw_params p;
+    vw_params_init(&p);
+    assert_int_equal(vw_phantom(ctx, &v, "sphere", 24), VW_OK);
+    vw_classified *a, *b;
+    assert_int_equal(vw_classify_volume(ctx, &a, v, &p), VW_OK);
+    p.blur_opacity = 1.5;
+    assert_int_equal(vw_classify_volume(ctx, &b, v, &p), VW_OK);
+    size_t n = 24 * 24 * 24, diff = 0;
+    for (size_t i = 0; i < n; i++) {
+        assert_int_equal(a->data[2 * i], b->data[2 * i]);
+        diff += a->data[2 * i + 1] != b->data[2 * i + 1];
+    }
+    assert_true(diff > n / 10);
+    vw_classified_free(a);
+    vw_classified_free(b);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_default_classification_shows_sphere(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v;
+    vw_params p;
+    vw_params_init(&p);
+    assert_int_equal(vw_phantom(ctx, &v, "sphere", 32), VW_OK);
+    vw_classified *cv;
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_OK);
+    /* the edge along +x at radius 0.6 (i about 25) is opaque-ish, the
+     * homogeneous center and the empty corner are transparent */
+    uint8_t amax = 0;
+    for (size_t i = 16; i < 32; i++)
+        amax = cv->data[2 * ((16 * 32 + 16) * 32 + i) + 1] > amax
+                   ? cv->data[2 * ((16 * 32 + 16) * 32 + i) + 1] : amax;
+    assert_true(amax > 128);
+    assert_int_equal(cv->data[2 * ((16 * 32 + 16) * 32 + 16) + 1], 0);
+    assert_int_equal(cv->data[1], 0);
+    vw_classified_free(cv);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_presets(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_params p;
+    int n = 0;
+    for (; vw_preset_name(n); n++) {
+        vw_params_init(&p);
+        assert_int_equal(vw_preset_apply(ctx, &p, vw_preset_name(n)), VW_OK);
+        assert_non_null(vw_preset_summary(n));
+        assert_true(p.transfer.niso + p.transfer.ntissue + p.transfer.nopacity > 0);
+    }
+    assert_int_equal(n, 6);
+    assert_int_equal(vw_preset_apply(ctx, &p, "ct-lung"), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "ct-skin-bone"));
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_eq3_cases),
+        cmocka_unit_test(test_combination_rule),
+        cmocka_unit_test(test_eq4_at_and_between_tissues),
+        cmocka_unit_test(test_ramp_product),
+        cmocka_unit_test(test_units_resolve),
+        cmocka_unit_test(test_transition_thickness_equals_r),
+        cmocka_unit_test(test_lut_agrees_with_direct_formula),
+        cmocka_unit_test(test_reclassify_in_place),
+        cmocka_unit_test(test_opacity_blur_keeps_colors),
+        cmocka_unit_test(test_default_classification_shows_sphere),
+        cmocka_unit_test(test_presets),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
