@@ -130,6 +130,14 @@ int vw__gz_skip(vw__gz *gz, size_t n, const char *what)
     return vw__gz_read(gz, NULL, n, what);
 }
 
+int vw__gz_finish(vw__gz *gz, const char *what)
+{
+    size_t got;
+    /* inflating on to the end of the stream makes zlib check the gzip CRC
+     * (or zlib Adler-32); a little trailing data is tolerated unchecked */
+    return gz_pull(gz, NULL, 65536, &got, what);
+}
+
 int vw__inflate(const vw__src *src, const unsigned char *in, size_t len, void *out, size_t n,
                 const char *what)
 {
@@ -138,6 +146,8 @@ int vw__inflate(const vw__src *src, const unsigned char *in, size_t len, void *o
     if (st)
         return st;
     st = vw__gz_read(&gz, out, n, what);
+    if (!st)
+        st = vw__gz_finish(&gz, what);
     vw__gz_close(&gz);
     return st;
 }

@@ -71,6 +71,9 @@ int vw__gz_open(vw__gz *gz, const vw__src *src, const unsigned char *in, size_t 
 int vw__gz_read(vw__gz *gz, void *out, size_t n, const char *what);
 /* Inflates and discards n bytes. */
 int vw__gz_skip(vw__gz *gz, size_t n, const char *what);
+/* Inflates on to the stream's end (within 64 KiB), so that zlib verifies
+ * the checksum: corruption inside the data is caught, not read. */
+int vw__gz_finish(vw__gz *gz, const char *what);
 void vw__gz_close(vw__gz *gz);
 /* Checks that `compressed` bytes can expand to `expected` at all (deflate
  * expands at most about 1032:1): refuses a header whose promised size the

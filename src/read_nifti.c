@@ -95,11 +95,8 @@ static int parse_header(const vw__src *src, const unsigned char *h, nii_info *ni
     ni->offset = (size_t)off;
     ni->slope = vw__getf32(h + 112, big);
     ni->inter = vw__getf32(h + 116, big);
-    if (!isfinite(ni->slope) || !isfinite(ni->inter)) {
-        vw__warn(ctx, "%s: scl_slope / scl_inter are not finite; the values are not scaled",
-                 src->name);
-        ni->slope = 0;
-    }
+    if (!isfinite(ni->slope) || !isfinite(ni->inter))
+        ni->slope = 0; /* NaN is how some writers say "no scaling" (e.g. ch2.nii.gz) */
     return VW_OK;
 }
 
@@ -178,6 +175,8 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
             st = vw__vol_alloc(src, out, ni.dim, ni.type);
         if (!st)
             st = vw__gz_read(&gz, (*out)->data, need, "voxel data");
+        if (!st)
+            st = vw__gz_finish(&gz, "voxel data");
         if (!st && ni.big != vw__host_big_endian())
             vw__swap((*out)->data, count, vw_type_size(ni.type));
     } else if (!st) {

@@ -523,6 +523,8 @@ static int read_data(const vw__src *src, const nrrd_hdr *h, vw_volume **out, con
         st = vw__gz_skip(&gz, skip, "byte skip");
         if (!st)
             st = vw__gz_read(&gz, (*out)->data, need, "gzip data");
+        if (!st)
+            st = vw__gz_finish(&gz, "gzip data");
         vw__gz_close(&gz);
         if (!st && h->endian != vw__host_big_endian())
             vw__swap((*out)->data, count, esize);

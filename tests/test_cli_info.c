@@ -1,0 +1,191 @@
+/* test_cli_info.c - voxwarp info. */
+#include "testutil.h"
+
+#include <ctype.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A strict little JSON syntax checker: returns the end of one value, or
+ * NULL if the text is not JSON. */
+static const char *json_value(const char *p);
+
+static const char *ws(const char *p)
+{
+    while (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r')
+        p++;
+    return p;
+}
+
+static const char *json_string(const char *p)
+{
+    if (*p++ != '"')
+        return NULL;
+    for (; *p != '"'; p++) {
+        if (!*p || (unsigned char)*p < 0x20)
+            return NULL;
+        if (*p == '\\' && !*++p)
+            return NULL;
+    }
+    return p + 1;
+}
+
+static const char *json_number(const char *p)
+{
+    char *end;
+    if (*p != '-' && !isdigit((unsigned char)*p))
+        return NULL;
+    strtod(p, &end);
+    return end == p ? NULL : end;
+}
+
+static const char *json_list(const char *p, char close, int object)
+{
+    p = ws(p + 1);
+    if (*p == close)
+        return p + 1;
+    for (;;) {
+        if (object) {
+            if (!(p = json_string(ws(p))))
+                return NULL;
+            p = ws(p);
+            if (*p++ != ':')
+                return NULL;
+        }
+        if (!(p = json_value(p)))
+            return NULL;
+        p = ws(p);
+        if (*p == close)
+            return p + 1;
+        if (*p++ != ',')
+            return NULL;
+    }
+}
+
+static const char *json_value(const char *p)
+{
+    p = ws(p);
+    if (*p == '{')
+        return json_list(p, '}', 1);
+    if (*p == '[')
+        return json_list(p, ']', 0);
+    if (*p == '"')
+        return json_string(p);
+    if (strncmp(p, "null", 4) == 0 || strncmp(p, "true", 4) == 0)
+        return p + 4;
+    if (strncmp(p, "false", 5) == 0)
+        return p + 5;
+    return json_number(p);
+}
+
+static int is_json(const char *s)
+{
+    const char *e = json_value(s);
+    return e && *ws(e) == 0 && *ws(s) == '{';
+}
+
+static void test_text_output(void **state)
+{
+    (void)state;
+    char *out, *err;
+    assert_int_equal(tu_run(&out, &err, "info %s", tu_data("brainsmall.den")), 0);
+    assert_non_null(strstr(out, "format:      den"));
+    assert_non_null(strstr(out, "128 x 128 x 84"));
+    assert_non_null(strstr(out, "type:        u8"));
+    assert_non_null(strstr(out, "min / max:   0 / 202"));
+    assert_non_null(strstr(out, "percentiles: 1%:"));
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+}
+
+/* --json: one parseable object; values as the readers give them (5i55:
+ * x,y,z 6x8x10 after the MAPC/MAPR permutation, spacing 0.4375 along y). */
+static void test_json(void **state)
+{
+    (void)state;
+    char *out, *err;
+    assert_int_equal(tu_run(&out, &err, "info --json %s", tu_data("5i55_tiny.ccp4")), 0);
+    assert_true(is_json(out));
+    assert_non_null(strstr(out, "\"format\": \"mrc\""));
+    assert_non_null(strstr(out, "\"dims\": [6, 8, 10]"));
+    assert_non_null(strstr(out, "\"type\": \"f32\""));
+    assert_non_null(strstr(out, ", 0.4375, "));
+    assert_non_null(strstr(out, "\"voxels\": 480"));
+    static const char *keys[] = { "file", "spacing", "extent", "min", "max", "mean", "p1",
+                                  "p50", "p99" };
+    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+        char q[32];
+        snprintf(q, sizeof q, "\"%s\": ", keys[k]);
+        assert_non_null(strstr(out, q));
+    }
+    assert_non_null(strstr(err, "warning: 5i55_tiny.ccp4: the cell is not orthogonal"));
+    assert_false(is_json("{\"a\": [1, 2,]}")); /* the checker can fail */
+    free(out);
+    free(err);
+}
+
+/* Input options: --raw with --spacing, --format forcing a reader. */
+static void test_input_options(void **state)
+{
+    (void)state;
+    unsigned char d[4 + 24];
+    for (int i = 0; i < 28; i++)
+        d[i] = (unsigned char)i;
+    tu_write(tu_tmp("v.bin"), d, sizeof d);
+    char *out;
+    assert_int_equal(tu_run(&out, NULL, "info --json --raw 2,3,2:u16:big:4 --spacing 1,2,3 %s",
+                            tu_tmp("v.bin")), 0);
+    assert_true(is_json(out));
+    assert_non_null(strstr(out, "\"dims\": [2, 3, 2]"));
+    assert_non_null(strstr(out, "\"type\": \"u16\""));
+    assert_non_null(strstr(out, "\"spacing\": [1, 2, 3]"));
+    assert_non_null(strstr(out, "\"extent\": [2, 6, 6]"));
+    /* big-endian u16 from bytes 4,5 .. 26,27: min 0x0405, max 0x1a1b */
+    assert_non_null(strstr(out, "\"min\": 1029,"));
+    assert_non_null(strstr(out, "\"max\": 6683,"));
+    free(out);
+    char *err;
+    assert_int_equal(tu_run(NULL, &err, "info --format nrrd %s", tu_data("brainsmall.den")), 1);
+    assert_non_null(strstr(err, "voxwarp info: reading brainsmall.den: not a NRRD file"));
+    free(err);
+}
+
+static void test_exit_codes(void **state)
+{
+    (void)state;
+    char *err, *out;
+    assert_int_equal(tu_run(NULL, &err, "info %s", tu_tmp("missing.nrrd")), 1);
+    assert_non_null(strstr(err, "voxwarp info: reading"));
+    assert_non_null(strstr(err, "missing.nrrd"));
+    free(err);
+    tu_write(tu_tmp("junk.nrrd"), "NRRD0004\ntype: bogus\n\n", 22);
+    assert_int_equal(tu_run(NULL, &err, "info %s", tu_tmp("junk.nrrd")), 1);
+    assert_non_null(strstr(err, "unknown type 'bogus'"));
+    free(err);
+    assert_int_equal(tu_run(NULL, &err, "info"), 2);
+    assert_non_null(strstr(err, "expected one FILE"));
+    free(err);
+    assert_int_equal(tu_run(NULL, NULL, "info a b"), 2);
+    assert_int_equal(tu_run(NULL, &err, "info --bogus x"), 2);
+    assert_non_null(strstr(err, "--bogus"));
+    free(err);
+    assert_int_equal(tu_run(NULL, &err, "info --raw 2,2:u8 x"), 2);
+    assert_non_null(strstr(err, "voxwarp info: --raw"));
+    free(err);
+    assert_int_equal(tu_run(NULL, NULL, "info --spacing 1,0,1 x"), 2);
+    assert_int_equal(tu_run(NULL, NULL, "info --spacing 1,1 x"), 2);
+    assert_int_equal(tu_run(&out, NULL, "info --help"), 0);
+    assert_non_null(strstr(out, "Examples"));
+    assert_non_null(strstr(out, "--raw"));
+    free(out);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_text_output), cmocka_unit_test(test_json),
+        cmocka_unit_test(test_input_options), cmocka_unit_test(test_exit_codes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,239 @@
+/* test_read_nifti.c - the NIfTI-1 reader (.nii and .nii.gz). */
+#include "tu_read.h"
+
+#include <math.h>
+
+static void put16(unsigned char *p, int v, int big)
+{
+    uint16_t u = (uint16_t)v;
+    p[big ? 0 : 1] = (unsigned char)(u >> 8);
+    p[big ? 1 : 0] = (unsigned char)u;
+}
+
+static void put32(unsigned char *p, uint32_t u, int big)
+{
+    for (int b = 0; b < 4; b++)
+        p[big ? b : 3 - b] = (unsigned char)(u >> (24 - 8 * b));
+}
+
+static void putf(unsigned char *p, float f, int big)
+{
+    uint32_t u;
+    memcpy(&u, &f, 4);
+    put32(p, u, big);
+}
+
+static int nii_code(vw_type t)
+{
+    static const int codes[] = { 0, 2, 256, 512, 4, 768, 8, 16, 64 };
+    return codes[t];
+}
+
+/* A 352-byte NIfTI-1 header (+ 4 bytes of extension flag). */
+static void header(unsigned char h[352], const size_t dim[3], int code, int big,
+                   const float pix[3], float slope, float inter)
+{
+    memset(h, 0, 352);
+    put32(h, 348, big);
+    put16(h + 40, 3, big);
+    for (int a = 0; a < 3; a++) {
+        put16(h + 42 + 2 * a, (int)dim[a], big);
+        putf(h + 80 + 4 * a, pix[a], big);
+    }
+    put16(h + 70, code, big);
+    putf(h + 76, 1, big);
+    putf(h + 108, 352, big);
+    putf(h + 112, slope, big);
+    putf(h + 116, inter, big);
+    memcpy(h + 344, "n+1", 4);
+}
+
+/* Writes a .nii (gz = 0) or .nii.gz of v in byte order `big`. */
+static void write_nii(const char *path, const vw_volume *v, int big, int gz, float slope,
+                      float inter)
+{
+    static const float pix[3] = { 0.5f, 0.25f, 3.0f };
+    unsigned char h[352];
+    header(h, v->dim, nii_code(v->type), big, pix, slope, inter);
+    size_t n;
+    unsigned char *raw = tr_bytes(v, big, &n);
+    unsigned char *all = malloc(352 + n);
+    memcpy(all, h, 352);
+    memcpy(all + 352, raw, n);
+    if (gz) {
+        size_t zn;
+        unsigned char *z = tr_deflate(all, 352 + n, 1, &zn);
+        tu_write(path, z, zn);
+        free(z);
+    } else {
+        tu_write(path, all, 352 + n);
+    }
+    free(all);
+    free(raw);
+}
+
+static void test_every_type_both_orders(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    for (size_t t = 0; t < TR_NTYPES; t++)
+        for (int big = 0; big < 2; big++)
+            for (int gz = 0; gz < 2; gz++) {
+                vw_volume *v = tr_pattern(ctx, tr_types[t], 4, 3, 5);
+                const char *path = tu_tmp(gz ? "a.nii.gz" : "a.nii");
+                write_nii(path, v, big, gz, 0, 0);
+                vw_volume *back = tr_read(ctx, path, NULL);
+                tr_same_voxels(v, back);
+                assert_true(back->spacing[0] == 0.5 && back->spacing[1] == 0.25 &&
+                            back->spacing[2] == 3);
+                assert_string_equal(back->format, "nifti");
+                vw_volume_free(back);
+                vw_volume_free(v);
+            }
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
+/* scl_slope / scl_inter turn the values into f32; (1, 0) and 0 do not. */
+static void test_scaling(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = tr_pattern(ctx, VW_I16, 3, 2, 2);
+    write_nii(tu_tmp("s.nii"), v, 0, 0, 0.5f, -10);
+    vw_volume *back = tr_read(ctx, tu_tmp("s.nii"), NULL);
+    assert_int_equal(back->type, VW_F32);
+    for (size_t i = 0; i < vw_volume_count(v); i++)
+        assert_true(vw_volume_get_index(back, i) == vw_volume_get_index(v, i) * 0.5 - 10);
+    vw_volume_free(back);
+    write_nii(tu_tmp("s.nii"), v, 0, 0, 1, 0);
+    back = tr_read(ctx, tu_tmp("s.nii"), NULL);
+    assert_int_equal(back->type, VW_I16);
+    vw_volume_free(back);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+/* Colin27 from mricron-data, cross-checked with nibabel 5
+ * (nib.load(...).dataobj): shape (181, 217, 181) uint8, zooms (1, 1, 1),
+ * a[90,100,80] = 37, a[100,120,90] = 31, max 254. */
+static void test_ch2(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = tr_read(ctx, tu_data("ch2.nii.gz"), NULL);
+    assert_int_equal(v->type, VW_U8);
+    assert_int_equal(v->dim[0], 181);
+    assert_int_equal(v->dim[1], 217);
+    assert_int_equal(v->dim[2], 181);
+    assert_true(v->spacing[0] == 1 && v->spacing[1] == 1 && v->spacing[2] == 1);
+    assert_int_equal(vw_volume_get(v, 90, 100, 80), 37);
+    assert_int_equal(vw_volume_get(v, 100, 120, 90), 31);
+    vw_stats st;
+    assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
+    assert_true(st.min == 0 && st.max == 254);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void bad_nii(const unsigned char *h, size_t data, int status, const char *what)
+{
+    unsigned char *buf = calloc(1, 352 + data);
+    memcpy(buf, h, 352);
+    tu_write(tu_tmp("bad.nii"), buf, 352 + data);
+    tr_fails(tu_tmp("bad.nii"), NULL, status, what);
+    free(buf);
+}
+
+static void test_bad_headers(void **state)
+{
+    (void)state;
+    unsigned char h[352];
+    static const size_t dim[3] = { 4, 4, 4 };
+    static const float pix[3] = { 1, 1, 1 };
+    header(h, dim, 2, 0, pix, 0, 0);
+    bad_nii(h, 63, VW_ERR_FORMAT, "need 64 bytes, found 63"); /* truncated data */
+    tu_write(tu_tmp("hdr.nii"), h, 200);
+    tr_fails(tu_tmp("hdr.nii"), NULL, VW_ERR_FORMAT, "348 bytes expected, found 200");
+    memcpy(h + 344, "n+2", 4); /* wrong magic */
+    bad_nii(h, 64, VW_ERR_FORMAT, "magic");
+    header(h, dim, 2, 0, pix, 0, 0);
+    put16(h + 70, 999, 0);
+    bad_nii(h, 64, VW_ERR_FORMAT, "datatype: unknown code 999");
+    put16(h + 70, 1024, 0);
+    bad_nii(h, 512, VW_ERR_UNSUPPORTED, "datatype");
+    header(h, dim, 2, 0, pix, 0, 0);
+    put16(h + 44, 0, 0);
+    bad_nii(h, 64, VW_ERR_FORMAT, "dim[2]: 0");
+    put16(h + 44, -5, 0);
+    bad_nii(h, 64, VW_ERR_FORMAT, "dim[2]: -5");
+    header(h, dim, 2, 0, pix, 0, 0);
+    putf(h + 108, 100, 0);
+    bad_nii(h, 64, VW_ERR_FORMAT, "vox_offset");
+}
+
+/* 32767^3 x 8 bytes fits size_t on 64 bits; it must fail on the file
+ * length, not by allocating. */
+static void test_huge_dims(void **state)
+{
+    (void)state;
+    unsigned char h[352];
+    static const size_t dim[3] = { 32767, 32767, 32767 };
+    static const float pix[3] = { 1, 1, 1 };
+    header(h, dim, 64, 0, pix, 0, 0);
+    bad_nii(h, 64, VW_ERR_FORMAT, "found 64");
+    /* and compressed: the stream cannot hold it */
+    size_t zn;
+    unsigned char *z = tr_deflate(h, 352, 1, &zn);
+    tu_write(tu_tmp("huge.nii.gz"), z, zn);
+    tr_fails(tu_tmp("huge.nii.gz"), NULL, VW_ERR_FORMAT, "cannot hold");
+    free(z);
+}
+
+static void test_bad_spacing(void **state)
+{
+    (void)state;
+    unsigned char h[352];
+    static const size_t dim[3] = { 2, 2, 2 };
+    const float pixes[3][3] = { { 1, 0, 1 }, { -1, 1, 1 }, { 1, 1, NAN } };
+    for (int k = 0; k < 3; k++) {
+        header(h, dim, 2, 0, pixes[k], 0, 0);
+        bad_nii(h, 8, VW_ERR_FORMAT, "pixdim");
+    }
+}
+
+static void test_corrupt_gzip(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = tr_pattern(ctx, VW_U8, 16, 16, 16);
+    write_nii(tu_tmp("c.nii.gz"), v, 0, 1, 0, 0);
+    unsigned char *buf;
+    FILE *fp = fopen(tu_tmp("c.nii.gz"), "rb");
+    fseek(fp, 0, SEEK_END);
+    long n = ftell(fp);
+    rewind(fp);
+    buf = malloc((size_t)n);
+    assert_int_equal(fread(buf, 1, (size_t)n, fp), (size_t)n);
+    fclose(fp);
+    tu_write(tu_tmp("t.nii.gz"), buf, (size_t)n / 2);
+    tr_fails(tu_tmp("t.nii.gz"), NULL, VW_ERR_FORMAT, "t.nii.gz");
+    buf[n / 2] ^= 0xff;
+    buf[n / 2 + 1] ^= 0xff;
+    tu_write(tu_tmp("x.nii.gz"), buf, (size_t)n);
+    tr_fails(tu_tmp("x.nii.gz"), NULL, VW_ERR_FORMAT, "x.nii.gz");
+    free(buf);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_every_type_both_orders), cmocka_unit_test(test_scaling),
+        cmocka_unit_test(test_ch2),                    cmocka_unit_test(test_bad_headers),
+        cmocka_unit_test(test_huge_dims),              cmocka_unit_test(test_bad_spacing),
+        cmocka_unit_test(test_corrupt_gzip),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
