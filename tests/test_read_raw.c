@@ -76,8 +76,8 @@ static void test_raw_errors(void **state)
     tr_fails(tu_tmp("b.raw"), &o, VW_ERR_ARG, "--raw");
     vw_read_opts_init(&o);
     tr_fails(tu_tmp("b.raw"), &o, VW_ERR_FORMAT, "unknown format");
-    o.format = "tiff";
-    tr_fails(tu_tmp("b.raw"), &o, VW_ERR_ARG, "unknown format 'tiff'");
+    o.format = "bogus";
+    tr_fails(tu_tmp("b.raw"), &o, VW_ERR_ARG, "unknown format 'bogus'");
     assert_int_equal(vw_read_opts_parse_raw(&o, "2,2,2:u8"), VW_OK);
     o.spacing_set = 1;
     o.spacing[1] = -1;
