@@ -109,10 +109,16 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         out->channels != rle->color || out->depth != 8)
         return vw__err(ctx, VW_ERR_ARG, "shear-warp: the output image must be %dx%d, %d "
                        "channel(s), 8 bits", view->width, view->height, rle->color);
-    if (!(opts->early_termination > 0) || !(opts->min_opacity >= 0 && opts->min_opacity <= 1))
-        return vw__err(ctx, VW_ERR_ARG, "shear-warp: early termination %g must be > 0 and "
-                       "minimum opacity %g in 0..1", opts->early_termination,
+    if (!(opts->early_termination > 0 && opts->early_termination <= 1))
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: early termination %g: must be in (0, 1]",
+                       opts->early_termination);
+    if (!(opts->min_opacity >= 0 && opts->min_opacity < 1))
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: minimum opacity %g: must be in [0, 1)",
                        opts->min_opacity);
+    for (int c = 0; c < 3; c++)
+        if (!(opts->background[c] >= 0 && opts->background[c] <= 1))
+            return vw__err(ctx, VW_ERR_ARG, "shear-warp: background %g: must be in 0..1",
+                           opts->background[c]);
     double M[3][4];
     int st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
     if (st != VW_OK)

@@ -114,7 +114,9 @@ int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc
     j.inv[0][2] = -(j.inv[0][0] * A[0][2] + j.inv[0][1] * A[1][2]);
     j.inv[1][2] = -(j.inv[1][0] * A[0][2] + j.inv[1][1] * A[1][2]);
     int ncol = nc - 1;
+    /* gray: the mean of the background color, as the ray caster does */
     for (int c = 0; c < 3; c++)
-        j.bg[c] = (float)(ncol == 1 ? background[0] : background[c]);
+        j.bg[c] = (float)(ncol == 1 ? (background[0] + background[1] + background[2]) / 3.0
+                                    : background[c]);
     return vw__parallel_for(ctx, threads, (size_t)out->height, 8, warp_rows, &j);
 }

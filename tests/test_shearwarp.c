@@ -290,6 +290,94 @@ static void test_no_allocation_per_frame(void **state)
     vw_ctx_free(ctx);
 }
 
+
+/* PSNR of shear-warp against the ray caster (step = the sheared slice
+ * spacing, same thresholds) for one view. */
+static double psnr_vs_raycast(vw_ctx *ctx, vw_shearwarp *sw, const vw_classified *cv,
+                              const vw_view *view, vw_render_opts *o)
+{
+    vw_image *a = image_for(ctx, view, cv->color), *b = image_for(ctx, view, cv->color);
+    assert_int_equal(vw_shearwarp_render(sw, a, view, o), VW_OK);
+    size_t stride;
+    int nc;
+    vw_factor f;
+    assert_non_null(vw__shearwarp_intermediate(sw, &stride, &nc, &f));
+    double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    o->step = f.sample_length / l0;
+    assert_int_equal(vw_raycast(ctx, b, cv, view, o), VW_OK);
+    vw_image_diff d;
+    assert_int_equal(vw_image_compare(ctx, &d, a, b, 0), VW_OK);
+    vw_image_free(a);
+    vw_image_free(b);
+    return d.psnr;
+}
+
+/* At 0, 30, 45, 60, 89, 91 degrees about each axis (and random views) the
+ * two renderers agree within 32 dB on a smooth phantom; what is left is
+ * the warp's resampling and the slices' bilinear-only interpolation. */
+static void check_vs_raycast(int color, const double sp[3], double early, double min_op,
+                             double zoom)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 32, 30, 28 };
+    vw_classified *cv = ball(ctx, dim, sp, color);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, min_op), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.early_termination = early;
+    o.min_opacity = min_op;
+    o.background[2] = 0.3;
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 64;
+    view.zoom = zoom;
+    const double angles[] = { 0, 30, 45, 60, 89, 91 };
+    double worst = INFINITY;
+    srand(5);
+    for (int a = 0; a < 3; a++)
+        for (size_t n = 0; n < 6 + 3; n++) {
+            view.up_axis = a;
+            view.azimuth = n < 6 ? angles[n] : rand() % 360;
+            view.elevation = n < 6 ? 0 : rand() % 180 - 90;
+            view.roll = n < 6 ? 0 : rand() % 360;
+            double p = psnr_vs_raycast(ctx, sw, cv, &view, &o);
+            if (getenv("VW_VERBOSE")) print_message("axis %d az %g el %g: %.1f\n", a, view.azimuth, view.elevation, p);
+            if (p < worst)
+                worst = p;
+        }
+    print_message("color %d zoom %.1f early %.2f: worst PSNR %.1f dB\n", color, zoom, early,
+                  worst);
+    assert_true(worst >= 32.0);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+static void test_vs_raycast_gray(void **state)
+{
+    (void)state;
+    double sp[3] = { 1, 1, 1 };
+    check_vs_raycast(1, sp, 1.0, 0.0, 1.0);
+}
+
+static void test_vs_raycast_rgb_anisotropic_thresholds(void **state)
+{
+    (void)state;
+    double sp[3] = { 1, 1, 1.5 };
+    check_vs_raycast(3, sp, 0.95, 0.05, 1.0);
+}
+
+static void test_vs_raycast_magnified(void **state)
+{
+    (void)state;
+    double sp[3] = { 1, 1, 1 };
+    check_vs_raycast(3, sp, 1.0, 0.0, 2.5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -299,6 +387,9 @@ int main(void)
         cmocka_unit_test(test_slab_closed_form),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_no_allocation_per_frame),
+        cmocka_unit_test(test_vs_raycast_gray),
+        cmocka_unit_test(test_vs_raycast_rgb_anisotropic_thresholds),
+        cmocka_unit_test(test_vs_raycast_magnified),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

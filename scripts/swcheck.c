@@ -1,0 +1,491 @@
+/* swcheck.c - validation and timing of the shear-warp renderer, built by
+ * scripts/validate.sh against build/libvoxwarp.a (not part of the library).
+ *
+ *   swcheck validate [opts] VOLUME   PSNR of shear-warp vs the ray caster
+ *                                    over N view directions
+ *   swcheck rotate   [opts] VOLUME   azimuth 40..50 in 1-degree steps:
+ *                                    frame-to-frame RMSE (principal-axis
+ *                                    switch)
+ *   swcheck time     [opts] VOLUME   milliseconds per frame over a
+ *                                    rotation (medians)
+ *
+ * VOLUME is a file the library reads, "raw:X,Y,Z:TYPE[:little|big][:OFF]
+ * :PATH", or "ml:N" (an N^3 Marschner-Lobb phantom).  The volume is mapped
+ * to 8 bits through a window (default its 1st..99.5th percentile, or
+ * --window LO,HI), then classified as the benchmark does: opacity = value
+ * ramp x gradient-magnitude ramp (central differences / 2, 8-bit units per
+ * voxel), color = diffuse shading with the gradient as normal.  On an
+ * error it prints one line and exits 1 (a script tool, not library code). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "voxwarp.h"
+
+#define MAXR 16
+typedef struct ramp {
+    int n;
+    double x[MAXR], y[MAXR];
+} ramp;
+
+typedef struct args {
+    const char *mode, *input;
+    double spacing[3];
+    int spacing_set;
+    double window[2];
+    int window_set;
+    ramp vr, gr;
+    int color;
+    int size, views, threads;
+    double elevation, zoom, early, min_op;
+    int up;
+    int bicubic;
+    const char *save;
+} args;
+
+static void die(const char *what, vw_ctx *ctx)
+{
+    fprintf(stderr, "swcheck: %s%s%s\n", what, ctx ? ": " : "", ctx ? vw_ctx_error(ctx) : "");
+    exit(1);
+}
+
+static void parse_ramp(ramp *r, const char *s)
+{
+    r->n = 0;
+    while (*s && r->n < MAXR) {
+        char *e;
+        r->x[r->n] = strtod(s, &e);
+        if (*e != ':')
+            die("ramp: expected V:A,V:A,...", NULL);
+        r->y[r->n] = strtod(e + 1, &e);
+        r->n++;
+        s = *e == ',' ? e + 1 : e;
+    }
+}
+
+static double ramp_eval(const ramp *r, double x)
+{
+    if (r->n == 0)
+        return 1;
+    if (x <= r->x[0])
+        return r->y[0];
+    for (int i = 1; i < r->n; i++)
+        if (x <= r->x[i])
+            return r->y[i - 1] + (r->y[i] - r->y[i - 1]) * (x - r->x[i - 1]) /
+                                     (r->x[i] - r->x[i - 1]);
+    return r->y[r->n - 1];
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+/* The Marschner-Lobb test signal (1994) on [-1, 1]^3, in 0..1. */
+static double marschner_lobb(double x, double y, double z)
+{
+    const double fm = 6, al = 0.25;
+    double r = sqrt(x * x + y * y);
+    double pr = cos(2 * M_PI * fm * cos(M_PI * r / 2));
+    return (1 - sin(M_PI * z / 2) + al * (1 + pr)) / (2 * (1 + al));
+}
+
+/* The volume as 8-bit values (window applied), with dim and spacing. */
+static uint8_t *load8(vw_ctx *ctx, const args *a, size_t dim[3], double sp[3])
+{
+    uint8_t *q;
+    if (strncmp(a->input, "ml:", 3) == 0) {
+        size_t n = (size_t)atol(a->input + 3);
+        if (n < 2)
+            die("ml:N needs N >= 2", NULL);
+        dim[0] = dim[1] = dim[2] = n;
+        sp[0] = sp[1] = sp[2] = 1;
+        q = malloc(n * n * n);
+        for (size_t k = 0; k < n; k++)
+            for (size_t j = 0; j < n; j++)
+                for (size_t i = 0; i < n; i++) {
+                    double c = 2.0 / (double)(n - 1);
+                    double v = marschner_lobb(i * c - 1, j * c - 1, k * c - 1);
+                    q[(k * n + j) * n + i] = (uint8_t)lrint(255 * fmin(fmax(v, 0), 1));
+                }
+        return q;
+    }
+    vw_read_opts ro;
+    vw_read_opts_init(&ro);
+    const char *path = a->input;
+    char spec[256];
+    if (strncmp(a->input, "raw:", 4) == 0) {
+        const char *last = strrchr(a->input, ':');
+        size_t len = (size_t)(last - (a->input + 4));
+        if (len >= sizeof spec)
+            die("raw spec too long", NULL);
+        memcpy(spec, a->input + 4, len);
+        spec[len] = 0;
+        if (vw_read_opts_parse_raw(&ro, spec) != VW_OK)
+            die("bad raw spec (X,Y,Z:TYPE[:little|big][:OFFSET])", NULL);
+        path = last + 1;
+    }
+    vw_volume *vol;
+    if (vw_volume_read(ctx, &vol, path, &ro) != VW_OK)
+        die("reading the volume", ctx);
+    memcpy(dim, vol->dim, sizeof vol->dim);
+    memcpy(sp, vol->spacing, sizeof vol->spacing);
+    double lo = a->window[0], hi = a->window[1];
+    if (!a->window_set) {
+        double p[2] = { 1, 99.5 }, o[2];
+        if (vw_volume_percentiles(ctx, vol, p, 2, o) != VW_OK)
+            die("percentiles", ctx);
+        lo = o[0];
+        hi = o[1] > o[0] ? o[1] : o[0] + 1;
+    }
+    size_t n = vw_volume_count(vol);
+    q = malloc(n);
+    for (size_t v = 0; v < n; v++) {
+        double x = (vw_volume_get_index(vol, v) - lo) / (hi - lo);
+        q[v] = (uint8_t)lrint(255 * (isfinite(x) ? fmin(fmax(x, 0), 1) : 0));
+    }
+    vw_volume_free(vol);
+    return q;
+}
+
+static vw_classified *classify(vw_ctx *ctx, const args *a, size_t *nonzero)
+{
+    size_t dim[3];
+    double sp[3];
+    uint8_t *q = load8(ctx, a, dim, sp);
+    if (a->spacing_set)
+        memcpy(sp, a->spacing, sizeof sp);
+    vw_classified *cv;
+    if (vw_classified_new(ctx, &cv, dim, sp, a->color) != VW_OK)
+        die("classified volume", ctx);
+    const double L[3] = { 0.48, 0.36, 0.8 };
+    size_t st[3] = { 1, dim[0], dim[0] * dim[1] }, nz = 0;
+    int vb = a->color + 1;
+    for (size_t k = 0; k < dim[2]; k++)
+        for (size_t j = 0; j < dim[1]; j++)
+            for (size_t i = 0; i < dim[0]; i++) {
+                size_t idx[3] = { i, j, k }, v = i + j * st[1] + k * st[2];
+                double g[3], gm = 0;
+                for (int ax = 0; ax < 3; ax++) {
+                    size_t lo = idx[ax] > 0 ? v - st[ax] : v;
+                    size_t hi = idx[ax] + 1 < dim[ax] ? v + st[ax] : v;
+                    g[ax] = (q[hi] - (double)q[lo]) / 2;
+                    gm += g[ax] * g[ax];
+                }
+                gm = sqrt(gm);
+                double op = ramp_eval(&a->vr, q[v]) * ramp_eval(&a->gr, gm);
+                double nl = gm > 0 ? fabs(g[0] * L[0] + g[1] * L[1] + g[2] * L[2]) / gm : 0;
+                double sh = 0.25 + 0.75 * nl;
+                uint8_t *p = cv->data + v * vb;
+                if (a->color == 1) {
+                    p[0] = (uint8_t)lrint(255 * sh);
+                } else {
+                    double t = q[v] / 255.0;
+                    p[0] = (uint8_t)lrint(255 * sh);
+                    p[1] = (uint8_t)lrint(255 * sh * (0.55 + 0.45 * t));
+                    p[2] = (uint8_t)lrint(255 * sh * (0.35 + 0.65 * t));
+                }
+                p[a->color] = (uint8_t)lrint(255 * fmin(fmax(op, 0), 1));
+                nz += p[a->color] / 255.0 > a->min_op;
+            }
+    free(q);
+    *nonzero = nz;
+    return cv;
+}
+
+static vw_image *new_image(vw_ctx *ctx, const vw_view *v, int color)
+{
+    vw_image *img;
+    if (vw_image_new(ctx, &img, v->width, v->height, color, 8) != VW_OK)
+        die("image", ctx);
+    return img;
+}
+
+static void base_view(const args *a, vw_view *v)
+{
+    vw_view_init(v);
+    v->width = v->height = a->size;
+    v->zoom = a->zoom;
+    v->up_axis = a->up;
+    v->elevation = a->elevation;
+}
+
+static void base_opts(const args *a, vw_render_opts *o)
+{
+    vw_render_opts_init(o);
+    o->early_termination = a->early;
+    o->min_opacity = a->min_op;
+    o->threads = a->threads;
+    o->background[0] = o->background[1] = o->background[2] = 0.1;
+}
+
+static int cmp_double(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return a < b ? -1 : a > b;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static void save_png(vw_ctx *ctx, const args *a, const char *tag, const vw_image *img)
+{
+    if (!a->save)
+        return;
+    char path[512];
+    snprintf(path, sizeof path, "%s_%s.png", a->save, tag);
+    if (vw_png_write(ctx, path, img, 6) != VW_OK)
+        die("writing a PNG", ctx);
+}
+
+/* Both renderers over `views` directions spread evenly over the sphere
+ * (a Fibonacci lattice): PSNR median, worst and the worst view. */
+static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
+{
+    vw_view v;
+    base_view(a, &v);
+    vw_render_opts o;
+    base_opts(a, &o);
+    vw_image *sa = new_image(ctx, &v, cv->color), *ra = new_image(ctx, &v, cv->color);
+    double *ps = malloc(sizeof(double) * a->views), worst = INFINITY, waz = 0, wel = 0;
+    double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    for (int n = 0; n < a->views; n++) {
+        double z = 1 - (2.0 * n + 1) / a->views, r = sqrt(1 - z * z);
+        double phi = n * M_PI * (3 - sqrt(5.0));
+        v.azimuth = fmod(phi * 180 / M_PI, 360);
+        v.elevation = atan2(z, r) * 180 / M_PI;
+        if (vw_shearwarp_render(sw, sa, &v, &o) != VW_OK)
+            die("shear-warp", ctx);
+        /* the ray caster samples at the sheared slice spacing */
+        double M[3][4];
+        vw_factor f;
+        if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
+            vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
+            die("factoring", ctx);
+        o.step = f.sample_length / l0;
+        if (vw_raycast(ctx, ra, cv, &v, &o) != VW_OK)
+            die("ray caster", ctx);
+        vw_image_diff d;
+        if (vw_image_compare(ctx, &d, sa, ra, 0) != VW_OK)
+            die("compare", ctx);
+        ps[n] = d.psnr;
+        if (d.psnr < worst) {
+            worst = d.psnr;
+            waz = v.azimuth;
+            wel = v.elevation;
+            save_png(ctx, a, "worst_sw", sa);
+            save_png(ctx, a, "worst_rc", ra);
+        }
+    }
+    double med = median(ps, a->views);
+    printf("psnr views %d median %.2f worst %.2f worst_view az %.1f el %.1f\n", a->views, med,
+           worst, waz, wel);
+    free(ps);
+    vw_image_free(sa);
+    vw_image_free(ra);
+}
+
+/* Azimuth 40..50 degrees in 1-degree steps (elevation as given): the RMSE
+ * between consecutive frames, for shear-warp and for the ray caster. */
+static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
+{
+    vw_view v;
+    base_view(a, &v);
+    vw_render_opts o;
+    base_opts(a, &o);
+    vw_image *img[2][2];
+    for (int r = 0; r < 2; r++)
+        for (int b = 0; b < 2; b++)
+            img[r][b] = new_image(ctx, &v, cv->color);
+    double d[2][10], l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    int axis_prev = -1, switch_at = -1;
+    for (int n = 0; n <= 10; n++) {
+        v.azimuth = 40 + n;
+        double M[3][4];
+        vw_factor f;
+        if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
+            vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
+            die("factoring", ctx);
+        if (axis_prev >= 0 && f.axis != axis_prev)
+            switch_at = 40 + n;
+        axis_prev = f.axis;
+        o.step = f.sample_length / l0;
+        vw_image *s = img[0][n & 1], *r = img[1][n & 1];
+        if (vw_shearwarp_render(sw, s, &v, &o) != VW_OK || vw_raycast(ctx, r, cv, &v, &o) != VW_OK)
+            die("rendering", ctx);
+        if (n > 0)
+            for (int k = 0; k < 2; k++) {
+                vw_image_diff df;
+                if (vw_image_compare(ctx, &df, img[k][n & 1], img[k][(n - 1) & 1], 0) != VW_OK)
+                    die("compare", ctx);
+                d[k][n - 1] = df.rmse;
+            }
+    }
+    for (int k = 0; k < 2; k++) {
+        double mx = 0;
+        int at = 0;
+        for (int n = 0; n < 10; n++)
+            if (d[k][n] > mx) {
+                mx = d[k][n];
+                at = 41 + n;
+            }
+        double med = median(d[k], 10);
+        printf("rotate %s axis_switch_at %d max_rmse %.3f at %d median_rmse %.3f ratio %.2f\n",
+               k ? "raycast" : "shearwarp", switch_at, mx, at, med, med > 0 ? mx / med : 0);
+    }
+    for (int r = 0; r < 2; r++)
+        for (int b = 0; b < 2; b++)
+            vw_image_free(img[r][b]);
+}
+
+/* `views` frames of a rotation about the up axis, after one untimed
+ * frame; prints each frame's time and the median. */
+static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
+{
+    vw_view v;
+    base_view(a, &v);
+    vw_render_opts o;
+    base_opts(a, &o);
+    vw_image *img = new_image(ctx, &v, cv->color);
+    double *ms = malloc(sizeof(double) * a->views);
+    if (vw_shearwarp_render(sw, img, &v, &o) != VW_OK)
+        die("shear-warp", ctx);
+    for (int n = 0; n < a->views; n++) {
+        v.azimuth = 360.0 * n / a->views;
+        double t0 = now_ms();
+        if (vw_shearwarp_render(sw, img, &v, &o) != VW_OK)
+            die("shear-warp", ctx);
+        ms[n] = now_ms() - t0;
+        if (n == 0)
+            save_png(ctx, a, "view0", img);
+    }
+    printf("time size %d threads %d views %d median_ms %.3f\n", a->size, a->threads, a->views,
+           median(ms, a->views));
+    free(ms);
+    vw_image_free(img);
+}
+
+static void usage(void)
+{
+    fprintf(stderr,
+            "usage: swcheck validate|rotate|time [options] VOLUME\n"
+            "  --ramp V:A,...  --gradient-ramp G:A,...  (8-bit value units; 0:0,24:1 / "
+            "0:0,5:0,20:1)\n"
+            "  --window LO,HI  --spacing X,Y,Z  --color gray|rgb  --size N (256)\n"
+            "  --views N (64; time: 36)  --threads N (0 = all)  --elevation D (20)\n"
+            "  --zoom Z (1)  --up 0|1|2 (2)  --early A (0.95)  --min-opacity A (0.05)\n"
+            "  --bicubic  --save PREFIX (PNG of the worst view / view 0)\n");
+    exit(2);
+}
+
+int main(int argc, char **argv)
+{
+    args a;
+    memset(&a, 0, sizeof a);
+    a.color = 3;
+    a.size = 256;
+    a.views = -1;
+    a.elevation = 20;
+    a.zoom = 1;
+    a.up = 2;
+    a.early = 0.95;
+    a.min_op = 0.05;
+    parse_ramp(&a.vr, "0:0,24:1");
+    parse_ramp(&a.gr, "0:0,5:0,20:1");
+    if (argc < 3)
+        usage();
+    a.mode = argv[1];
+    for (int i = 2; i < argc; i++) {
+        const char *o = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(o, "--bicubic") == 0) {
+            a.bicubic = 1;
+            continue;
+        }
+        if (strncmp(o, "--", 2) != 0) {
+            a.input = o;
+            continue;
+        }
+        if (!val)
+            usage();
+        i++;
+        if (!strcmp(o, "--ramp"))
+            parse_ramp(&a.vr, val);
+        else if (!strcmp(o, "--gradient-ramp"))
+            parse_ramp(&a.gr, val);
+        else if (!strcmp(o, "--window"))
+            a.window_set = sscanf(val, "%lf,%lf", &a.window[0], &a.window[1]) == 2;
+        else if (!strcmp(o, "--spacing"))
+            a.spacing_set = sscanf(val, "%lf,%lf,%lf", &a.spacing[0], &a.spacing[1],
+                                   &a.spacing[2]) == 3;
+        else if (!strcmp(o, "--color"))
+            a.color = strcmp(val, "gray") == 0 ? 1 : 3;
+        else if (!strcmp(o, "--size"))
+            a.size = atoi(val);
+        else if (!strcmp(o, "--views"))
+            a.views = atoi(val);
+        else if (!strcmp(o, "--threads"))
+            a.threads = atoi(val);
+        else if (!strcmp(o, "--elevation"))
+            a.elevation = atof(val);
+        else if (!strcmp(o, "--zoom"))
+            a.zoom = atof(val);
+        else if (!strcmp(o, "--up"))
+            a.up = atoi(val);
+        else if (!strcmp(o, "--early"))
+            a.early = atof(val);
+        else if (!strcmp(o, "--min-opacity"))
+            a.min_op = atof(val);
+        else if (!strcmp(o, "--save"))
+            a.save = val;
+        else
+            usage();
+    }
+    if (!a.input || a.size < 1)
+        usage();
+    if (a.views < 1)
+        a.views = strcmp(a.mode, "time") == 0 ? 36 : 64;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_ctx_set_warning_handler(ctx, NULL, NULL);
+    size_t nz;
+    double t0 = now_ms();
+    vw_classified *cv = classify(ctx, &a, &nz);
+    double t1 = now_ms();
+    vw_rle *rle;
+    if (vw_rle_build(ctx, &rle, cv, a.min_op) != VW_OK)
+        die("encoding", ctx);
+    double t2 = now_ms();
+    vw_shearwarp *sw;
+    if (vw_shearwarp_new(ctx, &sw, rle) != VW_OK)
+        die("renderer", ctx);
+    if (a.bicubic && vw_shearwarp_set_filter(sw, VW_WARP_BICUBIC) != VW_OK)
+        die("filter", ctx);
+    size_t bytes = 0;
+    for (int ax = 0; ax < 3; ax++)
+        bytes += vw_rle_bytes(rle, ax);
+    printf("volume %s dim %zux%zux%zu spacing %g,%g,%g color %d nontransparent %zu "
+           "rle_bytes_per_voxel_per_axis %.2f classify_ms %.0f rle_ms %.0f\n",
+           a.input, cv->dim[0], cv->dim[1], cv->dim[2], cv->spacing[0], cv->spacing[1],
+           cv->spacing[2], cv->color, vw_rle_voxels(rle),
+           vw_rle_voxels(rle) ? bytes / 3.0 / vw_rle_voxels(rle) : 0.0, t1 - t0, t2 - t1);
+    (void)nz;
+    if (!strcmp(a.mode, "validate"))
+        run_validate(ctx, &a, cv, sw);
+    else if (!strcmp(a.mode, "rotate"))
+        run_rotate(ctx, &a, cv, sw);
+    else if (!strcmp(a.mode, "time"))
+        run_time(ctx, &a, cv, sw);
+    else
+        usage();
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+    return 0;
+}
