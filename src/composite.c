@@ -21,6 +21,11 @@
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define VW_SSE2 1
+#endif
+
 #define BAND 8 /* intermediate rows per work item */
 
 void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte)
@@ -34,7 +39,7 @@ void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, in
 
 typedef struct line {
     float *buf;   /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
-    int32_t *iv;  /* non-transparent voxel intervals [iv[2n], iv[2n+1]) */
+    int32_t *iv;  /* decoded voxel intervals [iv[2n], iv[2n+1]) */
     int niv;
     long row;     /* scanline index held (-1 none) */
 } line;
@@ -56,7 +61,7 @@ size_t vw__composite_scratch(size_t ni, size_t w)
            al16(BAND * (w + 1) * sizeof(int32_t)) + 64;
 }
 
-static void scratch_map(scratch *s, char *mem, size_t ni, size_t w)
+static void scratch_map(scratch *s, char *mem, size_t ni)
 {
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
     size_t iv = al16((ni + 4) * sizeof(int32_t));
@@ -72,72 +77,101 @@ static void scratch_map(scratch *s, char *mem, size_t ni, size_t w)
     s->piv = (int32_t *)p;
     p += al16(2 * (ni + 4) * sizeof(int32_t));
     s->next = (int32_t *)p;
-    (void)w;
 }
 
-/* Decodes scanline `row` of the encoding into line slot `l` (premultiplied,
- * opacity corrected), after clearing what the slot held before. */
-static void decode(const vw__composite_job *job, line *l, long row)
+/* The first live pixel at or after u, compressing the links on the way. */
+static int32_t find_live_slow(int32_t *next, int32_t u)
+{
+    int32_t r = next[u];
+    while (next[r] != r)
+        r = next[r];
+    while (next[u] != r) {
+        int32_t t = next[u];
+        next[u] = r;
+        u = t;
+    }
+    return r;
+}
+
+static inline int32_t find_live(int32_t *next, int32_t u)
+{
+    return next[u] == u ? u : find_live_slow(next, u);
+}
+
+/* Premultiplies n voxels (opacity corrected) into d. */
+static inline void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
+                               int32_t n)
+{
+    if (job->nc == 4) {
+#ifdef VW_SSE2
+        const __m128i z = _mm_setzero_si128();
+        for (int32_t m = 0; m < n; m++, vox += 4, d += 4) {
+            uint32_t w;
+            memcpy(&w, vox, 4);
+            __m128i x = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
+            const float *t = job->prem + 8 * vox[3];
+            __m128 f = _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x), _mm_load_ps(t)),
+                                  _mm_load_ps(t + 4));
+            _mm_storeu_ps(d, f);
+        }
+#else
+        for (int32_t m = 0; m < n; m++, vox += 4, d += 4) {
+            const float *t = job->prem + 8 * vox[3];
+            for (int c = 0; c < 4; c++)
+                d[c] = vox[c] * t[c] + t[4 + c];
+        }
+#endif
+    } else {
+        for (int32_t m = 0; m < n; m++, vox += 2, d += 2) {
+            const float *t = job->prem + 8 * vox[1];
+            d[0] = vox[0] * t[0] + t[4];
+            d[1] = vox[1] * t[1] + t[5];
+        }
+    }
+}
+
+/* Decodes scanline `row` into slot `l`: only its runs that reach a live
+ * (not yet opaque) pixel of rows nxA / nxB (the rows that read this line
+ * with the horizontal offset iu; NULL = not in this band).  A run left out
+ * only feeds pixels that are opaque in both rows, which are never visited
+ * again, so its voxels are never touched: opaque regions cost a walk over
+ * the run lengths, as with Lacroute's opaque-pixel links. */
+static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
+                   int32_t *nxB, int32_t iu)
 {
     const vw__rle_axis *ax = job->ax;
-    const int nc = job->nc;
+    const int nc = job->nc, vb = nc == 4 ? 4 : 2;
     for (int n = 0; n < l->niv; n++)
         memset(l->buf + (size_t)(l->iv[2 * n] + 1) * nc, 0,
                (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
     l->niv = 0;
     l->row = row;
     const uint8_t *run = ax->runs + ax->run_off[row];
-    const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * (nc == 4 ? 4 : 2);
-    const float *alpha = job->alpha, *cs = job->cscale;
+    const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * vb;
     int32_t i = 0, ni = (int32_t)ax->ni;
     while (i < ni) {
         i += *run++;
         int32_t len = *run++;
         if (len == 0)
             continue;
-        if (l->niv > 0 && l->iv[2 * l->niv - 1] == i)
-            l->iv[2 * l->niv - 1] = i + len; /* a run split by a 0-length gap */
-        else {
-            l->iv[2 * l->niv] = i;
-            l->iv[2 * l->niv + 1] = i + len;
-            l->niv++;
-        }
-        float *d = l->buf + (size_t)(i + 1) * nc;
-        if (nc == 4) {
-            for (int32_t n = 0; n < len; n++, vox += 4, d += 4) {
-                float s = cs[vox[3]];
-                d[0] = vox[0] * s;
-                d[1] = vox[1] * s;
-                d[2] = vox[2] * s;
-                d[3] = alpha[vox[3]];
+        int32_t p = i + iu, q = i + len + iu + 1;
+        if ((nxA && find_live(nxA, p) < q) || (nxB && find_live(nxB, p) < q)) {
+            if (l->niv > 0 && l->iv[2 * l->niv - 1] == i)
+                l->iv[2 * l->niv - 1] = i + len; /* a run split by a 0-length gap */
+            else {
+                l->iv[2 * l->niv] = i;
+                l->iv[2 * l->niv + 1] = i + len;
+                l->niv++;
             }
-        } else {
-            for (int32_t n = 0; n < len; n++, vox += 2, d += 2) {
-                d[0] = vox[0] * cs[vox[1]];
-                d[1] = alpha[vox[1]];
-            }
+            premultiply(job, l->buf + (size_t)(i + 1) * nc, vox, len);
         }
+        vox += (size_t)len * vb;
         i += len;
     }
 }
 
-/* The slot holding scanline `row`, decoding it if needed into the slot
- * that is not `avoid` and does not hold row `keep`. */
-static line *get_line(const vw__composite_job *job, scratch *s, long row, const line *avoid,
-                      long keep)
-{
-    for (int n = 0; n < 2; n++)
-        if (s->ln[n].row == row && &s->ln[n] != avoid)
-            return &s->ln[n];
-    line *l = &s->ln[0];
-    if (l == avoid || (avoid == NULL && l->row == keep))
-        l = &s->ln[1];
-    decode(job, l, row);
-    return l;
-}
-
-/* Union of the pixel intervals touched by two lines' voxel intervals
- * (voxel [a, b) reaches pixels [a + iu, b + iu + 1)); returns the count. */
+/* Union of the pixel intervals touched by two lines' decoded voxel
+ * intervals (voxel [a, b) reaches pixels [a + iu, b + iu + 1)). */
 static int merge(int32_t *out, const line *a, const line *b, int32_t iu)
 {
     int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
@@ -166,25 +200,47 @@ static int merge(int32_t *out, const line *a, const line *b, int32_t iu)
     return n;
 }
 
-static inline int32_t find_live(int32_t *next, int32_t u)
+/* Composites pixels [p, q) of one row from lines A (weight fv) and B
+ * (weight 1 - fv), skipping opaque pixels by their links. */
+static void span_rgb(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                     int32_t q, int32_t iu, const float w[4], float early)
 {
-    int32_t r = u;
-    while (next[r] != r)
-        r = next[r];
-    while (next[u] != r) {
-        int32_t t = next[u];
-        next[u] = r;
-        u = t;
+#ifdef VW_SSE2
+    const __m128 w0 = _mm_set1_ps(w[0]), w1 = _mm_set1_ps(w[1]), w2 = _mm_set1_ps(w[2]),
+                 w3 = _mm_set1_ps(w[3]), one = _mm_set1_ps(1.0f);
+#endif
+    for (int32_t u = p; u < q; u++) {
+        if (next[u] != u) {
+            u = find_live(next, u);
+            if (u >= q)
+                break;
+        }
+        size_t bi = (size_t)(u - iu) * 4;
+        float *d = px + (size_t)u * 4;
+#ifdef VW_SSE2
+        __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, _mm_loadu_ps(A + bi)),
+                                                    _mm_mul_ps(w1, _mm_loadu_ps(A + bi + 4))),
+                                         _mm_mul_ps(w2, _mm_loadu_ps(B + bi))),
+                              _mm_mul_ps(w3, _mm_loadu_ps(B + bi + 4)));
+        __m128 c = _mm_load_ps(d);
+        __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
+        c = _mm_add_ps(c, _mm_mul_ps(t, v));
+        _mm_store_ps(d, c);
+#else
+        float t = 1.0f - d[3];
+        for (int c = 0; c < 4; c++) {
+            float v = w[0] * A[bi + c] + w[1] * A[bi + 4 + c] + w[2] * B[bi + c] +
+                      w[3] * B[bi + 4 + c];
+            d[c] += t * v;
+        }
+#endif
+        if (d[3] >= early)
+            next[u] = u + 1;
     }
-    return r;
 }
 
-/* Composites pixels [p, q) of one row from lines A (weight fv) and B
- * (weight 1 - fv).  NC is a constant at each call so the channel loops
- * unroll. */
-static inline void composite_span(float *px, int32_t *next, const float *A, const float *B,
-                                  int32_t p, int32_t q, int32_t iu, const float w[4],
-                                  float early, const int NC)
+static void span_gray(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                      int32_t q, int32_t iu, const float w[4], float early)
 {
     for (int32_t u = p; u < q; u++) {
         if (next[u] != u) {
@@ -192,17 +248,32 @@ static inline void composite_span(float *px, int32_t *next, const float *A, cons
             if (u >= q)
                 break;
         }
-        size_t bi = (size_t)(u - iu) * NC;
-        float *d = px + (size_t)u * NC;
-        float t = 1.0f - d[NC - 1];
-        for (int c = 0; c < NC; c++) {
-            float v = w[0] * A[bi + c] + w[1] * A[bi + NC + c] + w[2] * B[bi + c] +
-                      w[3] * B[bi + NC + c];
+        size_t bi = (size_t)(u - iu) * 2;
+        float *d = px + (size_t)u * 2;
+        float t = 1.0f - d[1];
+        for (int c = 0; c < 2; c++) {
+            float v = w[0] * A[bi + c] + w[1] * A[bi + 2 + c] + w[2] * B[bi + c] +
+                      w[3] * B[bi + 2 + c];
             d[c] += t * v;
         }
-        if (d[NC - 1] >= early)
+        if (d[1] >= early)
             next[u] = u + 1;
     }
+}
+
+/* The slot holding scanline `row`, decoding it if needed into the slot
+ * that is not `avoid` and does not hold row `keep`. */
+static line *get_line(const vw__composite_job *job, scratch *s, long row, const line *avoid,
+                      long keep, int32_t *nxA, int32_t *nxB, int32_t iu)
+{
+    for (int n = 0; n < 2; n++)
+        if (s->ln[n].row == row && &s->ln[n] != avoid)
+            return &s->ln[n];
+    line *l = &s->ln[0];
+    if (l == avoid || (avoid == NULL && l->row == keep))
+        l = &s->ln[1];
+    decode(job, l, row, nxA, nxB, iu);
+    return l;
 }
 
 static void band(void *varg, size_t begin, size_t end, int worker)
@@ -215,8 +286,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     const int nc = job->nc;
     const int32_t W = f->width;
     scratch s;
-    scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni, (size_t)W);
-    s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared below */
+    scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
+    s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */
     s.ln[0].niv = s.ln[1].niv = 0;
     memset(s.ln[0].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.ln[1].buf, 0, (ax->ni + 2) * nc * sizeof(float));
@@ -226,6 +297,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         int32_t *nx = s.next + (size_t)r * (W + 1);
         for (int32_t u = 0; u <= W; u++)
             nx[u] = u;
+        memset(job->img + (begin + r + VW__PAD) * job->stride + (size_t)VW__PAD * nc, 0,
+               (size_t)W * nc * sizeof(float));
     }
     const double kmax = (double)(f->nk - 1);
     long k = f->kfirst;
@@ -237,6 +310,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         float fu = (float)(ou - iu), fv = (float)(ov - jv);
         float w[4] = { fv * fu, fv * (1 - fu), (1 - fv) * fu, (1 - fv) * (1 - fu) };
         int live = 0;
+        long base = k * (long)ax->nj;
         for (int r = 0; r < nrows; r++) {
             long v = (long)begin + r;
             int32_t *nx = s.next + (size_t)r * (W + 1);
@@ -246,13 +320,15 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             long j1 = v - jv, j0 = j1 - 1;
             if (j1 < 0 || j0 >= (long)ax->nj)
                 continue;
-            long base = k * (long)ax->nj;
             int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
             int e1 = j1 >= (long)ax->nj || ax->vox_off[base + j1 + 1] == ax->vox_off[base + j1];
             if (e0 && e1)
                 continue;
-            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1);
-            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1);
+            /* line j0 is read by rows v - 1 (as B, already done) and v (as
+             * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
+            int32_t *nextrow = r + 1 < nrows ? nx + (W + 1) : NULL;
+            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, iu);
+            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, iu);
             int np = merge(s.piv, la, lb, iu);
             const float *A = la ? la->buf : s.zero, *B = lb ? lb->buf : s.zero;
             float *px = job->img + (size_t)(v + VW__PAD) * job->stride + (size_t)VW__PAD * nc;
@@ -261,9 +337,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 if (q > W)
                     q = W;
                 if (nc == 4)
-                    composite_span(px, nx, A, B, p, q, iu, w, job->early, 4);
+                    span_rgb(px, nx, A, B, p, q, iu, w, job->early);
                 else
-                    composite_span(px, nx, A, B, p, q, iu, w, job->early, 2);
+                    span_gray(px, nx, A, B, p, q, iu, w, job->early);
             }
         }
         if (!live)
@@ -273,5 +349,17 @@ static void band(void *varg, size_t begin, size_t end, int worker)
 
 int vw__composite(vw__composite_job *job, int threads)
 {
+    /* per opacity byte: (cscale x3, 0) to multiply the voxel bytes by and
+     * (0, 0, 0, alpha) to add (gray: (cscale, 0) and (0, alpha)) */
+    VW__ALIGN16 float prem[256 * 8];
+    for (int a = 0; a < 256; a++) {
+        float *t = prem + 8 * a;
+        int nc = job->nc;
+        for (int c = 0; c < 4; c++) {
+            t[c] = c < nc - 1 ? job->cscale[a] : 0.0f;
+            t[4 + c] = c == nc - 1 ? job->alpha[a] : 0.0f;
+        }
+    }
+    job->prem = prem;
     return vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
 }

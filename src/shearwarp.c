@@ -14,6 +14,8 @@ struct vw_shearwarp {
     int filter;
     float *img;          /* intermediate image (premultiplied, padded) */
     size_t img_floats;
+    int16_t *fix;        /* the warp's fixed-point image */
+    size_t fix_samples;
     char *scratch;       /* per-worker compositor scratch */
     size_t scratch_bytes; /* per worker */
     int workers;
@@ -55,6 +57,7 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     if (!sw)
         return;
     vw__free(sw->ctx, sw->img);
+    vw__free(sw->ctx, sw->fix);
     vw__free(sw->ctx, sw->scratch);
     vw__free(sw->ctx, sw);
 }
@@ -80,6 +83,14 @@ static int size_buffers(vw_shearwarp *sw, int workers, int nc)
             return vw__err_prefix(ctx, "allocating the intermediate image");
         sw->img = p;
         sw->img_floats = floats;
+    }
+    size_t fs = vw__warp_fix_samples(sw->w_max, sw->h_max);
+    if (fs > sw->fix_samples) {
+        int16_t *p = vw__realloc(ctx, sw->fix, fs * sizeof(int16_t));
+        if (!p)
+            return vw__err_prefix(ctx, "allocating the warp's image");
+        sw->fix = p;
+        sw->fix_samples = fs;
     }
     if (workers > sw->workers) {
         size_t per = vw__composite_scratch(sw->ni_max, sw->w_max), all;
@@ -145,7 +156,6 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     vw__opacity_tables(alpha, cscale, f->sample_length / l0, min_byte);
 
     sw->stride = (size_t)(f->width + 2 * VW__PAD) * nc;
-    memset(sw->img, 0, sw->stride * (size_t)(f->height + 2 * VW__PAD) * sizeof(float));
     vw__composite_job job = {
         .ax = &rle->axis[f->axis], .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
         .early = (float)opts->early_termination, .img = sw->img, .stride = sw->stride,
@@ -159,7 +169,8 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     if (vw_ctx_interrupted(ctx))
         return vw__err(ctx, VW_ERR_INTERRUPTED, "shear-warp: interrupted");
     sw->have_frame = 1;
-    st = vw__warp(ctx, out, sw->img, sw->stride, nc, f, opts->background, sw->filter, threads);
+    st = vw__warp(ctx, out, sw->img, sw->stride, nc, f, opts->background, sw->filter, threads,
+                  sw->fix);
     if (st != VW_OK)
         return st;
     if (vw_ctx_interrupted(ctx))

@@ -47,11 +47,13 @@ void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, in
  * pixels on each side, `stride` floats per row; pixel (u, v) is at
  * img[(v + pad) * stride + (u + pad) * nc]. */
 #define VW__PAD 2
+#define VW__ALIGN16 _Alignas(16)
 typedef struct vw__composite_job {
     const vw__rle_axis *ax;
     const vw_factor *f;
     int nc;
     const float *alpha, *cscale;
+    const float *prem;  /* set by vw__composite: 256 x (4 multipliers, 4 addends) */
     float early;       /* early-termination opacity */
     float *img;
     size_t stride;
@@ -62,14 +64,18 @@ typedef struct vw__composite_job {
 /* Scratch bytes one worker needs for intermediate images up to width w
  * along scanlines of up to ni voxels. */
 size_t vw__composite_scratch(size_t ni, size_t w);
-/* Composites all slices into the (zeroed) intermediate image, threads
- * over bands of scanlines. */
+/* Composites all slices into the intermediate image (each band clears
+ * its own rows; the border is never written), threads over bands of
+ * scanlines. */
 int vw__composite(vw__composite_job *job, int threads);
 
 /* The warp (warp.c): resamples the intermediate image into out (8 bits,
  * nc - 1 color channels) over the background. */
+/* `fix` holds vw__warp_fix_samples(width, height) samples of scratch. */
+size_t vw__warp_fix_samples(size_t w, size_t h);
 int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc,
-             const vw_factor *f, const double background[3], int filter, int threads);
+             const vw_factor *f, const double background[3], int filter, int threads,
+             int16_t *fix);
 
 /* The last intermediate image a renderer made (for the tests). */
 const float *vw__shearwarp_intermediate(const vw_shearwarp *sw, size_t *stride, int *nc,

@@ -1,40 +1,154 @@
 /* warp.c - the 2-D affine warp of the intermediate image to the final
  * image (Lacroute and Levoy 1994, section 3: the "warp" factor), with the
- * opaque background composited last: pixel = C + (1 - A) * background.
+ * opaque background composited: pixel = C + (1 - A) * background.
  *
- * Each final pixel center is mapped back into the intermediate image and
- * resampled there: bilinear, or Catmull-Rom bicubic for magnified views.
- * The intermediate image has VW__PAD zero pixels around it, so a filter
- * footprint that straddles its edge reads transparent pixels, not memory
- * outside; pixels whose footprint misses it entirely get the background. */
+ * The background is composited before resampling, not after: the filter
+ * is linear, so filter(C) + (1 - filter(A)) bg = filter(C + (1 - A) bg),
+ * and the warp then resamples a plain color image whose border (VW__PAD
+ * pixels) is the background.  That image is stored as 15-bit fixed point
+ * (value * 255 * 128), so the bilinear filter runs in 16-bit integer
+ * lanes (SSE2 pmaddwd on x86-64, the same arithmetic in plain C
+ * elsewhere: the images are identical on every machine).  Positions step
+ * across a row in 32.32 fixed point, and each row is split exactly into
+ * the span whose filter footprint touches the image and the background
+ * outside it, so the inner loop has no bounds checks and no floor().
+ * Catmull-Rom bicubic (for magnified views) uses the same image. */
 #include "shearwarp.h"
 
 #include <math.h>
+#include <string.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define VW_SSE2 1
+#endif
+
+#define FIX_SCALE (255.0 * 128.0) /* a 15-bit sample is value * 255 * 128 */
+#define WBITS 14                   /* filter weights: 0..1 << 14 */
+#define WONE (1 << WBITS)
+#define WROUND (1 << (WBITS - 1))
 
 typedef struct warp_job {
     vw_image *out;
-    const float *img;
-    size_t stride;
-    int nc, filter;
-    int W, H;
-    double inv[2][3]; /* image (x, y, 1) -> intermediate (u, v) */
+    const float *img;  /* the composited intermediate image */
+    size_t stride;     /* its floats per row */
+    int16_t *fix;      /* the background-composited fixed-point image */
+    size_t fstride;    /* its samples per row */
+    int nc;            /* floats per intermediate pixel: 2 or 4 */
+    int lanes;         /* samples per fixed-point pixel: 1 (gray) or 4 */
+    int filter;
+    int W, H;          /* intermediate size (without the border) */
+    double inv[2][3];  /* image (x, y, 1) -> intermediate (u, v) */
     float bg[3];
 } warp_job;
 
-static inline uint8_t to8(float x)
+/* --- pass 1: intermediate (C, A) -> fixed-point C + (1 - A) bg ------- */
+
+static inline int16_t fix15(float x)
 {
-    x = x * 255.0f + 0.5f;
-    return x <= 0 ? 0 : x >= 255 ? 255 : (uint8_t)x;
+    x = x < 0 ? 0 : x > 1 ? 1 : x;
+    return (int16_t)(x * (float)FIX_SCALE + 0.5f);
 }
 
-static inline void store(const warp_job *j, uint8_t *o, const float *s)
+static void resolve_rows(void *varg, size_t begin, size_t end, int worker)
 {
-    int ncol = j->nc - 1;
-    float a = s[ncol];
-    a = a < 0 ? 0 : a > 1 ? 1 : a;
+    (void)worker;
+    const warp_job *j = varg;
+    const int nc = j->nc, ncol = nc - 1, L = j->lanes;
+    const int Wp = j->W + 2 * VW__PAD;
+    int16_t bgfix[4] = { 0, 0, 0, 0 };
     for (int c = 0; c < ncol; c++)
-        o[c] = to8(s[c] + (1 - a) * j->bg[c]);
+        bgfix[c] = fix15(j->bg[c]);
+    for (size_t r = begin; r < end; r++) {
+        int16_t *o = j->fix + r * j->fstride;
+        long v = (long)r - VW__PAD;
+        if (v < 0 || v >= j->H) {
+            for (int u = 0; u < Wp; u++)
+                for (int c = 0; c < L; c++)
+                    o[(size_t)u * L + c] = bgfix[c];
+            continue;
+        }
+        const float *p = j->img + r * j->stride;
+        for (int u = 0; u < Wp; u++, p += nc, o += L) {
+            if (u < VW__PAD || u >= j->W + VW__PAD) {
+                for (int c = 0; c < L; c++)
+                    o[c] = bgfix[c];
+                continue;
+            }
+            float t = 1 - (p[ncol] < 0 ? 0 : p[ncol] > 1 ? 1 : p[ncol]);
+            for (int c = 0; c < ncol; c++)
+                o[c] = fix15(p[c] + t * j->bg[c]);
+            if (L == 4)
+                o[3] = 0;
+        }
+    }
 }
+
+/* --- pass 2: resampling ---------------------------------------------- */
+
+static inline uint8_t to8(int32_t v) /* 15-bit sample -> 8 bits, rounded */
+{
+    v = (v + 64) >> 7;
+    return v < 0 ? 0 : v > 255 ? 255 : (uint8_t)v;
+}
+
+/* floor(a / b) for b > 0 */
+static inline int64_t floordiv(int64_t a, int64_t b)
+{
+    int64_t q = a / b;
+    return (a % b != 0 && a < 0) ? q - 1 : q;
+}
+
+/* Narrows [*x0, *x1) to the x with lo <= P0 + x * dP < hi (integers). */
+static void clip_span(int64_t P0, int64_t dP, int64_t lo, int64_t hi, long *x0, long *x1)
+{
+    if (dP == 0) {
+        if (P0 < lo || P0 >= hi)
+            *x1 = *x0;
+        return;
+    }
+    int64_t a, b; /* x in [a, b) */
+    if (dP > 0) {
+        a = -floordiv(-(lo - P0), dP);    /* ceil((lo - P0) / dP) */
+        b = -floordiv(-(hi - P0), dP);    /* first x with P >= hi */
+    } else {
+        /* P decreasing: P >= lo while x <= (P0 - lo) / -dP */
+        a = floordiv(P0 - hi, -dP) + 1;   /* first x with P < hi */
+        b = floordiv(P0 - lo, -dP) + 1;
+    }
+    if (a > *x0)
+        *x0 = a > *x1 ? *x1 : (long)a;
+    if (b < *x1)
+        *x1 = b < *x0 ? *x0 : (long)b;
+}
+
+static inline void bilinear_gray(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+{
+    long iu = (long)(U >> 32), iv = (long)(V >> 32);
+    int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
+    int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
+    const int16_t *p = j->fix + (size_t)(iv + VW__PAD) * j->fstride + (size_t)(iu + VW__PAD);
+    const int16_t *q = p + j->fstride;
+    int32_t t = (p[0] * (WONE - fu) + p[1] * fu + WROUND) >> WBITS;
+    int32_t b = (q[0] * (WONE - fu) + q[1] * fu + WROUND) >> WBITS;
+    o[0] = to8((t * (WONE - fv) + b * fv + WROUND) >> WBITS);
+}
+
+#ifndef VW_SSE2
+static inline void bilinear_rgb(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+{
+    long iu = (long)(U >> 32), iv = (long)(V >> 32);
+    int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
+    int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
+    const int16_t *p = j->fix + (size_t)(iv + VW__PAD) * j->fstride + (size_t)(iu + VW__PAD) * 4;
+    const int16_t *q = p + j->fstride;
+    for (int c = 0; c < 3; c++) {
+        int32_t t = (p[c] * (WONE - fu) + p[4 + c] * fu + WROUND) >> WBITS;
+        int32_t b = (q[c] * (WONE - fu) + q[4 + c] * fu + WROUND) >> WBITS;
+        o[c] = to8((t * (WONE - fv) + b * fv + WROUND) >> WBITS);
+    }
+}
+#endif
 
 /* Catmull-Rom weights for fraction t. */
 static inline void cubic_w(float t, float w[4])
@@ -46,63 +160,123 @@ static inline void cubic_w(float t, float w[4])
     w[3] = 0.5f * (t3 - t2);
 }
 
+static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+{
+    long iu = (long)(U >> 32), iv = (long)(V >> 32);
+    float wu[4], wv[4];
+    cubic_w((float)(U & 0xffffffffu) / 4294967296.0f, wu);
+    cubic_w((float)(V & 0xffffffffu) / 4294967296.0f, wv);
+    const int L = j->lanes;
+    const int16_t *p = j->fix + (size_t)(iv - 1 + VW__PAD) * j->fstride +
+                       (size_t)(iu - 1 + VW__PAD) * L;
+    for (int c = 0; c < (L == 4 ? 3 : 1); c++) {
+        float s = 0;
+        for (int r = 0; r < 4; r++) {
+            const int16_t *q = p + (size_t)r * j->fstride + c;
+            s += wv[r] * (wu[0] * q[0] + wu[1] * q[L] + wu[2] * q[2 * L] + wu[3] * q[3 * L]);
+        }
+        o[c] = to8((int32_t)lrintf(s));
+    }
+}
+
 static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 {
     (void)worker;
     const warp_job *j = varg;
-    const int nc = j->nc, ncol = nc - 1, width = j->out->width;
-    float bgpix[4] = { 0, 0, 0, 0 };
+    const int ncol = j->nc - 1, width = j->out->width;
     uint8_t bg8[3];
-    store(j, bg8, bgpix);
+    for (int c = 0; c < ncol; c++)
+        bg8[c] = to8(fix15(j->bg[c]));
+    const double F = 4294967296.0; /* 2^32 */
+    const int64_t dU = (int64_t)llrint(j->inv[0][0] * F), dV = (int64_t)llrint(j->inv[1][0] * F);
+#ifdef VW_SSE2
+    const __m128i round = _mm_set1_epi32(WROUND);
+#endif
     for (size_t y = begin; y < end; y++) {
-        uint8_t *o = (uint8_t *)j->out->data + y * j->out->stride;
+        uint8_t *row = (uint8_t *)j->out->data + y * j->out->stride;
         double cy = (double)y + 0.5;
-        double u0 = j->inv[0][0] * 0.5 + j->inv[0][1] * cy + j->inv[0][2];
-        double v0 = j->inv[1][0] * 0.5 + j->inv[1][1] * cy + j->inv[1][2];
-        double du = j->inv[0][0], dv = j->inv[1][0];
-        for (int x = 0; x < width; x++, o += ncol) {
-            double u = u0 + du * x, v = v0 + dv * x;
-            double fu0 = floor(u), fv0 = floor(v);
-            if (!(fu0 >= -1 && fu0 <= j->W - 1 && fv0 >= -1 && fv0 <= j->H - 1)) {
-                for (int c = 0; c < ncol; c++)
-                    o[c] = bg8[c];
-                continue;
-            }
-            int iu = (int)fu0, iv = (int)fv0;
-            float tu = (float)(u - fu0), tv = (float)(v - fv0);
-            const float *p = j->img + (size_t)(iv + VW__PAD) * j->stride +
-                             (size_t)(iu + VW__PAD) * nc;
-            float s[4];
-            if (j->filter == VW_WARP_BICUBIC) {
-                float wu[4], wv[4];
-                cubic_w(tu, wu);
-                cubic_w(tv, wv);
-                for (int c = 0; c < nc; c++)
-                    s[c] = 0;
-                p -= j->stride + nc;
-                for (int r = 0; r < 4; r++) {
-                    const float *q = p + (size_t)r * j->stride;
-                    for (int c = 0; c < nc; c++)
-                        s[c] += wv[r] * (wu[0] * q[c] + wu[1] * q[nc + c] +
-                                         wu[2] * q[2 * nc + c] + wu[3] * q[3 * nc + c]);
+        int64_t U0 = (int64_t)llrint((j->inv[0][0] * 0.5 + j->inv[0][1] * cy + j->inv[0][2]) * F);
+        int64_t V0 = (int64_t)llrint((j->inv[1][0] * 0.5 + j->inv[1][1] * cy + j->inv[1][2]) * F);
+        /* the span whose 2x2 (or 4x4) footprint lies inside the padded
+         * image: floor(u) in [-1, W - 1], floor(v) in [-1, H - 1] */
+        long x0 = 0, x1 = width;
+        clip_span(U0, dU, -((int64_t)1 << 32), (int64_t)j->W << 32, &x0, &x1);
+        clip_span(V0, dV, -((int64_t)1 << 32), (int64_t)j->H << 32, &x0, &x1);
+        if (ncol == 1) {
+            memset(row, bg8[0], (size_t)x0);
+            memset(row + x1, bg8[0], (size_t)(width - x1));
+        } else {
+            for (long x = 0; x < x0; x++)
+                memcpy(row + 3 * x, bg8, 3);
+            for (long x = x1; x < width; x++)
+                memcpy(row + 3 * x, bg8, 3);
+        }
+        int64_t U = U0 + x0 * dU, V = V0 + x0 * dV;
+        uint8_t *o = row + x0 * ncol;
+        if (j->filter == VW_WARP_BICUBIC) {
+            for (long x = x0; x < x1; x++, U += dU, V += dV, o += ncol)
+                bicubic(j, U, V, o);
+        } else if (ncol == 1) {
+            for (long x = x0; x < x1; x++, U += dU, V += dV, o++)
+                bilinear_gray(j, U, V, o);
+        } else {
+#ifdef VW_SSE2
+            /* locals, so that the byte stores (which may alias anything)
+             * do not force reloads */
+            const int16_t *fix = j->fix + (size_t)VW__PAD * j->fstride + VW__PAD * 4;
+            const size_t fstride = j->fstride;
+            const __m128i r7 = _mm_set1_epi32(64);
+            for (long x = x0; x < x1; x++, U += dU, V += dV, o += 3) {
+                long iu = (long)(U >> 32), iv = (long)(V >> 32);
+                uint32_t fu = (uint32_t)(U >> (32 - WBITS)) & (WONE - 1);
+                uint32_t fv = (uint32_t)(V >> (32 - WBITS)) & (WONE - 1);
+                const int16_t *p = fix + iv * (long)fstride + iu * 4;
+                /* [p0 | p1] -> [p0r p1r p0g p1g p0b p1b p0x p1x] */
+                __m128i t = _mm_loadu_si128((const __m128i *)p);
+                __m128i b = _mm_loadu_si128((const __m128i *)(p + fstride));
+                t = _mm_unpacklo_epi16(t, _mm_shuffle_epi32(t, 0x4e));
+                b = _mm_unpacklo_epi16(b, _mm_shuffle_epi32(b, 0x4e));
+                __m128i wh = _mm_set1_epi32((int)((fu << 16) | (WONE - fu)));
+                __m128i wv = _mm_set1_epi32((int)((fv << 16) | (WONE - fv)));
+                t = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(t, wh), round), WBITS);
+                b = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(b, wh), round), WBITS);
+                /* [t | b] -> [tr br tg bg tb bb tx bx] */
+                __m128i tb = _mm_packs_epi32(t, b);
+                tb = _mm_unpacklo_epi16(tb, _mm_shuffle_epi32(tb, 0x4e));
+                __m128i s = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(tb, wv), round), WBITS);
+                /* to 8 bits: (s + 64) >> 7 */
+                s = _mm_srai_epi32(_mm_add_epi32(s, r7), 7);
+                s = _mm_packs_epi32(s, s);
+                s = _mm_packus_epi16(s, s);
+                uint32_t px = (uint32_t)_mm_cvtsi128_si32(s);
+                if (x + 1 < x1) {
+                    memcpy(o, &px, 4); /* the 4th byte is the next pixel's */
+                } else {
+                    o[0] = (uint8_t)px;
+                    o[1] = (uint8_t)(px >> 8);
+                    o[2] = (uint8_t)(px >> 16);
                 }
-            } else {
-                const float *q = p + j->stride;
-                float w00 = (1 - tu) * (1 - tv), w01 = tu * (1 - tv), w10 = (1 - tu) * tv,
-                      w11 = tu * tv;
-                for (int c = 0; c < nc; c++)
-                    s[c] = w00 * p[c] + w01 * p[nc + c] + w10 * q[c] + w11 * q[nc + c];
             }
-            store(j, o, s);
+#else
+            for (long x = x0; x < x1; x++, U += dU, V += dV, o += 3)
+                bilinear_rgb(j, U, V, o);
+#endif
         }
     }
 }
 
+size_t vw__warp_fix_samples(size_t w, size_t h)
+{
+    return (w + 2 * VW__PAD) * (h + 2 * VW__PAD) * 4;
+}
+
 int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc,
-             const vw_factor *f, const double background[3], int filter, int threads)
+             const vw_factor *f, const double background[3], int filter, int threads,
+             int16_t *fix)
 {
     warp_job j = { .out = out, .img = img, .stride = stride, .nc = nc, .filter = filter,
-                   .W = f->width, .H = f->height };
+                   .W = f->width, .H = f->height, .fix = fix, .lanes = nc == 4 ? 4 : 1 };
+    j.fstride = (size_t)(f->width + 2 * VW__PAD) * j.lanes;
     const double(*A)[3] = f->warp;
     double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
     if (!(fabs(det) > 0))
@@ -118,5 +292,9 @@ int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc
     for (int c = 0; c < 3; c++)
         j.bg[c] = (float)(ncol == 1 ? (background[0] + background[1] + background[2]) / 3.0
                                     : background[c]);
-    return vw__parallel_for(ctx, threads, (size_t)out->height, 8, warp_rows, &j);
+    int st = vw__parallel_for(ctx, threads, (size_t)(f->height + 2 * VW__PAD), 16,
+                              resolve_rows, &j);
+    if (st == VW_OK)
+        st = vw__parallel_for(ctx, threads, (size_t)out->height, 8, warp_rows, &j);
+    return st;
 }
