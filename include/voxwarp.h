@@ -217,6 +217,13 @@ typedef struct vw_read_opts {
     int allow_detached;   /* 1 (default): NRRD / MetaImage headers may name
                              a separate data file (relative to the header);
                              0 forbids it (fuzzing, untrusted input) */
+    char *hints;          /* optional caller buffer of hints_size bytes that
+                             receives the orientation notes a file carries
+                             ("space left-posterior-superior", "qform_code 1
+                             (scanner), sform_code 4 (MNI)", "MAPC/MAPR/MAPS
+                             3 1 2"); "" if none.  The volume itself is
+                             always in index order, unrotated. */
+    size_t hints_size;
     const char *series;   /* DICOM series UID (see vw_dicom_read), or NULL */
     int channel;          /* slices: 0 luma (default), 1..4 one channel */
 } vw_read_opts;

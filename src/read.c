@@ -6,6 +6,8 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -145,6 +147,23 @@ int vw__read_detached(const vw__src *src, const char *field, const char *fname,
     return st;
 }
 
+void vw__hint(const vw__src *src, const char *fmt, ...)
+{
+    char *h = src->opts->hints;
+    size_t cap = src->opts->hints_size, n;
+    if (!h || cap < 2)
+        return;
+    n = strnlen(h, cap - 1);
+    if (n && n + 2 < cap) {
+        memcpy(h + n, "; ", 3);
+        n += 2;
+    }
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(h + n, cap - n, fmt, ap);
+    va_end(ap);
+}
+
 /* ---- detection ---- */
 
 static int has_suffix(const char *name, const char *suf)
@@ -227,6 +246,8 @@ static const struct { const char *name; reader_fn fn; } readers[] = {
 static int read_src(const vw__src *src, vw_volume **out)
 {
     vw_ctx *ctx = src->ctx;
+    if (src->opts->hints && src->opts->hints_size)
+        src->opts->hints[0] = 0;
     const char *fmt = src->opts->format;
     if (!fmt)
         fmt = vw_format_detect(src->buf, src->len, src->name);
@@ -302,6 +323,8 @@ int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read
     int st = check_opts(ctx, opts, base_name(path));
     if (st)
         return st;
+    if (opts->hints && opts->hints_size)
+        opts->hints[0] = 0;
     int handled = 0;
     st = vw__read_image_formats(ctx, out, path, opts, &handled); /* read_stack.c */
     if (handled)

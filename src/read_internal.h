@@ -46,6 +46,8 @@ int vw__check_spacing(const vw__src *src, const char *field, int axis, double s)
  * folder; refused when opts->allow_detached is 0 or src is memory. */
 int vw__read_detached(const vw__src *src, const char *field, const char *fname,
                       unsigned char **data, size_t *len);
+/* Appends a note to the caller's opts->hints buffer ("; " between notes). */
+void vw__hint(const vw__src *src, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Reads unsigned / signed integers and IEEE floats from a byte buffer. */
 uint16_t vw__get16(const unsigned char *p, int big);
 uint32_t vw__get32(const unsigned char *p, int big);

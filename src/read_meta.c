@@ -137,6 +137,8 @@ static int parse_line(const vw__src *src, char *key, char *v, meta_hdr *h)
             return vw__err(src->ctx, VW_ERR_UNSUPPORTED,
                            "reading %s: ElementNumberOfChannels: '%s': only scalar (1-channel) "
                            "images are supported", src->name, v);
+    } else if (vw__ieq(key, "AnatomicalOrientation")) {
+        vw__hint(src, "AnatomicalOrientation %s", v);
     } else if (vw__ieq(key, "ElementDataFile")) {
         snprintf(h->datafile, sizeof h->datafile, "%s", v);
     } else if (vw__ieq(key, "BinaryData")) {

@@ -148,6 +148,10 @@ int vw__read_mrc(const vw__src *src, vw_volume **out)
         return vw__err(src->ctx, VW_ERR_FORMAT,
                        "reading %s: MAPC MAPR MAPS: %d %d %d is not a permutation of 1 2 3",
                        src->name, axis[0] + 1, axis[1] + 1, axis[2] + 1);
+    if (axis[0] != 0 || axis[1] != 1 || axis[2] != 2)
+        vw__hint(src, "MAPC/MAPR/MAPS %d %d %d (permuted to x, y, z)", axis[0] + 1, axis[1] + 1,
+                 axis[2] + 1);
+    vw__hint(src, "start %d %d %d", word(p, 4, big), word(p, 5, big), word(p, 6, big));
     int32_t nsymbt = word(p, 23, big);
     if (nsymbt < 0 || (size_t)nsymbt > src->len - MRC_HEADER)
         return vw__err(src->ctx, VW_ERR_FORMAT,

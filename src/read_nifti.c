@@ -5,7 +5,9 @@
  * vox_offset float at 108, scl_slope / scl_inter float at 112 / 116,
  * qform_code / sform_code int16 at 252 / 254, magic "n+1\0" at 344.  The
  * voxels start at vox_offset.  A 4-D file with more than one volume is read
- * as its first volume (with a warning). */
+ * as its first volume (with a warning).  A header with magic "ni1\0" (a
+ * .hdr / .img pair) has its voxels in the .img file next to it, from
+ * vox_offset (usually 0). */
 #include "read_internal.h"
 
 #include <math.h>
@@ -41,6 +43,7 @@ typedef struct nii_info {
     size_t offset;  /* vox_offset */
     double spacing[3];
     double slope, inter;
+    int pair;       /* magic "ni1": voxels in the .img file */
 } nii_info;
 
 static int parse_header(const vw__src *src, const unsigned char *h, nii_info *ni)
@@ -54,13 +57,10 @@ static int parse_header(const vw__src *src, const unsigned char *h, nii_info *ni
         return vw__err(ctx, VW_ERR_FORMAT,
                        "reading %s: sizeof_hdr: %u is not 348 (not a NIfTI-1 file; NIfTI-2 is "
                        "not supported)", src->name, vw__get32(h, 0));
-    if (memcmp(h + 344, "n+1", 4) != 0) {
-        if (memcmp(h + 344, "ni1", 4) == 0)
-            return vw__err(ctx, VW_ERR_UNSUPPORTED,
-                           "reading %s: a NIfTI .hdr/.img pair: read the single-file .nii "
-                           "form", src->name);
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: magic: not \"n+1\"", src->name);
-    }
+    ni->pair = memcmp(h + 344, "ni1", 4) == 0;
+    if (memcmp(h + 344, "n+1", 4) != 0 && !ni->pair)
+        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: magic: neither \"n+1\" nor \"ni1\"",
+                       src->name);
     int big = ni->big;
     int nd = (int16_t)vw__get16(h + 40, big);
     if (nd < 1 || nd > 7)
@@ -89,10 +89,18 @@ static int parse_header(const vw__src *src, const unsigned char *h, nii_info *ni
             return st;
     }
     double off = vw__getf32(h + 108, big);
-    if (!isfinite(off) || off < NII_HDR || off != floor(off) || off > 1e15)
+    double least = ni->pair ? 0 : NII_HDR;
+    if (!isfinite(off) || off < least || off != floor(off) || off > 1e15)
         return vw__err(ctx, VW_ERR_FORMAT,
-                       "reading %s: vox_offset: %g is not a byte offset >= 348", src->name, off);
+                       "reading %s: vox_offset: %g is not a byte offset >= %g", src->name, off,
+                       least);
     ni->offset = (size_t)off;
+    static const char *xform[] = { "unknown", "scanner", "aligned", "Talairach", "MNI",
+                                   "template" };
+    int qc = (int16_t)vw__get16(h + 252, big), sc = (int16_t)vw__get16(h + 254, big);
+    vw__hint(src, "qform_code %d (%s), sform_code %d (%s)", qc,
+             qc >= 0 && qc <= 5 ? xform[qc] : "invalid", sc,
+             sc >= 0 && sc <= 5 ? xform[sc] : "invalid");
     ni->slope = vw__getf32(h + 112, big);
     ni->inter = vw__getf32(h + 116, big);
     if (!isfinite(ni->slope) || !isfinite(ni->inter))
@@ -133,6 +141,33 @@ static int read_plain(const vw__src *src, const nii_info *ni, size_t need, vw_vo
                              "data");
 }
 
+/* The .img beside a .hdr: same name, extension .img (case kept). */
+static int read_pair(const vw__src *src, const nii_info *ni, size_t need, vw_volume **out)
+{
+    const char *base = src->path ? strrchr(src->path, '/') : NULL;
+    base = base ? base + 1 : src->path ? src->path : src->name;
+    size_t n = strlen(base);
+    char img[1024];
+    if (n < 4 || n >= sizeof img || base[n - 4] != '.')
+        return vw__err(src->ctx, VW_ERR_FORMAT,
+                       "reading %s: a NIfTI .hdr/.img pair header must be named NAME.hdr",
+                       src->name);
+    memcpy(img, base, n + 1);
+    memcpy(img + n - 3, base[n - 3] == 'H' ? "IMG" : "img", 3);
+    unsigned char *data;
+    size_t len;
+    int st = vw__read_detached(src, "image file", img, &data, &len);
+    if (st)
+        return st;
+    vw__src isrc = *src;
+    isrc.buf = data;
+    isrc.len = len;
+    isrc.name = img;
+    st = read_plain(&isrc, ni, need, out);
+    vw__free(src->ctx, data);
+    return st;
+}
+
 int vw__read_nifti(const vw__src *src, vw_volume **out)
 {
     unsigned char h[NII_HDR];
@@ -163,6 +198,9 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
     if (!st && ni.extra > 1)
         vw__warn(src->ctx, "%s: %zu volumes (4-D or more); reading the first", src->name,
                  ni.extra);
+    if (!st && gzip && ni.pair)
+        st = vw__err(src->ctx, VW_ERR_UNSUPPORTED,
+                     "reading %s: a compressed .hdr/.img pair is not supported", src->name);
     if (!st && gzip) {
         size_t total;
         if (!vw__add(need, ni.offset, &total))
@@ -179,6 +217,8 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
             st = vw__gz_finish(&gz, "voxel data");
         if (!st && ni.big != vw__host_big_endian())
             vw__swap((*out)->data, count, vw_type_size(ni.type));
+    } else if (!st && ni.pair) {
+        st = read_pair(src, &ni, need, out);
     } else if (!st) {
         st = read_plain(src, &ni, need, out);
     }

@@ -225,6 +225,8 @@ static int parse_field(const vw__src *src, const char *key, char *v, nrrd_hdr *h
         if (end == v || *skip_ws(end) || errno || l < 0)
             return bad(src, "line skip", "'%s' is not a line count", v);
         h->line_skip = (size_t)l;
+    } else if (vw__ieq(key, "space")) {
+        vw__hint(src, "space %s", v);
     } else if (vw__ieq(key, "data file") || vw__ieq(key, "datafile")) {
         if (strncmp(v, "LIST", 4) == 0 || strchr(v, '%'))
             return vw__err(ctx, VW_ERR_UNSUPPORTED,

@@ -112,6 +112,7 @@ static void test_json(void **state)
     assert_non_null(strstr(out, "\"type\": \"f32\""));
     assert_non_null(strstr(out, ", 0.4375, "));
     assert_non_null(strstr(out, "\"voxels\": 480"));
+    assert_non_null(strstr(out, "\"orientation\": \"MAPC/MAPR/MAPS 2 1 3"));
     static const char *keys[] = { "file", "spacing", "extent", "min", "max", "mean", "p1",
                                   "p50", "p99" };
     for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {

@@ -2,6 +2,7 @@
 #include "tu_read.h"
 
 #include <math.h>
+#include <unistd.h>
 
 static void put16(unsigned char *p, int v, int big)
 {
@@ -121,7 +122,13 @@ static void test_ch2(void **state)
 {
     (void)state;
     vw_ctx *ctx = vw_ctx_new(NULL);
-    vw_volume *v = tr_read(ctx, tu_data("ch2.nii.gz"), NULL);
+    char hints[128];
+    vw_read_opts o;
+    vw_read_opts_init(&o);
+    o.hints = hints;
+    o.hints_size = sizeof hints;
+    vw_volume *v = tr_read(ctx, tu_data("ch2.nii.gz"), &o);
+    assert_string_equal(hints, "qform_code 0 (unknown), sform_code 4 (MNI)");
     assert_int_equal(v->type, VW_U8);
     assert_int_equal(v->dim[0], 181);
     assert_int_equal(v->dim[1], 217);
@@ -190,6 +197,34 @@ static void test_huge_dims(void **state)
     free(z);
 }
 
+/* A .hdr / .img pair (magic "ni1"), both byte orders. */
+static void test_hdr_img_pair(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    static const float pix[3] = { 2, 2, 2 };
+    for (int big = 0; big < 2; big++) {
+        vw_volume *v = tr_pattern(ctx, VW_U16, 3, 4, 2);
+        unsigned char h[352];
+        header(h, v->dim, 512, big, pix, 0, 0);
+        memcpy(h + 344, "ni1", 4);
+        putf(h + 108, 0, big);
+        tu_write(tu_tmp("pair.hdr"), h, 348);
+        size_t n;
+        unsigned char *raw = tr_bytes(v, big, &n);
+        tu_write(tu_tmp("pair.img"), raw, n);
+        vw_volume *back = tr_read(ctx, tu_tmp("pair.hdr"), NULL);
+        tr_same_voxels(v, back);
+        assert_true(back->spacing[1] == 2);
+        vw_volume_free(back);
+        free(raw);
+        vw_volume_free(v);
+    }
+    unlink(tu_tmp("pair.img"));
+    tr_fails(tu_tmp("pair.hdr"), NULL, VW_ERR_IO, "pair.img");
+    vw_ctx_free(ctx);
+}
+
 static void test_bad_spacing(void **state)
 {
     (void)state;
@@ -233,7 +268,7 @@ int main(void)
         cmocka_unit_test(test_every_type_both_orders), cmocka_unit_test(test_scaling),
         cmocka_unit_test(test_ch2),                    cmocka_unit_test(test_bad_headers),
         cmocka_unit_test(test_huge_dims),              cmocka_unit_test(test_bad_spacing),
-        cmocka_unit_test(test_corrupt_gzip),
+        cmocka_unit_test(test_corrupt_gzip),           cmocka_unit_test(test_hdr_img_pair),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

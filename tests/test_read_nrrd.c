@@ -134,7 +134,13 @@ static void test_space_directions_and_squeeze(void **state)
               "NRRD0004\ntype: uint8\ndimension: 4\nspace: left-posterior-superior\n"
               "sizes: 1 2 3 4\nspace directions: none (0,-0.5,0) (1.5, 0, 0) (0,0,2)\n"
               "kinds: list domain domain domain\nencoding: raw\n\n", data, 24);
-    vw_volume *v = tr_read(ctx, tu_tmp("sd.nrrd"), NULL);
+    char hints[16]; /* too small on purpose: truncated, not overrun */
+    vw_read_opts o;
+    vw_read_opts_init(&o);
+    o.hints = hints;
+    o.hints_size = sizeof hints;
+    vw_volume *v = tr_read(ctx, tu_tmp("sd.nrrd"), &o);
+    assert_string_equal(hints, "space left-post");
     assert_int_equal(v->dim[0], 2);
     assert_int_equal(v->dim[1], 3);
     assert_int_equal(v->dim[2], 4);

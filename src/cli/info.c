@@ -29,9 +29,11 @@ static void help(const cli_group *groups, int ngroups)
     printf("usage: voxwarp info FILE [--json] [input options]\n"
            "\n"
            "Prints a volume's format, dimensions, voxel type, spacing, physical extent\n"
-           "(dimensions x spacing), min / max / mean and the 1st / 50th / 99th\n"
-           "percentiles.  Formats: NRRD (.nrrd .nhdr), NIfTI-1 (.nii .nii.gz),\n"
-           "MetaImage (.mha .mhd), MRC / CCP4 (.mrc .map .ccp4), VolPack .den, raw.\n");
+           "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
+           "percentiles, and the orientation notes the file carries (NRRD space,\n"
+           "NIfTI qform/sform codes, MRC axis order).\n"
+           "Formats: NRRD (.nrrd .nhdr), NIfTI-1 (.nii .nii.gz), MetaImage (.mha\n"
+           ".mhd), MRC / CCP4 (.mrc .map .ccp4), VolPack .den, raw (--raw).\n");
     cli_print_groups(stdout, groups, ngroups);
     printf("\n"
            "Examples:\n"
@@ -77,7 +79,8 @@ static void json_vec(const char *key, const double v[3])
     printf("]");
 }
 
-static void print_json(const char *path, const vw_volume *v, const vw_stats *st, const double q[3])
+static void print_json(const char *path, const vw_volume *v, const vw_stats *st, const double q[3],
+                       const char *hints)
 {
     double ext[3];
     for (int a = 0; a < 3; a++)
@@ -102,10 +105,13 @@ static void print_json(const char *path, const vw_volume *v, const vw_stats *st,
     json_num(q[1]);
     printf(", \"p99\": ");
     json_num(q[2]);
+    printf(", \"orientation\": ");
+    json_str(hints);
     printf("}\n");
 }
 
-static void print_text(const char *path, const vw_volume *v, const vw_stats *st, const double q[3])
+static void print_text(const char *path, const vw_volume *v, const vw_stats *st, const double q[3],
+                       const char *hints)
 {
     printf("file:        %s\n", path);
     printf("format:      %s\n", v->format);
@@ -118,6 +124,8 @@ static void print_text(const char *path, const vw_volume *v, const vw_stats *st,
     printf("min / max:   %.6g / %.6g\n", st->min, st->max);
     printf("mean:        %.6g (stddev %.6g)\n", st->mean, st->stddev);
     printf("percentiles: 1%%: %.6g, 50%%: %.6g, 99%%: %.6g\n", q[0], q[1], q[2]);
+    if (hints[0])
+        printf("orientation: %s (voxels kept in file index order)\n", hints);
     if (st->finite < st->count)
         printf("non-finite:  %zu voxels (NaN or infinite, left out above)\n",
                st->count - st->finite);
@@ -150,14 +158,17 @@ int cmd_info(int argc, char **argv)
     vw_stats s;
     static const double p[3] = { 1, 50, 99 };
     double q[3];
+    char hints[512] = "";
+    in.ropts.hints = hints;
+    in.ropts.hints_size = sizeof hints;
     st = cli_input_read(cmd, &in, ctx, pos[0], &v);
     if (st == CLI_OK && (vw_volume_stats(ctx, v, &s) || vw_volume_percentiles(ctx, v, p, 3, q)))
         st = cli_lib_error(cmd, ctx);
     if (st == CLI_OK) {
         if (is.json)
-            print_json(pos[0], v, &s, q);
+            print_json(pos[0], v, &s, q, hints);
         else
-            print_text(pos[0], v, &s, q);
+            print_text(pos[0], v, &s, q, hints);
     }
     vw_volume_free(v);
     vw_ctx_free(ctx);
