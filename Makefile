@@ -7,6 +7,7 @@
 #   make OIIO=0          never use OpenImageIO even if pkg-config finds it
 #   make install PREFIX=/usr/local [DESTDIR=...]
 #   make bench           scripts/bench.sh (not part of the tests)
+#   make fuzz [FUZZ_SECONDS=300]  libFuzzer on every reader (clang)
 
 PREFIX  ?= /usr/local
 CC      ?= cc
@@ -120,6 +121,10 @@ install: $(LIB) $(BIN)
 	[ ! -f doc/voxwarp.1 ] || install -m 644 doc/voxwarp.1 $(DESTDIR)$(PREFIX)/share/man/man1/
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(shell sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)|' \
 	    -e 's|@LIBS@|$(LDLIBS)|' voxwarp.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/voxwarp.pc
+
+FUZZ_SECONDS ?= 60
+fuzz:
+	bash scripts/fuzz.sh $(FUZZ_SECONDS)
 
 bench: $(LIB) $(BIN)
 	bash scripts/bench.sh

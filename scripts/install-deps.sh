@@ -2,6 +2,7 @@
 # Installs voxwarp's build and test dependencies on Debian / Ubuntu.
 #   scripts/install-deps.sh          build + tests
 #   scripts/install-deps.sh --oiio   also OpenImageIO (more image formats)
+#   scripts/install-deps.sh --fuzz   also clang + libFuzzer (scripts/fuzz.sh)
 #   scripts/install-deps.sh --bench  also VolPack, VTK and Xvfb (scripts/bench.sh)
 #   scripts/install-deps.sh --volpack  only VolPack (scripts/bench.sh --smoke, CI)
 # Elsewhere: a C11 compiler, make, pkg-config, zlib, libpng and cmocka
@@ -15,6 +16,7 @@ for a in "$@"; do
     --oiio) pkgs="$pkgs libopenimageio-dev" ;;
     --bench) pkgs="$pkgs libvolpack1-dev python3-vtk9 xvfb xauth time" ;;
     --volpack) pkgs="$pkgs libvolpack1-dev" ;;
+    --fuzz) pkgs="$pkgs clang libclang-rt-14-dev" ;;
     *) echo "install-deps.sh: unknown option $a" >&2; exit 2 ;;
     esac
 done

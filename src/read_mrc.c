@@ -134,9 +134,11 @@ int vw__read_mrc(const vw__src *src, vw_volume **out)
     /* axis[f] = which of x, y, z the file's axis f (columns, rows,
      * sections) runs along; 0,0,0 (unset in some files) means 1,2,3 */
     int axis[3], seen = 0;
+    int32_t mm[3];
     for (int f = 0; f < 3; f++) {
-        int32_t m = word(p, 16 + f, big);
-        axis[f] = m - 1;
+        /* no arithmetic on the raw word: it may be INT32_MIN */
+        int32_t m = mm[f] = word(p, 16 + f, big);
+        axis[f] = (m >= 1 && m <= 3) ? m - 1 : m == 0 ? -1 : 3;
         if (m >= 1 && m <= 3)
             seen |= 1 << (m - 1);
     }
@@ -147,7 +149,7 @@ int vw__read_mrc(const vw__src *src, vw_volume **out)
     if (seen != 7)
         return vw__err(src->ctx, VW_ERR_FORMAT,
                        "reading %s: MAPC MAPR MAPS: %d %d %d is not a permutation of 1 2 3",
-                       src->name, axis[0] + 1, axis[1] + 1, axis[2] + 1);
+                       src->name, (int)mm[0], (int)mm[1], (int)mm[2]);
     if (axis[0] != 0 || axis[1] != 1 || axis[2] != 2)
         vw__hint(src, "MAPC/MAPR/MAPS %d %d %d (permuted to x, y, z)", axis[0] + 1, axis[1] + 1,
                  axis[2] + 1);

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Fuzzes every input format with libFuzzer (clang, ASan + UBSan).
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]    (default 30 s, all)
+# Seeds: see seeds_for below, and the regression inputs in
+# tests/data/bad/<target>/.  A crash, leak, hang (> 10 s per input) or
+# sanitizer report stops that target, keeps the input as
+# build-fuzz/<target>/crash-* and makes the script exit 1.  Turn each one
+# into a regression input: copy it into tests/data/bad/<target>/ (make test
+# reads every file there).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs=${1:-30}
+shift || true
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw)
+CC=${FUZZ_CC:-clang}
+B=build-fuzz
+flags="-g -O1 -std=c11 -D_DEFAULT_SOURCE -Iinclude -Isrc -fno-omit-frame-pointer \
+  -fsanitize=address,undefined -fno-sanitize-recover=undefined -DVW_NO_THREADS"
+mkdir -p "$B/obj"
+objs=()
+for s in src/*.c; do
+    o="$B/obj/$(basename "${s%.c}").o"
+    if [ ! -f "$o" ] || [ "$s" -nt "$o" ] || [ include/voxwarp.h -nt "$o" ]; then
+        $CC $flags -fsanitize=fuzzer-no-link -c "$s" -o "$o"
+    fi
+    objs+=("$o")
+done
+libs="$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm"
+
+# Seeds: the small valid files of tests/fuzz/seeds/<target>/ (written by
+# tests/fuzz/make-seeds.py) and the real samples under 400 kB.
+seeds_for() {
+    ls tests/fuzz/seeds/"$1"/* 2>/dev/null || true
+    case "$1" in
+    mrc) find tests/data -maxdepth 1 \( -name '*.map' -o -name '*.ccp4' -o -name '*.mrc' \) -size -400k ;;
+    esac
+}
+
+status=0
+for t in "${targets[@]}"; do
+    d="$B/$t"
+    mkdir -p "$d/corpus"
+    $CC $flags -fsanitize=fuzzer -DFUZZ_FORMAT="\"$t\"" tests/fuzz/fuzz_read.c "${objs[@]}" \
+        $libs -o "$d/fuzz_$t"
+    for f in $(seeds_for "$t"); do cp -n "$f" "$d/corpus/" 2>/dev/null || true; done
+    [ ! -d "tests/data/bad/$t" ] || cp -n tests/data/bad/"$t"/* "$d/corpus/" 2>/dev/null || true
+    [ -n "$(ls -A "$d/corpus")" ] || printf 'seed' > "$d/corpus/seed"
+    echo "fuzz: $t for ${secs}s"
+    if ! (cd "$d" && ASAN_OPTIONS=detect_leaks=1 ./"fuzz_$t" -max_total_time="$secs" \
+            -max_len=262144 -timeout=10 -rss_limit_mb=1024 -print_final_stats=1 \
+            corpus >log.txt 2>&1); then
+        echo "fuzz: $t FAILED; see $d/log.txt and $d/crash-* / leak-* / timeout-*"
+        tail -n 30 "$d/log.txt"
+        status=1
+    else
+        grep -E '^stat::number_of_executed_units|^stat::peak_rss_mb' "$d/log.txt" | sed "s/^/fuzz: $t /"
+    fi
+done
+exit $status

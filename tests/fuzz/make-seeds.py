@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Writes the small, valid seed files the fuzzers start from (one folder per
+reader under tests/fuzz/seeds/).  Each exercises a different path of its
+reader: encodings, byte orders, scaling, permuted axes.  Needs numpy."""
+import gzip
+import os
+import struct
+import zlib
+
+import numpy as np
+
+os.chdir(os.path.join(os.path.dirname(os.path.abspath(__file__)), "seeds"))
+for d in ("nrrd", "nifti", "meta", "mrc", "den", "raw"):
+    os.makedirs(d, exist_ok=True)
+
+a = (np.arange(4 * 3 * 2) * 7 % 251).astype(np.uint8)
+s16 = (np.arange(4 * 3 * 2) * 300 - 2000).astype("<i2")
+f32 = (np.arange(4 * 3 * 2) / 7.0).astype("<f4")
+
+
+def w(path, data):
+    with open(path, "wb") as f:
+        f.write(data)
+
+
+w("nrrd/raw.nrrd", b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\nspacings: 1 1 2\n"
+  b"encoding: raw\n\n" + a.tobytes())
+w("nrrd/gzip.nrrd", b"NRRD0005\n# c\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
+  b"space: left-posterior-superior\nspace directions: (0.5,0,0) (0,0.5,0) (0,0,5)\n"
+  b"endian: little\nencoding: gzip\n\n" + gzip.compress(s16.tobytes()))
+w("nrrd/text.nrrd", b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: text\n\n"
+  + b" ".join(b"%g" % v for v in range(8)) + b"\n")
+w("nrrd/big.nrrd", b"NRRD0004\ntype: unsigned short\ndimension: 4\nsizes: 1 4 3 2\n"
+  b"endian: big\nbyte skip: -1\nline skip: 0\nencoding: raw\n\n" + s16.astype(">u2").tobytes())
+
+
+def nifti(dt, bitpix, data, slope=0.0, inter=0.0, big=False):
+    e = ">" if big else "<"
+    h = bytearray(348)
+    struct.pack_into(e + "i", h, 0, 348)
+    struct.pack_into(e + "8h", h, 40, 3, 4, 3, 2, 1, 1, 1, 1)
+    struct.pack_into(e + "hh", h, 70, dt, bitpix)
+    struct.pack_into(e + "8f", h, 76, 1, 1.5, 1.5, 3.0, 1, 1, 1, 1)
+    struct.pack_into(e + "f", h, 108, 352.0)
+    struct.pack_into(e + "ff", h, 112, slope, inter)
+    h[344:348] = b"n+1\0"
+    return bytes(h) + b"\0" * 4 + data
+
+
+w("nifti/u8.nii", nifti(2, 8, a.tobytes()))
+w("nifti/i16slope.nii", nifti(4, 16, s16.tobytes(), 2.0, -5.0))
+w("nifti/f32big.nii", nifti(16, 32, f32.astype(">f4").tobytes(), big=True))
+w("nifti/u8.nii.gz", gzip.compress(nifti(2, 8, a.tobytes())))
+
+w("meta/a.mha", b"ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementSpacing = 1 1 2\n"
+  b"ElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + a.tobytes())
+w("meta/z.mha", b"ObjectType = Image\nNDims = 3\nBinaryDataByteOrderMSB = False\n"
+  b"CompressedData = True\nDimSize = 4 3 2\nElementType = MET_SHORT\n"
+  b"ElementDataFile = LOCAL\n" + zlib.compress(s16.tobytes()))
+
+# MRC2014, mode 2, axes permuted (MAPC/MAPR/MAPS = 2,1,3), 8 bytes of
+# extended header, little-endian machine stamp.
+h = bytearray(1024)
+struct.pack_into("<3i", h, 0, 4, 3, 2)
+struct.pack_into("<i", h, 12, 2)
+struct.pack_into("<3i", h, 16, 0, -1, 0)
+struct.pack_into("<3i", h, 28, 4, 3, 2)
+struct.pack_into("<6f", h, 40, 4, 3, 4, 90, 90, 90)
+struct.pack_into("<3i", h, 64, 2, 1, 3)
+struct.pack_into("<i", h, 92, 8)
+h[208:212] = b"MAP "
+h[212:216] = bytes([0x44, 0x44, 0, 0])
+w("mrc/perm.mrc", bytes(h) + b"\0" * 8 + f32.tobytes())
+
+# VolPack .den: map_version, orig/extr/map min/max/len per axis, warps, length.
+axes = struct.pack("<9h", 0, 0, 0, 3, 2, 1, 4, 3, 2)
+w("den/tiny.den", struct.pack("<h", 1) + axes * 3 + struct.pack("<h", 0)
+  + struct.pack("<i", 24) + a.tobytes())
+
+w("raw/a.raw", b"\0" * 4 + (np.arange(7 * 5 * 3) * 13).astype(">i2").tobytes())
