@@ -130,6 +130,8 @@ def main():
     ap.add_argument("--bin", required=True)
     ap.add_argument("--vtk-run", default="")
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--vtk-reps", type=int, default=1,
+                    help="repetitions that include VTK (it takes most of the time)")
     ap.add_argument("--volumes", default="brainsmall,ch2,lung1,ml256")
     ap.add_argument("--no-vtk", action="store_true")
     ap.add_argument("--out", default="bench/results.md")
@@ -170,7 +172,7 @@ def main():
                              args + vp_save),
                             ("voxwarp", timev + [os.path.join(a.bin, "voxwarp_driver")] + args
                              + ["--threads", "1,2"] + vw_save)]
-                    if vtk and (et, mo) == THRESHOLDS[0]:
+                    if vtk and (et, mo) == THRESHOLDS[0] and rep < a.vtk_reps:
                         save = ["--save-view", str(SAVE_VIEW), "--save",
                                 os.path.join(img_dir, "vtk_%s_%s" % (vol, color))] \
                             if rep == 0 else []
@@ -188,7 +190,7 @@ def main():
     elapsed = time.time() - started
     with open(os.path.join(a.bin, "raw.json"), "w") as f:
         json.dump(dict(machine=m, records=records), f)
-    write_markdown(a.out, records, vols, m, a.reps, elapsed)
+    write_markdown(a.out, records, vols, m, a.reps, min(a.reps, a.vtk_reps), elapsed)
     sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, elapsed))
 
 
@@ -207,9 +209,7 @@ def pick(records, prog, vol, color=None, et=None, mo=None):
             (et is None or prog == "vtk" or (r["et"], r["mo"]) == (et, mo))]
 
 
-def write_markdown(path, records, vols, m, reps, elapsed):
-    standin = any(r["program"] == "voxwarp" and "standin" in r.get("precompute", {})
-                  for r in records)
+def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
     has_vtk = any(r["program"] == "vtk" for r in records)
     L = []
     L.append("# voxwarp vs VolPack vs VTK: side-by-side benchmark\n")
@@ -225,14 +225,9 @@ def write_markdown(path, records, vols, m, reps, elapsed):
              "the image). Times are per frame in ms: median (min-max) over 36 views x %d "
              "repetitions. `speedup` = the other program's median / voxwarp's median "
              "(above 1: voxwarp is faster). VolPack is single-threaded; VTK "
-             "(vtkFixedPointVolumeRayCastMapper) runs 2 threads and has no settable "
-             "thresholds (its row repeats under both threshold settings).\n" % reps)
-    if standin:
-        L.append("**Gap:** the voxwarp driver classified with its own stand-in code "
-                 "(the pipeline's classification API was not on main yet): its frame "
-                 "times are voxwarp's renderer, its precompute time is not voxwarp's "
-                 "pipeline and is not reported.\n")
-
+             "(vtkFixedPointVolumeRayCastMapper) runs 2 threads, %d repetition(s), and has "
+             "no settable thresholds (its row repeats under both threshold settings).\n" %
+             (reps, vtk_reps))
     L.append("## Per-frame render time\n")
     hdr = "| volume | color | ET / min | size | VolPack 1t | voxwarp 1t | voxwarp 2t |"
     sep = "|---|---|---|---|---|---|---|"
@@ -245,7 +240,7 @@ def write_markdown(path, records, vols, m, reps, elapsed):
         hdr += " speedup vs VTK (2t) |"
         sep += "---|"
     L += [hdr, sep]
-    misses = []
+    speed = {}
     for vol in vols:
         for color in COLORS:
             for et, mo in THRESHOLDS:
@@ -265,12 +260,7 @@ def write_markdown(path, records, vols, m, reps, elapsed):
                     if has_vtk:
                         row += " %s |" % ratio(vt and vt[0], w2 and w2[0])
                     L.append(row)
-                    if s1 is not None and s1 < 1.0:
-                        misses.append("%s %s %dx%d ET %g/%g: 1 thread %.2fx VolPack "
-                                      "(target >= 1x)" % (vol, color, size, size, et, mo, s1))
-                    if s2 is not None and s2 < 1.8:
-                        misses.append("%s %s %dx%d ET %g/%g: 2 threads %.2fx VolPack "
-                                      "(target >= 1.8x)" % (vol, color, size, size, et, mo, s2))
+                    speed[(vol, color, et, mo, size)] = (vp, s1, s2)
     L.append("")
 
     L.append("## Precompute (once per volume and transfer function)\n")
@@ -282,6 +272,7 @@ def write_markdown(path, records, vols, m, reps, elapsed):
              "total | voxwarp total | voxwarp / VolPack |" + (" VTK first Render() |"
                                                                if has_vtk else ""))
     L.append("|---|---|---|---|---|---|---|---|" + ("---|" if has_vtk else ""))
+    pre = {}
     for vol in vols:
         for color in COLORS:
             for et, mo in THRESHOLDS:
@@ -291,7 +282,7 @@ def write_markdown(path, records, vols, m, reps, elapsed):
                 vc = statistics.median([r["precompute"]["classify"] for r in vp]) if vp else 0
                 vtot = vn + vc
                 wt = None
-                if vw and not standin:
+                if vw:
                     wt = statistics.median([r["precompute"]["precompute"] for r in vw])
                 row = "| %s | %s | %g | %.1f | %.1f | %.1f | %s | %s |" % (
                     vol, color, mo, vn, vc, vtot, "%.1f" % wt if wt else "n/a",
@@ -301,9 +292,8 @@ def write_markdown(path, records, vols, m, reps, elapsed):
                     row += " %s |" % ("%.0f" % statistics.median(
                         [r["precompute"]["precompute"] for r in vt]) if vt else "n/a")
                 L.append(row)
-                if wt and wt / vtot > 1 / 3:
-                    misses.append("%s %s min opacity %g: precompute %.2fx VolPack "
-                                  "(target <= 0.33x)" % (vol, color, mo, wt / vtot))
+                if wt:
+                    pre[(vol, color, mo)] = wt / vtot
     L.append("")
 
     L.append("## Same work, same picture\n")
@@ -351,12 +341,33 @@ def write_markdown(path, records, vols, m, reps, elapsed):
         L.append(row)
     L.append("")
 
-    L.append("## Targets missed\n")
-    if misses:
-        L += ["- " + s for s in misses]
-    else:
-        L.append("None: every measured configuration meets the issue 3 and issue 5 targets.")
+    L.append("## Targets\n")
+    L.append("Issue 5: RGB 512x512, voxwarp 1 thread >= 1x VolPack (aim 3x), 2 threads "
+             ">= 1.8x, on brainsmall, ch2 and the 256^3 Marschner-Lobb phantom.\n")
+    L.append("| volume | ET / min | VolPack ms | voxwarp 1t speedup | voxwarp 2t speedup | "
+             "met |")
+    L.append("|---|---|---|---|---|---|")
+    for vol in [v for v in ("brainsmall", "ch2", "ml256") if v in vols]:
+        for et, mo in THRESHOLDS:
+            vp, s1, s2 = speed.get((vol, "rgb", et, mo, 512), (None, None, None))
+            if not vp or s1 is None:
+                continue
+            ok = s1 >= 1.0 and s2 >= 1.8
+            L.append("| %s | %g / %g | %.2f | %.2fx | %.2fx | %s |" % (
+                vol, et, mo, vp[0], s1, s2, "yes" if ok else "**no**"))
     L.append("")
+    L.append("Issue 3: precompute voxwarp <= 1/3 of VolPack (ch2 and the 256^3 phantom "
+             "named; all shown).\n")
+    L.append("| volume | color | min opacity | voxwarp / VolPack | met |")
+    L.append("|---|---|---|---|---|")
+    for (vol, color, mo), r in pre.items():
+        L.append("| %s | %s | %g | %.2f | %s |" % (vol, color, mo, r,
+                                                    "yes" if r <= 1 / 3 else "**no**"))
+    L.append("")
+    slower = ["%s %s %d ET %g/%g (%.2fx)" % (k[0], k[1], k[4], k[2], k[3], v[1])
+              for k, v in speed.items() if v[1] is not None and v[1] < 1.0]
+    L.append("Configurations where voxwarp on 1 thread is slower than VolPack: %d of %d%s\n"
+             % (len(slower), len(speed), (": " + "; ".join(slower)) if slower else "."))
     L.append("Images of the compared view: build/bench/images/ after a run "
              "(volpack_*.png, voxwarp_*.png, vtk_*.png).")
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)

@@ -6,7 +6,8 @@
  * thresholds (vw_render_opts.early_termination / min_opacity), the same
  * image sizes and views.
  *
- * Precompute = gradient + shading + classification + vw_rle_build; per
+ * Precompute = vw_prep (window) + vw_shaded_new (gradient, shading) +
+ * vw_shaded_classify (lookup table) + vw_rle_build, with all cores; per
  * frame: vw_shearwarp_render only, for each --threads count.
  *
  *   voxwarp_driver --input brain.u8 --dim 128,128,84 --ramp 0:0,24:1 \
@@ -33,63 +34,72 @@ static void check(vw_ctx *ctx, int status, const char *what)
     }
 }
 
-static double clamp01(double x)
+/* Precompute with voxwarp's pipeline (include/voxwarp.h, "Levoy's
+ * pipeline"): the 8-bit volume windowed 0..255 -> [0, 1], the product-form
+ * transfer function with the value ramp in data units and the gradient
+ * ramp in units of gradient_max = 1 working unit per L0 (= 255 of the
+ * 8-bit values per voxel, so VolPack's gradient x maps to x / 255), eq. 2
+ * shading for the reference view (view 0), two-sided as VolPack's. */
+static vw_classified *precompute(vw_ctx *ctx, const uint8_t *data, const bench_args *a,
+                                 double ms[3])
 {
-    return x < 0 ? 0 : x > 1 ? 1 : x;
-}
+    vw_volume *vol = NULL, *f1 = NULL;
+    check(ctx, vw_volume_new(ctx, &vol, a->dim, VW_U8), "vw_volume_new");
+    memcpy(vol->data, data, a->dim[0] * a->dim[1] * a->dim[2]);
+    memcpy(vol->spacing, a->spacing, sizeof vol->spacing);
 
-/* STAND-IN until the pipeline's classification API is on main: the same
- * arithmetic as VolPack's vpVolumeNormals + classifier + shade table,
- * without its quantization.  Gradient by central differences (half the
- * difference of the two neighbours, per L0 = min spacing), zero on the
- * border; the normal faces the reference viewer (VolPack's two-sided
- * rule); equation 2 without depth cueing. */
-static void classify_standin(vw_classified *cv, const uint8_t *f, const bench_args *a)
-{
-    size_t nx = a->dim[0], ny = a->dim[1], nz = a->dim[2];
-    int ch = cv->color + 1;
-    double R[3][3], L[3], H[3], hl = 0, l0 = a->spacing[0];
-    for (int k = 1; k < 3; k++)
-        l0 = a->spacing[k] < l0 ? a->spacing[k] : l0;
+    vw_prep_opts prep;
+    vw_prep_opts_init(&prep);
+    prep.window_mode = VW_WINDOW_VALUE;
+    prep.window[0] = 0;
+    prep.window[1] = 255;
+    vw_shading sh;
+    vw_shading_init(&sh);
+    double R[3][3];
     bench_view_rotation(R, bench_azimuth(a, 0), a->elevation, a->up_axis);
-    const double *V = R[2];
-    bench_light_object(L, a);
+    bench_light_object(sh.light, a);
+    memcpy(sh.viewer, R[2], sizeof sh.viewer);
     for (int c = 0; c < 3; c++) {
-        H[c] = L[c] + V[c];
-        hl += H[c] * H[c];
+        sh.ambient[c] = a->ka;
+        sh.diffuse[c] = a->kd;
+        sh.specular[c] = a->ks;
     }
+    sh.shininess = a->shininess;
+    sh.depth_cue[0] = 1;
+    sh.depth_cue[1] = 0;
+    sh.two_sided = 1;
+    vw_transfer tf;
+    vw_transfer_init(&tf);
+    tf.nopacity = a->ramp.n;
+    tf.opacity_unit = VW_UNIT_DATA;
+    for (int i = 0; i < a->ramp.n; i++) {
+        tf.opacity_x[i] = a->ramp.x[i];
+        tf.opacity_a[i] = a->ramp.y[i];
+    }
+    tf.ngradient = a->gramp.n;
+    for (int i = 0; i < a->gramp.n; i++) {
+        tf.gradient_x[i] = a->gramp.x[i] / 255.0;
+        tf.gradient_a[i] = a->gramp.y[i];
+    }
+    tf.gradient_max = 1.0;
     for (int c = 0; c < 3; c++)
-        H[c] /= sqrt(hl);
-    const size_t sx = 1, sy = nx, sz = nx * ny;
-    for (size_t k = 0; k < nz; k++)
-        for (size_t j = 0; j < ny; j++)
-            for (size_t i = 0; i < nx; i++) {
-                size_t n = k * sz + j * sy + i * sx;
-                double g[3] = { 0, 0, 0 };
-                if (i && j && k && i + 1 < nx && j + 1 < ny && k + 1 < nz) {
-                    g[0] = 0.5 * (f[n + sx] - f[n - sx]) * l0 / a->spacing[0];
-                    g[1] = 0.5 * (f[n + sy] - f[n - sy]) * l0 / a->spacing[1];
-                    g[2] = 0.5 * (f[n + sz] - f[n - sz]) * l0 / a->spacing[2];
-                }
-                double gm = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-                double alpha = bench_ramp_eval(&a->ramp, f[n]) * bench_ramp_eval(&a->gramp, gm);
-                double diff = 0, spec = 0;
-                if (gm > 0) {
-                    double nv = g[0] * V[0] + g[1] * V[1] + g[2] * V[2];
-                    double s = nv < 0 ? -1 / gm : 1 / gm;
-                    double nl = s * (g[0] * L[0] + g[1] * L[1] + g[2] * L[2]);
-                    double nh = s * (g[0] * H[0] + g[1] * H[1] + g[2] * H[2]);
-                    diff = nl > 0 ? nl : 0;
-                    spec = nh > 0 ? pow(nh, a->shininess) : 0;
-                }
-                uint8_t *out = cv->data + n * ch;
-                for (int c = 0; c < cv->color; c++) {
-                    double cp = a->material[cv->color == 3 ? c : 0];
-                    out[c] = (uint8_t)lrint(
-                        255 * clamp01(cp * (a->ka + a->kd * diff + a->ks * spec)));
-                }
-                out[cv->color] = (uint8_t)lrint(255 * clamp01(alpha));
-            }
+        tf.ramp_color[c] = a->rgb ? a->material[c] : a->material[0];
+
+    vw_prep_info info;
+    vw_shaded *shaded = NULL;
+    vw_classified *cv = NULL;
+    double t0 = bench_now_ms();
+    check(ctx, vw_prep(ctx, &f1, &info, vol, &prep), "vw_prep");
+    double t1 = bench_now_ms();
+    check(ctx, vw_shaded_new(ctx, &shaded, f1, &info, &sh, a->rgb ? 3 : 1), "vw_shaded_new");
+    double t2 = bench_now_ms();
+    check(ctx, vw_shaded_classify(ctx, &cv, shaded, &tf, 0), "vw_shaded_classify");
+    double t3 = bench_now_ms();
+    ms[0] = t1 - t0, ms[1] = t2 - t1, ms[2] = t3 - t2;
+    vw_shaded_free(shaded);
+    vw_volume_free(f1);
+    vw_volume_free(vol);
+    return cv;
 }
 
 /* The saved view against another program's image of it. */
@@ -137,20 +147,18 @@ int main(int argc, char **argv)
     }
     vw_ctx_set_threads(ctx, 0);
 
+    double ms[3];
+    vw_classified *cv = precompute(ctx, data, &a, ms);
     double t0 = bench_now_ms();
-    vw_classified *cv = NULL;
-    check(ctx, vw_classified_new(ctx, &cv, a.dim, a.spacing, channels), "classified volume");
-    classify_standin(cv, data, &a);
-    double t1 = bench_now_ms();
     vw_rle *rle = NULL;
     check(ctx, vw_rle_build(ctx, &rle, cv, a.min_opacity), "vw_rle_build");
-    double t2 = bench_now_ms();
+    double rle_ms = bench_now_ms() - t0;
 
     size_t count = a.dim[0] * a.dim[1] * a.dim[2];
     printf("program voxwarp\n");
     printf("voxels %zu %zu\n", vw_rle_voxels(rle), count);
-    printf("precompute_ms %.3f classify_ms %.3f rle_ms %.3f standin 1\n", t2 - t0, t1 - t0,
-           t2 - t1);
+    printf("precompute_ms %.3f prep_ms %.3f shade_ms %.3f classify_ms %.3f rle_ms %.3f\n",
+           ms[0] + ms[1] + ms[2] + rle_ms, ms[0], ms[1], ms[2], rle_ms);
     printf("encoding_bytes %zu\n", vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) +
                                        vw_rle_bytes(rle, 2));
     vw_classified_free(cv); /* the renderer reads only the encodings */
