@@ -1,0 +1,167 @@
+/* test_cli_prep.c - voxwarp prep and the shared pipeline options. */
+#include "testutil.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static char phantom[512], cache[512];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(phantom, sizeof phantom, "%s", tu_tmp("shells.nrrd"));
+    snprintf(cache, sizeof cache, "%s", tu_tmp("shells.vwc"));
+    return tu_run(NULL, NULL, "phantom shells --size 24 -o '%s'", phantom) == 0 ? 0 : -1;
+}
+
+static void test_prep_writes_a_cache(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(tu_run(&out, NULL, "prep '%s' --iso 0.5w:1:1:red --iso 0.2w:0.3:1 "
+                            "--color rgb -o '%s'", phantom, cache), 0);
+    assert_non_null(strstr(out, "24x24x24 rgb"));
+    free(out);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_classified *cv;
+    char params[1024];
+    assert_int_equal(vw_cache_read(ctx, &cv, cache, params, sizeof params), VW_OK);
+    assert_int_equal(cv->color, 3);
+    assert_non_null(strstr(params, "iso=0.5w:1:1:1,0.2,0.15"));
+    size_t visible = 0;
+    for (size_t n = 0; n < 24 * 24 * 24; n++)
+        visible += cv->data[4 * n + 3] != 0;
+    assert_true(visible > 100);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+/* The same volume as the library call with the same parameters. */
+static void test_prep_matches_library(void **state)
+{
+    (void)state;
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' --preset density-iso --blur 0.8 -o '%s'",
+                            phantom, cache), 0);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_classified *a, *b;
+    vw_volume *v;
+    vw_params p;
+    assert_int_equal(vw_cache_read(ctx, &a, cache, NULL, 0), VW_OK);
+    assert_int_equal(vw_volume_read(ctx, &v, phantom, NULL), VW_OK);
+    vw_params_init(&p);
+    assert_int_equal(vw_preset_apply(ctx, &p, "density-iso"), VW_OK);
+    p.prep.blur = 0.8;
+    assert_int_equal(vw_classify_volume(ctx, &b, v, &p), VW_OK);
+    assert_memory_equal(a->data, b->data, 24 * 24 * 24 * 2);
+    vw_classified_free(a);
+    vw_classified_free(b);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void expect_usage(const char *args, const char *needle)
+{
+    char *err;
+    int rc = tu_run(NULL, &err, "prep '%s' %s -o '%s'", phantom, args, tu_tmp("bad.vwc"));
+    if (rc != 2 || !strstr(err, needle))
+        fail_msg("'%s': status %d, stderr '%s' (wanted 2 and '%s')", args, rc, err, needle);
+    free(err);
+}
+
+static void test_bad_options_are_usage_errors(void **state)
+{
+    (void)state;
+    expect_usage("--window 5", "--window");
+    expect_usage("--window 9,2", "--window");
+    expect_usage("--sigma-window 1%,2%", "--sigma-window");
+    expect_usage("--blur -1", "--blur");
+    expect_usage("--supersample 1,1", "--supersample");
+    expect_usage("--crop 5:2,:,:", "--crop");
+    expect_usage("--crop 0:99,:,:", "--crop");
+    expect_usage("--iso 0.5:2:1", "--iso");
+    expect_usage("--iso 0.5w:1:1:purple", "purple");
+    expect_usage("--tissue x:1", "--tissue");
+    expect_usage("--opacity-ramp 0.5:0,0.2:1", "--opacity-ramp");
+    expect_usage("--gradient-ramp 0:0:1", "--gradient-ramp");
+    expect_usage("--color cmyk", "--color");
+    expect_usage("--light 0,0,0", "--light");
+    expect_usage("--ambient 11", "--ambient");
+    expect_usage("--shininess 0", "--shininess");
+    expect_usage("--depth-cue 0,1", "--depth-cue");
+    expect_usage("--preset ct-lung", "ct-skin-bone");
+    expect_usage("--bogus", "--bogus");
+}
+
+static void test_preset_then_override(void **state)
+{
+    (void)state;
+    /* density-shells is RGB; --color gray overrides that part only */
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' --color gray --preset density-shells "
+                            "-o '%s'", phantom, cache), 0);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_classified *cv;
+    char params[2048];
+    assert_int_equal(vw_cache_read(ctx, &cv, cache, params, sizeof params), VW_OK);
+    assert_int_equal(cv->color, 1);
+    assert_non_null(strstr(params, "iso=2.5s"));
+    vw_classified_free(cv);
+    /* an --iso replaces the preset's classification */
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' --preset density-shells --iso 0.5w:1:1 "
+                            "-o '%s'", phantom, cache), 0);
+    assert_int_equal(vw_cache_read(ctx, &cv, cache, params, sizeof params), VW_OK);
+    assert_null(strstr(params, "iso=2.5s"));
+    assert_non_null(strstr(params, "iso=0.5w"));
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+static void test_cache_input_and_damage(void **state)
+{
+    (void)state;
+    char *err;
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o '%s'", phantom, cache), 0);
+    /* a cache is already classified: options that would change it are refused */
+    assert_int_equal(tu_run(NULL, &err, "prep '%s' --iso 0.5w:1:1 -o '%s'", cache,
+                            tu_tmp("c2.vwc")), 2);
+    assert_non_null(strstr(err, "--iso"));
+    free(err);
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o '%s'", cache, tu_tmp("c2.vwc")), 0);
+    FILE *fp = fopen(cache, "r+b");
+    assert_non_null(fp);
+    fseek(fp, 200, SEEK_SET);
+    fputc(0x5a, fp);
+    fclose(fp);
+    assert_int_equal(tu_run(NULL, &err, "prep '%s' -o '%s'", cache, tu_tmp("c3.vwc")), 1);
+    assert_non_null(strstr(err, "checksum"));
+    free(err);
+}
+
+static void test_help_lists_every_option(void **state)
+{
+    (void)state;
+    char *out;
+    assert_int_equal(tu_run(&out, NULL, "prep --help"), 0);
+    const char *opts[] = { "--preset", "--window", "--sigma-window", "--blur", "--blur-opacity",
+                           "--supersample", "--isotropic", "--crop", "--iso", "--tissue",
+                           "--opacity-ramp", "--gradient-ramp", "--light", "--ambient",
+                           "--diffuse", "--specular", "--shininess", "--depth-cue", "--color",
+                           "--two-sided", "--one-sided", "--format", "Examples" };
+    for (size_t i = 0; i < sizeof opts / sizeof opts[0]; i++)
+        if (!strstr(out, opts[i]))
+            fail_msg("help lacks %s", opts[i]);
+    free(out);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_prep_writes_a_cache),
+        cmocka_unit_test(test_prep_matches_library),
+        cmocka_unit_test(test_bad_options_are_usage_errors),
+        cmocka_unit_test(test_preset_then_override),
+        cmocka_unit_test(test_cache_input_and_damage),
+        cmocka_unit_test(test_help_lists_every_option),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}

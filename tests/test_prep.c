@@ -1,0 +1,194 @@
+/* test_prep.c - window, blur, B-spline resampling, crop and vw_prep. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static vw_volume *f32_volume(vw_ctx *ctx, size_t nx, size_t ny, size_t nz)
+{
+    vw_volume *v;
+    size_t dim[3] = { nx, ny, nz };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_F32), VW_OK);
+    return v;
+}
+
+static float at(const vw_volume *v, size_t i, size_t j, size_t k)
+{
+    return ((const float *)v->data)[(k * v->dim[1] + j) * v->dim[0] + i];
+}
+
+static void test_window_maps_and_clamps(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *w;
+    size_t dim[3] = { 5, 1, 1 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_I16), VW_OK);
+    int16_t hu[5] = { -2000, -1000, 500, 2000, 3000 };
+    memcpy(v->data, hu, sizeof hu);
+    assert_int_equal(vw_volume_window(ctx, &w, v, -1000, 2000), VW_OK);
+    float want[5] = { 0, 0, 0.5f, 1, 1 };
+    for (int i = 0; i < 5; i++)
+        assert_true(fabsf(((float *)w->data)[i] - want[i]) < 1e-6f);
+    vw_volume_free(w);
+    assert_int_equal(vw_volume_window(ctx, &w, v, 5, 5), VW_ERR_ARG);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_default_window_is_percentiles(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *f1;
+    size_t dim[3] = { 10, 10, 10 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U16), VW_OK);
+    for (int n = 0; n < 1000; n++)
+        ((uint16_t *)v->data)[n] = (uint16_t)n;
+    vw_prep_opts o;
+    vw_prep_info info;
+    vw_prep_opts_init(&o);
+    assert_int_equal(vw_prep(ctx, &f1, &info, v, &o), VW_OK);
+    /* ranks 0..999: the 0.1st percentile is 0.999, the 99.9th 998.001 */
+    assert_true(fabs(info.lo - 0.999) < 1e-9 && fabs(info.hi - 998.001) < 1e-9);
+    assert_true(fabs(info.mean - 499.5) < 1e-9);
+    assert_true(((float *)f1->data)[0] == 0.0f && ((float *)f1->data)[999] == 1.0f);
+    vw_volume_free(f1);
+    /* a sigma window: mean +- 1 sd */
+    o.window_mode = VW_WINDOW_SIGMA;
+    o.window[0] = -1;
+    o.window[1] = 1;
+    assert_int_equal(vw_prep(ctx, &f1, &info, v, &o), VW_OK);
+    assert_true(fabs(info.lo - (499.5 - info.stddev)) < 1e-9);
+    assert_true(fabs(at(f1, 9, 9, 4) - (499 - info.lo) / (info.hi - info.lo)) < 1e-6);
+    vw_volume_free(f1);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_blur_keeps_the_mean(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = f32_volume(ctx, 17, 12, 9), *b;
+    srand(7);
+    double sum = 0, sumb = 0;
+    size_t n = 17 * 12 * 9;
+    for (size_t i = 0; i < n; i++) {
+        ((float *)v->data)[i] = (float)rand() / (float)RAND_MAX;
+        sum += ((float *)v->data)[i];
+    }
+    /* sigma 4 needs a kernel longer than the z axis (mirrored twice) */
+    for (double sigma = 0.7; sigma < 5; sigma += 3.3) {
+        assert_int_equal(vw_volume_blur(ctx, &b, v, sigma), VW_OK);
+        sumb = 0;
+        for (size_t i = 0; i < n; i++)
+            sumb += ((float *)b->data)[i];
+        assert_true(fabs(sumb - sum) / sum < 1e-5);
+        vw_volume_free(b);
+    }
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_blur_smooths_a_step(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = f32_volume(ctx, 16, 4, 4), *b;
+    for (size_t n = 0; n < 16 * 16; n++)
+        ((float *)v->data)[n] = (n % 16) >= 8 ? 1.0f : 0.0f;
+    assert_int_equal(vw_volume_blur(ctx, &b, v, 1.0), VW_OK);
+    /* symmetric about the step, constant where far from it, y/z unchanged */
+    assert_true(fabsf(at(b, 7, 1, 2) + at(b, 8, 1, 2) - 1.0f) < 1e-6f);
+    assert_true(at(b, 7, 1, 2) > 0.2f && at(b, 7, 1, 2) < 0.4f);
+    assert_true(fabsf(at(b, 0, 3, 3)) < 1e-6f && fabsf(at(b, 15, 0, 0) - 1) < 1e-6f);
+    vw_volume_free(b);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_bspline_keeps_constants_and_ramps(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = f32_volume(ctx, 5, 6, 9), *r;
+    v->spacing[2] = 2.5;
+    for (size_t k = 0; k < 9; k++)
+        for (size_t j = 0; j < 6; j++)
+            for (size_t i = 0; i < 5; i++)
+                ((float *)v->data)[(k * 6 + j) * 5 + i] = (float)(0.1 + 0.02 * k + 0.05 * i);
+    double f[3] = { 1.5, 1, 2.5 };
+    assert_int_equal(vw_volume_resample(ctx, &r, v, f), VW_OK);
+    /* x: floor(4 * 1.5) + 1 = 7; z: floor(8 * 2.5) + 1 = 21 */
+    assert_int_equal(r->dim[0], 7);
+    assert_int_equal(r->dim[1], 6);
+    assert_int_equal(r->dim[2], 21);
+    assert_true(fabs(r->spacing[2] - 1.0) < 1e-12 && fabs(r->spacing[0] - 1 / 1.5) < 1e-12);
+    for (size_t k = 0; k < 21; k++)
+        for (size_t i = 0; i < 7; i++) {
+            double want = 0.1 + 0.02 * (k / 2.5) + 0.05 * (i / 1.5);
+            if (fabs(at(r, i, 3, k) - want) > 1e-5)
+                fail_msg("ramp at %zu,%zu: %g, want %g", i, k, at(r, i, 3, k), want);
+        }
+    vw_volume_free(r);
+    for (size_t n = 0; n < 5 * 6 * 9; n++)
+        ((float *)v->data)[n] = 0.375f;
+    assert_int_equal(vw_volume_resample(ctx, &r, v, f), VW_OK);
+    for (size_t n = 0; n < vw_volume_count(r); n++)
+        assert_true(fabsf(((float *)r->data)[n] - 0.375f) < 1e-6f);
+    vw_volume_free(r);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+static void test_crop_and_isotropic(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *f1;
+    size_t dim[3] = { 8, 6, 4 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U8), VW_OK);
+    for (size_t n = 0; n < 8 * 6 * 4; n++)
+        ((uint8_t *)v->data)[n] = (uint8_t)n;
+    v->spacing[2] = 3;
+    vw_prep_opts o;
+    vw_prep_opts_init(&o);
+    o.window_mode = VW_WINDOW_VALUE;
+    o.window[0] = 0;
+    o.window[1] = 255;
+    o.crop = 1;
+    size_t lo[3] = { 2, 1, 1 }, hi[3] = { 6, 5, 4 };
+    memcpy(o.crop_lo, lo, sizeof lo);
+    memcpy(o.crop_hi, hi, sizeof hi);
+    assert_int_equal(vw_prep(ctx, &f1, NULL, v, &o), VW_OK);
+    assert_int_equal(f1->dim[0], 4);
+    assert_int_equal(f1->dim[2], 3);
+    /* voxel (0,0,0) of the crop is (2,1,1) of the input: 2 + 8 + 48 = 58 */
+    assert_true(fabsf(at(f1, 0, 0, 0) - 58 / 255.0f) < 1e-6f);
+    vw_volume_free(f1);
+    o.isotropic = 1;     /* z spacing 3 -> 1: 3 voxels become 7 */
+    assert_int_equal(vw_prep(ctx, &f1, NULL, v, &o), VW_OK);
+    assert_int_equal(f1->dim[2], 7);
+    assert_true(fabs(f1->spacing[2] - 1.0) < 1e-12);
+    vw_volume_free(f1);
+    o.crop_hi[0] = 9;
+    assert_int_equal(vw_prep(ctx, &f1, NULL, v, &o), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "crop"));
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_window_maps_and_clamps),
+        cmocka_unit_test(test_default_window_is_percentiles),
+        cmocka_unit_test(test_blur_keeps_the_mean),
+        cmocka_unit_test(test_blur_smooths_a_step),
+        cmocka_unit_test(test_bspline_keeps_constants_and_ramps),
+        cmocka_unit_test(test_crop_and_isotropic),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

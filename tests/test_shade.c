@@ -1,0 +1,152 @@
+/* test_shade.c - equation 2 against hand-computed values, one- and
+ * two-sided lighting, per-channel coefficients, and the fast per-voxel
+ * path against the direct formula. */
+#include "testutil.h"
+
+#include <math.h>
+#include <string.h>
+
+#define NEAR(a, b, tol) assert_true(fabs((a) - (b)) <= (tol))
+
+static void test_eq2_by_hand(void **state)
+{
+    (void)state;
+    vw_shading s;
+    vw_shading_init(&s);
+    for (int c = 0; c < 3; c++) {
+        s.ambient[c] = 0.1;
+        s.diffuse[c] = 0.6;
+        s.specular[c] = 0.4;
+    }
+    s.shininess = 2;
+    s.depth_cue[0] = 1;
+    s.depth_cue[1] = 1;
+    s.light[0] = 0; s.light[1] = 0; s.light[2] = 5;  /* not unit: normalized */
+    s.viewer[0] = 0; s.viewer[1] = 0; s.viewer[2] = 1;
+    double n[3] = { 0, 0.6, 0.8 }, S[3];
+    /* H = (0,0,1); N.L = N.H = 0.8; 0.1 + (0.6*0.8 + 0.4*0.64) / (1 + 0.5) */
+    vw_shade(&s, n, 0.5, S);
+    NEAR(S[0], 0.1 + (0.48 + 0.256) / 1.5, 1e-12);
+    /* light at 90 degrees to the viewer: L = (0,1,0), H = (0,1,1)/sqrt2 */
+    s.light[1] = 1; s.light[2] = 0;
+    vw_shade(&s, n, 0.0, S);
+    double nh = (0.6 + 0.8) / sqrt(2.0);
+    NEAR(S[1], 0.1 + 0.6 * 0.6 + 0.4 * nh * nh, 1e-12);
+}
+
+static void test_one_and_two_sided(void **state)
+{
+    (void)state;
+    vw_shading s;
+    vw_shading_init(&s);
+    s.light[0] = 0; s.light[1] = 0; s.light[2] = 1;
+    s.viewer[0] = 0; s.viewer[1] = 0; s.viewer[2] = 1;
+    double back[3] = { 0, 0, -1 }, S[3];
+    s.two_sided = 0;
+    vw_shade(&s, back, 0, S);   /* N.L < 0: ambient only */
+    NEAR(S[0], 0.15, 1e-12);
+    s.two_sided = 1;            /* flipped toward the viewer: fully lit */
+    vw_shade(&s, back, 0, S);
+    NEAR(S[0], 0.15 + 0.7 + 0.3, 1e-12);
+    double zero[3] = { 0, 0, 0 };
+    vw_shade(&s, zero, 0, S);   /* no gradient: ambient only */
+    NEAR(S[2], 0.15, 1e-12);
+}
+
+static void test_per_channel_coefficients(void **state)
+{
+    (void)state;
+    vw_shading s;
+    vw_shading_init(&s);
+    s.ambient[0] = 0.5; s.ambient[1] = 0.0; s.ambient[2] = 0.2;
+    s.diffuse[0] = 0.0; s.diffuse[1] = 1.0; s.diffuse[2] = 0.5;
+    s.specular[0] = s.specular[1] = s.specular[2] = 0;
+    s.light[0] = 0; s.light[1] = 0; s.light[2] = 1;
+    s.viewer[0] = 0; s.viewer[1] = 0; s.viewer[2] = 1;
+    double n[3] = { 0, 0.6, 0.8 }, S[3];
+    vw_shade(&s, n, 0, S);
+    NEAR(S[0], 0.5, 1e-12);
+    NEAR(S[1], 0.8, 1e-12);
+    NEAR(S[2], 0.2 + 0.4, 1e-12);
+}
+
+static void test_bad_coefficients_named(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_shading s;
+    vw_shading_init(&s);
+    assert_int_equal(vw_shading_check(ctx, &s), VW_OK);
+    s.specular[1] = -1;
+    assert_int_equal(vw_shading_check(ctx, &s), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "specular"));
+    vw_shading_init(&s);
+    s.light[0] = s.light[1] = s.light[2] = 0;
+    assert_int_equal(vw_shading_check(ctx, &s), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "light"));
+    vw_ctx_free(ctx);
+}
+
+/* Per voxel through the store and an opaque white classification, the
+ * gray byte is S * 255 (shading bytes and color fixed point: within 2). */
+static void test_fast_path_matches_eq2(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *f1;
+    vw_prep_info info;
+    vw_prep_opts po;
+    vw_prep_opts_init(&po);
+    po.window_mode = VW_WINDOW_VALUE;
+    po.window[1] = 1;
+    assert_int_equal(vw_phantom(ctx, &v, "ml", 24), VW_OK);
+    assert_int_equal(vw_prep(ctx, &f1, &info, v, &po), VW_OK);
+    vw_shading sh;
+    vw_shading_init(&sh);
+    sh.ambient[0] = sh.ambient[1] = sh.ambient[2] = 0.1;
+    sh.diffuse[0] = sh.diffuse[1] = sh.diffuse[2] = 0.5;
+    sh.specular[0] = sh.specular[1] = sh.specular[2] = 0.3;
+    sh.depth_cue[1] = 0.5;
+    sh.two_sided = 0;
+    vw_shaded *s;
+    assert_int_equal(vw_shaded_new(ctx, &s, f1, &info, &sh, 1), VW_OK);
+    vw_transfer t;
+    vw_transfer_init(&t);
+    t.nopacity = 1;
+    t.opacity_x[0] = 0;
+    t.opacity_a[0] = 1;
+    vw_classified *cv = NULL;
+    assert_int_equal(vw_shaded_classify(ctx, &cv, s, &t, 0), VW_OK);
+    /* depth: the viewer is at -y, so d = j / 23 */
+    for (size_t k = 0; k < 24; k++)
+        for (size_t j = 0; j < 24; j++)
+            for (size_t i = 0; i < 24; i++) {
+                double g[3], n[3] = { 0, 0, 0 }, S[3];
+                vw_gradient_at(f1, i, j, k, g);
+                double m = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+                for (int a = 0; a < 3 && m > 1e-9; a++)
+                    n[a] = -g[a] / m;
+                vw_shade(&sh, n, j / 23.0, S);
+                double want = fmin(255, S[0] * 255);
+                int got = cv->data[2 * ((k * 24 + j) * 24 + i)];
+                if (fabs(got - want) > 2.0)
+                    fail_msg("voxel %zu,%zu,%zu: %d, eq. 2 gives %g", i, j, k, got, want);
+            }
+    vw_classified_free(cv);
+    vw_shaded_free(s);
+    vw_volume_free(f1);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_eq2_by_hand),
+        cmocka_unit_test(test_one_and_two_sided),
+        cmocka_unit_test(test_per_channel_coefficients),
+        cmocka_unit_test(test_bad_coefficients_named),
+        cmocka_unit_test(test_fast_path_matches_eq2),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
