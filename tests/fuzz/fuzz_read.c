@@ -1,11 +1,15 @@
-/* fuzz_read.c - libFuzzer harness for one volume reader.
+/* fuzz_read.c - libFuzzer harness for one input format.
  *
  * Built once per format with -DFUZZ_FORMAT="nrrd" (etc.) by
- * scripts/fuzz.sh.  Detached data files are refused (the harness has no
+ * scripts/fuzz.sh.  "cache" (.vwc) and "png" (slices) are read from a
+ * file, as their readers take a path; the volume readers from memory.  Detached data files are refused (the harness has no
  * folder), the memory limit is 256 MiB so a forged header or a gzip bomb
  * must fail cleanly instead of exhausting the machine. */
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
 
 #include "voxwarp.h"
 
@@ -33,6 +37,29 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         o.raw_type = VW_I16;
         o.raw_big_endian = 1;
         o.raw_offset = 4;
+    }
+    if (strcmp(FUZZ_FORMAT, "cache") == 0 || strcmp(FUZZ_FORMAT, "png") == 0) {
+        static char path[64];
+        if (!path[0])
+            snprintf(path, sizeof path, "/tmp/vwfuzz-%d." FUZZ_FORMAT, (int)getpid());
+        FILE *fp = fopen(path, "wb");
+        if (fp) {
+            fwrite(data, 1, size, fp);
+            fclose(fp);
+            if (FUZZ_FORMAT[0] == 'c') {
+                vw_classified *cv = NULL;
+                char params[256];
+                vw_cache_read(ctx, &cv, path, params, sizeof params);
+                vw_classified_free(cv);
+            } else {
+                vw_image *img = NULL;
+                vw_png_read(ctx, &img, path);
+                vw_image_free(img);
+            }
+            unlink(path);
+        }
+        vw_ctx_free(ctx);
+        return 0;
     }
     vw_volume *vol = NULL;
     if (vw_volume_read_mem(ctx, &vol, data, size, "fuzz", &o) == VW_OK) {

@@ -27,7 +27,7 @@ w("nrrd/raw.nrrd", b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 3 2\nspacings
   b"encoding: raw\n\n" + a.tobytes())
 w("nrrd/gzip.nrrd", b"NRRD0005\n# c\ntype: short\ndimension: 3\nsizes: 4 3 2\n"
   b"space: left-posterior-superior\nspace directions: (0.5,0,0) (0,0.5,0) (0,0,5)\n"
-  b"endian: little\nencoding: gzip\n\n" + gzip.compress(s16.tobytes()))
+  b"endian: little\nencoding: gzip\n\n" + gzip.compress(s16.tobytes(), mtime=0))
 w("nrrd/text.nrrd", b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: text\n\n"
   + b" ".join(b"%g" % v for v in range(8)) + b"\n")
 w("nrrd/big.nrrd", b"NRRD0004\ntype: unsigned short\ndimension: 4\nsizes: 1 4 3 2\n"
@@ -50,7 +50,7 @@ def nifti(dt, bitpix, data, slope=0.0, inter=0.0, big=False):
 w("nifti/u8.nii", nifti(2, 8, a.tobytes()))
 w("nifti/i16slope.nii", nifti(4, 16, s16.tobytes(), 2.0, -5.0))
 w("nifti/f32big.nii", nifti(16, 32, f32.astype(">f4").tobytes(), big=True))
-w("nifti/u8.nii.gz", gzip.compress(nifti(2, 8, a.tobytes())))
+w("nifti/u8.nii.gz", gzip.compress(nifti(2, 8, a.tobytes()), mtime=0))
 
 w("meta/a.mha", b"ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\nElementSpacing = 1 1 2\n"
   b"ElementType = MET_UCHAR\nElementDataFile = LOCAL\n" + a.tobytes())
@@ -78,3 +78,26 @@ w("den/tiny.den", struct.pack("<h", 1) + axes * 3 + struct.pack("<h", 0)
   + struct.pack("<i", 24) + a.tobytes())
 
 w("raw/a.raw", b"\0" * 4 + (np.arange(7 * 5 * 3) * 13).astype(">i2").tobytes())
+
+
+def png(path, w, h, color_type, depth, rows, palette=None):
+    def chunk(kind, body):
+        return (struct.pack(">I", len(body)) + kind + body
+                + struct.pack(">I", zlib.crc32(kind + body) & 0xffffffff))
+    raw = b"".join(b"\0" + r for r in rows)
+    data = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth,
+                                                             color_type, 0, 0, 0))
+    if palette:
+        data += chunk(b"PLTE", palette)
+    data += chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+    w_ = open(path, "wb")
+    w_.write(data)
+    w_.close()
+
+
+os.makedirs("png", exist_ok=True)
+png("png/gray8.png", 4, 3, 0, 8, [bytes([x * 60 + y for x in range(4)]) for y in range(3)])
+png("png/rgba16.png", 2, 2, 6, 16, [struct.pack(">8H", *range(y, y + 8)) for y in range(2)])
+png("png/pal4.png", 4, 2, 3, 4, [b"\x01\x23", b"\x32\x10"], palette=b"\0\0\0\xff\0\0\0\xff\0\0\0\xff")
+# The .vwc seed (seeds/cache/sphere6.vwc) is written by the tool itself:
+#   voxwarp phantom sphere --size 6 -o s6.nrrd && voxwarp prep s6.nrrd -o sphere6.vwc

@@ -1,0 +1,144 @@
+/* test_output_atomic.c - no lost output: every writer of a file (PNG,
+ * NRRD, .vwc cache) that fails part-way (here: a file-size limit, as on a
+ * full disk) returns an error, leaves no partial or temporary file, and
+ * does not destroy an existing file of the same name. */
+#include "testutil.h"
+
+#include <dirent.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+enum { W_PNG, W_NRRD, W_CACHE };
+
+/* Pseudo-random bytes compress badly, so the output exceeds the limit. */
+static void noise(uint8_t *p, size_t n)
+{
+    uint32_t x = 12345;
+    for (size_t i = 0; i < n; i++) {
+        x = x * 1664525u + 1013904223u;
+        p[i] = (uint8_t)(x >> 24);
+    }
+}
+
+static int write_one(int which, const char *path)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    int st = VW_ERR_ARG;
+    if (which == W_PNG) {
+        vw_image *img;
+        if (vw_image_new(ctx, &img, 256, 256, 3, 8) != VW_OK)
+            return VW_ERR_NOMEM;
+        noise(img->data, img->stride * 256);
+        st = vw_png_write(ctx, path, img, 6);
+        vw_image_free(img);
+    } else if (which == W_NRRD) {
+        vw_volume *v;
+        size_t dim[3] = { 64, 64, 16 };
+        if (vw_volume_new(ctx, &v, dim, VW_U16) != VW_OK)
+            return VW_ERR_NOMEM;
+        noise(v->data, 64 * 64 * 16 * 2);
+        st = vw_volume_write_nrrd(ctx, v, path, 0);
+        vw_volume_free(v);
+    } else {
+        vw_classified *cv;
+        size_t dim[3] = { 32, 32, 32 };
+        double sp[3] = { 1, 1, 1 };
+        if (vw_classified_new(ctx, &cv, dim, sp, 3) != VW_OK)
+            return VW_ERR_NOMEM;
+        noise(cv->data, 32 * 32 * 32 * 4);
+        st = vw_cache_write(ctx, path, cv, "test");
+        vw_classified_free(cv);
+    }
+    vw_ctx_free(ctx);
+    return st;
+}
+
+/* Runs the writer in a child limited to `limit` bytes per file; returns
+ * the child's status from write_one (as a small positive number). */
+static int write_limited(int which, const char *path, rlim_t limit)
+{
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        /* With SIGXFSZ ignored, a write past the limit fails with EFBIG:
+         * exactly what a full disk looks like to the writer. */
+        signal(SIGXFSZ, SIG_IGN);
+        struct rlimit rl = { limit, limit };
+        setrlimit(RLIMIT_FSIZE, &rl);
+        _exit(-write_one(which, path));
+    }
+    int ws;
+    assert_int_equal(waitpid(pid, &ws, 0), pid);
+    assert_true(WIFEXITED(ws));
+    return WEXITSTATUS(ws);
+}
+
+static int count_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        if (e->d_name[0] != '.')
+            n++;
+    closedir(d);
+    return n;
+}
+
+static void check_writer(int which, const char *name)
+{
+    char dir[512], path[600];
+    snprintf(dir, sizeof dir, "%s", tu_tmp(name));
+    assert_int_equal(mkdir(dir, 0755), 0);
+    snprintf(path, sizeof path, "%s/out", dir);
+    const char old[] = "the previous output, which must survive";
+    tu_write(path, old, sizeof old);
+
+    /* A full disk: an error, the old file intact, no temporary left. */
+    assert_int_equal(write_limited(which, path, 4096), -VW_ERR_IO);
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    char buf[sizeof old] = { 0 };
+    assert_int_equal(fread(buf, 1, sizeof buf, fp), sizeof old);
+    fclose(fp);
+    assert_memory_equal(buf, old, sizeof old);
+    assert_int_equal(count_entries(dir), 1);
+
+    /* Without the limit the same write replaces it completely. */
+    assert_int_equal(write_limited(which, path, RLIM_INFINITY), 0);
+    assert_int_equal(count_entries(dir), 1);
+}
+
+static void test_png_full_disk(void **s) { (void)s; check_writer(W_PNG, "png"); }
+static void test_nrrd_full_disk(void **s) { (void)s; check_writer(W_NRRD, "nrrd"); }
+static void test_cache_full_disk(void **s) { (void)s; check_writer(W_CACHE, "cache"); }
+
+static void test_unwritable_folder(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img;
+    assert_int_equal(vw_image_new(ctx, &img, 4, 4, 1, 8), VW_OK);
+    assert_int_equal(vw_png_write(ctx, "/nonexistent-folder/x.png", img, 1), VW_ERR_IO);
+    assert_non_null(strstr(vw_ctx_error(ctx), "/nonexistent-folder/x.png"));
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_png_full_disk),
+        cmocka_unit_test(test_nrrd_full_disk),
+        cmocka_unit_test(test_cache_full_disk),
+        cmocka_unit_test(test_unwritable_folder),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
