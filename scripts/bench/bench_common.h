@@ -11,7 +11,9 @@
  *   program NAME
  *   voxels NONTRANSPARENT TOTAL
  *   precompute_ms TOTAL   (and parts: normals_ms, classify_ms, ...)
- *   frame SIZE THREADS VIEW MS
+ *   frame SIZE THREADS VIEW MS CPU_MS   (wall time, and the process's CPU
+ *                                        time, which other load on a
+ *                                        shared machine disturbs less)
  *   maxrss_kb KB
  */
 #ifndef BENCH_COMMON_H
@@ -81,6 +83,7 @@ void bench_view_matrix(double M[3][4], double *scale, const bench_args *a, doubl
 void bench_light_object(double L[3], const bench_args *a);
 
 double bench_now_ms(void);
+double bench_cpu_ms(void); /* CPU time of the whole process, all threads */
 long bench_maxrss_kb(void);
 
 /* Writes an 8-bit gray (channels 1) or RGB (3) image as PNG and as raw

@@ -58,6 +58,8 @@ def parse_report(text):
         elif f[0] == "frame":
             key = "%s/%s" % (f[1], f[2])
             rec["frames"].setdefault(key, []).append(float(f[4]))
+            if len(f) > 5:
+                rec.setdefault("cpu", {}).setdefault(key, []).append(float(f[5]))
         elif f[0] == "psnr":
             rec["psnr"][f[1]] = float(f[2])
         elif f[0] == "maxrss_kb":
@@ -194,12 +196,12 @@ def main():
     sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, elapsed))
 
 
-def pooled(records, prog, vol, color, et, mo, key):
+def pooled(records, prog, vol, color, et, mo, key, field="frames"):
     xs = []
     for r in records:
         if r["program"] == prog and r["volume"] == vol and r["color"] == color and \
                 (prog == "vtk" or (r["et"], r["mo"]) == (et, mo)):
-            xs += r["frames"].get(key, [])
+            xs += r.get(field, {}).get(key, [])
     return stats(xs)
 
 
@@ -240,7 +242,7 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
         hdr += " speedup vs VTK (2t) |"
         sep += "---|"
     L += [hdr, sep]
-    speed = {}
+    speed, cpu1 = {}, {}
     for vol in vols:
         for color in COLORS:
             for et, mo in THRESHOLDS:
@@ -261,6 +263,29 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
                         row += " %s |" % ratio(vt and vt[0], w2 and w2[0])
                     L.append(row)
                     speed[(vol, color, et, mo, size)] = (vp, s1, s2)
+    L.append("")
+
+    L.append("## One thread by CPU time\n")
+    L.append("The process CPU time of each 1-thread frame (median, ms): on a shared machine "
+             "it is disturbed less by other load than the wall time above (preemption does "
+             "not count; cache and memory-bandwidth sharing still do). `voxwarp 2t CPU` is "
+             "the CPU time summed over both threads: the work of a 2-thread frame.\n")
+    L.append("| volume | color | ET / min | size | VolPack | voxwarp 1t | speedup 1t | "
+             "voxwarp 2t CPU |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for vol in vols:
+        for color in COLORS:
+            for et, mo in THRESHOLDS:
+                for size in SIZES:
+                    vp = pooled(records, "volpack", vol, color, et, mo, "%d/1" % size, "cpu")
+                    w1 = pooled(records, "voxwarp", vol, color, et, mo, "%d/1" % size, "cpu")
+                    w2 = pooled(records, "voxwarp", vol, color, et, mo, "%d/2" % size, "cpu")
+                    if not vp or not w1:
+                        continue
+                    L.append("| %s | %s | %g / %g | %d | %.2f | %.2f | %s | %s |" % (
+                        vol, color, et, mo, size, vp[0], w1[0], ratio(vp[0], w1[0]),
+                        "%.2f" % w2[0] if w2 else "n/a"))
+                    cpu1[(vol, color, et, mo, size)] = vp[0] / w1[0]
     L.append("")
 
     L.append("## Precompute (once per volume and transfer function)\n")
@@ -344,17 +369,19 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
     L.append("## Targets\n")
     L.append("Issue 5: RGB 512x512, voxwarp 1 thread >= 1x VolPack (aim 3x), 2 threads "
              ">= 1.8x, on brainsmall, ch2 and the 256^3 Marschner-Lobb phantom.\n")
-    L.append("| volume | ET / min | VolPack ms | voxwarp 1t speedup | voxwarp 2t speedup | "
-             "met |")
-    L.append("|---|---|---|---|---|---|")
+    L.append("| volume | ET / min | VolPack ms | voxwarp 1t speedup | (by CPU time) | "
+             "voxwarp 2t speedup | met |")
+    L.append("|---|---|---|---|---|---|---|")
     for vol in [v for v in ("brainsmall", "ch2", "ml256") if v in vols]:
         for et, mo in THRESHOLDS:
             vp, s1, s2 = speed.get((vol, "rgb", et, mo, 512), (None, None, None))
             if not vp or s1 is None:
                 continue
             ok = s1 >= 1.0 and s2 >= 1.8
-            L.append("| %s | %g / %g | %.2f | %.2fx | %.2fx | %s |" % (
-                vol, et, mo, vp[0], s1, s2, "yes" if ok else "**no**"))
+            c1 = cpu1.get((vol, "rgb", et, mo, 512))
+            L.append("| %s | %g / %g | %.2f | %.2fx | %s | %.2fx | %s |" % (
+                vol, et, mo, vp[0], s1, "%.2fx" % c1 if c1 else "n/a", s2,
+                "yes" if ok else "**no**"))
     L.append("")
     L.append("Issue 3: precompute voxwarp <= 1/3 of VolPack (ch2 and the 256^3 phantom "
              "named; all shown).\n")

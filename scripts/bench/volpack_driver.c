@@ -290,10 +290,10 @@ int main(int argc, char **argv)
         }
         for (int v = 0; v < a.views; v++) {
             set_view(vpc, &a, &frame, M0, bench_azimuth(&a, v), size);
-            double f0 = bench_now_ms();
+            double c0 = bench_cpu_ms(), f0 = bench_now_ms();
             check(vpc, vpRenderClassifiedVolume(vpc), "vpRenderClassifiedVolume");
-            double f1 = bench_now_ms();
-            printf("frame %d 1 %d %.3f\n", size, v, f1 - f0);
+            double f1 = bench_now_ms(), c1 = bench_cpu_ms();
+            printf("frame %d 1 %d %.3f %.3f\n", size, v, f1 - f0, c1 - c0);
             if (v == a.save_view)
                 bench_save(&a, size, img, channels, NAME);
         }

@@ -201,10 +201,10 @@ int main(int argc, char **argv)
                                             "vw_view_matrix at [%d][%d]\n", r, c);
                             return 1;
                         }
-                double f0 = bench_now_ms();
+                double c0 = bench_cpu_ms(), f0 = bench_now_ms();
                 check(ctx, vw_shearwarp_render(sw, &img, &view, &opts), "vw_shearwarp_render");
-                double f1 = bench_now_ms();
-                printf("frame %d %d %d %.3f\n", size, opts.threads, v, f1 - f0);
+                double f1 = bench_now_ms(), c1 = bench_cpu_ms();
+                printf("frame %d %d %d %.3f %.3f\n", size, opts.threads, v, f1 - f0, c1 - c0);
                 if (v == a.save_view && t == 0) {
                     bench_save(&a, size, img.data, channels, NAME);
                     if (reference)

@@ -200,10 +200,11 @@ def main():
                     first = False
             for v in range(a.views):
                 set_view(360.0 * v / a.views, size)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 render()
-                t1 = time.perf_counter()
-                print("frame %d %d %d %.3f" % (size, threads, v, (t1 - t0) * 1e3))
+                t1, c1 = time.perf_counter(), time.process_time()
+                print("frame %d %d %d %.3f %.3f" % (size, threads, v, (t1 - t0) * 1e3,
+                                                    (c1 - c0) * 1e3))
                 if v == a.save_view and a.save:
                     grab = vtk.vtkWindowToImageFilter()
                     grab.SetInput(win)
