@@ -159,34 +159,32 @@ def main():
     records = []
     log = open(os.path.join(a.bin, "run.log"), "w")
     for rep in range(a.reps):
-        for vol in vols:
-            for color in COLORS:
-                for et, mo in THRESHOLDS:
-                    tag = "%s_%s_%g_%g" % (vol, color, et, mo)
-                    args = inputs[vol] + COMMON + ["--color", color, "--early-termination",
-                                                   str(et), "--min-opacity", str(mo)]
-                    vp_save = ["--save-view", str(SAVE_VIEW), "--save",
-                               os.path.join(img_dir, "volpack_" + tag)] if rep == 0 else []
-                    vw_save = ["--save-view", str(SAVE_VIEW), "--save",
-                               os.path.join(img_dir, "voxwarp_" + tag), "--reference",
-                               os.path.join(img_dir, "volpack_" + tag)] if rep == 0 else []
-                    jobs = [("volpack", timev + [os.path.join(a.bin, "volpack_driver")] +
-                             args + vp_save),
-                            ("voxwarp", timev + [os.path.join(a.bin, "voxwarp_driver")] + args
-                             + ["--threads", "1,2"] + vw_save)]
-                    if vtk and (et, mo) == THRESHOLDS[0] and rep < a.vtk_reps:
-                        save = ["--save-view", str(SAVE_VIEW), "--save",
-                                os.path.join(img_dir, "vtk_%s_%s" % (vol, color))] \
-                            if rep == 0 else []
-                        jobs.append(("vtk", vtk[:-1] + timev + [vtk[-1],
-                                     "scripts/bench/vtk_bench.py"] + args +
-                                     ["--threads", "2"] + save))
-                    for prog, cmd in jobs:
-                        rec = run(cmd, log)
-                        rec.update(program=prog, volume=vol, color=color, et=et, mo=mo, rep=rep)
-                        records.append(rec)
-                        sys.stderr.write("bench: rep %d %-10s %-4s %.2f/%.2f %-7s %5.1f s\n" %
-                                         (rep + 1, vol, color, et, mo, prog, rec["wall_s"]))
+        for vol, color, et, mo in each(vols, sizes=False):
+            tag = "%s_%s_%g_%g" % (vol, color, et, mo)
+            args = inputs[vol] + COMMON + ["--color", color, "--early-termination",
+                                           str(et), "--min-opacity", str(mo)]
+            vp_save = ["--save-view", str(SAVE_VIEW), "--save",
+                       os.path.join(img_dir, "volpack_" + tag)] if rep == 0 else []
+            vw_save = ["--save-view", str(SAVE_VIEW), "--save",
+                       os.path.join(img_dir, "voxwarp_" + tag), "--reference",
+                       os.path.join(img_dir, "volpack_" + tag)] if rep == 0 else []
+            jobs = [("volpack", timev + [os.path.join(a.bin, "volpack_driver")] +
+                     args + vp_save),
+                    ("voxwarp", timev + [os.path.join(a.bin, "voxwarp_driver")] + args
+                     + ["--threads", "1,2"] + vw_save)]
+            if vtk and (et, mo) == THRESHOLDS[0] and rep < a.vtk_reps:
+                save = ["--save-view", str(SAVE_VIEW), "--save",
+                        os.path.join(img_dir, "vtk_%s_%s" % (vol, color))] \
+                    if rep == 0 else []
+                jobs.append(("vtk", vtk[:-1] + timev + [vtk[-1],
+                             "scripts/bench/vtk_bench.py"] + args +
+                             ["--threads", "2"] + save))
+            for prog, cmd in jobs:
+                rec = run(cmd, log)
+                rec.update(program=prog, volume=vol, color=color, et=et, mo=mo, rep=rep)
+                records.append(rec)
+                sys.stderr.write("bench: rep %d %-10s %-4s %.2f/%.2f %-7s %5.1f s\n" %
+                                 (rep + 1, vol, color, et, mo, prog, rec["wall_s"]))
     log.close()
     m = machine()
     elapsed = time.time() - started
@@ -194,6 +192,18 @@ def main():
         json.dump(dict(machine=m, records=records), f)
     write_markdown(a.out, records, vols, m, a.reps, min(a.reps, a.vtk_reps), elapsed)
     sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, elapsed))
+
+
+def each(vols, sizes=True):
+    """(volume, color, early termination, min opacity[, size]) in table order."""
+    for vol in vols:
+        for color in COLORS:
+            for et, mo in THRESHOLDS:
+                if not sizes:
+                    yield vol, color, et, mo
+                    continue
+                for size in SIZES:
+                    yield vol, color, et, mo, size
 
 
 def pooled(records, prog, vol, color, et, mo, key, field="frames"):
@@ -243,26 +253,23 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
         sep += "---|"
     L += [hdr, sep]
     speed, cpu1 = {}, {}
-    for vol in vols:
-        for color in COLORS:
-            for et, mo in THRESHOLDS:
-                for size in SIZES:
-                    vp = pooled(records, "volpack", vol, color, et, mo, "%d/1" % size)
-                    w1 = pooled(records, "voxwarp", vol, color, et, mo, "%d/1" % size)
-                    w2 = pooled(records, "voxwarp", vol, color, et, mo, "%d/2" % size)
-                    vt = pooled(records, "vtk", vol, color, et, mo, "%d/2" % size)
-                    row = "| %s | %s | %g / %g | %d | %s | %s | %s |" % (
-                        vol, color, et, mo, size, fmt_ms(vp), fmt_ms(w1), fmt_ms(w2))
-                    if has_vtk:
-                        row += " %s |" % fmt_ms(vt)
-                    s1 = vp[0] / w1[0] if vp and w1 else None
-                    s2 = vp[0] / w2[0] if vp and w2 else None
-                    row += " %s / %s |" % (ratio(vp and vp[0], w1 and w1[0]),
-                                           ratio(vp and vp[0], w2 and w2[0]))
-                    if has_vtk:
-                        row += " %s |" % ratio(vt and vt[0], w2 and w2[0])
-                    L.append(row)
-                    speed[(vol, color, et, mo, size)] = (vp, s1, s2)
+    for vol, color, et, mo, size in each(vols):
+        vp = pooled(records, "volpack", vol, color, et, mo, "%d/1" % size)
+        w1 = pooled(records, "voxwarp", vol, color, et, mo, "%d/1" % size)
+        w2 = pooled(records, "voxwarp", vol, color, et, mo, "%d/2" % size)
+        vt = pooled(records, "vtk", vol, color, et, mo, "%d/2" % size)
+        row = "| %s | %s | %g / %g | %d | %s | %s | %s |" % (
+            vol, color, et, mo, size, fmt_ms(vp), fmt_ms(w1), fmt_ms(w2))
+        if has_vtk:
+            row += " %s |" % fmt_ms(vt)
+        s1 = vp[0] / w1[0] if vp and w1 else None
+        s2 = vp[0] / w2[0] if vp and w2 else None
+        row += " %s / %s |" % (ratio(vp and vp[0], w1 and w1[0]),
+                               ratio(vp and vp[0], w2 and w2[0]))
+        if has_vtk:
+            row += " %s |" % ratio(vt and vt[0], w2 and w2[0])
+        L.append(row)
+        speed[(vol, color, et, mo, size)] = (vp, s1, s2)
     L.append("")
 
     L.append("## One thread by CPU time\n")
@@ -273,19 +280,16 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
     L.append("| volume | color | ET / min | size | VolPack | voxwarp 1t | speedup 1t | "
              "voxwarp 2t CPU |")
     L.append("|---|---|---|---|---|---|---|---|")
-    for vol in vols:
-        for color in COLORS:
-            for et, mo in THRESHOLDS:
-                for size in SIZES:
-                    vp = pooled(records, "volpack", vol, color, et, mo, "%d/1" % size, "cpu")
-                    w1 = pooled(records, "voxwarp", vol, color, et, mo, "%d/1" % size, "cpu")
-                    w2 = pooled(records, "voxwarp", vol, color, et, mo, "%d/2" % size, "cpu")
-                    if not vp or not w1:
-                        continue
-                    L.append("| %s | %s | %g / %g | %d | %.2f | %.2f | %s | %s |" % (
-                        vol, color, et, mo, size, vp[0], w1[0], ratio(vp[0], w1[0]),
-                        "%.2f" % w2[0] if w2 else "n/a"))
-                    cpu1[(vol, color, et, mo, size)] = vp[0] / w1[0]
+    for vol, color, et, mo, size in each(vols):
+        vp = pooled(records, "volpack", vol, color, et, mo, "%d/1" % size, "cpu")
+        w1 = pooled(records, "voxwarp", vol, color, et, mo, "%d/1" % size, "cpu")
+        w2 = pooled(records, "voxwarp", vol, color, et, mo, "%d/2" % size, "cpu")
+        if not vp or not w1:
+            continue
+        L.append("| %s | %s | %g / %g | %d | %.2f | %.2f | %s | %s |" % (
+            vol, color, et, mo, size, vp[0], w1[0], ratio(vp[0], w1[0]),
+            "%.2f" % w2[0] if w2 else "n/a"))
+        cpu1[(vol, color, et, mo, size)] = vp[0] / w1[0]
     L.append("")
 
     L.append("## Precompute (once per volume and transfer function)\n")
@@ -298,27 +302,25 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
                                                                if has_vtk else ""))
     L.append("|---|---|---|---|---|---|---|---|" + ("---|" if has_vtk else ""))
     pre = {}
-    for vol in vols:
-        for color in COLORS:
-            for et, mo in THRESHOLDS:
-                vp = pick(records, "volpack", vol, color, et, mo)
-                vw = pick(records, "voxwarp", vol, color, et, mo)
-                vn = statistics.median([r["precompute"]["normals"] for r in vp]) if vp else 0
-                vc = statistics.median([r["precompute"]["classify"] for r in vp]) if vp else 0
-                vtot = vn + vc
-                wt = None
-                if vw:
-                    wt = statistics.median([r["precompute"]["precompute"] for r in vw])
-                row = "| %s | %s | %g | %.1f | %.1f | %.1f | %s | %s |" % (
-                    vol, color, mo, vn, vc, vtot, "%.1f" % wt if wt else "n/a",
-                    "%.2f" % (wt / vtot) if wt else "n/a")
-                if has_vtk:
-                    vt = pick(records, "vtk", vol, color)
-                    row += " %s |" % ("%.0f" % statistics.median(
-                        [r["precompute"]["precompute"] for r in vt]) if vt else "n/a")
-                L.append(row)
-                if wt:
-                    pre[(vol, color, mo)] = wt / vtot
+    for vol, color, et, mo in each(vols, sizes=False):
+        vp = pick(records, "volpack", vol, color, et, mo)
+        vw = pick(records, "voxwarp", vol, color, et, mo)
+        vn = statistics.median([r["precompute"]["normals"] for r in vp]) if vp else 0
+        vc = statistics.median([r["precompute"]["classify"] for r in vp]) if vp else 0
+        vtot = vn + vc
+        wt = None
+        if vw:
+            wt = statistics.median([r["precompute"]["precompute"] for r in vw])
+        row = "| %s | %s | %g | %.1f | %.1f | %.1f | %s | %s |" % (
+            vol, color, mo, vn, vc, vtot, "%.1f" % wt if wt else "n/a",
+            "%.2f" % (wt / vtot) if wt else "n/a")
+        if has_vtk:
+            vt = pick(records, "vtk", vol, color)
+            row += " %s |" % ("%.0f" % statistics.median(
+                [r["precompute"]["precompute"] for r in vt]) if vt else "n/a")
+        L.append(row)
+        if wt:
+            pre[(vol, color, mo)] = wt / vtot
     L.append("")
 
     L.append("## Same work, same picture\n")
@@ -331,19 +333,17 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
     L.append("| volume | color | ET / min | VolPack voxels | voxwarp voxels | VolPack "
              "encoding MB | voxwarp encoding MB | PSNR 256 | PSNR 512 |")
     L.append("|---|---|---|---|---|---|---|---|---|")
-    for vol in vols:
-        for color in COLORS:
-            for et, mo in THRESHOLDS:
-                vp = pick(records, "volpack", vol, color, et, mo)
-                vw = pick(records, "voxwarp", vol, color, et, mo)
-                if not vp or not vw:
-                    continue
-                ps = vw[0]["psnr"]
-                L.append("| %s | %s | %g / %g | %d | %d | %.1f | %.1f | %s | %s |" % (
-                    vol, color, et, mo, vp[0]["voxels"], vw[0]["voxels"],
-                    vp[0]["encoding_bytes"] / 1e6, vw[0]["encoding_bytes"] / 1e6,
-                    "%.1f dB" % ps["256"] if "256" in ps else "n/a",
-                    "%.1f dB" % ps["512"] if "512" in ps else "n/a"))
+    for vol, color, et, mo in each(vols, sizes=False):
+        vp = pick(records, "volpack", vol, color, et, mo)
+        vw = pick(records, "voxwarp", vol, color, et, mo)
+        if not vp or not vw:
+            continue
+        ps = vw[0]["psnr"]
+        L.append("| %s | %s | %g / %g | %d | %d | %.1f | %.1f | %s | %s |" % (
+            vol, color, et, mo, vp[0]["voxels"], vw[0]["voxels"],
+            vp[0]["encoding_bytes"] / 1e6, vw[0]["encoding_bytes"] / 1e6,
+            "%.1f dB" % ps["256"] if "256" in ps else "n/a",
+            "%.1f dB" % ps["512"] if "512" in ps else "n/a"))
     L.append("")
 
     L.append("## Peak memory (maximum resident set size, MB)\n")
