@@ -2,9 +2,17 @@
  * exit codes, messages, outputs. */
 #include "testutil.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* tu_tmp and tu_data share one static buffer: keep copies. */
+static char *keep(char *buf, const char *path)
+{
+    snprintf(buf, 512, "%s", path);
+    return buf;
+}
 
 /* Writes a w x h gray PNG of value `fill`, with pixel 0 set to `first`. */
 static const char *gray_png(const char *name, int w, int h, int fill, int first)
@@ -14,14 +22,13 @@ static const char *gray_png(const char *name, int w, int h, int fill, int first)
     assert_int_equal(vw_image_new(ctx, &img, w, h, 1, 8), VW_OK);
     memset(img->data, fill, (size_t)w * h);
     ((uint8_t *)img->data)[0] = (uint8_t)first;
-    static char paths[4][512]; /* tu_tmp's buffer is reused: keep copies */
+    static char paths[4][512];
     static int next;
-    char *keep = paths[next++ % 4];
-    snprintf(keep, 512, "%s", tu_tmp(name));
-    assert_int_equal(vw_png_write(ctx, keep, img, -1), VW_OK);
+    char *path = keep(paths[next++ % 4], tu_tmp(name));
+    assert_int_equal(vw_png_write(ctx, path, img, -1), VW_OK);
     vw_image_free(img);
     vw_ctx_free(ctx);
-    return keep;
+    return path;
 }
 
 static void test_compare_identical(void **state)
@@ -74,12 +81,209 @@ static void test_compare_errors(void **state)
     assert_int_equal(tu_run(NULL, NULL, "compare --help"), 0);
 }
 
+/* ---- render ---- */
+
+/* The shells phantom (written once per test program) with an isovalue
+ * classification: a small, quick input for the render tests. */
+static const char *shells(void)
+{
+    static char path[512];
+    if (!path[0]) {
+        keep(path, tu_tmp("shells.nrrd"));
+        assert_int_equal(tu_run(NULL, NULL, "phantom shells --size 24 -o '%s'", path), 0);
+    }
+    return path;
+}
+#define CLASSIFY "--iso 0.5:0.8:1 --window 0,1"
+
+static vw_image *read_png(vw_ctx *ctx, const char *path)
+{
+    vw_image *img = NULL;
+    if (vw_png_read(ctx, &img, path) != VW_OK)
+        fail_msg("%s", vw_ctx_error(ctx));
+    return img;
+}
+
+/* PSNR between two PNG files (in-process: fewer tool runs). */
+static double png_psnr(const char *a, const char *b)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *ia = read_png(ctx, a), *ib = read_png(ctx, b);
+    vw_image_diff d;
+    if (vw_image_compare(ctx, &d, ia, ib, 0) != VW_OK)
+        fail_msg("%s", vw_ctx_error(ctx));
+    vw_image_free(ia);
+    vw_image_free(ib);
+    vw_ctx_free(ctx);
+    return d.psnr;
+}
+
+/* --size sets the image size; --json reports every phase. */
+static void test_render_size_and_json(void **state)
+{
+    (void)state;
+    char *out = NULL, png[512];
+    keep(png, tu_tmp("size.png"));
+    assert_int_equal(tu_run(&out, NULL, "render '%s' " CLASSIFY " --size 40x30 --json -o '%s'",
+                            shells(), png), 0);
+    const char *keys[] = { "\"load\": ", "\"prep\": ", "\"classify\": ", "\"encode\": ",
+                           "\"render\": ", "\"write\": ", "\"total\": ",
+                           "\"renderer\": \"shearwarp\"" };
+    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
+        if (!strstr(out, keys[k]))
+            fail_msg("no %s in %s", keys[k], out);
+    free(out);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img = read_png(ctx, png);
+    assert_int_equal(img->width, 40);
+    assert_int_equal(img->height, 30);
+    assert_int_equal(img->channels, 1);
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
+
+/* The ray caster's image does not depend on --threads, to the byte. */
+static void test_render_threads_identical(void **state)
+{
+    (void)state;
+    char a[512], b[512];
+    keep(a, tu_tmp("t1.png"));
+    keep(b, tu_tmp("t3.png"));
+    const char *view = "--renderer raycast --azimuth 25 --elevation 30 --size 48";
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " %s --threads 1 -o '%s'",
+                            shells(), view, a), 0);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " %s --threads 3 -o '%s'",
+                            shells(), view, b), 0);
+    assert_true(isinf(png_psnr(a, b)));
+}
+
+/* Shear-warp (the default) and the ray caster agree at an oblique view,
+ * and the camera options change the picture. */
+static void test_render_renderers_agree(void **state)
+{
+    (void)state;
+    char sw[512], rc[512], other[512];
+    keep(sw, tu_tmp("sw.png"));
+    keep(rc, tu_tmp("rc.png"));
+    keep(other, tu_tmp("other.png"));
+    const char *view = "--azimuth 35 --elevation 20 --size 64 --background 0.2,0.2,0.2";
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " %s -o '%s'", shells(), view,
+                            sw), 0);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " %s --renderer raycast -o '%s'",
+                            shells(), view, rc), 0);
+    assert_true(png_psnr(sw, rc) >= 30);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " %s --zoom 1.4 --pan 5,3 "
+                            "--roll 20 -o '%s'", shells(), view, other), 0);
+    assert_true(png_psnr(sw, other) < 30);
+}
+
+/* Outside the volume the image is the background, exactly. */
+static void test_render_background(void **state)
+{
+    (void)state;
+    char png[512];
+    keep(png, tu_tmp("bg.png"));
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " --renderer raycast --size 32 "
+                            "--zoom 0.5 --background 1,1,1 --color rgb -o '%s'", shells(), png),
+                     0);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img = read_png(ctx, png);
+    assert_int_equal(img->channels, 3);
+    const uint8_t *p = img->data;
+    assert_true(p[0] == 255 && p[1] == 255 && p[2] == 255);
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
+
+/* A .den file stands upright with -y by default; --up overrides it. */
+static void test_render_default_up(void **state)
+{
+    (void)state;
+    char def[512], my[512], pz[512];
+    keep(def, tu_tmp("def.png"));
+    keep(my, tu_tmp("my.png"));
+    keep(pz, tu_tmp("pz.png"));
+    char den[512];
+    keep(den, tu_data("brainsmall.den"));
+    const char *opts = "--preset mri-head --size 32 --renderer raycast";
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' %s -o '%s'", den, opts, def), 0);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' %s --up -y -o '%s'", den, opts, my), 0);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' %s --up +z -o '%s'", den, opts, pz), 0);
+    assert_true(isinf(png_psnr(def, my)));
+    assert_false(isinf(png_psnr(def, pz)));
+}
+
+/* The head of brainsmall.den with the preset of the golden image's .args
+ * file matches the golden image (made by scripts/make-golden.sh) within
+ * 40 dB PSNR; a view 20 degrees away does not. */
+static void test_render_golden(void **state)
+{
+    (void)state;
+    char args[256] = "", golden[512], out[512], turned[512];
+    FILE *fp = fopen(tu_data("golden/brainsmall-face.args"), "r");
+    assert_non_null(fp);
+    assert_non_null(fgets(args, sizeof args, fp));
+    fclose(fp);
+    args[strcspn(args, "\n")] = 0;
+    keep(golden, tu_data("golden/brainsmall-face.png"));
+    keep(out, tu_tmp("face.png"));
+    keep(turned, tu_tmp("turned.png"));
+    char den[512];
+    keep(den, tu_data("brainsmall.den"));
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' %s -o '%s'", den, args, out), 0);
+    char *msg = NULL;
+    int rc = tu_run(&msg, NULL, "compare '%s' '%s' --min-psnr 40", out, golden);
+    if (rc != 0)
+        fail_msg("against the golden image: %s(regenerate with scripts/make-golden.sh if the "
+                 "change is deliberate)", msg);
+    free(msg);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' %s --roll 20 -o '%s'", den, args,
+                            turned), 0);
+    assert_true(png_psnr(turned, golden) < 40);
+}
+
+static void test_render_usage_errors(void **state)
+{
+    (void)state;
+    char png[512];
+    keep(png, tu_tmp("never.png"));
+    const char *bad[] = {
+        "--up +w", "--renderer fast", "--size 0x10", "--background 2,0,0",
+        "--rays-per-pixel 17", "--early-termination 0", "--pan 3",
+    };
+    for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
+        char *err = NULL;
+        int rc = tu_run(NULL, &err, "render '%s' %s -o '%s'", shells(), bad[b], png);
+        if (rc != 2 || !strstr(err, "voxwarp render: --"))
+            fail_msg("%s: exit %d, %s", bad[b], rc, err);
+        free(err);
+    }
+    assert_int_equal(tu_run(NULL, NULL, "render '%s'", shells()), 2); /* no -o */
+    assert_int_equal(tu_run(NULL, NULL, "render -o '%s'", png), 2);   /* no input */
+    char *err = NULL;
+    char none[512];
+    keep(none, tu_tmp("none.nrrd"));
+    assert_int_equal(tu_run(NULL, &err, "render '%s' -o '%s'", none, png), 1);
+    assert_non_null(strstr(err, "none.nrrd"));
+    free(err);
+    assert_int_equal(tu_run(NULL, NULL, "render --help"), 0);
+    FILE *fp = fopen(png, "rb");
+    assert_null(fp); /* no output appeared for any failed run */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_compare_identical),
         cmocka_unit_test(test_compare_thresholds),
         cmocka_unit_test(test_compare_errors),
+        cmocka_unit_test(test_render_size_and_json),
+        cmocka_unit_test(test_render_threads_identical),
+        cmocka_unit_test(test_render_renderers_agree),
+        cmocka_unit_test(test_render_background),
+        cmocka_unit_test(test_render_default_up),
+        cmocka_unit_test(test_render_golden),
+        cmocka_unit_test(test_render_usage_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

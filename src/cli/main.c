@@ -18,10 +18,12 @@ int cmd_phantom(int argc, char **argv);
 
 int cmd_info(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
+int cmd_render(int argc, char **argv);
 
 static const cli_command commands[] = {
     { "info", "print a volume's format, size, type, spacing and value statistics", cmd_info },
     { "version", "print the version", cmd_version },
+    { "render", "render one view of a volume or cache to an image", cmd_render },
     { "compare", "compare two images (RMSE, PSNR, differing pixels)", cmd_compare },
     { "prep", "precompute a classified volume into a .vwc cache", cmd_prep },
     { "phantom", "write an analytic test volume (sphere, shells, slab, ramp, ml)", cmd_phantom },

@@ -1,0 +1,151 @@
+/* render.c - voxwarp render: one image of a volume (or a cache) with the
+ * pipeline, camera and renderer options. */
+#include <string.h>
+
+#include "cli.h"
+
+static const char *CMD = "render";
+
+typedef struct render_args {
+    const char *output;
+    int json;
+} render_args;
+
+static const cli_opt render_own_opts[] = {
+    { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
+                           "with OpenImageIO" },
+    { "json", NULL, "print the time of each phase (seconds) as one JSON object" },
+    { NULL, NULL, NULL },
+};
+
+static int render_own_handle(void *state, const char *name, const char *value)
+{
+    render_args *a = state;
+    if (strcmp(name, "output") == 0)
+        a->output = value;
+    else
+        a->json = 1;
+    return 0;
+}
+
+static void help(const cli_group *g, int ng)
+{
+    printf("usage: voxwarp render FILE|CACHE -o out.png [--renderer shearwarp|raycast]\n"
+           "                      [pipeline options] [camera options] [--threads N] [--json]\n"
+           "\n"
+           "Renders one view of a volume file (NRRD, NIfTI, MetaImage, MRC/CCP4, VolPack\n"
+           ".den, raw) or of a classified cache (.vwc, made by 'voxwarp prep') to a PNG:\n"
+           "gray for gray shading, RGB for colored classification.  The camera is\n"
+           "orthographic: at azimuth 0 and elevation 0 the up axis points up the image,\n"
+           "the next axis in cyclic order (x after z, y after x, z after y) to the right,\n"
+           "and the viewer looks from the negative side of the third axis.\n");
+    cli_print_groups(stdout, g, ng);
+    printf("\n"
+           "Exit status: 0 written, 1 input or runtime error, 2 usage error,\n"
+           "130 / 143 interrupted (no partial file is left).\n"
+           "\n"
+           "Examples:\n"
+           "  voxwarp render head.nrrd --preset ct-skin -o head.png\n"
+           "  voxwarp render brainsmall.den --preset mri-head --azimuth 180 -o face.png\n"
+           "  voxwarp render head.vwc --azimuth 30 --elevation 20 --size 512x512 -o a.png\n"
+           "  voxwarp render head.vwc --renderer raycast --rays-per-pixel 2 -o ref.png\n"
+           "  voxwarp render lung.nrrd --preset ct-bone --json -o lung.png\n");
+}
+
+static void print_json(const cli_timings *t, const cli_view *v, const char *output)
+{
+    double total = t->load + t->prep + t->classify + t->encode + t->render + t->write;
+    printf("{\"output\": \"");
+    for (const char *c = output; *c; c++) /* JSON string escapes */
+        if (*c == '"' || *c == '\\')
+            printf("\\%c", *c);
+        else if ((unsigned char)*c < 0x20)
+            printf("\\u%04x", (unsigned char)*c);
+        else
+            putchar(*c);
+    printf("\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
+           "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
+           "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
+           v->renderer == CLI_RAYCAST ? "raycast" : "shearwarp", v->view.width, v->view.height,
+           t->load, t->prep, t->classify, t->encode, t->render, t->write, total);
+}
+
+int cmd_render(int argc, char **argv)
+{
+    render_args ra = { NULL, 0 };
+    cli_view v;
+    cli_view_init(&v);
+    v.cmd = CMD;
+    cli_pipeline *p = cli_pipeline_new();
+    if (!p)
+        return cli_fail(CMD, "out of memory");
+    cli_pipeline_set_cmd(p, CMD);
+    cli_group g[16];
+    int ng = cli_pipeline_groups(p, g, 12);
+    ng += cli_view_groups(&v, g + ng, 15 - ng);
+    g[ng++] = (cli_group){ "Output", render_own_opts, render_own_handle, &ra };
+    char *pos[1];
+    int npos, want_help, rc;
+    rc = cli_parse(CMD, argc, argv, g, ng, pos, 1, &npos, &want_help);
+    if (rc || want_help) {
+        if (want_help)
+            help(g, ng);
+        cli_pipeline_free(p);
+        return rc;
+    }
+    if (npos != 1 || !ra.output) {
+        cli_pipeline_free(p);
+        return cli_usage_error(CMD, npos != 1 ? "expected one input file; see --help"
+                                              : "no output: give -o FILE.png");
+    }
+
+    vw_ctx *ctx = cli_ctx_new(CMD);
+    if (!ctx) {
+        cli_pipeline_free(p);
+        return CLI_FAIL;
+    }
+    cli_install_signals(ctx);
+    vw_ctx_set_threads(ctx, v.ropts.threads);
+    cli_timings t;
+    memset(&t, 0, sizeof t);
+    vw_classified *cv = NULL;
+    cli_renderer *r = NULL;
+    vw_image *img = NULL;
+    rc = cli_pipeline_load(CMD, p, ctx, pos[0], &cv, &t);
+    if (rc != CLI_OK)
+        goto done;
+    cli_view_default_up(&v, pos[0]);
+
+    double t0 = cli_now();
+    rc = cli_renderer_new(CMD, &v, ctx, cv, &r);
+    if (rc != CLI_OK)
+        goto done;
+    t.encode = cli_now() - t0;
+    if (vw_image_new(ctx, &img, v.view.width, v.view.height, cv->color, 8) != VW_OK) {
+        rc = cli_lib_error(CMD, ctx);
+        goto done;
+    }
+    t0 = cli_now();
+    if (cli_renderer_render(r, img, &v.view) != VW_OK) {
+        rc = cli_lib_error(CMD, ctx);
+        goto done;
+    }
+    t.render = cli_now() - t0;
+    t0 = cli_now();
+    if (vw_image_write(ctx, ra.output, img, NULL) != VW_OK) {
+        rc = cli_lib_error(CMD, ctx);
+        goto done;
+    }
+    t.write = cli_now() - t0;
+    if (ra.json)
+        print_json(&t, &v, ra.output);
+done:
+    vw_image_free(img);
+    cli_renderer_free(r);
+    vw_classified_free(cv);
+    cli_pipeline_free(p);
+    vw_ctx_free(ctx);
+    if (rc == CLI_OK && cli_signal_status())
+        rc = cli_signal_status();
+    return rc;
+}
