@@ -9,6 +9,8 @@
 // OpenImageIO's internal buffers are not counted.
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -218,6 +220,7 @@ int vw__oiio_read(vw_ctx *ctx, const char *path, int page, vw__slice *out)
 int vw__oiio_read_volume(vw_ctx *ctx, const char *path, vw_volume **out)
 {
     *out = nullptr;
+    vw_volume *v = nullptr;
     try {
         auto in = ImageInput::open(path);
         if (!in)
@@ -226,24 +229,77 @@ int vw__oiio_read_volume(vw_ctx *ctx, const char *path, vw_volume **out)
         const ImageSpec &spec = in->spec();
         if (spec.depth <= 1)
             return vw__err(ctx, VW_ERR_FORMAT, "reading %s: a 2-D image, not a volume", path);
-        size_t dim[3] = { (size_t)spec.width, (size_t)spec.height, (size_t)spec.depth };
-        vw_volume *v = nullptr;
+        // OpenVDB through OpenImageIO: the data window is the grid's
+        // active bounding box padded to whole leaf tiles; the full window
+        // is the bounding box itself.  Read the data window densely and
+        // keep the part inside the full window.
+        int lo[3] = { std::max(spec.full_x, spec.x), std::max(spec.full_y, spec.y),
+                      std::max(spec.full_z, spec.z) };
+        int hi[3] = { std::min(spec.full_x + spec.full_width, spec.x + spec.width),
+                      std::min(spec.full_y + spec.full_height, spec.y + spec.height),
+                      std::min(spec.full_z + spec.full_depth, spec.z + spec.depth) };
+        if (spec.full_width < 1 || spec.full_height < 1 || spec.full_depth < 1)
+            for (int a = 0; a < 3; a++) {
+                lo[a] = a == 0 ? spec.x : a == 1 ? spec.y : spec.z;
+                hi[a] = lo[a] + (a == 0 ? spec.width : a == 1 ? spec.height : spec.depth);
+            }
+        if (hi[0] <= lo[0] || hi[1] <= lo[1] || hi[2] <= lo[2])
+            return vw__err(ctx, VW_ERR_FORMAT, "reading %s: empty volume", path);
+        size_t dim[3] = { (size_t)(hi[0] - lo[0]), (size_t)(hi[1] - lo[1]),
+                          (size_t)(hi[2] - lo[2]) };
+        size_t n, bytes;
+        if (!vw__mul3((size_t)spec.width, (size_t)spec.height, (size_t)spec.depth, &n) ||
+            !vw__mul3(n, sizeof(float), 1, &bytes))
+            return vw__err(ctx, VW_ERR_LIMIT, "reading %s: volume too large", path);
         int st = vw_volume_new(ctx, &v, dim, VW_F32);
         if (st)
             return st;
-        if (!in->read_image(0, 0, 0, 1, TypeDesc::FLOAT, v->data)) {
+        float *all = (float *)vw__malloc(ctx, bytes);
+        if (!all) {
+            vw_volume_free(v);
+            return vw_ctx_status(ctx);
+        }
+        if (!in->read_image(0, 0, 0, 1, TypeDesc::FLOAT, all)) {
+            vw__free(ctx, all);
             vw_volume_free(v);
             return vw__err(ctx, VW_ERR_FORMAT, "reading %s: %s", path,
                            oiio_message(in.get()).c_str());
         }
+        float *dst = (float *)v->data;
+        for (size_t k = 0; k < dim[2]; k++)
+            for (size_t j = 0; j < dim[1]; j++) {
+                size_t sz = k + (size_t)(lo[2] - spec.z), sy = j + (size_t)(lo[1] - spec.y);
+                const float *src = all + (sz * spec.height + sy) * spec.width +
+                                   (size_t)(lo[0] - spec.x);
+                std::memcpy(dst + (k * dim[1] + j) * dim[0], src, dim[0] * sizeof(float));
+            }
+        vw__free(ctx, all);
+        // voxel size: lengths of the index-to-world matrix's axis rows
+        double x[16];
+        float xf[16];
+        bool have = spec.getattribute("openvdb:indextoworld", TypeDesc(TypeDesc::DOUBLE, 16), x);
+        if (!have && spec.getattribute("openvdb:indextoworld", TypeMatrix44, xf)) {
+            std::copy(xf, xf + 16, x);
+            have = true;
+        }
+        if (have)
+            for (int a = 0; a < 3; a++) {
+                double l = std::sqrt(x[4 * a] * x[4 * a] + x[4 * a + 1] * x[4 * a + 1] +
+                                     x[4 * a + 2] * x[4 * a + 2]);
+                if (std::isfinite(l) && l > 0)
+                    v->spacing[a] = l;
+            }
         std::snprintf(v->format, sizeof v->format, "%s", in->format_name());
         *out = v;
         return VW_OK;
     } catch (const std::bad_alloc &) {
+        vw_volume_free(v);
         return vw__err(ctx, VW_ERR_NOMEM, "reading %s: out of memory in OpenImageIO", path);
     } catch (const std::exception &e) {
+        vw_volume_free(v);
         return vw__err(ctx, VW_ERR_FORMAT, "reading %s: OpenImageIO: %s", path, e.what());
     } catch (...) {
+        vw_volume_free(v);
         return vw__err(ctx, VW_ERR_FORMAT, "reading %s: OpenImageIO failed", path);
     }
 }

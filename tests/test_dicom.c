@@ -177,13 +177,6 @@ static void write_dicom(const char *path, const slice_spec *s)
     free(f.p);
 }
 
-static const char *mkdir_tmp(const char *name)
-{
-    const char *d = tu_tmp(name);
-    mkdir(d, 0755);
-    return d;
-}
-
 /* A series of n slices with true index k at position origin + k * step *
  * normal, written to files named in an order unrelated to k, with
  * instance numbers that run backwards. */
@@ -224,27 +217,14 @@ static slice_spec ct_base(void)
     return s;
 }
 
-static vw_ctx *ctx_new(void)
-{
-    vw_ctx *ctx = vw_ctx_new(NULL);
-    assert_non_null(ctx);
-    return ctx;
-}
-
-static void ctx_done(vw_ctx *ctx)
-{
-    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
-    vw_ctx_free(ctx);
-}
-
 /* Axial CT, 12 bits stored, intercept -1024: i16 Hounsfield units, in
  * position order, Pixel Spacing row\column -> (j, i), slice spacing from
  * the positions (2.5), not from file names or instance numbers. */
 static void test_ct_series_order_spacing_rescale(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("ct");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("ct");
     slice_spec base = ct_base();
     double z[3] = { 0, 0, 1 };
     write_series(dir, "1.2.3.1", 7, &base, z, 2.5, "");
@@ -267,7 +247,7 @@ static void test_ct_series_order_spacing_rescale(void **state)
     assert_int_equal(vw_stack_read(ctx, &v, dir, NULL), VW_OK);
     assert_string_equal(v->format, "dicom");
     vw_volume_free(v);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 /* Coronal slices (normal along y, decreasing positions in the files),
@@ -275,8 +255,8 @@ static void test_ct_series_order_spacing_rescale(void **state)
 static void test_oblique_normal_implicit_vr_float(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("cor");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("cor");
     slice_spec base = ct_base();
     base.orient[4] = 0;
     base.orient[5] = -1; /* rows along x, columns along -z: normal = +y */
@@ -298,14 +278,14 @@ static void test_oblique_normal_implicit_vr_float(void **state)
             for (int i = 0; i < 6; i++)
                 assert_true(vw_volume_get(v, i, j, k) == 0.5 * stored(i, j, k, 1) + 3);
     vw_volume_free(v);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_several_series(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("two");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("two");
     slice_spec base = ct_base();
     double z[3] = { 0, 0, 1 };
     write_series(dir, "1.2.840.99.1", 3, &base, z, 2.0, "a");
@@ -327,28 +307,28 @@ static void test_several_series(void **state)
     o.series = "9.9";
     assert_int_equal(vw_dicom_read(ctx, &v, dir, &o), VW_ERR_ARG);
     assert_non_null(strstr(vw_ctx_error(ctx), "no series 9.9"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_tilted_stack_refused(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("tilt");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("tilt");
     slice_spec base = ct_base();
     double tilted[3] = { 0, 0.3, 0.95 }; /* positions drift across the normal */
     write_series(dir, "1.2.3.3", 4, &base, tilted, 2.0, "");
     vw_volume *v;
     assert_int_equal(vw_dicom_read(ctx, &v, dir, NULL), VW_ERR_UNSUPPORTED);
     assert_non_null(strstr(vw_ctx_error(ctx), "gantry tilt"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_uneven_and_bad_files(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("gap");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("gap");
     slice_spec s = ct_base();
     s.uid = "1.2.3.4";
     char p[4096];
@@ -382,14 +362,14 @@ static void test_uneven_and_bad_files(void **state)
     tu_write(p, head, sizeof head);
     assert_int_equal(vw_dicom_read(ctx, &v, p, NULL), VW_ERR_FORMAT);
     assert_non_null(strstr(vw_ctx_error(ctx), "f9.dcm"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_mixed_sizes_rejected(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("dsize");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("dsize");
     slice_spec s = ct_base();
     s.uid = "1.2.3.5";
     char p[4096];
@@ -402,7 +382,7 @@ static void test_mixed_sizes_rejected(void **state)
     vw_volume *v;
     assert_int_equal(vw_dicom_read(ctx, &v, dir, NULL), VW_ERR_FORMAT);
     assert_non_null(strstr(vw_ctx_error(ctx), "g2.dcm"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 int main(void)

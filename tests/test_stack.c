@@ -12,19 +12,6 @@
 
 #include "vw_oiio.h"
 
-static vw_ctx *ctx_new(void)
-{
-    vw_ctx *ctx = vw_ctx_new(NULL);
-    assert_non_null(ctx);
-    return ctx;
-}
-
-static void ctx_done(vw_ctx *ctx)
-{
-    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
-    vw_ctx_free(ctx);
-}
-
 /* The value slice k of a test stack holds at pixel (x, y). */
 static unsigned value(int x, int y, int k, int depth)
 {
@@ -49,13 +36,6 @@ static void write_png(vw_ctx *ctx, const char *path, int w, int h, int channels,
             }
     assert_int_equal(vw_png_write(ctx, path, img, 1), VW_OK);
     vw_image_free(img);
-}
-
-static const char *mkdir_tmp(const char *name)
-{
-    const char *d = tu_tmp(name);
-    mkdir(d, 0755);
-    return d;
 }
 
 static const char *path_in(const char *dir, const char *name)
@@ -96,8 +76,8 @@ static void test_natural_order(void **state)
 static void test_png_folder_natural_order(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("pngdir");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("pngdir");
     int ks[3] = { 1, 2, 10 };
     for (int i = 0; i < 3; i++) {
         char name[32];
@@ -111,14 +91,14 @@ static void test_png_folder_natural_order(void **state)
     assert_string_equal(v->format, "stack");
     assert_true(v->spacing[0] == 1 && v->spacing[1] == 1 && v->spacing[2] == 1);
     vw_volume_free(v);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_png16_pattern_and_glob(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("png16");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("png16");
     int ks[4] = { 0, 1, 2, 3 };
     for (int i = 0; i < 4; i++) {
         char name[32];
@@ -138,14 +118,14 @@ static void test_png16_pattern_and_glob(void **state)
     vw_volume_free(v);
     /* two conversions are refused */
     assert_int_equal(vw_stack_read(ctx, &v, path_in(dir, "s_%d_%d.png"), NULL), VW_ERR_ARG);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_color_slices(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("rgb");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("rgb");
     write_png(ctx, path_in(dir, "c1.png"), 5, 4, 3, 8, 1);
     write_png(ctx, path_in(dir, "c2.png"), 5, 4, 3, 8, 2);
     vw_volume *v;
@@ -169,14 +149,14 @@ static void test_color_slices(void **state)
     o.channel = 4;
     assert_int_equal(vw_stack_read(ctx, &v, dir, &o), VW_ERR_ARG);
     assert_non_null(strstr(vw_ctx_error(ctx), "channel 4"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_mixed_sizes_rejected(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("mixed");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("mixed");
     write_png(ctx, path_in(dir, "m1.png"), 8, 8, 1, 8, 0);
     write_png(ctx, path_in(dir, "m2.png"), 8, 8, 1, 8, 1);
     write_png(ctx, path_in(dir, "m3.png"), 8, 7, 1, 8, 2);
@@ -189,21 +169,21 @@ static void test_mixed_sizes_rejected(void **state)
     write_png(ctx, path_in(dir, "m3.png"), 8, 8, 1, 16, 2);
     assert_int_equal(vw_stack_read(ctx, &v, dir, NULL), VW_ERR_FORMAT);
     assert_non_null(strstr(vw_ctx_error(ctx), "u16"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 static void test_missing_stack(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
+    vw_ctx *ctx = tu_ctx_new();
     vw_volume *v;
     assert_int_equal(vw_stack_read(ctx, &v, tu_tmp("none_%04d.png"), NULL), VW_ERR_IO);
     assert_non_null(strstr(vw_ctx_error(ctx), "none_0001.png"));
     assert_int_equal(vw_stack_read(ctx, &v, tu_tmp("nothing*.png"), NULL), VW_ERR_IO);
-    const char *dir = mkdir_tmp("empty");
+    const char *dir = tu_mkdir("empty");
     assert_int_equal(vw_stack_read(ctx, &v, dir, NULL), VW_ERR_IO);
     assert_non_null(strstr(vw_ctx_error(ctx), "no image files"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 /* ---- multi-page TIFF, written byte by byte ---- */
@@ -264,7 +244,7 @@ static void test_multipage_tiff(void **state)
     (void)state;
     if (!vw_have_oiio())
         skip(); /* built without OpenImageIO: see test_without_oiio */
-    vw_ctx *ctx = ctx_new();
+    vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("pages.tif");
     write_tiff(path, 11, 6, 5, 8, 1, tiff_val8);
     vw_volume *v;
@@ -288,7 +268,7 @@ static void test_multipage_tiff(void **state)
             for (int x = 0; x < 4; x++)
                 assert_int_equal((int)vw_volume_get(v, x, y, k), tiff_val16s(x, y, k));
     vw_volume_free(v);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 /* A TIFF stack (one file per slice) goes through OpenImageIO too. */
@@ -297,8 +277,8 @@ static void test_tiff_folder(void **state)
     (void)state;
     if (!vw_have_oiio())
         skip();
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("tifdir");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("tifdir");
     char p[4096];
     snprintf(p, sizeof p, "%s/b.tif", dir);
     write_tiff(p, 4, 4, 1, 8, 1, tiff_val8);
@@ -309,15 +289,15 @@ static void test_tiff_folder(void **state)
     assert_int_equal(v->dim[2], 2);
     assert_int_equal((int)vw_volume_get(v, 3, 2, 1), tiff_val8(3, 2, 0));
     vw_volume_free(v);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 /* vw_volume_read dispatches folders, patterns and image files here. */
 static void test_volume_read_hook(void **state)
 {
     (void)state;
-    vw_ctx *ctx = ctx_new();
-    const char *dir = mkdir_tmp("hook");
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("hook");
     int ks[2] = { 0, 1 };
     write_png(ctx, path_in(dir, "h0.png"), 6, 5, 3, 8, 0);
     write_png(ctx, path_in(dir, "h1.png"), 6, 5, 3, 8, 1);
@@ -338,7 +318,31 @@ static void test_volume_read_hook(void **state)
     assert_int_equal(vw_volume_read(ctx, &v, path_in(dir, "h1.png"), &ro), VW_OK);
     check_stack(v, 6, 5, ks + 1, 1, 8);
     vw_volume_free(v);
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
+}
+
+/* OpenVDB through OpenImageIO's dense access (tests/data/tiny.vdb, made
+ * by tests/data/make_tiny_vdb.py): the active bounding box, not the
+ * tile-padded data window, with the grid's voxel size as spacing. */
+static void test_openvdb_dense(void **state)
+{
+    (void)state;
+    if (!vw_have_oiio())
+        skip();
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *v;
+    assert_int_equal(vw_volume_read(ctx, &v, tu_data("tiny.vdb"), NULL), VW_OK);
+    assert_int_equal(v->dim[0], 5);
+    assert_int_equal(v->dim[1], 4);
+    assert_int_equal(v->dim[2], 3);
+    assert_int_equal(v->type, VW_F32);
+    assert_true(v->spacing[0] == 0.5 && v->spacing[2] == 0.5);
+    for (int k = 0; k < 3; k++)
+        for (int j = 0; j < 4; j++)
+            for (int i = 0; i < 5; i++)
+                assert_true(vw_volume_get(v, i, j, k) == 1 + i + 10 * j + 100 * k);
+    vw_volume_free(v);
+    tu_ctx_done(ctx);
 }
 
 static void test_without_oiio(void **state)
@@ -346,7 +350,7 @@ static void test_without_oiio(void **state)
     (void)state;
     if (vw_have_oiio())
         skip(); /* only the OIIO=0 build checks its messages */
-    vw_ctx *ctx = ctx_new();
+    vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("x.tif");
     write_tiff(path, 4, 4, 2, 8, 1, tiff_val8);
     vw_volume *v;
@@ -354,7 +358,7 @@ static void test_without_oiio(void **state)
     assert_non_null(strstr(vw_ctx_error(ctx), "built without OpenImageIO"));
     assert_int_equal(vw_stack_read(ctx, &v, path, NULL), VW_ERR_UNSUPPORTED);
     assert_non_null(strstr(vw_ctx_error(ctx), "built without OpenImageIO"));
-    ctx_done(ctx);
+    tu_ctx_done(ctx);
 }
 
 int main(void)
@@ -369,6 +373,7 @@ int main(void)
         cmocka_unit_test(test_multipage_tiff),
         cmocka_unit_test(test_tiff_folder),
         cmocka_unit_test(test_volume_read_hook),
+        cmocka_unit_test(test_openvdb_dense),
         cmocka_unit_test(test_without_oiio),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -55,6 +55,26 @@ const char *tu_tmp(const char *name)
     return path_buf;
 }
 
+const char *tu_mkdir(const char *name)
+{
+    const char *d = tu_tmp(name);
+    assert_int_equal(mkdir(d, 0755), 0);
+    return d;
+}
+
+vw_ctx *tu_ctx_new(void)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    assert_non_null(ctx);
+    return ctx;
+}
+
+void tu_ctx_done(vw_ctx *ctx)
+{
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
 void tu_write(const char *path, const void *data, size_t n)
 {
     FILE *fp = fopen(path, "wb");

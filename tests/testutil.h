@@ -19,6 +19,12 @@ const char *tu_shared(const char *name);
  * exit), and a path inside it (static buffer). */
 const char *tu_tmpdir(void);
 const char *tu_tmp(const char *name);
+/* A fresh temporary folder tu_tmp(name) (path in a static buffer). */
+const char *tu_mkdir(const char *name);
+/* A new context (fails the test if NULL), and its release after checking
+ * that everything allocated through it was freed. */
+vw_ctx *tu_ctx_new(void);
+void tu_ctx_done(vw_ctx *ctx);
 /* Writes n bytes to path; fails the test on error. */
 void tu_write(const char *path, const void *data, size_t n);
 /* Runs "$VW_BIN args..." through sh with stdout and stderr captured into
