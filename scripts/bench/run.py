@@ -73,10 +73,12 @@ def run(cmd, log):
     t0 = time.time()
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log.write("$ %s\n%s%s" % (" ".join(map(shlex.quote, cmd)), p.stdout, p.stderr))
-    if p.returncode != 0:
-        sys.stderr.write("bench: failed (%d): %s\n%s" % (p.returncode, " ".join(cmd), p.stderr))
-        sys.exit(1)
     rec = parse_report(p.stdout + "\n" + p.stderr)
+    if p.returncode != 0:
+        # Keep going: one failing configuration must not lose the whole run.
+        msg = (p.stderr.strip().splitlines() or ["exit status %d" % p.returncode])[-1]
+        sys.stderr.write("bench: FAILED (%d): %s\n%s\n" % (p.returncode, " ".join(cmd), msg))
+        rec = {"frames": {}, "psnr": {}, "failed": msg}
     rec["wall_s"] = time.time() - t0
     return rec
 
@@ -156,7 +158,7 @@ def main():
 
     timev = ["/usr/bin/time", "-v"] if os.access("/usr/bin/time", os.X_OK) else []
     vtk = a.vtk_run.split() if a.vtk_run and not a.no_vtk else []
-    records = []
+    records, failures = [], []
     log = open(os.path.join(a.bin, "run.log"), "w")
     for rep in range(a.reps):
         for vol, color, et, mo in each(vols, sizes=False):
@@ -181,6 +183,10 @@ def main():
                              ["--threads", "2"] + save))
             for prog, cmd in jobs:
                 rec = run(cmd, log)
+                if "failed" in rec:
+                    failures.append("%s %s %s ET %g/%g: %s" % (prog, vol, color, et, mo,
+                                                               rec["failed"]))
+                    continue
                 rec.update(program=prog, volume=vol, color=color, et=et, mo=mo, rep=rep)
                 records.append(rec)
                 sys.stderr.write("bench: rep %d %-10s %-4s %.2f/%.2f %-7s %5.1f s\n" %
@@ -190,7 +196,7 @@ def main():
     elapsed = time.time() - started
     with open(os.path.join(a.bin, "raw.json"), "w") as f:
         json.dump(dict(machine=m, records=records), f)
-    write_markdown(a.out, records, vols, m, a.reps, min(a.reps, a.vtk_reps), elapsed)
+    write_markdown(a.out, records, vols, m, a.reps, min(a.reps, a.vtk_reps), elapsed, failures)
     sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, elapsed))
 
 
@@ -221,7 +227,7 @@ def pick(records, prog, vol, color=None, et=None, mo=None):
             (et is None or prog == "vtk" or (r["et"], r["mo"]) == (et, mo))]
 
 
-def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
+def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
     has_vtk = any(r["program"] == "vtk" for r in records)
     L = []
     L.append("# voxwarp vs VolPack vs VTK: side-by-side benchmark\n")
@@ -240,6 +246,10 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed):
              "(vtkFixedPointVolumeRayCastMapper) runs 2 threads, %d repetition(s), and has "
              "no settable thresholds (its row repeats under both threshold settings).\n" %
              (reps, vtk_reps))
+    if failures:
+        L.append("**Runs that failed** (left out of the tables):\n")
+        L += ["- " + f for f in failures]
+        L.append("")
     L.append("## Per-frame render time\n")
     hdr = "| volume | color | ET / min | size | VolPack 1t | voxwarp 1t | voxwarp 2t |"
     sep = "|---|---|---|---|---|---|---|"
