@@ -304,33 +304,35 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
 
     L.append("## Precompute (once per volume and transfer function)\n")
     L.append("VolPack: vpVolumeNormals + vpClassifyVolume (+ vpShadeTable, under 1 ms). "
-             "voxwarp: gradient + shading + classification + run-length encoding, all "
-             "cores. Median over %d repetitions, ms. Target (issue 3): voxwarp <= 1/3 of "
+             "voxwarp (all cores): prep = vw_prep (window to float), shade = vw_shaded_new "
+             "(gradient + equation 2), classify = vw_shaded_classify (lookup table), rle = "
+             "vw_rle_build (the three encodings, which vpClassifyVolume also builds). Median over %d repetitions, ms. Target (issue 3): voxwarp <= 1/3 of "
              "VolPack.\n" % reps)
     L.append("| volume | color | min opacity | VolPack normals | VolPack classify | VolPack "
-             "total | voxwarp total | voxwarp / VolPack |" + (" VTK first Render() |"
-                                                               if has_vtk else ""))
-    L.append("|---|---|---|---|---|---|---|---|" + ("---|" if has_vtk else ""))
+             "total | voxwarp prep | shade | classify | rle | voxwarp total | voxwarp / "
+             "VolPack |" + (" VTK first Render() |" if has_vtk else ""))
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if has_vtk else ""))
     pre = {}
+
+    def med(rs, part):
+        return statistics.median([r["precompute"][part] for r in rs])
+
     for vol, color, et, mo in each(vols, sizes=False):
         vp = pick(records, "volpack", vol, color, et, mo)
         vw = pick(records, "voxwarp", vol, color, et, mo)
-        vn = statistics.median([r["precompute"]["normals"] for r in vp]) if vp else 0
-        vc = statistics.median([r["precompute"]["classify"] for r in vp]) if vp else 0
-        vtot = vn + vc
-        wt = None
-        if vw:
-            wt = statistics.median([r["precompute"]["precompute"] for r in vw])
-        row = "| %s | %s | %g | %.1f | %.1f | %.1f | %s | %s |" % (
-            vol, color, mo, vn, vc, vtot, "%.1f" % wt if wt else "n/a",
-            "%.2f" % (wt / vtot) if wt else "n/a")
+        if not vp or not vw:
+            continue
+        vtot = med(vp, "normals") + med(vp, "classify")
+        wt = med(vw, "precompute")
+        row = "| %s | %s | %g | %.0f | %.0f | %.0f | %s | %.0f | %.2f |" % (
+            vol, color, mo, med(vp, "normals"), med(vp, "classify"), vtot,
+            " | ".join("%.0f" % med(vw, k) for k in ("prep", "shade", "classify", "rle")),
+            wt, wt / vtot)
         if has_vtk:
             vt = pick(records, "vtk", vol, color)
-            row += " %s |" % ("%.0f" % statistics.median(
-                [r["precompute"]["precompute"] for r in vt]) if vt else "n/a")
+            row += " %s |" % ("%.0f" % med(vt, "precompute") if vt else "n/a")
         L.append(row)
-        if wt:
-            pre[(vol, color, mo)] = wt / vtot
+        pre[(vol, color, mo)] = wt / vtot
     L.append("")
 
     L.append("## Same work, same picture\n")
