@@ -222,17 +222,16 @@ int main(int argc, char **argv)
     check(vpc, vpSetLookupShader(vpc, channels, 1, NORMAL_FIELD, shade,
                                  (VP_NORM_MAX + 1) * channels * sizeof *shade, 0, NULL, 0),
           "vpSetLookupShader");
-    const double *c = a.material;
-    double g = c[0];
-    check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_AMBIENT, VP_BOTH_SIDES,
-                             a.ka * (a.rgb ? c[0] : g), a.ka * (a.rgb ? c[1] : g),
-                             a.ka * (a.rgb ? c[2] : g)), "vpSetMaterial");
-    check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_DIFFUSE, VP_BOTH_SIDES,
-                             a.kd * (a.rgb ? c[0] : g), a.kd * (a.rgb ? c[1] : g),
-                             a.kd * (a.rgb ? c[2] : g)), "vpSetMaterial");
-    check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_SPECULAR, VP_BOTH_SIDES,
-                             a.ks * (a.rgb ? c[0] : g), a.ks * (a.rgb ? c[1] : g),
-                             a.ks * (a.rgb ? c[2] : g)), "vpSetMaterial");
+    /* Equation 2's c_p k per channel (gray uses the first component). */
+    double m[3];
+    for (int i = 0; i < 3; i++)
+        m[i] = a.material[a.rgb ? i : 0];
+    check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_AMBIENT, VP_BOTH_SIDES, a.ka * m[0],
+                             a.ka * m[1], a.ka * m[2]), "vpSetMaterial");
+    check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_DIFFUSE, VP_BOTH_SIDES, a.kd * m[0],
+                             a.kd * m[1], a.kd * m[2]), "vpSetMaterial");
+    check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_SPECULAR, VP_BOTH_SIDES, a.ks * m[0],
+                             a.ks * m[1], a.ks * m[2]), "vpSetMaterial");
     check(vpc, vpSetMaterial(vpc, VP_MATERIAL0, VP_SHINYNESS, VP_BOTH_SIDES, a.shininess, 0,
                              0), "vpSetMaterial");
     double R[3][3], M0[4][4], L[3];
