@@ -33,6 +33,7 @@ typedef struct dcm_info {
     double d;           /* position along the slice normal */
     size_t pixel_off, pixel_len;
     int have_pixels;
+    long raw_min, raw_max; /* range of the stored values (pass one) */
     char syntax[68];    /* TransferSyntaxUID */
 } dcm_info;
 
@@ -308,6 +309,8 @@ static int check_slice(vw_ctx *ctx, const dcm_info *d)
     return VW_OK;
 }
 
+static void raw_range(dcm_info *d, const unsigned char *px);
+
 static int read_header(vw_ctx *ctx, dcm_info *d)
 {
     unsigned char *buf;
@@ -316,6 +319,11 @@ static int read_header(vw_ctx *ctx, dcm_info *d)
     if (st)
         return st;
     st = parse(ctx, d, buf, len);
+    if (!st && d->have_pixels) {
+        st = check_slice(ctx, d);
+        if (!st)
+            raw_range(d, buf + d->pixel_off);
+    }
     vw__free(ctx, buf);
     return st;
 }
@@ -417,18 +425,39 @@ static int cmp_instance(const void *a, const void *b)
     return (x->instance > y->instance) - (x->instance < y->instance);
 }
 
-/* Copies one slice's stored values (sign-extended or masked to Bits
- * Stored) into the volume as rescaled values of the output type. */
+/* Stored value p of a slice: masked to Bits Stored (the bits above may
+ * hold an overlay) and sign-extended when Pixel Representation is 1. */
+static long raw_sample(const dcm_info *d, const unsigned char *px, size_t p)
+{
+    int b = d->bits_stored;
+    long raw = d->bits_alloc == 8 ? px[p] : (long)rd16(px + 2 * p);
+    raw &= b >= 16 ? 0xFFFFL : (1L << b) - 1;
+    if (d->is_signed && (raw & (1L << (b - 1))))
+        raw -= 1L << b;
+    return raw;
+}
+
+/* The range of the stored values (what decides the output type). */
+static void raw_range(dcm_info *d, const unsigned char *px)
+{
+    size_t np = (size_t)d->rows * (size_t)d->cols;
+    d->raw_min = d->raw_max = raw_sample(d, px, 0);
+    for (size_t p = 1; p < np; p++) {
+        long v = raw_sample(d, px, p);
+        if (v < d->raw_min)
+            d->raw_min = v;
+        if (v > d->raw_max)
+            d->raw_max = v;
+    }
+}
+
+/* Copies one slice's stored values into the volume as rescaled values of
+ * the output type (the stored values themselves without rescale). */
 static void copy_pixels(const dcm_info *d, const unsigned char *px, vw_volume *v, size_t k)
 {
     size_t np = (size_t)d->rows * (size_t)d->cols;
-    int b = d->bits_stored;
-    unsigned mask = b >= 16 ? 0xFFFFu : (1u << b) - 1u;
     for (size_t p = 0; p < np; p++) {
-        long raw = d->bits_alloc == 8 ? px[p] : (long)rd16(px + 2 * p);
-        raw &= (long)mask;
-        if (d->is_signed && (raw & (1L << (b - 1))))
-            raw -= 1L << b;
+        long raw = raw_sample(d, px, p);
         double val = d->slope * (double)raw + d->intercept;
         size_t n = k * np + p;
         switch (v->type) {
@@ -442,17 +471,16 @@ static void copy_pixels(const dcm_info *d, const unsigned char *px, vw_volume *v
 }
 
 /* The output type: the stored type without rescale; i16 when every
- * rescaled value of the stored range is an integer within int16 (CT:
- * slope 1, intercept -1024); else f32. */
+ * rescaled stored value is an integer within int16 (CT: slope 1,
+ * intercept -1024); else f32. */
 static vw_type output_type(dcm_info **s, size_t n)
 {
     int rescaled = 0, integral = 1;
     double lo = 0, hi = 0;
     for (size_t k = 0; k < n; k++) {
         const dcm_info *d = s[k];
-        double rmin = d->is_signed ? -ldexp(1, d->bits_stored - 1) : 0;
-        double rmax = d->is_signed ? ldexp(1, d->bits_stored - 1) - 1 : ldexp(1, d->bits_stored) - 1;
-        double a = d->slope * rmin + d->intercept, b = d->slope * rmax + d->intercept;
+        double a = d->slope * (double)d->raw_min + d->intercept;
+        double b = d->slope * (double)d->raw_max + d->intercept;
         if (k == 0 || fmin(a, b) < lo)
             lo = fmin(a, b);
         if (k == 0 || fmax(a, b) > hi)
@@ -559,8 +587,6 @@ int vw__dicom_read_list(vw_ctx *ctx, vw_volume **out, const char *spec, char **p
         if (ns == 0 || (!o->series && ns != nimg))
             st = series_error(ctx, spec, info, n, o->series);
     }
-    for (size_t k = 0; !st && k < ns; k++)
-        st = check_slice(ctx, sel[k]);
     if (!st)
         st = build_volume(ctx, out, spec, sel, ns, o);
     vw__free(ctx, info);

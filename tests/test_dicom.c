@@ -281,6 +281,29 @@ static void test_oblique_normal_implicit_vr_float(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Signed 16-bit storage with intercept -1024 could overflow int16 in
+ * theory; the values present decide, so the result stays i16. */
+static void test_signed_storage_stays_i16(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("s16");
+    slice_spec base = ct_base();
+    base.bits_stored = 16;
+    base.is_signed = 1;
+    double z[3] = { 0, 0, -1 };
+    write_series(dir, "1.2.3.9", 3, &base, z, 0.625, "");
+    vw_volume *v;
+    assert_int_equal(vw_dicom_read(ctx, &v, dir, NULL), VW_OK);
+    assert_int_equal(v->type, VW_I16);
+    assert_true(fabs(v->spacing[2] - 0.625) < 1e-9);
+    /* positions decrease with k: increasing position = reverse order */
+    for (int k = 0; k < 3; k++)
+        assert_int_equal((int)vw_volume_get(v, 4, 3, k), stored(4, 3, 2 - k, 1) - 1024);
+    vw_volume_free(v);
+    tu_ctx_done(ctx);
+}
+
 static void test_several_series(void **state)
 {
     (void)state;
@@ -390,6 +413,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ct_series_order_spacing_rescale),
         cmocka_unit_test(test_oblique_normal_implicit_vr_float),
+        cmocka_unit_test(test_signed_storage_stays_i16),
         cmocka_unit_test(test_several_series),
         cmocka_unit_test(test_tilted_stack_refused),
         cmocka_unit_test(test_uneven_and_bad_files),
