@@ -102,8 +102,8 @@ $(BUILD)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h) $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
-# test_stream compiles the CLI sources it tests into itself
-$(BUILD)/obj/tests/test_stream.o: $(CLI_SRC) src/cli/cli.h
+# these tests compile the CLI sources they test into themselves
+$(BUILD)/obj/tests/test_stream.o $(BUILD)/obj/tests/test_cli_rotate.o: $(CLI_SRC) src/cli/cli.h
 
 $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
 	@mkdir -p $(dir $@)

@@ -19,6 +19,7 @@ int cmd_phantom(int argc, char **argv);
 int cmd_info(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
 int cmd_render(int argc, char **argv);
+int cmd_rotate(int argc, char **argv);
 
 static const cli_command commands[] = {
     { "info", "print a volume's format, size, type, spacing and value statistics", cmd_info },
@@ -27,6 +28,7 @@ static const cli_command commands[] = {
     { "compare", "compare two images (RMSE, PSNR, differing pixels)", cmd_compare },
     { "prep", "precompute a classified volume into a .vwc cache", cmd_prep },
     { "phantom", "write an analytic test volume (sphere, shells, slab, ramp, ml)", cmd_phantom },
+    { "rotate", "render a rotation sequence (PNG frames or a video stream)", cmd_rotate },
 };
 
 static const size_t ncommands = sizeof commands / sizeof commands[0];

@@ -1,0 +1,553 @@
+/* rotate.c - voxwarp rotate: a rotation sequence from one precomputed volume.
+ *
+ * The paper's section 5.1: colors and opacities are computed once, then
+ * only the direction of the rays changes.  So: load (or read a .vwc cache)
+ * and classify once, build the run-length encodings once, then render N
+ * views in equal steps of azimuth (the end angle excluded, so the sequence
+ * loops).
+ *
+ * Parallelism is frame-parallel (frames.c): each of --jobs worker threads
+ * has its own context, shear-warp renderer and image, renders whole frames
+ * single-threaded and encodes them itself.  Measured on the 2-core
+ * machine, this beats rendering each frame with all threads and encoding
+ * it afterwards, because PNG compression then overlaps rendering (see
+ * /work/notes/rotate.md).  The encodings are shared read-only.
+ *
+ * Frame k is rendered exactly as `voxwarp render --azimuth A` renders it
+ * (same view, same options, same renderer call; images are bit-identical
+ * for any thread count), with A = cli_frame_angle(from, to, N, k). */
+#include "cli.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static const char *CMD = "rotate";
+
+typedef struct rotate_opts {
+    const char *output;
+    long frames;
+    int axis;            /* -1: the view's up axis, else 0/1/2 */
+    double from, to;
+    int have_from, have_to;
+    const char *range;
+    int png_level;
+    int raw, y4m;
+    int pix_channels;    /* raw: 0 = as rendered */
+    int chroma;
+    int fps_num, fps_den;
+    long jobs;
+    int json, quiet, list;
+} rotate_opts;
+
+static const cli_opt rotate_table[] = {
+    { "output", "PATTERN", "frame files, e.g. 'frames/head_%04d.png' (-o); '-' = stdout" },
+    { "frames", "N", "number of frames (36); equal steps, the end angle excluded" },
+    { "axis", "up|x|y|z", "turn about the view's up axis (default) or a volume axis" },
+    { "from", "DEG", "azimuth of frame 0 (default: --azimuth, 0)" },
+    { "to", "DEG", "end azimuth, excluded (default: --from + 360)" },
+    { "frame-range", "I:J|P/Q", "only frames I..J-1 (J clamped to N), or piece P of Q (from 0)" },
+    { "png-level", "0..9", "zlib level of the PNGs (default 6, as render; 1 is faster)" },
+    { "raw", NULL, "with -o -: raw frames back to back on stdout" },
+    { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered)" },
+    { "y4m", NULL, "with -o -: a YUV4MPEG2 stream on stdout (BT.601, 4:2:0)" },
+    { "chroma", "420|444", "--y4m chroma subsampling (420)" },
+    { "fps", "N[/D]", "--y4m frame rate (30)" },
+    { "jobs", "N", "frames rendered at once, one thread each (default: --threads)" },
+    { "list", NULL, "print 'frame azimuth file' per frame and exit (no rendering)" },
+    { "json", NULL, "print a summary (timings, fps, size, memory) on stdout" },
+    { "quiet", NULL, "no progress line" },
+    { NULL, NULL, NULL }
+};
+
+static int bad_value(const char *name, const char *value, const char *want)
+{
+    return cli_usage_error(CMD, "--%s '%s': expected %s", name, value, want);
+}
+
+static int rotate_handle(void *state, const char *name, const char *value)
+{
+    rotate_opts *o = state;
+    long n;
+    if (!strcmp(name, "output")) {
+        o->output = value;
+    } else if (!strcmp(name, "frames")) {
+        if (cli_parse_int(value, 1, 1000000, &o->frames))
+            return bad_value(name, value, "a whole number 1..1000000");
+    } else if (!strcmp(name, "axis")) {
+        static const char *axes[] = { "x", "y", "z" };
+        o->axis = -2;
+        if (!strcmp(value, "up"))
+            o->axis = -1;
+        for (int a = 0; a < 3; a++)
+            if (!strcmp(value, axes[a]))
+                o->axis = a;
+        if (o->axis == -2)
+            return bad_value(name, value, "one of up, x, y, z");
+    } else if (!strcmp(name, "from") || !strcmp(name, "to")) {
+        double *d = name[0] == 'f' ? &o->from : &o->to;
+        if (cli_parse_double(value, d))
+            return bad_value(name, value, "an angle in degrees");
+        *(name[0] == 'f' ? &o->have_from : &o->have_to) = 1;
+    } else if (!strcmp(name, "frame-range")) {
+        o->range = value;
+    } else if (!strcmp(name, "png-level")) {
+        if (cli_parse_int(value, 0, 9, &n))
+            return bad_value(name, value, "a zlib level 0..9");
+        o->png_level = (int)n;
+    } else if (!strcmp(name, "raw")) {
+        o->raw = 1;
+    } else if (!strcmp(name, "y4m")) {
+        o->y4m = 1;
+    } else if (!strcmp(name, "pix-fmt")) {
+        o->pix_channels = !strcmp(value, "gray") ? 1 : !strcmp(value, "rgb24") ? 3
+                        : !strcmp(value, "rgba") ? 4 : 0;
+        if (!o->pix_channels)
+            return bad_value(name, value, "one of gray, rgb24, rgba");
+    } else if (!strcmp(name, "chroma")) {
+        if (strcmp(value, "420") && strcmp(value, "444"))
+            return bad_value(name, value, "420 or 444");
+        o->chroma = atoi(value);
+    } else if (!strcmp(name, "fps")) {
+        if (cli_parse_fps(value, &o->fps_num, &o->fps_den))
+            return bad_value(name, value, "frames per second N or N/D (30, 30000/1001)");
+    } else if (!strcmp(name, "jobs")) {
+        if (cli_parse_int(value, 1, 256, &o->jobs))
+            return bad_value(name, value, "a whole number 1..256");
+    } else if (!strcmp(name, "list")) {
+        o->list = 1;
+    } else if (!strcmp(name, "json")) {
+        o->json = 1;
+    } else if (!strcmp(name, "quiet")) {
+        o->quiet = 1;
+    }
+    return 0;
+}
+
+static void usage(FILE *fp, const cli_group *groups, int ngroups)
+{
+    fprintf(fp,
+            "usage: voxwarp rotate FILE|CACHE -o PATTERN.png --frames N [options]\n"
+            "       voxwarp rotate FILE|CACHE -o - --raw|--y4m --frames N [options]\n"
+            "\n"
+            "Renders a rotation sequence: the volume is read and classified once (or a\n"
+            ".vwc cache from 'voxwarp prep' is loaded), then N views are rendered in\n"
+            "equal steps of azimuth from --from to --to, the end excluded so that the\n"
+            "sequence loops.  Frame k is byte for byte the image of\n"
+            "'voxwarp render --azimuth A' with the same options, where\n"
+            "A = from + (to - from) * k / N (printed by --list).  Frames are rendered\n"
+            "and encoded in parallel, one frame per thread (--jobs).\n");
+    cli_print_groups(fp, groups, ngroups);
+    fprintf(fp,
+            "\n"
+            "Output:\n"
+            "  PNG frames are written atomically (temporary file + rename); the folder\n"
+            "  of the pattern is created.  With -o - only frame data goes to stdout: raw\n"
+            "  gray, rgb24 or rgba frames with no header (--raw), or a YUV4MPEG2 stream\n"
+            "  (--y4m: C420jpeg, or C444 with --chroma 444; ITU-R BT.601 limited range,\n"
+            "  Y = 16 + (66 R + 129 G + 25 B + 128) / 256).  Messages always go to\n"
+            "  stderr; the progress line only when stderr is a terminal.\n"
+            "\n"
+            "Examples:\n"
+            "  voxwarp rotate tests/data/brainsmall.den --preset mri --frames 72 \\\n"
+            "      -o 'frames/head_%%04d.png'\n"
+            "  voxwarp rotate ch2.nii.gz --preset mri --size 512x512 --frames 360 \\\n"
+            "      --png-level 1 -o 'spin/f_%%03d.png' --json\n"
+            "  voxwarp rotate head.vwc --frames 360 --axis x --from -90 --to 90 -o 'nod_%%04d.png'\n"
+            "  voxwarp rotate head.vwc --frames 360 -o - --y4m | ffmpeg -i - -c:v libx264 spin.mp4\n"
+            "  voxwarp rotate head.vwc --frames 360 -o - --raw --pix-fmt rgb24 --size 512x512 | \\\n"
+            "      ffmpeg -f rawvideo -pixel_format rgb24 -video_size 512x512 -framerate 30 \\\n"
+            "      -i - -c:v libx264 -pix_fmt yuv420p spin.mp4\n"
+            "  seq 0 3 | xargs -P 4 -I{} voxwarp rotate head.vwc --frames 360 \\\n"
+            "      --frame-range {}/4 -o 'f_%%04d.png'     # 4 pieces, 4 processes\n"
+            "\n"
+            "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
+            "130 / 143 interrupted by SIGINT / SIGTERM (after the frames in flight are\n"
+            "written; no partial file remains).\n");
+}
+
+/* ---- the run ---- */
+
+typedef struct worker {
+    vw_ctx *ctx;
+    vw_shearwarp *sw;
+    vw_image *img;
+    uint8_t *rec;        /* stream record */
+    double render_s, write_s;
+} worker;
+
+typedef struct rotate_run {
+    const rotate_opts *o;
+    cli_view *v;
+    vw_ctx *ctx;
+    const vw_classified *cv;
+    vw_rle *rle;
+    worker *w;
+    int nworkers;
+    cli_stream stream;
+    int streaming;
+    size_t rec_bytes;
+    cli_progress progress;
+    long written;
+} rotate_run;
+
+static int render_frame(void *user, int wi, long k)
+{
+    rotate_run *r = user;
+    worker *w = &r->w[wi];
+    vw_view view = r->v->view;
+    view.azimuth = cli_frame_angle(r->o->from, r->o->to, r->o->frames, k);
+    double t0 = cli_now();
+    int st = r->rle ? vw_shearwarp_render(w->sw, w->img, &view, &r->v->ropts)
+                    : vw_raycast(w->ctx, w->img, r->cv, &view, &r->v->ropts);
+    double t1 = cli_now();
+    w->render_s += t1 - t0;
+    if (st)
+        return cli_lib_error(CMD, w->ctx);
+    if (r->streaming) {
+        cli_stream_convert(&r->stream, w->img, w->rec);
+    } else {
+        char name[4096];
+        if (cli_frame_name(name, sizeof name, r->o->output, k))
+            return cli_fail(CMD, "frame %ld: file name too long", k);
+        if (vw_png_write(w->ctx, name, w->img, r->o->png_level))
+            return cli_lib_error(CMD, w->ctx);
+    }
+    w->write_s += cli_now() - t1;
+    return 0;
+}
+
+static int emit_frame(void *user, int wi, long k)
+{
+    rotate_run *r = user;
+    worker *w = &r->w[wi];
+    double t0 = cli_now();
+    if (fwrite(w->rec, 1, r->rec_bytes, stdout) != r->rec_bytes)
+        return cli_fail(CMD, "frame %ld: writing to stdout: %s", k, strerror(errno));
+    w->write_s += cli_now() - t0;
+    return 0;
+}
+
+static void frame_done(void *user, long count)
+{
+    rotate_run *r = user;
+    r->written = count;
+    cli_progress_update(&r->progress, count);
+}
+
+static int stop_requested(void *user)
+{
+    rotate_run *r = user;
+    return cli_signal_status() != 0 || vw_ctx_interrupted(r->ctx);
+}
+
+/* Creates the folder of the frame files ("frames/" in frames/f_%04d.png). */
+static int make_folder(const char *pattern)
+{
+    char dir[4096];
+    const char *slash = strrchr(pattern, '/');
+    if (!slash || slash == pattern || (size_t)(slash - pattern) >= sizeof dir)
+        return 0;
+    memcpy(dir, pattern, (size_t)(slash - pattern));
+    dir[slash - pattern] = 0;
+    if (strchr(dir, '%'))
+        return 0; /* a folder per frame: left to the user */
+    for (char *p = dir + 1;; p++) {
+        if (*p == '/' || *p == 0) {
+            char c = *p;
+            *p = 0;
+            if (mkdir(dir, 0777) != 0 && errno != EEXIST)
+                return cli_fail(CMD, "creating folder %s: %s", dir, strerror(errno));
+            *p = c;
+            if (!c)
+                break;
+        }
+    }
+    return 0;
+}
+
+static int workers_new(rotate_run *r, int threads_per_job)
+{
+    r->w = calloc((size_t)r->nworkers, sizeof *r->w);
+    if (!r->w)
+        return cli_fail(CMD, "out of memory");
+    for (int i = 0; i < r->nworkers; i++) {
+        worker *w = &r->w[i];
+        w->ctx = cli_ctx_new(CMD);
+        if (!w->ctx)
+            return CLI_FAIL;
+        vw_ctx_set_threads(w->ctx, threads_per_job);
+        if ((r->rle && vw_shearwarp_new(w->ctx, &w->sw, r->rle)) ||
+            vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->cv->color, 8))
+            return cli_lib_error(CMD, w->ctx);
+        if (r->streaming && !(w->rec = malloc(r->rec_bytes)))
+            return cli_fail(CMD, "out of memory for a %zu-byte frame", r->rec_bytes);
+    }
+    return 0;
+}
+
+static void workers_free(rotate_run *r)
+{
+    if (!r->w)
+        return;
+    for (int i = 0; i < r->nworkers; i++) {
+        vw_shearwarp_free(r->w[i].sw);
+        vw_image_free(r->w[i].img);
+        free(r->w[i].rec);
+        vw_ctx_free(r->w[i].ctx);
+    }
+    free(r->w);
+    r->w = NULL;
+}
+
+static void json_string(FILE *fp, const char *s)
+{
+    fputc('"', fp);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\')
+            fprintf(fp, "\\%c", c);
+        else if (c < 0x20)
+            fprintf(fp, "\\u%04x", c);
+        else
+            fputc(c, fp);
+    }
+    fputc('"', fp);
+}
+
+static void print_json(const rotate_run *r, const char *input, long first, long end,
+                       const cli_timings *t, double precompute_s, double frames_s, int status)
+{
+    size_t peak = vw_ctx_memory_peak(r->ctx);
+    for (int i = 0; i < r->nworkers; i++)
+        peak += vw_ctx_memory_peak(r->w[i].ctx);
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    FILE *fp = stdout;
+    fprintf(fp, "{\n  \"command\": \"rotate\",\n  \"input\": ");
+    json_string(fp, input);
+    fprintf(fp, ",\n  \"output\": ");
+    json_string(fp, r->o->output);
+    fprintf(fp,
+            ",\n  \"frames\": %ld,\n  \"first\": %ld,\n  \"end\": %ld,\n  \"written\": %ld,\n"
+            "  \"interrupted\": %s,\n  \"width\": %d,\n  \"height\": %d,\n  \"channels\": %d,\n"
+            "  \"renderer\": \"%s\",\n  \"jobs\": %d,\n",
+            r->o->frames, first, end, r->written, status >= 128 ? "true" : "false",
+            r->v->view.width, r->v->view.height, r->cv->color,
+            r->rle ? "shearwarp" : "raycast", r->nworkers);
+    fprintf(fp,
+            "  \"timings\": {\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, "
+            "\"encode\": %.6f, \"render\": %.6f, \"write\": %.6f},\n",
+            t->load, t->prep, t->classify, t->encode, t->render, t->write);
+    fprintf(fp,
+            "  \"precompute_seconds\": %.6f,\n  \"frames_seconds\": %.6f,\n"
+            "  \"total_seconds\": %.6f,\n  \"fps\": %.3f,\n"
+            "  \"memory_peak_bytes\": %zu,\n  \"max_rss_bytes\": %ld\n}\n",
+            precompute_s, frames_s, precompute_s + frames_s,
+            frames_s > 0 ? (double)r->written / frames_s : 0.0, peak, ru.ru_maxrss * 1024L);
+}
+
+/* Checks the combination of output options; fills the stream shape later. */
+static int check_output(rotate_opts *o)
+{
+    if (!o->output)
+        return cli_usage_error(CMD, "needs -o PATTERN (e.g. -o 'frames/head_%%04d.png'), "
+                                    "or -o - with --raw or --y4m");
+    if (o->raw && o->y4m)
+        return cli_usage_error(CMD, "--raw and --y4m exclude each other");
+    int to_stdout = !strcmp(o->output, "-");
+    if (to_stdout && !o->raw && !o->y4m && !o->list)
+        return cli_usage_error(CMD, "-o - needs --raw or --y4m (stdout carries frame data)");
+    if (!to_stdout && (o->raw || o->y4m))
+        return cli_usage_error(CMD, "--%s writes to stdout: use -o - (and redirect or pipe it)",
+                               o->raw ? "raw" : "y4m");
+    if (o->pix_channels && !o->raw)
+        return cli_usage_error(CMD, "--pix-fmt applies to --raw only");
+    if (o->json && to_stdout)
+        return cli_usage_error(CMD, "--json cannot share stdout with the frames of -o -");
+    if (to_stdout)
+        return 0;
+    const char *dot = strrchr(o->output, '.');
+    if (!dot || strchr(dot, '/') || strcasecmp(dot, ".png") != 0) {
+#ifdef VW_HAVE_OIIO
+        return cli_usage_error(CMD, "-o %s: rotate writes .png frames (other formats through "
+                               "OpenImageIO are not available in rotate yet); or stream with "
+                               "-o - --raw|--y4m", o->output);
+#else
+        return cli_usage_error(CMD, "-o %s: '%s' needs OpenImageIO, and this voxwarp was built "
+                               "without OpenImageIO; write .png frames or stream with "
+                               "-o - --raw|--y4m", o->output, dot ? dot : "no extension");
+#endif
+    }
+    char why[256];
+    if (cli_frame_pattern_check(o->output, why, sizeof why))
+        return cli_usage_error(CMD, "-o: %s", why);
+    return 0;
+}
+
+static int list_frames(const rotate_opts *o, long first, long end)
+{
+    for (long k = first; k < end; k++) {
+        char name[4096] = "-";
+        if (strcmp(o->output, "-") && cli_frame_name(name, sizeof name, o->output, k))
+            return cli_fail(CMD, "frame %ld: file name too long", k);
+        printf("%ld %.17g %s\n", k, cli_frame_angle(o->from, o->to, o->frames, k), name);
+    }
+    return fflush(stdout) ? cli_fail(CMD, "writing to stdout: %s", strerror(errno)) : CLI_OK;
+}
+
+/* Precompute, then the frames.  Returns the exit status. */
+static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, long end)
+{
+    const rotate_opts *o = r->o;
+    cli_view *v = r->v;
+    cli_timings t;
+    memset(&t, 0, sizeof t);
+    double t0 = cli_now();
+    vw_classified *cv = NULL;
+    int rc = cli_pipeline_load(CMD, p, r->ctx, input, &cv, &t);
+    if (rc)
+        return cli_signal_status() ? cli_signal_status() : rc;
+    r->cv = cv;
+    if (v->renderer == CLI_SHEARWARP) {
+        double te = cli_now();
+        if (vw_rle_build(r->ctx, &r->rle, cv, v->ropts.min_opacity)) {
+            rc = cli_lib_error(CMD, r->ctx);
+            goto out;
+        }
+        t.encode = cli_now() - te;
+    }
+    int threads = v->ropts.threads > 0 ? v->ropts.threads : vw_ctx_threads(r->ctx);
+    if (threads <= 0)
+        threads = vw_cpu_count();
+    r->nworkers = (int)(o->jobs ? o->jobs : threads);
+    if (r->nworkers > end - first)
+        r->nworkers = (int)(end - first);
+    int per_job = threads / r->nworkers > 1 ? threads / r->nworkers : 1;
+    v->ropts.threads = per_job; /* images do not depend on the count */
+    if (r->streaming) {
+        r->stream.width = v->view.width;
+        r->stream.height = v->view.height;
+        if (!r->stream.channels)
+            r->stream.channels = cv->color;
+        r->rec_bytes = cli_stream_frame_bytes(&r->stream);
+    } else if ((rc = make_folder(o->output))) {
+        goto out;
+    }
+    if ((rc = workers_new(r, per_job)))
+        goto out;
+    if (r->streaming && cli_stream_header(&r->stream, stdout)) {
+        rc = cli_fail(CMD, "writing to stdout: %s", strerror(errno));
+        goto out;
+    }
+    double precompute_s = cli_now() - t0;
+    cli_progress_start(&r->progress, CMD, end - first, !o->quiet && isatty(2));
+    cli_schedule s = { first, end, r->nworkers, r->streaming, r, render_frame,
+                       r->streaming ? emit_frame : NULL, frame_done, stop_requested };
+    double t1 = cli_now();
+    rc = cli_schedule_run(&s);
+    if (!rc && r->streaming && fflush(stdout))
+        rc = cli_fail(CMD, "writing to stdout: %s", strerror(errno));
+    double frames_s = cli_now() - t1;
+    cli_progress_end(&r->progress);
+    int sig = cli_signal_status();
+    if (sig) {
+        fprintf(stderr, "voxwarp %s: interrupted: %ld of %ld frames written\n", CMD, r->written,
+                end - first);
+        if (!rc || rc == CLI_FAIL)
+            rc = sig;
+    }
+    for (int i = 0; i < r->nworkers; i++) {
+        t.render += r->w[i].render_s;
+        t.write += r->w[i].write_s;
+    }
+    if (o->json)
+        print_json(r, input, first, end, &t, precompute_s, frames_s, rc);
+out:
+    workers_free(r);
+    vw_rle_free(r->rle);
+    r->rle = NULL;
+    vw_classified_free(cv);
+    return rc;
+}
+
+int cmd_rotate(int argc, char **argv)
+{
+    rotate_opts o;
+    memset(&o, 0, sizeof o);
+    o.frames = 36;
+    o.axis = -1;
+    o.png_level = -1;
+    o.chroma = 420;
+    o.fps_num = 30;
+    o.fps_den = 1;
+    cli_view v;
+    cli_view_init(&v);
+    cli_pipeline *p = cli_pipeline_new();
+    if (!p)
+        return cli_fail(CMD, "out of memory");
+    cli_group groups[16];
+    int ng = 0;
+    groups[ng++] = (cli_group){ "Rotation and output", rotate_table, rotate_handle, &o };
+    ng += cli_pipeline_groups(p, groups + ng, 16 - ng);
+    ng += cli_view_groups(&v, groups + ng, 16 - ng);
+    char *pos[1];
+    int npos, help, rc;
+    vw_ctx *ctx = NULL;
+    rc = cli_parse(CMD, argc, argv, groups, ng, pos, 1, &npos, &help);
+    if (rc || help) {
+        if (help)
+            usage(stdout, groups, ng);
+        goto done;
+    }
+    if (npos != 1) {
+        rc = cli_usage_error(CMD, "needs one input FILE or CACHE (voxwarp rotate --help)");
+        goto done;
+    }
+    if ((rc = check_output(&o)))
+        goto done;
+    if (!o.have_from)
+        o.from = v.view.azimuth;
+    if (!o.have_to)
+        o.to = o.from + 360.0;
+    if (o.from == o.to) {
+        rc = cli_usage_error(CMD, "--from and --to are the same angle");
+        goto done;
+    }
+    if (o.axis >= 0)
+        v.view.up_axis = o.axis;
+    long first = 0, end = o.frames;
+    if (o.range && cli_parse_frame_range(o.range, o.frames, &first, &end)) {
+        rc = cli_usage_error(CMD, "--frame-range '%s': expected I:J with 0 <= I < J (J is "
+                             "excluded), I:, :J, I, or P/Q (piece P of Q), within %ld frames",
+                             o.range, o.frames);
+        goto done;
+    }
+    if (o.list) {
+        rc = list_frames(&o, first, end);
+        goto done;
+    }
+    ctx = cli_ctx_new(CMD);
+    if (!ctx) {
+        rc = CLI_FAIL;
+        goto done;
+    }
+    cli_install_signals(ctx);
+    rotate_run r;
+    memset(&r, 0, sizeof r);
+    r.o = &o;
+    r.v = &v;
+    r.ctx = ctx;
+    r.streaming = o.raw || o.y4m;
+    r.stream = (cli_stream){ o.y4m ? CLI_STREAM_Y4M : CLI_STREAM_RAW, 0, 0, o.pix_channels,
+                             o.chroma, o.fps_num, o.fps_den };
+    rc = run(&r, p, pos[0], first, end);
+done:
+    cli_pipeline_free(p);
+    vw_ctx_free(ctx);
+    return rc;
+}

@@ -1,0 +1,417 @@
+/* test_cli_rotate.c - voxwarp rotate end to end, against build/voxwarp:
+ * frame names and count, frame k == render at angle k, --frame-range
+ * pieces == one run, raw and y4m streams, SIGINT / SIGTERM, usage errors,
+ * and the man page staying in step with --help.  A 32^3 volume with an
+ * off-center ball (so that turning it changes the picture), 32x32 images. */
+#include "testutil.h"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli/cli.h"
+
+/* cli_frame_angle, the expression rotate uses, compiled in */
+#include "cli/util.c"
+#include "cli/frames.c"
+
+static const char *volume_path(void)
+{
+    static char path[512];
+    if (path[0])
+        return path;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *vol = NULL;
+    size_t dim[3] = { 32, 32, 32 };
+    assert_int_equal(vw_volume_new(ctx, &vol, dim, VW_U8), VW_OK);
+    uint8_t *d = vol->data;
+    for (size_t k = 0; k < 32; k++)
+        for (size_t j = 0; j < 32; j++)
+            for (size_t i = 0; i < 32; i++) {
+                double x = (double)i - 20, y = (double)j - 13, z = (double)k - 15;
+                double r = x * x + y * y + z * z;
+                /* a ball off the axis plus a bar, so no view repeats */
+                int v = r < 49 ? 200 : (i > 6 && i < 10 && j > 4 && j < 27) ? 120 : 0;
+                d[(k * 32 + j) * 32 + i] = (uint8_t)v;
+            }
+    snprintf(path, sizeof path, "%s", tu_tmp("ball.nrrd"));
+    assert_int_equal(vw_volume_write_nrrd(ctx, vol, path, 0), VW_OK);
+    vw_volume_free(vol);
+    vw_ctx_free(ctx);
+    return path;
+}
+
+#define OPTS "--size 32x32"
+
+static unsigned char *slurp_file(const char *path, size_t *n)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return NULL;
+    fseek(fp, 0, SEEK_END);
+    long len = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    unsigned char *buf = malloc(len > 0 ? (size_t)len : 1);
+    size_t got = fread(buf, 1, (size_t)len, fp);
+    fclose(fp);
+    assert_int_equal(got, (size_t)len);
+    *n = got;
+    return buf;
+}
+
+static void assert_same_file(const char *a, const char *b)
+{
+    size_t na, nb;
+    unsigned char *da = slurp_file(a, &na), *db = slurp_file(b, &nb);
+    assert_non_null(da);
+    assert_non_null(db);
+    assert_int_equal(na, nb);
+    assert_memory_equal(da, db, na);
+    free(da);
+    free(db);
+}
+
+static int same_file(const char *a, const char *b)
+{
+    size_t na, nb;
+    unsigned char *da = slurp_file(a, &na), *db = slurp_file(b, &nb);
+    int same = da && db && na == nb && memcmp(da, db, na) == 0;
+    free(da);
+    free(db);
+    return same;
+}
+
+/* Names in a folder, sorted, as one space-separated string. */
+static char *list_dir(const char *dir)
+{
+    struct dirent **ents;
+    int n = scandir(dir, &ents, NULL, alphasort);
+    assert_true(n >= 0);
+    char *s = calloc(1, 16 + (size_t)n * 300);
+    for (int i = 0; i < n; i++) {
+        if (ents[i]->d_name[0] != '.') {
+            strcat(s, ents[i]->d_name);
+            strcat(s, " ");
+        }
+        free(ents[i]);
+    }
+    free(ents);
+    return s;
+}
+
+static void test_frame_count_and_names(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char *err = NULL;
+    char pattern[600];
+    snprintf(pattern, sizeof pattern, "%s/names/sub/head_%%04d.png", tu_tmpdir());
+    int st = tu_run(NULL, &err, "rotate '%s' " OPTS " --frames 5 -o '%s'", vol, pattern);
+    assert_int_equal(st, 0);
+    assert_string_equal(err, ""); /* not a terminal: no progress line */
+    char *names = list_dir(tu_tmp("names/sub"));
+    assert_string_equal(names, "head_0000.png head_0001.png head_0002.png head_0003.png "
+                               "head_0004.png ");
+    free(names);
+    free(err);
+}
+
+static void test_frame_equals_render(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char pattern[600], frame[600], single[600];
+    snprintf(pattern, sizeof pattern, "%s/eq/f_%%02d.png", tu_tmpdir());
+    /* an irregular step, so the angles are not integers */
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --elevation 20 --frames 7 "
+                            "--from 10 --to 100 -o '%s'", vol, pattern), 0);
+    const long ks[] = { 0, 3, 6 };
+    for (int i = 0; i < 3; i++) {
+        long k = ks[i];
+        snprintf(frame, sizeof frame, "%s/eq/f_%02ld.png", tu_tmpdir(), k);
+        snprintf(single, sizeof single, "%s/eq/render_%ld.png", tu_tmpdir(), k);
+        assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --elevation 20 "
+                                "--azimuth %.17g -o '%s'", vol,
+                                cli_frame_angle(10, 100, 7, k), single), 0);
+        assert_same_file(frame, single);
+    }
+    /* and the sequence really turns: frames differ */
+    snprintf(frame, sizeof frame, "%s/eq/f_00.png", tu_tmpdir());
+    snprintf(single, sizeof single, "%s/eq/f_03.png", tu_tmpdir());
+    assert_false(same_file(frame, single));
+}
+
+static void test_frame_equals_render_raycast(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char pattern[600], frame[600], single[600];
+    snprintf(pattern, sizeof pattern, "%s/rc/f_%%d.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --renderer raycast --frames 4 "
+                            "--axis x --frame-range 1:2 -o '%s'", vol, pattern), 0);
+    snprintf(frame, sizeof frame, "%s/rc/f_1.png", tu_tmpdir());
+    snprintf(single, sizeof single, "%s/rc/render.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --renderer raycast --up x "
+                            "--azimuth %.17g -o '%s'", vol, cli_frame_angle(0, 360, 4, 1),
+                            single), 0);
+    assert_same_file(frame, single);
+}
+
+static void test_frame_range_pieces_equal_full_run(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char full[600], part[600], a[600], b[600];
+    snprintf(full, sizeof full, "%s/full/f_%%03d.png", tu_tmpdir());
+    snprintf(part, sizeof part, "%s/part/f_%%03d.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 -o '%s'", vol, full), 0);
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 --frame-range 0:4 "
+                            "-o '%s'", vol, part), 0);
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 --frame-range 4:6 "
+                            "--jobs 1 -o '%s'", vol, part), 0);
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 --frame-range 2/3 "
+                            "-o '%s'", vol, part), 0);
+    char *nf = list_dir(tu_tmp("full")), *np = list_dir(tu_tmp("part"));
+    assert_string_equal(nf, np);
+    free(nf);
+    free(np);
+    for (int k = 0; k < 9; k++) {
+        snprintf(a, sizeof a, "%s/full/f_%03d.png", tu_tmpdir(), k);
+        snprintf(b, sizeof b, "%s/part/f_%03d.png", tu_tmpdir(), k);
+        assert_same_file(a, b);
+    }
+}
+
+/* Runs the tool with stdout to a file (streams are binary). */
+static int run_to_file(const char *out, const char *args)
+{
+    char cmd[4096];
+    snprintf(cmd, sizeof cmd, "%s %s >'%s' 2>/dev/null </dev/null", tu_bin(), args, out);
+    int st = system(cmd);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+static void test_raw_stream_length_and_first_frame(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char args[2048], png[600], raw[600];
+    snprintf(png, sizeof png, "%s/rawref/f_%%d.png", tu_tmpdir());
+    snprintf(args, sizeof args, "rotate '%s' " OPTS " --frames 3 -o '%s'", vol, png);
+    assert_int_equal(tu_run(NULL, NULL, "%s", args), 0);
+    snprintf(raw, sizeof raw, "%s", tu_tmp("frames.raw"));
+    snprintf(args, sizeof args, "rotate '%s' " OPTS " --frames 3 -o - --raw", vol);
+    assert_int_equal(run_to_file(raw, args), 0);
+
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img = NULL;
+    snprintf(png, sizeof png, "%s/rawref/f_0.png", tu_tmpdir());
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    size_t n, frame = (size_t)img->width * (size_t)img->height * (size_t)img->channels;
+    unsigned char *data = slurp_file(raw, &n);
+    assert_int_equal(img->width, 32);
+    assert_int_equal(n, 3 * frame);
+    for (int y = 0; y < img->height; y++)
+        assert_memory_equal(data + (size_t)y * (size_t)img->width * (size_t)img->channels,
+                            (uint8_t *)img->data + (size_t)y * img->stride,
+                            (size_t)img->width * (size_t)img->channels);
+    free(data);
+
+    /* rgba: one more byte per pixel */
+    snprintf(args, sizeof args, "rotate '%s' " OPTS " --frames 2 -o - --raw --pix-fmt rgba", vol);
+    assert_int_equal(run_to_file(raw, args), 0);
+    data = slurp_file(raw, &n);
+    assert_int_equal(n, 2 * 32 * 32 * 4);
+    free(data);
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
+
+static void test_y4m_header_and_frames(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char args[2048], out[600];
+    snprintf(out, sizeof out, "%s", tu_tmp("spin.y4m"));
+    snprintf(args, sizeof args, "rotate '%s' --size 34x30 --frames 4 -o - --y4m --fps 25", vol);
+    assert_int_equal(run_to_file(out, args), 0);
+    size_t n;
+    unsigned char *d = slurp_file(out, &n);
+    const char *hdr = "YUV4MPEG2 W34 H30 F25:1 Ip A1:1 C420jpeg XYSCSS=420JPEG\n";
+    size_t hl = strlen(hdr), fl = 6 + 34 * 30 + 2 * 17 * 15;
+    assert_true(n > hl);
+    assert_memory_equal(d, hdr, hl);
+    assert_int_equal(n, hl + 4 * fl);
+    for (int f = 0; f < 4; f++)
+        assert_memory_equal(d + hl + (size_t)f * fl, "FRAME\n", 6);
+    free(d);
+}
+
+/* Starts rotate in the background, waits for its first frame, signals it,
+ * and checks: the status, every file a complete PNG, no temporary left. */
+static void interrupt_run(int sig, int want_status, const char *sub)
+{
+    const char *vol = volume_path();
+    char dir[600], pattern[700];
+    snprintf(dir, sizeof dir, "%s/%s", tu_tmpdir(), sub);
+    snprintf(pattern, sizeof pattern, "%s/f_%%05d.png", dir);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        int fd = open("/dev/null", O_WRONLY);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        execl(tu_bin(), tu_bin(), "rotate", vol, "--size", "48x48", "--frames", "20000",
+              "--png-level", "9", "-o", pattern, (char *)NULL);
+        _exit(127);
+    }
+    char first[800];
+    snprintf(first, sizeof first, "%s/f_00000.png", dir);
+    for (int i = 0; i < 3000 && access(first, F_OK) != 0; i++) {
+        struct timespec ts = { 0, 10000000L };
+        nanosleep(&ts, NULL);
+    }
+    assert_int_equal(access(first, F_OK), 0);
+    kill(pid, sig);
+    int st;
+    assert_int_equal(waitpid(pid, &st, 0), pid);
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), want_status);
+
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    struct dirent **ents;
+    int n = scandir(dir, &ents, NULL, alphasort), files = 0;
+    for (int i = 0; i < n; i++) {
+        const char *name = ents[i]->d_name;
+        if (name[0] != '.') {
+            char path[1400];
+            snprintf(path, sizeof path, "%s/%s", dir, name);
+            /* only frame names: a temporary file would end otherwise */
+            assert_int_equal(strlen(name), strlen("f_00000.png"));
+            assert_string_equal(name + 7, ".png");
+            vw_image *img = NULL;
+            assert_int_equal(vw_png_read(ctx, &img, path), VW_OK);
+            assert_int_equal(img->width, 48);
+            vw_image_free(img);
+            files++;
+        }
+        free(ents[i]);
+    }
+    free(ents);
+    assert_true(files >= 1 && files < 20000);
+    vw_ctx_free(ctx);
+}
+
+static void test_sigint_leaves_complete_pngs(void **state)
+{
+    (void)state;
+    interrupt_run(SIGINT, 130, "int");
+}
+
+static void test_sigterm_exit_143(void **state)
+{
+    (void)state;
+    interrupt_run(SIGTERM, 143, "term");
+}
+
+static void expect_usage(const char *args, const char *needle)
+{
+    char *err = NULL;
+    int st = tu_run(NULL, &err, "rotate %s", args);
+    if (st != 2 || (needle && !strstr(err, needle)))
+        fail_msg("rotate %s: status %d, stderr: %s", args, st, err);
+    free(err);
+}
+
+static void test_invalid_arguments_exit_2(void **state)
+{
+    (void)state;
+    char in[700];
+    snprintf(in, sizeof in, "'%s'", volume_path());
+    char args[1400];
+#define BAD(rest, needle) \
+    (snprintf(args, sizeof args, "%s %s", in, rest), expect_usage(args, needle))
+    BAD("--frames 4", "needs -o");
+    BAD("--frames 0 -o 'f_%d.png'", "--frames");
+    BAD("--frames 4 -o f.png", "frame-number field");
+    BAD("--frames 4 -o 'f_%d_%d.png'", "more than one");
+    BAD("--frames 4 -o 'f_%d.png' --frame-range 3:1", "--frame-range");
+    BAD("--frames 4 -o 'f_%d.png' --frame-range 4:9", "--frame-range");
+    BAD("--frames 4 -o -", "--raw or --y4m");
+    BAD("--frames 4 -o - --raw --y4m", "exclude");
+    BAD("--frames 4 -o 'f_%d.png' --raw", "stdout");
+    BAD("--frames 4 -o - --y4m --json", "--json");
+    BAD("--frames 4 -o 'f_%d.png' --axis w", "up, x, y, z");
+    BAD("--frames 4 -o 'f_%d.png' --png-level 10", "0..9");
+    BAD("--frames 4 -o 'spin%d.gif'", "OpenImageIO");
+    BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
+    BAD("--frames 4 -o 'f_%d.png' --no-such-option", "valid options:");
+    expect_usage("", "needs one input");
+#undef BAD
+}
+
+static void test_help_has_examples(void **state)
+{
+    (void)state;
+    char *out = NULL;
+    assert_int_equal(tu_run(&out, NULL, "rotate --help"), 0);
+    assert_non_null(strstr(out, "Examples:"));
+    assert_non_null(strstr(out, "--frame-range"));
+    assert_non_null(strstr(out, "--azimuth")); /* the render options are there */
+    free(out);
+}
+
+static void test_list_prints_angles(void **state)
+{
+    (void)state;
+    char *out = NULL;
+    assert_int_equal(tu_run(&out, NULL, "rotate in.nrrd --frames 8 --from 90 --frame-range 6: "
+                            "--list -o 'x/f_%%02d.png'"), 0);
+    assert_string_equal(out, "6 360 x/f_06.png\n7 405 x/f_07.png\n");
+    free(out);
+}
+
+static void test_json_summary(void **state)
+{
+    (void)state;
+    char *out = NULL;
+    char pattern[600];
+    snprintf(pattern, sizeof pattern, "%s/json/f_%%d.png", tu_tmpdir());
+    assert_int_equal(tu_run(&out, NULL, "rotate '%s' " OPTS " --frames 3 --json -o '%s'",
+                            volume_path(), pattern), 0);
+    const char *keys[] = { "\"written\": 3,", "\"width\": 32,", "\"height\": 32,",
+                           "\"load\":", "\"prep\":", "\"classify\":", "\"encode\":",
+                           "\"render\":", "\"write\":", "\"fps\":", "\"memory_peak_bytes\":",
+                           "\"max_rss_bytes\":" };
+    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++)
+        if (!strstr(out, keys[i]))
+            fail_msg("no %s in %s", keys[i], out);
+    assert_int_equal(out[0], '{');
+    free(out);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_frame_count_and_names),
+        cmocka_unit_test(test_frame_equals_render),
+        cmocka_unit_test(test_frame_equals_render_raycast),
+        cmocka_unit_test(test_frame_range_pieces_equal_full_run),
+        cmocka_unit_test(test_raw_stream_length_and_first_frame),
+        cmocka_unit_test(test_y4m_header_and_frames),
+        cmocka_unit_test(test_sigint_leaves_complete_pngs),
+        cmocka_unit_test(test_sigterm_exit_143),
+        cmocka_unit_test(test_invalid_arguments_exit_2),
+        cmocka_unit_test(test_help_has_examples),
+        cmocka_unit_test(test_list_prints_angles),
+        cmocka_unit_test(test_json_summary),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
