@@ -158,7 +158,7 @@ static void test_frame_equals_render_raycast(void **state)
                             "--axis x --frame-range 1:2 -o '%s'", vol, pattern), 0);
     snprintf(frame, sizeof frame, "%s/rc/f_1.png", tu_tmpdir());
     snprintf(single, sizeof single, "%s/rc/render.png", tu_tmpdir());
-    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --renderer raycast --up x "
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --renderer raycast --up +x "
                             "--azimuth %.17g -o '%s'", vol, cli_frame_angle(0, 360, 4, 1),
                             single), 0);
     assert_same_file(frame, single);

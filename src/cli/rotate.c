@@ -153,9 +153,9 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
             "  stderr; the progress line only when stderr is a terminal.\n"
             "\n"
             "Examples:\n"
-            "  voxwarp rotate tests/data/brainsmall.den --preset mri --frames 72 \\\n"
+            "  voxwarp rotate tests/data/brainsmall.den --preset mri-head --frames 72 \\\n"
             "      -o 'frames/head_%%04d.png'\n"
-            "  voxwarp rotate ch2.nii.gz --preset mri --size 512x512 --frames 360 \\\n"
+            "  voxwarp rotate ch2.nii.gz --preset mri-head --size 512x512 --frames 360 \\\n"
             "      --png-level 1 -o 'spin/f_%%03d.png' --json\n"
             "  voxwarp rotate head.vwc --frames 360 --axis x --from -90 --to 90 -o 'nod_%%04d.png'\n"
             "  voxwarp rotate head.vwc --frames 360 -o - --y4m | ffmpeg -i - -c:v libx264 spin.mp4\n"
@@ -537,6 +537,11 @@ int cmd_rotate(int argc, char **argv)
         goto done;
     }
     cli_install_signals(ctx);
+    if ((o.raw || o.y4m) && isatty(1)) {
+        rc = cli_usage_error(CMD, "stdout is a terminal: pipe the %s frames into a program or "
+                             "redirect them to a file", o.raw ? "raw" : "y4m");
+        goto done;
+    }
     rotate_run r;
     memset(&r, 0, sizeof r);
     r.o = &o;
