@@ -397,6 +397,16 @@ static void test_json_summary(void **state)
     free(out);
 }
 
+static void test_man_page_in_step_with_help(void **state)
+{
+    (void)state;
+    /* doc/voxwarp.1 is generated from the --help texts; after changing one,
+     * run: sh scripts/gen-man.sh */
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd, "sh scripts/gen-man.sh --check '%s'", tu_bin());
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -412,6 +422,7 @@ int main(void)
         cmocka_unit_test(test_help_has_examples),
         cmocka_unit_test(test_list_prints_angles),
         cmocka_unit_test(test_json_summary),
+        cmocka_unit_test(test_man_page_in_step_with_help),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

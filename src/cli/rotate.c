@@ -487,6 +487,7 @@ int cmd_rotate(int argc, char **argv)
     o.fps_den = 1;
     cli_view v;
     cli_view_init(&v);
+    v.cmd = CMD;
     cli_pipeline *p = cli_pipeline_new();
     if (!p)
         return cli_fail(CMD, "out of memory");
@@ -518,8 +519,12 @@ int cmd_rotate(int argc, char **argv)
         rc = cli_usage_error(CMD, "--from and --to are the same angle");
         goto done;
     }
-    if (o.axis >= 0)
+    if (o.axis >= 0 && (!v.up_given || v.view.up_axis != o.axis)) {
+        /* --axis x is --up +x (keeping the sign of an --up on that axis) */
         v.view.up_axis = o.axis;
+        v.view.up_sign = 1;
+        v.up_given = 1;
+    }
     long first = 0, end = o.frames;
     if (o.range && cli_parse_frame_range(o.range, o.frames, &first, &end)) {
         rc = cli_usage_error(CMD, "--frame-range '%s': expected I:J with 0 <= I < J (J is "
