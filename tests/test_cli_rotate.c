@@ -350,11 +350,38 @@ static void test_invalid_arguments_exit_2(void **state)
     BAD("--frames 4 -o - --y4m --json", "--json");
     BAD("--frames 4 -o 'f_%d.png' --axis w", "up, x, y, z");
     BAD("--frames 4 -o 'f_%d.png' --png-level 10", "0..9");
-    BAD("--frames 4 -o 'spin%d.gif'", "OpenImageIO");
+    if (!vw_have_oiio())
+        BAD("--frames 4 -o 'spin%d.tif'", "built without OpenImageIO");
     BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
     BAD("--frames 4 -o 'f_%d.png' --no-such-option", "valid options:");
     expect_usage("", "needs one input");
 #undef BAD
+}
+
+static void test_other_formats_need_oiio(void **state)
+{
+    (void)state;
+    char path[600], *err = NULL;
+    snprintf(path, sizeof path, "%s/gif/spin.gif", tu_tmpdir());
+    int st = tu_run(NULL, &err, "rotate '%s' " OPTS " --frames 3 --fps 10 -o '%s'",
+                    volume_path(), path);
+    if (!vw_have_oiio()) {
+        assert_int_equal(st, 2);
+        assert_non_null(strstr(err, "built without OpenImageIO"));
+        assert_int_not_equal(access(path, F_OK), 0);
+    } else {
+        assert_int_equal(st, 0);
+        size_t n;
+        unsigned char *d = slurp_file(path, &n);
+        assert_non_null(d);
+        assert_true(n > 6);
+        assert_memory_equal(d, "GIF8", 4); /* one animated GIF, not frames */
+        free(d);
+        char *names = list_dir(tu_tmp("gif"));
+        assert_string_equal(names, "spin.gif ");
+        free(names);
+    }
+    free(err);
 }
 
 static void test_help_has_examples(void **state)
@@ -419,6 +446,7 @@ int main(void)
         cmocka_unit_test(test_sigint_leaves_complete_pngs),
         cmocka_unit_test(test_sigterm_exit_143),
         cmocka_unit_test(test_invalid_arguments_exit_2),
+        cmocka_unit_test(test_other_formats_need_oiio),
         cmocka_unit_test(test_help_has_examples),
         cmocka_unit_test(test_list_prints_angles),
         cmocka_unit_test(test_json_summary),

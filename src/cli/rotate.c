@@ -42,7 +42,15 @@ typedef struct rotate_opts {
     int fps_num, fps_den;
     long jobs;
     int json, quiet, list;
+    int kind;            /* OUT_* (set by check_output) */
 } rotate_opts;
+
+enum {
+    OUT_PNG,    /* a PNG per frame (vw_png_write, --png-level) */
+    OUT_IMAGE,  /* another format per frame, by extension (OpenImageIO) */
+    OUT_GIF,    /* one animated GIF (OpenImageIO) */
+    OUT_STREAM  /* raw or y4m on stdout */
+};
 
 static const cli_opt rotate_table[] = {
     { "output", "PATTERN", "frame files, e.g. 'frames/head_%04d.png' (-o); '-' = stdout" },
@@ -56,7 +64,7 @@ static const cli_opt rotate_table[] = {
     { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered)" },
     { "y4m", NULL, "with -o -: a YUV4MPEG2 stream on stdout (BT.601, 4:2:0)" },
     { "chroma", "420|444", "--y4m chroma subsampling (420)" },
-    { "fps", "N[/D]", "--y4m frame rate (30)" },
+    { "fps", "N[/D]", "frame rate of --y4m and of an animated .gif (30)" },
     { "jobs", "N", "frames rendered at once, one thread each (default: --threads)" },
     { "list", NULL, "print 'frame azimuth file' per frame and exit (no rendering)" },
     { "json", NULL, "print a summary (timings, fps, size, memory) on stdout" },
@@ -189,8 +197,9 @@ typedef struct rotate_run {
     worker *w;
     int nworkers;
     cli_stream stream;
-    int streaming;
+    int streaming;       /* OUT_STREAM */
     size_t rec_bytes;
+    vw_gif *gif;
     cli_progress progress;
     long written;
 } rotate_run;
@@ -208,13 +217,14 @@ static int render_frame(void *user, int wi, long k)
     w->render_s += t1 - t0;
     if (st)
         return cli_lib_error(CMD, w->ctx);
-    if (r->streaming) {
+    if (r->o->kind == OUT_STREAM) {
         cli_stream_convert(&r->stream, w->img, w->rec);
-    } else {
+    } else if (r->o->kind != OUT_GIF) {
         char name[4096];
         if (cli_frame_name(name, sizeof name, r->o->output, k))
             return cli_fail(CMD, "frame %ld: file name too long", k);
-        if (vw_png_write(w->ctx, name, w->img, r->o->png_level))
+        if (r->o->kind == OUT_PNG ? vw_png_write(w->ctx, name, w->img, r->o->png_level)
+                                  : vw_image_write(w->ctx, name, w->img, NULL))
             return cli_lib_error(CMD, w->ctx);
     }
     w->write_s += cli_now() - t1;
@@ -226,8 +236,13 @@ static int emit_frame(void *user, int wi, long k)
     rotate_run *r = user;
     worker *w = &r->w[wi];
     double t0 = cli_now();
-    if (fwrite(w->rec, 1, r->rec_bytes, stdout) != r->rec_bytes)
+    if (r->gif) {
+        /* the GIF writer's context is used by one emitting thread at a time */
+        if (vw_gif_add(r->gif, w->img))
+            return cli_lib_error(CMD, r->ctx);
+    } else if (fwrite(w->rec, 1, r->rec_bytes, stdout) != r->rec_bytes) {
         return cli_fail(CMD, "frame %ld: writing to stdout: %s", k, strerror(errno));
+    }
     w->write_s += cli_now() - t0;
     return 0;
 }
@@ -369,20 +384,22 @@ static int check_output(rotate_opts *o)
         return cli_usage_error(CMD, "--pix-fmt applies to --raw only");
     if (o->json && to_stdout)
         return cli_usage_error(CMD, "--json cannot share stdout with the frames of -o -");
-    if (to_stdout)
+    if (to_stdout) {
+        o->kind = OUT_STREAM;
         return 0;
-    const char *dot = strrchr(o->output, '.');
-    if (!dot || strchr(dot, '/') || strcasecmp(dot, ".png") != 0) {
-#ifdef VW_HAVE_OIIO
-        return cli_usage_error(CMD, "-o %s: rotate writes .png frames (other formats through "
-                               "OpenImageIO are not available in rotate yet); or stream with "
-                               "-o - --raw|--y4m", o->output);
-#else
-        return cli_usage_error(CMD, "-o %s: '%s' needs OpenImageIO, and this voxwarp was built "
-                               "without OpenImageIO; write .png frames or stream with "
-                               "-o - --raw|--y4m", o->output, dot ? dot : "no extension");
-#endif
     }
+    const char *dot = strrchr(o->output, '.');
+    if (dot && strchr(dot, '/'))
+        dot = NULL;
+    o->kind = dot && !strcasecmp(dot, ".png") ? OUT_PNG
+            : dot && !strcasecmp(dot, ".gif") && !strchr(o->output, '%') ? OUT_GIF : OUT_IMAGE;
+    if (o->kind != OUT_PNG && !vw_have_oiio())
+        return cli_usage_error(CMD, "-o %s: %s needs OpenImageIO, and this voxwarp was built "
+                               "without OpenImageIO; write .png frames or stream with "
+                               "-o - --raw|--y4m", o->output,
+                               dot ? dot : "a name without an extension");
+    if (o->kind == OUT_GIF)
+        return 0; /* one file for the whole sequence */
     char why[256];
     if (cli_frame_pattern_check(o->output, why, sizeof why))
         return cli_usage_error(CMD, "-o: %s", why);
@@ -435,23 +452,41 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         if (!r->stream.channels)
             r->stream.channels = cv->color;
         r->rec_bytes = cli_stream_frame_bytes(&r->stream);
-    } else if ((rc = make_folder(o->output))) {
+    } else if (o->kind != OUT_GIF && (rc = make_folder(o->output))) {
         goto out;
     }
     if ((rc = workers_new(r, per_job)))
         goto out;
+    if (o->kind == OUT_GIF) {
+        if ((rc = make_folder(o->output)))
+            goto out;
+        if (vw_gif_open(r->ctx, &r->gif, o->output, v->view.width, v->view.height,
+                        (double)o->fps_num / o->fps_den)) {
+            rc = cli_lib_error(CMD, r->ctx);
+            goto out;
+        }
+    }
+    int ordered = r->streaming || r->gif;
     if (r->streaming && cli_stream_header(&r->stream, stdout)) {
         rc = cli_fail(CMD, "writing to stdout: %s", strerror(errno));
         goto out;
     }
     double precompute_s = cli_now() - t0;
     cli_progress_start(&r->progress, CMD, end - first, !o->quiet && isatty(2));
-    cli_schedule s = { first, end, r->nworkers, r->streaming, r, render_frame,
-                       r->streaming ? emit_frame : NULL, frame_done, stop_requested };
+    cli_schedule s = { first, end, r->nworkers, ordered, r, render_frame,
+                       ordered ? emit_frame : NULL, frame_done, stop_requested };
     double t1 = cli_now();
     rc = cli_schedule_run(&s);
     if (!rc && r->streaming && fflush(stdout))
         rc = cli_fail(CMD, "writing to stdout: %s", strerror(errno));
+    if (r->gif) {
+        /* an interrupted or failed GIF is discarded: no partial file */
+        if (rc || cli_signal_status())
+            vw_gif_free(r->gif);
+        else if (vw_gif_close(r->gif)) /* closes and frees */
+            rc = cli_lib_error(CMD, r->ctx);
+        r->gif = NULL;
+    }
     double frames_s = cli_now() - t1;
     cli_progress_end(&r->progress);
     int sig = cli_signal_status();
@@ -468,6 +503,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     if (o->json)
         print_json(r, input, first, end, &t, precompute_s, frames_s, rc);
 out:
+    vw_gif_free(r->gif);
     workers_free(r);
     vw_rle_free(r->rle);
     r->rle = NULL;
@@ -525,6 +561,7 @@ int cmd_rotate(int argc, char **argv)
         v.view.up_sign = 1;
         v.up_given = 1;
     }
+    cli_view_default_up(&v, pos[0]); /* as render does, unless --up / --axis */
     long first = 0, end = o.frames;
     if (o.range && cli_parse_frame_range(o.range, o.frames, &first, &end)) {
         rc = cli_usage_error(CMD, "--frame-range '%s': expected I:J with 0 <= I < J (J is "
@@ -552,7 +589,7 @@ int cmd_rotate(int argc, char **argv)
     r.o = &o;
     r.v = &v;
     r.ctx = ctx;
-    r.streaming = o.raw || o.y4m;
+    r.streaming = o.kind == OUT_STREAM;
     r.stream = (cli_stream){ o.y4m ? CLI_STREAM_Y4M : CLI_STREAM_RAW, 0, 0, o.pix_channels,
                              o.chroma, o.fps_num, o.fps_den };
     rc = run(&r, p, pos[0], first, end);
