@@ -363,6 +363,8 @@ static void test_invalid_arguments_exit_2(void **state)
     BAD("--frames 4 -o 'f_%d.png' --png-level 10", "0..9");
     if (!vw_have_oiio())
         BAD("--frames 4 -o 'spin%d.tif'", "built without OpenImageIO");
+    else
+        BAD("--frames 4 -o 'spin%d.gif'", "one animation");
     BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
     BAD("--frames 4 -o 'f_%d.png' --no-such-option", "valid options:");
     expect_usage("", "needs one input");

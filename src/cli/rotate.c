@@ -400,6 +400,9 @@ static int check_output(rotate_opts *o)
                                dot ? dot : "a name without an extension");
     if (o->kind == OUT_GIF)
         return 0; /* one file for the whole sequence */
+    if (dot && !strcasecmp(dot, ".gif"))
+        return cli_usage_error(CMD, "-o %s: a GIF is one animation of all the frames: use a "
+                               "name without a frame-number field (-o spin.gif)", o->output);
     char why[256];
     if (cli_frame_pattern_check(o->output, why, sizeof why))
         return cli_usage_error(CMD, "-o: %s", why);
