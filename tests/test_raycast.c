@@ -137,6 +137,26 @@ static void test_slab_half_step(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Early termination stops a ray at the first sample that brings its
+ * opacity to the threshold: 9 voxels of 0.2 stop after 4 (1 - 0.8^4 =
+ * 0.59 >= 0.5) instead of reaching 1 - 0.8^9. */
+static void test_early_termination(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    slab_arg s = { 1, 0, 8, 51 / 255.0, { 1, 1, 1 } };
+    vw_classified *cv = make_cv(ctx, 9, 9, 9, NULL, 1, fill_slab, &s);
+    vw_view v = view_at(9, 9, 0, 0);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.early_termination = 0.5;
+    vw_image *img = render(ctx, cv, &v, &o);
+    assert_int_equal(px(img, 4, 4, 0), expect8(1 - pow(1 - s.a, 4)));
+    vw_image_free(img);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 /* ---- transparent volumes ---- */
 
 static void fill_faint(const double p[3], const void *user, double rgb[3], double *a)
@@ -451,6 +471,32 @@ static void test_anisotropic_spacing(void **state)
     vw_ctx_free(ctx);
 }
 
+/* --pan moves the picture by whole pixels: X to the right, Y up. */
+static void test_pan_shifts_picture(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_classified *cv = make_cv(ctx, 21, 25, 17, NULL, 3, fill_blobs, NULL);
+    vw_view v = view_at(40, 32, 30, 20);
+    vw_image *a = render(ctx, cv, &v, NULL);
+    v.pan[0] = 3;
+    v.pan[1] = 2;
+    vw_image *b = render(ctx, cv, &v, NULL);
+    int worst = 0;
+    for (int y = 0; y < 30; y++)
+        for (int x = 3; x < 40; x++)
+            for (int c = 0; c < 3; c++) {
+                int d = abs(px(b, x, y, c) - px(a, x - 3, y + 2, c));
+                worst = d > worst ? d : worst;
+            }
+    assert_true(worst <= 1);
+    assert_true(max_diff(a, b) > 20); /* and it did move */
+    vw_image_free(b);
+    vw_image_free(a);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 /* ---- super-sampling ---- */
 
 /* N x N rays per pixel average the sub-pixel centers: a 2x2 render equals
@@ -539,6 +585,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_slab_closed_form),
         cmocka_unit_test(test_slab_half_step),
+        cmocka_unit_test(test_early_termination),
         cmocka_unit_test(test_transparent_is_background),
         cmocka_unit_test(test_min_opacity_threshold),
         cmocka_unit_test(test_sphere_silhouette),
@@ -546,6 +593,7 @@ int main(void)
         cmocka_unit_test(test_pinwheel_azimuth_steps),
         cmocka_unit_test(test_top_view_rotates_picture),
         cmocka_unit_test(test_anisotropic_spacing),
+        cmocka_unit_test(test_pan_shifts_picture),
         cmocka_unit_test(test_rays_per_pixel),
         cmocka_unit_test(test_bad_arguments),
         cmocka_unit_test(test_interrupt),
