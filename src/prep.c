@@ -410,6 +410,44 @@ int vw_volume_resample(vw_ctx *ctx, vw_volume **out, const vw_volume *in,
 
 /* ---- the whole preparation ---- */
 
+/* Percentiles for the window.  Integer types of up to 16 bits: exact
+ * (vw_volume_percentiles uses a histogram).  Others: a histogram of
+ * NBINS bins between min and max, with linear interpolation inside a bin,
+ * so the error is below (max - min) / NBINS, invisible in a display window
+ * and far cheaper than sorting a copy of 10^7 values. */
+#define NBINS 65536
+
+static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s,
+                              const double p[2], double q[2])
+{
+    if (vw_type_size(v->type) <= 2 || s->finite == 0 || !(s->max > s->min))
+        return vw_volume_percentiles(ctx, v, p, 2, q);
+    uint32_t *h = vw__calloc(ctx, NBINS, sizeof *h);
+    if (!h)
+        return ctx->status;
+    double scale = NBINS / (s->max - s->min);
+    size_t n = vw_volume_count(v);
+    for (size_t i = 0; i < n; i++) {
+        double x = v->type == VW_F32 ? ((const float *)v->data)[i] : vw_volume_get_index(v, i);
+        if (!isfinite(x))
+            continue;
+        long b = (long)((x - s->min) * scale);
+        h[b < 0 ? 0 : b >= NBINS ? NBINS - 1 : b]++;
+    }
+    for (int k = 0; k < 2; k++) {
+        /* the same rank convention as vw_volume_percentiles: p/100 (N-1) */
+        double rank = p[k] / 100.0 * (double)(s->finite - 1), acc = 0;
+        int b = 0;
+        while (b < NBINS - 1 && acc + h[b] <= rank)
+            acc += h[b++];
+        double frac = h[b] ? (rank - acc + 0.5) / h[b] : 0.5;
+        q[k] = s->min + (b + (frac > 1 ? 1 : frac)) / scale;
+        if (q[k] > s->max) q[k] = s->max;
+    }
+    vw__free(ctx, h);
+    return VW_OK;
+}
+
 static int find_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
                        vw_prep_info *info)
 {
@@ -430,7 +468,7 @@ static int find_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
         break;
     case VW_WINDOW_PERCENTILE: {
         double q[2];
-        st = vw_volume_percentiles(ctx, v, o->window, 2, q);
+        st = window_percentiles(ctx, v, &s, o->window, q);
         if (st)
             return st;
         info->lo = q[0];
