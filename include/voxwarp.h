@@ -355,9 +355,10 @@ typedef struct vw_prep_info {
 /* f1 = clamp((f0 - lo) / (hi - lo), 0, 1) over the cropped input, then
  * blurred, then resampled (in this order: crop, window, blur, resample).
  * The result is f32 in [0, 1] with the new spacing; non-finite input
- * values become 0.  `info` may be NULL.  A window with lo >= hi (e.g. a
- * constant volume) maps everything to 0 after a warning-free adjustment
- * hi = lo + 1. */
+ * values become 0.  `info` may be NULL.  Percentiles of data wider than
+ * 16 bits come from a 65536-bin histogram (error < (max - min) / 131072).
+ * A percentile or sigma window with lo >= hi (e.g. a constant volume) is
+ * widened to hi = lo + 1, so everything maps to 0. */
 int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *in,
             const vw_prep_opts *o);
 

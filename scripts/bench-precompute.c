@@ -99,6 +99,36 @@ static void premult_error(const vw_classified *cv)
            r_pre_faint / (k * (double)(faint ? faint : 1)),
            r_str_faint / (k * (double)(faint ? faint : 1)));
     (void)e_str;
+
+    /* The image: the same ray-cast view of the volume as stored (straight)
+     * and as it would be after a round trip through 8-bit premultiplied
+     * storage (color = round(255 c a) / (255 a)). */
+    vw_classified *pm = NULL;
+    if (vw_classified_new(cv->ctx, &pm, cv->dim, cv->spacing, cv->color))
+        return;
+    memcpy(pm->data, cv->data, n * (size_t)nc);
+    for (size_t v = 0; v < n; v++) {
+        uint8_t *p = pm->data + v * (size_t)nc;
+        double a = p[cv->color] / 255.0;
+        for (int c = 0; c < cv->color && p[cv->color]; c++) {
+            double back = round(p[c] * a) / a;
+            p[c] = (uint8_t)(back > 255 ? 255 : round(back));
+        }
+    }
+    vw_view view;
+    vw_view_init(&view);
+    vw_image *i1 = NULL, *i2 = NULL;
+    vw_image_diff d;
+    if (!vw_image_new(cv->ctx, &i1, 256, 256, cv->color, 8) &&
+        !vw_image_new(cv->ctx, &i2, 256, 256, cv->color, 8) &&
+        !vw_raycast(cv->ctx, i1, cv, &view, NULL) && !vw_raycast(cv->ctx, i2, pm, &view, NULL) &&
+        !vw_image_compare(cv->ctx, &d, i1, i2, 1))
+        printf("premult: ray-cast 256x256 image, straight vs premultiplied storage: RMSE %.3f, "
+               "max %.0f levels, %zu pixels differ by > 1 level, PSNR %.1f dB\n", d.rmse,
+               d.max_abs, d.differing, d.psnr);
+    vw_image_free(i1);
+    vw_image_free(i2);
+    vw_classified_free(pm);
 }
 
 int main(int argc, char **argv)

@@ -412,10 +412,21 @@ int vw_volume_resample(vw_ctx *ctx, vw_volume **out, const vw_volume *in,
 
 /* Percentiles for the window.  Integer types of up to 16 bits: exact
  * (vw_volume_percentiles uses a histogram).  Others: a histogram of
- * NBINS bins between min and max, with linear interpolation inside a bin,
- * so the error is below (max - min) / NBINS, invisible in a display window
- * and far cheaper than sorting a copy of 10^7 values. */
+ * NBINS bins between min and max; a value of a given rank is taken as
+ * the center of its bin, so the error is below (max - min) / (2 NBINS):
+ * invisible in a display window and far cheaper than sorting a copy of
+ * 10^7 values. */
 #define NBINS 65536
+
+static double value_at_rank(const uint32_t *h, size_t r, const vw_stats *s)
+{
+    size_t acc = 0;
+    int b = 0;
+    while (b < NBINS - 1 && acc + h[b] <= r)
+        acc += h[b++];
+    double v = s->min + (b + 0.5) * (s->max - s->min) / NBINS;
+    return v < s->min ? s->min : v > s->max ? s->max : v;
+}
 
 static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s,
                               const double p[2], double q[2])
@@ -435,14 +446,13 @@ static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s
         h[b < 0 ? 0 : b >= NBINS ? NBINS - 1 : b]++;
     }
     for (int k = 0; k < 2; k++) {
-        /* the same rank convention as vw_volume_percentiles: p/100 (N-1) */
-        double rank = p[k] / 100.0 * (double)(s->finite - 1), acc = 0;
-        int b = 0;
-        while (b < NBINS - 1 && acc + h[b] <= rank)
-            acc += h[b++];
-        double frac = h[b] ? (rank - acc + 0.5) / h[b] : 0.5;
-        q[k] = s->min + (b + (frac > 1 ? 1 : frac)) / scale;
-        if (q[k] > s->max) q[k] = s->max;
+        /* the same convention as vw_volume_percentiles: rank p/100 (N-1),
+         * linear between the values of the two ranks around it; each value
+         * is known to half a bin (the center of its bin) */
+        double rank = p[k] / 100.0 * (double)(s->finite - 1);
+        size_t r0 = (size_t)floor(rank);
+        double v0 = value_at_rank(h, r0, s), v1 = r0 + 1 < s->finite ? value_at_rank(h, r0 + 1, s) : v0;
+        q[k] = v0 + (rank - (double)r0) * (v1 - v0);
     }
     vw__free(ctx, h);
     return VW_OK;

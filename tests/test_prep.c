@@ -67,6 +67,29 @@ static void test_default_window_is_percentiles(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Float data: percentiles from a fine histogram, within range / 65536 of
+ * the exact (interpolated-rank) value. */
+static void test_float_percentile_window(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = f32_volume(ctx, 10, 10, 10), *f1;
+    for (int n = 0; n < 1000; n++)
+        ((float *)v->data)[n] = (float)((n * 7919) % 1000) * 0.5f; /* 0 .. 499.5 shuffled */
+    vw_prep_opts o;
+    vw_prep_info info;
+    vw_prep_opts_init(&o);
+    o.window[0] = 10;
+    o.window[1] = 75;
+    assert_int_equal(vw_prep(ctx, &f1, &info, v, &o), VW_OK);
+    double tol = 499.5 / 65536 / 2 + 1e-9;
+    assert_true(fabs(info.lo - 0.5 * 99.9) <= tol);     /* rank 99.9 of 0..999 */
+    assert_true(fabs(info.hi - 0.5 * 749.25) <= tol);
+    vw_volume_free(f1);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 static void test_blur_keeps_the_mean(void **state)
 {
     (void)state;
@@ -185,6 +208,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_window_maps_and_clamps),
         cmocka_unit_test(test_default_window_is_percentiles),
+        cmocka_unit_test(test_float_percentile_window),
         cmocka_unit_test(test_blur_keeps_the_mean),
         cmocka_unit_test(test_blur_smooths_a_step),
         cmocka_unit_test(test_bspline_keeps_constants_and_ramps),
