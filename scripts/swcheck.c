@@ -3,14 +3,15 @@
  *
  *   swcheck validate [opts] VOLUME   PSNR of shear-warp vs the ray caster
  *                                    over N view directions
- *   swcheck rotate   [opts] VOLUME   azimuth 40..50 in 1-degree steps:
- *                                    frame-to-frame RMSE (principal-axis
- *                                    switch)
+ *   swcheck rotate   [opts] VOLUME   11 frames 1 degree apart about the
+ *                                    principal-axis switch (40..50 for
+ *                                    cubic voxels): frame-to-frame RMSE
  *   swcheck time     [opts] VOLUME   milliseconds per frame over a
  *                                    rotation (medians)
  *
  * VOLUME is a file the library reads, "raw:X,Y,Z:TYPE[:little|big][:OFF]
- * :PATH", or "ml:N" (an N^3 Marschner-Lobb phantom).  The volume is mapped
+ * :PATH", "ml:N" (an N^3 Marschner-Lobb volume, made here) or
+ * "phantom:KIND:N" (vw_phantom; values 0..1 map to 0..255).  The volume is mapped
  * to 8 bits through a window (default its 1st..99.5th percentile, or
  * --window LO,HI), then classified as the benchmark does: opacity = value
  * ramp x gradient-magnitude ramp (central differences / 2, 8-bit units per
@@ -112,6 +113,24 @@ static uint8_t *load8(vw_ctx *ctx, const args *a, size_t dim[3], double sp[3])
                     double v = marschner_lobb(i * c - 1, j * c - 1, k * c - 1);
                     q[(k * n + j) * n + i] = (uint8_t)lrint(255 * fmin(fmax(v, 0), 1));
                 }
+        return q;
+    }
+    if (strncmp(a->input, "phantom:", 8) == 0) {
+        char kind[64];
+        size_t n = 0;
+        const char *c = strrchr(a->input, ':');
+        snprintf(kind, sizeof kind, "%.*s", (int)(c - a->input - 8), a->input + 8);
+        n = (size_t)atol(c + 1);
+        vw_volume *vol;
+        if (vw_phantom(ctx, &vol, kind, n) != VW_OK)
+            die("phantom", ctx);
+        memcpy(dim, vol->dim, sizeof vol->dim);
+        memcpy(sp, vol->spacing, sizeof vol->spacing);
+        size_t cnt = vw_volume_count(vol);
+        q = malloc(cnt);
+        for (size_t v = 0; v < cnt; v++)
+            q[v] = (uint8_t)lrint(255 * fmin(fmax(vw_volume_get_index(vol, v), 0), 1));
+        vw_volume_free(vol);
         return q;
     }
     vw_read_opts ro;
@@ -292,8 +311,28 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
     vw_image_free(ra);
 }
 
-/* Azimuth 40..50 degrees in 1-degree steps (elevation as given): the RMSE
- * between consecutive frames, for shear-warp and for the ray caster. */
+/* The azimuth in [0, 90) where the principal axis changes during a
+ * rotation about the up axis (45 degrees for cubic voxels), to 1/8 degree. */
+static double find_switch(vw_ctx *ctx, vw_view v, const vw_classified *cv)
+{
+    int prev = -1;
+    for (double az = 0; az < 90; az += 0.125) {
+        double M[3][4];
+        vw_factor f;
+        v.azimuth = az;
+        if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
+            vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
+            die("factoring", ctx);
+        if (prev >= 0 && f.axis != prev)
+            return az;
+        prev = f.axis;
+    }
+    return 45;
+}
+
+/* Eleven frames 1 degree apart about the principal-axis switch (40..50
+ * degrees of azimuth for cubic voxels): the RMSE between consecutive
+ * frames, for shear-warp and for the ray caster. */
 static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
 {
     vw_view v;
@@ -305,17 +344,14 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
         for (int b = 0; b < 2; b++)
             img[r][b] = new_image(ctx, &v, cv->color);
     double d[2][10], l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
-    int axis_prev = -1, switch_at = -1;
+    double az0 = floor(find_switch(ctx, v, cv)) - 5;
     for (int n = 0; n <= 10; n++) {
-        v.azimuth = 40 + n;
+        v.azimuth = az0 + n;
         double M[3][4];
         vw_factor f;
         if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
             vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
             die("factoring", ctx);
-        if (axis_prev >= 0 && f.axis != axis_prev)
-            switch_at = 40 + n;
-        axis_prev = f.axis;
         o.step = f.sample_length / l0;
         vw_image *s = img[0][n & 1], *r = img[1][n & 1];
         if (vw_shearwarp_render(sw, s, &v, &o) != VW_OK || vw_raycast(ctx, r, cv, &v, &o) != VW_OK)
@@ -329,16 +365,16 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
             }
     }
     for (int k = 0; k < 2; k++) {
-        double mx = 0;
-        int at = 0;
+        double mx = 0, at = 0;
         for (int n = 0; n < 10; n++)
             if (d[k][n] > mx) {
                 mx = d[k][n];
-                at = 41 + n;
+                at = az0 + n + 1;
             }
         double med = median(d[k], 10);
-        printf("rotate %s axis_switch_at %d max_rmse %.3f at %d median_rmse %.3f ratio %.2f\n",
-               k ? "raycast" : "shearwarp", switch_at, mx, at, med, med > 0 ? mx / med : 0);
+        printf("rotate %s axis_switch_at %.3f max_rmse %.3f at %.0f median_rmse %.3f ratio %.2f\n",
+               k ? "raycast" : "shearwarp", find_switch(ctx, v, cv), mx, at, med,
+               med > 0 ? mx / med : 0);
     }
     for (int r = 0; r < 2; r++)
         for (int b = 0; b < 2; b++)
