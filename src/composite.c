@@ -297,8 +297,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         int32_t *nx = s.next + (size_t)r * (W + 1);
         for (int32_t u = 0; u <= W; u++)
             nx[u] = u;
-        memset(job->img + (begin + r + VW__PAD) * job->stride + (size_t)VW__PAD * nc, 0,
-               (size_t)W * nc * sizeof(float));
+        memset(job->img + (begin + r) * job->stride, 0, (size_t)W * nc * sizeof(float));
+        job->row_lo[begin + r] = W;
+        job->row_hi[begin + r] = 0;
     }
     const double kmax = (double)(f->nk - 1);
     long k = f->kfirst;
@@ -331,7 +332,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, iu);
             int np = merge(s.piv, la, lb, iu);
             const float *A = la ? la->buf : s.zero, *B = lb ? lb->buf : s.zero;
-            float *px = job->img + (size_t)(v + VW__PAD) * job->stride + (size_t)VW__PAD * nc;
+            float *px = job->img + (size_t)v * job->stride;
+            if (np > 0) {
+                if (s.piv[0] < job->row_lo[v])
+                    job->row_lo[v] = s.piv[0];
+                if (s.piv[2 * np - 1] > job->row_hi[v])
+                    job->row_hi[v] = s.piv[2 * np - 1] > W ? W : s.piv[2 * np - 1];
+            }
             for (int m = 0; m < np; m++) {
                 int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
                 if (q > W)
@@ -345,6 +352,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         if (!live)
             break;
     }
+    for (size_t v = begin; v < end; v++)
+        vw__resolve_row(job->fx, job->img + v * job->stride, nc, (long)v);
 }
 
 int vw__composite(vw__composite_job *job, int threads)
@@ -361,5 +370,22 @@ int vw__composite(vw__composite_job *job, int threads)
         }
     }
     job->prem = prem;
-    return vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
+    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
+    /* the box of written pixels, for the warp to skip the empty rest */
+    vw__fiximg *fx = job->fx;
+    fx->u0 = job->f->width;
+    fx->u1 = 0;
+    fx->v0 = job->f->height;
+    fx->v1 = 0;
+    for (int32_t v = 0; v < job->f->height; v++)
+        if (job->row_lo[v] < job->row_hi[v]) {
+            if (job->row_lo[v] < fx->u0)
+                fx->u0 = job->row_lo[v];
+            if (job->row_hi[v] > fx->u1)
+                fx->u1 = job->row_hi[v];
+            if (v < fx->v0)
+                fx->v0 = v;
+            fx->v1 = v + 1;
+        }
+    return st;
 }

@@ -16,6 +16,7 @@ struct vw_shearwarp {
     size_t img_floats;
     int16_t *fix;        /* the warp's fixed-point image */
     size_t fix_samples;
+    int32_t *rows;       /* per intermediate row: span written (2 x h_max) */
     char *scratch;       /* per-worker compositor scratch */
     size_t scratch_bytes; /* per worker */
     int workers;
@@ -58,6 +59,7 @@ void vw_shearwarp_free(vw_shearwarp *sw)
         return;
     vw__free(sw->ctx, sw->img);
     vw__free(sw->ctx, sw->fix);
+    vw__free(sw->ctx, sw->rows);
     vw__free(sw->ctx, sw->scratch);
     vw__free(sw->ctx, sw);
 }
@@ -75,7 +77,7 @@ static int size_buffers(vw_shearwarp *sw, int workers, int nc)
 {
     vw_ctx *ctx = sw->ctx;
     size_t floats;
-    if (!vw__mul3(sw->w_max + 2 * VW__PAD, sw->h_max + 2 * VW__PAD, (size_t)nc, &floats))
+    if (!vw__mul3(sw->w_max, sw->h_max, (size_t)nc, &floats))
         return vw__err(ctx, VW_ERR_LIMIT, "shear-warp: intermediate image too large");
     if (floats > sw->img_floats) {
         float *p = vw__realloc(ctx, sw->img, floats * sizeof(float));
@@ -84,13 +86,18 @@ static int size_buffers(vw_shearwarp *sw, int workers, int nc)
         sw->img = p;
         sw->img_floats = floats;
     }
-    size_t fs = vw__warp_fix_samples(sw->w_max, sw->h_max);
+    size_t fs = vw__fix_samples(sw->w_max, sw->h_max);
     if (fs > sw->fix_samples) {
         int16_t *p = vw__realloc(ctx, sw->fix, fs * sizeof(int16_t));
         if (!p)
             return vw__err_prefix(ctx, "allocating the warp's image");
         sw->fix = p;
         sw->fix_samples = fs;
+    }
+    if (!sw->rows) {
+        sw->rows = vw__calloc(ctx, 2 * sw->h_max, sizeof *sw->rows);
+        if (!sw->rows)
+            return vw__err_prefix(ctx, "allocating the row spans");
     }
     if (workers > sw->workers) {
         size_t per = vw__composite_scratch(sw->ni_max, sw->w_max), all;
@@ -155,22 +162,28 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         min_byte = rle->min_byte;
     vw__opacity_tables(alpha, cscale, f->sample_length / l0, min_byte);
 
-    sw->stride = (size_t)(f->width + 2 * VW__PAD) * nc;
+    sw->stride = (size_t)f->width * nc;
+    vw__fiximg fx = { .fix = sw->fix, .lanes = nc == 4 ? 4 : 1, .W = f->width,
+                      .H = f->height };
+    fx.fstride = (size_t)(f->width + 2 * VW__PAD) * fx.lanes;
+    /* gray: the mean of the background color, as the ray caster does */
+    for (int c = 0; c < 3; c++)
+        fx.bg[c] = (float)(nc == 2 ? (opts->background[0] + opts->background[1] +
+                                      opts->background[2]) / 3.0
+                                   : opts->background[c]);
     vw__composite_job job = {
         .ax = &rle->axis[f->axis], .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
         .early = (float)opts->early_termination, .img = sw->img, .stride = sw->stride,
+        .fx = &fx, .row_lo = sw->rows, .row_hi = sw->rows + sw->h_max,
         .scratch = sw->scratch, .scratch_bytes = sw->scratch_bytes, .ctx = ctx,
     };
-    /* early termination at exactly 1 must never stop a ray that can still
-     * gain opacity; A reaches 1.0f only when nothing more can add */
     st = vw__composite(&job, threads);
     if (st != VW_OK)
         return st;
     if (vw_ctx_interrupted(ctx))
         return vw__err(ctx, VW_ERR_INTERRUPTED, "shear-warp: interrupted");
     sw->have_frame = 1;
-    st = vw__warp(ctx, out, sw->img, sw->stride, nc, f, opts->background, sw->filter, threads,
-                  sw->fix);
+    st = vw__warp(ctx, out, &fx, f, sw->filter, threads);
     if (st != VW_OK)
         return st;
     if (vw_ctx_interrupted(ctx))
@@ -186,5 +199,5 @@ const float *vw__shearwarp_intermediate(const vw_shearwarp *sw, size_t *stride, 
     *stride = sw->stride;
     *nc = sw->rle->color + 1;
     *f = sw->f;
-    return sw->img + (size_t)VW__PAD * sw->stride + (size_t)VW__PAD * *nc;
+    return sw->img;
 }

@@ -42,12 +42,32 @@ int vw__opacity_threshold(double min_opacity);
  * color byte c premultiplies to c * cscale[a]); bytes <= min_byte are 0. */
 void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte);
 
-/* The compositor (composite.c).  The intermediate image is nc floats per
- * pixel (nc = 2: g, a; nc = 4: r, g, b, a; premultiplied), `pad` zero
- * pixels on each side, `stride` floats per row; pixel (u, v) is at
- * img[(v + pad) * stride + (u + pad) * nc]. */
+/* The warp's input (warp.c): the intermediate image with the background
+ * composited, C + (1 - A) bg, as 15-bit fixed point (value * 255 * 128):
+ * `lanes` samples per pixel (1 gray; 4 RGB: r, g, b, unused), VW__PAD
+ * background pixels on each side, pixel (u, v) at
+ * fix[(v + VW__PAD) * fstride + (u + VW__PAD) * lanes]. */
 #define VW__PAD 2
 #define VW__ALIGN16 _Alignas(16)
+typedef struct vw__fiximg {
+    int16_t *fix;
+    size_t fstride;
+    int lanes;
+    int W, H;          /* intermediate image size without the border */
+    float bg[3];       /* background per output channel (gray: the mean) */
+    /* bounding box of the pixels the compositor wrote, [u0, u1) x [v0, v1) */
+    int32_t u0, u1, v0, v1;
+} vw__fiximg;
+/* Samples vw__fiximg needs for an intermediate image of w x h. */
+size_t vw__fix_samples(size_t w, size_t h);
+/* Writes padded row v + VW__PAD of the fixed-point image from the
+ * premultiplied intermediate row `src` (nc floats per pixel, pixel u = 0
+ * first; NULL for an all-background row). */
+void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v);
+
+/* The compositor (composite.c).  The intermediate image is nc floats per
+ * pixel (nc = 2: g, a; nc = 4: r, g, b, a; premultiplied), `stride` floats
+ * per row, pixel (u, v) at img[v * stride + u * nc]. */
 typedef struct vw__composite_job {
     const vw__rle_axis *ax;
     const vw_factor *f;
@@ -57,6 +77,8 @@ typedef struct vw__composite_job {
     float early;       /* early-termination opacity */
     float *img;
     size_t stride;
+    vw__fiximg *fx;    /* each band resolves its rows into it */
+    int32_t *row_lo, *row_hi; /* per row: span of pixels written */
     char *scratch;     /* per worker */
     size_t scratch_bytes;
     vw_ctx *ctx;
@@ -64,18 +86,13 @@ typedef struct vw__composite_job {
 /* Scratch bytes one worker needs for intermediate images up to width w
  * along scanlines of up to ni voxels. */
 size_t vw__composite_scratch(size_t ni, size_t w);
-/* Composites all slices into the intermediate image (each band clears
- * its own rows; the border is never written), threads over bands of
- * scanlines. */
+/* Composites all slices into the intermediate image and resolves it into
+ * job->fx (bounding box included); threads over bands of scanlines. */
 int vw__composite(vw__composite_job *job, int threads);
 
-/* The warp (warp.c): resamples the intermediate image into out (8 bits,
- * nc - 1 color channels) over the background. */
-/* `fix` holds vw__warp_fix_samples(width, height) samples of scratch. */
-size_t vw__warp_fix_samples(size_t w, size_t h);
-int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc,
-             const vw_factor *f, const double background[3], int filter, int threads,
-             int16_t *fix);
+/* The warp (warp.c): resamples fx into out (8 bits). */
+int vw__warp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw_factor *f, int filter,
+             int threads);
 
 /* The last intermediate image a renderer made (for the tests). */
 const float *vw__shearwarp_intermediate(const vw_shearwarp *sw, size_t *stride, int *nc,

@@ -30,19 +30,12 @@
 
 typedef struct warp_job {
     vw_image *out;
-    const float *img;  /* the composited intermediate image */
-    size_t stride;     /* its floats per row */
-    int16_t *fix;      /* the background-composited fixed-point image */
-    size_t fstride;    /* its samples per row */
-    int nc;            /* floats per intermediate pixel: 2 or 4 */
-    int lanes;         /* samples per fixed-point pixel: 1 (gray) or 4 */
+    const vw__fiximg *fx;
     int filter;
-    int W, H;          /* intermediate size (without the border) */
     double inv[2][3];  /* image (x, y, 1) -> intermediate (u, v) */
-    float bg[3];
 } warp_job;
 
-/* --- pass 1: intermediate (C, A) -> fixed-point C + (1 - A) bg ------- */
+/* --- pass 1 (run by the compositor's bands): C + (1 - A) bg --------- */
 
 static inline int16_t fix15(float x)
 {
@@ -50,37 +43,48 @@ static inline int16_t fix15(float x)
     return (int16_t)(x * (float)FIX_SCALE + 0.5f);
 }
 
-static void resolve_rows(void *varg, size_t begin, size_t end, int worker)
+size_t vw__fix_samples(size_t w, size_t h)
 {
-    (void)worker;
-    const warp_job *j = varg;
-    const int nc = j->nc, ncol = nc - 1, L = j->lanes;
-    const int Wp = j->W + 2 * VW__PAD;
+    return (w + 2 * VW__PAD) * (h + 2 * VW__PAD) * 4;
+}
+
+void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v)
+{
+    const int L = fx->lanes, ncol = L == 4 ? 3 : 1, W = fx->W;
     int16_t bgfix[4] = { 0, 0, 0, 0 };
     for (int c = 0; c < ncol; c++)
-        bgfix[c] = fix15(j->bg[c]);
-    for (size_t r = begin; r < end; r++) {
-        int16_t *o = j->fix + r * j->fstride;
-        long v = (long)r - VW__PAD;
-        if (v < 0 || v >= j->H) {
-            for (int u = 0; u < Wp; u++)
-                for (int c = 0; c < L; c++)
-                    o[(size_t)u * L + c] = bgfix[c];
-            continue;
+        bgfix[c] = fix15(fx->bg[c]);
+    int16_t *o = fx->fix + (size_t)(v + VW__PAD) * fx->fstride;
+    for (int u = 0; u < W + 2 * VW__PAD; u++)
+        if (!src || u < VW__PAD || u >= W + VW__PAD)
+            for (int c = 0; c < L; c++)
+                o[(size_t)u * L + c] = bgfix[c];
+    if (!src)
+        return;
+    o += (size_t)VW__PAD * L;
+#ifdef VW_SSE2
+    if (L == 4) {
+        const __m128 bg = _mm_setr_ps(fx->bg[0], fx->bg[1], fx->bg[2], 0.0f);
+        const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+        const __m128 scale = _mm_set1_ps((float)FIX_SCALE), half = _mm_set1_ps(0.5f);
+        for (int u = 0; u < W; u++, src += 4, o += 4) {
+            __m128 p = _mm_loadu_ps(src);
+            __m128 a = _mm_min_ps(_mm_max_ps(_mm_shuffle_ps(p, p, 0xff), zero), one);
+            __m128 x = _mm_add_ps(p, _mm_mul_ps(_mm_sub_ps(one, a), bg));
+            x = _mm_min_ps(_mm_max_ps(x, zero), one);
+            __m128i q = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(x, scale), half));
+            q = _mm_packs_epi32(q, q);
+            _mm_storel_epi64((__m128i *)o, q);
         }
-        const float *p = j->img + r * j->stride;
-        for (int u = 0; u < Wp; u++, p += nc, o += L) {
-            if (u < VW__PAD || u >= j->W + VW__PAD) {
-                for (int c = 0; c < L; c++)
-                    o[c] = bgfix[c];
-                continue;
-            }
-            float t = 1 - (p[ncol] < 0 ? 0 : p[ncol] > 1 ? 1 : p[ncol]);
-            for (int c = 0; c < ncol; c++)
-                o[c] = fix15(p[c] + t * j->bg[c]);
-            if (L == 4)
-                o[3] = 0;
-        }
+        return;
+    }
+#endif
+    for (int u = 0; u < W; u++, src += nc, o += L) {
+        float t = 1 - (src[ncol] < 0 ? 0 : src[ncol] > 1 ? 1 : src[ncol]);
+        for (int c = 0; c < ncol; c++)
+            o[c] = fix15(src[c] + t * fx->bg[c]);
+        if (L == 4)
+            o[3] = fix15(src[3]);
     }
 }
 
@@ -127,8 +131,8 @@ static inline void bilinear_gray(const warp_job *j, int64_t U, int64_t V, uint8_
     long iu = (long)(U >> 32), iv = (long)(V >> 32);
     int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
     int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
-    const int16_t *p = j->fix + (size_t)(iv + VW__PAD) * j->fstride + (size_t)(iu + VW__PAD);
-    const int16_t *q = p + j->fstride;
+    const int16_t *p = j->fx->fix + (size_t)(iv + VW__PAD) * j->fx->fstride + (size_t)(iu + VW__PAD);
+    const int16_t *q = p + j->fx->fstride;
     int32_t t = (p[0] * (WONE - fu) + p[1] * fu + WROUND) >> WBITS;
     int32_t b = (q[0] * (WONE - fu) + q[1] * fu + WROUND) >> WBITS;
     o[0] = to8((t * (WONE - fv) + b * fv + WROUND) >> WBITS);
@@ -140,8 +144,8 @@ static inline void bilinear_rgb(const warp_job *j, int64_t U, int64_t V, uint8_t
     long iu = (long)(U >> 32), iv = (long)(V >> 32);
     int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
     int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
-    const int16_t *p = j->fix + (size_t)(iv + VW__PAD) * j->fstride + (size_t)(iu + VW__PAD) * 4;
-    const int16_t *q = p + j->fstride;
+    const int16_t *p = j->fx->fix + (size_t)(iv + VW__PAD) * j->fx->fstride + (size_t)(iu + VW__PAD) * 4;
+    const int16_t *q = p + j->fx->fstride;
     for (int c = 0; c < 3; c++) {
         int32_t t = (p[c] * (WONE - fu) + p[4 + c] * fu + WROUND) >> WBITS;
         int32_t b = (q[c] * (WONE - fu) + q[4 + c] * fu + WROUND) >> WBITS;
@@ -166,13 +170,13 @@ static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
     float wu[4], wv[4];
     cubic_w((float)(U & 0xffffffffu) / 4294967296.0f, wu);
     cubic_w((float)(V & 0xffffffffu) / 4294967296.0f, wv);
-    const int L = j->lanes;
-    const int16_t *p = j->fix + (size_t)(iv - 1 + VW__PAD) * j->fstride +
+    const int L = j->fx->lanes;
+    const int16_t *p = j->fx->fix + (size_t)(iv - 1 + VW__PAD) * j->fx->fstride +
                        (size_t)(iu - 1 + VW__PAD) * L;
     for (int c = 0; c < (L == 4 ? 3 : 1); c++) {
         float s = 0;
         for (int r = 0; r < 4; r++) {
-            const int16_t *q = p + (size_t)r * j->fstride + c;
+            const int16_t *q = p + (size_t)r * j->fx->fstride + c;
             s += wv[r] * (wu[0] * q[0] + wu[1] * q[L] + wu[2] * q[2 * L] + wu[3] * q[3 * L]);
         }
         o[c] = to8((int32_t)lrintf(s));
@@ -183,10 +187,11 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 {
     (void)worker;
     const warp_job *j = varg;
-    const int ncol = j->nc - 1, width = j->out->width;
+    const vw__fiximg *fx = j->fx;
+    const int ncol = fx->lanes == 4 ? 3 : 1, width = j->out->width;
     uint8_t bg8[3];
     for (int c = 0; c < ncol; c++)
-        bg8[c] = to8(fix15(j->bg[c]));
+        bg8[c] = to8(fix15(fx->bg[c]));
     const double F = 4294967296.0; /* 2^32 */
     const int64_t dU = (int64_t)llrint(j->inv[0][0] * F), dV = (int64_t)llrint(j->inv[1][0] * F);
 #ifdef VW_SSE2
@@ -197,11 +202,12 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
         double cy = (double)y + 0.5;
         int64_t U0 = (int64_t)llrint((j->inv[0][0] * 0.5 + j->inv[0][1] * cy + j->inv[0][2]) * F);
         int64_t V0 = (int64_t)llrint((j->inv[1][0] * 0.5 + j->inv[1][1] * cy + j->inv[1][2]) * F);
-        /* the span whose 2x2 (or 4x4) footprint lies inside the padded
-         * image: floor(u) in [-1, W - 1], floor(v) in [-1, H - 1] */
+        /* the span whose 2x2 (or 4x4) footprint touches the written box
+         * [u0, u1) x [v0, v1): floor(u) in [u0 - 1, u1 - 1], same for v
+         * (within the padded image, so the loop needs no bounds checks) */
         long x0 = 0, x1 = width;
-        clip_span(U0, dU, -((int64_t)1 << 32), (int64_t)j->W << 32, &x0, &x1);
-        clip_span(V0, dV, -((int64_t)1 << 32), (int64_t)j->H << 32, &x0, &x1);
+        clip_span(U0, dU, (int64_t)(fx->u0 - 1) << 32, (int64_t)fx->u1 << 32, &x0, &x1);
+        clip_span(V0, dV, (int64_t)(fx->v0 - 1) << 32, (int64_t)fx->v1 << 32, &x0, &x1);
         if (ncol == 1) {
             memset(row, bg8[0], (size_t)x0);
             memset(row + x1, bg8[0], (size_t)(width - x1));
@@ -223,8 +229,8 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 #ifdef VW_SSE2
             /* locals, so that the byte stores (which may alias anything)
              * do not force reloads */
-            const int16_t *fix = j->fix + (size_t)VW__PAD * j->fstride + VW__PAD * 4;
-            const size_t fstride = j->fstride;
+            const int16_t *fix = j->fx->fix + (size_t)VW__PAD * j->fx->fstride + VW__PAD * 4;
+            const size_t fstride = j->fx->fstride;
             const __m128i r7 = _mm_set1_epi32(64);
             for (long x = x0; x < x1; x++, U += dU, V += dV, o += 3) {
                 long iu = (long)(U >> 32), iv = (long)(V >> 32);
@@ -265,18 +271,10 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
     }
 }
 
-size_t vw__warp_fix_samples(size_t w, size_t h)
+int vw__warp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw_factor *f, int filter,
+             int threads)
 {
-    return (w + 2 * VW__PAD) * (h + 2 * VW__PAD) * 4;
-}
-
-int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc,
-             const vw_factor *f, const double background[3], int filter, int threads,
-             int16_t *fix)
-{
-    warp_job j = { .out = out, .img = img, .stride = stride, .nc = nc, .filter = filter,
-                   .W = f->width, .H = f->height, .fix = fix, .lanes = nc == 4 ? 4 : 1 };
-    j.fstride = (size_t)(f->width + 2 * VW__PAD) * j.lanes;
+    warp_job j = { .out = out, .fx = fx, .filter = filter };
     const double(*A)[3] = f->warp;
     double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
     if (!(fabs(det) > 0))
@@ -287,14 +285,10 @@ int vw__warp(vw_ctx *ctx, vw_image *out, const float *img, size_t stride, int nc
     j.inv[1][1] = A[0][0] / det;
     j.inv[0][2] = -(j.inv[0][0] * A[0][2] + j.inv[0][1] * A[1][2]);
     j.inv[1][2] = -(j.inv[1][0] * A[0][2] + j.inv[1][1] * A[1][2]);
-    int ncol = nc - 1;
-    /* gray: the mean of the background color, as the ray caster does */
-    for (int c = 0; c < 3; c++)
-        j.bg[c] = (float)(ncol == 1 ? (background[0] + background[1] + background[2]) / 3.0
-                                    : background[c]);
-    int st = vw__parallel_for(ctx, threads, (size_t)(f->height + 2 * VW__PAD), 16,
-                              resolve_rows, &j);
-    if (st == VW_OK)
-        st = vw__parallel_for(ctx, threads, (size_t)out->height, 8, warp_rows, &j);
-    return st;
+    /* the border rows (the bands wrote the rest) */
+    for (long p = 0; p < VW__PAD; p++) {
+        vw__resolve_row(fx, NULL, 0, -1 - p);
+        vw__resolve_row(fx, NULL, 0, fx->H + p);
+    }
+    return vw__parallel_for(ctx, threads, (size_t)out->height, 8, warp_rows, &j);
 }
