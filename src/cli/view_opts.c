@@ -26,6 +26,8 @@ static const cli_opt render_opts[] = {
     { "min-opacity", "A", "treat voxels with opacity <= A as transparent (0: exact)" },
     { "step", "S", "raycast: sample spacing in voxels (smallest spacing) (1)" },
     { "rays-per-pixel", "N", "raycast: N x N rays per pixel, averaged (1)" },
+    { "warp-filter", "NAME", "shearwarp: bilinear (the default) or bicubic (sharper when "
+                             "--zoom magnifies the volume beyond one pixel per voxel)" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
@@ -111,6 +113,14 @@ static int render_handle(void *state, const char *name, const char *value)
         return opacity_value(cv->cmd, name, value, 0, 0, 1, 1, &o->min_opacity);
     } else if (strcmp(name, "step") == 0) {
         return opacity_value(cv->cmd, name, value, 0.001, 0, 1000, 0, &o->step);
+    } else if (strcmp(name, "warp-filter") == 0) {
+        if (strcmp(value, "bilinear") == 0)
+            cv->warp_filter = VW_WARP_BILINEAR;
+        else if (strcmp(value, "bicubic") == 0)
+            cv->warp_filter = VW_WARP_BICUBIC;
+        else
+            return cli_usage_error(cv->cmd, "--warp-filter '%s': expected bilinear or bicubic",
+                                   value);
     } else if (strcmp(name, "rays-per-pixel") == 0) {
         if (cli_parse_int(value, 1, 16, &n))
             return cli_usage_error(cv->cmd, "--rays-per-pixel '%s': expected 1..16", value);
@@ -188,7 +198,8 @@ int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_c
     r->ropts = v->ropts;
     if (r->kind == CLI_SHEARWARP &&
         (vw_rle_build(ctx, &r->rle, cv, r->ropts.min_opacity) != VW_OK ||
-         vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK)) {
+         vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK ||
+         vw_shearwarp_set_filter(r->sw, (vw_warp_filter)v->warp_filter) != VW_OK)) {
         cli_renderer_free(r);
         return cli_lib_error(cmd, ctx);
     }
