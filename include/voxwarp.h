@@ -193,7 +193,8 @@ int vw_cpu_count(void);
  * then from the file name's extension; `format` forces one):
  *   "nrrd"   NRRD .nrrd / .nhdr (attached or detached data; raw, gzip and
  *            text encodings; every scalar type except 64-bit integers)
- *   "nifti"  NIfTI-1 .nii / .nii.gz (scl_slope/scl_inter applied -> f32)
+ *   "nifti"  NIfTI-1 / NIfTI-2 .nii, .nii.gz, .hdr + .img (scl_slope /
+ *            scl_inter applied -> f32; a 4-D file gives its first volume)
  *   "meta"   MetaImage .mha / .mhd (+ data file; CompressedData = zlib)
  *   "mrc"    MRC2014 / CCP4 maps .mrc .map .ccp4 (modes 0,1,2,6; axes
  *            permuted to x, y, z order)

@@ -177,6 +177,8 @@ static int looks_nifti(const unsigned char *p, size_t len)
     if (len < 348)
         return 0;
     uint32_t le = vw__get32(p, 0), be = vw__get32(p, 1);
+    if (le == 540 || be == 540) /* NIfTI-2: magic right after sizeof_hdr */
+        return memcmp(p + 4, "n+2", 4) == 0 || memcmp(p + 4, "ni2", 4) == 0;
     return (le == 348 || be == 348) &&
            (memcmp(p + 344, "n+1", 4) == 0 || memcmp(p + 344, "ni1", 4) == 0);
 }

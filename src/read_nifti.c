@@ -1,10 +1,8 @@
-/* read_nifti.c - NIfTI-1 single files (.nii), plain or gzip-compressed.
+/* read_nifti.c - NIfTI-1 and NIfTI-2 (.nii, .nii.gz, .hdr + .img).
  *
- * The 348-byte header (byte order: the one in which sizeof_hdr reads 348):
- * dim[8] int16 at 40, datatype int16 at 70, pixdim[8] float at 76,
- * vox_offset float at 108, scl_slope / scl_inter float at 112 / 116,
- * qform_code / sform_code int16 at 252 / 254, magic "n+1\0" at 344.  The
- * voxels start at vox_offset.  A 4-D file with more than one volume is read
+ * The header's byte order is the one in which sizeof_hdr reads 348
+ * (NIfTI-1) or 540 (NIfTI-2); the field offsets are at raw_v1 / raw_v2.
+ * The voxels start at vox_offset.  A 4-D file with more than one volume is read
  * as its first volume (with a warning).  A header with magic "ni1\0" (a
  * .hdr / .img pair) has its voxels in the .img file next to it, from
  * vox_offset (usually 0). */
@@ -14,6 +12,7 @@
 #include <string.h>
 
 #define NII_HDR 348
+#define NII2_HDR 540
 
 static int nii_type(const vw__src *src, int code, vw_type *t)
 {
@@ -46,50 +45,104 @@ typedef struct nii_info {
     int pair;       /* magic "ni1": voxels in the .img file */
 } nii_info;
 
-static int parse_header(const vw__src *src, const unsigned char *h, nii_info *ni)
+/* The header fields voxwarp uses, as stored (NIfTI-1 or NIfTI-2). */
+typedef struct nii_raw {
+    int64_t dim[8];
+    int datatype;
+    double pixdim[4];
+    double vox_offset, slope, inter;
+    int qform, sform;
+} nii_raw;
+
+static uint64_t get64(const unsigned char *p, int big)
+{
+    uint64_t hi = vw__get32(p + (big ? 0 : 4), big), lo = vw__get32(p + (big ? 4 : 0), big);
+    return hi << 32 | lo;
+}
+
+static double getf64(const unsigned char *p, int big)
+{
+    uint64_t u = get64(p, big);
+    double d;
+    memcpy(&d, &u, sizeof d);
+    return d;
+}
+
+/* NIfTI-1: 348 bytes; dim int16 at 40, datatype 70, pixdim float 76,
+ * vox_offset 108, scl_slope / inter 112 / 116, qform / sform 252 / 254. */
+static void raw_v1(const unsigned char *h, int big, nii_raw *r)
+{
+    for (int a = 0; a < 8; a++)
+        r->dim[a] = (int16_t)vw__get16(h + 40 + 2 * a, big);
+    r->datatype = (int16_t)vw__get16(h + 70, big);
+    for (int a = 0; a < 4; a++)
+        r->pixdim[a] = vw__getf32(h + 76 + 4 * a, big);
+    r->vox_offset = vw__getf32(h + 108, big);
+    r->slope = vw__getf32(h + 112, big);
+    r->inter = vw__getf32(h + 116, big);
+    r->qform = (int16_t)vw__get16(h + 252, big);
+    r->sform = (int16_t)vw__get16(h + 254, big);
+}
+
+/* NIfTI-2: 540 bytes; datatype int16 at 12, dim int64 at 16, pixdim
+ * double at 104, vox_offset int64 at 168, scl_slope / inter double at
+ * 176 / 184, qform / sform int32 at 344 / 348. */
+static void raw_v2(const unsigned char *h, int big, nii_raw *r)
+{
+    r->datatype = (int16_t)vw__get16(h + 12, big);
+    for (int a = 0; a < 8; a++)
+        r->dim[a] = (int64_t)get64(h + 16 + 8 * a, big);
+    for (int a = 0; a < 4; a++)
+        r->pixdim[a] = getf64(h + 104 + 8 * a, big);
+    r->vox_offset = (double)(int64_t)get64(h + 168, big);
+    r->slope = getf64(h + 176, big);
+    r->inter = getf64(h + 184, big);
+    r->qform = (int32_t)vw__get32(h + 344, big);
+    r->sform = (int32_t)vw__get32(h + 348, big);
+}
+
+/* Which NIfTI a header is: 1 or 2 (and its byte order), 0 if neither. */
+static int nii_version(const unsigned char *h, int *big)
+{
+    for (*big = 0; *big < 2; (*big)++) {
+        if (vw__get32(h, *big) == NII_HDR)
+            return 1;
+        if (vw__get32(h, *big) == NII2_HDR)
+            return 2;
+    }
+    return 0;
+}
+
+static int check_raw(const vw__src *src, const nii_raw *r, size_t hdr_size, nii_info *ni)
 {
     vw_ctx *ctx = src->ctx;
-    if (vw__get32(h, 0) == NII_HDR)
-        ni->big = 0;
-    else if (vw__get32(h, 1) == NII_HDR)
-        ni->big = 1;
-    else
-        return vw__err(ctx, VW_ERR_FORMAT,
-                       "reading %s: sizeof_hdr: %u is not 348 (not a NIfTI-1 file; NIfTI-2 is "
-                       "not supported)", src->name, vw__get32(h, 0));
-    ni->pair = memcmp(h + 344, "ni1", 4) == 0;
-    if (memcmp(h + 344, "n+1", 4) != 0 && !ni->pair)
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: magic: neither \"n+1\" nor \"ni1\"",
-                       src->name);
-    int big = ni->big;
-    int nd = (int16_t)vw__get16(h + 40, big);
+    int64_t nd = r->dim[0];
     if (nd < 1 || nd > 7)
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: dim[0]: %d dimensions, not 1..7",
-                       src->name, nd);
+        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: dim[0]: %lld dimensions, not 1..7",
+                       src->name, (long long)nd);
     size_t more = 1;
-    for (int a = 0; a < 7; a++) {
-        int d = a < nd ? (int16_t)vw__get16(h + 42 + 2 * a, big) : 1;
-        if (d < 1)
-            return vw__err(ctx, VW_ERR_FORMAT, "reading %s: dim[%d]: %d is not a size >= 1",
-                           src->name, a + 1, d);
-        if (a < 3)
-            ni->dim[a] = (size_t)d;
-        else
-            more *= (size_t)d; /* at most 32767^4: fits in 64 bits */
+    for (int a = 1; a <= 7; a++) {
+        int64_t d = a <= nd ? r->dim[a] : 1;
+        if (d < 1 || (uint64_t)d > SIZE_MAX)
+            return vw__err(ctx, VW_ERR_FORMAT, "reading %s: dim[%d]: %lld is not a size >= 1",
+                           src->name, a, (long long)d);
+        if (a <= 3)
+            ni->dim[a - 1] = (size_t)d;
+        else if (!vw__mul(more, (size_t)d, &more))
+            return vw__err(ctx, VW_ERR_LIMIT, "reading %s: dim[4..7] overflow", src->name);
     }
     ni->extra = more;
-    int st = nii_type(src, (int16_t)vw__get16(h + 70, big), &ni->type);
+    int st = nii_type(src, r->datatype, &ni->type);
     if (st)
         return st;
     for (int a = 0; a < 3; a++) {
-        ni->spacing[a] = vw__getf32(h + 76 + 4 * (a + 1), big);
+        ni->spacing[a] = r->pixdim[a + 1];
         if (ni->dim[a] == 1 && !(isfinite(ni->spacing[a]) && ni->spacing[a] > 0))
             ni->spacing[a] = 1; /* a single slice: pixdim is often 0 */
         if ((st = vw__check_spacing(src, "pixdim", a, ni->spacing[a])))
             return st;
     }
-    double off = vw__getf32(h + 108, big);
-    double least = ni->pair ? 0 : NII_HDR;
+    double off = r->vox_offset, least = ni->pair ? 0 : (double)hdr_size;
     if (!isfinite(off) || off < least || off != floor(off) || off > 1e15)
         return vw__err(ctx, VW_ERR_FORMAT,
                        "reading %s: vox_offset: %g is not a byte offset >= %g", src->name, off,
@@ -97,14 +150,63 @@ static int parse_header(const vw__src *src, const unsigned char *h, nii_info *ni
     ni->offset = (size_t)off;
     static const char *xform[] = { "unknown", "scanner", "aligned", "Talairach", "MNI",
                                    "template" };
-    int qc = (int16_t)vw__get16(h + 252, big), sc = (int16_t)vw__get16(h + 254, big);
-    vw__hint(src, "qform_code %d (%s), sform_code %d (%s)", qc,
-             qc >= 0 && qc <= 5 ? xform[qc] : "invalid", sc,
-             sc >= 0 && sc <= 5 ? xform[sc] : "invalid");
-    ni->slope = vw__getf32(h + 112, big);
-    ni->inter = vw__getf32(h + 116, big);
+    vw__hint(src, "qform_code %d (%s), sform_code %d (%s)", r->qform,
+             r->qform >= 0 && r->qform <= 5 ? xform[r->qform] : "invalid", r->sform,
+             r->sform >= 0 && r->sform <= 5 ? xform[r->sform] : "invalid");
+    ni->slope = r->slope;
+    ni->inter = r->inter;
     if (!isfinite(ni->slope) || !isfinite(ni->inter))
         ni->slope = 0; /* NaN is how some writers say "no scaling" (e.g. ch2.nii.gz) */
+    return VW_OK;
+}
+
+/* h holds hdr_size bytes (348 or 540) of a header nii_version accepted. */
+static int parse_header(const vw__src *src, const unsigned char *h, int version, nii_info *ni)
+{
+    nii_raw r;
+    const unsigned char *magic = h + (version == 1 ? 344 : 4);
+    ni->pair = memcmp(magic, version == 1 ? "ni1" : "ni2", 4) == 0;
+    if (memcmp(magic, version == 1 ? "n+1" : "n+2", 4) != 0 && !ni->pair)
+        return vw__err(src->ctx, VW_ERR_FORMAT, "reading %s: magic: neither \"n+%d\" nor "
+                       "\"ni%d\"", src->name, version, version);
+    if (version == 1)
+        raw_v1(h, ni->big, &r);
+    else
+        raw_v2(h, ni->big, &r);
+    return check_raw(src, &r, version == 1 ? NII_HDR : NII2_HDR, ni);
+}
+
+/* Reads the header (348 bytes, then the rest of a 540-byte NIfTI-2) from
+ * the plain buffer or the gzip stream; returns its size in *size. */
+static int load_header(const vw__src *src, vw__gz *gz, unsigned char h[NII2_HDR],
+                       nii_info *ni, int *version, size_t *size)
+{
+    int st = VW_OK;
+    if (gz)
+        st = vw__gz_read(gz, h, NII_HDR, "NIfTI header");
+    else if (src->len < NII_HDR)
+        return vw__err(src->ctx, VW_ERR_FORMAT,
+                       "reading %s: truncated NIfTI header: %d bytes expected, found %zu",
+                       src->name, NII_HDR, src->len);
+    else
+        memcpy(h, src->buf, NII_HDR);
+    if (st)
+        return st;
+    *version = nii_version(h, &ni->big);
+    if (!*version)
+        return vw__err(src->ctx, VW_ERR_FORMAT,
+                       "reading %s: sizeof_hdr: %u is neither 348 (NIfTI-1) nor 540 (NIfTI-2)",
+                       src->name, vw__get32(h, 0));
+    *size = *version == 1 ? NII_HDR : NII2_HDR;
+    if (*version == 1)
+        return VW_OK;
+    if (gz)
+        return vw__gz_read(gz, h + NII_HDR, NII2_HDR - NII_HDR, "NIfTI-2 header");
+    if (src->len < NII2_HDR)
+        return vw__err(src->ctx, VW_ERR_FORMAT,
+                       "reading %s: truncated NIfTI-2 header: %d bytes expected, found %zu",
+                       src->name, NII2_HDR, src->len);
+    memcpy(h + NII_HDR, src->buf + NII_HDR, NII2_HDR - NII_HDR);
     return VW_OK;
 }
 
@@ -170,25 +272,17 @@ static int read_pair(const vw__src *src, const nii_info *ni, size_t need, vw_vol
 
 int vw__read_nifti(const vw__src *src, vw_volume **out)
 {
-    unsigned char h[NII_HDR];
+    unsigned char h[NII2_HDR];
     nii_info ni;
     vw__gz gz;
-    int gzip = vw__is_gzip(src->buf, src->len), st;
+    int gzip = vw__is_gzip(src->buf, src->len), version = 0, st;
+    size_t hsize = NII_HDR;
     memset(&ni, 0, sizeof ni);
-    if (gzip) {
-        if ((st = vw__gz_open(&gz, src, src->buf, src->len)))
-            return st;
-        st = vw__gz_read(&gz, h, NII_HDR, "NIfTI header");
-    } else if (src->len < NII_HDR) {
-        return vw__err(src->ctx, VW_ERR_FORMAT,
-                       "reading %s: truncated NIfTI header: %d bytes expected, found %zu",
-                       src->name, NII_HDR, src->len);
-    } else {
-        memcpy(h, src->buf, NII_HDR);
-        st = VW_OK;
-    }
+    if (gzip && (st = vw__gz_open(&gz, src, src->buf, src->len)))
+        return st;
+    st = load_header(src, gzip ? &gz : NULL, h, &ni, &version, &hsize);
     if (!st)
-        st = parse_header(src, h, &ni);
+        st = parse_header(src, h, version, &ni);
     size_t count, need = 0;
     if (!st && (!vw__mul3(ni.dim[0], ni.dim[1], ni.dim[2], &count) ||
                 !vw__mul(count, vw_type_size(ni.type), &need)))
@@ -208,7 +302,7 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
         if (!st)
             st = vw__gz_plausible(src, src->len, total);
         if (!st)
-            st = vw__gz_skip(&gz, ni.offset - NII_HDR, "bytes before vox_offset");
+            st = vw__gz_skip(&gz, ni.offset - hsize, "bytes before vox_offset");
         if (!st)
             st = vw__vol_alloc(src, out, ni.dim, ni.type);
         if (!st)

@@ -225,6 +225,62 @@ static void test_hdr_img_pair(void **state)
     vw_ctx_free(ctx);
 }
 
+static void put64(unsigned char *p, uint64_t u, int big)
+{
+    put32(p + (big ? 0 : 4), (uint32_t)(u >> 32), big);
+    put32(p + (big ? 4 : 0), (uint32_t)u, big);
+}
+
+static void putd(unsigned char *p, double d, int big)
+{
+    uint64_t u;
+    memcpy(&u, &d, 8);
+    put64(p, u, big);
+}
+
+/* NIfTI-2 (540-byte header, 64-bit dims, double pixdim), both byte
+ * orders, plain and gzip. */
+static void test_nifti2(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    for (int big = 0; big < 2; big++)
+        for (int gz = 0; gz < 2; gz++) {
+            vw_volume *v = tr_pattern(ctx, VW_F64, 3, 2, 4);
+            unsigned char h[544];
+            memset(h, 0, sizeof h);
+            put32(h, 540, big);
+            memcpy(h + 4, "n+2\0\r\n\032\n", 8);
+            put16(h + 12, 64, big);
+            put64(h + 16, 3, big);
+            for (int a = 0; a < 3; a++) {
+                put64(h + 24 + 8 * a, v->dim[a], big);
+                putd(h + 112 + 8 * a, 0.125 * (a + 1), big);
+            }
+            put64(h + 168, 544, big);
+            put32(h + 348, 1, big); /* sform_code */
+            size_t n;
+            unsigned char *raw = tr_bytes(v, big, &n), *all = malloc(544 + n);
+            memcpy(all, h, 544);
+            memcpy(all + 544, raw, n);
+            size_t zn = 544 + n;
+            unsigned char *z = gz ? tr_deflate(all, 544 + n, 1, &zn) : all;
+            tu_write(tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), z, zn);
+            vw_volume *back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), NULL);
+            tr_same_voxels(v, back);
+            assert_true(back->spacing[0] == 0.125 && back->spacing[2] == 0.375);
+            vw_volume_free(back);
+            tu_write(tu_tmp("v2t.nii"), all, 500); /* truncated NIfTI-2 header */
+            tr_fails(tu_tmp("v2t.nii"), NULL, VW_ERR_FORMAT, "540 bytes expected, found 500");
+            if (gz)
+                free(z);
+            free(all);
+            free(raw);
+            vw_volume_free(v);
+        }
+    vw_ctx_free(ctx);
+}
+
 static void test_bad_spacing(void **state)
 {
     (void)state;
@@ -269,6 +325,7 @@ int main(void)
         cmocka_unit_test(test_ch2),                    cmocka_unit_test(test_bad_headers),
         cmocka_unit_test(test_huge_dims),              cmocka_unit_test(test_bad_spacing),
         cmocka_unit_test(test_corrupt_gzip),           cmocka_unit_test(test_hdr_img_pair),
+        cmocka_unit_test(test_nifti2),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
