@@ -352,6 +352,40 @@ static void test_default_classification_shows_sphere(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Every allocation of the precompute failing in turn: a clean error, no
+ * leak (memory in use back to zero), then success with enough memory. */
+static void test_memory_limit_failures_are_clean(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v;
+    vw_params p;
+    vw_params_init(&p);
+    p.prep.blur = 1;
+    p.blur_opacity = 1;
+    p.color = 3;
+    assert_int_equal(vw_phantom(ctx, &v, "sphere", 16), VW_OK);
+    size_t base = vw_ctx_memory_in_use(ctx);
+    int ok = 0;
+    for (size_t limit = base + 1024; limit < base + (4u << 20) && !ok; limit += 4096) {
+        vw_classified *cv = NULL;
+        vw_ctx_set_max_memory(ctx, limit);
+        int st = vw_classify_volume(ctx, &cv, v, &p);
+        if (st == VW_OK) {
+            ok = 1;
+            vw_classified_free(cv);
+        } else {
+            assert_int_equal(st, VW_ERR_LIMIT);
+            assert_null(cv);
+        }
+        assert_int_equal(vw_ctx_memory_in_use(ctx), base);
+    }
+    assert_true(ok);
+    vw_ctx_set_max_memory(ctx, 0);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 static void test_presets(void **state)
 {
     (void)state;
@@ -383,6 +417,7 @@ int main(void)
         cmocka_unit_test(test_reclassify_in_place),
         cmocka_unit_test(test_opacity_blur_keeps_colors),
         cmocka_unit_test(test_default_classification_shows_sphere),
+        cmocka_unit_test(test_memory_limit_failures_are_clean),
         cmocka_unit_test(test_presets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
