@@ -86,6 +86,15 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
+/* CPU time of the whole process (all threads): less disturbed than wall
+ * time by other load on a shared machine. */
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
 /* The Marschner-Lobb test signal (1994) on [-1, 1]^3, in 0..1. */
 static double marschner_lobb(double x, double y, double z)
 {
@@ -390,21 +399,23 @@ static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_she
     vw_render_opts o;
     base_opts(a, &o);
     vw_image *img = new_image(ctx, &v, cv->color);
-    double *ms = malloc(sizeof(double) * a->views);
+    double *ms = malloc(sizeof(double) * a->views), *cpu = malloc(sizeof(double) * a->views);
     if (vw_shearwarp_render(sw, img, &v, &o) != VW_OK)
         die("shear-warp", ctx);
     for (int n = 0; n < a->views; n++) {
         v.azimuth = 360.0 * n / a->views;
-        double t0 = now_ms();
+        double t0 = now_ms(), c0 = cpu_ms();
         if (vw_shearwarp_render(sw, img, &v, &o) != VW_OK)
             die("shear-warp", ctx);
         ms[n] = now_ms() - t0;
+        cpu[n] = cpu_ms() - c0;
         if (n == 0)
             save_png(ctx, a, "view0", img);
     }
-    printf("time size %d threads %d views %d median_ms %.3f\n", a->size, a->threads, a->views,
-           median(ms, a->views));
+    printf("time size %d threads %d views %d median_ms %.3f median_cpu_ms %.3f\n", a->size,
+           a->threads, a->views, median(ms, a->views), median(cpu, a->views));
     free(ms);
+    free(cpu);
     vw_image_free(img);
 }
 
