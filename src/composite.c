@@ -21,7 +21,7 @@
 #include <math.h>
 #include <string.h>
 
-#if defined(__SSE2__)
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
 #include <emmintrin.h>
 #define VW_SSE2 1
 #endif

@@ -18,7 +18,7 @@
 #include <math.h>
 #include <string.h>
 
-#if defined(__SSE2__)
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
 #include <emmintrin.h>
 #define VW_SSE2 1
 #endif
@@ -27,6 +27,7 @@
 #define WBITS 14                   /* filter weights: 0..1 << 14 */
 #define WONE (1 << WBITS)
 #define WROUND (1 << (WBITS - 1))
+#define ONE32 ((int64_t)1 << 32)    /* 1.0 in 32.32 fixed point */
 
 typedef struct warp_job {
     vw_image *out;
@@ -206,8 +207,8 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
          * [u0, u1) x [v0, v1): floor(u) in [u0 - 1, u1 - 1], same for v
          * (within the padded image, so the loop needs no bounds checks) */
         long x0 = 0, x1 = width;
-        clip_span(U0, dU, (int64_t)(fx->u0 - 1) << 32, (int64_t)fx->u1 << 32, &x0, &x1);
-        clip_span(V0, dV, (int64_t)(fx->v0 - 1) << 32, (int64_t)fx->v1 << 32, &x0, &x1);
+        clip_span(U0, dU, (int64_t)(fx->u0 - 1) * ONE32, (int64_t)fx->u1 * ONE32, &x0, &x1);
+        clip_span(V0, dV, (int64_t)(fx->v0 - 1) * ONE32, (int64_t)fx->v1 * ONE32, &x0, &x1);
         if (ncol == 1) {
             memset(row, bg8[0], (size_t)x0);
             memset(row + x1, bg8[0], (size_t)(width - x1));
