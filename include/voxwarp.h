@@ -65,8 +65,13 @@ typedef enum vw_status {
     VW_ERR_INTERRUPTED = -7  /* stopped by vw_ctx_interrupt() */
 } vw_status;
 
-/* Allocation hooks.  NULL members fall back to the C library.  `user` is
- * passed to every call.  The library allocates only through these. */
+/* Allocation hooks.  `user` is passed to every call.  The library
+ * allocates only through these (libpng, zlib, stdio and thread stacks
+ * allocate on their own).  NULL members fall back to the C library, except
+ * that with a malloc_fn and no realloc_fn, realloc is done as malloc_fn +
+ * copy + free_fn.  An arena allocator passes a free_fn that does nothing.
+ * Calls may come from the context's worker threads (vw_ctx_set_threads),
+ * so hooks must be thread-safe unless the context uses one thread. */
 typedef struct vw_allocator {
     void *(*malloc_fn)(size_t size, void *user);
     void *(*realloc_fn)(void *ptr, size_t size, void *user);

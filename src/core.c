@@ -19,12 +19,17 @@ static void default_warn(const char *msg, void *user)
     fprintf(stderr, "voxwarp: warning: %s\n", msg);
 }
 
+/* A caller's malloc_fn without a realloc_fn: vw__realloc emulates it with
+ * malloc_fn + copy + free_fn, so that the C library's realloc never sees a
+ * block the caller allocated. */
 vw_ctx *vw_ctx_new(const vw_allocator *alloc)
 {
     vw_allocator a = { libc_malloc, libc_realloc, libc_free, NULL };
     if (alloc) {
-        if (alloc->malloc_fn) a.malloc_fn = alloc->malloc_fn;
-        if (alloc->realloc_fn) a.realloc_fn = alloc->realloc_fn;
+        if (alloc->malloc_fn) {
+            a.malloc_fn = alloc->malloc_fn;
+            a.realloc_fn = alloc->realloc_fn;
+        }
         if (alloc->free_fn) a.free_fn = alloc->free_fn;
         a.user = alloc->user;
     }
@@ -201,7 +206,16 @@ void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
     }
     if (size > old && vw__check_budget(ctx, size - old, "an allocation") != VW_OK)
         return NULL;
-    unsigned char *p = ctx->alloc.realloc_fn(base, total, ctx->alloc.user);
+    unsigned char *p;
+    if (ctx->alloc.realloc_fn) {
+        p = ctx->alloc.realloc_fn(base, total, ctx->alloc.user);
+    } else {
+        p = ctx->alloc.malloc_fn(total, ctx->alloc.user);
+        if (p) {
+            memcpy(p + VW_HDR, ptr, old < size ? old : size);
+            ctx->alloc.free_fn(base, ctx->alloc.user);
+        }
+    }
     if (!p) {
         vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
         return NULL;
