@@ -303,6 +303,14 @@ static int writable_section(const char *sec)
            strncmp(sec, ".sbss", 5) == 0;
 }
 
+/* What a C++ compiler emits into the optional OpenImageIO adaptor: the
+ * personality and typeinfo references are fixed at link time, and
+ * iostream's init object comes with OpenImageIO's headers. */
+static int cxx_runtime(const char *name)
+{
+    return strncmp(name, "DW.ref.", 7) == 0 || strcmp(name, "_ZStL8__ioinit") == 0;
+}
+
 static void test_library_symbols(void **state)
 {
     (void)state;
@@ -328,6 +336,10 @@ static void test_library_symbols(void **state)
         snprintf(flags_sec, sizeof flags_sec, "%.*s", (int)(tab - line), line);
         if (sscanf(tab + 1, "%63s %511s", size, name) != 2)
             continue;
+        /* "SIZE .hidden NAME": the name is the last word */
+        char *last = strrchr(tab + 1, ' ');
+        if (last && sscanf(last + 1, "%511s", name) != 1)
+            continue;
         char *sec = strrchr(flags_sec, ' ');
         sec = sec ? sec + 1 : flags_sec;
         symbols++;
@@ -336,7 +348,7 @@ static void test_library_symbols(void **state)
             bad++;
         }
         /* objects only (flag O), not section or file symbols */
-        if (writable_section(sec) && strstr(flags_sec, " O ")) {
+        if (writable_section(sec) && strstr(flags_sec, " O ") && !cxx_runtime(name)) {
             print_error("%s has writable global state: %s in %s\n", member, name, sec);
             bad++;
         }
