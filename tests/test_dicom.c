@@ -333,6 +333,30 @@ static void test_several_series(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The CLI: a folder of two series fails (exit 1) listing both; --series
+ * picks one; info reports the DICOM spacing. */
+static void test_cli_series(void **state)
+{
+    (void)state;
+    const char *dir = tu_mkdir("cli2");
+    slice_spec base = ct_base();
+    double z[3] = { 0, 0, 1 };
+    write_series(dir, "1.2.840.77.1", 3, &base, z, 2.0, "a");
+    write_series(dir, "1.2.840.77.2", 4, &base, z, 3.0, "b");
+    char *out = NULL, *err = NULL;
+    assert_int_equal(tu_run(&out, &err, "info '%s'", dir), 1);
+    assert_non_null(strstr(err, "1.2.840.77.1 (3 slices"));
+    assert_non_null(strstr(err, "--series"));
+    free(out);
+    free(err);
+    assert_int_equal(tu_run(&out, &err, "info --json --series 1.2.840.77.2 '%s'", dir), 0);
+    assert_non_null(strstr(out, "\"dicom\""));
+    assert_non_null(strstr(out, "\"dims\": [6, 5, 4]"));
+    assert_non_null(strstr(out, ", 3]")); /* slice spacing of series 2 */
+    free(out);
+    free(err);
+}
+
 static void test_tilted_stack_refused(void **state)
 {
     (void)state;
@@ -415,6 +439,7 @@ int main(void)
         cmocka_unit_test(test_oblique_normal_implicit_vr_float),
         cmocka_unit_test(test_signed_storage_stays_i16),
         cmocka_unit_test(test_several_series),
+        cmocka_unit_test(test_cli_series),
         cmocka_unit_test(test_tilted_stack_refused),
         cmocka_unit_test(test_uneven_and_bad_files),
         cmocka_unit_test(test_mixed_sizes_rejected),

@@ -195,18 +195,20 @@ static void put32(unsigned char *p, uint32_t v)
         p[i] = (v >> (8 * i)) & 0xFF;
 }
 
-/* pages x (w*h) samples of `bits` (8 or 16), signed if sformat == 2 */
-static void write_tiff(const char *path, int w, int h, int pages, int bits, int sformat,
-                       int (*val)(int x, int y, int k))
+/* pages x (w*h) samples of `bits` (8 or 16), signed if sformat == 2;
+ * resolution `dpcm` pixels per cm in x and 2 * dpcm in y (0: unit none) */
+static void write_tiff_res(const char *path, int w, int h, int pages, int bits, int sformat,
+                           int (*val)(int x, int y, int k), unsigned dpcm)
 {
-    size_t npix = (size_t)w * h, bps = (size_t)bits / 8, ifd = 2 + 10 * 12 + 4;
+    enum { NTAGS = 13 };
+    size_t npix = (size_t)w * h, bps = (size_t)bits / 8, ifd = 2 + NTAGS * 12 + 4 + 16;
     size_t page = npix * bps + ifd, size = 8 + page * pages;
     unsigned char *f = calloc(1, size);
     assert_non_null(f);
     memcpy(f, "II*\0", 4);
     put32(f + 4, 8 + (uint32_t)(npix * bps));
     for (int k = 0; k < pages; k++) {
-        size_t data = 8 + page * k, dir = data + npix * bps;
+        size_t data = 8 + page * k, dir = data + npix * bps, rat = dir + ifd - 16;
         for (size_t n = 0; n < npix; n++) {
             int v = val((int)(n % w), (int)(n / w), k);
             if (bits == 8)
@@ -214,26 +216,40 @@ static void write_tiff(const char *path, int w, int h, int pages, int bits, int 
             else
                 put16(f + data + 2 * n, (unsigned)v & 0xFFFF);
         }
-        static const unsigned tags[10] = { 256, 257, 258, 259, 262, 273, 277, 278, 279, 339 };
-        uint32_t vals[10] = { (uint32_t)w, (uint32_t)h, (uint32_t)bits, 1, 1, (uint32_t)data,
-                              1, (uint32_t)h, (uint32_t)(npix * bps), (uint32_t)sformat };
+        /* XResolution and YResolution are RATIONALs stored after the IFD */
+        put32(f + rat, dpcm ? dpcm : 1);
+        put32(f + rat + 4, 1);
+        put32(f + rat + 8, dpcm ? 2 * dpcm : 1);
+        put32(f + rat + 12, 1);
+        static const unsigned tags[NTAGS] = { 256, 257, 258, 259, 262, 273, 277,
+                                              278, 279, 282, 283, 296, 339 };
+        static const unsigned types[NTAGS] = { 4, 4, 3, 3, 3, 4, 3, 3, 4, 5, 5, 3, 3 };
+        uint32_t vals[NTAGS] = { (uint32_t)w, (uint32_t)h, (uint32_t)bits, 1, 1,
+                                 (uint32_t)data, 1, (uint32_t)h, (uint32_t)(npix * bps),
+                                 (uint32_t)rat, (uint32_t)rat + 8, dpcm ? 3 : 1,
+                                 (uint32_t)sformat };
         unsigned char *p = f + dir;
-        put16(p, 10);
-        for (int t = 0; t < 10; t++) {
+        put16(p, NTAGS);
+        for (int t = 0; t < NTAGS; t++) {
             unsigned char *e = p + 2 + 12 * t;
-            int is_long = tags[t] == 273 || tags[t] == 279 || tags[t] <= 257;
             put16(e, tags[t]);
-            put16(e + 2, is_long ? 4 : 3);
+            put16(e + 2, types[t]);
             put32(e + 4, 1);
-            if (is_long)
-                put32(e + 8, vals[t]);
-            else
+            if (types[t] == 3)
                 put16(e + 8, vals[t]);
+            else
+                put32(e + 8, vals[t]);
         }
-        put32(p + 2 + 120, k + 1 < pages ? (uint32_t)(dir + ifd + npix * bps) : 0);
+        put32(p + 2 + NTAGS * 12, k + 1 < pages ? (uint32_t)(dir + ifd + npix * bps) : 0);
     }
     tu_write(path, f, size);
     free(f);
+}
+
+static void write_tiff(const char *path, int w, int h, int pages, int bits, int sformat,
+                       int (*val)(int x, int y, int k))
+{
+    write_tiff_res(path, w, h, pages, bits, sformat, val, 0);
 }
 
 static int tiff_val8(int x, int y, int k) { return (x * 3 + y * 11 + k * 40) & 0xFF; }
@@ -267,6 +283,32 @@ static void test_multipage_tiff(void **state)
         for (int y = 0; y < 3; y++)
             for (int x = 0; x < 4; x++)
                 assert_int_equal((int)vw_volume_get(v, x, y, k), tiff_val16s(x, y, k));
+    vw_volume_free(v);
+    tu_ctx_done(ctx);
+}
+
+/* Pixel size from TIFF resolution (pixels per cm -> mm); the slice
+ * distance is not in a plain TIFF: the caller's, else 1. */
+static void test_tiff_resolution_spacing(void **state)
+{
+    (void)state;
+    if (!vw_have_oiio())
+        skip();
+    vw_ctx *ctx = tu_ctx_new();
+    const char *path = tu_tmp("res.tif");
+    write_tiff_res(path, 4, 4, 2, 8, 1, tiff_val8, 20); /* 20 and 40 px/cm */
+    vw_volume *v;
+    assert_int_equal(vw_multipage_read(ctx, &v, path, NULL), VW_OK);
+    assert_true(fabs(v->spacing[0] - 0.5) < 1e-6);
+    assert_true(fabs(v->spacing[1] - 0.25) < 1e-6);
+    assert_true(v->spacing[2] == 1.0);
+    vw_volume_free(v);
+    vw_stack_opts o;
+    vw_stack_opts_init(&o);
+    o.spacing[0] = 2;
+    o.spacing[2] = 3;
+    assert_int_equal(vw_multipage_read(ctx, &v, path, &o), VW_OK);
+    assert_true(v->spacing[0] == 2 && fabs(v->spacing[1] - 0.25) < 1e-6 && v->spacing[2] == 3);
     vw_volume_free(v);
     tu_ctx_done(ctx);
 }
@@ -371,6 +413,7 @@ int main(void)
         cmocka_unit_test(test_mixed_sizes_rejected),
         cmocka_unit_test(test_missing_stack),
         cmocka_unit_test(test_multipage_tiff),
+        cmocka_unit_test(test_tiff_resolution_spacing),
         cmocka_unit_test(test_tiff_folder),
         cmocka_unit_test(test_volume_read_hook),
         cmocka_unit_test(test_openvdb_dense),
