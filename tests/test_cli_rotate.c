@@ -437,6 +437,48 @@ static void test_json_summary(void **state)
     free(out);
 }
 
+/* Every subcommand listed by 'voxwarp --help' (but version) has --help
+ * with examples, and an unknown option is a usage error (status 2) that
+ * lists the valid options. */
+static void test_every_command_scriptable(void **state)
+{
+    (void)state;
+    char *list = NULL;
+    assert_int_equal(tu_run(&list, NULL, "--help"), 0);
+    char *p = strstr(list, "Commands:\n");
+    assert_non_null(p);
+    int checked = 0;
+    for (p = strchr(p, '\n') + 1; p[0] == ' ' && p[1] == ' ' && p[2] != ' ';) {
+        char cmd[32];
+        assert_int_equal(sscanf(p, " %31s", cmd), 1);
+        p = strchr(p, '\n') + 1;
+        if (!strcmp(cmd, "version"))
+            continue;
+        char *out = NULL, *err = NULL;
+        assert_int_equal(tu_run(&out, NULL, "%s --help", cmd), 0);
+        if (!strstr(out, "Examples:") && !strstr(out, "Example:"))
+            fail_msg("voxwarp %s --help has no examples", cmd);
+        int st = tu_run(NULL, &err, "%s --no-such-option x", cmd);
+        if (st != 2 || !strstr(err, "unknown option") || !strstr(err, "valid options:"))
+            fail_msg("voxwarp %s --no-such-option: status %d, stderr %s", cmd, st, err);
+        free(out);
+        free(err);
+        checked++;
+    }
+    assert_true(checked >= 5);
+    free(list);
+}
+
+static void test_man_page_in_step_with_help(void **state)
+{
+    (void)state;
+    /* doc/voxwarp.1 is generated from the --help texts; after changing one,
+     * run: sh scripts/gen-man.sh */
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd, "sh scripts/gen-man.sh --check '%s'", tu_bin());
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -453,6 +495,8 @@ int main(void)
         cmocka_unit_test(test_help_has_examples),
         cmocka_unit_test(test_list_prints_angles),
         cmocka_unit_test(test_json_summary),
+        cmocka_unit_test(test_every_command_scriptable),
+        cmocka_unit_test(test_man_page_in_step_with_help),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -65,7 +65,8 @@ static const cli_opt rotate_table[] = {
     { "y4m", NULL, "with -o -: a YUV4MPEG2 stream on stdout (BT.601, 4:2:0)" },
     { "chroma", "420|444", "--y4m chroma subsampling (420)" },
     { "fps", "N[/D]", "frame rate of --y4m and of an animated .gif (30)" },
-    { "jobs", "N", "frames rendered at once, one thread each (default: --threads)" },
+    { "jobs", "N", "frames rendered at once, one thread each (default: the thread count; "
+                   "twice that for files)" },
     { "list", NULL, "print 'frame azimuth file' per frame and exit (no rendering)" },
     { "json", NULL, "print a summary (timings, fps, size, memory) on stdout" },
     { "quiet", NULL, "no progress line" },
@@ -444,10 +445,17 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     int threads = v->ropts.threads > 0 ? v->ropts.threads : vw_ctx_threads(r->ctx);
     if (threads <= 0)
         threads = vw_cpu_count();
-    r->nworkers = (int)(o->jobs ? o->jobs : threads);
+    /* Files: twice as many jobs as threads, because each frame file is
+     * fsynced before its rename (the library's atomic write) and a job
+     * waiting for the disk leaves its core to another (measured: see
+     * /work/notes/rotate.md).  Streams and GIFs do not wait: one per thread. */
+    int files = o->kind == OUT_PNG || o->kind == OUT_IMAGE;
+    r->nworkers = (int)(o->jobs ? o->jobs : files ? 2 * threads : threads);
     if (r->nworkers > end - first)
         r->nworkers = (int)(end - first);
     int per_job = threads / r->nworkers > 1 ? threads / r->nworkers : 1;
+    if (r->nworkers > 256)
+        r->nworkers = 256;
     v->ropts.threads = per_job; /* images do not depend on the count */
     if (r->streaming) {
         r->stream.width = v->view.width;
