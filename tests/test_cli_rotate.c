@@ -151,6 +151,16 @@ static void test_frame_equals_render(void **state)
                                 cli_frame_angle(10, 100, 7, k), single), 0);
         assert_same_file(frame, single);
     }
+    /* the warp filter too (magnified, where it matters) */
+    snprintf(pattern, sizeof pattern, "%s/eq/bicubic_%%d.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --zoom 2.5 --warp-filter bicubic "
+                            "--frames 5 --frame-range 2 -o '%s'", vol, pattern), 0);
+    snprintf(frame, sizeof frame, "%s/eq/bicubic_2.png", tu_tmpdir());
+    snprintf(single, sizeof single, "%s/eq/render_bicubic.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --zoom 2.5 --warp-filter bicubic "
+                            "--azimuth %.17g -o '%s'", vol, cli_frame_angle(0, 360, 5, 2),
+                            single), 0);
+    assert_same_file(frame, single);
     /* and the sequence really turns: frames differ */
     snprintf(frame, sizeof frame, "%s/eq/f_00.png", tu_tmpdir());
     snprintf(single, sizeof single, "%s/eq/f_03.png", tu_tmpdir());
