@@ -116,55 +116,73 @@ typedef struct shade_job {
     size_t (*hist)[256];      /* per worker */
 } shade_job;
 
+/* One row of voxels.  Everything the loop reads is copied into locals
+ * first: the stores through uint8_t / uint16_t pointers may alias any
+ * object, so reading job fields inside the loop would reload them for
+ * every voxel. */
+static void shade_row(const shade_job *job, const float *gx, const float *gy, const float *gz,
+                      const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                      size_t *hist)
+{
+    const float l0 = job->l[0], l1 = job->l[1], l2 = job->l[2];
+    const float h0 = job->h[0], h1 = job->h[1], h2 = job->h[2];
+    const float v0 = job->v[0], v1 = job->v[1], v2 = job->v[2];
+    const float k1 = job->k1, k2 = job->k2, di = job->dstep[0], tb = job->to_byte;
+    const int nch = job->nch, two = job->two_sided;
+    const float *spec_tab = job->spec;
+    float A[3], D[3], K[3];
+    for (int c = 0; c < nch; c++) {
+        A[c] = job->ka[c] * tb + 0.5f; /* + 0.5: rounding */
+        D[c] = job->kd[c] * tb;
+        K[c] = job->ks[c] * tb;
+    }
+    const float cue0 = 1.0f / k1;
+    for (size_t i = 0; i < nx; i++) {
+        float x = gx[i], y = gy[i], z = gz[i];
+        float m2 = x * x + y * y + z * z;
+        float diff = 0.0f, spec = 0.0f;
+        int qg = 0;
+        if (m2 > 1e-20f) {
+            float inv = 1.0f / sqrtf(m2), m = m2 * inv;
+            /* N = -grad / |grad| (see vw_shading) */
+            float n0 = -x * inv, n1 = -y * inv, n2 = -z * inv;
+            float nl = n0 * l0 + n1 * l1 + n2 * l2;
+            float nh = n0 * h0 + n1 * h1 + n2 * h2;
+            if (two && n0 * v0 + n1 * v1 + n2 * v2 < 0.0f) {
+                nl = -nl;
+                nh = -nh;
+            }
+            if (nl > 0.0f) {
+                diff = nl;
+                spec = nh > 0.0f ? spec_tab[(int)(fminf(nh, 1.0f) * SPEC_N + 0.5f)] : 0.0f;
+            }
+            qg = (int)(255.0f * sqrtf(m < 1.0f ? m : 1.0f) + 0.5f);
+        }
+        hist[qg]++;
+        vg[i] = (uint16_t)(vw__quant_value(row[i]) << 8 | qg);
+        float cue = k2 == 0.0f ? cue0 : 1.0f / (k1 + k2 * (drow + di * (float)i));
+        for (int c = 0; c < nch; c++) {
+            int q = (int)(A[c] + cue * (D[c] * diff + K[c] * spec));
+            out[(size_t)nch * i + c] = (uint8_t)(q > 255 ? 255 : q);
+        }
+    }
+}
+
 static void shade_slices(void *arg, size_t k0, size_t k1, int worker)
 {
-    shade_job *job = arg;
-    vw_shaded *sh = job->sh;
+    const shade_job *job = arg;
+    const vw_shaded *sh = job->sh;
     const size_t nx = sh->dim[0], ny = sh->dim[1];
     const float *f = job->f1->data;
     float *gx = job->scratch + (size_t)worker * 3 * nx, *gy = gx + nx, *gz = gy + nx;
     size_t *hist = job->hist[worker];
-    const int nch = job->nch;
     for (size_t k = k0; k < k1; k++)
         for (size_t j = 0; j < ny; j++) {
             size_t base = (k * ny + j) * nx;
             vw__gradient_row(f, sh->dim, j, k, job->gs, gx, gy, gz);
-            const float *row = f + base;
-            uint16_t *vg = sh->vg + base;
-            uint8_t *out = sh->shade + base * (size_t)nch;
             float drow = job->d0 + job->dstep[1] * (float)j + job->dstep[2] * (float)k;
-            for (size_t i = 0; i < nx; i++) {
-                float x = gx[i], y = gy[i], z = gz[i];
-                float m2 = x * x + y * y + z * z;
-                float diff = 0.0f, spec = 0.0f;
-                int qg = 0;
-                if (m2 > 1e-20f) {
-                    float inv = 1.0f / sqrtf(m2), m = m2 * inv;
-                    /* N = -grad / |grad| (see vw_shading) */
-                    float n0 = -x * inv, n1 = -y * inv, n2 = -z * inv;
-                    float nl = n0 * job->l[0] + n1 * job->l[1] + n2 * job->l[2];
-                    float nh = n0 * job->h[0] + n1 * job->h[1] + n2 * job->h[2];
-                    if (job->two_sided &&
-                        n0 * job->v[0] + n1 * job->v[1] + n2 * job->v[2] < 0.0f) {
-                        nl = -nl;
-                        nh = -nh;
-                    }
-                    if (nl > 0.0f) {
-                        diff = nl;
-                        spec = nh > 0.0f ? job->spec[(int)(fminf(nh, 1.0f) * SPEC_N + 0.5f)] : 0.0f;
-                    }
-                    qg = (int)(255.0f * sqrtf(m < 1.0f ? m : 1.0f) + 0.5f);
-                }
-                hist[qg]++;
-                vg[i] = (uint16_t)(vw__quant_value(row[i]) << 8 | qg);
-                float cue = job->k2 == 0.0f ? 1.0f / job->k1
-                            : 1.0f / (job->k1 + job->k2 * (drow + job->dstep[0] * (float)i));
-                for (int c = 0; c < nch; c++) {
-                    float S = job->ka[c] + cue * (job->kd[c] * diff + job->ks[c] * spec);
-                    int q = (int)(S * job->to_byte + 0.5f);
-                    out[(size_t)nch * i + c] = (uint8_t)(q > 255 ? 255 : q);
-                }
-            }
+            shade_row(job, gx, gy, gz, f + base, nx, drow, sh->vg + base,
+                      sh->shade + base * (size_t)job->nch, hist);
         }
 }
 
