@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 secs=${1:-30}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png)
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom)
 CC=${FUZZ_CC:-clang}
 B=build-fuzz
 flags="-g -O1 -std=c11 -D_DEFAULT_SOURCE -Iinclude -Isrc -fno-omit-frame-pointer \

@@ -1,10 +1,11 @@
 /* fuzz_read.c - libFuzzer harness for one input format.
  *
  * Built once per format with -DFUZZ_FORMAT="nrrd" (etc.) by
- * scripts/fuzz.sh.  "cache" (.vwc) and "png" (slices) are read from a
- * file, as their readers take a path; the volume readers from memory.  Detached data files are refused (the harness has no
- * folder), the memory limit is 256 MiB so a forged header or a gzip bomb
- * must fail cleanly instead of exhausting the machine. */
+ * scripts/fuzz.sh.  "cache" (.vwc), "png" (slices) and "dicom" are read
+ * from a file, as their readers take a path; the others from memory.
+ * Detached data files are refused (the harness has no folder), the memory
+ * limit is 256 MiB so a forged header or a gzip bomb must fail cleanly
+ * instead of exhausting the machine. */
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -38,7 +39,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         o.raw_big_endian = 1;
         o.raw_offset = 4;
     }
-    if (strcmp(FUZZ_FORMAT, "cache") == 0 || strcmp(FUZZ_FORMAT, "png") == 0) {
+    if (strcmp(FUZZ_FORMAT, "cache") == 0 || strcmp(FUZZ_FORMAT, "png") == 0 ||
+        strcmp(FUZZ_FORMAT, "dicom") == 0) {
         static char path[64];
         if (!path[0])
             snprintf(path, sizeof path, "/tmp/vwfuzz-%d." FUZZ_FORMAT, (int)getpid());
@@ -51,6 +53,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 char params[256];
                 vw_cache_read(ctx, &cv, path, params, sizeof params);
                 vw_classified_free(cv);
+            } else if (FUZZ_FORMAT[0] == 'd') {
+                vw_volume *vol = NULL;
+                if (vw_volume_read(ctx, &vol, path, &o) == VW_OK) {
+                    vw_stats st;
+                    vw_volume_stats(ctx, vol, &st);
+                }
+                vw_volume_free(vol);
             } else {
                 vw_image *img = NULL;
                 vw_png_read(ctx, &img, path);

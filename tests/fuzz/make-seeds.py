@@ -101,3 +101,38 @@ png("png/rgba16.png", 2, 2, 6, 16, [struct.pack(">8H", *range(y, y + 8)) for y i
 png("png/pal4.png", 4, 2, 3, 4, [b"\x01\x23", b"\x32\x10"], palette=b"\0\0\0\xff\0\0\0\xff\0\0\0\xff")
 # The .vwc seed (seeds/cache/sphere6.vwc) is written by the tool itself:
 #   voxwarp phantom sphere --size 6 -o s6.nrrd && voxwarp prep s6.nrrd -o sphere6.vwc
+
+
+def dicom(path, explicit=True, rows=3, cols=4):
+    """One CT slice: PS3.10 preamble, file meta group, data set."""
+    def el(g, e, vr, val, expl):
+        if len(val) & 1:
+            val += b"\0" if vr == b"UI" else b" "
+        head = struct.pack("<HH", g, e)
+        if expl or g == 2:
+            if vr in (b"OB", b"OW", b"SQ", b"UN"):
+                return head + vr + b"\0\0" + struct.pack("<I", len(val)) + val
+            return head + vr + struct.pack("<H", len(val)) + val
+        return head + struct.pack("<I", len(val)) + val
+    syntax = b"1.2.840.10008.1.2.1" if explicit else b"1.2.840.10008.1.2"
+    meta = (el(2, 1, b"OB", b"\0\1", True) + el(2, 2, b"UI", b"1.2.840.10008.5.1.4.1.1.2", True)
+            + el(2, 3, b"UI", b"1.2.3.4", True) + el(2, 0x10, b"UI", syntax, True))
+    us = lambda g, e, v: el(g, e, b"US", struct.pack("<H", v), explicit)
+    ds = (el(8, 0x60, b"CS", b"CT", explicit) + el(0x20, 0xE, b"UI", b"1.2.3.9", explicit)
+          + el(0x20, 0x13, b"IS", b"1", explicit)
+          + el(0x20, 0x32, b"DS", b"-10\\-20\\30.5", explicit)
+          + el(0x20, 0x37, b"DS", b"1\\0\\0\\0\\1\\0", explicit)
+          + us(0x28, 2, 1) + el(0x28, 4, b"CS", b"MONOCHROME2", explicit)
+          + us(0x28, 0x10, rows) + us(0x28, 0x11, cols)
+          + el(0x28, 0x30, b"DS", b"0.7\\0.8", explicit)
+          + us(0x28, 0x100, 16) + us(0x28, 0x101, 12) + us(0x28, 0x102, 11) + us(0x28, 0x103, 1)
+          + el(0x28, 0x1052, b"DS", b"-1024", explicit) + el(0x28, 0x1053, b"DS", b"1", explicit)
+          + el(0x7FE0, 0x10, b"OW", struct.pack("<%dh" % (rows * cols),
+                                                 *range(0, 50 * rows * cols, 50)), explicit))
+    w(path, b"\0" * 128 + b"DICM" + el(2, 0, b"UL", struct.pack("<I", len(meta)), True)
+      + meta + ds)
+
+
+os.makedirs("dicom", exist_ok=True)
+dicom("dicom/explicit.dcm")
+dicom("dicom/implicit.dcm", explicit=False)
