@@ -79,18 +79,16 @@ static void scratch_map(scratch *s, char *mem, size_t ni)
     s->next = (int32_t *)p;
 }
 
-/* The first live pixel at or after u, compressing the links on the way. */
+/* The first live pixel at or after u.  Path halving (each visited link
+ * skips to its grandparent) keeps the chains short in one pass. */
 static int32_t find_live_slow(int32_t *next, int32_t u)
 {
-    int32_t r = next[u];
-    while (next[r] != r)
-        r = next[r];
-    while (next[u] != r) {
-        int32_t t = next[u];
-        next[u] = r;
-        u = t;
+    while (next[u] != u) {
+        int32_t g = next[next[u]];
+        next[u] = g;
+        u = g;
     }
-    return r;
+    return u;
 }
 
 static inline int32_t find_live(int32_t *next, int32_t u)
@@ -235,7 +233,7 @@ static void span_rgb(float *px, int32_t *next, const float *A, const float *B, i
         }
 #endif
         if (d[3] >= early)
-            next[u] = u + 1;
+            next[u] = next[u + 1];
     }
 }
 
@@ -257,7 +255,7 @@ static void span_gray(float *px, int32_t *next, const float *A, const float *B, 
             d[c] += t * v;
         }
         if (d[1] >= early)
-            next[u] = u + 1;
+            next[u] = next[u + 1];
     }
 }
 
