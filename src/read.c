@@ -185,7 +185,7 @@ static int looks_nifti(const unsigned char *p, size_t len)
 
 static int looks_meta(const unsigned char *p, size_t len)
 {
-    static const char *keys[] = { "ObjectType", "NDims", "DimSize", "ElementType",
+    static const char *const keys[] = { "ObjectType", "NDims", "DimSize", "ElementType",
                                   "Comment", "ObjectSubType", "TransformType" };
     for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
         size_t n = strlen(keys[k]);

@@ -87,7 +87,7 @@ static int cell_spacing(const vw__src *src, const unsigned char *p, int big,
         sp[0] = sp[1] = sp[2] = 1;
         return VW_OK;
     }
-    static const char *names[] = { "cell a / MX", "cell b / MY", "cell c / MZ" };
+    static const char *const names[] = { "cell a / MX", "cell b / MY", "cell c / MZ" };
     for (int a = 0; a < 3; a++) {
         /* MX = 0 in some old files: the grid is then the map itself */
         double grid = m[a] > 0 ? m[a] : (double)dim[a];
@@ -119,7 +119,7 @@ int vw__read_mrc(const vw__src *src, vw_volume **out)
                        "reading %s: not an MRC/CCP4 map (no \"MAP \" at byte 208)", src->name);
     if ((st = byte_order(src, &big)))
         return st;
-    static const char *nname[] = { "NX (columns)", "NY (rows)", "NZ (sections)" };
+    static const char *const nname[] = { "NX (columns)", "NY (rows)", "NZ (sections)" };
     size_t n[3];
     for (int a = 0; a < 3; a++) {
         int32_t v = word(p, a, big);

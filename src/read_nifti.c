@@ -148,7 +148,7 @@ static int check_raw(const vw__src *src, const nii_raw *r, size_t hdr_size, nii_
                        "reading %s: vox_offset: %g is not a byte offset >= %g", src->name, off,
                        least);
     ni->offset = (size_t)off;
-    static const char *xform[] = { "unknown", "scanner", "aligned", "Talairach", "MNI",
+    static const char *const xform[] = { "unknown", "scanner", "aligned", "Talairach", "MNI",
                                    "template" };
     vw__hint(src, "qform_code %d (%s), sform_code %d (%s)", r->qform,
              r->qform >= 0 && r->qform <= 5 ? xform[r->qform] : "invalid", r->sform,

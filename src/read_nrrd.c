@@ -48,7 +48,7 @@ static const struct { const char *name; vw_type type; } nrrd_types[] = {
     { "float", VW_F32 }, { "double", VW_F64 },
 };
 
-static const char *nrrd_unsupported_types[] = {
+static const char *const nrrd_unsupported_types[] = {
     "longlong", "long long", "long long int", "signed long long", "signed long long int",
     "int64", "int64_t", "ulonglong", "unsigned long long", "unsigned long long int",
     "uint64", "uint64_t", "block",
