@@ -109,6 +109,51 @@ static uint64_t fnv(uint64_t h, const void *p, size_t n)
     return h;
 }
 
+static void view_at(vw_view *v, double azimuth, double elevation, int size)
+{
+    vw_view_init(v);
+    v->azimuth = azimuth;
+    v->elevation = elevation;
+    v->width = v->height = size;
+}
+
+/* phantom -> classify -> rle -> shear-warp (2 views) and ray cast (1). */
+static int render_all(vw_ctx *ctx, uint64_t *h, vw_image *img)
+{
+    vw_volume *ph = NULL;
+    vw_classified *cv = NULL;
+    vw_rle *rle = NULL;
+    vw_shearwarp *sw = NULL;
+    vw_params par;
+    vw_render_opts ro;
+    vw_view v;
+    int st;
+    vw_params_init(&par);
+    vw_render_opts_init(&ro);
+    if ((st = vw_phantom(ctx, &ph, "shells", 20)) != VW_OK ||
+        (st = vw_classify_volume(ctx, &cv, ph, &par)) != VW_OK ||
+        (st = vw_rle_build(ctx, &rle, cv, ro.min_opacity)) != VW_OK ||
+        (st = vw_shearwarp_new(ctx, &sw, rle)) != VW_OK)
+        goto done;
+    vw_image frame = *img;
+    frame.channels = cv->color;
+    for (int a = 0; a < 2; a++) {
+        view_at(&v, 30.0 + 50.0 * a, 20, img->width);
+        if ((st = vw_shearwarp_render(sw, &frame, &v, &ro)) != VW_OK)
+            goto done;
+        *h = fnv(*h, frame.data, frame.stride * (size_t)frame.height);
+    }
+    if ((st = vw_raycast(ctx, &frame, cv, &v, &ro)) != VW_OK)
+        goto done;
+    *h = fnv(*h, frame.data, frame.stride * (size_t)frame.height);
+done:
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_volume_free(ph);
+    return st;
+}
+
 /* Runs the whole library path and frees everything it made, whatever
  * happens.  Returns the first error; *print is a fingerprint of the
  * results when it returns VW_OK. */
@@ -154,6 +199,10 @@ static int full_run(vw_ctx *ctx, uint64_t *print)
     if ((st = vw__parallel_for(ctx, 2, 4096, 64, fill_range, &fa)) != VW_OK)
         goto done;
     h = fnv(h, buf, 4096 * sizeof *buf);
+    /* Levoy's pipeline on the caller-owned-free path: phantom, classify,
+     * encode, render with both renderers into the image made above */
+    if ((st = render_all(ctx, &h, img)) != VW_OK)
+        goto done;
     *print = h;
 done:
     vw__free(ctx, buf);
@@ -361,6 +410,147 @@ static void test_library_symbols(void **state)
     assert_int_equal(bad, 0);
 }
 
+/* Allocations made by frames 2..n of a rotation (one frame every
+ * 360/24 degrees, tilted so that all three principal axes come up). */
+static size_t rotation_allocs(int frames)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *ph = NULL;
+    vw_classified *cv = NULL;
+    vw_rle *rle = NULL;
+    vw_shearwarp *sw = NULL;
+    vw_image *img = NULL;
+    vw_params par;
+    vw_render_opts ro;
+    vw_view v;
+    vw_params_init(&par);
+    vw_render_opts_init(&ro);
+    vw_ctx_set_threads(ctx, 2);
+    assert_int_equal(vw_phantom(ctx, &ph, "shells", 24), VW_OK);
+    assert_int_equal(vw_classify_volume(ctx, &cv, ph, &par), VW_OK);
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, ro.min_opacity), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &img, 48, 48, cv->color, 8), VW_OK);
+    size_t after_first = 0;
+    for (int f = 0; f < frames; f++) {
+        view_at(&v, 15.0 * f, 50.0 * ((f / 24) % 2) + 10.0 * (f % 3), 48);
+        assert_int_equal(vw_shearwarp_render(sw, img, &v, &ro), VW_OK);
+        if (f == 0)
+            after_first = vw_ctx_alloc_count(ctx);
+    }
+    size_t n = vw_ctx_alloc_count(ctx) - after_first;
+    vw_image_free(img);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_volume_free(ph);
+    vw_ctx_free(ctx);
+    return n;
+}
+
+/* A rotation allocates a bounded number of times regardless of its
+ * length: 4 revolutions allocate no more than 2 (buffers may grow while
+ * the intermediate image's size changes in the first ones, never after). */
+static void test_rotation_allocations_bounded(void **state)
+{
+    (void)state;
+    size_t two = rotation_allocs(48), eight = rotation_allocs(192);
+    print_message("allocations after the first frame: %zu (48 frames), %zu (192 frames)\n",
+                  two, eight);
+    assert_true(eight == two);
+    assert_true(two <= 16);
+}
+
+#ifndef VW_NO_THREADS
+#include <pthread.h>
+
+/* One thread's work: its own context, the whole pipeline, 6 views from
+ * azimuth `start`; a fingerprint of the images. */
+typedef struct { double start; uint64_t print; int status; } job;
+
+static void *run_job(void *arg)
+{
+    job *j = arg;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *ph = NULL;
+    vw_classified *cv = NULL;
+    vw_rle *rle = NULL;
+    vw_shearwarp *sw = NULL;
+    vw_params par;
+    vw_render_opts ro;
+    vw_view v;
+    unsigned char pixels[40 * 40];
+    vw_image img = { ctx, 40, 40, 1, 8, 40, pixels, 0 };
+    vw_params_init(&par);
+    vw_render_opts_init(&ro);
+    vw_ctx_set_threads(ctx, 2);
+    j->print = 1469598103934665603u;
+    int st = vw_phantom(ctx, &ph, "ml", 24);
+    if (!st)
+        st = vw_classify_volume(ctx, &cv, ph, &par);
+    if (!st)
+        st = vw_rle_build(ctx, &rle, cv, ro.min_opacity);
+    if (!st)
+        st = vw_shearwarp_new(ctx, &sw, rle);
+    for (int f = 0; !st && f < 6; f++) {
+        view_at(&v, j->start + 37.0 * f, 15.0 * f, 40);
+        if (!(st = vw_shearwarp_render(sw, &img, &v, &ro)))
+            j->print = fnv(j->print, pixels, sizeof pixels);
+    }
+    j->status = st;
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_volume_free(ph);
+    vw_ctx_free(ctx);
+    return NULL;
+}
+
+static void test_two_contexts_in_two_threads(void **state)
+{
+    (void)state;
+    job alone[2] = { { 0, 0, -1 }, { 100, 0, -1 } }, together[2];
+    for (int r = 0; r < 2; r++) {
+        run_job(&alone[r]);
+        assert_int_equal(alone[r].status, VW_OK);
+    }
+    assert_true(alone[0].print != alone[1].print);
+    for (int round = 0; round < 3; round++) {
+        pthread_t t[2];
+        memcpy(together, alone, sizeof together);
+        for (int r = 0; r < 2; r++)
+            assert_int_equal(pthread_create(&t[r], NULL, run_job, &together[r]), 0);
+        for (int r = 0; r < 2; r++) {
+            pthread_join(t[r], NULL);
+            assert_int_equal(together[r].status, VW_OK);
+            assert_true(together[r].print == alone[r].print);
+        }
+    }
+}
+#endif
+
+/* --max-memory: a limit below the volume fails early with a message
+ * naming the limit; a sane one works; a bad size is a usage error. */
+static void test_cli_max_memory(void **state)
+{
+    (void)state;
+    char *err = NULL;
+    char vol[4096], png[4096];
+    snprintf(vol, sizeof vol, "%s", tu_data("ch2.nii.gz")); /* tu_* share a buffer */
+    snprintf(png, sizeof png, "%s", tu_tmp("x.png"));
+    assert_int_equal(tu_run(NULL, &err, "info --max-memory 100K %s", vol), 1);
+    assert_non_null(strstr(err, "memory limit"));
+    free(err);
+    assert_int_equal(tu_run(NULL, NULL, "info --max-memory 512M %s", vol), 0);
+    assert_int_equal(tu_run(NULL, NULL, "info --max-memory 0 %s", vol), 0);
+    assert_int_equal(tu_run(NULL, &err, "info --max-memory 12Q %s", vol), 2);
+    assert_non_null(strstr(err, "--max-memory"));
+    free(err);
+    assert_int_equal(tu_run(NULL, &err, "render --max-memory 1M -o %s %s", png, vol), 1);
+    assert_non_null(strstr(err, "memory limit"));
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -369,6 +559,11 @@ int main(void)
         cmocka_unit_test(test_every_allocation_may_fail_emulated_realloc),
         cmocka_unit_test(test_realloc_emulated),
         cmocka_unit_test(test_library_symbols),
+        cmocka_unit_test(test_rotation_allocations_bounded),
+#ifndef VW_NO_THREADS
+        cmocka_unit_test(test_two_contexts_in_two_threads),
+#endif
+        cmocka_unit_test(test_cli_max_memory),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -79,6 +79,15 @@ typedef struct cli_timings {
     double load, prep, classify, encode, render, write;
 } cli_timings;
 
+/* ---- memory_opts.c: the tool's memory limit (--max-memory, in the Input
+ * group).  Every context cli_ctx_new makes gets cli_max_memory(): the
+ * value given, else 3/4 of physical memory; 0 = no limit. ---- */
+/* "512M", "2G", "1.5G", "64K", "65536", "0"; binary units (K = 1024), an
+ * optional "i" and "B" ("512MiB").  Returns 0, or -1 if invalid. */
+int cli_parse_bytes(const char *s, size_t *out);
+void cli_set_max_memory(size_t bytes);
+size_t cli_max_memory(void);
+
 /* ---- input_opts.c: the "Input" option group (--format, --raw,
  * --spacing), shared by info and the pipeline commands. ---- */
 typedef struct cli_input {

@@ -14,6 +14,9 @@ static const cli_opt input_opts[] = {
       "headerless data: dimensions, voxel type (u8 i8 u16 i16 u32 i32 f32 f64), byte order "
       "(little), bytes to skip (0)" },
     { "spacing", "A,B,C", "voxel spacing along x, y, z, replacing the file's" },
+    { "max-memory", "SIZE", "fail early, with a message, instead of holding more than SIZE "
+                            "bytes at once (e.g. 512M, 2G; 0 = no limit; default 3/4 of "
+                            "physical memory)" },
     { NULL, NULL, NULL },
 };
 
@@ -40,6 +43,12 @@ static int input_handle(void *state, const char *name, const char *value)
                                    "e.g. 1,1,2.5", value);
         memcpy(in->ropts.spacing, s, sizeof s);
         in->ropts.spacing_set = 1;
+    } else if (strcmp(name, "max-memory") == 0) {
+        size_t bytes;
+        if (cli_parse_bytes(value, &bytes))
+            return cli_usage_error(in->cmd, "--max-memory '%s': expected a size such as "
+                                   "512M or 2G (0 = no limit)", value);
+        cli_set_max_memory(bytes);
     }
     return 0;
 }

@@ -248,6 +248,7 @@ vw_ctx *cli_ctx_new(const char *cmd)
         return NULL;
     }
     vw_ctx_set_warning_handler(ctx, cli_warn, (void *)cmd);
+    vw_ctx_set_max_memory(ctx, cli_max_memory());
     return ctx;
 }
 
