@@ -79,7 +79,7 @@ typedef struct cli_timings {
     double load, prep, classify, encode, render, write;
 } cli_timings;
 
-/* ---- memory_opts.c: the tool's memory limit (--max-memory, in the Input
+/* ---- util.c: the tool's memory limit (--max-memory, in the Input
  * group).  Every context cli_ctx_new makes gets cli_max_memory(): the
  * value given, else 3/4 of physical memory; 0 = no limit. ---- */
 /* "512M", "2G", "1.5G", "64K", "65536", "0"; binary units (K = 1024), an
