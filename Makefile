@@ -1,6 +1,8 @@
 # voxwarp - build with GNU make.
 #
-#   make                 build/libvoxwarp.a and build/voxwarp
+#   make                 build/libvoxwarp.a, build/voxwarp and, with OpenImageIO,
+#                        the plugin build/voxwarp-oiio.so (src/oiio.cpp), which
+#                        the library dlopen()s on first use of such a format
 #   make test            build and run the cmocka test suite
 #   make SANITIZE=1 test the same under AddressSanitizer + UBSan (build-san/)
 #   make THREADS=0       no pthreads: everything runs on the calling thread
@@ -53,19 +55,21 @@ else
   CFLAGS   += -pthread
   LDLIBS   += -pthread
 endif
+# OpenImageIO is linked only into the plugin, never into the library or
+# the programs (it would load ~260 shared libraries at every start); the
+# library's loader (src/oiio_load.c) needs dlopen, in libc since glibc 2.34.
+PLUGIN :=
 ifeq ($(OIIO),1)
-  CPPFLAGS += -DVW_HAVE_OIIO
+  CPPFLAGS += -DVW_HAVE_OIIO -DVW_PLUGIN_DIR='"$(PREFIX)/lib/voxwarp"'
   OIIO_CFLAGS := $(shell pkg-config --cflags OpenImageIO)
-  LDLIBS   += $(shell pkg-config --libs OpenImageIO) -lstdc++
+  OIIO_LIBS := $(shell pkg-config --libs OpenImageIO)
+  LDLIBS   += $(shell printf '\043include <dlfcn.h>\nint main(void){return !dlopen(0,0);}' | \
+                $(CC) -x c - -o /dev/null 2>/dev/null || echo -ldl)
+  PLUGIN   := $(BUILD)/voxwarp-oiio.so
 endif
 
-LIB_SRC  := $(filter-out src/oiio.cpp,$(wildcard src/*.c))
+LIB_SRC  := $(wildcard src/*.c)
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
-ifeq ($(OIIO),1)
-  ifneq ($(wildcard src/oiio.cpp),)
-    LIB_OBJ += $(BUILD)/obj/oiio.o
-  endif
-endif
 CLI_SRC  := $(wildcard src/cli/*.c)
 CLI_OBJ  := $(CLI_SRC:src/cli/%.c=$(BUILD)/obj/cli/%.o)
 TEST_SRC := $(wildcard tests/test_*.c)
@@ -77,15 +81,21 @@ LIB := $(BUILD)/libvoxwarp.a
 BIN := $(BUILD)/voxwarp
 
 .PHONY: all test install clean bench fuzz
-all: $(LIB) $(BIN)
+all: $(LIB) $(BIN) $(PLUGIN)
 
 $(BUILD)/obj/%.o: src/%.c $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
-$(BUILD)/obj/oiio.o: src/oiio.cpp $(HDRS)
+# only vw_oiio_plugin_v1 is exported; -z defs: the plugin must not need
+# any symbol of the program (it gets the core functions it calls from the
+# loader), so it loads into any program linked with libvoxwarp.a
+$(BUILD)/obj/plugin/oiio.o: src/oiio.cpp $(HDRS)
 	@mkdir -p $(dir $@)
-	$(CXX) $(CPPFLAGS) $(OIIO_CFLAGS) $(CXXFLAGS) -c $< -o $@
+	$(CXX) $(CPPFLAGS) $(OIIO_CFLAGS) $(CXXFLAGS) -fPIC -fvisibility=hidden -c $< -o $@
+
+$(PLUGIN): $(BUILD)/obj/plugin/oiio.o
+	$(CXX) -shared $(LDFLAGS) -Wl,-z,defs $< $(OIIO_LIBS) -o $@
 
 $(BUILD)/obj/cli/%.o: src/cli/%.c src/cli/cli.h $(HDRS)
 	@mkdir -p $(dir $@)
@@ -109,15 +119,18 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $< $(TEST_LIB) $(LIB) -lcmocka $(LDLIBS) -o $@
 
-test: $(LIB) $(BIN) $(TEST_BIN)
-	@VW_BIN=$(BUILD)/voxwarp sh tests/run.sh $(TEST_BIN)
+# the test programs are in $(BUILD)/tests/, not next to the plugin
+test: $(LIB) $(BIN) $(PLUGIN) $(TEST_BIN)
+	@VW_BIN=$(BUILD)/voxwarp VOXWARP_PLUGIN_DIR=$(BUILD) sh tests/run.sh $(TEST_BIN)
 
-install: $(LIB) $(BIN)
+install: $(LIB) $(BIN) $(PLUGIN)
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig \
 	    $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1
 	install -m 644 include/voxwarp.h $(DESTDIR)$(PREFIX)/include/
 	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/
+	[ -z "$(PLUGIN)" ] || { install -d $(DESTDIR)$(PREFIX)/lib/voxwarp && \
+	    install -m 755 $(PLUGIN) $(DESTDIR)$(PREFIX)/lib/voxwarp/; }
 	[ ! -f doc/voxwarp.1 ] || install -m 644 doc/voxwarp.1 $(DESTDIR)$(PREFIX)/share/man/man1/
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(shell sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)|' \
 	    -e 's|@LIBS@|$(LDLIBS)|' voxwarp.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/voxwarp.pc

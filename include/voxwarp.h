@@ -787,11 +787,17 @@ int vw_image_compare(vw_ctx *ctx, vw_image_diff *out, const vw_image *a, const v
 /* read_dicom.c, write_image.c                                        */
 /* ================================================================== */
 
-/* OpenImageIO is optional (make OIIO=0 leaves it out).  Without it, every
+/* OpenImageIO is optional (make OIIO=0 leaves it out) and, when built,
+ * lives in the plugin voxwarp-oiio.so, loaded the first time one of its
+ * formats is used (looked for in $VOXWARP_PLUGIN_DIR, then the running
+ * program's folder, then $(PREFIX)/lib/voxwarp).  Without it, every
  * format below that needs it fails with VW_ERR_UNSUPPORTED and a message
- * saying "built without OpenImageIO"; PNG slice stacks, DICOM series and
- * PNG output work in both builds.  1 if this build has OpenImageIO. */
+ * saying "built without OpenImageIO" or which plugin files were tried;
+ * PNG slice stacks, DICOM series and PNG output work in both builds.
+ * 1 if the OpenImageIO formats can be used (loads the plugin). */
 int vw_have_oiio(void);
+/* Why they cannot: "" if they can, else the message (a static string). */
+const char *vw_oiio_why(void);
 
 /* How color slices become scalars. */
 #define VW_CHANNEL_LUMA 0

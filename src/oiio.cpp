@@ -7,10 +7,19 @@
 // exception crosses the C boundary.  Pixel buffers handed back to C are
 // allocated with vw__malloc (counted against the context's memory limit);
 // OpenImageIO's internal buffers are not counted.
+//
+// This file is built alone into the plugin voxwarp-oiio.so (see
+// oiio_load.c for why and how it is loaded), compiled with
+// -fvisibility=hidden: its one exported symbol is vw_oiio_plugin_v1 at the
+// end.  It does not link libvoxwarp.a; the few core functions it calls
+// (vw__err, vw__malloc, ...) are forwarders, defined here, to the ones of
+// the program that loaded it.
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -374,6 +383,47 @@ int vw__oiio_gif_close(vw_ctx *ctx, vw__oiio_gif *g)
     }
     delete g;
     return st;
+}
+
+// ---- the plugin's side of the interface (vw_oiio.h) ----
+
+// The loading program's core functions.  Set once, by the entry point,
+// which oiio_load.c calls exactly once (under pthread_once) before any
+// other function of this file; read-only afterwards.
+static const vw__oiio_host *host;
+
+int vw__err(vw_ctx *ctx, int status, const char *fmt, ...)
+{
+    char msg[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    std::vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    return host->err(ctx, status, "%s", msg);
+}
+
+void *vw__malloc(vw_ctx *ctx, size_t size) { return host->malloc(ctx, size); }
+void vw__free(vw_ctx *ctx, void *ptr) { host->free(ctx, ptr); }
+int vw__mul3(size_t a, size_t b, size_t c, size_t *out) { return host->mul3(a, b, c, out); }
+int vw_volume_new(vw_ctx *ctx, vw_volume **out, const size_t dim[3], vw_type type)
+{
+    return host->volume_new(ctx, out, dim, type);
+}
+void vw_volume_free(vw_volume *v) { host->volume_free(v); }
+int vw_ctx_status(const vw_ctx *ctx) { return host->ctx_status(ctx); }
+size_t vw_type_size(vw_type type) { return host->type_size(type); }
+
+__attribute__((visibility("default"))) const vw__oiio_plugin *
+vw_oiio_plugin_v1(const vw__oiio_host *h)
+{
+    static const vw__oiio_plugin table = {
+        VW_OIIO_PLUGIN_VERSION, vw__oiio_pages,    vw__oiio_read,    vw__oiio_read_volume,
+        vw__oiio_write,         vw__oiio_gif_open, vw__oiio_gif_add, vw__oiio_gif_close,
+    };
+    if (!h || h->version != VW_OIIO_PLUGIN_VERSION)
+        return nullptr;
+    host = h;
+    return &table;
 }
 
 } // extern "C"

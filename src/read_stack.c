@@ -1,8 +1,8 @@
 /* read_stack.c - volumes from stacks of 2-D slices (a folder, a glob, a
  * printf pattern), from multi-page images and from 3-D images.  PNG slices
  * go through libpng (png.c) so that the minimal build reads them; every
- * other format goes through OpenImageIO (oiio.cpp), or fails with "built
- * without OpenImageIO". */
+ * other format goes through OpenImageIO (the plugin oiio.cpp, loaded by
+ * oiio_load.c), or fails saying why OpenImageIO is not there. */
 #include "vw_oiio.h"
 #include "vw_internal.h"
 
@@ -15,37 +15,6 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
-
-int vw_have_oiio(void)
-{
-#ifdef VW_HAVE_OIIO
-    return 1;
-#else
-    return 0;
-#endif
-}
-
-#ifndef VW_HAVE_OIIO
-/* The minimal build: the adaptor's entry points say what is missing. */
-int vw__oiio_pages(vw_ctx *ctx, const char *path, int *npages)
-{
-    *npages = 0;
-    return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: built without OpenImageIO", path);
-}
-
-int vw__oiio_read(vw_ctx *ctx, const char *path, int page, vw__slice *out)
-{
-    (void)page;
-    memset(out, 0, sizeof *out);
-    return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: built without OpenImageIO", path);
-}
-
-int vw__oiio_read_volume(vw_ctx *ctx, const char *path, vw_volume **out)
-{
-    *out = NULL;
-    return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: built without OpenImageIO", path);
-}
-#endif
 
 void vw_stack_opts_init(vw_stack_opts *opts)
 {

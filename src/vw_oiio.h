@@ -2,10 +2,15 @@
  * OpenImageIO) and of the slice helpers shared by read_stack.c,
  * read_dicom.c and write_image.c.  Library-private.
  *
- * Every vw__oiio_* function exists in both builds: without OpenImageIO
- * (make OIIO=0) the stubs in read_stack.c return VW_ERR_UNSUPPORTED with
- * "built without OpenImageIO".  No C++ exception crosses this interface:
- * oiio.cpp catches everything and turns it into a status and a message. */
+ * oiio.cpp is not in libvoxwarp.a: it is the plugin voxwarp-oiio.so,
+ * which oiio_load.c dlopen()s the first time an OpenImageIO format is used
+ * (linking OpenImageIO into every program costs ~260 shared libraries,
+ * 0.7 s and 130 MB at each start).  Every vw__oiio_* function below is
+ * defined in oiio_load.c in all builds and forwards to the plugin's table;
+ * without the plugin (make OIIO=0, or not found) it returns
+ * VW_ERR_UNSUPPORTED with vw__oiio_why().  No C++ exception crosses this
+ * interface: oiio.cpp catches everything and turns it into a status and a
+ * message. */
 #ifndef VW_OIIO_H
 #define VW_OIIO_H
 
@@ -59,6 +64,49 @@ int vw__oiio_gif_open(vw_ctx *ctx, vw__oiio_gif **out, const char *path, int wid
 int vw__oiio_gif_add(vw_ctx *ctx, vw__oiio_gif *g, const uint8_t *rgb);
 /* Finishes the file (commit = 1) or just releases everything. */
 int vw__oiio_gif_close(vw_ctx *ctx, vw__oiio_gif *g);
+
+/* ---- the plugin interface: oiio_load.c (host) <-> oiio.cpp (plugin) ---- */
+#define VW_OIIO_PLUGIN_FILE "voxwarp-oiio.so"
+#define VW_OIIO_PLUGIN_ENTRY "vw_oiio_plugin_v1"
+#define VW_OIIO_PLUGIN_VERSION 1
+
+/* The core functions the plugin calls, handed to it by the loader (the
+ * plugin does not link libvoxwarp.a: one copy of the memory accounting and
+ * error state, in the program). */
+typedef struct vw__oiio_host {
+    int version;
+    int (*err)(vw_ctx *ctx, int status, const char *fmt, ...);
+    void *(*malloc)(vw_ctx *ctx, size_t size);
+    void (*free)(vw_ctx *ctx, void *ptr);
+    int (*volume_new)(vw_ctx *ctx, vw_volume **out, const size_t dim[3], vw_type type);
+    void (*volume_free)(vw_volume *v);
+    int (*ctx_status)(const vw_ctx *ctx);
+    int (*mul3)(size_t a, size_t b, size_t c, size_t *out);
+    size_t (*type_size)(vw_type type);
+} vw__oiio_host;
+
+/* The plugin's entry points: the vw__oiio_* functions above. */
+typedef struct vw__oiio_plugin {
+    int version; /* VW_OIIO_PLUGIN_VERSION */
+    int (*pages)(vw_ctx *ctx, const char *path, int *npages);
+    int (*read)(vw_ctx *ctx, const char *path, int page, vw__slice *out);
+    int (*read_volume)(vw_ctx *ctx, const char *path, vw_volume **out);
+    int (*write)(vw_ctx *ctx, const char *path, const char *ext, const vw_image *img,
+                 int quality);
+    int (*gif_open)(vw_ctx *ctx, vw__oiio_gif **out, const char *path, int width, int height,
+                    double fps);
+    int (*gif_add)(vw_ctx *ctx, vw__oiio_gif *g, const uint8_t *rgb);
+    int (*gif_close)(vw_ctx *ctx, vw__oiio_gif *g);
+} vw__oiio_plugin;
+
+/* The one symbol the plugin exports (VW_OIIO_PLUGIN_ENTRY): keeps `host`
+ * and returns its table, or NULL if host->version is not its own. */
+typedef const vw__oiio_plugin *(*vw__oiio_plugin_fn)(const vw__oiio_host *host);
+
+/* NULL if the OpenImageIO formats are available (loading the plugin on the
+ * first call), else why not: "built without OpenImageIO" or which plugin
+ * files were tried and dlerror() for each. */
+const char *vw__oiio_why(void);
 
 /* ---- read_stack.c ---- */
 /* Natural order of file names: runs of digits compare by value ("img2" <

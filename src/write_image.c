@@ -64,8 +64,8 @@ int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
         return vw__err(ctx, VW_ERR_ARG, "writing %s: GIF is written as an animation "
                        "(vw_gif_open)", path);
     if (!vw_have_oiio())
-        return vw__err(ctx, VW_ERR_UNSUPPORTED, "writing %s: .%s needs OpenImageIO: built "
-                       "without OpenImageIO (PNG works)", path, ext);
+        return vw__err(ctx, VW_ERR_UNSUPPORTED, "writing %s: .%s needs OpenImageIO: %s "
+                       "(PNG works)", path, ext, vw_oiio_why());
     int quality = opts && opts->quality > 0 ? opts->quality : 90;
     if (quality > 100)
         quality = 100;
@@ -78,42 +78,6 @@ int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
         vw__err_prefix(ctx, "%s", path);
     return temp_finish(ctx, &out, st);
 }
-
-#ifndef VW_HAVE_OIIO
-int vw__oiio_write(vw_ctx *ctx, const char *path, const char *ext, const vw_image *img,
-                   int quality)
-{
-    (void)ext;
-    (void)img;
-    (void)quality;
-    return vw__err(ctx, VW_ERR_UNSUPPORTED, "writing %s: built without OpenImageIO", path);
-}
-
-int vw__oiio_gif_open(vw_ctx *ctx, vw__oiio_gif **out, const char *path, int width,
-                      int height, double fps)
-{
-    (void)width;
-    (void)height;
-    (void)fps;
-    *out = NULL;
-    return vw__err(ctx, VW_ERR_UNSUPPORTED, "writing %s: animated GIF needs OpenImageIO: "
-                   "built without OpenImageIO", path);
-}
-
-int vw__oiio_gif_add(vw_ctx *ctx, vw__oiio_gif *g, const uint8_t *rgb)
-{
-    (void)g;
-    (void)rgb;
-    return vw__err(ctx, VW_ERR_UNSUPPORTED, "built without OpenImageIO");
-}
-
-int vw__oiio_gif_close(vw_ctx *ctx, vw__oiio_gif *g)
-{
-    (void)ctx;
-    (void)g;
-    return VW_OK;
-}
-#endif
 
 struct vw_gif {
     vw_ctx *ctx;

@@ -352,12 +352,12 @@ static int writable_section(const char *sec)
            strncmp(sec, ".sbss", 5) == 0;
 }
 
-/* What a C++ compiler emits into the optional OpenImageIO adaptor: the
- * personality and typeinfo references are fixed at link time, and
- * iostream's init object comes with OpenImageIO's headers. */
-static int cxx_runtime(const char *name)
+/* The library is C only (OpenImageIO's C++ is in the plugin
+ * voxwarp-oiio.so): a program that links it needs no libstdc++. */
+static int cxx_symbol(const char *name)
 {
-    return strncmp(name, "DW.ref.", 7) == 0 || strcmp(name, "_ZStL8__ioinit") == 0;
+    return strncmp(name, "_Z", 2) == 0 || strncmp(name, "__cxa_", 6) == 0 ||
+           strncmp(name, "__gxx_", 6) == 0 || strncmp(name, "DW.ref.", 7) == 0;
 }
 
 static void test_library_symbols(void **state)
@@ -392,12 +392,19 @@ static void test_library_symbols(void **state)
         char *sec = strrchr(flags_sec, ' ');
         sec = sec ? sec + 1 : flags_sec;
         symbols++;
+        if (cxx_symbol(name)) {
+            print_error("%s has a C++ symbol: %s\n", member, name);
+            bad++;
+        }
         if (strcmp(sec, "*UND*") == 0 && forbidden_call(member, name)) {
             print_error("%s calls %s\n", member, name);
             bad++;
         }
-        /* objects only (flag O), not section or file symbols */
-        if (writable_section(sec) && strstr(flags_sec, " O ") && !cxx_runtime(name)) {
+        /* objects only (flag O), not section or file symbols; the one
+         * allowed exception is the OpenImageIO plugin loader's
+         * once-initialized handle (oiio_load.c says why) */
+        if (writable_section(sec) && strstr(flags_sec, " O ") &&
+            strcmp(member, "oiio_load.o") != 0) {
             print_error("%s has writable global state: %s in %s\n", member, name, sec);
             bad++;
         }

@@ -398,10 +398,10 @@ static int check_output(rotate_opts *o)
     o->kind = dot && !strcasecmp(dot, ".png") ? OUT_PNG
             : dot && !strcasecmp(dot, ".gif") && !strchr(o->output, '%') ? OUT_GIF : OUT_IMAGE;
     if (o->kind != OUT_PNG && !vw_have_oiio())
-        return cli_usage_error(CMD, "-o %s: %s needs OpenImageIO, and this voxwarp was built "
-                               "without OpenImageIO; write .png frames or stream with "
-                               "-o - --raw|--y4m", o->output,
-                               dot ? dot : "a name without an extension");
+        return cli_usage_error(CMD, "-o %s: %s needs OpenImageIO, which this voxwarp cannot "
+                               "use: %s; write .png frames or stream with -o - --raw|--y4m",
+                               o->output, dot ? dot : "a name without an extension",
+                               vw_oiio_why());
     if (o->kind == OUT_GIF)
         return 0; /* one file for the whole sequence */
     if (dot && !strcasecmp(dot, ".gif"))
