@@ -5,13 +5,10 @@
 # (run from the repository root after make).
 set -e
 reps=${1:-5}
-# the library may contain the optional OpenImageIO adaptor (make OIIO=auto)
-oiio=
-if nm build/libvoxwarp.a 2>/dev/null | grep -q vw__oiio; then
-    oiio="$(pkg-config --libs OpenImageIO) -lstdc++"
-fi
+# libvoxwarp.a is C only: OpenImageIO is the plugin build/voxwarp-oiio.so,
+# loaded only if an OpenImageIO format is used (not here)
 cc -O2 -Iinclude scripts/bench-precompute.c build/libvoxwarp.a \
-    $(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) $oiio -lm -pthread \
+    $(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -pthread \
     -o build/bench-precompute
 ch2=tests/data/ch2.nii.gz
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'); $(date -u +%Y-%m-%dT%H:%MZ)"
