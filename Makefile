@@ -66,6 +66,11 @@ ifeq ($(OIIO),1)
   LDLIBS   += $(shell printf '\043include <dlfcn.h>\nint main(void){return !dlopen(0,0);}' | \
                 $(CC) -x c - -o /dev/null 2>/dev/null || echo -ldl)
   PLUGIN   := $(BUILD)/voxwarp-oiio.so
+  # the install folder is compiled into oiio_load.o: rebuild it when
+  # PREFIX changes (make install PREFIX=/opt after a plain make)
+  PREFIX_STAMP := $(BUILD)/obj/prefix
+  $(shell mkdir -p $(BUILD)/obj && { [ "`cat $(PREFIX_STAMP) 2>/dev/null`" = "$(PREFIX)" ] || \
+      echo "$(PREFIX)" > $(PREFIX_STAMP); })
 endif
 
 LIB_SRC  := $(wildcard src/*.c)
@@ -93,6 +98,8 @@ $(BUILD)/obj/%.o: src/%.c $(HDRS)
 $(BUILD)/obj/plugin/oiio.o: src/oiio.cpp $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CXX) $(CPPFLAGS) $(OIIO_CFLAGS) $(CXXFLAGS) -fPIC -fvisibility=hidden -c $< -o $@
+
+$(BUILD)/obj/oiio_load.o: $(PREFIX_STAMP)
 
 $(PLUGIN): $(BUILD)/obj/plugin/oiio.o
 	$(CXX) -shared $(LDFLAGS) -Wl,-z,defs $< $(OIIO_LIBS) -o $@
