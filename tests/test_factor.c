@@ -55,18 +55,16 @@ static void check_reproduces(double M[3][4], const size_t dim[3], const double s
 {
     (void)dim; (void)sp; (void)view;
     const vw_factor f = *fp;
-    {
-        for (int t = 0; t < 8; t++) {
-            double p[3] = { urand(-5, 300), urand(-5, 300), urand(-5, 300) };
-            double ip = p[f.perm[0]], jp = p[f.perm[1]], kp = p[f.perm[2]];
-            double u = ip + f.si * kp + f.ti, v = jp + f.sj * kp + f.tj;
-            double got[3] = { f.warp[0][0] * u + f.warp[0][1] * v + f.warp[0][2],
-                              f.warp[1][0] * u + f.warp[1][1] * v + f.warp[1][2],
-                              f.depth[0] * u + f.depth[1] * v + f.depth[2] * kp + f.depth[3] };
-            for (int r = 0; r < 3; r++) {
-                double want = M[r][0] * p[0] + M[r][1] * p[1] + M[r][2] * p[2] + M[r][3];
-                assert_true(fabs(got[r] - want) < 1e-9);
-            }
+    for (int t = 0; t < 8; t++) {
+        double p[3] = { urand(-5, 300), urand(-5, 300), urand(-5, 300) };
+        double ip = p[f.perm[0]], jp = p[f.perm[1]], kp = p[f.perm[2]];
+        double u = ip + f.si * kp + f.ti, v = jp + f.sj * kp + f.tj;
+        double got[3] = { f.warp[0][0] * u + f.warp[0][1] * v + f.warp[0][2],
+                          f.warp[1][0] * u + f.warp[1][1] * v + f.warp[1][2],
+                          f.depth[0] * u + f.depth[1] * v + f.depth[2] * kp + f.depth[3] };
+        for (int r = 0; r < 3; r++) {
+            double want = M[r][0] * p[0] + M[r][1] * p[1] + M[r][2] * p[2] + M[r][3];
+            assert_true(fabs(got[r] - want) < 1e-9);
         }
     }
 }
@@ -87,47 +85,45 @@ static void check_axis_and_bounds(double M[3][4], const size_t dim[3], const dou
 {
     const vw_factor f = *fp;
     const vw_view view = *viewp;
-    {
-        /* d = M3^-1 (0, 0, 1): column 2 of the inverse by cofactors */
-        double (*m)[4] = M;
-        double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-        double d[3] = { (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det,
-                        (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det,
-                        (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det };
-        for (int a = 0; a < 3; a++)
-            assert_true(fabs(d[f.axis]) >= fabs(d[a]) * (1 - 1e-12));
-        assert_int_equal(f.perm[2], f.axis);
-        assert_true(fabs(f.si) <= 1 + 1e-12 && fabs(f.sj) <= 1 + 1e-12);
-        assert_true(f.ni == dim[f.perm[0]] && f.nj == dim[f.perm[1]] && f.nk == dim[f.perm[2]]);
-        for (int e = 0; e < 2; e++) {
-            double k = e ? (double)f.nk - 1 : 0;
-            double ou = f.si * k + f.ti, ov = f.sj * k + f.tj;
-            assert_true(ou > -1e-9 && ov > -1e-9);
-            assert_true(ou + (double)f.ni - 1 <= f.width - 1);
-            assert_true(ov + (double)f.nj - 1 <= f.height - 1);
-        }
-        assert_true(f.kstep == 1 || f.kstep == -1);
-        double zfirst = f.depth[2] * (double)f.kfirst, znext = f.depth[2] * (f.kfirst + f.kstep);
-        assert_true(zfirst >= znext);
-        double step[3];
-        step[f.perm[0]] = -f.si;
-        step[f.perm[1]] = -f.sj;
-        step[f.perm[2]] = 1;
-        double len2 = 0, phys2 = 0;
-        for (int r = 0; r < 3; r++) {
-            double x = M[r][0] * step[0] + M[r][1] * step[1] + M[r][2] * step[2];
-            len2 += x * x;
-            phys2 += step[r] * sp[r] * step[r] * sp[r];
-        }
-        double scale = vw_view_scale(&view, dim, sp);
-        assert_true(fabs(sqrt(len2) / scale - f.sample_length) < 1e-9 * f.sample_length);
-        assert_true(fabs(sqrt(phys2) - f.sample_length) < 1e-9 * f.sample_length);
-        /* along a ray image x, y stay fixed: the step only changes z */
-        assert_true(fabs(M[0][0] * step[0] + M[0][1] * step[1] + M[0][2] * step[2]) < 1e-9);
-        assert_true(fabs(M[1][0] * step[0] + M[1][1] * step[1] + M[1][2] * step[2]) < 1e-9);
+    /* d = M3^-1 (0, 0, 1): column 2 of the inverse by cofactors */
+    double (*m)[4] = M;
+    double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                 m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                 m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    double d[3] = { (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det,
+                    (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det,
+                    (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det };
+    for (int a = 0; a < 3; a++)
+        assert_true(fabs(d[f.axis]) >= fabs(d[a]) * (1 - 1e-12));
+    assert_int_equal(f.perm[2], f.axis);
+    assert_true(fabs(f.si) <= 1 + 1e-12 && fabs(f.sj) <= 1 + 1e-12);
+    assert_true(f.ni == dim[f.perm[0]] && f.nj == dim[f.perm[1]] && f.nk == dim[f.perm[2]]);
+    for (int e = 0; e < 2; e++) {
+        double k = e ? (double)f.nk - 1 : 0;
+        double ou = f.si * k + f.ti, ov = f.sj * k + f.tj;
+        assert_true(ou > -1e-9 && ov > -1e-9);
+        assert_true(ou + (double)f.ni - 1 <= f.width - 1);
+        assert_true(ov + (double)f.nj - 1 <= f.height - 1);
     }
+    assert_true(f.kstep == 1 || f.kstep == -1);
+    double zfirst = f.depth[2] * (double)f.kfirst, znext = f.depth[2] * (f.kfirst + f.kstep);
+    assert_true(zfirst >= znext);
+    double step[3];
+    step[f.perm[0]] = -f.si;
+    step[f.perm[1]] = -f.sj;
+    step[f.perm[2]] = 1;
+    double len2 = 0, phys2 = 0;
+    for (int r = 0; r < 3; r++) {
+        double x = M[r][0] * step[0] + M[r][1] * step[1] + M[r][2] * step[2];
+        len2 += x * x;
+        phys2 += step[r] * sp[r] * step[r] * sp[r];
+    }
+    double scale = vw_view_scale(&view, dim, sp);
+    assert_true(fabs(sqrt(len2) / scale - f.sample_length) < 1e-9 * f.sample_length);
+    assert_true(fabs(sqrt(phys2) - f.sample_length) < 1e-9 * f.sample_length);
+    /* along a ray image x, y stay fixed: the step only changes z */
+    assert_true(fabs(M[0][0] * step[0] + M[0][1] * step[1] + M[0][2] * step[2]) < 1e-9);
+    assert_true(fabs(M[1][0] * step[0] + M[1][1] * step[1] + M[1][2] * step[2]) < 1e-9);
 }
 
 static void test_factor_axis_and_bounds(void **state)

@@ -344,7 +344,9 @@ static void check_vs_raycast(int color, const double sp[3], double early, double
             view.elevation = n < 6 ? 0 : rand() % 180 - 90;
             view.roll = n < 6 ? 0 : rand() % 360;
             double p = psnr_vs_raycast(ctx, sw, cv, &view, &o);
-            if (getenv("VW_VERBOSE")) print_message("axis %d az %g el %g: %.1f\n", a, view.azimuth, view.elevation, p);
+            if (getenv("VW_VERBOSE"))
+                print_message("axis %d az %g el %g: %.1f dB\n", a, view.azimuth, view.elevation,
+                              p);
             if (p < worst)
                 worst = p;
         }
