@@ -29,41 +29,46 @@ median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] 
 echo "voxwarp rotate benchmark: $frames frames, $size, $data, --preset $preset"
 echo "machine: $(nproc) cores, $(sed -n 's/^model name[^:]*: //p' /proc/cpuinfo | head -n 1)"
 echo "date: $(date -u '+%Y-%m-%d %H:%M UTC'), runs: $runs (medians)"
-printf '%-34s %10s %10s %10s %8s\n' configuration "wall(s)" "frames(s)" "precomp(s)" "fps"
+echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg) (other work on the machine slows the wall times)"
+printf '%-34s %10s %10s %10s %8s %9s\n' configuration "wall(s)" "frames(s)" "precomp(s)" "fps" "cpu(s)"
 
 bench() {
     local name=$1; shift
-    local walls=() fr=() pre=() fps=()
+    local walls=() fr=() pre=() fps=() cpu=()
     for r in $(seq 1 "$runs"); do
         rm -rf "$tmp/frames"
         local t0 t1
         t0=$(date +%s.%N)
-        "$bin" rotate "$data" --preset "$preset" --size "$size" --frames "$frames" \
-            --quiet --json "$@" >"$tmp/summary.json"
+        /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$bin" rotate "$data" --preset "$preset" \
+            --size "$size" --frames "$frames" --quiet --json "$@" >"$tmp/summary.json"
         t1=$(date +%s.%N)
+        cpu+=("$(awk '{ print $1 + $2 }' "$tmp/cpu")")
         walls+=("$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')")
         fr+=("$(field frames_seconds "$tmp/summary.json")")
         pre+=("$(field precompute_seconds "$tmp/summary.json")")
         fps+=("$(field fps "$tmp/summary.json")")
     done
-    printf '%-34s %10.3f %10.3f %10.3f %8.1f\n' "$name" \
+    printf '%-34s %10.3f %10.3f %10.3f %8.1f %9.3f\n' "$name" \
         "$(printf '%s\n' "${walls[@]}" | median)" "$(printf '%s\n' "${fr[@]}" | median)" \
-        "$(printf '%s\n' "${pre[@]}" | median)" "$(printf '%s\n' "${fps[@]}" | median)"
+        "$(printf '%s\n' "${pre[@]}" | median)" "$(printf '%s\n' "${fps[@]}" | median)" \
+        "$(printf '%s\n' "${cpu[@]}" | median)"
 }
 
 y4m() {
     local name=$1; shift
-    local fr=()
+    local fr=() cpu=()
     for r in $(seq 1 "$runs"); do
         # --json cannot share stdout with the stream: time the frames by hand
         local t0 t1
         t0=$(date +%s.%N)
-        "$bin" rotate "$data" --preset "$preset" --size "$size" --frames "$frames" \
-            --quiet -o - --y4m "$@" >/dev/null
+        /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$bin" rotate "$data" --preset "$preset" \
+            --size "$size" --frames "$frames" --quiet -o - --y4m "$@" >/dev/null
         t1=$(date +%s.%N)
         fr+=("$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')")
+        cpu+=("$(awk '{ print $1 + $2 }' "$tmp/cpu")")
     done
-    printf '%-34s %10.3f %10s %10s %8s\n' "$name" "$(printf '%s\n' "${fr[@]}" | median)" - - -
+    printf '%-34s %10.3f %10s %10s %8s %9.3f\n' "$name" "$(printf '%s\n' "${fr[@]}" | median)" - - - \
+        "$(printf '%s\n' "${cpu[@]}" | median)"
 }
 
 bench "frames-parallel, png level 1" -o "$tmp/frames/f_%04d.png" --png-level 1
@@ -71,4 +76,5 @@ bench "frames-parallel, png level 6" -o "$tmp/frames/f_%04d.png"
 bench "scanline-parallel, png level 1" -o "$tmp/frames/f_%04d.png" --png-level 1 --jobs 1
 y4m "y4m stream to /dev/null"
 echo "wall = whole command; frames = after the precompute; precomp = read + prep +"
-echo "classify + run-length encoding, as reported by --json."
+echo "classify + run-length encoding, as reported by --json; cpu = user + system"
+echo "seconds of the whole command (wall ~ cpu / cores on an idle machine)."
