@@ -84,9 +84,12 @@ HDRS     := include/voxwarp.h src/vw_internal.h $(wildcard src/*.h)
 
 LIB := $(BUILD)/libvoxwarp.a
 BIN := $(BUILD)/voxwarp
+# examples/*.c: programs using only the public header (built by default)
+EX_BIN := $(patsubst examples/%.c,$(BUILD)/examples/%,$(wildcard examples/*.c))
 
-.PHONY: all test install clean bench fuzz
-all: $(LIB) $(BIN) $(PLUGIN)
+.PHONY: all test install clean bench fuzz examples
+all: $(LIB) $(BIN) $(PLUGIN) $(EX_BIN)
+examples: $(EX_BIN)
 
 $(BUILD)/obj/%.o: src/%.c $(HDRS)
 	@mkdir -p $(dir $@)
@@ -115,6 +118,10 @@ $(LIB): $(LIB_OBJ)
 $(BIN): $(CLI_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) $(CLI_OBJ) $(LIB) $(LDLIBS) -o $@
 
+$(BUILD)/examples/%: examples/%.c include/voxwarp.h $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) -Iinclude $(CFLAGS) $(LDFLAGS) $< $(LIB) $(LDLIBS) -o $@
+
 $(BUILD)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h) $(HDRS)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
@@ -127,7 +134,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
 	$(CC) $(LDFLAGS) $< $(TEST_LIB) $(LIB) -lcmocka $(LDLIBS) -o $@
 
 # the test programs are in $(BUILD)/tests/, not next to the plugin
-test: $(LIB) $(BIN) $(PLUGIN) $(TEST_BIN)
+test: $(LIB) $(BIN) $(PLUGIN) $(EX_BIN) $(TEST_BIN)
 	@VW_BIN=$(BUILD)/voxwarp VOXWARP_PLUGIN_DIR=$(BUILD) sh tests/run.sh $(TEST_BIN)
 
 install: $(LIB) $(BIN) $(PLUGIN)

@@ -96,7 +96,7 @@ run_target() {
     make -j2 BUILD="$dir" OIIO=0 THREADS="$threads" \
         CC="$triplet-gcc -isystem $root/usr/include" AR="$triplet-ar" \
         LDFLAGS="-L$lib -L$root/lib/$triplet -Wl,-rpath-link,$lib:$root/lib/$triplet" \
-        "$dir/voxwarp" "${bins[@]}" >"$dir/cross.log" 2>&1 || { echo "build failed (see $dir/cross.log)"; return 1; }
+        "$dir/voxwarp" "$dir/examples/embed" "${bins[@]}" >"$dir/cross.log" 2>&1 || { echo "build failed (see $dir/cross.log)"; return 1; }
     if grep -q 'warning:' "$dir/cross.log"; then
         echo "build has warnings (see $dir/cross.log)"
         return 1
@@ -108,7 +108,8 @@ run_target() {
         progs+=("$dir/run/$(basename "$b")")
     done
     wrap "$qemu" "$root" "$dir/voxwarp" "$dir/voxwarp-qemu"
-    VW_BIN=$dir/voxwarp-qemu OBJDUMP=$triplet-objdump sh tests/run.sh "${progs[@]}" \
+    wrap "$qemu" "$root" "$dir/examples/embed" "$dir/run/embed"
+    VW_EMBED=$dir/run/embed VW_BIN=$dir/voxwarp-qemu OBJDUMP=$triplet-objdump sh tests/run.sh "${progs[@]}" \
         >>"$dir/cross.log" 2>&1
     local rc=$?
     tail -n 1 "$dir/cross.log"

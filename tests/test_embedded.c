@@ -558,6 +558,30 @@ static void test_cli_max_memory(void **state)
     free(err);
 }
 
+/* examples/embed.c runs: no file, its own buffers, nothing allocated
+ * while rendering, every block given back. */
+static void test_example_embed(void **state)
+{
+    (void)state;
+    char path[4096], line[256];
+    const char *bin = tu_bin(), *slash = strrchr(bin, '/');
+    const char *ex = getenv("VW_EMBED"); /* the cross test's qemu wrapper */
+    if (ex)
+        snprintf(path, sizeof path, "%s", ex);
+    else
+        snprintf(path, sizeof path, "%.*sexamples/embed", slash ? (int)(slash - bin + 1) : 0, bin);
+    FILE *fp = popen(path, "r");
+    assert_non_null(fp);
+    int zero_allocs = 0, none_left = 0, lit = 0;
+    while (fgets(line, sizeof line, fp)) {
+        zero_allocs |= strcmp(line, "allocations while rendering 35 more frames: 0\n") == 0;
+        none_left |= strstr(line, "blocks left: 0\n") != NULL;
+        lit |= strncmp(line, "lit pixels: ", 12) == 0 && atoi(line + 12) > 50;
+    }
+    assert_int_equal(pclose(fp), 0);
+    assert_true(zero_allocs && none_left && lit);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -571,6 +595,7 @@ int main(void)
         cmocka_unit_test(test_two_contexts_in_two_threads),
 #endif
         cmocka_unit_test(test_cli_max_memory),
+        cmocka_unit_test(test_example_embed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
