@@ -372,7 +372,7 @@ static void test_invalid_arguments_exit_2(void **state)
     BAD("--frames 4 -o 'f_%d.png' --axis w", "up, x, y, z");
     BAD("--frames 4 -o 'f_%d.png' --png-level 10", "0..9");
     if (!vw_have_oiio())
-        BAD("--frames 4 -o 'spin%d.tif'", "built without OpenImageIO");
+        BAD("--frames 4 -o 'spin%d.tif'", "needs OpenImageIO");
     else
         BAD("--frames 4 -o 'spin%d.gif'", "one animation");
     BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
@@ -390,7 +390,7 @@ static void test_other_formats_need_oiio(void **state)
                     volume_path(), path);
     if (!vw_have_oiio()) {
         assert_int_equal(st, 2);
-        assert_non_null(strstr(err, "built without OpenImageIO"));
+        assert_non_null(strstr(err, "needs OpenImageIO"));
         assert_int_not_equal(access(path, F_OK), 0);
     } else {
         assert_int_equal(st, 0);
