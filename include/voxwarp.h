@@ -417,7 +417,8 @@ void vw_gradient_at(const vw_volume *f, size_t i, size_t j, size_t k, double g[3
  * defaults are for the default view of camera.c (vw_view_init: up +z,
  * azimuth 0, viewer on the -y side): viewer = (0, -1, 0) in object axes. */
 typedef struct vw_shading {
-    double ambient[3];   /* k_a per channel r, g, b (0.15) */
+    double ambient[3];   /* k_a per channel r, g, b (0.15); gray mode
+                            uses the mean of the three, as do k_d, k_s */
     double diffuse[3];   /* k_d (0.7) */
     double specular[3];  /* k_s (0.3) */
     double shininess;    /* n (20), 1..1000 */
