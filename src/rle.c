@@ -17,30 +17,23 @@ int vw__opacity_threshold(double min_opacity)
     return t;
 }
 
-/* Walks scanline (j', k') of axis c and emits its runs into `runs` (when
- * not NULL) and its voxels into `vox`; returns the number of run bytes. */
-static size_t encode_line(const vw_classified *cv, const size_t st[3], const int perm[3],
-                          size_t ni, size_t j, size_t k, int min_byte, uint8_t *runs,
+/* Encodes one scanline whose ni voxels lie contiguously in `line` (vb
+ * bytes each): its runs into `runs` and its voxels into `vox` when those
+ * are not NULL; returns the number of run bytes, *nvox the voxel count. */
+static size_t encode_line(const uint8_t *line, size_t ni, int vb, int min_byte, uint8_t *runs,
                           uint8_t *vox, size_t *nvox)
 {
-    int vb = cv->color + 1;
-    size_t base = j * st[perm[1]] + k * st[perm[2]], step = st[perm[0]];
     size_t nr = 0, i = 0, nv = 0;
     while (i < ni) {
         /* one transparent run, then one non-transparent run */
         for (int kind = 0; kind < 2; kind++) {
             size_t len = 0;
-            while (i + len < ni) {
-                const uint8_t *p = cv->data + (base + (i + len) * step) * vb;
-                int opaque = p[vb - 1] > min_byte;
-                if (opaque != kind)
-                    break;
-                if (kind) {
-                    if (vox)
-                        memcpy(vox + nv * vb, p, (size_t)vb);
-                    nv++;
-                }
+            while (i + len < ni && (line[(i + len) * vb + vb - 1] > min_byte) == kind)
                 len++;
+            if (kind) {
+                if (vox)
+                    memcpy(vox + nv * vb, line + i * vb, len * vb);
+                nv += len;
             }
             i += len;
             /* runs over 255 are split by a zero-length run of the other kind */
@@ -61,44 +54,131 @@ static size_t encode_line(const vw_classified *cv, const size_t st[3], const int
     return nr;
 }
 
+/* Scanlines of the axes whose traversal axis is not x are strided in
+ * memory; walking each alone touches a cache line per voxel.  So lines are
+ * taken in groups of TILE neighbours whose voxels are adjacent in memory
+ * (the group's axis has stride 1), gathered into a contiguous tile in
+ * memory order, then encoded from there.  Groups are independent: the
+ * threads take them in any order, and each line's position in the output
+ * comes from a prefix sum, so the encoding is the same for any count. */
+#define TILE 16
+
+typedef struct rle_job {
+    const vw_classified *cv;
+    vw__rle_axis *ax;
+    size_t st[3];       /* stride of the traversal axis, j axis, k axis */
+    int group_j;        /* 1: a group is TILE consecutive j, 0: consecutive k */
+    size_t ngroups_minor;
+    int vb, min_byte, write;
+    uint8_t *tiles;     /* one tile per worker */
+    size_t *nr, *nv;    /* per line counts (pass 1) */
+} rle_job;
+
+static void encode_groups(void *arg, size_t begin, size_t end, int worker)
+{
+    rle_job *J = arg;
+    vw__rle_axis *ax = J->ax;
+    const int vb = J->vb;
+    size_t ni = ax->ni;
+    uint8_t *tile = J->tiles + (size_t)worker * TILE * ni * vb;
+    for (size_t g = begin; g < end; g++) {
+        /* group g: the outer index fixed, TILE values of the grouped one */
+        size_t outer = g / J->ngroups_minor, first = (g % J->ngroups_minor) * TILE;
+        size_t ngrouped = J->group_j ? ax->nj : ax->nk;
+        size_t count = ngrouped - first < TILE ? ngrouped - first : TILE;
+        size_t j0 = J->group_j ? first : outer, k0 = J->group_j ? outer : first;
+        size_t dj = J->group_j ? 1 : 0, dk = J->group_j ? 0 : 1;
+        const uint8_t *base = J->cv->data + (j0 * J->st[1] + k0 * J->st[2]) * vb;
+        size_t gstride = J->group_j ? J->st[1] : J->st[2];
+        if (J->st[0] == 1) {
+            /* x lines are contiguous already */
+            for (size_t t = 0; t < count; t++)
+                memcpy(tile + t * ni * vb, base + t * gstride * vb, ni * vb);
+        } else {
+            for (size_t i = 0; i < ni; i++) {
+                const uint8_t *src = base + i * J->st[0] * vb;
+                for (size_t t = 0; t < count; t++)
+                    memcpy(tile + (t * ni + i) * vb, src + t * gstride * vb, (size_t)vb);
+            }
+        }
+        for (size_t t = 0; t < count; t++) {
+            size_t j = j0 + t * dj, k = k0 + t * dk, line = k * ax->nj + j, nv;
+            if (!J->write) {
+                J->nr[line] = encode_line(tile + t * ni * vb, ni, vb, J->min_byte, NULL, NULL,
+                                          &nv);
+                J->nv[line] = nv;
+            } else {
+                encode_line(tile + t * ni * vb, ni, vb, J->min_byte,
+                            ax->runs + ax->run_off[line], ax->vox + (size_t)ax->vox_off[line] * vb,
+                            &nv);
+            }
+        }
+    }
+}
+
 static int build_axis(vw_ctx *ctx, vw_rle *r, const vw_classified *cv, int c)
 {
     vw__rle_axis *ax = &r->axis[c];
     int perm[3] = { (c + 1) % 3, (c + 2) % 3, c };
-    size_t st[3] = { 1, cv->dim[0], cv->dim[0] * cv->dim[1] };
+    size_t stride[3] = { 1, cv->dim[0], cv->dim[0] * cv->dim[1] };
     ax->ni = cv->dim[perm[0]];
     ax->nj = cv->dim[perm[1]];
     ax->nk = cv->dim[perm[2]];
-    size_t nlines = ax->nj * ax->nk, nruns = 0, nvox = 0, nv;
-    for (size_t k = 0; k < ax->nk; k++)
-        for (size_t j = 0; j < ax->nj; j++) {
-            nruns += encode_line(cv, st, perm, ax->ni, j, k, r->min_byte, NULL, NULL, &nv);
-            nvox += nv;
-        }
-    if (nruns > UINT32_MAX || nvox > UINT32_MAX)
-        return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: %zu runs of %zu voxels exceed "
-                       "the 32-bit index", nruns, nvox);
+    size_t nlines = ax->nj * ax->nk;
+    rle_job J = { .cv = cv, .ax = ax, .vb = r->vbytes, .min_byte = r->min_byte };
+    for (int a = 0; a < 3; a++)
+        J.st[a] = stride[perm[a]];
+    /* group along whichever of j, k has the smaller memory stride */
+    J.group_j = J.st[1] < J.st[2];
+    size_t grouped = J.group_j ? ax->nj : ax->nk, other = J.group_j ? ax->nk : ax->nj;
+    J.ngroups_minor = (grouped + TILE - 1) / TILE;
+    size_t ngroups = J.ngroups_minor * other;
+    int nt = vw__threads(ctx, 0);
+    J.tiles = vw__calloc(ctx, (size_t)nt * TILE * ax->ni, (size_t)J.vb);
+    J.nr = vw__calloc(ctx, nlines, sizeof *J.nr);
+    J.nv = vw__calloc(ctx, nlines, sizeof *J.nv);
+    int st = VW_OK;
+    if (!J.tiles || !J.nr || !J.nv) {
+        st = ctx->status;
+        goto done;
+    }
+    vw__parallel_for(ctx, nt, ngroups, 1, encode_groups, &J);
+    size_t nruns = 0, nvox = 0;
+    for (size_t s = 0; s < nlines; s++) {
+        nruns += J.nr[s];
+        nvox += J.nv[s];
+    }
+    if (nruns > UINT32_MAX || nvox > UINT32_MAX) {
+        st = vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: %zu runs of %zu voxels exceed "
+                     "the 32-bit index", nruns, nvox);
+        goto done;
+    }
     ax->run_off = vw__calloc(ctx, nlines + 1, sizeof *ax->run_off);
     ax->vox_off = vw__calloc(ctx, nlines + 1, sizeof *ax->vox_off);
     ax->runs = vw__malloc(ctx, nruns ? nruns : 1);
     ax->vox = vw__calloc(ctx, nvox ? nvox : 1, (size_t)r->vbytes);
-    if (!ax->run_off || !ax->vox_off || !ax->runs || !ax->vox)
-        return ctx->status;
+    if (!ax->run_off || !ax->vox_off || !ax->runs || !ax->vox) {
+        st = ctx->status;
+        goto done;
+    }
     ax->nruns = nruns;
     size_t ro = 0, vo = 0;
-    for (size_t k = 0; k < ax->nk; k++)
-        for (size_t j = 0; j < ax->nj; j++) {
-            size_t s = k * ax->nj + j;
-            ax->run_off[s] = (uint32_t)ro;
-            ax->vox_off[s] = (uint32_t)vo;
-            ro += encode_line(cv, st, perm, ax->ni, j, k, r->min_byte, ax->runs + ro,
-                              ax->vox + vo * r->vbytes, &nv);
-            vo += nv;
-        }
+    for (size_t s = 0; s < nlines; s++) {
+        ax->run_off[s] = (uint32_t)ro;
+        ax->vox_off[s] = (uint32_t)vo;
+        ro += J.nr[s];
+        vo += J.nv[s];
+    }
     ax->run_off[nlines] = (uint32_t)ro;
     ax->vox_off[nlines] = (uint32_t)vo;
     r->nvox = vo;
-    return VW_OK;
+    J.write = 1;
+    vw__parallel_for(ctx, nt, ngroups, 1, encode_groups, &J);
+done:
+    vw__free(ctx, J.tiles);
+    vw__free(ctx, J.nr);
+    vw__free(ctx, J.nv);
+    return st;
 }
 
 int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_opacity)

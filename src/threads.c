@@ -7,6 +7,7 @@
  * from each item's result not depending on who computes it. */
 #include "vw_internal.h"
 
+#include <string.h>
 #include <unistd.h>
 
 int vw_cpu_count(void)
@@ -66,6 +67,31 @@ struct vw_pool {
 
 typedef struct { vw_pool *pool; int id; } worker_arg;
 
+/* The pool is part of the context, like the context itself: it is
+ * allocated through the context's hooks but not counted as memory "in
+ * use" (which reports what the caller's objects hold), so an object's
+ * free brings vw_ctx_memory_in_use back to where it was.  It is counted
+ * in vw_ctx_alloc_count like every allocation. */
+static void *pool_calloc(vw_ctx *ctx, size_t n, size_t size)
+{
+    size_t bytes;
+    if (!vw__mul(n, size, &bytes))
+        return NULL;
+    void *p = ctx->alloc.malloc_fn(bytes ? bytes : 1, ctx->alloc.user);
+    if (p) {
+        memset(p, 0, bytes);
+        atomic_fetch_add(&ctx->nalloc, 1); /* every allocation is counted */
+    } else
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory starting the worker threads");
+    return p;
+}
+
+static void pool_free(vw_ctx *ctx, void *p)
+{
+    if (p)
+        ctx->alloc.free_fn(p, ctx->alloc.user);
+}
+
 static void drain(vw_pool *p, int worker)
 {
     for (;;) {
@@ -83,7 +109,7 @@ static void *worker_main(void *varg)
     vw_pool *p = wa->pool;
     int id = wa->id;
     unsigned long seen = 0;
-    vw__free(p->ctx, wa);
+    pool_free(p->ctx, wa);
     pthread_mutex_lock(&p->mu);
     for (;;) {
         while (!p->quit && p->generation == seen)
@@ -117,19 +143,19 @@ void vw__pool_free(vw_ctx *ctx)
     pthread_mutex_destroy(&p->mu);
     pthread_cond_destroy(&p->start_cv);
     pthread_cond_destroy(&p->done_cv);
-    vw__free(ctx, p->tid);
-    vw__free(ctx, p);
+    pool_free(ctx, p->tid);
+    pool_free(ctx, p);
     ctx->pool = NULL;
 }
 
 static int pool_start(vw_ctx *ctx, int helpers)
 {
-    vw_pool *p = vw__calloc(ctx, 1, sizeof *p);
+    vw_pool *p = pool_calloc(ctx, 1, sizeof *p);
     if (!p)
         return ctx->status;
-    p->tid = vw__calloc(ctx, (size_t)helpers, sizeof *p->tid);
+    p->tid = pool_calloc(ctx, (size_t)helpers, sizeof *p->tid);
     if (!p->tid) {
-        vw__free(ctx, p);
+        pool_free(ctx, p);
         return ctx->status;
     }
     p->ctx = ctx;
@@ -139,13 +165,13 @@ static int pool_start(vw_ctx *ctx, int helpers)
     atomic_init(&p->next, 0);
     ctx->pool = p;
     for (int t = 0; t < helpers; t++) {
-        worker_arg *wa = vw__malloc(ctx, sizeof *wa);
+        worker_arg *wa = pool_calloc(ctx, 1, sizeof *wa);
         if (!wa)
             return ctx->status;
         wa->pool = p;
         wa->id = t + 1;
         if (pthread_create(&p->tid[t], NULL, worker_main, wa) != 0) {
-            vw__free(ctx, wa);
+            pool_free(ctx, wa);
             return vw__err(ctx, VW_ERR_NOMEM, "cannot start worker thread %d", t + 1);
         }
         p->nthreads++;
