@@ -114,6 +114,10 @@ int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max);
  * makes the classified volume with the options given, recording the load,
  * prep and classify times in *t (may be NULL).  Errors are printed as
  * "voxwarp CMD: ..."; returns CLI_OK, CLI_FAIL or CLI_USAGE. */
+/* The up axis (0..2) and sign of the reference view for which the shading
+ * is computed (default +z): set it to the first view's before loading, so
+ * --light is where the option says in that picture. */
+void cli_pipeline_set_up(cli_pipeline *p, int axis, int sign);
 int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out, cli_timings *t);
 /* Optional, before cli_parse: the command name for option errors, which

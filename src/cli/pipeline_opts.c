@@ -27,6 +27,7 @@ struct cli_pipeline {
     char error[512];        /* the first bad option, reported by load when
                                no command name was known at parse time */
     int classification_given;
+    int ref_up_axis, ref_up_sign; /* the reference view's up axis (+z) */
     char desc[2048];        /* the parameters of the last load */
 };
 
@@ -431,7 +432,33 @@ cli_pipeline *cli_pipeline_new(void)
         return NULL;
     cli_input_init(&p->input);
     vw_params_init(&p->scratch);
+    p->ref_up_axis = 2;
+    p->ref_up_sign = 1;
     return p;
+}
+
+void cli_pipeline_set_up(cli_pipeline *p, int axis, int sign)
+{
+    p->ref_up_axis = axis;
+    p->ref_up_sign = sign;
+}
+
+/* The options give the light (and the library's defaults the viewer) in
+ * the eye coordinates of the reference view, converted to object axes as
+ * if that view had up = +z.  When the reference view has another up axis
+ * (a .den head stands on -y), turn them into that view's object axes, so
+ * the light keeps its place in the picture of the first frame.  The base
+ * orientation is camera.c's: eye x = axis after up, eye y = +-up, eye z =
+ * their cross product. */
+static void reorient(double v[3], int u, int sign)
+{
+    double e[3] = { v[0], v[2], -v[1] }; /* object (+z frame) -> eye */
+    int r = (u + 1) % 3, f = (u + 2) % 3;
+    double o[3] = { 0, 0, 0 };
+    o[r] += e[0];
+    o[u] += sign * e[1];
+    o[f] -= sign * e[2];
+    v[0] = o[0], v[1] = o[1], v[2] = o[2];
 }
 
 void cli_pipeline_free(cli_pipeline *p) { free(p); }
@@ -533,6 +560,10 @@ int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
         return cli_lib_error(cmd, ctx);
     double t2 = cli_now();
     t->prep = t2 - t1;
+    if (p->ref_up_axis != 2 || p->ref_up_sign != 1) {
+        reorient(par.shading.light, p->ref_up_axis, p->ref_up_sign);
+        reorient(par.shading.viewer, p->ref_up_axis, p->ref_up_sign);
+    }
     st = vw_shaded_new(ctx, &sh, f1, &info, &par.shading, par.color);
     vw_volume_free(f1);
     if (!st)

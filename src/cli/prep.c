@@ -86,6 +86,11 @@ int cmd_prep(int argc, char **argv)
     cli_install_signals(ctx);
     vw_classified *cv = NULL;
     cli_timings t = { 0 };
+    /* shade for the view render would show first (a .den head stands on -y) */
+    cli_view v;
+    cli_view_init(&v);
+    cli_view_default_up(&v, pos[0]);
+    cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
     rc = cli_pipeline_load("prep", p, ctx, pos[0], &cv, &t);
     if (!rc) {
         double t0 = cli_now();

@@ -111,10 +111,11 @@ int cmd_render(int argc, char **argv)
     vw_classified *cv = NULL;
     cli_renderer *r = NULL;
     vw_image *img = NULL;
+    cli_view_default_up(&v, pos[0]);
+    cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
     rc = cli_pipeline_load(CMD, p, ctx, pos[0], &cv, &t);
     if (rc != CLI_OK)
         goto done;
-    cli_view_default_up(&v, pos[0]);
 
     double t0 = cli_now();
     rc = cli_renderer_new(CMD, &v, ctx, cv, &r);

@@ -576,6 +576,7 @@ int cmd_rotate(int argc, char **argv)
         v.up_given = 1;
     }
     cli_view_default_up(&v, pos[0]); /* as render does, unless --up / --axis */
+    cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign); /* shade for frame 0 */
     long first = 0, end = o.frames;
     if (o.range && cli_parse_frame_range(o.range, o.frames, &first, &end)) {
         rc = cli_usage_error(CMD, "--frame-range '%s': expected I:J with 0 <= I < J (J is "

@@ -1,0 +1,99 @@
+/* test_cli_light.c - --light is in the eye coordinates of the first view,
+ * whatever the volume's default up axis: a light from the picture's right
+ * lights the right half of a sphere, also for a VolPack .den file, which
+ * stands on -y instead of +z. */
+#include "testutil.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { N = 24 };
+
+/* A sphere of value 200 in a .den file (62-byte header: map_version 1,
+ * then min / max / length per axis for the original, extracted and map
+ * volumes, map_warps, map_length), or as NRRD. */
+static void write_sphere(const char *path, int den)
+{
+    static uint8_t vox[N * N * N];
+    for (int k = 0; k < N; k++)
+        for (int j = 0; j < N; j++)
+            for (int i = 0; i < N; i++) {
+                double x = i - 11.5, y = j - 11.5, z = k - 11.5;
+                vox[(k * N + j) * N + i] = x * x + y * y + z * z < 8.0 * 8.0 ? 200 : 0;
+            }
+    FILE *fp = fopen(path, "wb");
+    assert_non_null(fp);
+    if (den) {
+        int16_t h[28] = { 1 };
+        for (int part = 0; part < 3; part++)
+            for (int a = 0; a < 3; a++) {
+                h[1 + part * 9 + 3 + a] = N - 1;
+                h[1 + part * 9 + 6 + a] = N;
+            }
+        int32_t len = N * N * N;
+        assert_int_equal(fwrite(h, 2, 28, fp), 28); /* host order: map_version says */
+        int16_t warps = 0;
+        assert_int_equal(fwrite(&warps, 2, 1, fp), 1);
+        assert_int_equal(fwrite(&len, 4, 1, fp), 1);
+    } else {
+        fprintf(fp, "NRRD0004\ntype: uchar\ndimension: 3\nsizes: %d %d %d\nencoding: raw\n\n",
+                N, N, N);
+    }
+    assert_int_equal(fwrite(vox, 1, sizeof vox, fp), sizeof vox);
+    fclose(fp);
+}
+
+/* Mean brightness of the left and the right half of a gray PNG. */
+static void halves(const char *png, double *left, double *right)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img;
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    assert_int_equal(img->channels, 1);
+    double l = 0, r = 0;
+    for (int y = 0; y < img->height; y++) {
+        const uint8_t *row = (const uint8_t *)img->data + (size_t)y * img->stride;
+        for (int x = 0; x < img->width; x++)
+            *(x < img->width / 2 ? &l : &r) += row[x];
+    }
+    *left = l;
+    *right = r;
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
+
+static void check(int den)
+{
+    char vol[512], png[512];
+    snprintf(vol, sizeof vol, "%s", tu_tmp(den ? "sphere.den" : "sphere.nrrd"));
+    write_sphere(vol, den);
+    snprintf(png, sizeof png, "%s", tu_tmp("light.png"));
+    for (int side = -1; side <= 1; side += 2) {
+        char *err = NULL;
+        int rc = tu_run(NULL, &err, "render '%s' --size 64 --one-sided --ambient 0 --specular 0 "
+                        "--light %d,0,0.3 -o '%s'", vol, side, png);
+        if (rc != 0)
+            fail_msg("render failed: %s", err ? err : "");
+        free(err);
+        double l, r;
+        halves(png, &l, &r);
+        /* the lit half is clearly the brighter one */
+        if (side > 0)
+            assert_true(r > 2 * l);
+        else
+            assert_true(l > 2 * r);
+    }
+}
+
+static void test_light_nrrd(void **s) { (void)s; check(0); }
+static void test_light_den(void **s) { (void)s; check(1); }
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_light_nrrd),
+        cmocka_unit_test(test_light_den),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
