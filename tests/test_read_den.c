@@ -100,7 +100,7 @@ static void test_bad_files(void **state)
     tu_write(tu_tmp("m.den"), buf, n);
     tr_fails(tu_tmp("m.den"), NULL, VW_ERR_FORMAT, "map_version");
     /* the largest header (32767^3) against a short file: no allocation */
-    make_den(buf, 32767, 32767, 32767, 1, (long)(32767L * 32767L * 32767L));
+    make_den(buf, 32767, 32767, 32767, 1, 2147483647L); /* the int32 field cannot hold 32767^3 */
     tu_write(tu_tmp("o.den"), buf, n);
     tr_fails(tu_tmp("o.den"), NULL, VW_ERR_FORMAT, "map_length");
 }
