@@ -22,5 +22,10 @@ for a in "$@"; do
 done
 SUDO=
 [ "$(id -u)" -eq 0 ] || SUDO=sudo
+# A fresh machine has no package lists yet: fetch them unless they are
+# less than an hour old (so repeated calls, as in CI, stay quick).
+if [ -z "$(find /var/lib/apt/lists -maxdepth 1 -name '*_Packages*' -mmin -60 2>/dev/null | head -n 1)" ]; then
+    $SUDO apt-get update
+fi
 # shellcheck disable=SC2086
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends $pkgs

@@ -1,0 +1,28 @@
+#!/bin/sh
+# Regenerates the pictures in README.md (doc/img/) from the sample volumes
+# with the built tool.  Needs ImageMagick's montage; lung1 comes from
+# ../shared/data (skipped with a message where it is absent).
+set -eu
+cd "$(dirname "$0")/.."
+V=${VOXWARP:-build/voxwarp}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+mkdir -p doc/img
+"$V" rotate tests/data/brainsmall.den --preset mri-head --frames 6 --quiet -o "$T/spin_%d.png"
+montage "$T"/spin_[0-5].png -tile 6x1 -geometry +2+2 -background black doc/img/rotate.png
+L=../shared/data/lung1_image.nrrd
+set --
+if [ -f "$L" ]; then
+    for p in ct-skin ct-bone ct-skin-bone; do
+        "$V" render "$L" --preset $p --size 256 -o "$T/$p.png"
+        set -- "$@" "$T/$p.png"
+    done
+else
+    echo "make-figures.sh: $L not found: CT presets left out" >&2
+fi
+"$V" render tests/data/ch2.nii.gz --preset mri-head --azimuth 150 --size 256 -o "$T/mri-head.png"
+"$V" render tests/data/1C3W_10.mrc --preset density-iso --zoom 2 --size 256 -o "$T/density-iso.png"
+"$V" render tests/data/1C3W_10.mrc --preset density-shells --zoom 2 --size 256 -o "$T/density-shells.png"
+montage -label '%t' "$@" "$T/mri-head.png" "$T/density-iso.png" "$T/density-shells.png" \
+    -tile 6x1 -geometry 200x200+2+2 -pointsize 14 -background black -fill white doc/img/presets.png
+echo "make-figures.sh: wrote doc/img/rotate.png doc/img/presets.png"
