@@ -447,7 +447,7 @@ static void test_json_summary(void **state)
     free(out);
 }
 
-/* Every subcommand listed by 'voxwarp --help' (but version) has --help
+/* Every subcommand listed by 'voxwarp --help' has --help
  * with examples, and an unknown option is a usage error (status 2) that
  * lists the valid options. */
 static void test_every_command_scriptable(void **state)
@@ -462,8 +462,6 @@ static void test_every_command_scriptable(void **state)
         char cmd[32];
         assert_int_equal(sscanf(p, " %31s", cmd), 1);
         p = strchr(p, '\n') + 1;
-        if (!strcmp(cmd, "version"))
-            continue;
         char *out = NULL, *err = NULL;
         assert_int_equal(tu_run(&out, NULL, "%s --help", cmd), 0);
         if (!strstr(out, "Examples:") && !strstr(out, "Example:"))

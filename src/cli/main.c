@@ -7,8 +7,16 @@
 /* Adding a command = one file defining cmd_NAME + one line here. */
 static int cmd_version(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
+    char *pos[1];
+    int npos, help;
+    int rc = cli_parse("version", argc, argv, NULL, 0, pos, 0, &npos, &help);
+    if (rc)
+        return rc;
+    if (help) {
+        printf("usage: voxwarp version\n\nPrints the version (as voxwarp --version does).\n\n"
+               "Examples:\n  voxwarp version\n");
+        return CLI_OK;
+    }
     printf("voxwarp %s\n", vw_version());
     return CLI_OK;
 }
