@@ -120,10 +120,13 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
         }
 #endif
     } else {
+        /* the table's gray entries are (cscale, 0) and (0, alpha): adding
+         * +0 to a product >= 0 and multiplying by 0 change nothing, so
+         * this is the same arithmetic without the dead operations */
+        const float *cs = job->cscale, *al = job->alpha;
         for (int32_t m = 0; m < n; m++, vox += 2, d += 2) {
-            const float *t = job->prem + 8 * vox[1];
-            d[0] = vox[0] * t[0] + t[4];
-            d[1] = vox[1] * t[1] + t[5];
+            d[0] = (float)vox[0] * cs[vox[1]];
+            d[1] = al[vox[1]];
         }
     }
 }
@@ -147,13 +150,35 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
     const uint8_t *run = ax->runs + ax->run_off[row];
     const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * vb;
     int32_t i = 0, ni = (int32_t)ax->ni;
+    /* The runs and the two rows' opaque-pixel links are walked together:
+     * la / lb is the first live pixel at or after some earlier run's
+     * start, so while it is >= this run's start it is still the answer
+     * (no pixel changes during a decode); a long opaque stretch costs one
+     * link walk, not one per run.  Once both are past the row's end, no
+     * later run can reach a live pixel. */
+    const int32_t none = INT32_MAX, W = (int32_t)ax->ni + iu + 1;
+    int32_t la = nxA ? -1 : none, lb = nxB ? -1 : none;
     while (i < ni) {
         i += *run++;
         int32_t len = *run++;
         if (len == 0)
             continue;
         int32_t p = i + iu, q = i + len + iu + 1;
-        if ((nxA && find_live(nxA, p) < q) || (nxB && find_live(nxB, p) < q)) {
+        if (la < p) {
+            la = find_live(nxA, p);
+            if (la >= W && lb >= W) /* lb >= p here: it is current */
+                break;
+        }
+        int keep = la < q;
+        if (!keep) {
+            if (lb < p) {
+                lb = find_live(nxB, p);
+                if (la >= W && lb >= W)
+                    break;
+            }
+            keep = lb < q;
+        }
+        if (keep) {
             if (l->niv > 0 && l->iv[2 * l->niv - 1] == i)
                 l->iv[2 * l->niv - 1] = i + len; /* a run split by a 0-length gap */
             else {
