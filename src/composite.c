@@ -262,9 +262,20 @@ static void span_rgb(float *px, int32_t *next, const float *A, const float *B, i
     }
 }
 
+#ifdef VW_SSE2
+static inline __m128 ld2(const float *p)
+{
+    return _mm_castpd_ps(_mm_load_sd((const double *)(const void *)p));
+}
+#endif
+
 static void span_gray(float *px, int32_t *next, const float *A, const float *B, int32_t p,
                       int32_t q, int32_t iu, const float w[4], float early)
 {
+#ifdef VW_SSE2
+    const __m128 w0 = _mm_set1_ps(w[0]), w1 = _mm_set1_ps(w[1]), w2 = _mm_set1_ps(w[2]),
+                 w3 = _mm_set1_ps(w[3]), one = _mm_set1_ps(1.0f);
+#endif
     for (int32_t u = p; u < q; u++) {
         if (next[u] != u) {
             u = find_live(next, u);
@@ -273,12 +284,25 @@ static void span_gray(float *px, int32_t *next, const float *A, const float *B, 
         }
         size_t bi = (size_t)(u - iu) * 2;
         float *d = px + (size_t)u * 2;
+#ifdef VW_SSE2
+        /* (g, a) in the low two lanes; the same operations in the same
+         * order as the plain-C loop below, so the same bits */
+        __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, ld2(A + bi)),
+                                                    _mm_mul_ps(w1, ld2(A + bi + 2))),
+                                         _mm_mul_ps(w2, ld2(B + bi))),
+                              _mm_mul_ps(w3, ld2(B + bi + 2)));
+        __m128 c = ld2(d);
+        __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0x55));
+        c = _mm_add_ps(c, _mm_mul_ps(t, v));
+        _mm_storel_pi((__m64 *)d, c);
+#else
         float t = 1.0f - d[1];
         for (int c = 0; c < 2; c++) {
             float v = w[0] * A[bi + c] + w[1] * A[bi + 2 + c] + w[2] * B[bi + c] +
                       w[3] * B[bi + 2 + c];
             d[c] += t * v;
         }
+#endif
         if (d[1] >= early)
             next[u] = next[u + 1];
     }
