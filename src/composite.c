@@ -26,7 +26,7 @@
 #define VW_SSE2 1
 #endif
 
-#define BAND 8 /* intermediate rows per work item */
+#define BAND 16 /* intermediate rows per work item */
 
 void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte)
 {
