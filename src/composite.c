@@ -400,7 +400,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             break;
     }
     for (size_t v = begin; v < end; v++)
-        vw__resolve_row(job->fx, job->img + v * job->stride, nc, (long)v);
+        vw__resolve_row(job->fx, job->img + v * job->stride, nc, (long)v, job->row_lo[v],
+                        job->row_hi[v]);
 }
 
 int vw__composite(vw__composite_job *job, int threads)

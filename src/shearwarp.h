@@ -62,8 +62,9 @@ typedef struct vw__fiximg {
 size_t vw__fix_samples(size_t w, size_t h);
 /* Writes padded row v + VW__PAD of the fixed-point image from the
  * premultiplied intermediate row `src` (nc floats per pixel, pixel u = 0
- * first; NULL for an all-background row). */
-void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v);
+ * first; NULL for an all-background row), whose pixels outside [lo, hi)
+ * are all zero (never written: they are written as background). */
+void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, int hi);
 
 /* The compositor (composite.c).  The intermediate image is nc floats per
  * pixel (nc = 2: g, a; nc = 4: r, g, b, a; premultiplied), `stride` floats

@@ -49,26 +49,48 @@ size_t vw__fix_samples(size_t w, size_t h)
     return (w + 2 * VW__PAD) * (h + 2 * VW__PAD) * 4;
 }
 
-void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v)
+void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, int hi)
 {
     const int L = fx->lanes, ncol = L == 4 ? 3 : 1, W = fx->W;
     int16_t bgfix[4] = { 0, 0, 0, 0 };
     for (int c = 0; c < ncol; c++)
         bgfix[c] = fix15(fx->bg[c]);
     int16_t *o = fx->fix + (size_t)(v + VW__PAD) * fx->fstride;
+    if (!src || lo >= hi)
+        lo = hi = 0;
+    /* outside [lo, hi) the image is C = A = 0, which resolves to exactly
+     * fix15(bg) (0 + 1 * bg): the background, written directly */
     for (int u = 0; u < W + 2 * VW__PAD; u++)
-        if (!src || u < VW__PAD || u >= W + VW__PAD)
+        if (u < lo + VW__PAD || u >= hi + VW__PAD)
             for (int c = 0; c < L; c++)
                 o[(size_t)u * L + c] = bgfix[c];
-    if (!src)
+    if (lo >= hi)
         return;
-    o += (size_t)VW__PAD * L;
+    o += (size_t)(VW__PAD + lo) * L;
+    src += (size_t)lo * nc;
+    int n = hi - lo;
 #ifdef VW_SSE2
+    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+    const __m128 scale = _mm_set1_ps((float)FIX_SCALE), half = _mm_set1_ps(0.5f);
+    if (L == 1 && nc == 2) {
+        /* four (g, a) pixels at a time: fix15(g + (1 - clamp(a)) bg), the
+         * plain-C loop's operations in its order */
+        const __m128 bg = _mm_set1_ps(fx->bg[0]);
+        for (; n >= 4; n -= 4, src += 8, o += 4) {
+            __m128 p0 = _mm_loadu_ps(src), p1 = _mm_loadu_ps(src + 4);
+            __m128 g = _mm_shuffle_ps(p0, p1, _MM_SHUFFLE(2, 0, 2, 0));
+            __m128 a = _mm_shuffle_ps(p0, p1, _MM_SHUFFLE(3, 1, 3, 1));
+            a = _mm_min_ps(_mm_max_ps(a, zero), one);
+            __m128 x = _mm_add_ps(g, _mm_mul_ps(_mm_sub_ps(one, a), bg));
+            x = _mm_min_ps(_mm_max_ps(x, zero), one);
+            __m128i q = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(x, scale), half));
+            q = _mm_packs_epi32(q, q);
+            _mm_storel_epi64((__m128i *)o, q);
+        }
+    }
     if (L == 4) {
         const __m128 bg = _mm_setr_ps(fx->bg[0], fx->bg[1], fx->bg[2], 0.0f);
-        const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
-        const __m128 scale = _mm_set1_ps((float)FIX_SCALE), half = _mm_set1_ps(0.5f);
-        for (int u = 0; u < W; u++, src += 4, o += 4) {
+        for (int u = 0; u < n; u++, src += 4, o += 4) {
             __m128 p = _mm_loadu_ps(src);
             __m128 a = _mm_min_ps(_mm_max_ps(_mm_shuffle_ps(p, p, 0xff), zero), one);
             __m128 x = _mm_add_ps(p, _mm_mul_ps(_mm_sub_ps(one, a), bg));
@@ -80,7 +102,7 @@ void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v)
         return;
     }
 #endif
-    for (int u = 0; u < W; u++, src += nc, o += L) {
+    for (int u = 0; u < n; u++, src += nc, o += L) {
         float t = 1 - (src[ncol] < 0 ? 0 : src[ncol] > 1 ? 1 : src[ncol]);
         for (int c = 0; c < ncol; c++)
             o[c] = fix15(src[c] + t * fx->bg[c]);
@@ -288,8 +310,8 @@ int vw__warp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw_factor *f, int
     j.inv[1][2] = -(j.inv[1][0] * A[0][2] + j.inv[1][1] * A[1][2]);
     /* the border rows (the bands wrote the rest) */
     for (long p = 0; p < VW__PAD; p++) {
-        vw__resolve_row(fx, NULL, 0, -1 - p);
-        vw__resolve_row(fx, NULL, 0, fx->H + p);
+        vw__resolve_row(fx, NULL, 0, -1 - p, 0, 0);
+        vw__resolve_row(fx, NULL, 0, fx->H + p, 0, 0);
     }
     return vw__parallel_for(ctx, threads, (size_t)out->height, 8, warp_rows, &j);
 }
