@@ -177,6 +177,20 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
                     break;
             }
             keep = lb < q;
+            if (!keep) {
+                /* no live pixel before min(la, lb) in either row: skip the
+                 * runs that end before it with a bare walk (on opaque
+                 * stretches of noisy data, most runs) */
+                vox += (size_t)len * vb;
+                i += len;
+                int32_t stop = (la < lb ? la : lb) - iu - 1;
+                while (i < ni && i + run[0] + run[1] <= stop) {
+                    i += run[0] + run[1];
+                    vox += (size_t)run[1] * vb;
+                    run += 2;
+                }
+                continue;
+            }
         }
         if (keep) {
             if (l->niv > 0 && l->iv[2 * l->niv - 1] == i)
