@@ -124,7 +124,19 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
          * +0 to a product >= 0 and multiplying by 0 change nothing, so
          * this is the same arithmetic without the dead operations */
         const float *cs = job->cscale, *al = job->alpha;
-        for (int32_t m = 0; m < n; m++, vox += 2, d += 2) {
+        int32_t m = 0;
+#ifdef VW_SSE2
+        const __m128i z = _mm_setzero_si128(), lo16 = _mm_set1_epi32(0xffff);
+        for (; m + 4 <= n; m += 4, vox += 8, d += 8) {
+            __m128i x = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(const void *)vox), z);
+            __m128 g = _mm_cvtepi32_ps(_mm_and_si128(x, lo16));
+            __m128 c = _mm_mul_ps(g, _mm_setr_ps(cs[vox[1]], cs[vox[3]], cs[vox[5]], cs[vox[7]]));
+            __m128 a = _mm_setr_ps(al[vox[1]], al[vox[3]], al[vox[5]], al[vox[7]]);
+            _mm_storeu_ps(d, _mm_unpacklo_ps(c, a));
+            _mm_storeu_ps(d + 4, _mm_unpackhi_ps(c, a));
+        }
+#endif
+        for (; m < n; m++, vox += 2, d += 2) {
             d[0] = (float)vox[0] * cs[vox[1]];
             d[1] = al[vox[1]];
         }
@@ -184,11 +196,12 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
                 vox += (size_t)len * vb;
                 i += len;
                 int32_t stop = (la < lb ? la : lb) - iu - 1;
-                while (i < ni && i + run[0] + run[1] <= stop) {
-                    i += run[0] + run[1];
-                    vox += (size_t)run[1] * vb;
-                    run += 2;
-                }
+                /* stop < ni, so after one step i < ni: a next pair exists */
+                if (i < ni)
+                    for (int32_t e; (e = i + run[0] + run[1]) <= stop; run += 2) {
+                        i = e;
+                        vox += (size_t)run[1] * vb;
+                    }
                 continue;
             }
         }
