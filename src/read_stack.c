@@ -289,21 +289,6 @@ static int read_slice(vw_ctx *ctx, const char *path, vw__slice *s)
     return vw__oiio_read(ctx, path, 0, s);
 }
 
-static double sample_get(const void *d, vw_type t, size_t n)
-{
-    switch (t) {
-    case VW_U8: return ((const uint8_t *)d)[n];
-    case VW_I8: return ((const int8_t *)d)[n];
-    case VW_U16: return ((const uint16_t *)d)[n];
-    case VW_I16: return ((const int16_t *)d)[n];
-    case VW_U32: return ((const uint32_t *)d)[n];
-    case VW_I32: return ((const int32_t *)d)[n];
-    case VW_F32: return ((const float *)d)[n];
-    case VW_F64: return ((const double *)d)[n];
-    }
-    return 0;
-}
-
 /* Stores v rounded to the nearest integer for integer types (the luma of
  * in-range samples stays in range, so no clamping is needed). */
 static void sample_set(void *d, vw_type t, size_t n, double v)
@@ -336,13 +321,13 @@ static int slice_to_scalar(vw_ctx *ctx, const char *path, vw__slice *s, int chan
     for (size_t p = 0; p < np; p++) {
         double v;
         if (channel > 0)
-            v = sample_get(s->data, s->type, p * c + channel - 1);
+            v = vw__sample_get(s->data, s->type, p * c + channel - 1);
         else if (c < 3)
-            v = sample_get(s->data, s->type, p * c);
+            v = vw__sample_get(s->data, s->type, p * c);
         else
-            v = 0.2126 * sample_get(s->data, s->type, p * c) +
-                0.7152 * sample_get(s->data, s->type, p * c + 1) +
-                0.0722 * sample_get(s->data, s->type, p * c + 2);
+            v = 0.2126 * vw__sample_get(s->data, s->type, p * c) +
+                0.7152 * vw__sample_get(s->data, s->type, p * c + 1) +
+                0.0722 * vw__sample_get(s->data, s->type, p * c + 2);
         sample_set(s->data, s->type, p, v);
     }
     s->channels = 1;

@@ -88,10 +88,9 @@ size_t vw_volume_count(const vw_volume *vol)
     return vol->dim[0] * vol->dim[1] * vol->dim[2];
 }
 
-double vw_volume_get_index(const vw_volume *vol, size_t n)
+double vw__sample_get(const void *d, vw_type type, size_t n)
 {
-    const void *d = vol->data;
-    switch (vol->type) {
+    switch (type) {
     case VW_U8: return ((const uint8_t *)d)[n];
     case VW_I8: return ((const int8_t *)d)[n];
     case VW_U16: return ((const uint16_t *)d)[n];
@@ -102,6 +101,11 @@ double vw_volume_get_index(const vw_volume *vol, size_t n)
     case VW_F64: return ((const double *)d)[n];
     }
     return 0.0;
+}
+
+double vw_volume_get_index(const vw_volume *vol, size_t n)
+{
+    return vw__sample_get(vol->data, vol->type, n);
 }
 
 double vw_volume_get(const vw_volume *vol, size_t i, size_t j, size_t k)

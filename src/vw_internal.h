@@ -57,6 +57,10 @@ int vw__mul(size_t a, size_t b, size_t *out);
 int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
 int vw__add(size_t a, size_t b, size_t *out);
 
+/* ---- volume.c ---- */
+/* The n-th element of an array of `type` as a double. */
+double vw__sample_get(const void *data, vw_type type, size_t n);
+
 /* ---- threads.c ---- */
 /* Calls fn(arg, begin, end, worker) over [0, n) in chunks of `chunk` items
  * taken in order by up to `threads` workers (0 = the context's setting).
