@@ -25,6 +25,16 @@ int vw__ieq(const char *a, const char *b)
     return strcasecmp(a, b) == 0;
 }
 
+size_t vw__header_line(const char *b, size_t len, size_t pos, size_t *next)
+{
+    const char *nl = memchr(b + pos, '\n', len - pos);
+    size_t n = nl ? (size_t)(nl - (b + pos)) : len - pos;
+    *next = nl ? pos + n + 1 : len;
+    if (n && b[pos + n - 1] == '\r')
+        n--;
+    return n;
+}
+
 int vw__host_big_endian(void)
 {
     const uint16_t one = 1;

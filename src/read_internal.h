@@ -54,6 +54,10 @@ uint32_t vw__get32(const unsigned char *p, int big);
 float vw__getf32(const unsigned char *p, int big);
 /* ASCII case-insensitive prefix / equality on bounded strings. */
 int vw__ieq(const char *a, const char *b);
+/* The text header line that starts at b[pos] (b has len bytes): returns its
+ * length without the '\n' and a trailing '\r'; *next is the offset just
+ * past the '\n' (len for a last line without one). */
+size_t vw__header_line(const char *b, size_t len, size_t pos, size_t *next);
 
 /* ---- gz.c: zlib / gzip inflation with a hard output cap ---- */
 /* An inflating reader over an in-memory gzip or zlib stream (detected by

@@ -157,11 +157,7 @@ static int parse_header(const vw__src *src, meta_hdr *h, size_t *data_off)
     size_t pos = 0, len = src->len;
     char line[META_LINE];
     while (pos < len) {
-        const char *nl = memchr(b + pos, '\n', len - pos);
-        size_t n = nl ? (size_t)(nl - (b + pos)) : len - pos;
-        size_t next = nl ? pos + n + 1 : len;
-        if (n && b[pos + n - 1] == '\r')
-            n--;
+        size_t next, n = vw__header_line(b, len, pos, &next);
         if (n >= sizeof line)
             return vw__err(src->ctx, VW_ERR_FORMAT,
                            "reading %s: header line of %zu bytes is too long", src->name, n);

@@ -247,11 +247,7 @@ static int parse_header(const vw__src *src, nrrd_hdr *h, size_t *data_off)
     char line[NRRD_LINE];
     int first = 1;
     while (pos < len) {
-        const char *nl = memchr(b + pos, '\n', len - pos);
-        size_t n = nl ? (size_t)(nl - (b + pos)) : len - pos;
-        size_t next = nl ? pos + n + 1 : len;
-        if (n && b[pos + n - 1] == '\r')
-            n--;
+        size_t next, n = vw__header_line(b, len, pos, &next);
         if (first) {
             if (n < 8 || memcmp(b + pos, "NRRD000", 7) != 0 || !isdigit((unsigned char)b[7]))
                 return vw__err(src->ctx, VW_ERR_FORMAT,
