@@ -14,6 +14,14 @@
 #include <math.h>
 #include <string.h>
 
+void vw__axis_perm(int c, const double spacing[3], int perm[3])
+{
+    (void)spacing;
+    perm[0] = (c + 1) % 3;
+    perm[1] = (c + 2) % 3;
+    perm[2] = c;
+}
+
 int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
                    const double spacing[3])
 {
@@ -32,7 +40,9 @@ int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t
         }
     if (!(dmax > 0) || !isfinite(dmax))
         return vw__err(ctx, VW_ERR_ARG, "factoring the view: the view matrix is singular");
-    int pi = (c + 1) % 3, pj = (c + 2) % 3, pk = c;
+    int perm[3];
+    vw__axis_perm(c, spacing, perm);
+    int pi = perm[0], pj = perm[1], pk = perm[2];
     f->axis = c;
     f->perm[0] = pi;
     f->perm[1] = pj;

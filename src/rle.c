@@ -119,7 +119,8 @@ static void encode_groups(void *arg, size_t begin, size_t end, int worker)
 static int build_axis(vw_ctx *ctx, vw_rle *r, const vw_classified *cv, int c)
 {
     vw__rle_axis *ax = &r->axis[c];
-    int perm[3] = { (c + 1) % 3, (c + 2) % 3, c };
+    int perm[3];
+    vw__axis_perm(c, cv->spacing, perm);
     size_t stride[3] = { 1, cv->dim[0], cv->dim[0] * cv->dim[1] };
     ax->ni = cv->dim[perm[0]];
     ax->nj = cv->dim[perm[1]];
@@ -247,7 +248,8 @@ int vw_rle_decode(const vw_rle *r, int axis, vw_classified *out)
         memcmp(out->dim, r->dim, sizeof r->dim) != 0)
         return vw__err(ctx, VW_ERR_ARG, "decoding a run-length encoding: bad axis or volume");
     const vw__rle_axis *ax = &r->axis[axis];
-    int perm[3] = { (axis + 1) % 3, (axis + 2) % 3, axis };
+    int perm[3];
+    vw__axis_perm(axis, r->spacing, perm);
     size_t st[3] = { 1, r->dim[0], r->dim[0] * r->dim[1] };
     int vb = r->vbytes;
     memset(out->data, 0, r->dim[0] * r->dim[1] * r->dim[2] * (size_t)vb);

@@ -55,6 +55,11 @@ int vw__check_budget(vw_ctx *ctx, size_t size, const char *what);
 /* Overflow-checked size arithmetic: return 0 on overflow. */
 int vw__mul(size_t a, size_t b, size_t *out);
 int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
+
+/* The axis order of principal axis c (factor.c): perm = { i', j', k' = c },
+ * i' along the scanlines, j' the rows of a slice.  The factorization and the
+ * run-length encodings must agree on it, so both ask here. */
+void vw__axis_perm(int c, const double spacing[3], int perm[3]);
 int vw__add(size_t a, size_t b, size_t *out);
 
 /* ---- volume.c ---- */
