@@ -738,7 +738,7 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
  * Slices are composited front to back from k' = kfirst in steps kstep. */
 typedef struct vw_factor {
     int axis;               /* principal axis c: 0 = i, 1 = j, 2 = k */
-    int perm[3];            /* i', j', k' = c (today (c+1)%3, (c+2)%3, c) */
+    int perm[3];            /* i', j', k' = c (i' finer, j' coarser spacing) */
     size_t ni, nj, nk;      /* volume size along i', j', k' */
     double si, sj, ti, tj;  /* shear and translation; |si|, |sj| <= 1 */
     int width, height;      /* intermediate image size in pixels */

@@ -14,11 +14,20 @@
 #include <math.h>
 #include <string.h>
 
+/* i' is the finer of the two slice axes and j' the coarser (equal
+ * spacings keep the cyclic order (c + 1, c + 2)), so that a coarse axis is
+ * always the rows of the intermediate image: the compositor can
+ * supersample rows, not scanlines. */
 void vw__axis_perm(int c, const double spacing[3], int perm[3])
 {
-    (void)spacing;
-    perm[0] = (c + 1) % 3;
-    perm[1] = (c + 2) % 3;
+    int a = (c + 1) % 3, b = (c + 2) % 3;
+    if (spacing[a] > spacing[b]) {
+        int t = a;
+        a = b;
+        b = t;
+    }
+    perm[0] = a;
+    perm[1] = b;
     perm[2] = c;
 }
 

@@ -57,8 +57,10 @@ int vw__mul(size_t a, size_t b, size_t *out);
 int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
 
 /* The axis order of principal axis c (factor.c): perm = { i', j', k' = c },
- * i' along the scanlines, j' the rows of a slice.  The factorization and the
- * run-length encodings must agree on it, so both ask here. */
+ * i' along the scanlines, j' the rows of a slice: (c + 1, c + 2) mod 3,
+ * swapped when spacing says axis c + 1 is coarser than c + 2 (j' is the
+ * coarser one).  The factorization and the run-length encodings must agree
+ * on it, so both ask here. */
 void vw__axis_perm(int c, const double spacing[3], int perm[3]);
 int vw__add(size_t a, size_t b, size_t *out);
 

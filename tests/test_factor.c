@@ -96,6 +96,12 @@ static void check_axis_and_bounds(double M[3][4], const size_t dim[3], const dou
     for (int a = 0; a < 3; a++)
         assert_true(fabs(d[f.axis]) >= fabs(d[a]) * (1 - 1e-12));
     assert_int_equal(f.perm[2], f.axis);
+    /* j' is the coarser slice axis (the one the compositor supersamples);
+     * equal spacings keep the cyclic order */
+    assert_true(sp[f.perm[0]] <= sp[f.perm[1]]);
+    if (sp[f.perm[0]] == sp[f.perm[1]])
+        assert_int_equal(f.perm[0], (f.axis + 1) % 3);
+    assert_true(f.perm[0] != f.perm[1] && f.perm[0] != f.axis && f.perm[1] != f.axis);
     assert_true(fabs(f.si) <= 1 + 1e-12 && fabs(f.sj) <= 1 + 1e-12);
     assert_true(f.ni == dim[f.perm[0]] && f.nj == dim[f.perm[1]] && f.nk == dim[f.perm[2]]);
     for (int e = 0; e < 2; e++) {
