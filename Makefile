@@ -44,7 +44,8 @@ CXXFLAGS += -std=c++17 $(OPT) $(WARN)
 LDLIBS   := $(shell pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm
 
 ifeq ($(SANITIZE),1)
-  SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer
+  SANFLAGS := -fsanitize=address,undefined,float-cast-overflow \
+              -fno-sanitize-recover=undefined,float-cast-overflow -fno-omit-frame-pointer
   CFLAGS   += $(SANFLAGS)
   CXXFLAGS += $(SANFLAGS)
   LDFLAGS  += $(SANFLAGS)

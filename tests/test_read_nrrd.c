@@ -169,7 +169,7 @@ static void test_lung1(void **state)
     (void)state;
     const char *path = tu_shared("lung1_image.nrrd");
     if (!path)
-        skip();
+        tu_skip("lung1_image.nrrd not in ../shared/data or $VW_SHARED_DATA");
     vw_ctx *ctx = vw_ctx_new(NULL);
     vw_volume *v = tr_read(ctx, path, NULL);
     assert_int_equal(v->type, VW_I16);
@@ -178,10 +178,12 @@ static void test_lung1(void **state)
     assert_int_equal(v->dim[2], 48);
     assert_true(v->spacing[0] == 0.5703125 && v->spacing[1] == 0.5703125 &&
                 v->spacing[2] == 5);
-    assert_int_equal(vw_volume_get(v, 0, 0, 0), -997);
-    assert_int_equal(vw_volume_get(v, 1, 2, 3), -995);
-    assert_int_equal(vw_volume_get(v, 256, 256, 24), -843);
-    assert_int_equal(vw_volume_get(v, 511, 511, 47), -968);
+    /* not assert_int_equal: it converts the double to uintmax_t, undefined
+     * for a negative value (x86 wraps it, ARM and s390x give 0) */
+    assert_float_equal(vw_volume_get(v, 0, 0, 0), -997, 0);
+    assert_float_equal(vw_volume_get(v, 1, 2, 3), -995, 0);
+    assert_float_equal(vw_volume_get(v, 256, 256, 24), -843, 0);
+    assert_float_equal(vw_volume_get(v, 511, 511, 47), -968, 0);
     vw_stats st;
     assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
     assert_true(st.min == -1024 && st.max == 3071);

@@ -12,6 +12,13 @@
 
 /* A soft ball with a hollow core, colored by position: opacity ramps over
  * two voxels at each shell surface, like a classified isosurface. */
+/* v clamped to 0..255: converting an out-of-range double to uint8_t is
+ * undefined (x86 wraps, ARM saturates: the test volume would differ). */
+static uint8_t byte_of(double v)
+{
+    return (uint8_t)fmin(fmax(v, 0), 255);
+}
+
 static vw_classified *ball(vw_ctx *ctx, const size_t dim[3], const double sp[3], int color)
 {
     vw_classified *cv;
@@ -26,10 +33,10 @@ static vw_classified *ball(vw_ctx *ctx, const size_t dim[3], const double sp[3],
                 double r = sqrt(x * x + y * y + z * z);
                 double a = fmin(fmax((r0 - r) / 2.0, 0), 1) * fmin(fmax((r - 0.5 * r0) / 2, 0), 1);
                 uint8_t *p = cv->data + ((k * dim[1] + j) * dim[0] + i) * vb;
-                p[0] = (uint8_t)(128 + 127 * x / (r0 + 1));
+                p[0] = byte_of(128 + 127 * x / (r0 + 1));
                 if (color == 3) {
-                    p[1] = (uint8_t)(128 + 127 * y / (r0 + 1));
-                    p[2] = (uint8_t)(200 - 60 * z / (r0 + 1));
+                    p[1] = byte_of(128 + 127 * y / (r0 + 1));
+                    p[2] = byte_of(200 - 60 * z / (r0 + 1));
                 }
                 p[color] = (uint8_t)(a * 180 + (i + j + k) % 7 * 10 * (a > 0));
             }
