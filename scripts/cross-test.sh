@@ -109,7 +109,10 @@ run_target() {
     done
     wrap "$qemu" "$root" "$dir/voxwarp" "$dir/voxwarp-qemu"
     wrap "$qemu" "$root" "$dir/examples/embed" "$dir/run/embed"
-    VW_EMBED=$dir/run/embed VW_BIN=$dir/voxwarp-qemu OBJDUMP=$triplet-objdump sh tests/run.sh "${progs[@]}" \
+    # VW_BIN runs the tool through qemu; VW_BIN_ELF is the tool itself, for
+    # the tests that inspect the binary (the host's readelf reads any ELF)
+    VW_EMBED=$dir/run/embed VW_BIN=$dir/voxwarp-qemu VW_BIN_ELF=$dir/voxwarp \
+        OBJDUMP=$triplet-objdump sh tests/run.sh "${progs[@]}" \
         >>"$dir/cross.log" 2>&1
     local rc=$?
     tail -n 1 "$dir/cross.log"

@@ -134,7 +134,7 @@ static void test_frame_equals_render(void **state)
 {
     (void)state;
     if (!have_render())
-        skip();
+        tu_skip("'voxwarp render --help' fails: no render command to compare with");
     const char *vol = volume_path();
     char pattern[600], frame[600], single[600];
     snprintf(pattern, sizeof pattern, "%s/eq/f_%%02d.png", tu_tmpdir());
@@ -171,7 +171,7 @@ static void test_frame_equals_render_raycast(void **state)
 {
     (void)state;
     if (!have_render())
-        skip();
+        tu_skip("'voxwarp render --help' fails: no render command to compare with");
     const char *vol = volume_path();
     char pattern[600], frame[600], single[600];
     snprintf(pattern, sizeof pattern, "%s/rc/f_%%d.png", tu_tmpdir());

@@ -411,7 +411,7 @@ static void test_library_symbols(void **state)
     }
     int rc = pclose(fp);
     if (WEXITSTATUS(rc) == 127)
-        skip(); /* no objdump on this machine */
+        tu_skip("no objdump on this machine");
     assert_int_equal(rc, 0);
     assert_true(symbols > 50);
     assert_int_equal(bad, 0);

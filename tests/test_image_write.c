@@ -89,7 +89,7 @@ static void test_tiff_8_and_16(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     for (int depth = 8; depth <= 16; depth += 8) {
         vw_image *img = make_image(ctx, 12, 5, 1, depth);
@@ -113,7 +113,7 @@ static void test_exr_float(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     vw_image *img = make_image(ctx, 8, 6, 1, 16);
     const char *path = tu_tmp("o.exr");
@@ -135,7 +135,7 @@ static void test_jpeg_quality(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     vw_image *img = make_image(ctx, 32, 24, 3, 8);
     for (int y = 0; y < 24; y++) /* a gradient without wrap-around edges */
@@ -190,7 +190,7 @@ static void test_animated_gif(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("spin.gif");
     vw_gif *g;
@@ -259,7 +259,7 @@ static void test_without_oiio(void **state)
 {
     (void)state;
     if (vw_have_oiio())
-        skip(); /* only the OIIO=0 build checks its messages */
+        tu_skip("OpenImageIO present: only a build without it checks these messages");
     vw_ctx *ctx = tu_ctx_new();
     vw_image *img = make_image(ctx, 4, 4, 3, 8);
     assert_int_equal(vw_image_write(ctx, tu_tmp("a.tif"), img, NULL), VW_ERR_UNSUPPORTED);

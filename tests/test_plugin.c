@@ -28,7 +28,7 @@ static void needed(const char *file, char *buf, size_t size)
         }
     int rc = pclose(fp);
     if (WEXITSTATUS(rc) == 127)
-        skip(); /* no readelf on this machine */
+        tu_skip("no readelf on this machine");
     assert_int_equal(rc, 0);
 }
 
@@ -36,12 +36,14 @@ static void test_tool_does_not_link_oiio(void **state)
 {
     (void)state;
     char libs[8192];
-    needed(tu_bin(), libs, sizeof libs);
+    /* the ELF file even under cross-test.sh (VW_BIN is then a qemu script):
+     * the host's readelf reads any architecture's */
+    needed(tu_bin_elf(), libs, sizeof libs);
     assert_non_null(strstr(libs, "libc.so"));
     const char *never[] = { "OpenImageIO", "stdc++", "OpenEXR", "tiff", "jpeg", "Imath" };
     for (size_t i = 0; i < sizeof never / sizeof never[0]; i++)
         if (strstr(libs, never[i])) {
-            print_error("%s needs %s:\n%s", tu_bin(), never[i], libs);
+            print_error("%s needs %s:\n%s", tu_bin_elf(), never[i], libs);
             fail();
         }
 }
@@ -61,7 +63,7 @@ static void test_plugin_links_oiio(void **state)
     (void)state;
 #ifndef VW_HAVE_OIIO
     assert_int_not_equal(access(plugin_path(), F_OK), 0); /* OIIO=0 builds no plugin */
-    skip();
+    tu_skip("built with OIIO=0: no plugin to inspect");
 #else
     char libs[8192];
     needed(plugin_path(), libs, sizeof libs);
@@ -76,7 +78,7 @@ static void test_tool_finds_plugin_beside_itself(void **state)
 {
     (void)state;
 #ifndef VW_HAVE_OIIO
-    skip();
+    tu_skip("built with OIIO=0: no plugin to find");
 #else
     char *saved = getenv("VOXWARP_PLUGIN_DIR") ? strdup(getenv("VOXWARP_PLUGIN_DIR")) : NULL;
     unsetenv("VOXWARP_PLUGIN_DIR");
@@ -101,7 +103,7 @@ static void test_missing_plugin_is_explained(void **state)
     (void)state;
 #ifdef VW_HAVE_OIIO
     if (access(VW_PLUGIN_DIR "/voxwarp-oiio.so", F_OK) == 0)
-        skip(); /* installed: the last place searched has it */
+        tu_skip("the plugin is installed in " VW_PLUGIN_DIR ", the last place searched");
 #endif
     char empty[600], bindir[600], bin[700], out[600], cmd[2000];
     snprintf(empty, sizeof empty, "%s", tu_mkdir("empty"));

@@ -259,7 +259,7 @@ static void test_multipage_tiff(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip(); /* built without OpenImageIO: see test_without_oiio */
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found); see test_without_oiio");
     vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("pages.tif");
     write_tiff(path, 11, 6, 5, 8, 1, tiff_val8);
@@ -293,7 +293,7 @@ static void test_tiff_resolution_spacing(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("res.tif");
     write_tiff_res(path, 4, 4, 2, 8, 1, tiff_val8, 20); /* 20 and 40 px/cm */
@@ -318,7 +318,7 @@ static void test_tiff_folder(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     const char *dir = tu_mkdir("tifdir");
     char p[4096];
@@ -370,7 +370,7 @@ static void test_openvdb_dense(void **state)
 {
     (void)state;
     if (!vw_have_oiio())
-        skip();
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     vw_volume *v;
     assert_int_equal(vw_volume_read(ctx, &v, tu_data("tiny.vdb"), NULL), VW_OK);
@@ -391,7 +391,7 @@ static void test_without_oiio(void **state)
 {
     (void)state;
     if (vw_have_oiio())
-        skip(); /* only the OIIO=0 build checks its messages */
+        tu_skip("OpenImageIO present: only a build without it checks these messages");
     vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("x.tif");
     write_tiff(path, 4, 4, 2, 8, 1, tiff_val8);

@@ -89,6 +89,12 @@ const char *tu_bin(void)
     return b ? b : "build/voxwarp";
 }
 
+const char *tu_bin_elf(void)
+{
+    const char *e = getenv("VW_BIN_ELF");
+    return e ? e : tu_bin();
+}
+
 static char *slurp(const char *path)
 {
     FILE *fp = fopen(path, "rb");

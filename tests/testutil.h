@@ -31,7 +31,18 @@ void tu_write(const char *path, const void *data, size_t n);
  * *out and *err (malloc'd, may be NULL to discard); returns the exit status
  * (or 128 + signal). */
 int tu_run(char **out, char **err, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+/* Skips the current test, printing why just before cmocka's "[  SKIPPED ]"
+ * line (tests/run.sh lists every skipped test with its reason). */
+#define tu_skip(why)                                                           \
+    do {                                                                       \
+        print_message("[  REASON  ] %s\n", (why));                             \
+        skip();                                                                \
+    } while (0)
 /* Path of the voxwarp tool under test. */
 const char *tu_bin(void);
+/* The tool's ELF file, for tests that inspect the binary rather than run
+ * it: $VW_BIN_ELF when VW_BIN is a wrapper (scripts/cross-test.sh's qemu
+ * script), else tu_bin(). */
+const char *tu_bin_elf(void);
 
 #endif
