@@ -222,50 +222,57 @@ void vw_transfer_eval(const vw_transfer *t, double f, double g, double *alpha,
 
 /* ---- the lookup-table path ---- */
 
-typedef struct classify_job {
-    const vw_shaded *sh;
-    uint8_t *out;
-    const uint32_t *lut1;  /* gray: (K << 8) | alpha */
-    const uint64_t *lut3;  /* RGB: Kb << 40 | Kg << 24 | Kr << 8 | alpha */
-} classify_job;
-
 static inline uint8_t scale_color(uint32_t K, uint32_t S)
 {
     uint32_t c = (K * S + 128) >> 8;
     return (uint8_t)(c > 255 ? 255 : c);
 }
 
+void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S, size_t n,
+                       uint8_t *o)
+{
+    if (t->lut1) {
+        const uint32_t *lut = t->lut1;
+        for (size_t i = 0; i < n; i++) {
+            uint32_t x = lut[vg[i]];
+            o[2 * i] = scale_color(x >> 8, S[i]);
+            o[2 * i + 1] = (uint8_t)x;
+        }
+    } else if (t->nshade == 1) {
+        const uint64_t *lut = t->lut3;
+        for (size_t i = 0; i < n; i++) {
+            uint64_t x = lut[vg[i]];
+            uint32_t s = S[i];
+            o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, s);
+            o[4 * i + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, s);
+            o[4 * i + 2] = scale_color((uint32_t)(x >> 40) & 0xffff, s);
+            o[4 * i + 3] = (uint8_t)x;
+        }
+    } else {
+        const uint64_t *lut = t->lut3;
+        for (size_t i = 0; i < n; i++) {
+            uint64_t x = lut[vg[i]];
+            o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, S[3 * i]);
+            o[4 * i + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, S[3 * i + 1]);
+            o[4 * i + 2] = scale_color((uint32_t)(x >> 40) & 0xffff, S[3 * i + 2]);
+            o[4 * i + 3] = (uint8_t)x;
+        }
+    }
+}
+
+typedef struct classify_job {
+    const vw_shaded *sh;
+    uint8_t *out;
+    const vw__ctable *tab;
+} classify_job;
+
 static void classify_range(void *arg, size_t b, size_t e, int worker)
 {
     const classify_job *job = arg;
-    const uint16_t *vg = job->sh->vg;
-    const uint8_t *S = job->sh->shade;
-    uint8_t *o = job->out;
+    size_t vb = (size_t)job->sh->color + 1, ns = (size_t)job->sh->nshade;
     (void)worker;
-    if (job->lut1) {
-        for (size_t n = b; n < e; n++) {
-            uint32_t x = job->lut1[vg[n]];
-            o[2 * n] = scale_color(x >> 8, S[n]);
-            o[2 * n + 1] = (uint8_t)x;
-        }
-    } else if (job->sh->nshade == 1) {
-        for (size_t n = b; n < e; n++) {
-            uint64_t x = job->lut3[vg[n]];
-            uint32_t s = S[n];
-            o[4 * n] = scale_color((uint32_t)(x >> 8) & 0xffff, s);
-            o[4 * n + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, s);
-            o[4 * n + 2] = scale_color((uint32_t)(x >> 40) & 0xffff, s);
-            o[4 * n + 3] = (uint8_t)x;
-        }
-    } else {
-        for (size_t n = b; n < e; n++) {
-            uint64_t x = job->lut3[vg[n]];
-            o[4 * n] = scale_color((uint32_t)(x >> 8) & 0xffff, S[3 * n]);
-            o[4 * n + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, S[3 * n + 1]);
-            o[4 * n + 2] = scale_color((uint32_t)(x >> 40) & 0xffff, S[3 * n + 2]);
-            o[4 * n + 3] = (uint8_t)x;
-        }
-    }
+    vw__classify_span(job->tab, job->sh->vg + b, job->sh->shade + b * ns, e - b,
+                      job->out + b * vb);
 }
 
 static uint32_t color_fixed(double c, double smax)
@@ -277,23 +284,41 @@ static uint32_t color_fixed(double c, double smax)
 /* Fills the 65536-cell table: cell (q_f, q_g) = the direct formula at the
  * cell's value and gradient, color pre-scaled by S_max (so that color byte
  * = K * S_byte / 256). */
-static void build_lut(const vw_transfer *t, const vw_shaded *sh, uint32_t *lut1, uint64_t *lut3)
+int vw__ctable_new(vw_ctx *ctx, vw__ctable *tab, const vw_transfer *t, double shade_max,
+                   int color, int nshade)
 {
+    memset(tab, 0, sizeof *tab);
+    tab->nshade = nshade;
+    if (color == 1)
+        tab->lut1 = vw__malloc(ctx, 65536 * sizeof *tab->lut1);
+    else
+        tab->lut3 = vw__malloc(ctx, 65536 * sizeof *tab->lut3);
+    if (!tab->lut1 && !tab->lut3)
+        return ctx->status;
     for (int qf = 0; qf < 256; qf++)
         for (int qg = 0; qg < 256; qg++) {
             double a, c[3];
             vw_transfer_eval(t, vw__dequant_value(qf), vw__dequant_grad(qg), &a, c);
             uint32_t a8 = (uint32_t)(a * 255.0 + 0.5);
             size_t cell = (size_t)qf << 8 | (size_t)qg;
-            if (lut1) {
+            if (tab->lut1) {
                 double lum = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
-                lut1[cell] = color_fixed(lum, sh->shade_max) << 8 | a8;
+                tab->lut1[cell] = color_fixed(lum, shade_max) << 8 | a8;
             } else {
-                lut3[cell] = (uint64_t)color_fixed(c[2], sh->shade_max) << 40 |
-                             (uint64_t)color_fixed(c[1], sh->shade_max) << 24 |
-                             (uint64_t)color_fixed(c[0], sh->shade_max) << 8 | a8;
+                tab->lut3[cell] = (uint64_t)color_fixed(c[2], shade_max) << 40 |
+                                  (uint64_t)color_fixed(c[1], shade_max) << 24 |
+                                  (uint64_t)color_fixed(c[0], shade_max) << 8 | a8;
             }
         }
+    return VW_OK;
+}
+
+void vw__ctable_free(vw_ctx *ctx, vw__ctable *tab)
+{
+    vw__free(ctx, tab->lut1);
+    vw__free(ctx, tab->lut3);
+    tab->lut1 = NULL;
+    tab->lut3 = NULL;
 }
 
 typedef struct unpack_job {
@@ -319,7 +344,7 @@ static void unpack_range(void *arg, size_t b, size_t e, int worker)
 }
 
 /* Section 5.2: blur the opacities only, leaving the colors sharp. */
-static int blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma)
+int vw__blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma)
 {
     vw_volume *a, *b;
     int st = vw_volume_new(ctx, &a, cv->dim, VW_F32);
@@ -340,36 +365,47 @@ static int blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma)
     return VW_OK;
 }
 
-int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
-                       const vw_transfer *tin, double blur)
+int vw__transfer_uses_gmax(const vw_transfer *t)
 {
-    vw_transfer t;
-    int st = vw_transfer_resolve(ctx, &t, tin, sh->have_info ? &sh->info : NULL);
+    return t->ntissue > 0 || (t->nopacity > 0 && t->ngradient > 0);
+}
+
+int vw__transfer_prepare(vw_ctx *ctx, vw_transfer *t, const vw_transfer *tin,
+                         const vw_prep_info *info, double blur)
+{
+    int st = vw_transfer_resolve(ctx, t, tin, info);
     if (st)
         return vw__err_prefix(ctx, "classifying");
     if (!(blur >= 0 && blur <= 64))
         return vw__err(ctx, VW_ERR_ARG, "classifying: opacity blur sigma %g must be 0..64",
                        blur);
+    return VW_OK;
+}
+
+int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
+                       const vw_transfer *tin, double blur)
+{
+    vw_transfer t;
+    int st = vw__transfer_prepare(ctx, &t, tin, sh->have_info ? &sh->info : NULL, blur);
+    if (st)
+        return st;
     if (t.gradient_max == 0)
         t.gradient_max = vw_shaded_gradient_max(sh);
     vw_classified *c = *cv;
     if (c && (memcmp(c->dim, sh->dim, sizeof c->dim) != 0 || c->color != sh->color))
         return vw__err(ctx, VW_ERR_ARG, "classifying: the given classified volume does not "
                        "match the shaded volume's dimensions and color");
-    size_t cells = 65536;
-    void *lut = vw__malloc(ctx, cells * (sh->color == 1 ? sizeof(uint32_t) : sizeof(uint64_t)));
-    if (!lut)
+    vw__ctable tab;
+    if (vw__ctable_new(ctx, &tab, &t, sh->shade_max, sh->color, sh->nshade))
         return vw__err_prefix(ctx, "classifying");
     if (!c && (st = vw_classified_new(ctx, &c, sh->dim, sh->spacing, sh->color))) {
-        vw__free(ctx, lut);
+        vw__ctable_free(ctx, &tab);
         return vw__err_prefix(ctx, "classifying");
     }
-    build_lut(&t, sh, sh->color == 1 ? lut : NULL, sh->color == 1 ? NULL : lut);
-    classify_job job = { sh, c->data, sh->color == 1 ? lut : NULL,
-                         sh->color == 1 ? NULL : lut };
+    classify_job job = { sh, c->data, &tab };
     vw__parallel_for(ctx, 0, sh->dim[0] * sh->dim[1] * sh->dim[2], 65536, classify_range, &job);
-    vw__free(ctx, lut);
-    if (blur > 0 && (st = blur_opacity(ctx, c, blur))) {
+    vw__ctable_free(ctx, &tab);
+    if (blur > 0 && (st = vw__blur_opacity(ctx, c, blur))) {
         if (!*cv)
             vw_classified_free(c);
         return vw__err_prefix(ctx, "classifying");
@@ -378,25 +414,31 @@ int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
     return VW_OK;
 }
 
-/* ---- the whole precompute ---- */
+/* ---- the whole precompute: through the streaming classifier ---- */
 
 int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
                        const vw_params *p)
 {
-    vw_volume *f1;
-    vw_prep_info info;
-    vw_shaded *sh;
+    vw__slicer *s;
+    vw_classified *cv = NULL;
+    size_t dim[3];
+    double spacing[3];
+    int color;
     *out = NULL;
-    int st = vw_prep(ctx, &f1, &info, vol, &p->prep);
+    int st = vw__slicer_new(ctx, &s, vol, p);
     if (st)
         return st;
-    st = vw_shaded_new(ctx, &sh, f1, &info, &p->shading, p->color);
-    vw_volume_free(f1);
-    if (st)
-        return st;
-    st = vw_shaded_classify(ctx, out, sh, &p->transfer, p->blur_opacity);
-    vw_shaded_free(sh);
-    return st;
+    vw__slicer_info(s, dim, spacing, &color);
+    st = vw_classified_new(ctx, &cv, dim, spacing, color);
+    if (!st)
+        st = vw__slicer_slices(s, 0, dim[2], cv->data);
+    vw__slicer_free(s);
+    if (st) {
+        vw_classified_free(cv);
+        return vw__err_prefix(ctx, "classifying");
+    }
+    *out = cv;
+    return VW_OK;
 }
 
 /* ---- description for caches ---- */

@@ -18,25 +18,20 @@ static inline float diff1(const float *p, size_t pos, size_t n, size_t stride, f
     return (p[stride] - p[-(ptrdiff_t)stride]) * s;
 }
 
-void vw__gradient_row(const float *f, const size_t dim[3], size_t j, size_t k,
-                      const float s[3], float *gx, float *gy, float *gz)
+void vw__gradient_row(const float *zm, const float *z0, const float *zp, float cz, size_t nx,
+                      size_t ny, size_t j, const float s[3], float *gx, float *gy, float *gz)
 {
-    size_t nx = dim[0], ny = dim[1], nz = dim[2], sy = nx, sz = nx * ny;
-    const float *row = f + (k * ny + j) * nx;
-    /* y and z: whole rows at once (the compiler vectorizes these). */
-    if (ny == 1) {
-        for (size_t i = 0; i < nx; i++) gy[i] = 0.0f;
-    } else {
-        const float *a = j == 0 ? row : row - sy, *b = j == ny - 1 ? row : row + sy;
+    const float *row = z0 + j * nx;
+    /* y and z: whole rows at once, in memory order.  An axis of one voxel:
+     * both neighbours are the voxel itself, so the difference is exactly 0. */
+    {
+        const float *a = j == 0 ? row : row - nx, *b = j == ny - 1 ? row : row + nx;
         float c = (j == 0 || j == ny - 1) ? 2.0f * s[1] : s[1];
         for (size_t i = 0; i < nx; i++) gy[i] = (b[i] - a[i]) * c;
     }
-    if (nz == 1) {
-        for (size_t i = 0; i < nx; i++) gz[i] = 0.0f;
-    } else {
-        const float *a = k == 0 ? row : row - sz, *b = k == nz - 1 ? row : row + sz;
-        float c = (k == 0 || k == nz - 1) ? 2.0f * s[2] : s[2];
-        for (size_t i = 0; i < nx; i++) gz[i] = (b[i] - a[i]) * c;
+    {
+        const float *a = zm + j * nx, *b = zp + j * nx;
+        for (size_t i = 0; i < nx; i++) gz[i] = (b[i] - a[i]) * cz;
     }
     if (nx == 1) {
         gx[0] = 0.0f;

@@ -1,4 +1,7 @@
-/* pipeline.h - private pieces shared by gradient.c, shade.c and classify.c. */
+/* pipeline.h - private pieces shared by prep.c, gradient.c, shade.c,
+ * classify.c and slicer.c: the per-row kernels of the precompute (one
+ * implementation, used by the two-stage path of section 5.1 and by the
+ * streaming slicer alike, so both give the same bytes by construction). */
 #ifndef VW_PIPELINE_H
 #define VW_PIPELINE_H
 
@@ -19,11 +22,127 @@ struct vw_shaded {
     int have_info;
 };
 
-/* Gradient of row (j, k) of an f32 volume, per axis scaled by s[a] (the
- * central difference is (f(x+1) - f(x-1)) * s[a]; at a border the one-sided
- * difference gets 2 s[a]).  s[a] = L0 / (2 h_a) gives gradient per L0. */
-void vw__gradient_row(const float *f, const size_t dim[3], size_t j, size_t k,
-                      const float s[3], float *gx, float *gy, float *gz);
+/* ---- prep.c ---- */
+
+/* The window of vw_volume_window for one value: clamp((v - lo) scale). */
+static inline float vw__window_value(double v, double lo, double scale)
+{
+    double t = (v - lo) * scale;
+    if (!(t > 0)) /* also NaN */
+        return 0.0f;
+    return t >= 1 ? 1.0f : (float)t;
+}
+
+/* Entries of the window table of an integer type of at most 16 bits (256
+ * or 65536; 0 for other types) and the value of entry 0. */
+size_t vw__window_lut_size(vw_type type, double *offset);
+/* The table itself (vw__free it): entry n = window of value n + offset. */
+float *vw__window_lut(vw_ctx *ctx, vw_type type, double lo, double hi);
+/* n voxels of `in` from linear index start, windowed into out: by the
+ * table for integer types of at most 16 bits, else by lo and scale. */
+void vw__window_span(const vw_volume *in, size_t start, size_t n, const float *lut, double lo,
+                     double scale, float *out);
+/* Checks o; computes the window and the statistics of `in` restricted to
+ * o's crop box (if any) exactly as vw_prep does.  Types of more than 16
+ * bits need the box to be the whole volume (vw_prep crops them first). */
+int vw__prep_check(vw_ctx *ctx, const vw_prep_opts *o);
+int vw__prep_window(vw_ctx *ctx, const vw_volume *in, const vw_prep_opts *o,
+                    vw_prep_info *info);
+/* Whether vw_prep would do more than crop and window (blur, resample). */
+int vw__prep_is_whole_volume(const vw_prep_opts *o, const double spacing[3]);
+
+/* ---- gradient.c ---- */
+
+/* Gradient of row j of slice z0 (nx * ny floats), per axis scaled by s[a]
+ * (the central difference is (f(x+1) - f(x-1)) * s[a]; at a border the
+ * one-sided difference gets 2 s[a]).  zm and zp are the slices before and
+ * after (z0 itself at a border of z) and cz their scale (s[2], or 2 s[2]
+ * at a border).  s[a] = L0 / (2 h_a) gives the gradient per L0. */
+void vw__gradient_row(const float *zm, const float *z0, const float *zp, float cz, size_t nx,
+                      size_t ny, size_t j, const float s[3], float *gx, float *gy, float *gz);
+
+/* ---- shade.c: equation 2 for rows of voxels ---- */
+
+#define VW__SPEC_N 4096
+
+typedef struct vw__shader {
+    float gs[3];              /* gradient scales L0 / (2 h) */
+    float l[3], v[3], h[3];
+    float ka[3], kd[3], ks[3];
+    float k1, k2;
+    float d0, dstep[3];       /* depth d = d0 + sum dstep[a] * index[a] */
+    float to_byte;            /* 255 / S_max */
+    int nch;                  /* shading channels computed: 1 or 3 */
+    int two_sided;
+    double shade_max;         /* S_max */
+    float spec[VW__SPEC_N + 1]; /* x^n for x = t / SPEC_N */
+} vw__shader;
+
+/* Checks s and sets up the shading of a volume of these dims and spacing
+ * for `color` 1 or 3. */
+int vw__shader_init(vw_ctx *ctx, vw__shader *sd, const vw_shading *s, int color,
+                    const size_t dim[3], const double spacing[3]);
+/* Depth of row (j, k) at i = 0. */
+static inline float vw__shader_depth(const vw__shader *sd, size_t j, size_t k)
+{
+    return sd->d0 + sd->dstep[1] * (float)j + sd->dstep[2] * (float)k;
+}
+/* One row: quantized value and gradient index into vg, S bytes (nch per
+ * voxel) into out, q_g counted in hist (may be NULL). */
+void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                   const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                   size_t *hist);
+/* Only the q_g histogram of a row (the pre-pass of an automatic
+ * gradient_max): the same q_g as vw__shade_row. */
+void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, size_t nx,
+                           size_t *hist);
+/* The automatic gradient_max from a q_g histogram (see vw_transfer). */
+double vw__gradient_max(const size_t hist[256]);
+
+/* ---- classify.c: the table of section 5.1 ---- */
+
+typedef struct vw__ctable {
+    uint32_t *lut1;  /* gray: (K << 8) | alpha */
+    uint64_t *lut3;  /* RGB: Kb << 40 | Kg << 24 | Kr << 8 | alpha */
+    int nshade;      /* S bytes per voxel: 1 or 3 */
+} vw__ctable;
+
+/* Table for a transfer function already resolved and with gradient_max > 0
+ * when it needs one. */
+int vw__ctable_new(vw_ctx *ctx, vw__ctable *t, const vw_transfer *resolved,
+                   double shade_max, int color, int nshade);
+void vw__ctable_free(vw_ctx *ctx, vw__ctable *t);
+/* n voxels: classified bytes (color + 1 per voxel) into out. */
+void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S, size_t n,
+                       uint8_t *out);
+/* Whether the transfer function reads G (so needs gradient_max). */
+int vw__transfer_uses_gmax(const vw_transfer *t);
+/* Resolves tin for the info and checks the opacity blur. */
+int vw__transfer_prepare(vw_ctx *ctx, vw_transfer *t, const vw_transfer *tin,
+                         const vw_prep_info *info, double blur);
+/* Section 5.2: blur the opacities of cv only. */
+int vw__blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma);
+
+/* ---- slicer.c: the streaming classifier ---- */
+
+typedef struct vw__slicer vw__slicer;
+/* Prepares classification of vol with p (statistics, window, gradient_max,
+ * tables).  Working memory: a few slices per thread, the tables, and
+ *  - with blur or resampling (whole-volume by nature), or a crop of data
+ *    wider than 16 bits: the prepared f32 copy (4 bytes per voxel);
+ *  - with an opacity blur: the whole classified volume.
+ * vol must stay alive and unchanged until vw__slicer_free. */
+int vw__slicer_new(vw_ctx *ctx, vw__slicer **out, const vw_volume *vol, const vw_params *p);
+/* dims, spacing, color (1 or 3) of the classified volume it makes */
+void vw__slicer_info(const vw__slicer *s, size_t dim[3], double spacing[3], int *color);
+/* Classified z-slices [k0, k1) into out ((k1-k0)*dim[0]*dim[1]*(color+1)
+ * bytes, layout of vw_classified.data), byte-identical to what
+ * vw_classify_volume gives for those slices.  Any ranges in any order
+ * work; each call windows two neighbouring slices per slab of work beyond
+ * its own, so ranges of 8 slices or more are efficient.  Uses the
+ * context's threads. */
+int vw__slicer_slices(vw__slicer *s, size_t k0, size_t k1, uint8_t *out);
+void vw__slicer_free(vw__slicer *s);
 
 /* Quantization of section 5.1 (documented with vw_shaded). */
 static inline int vw__quant_value(float f)

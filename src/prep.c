@@ -1,7 +1,7 @@
 /* prep.c - data preparation f0 -> f1: crop, contrast window to [0, 1],
  * Gaussian blur (paper section 5.2: soften over-sharp silhouettes) and
  * cubic B-spline resampling (figure 10: 113 slices expanded to 452). */
-#include "vw_internal.h"
+#include "pipeline.h"
 
 #include <math.h>
 #include <string.h>
@@ -56,43 +56,68 @@ typedef struct window_job {
     size_t slice;
 } window_job;
 
-static inline float window_value(double v, double lo, double scale)
+void vw__window_span(const vw_volume *in, size_t start, size_t n, const float *lut, double lo,
+                     double scale, float *out)
 {
-    double t = (v - lo) * scale;
-    if (!(t > 0)) /* also NaN */
-        return 0.0f;
-    return t >= 1 ? 1.0f : (float)t;
+    const void *d = in->data;
+    switch (in->type) {
+    case VW_U8: {
+        const uint8_t *p = (const uint8_t *)d + start;
+        for (size_t i = 0; i < n; i++) out[i] = lut[p[i]];
+        break;
+    }
+    case VW_I8: {
+        const int8_t *p = (const int8_t *)d + start;
+        for (size_t i = 0; i < n; i++) out[i] = lut[p[i] + 128];
+        break;
+    }
+    case VW_U16: {
+        const uint16_t *p = (const uint16_t *)d + start;
+        for (size_t i = 0; i < n; i++) out[i] = lut[p[i]];
+        break;
+    }
+    case VW_I16: {
+        const int16_t *p = (const int16_t *)d + start;
+        for (size_t i = 0; i < n; i++) out[i] = lut[p[i] + 32768];
+        break;
+    }
+    case VW_F32: {
+        const float *p = (const float *)d + start;
+        for (size_t i = 0; i < n; i++) out[i] = vw__window_value(p[i], lo, scale);
+        break;
+    }
+    default:
+        for (size_t i = 0; i < n; i++)
+            out[i] = vw__window_value(vw_volume_get_index(in, start + i), lo, scale);
+        break;
+    }
 }
 
 static void window_slices(void *arg, size_t k0, size_t k1, int worker)
 {
     const window_job *job = arg;
     size_t b = k0 * job->slice, e = k1 * job->slice;
-    const void *d = job->in->data;
     (void)worker;
-    switch (job->in->type) {
-    case VW_U8:
-        for (size_t n = b; n < e; n++) job->out[n] = job->lut[((const uint8_t *)d)[n]];
-        break;
-    case VW_I8:
-        for (size_t n = b; n < e; n++) job->out[n] = job->lut[((const int8_t *)d)[n] + 128];
-        break;
-    case VW_U16:
-        for (size_t n = b; n < e; n++) job->out[n] = job->lut[((const uint16_t *)d)[n]];
-        break;
-    case VW_I16:
-        for (size_t n = b; n < e; n++)
-            job->out[n] = job->lut[((const int16_t *)d)[n] + 32768];
-        break;
-    case VW_F32:
-        for (size_t n = b; n < e; n++)
-            job->out[n] = window_value(((const float *)d)[n], job->lo, job->scale);
-        break;
-    default:
-        for (size_t n = b; n < e; n++)
-            job->out[n] = window_value(vw_volume_get_index(job->in, n), job->lo, job->scale);
-        break;
-    }
+    vw__window_span(job->in, b, e - b, job->lut, job->lo, job->scale, job->out + b);
+}
+
+size_t vw__window_lut_size(vw_type type, double *offset)
+{
+    *offset = type == VW_I8 ? -128.0 : type == VW_I16 ? -32768.0 : 0.0;
+    return type == VW_U8 || type == VW_I8 ? 256 : type == VW_U16 || type == VW_I16 ? 65536 : 0;
+}
+
+/* Integer types of at most 16 bits: one table entry per possible value
+ * instead of arithmetic per voxel. */
+float *vw__window_lut(vw_ctx *ctx, vw_type type, double lo, double hi)
+{
+    double off, scale = 1.0 / (hi - lo);
+    size_t nlut = vw__window_lut_size(type, &off);
+    float *lut = vw__malloc(ctx, nlut * sizeof *lut);
+    if (lut)
+        for (size_t n = 0; n < nlut; n++)
+            lut[n] = vw__window_value((double)n + off, lo, scale);
+    return lut;
 }
 
 int vw_volume_window(vw_ctx *ctx, vw_volume **out, const vw_volume *in, double lo, double hi)
@@ -106,20 +131,14 @@ int vw_volume_window(vw_ctx *ctx, vw_volume **out, const vw_volume *in, double l
     if (st)
         return vw__err_prefix(ctx, "windowing");
     window_job job = { in, v->data, NULL, lo, 1.0 / (hi - lo), in->dim[0] * in->dim[1] };
-    /* Integer types of at most 16 bits: one table entry per possible value
-     * instead of arithmetic per voxel. */
     float *lut = NULL;
-    size_t nlut = in->type == VW_U8 || in->type == VW_I8 ? 256
-                  : in->type == VW_U16 || in->type == VW_I16 ? 65536 : 0;
-    if (nlut) {
-        lut = vw__malloc(ctx, nlut * sizeof *lut);
+    double off;
+    if (vw__window_lut_size(in->type, &off)) {
+        lut = vw__window_lut(ctx, in->type, lo, hi);
         if (!lut) {
             vw_volume_free(v);
             return vw__err_prefix(ctx, "windowing");
         }
-        double off = in->type == VW_I8 ? -128.0 : in->type == VW_I16 ? -32768.0 : 0.0;
-        for (size_t n = 0; n < nlut; n++)
-            lut[n] = window_value((double)n + off, lo, job.scale);
         job.lut = lut;
     }
     vw__parallel_for(ctx, 0, in->dim[2], 1, window_slices, &job);
@@ -353,6 +372,8 @@ int vw_volume_blur(vw_ctx *ctx, vw_volume **out, const vw_volume *in, double sig
             break;
         st = run_pass(ctx, &next, cur, a, &pl);
         plan_free(ctx, &pl);
+        if (st)
+            break;
         if (cur != in)
             vw_volume_free((vw_volume *)cur);
         cur = next;
@@ -458,11 +479,107 @@ static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s
     return VW_OK;
 }
 
-static int find_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
-                       vw_prep_info *info)
+/* Statistics of an integer volume of at most 16 bits over a box, by one
+ * histogram pass (per worker, over z-slices): exact percentiles, and
+ * mean and standard deviation summed per bin. */
+typedef struct hist_job {
+    const vw_volume *in;
+    size_t lo[3], dim[3];
+    size_t nb;
+    size_t *hist; /* nb per worker */
+} hist_job;
+
+static void hist_slices(void *arg, size_t k0, size_t k1, int worker)
+{
+    const hist_job *job = arg;
+    size_t *h = job->hist + (size_t)worker * job->nb;
+    const size_t nx = job->in->dim[0], ny = job->in->dim[1], n = job->dim[0];
+    for (size_t k = k0; k < k1; k++)
+        for (size_t j = 0; j < job->dim[1]; j++) {
+            size_t base = ((k + job->lo[2]) * ny + j + job->lo[1]) * nx + job->lo[0];
+            switch (job->in->type) {
+            case VW_U8: {
+                const uint8_t *d = (const uint8_t *)job->in->data + base;
+                for (size_t i = 0; i < n; i++) h[d[i]]++;
+                break;
+            }
+            case VW_I8: {
+                const int8_t *d = (const int8_t *)job->in->data + base;
+                for (size_t i = 0; i < n; i++) h[d[i] + 128]++;
+                break;
+            }
+            case VW_U16: {
+                const uint16_t *d = (const uint16_t *)job->in->data + base;
+                for (size_t i = 0; i < n; i++) h[d[i]]++;
+                break;
+            }
+            default: {
+                const int16_t *d = (const int16_t *)job->in->data + base;
+                for (size_t i = 0; i < n; i++) h[d[i] + 32768]++;
+                break;
+            }
+            }
+        }
+}
+
+static int int_stats(vw_ctx *ctx, const vw_volume *in, const size_t lo[3], const size_t dim[3],
+                     const vw_prep_opts *o, vw_stats *s, double q[2])
+{
+    double off;
+    int threads = vw__threads(ctx, 0);
+    hist_job job = { in, { lo[0], lo[1], lo[2] }, { dim[0], dim[1], dim[2] },
+                     vw__window_lut_size(in->type, &off), NULL };
+    job.hist = vw__calloc(ctx, job.nb * (size_t)threads, sizeof *job.hist);
+    if (!job.hist)
+        return ctx->status;
+    vw__parallel_for(ctx, threads, dim[2], 4, hist_slices, &job);
+    size_t *h = job.hist;
+    for (int w = 1; w < threads; w++)
+        for (size_t b = 0; b < job.nb; b++)
+            h[b] += job.hist[(size_t)w * job.nb + b];
+    double sum = 0, sum2 = 0;
+    size_t n = dim[0] * dim[1] * dim[2], first = job.nb, last = 0;
+    for (size_t b = 0; b < job.nb; b++)
+        if (h[b]) {
+            double v = (double)b + off, c = (double)h[b];
+            sum += v * c;
+            sum2 += v * v * c;
+            if (first == job.nb)
+                first = b;
+            last = b;
+        }
+    memset(s, 0, sizeof *s);
+    s->count = s->finite = n;
+    s->min = (double)first + off;
+    s->max = (double)last + off;
+    s->mean = sum / (double)n;
+    double var = sum2 / (double)n - s->mean * s->mean;
+    s->stddev = var > 0 ? sqrt(var) : 0;
+    if (o->window_mode == VW_WINDOW_PERCENTILE)
+        vw__hist_percentiles(h, job.nb, -off, n, o->window, 2, q);
+    vw__free(ctx, job.hist);
+    return VW_OK;
+}
+
+int vw__prep_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
+                    vw_prep_info *info)
 {
     vw_stats s;
-    int st = vw_volume_stats(ctx, v, &s);
+    double q[2] = { 0, 0 }, off;
+    int st;
+    if (vw__window_lut_size(v->type, &off)) {
+        size_t lo[3] = { 0, 0, 0 }, dim[3] = { v->dim[0], v->dim[1], v->dim[2] };
+        if (o->crop)
+            for (int a = 0; a < 3; a++) {
+                lo[a] = o->crop_lo[a];
+                dim[a] = o->crop_hi[a] - o->crop_lo[a];
+            }
+        st = int_stats(ctx, v, lo, dim, o, &s, q);
+    } else {
+        st = vw_volume_stats(ctx, v, &s);
+        if (!st && o->window_mode == VW_WINDOW_PERCENTILE)
+            st = window_percentiles(ctx, v, &s, o->window, q);
+    }
     if (st)
         return st;
     info->mean = s.mean;
@@ -476,15 +593,10 @@ static int find_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
         info->lo = s.mean + o->window[0] * s.stddev;
         info->hi = s.mean + o->window[1] * s.stddev;
         break;
-    case VW_WINDOW_PERCENTILE: {
-        double q[2];
-        st = window_percentiles(ctx, v, &s, o->window, q);
-        if (st)
-            return st;
+    case VW_WINDOW_PERCENTILE:
         info->lo = q[0];
         info->hi = q[1];
         break;
-    }
     default:
         return vw__err(ctx, VW_ERR_ARG, "window mode %d is unknown", o->window_mode);
     }
@@ -500,7 +612,20 @@ static int find_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
     return VW_OK;
 }
 
-static int check_prep_opts(vw_ctx *ctx, const vw_prep_opts *o)
+/* The resampling factors per axis (supersample, times the isotropic
+ * factors). */
+static void prep_factors(const vw_prep_opts *o, const double sp[3], double f[3])
+{
+    for (int a = 0; a < 3; a++)
+        f[a] = o->supersample[a];
+    if (o->isotropic) {
+        double smin = fmin(sp[0], fmin(sp[1], sp[2]));
+        for (int a = 0; a < 3; a++)
+            f[a] *= sp[a] / smin;
+    }
+}
+
+int vw__prep_check(vw_ctx *ctx, const vw_prep_opts *o)
 {
     if (o->window_mode == VW_WINDOW_PERCENTILE &&
         !(o->window[0] >= 0 && o->window[0] < o->window[1] && o->window[1] <= 100))
@@ -514,6 +639,13 @@ static int check_prep_opts(vw_ctx *ctx, const vw_prep_opts *o)
     return VW_OK;
 }
 
+int vw__prep_is_whole_volume(const vw_prep_opts *o, const double spacing[3])
+{
+    double f[3];
+    prep_factors(o, spacing, f);
+    return o->blur > 0 || f[0] != 1 || f[1] != 1 || f[2] != 1;
+}
+
 int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *in,
             const vw_prep_opts *o)
 {
@@ -523,7 +655,7 @@ int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *i
     *out = NULL;
     if (!info)
         info = &tmp;
-    int st = check_prep_opts(ctx, o);
+    int st = vw__prep_check(ctx, o);
     if (st)
         return st;
     if (o->crop) {
@@ -532,7 +664,9 @@ int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *i
             return st;
         src = cropped;
     }
-    st = find_window(ctx, src, o, info);
+    vw_prep_opts uncropped = *o; /* src is cropped already */
+    uncropped.crop = 0;
+    st = vw__prep_window(ctx, src, &uncropped, info);
     if (!st)
         st = vw_volume_window(ctx, &cur, src, info->lo, info->hi);
     vw_volume_free(cropped);
@@ -541,12 +675,9 @@ int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *i
         vw_volume_free(cur);
         cur = next;
     }
-    double f[3] = { o->supersample[0], o->supersample[1], o->supersample[2] };
-    if (!st && o->isotropic) {
-        double smin = fmin(cur->spacing[0], fmin(cur->spacing[1], cur->spacing[2]));
-        for (int a = 0; a < 3; a++)
-            f[a] *= cur->spacing[a] / smin;
-    }
+    double f[3];
+    if (!st)
+        prep_factors(o, cur->spacing, f);
     if (!st && (f[0] != 1 || f[1] != 1 || f[2] != 1)) {
         st = vw_volume_resample(ctx, &next, cur, f);
         vw_volume_free(cur);

@@ -96,54 +96,47 @@ void vw_shade(const vw_shading *s, const double n[3], double d, double S[3])
         S[c] = s->ambient[c] + cue * (s->diffuse[c] * diff + s->specular[c] * spec);
 }
 
-/* ---- the fast path: the store of section 5.1 ---- */
+/* ---- the fast path: rows of voxels ---- */
 
-#define SPEC_N 4096
-
-typedef struct shade_job {
-    const vw_volume *f1;
-    vw_shaded *sh;
-    float gs[3];              /* gradient scales L0 / (2 h) */
-    float l[3], v[3], h[3];
-    float ka[3], kd[3], ks[3];
-    float k1, k2;
-    float d0, dstep[3];       /* depth d = d0 + sum dstep[a] * index[a] */
-    float to_byte;            /* 255 / S_max */
-    int nch;                  /* shading channels computed: 1 or 3 */
-    int two_sided;
-    float spec[SPEC_N + 1];   /* x^n for x = t / SPEC_N */
-    float *scratch;           /* 3 * nx floats per worker */
-    size_t (*hist)[256];      /* per worker */
-} shade_job;
+/* q_g of a squared gradient magnitude (documented with vw_shaded); also
+ * the normal's 1/|grad| for the caller. */
+static inline int grad_index(float m2, float *inv_out)
+{
+    if (!(m2 > 1e-20f)) {
+        *inv_out = 0.0f;
+        return 0;
+    }
+    float inv = 1.0f / sqrtf(m2), m = m2 * inv;
+    *inv_out = inv;
+    return (int)(255.0f * sqrtf(m < 1.0f ? m : 1.0f) + 0.5f);
+}
 
 /* One row of voxels.  Everything the loop reads is copied into locals
  * first: the stores through uint8_t / uint16_t pointers may alias any
- * object, so reading job fields inside the loop would reload them for
+ * object, so reading sd fields inside the loop would reload them for
  * every voxel. */
-static void shade_row(const shade_job *job, const float *gx, const float *gy, const float *gz,
-                      const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
-                      size_t *hist)
+void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                   const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                   size_t *hist)
 {
-    const float l0 = job->l[0], l1 = job->l[1], l2 = job->l[2];
-    const float h0 = job->h[0], h1 = job->h[1], h2 = job->h[2];
-    const float v0 = job->v[0], v1 = job->v[1], v2 = job->v[2];
-    const float k1 = job->k1, k2 = job->k2, di = job->dstep[0], tb = job->to_byte;
-    const int nch = job->nch, two = job->two_sided;
-    const float *spec_tab = job->spec;
+    const float l0 = sd->l[0], l1 = sd->l[1], l2 = sd->l[2];
+    const float h0 = sd->h[0], h1 = sd->h[1], h2 = sd->h[2];
+    const float v0 = sd->v[0], v1 = sd->v[1], v2 = sd->v[2];
+    const float k1 = sd->k1, k2 = sd->k2, di = sd->dstep[0], tb = sd->to_byte;
+    const int nch = sd->nch, two = sd->two_sided;
+    const float *spec_tab = sd->spec;
     float A[3], D[3], K[3];
     for (int c = 0; c < nch; c++) {
-        A[c] = job->ka[c] * tb + 0.5f; /* + 0.5: rounding */
-        D[c] = job->kd[c] * tb;
-        K[c] = job->ks[c] * tb;
+        A[c] = sd->ka[c] * tb + 0.5f; /* + 0.5: rounding */
+        D[c] = sd->kd[c] * tb;
+        K[c] = sd->ks[c] * tb;
     }
     const float cue0 = 1.0f / k1;
     for (size_t i = 0; i < nx; i++) {
         float x = gx[i], y = gy[i], z = gz[i];
-        float m2 = x * x + y * y + z * z;
-        float diff = 0.0f, spec = 0.0f;
-        int qg = 0;
-        if (m2 > 1e-20f) {
-            float inv = 1.0f / sqrtf(m2), m = m2 * inv;
+        float inv, diff = 0.0f, spec = 0.0f;
+        int qg = grad_index(x * x + y * y + z * z, &inv);
+        if (inv > 0.0f) {
             /* N = -grad / |grad| (see vw_shading) */
             float n0 = -x * inv, n1 = -y * inv, n2 = -z * inv;
             float nl = n0 * l0 + n1 * l1 + n2 * l2;
@@ -154,11 +147,11 @@ static void shade_row(const shade_job *job, const float *gx, const float *gy, co
             }
             if (nl > 0.0f) {
                 diff = nl;
-                spec = nh > 0.0f ? spec_tab[(int)(fminf(nh, 1.0f) * SPEC_N + 0.5f)] : 0.0f;
+                spec = nh > 0.0f ? spec_tab[(int)(fminf(nh, 1.0f) * VW__SPEC_N + 0.5f)] : 0.0f;
             }
-            qg = (int)(255.0f * sqrtf(m < 1.0f ? m : 1.0f) + 0.5f);
         }
-        hist[qg]++;
+        if (hist)
+            hist[qg]++;
         vg[i] = (uint16_t)(vw__quant_value(row[i]) << 8 | qg);
         float cue = k2 == 0.0f ? cue0 : 1.0f / (k1 + k2 * (drow + di * (float)i));
         for (int c = 0; c < nch; c++) {
@@ -168,28 +161,19 @@ static void shade_row(const shade_job *job, const float *gx, const float *gy, co
     }
 }
 
-static void shade_slices(void *arg, size_t k0, size_t k1, int worker)
+void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, size_t nx,
+                           size_t *hist)
 {
-    const shade_job *job = arg;
-    const vw_shaded *sh = job->sh;
-    const size_t nx = sh->dim[0], ny = sh->dim[1];
-    const float *f = job->f1->data;
-    float *gx = job->scratch + (size_t)worker * 3 * nx, *gy = gx + nx, *gz = gy + nx;
-    size_t *hist = job->hist[worker];
-    for (size_t k = k0; k < k1; k++)
-        for (size_t j = 0; j < ny; j++) {
-            size_t base = (k * ny + j) * nx;
-            vw__gradient_row(f, sh->dim, j, k, job->gs, gx, gy, gz);
-            float drow = job->d0 + job->dstep[1] * (float)j + job->dstep[2] * (float)k;
-            shade_row(job, gx, gy, gz, f + base, nx, drow, sh->vg + base,
-                      sh->shade + base * (size_t)job->nch, hist);
-        }
+    for (size_t i = 0; i < nx; i++) {
+        float inv;
+        hist[grad_index(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i], &inv)]++;
+    }
 }
 
 /* The depth d of equation 2 as a linear function of the voxel index:
  * distance from the picture plane (perpendicular to the viewer direction),
  * 0 at the nearest voxel, 1 at the farthest. */
-static void depth_plane(shade_job *job, const double v[3], const size_t dim[3],
+static void depth_plane(vw__shader *sd, const double v[3], const size_t dim[3],
                         const double sp[3])
 {
     double dmin = INFINITY, dmax = -INFINITY;
@@ -201,9 +185,101 @@ static void depth_plane(shade_job *job, const double v[3], const size_t dim[3],
         dmax = fmax(dmax, e);
     }
     double span = dmax - dmin > 0 ? dmax - dmin : 1.0;
-    job->d0 = (float)(-dmin / span);
+    sd->d0 = (float)(-dmin / span);
     for (int a = 0; a < 3; a++)
-        job->dstep[a] = (float)(-v[a] * sp[a] / span);
+        sd->dstep[a] = (float)(-v[a] * sp[a] / span);
+}
+
+/* Channel coefficients used: gray = the mean of r, g, b; RGB with equal
+ * coefficients per channel = one shading byte serves all three. */
+static void setup_coefficients(vw__shader *sd, const vw_shading *s, int color)
+{
+    int same = 1;
+    for (int c = 1; c < 3; c++)
+        if (s->ambient[c] != s->ambient[0] || s->diffuse[c] != s->diffuse[0] ||
+            s->specular[c] != s->specular[0])
+            same = 0;
+    int nch = color == 3 && !same ? 3 : 1;
+    for (int c = 0; c < nch; c++) {
+        const int k = nch == 3 ? c : 0;
+        double ka = nch == 3 || same ? s->ambient[k]
+                    : (s->ambient[0] + s->ambient[1] + s->ambient[2]) / 3;
+        double kd = nch == 3 || same ? s->diffuse[k]
+                    : (s->diffuse[0] + s->diffuse[1] + s->diffuse[2]) / 3;
+        double ks = nch == 3 || same ? s->specular[k]
+                    : (s->specular[0] + s->specular[1] + s->specular[2]) / 3;
+        sd->ka[c] = (float)ka;
+        sd->kd[c] = (float)kd;
+        sd->ks[c] = (float)ks;
+    }
+    sd->nch = nch;
+}
+
+int vw__shader_init(vw_ctx *ctx, vw__shader *sd, const vw_shading *s, int color,
+                    const size_t dim[3], const double spacing[3])
+{
+    if (color != 1 && color != 3)
+        return vw__err(ctx, VW_ERR_ARG, "shading: color must be 1 (gray) or 3 (RGB), not %d",
+                       color);
+    int st = vw_shading_check(ctx, s);
+    if (st)
+        return st;
+    memset(sd, 0, sizeof *sd);
+    setup_coefficients(sd, s, color);
+    double l[3], v[3], h[3], smin = fmin(spacing[0], fmin(spacing[1], spacing[2]));
+    unit3(s->light, l);
+    unit3(s->viewer, v);
+    halfway(l, v, h);
+    double smax = 0;
+    for (int a = 0; a < 3; a++) {
+        sd->gs[a] = (float)(smin / (2.0 * spacing[a]));
+        sd->l[a] = (float)l[a];
+        sd->v[a] = (float)v[a];
+        sd->h[a] = (float)h[a];
+    }
+    for (int c = 0; c < sd->nch; c++)
+        smax = fmax(smax, sd->ka[c] + (sd->kd[c] + sd->ks[c]) / s->depth_cue[0]);
+    sd->shade_max = smax > 0 ? smax : 1.0;
+    sd->to_byte = (float)(255.0 / sd->shade_max);
+    sd->k1 = (float)s->depth_cue[0];
+    sd->k2 = (float)s->depth_cue[1];
+    sd->two_sided = s->two_sided;
+    depth_plane(sd, v, dim, spacing);
+    for (int t = 0; t <= VW__SPEC_N; t++)
+        sd->spec[t] = (float)pow((double)t / VW__SPEC_N, s->shininess);
+    return VW_OK;
+}
+
+/* ---- the store of section 5.1 ---- */
+
+typedef struct shade_job {
+    const vw_volume *f1;
+    vw_shaded *sh;
+    const vw__shader *sd;
+    float *scratch;           /* 3 * nx floats per worker */
+    size_t (*hist)[256];      /* per worker */
+} shade_job;
+
+static void shade_slices(void *arg, size_t k0, size_t k1, int worker)
+{
+    const shade_job *job = arg;
+    const vw_shaded *sh = job->sh;
+    const vw__shader *sd = job->sd;
+    const size_t nx = sh->dim[0], ny = sh->dim[1], nz = sh->dim[2], slice = nx * ny;
+    const float *f = job->f1->data;
+    float *gx = job->scratch + (size_t)worker * 3 * nx, *gy = gx + nx, *gz = gy + nx;
+    size_t *hist = job->hist[worker];
+    for (size_t k = k0; k < k1; k++) {
+        const float *z0 = f + k * slice;
+        const float *zm = k == 0 ? z0 : z0 - slice, *zp = k + 1 >= nz ? z0 : z0 + slice;
+        float cz = (k == 0 || k + 1 >= nz) ? 2.0f * sd->gs[2] : sd->gs[2];
+        for (size_t j = 0; j < ny; j++) {
+            size_t base = k * slice + j * nx;
+            vw__gradient_row(zm, z0, zp, cz, nx, ny, j, sd->gs, gx, gy, gz);
+            vw__shade_row(sd, gx, gy, gz, f + base, nx, vw__shader_depth(sd, j, k),
+                          sh->vg + base, sh->shade + base * (size_t)sd->nch, hist);
+        }
+    }
 }
 
 static int shaded_alloc(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, int color,
@@ -228,32 +304,6 @@ static int shaded_alloc(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, int c
     return VW_OK;
 }
 
-/* Channel coefficients used: gray = the mean of r, g, b; RGB with equal
- * coefficients per channel = one shading byte serves all three. */
-static int setup_coefficients(shade_job *job, const vw_shading *s, int color)
-{
-    int same = 1;
-    for (int c = 1; c < 3; c++)
-        if (s->ambient[c] != s->ambient[0] || s->diffuse[c] != s->diffuse[0] ||
-            s->specular[c] != s->specular[0])
-            same = 0;
-    int nch = color == 3 && !same ? 3 : 1;
-    for (int c = 0; c < nch; c++) {
-        const int k = nch == 3 ? c : 0;
-        double ka = nch == 3 || same ? s->ambient[k]
-                    : (s->ambient[0] + s->ambient[1] + s->ambient[2]) / 3;
-        double kd = nch == 3 || same ? s->diffuse[k]
-                    : (s->diffuse[0] + s->diffuse[1] + s->diffuse[2]) / 3;
-        double ks = nch == 3 || same ? s->specular[k]
-                    : (s->specular[0] + s->specular[1] + s->specular[2]) / 3;
-        job->ka[c] = (float)ka;
-        job->kd[c] = (float)kd;
-        job->ks[c] = (float)ks;
-    }
-    job->nch = nch;
-    return nch;
-}
-
 int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
                   const vw_shading *s, int color)
 {
@@ -261,24 +311,27 @@ int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_pr
     if (f1->type != VW_F32)
         return vw__err(ctx, VW_ERR_ARG, "shading: needs the f32 output of vw_prep, not %s",
                        vw_type_name(f1->type));
-    if (color != 1 && color != 3)
-        return vw__err(ctx, VW_ERR_ARG, "shading: color must be 1 (gray) or 3 (RGB), not %d",
-                       color);
-    int st = vw_shading_check(ctx, s);
-    if (st)
-        return st;
     int threads = vw__threads(ctx, 0);
     shade_job *job = vw__calloc(ctx, 1, sizeof *job);
-    if (!job)
+    vw__shader *sd = job ? vw__malloc(ctx, sizeof *sd) : NULL;
+    if (!sd) {
+        vw__free(ctx, job);
         return vw__err_prefix(ctx, "shading");
-    int nch = setup_coefficients(job, s, color);
-    st = shaded_alloc(ctx, out, f1, color, nch);
+    }
+    int st = vw__shader_init(ctx, sd, s, color, f1->dim, f1->spacing);
+    if (st) {
+        vw__free(ctx, sd);
+        vw__free(ctx, job);
+        return st;
+    }
+    st = shaded_alloc(ctx, out, f1, color, sd->nch);
     job->scratch = st ? NULL : vw__malloc(ctx, (size_t)threads * 3 * f1->dim[0] * sizeof(float));
     job->hist = job->scratch ? vw__calloc(ctx, (size_t)threads, sizeof *job->hist) : NULL;
     if (!job->hist) {
         vw_shaded_free(*out);
         *out = NULL;
         vw__free(ctx, job->scratch);
+        vw__free(ctx, sd);
         vw__free(ctx, job);
         return vw__err_prefix(ctx, "shading");
     }
@@ -287,35 +340,17 @@ int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_pr
         sh->info = *info;
         sh->have_info = 1;
     }
-    double l[3], v[3], h[3], smin = fmin(f1->spacing[0], fmin(f1->spacing[1], f1->spacing[2]));
-    unit3(s->light, l);
-    unit3(s->viewer, v);
-    halfway(l, v, h);
-    double smax = 0;
-    for (int a = 0; a < 3; a++) {
-        job->gs[a] = (float)(smin / (2.0 * f1->spacing[a]));
-        job->l[a] = (float)l[a];
-        job->v[a] = (float)v[a];
-        job->h[a] = (float)h[a];
-    }
-    for (int c = 0; c < nch; c++)
-        smax = fmax(smax, job->ka[c] + (job->kd[c] + job->ks[c]) / s->depth_cue[0]);
-    sh->shade_max = smax > 0 ? smax : 1.0;
-    job->to_byte = (float)(255.0 / sh->shade_max);
-    job->k1 = (float)s->depth_cue[0];
-    job->k2 = (float)s->depth_cue[1];
-    job->two_sided = s->two_sided;
-    depth_plane(job, v, f1->dim, f1->spacing);
-    for (int t = 0; t <= SPEC_N; t++)
-        job->spec[t] = (float)pow((double)t / SPEC_N, s->shininess);
+    sh->shade_max = sd->shade_max;
     job->f1 = f1;
     job->sh = sh;
+    job->sd = sd;
     vw__parallel_for(ctx, threads, f1->dim[2], 1, shade_slices, job);
     for (int w = 0; w < threads; w++)
         for (int q = 0; q < 256; q++)
             sh->ghist[q] += job->hist[w][q];
     vw__free(ctx, job->hist);
     vw__free(ctx, job->scratch);
+    vw__free(ctx, sd);
     vw__free(ctx, job);
     return VW_OK;
 }
@@ -329,19 +364,21 @@ void vw_shaded_free(vw_shaded *sh)
     vw__free(sh->ctx, sh);
 }
 
-double vw_shaded_gradient_max(const vw_shaded *sh)
+double vw__gradient_max(const size_t hist[256])
 {
     /* the 99th percentile of the nonzero gradient magnitudes */
     size_t nonzero = 0, acc = 0;
     for (int q = 1; q < 256; q++)
-        nonzero += sh->ghist[q];
+        nonzero += hist[q];
     if (!nonzero)
         return 1.0;
     size_t want = (size_t)ceil(0.99 * (double)nonzero);
     for (int q = 1; q < 256; q++) {
-        acc += sh->ghist[q];
+        acc += hist[q];
         if (acc >= want)
             return vw__dequant_grad(q);
     }
     return 1.0;
 }
+
+double vw_shaded_gradient_max(const vw_shaded *sh) { return vw__gradient_max(sh->ghist); }

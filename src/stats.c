@@ -59,6 +59,28 @@ static double at_rank(const double *sorted, size_t n, double pos)
     return sorted[r] + f * (sorted[r + 1] - sorted[r]);
 }
 
+void vw__hist_percentiles(const size_t *h, size_t nb, double off, size_t n, const double *p,
+                          int np, double *out)
+{
+    for (int q = 0; q < np; q++) {
+        double pos = p[q] / 100.0 * (double)(n - 1);
+        size_t r = (size_t)floor(pos), acc = 0, b = 0;
+        while (acc + h[b] <= r)
+            acc += h[b++];
+        double v0 = (double)b - off;
+        /* the next rank's value, for interpolation */
+        double v1 = v0;
+        if (acc + h[b] == r + 1 && r + 1 < n) {
+            size_t c = b + 1;
+            while (c < nb && h[c] == 0)
+                c++;
+            if (c < nb)
+                v1 = (double)c - off;
+        }
+        out[q] = v0 + (pos - (double)r) * (v1 - v0);
+    }
+}
+
 int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, int np,
                           double *out)
 {
@@ -75,23 +97,7 @@ int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, in
             return ctx->status;
         for (size_t i = 0; i < n; i++)
             h[(size_t)(vw_volume_get_index(vol, i) + off)]++;
-        for (int q = 0; q < np; q++) {
-            double pos = p[q] / 100.0 * (double)(n - 1);
-            size_t r = (size_t)floor(pos), acc = 0, b = 0;
-            while (acc + h[b] <= r)
-                acc += h[b++];
-            double v0 = (double)b - off;
-            /* the next rank's value, for interpolation */
-            double v1 = v0;
-            if (acc + h[b] == r + 1 && r + 1 < n) {
-                size_t c = b + 1;
-                while (c < nb && h[c] == 0)
-                    c++;
-                if (c < nb)
-                    v1 = (double)c - off;
-            }
-            out[q] = v0 + (pos - (double)r) * (v1 - v0);
-        }
+        vw__hist_percentiles(h, nb, off, n, p, np, out);
         vw__free(ctx, h);
         return VW_OK;
     }

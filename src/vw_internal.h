@@ -83,6 +83,12 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk,
 int vw__threads(const vw_ctx *ctx, int requested);
 void vw__pool_free(vw_ctx *ctx);
 
+/* ---- stats.c ---- */
+/* Exact percentiles (as vw_volume_percentiles) from a histogram h of nb
+ * bins, bin b holding the value b - off, n = the sum of h (> 0). */
+void vw__hist_percentiles(const size_t *h, size_t nb, double off, size_t n, const double *p,
+                          int np, double *out);
+
 /* ---- fileio.c: atomic output ---- */
 /* An output file written to "<path>.XXXXXX.tmp" in the same folder and
  * renamed over `path` only by vw__out_commit, so an interrupted or failed

@@ -304,14 +304,14 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
 
     L.append("## Precompute (once per volume and transfer function)\n")
     L.append("VolPack: vpVolumeNormals + vpClassifyVolume (+ vpShadeTable, under 1 ms). "
-             "voxwarp (all cores): prep = vw_prep (window to float), shade = vw_shaded_new "
-             "(gradient + equation 2), classify = vw_shaded_classify (lookup table), rle = "
+             "voxwarp (all cores): classify = vw_classify_volume (window, gradient, equation 2 "
+             "and the lookup table of section 5.1 in one pass over z-slabs), rle = "
              "vw_rle_build (the three encodings, which vpClassifyVolume also builds). Median over %d repetitions, ms. Target (issue 3): voxwarp <= 1/3 of "
              "VolPack.\n" % reps)
     L.append("| volume | color | min opacity | VolPack normals | VolPack classify | VolPack "
-             "total | voxwarp prep | shade | classify | rle | voxwarp total | voxwarp / "
+             "total | voxwarp classify | rle | voxwarp total | voxwarp / "
              "VolPack |" + (" VTK first Render() |" if has_vtk else ""))
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if has_vtk else ""))
+    L.append("|---|---|---|---|---|---|---|---|---|---|" + ("---|" if has_vtk else ""))
     pre = {}
 
     def med(rs, part):
@@ -326,7 +326,7 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
         wt = med(vw, "precompute")
         row = "| %s | %s | %g | %.0f | %.0f | %.0f | %s | %.0f | %.2f |" % (
             vol, color, mo, med(vp, "normals"), med(vp, "classify"), vtot,
-            " | ".join("%.0f" % med(vw, k) for k in ("prep", "shade", "classify", "rle")),
+            " | ".join("%.0f" % med(vw, k) for k in ("classify", "rle")),
             wt, wt / vtot)
         if has_vtk:
             vt = pick(records, "vtk", vol, color)

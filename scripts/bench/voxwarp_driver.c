@@ -6,8 +6,8 @@
  * thresholds (vw_render_opts.early_termination / min_opacity), the same
  * image sizes and views.
  *
- * Precompute = vw_prep (window) + vw_shaded_new (gradient, shading) +
- * vw_shaded_classify (lookup table) + vw_rle_build, with all cores; per
+ * Precompute = vw_classify_volume (window, gradient, shading and lookup
+ * table in one pass, as the tool does) + vw_rle_build, with all cores; per
  * frame: vw_shearwarp_render only, for each --threads count.
  *
  *   voxwarp_driver --input brain.u8 --dim 128,128,84 --ramp 0:0,24:1 \
@@ -41,63 +41,56 @@ static void check(vw_ctx *ctx, int status, const char *what)
  * 8-bit values per voxel, so VolPack's gradient x maps to x / 255), eq. 2
  * shading for the reference view (view 0), two-sided as VolPack's. */
 static vw_classified *precompute(vw_ctx *ctx, const uint8_t *data, const bench_args *a,
-                                 double ms[3])
+                                 double *ms)
 {
-    vw_volume *vol = NULL, *f1 = NULL;
+    vw_volume *vol = NULL;
     check(ctx, vw_volume_new(ctx, &vol, a->dim, VW_U8), "vw_volume_new");
     memcpy(vol->data, data, a->dim[0] * a->dim[1] * a->dim[2]);
     memcpy(vol->spacing, a->spacing, sizeof vol->spacing);
 
-    vw_prep_opts prep;
-    vw_prep_opts_init(&prep);
-    prep.window_mode = VW_WINDOW_VALUE;
-    prep.window[0] = 0;
-    prep.window[1] = 255;
-    vw_shading sh;
-    vw_shading_init(&sh);
+    vw_params par;
+    vw_params_init(&par);
+    vw_prep_opts *prep = &par.prep;
+    prep->window_mode = VW_WINDOW_VALUE;
+    prep->window[0] = 0;
+    prep->window[1] = 255;
+    vw_shading *sh = &par.shading;
+    vw_shading_init(sh);
     double R[3][3];
     bench_view_rotation(R, bench_azimuth(a, 0), a->elevation, a->up_axis);
-    bench_light_object(sh.light, a);
-    memcpy(sh.viewer, R[2], sizeof sh.viewer);
+    bench_light_object(sh->light, a);
+    memcpy(sh->viewer, R[2], sizeof sh->viewer);
     for (int c = 0; c < 3; c++) {
-        sh.ambient[c] = a->ka;
-        sh.diffuse[c] = a->kd;
-        sh.specular[c] = a->ks;
+        sh->ambient[c] = a->ka;
+        sh->diffuse[c] = a->kd;
+        sh->specular[c] = a->ks;
     }
-    sh.shininess = a->shininess;
-    sh.depth_cue[0] = 1;
-    sh.depth_cue[1] = 0;
-    sh.two_sided = 1;
-    vw_transfer tf;
-    vw_transfer_init(&tf);
-    tf.nopacity = a->ramp.n;
-    tf.opacity_unit = VW_UNIT_DATA;
+    sh->shininess = a->shininess;
+    sh->depth_cue[0] = 1;
+    sh->depth_cue[1] = 0;
+    sh->two_sided = 1;
+    vw_transfer *tf = &par.transfer;
+    vw_transfer_init(tf);
+    tf->nopacity = a->ramp.n;
+    tf->opacity_unit = VW_UNIT_DATA;
     for (int i = 0; i < a->ramp.n; i++) {
-        tf.opacity_x[i] = a->ramp.x[i];
-        tf.opacity_a[i] = a->ramp.y[i];
+        tf->opacity_x[i] = a->ramp.x[i];
+        tf->opacity_a[i] = a->ramp.y[i];
     }
-    tf.ngradient = a->gramp.n;
+    tf->ngradient = a->gramp.n;
     for (int i = 0; i < a->gramp.n; i++) {
-        tf.gradient_x[i] = a->gramp.x[i] / 255.0;
-        tf.gradient_a[i] = a->gramp.y[i];
+        tf->gradient_x[i] = a->gramp.x[i] / 255.0;
+        tf->gradient_a[i] = a->gramp.y[i];
     }
-    tf.gradient_max = 1.0;
+    tf->gradient_max = 1.0;
     for (int c = 0; c < 3; c++)
-        tf.ramp_color[c] = a->rgb ? a->material[c] : a->material[0];
+        tf->ramp_color[c] = a->rgb ? a->material[c] : a->material[0];
 
-    vw_prep_info info;
-    vw_shaded *shaded = NULL;
+    par.color = a->rgb ? 3 : 1;
     vw_classified *cv = NULL;
     double t0 = bench_now_ms();
-    check(ctx, vw_prep(ctx, &f1, &info, vol, &prep), "vw_prep");
-    double t1 = bench_now_ms();
-    check(ctx, vw_shaded_new(ctx, &shaded, f1, &info, &sh, a->rgb ? 3 : 1), "vw_shaded_new");
-    double t2 = bench_now_ms();
-    check(ctx, vw_shaded_classify(ctx, &cv, shaded, &tf, 0), "vw_shaded_classify");
-    double t3 = bench_now_ms();
-    ms[0] = t1 - t0, ms[1] = t2 - t1, ms[2] = t3 - t2;
-    vw_shaded_free(shaded);
-    vw_volume_free(f1);
+    check(ctx, vw_classify_volume(ctx, &cv, vol, &par), "vw_classify_volume");
+    *ms = bench_now_ms() - t0;
     vw_volume_free(vol);
     return cv;
 }
@@ -147,8 +140,8 @@ int main(int argc, char **argv)
     }
     vw_ctx_set_threads(ctx, 0);
 
-    double ms[3];
-    vw_classified *cv = precompute(ctx, data, &a, ms);
+    double ms;
+    vw_classified *cv = precompute(ctx, data, &a, &ms);
     double t0 = bench_now_ms();
     vw_rle *rle = NULL;
     check(ctx, vw_rle_build(ctx, &rle, cv, a.min_opacity), "vw_rle_build");
@@ -157,8 +150,7 @@ int main(int argc, char **argv)
     size_t count = a.dim[0] * a.dim[1] * a.dim[2];
     printf("program voxwarp\n");
     printf("voxels %zu %zu\n", vw_rle_voxels(rle), count);
-    printf("precompute_ms %.3f prep_ms %.3f shade_ms %.3f classify_ms %.3f rle_ms %.3f\n",
-           ms[0] + ms[1] + ms[2] + rle_ms, ms[0], ms[1], ms[2], rle_ms);
+    printf("precompute_ms %.3f classify_ms %.3f rle_ms %.3f\n", ms + rle_ms, ms, rle_ms);
     printf("encoding_bytes %zu\n", vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) +
                                        vw_rle_bytes(rle, 2));
     vw_classified_free(cv); /* the renderer reads only the encodings */

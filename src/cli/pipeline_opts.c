@@ -529,10 +529,8 @@ int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
                       vw_classified **out, cli_timings *t)
 {
     cli_timings dummy;
-    vw_volume *vol = NULL, *f1 = NULL;
-    vw_shaded *sh = NULL;
+    vw_volume *vol = NULL;
     vw_params par;
-    vw_prep_info info;
     int rc;
     *out = NULL;
     if (!t)
@@ -554,22 +552,16 @@ int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
         vw_volume_free(vol);
         return rc;
     }
-    int st = vw_prep(ctx, &f1, &info, vol, &par.prep);
-    vw_volume_free(vol);
-    if (st)
-        return cli_lib_error(cmd, ctx);
-    double t2 = cli_now();
-    t->prep = t2 - t1;
     if (p->ref_up_axis != 2 || p->ref_up_sign != 1) {
         reorient(par.shading.light, p->ref_up_axis, p->ref_up_sign);
         reorient(par.shading.viewer, p->ref_up_axis, p->ref_up_sign);
     }
-    st = vw_shaded_new(ctx, &sh, f1, &info, &par.shading, par.color);
-    vw_volume_free(f1);
-    if (!st)
-        st = vw_shaded_classify(ctx, out, sh, &par.transfer, par.blur_opacity);
-    vw_shaded_free(sh);
-    t->classify = cli_now() - t2;
+    /* One fused pass (window, gradient, shading, classification): the
+     * preparation's time is part of t->classify. */
+    int st = vw_classify_volume(ctx, out, vol, &par);
+    vw_volume_free(vol);
+    t->prep = 0;
+    t->classify = cli_now() - t1;
     if (st) {
         /* a parameter the library rejects (e.g. two tissues at one value
          * once converted to the same units) is a usage error */
