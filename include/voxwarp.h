@@ -726,13 +726,28 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
 typedef enum vw_warp_filter { VW_WARP_BILINEAR = 0, VW_WARP_BICUBIC = 1 } vw_warp_filter;
 int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
 
+/* Intermediate-image supersampling along the coarser slice axis j': `ss`
+ * intermediate rows per voxel row, each compositing its own bilinear
+ * samples of the slices (instead of the warp interpolating between
+ * composited rows, which is not the same where the warp magnifies a coarse
+ * axis).  0 (the default) = automatic: per principal axis, the slice's
+ * spacing ratio r = h_j' / h_i' (j' the coarser axis) rounded, when
+ * r >= 1.5 (so a CT with 0.6 mm pixels and 5 mm slices gets 8 for side
+ * views), else 1 (isotropic volumes: no supersampling, nothing changes).
+ * 1 = never; 2..VW_SUPERSAMPLE_MAX forces that many for every principal
+ * axis.  Cost: about ss times the compositing of that axis.  VW_ERR_ARG
+ * for another value. */
+#define VW_SUPERSAMPLE_MAX 16
+int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
+
 /* factor.c: the shear-warp factorization of an object-to-image matrix M
  * (Lacroute and Levoy 1994, section 3).  With the principal axis c (the
  * voxel index axis most parallel to the viewing direction) and the
  * permutation i' = axis perm[0], j' = perm[1], k' = perm[2] = c, voxel
  * (i', j') of slice k' lands on the intermediate image at
- *     u = i' + si * k' + ti,   v = j' + sj * k' + tj
- * (every offset >= 0), and the image position of the voxel is
+ *     u = i' + si * k' + ti,   v = ss * (j' + sj * k' + tj)
+ * (every offset >= 0; ss rows per voxel row, see
+ * vw_shearwarp_set_supersample), and the image position of the voxel is
  *     x = warp[0] . (u, v, 1),  y = warp[1] . (u, v, 1),
  *     z = depth . (u, v, k', 1).
  * Slices are composited front to back from k' = kfirst in steps kstep. */
@@ -746,10 +761,12 @@ typedef struct vw_factor {
     double depth[4];        /* (u, v, k', 1) -> image z (toward viewer) */
     long kfirst, kstep;     /* front-to-back slice order: kstep = +-1 */
     double sample_length;   /* physical distance between slices along a ray */
+    int ss;                 /* intermediate rows per voxel row (>= 1) */
 } vw_factor;
 
 /* Fills *f from M (see vw_view_matrix) for a volume of size dim, spacing
- * `spacing`.  VW_ERR_ARG if M is singular. */
+ * `spacing`, with the automatic supersampling.  VW_ERR_ARG if M is
+ * singular. */
 int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
                    const double spacing[3]);
 

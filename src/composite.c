@@ -152,6 +152,9 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
 static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
                    int32_t *nxB, int32_t iu)
 {
+    /* supersampled, up to 2 ss rows read a line: it is decoded whole (the
+     * compositing still skips opaque pixels by their links) */
+    const int all = job->f->ss > 1;
     const vw__rle_axis *ax = job->ax;
     const int nc = job->nc, vb = nc == 4 ? 4 : 2;
     for (int n = 0; n < l->niv; n++)
@@ -176,12 +179,12 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
         if (len == 0)
             continue;
         int32_t p = i + iu, q = i + len + iu + 1;
-        if (la < p) {
+        if (!all && la < p) {
             la = find_live(nxA, p);
             if (la >= W && lb >= W) /* lb >= p here: it is current */
                 break;
         }
-        int keep = la < q;
+        int keep = all || la < q;
         if (!keep) {
             if (lb < p) {
                 lb = find_live(nxB, p);
@@ -381,9 +384,27 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         double ou = f->si * (double)k + f->ti, ov = f->sj * (double)k + f->tj;
         ou = ou < 0 ? 0 : ou > fabs(f->si) * kmax ? fabs(f->si) * kmax : ou;
         ov = ov < 0 ? 0 : ov > fabs(f->sj) * kmax ? fabs(f->sj) * kmax : ov;
-        int32_t iu = (int32_t)floor(ou), jv = (int32_t)floor(ov);
-        float fu = (float)(ou - iu), fv = (float)(ov - jv);
-        float w[4] = { fv * fu, fv * (1 - fu), (1 - fv) * fu, (1 - fv) * (1 - fu) };
+        /* Row v samples the slice at voxel row y = (v - ss ov) / ss.  With
+         * O = ss ov, jv = floor(O), fo = O - jv and v - jv = q ss + p
+         * (0 <= p < ss): y = q + (p - fo) / ss, between voxel rows j0 and
+         * j0 + 1, j0 = q (p >= 1) or q - 1 (p = 0), j0's weight
+         * fv = 1 - (p - fo) / ss or fo / ss.  Each phase p has its own
+         * weights, the same for the whole scanline.  ss = 1: p = 0, the
+         * rows j0 = v - jv - 1, v - jv with weights fo, 1 - fo. */
+        const int ss = f->ss;
+        int32_t iu = (int32_t)floor(ou);
+        double O = ss * ov;
+        int32_t jv = (int32_t)floor(O);
+        double fo = O - jv;
+        float fu = (float)(ou - iu);
+        float w[VW_SUPERSAMPLE_MAX][4];
+        for (int p = 0; p < ss; p++) {
+            float fv = (float)(p == 0 ? fo / ss : (ss - p + fo) / ss);
+            w[p][0] = fv * fu;
+            w[p][1] = fv * (1 - fu);
+            w[p][2] = (1 - fv) * fu;
+            w[p][3] = (1 - fv) * (1 - fu);
+        }
         int live = 0;
         long base = k * (long)ax->nj;
         for (int r = 0; r < nrows; r++) {
@@ -392,7 +413,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             if (find_live(nx, 0) >= W)
                 continue;
             live = 1;
-            long j1 = v - jv, j0 = j1 - 1;
+            long jm = v - jv, jq = jm >= 0 ? jm / ss : -((-jm + ss - 1) / ss);
+            int ph = (int)(jm - jq * ss);
+            long j0 = ph == 0 ? jq - 1 : jq, j1 = j0 + 1;
             if (j1 < 0 || j0 >= (long)ax->nj)
                 continue;
             int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
@@ -418,9 +441,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 if (q > W)
                     q = W;
                 if (nc == 4)
-                    span_rgb(px, nx, A, B, p, q, iu, w, job->early);
+                    span_rgb(px, nx, A, B, p, q, iu, w[ph], job->early);
                 else
-                    span_gray(px, nx, A, B, p, q, iu, w, job->early);
+                    span_gray(px, nx, A, B, p, q, iu, w[ph], job->early);
             }
         }
         if (!live)

@@ -12,11 +12,13 @@ struct vw_shearwarp {
     vw_ctx *ctx;
     const vw_rle *rle;
     int filter;
+    int ss;              /* 0 automatic, else rows per voxel row */
     float *img;          /* intermediate image (premultiplied, padded) */
     size_t img_floats;
     int16_t *fix;        /* the warp's fixed-point image */
     size_t fix_samples;
     int32_t *rows;       /* per intermediate row: span written (2 x h_max) */
+    size_t rows_cap;     /* rows allocated for (h_max of the largest frame) */
     char *scratch;       /* per-worker compositor scratch */
     size_t scratch_bytes; /* per worker */
     int workers;
@@ -37,11 +39,20 @@ int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle)
         return ctx->status;
     sw->ctx = ctx;
     sw->rle = rle;
-    /* Bounds over the three axes: |shear| <= 1, so the intermediate image
-     * is at most (ni + nk + 1) x (nj + nk + 1). */
+    *out = sw;
+    return VW_OK;
+}
+
+/* Bounds over the three axes: |shear| <= 1, so the intermediate image is
+ * at most (ni + nk + 1) x ss (nj + nk + 1). */
+static void size_bounds(vw_shearwarp *sw)
+{
+    const vw_rle *rle = sw->rle;
+    sw->ni_max = sw->w_max = sw->h_max = 0;
     for (int c = 0; c < 3; c++) {
         const vw__rle_axis *ax = &rle->axis[c];
-        size_t w = ax->ni + ax->nk + 2, h = ax->nj + ax->nk + 2;
+        size_t ss = (size_t)(sw->ss > 0 ? sw->ss : vw__supersample_auto(rle->spacing, c));
+        size_t w = ax->ni + ax->nk + 2, h = ss * (ax->nj + ax->nk + 2);
         if (ax->ni > sw->ni_max)
             sw->ni_max = ax->ni;
         if (w > sw->w_max)
@@ -49,8 +60,6 @@ int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle)
         if (h > sw->h_max)
             sw->h_max = h;
     }
-    *out = sw;
-    return VW_OK;
 }
 
 void vw_shearwarp_free(vw_shearwarp *sw)
@@ -72,10 +81,20 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter)
     return VW_OK;
 }
 
+int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss)
+{
+    if (ss < 0 || ss > VW_SUPERSAMPLE_MAX)
+        return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: supersampling %d: must be 0 "
+                       "(automatic) .. %d", ss, VW_SUPERSAMPLE_MAX);
+    sw->ss = ss;
+    return VW_OK;
+}
+
 /* Makes sure the buffers hold a frame for `workers` workers. */
 static int size_buffers(vw_shearwarp *sw, int workers, int nc)
 {
     vw_ctx *ctx = sw->ctx;
+    size_bounds(sw);
     size_t floats;
     if (!vw__mul3(sw->w_max, sw->h_max, (size_t)nc, &floats))
         return vw__err(ctx, VW_ERR_LIMIT, "shear-warp: intermediate image too large");
@@ -94,10 +113,12 @@ static int size_buffers(vw_shearwarp *sw, int workers, int nc)
         sw->fix = p;
         sw->fix_samples = fs;
     }
-    if (!sw->rows) {
-        sw->rows = vw__calloc(ctx, 2 * sw->h_max, sizeof *sw->rows);
-        if (!sw->rows)
+    if (sw->h_max > sw->rows_cap) {
+        int32_t *p = vw__realloc(ctx, sw->rows, 2 * sw->h_max * sizeof *sw->rows);
+        if (!p)
             return vw__err_prefix(ctx, "allocating the row spans");
+        sw->rows = p;
+        sw->rows_cap = sw->h_max;
     }
     if (workers > sw->workers) {
         size_t per = vw__composite_scratch(sw->ni_max, sw->w_max), all;
@@ -142,7 +163,7 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     if (st != VW_OK)
         return st;
     vw_factor *f = &sw->f;
-    st = vw_factor_view(ctx, f, M, rle->dim, rle->spacing);
+    st = vw__factor(ctx, f, M, rle->dim, rle->spacing, sw->ss);
     if (st != VW_OK)
         return st;
     int nc = rle->color + 1;

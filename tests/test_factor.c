@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vw_internal.h"
+
 static double urand(double lo, double hi) { return lo + (hi - lo) * (rand() / (double)RAND_MAX); }
 
 /* A random view of a random volume, factored; fills M, dim, spacing, f. */
@@ -27,7 +29,10 @@ static void random_view(vw_ctx *ctx, double M[3][4], size_t dim[3], double spaci
         spacing[a] = rand() % 3 ? 1.0 : urand(0.3, 5);
     }
     assert_int_equal(vw_view_matrix(ctx, M, view, dim, spacing), VW_OK);
-    assert_int_equal(vw_factor_view(ctx, f, M, dim, spacing), VW_OK);
+    /* a third of the views with forced supersampling, the rest automatic */
+    int ss = rand() % 3 ? 0 : 1 + rand() % VW_SUPERSAMPLE_MAX;
+    assert_int_equal(vw__factor(ctx, f, M, dim, spacing, ss), VW_OK);
+    assert_int_equal(f->ss, ss ? ss : vw__supersample_auto(spacing, f->axis));
 }
 
 typedef void (*view_check)(double M[3][4], const size_t dim[3], const double sp[3],
@@ -58,7 +63,7 @@ static void check_reproduces(double M[3][4], const size_t dim[3], const double s
     for (int t = 0; t < 8; t++) {
         double p[3] = { urand(-5, 300), urand(-5, 300), urand(-5, 300) };
         double ip = p[f.perm[0]], jp = p[f.perm[1]], kp = p[f.perm[2]];
-        double u = ip + f.si * kp + f.ti, v = jp + f.sj * kp + f.tj;
+        double u = ip + f.si * kp + f.ti, v = f.ss * (jp + f.sj * kp + f.tj);
         double got[3] = { f.warp[0][0] * u + f.warp[0][1] * v + f.warp[0][2],
                           f.warp[1][0] * u + f.warp[1][1] * v + f.warp[1][2],
                           f.depth[0] * u + f.depth[1] * v + f.depth[2] * kp + f.depth[3] };
@@ -109,7 +114,8 @@ static void check_axis_and_bounds(double M[3][4], const size_t dim[3], const dou
         double ou = f.si * k + f.ti, ov = f.sj * k + f.tj;
         assert_true(ou > -1e-9 && ov > -1e-9);
         assert_true(ou + (double)f.ni - 1 <= f.width - 1);
-        assert_true(ov + (double)f.nj - 1 <= f.height - 1);
+        /* the last voxel row, and the ss - 1 rows below it that read it */
+        assert_true(f.ss * (ov + (double)f.nj - 1) + f.ss - 1 <= f.height - 1 + 1e-9);
     }
     assert_true(f.kstep == 1 || f.kstep == -1);
     double zfirst = f.depth[2] * (double)f.kfirst, znext = f.depth[2] * (f.kfirst + f.kstep);
@@ -139,6 +145,39 @@ static void test_factor_axis_and_bounds(void **state)
 }
 
 /* Axis-aligned views: no shear, principal axis the viewed one. */
+/* The automatic supersampling: the slice's spacing ratio h_j' / h_i'
+ * rounded when >= 1.5 (at most VW_SUPERSAMPLE_MAX), else 1; forced values
+ * are taken as given and others refused. */
+static void test_factor_supersample_rule(void **state)
+{
+    (void)state;
+    const struct {
+        double sp[3];
+        int c, want;
+    } cases[] = {
+        { { 1, 1, 1 }, 0, 1 },      { { 1, 1, 1.3 }, 0, 1 },    { { 1, 1, 1.49 }, 1, 1 },
+        { { 1, 1, 1.5 }, 0, 2 },    { { 1, 1, 1.5 }, 2, 1 },    { { 0.57, 0.57, 5 }, 0, 9 },
+        { { 0.57, 0.57, 5 }, 1, 9 }, { { 0.57, 0.57, 5 }, 2, 1 }, { { 4, 1, 1 }, 1, 4 },
+        { { 1, 3.4, 1 }, 2, 3 },    { { 0.1, 1, 9 }, 0, 9 },    { { 0.1, 1, 9 }, 1, 16 },
+    };
+    for (size_t n = 0; n < sizeof cases / sizeof *cases; n++)
+        assert_int_equal(vw__supersample_auto(cases[n].sp, cases[n].c), cases[n].want);
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 10, 20, 30 };
+    double sp[3] = { 1, 1, 4 }, M[3][4];
+    vw_view view;
+    vw_view_init(&view); /* along y: i' = x, j' = z (the coarse one) */
+    assert_int_equal(vw_view_matrix(ctx, M, &view, dim, sp), VW_OK);
+    vw_factor f;
+    assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+    assert_true(f.perm[0] == 0 && f.perm[1] == 2 && f.ss == 4);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, 1), VW_OK);
+    assert_int_equal(f.ss, 1);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, VW_SUPERSAMPLE_MAX + 1), VW_ERR_ARG);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -1), VW_ERR_ARG);
+    vw_ctx_free(ctx);
+}
+
 static void test_factor_axis_aligned(void **state)
 {
     (void)state;
@@ -171,6 +210,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_factor_reproduces_matrix),
         cmocka_unit_test(test_factor_axis_and_bounds),
+        cmocka_unit_test(test_factor_supersample_rule),
         cmocka_unit_test(test_factor_axis_aligned),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -69,7 +69,8 @@ static double slice_aligned_error(const vw_classified *cv, vw_shearwarp *sw,
             for (size_t n = 0; n < f.nk && A < o->early_termination; n++, k += f.kstep) {
                 double ou = fmin(fmax(f.si * k + f.ti, 0), fabs(f.si) * kmax);
                 double ov = fmin(fmax(f.sj * k + f.tj, 0), fabs(f.sj) * kmax);
-                double x = u - ou, y = v - ov, s[4] = { 0 };
+                /* row v is voxel row v / ss of the sheared slice */
+                double x = u - ou, y = (double)v / f.ss - ov, s[4] = { 0 };
                 long x0 = (long)floor(x), y0 = (long)floor(y);
                 for (int t = 0; t < 4; t++) {
                     long xi = x0 + (t & 1), yi = y0 + (t >> 1);
