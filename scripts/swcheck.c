@@ -43,6 +43,7 @@ typedef struct args {
     double elevation, zoom, early, min_op;
     int up;
     int bicubic;
+    int ss;             /* --supersample: 0 automatic */
     const char *save;
 } args;
 
@@ -428,7 +429,8 @@ static void usage(void)
             "  --window LO,HI  --spacing X,Y,Z  --color gray|rgb  --size N (256)\n"
             "  --views N (64; time: 36)  --threads N (0 = all)  --elevation D (20)\n"
             "  --zoom Z (1)  --up 0|1|2 (2)  --early A (0.95)  --min-opacity A (0.05)\n"
-            "  --bicubic  --save PREFIX (PNG of the worst view / view 0)\n");
+            "  --bicubic  --supersample N (0 = automatic, 1 = off)\n"
+            "  --save PREFIX (PNG of the worst view / view 0)\n");
     exit(2);
 }
 
@@ -489,6 +491,8 @@ int main(int argc, char **argv)
             a.early = atof(val);
         else if (!strcmp(o, "--min-opacity"))
             a.min_op = atof(val);
+        else if (!strcmp(o, "--supersample"))
+            a.ss = atoi(val);
         else if (!strcmp(o, "--save"))
             a.save = val;
         else
@@ -513,6 +517,8 @@ int main(int argc, char **argv)
         die("renderer", ctx);
     if (a.bicubic && vw_shearwarp_set_filter(sw, VW_WARP_BICUBIC) != VW_OK)
         die("filter", ctx);
+    if (vw_shearwarp_set_supersample(sw, a.ss) != VW_OK)
+        die("supersample", ctx);
     size_t bytes = 0;
     for (int ax = 0; ax < 3; ax++)
         bytes += vw_rle_bytes(rle, ax);

@@ -418,6 +418,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             long j0 = ph == 0 ? jq - 1 : jq, j1 = j0 + 1;
             if (j1 < 0 || j0 >= (long)ax->nj)
                 continue;
+            /* supersampled, a row samples only inside the voxel rows'
+             * span [0, nj - 1], as the ray caster clips its rays to the
+             * box of the voxel centers (one coarse row's fade past the
+             * edge would be a band of several pixels); j0 has weight 0
+             * only for ph = 0, fo = 0 */
+            if (ss > 1 && (j1 >= (long)ax->nj || (j0 < 0 && (ph != 0 || fo != 0))))
+                continue;
             int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
             int e1 = j1 >= (long)ax->nj || ax->vox_off[base + j1 + 1] == ax->vox_off[base + j1];
             if (e0 && e1)

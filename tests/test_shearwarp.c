@@ -71,6 +71,9 @@ static double slice_aligned_error(const vw_classified *cv, vw_shearwarp *sw,
                 double ov = fmin(fmax(f.sj * k + f.tj, 0), fabs(f.sj) * kmax);
                 /* row v is voxel row v / ss of the sheared slice */
                 double x = u - ou, y = (double)v / f.ss - ov, s[4] = { 0 };
+                /* supersampled rows sample only within the voxel rows */
+                if (f.ss > 1 && (y < -1e-9 || y > (double)f.nj - 1 + 1e-9))
+                    continue;
                 long x0 = (long)floor(x), y0 = (long)floor(y);
                 for (int t = 0; t < 4; t++) {
                     long xi = x0 + (t & 1), yi = y0 + (t >> 1);
