@@ -249,7 +249,8 @@ static void test_render_usage_errors(void **state)
     keep(png, tu_tmp("never.png"));
     const char *bad[] = {
         "--up +w", "--renderer fast", "--size 0x10", "--background 2,0,0",
-        "--rays-per-pixel 17", "--early-termination 0", "--pan 3",
+        "--rays-per-pixel 17", "--early-termination 0", "--pan 3", "--slice-supersample 17",
+        "--slice-supersample 0", "--slice-supersample x",
     };
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         char *err = NULL;

@@ -130,6 +130,20 @@ static int have_render(void)
     return tu_run(NULL, NULL, "render --help") == 0;
 }
 
+/* Frame 2 of 5 of a rotation with `opts` is the render of its angle. */
+static void rotate_frame_equals_render(const char *vol, const char *opts, const char *tag)
+{
+    char pattern[600], frame[600], single[600];
+    snprintf(pattern, sizeof pattern, "%s/eq/%s_%%d.png", tu_tmpdir(), tag);
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " %s --frames 5 --frame-range 2 "
+                            "-o '%s'", vol, opts, pattern), 0);
+    snprintf(frame, sizeof frame, "%s/eq/%s_2.png", tu_tmpdir(), tag);
+    snprintf(single, sizeof single, "%s/eq/render_%s.png", tu_tmpdir(), tag);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " %s --azimuth %.17g -o '%s'", vol,
+                            opts, cli_frame_angle(0, 360, 5, 2), single), 0);
+    assert_same_file(frame, single);
+}
+
 static void test_frame_equals_render(void **state)
 {
     (void)state;
@@ -151,16 +165,17 @@ static void test_frame_equals_render(void **state)
                                 cli_frame_angle(10, 100, 7, k), single), 0);
         assert_same_file(frame, single);
     }
-    /* the warp filter too (magnified, where it matters) */
-    snprintf(pattern, sizeof pattern, "%s/eq/bicubic_%%d.png", tu_tmpdir());
-    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --zoom 2.5 --warp-filter bicubic "
-                            "--frames 5 --frame-range 2 -o '%s'", vol, pattern), 0);
-    snprintf(frame, sizeof frame, "%s/eq/bicubic_2.png", tu_tmpdir());
-    snprintf(single, sizeof single, "%s/eq/render_bicubic.png", tu_tmpdir());
-    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --zoom 2.5 --warp-filter bicubic "
+    /* renderer options too: the warp filter (magnified, where it matters)
+     * and the supersampling (forced: the test volume has cubic voxels),
+     * which changes the picture */
+    rotate_frame_equals_render(vol, "--zoom 2.5 --warp-filter bicubic", "bicubic");
+    rotate_frame_equals_render(vol, "--zoom 2 --slice-supersample 3", "ss");
+    snprintf(frame, sizeof frame, "%s/eq/ss_2.png", tu_tmpdir());
+    snprintf(single, sizeof single, "%s/eq/render_ss1.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --zoom 2 --slice-supersample auto "
                             "--azimuth %.17g -o '%s'", vol, cli_frame_angle(0, 360, 5, 2),
                             single), 0);
-    assert_same_file(frame, single);
+    assert_false(same_file(frame, single));
     /* and the sequence really turns: frames differ */
     snprintf(frame, sizeof frame, "%s/eq/f_00.png", tu_tmpdir());
     snprintf(single, sizeof single, "%s/eq/f_03.png", tu_tmpdir());

@@ -106,7 +106,10 @@ static vw_image *image_for(vw_ctx *ctx, const vw_view *view, int color)
     return img;
 }
 
-static void check_slice_aligned(int color, const double sp[3], double early, double min_op)
+/* ss: the supersampling (0 automatic); want_ss: the rows per voxel row
+ * some view must have had (so the check covers the supersampled rows). */
+static void check_slice_aligned_ss(int color, const double sp[3], double early, double min_op,
+                                   int ss, int want_ss)
 {
     vw_ctx *ctx = vw_ctx_new(NULL);
     size_t dim[3] = { 24, 20, 18 };
@@ -115,6 +118,8 @@ static void check_slice_aligned(int color, const double sp[3], double early, dou
     assert_int_equal(vw_rle_build(ctx, &rle, cv, min_op), VW_OK);
     vw_shearwarp *sw;
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_supersample(sw, ss), VW_OK);
+    int seen = 0;
     vw_render_opts o;
     vw_render_opts_init(&o);
     o.early_termination = early;
@@ -133,12 +138,23 @@ static void check_slice_aligned(int color, const double sp[3], double early, dou
             view.roll = n < 10 ? 0 : rand() % 360;
             assert_int_equal(vw_shearwarp_render(sw, img, &view, &o), VW_OK);
             assert_true(slice_aligned_error(cv, sw, &o) < 2e-5);
+            size_t stride;
+            int nc;
+            vw_factor f;
+            vw__shearwarp_intermediate(sw, &stride, &nc, &f);
+            seen |= f.ss == want_ss;
         }
+    assert_true(seen);
     vw_image_free(img);
     vw_shearwarp_free(sw);
     vw_rle_free(rle);
     vw_classified_free(cv);
     vw_ctx_free(ctx);
+}
+
+static void check_slice_aligned(int color, const double sp[3], double early, double min_op)
+{
+    check_slice_aligned_ss(color, sp, early, min_op, 0, 1);
 }
 
 static void test_slice_aligned_gray(void **state)
@@ -161,6 +177,20 @@ static void test_slice_aligned_anisotropic(void **state)
     double sp[3] = { 0.8, 1, 1.7 };
     check_slice_aligned(3, sp, 1.0, 0.0);
     check_slice_aligned(1, sp, 0.9, 0.1);
+}
+
+/* Supersampled rows (automatic: 4 rows per 4-unit voxel row of a 1,1,4
+ * volume, 2 for 0.8,1,1.7; forced: 3 on cubic voxels) composite the same
+ * sums as the slice-aligned ray caster through their centers. */
+static void test_slice_aligned_supersampled(void **state)
+{
+    (void)state;
+    double sp4[3] = { 1, 1, 4 }, sp2[3] = { 0.8, 1, 1.7 }, sp1[3] = { 1, 1, 1 };
+    check_slice_aligned_ss(3, sp4, 1.0, 0.0, 0, 4);
+    check_slice_aligned_ss(1, sp4, 0.95, 0.05, 0, 4);
+    check_slice_aligned_ss(3, sp2, 0.9, 0.1, 0, 2);
+    check_slice_aligned_ss(3, sp1, 1.0, 0.0, 3, 3);
+    check_slice_aligned_ss(1, sp1, 0.95, 0.05, 3, 3);
 }
 
 /* Viewed along an axis, a uniform slab n voxels thick gives
@@ -237,41 +267,49 @@ static void render_views(vw_ctx *ctx, vw_shearwarp *sw, int threads, uint8_t *ou
     vw_image_free(img);
 }
 
+/* Threads 1, 2, 3 give the same bytes, without and with supersampling
+ * (automatic 3 rows per voxel row along y; forced 5 on cubic voxels). */
 static void test_threads_bit_identical(void **state)
 {
     (void)state;
-    vw_ctx *ctx = vw_ctx_new(NULL);
-    size_t dim[3] = { 40, 36, 30 };
-    double sp[3] = { 1, 1, 1.2 };
-    vw_classified *cv = ball(ctx, dim, sp, 3);
-    vw_rle *rle;
-    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
-    vw_shearwarp *sw;
-    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
-    size_t each = 70 * 50 * 3;
-    uint8_t *ref = malloc(6 * each), *got = malloc(6 * each);
-    render_views(ctx, sw, 1, ref, each);
-    for (int t = 2; t <= 3; t++) {
-        render_views(ctx, sw, t, got, each);
-        assert_memory_equal(ref, got, 6 * each);
+    const struct {
+        double sp[3];
+        int ss;
+    } cases[] = { { { 1, 1, 1.2 }, 0 }, { { 1, 3, 1 }, 0 }, { { 1, 1, 1 }, 5 } };
+    for (size_t c = 0; c < sizeof cases / sizeof *cases; c++) {
+        vw_ctx *ctx = vw_ctx_new(NULL);
+        size_t dim[3] = { 40, 36, 30 };
+        if (cases[c].sp[1] > 1)
+            dim[1] = 14;
+        vw_classified *cv = ball(ctx, dim, cases[c].sp, 3);
+        vw_rle *rle;
+        assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+        vw_shearwarp *sw;
+        assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+        assert_int_equal(vw_shearwarp_set_supersample(sw, cases[c].ss), VW_OK);
+        size_t each = 70 * 50 * 3;
+        uint8_t *ref = malloc(6 * each), *got = malloc(6 * each);
+        render_views(ctx, sw, 1, ref, each);
+        for (int t = 2; t <= 3; t++) {
+            render_views(ctx, sw, t, got, each);
+            assert_memory_equal(ref, got, 6 * each);
+        }
+        free(ref);
+        free(got);
+        vw_shearwarp_free(sw);
+        vw_rle_free(rle);
+        vw_classified_free(cv);
+        vw_ctx_free(ctx);
     }
-    free(ref);
-    free(got);
-    vw_shearwarp_free(sw);
-    vw_rle_free(rle);
-    vw_classified_free(cv);
-    vw_ctx_free(ctx);
 }
 
 /* After the first frame, frames of any view (any principal axis) make no
  * allocation. */
-static void test_no_allocation_per_frame(void **state)
+static void check_no_allocation_per_frame(const double sp[3])
 {
-    (void)state;
     vw_ctx *ctx = vw_ctx_new(NULL);
     vw_ctx_set_threads(ctx, 2);
     size_t dim[3] = { 30, 20, 16 };
-    double sp[3] = { 1, 1, 1 };
     vw_classified *cv = ball(ctx, dim, sp, 1);
     vw_rle *rle;
     assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
@@ -294,11 +332,24 @@ static void test_no_allocation_per_frame(void **state)
     view.width = 41;
     assert_int_equal(vw_shearwarp_render(sw, img, &view, NULL), VW_ERR_ARG);
     assert_non_null(strstr(vw_ctx_error(ctx), "output image"));
+    /* and a bad supersampling is refused */
+    assert_int_equal(vw_shearwarp_set_supersample(sw, VW_SUPERSAMPLE_MAX + 1), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "supersampling"));
     vw_image_free(img);
     vw_shearwarp_free(sw);
     vw_rle_free(rle);
     vw_classified_free(cv);
     vw_ctx_free(ctx);
+}
+
+/* Also when the principal axes have different supersampling (x and y
+ * views: 3 rows per voxel row along z; z views: none). */
+static void test_no_allocation_per_frame(void **state)
+{
+    (void)state;
+    double sp1[3] = { 1, 1, 1 }, sp3[3] = { 1, 1, 3 };
+    check_no_allocation_per_frame(sp1);
+    check_no_allocation_per_frame(sp3);
 }
 
 
@@ -326,16 +377,16 @@ static double psnr_vs_raycast(vw_ctx *ctx, vw_shearwarp *sw, const vw_classified
 /* At 0, 30, 45, 60, 89, 91 degrees about each axis (and random views) the
  * two renderers agree within 32 dB on a smooth phantom; what is left is
  * the warp's resampling and the slices' bilinear-only interpolation. */
-static void check_vs_raycast(int color, const double sp[3], double early, double min_op,
-                             double zoom)
+static double vs_raycast_worst(int color, const size_t dim[3], const double sp[3], double early,
+                               double min_op, double zoom, int ss)
 {
     vw_ctx *ctx = vw_ctx_new(NULL);
-    size_t dim[3] = { 32, 30, 28 };
     vw_classified *cv = ball(ctx, dim, sp, color);
     vw_rle *rle;
     assert_int_equal(vw_rle_build(ctx, &rle, cv, min_op), VW_OK);
     vw_shearwarp *sw;
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_supersample(sw, ss), VW_OK);
     vw_render_opts o;
     vw_render_opts_init(&o);
     o.early_termination = early;
@@ -361,13 +412,20 @@ static void check_vs_raycast(int color, const double sp[3], double early, double
             if (p < worst)
                 worst = p;
         }
-    print_message("color %d zoom %.1f early %.2f: worst PSNR %.1f dB\n", color, zoom, early,
-                  worst);
-    assert_true(worst >= 32.0);
+    print_message("color %d spacing %g,%g,%g zoom %.1f early %.2f supersample %d: worst PSNR "
+                  "%.1f dB\n", color, sp[0], sp[1], sp[2], zoom, early, ss, worst);
     vw_shearwarp_free(sw);
     vw_rle_free(rle);
     vw_classified_free(cv);
     vw_ctx_free(ctx);
+    return worst;
+}
+
+static void check_vs_raycast(int color, const double sp[3], double early, double min_op,
+                             double zoom)
+{
+    size_t dim[3] = { 32, 30, 28 };
+    assert_true(vs_raycast_worst(color, dim, sp, early, min_op, zoom, 0) >= 32.0);
 }
 
 static void test_vs_raycast_gray(void **state)
@@ -391,18 +449,38 @@ static void test_vs_raycast_magnified(void **state)
     check_vs_raycast(3, sp, 1.0, 0.0, 2.5);
 }
 
+/* Voxels 4 units tall (a CT's thick slices): side views magnify the
+ * intermediate image's rows 4x, and interpolating composited rows is not
+ * compositing interpolated samples.  Supersampled (automatic: 4 rows per
+ * voxel row) the renderers agree within 33 dB at every angle; without,
+ * they do not (measured worst: 35.8 dB RGB, 37.4 gray with; 26.2 RGB
+ * without). */
+static void test_vs_raycast_supersampled(void **state)
+{
+    (void)state;
+    size_t dim[3] = { 32, 30, 10 };
+    double sp[3] = { 1, 1, 4 };
+    double with = vs_raycast_worst(3, dim, sp, 0.95, 0.05, 1.0, 0);
+    double without = vs_raycast_worst(3, dim, sp, 0.95, 0.05, 1.0, 1);
+    assert_true(with >= 33.0);
+    assert_true(with >= without + 4.0);
+    assert_true(vs_raycast_worst(1, dim, sp, 1.0, 0.0, 1.0, 0) >= 33.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_slice_aligned_gray),
         cmocka_unit_test(test_slice_aligned_rgb_thresholds),
         cmocka_unit_test(test_slice_aligned_anisotropic),
+        cmocka_unit_test(test_slice_aligned_supersampled),
         cmocka_unit_test(test_slab_closed_form),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_no_allocation_per_frame),
         cmocka_unit_test(test_vs_raycast_gray),
         cmocka_unit_test(test_vs_raycast_rgb_anisotropic_thresholds),
         cmocka_unit_test(test_vs_raycast_magnified),
+        cmocka_unit_test(test_vs_raycast_supersampled),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

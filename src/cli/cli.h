@@ -138,6 +138,7 @@ typedef struct cli_view {
     const char *cmd; /* command name for option errors (cli_view_init: "") */
     int up_given;   /* --up was given (else the default up axis applies) */
     int warp_filter; /* shearwarp: VW_WARP_BILINEAR (default) or VW_WARP_BICUBIC */
+    int supersample; /* shearwarp: rows per voxel row, 0 = automatic (default) */
 } cli_view;
 void cli_view_init(cli_view *v);
 int cli_view_groups(cli_view *v, cli_group *groups, int max);

@@ -300,7 +300,8 @@ static int workers_new(rotate_run *r, int threads_per_job)
         /* the renderer set up as cli_renderer_new does for render, but
          * over the one shared run-length encoding */
         if ((r->rle && (vw_shearwarp_new(w->ctx, &w->sw, r->rle) ||
-                        vw_shearwarp_set_filter(w->sw, (vw_warp_filter)r->v->warp_filter))) ||
+                        vw_shearwarp_set_filter(w->sw, (vw_warp_filter)r->v->warp_filter) ||
+                        vw_shearwarp_set_supersample(w->sw, r->v->supersample))) ||
             vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->cv->color, 8))
             return cli_lib_error(CMD, w->ctx);
         if (r->streaming && !(w->rec = malloc(r->rec_bytes)))

@@ -28,6 +28,10 @@ static const cli_opt render_opts[] = {
     { "rays-per-pixel", "N", "raycast: N x N rays per pixel, averaged (1)" },
     { "warp-filter", "NAME", "shearwarp: bilinear (the default) or bicubic (sharper when "
                              "--zoom magnifies the volume beyond one pixel per voxel)" },
+    { "slice-supersample", "N|auto",
+      "shearwarp: intermediate-image rows per voxel row along the coarser slice axis; auto "
+      "(the default) = the voxel spacing ratio when >= 1.5 (e.g. 9 for 0.57 mm pixels and 5 mm "
+      "slices), else 1; 1 = off; at most 16" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
@@ -121,6 +125,14 @@ static int render_handle(void *state, const char *name, const char *value)
         else
             return cli_usage_error(cv->cmd, "--warp-filter '%s': expected bilinear or bicubic",
                                    value);
+    } else if (strcmp(name, "slice-supersample") == 0) {
+        if (strcmp(value, "auto") == 0)
+            cv->supersample = 0;
+        else if (cli_parse_int(value, 1, VW_SUPERSAMPLE_MAX, &n))
+            return cli_usage_error(cv->cmd, "--slice-supersample '%s': expected auto or 1..%d",
+                                   value, VW_SUPERSAMPLE_MAX);
+        else
+            cv->supersample = (int)n;
     } else if (strcmp(name, "rays-per-pixel") == 0) {
         if (cli_parse_int(value, 1, 16, &n))
             return cli_usage_error(cv->cmd, "--rays-per-pixel '%s': expected 1..16", value);
@@ -199,7 +211,8 @@ int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_c
     if (r->kind == CLI_SHEARWARP &&
         (vw_rle_build(ctx, &r->rle, cv, r->ropts.min_opacity) != VW_OK ||
          vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK ||
-         vw_shearwarp_set_filter(r->sw, (vw_warp_filter)v->warp_filter) != VW_OK)) {
+         vw_shearwarp_set_filter(r->sw, (vw_warp_filter)v->warp_filter) != VW_OK ||
+         vw_shearwarp_set_supersample(r->sw, v->supersample) != VW_OK)) {
         cli_renderer_free(r);
         return cli_lib_error(cmd, ctx);
     }
