@@ -36,7 +36,10 @@ endif
 BUILD ?= build$(VARIANT)
 
 WARN     := -Wall -Wextra
-CPPFLAGS += -Iinclude -Isrc -D_DEFAULT_SOURCE
+# _FILE_OFFSET_BITS=64: 64-bit off_t and ino_t on 32-bit targets (armhf),
+# else stat() and readdir() fail with EOVERFLOW on large inode numbers,
+# 64-bit directory offsets or files over 2 GiB (src/fileio.c checks it)
+CPPFLAGS += -Iinclude -Isrc -D_DEFAULT_SOURCE -D_FILE_OFFSET_BITS=64
 CFLAGS   ?= -g
 CFLAGS   += -std=c11 $(OPT) $(WARN)
 CXXFLAGS ?= -g

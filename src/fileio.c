@@ -8,6 +8,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* On 32-bit Linux (armhf) the default 32-bit off_t and ino_t make stat()
+ * and readdir() fail with EOVERFLOW on files over 2 GiB, on large inode
+ * numbers (XFS, NFS) and on 64-bit directory offsets (ext4 under
+ * qemu-user): read_stack.c would find no slices in a folder. */
+_Static_assert(sizeof(off_t) >= 8 && sizeof(ino_t) >= 8,
+               "build voxwarp with -D_FILE_OFFSET_BITS=64 (the Makefile does)");
+
 int vw__out_open(vw_ctx *ctx, vw_outfile *out, const char *path)
 {
     size_t n = strlen(path);
