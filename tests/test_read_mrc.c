@@ -201,7 +201,9 @@ static void test_bad_maps(void **state)
     bad_map(3, 4, 0, 0, VW_ERR_UNSUPPORTED, "complex");
     bad_map(1, 0, 0, 0, VW_ERR_FORMAT, "NY (rows): 0");
     bad_map(2, -4, 0, 0, VW_ERR_FORMAT, "NZ (sections): -4");
-    bad_map(0, 2000000000, 0, 0, VW_ERR_FORMAT, "found 32");
+    /* 250000000x2x2 floats: 4e9 bytes, within a 32-bit size_t too (armhf):
+     * refused on the file length, not by overflow or allocation */
+    bad_map(0, 250000000, 0, 0, VW_ERR_FORMAT, "found 32");
     bad_map(17, 1, 0, 0, VW_ERR_FORMAT, "not a permutation");
     bad_map(23, 5000, 0, 0, VW_ERR_FORMAT, "NSYMBT");
     bad_map(11, -2, 1, 0, VW_ERR_FORMAT, "cell b / MY");

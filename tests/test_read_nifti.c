@@ -179,13 +179,14 @@ static void test_bad_headers(void **state)
     bad_nii(h, 64, VW_ERR_FORMAT, "vox_offset");
 }
 
-/* 32767^3 x 8 bytes fits size_t on 64 bits; it must fail on the file
- * length, not by allocating. */
+/* 800^3 x 8 bytes (4.1e9) fits size_t even on 32 bits (armhf; 32767^3
+ * would overflow there); it must fail on the file length, not by
+ * allocating. */
 static void test_huge_dims(void **state)
 {
     (void)state;
     unsigned char h[352];
-    static const size_t dim[3] = { 32767, 32767, 32767 };
+    static const size_t dim[3] = { 800, 800, 800 };
     static const float pix[3] = { 1, 1, 1 };
     header(h, dim, 64, 0, pix, 0, 0);
     bad_nii(h, 64, VW_ERR_FORMAT, "found 64");

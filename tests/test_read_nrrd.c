@@ -215,7 +215,8 @@ static void test_bad_headers(void **state)
                VW_ERR_FORMAT, "'-2'");
     bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2\nencoding: raw\n\n",
                VW_ERR_FORMAT, "sizes lists 2");
-    bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4294967296 4294967296 2\n"
+    /* each size fits a 32-bit size_t, the product overflows a 64-bit one */
+    bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4294967295 4294967295 2\n"
                "encoding: raw\n\n", VW_ERR_LIMIT, "overflow");
     bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\n\n", VW_ERR_FORMAT,
                "encoding: missing");
@@ -321,7 +322,7 @@ static void test_gzip_bomb(void **state)
     unsigned char *zeros = calloc(1, n);
     unsigned char *z = tr_deflate(zeros, n, 1, &zn);
     tr_write2(tu_tmp("bomb.nrrd"),
-              "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 1000\n"
+              "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 10000 10000 40\n" /* 32-bit too */
               "encoding: gzip\n\n", z, zn);
     tr_fails(tu_tmp("bomb.nrrd"), NULL, VW_ERR_FORMAT, "cannot hold");
     /* 4 MiB of zeros, header says 8x8x8: only 512 bytes come out */

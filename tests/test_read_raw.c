@@ -69,7 +69,8 @@ static void test_raw_errors(void **state)
     tr_fails(tu_tmp("b.raw"), &o, VW_ERR_FORMAT, "need 125 bytes after offset 0, found 100");
     assert_int_equal(vw_read_opts_parse_raw(&o, "2,2,2:u8:200"), VW_OK);
     tr_fails(tu_tmp("b.raw"), &o, VW_ERR_FORMAT, "past the end");
-    assert_int_equal(vw_read_opts_parse_raw(&o, "4294967296,4294967296,2:u16"), VW_OK);
+    /* each size fits a 32-bit size_t, the product overflows a 64-bit one */
+    assert_int_equal(vw_read_opts_parse_raw(&o, "4294967295,4294967295,2:u16"), VW_OK);
     tr_fails(tu_tmp("b.raw"), &o, VW_ERR_LIMIT, "overflow");
     vw_read_opts_init(&o);
     o.format = "raw"; /* no dimensions given */
