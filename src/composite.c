@@ -27,6 +27,12 @@
 #endif
 
 #define BAND 16 /* intermediate rows per work item */
+/* Transparent gaps of up to GAP voxels between decoded runs of a line are
+ * taken into its decoded intervals (they hold zeros): fewer intervals to
+ * merge and fewer spans, for a few pixels composited with zero (callgrind,
+ * ch2 RGB 1/0: 0 -> 6 saves 3% of the instructions, 25% of the mispredicted
+ * branches; 10000, one interval per line, costs 20% more). */
+#define GAP 6
 
 void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte)
 {
@@ -103,7 +109,19 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
     if (job->nc == 4) {
 #ifdef VW_SSE2
         const __m128i z = _mm_setzero_si128();
-        for (int32_t m = 0; m < n; m++, vox += 4, d += 4) {
+        const float *prem = job->prem;
+        int32_t m = 0;
+        /* two voxels per iteration from one 8-byte load; d is 16-byte
+         * aligned (voxel i lives at float (i + 1) * 4 of a line buffer) */
+        for (; m + 2 <= n; m += 2, vox += 8, d += 8) {
+            __m128i b = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(const void *)vox), z);
+            const float *t0 = prem + 8 * vox[3], *t1 = prem + 8 * vox[7];
+            __m128 x0 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z));
+            __m128 x1 = _mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z));
+            _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(x0, _mm_load_ps(t0)), _mm_load_ps(t0 + 4)));
+            _mm_store_ps(d + 4, _mm_add_ps(_mm_mul_ps(x1, _mm_load_ps(t1)), _mm_load_ps(t1 + 4)));
+        }
+        for (; m < n; m++, vox += 4, d += 4) {
             uint32_t w;
             memcpy(&w, vox, 4);
             __m128i x = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
@@ -174,7 +192,11 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
     const int32_t none = INT32_MAX, W = (int32_t)ax->ni + iu + 1;
     int32_t la = nxA ? -1 : none, lb = nxB ? -1 : none;
     while (i < ni) {
+        /* a line's last pair may be (transparent tail, 0): stopping at
+         * its end first leaves the zero-length test to the rare split */
         i += *run++;
+        if (i >= ni)
+            break;
         int32_t len = *run++;
         if (len == 0)
             continue;
@@ -209,8 +231,11 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
             }
         }
         if (keep) {
-            if (l->niv > 0 && l->iv[2 * l->niv - 1] == i)
-                l->iv[2 * l->niv - 1] = i + len; /* a run split by a 0-length gap */
+            /* a run split by a 0-length gap, or a short gap: its voxels
+             * are zero in the buffer, so treating them as decoded changes
+             * no pixel (C += (1 - A) 0) and saves an interval */
+            if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP)
+                l->iv[2 * l->niv - 1] = i + len;
             else {
                 l->iv[2 * l->niv] = i;
                 l->iv[2 * l->niv + 1] = i + len;
@@ -287,8 +312,9 @@ static void span_rgb(float *px, int32_t *next, const float *A, const float *B, i
             d[c] += t * v;
         }
 #endif
-        if (d[3] >= early)
-            next[u] = next[u + 1];
+        /* a live pixel's link is itself: a select, not a branch */
+        int32_t nu = next[u + 1];
+        next[u] = d[3] >= early ? nu : u;
     }
 }
 
@@ -333,8 +359,8 @@ static void span_gray(float *px, int32_t *next, const float *A, const float *B, 
             d[c] += t * v;
         }
 #endif
-        if (d[1] >= early)
-            next[u] = next[u + 1];
+        int32_t nu = next[u + 1];
+        next[u] = d[1] >= early ? nu : u;
     }
 }
 
