@@ -708,6 +708,23 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
 typedef struct vw_rle vw_rle;
 int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_opacity);
 void vw_rle_free(vw_rle *rle);
+/* The low-memory precompute: vw_classify_volume(vol, p) and vw_rle_build
+ * in one pass over slabs of z-slices, giving byte for byte the encodings
+ * vw_rle_build makes of vw_classify_volume's output, without ever holding
+ * the dense classified volume.  Working memory beyond the encodings: a
+ * few slices, one bit per voxel and 4 bytes per voxel row (plus what the
+ * options need whole: the f32 copy of vw_prep for blur, resampling or a
+ * crop of data wider than 16 bits; the classified volume for an opacity
+ * blur).  `vol` is only read: the caller may free it once this returns.
+ * For a rotation sequence from a volume file, this is the precompute:
+ * use vw_classify_volume + vw_rle_build only when the dense volume is
+ * wanted too (a cache file, the ray caster, reclassification). */
+int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_params *p,
+                    double min_opacity);
+/* The classified volume an encoding stands for: dims, spacing, color (1
+ * gray, 3 RGB: the channels of the images it renders).  Any argument but
+ * rle may be NULL. */
+void vw_rle_info(const vw_rle *rle, size_t dim[3], double spacing[3], int *color);
 
 /* A shear-warp renderer over one vw_rle: holds the per-view buffers
  * (intermediate image, ...) so that rendering a sequence of views does not

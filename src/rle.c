@@ -4,7 +4,7 @@
  * and jumps over transparent voxels by their run lengths.  Voxel data is
  * kept as the classified bytes (2 or 4 per voxel), so an encoding costs
  * those bytes plus about one run byte per run plus 8 bytes per scanline. */
-#include "shearwarp.h"
+#include "rle_build.h"
 
 #include <string.h>
 
@@ -17,169 +17,524 @@ int vw__opacity_threshold(double min_opacity)
     return t;
 }
 
-/* Encodes one scanline whose ni voxels lie contiguously in `line` (vb
- * bytes each): its runs into `runs` and its voxels into `vox` when those
- * are not NULL; returns the number of run bytes, *nvox the voxel count. */
-static size_t encode_line(const uint8_t *line, size_t ni, int vb, int min_byte, uint8_t *runs,
-                          uint8_t *vox, size_t *nvox)
+/* ---- the builder ----
+ *
+ * The encodings are built from z-slices delivered in increasing order,
+ * so that nobody needs the dense classified volume (issue 10's memory
+ * budget), in two phases:
+ *
+ *  A. per slab of slices: one opacity bit per voxel (the mask, 1/16 of a
+ *     gray classified volume) and the opaque voxels packed in memory
+ *     order (x fastest: V), with the first voxel of each row (roff);
+ *  B. per axis, from the mask and V alone: each scanline's run bytes and
+ *     voxel count (a counting pass), their prefix sums (the exact sizes),
+ *     then the runs and voxels (a filling pass).  The z axis's voxels in
+ *     scanline order are V itself when its scanlines run along x.
+ *
+ * Every pass works on run boundaries, found 64 voxels at a time as the
+ * set bits of mask ^ (mask shifted by one voxel along the scanline), not
+ * voxel by voxel; only the voxel copy touches each opaque voxel.  A
+ * scanline along x is one mask row.  Scanlines along y (a slice's
+ * columns) and along z (crossing the slices) are "stacks": the scanlines
+ * x = 0..nx-1 through a sequence of mask rows, whose boundaries are the
+ * set bits of row p ^ row p-1; each scanline keeps the position of its
+ * last boundary.  Work items (slices, or rows of stacks) write disjoint
+ * scanlines, so the threads may take them in any order and the encoding
+ * is the same for any thread count. */
+
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#define VW_SSE2 1
+#endif
+
+#define SLAB 8 /* slices per source call (the streaming classifier's unit) */
+
+/* Bytes of one run of `len` voxels: runs over 255 are split by a
+ * zero-length run of the other kind (255, 0, 255, 0, ..., rest). */
+static inline size_t run_bytes(size_t len) { return len > 255 ? 1 + 2 * ((len - 1) / 255) : 1; }
+
+static inline uint8_t *put_run(uint8_t *p, size_t len)
 {
-    size_t nr = 0, i = 0, nv = 0;
-    while (i < ni) {
-        /* one transparent run, then one non-transparent run */
-        for (int kind = 0; kind < 2; kind++) {
-            size_t len = 0;
-            while (i + len < ni && (line[(i + len) * vb + vb - 1] > min_byte) == kind)
-                len++;
-            if (kind) {
-                if (vox)
-                    memcpy(vox + nv * vb, line + i * vb, len * vb);
-                nv += len;
-            }
-            i += len;
-            /* runs over 255 are split by a zero-length run of the other kind */
-            while (len > 255) {
-                if (runs) {
-                    runs[nr] = 255;
-                    runs[nr + 1] = 0;
-                }
-                nr += 2;
-                len -= 255;
-            }
-            if (runs)
-                runs[nr] = (uint8_t)len;
-            nr++;
-        }
+    while (len > 255) {
+        p[0] = 255;
+        p[1] = 0;
+        p += 2;
+        len -= 255;
     }
-    *nvox = nv;
-    return nr;
+    *p++ = (uint8_t)len;
+    return p;
 }
 
-/* Scanlines of the axes whose traversal axis is not x are strided in
- * memory; walking each alone touches a cache line per voxel.  So lines are
- * taken in groups of TILE neighbours whose voxels are adjacent in memory
- * (the group's axis has stride 1), gathered into a contiguous tile in
- * memory order, then encoded from there.  Groups are independent: the
- * threads take them in any order, and each line's position in the output
- * comes from a prefix sum, so the encoding is the same for any count. */
-#define TILE 16
+static inline void copy_voxel(uint8_t *d, const uint8_t *s, int vb)
+{
+    if (vb == 2)
+        memcpy(d, s, 2);
+    else
+        memcpy(d, s, 4);
+}
 
-typedef struct rle_job {
-    const vw_classified *cv;
+typedef struct bld {
+    vw_ctx *ctx;
+    size_t nx, ny, nz;
+    size_t W;            /* 64-bit words per mask row */
+    int vb, mb;          /* bytes per voxel; opacity bytes <= mb are transparent */
+    uint64_t *mask;      /* row (y, z) at mask + (z ny + y) W; bit x = opaque */
+    uint32_t *roff;      /* ny nz + 1: row (y, z)'s first voxel in V */
+    uint8_t *V;          /* opaque voxels in memory order */
+    size_t vcap;         /* bytes allocated for V */
+    /* phase A */
+    const uint8_t *slab; /* slices [k0, k0 + count) */
+    size_t k0;
+    /* phase B */
     vw__rle_axis *ax;
-    size_t st[3];       /* stride of the traversal axis, j axis, k axis */
-    int group_j;        /* 1: a group is TILE consecutive j, 0: consecutive k */
-    size_t ngroups_minor;
-    int vb, min_byte, write;
-    uint8_t *tiles;     /* one tile per worker */
-    size_t *nr, *nv;    /* per line counts (pass 1) */
-} rle_job;
+    size_t st[3];        /* scanline s = x st[0] + y st[1] + z st[2] */
+    int write;           /* 0: counting (masking) pass, 1: filling (packing) pass */
+    int adopt;           /* the axis's voxels are V itself */
+    int perm[3][3];      /* each axis's i', j', k' */
+    uint32_t *mark;      /* per worker, nx: a stack scanline's last boundary */
+    size_t *rc;          /* per worker, nx: its run write cursor */
+    uint8_t **vp;        /* per worker, nx: its voxel write cursor */
+} bld;
 
-static void encode_groups(void *arg, size_t begin, size_t end, int worker)
+#ifdef VW_SSE2
+/* Opacity bits of 16 voxels at p (vb bytes each), opacity byte > mb. */
+static inline unsigned alpha16(const uint8_t *p, int vb, __m128i thr)
 {
-    rle_job *J = arg;
-    vw__rle_axis *ax = J->ax;
-    const int vb = J->vb;
-    size_t ni = ax->ni;
-    uint8_t *tile = J->tiles + (size_t)worker * TILE * ni * vb;
-    for (size_t g = begin; g < end; g++) {
-        /* group g: the outer index fixed, TILE values of the grouped one */
-        size_t outer = g / J->ngroups_minor, first = (g % J->ngroups_minor) * TILE;
-        size_t ngrouped = J->group_j ? ax->nj : ax->nk;
-        size_t count = ngrouped - first < TILE ? ngrouped - first : TILE;
-        size_t j0 = J->group_j ? first : outer, k0 = J->group_j ? outer : first;
-        size_t dj = J->group_j ? 1 : 0, dk = J->group_j ? 0 : 1;
-        const uint8_t *base = J->cv->data + (j0 * J->st[1] + k0 * J->st[2]) * vb;
-        size_t gstride = J->group_j ? J->st[1] : J->st[2];
-        if (J->st[0] == 1) {
-            /* x lines are contiguous already */
-            for (size_t t = 0; t < count; t++)
-                memcpy(tile + t * ni * vb, base + t * gstride * vb, ni * vb);
-        } else {
-            for (size_t i = 0; i < ni; i++) {
-                const uint8_t *src = base + i * J->st[0] * vb;
-                for (size_t t = 0; t < count; t++)
-                    memcpy(tile + (t * ni + i) * vb, src + t * gstride * vb, (size_t)vb);
+    __m128i a;
+    if (vb == 2) {
+        __m128i v0 = _mm_srli_epi16(_mm_loadu_si128((const __m128i *)p), 8);
+        __m128i v1 = _mm_srli_epi16(_mm_loadu_si128((const __m128i *)(p + 16)), 8);
+        a = _mm_packus_epi16(v0, v1);
+    } else {
+        __m128i v0 = _mm_srli_epi32(_mm_loadu_si128((const __m128i *)p), 24);
+        __m128i v1 = _mm_srli_epi32(_mm_loadu_si128((const __m128i *)(p + 16)), 24);
+        __m128i v2 = _mm_srli_epi32(_mm_loadu_si128((const __m128i *)(p + 32)), 24);
+        __m128i v3 = _mm_srli_epi32(_mm_loadu_si128((const __m128i *)(p + 48)), 24);
+        a = _mm_packus_epi16(_mm_packs_epi32(v0, v1), _mm_packs_epi32(v2, v3));
+    }
+    /* unsigned a > mb as a signed comparison of both shifted by 128 */
+    a = _mm_xor_si128(a, _mm_set1_epi8((char)0x80));
+    return (unsigned)_mm_movemask_epi8(_mm_cmpgt_epi8(a, thr));
+}
+#endif
+
+/* The mask of one voxel row (nx voxels at src); returns its opaque count. */
+static size_t mask_row(const uint8_t *src, size_t nx, int vb, int mb, uint64_t *m)
+{
+    size_t count = 0;
+#ifdef VW_SSE2
+    const __m128i thr = _mm_set1_epi8((char)(mb ^ 0x80));
+#endif
+    for (size_t w = 0, x0 = 0; x0 < nx; w++, x0 += 64) {
+        size_t len = nx - x0 < 64 ? nx - x0 : 64;
+        const uint8_t *p = src + x0 * vb;
+        uint64_t word = 0;
+#ifdef VW_SSE2
+        if (len == 64) {
+            for (int g = 0; g < 4; g++)
+                word |= (uint64_t)alpha16(p + g * 16 * vb, vb, thr) << (16 * g);
+        } else
+#endif
+        {
+            for (size_t b = 0; b < len; b++)
+                word |= (uint64_t)(p[b * vb + vb - 1] > mb) << b;
+        }
+        m[w] = word;
+        count += (size_t)__builtin_popcountll(word);
+    }
+    return count;
+}
+
+/* Copies the opaque voxels of a row (mask m, nx voxels at src) to dst, run
+ * by run. */
+static void pack_row(const uint8_t *src, const uint64_t *m, size_t W, size_t nx, int vb,
+                     uint8_t *dst)
+{
+    uint64_t carry = 0;
+    size_t start = 0;
+    int in = 0;
+    for (size_t w = 0; w < W; w++) {
+        uint64_t t = m[w] ^ ((m[w] << 1) | carry);
+        carry = m[w] >> 63;
+        while (t) {
+            size_t p = w * 64 + (size_t)__builtin_ctzll(t);
+            t &= t - 1;
+            if (in) {
+                memcpy(dst, src + start * vb, (p - start) * vb);
+                dst += (p - start) * vb;
+            } else {
+                start = p;
+            }
+            in ^= 1;
+        }
+    }
+    if (in)
+        memcpy(dst, src + start * vb, (nx - start) * vb);
+}
+
+/* Work item i (slice k0 + i of the slab): pass 0 masks its rows and counts
+ * their opaque voxels into roff[row + 1]; pass 1 (roff now prefix sums)
+ * packs their opaque voxels into V. */
+static void slab_item(void *arg, size_t begin, size_t end, int worker)
+{
+    bld *B = arg;
+    (void)worker;
+    size_t rowbytes = B->nx * B->vb;
+    for (size_t i = begin; i < end; i++)
+        for (size_t y = 0; y < B->ny; y++) {
+            size_t r = (B->k0 + i) * B->ny + y;
+            const uint8_t *src = B->slab + (i * B->ny + y) * rowbytes;
+            if (B->write == 0)
+                B->roff[r + 1] = (uint32_t)mask_row(src, B->nx, B->vb, B->mb, B->mask + r * B->W);
+            else if (B->roff[r + 1] > B->roff[r])
+                pack_row(src, B->mask + r * B->W, B->W, B->nx, B->vb,
+                         B->V + (size_t)B->roff[r] * B->vb);
+        }
+}
+
+/* Phase A for slices [k0, k1) at slab. */
+static int take_slab(bld *B, const uint8_t *slab, size_t k0, size_t k1, int nt)
+{
+    vw_ctx *ctx = B->ctx;
+    B->slab = slab;
+    B->k0 = k0;
+    B->write = 0;
+    vw__parallel_for(ctx, nt, k1 - k0, 1, slab_item, B);
+    size_t total = B->roff[k0 * B->ny];
+    for (size_t r = k0 * B->ny; r < k1 * B->ny; r++) {
+        total += B->roff[r + 1];
+        if (total > UINT32_MAX)
+            return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: more than %u "
+                           "non-transparent voxels exceed the 32-bit index", UINT32_MAX);
+        B->roff[r + 1] = (uint32_t)total;
+    }
+    size_t need = total * B->vb;
+    if (need > B->vcap) {
+        /* grow by half, or to the size this slab's rate predicts */
+        size_t cap = B->vcap + B->vcap / 2, guess = need / k1 * B->nz;
+        if (cap < guess)
+            cap = guess;
+        if (cap < need)
+            cap = need;
+        uint8_t *p = vw__realloc(ctx, B->V, cap);
+        if (!p)
+            return ctx->status;
+        B->V = p;
+        B->vcap = cap;
+    }
+    B->write = 1;
+    vw__parallel_for(ctx, nt, k1 - k0, 1, slab_item, B);
+    return VW_OK;
+}
+
+/* Run bytes of a scanline along x (mask row m) into runs (NULL: counted
+ * only); returns their number. */
+static size_t row_runs(const uint64_t *m, size_t W, size_t n, uint8_t *runs)
+{
+    size_t nb = 0, mark = 0;
+    int odd = 0;
+    uint64_t carry = 0;
+    uint8_t *p = runs;
+    for (size_t w = 0; w < W; w++) {
+        uint64_t t = m[w] ^ ((m[w] << 1) | carry);
+        carry = m[w] >> 63;
+        while (t) {
+            size_t q = w * 64 + (size_t)__builtin_ctzll(t);
+            t &= t - 1;
+            if (q == n)
+                break; /* the end of a run reaching the end of the line */
+            if (runs)
+                p = put_run(p, q - mark);
+            else
+                nb += run_bytes(q - mark);
+            mark = q;
+            odd ^= 1;
+        }
+    }
+    /* the last run reaches the end; a line ending transparent closes with
+     * an empty non-transparent run, as every line is (transparent,
+     * non-transparent) pairs */
+    if (runs) {
+        p = put_run(p, n - mark);
+        if (!odd)
+            *p++ = 0;
+        return (size_t)(p - runs);
+    }
+    return nb + run_bytes(n - mark) + !odd;
+}
+
+/* Work item z: the scanlines along x of slice z. */
+static void rows_item(void *arg, size_t begin, size_t end, int worker)
+{
+    bld *B = arg;
+    vw__rle_axis *ax = B->ax;
+    (void)worker;
+    for (size_t z = begin; z < end; z++)
+        for (size_t y = 0; y < B->ny; y++) {
+            size_t r = z * B->ny + y, s = y * B->st[1] + z * B->st[2];
+            const uint64_t *m = B->mask + r * B->W;
+            if (!B->write) {
+                ax->run_off[s] = (uint32_t)row_runs(m, B->W, B->nx, NULL);
+                ax->vox_off[s] = B->roff[r + 1] - B->roff[r];
+            } else {
+                row_runs(m, B->W, B->nx, ax->runs + ax->run_off[s]);
+                if (!B->adopt)
+                    memcpy(ax->vox + (size_t)ax->vox_off[s] * B->vb,
+                           B->V + (size_t)B->roff[r] * B->vb,
+                           (size_t)(B->roff[r + 1] - B->roff[r]) * B->vb);
             }
         }
-        for (size_t t = 0; t < count; t++) {
-            size_t j = j0 + t * dj, k = k0 + t * dk, line = k * ax->nj + j, nv;
-            if (!J->write) {
-                J->nr[line] = encode_line(tile + t * ni * vb, ni, vb, J->min_byte, NULL, NULL,
-                                          &nv);
-                J->nv[line] = nv;
-            } else {
-                encode_line(tile + t * ni * vb, ni, vb, J->min_byte,
-                            ax->runs + ax->run_off[line], ax->vox + (size_t)ax->vox_off[line] * vb,
-                            &nv);
-            }
+}
+
+/* Appends the opaque voxels of a mask row (packed at src) to their
+ * scanlines' voxel cursors vp[x]: the transpose at the heart of the
+ * scanlines along y and z, one voxel at a time (vb a constant). */
+static inline void scatter(uint8_t **vp, const uint64_t *m, size_t W, const uint8_t *src,
+                           int vb)
+{
+    for (size_t w = 0; w < W; w++) {
+        uint8_t **p = vp + w * 64;
+        for (uint64_t bits = m[w]; bits; bits &= bits - 1) {
+            int b = __builtin_ctzll(bits);
+            copy_voxel(p[b], src, vb);
+            p[b] += vb;
+            src += vb;
         }
     }
 }
 
-static int build_axis(vw_ctx *ctx, vw_rle *r, const vw_classified *cv, int c)
+/* The scanlines x = 0..nx-1 (scanline index sbase + x st[0]) through the
+ * n mask rows row0 + p rstride, p = 0..n-1, of n voxels each. */
+static void stack(bld *B, int worker, size_t row0, size_t rstride, size_t n, size_t sbase)
 {
+    vw__rle_axis *ax = B->ax;
+    const size_t nx = B->nx, W = B->W, sx = B->st[0];
+    const int vb = B->vb;
+    uint32_t *mark = B->mark + (size_t)worker * nx;
+    size_t *rc = B->rc + (size_t)worker * nx;
+    uint8_t **vp = B->vp + (size_t)worker * nx;
+    uint32_t *nr = ax->run_off + sbase, *nv = ax->vox_off + sbase;
+    memset(mark, 0, nx * sizeof *mark);
+    if (B->write)
+        for (size_t x = 0; x < nx; x++) {
+            rc[x] = nr[x * sx];
+            vp[x] = ax->vox + (size_t)nv[x * sx] * vb;
+        }
+    const uint64_t *prev = NULL;
+    for (size_t p = 0; p < n; p++) {
+        size_t row = row0 + p * rstride;
+        const uint64_t *m = B->mask + row * W;
+        for (size_t w = 0; w < W; w++) {
+            uint64_t pw = prev ? prev[w] : 0, t = m[w] ^ pw;
+            while (t) {
+                int b = __builtin_ctzll(t);
+                size_t x = w * 64 + (size_t)b, len = p - mark[x];
+                t &= t - 1;
+                if (B->write) {
+                    rc[x] = (size_t)(put_run(ax->runs + rc[x], len) - ax->runs);
+                } else {
+                    nr[x * sx] += (uint32_t)run_bytes(len);
+                    if ((pw >> b) & 1)
+                        nv[x * sx] += (uint32_t)len;
+                }
+                mark[x] = (uint32_t)p;
+            }
+        }
+        if (B->write && B->roff[row + 1] > B->roff[row]) {
+            const uint8_t *src = B->V + (size_t)B->roff[row] * vb;
+            if (vb == 2)
+                scatter(vp, m, W, src, 2);
+            else
+                scatter(vp, m, W, src, 4);
+        }
+        prev = m;
+    }
+    for (size_t x = 0; x < nx; x++) {
+        int last = prev && ((prev[x >> 6] >> (x & 63)) & 1);
+        size_t len = n - mark[x];
+        if (B->write) {
+            uint8_t *q = put_run(ax->runs + rc[x], len);
+            if (!last)
+                *q = 0;
+        } else {
+            nr[x * sx] += (uint32_t)(run_bytes(len) + !last);
+            if (last)
+                nv[x * sx] += (uint32_t)len;
+        }
+    }
+}
+
+/* Work item z: the scanlines along y of slice z. */
+static void cols_item(void *arg, size_t begin, size_t end, int worker)
+{
+    bld *B = arg;
+    for (size_t z = begin; z < end; z++)
+        stack(B, worker, z * B->ny, 1, B->ny, z * B->st[2]);
+}
+
+/* Work item y: the scanlines along z through row y of every slice. */
+static void cross_item(void *arg, size_t begin, size_t end, int worker)
+{
+    bld *B = arg;
+    for (size_t y = begin; y < end; y++)
+        stack(B, worker, y, B->ny, B->nz, y * B->st[1]);
+}
+
+/* Phase B for principal axis c. */
+static int build_axis(bld *B, vw_rle *r, int c, int nt)
+{
+    vw_ctx *ctx = B->ctx;
     vw__rle_axis *ax = &r->axis[c];
-    int perm[3];
-    vw__axis_perm(c, cv->spacing, perm);
-    size_t stride[3] = { 1, cv->dim[0], cv->dim[0] * cv->dim[1] };
-    ax->ni = cv->dim[perm[0]];
-    ax->nj = cv->dim[perm[1]];
-    ax->nk = cv->dim[perm[2]];
+    const int *perm = B->perm[c];
+    ax->ni = r->dim[perm[0]];
+    ax->nj = r->dim[perm[1]];
+    ax->nk = r->dim[perm[2]];
     size_t nlines = ax->nj * ax->nk;
-    rle_job J = { .cv = cv, .ax = ax, .vb = r->vbytes, .min_byte = r->min_byte };
-    for (int a = 0; a < 3; a++)
-        J.st[a] = stride[perm[a]];
-    /* group along whichever of j, k has the smaller memory stride */
-    J.group_j = J.st[1] < J.st[2];
-    size_t grouped = J.group_j ? ax->nj : ax->nk, other = J.group_j ? ax->nk : ax->nj;
-    J.ngroups_minor = (grouped + TILE - 1) / TILE;
-    size_t ngroups = J.ngroups_minor * other;
-    int nt = vw__threads(ctx, 0);
-    J.tiles = vw__calloc(ctx, (size_t)nt * TILE * ax->ni, (size_t)J.vb);
-    J.nr = vw__calloc(ctx, nlines, sizeof *J.nr);
-    J.nv = vw__calloc(ctx, nlines, sizeof *J.nv);
-    int st = VW_OK;
-    if (!J.tiles || !J.nr || !J.nv) {
-        st = ctx->status;
-        goto done;
-    }
-    vw__parallel_for(ctx, nt, ngroups, 1, encode_groups, &J);
-    size_t nruns = 0, nvox = 0;
-    for (size_t s = 0; s < nlines; s++) {
-        nruns += J.nr[s];
-        nvox += J.nv[s];
-    }
-    if (nruns > UINT32_MAX || nvox > UINT32_MAX) {
-        st = vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: %zu runs of %zu voxels exceed "
-                     "the 32-bit index", nruns, nvox);
-        goto done;
-    }
+    B->ax = ax;
+    B->st[perm[0]] = 0;
+    B->st[perm[1]] = 1;
+    B->st[perm[2]] = ax->nj;
+    /* along x, the z axis's scanlines are the rows of V in its order */
+    B->adopt = perm[0] == 0 && perm[2] == 2;
+    vw_range_fn fn = perm[0] == 0 ? rows_item : perm[0] == 1 ? cols_item : cross_item;
+    size_t items = perm[0] == 2 ? B->ny : B->nz;
     ax->run_off = vw__calloc(ctx, nlines + 1, sizeof *ax->run_off);
     ax->vox_off = vw__calloc(ctx, nlines + 1, sizeof *ax->vox_off);
-    ax->runs = vw__malloc(ctx, nruns ? nruns : 1);
-    ax->vox = vw__calloc(ctx, nvox ? nvox : 1, (size_t)r->vbytes);
-    if (!ax->run_off || !ax->vox_off || !ax->runs || !ax->vox) {
-        st = ctx->status;
-        goto done;
-    }
-    ax->nruns = nruns;
+    if (!ax->run_off || !ax->vox_off)
+        return ctx->status;
+    B->write = 0;
+    vw__parallel_for(ctx, nt, items, 1, fn, B);
     size_t ro = 0, vo = 0;
     for (size_t s = 0; s < nlines; s++) {
+        size_t nr = ax->run_off[s], nv = ax->vox_off[s];
         ax->run_off[s] = (uint32_t)ro;
         ax->vox_off[s] = (uint32_t)vo;
-        ro += J.nr[s];
-        vo += J.nv[s];
+        ro += nr;
+        vo += nv;
+        if (ro > UINT32_MAX)
+            return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: more than %u run bytes "
+                           "exceed the 32-bit index", UINT32_MAX);
     }
     ax->run_off[nlines] = (uint32_t)ro;
     ax->vox_off[nlines] = (uint32_t)vo;
-    r->nvox = vo;
-    J.write = 1;
-    vw__parallel_for(ctx, nt, ngroups, 1, encode_groups, &J);
-done:
-    vw__free(ctx, J.tiles);
-    vw__free(ctx, J.nr);
-    vw__free(ctx, J.nv);
-    return st;
+    ax->nruns = ro;
+    ax->runs = vw__malloc(ctx, ro ? ro : 1);
+    if (!ax->runs)
+        return ctx->status;
+    if (B->adopt) {
+        ax->vox = B->V;
+        B->V = NULL;
+    } else if (!(ax->vox = vw__malloc(ctx, (vo ? vo : 1) * (size_t)B->vb))) {
+        return ctx->status;
+    }
+    B->write = 1;
+    vw__parallel_for(ctx, nt, items, 1, fn, B);
+    return VW_OK;
+}
+
+static int stream(bld *B, vw_rle *r, const vw__slice_src *src)
+{
+    vw_ctx *ctx = B->ctx;
+    int nt = vw__threads(ctx, 0);
+    size_t rows = B->ny * B->nz, slice = B->nx * B->ny * B->vb;
+    size_t K = B->nz < SLAB ? B->nz : SLAB;
+    uint8_t *buf = NULL;
+    B->mask = vw__calloc(ctx, rows, B->W * sizeof *B->mask);
+    B->roff = vw__calloc(ctx, rows + 1, sizeof *B->roff);
+    B->mark = vw__calloc(ctx, (size_t)nt * B->nx, sizeof *B->mark);
+    B->rc = vw__calloc(ctx, (size_t)nt * B->nx, sizeof *B->rc);
+    B->vp = vw__calloc(ctx, (size_t)nt * B->nx, sizeof *B->vp);
+    if (!B->mask || !B->roff || !B->mark || !B->rc || !B->vp ||
+        (!src->direct && !(buf = vw__calloc(ctx, K, slice))))
+        return ctx->status;
+    int st = VW_OK;
+    for (size_t k0 = 0; k0 < B->nz && st == VW_OK; k0 += K) {
+        size_t k1 = B->nz - k0 < K ? B->nz : k0 + K;
+        const uint8_t *slab = NULL;
+        st = src->get(src->user, k0, k1, buf, &slab);
+        if (st == VW_OK)
+            st = take_slab(B, slab, k0, k1, nt);
+    }
+    vw__free(ctx, buf);
+    if (st != VW_OK)
+        return st;
+    r->nvox = B->roff[rows];
+    /* V to its exact size: it becomes the z axis's voxels */
+    if (B->vcap > r->nvox * B->vb || !B->V) {
+        size_t want = r->nvox ? r->nvox * B->vb : (size_t)B->vb;
+        uint8_t *p = vw__realloc(ctx, B->V, want);
+        if (!p)
+            return ctx->status;
+        B->V = p;
+        B->vcap = want;
+    }
+    for (int c = 0; c < 3; c++)
+        if ((st = build_axis(B, r, c, nt)) != VW_OK)
+            return vw__err_prefix(ctx, "axis %d", c);
+    return VW_OK;
+}
+
+int vw__rle_stream_perm(vw_ctx *ctx, vw_rle **out, const size_t dim[3],
+                        const double spacing[3], int color, double min_opacity,
+                        const vw__slice_src *src, const int perm[3][3])
+{
+    *out = NULL;
+    if (color != 1 && color != 3)
+        return vw__err(ctx, VW_ERR_ARG, "run-length encoding: color must be 1 or 3");
+    if (!(min_opacity >= 0 && min_opacity <= 1))
+        return vw__err(ctx, VW_ERR_ARG, "run-length encoding: minimum opacity %g is not in "
+                       "0..1", min_opacity);
+    size_t voxels, bytes;
+    for (int a = 0; a < 3; a++)
+        if (dim[a] < 1 || dim[a] > INT32_MAX / 4)
+            return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: dimension %zu is not in "
+                           "1..%d", dim[a], INT32_MAX / 4);
+    if (!vw__mul3(dim[0], dim[1], dim[2], &voxels) || !vw__mul(voxels, 4, &bytes))
+        return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: volume too large");
+    vw_rle *r = vw__calloc(ctx, 1, sizeof *r);
+    if (!r)
+        return ctx->status;
+    r->ctx = ctx;
+    memcpy(r->dim, dim, sizeof r->dim);
+    memcpy(r->spacing, spacing, sizeof r->spacing);
+    r->color = color;
+    r->vbytes = color + 1;
+    r->min_byte = vw__opacity_threshold(min_opacity);
+    bld B = { .ctx = ctx, .nx = dim[0], .ny = dim[1], .nz = dim[2], .W = (dim[0] + 63) / 64,
+              .vb = r->vbytes, .mb = r->min_byte };
+    for (int c = 0; c < 3; c++)
+        if (perm)
+            memcpy(B.perm[c], perm[c], sizeof B.perm[c]);
+        else
+            vw__axis_perm(c, spacing, B.perm[c]);
+    int st = stream(&B, r, src);
+    vw__free(ctx, B.mask);
+    vw__free(ctx, B.roff);
+    vw__free(ctx, B.V);
+    vw__free(ctx, B.mark);
+    vw__free(ctx, B.rc);
+    vw__free(ctx, B.vp);
+    if (st != VW_OK) {
+        vw_rle_free(r);
+        return vw__err_prefix(ctx, "run-length encoding");
+    }
+    *out = r;
+    return VW_OK;
+}
+
+int vw__rle_stream(vw_ctx *ctx, vw_rle **out, const size_t dim[3], const double spacing[3],
+                   int color, double min_opacity, const vw__slice_src *src)
+{
+    return vw__rle_stream_perm(ctx, out, dim, spacing, color, min_opacity, src, NULL);
+}
+
+static int dense_slices(void *user, size_t k0, size_t k1, uint8_t *buf, const uint8_t **out)
+{
+    const vw_classified *cv = user;
+    (void)k1;
+    (void)buf;
+    *out = cv->data + k0 * cv->dim[0] * cv->dim[1] * (size_t)(cv->color + 1);
+    return VW_OK;
 }
 
 int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_opacity)
@@ -187,34 +542,8 @@ int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_
     *out = NULL;
     if (!cv || (cv->color != 1 && cv->color != 3) || !cv->data)
         return vw__err(ctx, VW_ERR_ARG, "run-length encoding: not a classified volume");
-    if (!(min_opacity >= 0 && min_opacity <= 1))
-        return vw__err(ctx, VW_ERR_ARG, "run-length encoding: minimum opacity %g is not in "
-                       "0..1", min_opacity);
-    size_t lines;
-    for (int a = 0; a < 3; a++)
-        if (cv->dim[a] > INT32_MAX / 4)
-            return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: dimension %zu too large",
-                           cv->dim[a]);
-    if (!vw__mul3(cv->dim[0], cv->dim[1], cv->dim[2], &lines))
-        return vw__err(ctx, VW_ERR_LIMIT, "run-length encoding: volume too large");
-    vw_rle *r = vw__calloc(ctx, 1, sizeof *r);
-    if (!r)
-        return ctx->status;
-    r->ctx = ctx;
-    memcpy(r->dim, cv->dim, sizeof r->dim);
-    memcpy(r->spacing, cv->spacing, sizeof r->spacing);
-    r->color = cv->color;
-    r->vbytes = cv->color + 1;
-    r->min_byte = vw__opacity_threshold(min_opacity);
-    for (int c = 0; c < 3; c++) {
-        int st = build_axis(ctx, r, cv, c);
-        if (st != VW_OK) {
-            vw_rle_free(r);
-            return vw__err_prefix(ctx, "run-length encoding axis %d", c);
-        }
-    }
-    *out = r;
-    return VW_OK;
+    vw__slice_src src = { dense_slices, (void *)cv, 1 };
+    return vw__rle_stream(ctx, out, cv->dim, cv->spacing, cv->color, min_opacity, &src);
 }
 
 void vw_rle_free(vw_rle *r)
@@ -240,6 +569,16 @@ size_t vw_rle_bytes(const vw_rle *r, int axis)
 }
 
 size_t vw_rle_voxels(const vw_rle *r) { return r->nvox; }
+
+void vw_rle_info(const vw_rle *rle, size_t dim[3], double spacing[3], int *color)
+{
+    if (dim)
+        memcpy(dim, rle->dim, sizeof rle->dim);
+    if (spacing)
+        memcpy(spacing, rle->spacing, sizeof rle->spacing);
+    if (color)
+        *color = rle->color;
+}
 
 int vw_rle_decode(const vw_rle *r, int axis, vw_classified *out)
 {

@@ -120,6 +120,14 @@ int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max);
 void cli_pipeline_set_up(cli_pipeline *p, int axis, int sign);
 int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out, cli_timings *t);
+/* The same for the shear-warp renderer: the run-length encodings with
+ * `min_opacity`, made from a volume file by the low-memory precompute
+ * (vw_rle_classify: no dense classified volume; the volume is freed
+ * before this returns; t->classify is preparation, classification and
+ * encoding together), from a cache by vw_rle_build of its classified
+ * volume (freed before this returns; t->encode). */
+int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                          double min_opacity, vw_rle **out, cli_timings *t);
 /* Optional, before cli_parse: the command name for option errors, which
  * are then reported while parsing; without it they are reported by
  * cli_pipeline_load (still exit status 2, naming the option). */
@@ -154,6 +162,11 @@ void cli_view_default_up(cli_view *v, const char *path);
 typedef struct cli_renderer cli_renderer;
 int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_classified *cv,
                      cli_renderer **out);
+/* A shear-warp renderer over encodings made already (e.g. by
+ * cli_pipeline_load_rle); it takes ownership of rle (freed with the
+ * renderer, or here on failure). */
+int cli_renderer_new_rle(const char *cmd, const cli_view *v, vw_ctx *ctx, vw_rle *rle,
+                         cli_renderer **out);
 /* Renders `view` into img (width x height of the view, cv->color channels,
  * 8 bits).  Returns a vw_status. */
 int cli_renderer_render(cli_renderer *r, vw_image *img, const vw_view *view);

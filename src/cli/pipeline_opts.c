@@ -525,40 +525,66 @@ static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     return CLI_OK;
 }
 
-int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
-                      vw_classified **out, cli_timings *t)
+/* The volume in path (not a cache) read, and the parameters for it with
+ * the light and viewer in the reference view's object axes. */
+static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                      vw_volume **vol, vw_params *par)
+{
+    int rc;
+    p->input.cmd = cmd;
+    if ((rc = cli_input_read(cmd, &p->input, ctx, path, vol)))
+        return rc;
+    if ((rc = build_params(cmd, p, ctx, par, *vol))) {
+        vw_volume_free(*vol);
+        *vol = NULL;
+        return rc;
+    }
+    if (p->ref_up_axis != 2 || p->ref_up_sign != 1) {
+        reorient(par->shading.light, p->ref_up_axis, p->ref_up_sign);
+        reorient(par->shading.viewer, p->ref_up_axis, p->ref_up_sign);
+    }
+    return CLI_OK;
+}
+
+/* cli_pipeline_load (rle NULL: the classified volume into *cv) and
+ * cli_pipeline_load_rle (the encodings into *rle) in one. */
+static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                vw_classified **cv, vw_rle **rle, double min_opacity, cli_timings *t)
 {
     cli_timings dummy;
     vw_volume *vol = NULL;
+    vw_classified *dense = NULL;
     vw_params par;
-    int rc;
-    *out = NULL;
+    int rc, st;
     if (!t)
         t = &dummy;
     if (p->error[0])
         return cli_usage_error(cmd, "%s", p->error);
     double t0 = cli_now();
     if (vw_cache_probe(path)) {
-        rc = load_cache(cmd, p, ctx, path, out);
-        t->load = cli_now() - t0;
+        rc = load_cache(cmd, p, ctx, path, &dense);
+        double t1 = cli_now();
+        t->load = t1 - t0;
+        if (rc || !rle) {
+            *cv = dense;
+            return rc;
+        }
+        /* a cache holds the dense classified volume: encode it, drop it */
+        if (vw_rle_build(ctx, rle, dense, min_opacity))
+            rc = cli_lib_error(cmd, ctx);
+        vw_classified_free(dense);
+        t->encode = cli_now() - t1;
         return rc;
     }
-    p->input.cmd = cmd;
-    if ((rc = cli_input_read(cmd, &p->input, ctx, path, &vol)))
+    if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
         return rc;
     double t1 = cli_now();
     t->load = t1 - t0;
-    if ((rc = build_params(cmd, p, ctx, &par, vol))) {
-        vw_volume_free(vol);
-        return rc;
-    }
-    if (p->ref_up_axis != 2 || p->ref_up_sign != 1) {
-        reorient(par.shading.light, p->ref_up_axis, p->ref_up_sign);
-        reorient(par.shading.viewer, p->ref_up_axis, p->ref_up_sign);
-    }
-    /* One fused pass (window, gradient, shading, classification): the
-     * preparation's time is part of t->classify. */
-    int st = vw_classify_volume(ctx, out, vol, &par);
+    /* One fused pass (window, gradient, shading, classification, and
+     * for rle the encodings): the preparation's time is part of
+     * t->classify. */
+    st = rle ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
+             : vw_classify_volume(ctx, cv, vol, &par);
     vw_volume_free(vol);
     t->prep = 0;
     t->classify = cli_now() - t1;
@@ -571,6 +597,20 @@ int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     }
     vw_params_describe(&par, p->desc, sizeof p->desc);
     return CLI_OK;
+}
+
+int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                      vw_classified **out, cli_timings *t)
+{
+    *out = NULL;
+    return load(cmd, p, ctx, path, out, NULL, 0, t);
+}
+
+int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                          double min_opacity, vw_rle **out, cli_timings *t)
+{
+    *out = NULL;
+    return load(cmd, p, ctx, path, NULL, out, min_opacity, t);
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }

@@ -113,16 +113,28 @@ int cmd_render(int argc, char **argv)
     vw_image *img = NULL;
     cli_view_default_up(&v, pos[0]);
     cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
-    rc = cli_pipeline_load(CMD, p, ctx, pos[0], &cv, &t);
+    int color;
+    double t0;
+    if (v.renderer == CLI_SHEARWARP) {
+        /* the low-memory path: straight to the encodings, no dense volume */
+        vw_rle *rle = NULL;
+        rc = cli_pipeline_load_rle(CMD, p, ctx, pos[0], v.ropts.min_opacity, &rle, &t);
+        if (rc != CLI_OK)
+            goto done;
+        vw_rle_info(rle, NULL, NULL, &color);
+        t0 = cli_now();
+        rc = cli_renderer_new_rle(CMD, &v, ctx, rle, &r);
+        t.encode += cli_now() - t0;
+    } else {
+        rc = cli_pipeline_load(CMD, p, ctx, pos[0], &cv, &t);
+        if (rc != CLI_OK)
+            goto done;
+        color = cv->color;
+        rc = cli_renderer_new(CMD, &v, ctx, cv, &r);
+    }
     if (rc != CLI_OK)
         goto done;
-
-    double t0 = cli_now();
-    rc = cli_renderer_new(CMD, &v, ctx, cv, &r);
-    if (rc != CLI_OK)
-        goto done;
-    t.encode = cli_now() - t0;
-    if (vw_image_new(ctx, &img, v.view.width, v.view.height, cv->color, 8) != VW_OK) {
+    if (vw_image_new(ctx, &img, v.view.width, v.view.height, color, 8) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;
     }

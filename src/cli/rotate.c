@@ -6,6 +6,9 @@
  * views in equal steps of azimuth (the end angle excluded, so the sequence
  * loops).
  *
+ * With shear-warp the volume goes straight to the encodings
+ * (vw_rle_classify): the dense classified volume is never made.
+ *
  * Parallelism is frame-parallel (frames.c): each of --jobs worker threads
  * has its own context, shear-warp renderer and image, renders whole frames
  * single-threaded and encodes them itself.  Measured on the 2-core
@@ -193,8 +196,9 @@ typedef struct rotate_run {
     const rotate_opts *o;
     cli_view *v;
     vw_ctx *ctx;
-    const vw_classified *cv;
-    vw_rle *rle;
+    const vw_classified *cv; /* the ray caster's input (NULL for shear-warp) */
+    vw_rle *rle;             /* shear-warp's input */
+    int color;               /* channels of the images */
     worker *w;
     int nworkers;
     cli_stream stream;
@@ -302,7 +306,7 @@ static int workers_new(rotate_run *r, int threads_per_job)
         if ((r->rle && (vw_shearwarp_new(w->ctx, &w->sw, r->rle) ||
                         vw_shearwarp_set_filter(w->sw, (vw_warp_filter)r->v->warp_filter) ||
                         vw_shearwarp_set_supersample(w->sw, r->v->supersample))) ||
-            vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->cv->color, 8))
+            vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->color, 8))
             return cli_lib_error(CMD, w->ctx);
         if (r->streaming && !(w->rec = malloc(r->rec_bytes)))
             return cli_fail(CMD, "out of memory for a %zu-byte frame", r->rec_bytes);
@@ -345,6 +349,9 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
     size_t peak = vw_ctx_memory_peak(r->ctx);
     for (int i = 0; i < r->nworkers; i++)
         peak += vw_ctx_memory_peak(r->w[i].ctx);
+    size_t encoding = 0; /* the three run-length encodings (0: ray caster) */
+    for (int a = 0; r->rle && a < 3; a++)
+        encoding += vw_rle_bytes(r->rle, a);
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     FILE *fp = stdout;
@@ -357,7 +364,7 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
             "  \"interrupted\": %s,\n  \"width\": %d,\n  \"height\": %d,\n  \"channels\": %d,\n"
             "  \"renderer\": \"%s\",\n  \"jobs\": %d,\n",
             r->o->frames, first, end, r->written, status >= 128 ? "true" : "false",
-            r->v->view.width, r->v->view.height, r->cv->color,
+            r->v->view.width, r->v->view.height, r->color,
             r->rle ? "shearwarp" : "raycast", r->nworkers);
     fprintf(fp,
             "  \"timings\": {\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, "
@@ -366,9 +373,11 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
     fprintf(fp,
             "  \"precompute_seconds\": %.6f,\n  \"frames_seconds\": %.6f,\n"
             "  \"total_seconds\": %.6f,\n  \"fps\": %.3f,\n"
-            "  \"memory_peak_bytes\": %zu,\n  \"max_rss_bytes\": %ld\n}\n",
+            "  \"memory_peak_bytes\": %zu,\n  \"encoding_bytes\": %zu,\n"
+            "  \"max_rss_bytes\": %ld\n}\n",
             precompute_s, frames_s, precompute_s + frames_s,
-            frames_s > 0 ? (double)r->written / frames_s : 0.0, peak, ru.ru_maxrss * 1024L);
+            frames_s > 0 ? (double)r->written / frames_s : 0.0, peak, encoding,
+            ru.ru_maxrss * 1024L);
 }
 
 /* Checks the combination of output options; fills the stream shape later. */
@@ -434,18 +443,19 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     memset(&t, 0, sizeof t);
     double t0 = cli_now();
     vw_classified *cv = NULL;
-    int rc = cli_pipeline_load(CMD, p, r->ctx, input, &cv, &t);
+    /* shear-warp: the low-memory precompute, straight from the volume to
+     * the encodings (the raw volume is freed once classified, the dense
+     * classified volume never made: issue 10's memory budget) */
+    int rc = v->renderer == CLI_SHEARWARP
+                 ? cli_pipeline_load_rle(CMD, p, r->ctx, input, v->ropts.min_opacity, &r->rle, &t)
+                 : cli_pipeline_load(CMD, p, r->ctx, input, &cv, &t);
     if (rc)
         return cli_signal_status() ? cli_signal_status() : rc;
     r->cv = cv;
-    if (v->renderer == CLI_SHEARWARP) {
-        double te = cli_now();
-        if (vw_rle_build(r->ctx, &r->rle, cv, v->ropts.min_opacity)) {
-            rc = cli_lib_error(CMD, r->ctx);
-            goto out;
-        }
-        t.encode = cli_now() - te;
-    }
+    if (r->rle)
+        vw_rle_info(r->rle, NULL, NULL, &r->color);
+    else
+        r->color = cv->color;
     int threads = v->ropts.threads > 0 ? v->ropts.threads : vw_ctx_threads(r->ctx);
     if (threads <= 0)
         threads = vw_cpu_count();
@@ -465,7 +475,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         r->stream.width = v->view.width;
         r->stream.height = v->view.height;
         if (!r->stream.channels)
-            r->stream.channels = cv->color;
+            r->stream.channels = r->color;
         r->rec_bytes = cli_stream_frame_bytes(&r->stream);
     } else if (o->kind != OUT_GIF && (rc = make_folder(o->output))) {
         goto out;

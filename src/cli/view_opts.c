@@ -201,6 +201,12 @@ int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_c
                      cli_renderer **out)
 {
     *out = NULL;
+    if (v->renderer == CLI_SHEARWARP) {
+        vw_rle *rle;
+        if (vw_rle_build(ctx, &rle, cv, v->ropts.min_opacity) != VW_OK)
+            return cli_lib_error(cmd, ctx);
+        return cli_renderer_new_rle(cmd, v, ctx, rle, out);
+    }
     cli_renderer *r = calloc(1, sizeof *r);
     if (!r)
         return cli_fail(cmd, "out of memory");
@@ -208,11 +214,26 @@ int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_c
     r->ctx = ctx;
     r->cv = cv;
     r->ropts = v->ropts;
-    if (r->kind == CLI_SHEARWARP &&
-        (vw_rle_build(ctx, &r->rle, cv, r->ropts.min_opacity) != VW_OK ||
-         vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK ||
-         vw_shearwarp_set_filter(r->sw, (vw_warp_filter)v->warp_filter) != VW_OK ||
-         vw_shearwarp_set_supersample(r->sw, v->supersample) != VW_OK)) {
+    *out = r;
+    return CLI_OK;
+}
+
+int cli_renderer_new_rle(const char *cmd, const cli_view *v, vw_ctx *ctx, vw_rle *rle,
+                         cli_renderer **out)
+{
+    *out = NULL;
+    cli_renderer *r = calloc(1, sizeof *r);
+    if (!r) {
+        vw_rle_free(rle);
+        return cli_fail(cmd, "out of memory");
+    }
+    r->kind = CLI_SHEARWARP;
+    r->ctx = ctx;
+    r->ropts = v->ropts;
+    r->rle = rle;
+    if (vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK ||
+        vw_shearwarp_set_filter(r->sw, (vw_warp_filter)v->warp_filter) != VW_OK ||
+        vw_shearwarp_set_supersample(r->sw, v->supersample) != VW_OK) {
         cli_renderer_free(r);
         return cli_lib_error(cmd, ctx);
     }
