@@ -8,9 +8,10 @@
 #   CROSS_THREADS=0 scripts/cross-test.sh the THREADS=0 build instead
 #
 # s390x is big-endian: it proves the readers' byte-order handling on the
-# little-endian test files.  Prints one line per target and a summary
-# "cross: N passed, N failed"; exits 1 if any target failed.  Build dirs:
-# build-cross-ARCH/ (removed by `make clean`).
+# little-endian test files.  Prints one line per target (with the failing
+# programs and, counted, the reasons tests were skipped, under it) and a
+# summary "cross: N passed, N failed"; exits 1 if any target failed.
+# Build dirs: build-cross-ARCH/ (removed by `make clean`).
 #
 # How: the target's libraries (libc6, libpng, zlib, cmocka) are fetched
 # with `apt-get download` and unpacked into build-cross-ARCH/root, which is
@@ -116,19 +117,27 @@ run_target() {
         >>"$dir/cross.log" 2>&1
     local rc=$?
     tail -n 1 "$dir/cross.log"
+    grep '^failing programs:' "$dir/cross.log"
+    # why the skipped tests were skipped (tests/run.sh lists each one)
+    sed -n 's/^skipped: [^ ]* ([^)]*): //p' "$dir/cross.log" | sort | uniq -c |
+        sed 's/^ *\([0-9]*\) /    \1 skipped: /'
     return $rc
 }
 
 pass=0 fail=0
 for t in "${targets[@]}"; do
     printf '%-8s ' "$t"
+    start=$(date +%s)
     if out=$(run_target "$t" 2>&1); then
         pass=$((pass + 1))
-        echo "PASS  $out"
+        result=PASS
     else
         fail=$((fail + 1))
-        echo "FAIL  $out"
+        result=FAIL
     fi
+    # the first line is the summary: add the time the target took
+    printf '%s  %s (%d s)\n' "$result" "$(printf '%s\n' "$out" | head -n 1)" $(($(date +%s) - start))
+    printf '%s\n' "$out" | tail -n +2
 done
 echo "cross: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

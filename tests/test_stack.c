@@ -258,8 +258,8 @@ static int tiff_val16s(int x, int y, int k) { return x * 300 - y * 700 + k * 100
 static void test_multipage_tiff(void **state)
 {
     (void)state;
-    if (!vw_have_oiio())
-        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found); see test_without_oiio");
+    if (!vw_have_oiio()) /* test_without_oiio checks that build */
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
     vw_ctx *ctx = tu_ctx_new();
     const char *path = tu_tmp("pages.tif");
     write_tiff(path, 11, 6, 5, 8, 1, tiff_val8);
