@@ -3,7 +3,12 @@
  *   shade     vw_shaded_new (gradients + eq. 2 shading + quantization)
  *   classify  vw_shaded_classify into a new classified volume (table + map)
  *   reclass   vw_shaded_classify in place with another transfer function
- * Prints the median of --reps runs of each (seconds).
+ *   full      vw_classify_volume: what the tool does (window, gradient,
+ *             shading and table in one streaming pass, incl. statistics
+ *             and, for an automatic gradient_max, the gradient pre-pass)
+ * Prints the median of --reps runs of each (seconds), wall and process CPU.
+ * --gradient-max G: a fixed gradient_max (no pre-pass), as the side-by-side
+ * benchmark's driver uses.
  *
  * Also, with --premult, the measurement behind storing straight color:
  * the error of 8-bit premultiplied storage against 8-bit straight storage
@@ -11,7 +16,7 @@
  *
  *   cc -O2 -Iinclude scripts/bench-precompute.c build/libvoxwarp.a -lpng -lz -lm -pthread
  *   ./a.out [--reps N] [--threads N] [--rgb] [--preset NAME] [--premult]
- *           FILE | phantom:KIND:N ...
+ *           [--gradient-max G] FILE | phantom:KIND:N ...
  */
 #include <math.h>
 #include <stdio.h>
@@ -134,6 +139,7 @@ static void premult_error(const vw_classified *cv)
 int main(int argc, char **argv)
 {
     int reps = 5, threads = 0, color = 1, premult = 0;
+    double gmax = 0;
     const char *preset = NULL;
     int first = 1;
     for (; first < argc && strncmp(argv[first], "--", 2) == 0; first++) {
@@ -145,6 +151,8 @@ int main(int argc, char **argv)
             preset = argv[++first];
         else if (strcmp(argv[first], "--rgb") == 0)
             color = 3;
+        else if (strcmp(argv[first], "--gradient-max") == 0 && first + 1 < argc)
+            gmax = atof(argv[++first]);
         else if (strcmp(argv[first], "--premult") == 0)
             premult = 1;
         else {
@@ -154,7 +162,7 @@ int main(int argc, char **argv)
     }
     if (reps < 1 || reps > 100 || first >= argc) {
         fprintf(stderr, "usage: bench-precompute [--reps N] [--threads N] [--rgb] "
-                        "[--preset NAME] [--premult] FILE|phantom:KIND:N ...\n");
+                        "[--preset NAME] [--premult] [--gradient-max G] FILE|phantom:KIND:N ...\n");
         return 2;
     }
     vw_ctx *ctx = vw_ctx_new(NULL);
@@ -175,6 +183,8 @@ int main(int argc, char **argv)
             die(ctx, preset);
         if (color == 3)
             p.color = 3;
+        if (gmax > 0)
+            p.transfer.gradient_max = gmax;
         /* the second transfer function of a "user changed the ramp" step */
         vw_transfer t2 = p.transfer;
         t2.nopacity = 2;
@@ -183,7 +193,7 @@ int main(int argc, char **argv)
         t2.opacity_a[0] = 0;
         t2.opacity_x[1] = 0.7;
         t2.opacity_a[1] = 1;
-        double tp[100], ts[100], tc[100], tr[100], tot[100], ctot[100], cr[100];
+        double tp[100], ts[100], tc[100], tr[100], tot[100], ctot[100], cr[100], tf[100], cf[100];
         vw_classified *keep = NULL;
         for (int r = 0; r < reps; r++) {
             vw_volume *f1;
@@ -221,6 +231,13 @@ int main(int argc, char **argv)
                 keep = c0;
             }
             vw_classified_free(cv);
+            vw_classified *full = NULL;
+            double t5 = now(), c5 = cpu();
+            if (vw_classify_volume(ctx, &full, vol, &p))
+                die(ctx, "vw_classify_volume");
+            tf[r] = now() - t5;
+            cf[r] = cpu() - c5;
+            vw_classified_free(full);
         }
         printf("%s: %zux%zux%zu %s, %d threads, median of %d: prep %.4f s, gradient+shade "
                "%.4f s, classify %.4f s, gradient+shade+classify %.4f s, reclassify %.4f s\n",
@@ -229,6 +246,8 @@ int main(int argc, char **argv)
                median(tc, reps), median(tot, reps), median(tr, reps));
         printf("  cpu time (all threads): gradient+shade+classify %.4f s, reclassify %.4f s\n",
                median(ctot, reps), median(cr, reps));
+        printf("  full precompute (vw_classify_volume): wall %.4f s, cpu %.4f s\n",
+               median(tf, reps), median(cf, reps));
         if (keep) {
             premult_error(keep);
             vw_classified_free(keep);

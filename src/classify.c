@@ -9,6 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#endif
+
 void vw_transfer_init(vw_transfer *t)
 {
     memset(t, 0, sizeof *t);
@@ -228,12 +232,47 @@ static inline uint8_t scale_color(uint32_t K, uint32_t S)
     return (uint8_t)(c > 255 ? 255 : c);
 }
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+/* Gray, four voxels at a time: K S + 128 < 2^24 is exact in float and
+ * the division by 256 too, so this is scale_color's integer result. */
+static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
+                             uint8_t *o)
+{
+    const __m128 c128 = _mm_set1_ps(128.0f), inv256 = _mm_set1_ps(1.0f / 256.0f);
+    const __m128i lo8 = _mm_set1_epi32(0xff), z = _mm_setzero_si128();
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        __m128i x = _mm_setr_epi32((int)lut[vg[i]], (int)lut[vg[i + 1]], (int)lut[vg[i + 2]],
+                                   (int)lut[vg[i + 3]]);
+        int s4;
+        memcpy(&s4, S + i, 4);
+        __m128i s = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128(s4), z), z);
+        __m128 prod = _mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(x, 8)), _mm_cvtepi32_ps(s));
+        __m128i c = _mm_cvttps_epi32(_mm_mul_ps(_mm_add_ps(prod, c128), inv256));
+        c = _mm_packs_epi32(c, c);
+        c = _mm_packus_epi16(c, c); /* > 255 -> 255 */
+        __m128i a = _mm_and_si128(x, lo8);
+        a = _mm_packs_epi32(a, a);
+        a = _mm_packus_epi16(a, a);
+        _mm_storel_epi64((__m128i *)(o + 2 * i), _mm_unpacklo_epi8(c, a));
+    }
+    return i;
+}
+#else
+static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
+                             uint8_t *o)
+{
+    (void)lut, (void)vg, (void)S, (void)n, (void)o;
+    return 0;
+}
+#endif
+
 void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S, size_t n,
                        uint8_t *o)
 {
     if (t->lut1) {
         const uint32_t *lut = t->lut1;
-        for (size_t i = 0; i < n; i++) {
+        for (size_t i = classify_gray4(lut, vg, S, n, o); i < n; i++) {
             uint32_t x = lut[vg[i]];
             o[2 * i] = scale_color(x >> 8, S[i]);
             o[2 * i + 1] = (uint8_t)x;
@@ -293,22 +332,30 @@ int vw__ctable_new(vw_ctx *ctx, vw__ctable *tab, const vw_transfer *t, double sh
         tab->lut1 = vw__malloc(ctx, 65536 * sizeof *tab->lut1);
     else
         tab->lut3 = vw__malloc(ctx, 65536 * sizeof *tab->lut3);
-    if (!tab->lut1 && !tab->lut3)
+    tab->colored = (tab->lut1 || tab->lut3) ? vw__calloc(ctx, 65536 / 8, 1) : NULL;
+    if (!tab->colored) {
+        vw__ctable_free(ctx, tab);
         return ctx->status;
+    }
     for (int qf = 0; qf < 256; qf++)
         for (int qg = 0; qg < 256; qg++) {
             double a, c[3];
             vw_transfer_eval(t, vw__dequant_value(qf), vw__dequant_grad(qg), &a, c);
             uint32_t a8 = (uint32_t)(a * 255.0 + 0.5);
             size_t cell = (size_t)qf << 8 | (size_t)qg;
+            uint64_t K;
             if (tab->lut1) {
                 double lum = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
                 tab->lut1[cell] = color_fixed(lum, shade_max) << 8 | a8;
+                K = tab->lut1[cell] >> 8;
             } else {
                 tab->lut3[cell] = (uint64_t)color_fixed(c[2], shade_max) << 40 |
                                   (uint64_t)color_fixed(c[1], shade_max) << 24 |
                                   (uint64_t)color_fixed(c[0], shade_max) << 8 | a8;
+                K = tab->lut3[cell] >> 8;
             }
+            if (K)
+                tab->colored[cell >> 3] |= (uint8_t)(1u << (cell & 7));
         }
     return VW_OK;
 }
@@ -317,8 +364,10 @@ void vw__ctable_free(vw_ctx *ctx, vw__ctable *tab)
 {
     vw__free(ctx, tab->lut1);
     vw__free(ctx, tab->lut3);
+    vw__free(ctx, tab->colored);
     tab->lut1 = NULL;
     tab->lut3 = NULL;
+    tab->colored = NULL;
 }
 
 typedef struct unpack_job {
@@ -363,6 +412,16 @@ int vw__blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma)
     vw__parallel_for(ctx, 0, count, 65536, unpack_range, &job);
     vw_volume_free(b);
     return VW_OK;
+}
+
+int vw__transfer_uses_sigma(const vw_transfer *t)
+{
+    int any = t->nopacity > 0 && t->opacity_unit == VW_UNIT_SIGMA;
+    for (int n = 0; n < t->niso && n < VW_MAX_ISO; n++)
+        any |= t->iso[n].unit == VW_UNIT_SIGMA;
+    for (int n = 0; n < t->ntissue && n < VW_MAX_TISSUE; n++)
+        any |= t->tissue[n].unit == VW_UNIT_SIGMA;
+    return any;
 }
 
 int vw__transfer_uses_gmax(const vw_transfer *t)

@@ -18,27 +18,40 @@ static inline float diff1(const float *p, size_t pos, size_t n, size_t stride, f
     return (p[stride] - p[-(ptrdiff_t)stride]) * s;
 }
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#endif
+
+/* out[i] = (b[i] - a[i]) * c for i < n: the differences along y, z and
+ * (with a, b = row -+ 1) the interior of x.  SSE2 gives the same floats
+ * (one subtraction, one multiplication, each correctly rounded). */
+static void diff_rows(const float *a, const float *b, float c, size_t n, float *out)
+{
+    size_t i = 0;
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+    const __m128 cc = _mm_set1_ps(c);
+    for (; i + 4 <= n; i += 4)
+        _mm_storeu_ps(out + i, _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(b + i), _mm_loadu_ps(a + i)), cc));
+#endif
+    for (; i < n; i++)
+        out[i] = (b[i] - a[i]) * c;
+}
+
 void vw__gradient_row(const float *zm, const float *z0, const float *zp, float cz, size_t nx,
                       size_t ny, size_t j, const float s[3], float *gx, float *gy, float *gz)
 {
     const float *row = z0 + j * nx;
     /* y and z: whole rows at once, in memory order.  An axis of one voxel:
      * both neighbours are the voxel itself, so the difference is exactly 0. */
-    {
-        const float *a = j == 0 ? row : row - nx, *b = j == ny - 1 ? row : row + nx;
-        float c = (j == 0 || j == ny - 1) ? 2.0f * s[1] : s[1];
-        for (size_t i = 0; i < nx; i++) gy[i] = (b[i] - a[i]) * c;
-    }
-    {
-        const float *a = zm + j * nx, *b = zp + j * nx;
-        for (size_t i = 0; i < nx; i++) gz[i] = (b[i] - a[i]) * cz;
-    }
+    const float *a = j == 0 ? row : row - nx, *b = j == ny - 1 ? row : row + nx;
+    diff_rows(a, b, (j == 0 || j == ny - 1) ? 2.0f * s[1] : s[1], nx, gy);
+    diff_rows(zm + j * nx, zp + j * nx, cz, nx, gz);
     if (nx == 1) {
         gx[0] = 0.0f;
         return;
     }
     gx[0] = (row[1] - row[0]) * 2.0f * s[0];
-    for (size_t i = 1; i + 1 < nx; i++) gx[i] = (row[i + 1] - row[i - 1]) * s[0];
+    diff_rows(row, row + 2, s[0], nx - 2, gx + 1);
     gx[nx - 1] = (row[nx - 1] - row[nx - 2]) * 2.0f * s[0];
 }
 

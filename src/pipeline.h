@@ -44,10 +44,12 @@ void vw__window_span(const vw_volume *in, size_t start, size_t n, const float *l
                      double scale, float *out);
 /* Checks o; computes the window and the statistics of `in` restricted to
  * o's crop box (if any) exactly as vw_prep does.  Types of more than 16
- * bits need the box to be the whole volume (vw_prep crops them first). */
+ * bits need the box to be the whole volume (vw_prep crops them first).
+ * moments = 0: mean and stddev are not needed (left 0), so a value window
+ * reads no voxel. */
 int vw__prep_check(vw_ctx *ctx, const vw_prep_opts *o);
 int vw__prep_window(vw_ctx *ctx, const vw_volume *in, const vw_prep_opts *o,
-                    vw_prep_info *info);
+                    vw_prep_info *info, int moments);
 /* Whether vw_prep would do more than crop and window (blur, resample). */
 int vw__prep_is_whole_volume(const vw_prep_opts *o, const double spacing[3]);
 
@@ -87,11 +89,18 @@ static inline float vw__shader_depth(const vw__shader *sd, size_t j, size_t k)
 {
     return sd->d0 + sd->dstep[1] * (float)j + sd->dstep[2] * (float)k;
 }
+typedef struct vw__ctable vw__ctable;
 /* One row: quantized value and gradient index into vg, S bytes (nch per
- * voxel) into out, q_g counted in hist (may be NULL). */
+ * voxel) into out, q_g counted in hist (may be NULL).  With a table tab,
+ * voxels whose cell has color 0 (classified color 0 whatever S is) get
+ * S = 0 without shading: for callers that only classify the row. */
 void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
                    const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
-                   size_t *hist);
+                   size_t *hist, const vw__ctable *tab);
+/* The same, one voxel at a time (the reference of the SIMD path). */
+void vw__shade_row_ref(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                       const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                       size_t *hist);
 /* Only the q_g histogram of a row (the pre-pass of an automatic
  * gradient_max): the same q_g as vw__shade_row. */
 void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, size_t nx,
@@ -101,11 +110,19 @@ double vw__gradient_max(const size_t hist[256]);
 
 /* ---- classify.c: the table of section 5.1 ---- */
 
-typedef struct vw__ctable {
+struct vw__ctable {
     uint32_t *lut1;  /* gray: (K << 8) | alpha */
     uint64_t *lut3;  /* RGB: Kb << 40 | Kg << 24 | Kr << 8 | alpha */
+    uint8_t *colored; /* bit per cell: color K != 0 (8 KB, stays in L1) */
     int nshade;      /* S bytes per voxel: 1 or 3 */
-} vw__ctable;
+};
+
+/* Whether the cell has color 0, so its classified color is 0 whatever S
+ * is. */
+static inline int vw__ctable_colorless(const vw__ctable *t, unsigned cell)
+{
+    return !(t->colored[cell >> 3] >> (cell & 7) & 1);
+}
 
 /* Table for a transfer function already resolved and with gradient_max > 0
  * when it needs one. */
@@ -115,6 +132,8 @@ void vw__ctable_free(vw_ctx *ctx, vw__ctable *t);
 /* n voxels: classified bytes (color + 1 per voxel) into out. */
 void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S, size_t n,
                        uint8_t *out);
+/* Whether any of its values is in sigma units (so needs mean, stddev). */
+int vw__transfer_uses_sigma(const vw_transfer *t);
 /* Whether the transfer function reads G (so needs gradient_max). */
 int vw__transfer_uses_gmax(const vw_transfer *t);
 /* Resolves tin for the info and checks the opacity blur. */

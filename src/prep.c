@@ -562,12 +562,15 @@ static int int_stats(vw_ctx *ctx, const vw_volume *in, const size_t lo[3], const
 }
 
 int vw__prep_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
-                    vw_prep_info *info)
+                    vw_prep_info *info, int moments)
 {
     vw_stats s;
     double q[2] = { 0, 0 }, off;
-    int st;
-    if (vw__window_lut_size(v->type, &off)) {
+    int st = VW_OK;
+    memset(&s, 0, sizeof s);
+    if (o->window_mode == VW_WINDOW_VALUE && !moments) {
+        /* nothing reads the statistics: mean and stddev stay 0 */
+    } else if (vw__window_lut_size(v->type, &off)) {
         size_t lo[3] = { 0, 0, 0 }, dim[3] = { v->dim[0], v->dim[1], v->dim[2] };
         if (o->crop)
             for (int a = 0; a < 3; a++) {
@@ -666,7 +669,7 @@ int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *i
     }
     vw_prep_opts uncropped = *o; /* src is cropped already */
     uncropped.crop = 0;
-    st = vw__prep_window(ctx, src, &uncropped, info);
+    st = vw__prep_window(ctx, src, &uncropped, info, 1);
     if (!st)
         st = vw_volume_window(ctx, &cur, src, info->lo, info->hi);
     vw_volume_free(cropped);

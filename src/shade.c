@@ -111,13 +111,14 @@ static inline int grad_index(float m2, float *inv_out)
     return (int)(255.0f * sqrtf(m < 1.0f ? m : 1.0f) + 0.5f);
 }
 
-/* One row of voxels.  Everything the loop reads is copied into locals
- * first: the stores through uint8_t / uint16_t pointers may alias any
- * object, so reading sd fields inside the loop would reload them for
+/* Voxels [i0, i1) of a row, one at a time: the reference the SIMD path
+ * must reproduce bit for bit.  Everything the loop reads is copied into
+ * locals first: the stores through uint8_t / uint16_t pointers may alias
+ * any object, so reading sd fields inside the loop would reload them for
  * every voxel. */
-void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
-                   const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
-                   size_t *hist)
+static void shade_span(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                       const float *row, size_t i0, size_t i1, float drow, uint16_t *vg,
+                       uint8_t *out, size_t *hist, const vw__ctable *tab)
 {
     const float l0 = sd->l[0], l1 = sd->l[1], l2 = sd->l[2];
     const float h0 = sd->h[0], h1 = sd->h[1], h2 = sd->h[2];
@@ -132,7 +133,7 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
         K[c] = sd->ks[c] * tb;
     }
     const float cue0 = 1.0f / k1;
-    for (size_t i = 0; i < nx; i++) {
+    for (size_t i = i0; i < i1; i++) {
         float x = gx[i], y = gy[i], z = gz[i];
         float inv, diff = 0.0f, spec = 0.0f;
         int qg = grad_index(x * x + y * y + z * z, &inv);
@@ -153,12 +154,174 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
         if (hist)
             hist[qg]++;
         vg[i] = (uint16_t)(vw__quant_value(row[i]) << 8 | qg);
+        if (tab && vw__ctable_colorless(tab, vg[i])) {
+            for (int c = 0; c < nch; c++)
+                out[(size_t)nch * i + c] = 0;
+            continue;
+        }
         float cue = k2 == 0.0f ? cue0 : 1.0f / (k1 + k2 * (drow + di * (float)i));
         for (int c = 0; c < nch; c++) {
             int q = (int)(A[c] + cue * (D[c] * diff + K[c] * spec));
             out[(size_t)nch * i + c] = (uint8_t)(q > 255 ? 255 : q);
         }
     }
+}
+
+void vw__shade_row_ref(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                       const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                       size_t *hist)
+{
+    shade_span(sd, gx, gy, gz, row, 0, nx, drow, vg, out, hist, NULL);
+}
+
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+
+/* Four voxels at a time with the same operations in the same order as
+ * shade_span (SSE2 sqrt and division are correctly rounded like their
+ * scalar forms; no fused multiply-add), so the bytes are the same. */
+void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                   const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                   size_t *hist, const vw__ctable *tab)
+{
+    const __m128 l0 = _mm_set1_ps(sd->l[0]), l1 = _mm_set1_ps(sd->l[1]),
+                 l2 = _mm_set1_ps(sd->l[2]);
+    const __m128 h0 = _mm_set1_ps(sd->h[0]), h1 = _mm_set1_ps(sd->h[1]),
+                 h2 = _mm_set1_ps(sd->h[2]);
+    const __m128 v0 = _mm_set1_ps(sd->v[0]), v1 = _mm_set1_ps(sd->v[1]),
+                 v2 = _mm_set1_ps(sd->v[2]);
+    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
+    const __m128 tiny = _mm_set1_ps(1e-20f), c255 = _mm_set1_ps(255.0f);
+    const __m128 specn = _mm_set1_ps((float)VW__SPEC_N);
+    const __m128 sign = _mm_set1_ps(-0.0f);
+    const __m128 k1 = _mm_set1_ps(sd->k1), k2 = _mm_set1_ps(sd->k2),
+                 di = _mm_set1_ps(sd->dstep[0]), dr = _mm_set1_ps(drow);
+    const int nch = sd->nch, two = sd->two_sided, cue_const = sd->k2 == 0.0f;
+    const float *spec_tab = sd->spec;
+    const float tb = sd->to_byte;
+    __m128 A[3], D[3], K[3];
+    for (int c = 0; c < nch; c++) {
+        A[c] = _mm_set1_ps(sd->ka[c] * tb + 0.5f);
+        D[c] = _mm_set1_ps(sd->kd[c] * tb);
+        K[c] = _mm_set1_ps(sd->ks[c] * tb);
+    }
+    const __m128 cue0 = _mm_set1_ps(1.0f / sd->k1);
+    size_t n4 = nx & ~(size_t)3, i = 0;
+    for (; i < n4; i += 4) {
+        __m128 x = _mm_loadu_ps(gx + i), y = _mm_loadu_ps(gy + i), z = _mm_loadu_ps(gz + i);
+        __m128 m2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+        __m128 ok = _mm_cmpgt_ps(m2, tiny);
+        __m128 inv = _mm_and_ps(ok, _mm_div_ps(one, _mm_sqrt_ps(m2)));
+        __m128 m = _mm_min_ps(_mm_mul_ps(m2, inv), one);
+        __m128i qg = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(c255, _mm_sqrt_ps(m)), half));
+        qg = _mm_and_si128(qg, _mm_castps_si128(ok));
+        __m128i qf = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(row + i), c255), half));
+        /* (q_f << 8 | q_g), q_f clamped to 0..255 as vw__quant_value */
+        __m128i qf16 = _mm_packs_epi32(qf, qf);
+        qf16 = _mm_unpacklo_epi8(_mm_setzero_si128(), _mm_packus_epi16(qf16, qf16));
+        __m128i v16 = _mm_or_si128(qf16, _mm_packs_epi32(qg, qg));
+        _mm_storel_epi64((__m128i *)(vg + i), v16);
+        if (hist) {
+            int q[4];
+            _mm_storeu_si128((__m128i *)q, qg);
+            hist[q[0]]++, hist[q[1]]++, hist[q[2]]++, hist[q[3]]++;
+        }
+        if (tab && vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 0)) &&
+            vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 1)) &&
+            vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 2)) &&
+            vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 3))) {
+            static const uint8_t zeros[12];
+            if (nch == 1)
+                memcpy(out + i, zeros, 4);
+            else
+                memcpy(out + 3 * i, zeros, 12);
+            continue;
+        }
+        __m128 n0 = _mm_mul_ps(_mm_xor_ps(x, sign), inv), n1 = _mm_mul_ps(_mm_xor_ps(y, sign), inv),
+               n2 = _mm_mul_ps(_mm_xor_ps(z, sign), inv);
+        __m128 nl = _mm_add_ps(_mm_add_ps(_mm_mul_ps(n0, l0), _mm_mul_ps(n1, l1)),
+                               _mm_mul_ps(n2, l2));
+        __m128 nh = _mm_add_ps(_mm_add_ps(_mm_mul_ps(n0, h0), _mm_mul_ps(n1, h1)),
+                               _mm_mul_ps(n2, h2));
+        if (two) {
+            __m128 nv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(n0, v0), _mm_mul_ps(n1, v1)),
+                                   _mm_mul_ps(n2, v2));
+            __m128 flip = _mm_and_ps(_mm_cmplt_ps(nv, zero), sign);
+            nl = _mm_xor_ps(nl, flip);
+            nh = _mm_xor_ps(nh, flip);
+        }
+        /* inv = 0 (zero gradient) gives nl = nh = 0: no diffuse, no specular */
+        __m128 lit = _mm_cmpgt_ps(nl, zero);
+        __m128 diff = _mm_and_ps(lit, nl);
+        __m128 shine = _mm_and_ps(lit, _mm_cmpgt_ps(nh, zero));
+        __m128 spec = zero;
+        int smask = _mm_movemask_ps(shine);
+        if (smask) {
+            __m128i si = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_min_ps(nh, one), specn), half));
+            int idx[4];
+            float sv[4];
+            _mm_storeu_si128((__m128i *)idx, si);
+            for (int t = 0; t < 4; t++)
+                sv[t] = (smask >> t) & 1 ? spec_tab[idx[t]] : 0.0f;
+            spec = _mm_loadu_ps(sv);
+        }
+        __m128 cue = cue0;
+        if (!cue_const) {
+            __m128 fi = _mm_cvtepi32_ps(_mm_setr_epi32((int)i, (int)i + 1, (int)i + 2, (int)i + 3));
+            cue = _mm_div_ps(one, _mm_add_ps(k1, _mm_mul_ps(k2, _mm_add_ps(dr, _mm_mul_ps(di, fi)))));
+        }
+        if (nch == 1) {
+            __m128i q = _mm_cvttps_epi32(_mm_add_ps(
+                A[0], _mm_mul_ps(cue, _mm_add_ps(_mm_mul_ps(D[0], diff), _mm_mul_ps(K[0], spec)))));
+            q = _mm_packs_epi32(q, q);
+            q = _mm_packus_epi16(q, q);
+            int w = _mm_cvtsi128_si32(q);
+            memcpy(out + i, &w, 4);
+        } else {
+            int qc[3][4];
+            for (int c = 0; c < 3; c++)
+                _mm_storeu_si128((__m128i *)qc[c], _mm_cvttps_epi32(_mm_add_ps(
+                    A[c], _mm_mul_ps(cue, _mm_add_ps(_mm_mul_ps(D[c], diff),
+                                                     _mm_mul_ps(K[c], spec))))));
+            for (int t = 0; t < 4; t++)
+                for (int c = 0; c < 3; c++)
+                    out[3 * (i + (size_t)t) + (size_t)c] =
+                        (uint8_t)(qc[c][t] > 255 ? 255 : qc[c][t]);
+        }
+    }
+    shade_span(sd, gx, gy, gz, row, i, nx, drow, vg, out, hist, tab);
+}
+
+void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, size_t nx,
+                           size_t *hist)
+{
+    const __m128 one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
+    const __m128 tiny = _mm_set1_ps(1e-20f), c255 = _mm_set1_ps(255.0f);
+    size_t n4 = nx & ~(size_t)3, i = 0;
+    for (; i < n4; i += 4) {
+        __m128 x = _mm_loadu_ps(gx + i), y = _mm_loadu_ps(gy + i), z = _mm_loadu_ps(gz + i);
+        __m128 m2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+        __m128 ok = _mm_cmpgt_ps(m2, tiny);
+        __m128 inv = _mm_and_ps(ok, _mm_div_ps(one, _mm_sqrt_ps(m2)));
+        __m128 m = _mm_min_ps(_mm_mul_ps(m2, inv), one);
+        __m128i qg = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(c255, _mm_sqrt_ps(m)), half));
+        int q[4];
+        _mm_storeu_si128((__m128i *)q, _mm_and_si128(qg, _mm_castps_si128(ok)));
+        hist[q[0]]++, hist[q[1]]++, hist[q[2]]++, hist[q[3]]++;
+    }
+    for (; i < nx; i++) {
+        float inv;
+        hist[grad_index(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i], &inv)]++;
+    }
+}
+
+#else
+
+void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
+                   const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
+                   size_t *hist, const vw__ctable *tab)
+{
+    shade_span(sd, gx, gy, gz, row, 0, nx, drow, vg, out, hist, tab);
 }
 
 void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, size_t nx,
@@ -169,6 +332,8 @@ void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, si
         hist[grad_index(gx[i] * gx[i] + gy[i] * gy[i] + gz[i] * gz[i], &inv)]++;
     }
 }
+
+#endif
 
 /* The depth d of equation 2 as a linear function of the voxel index:
  * distance from the picture plane (perpendicular to the viewer direction),
@@ -277,7 +442,7 @@ static void shade_slices(void *arg, size_t k0, size_t k1, int worker)
             size_t base = k * slice + j * nx;
             vw__gradient_row(zm, z0, zp, cz, nx, ny, j, sd->gs, gx, gy, gz);
             vw__shade_row(sd, gx, gy, gz, f + base, nx, vw__shader_depth(sd, j, k),
-                          sh->vg + base, sh->shade + base * (size_t)sd->nch, hist);
+                          sh->vg + base, sh->shade + base * (size_t)sd->nch, hist, NULL);
         }
     }
 }

@@ -93,7 +93,7 @@ static void slab_run(void *arg, size_t b, size_t e, int w)
                     continue;
                 }
                 vw__shade_row(sd, gx, gy, gz, z0 + j * nx, nx, vw__shader_depth(sd, j, k), vg,
-                              S, NULL);
+                              S, NULL, &s->tab);
                 vw__classify_span(&s->tab, vg, S, nx,
                                   job->out + ((k - job->k0) * ny + j) * nx * vb);
             }
@@ -126,7 +126,7 @@ static int check_crop(vw_ctx *ctx, const vw_volume *in, const vw_prep_opts *o)
 /* The source: the input read through its crop box and window, or (for
  * whole-volume preparation) the prepared copy. */
 static int setup_source(vw__slicer *s, const vw_volume *vol, const vw_prep_opts *o,
-                        vw_prep_info *info)
+                        vw_prep_info *info, int moments)
 {
     vw_ctx *ctx = s->ctx;
     double off;
@@ -144,7 +144,7 @@ static int setup_source(vw__slicer *s, const vw_volume *vol, const vw_prep_opts 
         memcpy(s->spacing, s->own->spacing, sizeof s->spacing);
         return VW_OK;
     }
-    if ((st = vw__prep_window(ctx, vol, o, info)))
+    if ((st = vw__prep_window(ctx, vol, o, info, moments)))
         return vw__err_prefix(ctx, "preparing the volume");
     s->src = vol;
     for (int a = 0; a < 3; a++) {
@@ -198,7 +198,7 @@ int vw__slicer_new(vw_ctx *ctx, vw__slicer **out, const vw_volume *vol, const vw
     s->ctx = ctx;
     s->color = p->color;
     s->threads = vw__threads(ctx, 0);
-    int st = setup_source(s, vol, &p->prep, &info);
+    int st = setup_source(s, vol, &p->prep, &info, vw__transfer_uses_sigma(&p->transfer));
     if (!st)
         st = vw__shader_init(ctx, &s->sd, &p->shading, p->color, s->dim, s->spacing);
     if (!st)

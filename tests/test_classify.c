@@ -2,6 +2,8 @@
  * rule, the transition thickness on a ramp and the lookup-table path. */
 #include "testutil.h"
 
+#include "pipeline.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -404,6 +406,53 @@ static void test_presets(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The table reference of section 5.1 (SIMD where the target has it):
+ * color byte = min(255, (K S + 128) >> 8), alpha byte = the cell's, for
+ * every K up to 65535 (the fixed-point range) and every S, gray and RGB,
+ * with a span length that leaves a tail. */
+static void test_table_map_formula(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    enum { N = 1027 };
+    uint32_t *lut1 = test_malloc(65536 * sizeof *lut1);
+    uint64_t *lut3 = test_malloc(65536 * sizeof *lut3);
+    uint16_t vg[N];
+    uint8_t S[3 * N], o[4 * N];
+    unsigned seed = 99;
+    for (size_t c = 0; c < 65536; c++) {
+        seed = seed * 1103515245u + 12345u;
+        uint32_t K = c < 256 ? 65535 - (uint32_t)c : (seed >> 4) & 0xffff;
+        lut1[c] = K << 8 | (uint32_t)(c & 0xff);
+        lut3[c] = (uint64_t)(K ^ 0x5555) << 40 | (uint64_t)(K >> 1) << 24 | (uint64_t)K << 8 |
+                  (c * 7 & 0xff);
+    }
+    for (int i = 0; i < N; i++) {
+        seed = seed * 1103515245u + 12345u;
+        vg[i] = (uint16_t)(i < 256 ? i : (int)(seed >> 8));
+        for (int c = 0; c < 3; c++)
+            S[3 * i + c] = (uint8_t)(i < 256 ? 255 - c : (int)(seed >> (c + 3)));
+    }
+    for (int mode = 0; mode < 3; mode++) {
+        vw__ctable t = { mode == 0 ? lut1 : NULL, mode ? lut3 : NULL, NULL, mode == 2 ? 3 : 1 };
+        vw__classify_span(&t, vg, S, N, o);
+        int vb = mode ? 4 : 2, nc = mode ? 3 : 1;
+        for (int i = 0; i < N; i++) {
+            uint64_t x = mode ? lut3[vg[i]] : lut1[vg[i]];
+            for (int c = 0; c < nc; c++) {
+                uint32_t K = (uint32_t)(x >> (8 + 16 * c)) & 0xffff;
+                uint32_t s = S[mode == 2 ? 3 * i + c : mode ? i : i];
+                uint32_t want = (K * s + 128) >> 8;
+                assert_int_equal(o[vb * i + c], want > 255 ? 255 : want);
+            }
+            assert_int_equal(o[vb * i + nc], x & 0xff);
+        }
+    }
+    test_free(lut1);
+    test_free(lut3);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -418,6 +467,7 @@ int main(void)
         cmocka_unit_test(test_opacity_blur_keeps_colors),
         cmocka_unit_test(test_default_classification_shows_sphere),
         cmocka_unit_test(test_memory_limit_failures_are_clean),
+        cmocka_unit_test(test_table_map_formula),
         cmocka_unit_test(test_presets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -3,6 +3,8 @@
  * path against the direct formula. */
 #include "testutil.h"
 
+#include "pipeline.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -139,6 +141,63 @@ static void test_fast_path_matches_eq2(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The row kernel (SIMD where the target has it) gives the bytes of the
+ * one-voxel-at-a-time reference for gradients of every kind: zero, tiny,
+ * large (clamped q_g), facing toward and away from the viewer; with and
+ * without depth cue, one- and two-sided, one and three shading bytes, and
+ * a row length that leaves a tail. */
+static void test_row_kernel_matches_reference(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    enum { NX = 103 };
+    float gx[NX], gy[NX], gz[NX], row[NX];
+    uint16_t vg[NX], vg_ref[NX];
+    uint8_t out[3 * NX], out_ref[3 * NX];
+    size_t hist[256], hist_ref[256], hist_only[256];
+    unsigned seed = 12345;
+    for (int i = 0; i < NX; i++) {
+        float g[3];
+        for (int a = 0; a < 3; a++) {
+            seed = seed * 1103515245u + 12345u;
+            g[a] = ((float)((seed >> 8) & 0xffff) / 65535.0f - 0.5f) * (i % 7 == 0 ? 4.0f : 1.0f);
+        }
+        if (i % 11 == 0)
+            g[0] = g[1] = g[2] = 0.0f;         /* zero gradient */
+        if (i % 13 == 0)
+            g[0] = 1e-12f, g[1] = g[2] = 0.0f; /* below the zero threshold */
+        gx[i] = g[0], gy[i] = g[1], gz[i] = g[2];
+        row[i] = (float)i / (NX - 1);
+    }
+    size_t dim[3] = { NX, 9, 7 };
+    double sp[3] = { 1, 2, 0.5 };
+    for (int variant = 0; variant < 4; variant++) {
+        vw_shading s;
+        vw_shading_init(&s);
+        s.depth_cue[1] = variant & 1 ? 2.0 : 0.0;
+        s.two_sided = !(variant & 2);
+        s.ambient[2] = 0.4; /* per-channel for RGB */
+        for (int color = 1; color <= 3; color += 2) {
+            vw__shader sd;
+            assert_int_equal(vw__shader_init(ctx, &sd, &s, color, dim, sp), VW_OK);
+            assert_int_equal(sd.nch, color);
+            memset(hist, 0, sizeof hist);
+            memset(hist_ref, 0, sizeof hist_ref);
+            memset(hist_only, 0, sizeof hist_only);
+            float drow = vw__shader_depth(&sd, 3, 2);
+            vw__shade_row(&sd, gx, gy, gz, row, NX, drow, vg, out, hist, NULL);
+            vw__shade_row_ref(&sd, gx, gy, gz, row, NX, drow, vg_ref, out_ref, hist_ref);
+            vw__gradient_hist_row(gx, gy, gz, NX, hist_only);
+            assert_memory_equal(vg, vg_ref, sizeof vg);
+            assert_memory_equal(out, out_ref, (size_t)color * NX);
+            assert_memory_equal(hist, hist_ref, sizeof hist);
+            assert_memory_equal(hist_only, hist_ref, sizeof hist);
+            assert_true(hist_ref[0] >= NX / 11 && hist_ref[255] > 0); /* the cases occur */
+        }
+    }
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -147,6 +206,7 @@ int main(void)
         cmocka_unit_test(test_per_channel_coefficients),
         cmocka_unit_test(test_bad_coefficients_named),
         cmocka_unit_test(test_fast_path_matches_eq2),
+        cmocka_unit_test(test_row_kernel_matches_reference),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

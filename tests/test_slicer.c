@@ -119,6 +119,7 @@ static void test_i16_rgb_preset_depth_cue_per_channel(void **state)
     vw_params p;
     vw_params_init(&p);
     assert_int_equal(vw_preset_apply(ctx, &p, "ct-skin-bone"), VW_OK);
+    check_same(v, &p, 2, NULL); /* value window, data units: no statistics read */
     p.prep.window_mode = VW_WINDOW_PERCENTILE;
     p.prep.window[0] = 1;
     p.prep.window[1] = 99;
@@ -184,6 +185,13 @@ static void test_opacity_blur_and_gradient_max_given(void **state)
     vw_params_init(&p);
     p.transfer.gradient_max = 0.05;
     check_same(v, &p, 2, NULL);
+    p.prep.window_mode = VW_WINDOW_VALUE; /* the side-by-side benchmark's case */
+    p.prep.window[0] = 0;
+    p.prep.window[1] = 255;
+    p.transfer.opacity_unit = VW_UNIT_DATA;
+    p.transfer.opacity_x[0] = 60;
+    p.transfer.opacity_x[1] = 120;
+    check_same(v, &p, 1, NULL);
     p.blur_opacity = 1.2;
     static const size_t cuts[] = { 8, 0 };
     check_same(v, &p, 2, cuts);
