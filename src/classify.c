@@ -320,9 +320,44 @@ static uint32_t color_fixed(double c, double smax)
     return K > 65535 ? 65535 : (uint32_t)K;
 }
 
+typedef struct table_job {
+    vw__ctable *tab;
+    const vw_transfer *t;
+    double shade_max;
+} table_job;
+
+/* Rows qf of the table (a row's 256 cells own 32 bytes of `colored`, so
+ * rows can be filled by different workers). */
+static void table_rows(void *arg, size_t b, size_t e, int worker)
+{
+    const table_job *job = arg;
+    vw__ctable *tab = job->tab;
+    (void)worker;
+    for (size_t qf = b; qf < e; qf++)
+        for (int qg = 0; qg < 256; qg++) {
+            double a, c[3];
+            vw_transfer_eval(job->t, vw__dequant_value((int)qf), vw__dequant_grad(qg), &a, c);
+            uint32_t a8 = (uint32_t)(a * 255.0 + 0.5);
+            size_t cell = qf << 8 | (size_t)qg;
+            uint64_t K;
+            if (tab->lut1) {
+                double lum = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+                tab->lut1[cell] = color_fixed(lum, job->shade_max) << 8 | a8;
+                K = tab->lut1[cell] >> 8;
+            } else {
+                tab->lut3[cell] = (uint64_t)color_fixed(c[2], job->shade_max) << 40 |
+                                  (uint64_t)color_fixed(c[1], job->shade_max) << 24 |
+                                  (uint64_t)color_fixed(c[0], job->shade_max) << 8 | a8;
+                K = tab->lut3[cell] >> 8;
+            }
+            if (K)
+                tab->colored[cell >> 3] |= (uint8_t)(1u << (cell & 7));
+        }
+}
+
 /* Fills the 65536-cell table: cell (q_f, q_g) = the direct formula at the
  * cell's value and gradient, color pre-scaled by S_max (so that color byte
- * = K * S_byte / 256). */
+ * = K * S_byte / 256).  Threads: the context's. */
 int vw__ctable_new(vw_ctx *ctx, vw__ctable *tab, const vw_transfer *t, double shade_max,
                    int color, int nshade)
 {
@@ -337,26 +372,8 @@ int vw__ctable_new(vw_ctx *ctx, vw__ctable *tab, const vw_transfer *t, double sh
         vw__ctable_free(ctx, tab);
         return ctx->status;
     }
-    for (int qf = 0; qf < 256; qf++)
-        for (int qg = 0; qg < 256; qg++) {
-            double a, c[3];
-            vw_transfer_eval(t, vw__dequant_value(qf), vw__dequant_grad(qg), &a, c);
-            uint32_t a8 = (uint32_t)(a * 255.0 + 0.5);
-            size_t cell = (size_t)qf << 8 | (size_t)qg;
-            uint64_t K;
-            if (tab->lut1) {
-                double lum = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
-                tab->lut1[cell] = color_fixed(lum, shade_max) << 8 | a8;
-                K = tab->lut1[cell] >> 8;
-            } else {
-                tab->lut3[cell] = (uint64_t)color_fixed(c[2], shade_max) << 40 |
-                                  (uint64_t)color_fixed(c[1], shade_max) << 24 |
-                                  (uint64_t)color_fixed(c[0], shade_max) << 8 | a8;
-                K = tab->lut3[cell] >> 8;
-            }
-            if (K)
-                tab->colored[cell >> 3] |= (uint8_t)(1u << (cell & 7));
-        }
+    table_job job = { tab, t, shade_max };
+    vw__parallel_for(ctx, 0, 256, 16, table_rows, &job);
     return VW_OK;
 }
 
