@@ -94,6 +94,7 @@ typedef struct bld {
     uint32_t *mark;      /* per worker, nx: a stack scanline's last boundary */
     size_t *rc;          /* per worker, nx: its run write cursor */
     uint8_t **vp;        /* per worker, nx: its voxel write cursor */
+    uint64_t *planes;    /* per worker, 2 W PLANES: bit-sliced counters */
 } bld;
 
 #ifdef VW_SSE2
@@ -263,6 +264,52 @@ static size_t row_runs(const uint64_t *m, size_t W, size_t n, uint8_t *runs)
     return nb + run_bytes(n - mark) + !odd;
 }
 
+/* Bit-sliced counters: plane i of a word holds bit i of 64 counters, so
+ * one call adds a 0/1 to each of 64 scanlines' counts at once.  PLANES
+ * bits count to 511. */
+#define PLANES 9
+static inline void bs_add(uint64_t *c, uint64_t v)
+{
+    for (int i = 0; v; i++) {
+        uint64_t k = c[i] & v;
+        c[i] ^= v;
+        v = k;
+    }
+}
+
+static inline unsigned bs_get(const uint64_t *c, int b)
+{
+    unsigned v = 0;
+    for (int i = 0; i < PLANES; i++)
+        v |= (unsigned)((c[i] >> b) & 1) << i;
+    return v;
+}
+
+/* Run bytes of a scanline of n <= 256 voxels with nt boundaries, `opaque`
+ * non-transparent voxels, the last one non-transparent or not: one byte
+ * per run (a run ends at each boundary, the last at the end of the line,
+ * and a line ending transparent gets the empty closing run), except that
+ * a uniform line of 256 voxels is one run of 256, split into three bytes. */
+static inline size_t short_line_bytes(size_t n, size_t nt, size_t opaque, int last)
+{
+    return nt + 1 + !last + (n == 256 && (opaque == 0 || opaque == 256) ? 2 : 0);
+}
+
+/* row_runs's count for n <= 256 voxels with `opaque` of them set. */
+static size_t row_bytes_short(const uint64_t *m, size_t W, size_t n, size_t opaque)
+{
+    size_t nt = 0;
+    uint64_t carry = 0;
+    for (size_t w = 0; w < W; w++) {
+        uint64_t t = m[w] ^ ((m[w] << 1) | carry);
+        carry = m[w] >> 63;
+        if (w == W - 1 && n % 64)
+            t &= (UINT64_C(1) << (n % 64)) - 1; /* not the end of the line */
+        nt += (size_t)__builtin_popcountll(t);
+    }
+    return short_line_bytes(n, nt, opaque, (int)((m[(n - 1) >> 6] >> ((n - 1) & 63)) & 1));
+}
+
 /* Work item z: the scanlines along x of slice z. */
 static void rows_item(void *arg, size_t begin, size_t end, int worker)
 {
@@ -274,8 +321,10 @@ static void rows_item(void *arg, size_t begin, size_t end, int worker)
             size_t r = z * B->ny + y, s = y * B->st[1] + z * B->st[2];
             const uint64_t *m = B->mask + r * B->W;
             if (!B->write) {
-                ax->run_off[s] = (uint32_t)row_runs(m, B->W, B->nx, NULL);
-                ax->vox_off[s] = B->roff[r + 1] - B->roff[r];
+                size_t opaque = B->roff[r + 1] - B->roff[r];
+                ax->run_off[s] = (uint32_t)(B->nx <= 256 ? row_bytes_short(m, B->W, B->nx, opaque)
+                                                         : row_runs(m, B->W, B->nx, NULL));
+                ax->vox_off[s] = (uint32_t)opaque;
             } else {
                 row_runs(m, B->W, B->nx, ax->runs + ax->run_off[s]);
                 if (!B->adopt)
@@ -364,12 +413,43 @@ static void stack(bld *B, int worker, size_t row0, size_t rstride, size_t n, siz
     }
 }
 
+/* stack()'s counting pass for n <= 256: boundaries and non-transparent
+ * voxels counted for 64 scanlines at a time in bit-sliced counters. */
+static void stack_count_short(bld *B, int worker, size_t row0, size_t rstride, size_t n,
+                              size_t sbase)
+{
+    vw__rle_axis *ax = B->ax;
+    const size_t nx = B->nx, W = B->W, sx = B->st[0];
+    uint64_t *T = B->planes + (size_t)worker * W * 2 * PLANES, *O = T + W * PLANES;
+    memset(T, 0, W * 2 * PLANES * sizeof *T);
+    const uint64_t *prev = NULL;
+    for (size_t p = 0; p < n; p++) {
+        const uint64_t *m = B->mask + (row0 + p * rstride) * W;
+        for (size_t w = 0; w < W; w++) {
+            bs_add(T + w * PLANES, m[w] ^ (prev ? prev[w] : 0));
+            bs_add(O + w * PLANES, m[w]);
+        }
+        prev = m;
+    }
+    for (size_t x = 0; x < nx; x++) {
+        size_t w = x >> 6;
+        int b = (int)(x & 63);
+        unsigned nt = bs_get(T + w * PLANES, b), opaque = bs_get(O + w * PLANES, b);
+        ax->run_off[sbase + x * sx] =
+            (uint32_t)short_line_bytes(n, nt, opaque, (int)((prev[w] >> b) & 1));
+        ax->vox_off[sbase + x * sx] = opaque;
+    }
+}
+
 /* Work item z: the scanlines along y of slice z. */
 static void cols_item(void *arg, size_t begin, size_t end, int worker)
 {
     bld *B = arg;
     for (size_t z = begin; z < end; z++)
-        stack(B, worker, z * B->ny, 1, B->ny, z * B->st[2]);
+        if (!B->write && B->ny <= 256)
+            stack_count_short(B, worker, z * B->ny, 1, B->ny, z * B->st[2]);
+        else
+            stack(B, worker, z * B->ny, 1, B->ny, z * B->st[2]);
 }
 
 /* Work item y: the scanlines along z through row y of every slice. */
@@ -377,7 +457,10 @@ static void cross_item(void *arg, size_t begin, size_t end, int worker)
 {
     bld *B = arg;
     for (size_t y = begin; y < end; y++)
-        stack(B, worker, y, B->ny, B->nz, y * B->st[1]);
+        if (!B->write && B->nz <= 256)
+            stack_count_short(B, worker, y, B->ny, B->nz, y * B->st[1]);
+        else
+            stack(B, worker, y, B->ny, B->nz, y * B->st[1]);
 }
 
 /* Phase B for principal axis c. */
@@ -402,8 +485,11 @@ static int build_axis(bld *B, vw_rle *r, int c, int nt)
     ax->vox_off = vw__calloc(ctx, nlines + 1, sizeof *ax->vox_off);
     if (!ax->run_off || !ax->vox_off)
         return ctx->status;
+    /* runs of neighbouring items per chunk: neighbouring scanlines share
+     * cache lines of the output, which two threads should not both write */
+    size_t chunk = items / (8 * (size_t)nt) > 1 ? items / (8 * (size_t)nt) : 1;
     B->write = 0;
-    vw__parallel_for(ctx, nt, items, 1, fn, B);
+    vw__parallel_for(ctx, nt, items, chunk, fn, B);
     size_t ro = 0, vo = 0;
     for (size_t s = 0; s < nlines; s++) {
         size_t nr = ax->run_off[s], nv = ax->vox_off[s];
@@ -428,7 +514,7 @@ static int build_axis(bld *B, vw_rle *r, int c, int nt)
         return ctx->status;
     }
     B->write = 1;
-    vw__parallel_for(ctx, nt, items, 1, fn, B);
+    vw__parallel_for(ctx, nt, items, chunk, fn, B);
     return VW_OK;
 }
 
@@ -444,7 +530,8 @@ static int stream(bld *B, vw_rle *r, const vw__slice_src *src)
     B->mark = vw__calloc(ctx, (size_t)nt * B->nx, sizeof *B->mark);
     B->rc = vw__calloc(ctx, (size_t)nt * B->nx, sizeof *B->rc);
     B->vp = vw__calloc(ctx, (size_t)nt * B->nx, sizeof *B->vp);
-    if (!B->mask || !B->roff || !B->mark || !B->rc || !B->vp ||
+    B->planes = vw__calloc(ctx, (size_t)nt * B->W * 2 * PLANES, sizeof *B->planes);
+    if (!B->mask || !B->roff || !B->mark || !B->rc || !B->vp || !B->planes ||
         (!src->direct && !(buf = vw__calloc(ctx, K, slice))))
         return ctx->status;
     int st = VW_OK;
@@ -514,6 +601,7 @@ int vw__rle_stream_perm(vw_ctx *ctx, vw_rle **out, const size_t dim[3],
     vw__free(ctx, B.mark);
     vw__free(ctx, B.rc);
     vw__free(ctx, B.vp);
+    vw__free(ctx, B.planes);
     if (st != VW_OK) {
         vw_rle_free(r);
         return vw__err_prefix(ctx, "run-length encoding");

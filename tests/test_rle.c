@@ -315,6 +315,33 @@ static void test_rle_stream_every_axis_order(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Scanlines of 255, 256 and 257 voxels that are all transparent or all
+ * opaque (one run too long for a byte: 255, 0, 1) next to mixed ones,
+ * along each axis in turn. */
+static void test_rle_stream_uniform_lines(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    for (size_t n = 255; n <= 257; n++)
+        for (int a = 0; a < 3; a++) {
+            size_t dim[3] = { 3, 4, 5 };
+            dim[a] = n;
+            vw_classified *cv = noise_volume(ctx, dim, 1, (unsigned)(n + a));
+            for (size_t k = 0; k < dim[2]; k++)
+                for (size_t j = 0; j < dim[1]; j++)
+                    for (size_t i = 0; i < dim[0]; i++) {
+                        size_t c[3] = { i, j, k }, o = (c[(a + 1) % 3] + 2 * c[(a + 2) % 3]) % 3;
+                        uint8_t *v = cv->data + ((k * dim[1] + j) * dim[0] + i) * 2;
+                        if (o < 2)
+                            v[1] = o ? 255 : 0; /* a uniform line along a */
+                    }
+            check_stream(ctx, cv, 0.0, NULL);
+            vw_classified_free(cv);
+        }
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
 /* The same bytes with 1, 2 and 3 threads. */
 static void test_rle_stream_threads(void **state)
 {
@@ -433,6 +460,7 @@ int main(void)
         cmocka_unit_test(test_rle_size),
         cmocka_unit_test(test_rle_stream_equals_reference),
         cmocka_unit_test(test_rle_stream_every_axis_order),
+        cmocka_unit_test(test_rle_stream_uniform_lines),
         cmocka_unit_test(test_rle_stream_threads),
         cmocka_unit_test(test_rle_stream_source_error),
         cmocka_unit_test(test_rle_stream_every_allocation_may_fail),

@@ -6,9 +6,13 @@
  * thresholds (vw_render_opts.early_termination / min_opacity), the same
  * image sizes and views.
  *
- * Precompute = vw_classify_volume (window, gradient, shading and lookup
- * table in one pass, as the tool does) + vw_rle_build, with all cores; per
- * frame: vw_shearwarp_render only, for each --threads count.
+ * Precompute = vw_rle_classify, with all cores: window, gradient, shading,
+ * lookup table and the three run-length encodings in one pass over slabs
+ * of slices, as `voxwarp render` and `rotate` do (precompute_ms).  The
+ * stage breakdown is timed on the two-step path right after it:
+ * vw_classify_volume (classify_ms, the dense classified volume) and
+ * vw_rle_build of that volume (rle_ms); both paths give the same bytes.
+ * Per frame: vw_shearwarp_render only, for each --threads count.
  *
  *   voxwarp_driver --input brain.u8 --dim 128,128,84 --ramp 0:0,24:1 \
  *       --gradient-ramp 0:0,5:0,20:1 --sizes 256,512 --threads 1,2
@@ -34,14 +38,13 @@ static void check(vw_ctx *ctx, int status, const char *what)
     }
 }
 
-/* Precompute with voxwarp's pipeline (include/voxwarp.h, "Levoy's
+/* The volume and parameters of voxwarp's pipeline (include/voxwarp.h, "Levoy's
  * pipeline"): the 8-bit volume windowed 0..255 -> [0, 1], the product-form
  * transfer function with the value ramp in data units and the gradient
  * ramp in units of gradient_max = 1 working unit per L0 (= 255 of the
  * 8-bit values per voxel, so VolPack's gradient x maps to x / 255), eq. 2
  * shading for the reference view (view 0), two-sided as VolPack's. */
-static vw_classified *precompute(vw_ctx *ctx, const uint8_t *data, const bench_args *a,
-                                 double *ms)
+static vw_volume *setup(vw_ctx *ctx, const uint8_t *data, const bench_args *a, vw_params *out)
 {
     vw_volume *vol = NULL;
     check(ctx, vw_volume_new(ctx, &vol, a->dim, VW_U8), "vw_volume_new");
@@ -87,12 +90,8 @@ static vw_classified *precompute(vw_ctx *ctx, const uint8_t *data, const bench_a
         tf->ramp_color[c] = a->rgb ? a->material[c] : a->material[0];
 
     par.color = a->rgb ? 3 : 1;
-    vw_classified *cv = NULL;
-    double t0 = bench_now_ms();
-    check(ctx, vw_classify_volume(ctx, &cv, vol, &par), "vw_classify_volume");
-    *ms = bench_now_ms() - t0;
-    vw_volume_free(vol);
-    return cv;
+    *out = par;
+    return vol;
 }
 
 /* The saved view against another program's image of it. */
@@ -140,20 +139,32 @@ int main(int argc, char **argv)
     }
     vw_ctx_set_threads(ctx, 0);
 
-    double ms;
-    vw_classified *cv = precompute(ctx, data, &a, &ms);
+    vw_params par;
+    vw_volume *vol = setup(ctx, data, &a, &par);
+    vw_rle *rle = NULL, *rle2 = NULL;
+    vw_classified *cv = NULL;
     double t0 = bench_now_ms();
-    vw_rle *rle = NULL;
-    check(ctx, vw_rle_build(ctx, &rle, cv, a.min_opacity), "vw_rle_build");
-    double rle_ms = bench_now_ms() - t0;
+    check(ctx, vw_rle_classify(ctx, &rle, vol, &par, a.min_opacity), "vw_rle_classify");
+    double t1 = bench_now_ms();
+    check(ctx, vw_classify_volume(ctx, &cv, vol, &par), "vw_classify_volume");
+    double t2 = bench_now_ms();
+    check(ctx, vw_rle_build(ctx, &rle2, cv, a.min_opacity), "vw_rle_build");
+    double t3 = bench_now_ms();
+    for (int ax = 0; ax < 3; ax++)
+        if (vw_rle_bytes(rle, ax) != vw_rle_bytes(rle2, ax)) {
+            fprintf(stderr, NAME ": vw_rle_classify and vw_rle_build differ\n");
+            return 1;
+        }
+    vw_rle_free(rle2);
+    vw_classified_free(cv); /* the renderer reads only the encodings */
+    vw_volume_free(vol);
 
     size_t count = a.dim[0] * a.dim[1] * a.dim[2];
     printf("program voxwarp\n");
     printf("voxels %zu %zu\n", vw_rle_voxels(rle), count);
-    printf("precompute_ms %.3f classify_ms %.3f rle_ms %.3f\n", ms + rle_ms, ms, rle_ms);
+    printf("precompute_ms %.3f classify_ms %.3f rle_ms %.3f\n", t1 - t0, t2 - t1, t3 - t2);
     printf("encoding_bytes %zu\n", vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) +
                                        vw_rle_bytes(rle, 2));
-    vw_classified_free(cv); /* the renderer reads only the encodings */
 
     vw_shearwarp *sw = NULL;
     check(ctx, vw_shearwarp_new(ctx, &sw, rle), "vw_shearwarp_new");
