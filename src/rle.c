@@ -146,6 +146,22 @@ static size_t mask_row(const uint8_t *src, size_t nx, int vb, int mb, uint64_t *
     return count;
 }
 
+/* Copies n bytes (a run of voxels) and returns dst + n: most runs are a
+ * few voxels, for which a library memcpy call costs more than the copy. */
+static inline uint8_t *copy_run(uint8_t *dst, const uint8_t *src, size_t n)
+{
+    if (n > 32) {
+        memcpy(dst, src, n);
+        return dst + n;
+    }
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8)
+        memcpy(dst + i, src + i, 8);
+    for (; i < n; i += 2)
+        memcpy(dst + i, src + i, 2); /* n is even: 2 or 4 bytes per voxel */
+    return dst + n;
+}
+
 /* Copies the opaque voxels of a row (mask m, nx voxels at src) to dst, run
  * by run. */
 static void pack_row(const uint8_t *src, const uint64_t *m, size_t W, size_t nx, int vb,
@@ -161,8 +177,7 @@ static void pack_row(const uint8_t *src, const uint64_t *m, size_t W, size_t nx,
             size_t p = w * 64 + (size_t)__builtin_ctzll(t);
             t &= t - 1;
             if (in) {
-                memcpy(dst, src + start * vb, (p - start) * vb);
-                dst += (p - start) * vb;
+                dst = copy_run(dst, src + start * vb, (p - start) * vb);
             } else {
                 start = p;
             }
@@ -170,7 +185,7 @@ static void pack_row(const uint8_t *src, const uint64_t *m, size_t W, size_t nx,
         }
     }
     if (in)
-        memcpy(dst, src + start * vb, (nx - start) * vb);
+        copy_run(dst, src + start * vb, (nx - start) * vb);
 }
 
 /* Work item i (slice k0 + i of the slab): pass 0 masks its rows and counts
@@ -373,6 +388,12 @@ static void stack(bld *B, int worker, size_t row0, size_t rstride, size_t n, siz
     for (size_t p = 0; p < n; p++) {
         size_t row = row0 + p * rstride;
         const uint64_t *m = B->mask + row * W;
+        if (B->write && p + 2 < n) {
+            /* across the slices, rows are far apart: fetch ahead */
+            size_t ahead = row + 2 * rstride;
+            __builtin_prefetch(B->mask + ahead * W);
+            __builtin_prefetch(B->V + (size_t)B->roff[ahead] * vb);
+        }
         for (size_t w = 0; w < W; w++) {
             uint64_t pw = prev ? prev[w] : 0, t = m[w] ^ pw;
             while (t) {
