@@ -258,7 +258,44 @@ static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint
     }
     return i;
 }
+
+/* RGB, one voxel per vector: lanes (Kr, Kg, Kb, 0) times (S_r, S_g, S_b) as
+ * in classify_gray4; the alpha byte from the cell.  nshade 1 or 3. */
+static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8_t *S,
+                            int nshade, size_t n, uint8_t *o)
+{
+    const __m128 c128 = _mm_set1_ps(128.0f), inv256 = _mm_set1_ps(1.0f / 256.0f);
+    const __m128i z = _mm_setzero_si128();
+    size_t i = 0;
+    for (; i + 1 < n; i++) { /* the last voxel scalar: 4-byte loads of S */
+        __m128i x = _mm_loadl_epi64((const __m128i *)(lut + vg[i]));
+        __m128i K = _mm_unpacklo_epi16(_mm_srli_si128(x, 1), z);
+        uint32_t s3;
+        if (nshade == 1) {
+            s3 = S[i] * 0x010101u;
+        } else {
+            memcpy(&s3, S + 3 * i, 4);
+            s3 &= 0xffffffu;
+        }
+        __m128i sv = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)s3), z), z);
+        __m128 prod = _mm_mul_ps(_mm_cvtepi32_ps(K), _mm_cvtepi32_ps(sv));
+        __m128i c = _mm_cvttps_epi32(_mm_mul_ps(_mm_add_ps(prod, c128), inv256));
+        c = _mm_packs_epi32(c, c);
+        c = _mm_packus_epi16(c, c);
+        uint32_t w = ((uint32_t)_mm_cvtsi128_si32(c) & 0xffffffu) |
+                     (uint32_t)(_mm_cvtsi128_si32(x) & 0xff) << 24;
+        memcpy(o + 4 * i, &w, 4);
+    }
+    return i;
+}
 #else
+static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8_t *S,
+                            int nshade, size_t n, uint8_t *o)
+{
+    (void)lut, (void)vg, (void)S, (void)nshade, (void)n, (void)o;
+    return 0;
+}
+
 static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
                              uint8_t *o)
 {
@@ -279,7 +316,7 @@ void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S
         }
     } else if (t->nshade == 1) {
         const uint64_t *lut = t->lut3;
-        for (size_t i = 0; i < n; i++) {
+        for (size_t i = classify_rgb1(lut, vg, S, 1, n, o); i < n; i++) {
             uint64_t x = lut[vg[i]];
             uint32_t s = S[i];
             o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, s);
@@ -289,7 +326,7 @@ void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S
         }
     } else {
         const uint64_t *lut = t->lut3;
-        for (size_t i = 0; i < n; i++) {
+        for (size_t i = classify_rgb1(lut, vg, S, 3, n, o); i < n; i++) {
             uint64_t x = lut[vg[i]];
             o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, S[3 * i]);
             o[4 * i + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, S[3 * i + 1]);

@@ -499,8 +499,18 @@ static void hist_slices(void *arg, size_t k0, size_t k1, int worker)
             size_t base = ((k + job->lo[2]) * ny + j + job->lo[1]) * nx + job->lo[0];
             switch (job->in->type) {
             case VW_U8: {
+                /* four counters per value: neighbouring voxels of equal
+                 * value (most of them) do not wait for each other's
+                 * increment; summed below */
                 const uint8_t *d = (const uint8_t *)job->in->data + base;
-                for (size_t i = 0; i < n; i++) h[d[i]]++;
+                size_t *h4 = h + 256, i = 0;
+                for (; i + 4 <= n; i += 4) {
+                    h4[d[i]]++;
+                    h4[256 + d[i + 1]]++;
+                    h4[512 + d[i + 2]]++;
+                    h4[768 + d[i + 3]]++;
+                }
+                for (; i < n; i++) h[d[i]]++;
                 break;
             }
             case VW_I8: {
@@ -529,22 +539,24 @@ static int int_stats(vw_ctx *ctx, const vw_volume *in, const size_t lo[3], const
     int threads = vw__threads(ctx, 0);
     hist_job job = { in, { lo[0], lo[1], lo[2] }, { dim[0], dim[1], dim[2] },
                      vw__window_lut_size(in->type, &off), NULL };
+    if (in->type == VW_U8)
+        job.nb = 5 * 256; /* the histogram and four partial ones (hist_slices) */
     job.hist = vw__calloc(ctx, job.nb * (size_t)threads, sizeof *job.hist);
     if (!job.hist)
         return ctx->status;
     vw__parallel_for(ctx, threads, dim[2], 4, hist_slices, &job);
-    size_t *h = job.hist;
-    for (int w = 1; w < threads; w++)
-        for (size_t b = 0; b < job.nb; b++)
-            h[b] += job.hist[(size_t)w * job.nb + b];
+    size_t *h = job.hist, stride = job.nb, nb = in->type == VW_U8 ? 256 : job.nb;
+    for (int w = 0; w < threads; w++)
+        for (size_t b = w ? 0 : nb; b < stride; b++)
+            h[b % nb] += job.hist[(size_t)w * stride + b];
     double sum = 0, sum2 = 0;
-    size_t n = dim[0] * dim[1] * dim[2], first = job.nb, last = 0;
-    for (size_t b = 0; b < job.nb; b++)
+    size_t n = dim[0] * dim[1] * dim[2], first = nb, last = 0;
+    for (size_t b = 0; b < nb; b++)
         if (h[b]) {
             double v = (double)b + off, c = (double)h[b];
             sum += v * c;
             sum2 += v * v * c;
-            if (first == job.nb)
+            if (first == nb)
                 first = b;
             last = b;
         }
@@ -556,7 +568,7 @@ static int int_stats(vw_ctx *ctx, const vw_volume *in, const size_t lo[3], const
     double var = sum2 / (double)n - s->mean * s->mean;
     s->stddev = var > 0 ? sqrt(var) : 0;
     if (o->window_mode == VW_WINDOW_PERCENTILE)
-        vw__hist_percentiles(h, job.nb, -off, n, o->window, 2, q);
+        vw__hist_percentiles(h, nb, -off, n, o->window, 2, q);
     vw__free(ctx, job.hist);
     return VW_OK;
 }

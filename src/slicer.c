@@ -107,7 +107,9 @@ static int run(vw__slicer *s, size_t k0, size_t k1, uint8_t *out)
     size_t n = k1 - k0;
     if (n == 0)
         return VW_OK;
-    size_t slab = (n + 4 * (size_t)s->threads - 1) / (4 * (size_t)s->threads);
+    /* one item per thread (each windows two slices beyond its own), but at
+     * most SLAB slices, so that a slow worker does not hold up the rest */
+    size_t slab = (n + (size_t)s->threads - 1) / (size_t)s->threads;
     slab = slab < 1 ? 1 : slab > SLAB ? SLAB : slab;
     slab_job job = { s, k0, k1, slab, out };
     return vw__parallel_for(s->ctx, s->threads, (n + slab - 1) / slab, 1, slab_run, &job);

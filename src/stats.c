@@ -16,16 +16,25 @@ int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
     for (size_t b = 0; b < n; b += 65536) {
         size_t e = b + 65536 < n ? b + 65536 : n;
         double s = 0, s2 = 0;
-        for (size_t i = b; i < e; i++) {
-            double v = vw_volume_get_index(vol, i);
-            if (!isfinite(v))
-                continue;
-            finite++;
-            if (v < lo) lo = v;
-            if (v > hi) hi = v;
-            s += v;
-            s2 += v * v;
+#define VW_STATS_BLOCK(GET)                  \
+        for (size_t i = b; i < e; i++) {     \
+            double v = (GET);                \
+            if (!isfinite(v))                \
+                continue;                    \
+            finite++;                        \
+            if (v < lo) lo = v;              \
+            if (v > hi) hi = v;              \
+            s += v;                          \
+            s2 += v * v;                     \
         }
+        /* f32 (float data, the phantoms) read directly: same sums */
+        if (vol->type == VW_F32) {
+            const float *f = vol->data;
+            VW_STATS_BLOCK(f[i])
+        } else {
+            VW_STATS_BLOCK(vw_volume_get_index(vol, i))
+        }
+#undef VW_STATS_BLOCK
         sum += s;
         sum2 += s2;
     }

@@ -203,6 +203,59 @@ static void test_crop_and_isotropic(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The statistics of integer data come from one histogram pass (per
+ * worker, four partial counts for 8 bits): the same percentiles as
+ * vw_volume_percentiles and the same mean and standard deviation as
+ * vw_volume_stats, on the crop box, for each integer type and 1 or 3
+ * threads. */
+static void test_integer_statistics_by_histogram(void **state)
+{
+    (void)state;
+    const vw_type types[] = { VW_U8, VW_I8, VW_U16, VW_I16 };
+    for (int ti = 0; ti < 4; ti++)
+        for (int threads = 1; threads <= 3; threads += 2) {
+            vw_ctx *ctx = vw_ctx_new(NULL);
+            vw_ctx_set_threads(ctx, threads);
+            vw_volume *v, *c, *f1;
+            size_t dim[3] = { 37, 11, 13 };
+            assert_int_equal(vw_volume_new(ctx, &v, dim, types[ti]), VW_OK);
+            unsigned seed = 7;
+            for (size_t n = 0; n < 37 * 11 * 13; n++) {
+                seed = seed * 1103515245u + 12345u;
+                int x = (int)((seed >> 9) % 200) - (types[ti] == VW_I8 || types[ti] == VW_I16 ? 90 : 0);
+                switch (types[ti]) {
+                case VW_U8: ((uint8_t *)v->data)[n] = (uint8_t)x; break;
+                case VW_I8: ((int8_t *)v->data)[n] = (int8_t)x; break;
+                case VW_U16: ((uint16_t *)v->data)[n] = (uint16_t)(x * 300); break;
+                default: ((int16_t *)v->data)[n] = (int16_t)(x * 100); break;
+                }
+            }
+            vw_prep_opts o;
+            vw_prep_opts_init(&o);
+            o.window[0] = 3.7;
+            o.window[1] = 91.2;
+            o.crop = 1;
+            size_t lo[3] = { 3, 1, 2 }, hi[3] = { 36, 10, 13 };
+            memcpy(o.crop_lo, lo, sizeof lo);
+            memcpy(o.crop_hi, hi, sizeof hi);
+            vw_prep_info info;
+            assert_int_equal(vw_prep(ctx, &f1, &info, v, &o), VW_OK);
+            assert_int_equal(vw_volume_crop(ctx, &c, v, lo, hi), VW_OK);
+            double q[2];
+            vw_stats st;
+            assert_int_equal(vw_volume_percentiles(ctx, c, o.window, 2, q), VW_OK);
+            assert_int_equal(vw_volume_stats(ctx, c, &st), VW_OK);
+            assert_true(info.lo == q[0] && info.hi == q[1]);
+            assert_true(fabs(info.mean - st.mean) <= 1e-12 * fabs(st.mean));
+            assert_true(fabs(info.stddev - st.stddev) <= 1e-9 * st.stddev);
+            assert_true(st.stddev > 0 && q[1] > q[0]);
+            vw_volume_free(f1);
+            vw_volume_free(c);
+            vw_volume_free(v);
+            vw_ctx_free(ctx);
+        }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -213,6 +266,7 @@ int main(void)
         cmocka_unit_test(test_blur_smooths_a_step),
         cmocka_unit_test(test_bspline_keeps_constants_and_ramps),
         cmocka_unit_test(test_crop_and_isotropic),
+        cmocka_unit_test(test_integer_statistics_by_histogram),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
