@@ -44,6 +44,8 @@ typedef struct args {
     int up;
     int bicubic;
     int ss;             /* --supersample: 0 automatic */
+    int refdiv;         /* --fine-ref N: also compare with a ray caster at step / N */
+    double az_offset;   /* --az-offset D: rotate's frames start D degrees later */
     const char *save;
 } args;
 
@@ -283,7 +285,9 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
     vw_render_opts o;
     base_opts(a, &o);
     vw_image *sa = new_image(ctx, &v, cv->color), *ra = new_image(ctx, &v, cv->color);
+    vw_image *fa = new_image(ctx, &v, cv->color);
     double *ps = malloc(sizeof(double) * a->views), worst = INFINITY, waz = 0, wel = 0;
+    double *pf[2] = { malloc(sizeof(double) * a->views), malloc(sizeof(double) * a->views) };
     double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
     for (int n = 0; n < a->views; n++) {
         double z = 1 - (2.0 * n + 1) / a->views, r = sqrt(1 - z * z);
@@ -305,6 +309,19 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
         if (vw_image_compare(ctx, &d, sa, ra, 0) != VW_OK)
             die("compare", ctx);
         ps[n] = d.psnr;
+        if (a->refdiv > 1) {
+            /* a finer ray caster (step / N, opacity corrected): which of
+             * the two is nearer the converged image */
+            vw_render_opts of = o;
+            of.step = o.step / a->refdiv;
+            vw_image_diff ds, dr;
+            if (vw_raycast(ctx, fa, cv, &v, &of) != VW_OK ||
+                vw_image_compare(ctx, &ds, sa, fa, 0) != VW_OK ||
+                vw_image_compare(ctx, &dr, ra, fa, 0) != VW_OK)
+                die("fine ray caster", ctx);
+            pf[0][n] = ds.psnr;
+            pf[1][n] = dr.psnr;
+        }
         if (d.psnr < worst) {
             worst = d.psnr;
             waz = v.azimuth;
@@ -316,6 +333,18 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
     double med = median(ps, a->views);
     printf("psnr views %d median %.2f worst %.2f worst_view az %.1f el %.1f\n", a->views, med,
            worst, waz, wel);
+    if (a->refdiv > 1) {
+        double w[2] = { INFINITY, INFINITY };
+        for (int n = 0; n < a->views; n++)
+            for (int k = 0; k < 2; k++)
+                w[k] = fmin(w[k], pf[k][n]);
+        printf("fine_ref step/%d: shearwarp median %.2f worst %.2f | raycast median %.2f "
+               "worst %.2f\n", a->refdiv, median(pf[0], a->views), w[0],
+               median(pf[1], a->views), w[1]);
+    }
+    free(pf[0]);
+    free(pf[1]);
+    vw_image_free(fa);
     free(ps);
     vw_image_free(sa);
     vw_image_free(ra);
@@ -353,8 +382,8 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
     for (int r = 0; r < 2; r++)
         for (int b = 0; b < 2; b++)
             img[r][b] = new_image(ctx, &v, cv->color);
-    double d[2][10], l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
-    double az0 = floor(find_switch(ctx, v, cv)) - 5;
+    double d[2][10], e[11], l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    double az0 = floor(find_switch(ctx, v, cv)) - 5 + a->az_offset;
     for (int n = 0; n <= 10; n++) {
         v.azimuth = az0 + n;
         double M[3][4];
@@ -366,6 +395,12 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
         vw_image *s = img[0][n & 1], *r = img[1][n & 1];
         if (vw_shearwarp_render(sw, s, &v, &o) != VW_OK || vw_raycast(ctx, r, cv, &v, &o) != VW_OK)
             die("rendering", ctx);
+        /* shear-warp's error against the ray caster: a step in it at the
+         * switch is what a jump in the frame differences is made of */
+        vw_image_diff de;
+        if (vw_image_compare(ctx, &de, s, r, 0) != VW_OK)
+            die("compare", ctx);
+        e[n] = de.rmse;
         if (n > 0)
             for (int k = 0; k < 2; k++) {
                 vw_image_diff df;
@@ -386,6 +421,10 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
                k ? "raycast" : "shearwarp", find_switch(ctx, v, cv), mx, at, med,
                med > 0 ? mx / med : 0);
     }
+    printf("switch_error_rmse az0 %.2f:", az0);
+    for (int n = 0; n <= 10; n++)
+        printf(" %.2f", e[n]);
+    printf("\n");
     for (int r = 0; r < 2; r++)
         for (int b = 0; b < 2; b++)
             vw_image_free(img[r][b]);
@@ -430,6 +469,8 @@ static void usage(void)
             "  --views N (64; time: 36)  --threads N (0 = all)  --elevation D (20)\n"
             "  --zoom Z (1)  --up 0|1|2 (2)  --early A (0.95)  --min-opacity A (0.05)\n"
             "  --bicubic  --supersample N (0 = automatic, 1 = off)\n"
+            "  --fine-ref N (validate: both renderers against a ray caster at step / N)\n"
+            "  --az-offset D (rotate: start D degrees later, e.g. 0.5 to miss 45)\n"
             "  --save PREFIX (PNG of the worst view / view 0)\n");
     exit(2);
 }
@@ -493,6 +534,10 @@ int main(int argc, char **argv)
             a.min_op = atof(val);
         else if (!strcmp(o, "--supersample"))
             a.ss = atoi(val);
+        else if (!strcmp(o, "--az-offset"))
+            a.az_offset = atof(val);
+        else if (!strcmp(o, "--fine-ref"))
+            a.refdiv = atoi(val);
         else if (!strcmp(o, "--save"))
             a.save = val;
         else
