@@ -161,6 +161,74 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
     }
 }
 
+/* Clears slot `l` (its decoded intervals back to zero) for scanline
+ * `row`, whose runs and voxels start at *run and *vox. */
+static void line_start(const vw__composite_job *job, line *l, long row, const uint8_t **run,
+                       const uint8_t **vox)
+{
+    const int nc = job->nc;
+    for (int n = 0; n < l->niv; n++)
+        memset(l->buf + (size_t)(l->iv[2 * n] + 1) * nc, 0,
+               (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
+    l->niv = 0;
+    l->row = row;
+    *run = job->ax->runs + job->ax->run_off[row];
+    *vox = job->ax->vox + (size_t)job->ax->vox_off[row] * (nc == 4 ? 4 : 2);
+}
+
+/* Steps *i past a line's next transparent run (and zero-length voxel
+ * runs, which split long transparent ones) and returns the length of the
+ * voxel run after it, or -1 if the transparent run ends the line.  (A
+ * line's last pair may be (transparent tail, 0): stopping at its end
+ * first leaves the zero-length test to the rare split.) */
+static inline int32_t next_run(const uint8_t **run, int32_t *i, int32_t ni)
+{
+    for (;;) {
+        *i += *(*run)++;
+        if (*i >= ni)
+            return -1;
+        int32_t len = *(*run)++;
+        if (len > 0)
+            return len;
+    }
+}
+
+/* Decodes the run of voxels [i, i + len) into slot `l`. */
+static inline void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
+                            const uint8_t *vox)
+{
+    /* a run split by a 0-length gap, or a short gap: its voxels are zero
+     * in the buffer, so treating them as decoded changes no pixel
+     * (C += (1 - A) 0) and saves an interval */
+    if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP)
+        l->iv[2 * l->niv - 1] = i + len;
+    else {
+        l->iv[2 * l->niv] = i;
+        l->iv[2 * l->niv + 1] = i + len;
+        l->niv++;
+    }
+    premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
+}
+
+/* After the rejected run [*i, *i + len): steps past it and past the runs
+ * that end at or before voxel `stop` (< ni) with a bare run-length walk
+ * (on opaque stretches of noisy data, most runs). */
+static inline void skip_runs(const uint8_t **run, const uint8_t **vox, int32_t *i, int32_t len,
+                             int32_t stop, int32_t ni, int vb)
+{
+    const uint8_t *r = *run, *v = *vox + (size_t)len * vb;
+    int32_t at = *i + len;
+    /* stop < ni, so after one step at < ni: a next pair exists */
+    if (at < ni)
+        for (int32_t e; (e = at + r[0] + r[1]) <= stop; r += 2) {
+            at = e;
+            v += (size_t)r[1] * vb;
+        }
+    *run = r;
+    *vox = v;
+    *i = at;
+}
+
 /* Decodes scanline `row` into slot `l`: only its runs that reach a live
  * (not yet opaque) pixel of rows nxA / nxB (the rows that read this line
  * with the horizontal offset iu; NULL = not in this band).  A run left out
@@ -170,18 +238,10 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
 static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
                    int32_t *nxB, int32_t iu)
 {
-    /* supersampled, up to 2 ss rows read a line: it is decoded whole (the
-     * compositing still skips opaque pixels by their links) */
-    const int all = job->f->ss > 1;
     const vw__rle_axis *ax = job->ax;
-    const int nc = job->nc, vb = nc == 4 ? 4 : 2;
-    for (int n = 0; n < l->niv; n++)
-        memset(l->buf + (size_t)(l->iv[2 * n] + 1) * nc, 0,
-               (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
-    l->niv = 0;
-    l->row = row;
-    const uint8_t *run = ax->runs + ax->run_off[row];
-    const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * vb;
+    const int vb = job->nc == 4 ? 4 : 2;
+    const uint8_t *run, *vox;
+    line_start(job, l, row, &run, &vox);
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* The runs and the two rows' opaque-pixel links are walked together:
      * la / lb is the first live pixel at or after some earlier run's
@@ -192,21 +252,16 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
     const int32_t none = INT32_MAX, W = (int32_t)ax->ni + iu + 1;
     int32_t la = nxA ? -1 : none, lb = nxB ? -1 : none;
     while (i < ni) {
-        /* a line's last pair may be (transparent tail, 0): stopping at
-         * its end first leaves the zero-length test to the rare split */
-        i += *run++;
-        if (i >= ni)
+        int32_t len = next_run(&run, &i, ni);
+        if (len < 0)
             break;
-        int32_t len = *run++;
-        if (len == 0)
-            continue;
         int32_t p = i + iu, q = i + len + iu + 1;
-        if (!all && la < p) {
+        if (la < p) {
             la = find_live(nxA, p);
             if (la >= W && lb >= W) /* lb >= p here: it is current */
                 break;
         }
-        int keep = all || la < q;
+        int keep = la < q;
         if (!keep) {
             if (lb < p) {
                 lb = find_live(nxB, p);
@@ -216,35 +271,61 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
             keep = lb < q;
             if (!keep) {
                 /* no live pixel before min(la, lb) in either row: skip the
-                 * runs that end before it with a bare walk (on opaque
-                 * stretches of noisy data, most runs) */
-                vox += (size_t)len * vb;
-                i += len;
-                int32_t stop = (la < lb ? la : lb) - iu - 1;
-                /* stop < ni, so after one step i < ni: a next pair exists */
-                if (i < ni)
-                    for (int32_t e; (e = i + run[0] + run[1]) <= stop; run += 2) {
-                        i = e;
-                        vox += (size_t)run[1] * vb;
-                    }
+                 * runs that end before it */
+                skip_runs(&run, &vox, &i, len, (la < lb ? la : lb) - iu - 1, ni, vb);
                 continue;
             }
         }
-        if (keep) {
-            /* a run split by a 0-length gap, or a short gap: its voxels
-             * are zero in the buffer, so treating them as decoded changes
-             * no pixel (C += (1 - A) 0) and saves an interval */
-            if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP)
-                l->iv[2 * l->niv - 1] = i + len;
-            else {
-                l->iv[2 * l->niv] = i;
-                l->iv[2 * l->niv + 1] = i + len;
-                l->niv++;
-            }
-            premultiply(job, l->buf + (size_t)(i + 1) * nc, vox, len);
-        }
+        if (keep)
+            keep_run(job, l, i, len, vox);
         vox += (size_t)len * vb;
         i += len;
+    }
+}
+
+/* The rows of a band that read a line (supersampled: up to 2 ss - 1 of
+ * them): rows [r0, r1), their links at next + r * stride. */
+typedef struct readers {
+    int32_t *next;
+    size_t stride;
+    int r0, r1;
+} readers;
+
+/* decode() for the rows `rd`: a run is decoded if some pixel it reaches
+ * is live in one of them.  first[r] plays la / lb's part for each row. */
+static void decode_rows(const vw__composite_job *job, line *l, long row, const readers *rd,
+                        int32_t iu)
+{
+    const vw__rle_axis *ax = job->ax;
+    const int vb = job->nc == 4 ? 4 : 2;
+    const uint8_t *run, *vox;
+    line_start(job, l, row, &run, &vox);
+    int32_t i = 0, ni = (int32_t)ax->ni;
+    const int32_t W = (int32_t)ax->ni + iu + 1;
+    int32_t first[BAND];
+    for (int r = rd->r0; r < rd->r1; r++)
+        first[r] = -1;
+    while (i < ni) {
+        int32_t len = next_run(&run, &i, ni);
+        if (len < 0)
+            break;
+        int32_t p = i + iu, q = i + len + iu + 1, lo = INT32_MAX;
+        int keep = 0;
+        for (int r = rd->r0; r < rd->r1 && !keep; r++) {
+            if (first[r] < p)
+                first[r] = find_live(rd->next + (size_t)r * rd->stride, p);
+            keep = first[r] < q;
+            lo = first[r] < lo ? first[r] : lo;
+        }
+        if (keep) {
+            keep_run(job, l, i, len, vox);
+            vox += (size_t)len * vb;
+            i += len;
+        } else if (lo >= W) {
+            break; /* every reader is opaque to the end */
+        } else {
+            skip_runs(&run, &vox, &i, len, lo - iu - 1, ni, vb);
+        }
     }
 }
 
@@ -367,7 +448,7 @@ static void span_gray(float *px, int32_t *next, const float *A, const float *B, 
 /* The slot holding scanline `row`, decoding it if needed into the slot
  * that is not `avoid` and does not hold row `keep`. */
 static line *get_line(const vw__composite_job *job, scratch *s, long row, const line *avoid,
-                      long keep, int32_t *nxA, int32_t *nxB, int32_t iu)
+                      long keep, int32_t *nxA, int32_t *nxB, const readers *rd, int32_t iu)
 {
     for (int n = 0; n < 2; n++)
         if (s->ln[n].row == row && &s->ln[n] != avoid)
@@ -375,7 +456,10 @@ static line *get_line(const vw__composite_job *job, scratch *s, long row, const 
     line *l = &s->ln[0];
     if (l == avoid || (avoid == NULL && l->row == keep))
         l = &s->ln[1];
-    decode(job, l, row, nxA, nxB, iu);
+    if (rd)
+        decode_rows(job, l, row, rd, iu);
+    else
+        decode(job, l, row, nxA, nxB, iu);
     return l;
 }
 
@@ -458,8 +542,24 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             /* line j0 is read by rows v - 1 (as B, already done) and v (as
              * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
             int32_t *nextrow = r + 1 < nrows ? nx + (W + 1) : NULL;
-            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, iu);
-            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, iu);
+            /* supersampled: line L is read by the rows with v - jv in
+             * [(L - 1) ss + 1, (L + 1) ss] */
+            readers ra, rb, *pa = NULL, *pb = NULL;
+            if (ss > 1) {
+                readers *rr[2] = { &ra, &rb };
+                for (int t = 0; t < 2; t++) {
+                    long L = j0 + t, lo = jv + (L - 1) * ss + 1 - (long)begin,
+                         hi = jv + (L + 1) * ss + 1 - (long)begin;
+                    rr[t]->next = s.next;
+                    rr[t]->stride = (size_t)W + 1;
+                    rr[t]->r0 = lo < 0 ? 0 : (int)lo;
+                    rr[t]->r1 = hi > nrows ? nrows : (int)hi;
+                }
+                pa = &ra;
+                pb = &rb;
+            }
+            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, pa, iu);
+            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, pb, iu);
             int np = merge(s.piv, la, lb, iu);
             const float *A = la ? la->buf : s.zero, *B = lb ? lb->buf : s.zero;
             float *px = job->img + (size_t)v * job->stride;
