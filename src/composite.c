@@ -27,6 +27,14 @@
 #endif
 
 #define BAND 16 /* intermediate rows per work item */
+
+/* The decoder's pieces are shared by decode() and decode_rows(): with two
+ * callers the compiler would stop inlining them into the hot loops. */
+#if defined(__GNUC__)
+#define DECODE_INLINE inline __attribute__((always_inline))
+#else
+#define DECODE_INLINE inline
+#endif
 /* Transparent gaps of up to GAP voxels between decoded runs of a line are
  * taken into its decoded intervals (they hold zeros): fewer intervals to
  * merge and fewer spans, for a few pixels composited with zero (callgrind,
@@ -103,7 +111,7 @@ static inline int32_t find_live(int32_t *next, int32_t u)
 }
 
 /* Premultiplies n voxels (opacity corrected) into d. */
-static inline void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
+static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
                                int32_t n)
 {
     if (job->nc == 4) {
@@ -163,7 +171,7 @@ static inline void premultiply(const vw__composite_job *job, float *d, const uin
 
 /* Clears slot `l` (its decoded intervals back to zero) for scanline
  * `row`, whose runs and voxels start at *run and *vox. */
-static void line_start(const vw__composite_job *job, line *l, long row, const uint8_t **run,
+static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long row, const uint8_t **run,
                        const uint8_t **vox)
 {
     const int nc = job->nc;
@@ -181,7 +189,7 @@ static void line_start(const vw__composite_job *job, line *l, long row, const ui
  * voxel run after it, or -1 if the transparent run ends the line.  (A
  * line's last pair may be (transparent tail, 0): stopping at its end
  * first leaves the zero-length test to the rare split.) */
-static inline int32_t next_run(const uint8_t **run, int32_t *i, int32_t ni)
+static DECODE_INLINE int32_t next_run(const uint8_t **run, int32_t *i, int32_t ni)
 {
     for (;;) {
         *i += *(*run)++;
@@ -194,7 +202,7 @@ static inline int32_t next_run(const uint8_t **run, int32_t *i, int32_t ni)
 }
 
 /* Decodes the run of voxels [i, i + len) into slot `l`. */
-static inline void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
+static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
                             const uint8_t *vox)
 {
     /* a run split by a 0-length gap, or a short gap: its voxels are zero
@@ -213,7 +221,7 @@ static inline void keep_run(const vw__composite_job *job, line *l, int32_t i, in
 /* After the rejected run [*i, *i + len): steps past it and past the runs
  * that end at or before voxel `stop` (< ni) with a bare run-length walk
  * (on opaque stretches of noisy data, most runs). */
-static inline void skip_runs(const uint8_t **run, const uint8_t **vox, int32_t *i, int32_t len,
+static DECODE_INLINE void skip_runs(const uint8_t **run, const uint8_t **vox, int32_t *i, int32_t len,
                              int32_t stop, int32_t ni, int vb)
 {
     const uint8_t *r = *run, *v = *vox + (size_t)len * vb;
@@ -523,9 +531,17 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             if (find_live(nx, 0) >= W)
                 continue;
             live = 1;
-            long jm = v - jv, jq = jm >= 0 ? jm / ss : -((-jm + ss - 1) / ss);
-            int ph = (int)(jm - jq * ss);
-            long j0 = ph == 0 ? jq - 1 : jq, j1 = j0 + 1;
+            long j0, j1;
+            int ph = 0;
+            if (ss == 1) {
+                j1 = v - jv;
+                j0 = j1 - 1;
+            } else {
+                long jm = v - jv, jq = jm >= 0 ? jm / ss : -((-jm + ss - 1) / ss);
+                ph = (int)(jm - jq * ss);
+                j0 = ph == 0 ? jq - 1 : jq;
+                j1 = j0 + 1;
+            }
             if (j1 < 0 || j0 >= (long)ax->nj)
                 continue;
             /* supersampled, a row samples only inside the voxel rows'
