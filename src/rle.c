@@ -230,6 +230,13 @@ static int take_slab(bld *B, const uint8_t *slab, size_t k0, size_t k1, int nt)
         size_t cap = B->vcap + B->vcap / 2, guess = need / k1 * B->nz;
         if (cap < guess)
             cap = guess;
+        if (ctx->max_memory) {
+            /* under a memory limit, grow no further than it leaves room */
+            size_t used = atomic_load(&ctx->in_use);
+            size_t room = ctx->max_memory > used + 4096 ? ctx->max_memory - used - 4096 : 0;
+            if (cap - B->vcap > room)
+                cap = B->vcap + room;
+        }
         if (cap < need)
             cap = need;
         uint8_t *p = vw__realloc(ctx, B->V, cap);
