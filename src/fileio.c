@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -123,4 +124,44 @@ int vw__read_file(vw_ctx *ctx, const char *path, unsigned char **data, size_t *l
     *data = buf;
     *len = size;
     return VW_OK;
+}
+
+int vw__map_file(vw_ctx *ctx, const char *path, unsigned char **map, size_t *len)
+{
+    (void)ctx;
+    *map = NULL;
+    *len = 0;
+    int fd = open(path, O_RDONLY);
+    if (fd < 0)
+        return VW_ERR_UNSUPPORTED;
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size <= 0 ||
+        (uintmax_t)st.st_size > SIZE_MAX) {
+        close(fd);
+        return VW_ERR_UNSUPPORTED;
+    }
+    void *p = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
+    close(fd);
+    if (p == MAP_FAILED)
+        return VW_ERR_UNSUPPORTED;
+    *map = p;
+    *len = (size_t)st.st_size;
+    return VW_OK;
+}
+
+void vw__unmap_file(unsigned char *map, size_t len)
+{
+    if (map)
+        munmap(map, len);
+}
+
+void vw__drop_pages(const unsigned char *from, const unsigned char *to)
+{
+    long ps = sysconf(_SC_PAGESIZE);
+    if (ps <= 0)
+        return;
+    uintptr_t a = ((uintptr_t)from + (uintptr_t)ps - 1) & ~((uintptr_t)ps - 1);
+    uintptr_t b = (uintptr_t)to & ~((uintptr_t)ps - 1);
+    if (b > a)
+        madvise((void *)a, b - a, MADV_DONTNEED); /* advice: failure changes nothing */
 }

@@ -108,7 +108,20 @@ int vw__vol_fill(const vw__src *src, vw_volume *vol, const unsigned char *data, 
                        "reading %s: %s: %zux%zux%zu %s voxels need %zu bytes, found %zu",
                        src->name, where, vol->dim[0], vol->dim[1], vol->dim[2],
                        vw_type_name(vol->type), need, avail);
-    memcpy(vol->data, data, need);
+    if (src->mapped && data >= src->buf && data + need <= src->buf + src->len) {
+        /* out of the file's map a slab at a time, each slab's pages given
+         * back once copied: the file and the volume are not both resident
+         * (issue 10's memory budget: a raw 256^3 f32 volume peaked at
+         * twice its size) */
+        const size_t slab = (size_t)4 << 20;
+        for (size_t off = 0; off < need; off += slab) {
+            size_t n1 = need - off < slab ? need - off : slab;
+            memcpy((unsigned char *)vol->data + off, data + off, n1);
+            vw__drop_pages(data + off, data + off + n1);
+        }
+    } else {
+        memcpy(vol->data, data, need);
+    }
     if (big_endian != vw__host_big_endian())
         vw__swap(vol->data, n, esize);
     return VW_OK;
@@ -317,7 +330,7 @@ int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len
         vw_read_opts_init(&def);
         opts = &def;
     }
-    vw__src src = { ctx, buf, len, name ? name : "<memory>", NULL, opts };
+    vw__src src = { ctx, buf, len, name ? name : "<memory>", NULL, opts, 0 };
     int st = check_opts(ctx, opts, src.name);
     return st ? st : read_src(&src, out);
 }
@@ -341,12 +354,15 @@ int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read
     st = vw__read_image_formats(ctx, out, path, opts, &handled); /* read_stack.c */
     if (handled)
         return st;
-    st = vw__read_file(ctx, path, &buf, &len, 0);
-    if (st)
+    int mapped = vw__map_file(ctx, path, &buf, &len) == VW_OK;
+    if (!mapped && (st = vw__read_file(ctx, path, &buf, &len, 0)))
         return st;
-    vw__src src = { ctx, buf, len, base_name(path), path, opts };
+    vw__src src = { ctx, buf, len, base_name(path), path, opts, mapped };
     st = read_src(&src, out);
-    vw__free(ctx, buf);
+    if (mapped)
+        vw__unmap_file(buf, len);
+    else
+        vw__free(ctx, buf);
     return st;
 }
 

@@ -17,6 +17,7 @@ typedef struct vw__src {
     const char *name;         /* for messages ("head.nrrd") */
     const char *path;         /* NULL for memory buffers */
     const vw_read_opts *opts; /* never NULL */
+    int mapped;               /* buf is a read-only map of the file (vw__map_file) */
 } vw__src;
 
 /* The readers: parse src into a new volume.  Each writes its own errors. */

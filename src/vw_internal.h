@@ -117,5 +117,15 @@ void vw__out_abort(vw_ctx *ctx, vw_outfile *out);
  * `max` bytes (0 = the memory limit, if any); errors name the path. */
 int vw__read_file(vw_ctx *ctx, const char *path, unsigned char **data,
                   size_t *len, size_t max);
+/* The regular file at path mapped read-only (*map, *len > 0), so a reader
+ * can copy a volume out of it without a second, heap copy of the file
+ * being resident at the same time: vw__drop_pages gives back the pages of
+ * a range already read (it is read from the file again if touched).  Not
+ * counted against the memory limit (the pages are the file's).  Returns
+ * VW_ERR_UNSUPPORTED, with no message, when the file cannot be mapped (an
+ * empty file, a pipe, no mmap): read it with vw__read_file instead. */
+int vw__map_file(vw_ctx *ctx, const char *path, unsigned char **map, size_t *len);
+void vw__unmap_file(unsigned char *map, size_t len);
+void vw__drop_pages(const unsigned char *from, const unsigned char *to);
 
 #endif

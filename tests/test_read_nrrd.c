@@ -379,6 +379,37 @@ static void test_write_errors(void **state)
     vw_ctx_free(ctx);
 }
 
+/* A raw payload larger than the slab the reader copies out of the file's
+ * map at a time (4 MiB, each slab's pages dropped after copying), both
+ * byte orders: every voxel arrives, including across slab edges. */
+static void test_large_raw_payload(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    size_t n = 181 * 173 * 37; /* u16: 2.3 M voxels, 4.6 MB */
+    uint8_t *raw = malloc(2 * n);
+    assert_non_null(raw);
+    for (int big = 0; big < 2; big++) {
+        for (size_t v = 0; v < n; v++) {
+            uint16_t x = (uint16_t)(v * 2654435761u >> 7);
+            raw[2 * v + big] = (uint8_t)(x & 255);
+            raw[2 * v + !big] = (uint8_t)(x >> 8);
+        }
+        char hdr[256];
+        snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 181 173 37\n"
+                 "endian: %s\nencoding: raw\n\n", big ? "big" : "little");
+        tr_write2(tu_tmp("large.nrrd"), hdr, raw, 2 * n);
+        vw_volume *v = tr_read(ctx, tu_tmp("large.nrrd"), NULL);
+        const uint16_t *d = v->data;
+        for (size_t k = 0; k < n; k++)
+            if (d[k] != (uint16_t)(k * 2654435761u >> 7))
+                fail_msg("voxel %zu: %u", k, d[k]);
+        vw_volume_free(v);
+    }
+    free(raw);
+    tu_ctx_done(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -396,6 +427,7 @@ int main(void)
         cmocka_unit_test(test_gzip_bomb),
         cmocka_unit_test(test_read_mem),
         cmocka_unit_test(test_write_errors),
+        cmocka_unit_test(test_large_raw_payload),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
