@@ -119,9 +119,13 @@ struct vw__ctable {
 
 /* Whether the cell has color 0, so its classified color is 0 whatever S
  * is. */
+static inline unsigned vw__bit(const uint8_t *bits, unsigned n)
+{
+    return (unsigned)bits[n >> 3] >> (n & 7) & 1u;
+}
 static inline int vw__ctable_colorless(const vw__ctable *t, unsigned cell)
 {
-    return !(t->colored[cell >> 3] >> (cell & 7) & 1);
+    return !vw__bit(t->colored, cell);
 }
 
 /* Table for a transfer function already resolved and with gradient_max > 0

@@ -6,6 +6,10 @@
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#endif
+
 void vw_prep_opts_init(vw_prep_opts *o)
 {
     memset(o, 0, sizeof *o);
@@ -83,7 +87,21 @@ void vw__window_span(const vw_volume *in, size_t start, size_t n, const float *l
     }
     case VW_F32: {
         const float *p = (const float *)d + start;
-        for (size_t i = 0; i < n; i++) out[i] = vw__window_value(p[i], lo, scale);
+        size_t i = 0;
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+        /* vw__window_value two at a time in double: max(t, 0) gives 0 for
+         * NaN and -0 as !(t > 0) does, min(t, 1) is t >= 1 -> 1 */
+        const __m128d l = _mm_set1_pd(lo), sc = _mm_set1_pd(scale), z = _mm_setzero_pd(),
+                      one = _mm_set1_pd(1.0);
+        for (; i + 4 <= n; i += 4) {
+            __m128 x = _mm_loadu_ps(p + i);
+            __m128d a = _mm_cvtps_pd(x), b = _mm_cvtps_pd(_mm_movehl_ps(x, x));
+            a = _mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(a, l), sc), z), one);
+            b = _mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(b, l), sc), z), one);
+            _mm_storeu_ps(out + i, _mm_movelh_ps(_mm_cvtpd_ps(a), _mm_cvtpd_ps(b)));
+        }
+#endif
+        for (; i < n; i++) out[i] = vw__window_value(p[i], lo, scale);
         break;
     }
     default:
@@ -439,7 +457,7 @@ int vw_volume_resample(vw_ctx *ctx, vw_volume **out, const vw_volume *in,
  * 10^7 values. */
 #define NBINS 65536
 
-static double value_at_rank(const uint32_t *h, size_t r, const vw_stats *s)
+static double value_at_rank(const size_t *h, size_t r, const vw_stats *s)
 {
     size_t acc = 0;
     int b = 0;
@@ -449,24 +467,65 @@ static double value_at_rank(const uint32_t *h, size_t r, const vw_stats *s)
     return v < s->min ? s->min : v > s->max ? s->max : v;
 }
 
+typedef struct fhist_job {
+    const vw_volume *v;
+    double min, scale;
+    size_t *h; /* NBINS per worker */
+} fhist_job;
+
+static void fhist_range(void *arg, size_t b, size_t e, int worker)
+{
+    const fhist_job *job = arg;
+    const vw_volume *v = job->v;
+    size_t *h = job->h + (size_t)worker * NBINS;
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+    if (v->type == VW_F32) {
+        /* the scalar loop's (long)((x - min) scale) four at a time: finite
+         * x lies in [min, max], so the truncation fits 32 bits */
+        const float *f = v->data;
+        const __m128d mn = _mm_set1_pd(job->min), sc = _mm_set1_pd(job->scale);
+        for (; b + 4 <= e; b += 4) {
+            __m128 x = _mm_loadu_ps(f + b);
+            int ok = _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(x, x), _mm_setzero_ps()));
+            __m128i lo = _mm_cvttpd_epi32(_mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(x), mn), sc));
+            __m128i hi = _mm_cvttpd_epi32(
+                _mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(_mm_movehl_ps(x, x)), mn), sc));
+            int q[4];
+            _mm_storeu_si128((__m128i *)q, _mm_unpacklo_epi64(lo, hi));
+            for (int t = 0; t < 4; t++)
+                if (ok >> t & 1)
+                    h[q[t] < 0 ? 0 : q[t] >= NBINS ? NBINS - 1 : q[t]]++;
+        }
+    }
+#endif
+    for (size_t i = b; i < e; i++) {
+        double x = v->type == VW_F32 ? ((const float *)v->data)[i] : vw_volume_get_index(v, i);
+        if (!isfinite(x))
+            continue;
+        long bin = (long)((x - job->min) * job->scale);
+        h[bin < 0 ? 0 : bin >= NBINS ? NBINS - 1 : bin]++;
+    }
+}
+
 static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s,
                               const double p[2], double q[2])
 {
     if (vw_type_size(v->type) <= 2 || s->finite == 0 || !(s->max > s->min))
         return vw_volume_percentiles(ctx, v, p, 2, q);
-    uint32_t *h = vw__calloc(ctx, NBINS, sizeof *h);
-    if (!h)
+    /* per-worker histograms, summed: the counts do not depend on who
+     * counted what */
+    int threads = vw__threads(ctx, 0);
+    fhist_job job = { v, s->min, NBINS / (s->max - s->min), NULL };
+    job.h = vw__calloc(ctx, (size_t)NBINS * (size_t)threads, sizeof *job.h);
+    if (!job.h)
         return ctx->status;
-    double scale = NBINS / (s->max - s->min);
-    size_t n = vw_volume_count(v);
-    for (size_t i = 0; i < n; i++) {
-        double x = v->type == VW_F32 ? ((const float *)v->data)[i] : vw_volume_get_index(v, i);
-        if (!isfinite(x))
-            continue;
-        long b = (long)((x - s->min) * scale);
-        h[b < 0 ? 0 : b >= NBINS ? NBINS - 1 : b]++;
-    }
-    for (int k = 0; k < 2; k++) {
+    size_t *h = job.h;
+    int st = vw__parallel_for(ctx, threads, vw_volume_count(v), (size_t)1 << 18, fhist_range,
+                              &job);
+    for (int w = 1; w < threads; w++)
+        for (size_t i = 0; i < NBINS; i++)
+            h[i] += job.h[(size_t)w * NBINS + i];
+    for (int k = 0; k < 2 && !st; k++) {
         /* the same convention as vw_volume_percentiles: rank p/100 (N-1),
          * linear between the values of the two ranks around it; each value
          * is known to half a bin (the center of its bin) */
@@ -475,8 +534,62 @@ static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s
         double v0 = value_at_rank(h, r0, s), v1 = r0 + 1 < s->finite ? value_at_rank(h, r0 + 1, s) : v0;
         q[k] = v0 + (rank - (double)r0) * (v1 - v0);
     }
-    vw__free(ctx, h);
-    return VW_OK;
+    vw__free(ctx, job.h);
+    return st;
+}
+
+/* Finite count, min and max of f32 data (what the percentile window of
+ * float data needs when nothing reads the mean). */
+static void float_range(const vw_volume *v, vw_stats *s)
+{
+    const float *f = v->data;
+    double lo = INFINITY, hi = -INFINITY;
+    size_t n = vw_volume_count(v), finite = 0, i = 0;
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+    /* four lanes; x - x is 0 exactly for finite x (NaN for inf and NaN).
+     * The order of equal minima (-0, +0) may differ from the scalar loop,
+     * which the window does not see (it uses min only in x - min). */
+    __m128 vlo = _mm_set1_ps(INFINITY), vhi = _mm_set1_ps(-INFINITY);
+    __m128i cnt = _mm_setzero_si128();
+    for (; i + 4 <= n; i += 4) {
+        __m128 x = _mm_loadu_ps(f + i);
+        __m128 ok = _mm_cmpeq_ps(_mm_sub_ps(x, x), _mm_setzero_ps());
+        vlo = _mm_min_ps(_mm_or_ps(_mm_and_ps(ok, x), _mm_andnot_ps(ok, vlo)), vlo);
+        vhi = _mm_max_ps(_mm_or_ps(_mm_and_ps(ok, x), _mm_andnot_ps(ok, vhi)), vhi);
+        cnt = _mm_sub_epi32(cnt, _mm_castps_si128(ok));
+        if ((i & ((1u << 30) - 4)) == 0) { /* before a lane's count could overflow */
+            int c[4];
+            _mm_storeu_si128((__m128i *)c, cnt);
+            finite += (size_t)(unsigned)c[0] + (unsigned)c[1] + (unsigned)c[2] + (unsigned)c[3];
+            cnt = _mm_setzero_si128();
+        }
+    }
+    float l4[4], h4[4];
+    int c[4];
+    _mm_storeu_ps(l4, vlo);
+    _mm_storeu_ps(h4, vhi);
+    _mm_storeu_si128((__m128i *)c, cnt);
+    for (int t = 0; t < 4; t++) {
+        finite += (unsigned)c[t];
+        if (l4[t] < lo) lo = l4[t];
+        if (h4[t] > hi) hi = h4[t];
+    }
+#endif
+    for (; i < n; i++) {
+        double x = f[i];
+        if (!isfinite(x))
+            continue;
+        finite++;
+        if (x < lo) lo = x;
+        if (x > hi) hi = x;
+    }
+    memset(s, 0, sizeof *s);
+    s->count = n;
+    s->finite = finite;
+    if (finite) {
+        s->min = lo;
+        s->max = hi;
+    }
 }
 
 /* Statistics of an integer volume of at most 16 bits over a box, by one
@@ -591,7 +704,10 @@ int vw__prep_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
             }
         st = int_stats(ctx, v, lo, dim, o, &s, q);
     } else {
-        st = vw_volume_stats(ctx, v, &s);
+        if (!moments && o->window_mode == VW_WINDOW_PERCENTILE && v->type == VW_F32)
+            float_range(v, &s); /* min and max are all the window needs */
+        else
+            st = vw_volume_stats(ctx, v, &s);
         if (!st && o->window_mode == VW_WINDOW_PERCENTILE)
             st = window_percentiles(ctx, v, &s, o->window, q);
     }

@@ -206,6 +206,7 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
         K[c] = _mm_set1_ps(sd->ks[c] * tb);
     }
     const __m128 cue0 = _mm_set1_ps(1.0f / sd->k1);
+    const uint8_t *colored = tab ? tab->colored : NULL; /* a local: stores may alias */
     size_t n4 = nx & ~(size_t)3, i = 0;
     for (; i < n4; i += 4) {
         __m128 x = _mm_loadu_ps(gx + i), y = _mm_loadu_ps(gy + i), z = _mm_loadu_ps(gz + i);
@@ -226,10 +227,10 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
             _mm_storeu_si128((__m128i *)q, qg);
             hist[q[0]]++, hist[q[1]]++, hist[q[2]]++, hist[q[3]]++;
         }
-        if (tab && vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 0)) &&
-            vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 1)) &&
-            vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 2)) &&
-            vw__ctable_colorless(tab, (unsigned)_mm_extract_epi16(v16, 3))) {
+        if (colored && !(vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 0)) |
+                         vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 1)) |
+                         vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 2)) |
+                         vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 3)))) {
             static const uint8_t zeros[12];
             if (nch == 1)
                 memcpy(out + i, zeros, 4);
@@ -254,17 +255,16 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
         __m128 lit = _mm_cmpgt_ps(nl, zero);
         __m128 diff = _mm_and_ps(lit, nl);
         __m128 shine = _mm_and_ps(lit, _mm_cmpgt_ps(nh, zero));
-        __m128 spec = zero;
-        int smask = _mm_movemask_ps(shine);
-        if (smask) {
-            __m128i si = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_min_ps(nh, one), specn), half));
-            int idx[4];
-            float sv[4];
-            _mm_storeu_si128((__m128i *)idx, si);
-            for (int t = 0; t < 4; t++)
-                sv[t] = (smask >> t) & 1 ? spec_tab[idx[t]] : 0.0f;
-            spec = _mm_loadu_ps(sv);
-        }
+        /* (N.H)^n from the table where lit and nh > 0, else 0: the index
+         * of max(nh, 0) is always in the table, so load all four lanes
+         * (no branch per lane) and mask */
+        __m128i si = _mm_cvttps_epi32(
+            _mm_add_ps(_mm_mul_ps(_mm_min_ps(_mm_max_ps(nh, zero), one), specn), half));
+        int i0 = _mm_cvtsi128_si32(si), i1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(si, 0x55)),
+            i2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(si, 0xaa)),
+            i3 = _mm_cvtsi128_si32(_mm_shuffle_epi32(si, 0xff));
+        __m128 spec = _mm_and_ps(shine, _mm_setr_ps(spec_tab[i0], spec_tab[i1], spec_tab[i2],
+                                                    spec_tab[i3]));
         __m128 cue = cue0;
         if (!cue_const) {
             __m128 fi = _mm_cvtepi32_ps(_mm_setr_epi32((int)i, (int)i + 1, (int)i + 2, (int)i + 3));

@@ -6,38 +6,86 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define BLOCK 65536
+
+/* One block's part of the two-level summation. */
+typedef struct block_sum {
+    size_t finite;
+    double lo, hi, s, s2;
+} block_sum;
+
+static void sum_block(const vw_volume *vol, size_t b, size_t e, block_sum *r)
+{
+    double lo = INFINITY, hi = -INFINITY, s = 0, s2 = 0;
+    size_t finite = 0;
+#define VW_STATS_BLOCK(GET)                  \
+    for (size_t i = b; i < e; i++) {         \
+        double v = (GET);                    \
+        if (!isfinite(v))                    \
+            continue;                        \
+        finite++;                            \
+        if (v < lo) lo = v;                  \
+        if (v > hi) hi = v;                  \
+        s += v;                              \
+        s2 += v * v;                         \
+    }
+    /* f32 (float data, the phantoms) read directly: the same sums */
+    if (vol->type == VW_F32) {
+        const float *f = vol->data;
+        VW_STATS_BLOCK(f[i])
+    } else {
+        VW_STATS_BLOCK(vw_volume_get_index(vol, i))
+    }
+#undef VW_STATS_BLOCK
+    r->finite = finite;
+    r->lo = lo;
+    r->hi = hi;
+    r->s = s;
+    r->s2 = s2;
+}
+
+typedef struct stats_job {
+    const vw_volume *vol;
+    size_t n;
+    block_sum *part;
+} stats_job;
+
+static void stats_blocks(void *arg, size_t b, size_t e, int worker)
+{
+    const stats_job *job = arg;
+    (void)worker;
+    for (size_t k = b; k < e; k++)
+        sum_block(job->vol, k * BLOCK, (k + 1) * BLOCK < job->n ? (k + 1) * BLOCK : job->n,
+                  &job->part[k]);
+}
+
 int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
 {
-    size_t n = vw_volume_count(vol);
+    size_t n = vw_volume_count(vol), nb = (n + BLOCK - 1) / BLOCK;
     double lo = INFINITY, hi = -INFINITY, sum = 0, sum2 = 0;
     size_t finite = 0;
-    (void)ctx;
-    /* Two-level summation keeps the mean accurate for 10^8 voxels. */
-    for (size_t b = 0; b < n; b += 65536) {
-        size_t e = b + 65536 < n ? b + 65536 : n;
-        double s = 0, s2 = 0;
-#define VW_STATS_BLOCK(GET)                  \
-        for (size_t i = b; i < e; i++) {     \
-            double v = (GET);                \
-            if (!isfinite(v))                \
-                continue;                    \
-            finite++;                        \
-            if (v < lo) lo = v;              \
-            if (v > hi) hi = v;              \
-            s += v;                          \
-            s2 += v * v;                     \
-        }
-        /* f32 (float data, the phantoms) read directly: same sums */
-        if (vol->type == VW_F32) {
-            const float *f = vol->data;
-            VW_STATS_BLOCK(f[i])
-        } else {
-            VW_STATS_BLOCK(vw_volume_get_index(vol, i))
-        }
-#undef VW_STATS_BLOCK
-        sum += s;
-        sum2 += s2;
+    /* Two-level summation keeps the mean accurate for 10^8 voxels.  The
+     * blocks are summed by the worker pool and added in block order, so the
+     * result does not depend on the threads (without memory for the block
+     * results: one block at a time). */
+    block_sum one, *part = nb > 1 ? vw__malloc(ctx, nb * sizeof *part) : NULL;
+    if (part) {
+        stats_job job = { vol, n, part };
+        vw__parallel_for(ctx, 0, nb, 4, stats_blocks, &job);
+    } else {
+        vw_ctx_clear_error(ctx);
     }
+    for (size_t k = 0; k < nb; k++) {
+        block_sum *r = part ? &part[k] : &one;
+        if (!part)
+            sum_block(vol, k * BLOCK, (k + 1) * BLOCK < n ? (k + 1) * BLOCK : n, r);
+        finite += r->finite;
+        if (r->lo < lo) lo = r->lo;
+        if (r->hi > hi) hi = r->hi;
+        sum += r->s;
+        sum2 += r->s2;
+    }
+    vw__free(ctx, part);
     memset(st, 0, sizeof *st);
     st->count = n;
     st->finite = finite;

@@ -256,6 +256,38 @@ static void test_integer_statistics_by_histogram(void **state)
         }
 }
 
+/* The window of f32 data (SIMD where the target has it) is exactly
+ * clamp((v - lo) / (hi - lo), 0, 1) computed in double, with NaN -> 0,
+ * +-inf clamped, -0 -> 0, for a length that leaves a tail. */
+static void test_float_window_exact(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *w;
+    size_t dim[3] = { 23, 3, 2 }, n = 23 * 3 * 2;
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_F32), VW_OK);
+    float *d = v->data;
+    const float special[] = { NAN, INFINITY, -INFINITY, -0.0f, 0.0f, -3.0f, 1.0f, 5.0f,
+                              1.0f + 1e-7f, 5.0f - 1e-6f, 1e30f, -1e30f };
+    unsigned seed = 3;
+    for (size_t i = 0; i < n; i++) {
+        seed = seed * 1103515245u + 12345u;
+        d[i] = i < sizeof special / sizeof *special ? special[i]
+                                                    : (float)((seed >> 8) % 100000) / 12345.0f - 1;
+    }
+    const double lo = 1.0, hi = 5.0;
+    assert_int_equal(vw_volume_window(ctx, &w, v, lo, hi), VW_OK);
+    const float *o = w->data;
+    for (size_t i = 0; i < n; i++) {
+        double t = ((double)d[i] - lo) * (1.0 / (hi - lo));
+        float want = !(t > 0) ? 0.0f : t >= 1 ? 1.0f : (float)t;
+        assert_memory_equal(&o[i], &want, sizeof want);
+    }
+    vw_volume_free(w);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -267,6 +299,7 @@ int main(void)
         cmocka_unit_test(test_bspline_keeps_constants_and_ramps),
         cmocka_unit_test(test_crop_and_isotropic),
         cmocka_unit_test(test_integer_statistics_by_histogram),
+        cmocka_unit_test(test_float_window_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

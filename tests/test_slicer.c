@@ -32,7 +32,10 @@ static vw_volume *make_volume(vw_ctx *ctx, vw_type type, size_t nx, size_t ny, s
                 case VW_U8: ((uint8_t *)v->data)[n] = (uint8_t)(255 * f); break;
                 case VW_I16: ((int16_t *)v->data)[n] = (int16_t)(3000 * f - 1000); break;
                 case VW_U16: ((uint16_t *)v->data)[n] = (uint16_t)(60000 * f); break;
-                case VW_F32: ((float *)v->data)[n] = (float)(4 * f - 1); break;
+                case VW_F32: /* with a few non-finite values (windowed to 0) */
+                    ((float *)v->data)[n] = n % 97 == 5 ? NAN : n % 89 == 3 ? INFINITY
+                                            : n % 83 == 1 ? -INFINITY : (float)(4 * f - 1);
+                    break;
                 case VW_F64: ((double *)v->data)[n] = 100 * f; break;
                 default: fail();
                 }
