@@ -224,16 +224,16 @@ static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_
 static DECODE_INLINE void skip_runs(const uint8_t **run, const uint8_t **vox, int32_t *i, int32_t len,
                              int32_t stop, int32_t ni, int vb)
 {
-    const uint8_t *r = *run, *v = *vox + (size_t)len * vb;
-    int32_t at = *i + len;
+    const uint8_t *r = *run;
+    int32_t at = *i + len, nv = len; /* voxels skipped */
     /* stop < ni, so after one step at < ni: a next pair exists */
     if (at < ni)
         for (int32_t e; (e = at + r[0] + r[1]) <= stop; r += 2) {
             at = e;
-            v += (size_t)r[1] * vb;
+            nv += r[1];
         }
     *run = r;
-    *vox = v;
+    *vox += (size_t)nv * vb;
     *i = at;
 }
 
@@ -376,34 +376,40 @@ static void span_rgb(float *px, int32_t *next, const float *A, const float *B, i
     const __m128 w0 = _mm_set1_ps(w[0]), w1 = _mm_set1_ps(w[1]), w2 = _mm_set1_ps(w[2]),
                  w3 = _mm_set1_ps(w[3]), one = _mm_set1_ps(1.0f);
 #endif
-    for (int32_t u = p; u < q; u++) {
+    int32_t u = p;
+    while (u < q) {
         if (next[u] != u) {
             u = find_live(next, u);
             if (u >= q)
                 break;
         }
-        size_t bi = (size_t)(u - iu) * 4;
+        /* a stretch of live pixels, by pointers (A, B and the image are
+         * 16-byte aligned: aligned loads fold into the multiplies) */
+        const float *a = A + (size_t)(u - iu) * 4, *b = B + (size_t)(u - iu) * 4;
         float *d = px + (size_t)u * 4;
+        int32_t *nx = next + u;
+        do {
 #ifdef VW_SSE2
-        __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, _mm_loadu_ps(A + bi)),
-                                                    _mm_mul_ps(w1, _mm_loadu_ps(A + bi + 4))),
-                                         _mm_mul_ps(w2, _mm_loadu_ps(B + bi))),
-                              _mm_mul_ps(w3, _mm_loadu_ps(B + bi + 4)));
-        __m128 c = _mm_load_ps(d);
-        __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
-        c = _mm_add_ps(c, _mm_mul_ps(t, v));
-        _mm_store_ps(d, c);
+            __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, _mm_load_ps(a)),
+                                                        _mm_mul_ps(w1, _mm_load_ps(a + 4))),
+                                             _mm_mul_ps(w2, _mm_load_ps(b))),
+                                  _mm_mul_ps(w3, _mm_load_ps(b + 4)));
+            __m128 c = _mm_load_ps(d);
+            __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
+            c = _mm_add_ps(c, _mm_mul_ps(t, v));
+            _mm_store_ps(d, c);
 #else
-        float t = 1.0f - d[3];
-        for (int c = 0; c < 4; c++) {
-            float v = w[0] * A[bi + c] + w[1] * A[bi + 4 + c] + w[2] * B[bi + c] +
-                      w[3] * B[bi + 4 + c];
-            d[c] += t * v;
-        }
+            float t = 1.0f - d[3];
+            for (int c = 0; c < 4; c++) {
+                float v = w[0] * a[c] + w[1] * a[4 + c] + w[2] * b[c] + w[3] * b[4 + c];
+                d[c] += t * v;
+            }
 #endif
-        /* a live pixel's link is itself: a select, not a branch */
-        int32_t nu = next[u + 1];
-        next[u] = d[3] >= early ? nu : u;
+            /* a live pixel's link is itself: a select, not a branch */
+            int32_t nu = nx[1];
+            nx[0] = d[3] >= early ? nu : u;
+            u++, a += 4, b += 4, d += 4, nx++;
+        } while (u < q && *nx == u);
     }
 }
 

@@ -44,6 +44,18 @@ static inline int16_t fix15(float x)
     return (int16_t)(x * (float)FIX_SCALE + 0.5f);
 }
 
+static void fill_bg(int16_t *o, int a, int b, int L, const int16_t bg[4])
+{
+    if (L == 4) {
+        uint64_t w;
+        memcpy(&w, bg, sizeof w);
+        for (int u = a; u < b; u++)
+            memcpy(o + (size_t)u * 4, &w, sizeof w);
+    } else
+        for (int u = a; u < b; u++)
+            o[u] = bg[0];
+}
+
 size_t vw__fix_samples(size_t w, size_t h)
 {
     return (w + 2 * VW__PAD) * (h + 2 * VW__PAD) * 4;
@@ -59,11 +71,10 @@ void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, i
     if (!src || lo >= hi)
         lo = hi = 0;
     /* outside [lo, hi) the image is C = A = 0, which resolves to exactly
-     * fix15(bg) (0 + 1 * bg): the background, written directly */
-    for (int u = 0; u < W + 2 * VW__PAD; u++)
-        if (u < lo + VW__PAD || u >= hi + VW__PAD)
-            for (int c = 0; c < L; c++)
-                o[(size_t)u * L + c] = bgfix[c];
+     * fix15(bg) (0 + 1 * bg): the background, written directly, a pixel
+     * per store (of the padded row, [0, lo + PAD) and [hi + PAD, end)) */
+    fill_bg(o, 0, lo + VW__PAD, L, bgfix);
+    fill_bg(o, hi + VW__PAD, W + 2 * VW__PAD, L, bgfix);
     if (lo >= hi)
         return;
     o += (size_t)(VW__PAD + lo) * L;
