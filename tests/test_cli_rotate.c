@@ -454,11 +454,18 @@ static void test_json_summary(void **state)
     const char *keys[] = { "\"written\": 3,", "\"width\": 32,", "\"height\": 32,",
                            "\"load\":", "\"prep\":", "\"classify\":", "\"encode\":",
                            "\"render\":", "\"write\":", "\"fps\":", "\"memory_peak_bytes\":",
-                           "\"max_rss_bytes\":" };
+                           "\"max_rss_bytes\":", "\"encoding_bytes\":" };
     for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++)
         if (!strstr(out, keys[i]))
             fail_msg("no %s in %s", keys[i], out);
     assert_int_equal(out[0], '{');
+    /* the three run-length encodings rotate holds (none for the ray caster) */
+    assert_true(strtoul(strstr(out, "\"encoding_bytes\":") + 17, NULL, 10) > 0);
+    free(out);
+    out = NULL;
+    assert_int_equal(tu_run(&out, NULL, "rotate '%s' " OPTS " --frames 1 --json --renderer "
+                            "raycast -o '%s'", volume_path(), pattern), 0);
+    assert_non_null(strstr(out, "\"encoding_bytes\": 0,"));
     free(out);
 }
 
