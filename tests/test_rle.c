@@ -376,6 +376,25 @@ static void test_rle_stream_source_error(void **state)
     vw_ctx_free(ctx);
 }
 
+/* An interrupted context stops before the next slab with its own status;
+ * nothing is left. */
+static void test_rle_stream_interrupted(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 20, 20, 40 };
+    vw_classified *cv = noise_volume(ctx, dim, 1, 19);
+    size_t before = vw_ctx_memory_in_use(ctx);
+    vw_ctx_interrupt(ctx);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.05), VW_ERR_INTERRUPTED);
+    assert_null(rle);
+    assert_non_null(strstr(vw_ctx_error(ctx), "interrupted"));
+    assert_int_equal(vw_ctx_memory_in_use(ctx), before);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 /* An allocator failing its Nth call, for every N of a streamed build. */
 typedef struct failing {
     atomic_long calls, live;
@@ -463,6 +482,7 @@ int main(void)
         cmocka_unit_test(test_rle_stream_uniform_lines),
         cmocka_unit_test(test_rle_stream_threads),
         cmocka_unit_test(test_rle_stream_source_error),
+        cmocka_unit_test(test_rle_stream_interrupted),
         cmocka_unit_test(test_rle_stream_every_allocation_may_fail),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
