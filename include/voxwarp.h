@@ -747,10 +747,11 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
  * intermediate rows per voxel row, each compositing its own bilinear
  * samples of the slices (instead of the warp interpolating between
  * composited rows, which is not the same where the warp magnifies a coarse
- * axis).  0 (the default) = automatic: per principal axis, the slice's
- * spacing ratio r = h_j' / h_i' (j' the coarser axis) rounded, when
- * r >= 1.5 (so a CT with 0.6 mm pixels and 5 mm slices gets 8 for side
- * views), else 1 (isotropic volumes: no supersampling, nothing changes).
+ * axis).  0 (the default) = automatic: per principal axis, r = h_j' /
+ * h_min (j' the coarser slice axis, h_min the smallest voxel spacing)
+ * rounded, when r >= 1.5 (so a CT with 0.57 mm pixels and 5 mm slices gets
+ * 9 for side views, none for views along z), else 1 (isotropic volumes:
+ * no supersampling, nothing changes).
  * 1 = never; 2..VW_SUPERSAMPLE_MAX forces that many for every principal
  * axis.  Cost: about ss times the compositing of that axis.  VW_ERR_ARG
  * for another value. */

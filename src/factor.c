@@ -35,7 +35,8 @@ int vw__supersample_auto(const double spacing[3], int c)
 {
     int perm[3];
     vw__axis_perm(c, spacing, perm);
-    double r = spacing[perm[1]] / spacing[perm[0]];
+    double h = fmin(spacing[0], fmin(spacing[1], spacing[2]));
+    double r = spacing[perm[1]] / h;
     if (!(r >= 1.5))
         return 1;
     return r >= VW_SUPERSAMPLE_MAX ? VW_SUPERSAMPLE_MAX : (int)floor(r + 0.5);

@@ -66,9 +66,10 @@ void vw__axis_perm(int c, const double spacing[3], int perm[3]);
  * to ss (1..VW_SUPERSAMPLE_MAX; 0: vw__supersample_auto). */
 int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
                const double spacing[3], int ss);
-/* The automatic rows per voxel row of principal axis c: the spacing ratio
- * r = h_j' / h_i' (>= 1) rounded, when r >= 1.5, at most
- * VW_SUPERSAMPLE_MAX; else 1. */
+/* The automatic rows per voxel row of principal axis c: r = h_j' / h_min
+ * (j' spacing over the smallest of the three) rounded, when r >= 1.5, at
+ * most VW_SUPERSAMPLE_MAX; else 1.  So rows are no farther apart than
+ * about the finest voxel spacing, the ray caster's step. */
 int vw__supersample_auto(const double spacing[3], int c);
 int vw__add(size_t a, size_t b, size_t *out);
 

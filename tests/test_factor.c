@@ -145,9 +145,9 @@ static void test_factor_axis_and_bounds(void **state)
 }
 
 /* Axis-aligned views: no shear, principal axis the viewed one. */
-/* The automatic supersampling: the slice's spacing ratio h_j' / h_i'
- * rounded when >= 1.5 (at most VW_SUPERSAMPLE_MAX), else 1; forced values
- * are taken as given and others refused. */
+/* The automatic supersampling: h_j' over the smallest spacing, rounded,
+ * when >= 1.5 (at most VW_SUPERSAMPLE_MAX), else 1; forced values are
+ * taken as given and others refused. */
 static void test_factor_supersample_rule(void **state)
 {
     (void)state;
@@ -158,7 +158,8 @@ static void test_factor_supersample_rule(void **state)
         { { 1, 1, 1 }, 0, 1 },      { { 1, 1, 1.3 }, 0, 1 },    { { 1, 1, 1.49 }, 1, 1 },
         { { 1, 1, 1.5 }, 0, 2 },    { { 1, 1, 1.5 }, 2, 1 },    { { 0.57, 0.57, 5 }, 0, 9 },
         { { 0.57, 0.57, 5 }, 1, 9 }, { { 0.57, 0.57, 5 }, 2, 1 }, { { 4, 1, 1 }, 1, 4 },
-        { { 1, 3.4, 1 }, 2, 3 },    { { 0.1, 1, 9 }, 0, 9 },    { { 0.1, 1, 9 }, 1, 16 },
+        { { 1, 3.4, 1 }, 2, 3 },    { { 0.1, 1, 9 }, 0, 16 },   { { 0.1, 1, 9 }, 1, 16 },
+        { { 0.1, 1, 9 }, 2, 10 },   { { 1, 3, 3 }, 0, 3 },      { { 3, 1, 3 }, 2, 3 },
     };
     for (size_t n = 0; n < sizeof cases / sizeof *cases; n++)
         assert_int_equal(vw__supersample_auto(cases[n].sp, cases[n].c), cases[n].want);
