@@ -217,6 +217,37 @@ static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
     }
 }
 
+#ifdef VW_SSE2
+/* One RGB pixel at (U, V) (32.32) of fix (pixel (0, 0) first, rows of
+ * fstride samples) with horizontal and vertical weight pairs wh, wv
+ * ((f << 16) | (WONE - f) in every lane): the 8-bit r, g, b (and a 4th
+ * byte) of bilinear_rgb.  Its two roundings, (s + WROUND) >> WBITS then
+ * (s + 64) >> 7, are one: floor(floor(y / m) + 64) / n) = floor((y + 64 m)
+ * / (m n)) for integers. */
+static inline uint32_t bilinear_rgb4(const int16_t *fix, size_t fstride, int64_t U, int64_t V,
+                                     __m128i wh, __m128i wv)
+{
+    const __m128i round = _mm_set1_epi32(WROUND);
+    const __m128i round2 = _mm_set1_epi32(WROUND + (64 << WBITS));
+    long iu = (long)(U >> 32), iv = (long)(V >> 32);
+    const int16_t *p = fix + iv * (long)fstride + iu * 4;
+    /* [p0 | p1] -> [p0r p1r p0g p1g p0b p1b p0x p1x] */
+    __m128i t = _mm_loadu_si128((const __m128i *)(const void *)p);
+    __m128i b = _mm_loadu_si128((const __m128i *)(const void *)(p + fstride));
+    t = _mm_unpacklo_epi16(t, _mm_shuffle_epi32(t, 0x4e));
+    b = _mm_unpacklo_epi16(b, _mm_shuffle_epi32(b, 0x4e));
+    t = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(t, wh), round), WBITS);
+    b = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(b, wh), round), WBITS);
+    /* [t | b] -> [tr br tg bg tb bb tx bx] */
+    __m128i tb = _mm_packs_epi32(t, b);
+    tb = _mm_unpacklo_epi16(tb, _mm_shuffle_epi32(tb, 0x4e));
+    __m128i s = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(tb, wv), round2), WBITS + 7);
+    s = _mm_packs_epi32(s, s);
+    s = _mm_packus_epi16(s, s);
+    return (uint32_t)_mm_cvtsi128_si32(s);
+}
+#endif
+
 static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 {
     (void)worker;
@@ -228,9 +259,6 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
         bg8[c] = to8(fix15(fx->bg[c]));
     const double F = 4294967296.0; /* 2^32 */
     const int64_t dU = (int64_t)llrint(j->inv[0][0] * F), dV = (int64_t)llrint(j->inv[1][0] * F);
-#ifdef VW_SSE2
-    const __m128i round = _mm_set1_epi32(WROUND);
-#endif
     for (size_t y = begin; y < end; y++) {
         uint8_t *row = (uint8_t *)j->out->data + y * j->out->stride;
         double cy = (double)y + 0.5;
@@ -265,30 +293,46 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
              * do not force reloads */
             const int16_t *fix = j->fx->fix + (size_t)VW__PAD * j->fx->fstride + VW__PAD * 4;
             const size_t fstride = j->fx->fstride;
-            const __m128i r7 = _mm_set1_epi32(64);
-            for (long x = x0; x < x1; x++, U += dU, V += dV, o += 3) {
-                long iu = (long)(U >> 32), iv = (long)(V >> 32);
+            long x = x0;
+            /* four pixels a step: their weights from the low 32 bits of U
+             * and V, which step in uint32 lanes exactly as in the int64
+             * positions; every pixel of a step has a next pixel, so each
+             * is one 4-byte store whose 4th byte the next one rewrites */
+            const uint32_t dUl = (uint32_t)dU, dVl = (uint32_t)dV;
+            const __m128i rampU = _mm_setr_epi32(0, (int)dUl, (int)(2 * dUl), (int)(3 * dUl));
+            const __m128i rampV = _mm_setr_epi32(0, (int)dVl, (int)(2 * dVl), (int)(3 * dVl));
+            const __m128i one = _mm_set1_epi32(WONE);
+            for (; x + 4 < x1; x += 4, o += 12) {
+                __m128i fu = _mm_srli_epi32(_mm_add_epi32(_mm_set1_epi32((int)(uint32_t)U), rampU),
+                                            32 - WBITS);
+                __m128i fv = _mm_srli_epi32(_mm_add_epi32(_mm_set1_epi32((int)(uint32_t)V), rampV),
+                                            32 - WBITS);
+                __m128i wh = _mm_or_si128(_mm_slli_epi32(fu, 16), _mm_sub_epi32(one, fu));
+                __m128i wv = _mm_or_si128(_mm_slli_epi32(fv, 16), _mm_sub_epi32(one, fv));
+                uint32_t px;
+                px = bilinear_rgb4(fix, fstride, U, V, _mm_shuffle_epi32(wh, 0x00),
+                                   _mm_shuffle_epi32(wv, 0x00));
+                memcpy(o, &px, 4);
+                U += dU, V += dV;
+                px = bilinear_rgb4(fix, fstride, U, V, _mm_shuffle_epi32(wh, 0x55),
+                                   _mm_shuffle_epi32(wv, 0x55));
+                memcpy(o + 3, &px, 4);
+                U += dU, V += dV;
+                px = bilinear_rgb4(fix, fstride, U, V, _mm_shuffle_epi32(wh, 0xaa),
+                                   _mm_shuffle_epi32(wv, 0xaa));
+                memcpy(o + 6, &px, 4);
+                U += dU, V += dV;
+                px = bilinear_rgb4(fix, fstride, U, V, _mm_shuffle_epi32(wh, 0xff),
+                                   _mm_shuffle_epi32(wv, 0xff));
+                memcpy(o + 9, &px, 4);
+                U += dU, V += dV;
+            }
+            for (; x < x1; x++, U += dU, V += dV, o += 3) {
                 uint32_t fu = (uint32_t)(U >> (32 - WBITS)) & (WONE - 1);
                 uint32_t fv = (uint32_t)(V >> (32 - WBITS)) & (WONE - 1);
-                const int16_t *p = fix + iv * (long)fstride + iu * 4;
-                /* [p0 | p1] -> [p0r p1r p0g p1g p0b p1b p0x p1x] */
-                __m128i t = _mm_loadu_si128((const __m128i *)p);
-                __m128i b = _mm_loadu_si128((const __m128i *)(p + fstride));
-                t = _mm_unpacklo_epi16(t, _mm_shuffle_epi32(t, 0x4e));
-                b = _mm_unpacklo_epi16(b, _mm_shuffle_epi32(b, 0x4e));
-                __m128i wh = _mm_set1_epi32((int)((fu << 16) | (WONE - fu)));
-                __m128i wv = _mm_set1_epi32((int)((fv << 16) | (WONE - fv)));
-                t = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(t, wh), round), WBITS);
-                b = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(b, wh), round), WBITS);
-                /* [t | b] -> [tr br tg bg tb bb tx bx] */
-                __m128i tb = _mm_packs_epi32(t, b);
-                tb = _mm_unpacklo_epi16(tb, _mm_shuffle_epi32(tb, 0x4e));
-                __m128i s = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(tb, wv), round), WBITS);
-                /* to 8 bits: (s + 64) >> 7 */
-                s = _mm_srai_epi32(_mm_add_epi32(s, r7), 7);
-                s = _mm_packs_epi32(s, s);
-                s = _mm_packus_epi16(s, s);
-                uint32_t px = (uint32_t)_mm_cvtsi128_si32(s);
+                uint32_t px = bilinear_rgb4(fix, fstride, U, V,
+                                            _mm_set1_epi32((int)((fu << 16) | (WONE - fu))),
+                                            _mm_set1_epi32((int)((fv << 16) | (WONE - fv))));
                 if (x + 1 < x1) {
                     memcpy(o, &px, 4); /* the 4th byte is the next pixel's */
                 } else {
