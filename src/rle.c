@@ -290,9 +290,12 @@ static size_t row_runs(const uint64_t *m, size_t W, size_t n, uint8_t *runs)
  * one call adds a 0/1 to each of 64 scanlines' counts at once.  PLANES
  * bits count to 511. */
 #define PLANES 9
-static inline void bs_add(uint64_t *c, uint64_t v)
+/* Adds v (one bit per counter) through all np planes: a fixed trip count,
+ * which is cheaper than stopping when the carry dies (a branch that the
+ * CPU cannot predict). */
+static inline void bs_add(uint64_t *c, uint64_t v, int np)
 {
-    for (int i = 0; v; i++) {
+    for (int i = 0; i < np; i++) {
         uint64_t k = c[i] & v;
         c[i] ^= v;
         v = k;
@@ -450,12 +453,15 @@ static void stack_count_short(bld *B, int worker, size_t row0, size_t rstride, s
     const size_t nx = B->nx, W = B->W, sx = B->st[0];
     uint64_t *T = B->planes + (size_t)worker * W * 2 * PLANES, *O = T + W * PLANES;
     memset(T, 0, W * 2 * PLANES * sizeof *T);
+    int np = 1; /* planes for counts up to n */
+    while (np < PLANES && (size_t)1 << np <= n)
+        np++;
     const uint64_t *prev = NULL;
     for (size_t p = 0; p < n; p++) {
         const uint64_t *m = B->mask + (row0 + p * rstride) * W;
         for (size_t w = 0; w < W; w++) {
-            bs_add(T + w * PLANES, m[w] ^ (prev ? prev[w] : 0));
-            bs_add(O + w * PLANES, m[w]);
+            bs_add(T + w * PLANES, m[w] ^ (prev ? prev[w] : 0), np);
+            bs_add(O + w * PLANES, m[w], np);
         }
         prev = m;
     }
