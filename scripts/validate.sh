@@ -13,8 +13,11 @@
 # renderers use the same classified volume (8-bit window, opacity = value
 # ramp x gradient ramp, diffuse shading), the same camera, the same
 # thresholds (0.95 early termination, 0.05 minimum opacity), and the ray
-# caster samples at the sheared slice spacing.  Goal: median >= 35 dB and
-# worst >= 30 dB per volume.  Takes a few minutes (the ray caster).
+# caster samples at the sheared slice spacing.  Shear-warp uses its
+# default (automatic) supersampling: lung1 (5 mm slices) and sphere64z3
+# (voxels 3 units tall) are supersampled, the rest not.  Goal: median >=
+# 35 dB and worst >= 30 dB per volume.  Takes a few minutes (the ray
+# caster).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 views=64 size=256 threads=0 quick=0
@@ -46,10 +49,11 @@ cases=(
     "ch2|$(data ch2.nii.gz)|--window 0,255"
     "lung1|$(data lung1_image.nrrd)|--window -1000,1000 --ramp 100:0,130:1"
     "sphere64|phantom:sphere:64|--ramp 100:0,160:1 --gradient-ramp 0:1"
+    "sphere64z3|phantom:sphere:64|--spacing 1,1,3 --ramp 100:0,160:1 --gradient-ramp 0:1"
     "shells64|phantom:shells:64|--ramp 60:0,90:1 --gradient-ramp 0:0,10:1"
     "ml64|ml:64|--window 0,255 --ramp 96:0,128:1,160:0 --gradient-ramp 0:1"
 )
-[ "$quick" = 1 ] && cases=("${cases[0]}" "${cases[4]}")
+[ "$quick" = 1 ] && cases=("${cases[0]}" "${cases[4]}" "${cases[5]}")
 
 printf '%-11s %7s %7s %-22s %s\n' volume median worst "worst view (az, el)" \
     "axis switch: max/median frame RMSE (shearwarp | raycast)"
