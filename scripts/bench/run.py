@@ -304,9 +304,12 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
 
     L.append("## Precompute (once per volume and transfer function)\n")
     L.append("VolPack: vpVolumeNormals + vpClassifyVolume (+ vpShadeTable, under 1 ms). "
-             "voxwarp (all cores): classify = vw_classify_volume (window, gradient, equation 2 "
-             "and the lookup table of section 5.1 in one pass over z-slabs), rle = "
-             "vw_rle_build (the three encodings, which vpClassifyVolume also builds). Median over %d repetitions, ms. Target (issue 3): voxwarp <= 1/3 of "
+             "voxwarp (all cores): total = vw_rle_classify, what render and rotate run "
+             "(window, gradient, equation 2, the lookup table of section 5.1 and the three "
+             "run-length encodings, which vpClassifyVolume also builds, in one pass over "
+             "z-slabs); the breakdown columns time the two-step path on the same volume: "
+             "classify = vw_classify_volume (the dense classified volume), rle = vw_rle_build "
+             "of it. Median over %d repetitions, ms. Target (issue 3): voxwarp <= 1/3 of "
              "VolPack.\n" % reps)
     L.append("| volume | color | min opacity | VolPack normals | VolPack classify | VolPack "
              "total | voxwarp classify | rle | voxwarp total | voxwarp / "
