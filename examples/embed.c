@@ -76,27 +76,31 @@ int main(void)
      * to vw_volume_free (which would free `data`). */
     vw_volume vol = { ctx, { N, N, N }, { 1, 1, 1 }, VW_U16, voxels, "" };
 
-    /* 3. Classify: Levoy's pipeline with the default transfer function
-     * (a surface where the value rises through the middle of the window). */
+    /* 3. Classify and encode: Levoy's pipeline with the default transfer
+     * function (a surface where the value rises through the middle of the
+     * window), straight into the run-length encodings the shear-warp
+     * renderer reads, slab by slab: the low-memory precompute, which never
+     * holds a dense classified volume (vw_classify_volume + vw_rle_build
+     * give the same encodings when the dense volume is wanted too). */
     vw_params params;
     vw_params_init(&params);
-    vw_classified *cv = NULL;
-    if (vw_classify_volume(ctx, &cv, &vol, &params))
-        return fail(ctx, "classifying");
-
-    /* 4. The shear-warp renderer: run-length encodings built once, then
-     * a renderer holding the per-view buffers. */
     vw_render_opts ropts;
     vw_render_opts_init(&ropts);
     vw_rle *rle = NULL;
+    if (vw_rle_classify(ctx, &rle, &vol, &params, ropts.min_opacity))
+        return fail(ctx, "classifying");
+
+    /* 4. The shear-warp renderer: a renderer holding the per-view buffers. */
     vw_shearwarp *sw = NULL;
-    if (vw_rle_build(ctx, &rle, cv, ropts.min_opacity) || vw_shearwarp_new(ctx, &sw, rle))
-        return fail(ctx, "encoding");
+    if (vw_shearwarp_new(ctx, &sw, rle))
+        return fail(ctx, "making the renderer");
 
     /* 5. The program's framebuffer, described to the library (owned = 0:
-     * the library never frees it). */
+     * the library never frees it); its channels are the encodings'. */
     static uint8_t fb[H][W];
-    vw_image img = { ctx, W, H, cv->color, 8, W, fb, 0 };
+    int color;
+    vw_rle_info(rle, NULL, NULL, &color);
+    vw_image img = { ctx, W, H, color, 8, W, fb, 0 };
 
     vw_view view;
     vw_view_init(&view);
@@ -130,7 +134,6 @@ int main(void)
 
     vw_shearwarp_free(sw);
     vw_rle_free(rle);
-    vw_classified_free(cv);
     vw_ctx_free(ctx);
     printf("hook calls: %zu, blocks left: %zu\n", count.calls, count.live);
     return count.live == 0 && per_rotation == 0 && lit > 0 ? 0 : 1;
