@@ -483,18 +483,29 @@ static void fhist_range(void *arg, size_t b, size_t e, int worker)
         /* the scalar loop's (long)((x - min) scale) four at a time: finite
          * x lies in [min, max], so the truncation fits 32 bits */
         const float *f = v->data;
-        const __m128d mn = _mm_set1_pd(job->min), sc = _mm_set1_pd(job->scale);
+        const __m128d mn = _mm_set1_pd(job->min), sc = _mm_set1_pd(job->scale),
+                      top = _mm_set1_pd(NBINS - 1);
         for (; b + 4 <= e; b += 4) {
             __m128 x = _mm_loadu_ps(f + b);
             int ok = _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(x, x), _mm_setzero_ps()));
-            __m128i lo = _mm_cvttpd_epi32(_mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(x), mn), sc));
-            __m128i hi = _mm_cvttpd_epi32(
-                _mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(_mm_movehl_ps(x, x)), mn), sc));
-            int q[4];
-            _mm_storeu_si128((__m128i *)q, _mm_unpacklo_epi64(lo, hi));
-            for (int t = 0; t < 4; t++)
-                if (ok >> t & 1)
-                    h[q[t] < 0 ? 0 : q[t] >= NBINS ? NBINS - 1 : q[t]]++;
+            if (ok != 15) { /* a non-finite value among them: one at a time */
+                for (size_t i = b; i < b + 4; i++)
+                    if (isfinite(f[i])) {
+                        long bin = (long)(((double)f[i] - job->min) * job->scale);
+                        h[bin < 0 ? 0 : bin >= NBINS ? NBINS - 1 : bin]++;
+                    }
+                continue;
+            }
+            /* finite: (x - min) scale is in [0, NBINS]; the clamp to
+             * NBINS - 1 before the truncation gives the same bin */
+            __m128i lo = _mm_cvttpd_epi32(
+                _mm_min_pd(_mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(x), mn), sc), top));
+            __m128i hi = _mm_cvttpd_epi32(_mm_min_pd(
+                _mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(_mm_movehl_ps(x, x)), mn), sc), top));
+            h[_mm_cvtsi128_si32(lo)]++;
+            h[_mm_cvtsi128_si32(_mm_shuffle_epi32(lo, 0x55))]++;
+            h[_mm_cvtsi128_si32(hi)]++;
+            h[_mm_cvtsi128_si32(_mm_shuffle_epi32(hi, 0x55))]++;
         }
     }
 #endif

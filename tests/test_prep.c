@@ -288,6 +288,33 @@ static void test_float_window_exact(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Non-finite values are not counted by the float histogram (SIMD groups
+ * with and without them): the window is the exact percentile of the
+ * finite values within half a bin. */
+static void test_float_percentile_window_skips_nonfinite(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = f32_volume(ctx, 10, 10, 10), *f1;
+    float *d = v->data;
+    for (int n = 0; n < 1000; n++)
+        d[n] = n % 37 == 3 ? NAN : n % 41 == 7 ? INFINITY : (float)((n * 7919) % 1000) * 0.5f;
+    vw_prep_opts o;
+    vw_prep_info info;
+    vw_prep_opts_init(&o);
+    o.window[0] = 10;
+    o.window[1] = 75;
+    double q[2];
+    assert_int_equal(vw_volume_percentiles(ctx, v, o.window, 2, q), VW_OK);
+    assert_int_equal(vw_prep(ctx, &f1, &info, v, &o), VW_OK);
+    double tol = 499.5 / 65536 / 2 + 1e-9;
+    assert_true(fabs(info.lo - q[0]) <= tol);
+    assert_true(fabs(info.hi - q[1]) <= tol);
+    vw_volume_free(f1);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -300,6 +327,7 @@ int main(void)
         cmocka_unit_test(test_crop_and_isotropic),
         cmocka_unit_test(test_integer_statistics_by_histogram),
         cmocka_unit_test(test_float_window_exact),
+        cmocka_unit_test(test_float_percentile_window_skips_nonfinite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
