@@ -130,16 +130,13 @@ static size_t mask_row(const uint8_t *src, size_t nx, int vb, int mb, uint64_t *
         size_t len = nx - x0 < 64 ? nx - x0 : 64;
         const uint8_t *p = src + x0 * vb;
         uint64_t word = 0;
+        size_t b = 0;
 #ifdef VW_SSE2
-        if (len == 64) {
-            for (int g = 0; g < 4; g++)
-                word |= (uint64_t)alpha16(p + g * 16 * vb, vb, thr) << (16 * g);
-        } else
+        for (; b + 16 <= len; b += 16)
+            word |= (uint64_t)alpha16(p + b * vb, vb, thr) << b;
 #endif
-        {
-            for (size_t b = 0; b < len; b++)
-                word |= (uint64_t)(p[b * vb + vb - 1] > mb) << b;
-        }
+        for (; b < len; b++)
+            word |= (uint64_t)(p[b * vb + vb - 1] > mb) << b;
         m[w] = word;
         count += (size_t)__builtin_popcountll(word);
     }
