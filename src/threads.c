@@ -47,23 +47,59 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_
 #else
 
 #include <pthread.h>
+#include <sched.h>
+#include <time.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define cpu_relax() _mm_pause()
+#else
+#define cpu_relax() ((void)0)
+#endif
+
+/* Waiting: a short spin before sleeping on a condition variable.  A frame
+ * of a small volume is a millisecond or two in two parallel regions
+ * (composite, warp); waking a thread that sleeps (futex, and in a virtual
+ * machine a halted virtual CPU) costs tens of microseconds at each start
+ * and end, which a waiter that is still spinning does not pay.  But on a
+ * loaded machine the thread waited for may not be running at all, and a
+ * spin only takes the core it needs: so each waiter adapts its spin
+ * budget, doubling it when a spin ended in time and halving it when it
+ * ran out (SPIN_MIN .. SPIN_MAX nanoseconds). */
+#define SPIN_MIN 2000L
+#define SPIN_MAX 100000L
+
+static long spin_adapt(long budget, int ok)
+{
+    budget = ok ? budget * 2 : budget / 2;
+    return budget < SPIN_MIN ? SPIN_MIN : budget > SPIN_MAX ? SPIN_MAX : budget;
+}
 
 struct vw_pool {
     int nthreads;          /* helper threads (excluding the caller) */
     pthread_t *tid;
     pthread_mutex_t mu;
     pthread_cond_t start_cv, done_cv;
-    unsigned long generation;
-    int quit;
-    /* the current job */
+    /* generation << 16 | helpers taking part, in one word so that a worker
+     * reads a consistent pair (helpers <= 255) */
+    atomic_ulong word;
+    atomic_int quit;
+    int sleepers;          /* helpers waiting on start_cv (under mu) */
+    /* the current job (written before `word`, read after it) */
     vw_range_fn fn;
     void *arg;
     size_t n, chunk;
-    int helpers;           /* helpers taking part in this job */
-    int pending;           /* helpers still working on it */
+    atomic_int pending;    /* helpers still working on it */
+    long spin;             /* the caller's spin budget (ns) */
     atomic_size_t next;
     vw_ctx *ctx;
 };
+
+static int64_t now_ns(void) /* int64_t: long is 32 bits on armhf */
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+}
 
 typedef struct { vw_pool *pool; int id; } worker_arg;
 
@@ -103,29 +139,63 @@ static void drain(vw_pool *p, int worker)
     }
 }
 
+/* The next job's word (generation changed from `seen`), or 0 on quit;
+ * *spin is the worker's spin budget. */
+static unsigned long wait_job(vw_pool *p, unsigned long seen, long *spin)
+{
+    unsigned long w;
+    int64_t t0 = 0;
+    for (int n = 0;; n++) {
+        if (atomic_load(&p->quit))
+            return 0;
+        if ((w = atomic_load(&p->word)) >> 16 != seen >> 16) {
+            *spin = spin_adapt(*spin, 1);
+            return w;
+        }
+        cpu_relax();
+        if ((n & 63) == 63) {
+            sched_yield(); /* to a thread this core owes (a loaded machine) */
+            int64_t t = now_ns();
+            if (t0 == 0)
+                t0 = t;
+            else if (t - t0 > *spin)
+                break;
+        }
+    }
+    *spin = spin_adapt(*spin, 0);
+    pthread_mutex_lock(&p->mu);
+    p->sleepers++;
+    while (!atomic_load(&p->quit) && (w = atomic_load(&p->word)) >> 16 == seen >> 16)
+        pthread_cond_wait(&p->start_cv, &p->mu);
+    p->sleepers--;
+    pthread_mutex_unlock(&p->mu);
+    return atomic_load(&p->quit) ? 0 : w;
+}
+
 static void *worker_main(void *varg)
 {
     worker_arg *wa = varg;
     vw_pool *p = wa->pool;
     int id = wa->id;
     unsigned long seen = 0;
+    long spin = SPIN_MIN * 8;
     pool_free(p->ctx, wa);
-    pthread_mutex_lock(&p->mu);
     for (;;) {
-        while (!p->quit && p->generation == seen)
-            pthread_cond_wait(&p->start_cv, &p->mu);
-        if (p->quit)
+        unsigned long w = wait_job(p, seen, &spin);
+        if (w == 0)
             break;
-        seen = p->generation;
-        if (id > p->helpers)
+        seen = w;
+        /* a job we are not part of may end (and the next one start)
+         * without us: only `w` is ours to read then */
+        if (id > (int)(w & 0xffff))
             continue;
-        pthread_mutex_unlock(&p->mu);
         drain(p, id);
-        pthread_mutex_lock(&p->mu);
-        if (--p->pending == 0)
+        if (atomic_fetch_sub(&p->pending, 1) == 1) {
+            pthread_mutex_lock(&p->mu);
             pthread_cond_signal(&p->done_cv);
+            pthread_mutex_unlock(&p->mu);
+        }
     }
-    pthread_mutex_unlock(&p->mu);
     return NULL;
 }
 
@@ -135,7 +205,7 @@ void vw__pool_free(vw_ctx *ctx)
     if (!p)
         return;
     pthread_mutex_lock(&p->mu);
-    p->quit = 1;
+    atomic_store(&p->quit, 1);
     pthread_cond_broadcast(&p->start_cv);
     pthread_mutex_unlock(&p->mu);
     for (int t = 0; t < p->nthreads; t++)
@@ -163,6 +233,10 @@ static int pool_start(vw_ctx *ctx, int helpers)
     pthread_cond_init(&p->start_cv, NULL);
     pthread_cond_init(&p->done_cv, NULL);
     atomic_init(&p->next, 0);
+    atomic_init(&p->word, 0);
+    atomic_init(&p->quit, 0);
+    atomic_init(&p->pending, 0);
+    p->spin = SPIN_MIN * 8;
     ctx->pool = p;
     for (int t = 0; t < helpers; t++) {
         worker_arg *wa = pool_calloc(ctx, 1, sizeof *wa);
@@ -199,22 +273,44 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_
         }
     }
     vw_pool *p = ctx->pool;
-    pthread_mutex_lock(&p->mu);
     p->fn = fn;
     p->arg = arg;
     p->n = n;
     p->chunk = chunk;
-    p->helpers = nt - 1;
-    p->pending = nt - 1;
+    atomic_store(&p->pending, nt - 1);
     atomic_store(&p->next, 0);
-    p->generation++;
-    pthread_cond_broadcast(&p->start_cv);
+    /* publish: the generation goes up with the helper count (seq_cst
+     * store: every field above is visible to a worker that sees it) */
+    unsigned long w = atomic_load(&p->word);
+    w = ((w >> 16) + 1) << 16 | (unsigned long)(nt - 1);
+    if (w >> 16 == 0) /* after a wrap: 0 is "quit" to wait_job */
+        w += 1UL << 16;
+    pthread_mutex_lock(&p->mu);
+    atomic_store(&p->word, w);
+    if (p->sleepers > 0)
+        pthread_cond_broadcast(&p->start_cv);
     pthread_mutex_unlock(&p->mu);
     drain(p, 0);
-    pthread_mutex_lock(&p->mu);
-    while (p->pending > 0)
-        pthread_cond_wait(&p->done_cv, &p->mu);
-    pthread_mutex_unlock(&p->mu);
+    int64_t t0 = 0;
+    int ok = 1;
+    for (int k = 0; atomic_load(&p->pending) > 0; k++) {
+        cpu_relax();
+        if ((k & 63) == 63) {
+            sched_yield();
+            int64_t t = now_ns();
+            if (t0 == 0)
+                t0 = t;
+            else if (t - t0 > p->spin) {
+                ok = 0;
+                pthread_mutex_lock(&p->mu);
+                while (atomic_load(&p->pending) > 0)
+                    pthread_cond_wait(&p->done_cv, &p->mu);
+                pthread_mutex_unlock(&p->mu);
+                break;
+            }
+        }
+    }
+    p->spin = spin_adapt(p->spin, ok);
     return VW_OK;
 }
 
