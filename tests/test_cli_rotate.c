@@ -386,10 +386,12 @@ static void test_invalid_arguments_exit_2(void **state)
     BAD("--frames 4 -o - --y4m --json", "--json");
     BAD("--frames 4 -o 'f_%d.png' --axis w", "up, x, y, z");
     BAD("--frames 4 -o 'f_%d.png' --png-level 10", "0..9");
-    if (!vw_have_oiio())
-        BAD("--frames 4 -o 'spin%d.tif'", "needs OpenImageIO");
-    else
-        BAD("--frames 4 -o 'spin%d.gif'", "one animation");
+    /* in the temporary folder: if the tool disagrees with this process
+     * about OpenImageIO, it writes these frames instead of refusing */
+    char bad_out[4200];
+    snprintf(bad_out, sizeof bad_out, "--frames 4 -o '%s/spin%%d.%s'", tu_tmpdir(),
+             vw_have_oiio() ? "gif" : "tif");
+    BAD(bad_out, vw_have_oiio() ? "one animation" : "needs OpenImageIO");
     BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
     BAD("--frames 4 -o 'f_%d.png' --no-such-option", "valid options:");
     expect_usage("", "needs one input");
