@@ -568,7 +568,14 @@ typedef struct vw_params {
  * units and ramp_g through (0, 0), (0.25, 1) of gradient_max: voxels
  * brighter than the middle of the window, where the value changes. */
 void vw_params_init(vw_params *p);
-/* vw_prep + vw_shaded_new + vw_shaded_classify. */
+/* The same bytes as vw_prep + vw_shaded_new + vw_shaded_classify, made in
+ * one streaming pass over z-slabs: no f32 copy of the prepared volume and
+ * no per-voxel store, so the working memory beyond `vol` and the result is
+ * the 256 x 256 table and a few slices per thread (blur, resampling or a
+ * crop of data wider than 16 bits: plus the prepared f32 copy; an opacity
+ * blur: plus a second classified volume).  An automatic gradient_max that
+ * the transfer function reads costs a gradient-only pre-pass.  Threads:
+ * the context's setting. */
 int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
                        const vw_params *p);
 /* A one-line description of the parameters (stored in caches).  Returns
