@@ -288,7 +288,39 @@ static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8
     }
     return i;
 }
+
+/* RGB with one shading byte, two voxels per vector in 16-bit lanes
+ * (Kr, Kg, Kb, alpha): K S < 2^24, so its high 16 bits are <= 254 and
+ * (K S + 128) >> 8 = (hi << 8) + ((lo + 128) >> 8) fits 16 bits; the
+ * average instruction forms lo + 128 without overflow.  Exactly
+ * scale_color, clamp included. */
+static size_t classify_rgb2(const uint64_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
+                            uint8_t *o)
+{
+    const __m128i c127 = _mm_set1_epi16(127), c255 = _mm_set1_epi16(255);
+    const __m128i alpha = _mm_set_epi32(0, 0xff, 0, 0xff);
+    size_t i = 0;
+    for (; i + 2 <= n; i += 2) {
+        __m128i x = _mm_set_epi64x((long long)lut[vg[i + 1]], (long long)lut[vg[i]]);
+        __m128i K = _mm_srli_epi64(_mm_slli_epi64(x, 8), 16); /* Kr Kg Kb 0 */
+        short s0 = S[i], s1 = S[i + 1];
+        __m128i sv = _mm_setr_epi16(s0, s0, s0, s0, s1, s1, s1, s1);
+        __m128i lo = _mm_mullo_epi16(K, sv), hi = _mm_mulhi_epu16(K, sv);
+        __m128i r = _mm_add_epi16(_mm_slli_epi16(hi, 8), _mm_srli_epi16(_mm_avg_epu16(lo, c127), 7));
+        r = _mm_sub_epi16(r, _mm_subs_epu16(r, c255)); /* min(r, 255) */
+        r = _mm_or_si128(r, _mm_slli_epi64(_mm_and_si128(x, alpha), 48));
+        _mm_storel_epi64((__m128i *)(o + 4 * i), _mm_packus_epi16(r, r));
+    }
+    return i;
+}
 #else
+static size_t classify_rgb2(const uint64_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
+                            uint8_t *o)
+{
+    (void)lut, (void)vg, (void)S, (void)n, (void)o;
+    return 0;
+}
+
 static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8_t *S,
                             int nshade, size_t n, uint8_t *o)
 {
@@ -316,7 +348,7 @@ void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S
         }
     } else if (t->nshade == 1) {
         const uint64_t *lut = t->lut3;
-        for (size_t i = classify_rgb1(lut, vg, S, 1, n, o); i < n; i++) {
+        for (size_t i = classify_rgb2(lut, vg, S, n, o); i < n; i++) {
             uint64_t x = lut[vg[i]];
             uint32_t s = S[i];
             o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, s);
