@@ -750,18 +750,18 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
 typedef enum vw_warp_filter { VW_WARP_BILINEAR = 0, VW_WARP_BICUBIC = 1 } vw_warp_filter;
 int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
 
-/* Intermediate-image supersampling along the coarser slice axis j': `ss`
- * intermediate rows per voxel row, each compositing its own bilinear
- * samples of the slices (instead of the warp interpolating between
- * composited rows, which is not the same where the warp magnifies a coarse
- * axis).  0 (the default) = automatic: per principal axis, r = h_j' /
- * h_min (j' the coarser slice axis, h_min the smallest voxel spacing)
- * rounded, when r >= 1.5 (so a CT with 0.57 mm pixels and 5 mm slices gets
- * 9 for side views, none for views along z), else 1 (isotropic volumes:
- * no supersampling, nothing changes).
- * 1 = never; 2..VW_SUPERSAMPLE_MAX forces that many for every principal
- * axis.  Cost: about ss times the compositing of that axis.  VW_ERR_ARG
- * for another value. */
+/* Intermediate-image supersampling: several intermediate pixels per voxel
+ * along a slice axis, each compositing its own bilinear samples of the
+ * slices (instead of the warp interpolating between composited pixels,
+ * which is not the same thing for coarse voxels or near-Nyquist data).
+ * 0 (the default) = automatic, per principal axis and slice axis:
+ * r = h / h_min (that axis's spacing over the smallest voxel spacing)
+ * rounded, when r >= 1.5, else 1: a CT with 0.57 mm pixels and 5 mm
+ * slices gets 9 rows per slice for side views and nothing for views along
+ * z; isotropic volumes get nothing (same images, same speed).  1 = never;
+ * 2..VW_SUPERSAMPLE_MAX forces ss x ss pixels per voxel for every view.
+ * Cost: about (pixels per voxel) times the compositing.  VW_ERR_ARG for
+ * another value. */
 #define VW_SUPERSAMPLE_MAX 16
 int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
 
@@ -770,8 +770,8 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * voxel index axis most parallel to the viewing direction) and the
  * permutation i' = axis perm[0], j' = perm[1], k' = perm[2] = c, voxel
  * (i', j') of slice k' lands on the intermediate image at
- *     u = i' + si * k' + ti,   v = ss * (j' + sj * k' + tj)
- * (every offset >= 0; ss rows per voxel row, see
+ *     u = ssi * (i' + si * k' + ti),   v = ss * (j' + sj * k' + tj)
+ * (every offset >= 0; ssi columns and ss rows per voxel, see
  * vw_shearwarp_set_supersample), and the image position of the voxel is
  *     x = warp[0] . (u, v, 1),  y = warp[1] . (u, v, 1),
  *     z = depth . (u, v, k', 1).
@@ -787,6 +787,7 @@ typedef struct vw_factor {
     long kfirst, kstep;     /* front-to-back slice order: kstep = +-1 */
     double sample_length;   /* physical distance between slices along a ray */
     int ss;                 /* intermediate rows per voxel row (>= 1) */
+    int ssi;                /* intermediate columns per voxel column (>= 1) */
 } vw_factor;
 
 /* Fills *f from M (see vw_view_matrix) for a volume of size dim, spacing

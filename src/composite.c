@@ -297,7 +297,14 @@ typedef struct readers {
     int32_t *next;
     size_t stride;
     int r0, r1;
+    int ssi; /* pixels per voxel along the scanline */
 } readers;
+
+/* floor(a / b) for b > 0 */
+static inline int32_t floordiv32(int32_t a, int32_t b)
+{
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
 
 /* decode() for the rows `rd`: a run is decoded if some pixel it reaches
  * is live in one of them.  first[r] plays la / lb's part for each row. */
@@ -309,7 +316,9 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
     int32_t i = 0, ni = (int32_t)ax->ni;
-    const int32_t W = (int32_t)ax->ni + iu + 1;
+    /* voxels [a, b) reach pixels [iu + (a - 1) ssi + 1, iu + b ssi + 1)
+     * (ssi = 1: [a + iu, b + iu + 1), as in decode) */
+    const int32_t ssi = rd->ssi, W = iu + ni * ssi + 1;
     int32_t first[BAND];
     for (int r = rd->r0; r < rd->r1; r++)
         first[r] = -1;
@@ -317,7 +326,8 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
         int32_t len = next_run(&run, &i, ni);
         if (len < 0)
             break;
-        int32_t p = i + iu, q = i + len + iu + 1, lo = INT32_MAX;
+        int32_t p = iu + (i - 1) * ssi + 1, q = iu + (i + len) * ssi + 1, lo = INT32_MAX;
+        p = p < 0 ? 0 : p;
         int keep = 0;
         for (int r = rd->r0; r < rd->r1 && !keep; r++) {
             if (first[r] < p)
@@ -332,14 +342,16 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
         } else if (lo >= W) {
             break; /* every reader is opaque to the end */
         } else {
-            skip_runs(&run, &vox, &i, len, lo - iu - 1, ni, vb);
+            /* runs ending at e <= (lo - iu - 1) / ssi reach no pixel >= lo */
+            skip_runs(&run, &vox, &i, len, floordiv32(lo - iu - 1, ssi), ni, vb);
         }
     }
 }
 
 /* Union of the pixel intervals touched by two lines' decoded voxel
- * intervals (voxel [a, b) reaches pixels [a + iu, b + iu + 1)). */
-static int merge(int32_t *out, const line *a, const line *b, int32_t iu)
+ * intervals (voxel [a, b) reaches pixels [iu + (a - 1) ssi + 1,
+ * iu + b ssi + 1): [a + iu, b + iu + 1) without supersampling). */
+static int merge(int32_t *out, const line *a, const line *b, int32_t iu, int32_t ssi)
 {
     int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
     while (ia < na || ib < nb) {
@@ -353,8 +365,14 @@ static int merge(int32_t *out, const line *a, const line *b, int32_t iu)
             hi = b->iv[2 * ib + 1];
             ib++;
         }
-        lo += iu;
-        hi += iu + 1;
+        if (ssi == 1) {
+            lo += iu;
+            hi += iu + 1;
+        } else {
+            lo = iu + (lo - 1) * ssi + 1;
+            lo = lo < 0 ? 0 : lo; /* voxel 0 reaches back past pixel 0 */
+            hi = iu + hi * ssi + 1;
+        }
         if (n > 0 && lo <= out[2 * n - 1]) {
             if (hi > out[2 * n - 1])
                 out[2 * n - 1] = hi;
@@ -459,6 +477,33 @@ static void span_gray(float *px, int32_t *next, const float *A, const float *B, 
     }
 }
 
+/* span_rgb / span_gray for ssi pixels per voxel along the scanline:
+ * pixel u (m = u - iu = q ssi + p, m >= 0) samples between voxels i0 = q
+ * (p >= 1) or q - 1 (p = 0) and i0 + 1, with the weights wt[p] of its
+ * phase (line A's lower voxel, A's upper, B's lower, B's upper). */
+static void span_ss(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                    int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
+                    float early)
+{
+    for (int32_t u = p; u < q; u++) {
+        if (next[u] != u) {
+            u = find_live(next, u);
+            if (u >= q)
+                break;
+        }
+        int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
+        size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * nc; /* voxel i0 at i0 + 1 */
+        const float *w = wt[ph];
+        float *d = px + (size_t)u * nc, t = 1.0f - d[nc - 1];
+        for (int c = 0; c < nc; c++) {
+            float v = w[0] * A[bi + c] + w[1] * A[bi + nc + c] + w[2] * B[bi + c] +
+                      w[3] * B[bi + nc + c];
+            d[c] += t * v;
+        }
+        next[u] = d[nc - 1] >= early ? next[u + 1] : u;
+    }
+}
+
 /* The slot holding scanline `row`, decoding it if needed into the slot
  * that is not `avoid` and does not hold row `keep`. */
 static line *get_line(const vw__composite_job *job, scratch *s, long row, const line *avoid,
@@ -515,19 +560,33 @@ static void band(void *varg, size_t begin, size_t end, int worker)
          * fv = 1 - (p - fo) / ss or fo / ss.  Each phase p has its own
          * weights, the same for the whole scanline.  ss = 1: p = 0, the
          * rows j0 = v - jv - 1, v - jv with weights fo, 1 - fo. */
-        const int ss = f->ss;
-        int32_t iu = (int32_t)floor(ou);
+        /* Columns likewise with ssi, IU = ssi ou: iu = floor(IU), fou =
+         * IU - iu, and voxel i0's weight fw[p] for column phase p. */
+        const int ss = f->ss, ssi = f->ssi;
+        double IU = ssi * ou;
+        int32_t iu = (int32_t)floor(IU);
+        double fou = IU - iu;
         double O = ss * ov;
         int32_t jv = (int32_t)floor(O);
         double fo = O - jv;
         float fu = (float)(ou - iu);
-        float w[VW_SUPERSAMPLE_MAX][4];
+        float w[VW_SUPERSAMPLE_MAX][4], fvp[VW_SUPERSAMPLE_MAX], fw[VW_SUPERSAMPLE_MAX];
         for (int p = 0; p < ss; p++) {
             float fv = (float)(p == 0 ? fo / ss : (ss - p + fo) / ss);
+            fvp[p] = fv;
             w[p][0] = fv * fu;
             w[p][1] = fv * (1 - fu);
             w[p][2] = (1 - fv) * fu;
             w[p][3] = (1 - fv) * (1 - fu);
+        }
+        /* supersampled columns sample only inside [0, ni - 1], like the
+         * rows: pixels [ulo, uhi) = iu + (fou > 0) .. iu + (ni - 1) ssi */
+        int32_t ulo = 0, uhi = 0;
+        if (ssi > 1) {
+            for (int p = 0; p < ssi; p++)
+                fw[p] = (float)(p == 0 ? fou / ssi : (ssi - p + fou) / ssi);
+            ulo = iu + (fou > 0);
+            uhi = iu + ((int32_t)ax->ni - 1) * ssi + 1;
         }
         int live = 0;
         long base = k * (long)ax->nj;
@@ -567,7 +626,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             /* supersampled: line L is read by the rows with v - jv in
              * [(L - 1) ss + 1, (L + 1) ss] */
             readers ra, rb, *pa = NULL, *pb = NULL;
-            if (ss > 1) {
+            if (ss > 1 || ssi > 1) {
                 readers *rr[2] = { &ra, &rb };
                 for (int t = 0; t < 2; t++) {
                     long L = j0 + t, lo = jv + (L - 1) * ss + 1 - (long)begin,
@@ -576,13 +635,14 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                     rr[t]->stride = (size_t)W + 1;
                     rr[t]->r0 = lo < 0 ? 0 : (int)lo;
                     rr[t]->r1 = hi > nrows ? nrows : (int)hi;
+                    rr[t]->ssi = ssi;
                 }
                 pa = &ra;
                 pb = &rb;
             }
             line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, pa, iu);
             line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, pb, iu);
-            int np = merge(s.piv, la, lb, iu);
+            int np = merge(s.piv, la, lb, iu, ssi);
             const float *A = la ? la->buf : s.zero, *B = lb ? lb->buf : s.zero;
             float *px = job->img + (size_t)v * job->stride;
             if (np > 0) {
@@ -590,6 +650,24 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                     job->row_lo[v] = s.piv[0];
                 if (s.piv[2 * np - 1] > job->row_hi[v])
                     job->row_hi[v] = s.piv[2 * np - 1] > W ? W : s.piv[2 * np - 1];
+            }
+            if (ssi > 1) {
+                float wt[VW_SUPERSAMPLE_MAX][4];
+                for (int p = 0; p < ssi; p++) {
+                    float fv = fvp[ph];
+                    wt[p][0] = fv * fw[p];
+                    wt[p][1] = fv * (1 - fw[p]);
+                    wt[p][2] = (1 - fv) * fw[p];
+                    wt[p][3] = (1 - fv) * (1 - fw[p]);
+                }
+                for (int m = 0; m < np; m++) {
+                    int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
+                    p = p < ulo ? ulo : p;
+                    q = q > uhi ? uhi : q > W ? W : q;
+                    if (p < q)
+                        span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
+                }
+                continue;
             }
             for (int m = 0; m < np; m++) {
                 int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];

@@ -31,15 +31,22 @@ void vw__axis_perm(int c, const double spacing[3], int perm[3])
     perm[2] = c;
 }
 
-int vw__supersample_auto(const double spacing[3], int c)
+int vw__supersample_auto(const double spacing[3], int c, int which)
 {
     int perm[3];
     vw__axis_perm(c, spacing, perm);
     double h = fmin(spacing[0], fmin(spacing[1], spacing[2]));
-    double r = spacing[perm[1]] / h;
+    double r = spacing[perm[which]] / h;
     if (!(r >= 1.5))
         return 1;
     return r >= VW_SUPERSAMPLE_MAX ? VW_SUPERSAMPLE_MAX : (int)floor(r + 0.5);
+}
+
+/* Pixels along one intermediate-image axis: n voxels, slice offsets up to
+ * `shift`, ss pixels per voxel. */
+static int extent(size_t n, double shift, int ss)
+{
+    return ss == 1 ? (int)n + (int)ceil(shift) + 1 : ss * (int)n + (int)ceil(ss * shift);
 }
 
 int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
@@ -79,30 +86,30 @@ int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim
     if (ss < 0 || ss > VW_SUPERSAMPLE_MAX)
         return vw__err(ctx, VW_ERR_ARG, "factoring the view: supersampling %d: must be 0 "
                        "(automatic) .. %d", ss, VW_SUPERSAMPLE_MAX);
-    f->ss = ss > 0 ? ss : vw__supersample_auto(spacing, c);
+    f->ssi = ss > 0 ? ss : vw__supersample_auto(spacing, c, 0);
+    f->ss = ss > 0 ? ss : vw__supersample_auto(spacing, c, 1);
     f->si = -d[pi] / d[pk];
     f->sj = -d[pj] / d[pk];
     double kmax = (double)(f->nk - 1);
     f->ti = f->si < 0 ? -f->si * kmax : 0.0;
     f->tj = f->sj < 0 ? -f->sj * kmax : 0.0;
     /* pixel u of the image holds slice offsets in [0, |si| kmax]: the last
-     * voxel lands at most at ni - 1 + ceil(|si| kmax). */
-    f->width = (int)f->ni + (int)ceil(fabs(f->si) * kmax) + 1;
-    /* ss rows per voxel row: voxel row j' of slice k' lands on row
-     * ss (j' + sj k' + tj), the last at most at ss (nj - 1) + ceil(ss |sj|
-     * kmax); rows up to ss - 1 below it still read it (ss = 1: the
-     * unsupersampled size, one row to spare). */
-    double sk = fabs(f->sj) * kmax;
-    f->height = f->ss == 1 ? (int)f->nj + (int)ceil(sk) + 1
-                           : f->ss * (int)f->nj + (int)ceil(f->ss * sk);
+     * voxel lands at most at ni - 1 + ceil(|si| kmax).  ss rows per voxel
+     * row: voxel row j' of slice k' lands on row ss (j' + sj k' + tj), the
+     * last at most at ss (nj - 1) + ceil(ss |sj| kmax); rows up to ss - 1
+     * below it still read it (ss = 1: the unsupersampled size, one row to
+     * spare).  The same for the columns with ssi. */
+    f->width = extent(f->ni, fabs(f->si) * kmax, f->ssi);
+    f->height = extent(f->nj, fabs(f->sj) * kmax, f->ss);
 
-    /* Substitute i' = u - si k' - ti, j' = v / ss - sj k' - tj into M. */
+    /* Substitute i' = u / ssi - si k' - ti, j' = v / ss - sj k' - tj into
+     * M. */
     for (int r = 0; r < 2; r++) {
-        f->warp[r][0] = M[r][pi];
+        f->warp[r][0] = M[r][pi] / f->ssi;
         f->warp[r][1] = M[r][pj] / f->ss;
         f->warp[r][2] = M[r][3] - M[r][pi] * f->ti - M[r][pj] * f->tj;
     }
-    f->depth[0] = M[2][pi];
+    f->depth[0] = M[2][pi] / f->ssi;
     f->depth[1] = M[2][pj] / f->ss;
     f->depth[2] = M[2][pk] - M[2][pi] * f->si - M[2][pj] * f->sj;
     f->depth[3] = M[2][3] - M[2][pi] * f->ti - M[2][pj] * f->tj;

@@ -12,7 +12,7 @@ struct vw_shearwarp {
     vw_ctx *ctx;
     const vw_rle *rle;
     int filter;
-    int ss;              /* 0 automatic, else rows per voxel row */
+    int ss;              /* 0 automatic, else pixels per voxel along i' and j' */
     float *img;          /* intermediate image (premultiplied, padded) */
     size_t img_floats;
     int16_t *fix;        /* the warp's fixed-point image */
@@ -44,15 +44,16 @@ int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle)
 }
 
 /* Bounds over the three axes: |shear| <= 1, so the intermediate image is
- * at most (ni + nk + 1) x ss (nj + nk + 1). */
+ * at most ssi (ni + nk + 1) x ss (nj + nk + 1). */
 static void size_bounds(vw_shearwarp *sw)
 {
     const vw_rle *rle = sw->rle;
     sw->ni_max = sw->w_max = sw->h_max = 0;
     for (int c = 0; c < 3; c++) {
         const vw__rle_axis *ax = &rle->axis[c];
-        size_t ss = (size_t)(sw->ss > 0 ? sw->ss : vw__supersample_auto(rle->spacing, c));
-        size_t w = ax->ni + ax->nk + 2, h = ss * (ax->nj + ax->nk + 2);
+        size_t ssi = (size_t)(sw->ss > 0 ? sw->ss : vw__supersample_auto(rle->spacing, c, 0));
+        size_t ss = (size_t)(sw->ss > 0 ? sw->ss : vw__supersample_auto(rle->spacing, c, 1));
+        size_t w = ssi * (ax->ni + ax->nk + 2), h = ss * (ax->nj + ax->nk + 2);
         if (ax->ni > sw->ni_max)
             sw->ni_max = ax->ni;
         if (w > sw->w_max)

@@ -62,15 +62,17 @@ int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
  * coarser one).  The factorization and the run-length encodings must agree
  * on it, so both ask here. */
 void vw__axis_perm(int c, const double spacing[3], int perm[3]);
-/* vw_factor_view with the intermediate image's rows per voxel row forced
- * to ss (1..VW_SUPERSAMPLE_MAX; 0: vw__supersample_auto). */
+/* vw_factor_view with the intermediate image's pixels per voxel along
+ * both slice axes forced to ss (1..VW_SUPERSAMPLE_MAX; 0:
+ * vw__supersample_auto per axis). */
 int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
                const double spacing[3], int ss);
-/* The automatic rows per voxel row of principal axis c: r = h_j' / h_min
- * (j' spacing over the smallest of the three) rounded, when r >= 1.5, at
- * most VW_SUPERSAMPLE_MAX; else 1.  So rows are no farther apart than
- * about the finest voxel spacing, the ray caster's step. */
-int vw__supersample_auto(const double spacing[3], int c);
+/* The automatic pixels per voxel of principal axis c along i' (which = 0:
+ * columns) or j' (which = 1: rows): r = h / h_min (that axis's spacing
+ * over the smallest of the three) rounded, when r >= 1.5, at most
+ * VW_SUPERSAMPLE_MAX; else 1.  So samples are no farther apart than about
+ * the finest voxel spacing, the ray caster's step. */
+int vw__supersample_auto(const double spacing[3], int c, int which);
 int vw__add(size_t a, size_t b, size_t *out);
 
 /* ---- volume.c ---- */

@@ -32,7 +32,8 @@ static void random_view(vw_ctx *ctx, double M[3][4], size_t dim[3], double spaci
     /* a third of the views with forced supersampling, the rest automatic */
     int ss = rand() % 3 ? 0 : 1 + rand() % VW_SUPERSAMPLE_MAX;
     assert_int_equal(vw__factor(ctx, f, M, dim, spacing, ss), VW_OK);
-    assert_int_equal(f->ss, ss ? ss : vw__supersample_auto(spacing, f->axis));
+    assert_int_equal(f->ssi, ss ? ss : vw__supersample_auto(spacing, f->axis, 0));
+    assert_int_equal(f->ss, ss ? ss : vw__supersample_auto(spacing, f->axis, 1));
 }
 
 typedef void (*view_check)(double M[3][4], const size_t dim[3], const double sp[3],
@@ -63,7 +64,7 @@ static void check_reproduces(double M[3][4], const size_t dim[3], const double s
     for (int t = 0; t < 8; t++) {
         double p[3] = { urand(-5, 300), urand(-5, 300), urand(-5, 300) };
         double ip = p[f.perm[0]], jp = p[f.perm[1]], kp = p[f.perm[2]];
-        double u = ip + f.si * kp + f.ti, v = f.ss * (jp + f.sj * kp + f.tj);
+        double u = f.ssi * (ip + f.si * kp + f.ti), v = f.ss * (jp + f.sj * kp + f.tj);
         double got[3] = { f.warp[0][0] * u + f.warp[0][1] * v + f.warp[0][2],
                           f.warp[1][0] * u + f.warp[1][1] * v + f.warp[1][2],
                           f.depth[0] * u + f.depth[1] * v + f.depth[2] * kp + f.depth[3] };
@@ -113,7 +114,8 @@ static void check_axis_and_bounds(double M[3][4], const size_t dim[3], const dou
         double k = e ? (double)f.nk - 1 : 0;
         double ou = f.si * k + f.ti, ov = f.sj * k + f.tj;
         assert_true(ou > -1e-9 && ov > -1e-9);
-        assert_true(ou + (double)f.ni - 1 <= f.width - 1);
+        /* the last voxel column, and the ssi - 1 columns after it */
+        assert_true(f.ssi * (ou + (double)f.ni - 1) + f.ssi - 1 <= f.width - 1 + 1e-9);
         /* the last voxel row, and the ss - 1 rows below it that read it */
         assert_true(f.ss * (ov + (double)f.nj - 1) + f.ss - 1 <= f.height - 1 + 1e-9);
     }
@@ -145,9 +147,9 @@ static void test_factor_axis_and_bounds(void **state)
 }
 
 /* Axis-aligned views: no shear, principal axis the viewed one. */
-/* The automatic supersampling: h_j' over the smallest spacing, rounded,
- * when >= 1.5 (at most VW_SUPERSAMPLE_MAX), else 1; forced values are
- * taken as given and others refused. */
+/* The automatic supersampling: h_j' (rows) or h_i' (columns) over the
+ * smallest spacing, rounded, when >= 1.5 (at most VW_SUPERSAMPLE_MAX),
+ * else 1; forced values apply to both axes; others are refused. */
 static void test_factor_supersample_rule(void **state)
 {
     (void)state;
@@ -162,7 +164,14 @@ static void test_factor_supersample_rule(void **state)
         { { 0.1, 1, 9 }, 2, 10 },   { { 1, 3, 3 }, 0, 3 },      { { 3, 1, 3 }, 2, 3 },
     };
     for (size_t n = 0; n < sizeof cases / sizeof *cases; n++)
-        assert_int_equal(vw__supersample_auto(cases[n].sp, cases[n].c), cases[n].want);
+        assert_int_equal(vw__supersample_auto(cases[n].sp, cases[n].c, 1), cases[n].want);
+    /* columns (i'): the finer slice axis, so coarse only when both are */
+    double iso[3] = { 1, 1, 1 }, ct[3] = { 0.57, 0.57, 5 }, two[3] = { 1, 3, 3 };
+    for (int c = 0; c < 3; c++) {
+        assert_int_equal(vw__supersample_auto(iso, c, 0), 1);
+        assert_int_equal(vw__supersample_auto(ct, c, 0), 1);
+        assert_int_equal(vw__supersample_auto(two, c, 0), c == 0 ? 3 : 1);
+    }
     vw_ctx *ctx = vw_ctx_new(NULL);
     size_t dim[3] = { 10, 20, 30 };
     double sp[3] = { 1, 1, 4 }, M[3][4];
@@ -171,9 +180,11 @@ static void test_factor_supersample_rule(void **state)
     assert_int_equal(vw_view_matrix(ctx, M, &view, dim, sp), VW_OK);
     vw_factor f;
     assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
-    assert_true(f.perm[0] == 0 && f.perm[1] == 2 && f.ss == 4);
+    assert_true(f.perm[0] == 0 && f.perm[1] == 2 && f.ss == 4 && f.ssi == 1);
     assert_int_equal(vw__factor(ctx, &f, M, dim, sp, 1), VW_OK);
-    assert_int_equal(f.ss, 1);
+    assert_true(f.ss == 1 && f.ssi == 1);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, 3), VW_OK);
+    assert_true(f.ss == 3 && f.ssi == 3);
     assert_int_equal(vw__factor(ctx, &f, M, dim, sp, VW_SUPERSAMPLE_MAX + 1), VW_ERR_ARG);
     assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -1), VW_ERR_ARG);
     vw_ctx_free(ctx);

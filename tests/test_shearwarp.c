@@ -69,10 +69,13 @@ static double slice_aligned_error(const vw_classified *cv, vw_shearwarp *sw,
             for (size_t n = 0; n < f.nk && A < o->early_termination; n++, k += f.kstep) {
                 double ou = fmin(fmax(f.si * k + f.ti, 0), fabs(f.si) * kmax);
                 double ov = fmin(fmax(f.sj * k + f.tj, 0), fabs(f.sj) * kmax);
-                /* row v is voxel row v / ss of the sheared slice */
-                double x = u - ou, y = (double)v / f.ss - ov, s[4] = { 0 };
-                /* supersampled rows sample only within the voxel rows */
+                /* pixel (u, v) is voxel (u / ssi, v / ss) of the sheared
+                 * slice */
+                double x = (double)u / f.ssi - ou, y = (double)v / f.ss - ov, s[4] = { 0 };
+                /* supersampled axes sample only within the voxels */
                 if (f.ss > 1 && (y < -1e-9 || y > (double)f.nj - 1 + 1e-9))
+                    continue;
+                if (f.ssi > 1 && (x < -1e-9 || x > (double)f.ni - 1 + 1e-9))
                     continue;
                 long x0 = (long)floor(x), y0 = (long)floor(y);
                 for (int t = 0; t < 4; t++) {
@@ -142,7 +145,7 @@ static void check_slice_aligned_ss(int color, const double sp[3], double early, 
             int nc;
             vw_factor f;
             vw__shearwarp_intermediate(sw, &stride, &nc, &f);
-            seen |= f.ss == want_ss;
+            seen |= f.ss == want_ss && (want_ss != 3 || f.ssi == 3);
         }
     assert_true(seen);
     vw_image_free(img);
@@ -179,16 +182,20 @@ static void test_slice_aligned_anisotropic(void **state)
     check_slice_aligned(1, sp, 0.9, 0.1);
 }
 
-/* Supersampled rows (automatic: 4 rows per 4-unit voxel row of a 1,1,4
- * volume, 2 for 0.8,1,1.7; forced: 3 on cubic voxels) composite the same
- * sums as the slice-aligned ray caster through their centers. */
+/* Supersampled rows and columns (automatic: 4 rows per 4-unit voxel row
+ * of a 1,1,4 volume, 2 for 0.8,1,1.7, 3 x 3 for 1,3,3 viewed along x;
+ * forced: 3 x 3 on cubic voxels) composite the same sums as the
+ * slice-aligned ray caster through their centers. */
 static void test_slice_aligned_supersampled(void **state)
 {
     (void)state;
     double sp4[3] = { 1, 1, 4 }, sp2[3] = { 0.8, 1, 1.7 }, sp1[3] = { 1, 1, 1 };
+    double sp33[3] = { 1, 3, 3 };
     check_slice_aligned_ss(3, sp4, 1.0, 0.0, 0, 4);
     check_slice_aligned_ss(1, sp4, 0.95, 0.05, 0, 4);
     check_slice_aligned_ss(3, sp2, 0.9, 0.1, 0, 2);
+    check_slice_aligned_ss(3, sp33, 0.95, 0.05, 0, 3);
+    check_slice_aligned_ss(1, sp33, 1.0, 0.0, 0, 3);
     check_slice_aligned_ss(3, sp1, 1.0, 0.0, 3, 3);
     check_slice_aligned_ss(1, sp1, 0.95, 0.05, 3, 3);
 }
@@ -455,16 +462,35 @@ static void test_vs_raycast_magnified(void **state)
  * voxel row) the renderers agree within 33 dB at every angle; without,
  * they do not (measured worst: 35.8 dB RGB, 37.4 gray with; 26.2 RGB
  * without). */
+/* RGB with supersampling `ss` (0 automatic) reaches `min_db` dB and beats
+ * no supersampling by 4 dB. */
+static void check_supersample_gain(const size_t dim[3], const double sp[3], double early,
+                                   double min_op, double zoom, int ss, double min_db)
+{
+    double with = vs_raycast_worst(3, dim, sp, early, min_op, zoom, ss);
+    double without = vs_raycast_worst(3, dim, sp, early, min_op, zoom, 1);
+    assert_true(with >= min_db);
+    assert_true(with >= without + 4.0);
+}
+
 static void test_vs_raycast_supersampled(void **state)
 {
     (void)state;
     size_t dim[3] = { 32, 30, 10 };
     double sp[3] = { 1, 1, 4 };
-    double with = vs_raycast_worst(3, dim, sp, 0.95, 0.05, 1.0, 0);
-    double without = vs_raycast_worst(3, dim, sp, 0.95, 0.05, 1.0, 1);
-    assert_true(with >= 33.0);
-    assert_true(with >= without + 4.0);
+    check_supersample_gain(dim, sp, 0.95, 0.05, 1.0, 0, 33.0);
     assert_true(vs_raycast_worst(1, dim, sp, 1.0, 0.0, 1.0, 0) >= 33.0);
+}
+
+/* Cubic voxels magnified 2.5x: forced 2 x 2 intermediate pixels per
+ * voxel brings shear-warp much nearer the ray caster (measured worst
+ * PSNR: 34.4 dB without, 41.2 with). */
+static void test_vs_raycast_supersampled_cubic(void **state)
+{
+    (void)state;
+    size_t dim[3] = { 32, 30, 28 };
+    double sp[3] = { 1, 1, 1 };
+    check_supersample_gain(dim, sp, 1.0, 0.0, 2.5, 2, 38.0);
 }
 
 int main(void)
@@ -481,6 +507,7 @@ int main(void)
         cmocka_unit_test(test_vs_raycast_rgb_anisotropic_thresholds),
         cmocka_unit_test(test_vs_raycast_magnified),
         cmocka_unit_test(test_vs_raycast_supersampled),
+        cmocka_unit_test(test_vs_raycast_supersampled_cubic),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -29,9 +29,9 @@ static const cli_opt render_opts[] = {
     { "warp-filter", "NAME", "shearwarp: bilinear (the default) or bicubic (sharper when "
                              "--zoom magnifies the volume beyond one pixel per voxel)" },
     { "slice-supersample", "N|auto",
-      "shearwarp: intermediate-image rows per voxel row along the coarser slice axis; auto "
-      "(the default) = its spacing over the smallest spacing, when >= 1.5 (e.g. 9 for 0.57 mm "
-      "pixels and 5 mm slices), else 1; 1 = off; at most 16" },
+      "shearwarp: intermediate-image pixels per voxel along each slice axis; auto (the "
+      "default) = the axis's spacing over the smallest spacing, when >= 1.5 (e.g. 9 rows per "
+      "slice for 0.57 mm pixels and 5 mm slices), else 1; 1 = off; N = N x N, at most 16" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
