@@ -102,7 +102,8 @@ void vw__shade_row_ref(const vw__shader *sd, const float *gx, const float *gy, c
                        const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
                        size_t *hist);
 /* Only the q_g histogram of a row (the pre-pass of an automatic
- * gradient_max): the same q_g as vw__shade_row. */
+ * gradient_max): the same q_g as vw__shade_row, counted into 4 x 256
+ * counters (hist[256 t + q] for some t in 0..3: sum the four). */
 void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, size_t nx,
                            size_t *hist);
 /* The automatic gradient_max from a q_g histogram (see vw_transfer). */

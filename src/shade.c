@@ -307,7 +307,9 @@ void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, si
         __m128i qg = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(c255, _mm_sqrt_ps(m)), half));
         int q[4];
         _mm_storeu_si128((__m128i *)q, _mm_and_si128(qg, _mm_castps_si128(ok)));
-        hist[q[0]]++, hist[q[1]]++, hist[q[2]]++, hist[q[3]]++;
+        /* a counter array per lane: neighbours (often of equal q_g) do not
+         * wait for each other's increment */
+        hist[q[0]]++, hist[256 + q[1]]++, hist[512 + q[2]]++, hist[768 + q[3]]++;
     }
     for (; i < nx; i++) {
         float inv;

@@ -33,7 +33,7 @@ struct vw__slicer {
     float *grad;          /* per worker: gx, gy, gz rows */
     uint16_t *vg;         /* per worker: one row */
     uint8_t *shade;       /* per worker: one row, nch per voxel */
-    size_t (*hist)[256];  /* per worker: the gradient pre-pass */
+    size_t (*hist)[4 * 256]; /* per worker: the gradient pre-pass */
     vw_classified *whole; /* with an opacity blur: the whole result */
 };
 
@@ -185,8 +185,7 @@ static int alloc_workers(vw__slicer *s)
     s->grad = vw__malloc(ctx, T * 3 * nx * sizeof *s->grad);
     s->vg = s->grad ? vw__malloc(ctx, T * nx * sizeof *s->vg) : NULL;
     s->shade = s->vg ? vw__malloc(ctx, T * 3 * nx) : NULL;
-    s->hist = s->shade ? vw__calloc(ctx, T, sizeof *s->hist) : NULL;
-    return s->hist ? VW_OK : ctx->status;
+    return s->shade ? VW_OK : ctx->status;
 }
 
 int vw__slicer_new(vw_ctx *ctx, vw__slicer **out, const vw_volume *vol, const vw_params *p)
@@ -209,11 +208,15 @@ int vw__slicer_new(vw_ctx *ctx, vw__slicer **out, const vw_volume *vol, const vw
         vw__err_prefix(ctx, "classifying");
     if (!st && t.gradient_max == 0 && vw__transfer_uses_gmax(&t)) {
         /* the automatic gradient_max needs every voxel's q_g first */
-        st = run(s, 0, s->dim[2], NULL);
-        for (int w = 1; w < s->threads; w++)
-            for (int q = 0; q < 256; q++)
-                s->hist[0][q] += s->hist[w][q];
-        t.gradient_max = vw__gradient_max(s->hist[0]);
+        s->hist = vw__calloc(ctx, (size_t)s->threads, sizeof *s->hist);
+        st = s->hist ? run(s, 0, s->dim[2], NULL) : vw__err_prefix(ctx, "classifying");
+        for (int w = 0; w < s->threads && !st; w++)
+            for (int q = w ? 0 : 256; q < 4 * 256; q++)
+                s->hist[0][q % 256] += s->hist[w][q];
+        if (!st)
+            t.gradient_max = vw__gradient_max(s->hist[0]);
+        vw__free(ctx, s->hist);
+        s->hist = NULL;
     }
     if (!st && (st = vw__ctable_new(ctx, &s->tab, &t, s->sd.shade_max, s->color, s->sd.nch)))
         vw__err_prefix(ctx, "classifying");

@@ -154,7 +154,7 @@ static void test_row_kernel_matches_reference(void **state)
     float gx[NX], gy[NX], gz[NX], row[NX];
     uint16_t vg[NX], vg_ref[NX];
     uint8_t out[3 * NX], out_ref[3 * NX];
-    size_t hist[256], hist_ref[256], hist_only[256];
+    size_t hist[256], hist_ref[256], hist_only[4 * 256];
     unsigned seed = 12345;
     for (int i = 0; i < NX; i++) {
         float g[3];
@@ -188,6 +188,8 @@ static void test_row_kernel_matches_reference(void **state)
             vw__shade_row(&sd, gx, gy, gz, row, NX, drow, vg, out, hist, NULL);
             vw__shade_row_ref(&sd, gx, gy, gz, row, NX, drow, vg_ref, out_ref, hist_ref);
             vw__gradient_hist_row(gx, gy, gz, NX, hist_only);
+            for (int q = 256; q < 4 * 256; q++)
+                hist_only[q % 256] += hist_only[q];
             assert_memory_equal(vg, vg_ref, sizeof vg);
             assert_memory_equal(out, out_ref, (size_t)color * NX);
             assert_memory_equal(hist, hist_ref, sizeof hist);
