@@ -50,7 +50,7 @@ static void help(const cli_group *g, int ng)
            "  voxwarp render head.vwc --azimuth 30 --elevation 20 --size 512x512 -o a.png\n"
            "  voxwarp render head.vwc --renderer raycast --rays-per-pixel 2 -o ref.png\n"
            "  voxwarp render lung.nrrd --preset ct-bone --json -o lung.png\n"
-           "  voxwarp render lung.nrrd --preset ct-bone --slice-supersample 4 -o quicker.png\n");
+           "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n");
 }
 
 static void print_json(const cli_timings *t, const cli_view *v, const char *output)
