@@ -388,7 +388,7 @@ static void test_invalid_arguments_exit_2(void **state)
     BAD("--frames 4 -o 'f_%d.png' --png-level 10", "0..9");
     /* in the temporary folder: if the tool disagrees with this process
      * about OpenImageIO, it writes these frames instead of refusing */
-    char bad_out[4200];
+    char bad_out[600]; /* + in fits args: no -Wformat-truncation */
     snprintf(bad_out, sizeof bad_out, "--frames 4 -o '%s/spin%%d.%s'", tu_tmpdir(),
              vw_have_oiio() ? "gif" : "tif");
     BAD(bad_out, vw_have_oiio() ? "one animation" : "needs OpenImageIO");
