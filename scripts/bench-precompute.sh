@@ -1,7 +1,8 @@
 #!/bin/sh
-# Times the precompute (gradients + shading + classification) and a
+# Times the precompute (gradients + shading + classification: the
+# two-stage path and vw_classify_volume's streaming pass) and a
 # reclassification on ch2 (181x217x181) and a 256^3 phantom; prints
-# medians.  Not a test.  Usage: scripts/bench-precompute.sh [REPS]
+# medians, wall and CPU.  Not a test.  Usage: scripts/bench-precompute.sh [REPS]
 # (run from the repository root after make).
 set -e
 reps=${1:-5}
@@ -16,3 +17,5 @@ for t in 0 1; do
     build/bench-precompute --reps "$reps" --threads "$t" "$ch2" phantom:ml:256
 done
 build/bench-precompute --reps "$reps" --rgb --preset ct-skin-bone phantom:ml:256 "$ch2"
+# a given gradient_max (as the side-by-side benchmark's driver): no gradient pre-pass
+build/bench-precompute --reps "$reps" --gradient-max 0.1 "$ch2"
