@@ -218,6 +218,22 @@ static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
 }
 
 #ifdef VW_SSE2
+/* Four pixels a step: the low 32 bits of a 32.32 position step in uint32
+ * lanes exactly as in the int64 (their top WBITS bits are the fraction
+ * bilinear_gray/rgb use).  ramp4: (0, 1, 2, 3) steps; weights4: per lane
+ * the weight pair (f << 16) | (WONE - f) of positions P + ramp. */
+static inline __m128i ramp4(int64_t dP)
+{
+    uint32_t d = (uint32_t)dP;
+    return _mm_setr_epi32(0, (int)d, (int)(2 * d), (int)(3 * d));
+}
+
+static inline __m128i weights4(int64_t P, __m128i ramp)
+{
+    __m128i f = _mm_srli_epi32(_mm_add_epi32(_mm_set1_epi32((int)(uint32_t)P), ramp), 32 - WBITS);
+    return _mm_or_si128(_mm_slli_epi32(f, 16), _mm_sub_epi32(_mm_set1_epi32(WONE), f));
+}
+
 /* One RGB pixel at (U, V) (32.32) of fix (pixel (0, 0) first, rows of
  * fstride samples) with horizontal and vertical weight pairs wh, wv
  * ((f << 16) | (WONE - f) in every lane): the 8-bit r, g, b (and a 4th
@@ -285,7 +301,38 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
             for (long x = x0; x < x1; x++, U += dU, V += dV, o += ncol)
                 bicubic(j, U, V, o);
         } else if (ncol == 1) {
-            for (long x = x0; x < x1; x++, U += dU, V += dV, o++)
+            long x = x0;
+#ifdef VW_SSE2
+            /* four pixels a step, bilinear_gray's integer arithmetic in
+             * lanes: pmaddwd of the (p0, p1) pairs with (WONE - fu, fu),
+             * then of (top, bottom) with (WONE - fv, fv), the final two
+             * roundings folded as in bilinear_rgb4 */
+            const int16_t *fix = j->fx->fix + (size_t)VW__PAD * j->fx->fstride + VW__PAD;
+            const size_t fstride = j->fx->fstride;
+            const __m128i rampU = ramp4(dU), rampV = ramp4(dV);
+            const __m128i round = _mm_set1_epi32(WROUND);
+            const __m128i round2 = _mm_set1_epi32(WROUND + (64 << WBITS));
+            for (; x + 4 <= x1; x += 4, o += 4) {
+                __m128i wh = weights4(U, rampU), wv = weights4(V, rampV);
+                int32_t tp[4], bp[4];
+                for (int m = 0; m < 4; m++, U += dU, V += dV) {
+                    const int16_t *p = fix + (long)(V >> 32) * (long)fstride + (long)(U >> 32);
+                    memcpy(&tp[m], p, 4);
+                    memcpy(&bp[m], p + fstride, 4);
+                }
+                __m128i t = _mm_setr_epi32(tp[0], tp[1], tp[2], tp[3]);
+                __m128i b = _mm_setr_epi32(bp[0], bp[1], bp[2], bp[3]);
+                t = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(t, wh), round), WBITS);
+                b = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(b, wh), round), WBITS);
+                __m128i tb = _mm_unpacklo_epi16(_mm_packs_epi32(t, t), _mm_packs_epi32(b, b));
+                __m128i v = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(tb, wv), round2), WBITS + 7);
+                v = _mm_packs_epi32(v, v);
+                v = _mm_packus_epi16(v, v);
+                uint32_t px = (uint32_t)_mm_cvtsi128_si32(v);
+                memcpy(o, &px, 4);
+            }
+#endif
+            for (; x < x1; x++, U += dU, V += dV, o++)
                 bilinear_gray(j, U, V, o);
         } else {
 #ifdef VW_SSE2
@@ -298,17 +345,9 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
              * and V, which step in uint32 lanes exactly as in the int64
              * positions; every pixel of a step has a next pixel, so each
              * is one 4-byte store whose 4th byte the next one rewrites */
-            const uint32_t dUl = (uint32_t)dU, dVl = (uint32_t)dV;
-            const __m128i rampU = _mm_setr_epi32(0, (int)dUl, (int)(2 * dUl), (int)(3 * dUl));
-            const __m128i rampV = _mm_setr_epi32(0, (int)dVl, (int)(2 * dVl), (int)(3 * dVl));
-            const __m128i one = _mm_set1_epi32(WONE);
+            const __m128i rampU = ramp4(dU), rampV = ramp4(dV);
             for (; x + 4 < x1; x += 4, o += 12) {
-                __m128i fu = _mm_srli_epi32(_mm_add_epi32(_mm_set1_epi32((int)(uint32_t)U), rampU),
-                                            32 - WBITS);
-                __m128i fv = _mm_srli_epi32(_mm_add_epi32(_mm_set1_epi32((int)(uint32_t)V), rampV),
-                                            32 - WBITS);
-                __m128i wh = _mm_or_si128(_mm_slli_epi32(fu, 16), _mm_sub_epi32(one, fu));
-                __m128i wv = _mm_or_si128(_mm_slli_epi32(fv, 16), _mm_sub_epi32(one, fv));
+                __m128i wh = weights4(U, rampU), wv = weights4(V, rampV);
                 uint32_t px;
                 px = bilinear_rgb4(fix, fstride, U, V, _mm_shuffle_epi32(wh, 0x00),
                                    _mm_shuffle_epi32(wv, 0x00));
