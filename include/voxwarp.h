@@ -758,10 +758,13 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
  * r = h / h_min (that axis's spacing over the smallest voxel spacing)
  * rounded, when r >= 1.5, else 1: a CT with 0.57 mm pixels and 5 mm
  * slices gets 9 rows per slice for side views and nothing for views along
- * z; isotropic volumes get nothing (same images, same speed).  1 = never;
- * 2..VW_SUPERSAMPLE_MAX forces ss x ss pixels per voxel for every view.
- * Cost: about (pixels per voxel) times the compositing.  VW_ERR_ARG for
- * another value. */
+ * z; isotropic volumes get nothing (same images, same speed).  -N
+ * (N = 1..VW_SUPERSAMPLE_MAX) = automatic but at most N per axis (the
+ * speed/quality knob for thick slices: that CT at -4 gets 4 rows per slice
+ * at about half the cost of 9, and still agrees with the ray caster to
+ * about 38 dB).  1 = never; 2..VW_SUPERSAMPLE_MAX forces ss x ss pixels
+ * per voxel for every view.  Cost: about (pixels per voxel) times the
+ * compositing.  VW_ERR_ARG for another value. */
 #define VW_SUPERSAMPLE_MAX 16
 int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
 

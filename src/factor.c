@@ -42,6 +42,14 @@ int vw__supersample_auto(const double spacing[3], int c, int which)
     return r >= VW_SUPERSAMPLE_MAX ? VW_SUPERSAMPLE_MAX : (int)floor(r + 0.5);
 }
 
+int vw__supersample_pick(int ss, const double spacing[3], int c, int which)
+{
+    if (ss > 0)
+        return ss;
+    int a = vw__supersample_auto(spacing, c, which), cap = ss < 0 ? -ss : VW_SUPERSAMPLE_MAX;
+    return a < cap ? a : cap;
+}
+
 /* Pixels along one intermediate-image axis: n voxels, slice offsets up to
  * `shift`, ss pixels per voxel. */
 static int extent(size_t n, double shift, int ss)
@@ -83,11 +91,11 @@ int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim
     f->ni = dim[pi];
     f->nj = dim[pj];
     f->nk = dim[pk];
-    if (ss < 0 || ss > VW_SUPERSAMPLE_MAX)
-        return vw__err(ctx, VW_ERR_ARG, "factoring the view: supersampling %d: must be 0 "
-                       "(automatic) .. %d", ss, VW_SUPERSAMPLE_MAX);
-    f->ssi = ss > 0 ? ss : vw__supersample_auto(spacing, c, 0);
-    f->ss = ss > 0 ? ss : vw__supersample_auto(spacing, c, 1);
+    if (ss < -VW_SUPERSAMPLE_MAX || ss > VW_SUPERSAMPLE_MAX)
+        return vw__err(ctx, VW_ERR_ARG, "factoring the view: supersampling %d: must be -%d "
+                       "(automatic, capped) .. %d", ss, VW_SUPERSAMPLE_MAX, VW_SUPERSAMPLE_MAX);
+    f->ssi = vw__supersample_pick(ss, spacing, c, 0);
+    f->ss = vw__supersample_pick(ss, spacing, c, 1);
     f->si = -d[pi] / d[pk];
     f->sj = -d[pj] / d[pk];
     double kmax = (double)(f->nk - 1);

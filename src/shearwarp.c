@@ -12,7 +12,7 @@ struct vw_shearwarp {
     vw_ctx *ctx;
     const vw_rle *rle;
     int filter;
-    int ss;              /* 0 automatic, else pixels per voxel along i' and j' */
+    int ss;              /* vw_shearwarp_set_supersample's setting */
     float *img;          /* intermediate image (premultiplied, padded) */
     size_t img_floats;
     int16_t *fix;        /* the warp's fixed-point image */
@@ -51,8 +51,8 @@ static void size_bounds(vw_shearwarp *sw)
     sw->ni_max = sw->w_max = sw->h_max = 0;
     for (int c = 0; c < 3; c++) {
         const vw__rle_axis *ax = &rle->axis[c];
-        size_t ssi = (size_t)(sw->ss > 0 ? sw->ss : vw__supersample_auto(rle->spacing, c, 0));
-        size_t ss = (size_t)(sw->ss > 0 ? sw->ss : vw__supersample_auto(rle->spacing, c, 1));
+        size_t ssi = (size_t)vw__supersample_pick(sw->ss, rle->spacing, c, 0);
+        size_t ss = (size_t)vw__supersample_pick(sw->ss, rle->spacing, c, 1);
         size_t w = ssi * (ax->ni + ax->nk + 2), h = ss * (ax->nj + ax->nk + 2);
         if (ax->ni > sw->ni_max)
             sw->ni_max = ax->ni;
@@ -84,9 +84,9 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter)
 
 int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss)
 {
-    if (ss < 0 || ss > VW_SUPERSAMPLE_MAX)
-        return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: supersampling %d: must be 0 "
-                       "(automatic) .. %d", ss, VW_SUPERSAMPLE_MAX);
+    if (ss < -VW_SUPERSAMPLE_MAX || ss > VW_SUPERSAMPLE_MAX)
+        return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: supersampling %d: must be -%d "
+                       "(automatic, capped) .. %d", ss, VW_SUPERSAMPLE_MAX, VW_SUPERSAMPLE_MAX);
     sw->ss = ss;
     return VW_OK;
 }

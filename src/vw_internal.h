@@ -63,8 +63,8 @@ int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
  * on it, so both ask here. */
 void vw__axis_perm(int c, const double spacing[3], int perm[3]);
 /* vw_factor_view with the intermediate image's pixels per voxel along
- * both slice axes forced to ss (1..VW_SUPERSAMPLE_MAX; 0:
- * vw__supersample_auto per axis). */
+ * both slice axes set by ss as in vw_shearwarp_set_supersample (1..16
+ * forced; 0 vw__supersample_auto per axis; -N the same, at most N). */
 int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
                const double spacing[3], int ss);
 /* The automatic pixels per voxel of principal axis c along i' (which = 0:
@@ -73,6 +73,9 @@ int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim
  * VW_SUPERSAMPLE_MAX; else 1.  So samples are no farther apart than about
  * the finest voxel spacing, the ray caster's step. */
 int vw__supersample_auto(const double spacing[3], int c, int which);
+/* The pixels per voxel a setting gives (vw_shearwarp_set_supersample's
+ * ss: > 0 forced, 0 automatic, -N automatic but at most N). */
+int vw__supersample_pick(int ss, const double spacing[3], int c, int which);
 int vw__add(size_t a, size_t b, size_t *out);
 
 /* ---- volume.c ---- */

@@ -242,6 +242,28 @@ static void test_render_golden(void **state)
     assert_true(png_psnr(turned, golden) < 40);
 }
 
+/* --slice-supersample auto:MAX caps the automatic rows: on voxels 4 tall
+ * seen from the side, auto gives 4 rows per voxel row, auto:2 two (not
+ * the forced 2 x 2), auto:1 none (= 1). */
+static void test_render_supersample_cap(void **state)
+{
+    (void)state;
+    const char *set[] = { "auto", "auto:2", "2", "auto:1", "1" };
+    char png[5][512];
+    for (int n = 0; n < 5; n++) {
+        char name[32];
+        snprintf(name, sizeof name, "cap%d.png", n);
+        keep(png[n], tu_tmp(name));
+        assert_int_equal(tu_run(NULL, NULL, "render '%s' " CLASSIFY " --spacing 1,1,4 "
+                                "--azimuth 20 --elevation 10 --size 64 --slice-supersample %s "
+                                "-o '%s'", shells(), set[n], png[n]), 0);
+    }
+    assert_true(isinf(png_psnr(png[3], png[4])));
+    assert_false(isinf(png_psnr(png[0], png[1])));
+    assert_false(isinf(png_psnr(png[1], png[2])));
+    assert_false(isinf(png_psnr(png[1], png[4])));
+}
+
 static void test_render_usage_errors(void **state)
 {
     (void)state;
@@ -250,7 +272,8 @@ static void test_render_usage_errors(void **state)
     const char *bad[] = {
         "--up +w", "--renderer fast", "--size 0x10", "--background 2,0,0",
         "--rays-per-pixel 17", "--early-termination 0", "--pan 3", "--slice-supersample 17",
-        "--slice-supersample 0", "--slice-supersample x",
+        "--slice-supersample 0", "--slice-supersample x", "--slice-supersample auto:0",
+        "--slice-supersample auto:17", "--slice-supersample auto:",
     };
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         char *err = NULL;
@@ -284,6 +307,7 @@ int main(void)
         cmocka_unit_test(test_render_background),
         cmocka_unit_test(test_render_default_up),
         cmocka_unit_test(test_render_golden),
+        cmocka_unit_test(test_render_supersample_cap),
         cmocka_unit_test(test_render_usage_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -186,7 +186,14 @@ static void test_factor_supersample_rule(void **state)
     assert_int_equal(vw__factor(ctx, &f, M, dim, sp, 3), VW_OK);
     assert_true(f.ss == 3 && f.ssi == 3);
     assert_int_equal(vw__factor(ctx, &f, M, dim, sp, VW_SUPERSAMPLE_MAX + 1), VW_ERR_ARG);
-    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -1), VW_ERR_ARG);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -(VW_SUPERSAMPLE_MAX + 1)), VW_ERR_ARG);
+    /* automatic, capped: the rule's 4 rows at most 2; a cap above it is no cap */
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -2), VW_OK);
+    assert_true(f.ss == 2 && f.ssi == 1);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -9), VW_OK);
+    assert_true(f.ss == 4 && f.ssi == 1);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, -1), VW_OK);
+    assert_true(f.ss == 1 && f.ssi == 1);
     vw_ctx_free(ctx);
 }
 

@@ -168,6 +168,10 @@ int main(int argc, char **argv)
 
     vw_shearwarp *sw = NULL;
     check(ctx, vw_shearwarp_new(ctx, &sw, rle), "vw_shearwarp_new");
+    /* The same work as VolPack: one intermediate pixel per voxel.  (voxwarp's
+     * automatic supersampling of thick slices, 9 rows per 5 mm slice of
+     * lung1 in side views, would make those frames about 5x the work.) */
+    check(ctx, vw_shearwarp_set_supersample(sw, 1), "vw_shearwarp_set_supersample");
     vw_render_opts opts;
     vw_render_opts_init(&opts);
     opts.early_termination = a.early_termination;

@@ -28,10 +28,11 @@ static const cli_opt render_opts[] = {
     { "rays-per-pixel", "N", "raycast: N x N rays per pixel, averaged (1)" },
     { "warp-filter", "NAME", "shearwarp: bilinear (the default) or bicubic (sharper when "
                              "--zoom magnifies the volume beyond one pixel per voxel)" },
-    { "slice-supersample", "N|auto",
+    { "slice-supersample", "auto|auto:MAX|N",
       "shearwarp: intermediate-image pixels per voxel along each slice axis; auto (the "
       "default) = the axis's spacing over the smallest spacing, when >= 1.5 (e.g. 9 rows per "
-      "slice for 0.57 mm pixels and 5 mm slices), else 1; 1 = off; N = N x N, at most 16" },
+      "slice for 0.57 mm pixels and 5 mm slices), else 1; auto:MAX = the same, at most MAX "
+      "(faster); 1 = off; N = N x N, at most 16" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
@@ -128,8 +129,12 @@ static int render_handle(void *state, const char *name, const char *value)
     } else if (strcmp(name, "slice-supersample") == 0) {
         if (strcmp(value, "auto") == 0)
             cv->supersample = 0;
+        else if (strncmp(value, "auto:", 5) == 0 &&
+                 !cli_parse_int(value + 5, 1, VW_SUPERSAMPLE_MAX, &n))
+            cv->supersample = -(int)n;
         else if (cli_parse_int(value, 1, VW_SUPERSAMPLE_MAX, &n))
-            return cli_usage_error(cv->cmd, "--slice-supersample '%s': expected auto or 1..%d",
+            return cli_usage_error(cv->cmd, "--slice-supersample '%s': expected auto, "
+                                   "auto:MAX or N, with MAX and N in 1..%d",
                                    value, VW_SUPERSAMPLE_MAX);
         else
             cv->supersample = (int)n;
