@@ -28,6 +28,7 @@ struct vw__slicer {
     vw__ctable tab;
     int threads;
     size_t slice;         /* voxels per slice */
+    size_t row_pad;       /* per-worker row stride of grad, vg, shade (voxels) */
     float *ring;          /* per worker: 3 windowed slices (NULL: read own in place) */
     size_t (*ring_k)[3];  /* per worker: the slice in each ring slot (SIZE_MAX: none) */
     float *grad;          /* per worker: gx, gy, gz rows */
@@ -74,9 +75,10 @@ static void slab_run(void *arg, size_t b, size_t e, int w)
     const vw__shader *sd = &s->sd;
     const size_t nx = s->dim[0], ny = s->dim[1], nz = s->dim[2];
     const size_t vb = (size_t)s->color + 1;
-    float *gx = s->grad + (size_t)w * 3 * nx, *gy = gx + nx, *gz = gy + nx;
-    uint16_t *vg = s->vg + (size_t)w * nx;
-    uint8_t *S = s->shade + (size_t)w * 3 * nx;
+    const size_t np = s->row_pad;
+    float *gx = s->grad + (size_t)w * 3 * np, *gy = gx + np, *gz = gy + np;
+    uint16_t *vg = s->vg + (size_t)w * np;
+    uint8_t *S = s->shade + (size_t)w * 3 * np;
     for (size_t item = b; item < e; item++) {
         size_t ka = job->k0 + item * job->slab;
         size_t kb = ka + job->slab < job->k1 ? ka + job->slab : job->k1;
@@ -182,9 +184,11 @@ static int alloc_workers(vw__slicer *s)
             for (int slot = 0; slot < 3; slot++)
                 s->ring_k[w][slot] = SIZE_MAX;
     }
-    s->grad = vw__malloc(ctx, T * 3 * nx * sizeof *s->grad);
-    s->vg = s->grad ? vw__malloc(ctx, T * nx * sizeof *s->vg) : NULL;
-    s->shade = s->vg ? vw__malloc(ctx, T * 3 * nx) : NULL;
+    /* rows padded to 64 voxels: no two workers write one cache line */
+    size_t np = s->row_pad = (nx + 63) & ~(size_t)63;
+    s->grad = vw__malloc(ctx, T * 3 * np * sizeof *s->grad);
+    s->vg = s->grad ? vw__malloc(ctx, T * np * sizeof *s->vg) : NULL;
+    s->shade = s->vg ? vw__malloc(ctx, T * 3 * np) : NULL;
     return s->shade ? VW_OK : ctx->status;
 }
 
