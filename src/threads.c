@@ -64,7 +64,12 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_
  * loaded machine the thread waited for may not be running at all, and a
  * spin only takes the core it needs: so each waiter adapts its spin
  * budget, doubling it when a spin ended in time and halving it when it
- * ran out (SPIN_MIN .. SPIN_MAX nanoseconds). */
+ * ran out (SPIN_MIN .. SPIN_MAX nanoseconds), and yields now and then.
+ * (At load 3 on 2 cores, brainsmall RGB 512 on 2 threads, 8 runs each:
+ * 1.43 ms not spinning, 1.45 with this, 1.45 spinning 3..30 us without
+ * the yield: the second core is taken either way.  What the spin removes
+ * is the wake-ups: 831 futex calls in 37 frames before, 70 after, against
+ * 701 for the 30 us spin.) */
 #define SPIN_MIN 2000L
 #define SPIN_MAX 100000L
 
