@@ -121,8 +121,15 @@ static int size_buffers(vw_shearwarp *sw, int workers, int nc)
         sw->rows = p;
         sw->rows_cap = sw->h_max;
     }
-    if (workers > sw->workers) {
-        size_t per = vw__composite_scratch(sw->ni_max, sw->w_max), all;
+    /* per worker; it grows with the intermediate width too (a higher
+     * supersampling set after a first frame) */
+    size_t per = vw__composite_scratch(sw->ni_max, sw->w_max);
+    if (workers > sw->workers || per > sw->scratch_bytes) {
+        if (per < sw->scratch_bytes)
+            per = sw->scratch_bytes;
+        if (workers < sw->workers)
+            workers = sw->workers;
+        size_t all;
         if (!vw__mul(per, (size_t)workers, &all))
             return vw__err(ctx, VW_ERR_LIMIT, "shear-warp: scratch too large");
         char *p = vw__realloc(ctx, sw->scratch, all);

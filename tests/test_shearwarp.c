@@ -202,6 +202,44 @@ static void test_slice_aligned_supersampled(void **state)
 
 /* Viewed along an axis, a uniform slab n voxels thick gives
  * C = c (1 - (1 - a)^n), A = 1 - (1 - a)^n, over the background. */
+/* Raising the supersampling after a first frame widens the intermediate
+ * image: the renderer regrows everything that depends on the width (its
+ * per-worker compositing scratch was once kept: ASan saw the overflow) and
+ * renders what a renderer set up that way from the start renders. */
+static void test_supersample_raised_after_first_frame(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_ctx_set_threads(ctx, 2);
+    size_t dim[3] = { 16, 16, 16 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = ball(ctx, dim, sp, 3);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.05), VW_OK);
+    vw_shearwarp *a, *b;
+    assert_int_equal(vw_shearwarp_new(ctx, &a, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &b, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_supersample(b, 4), VW_OK);
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 64;
+    view.azimuth = 33;
+    view.elevation = 21;
+    vw_image *ia = image_for(ctx, &view, 3), *ib = image_for(ctx, &view, 3);
+    assert_int_equal(vw_shearwarp_render(a, ia, &view, NULL), VW_OK);
+    assert_int_equal(vw_shearwarp_set_supersample(a, 4), VW_OK);
+    assert_int_equal(vw_shearwarp_render(a, ia, &view, NULL), VW_OK);
+    assert_int_equal(vw_shearwarp_render(b, ib, &view, NULL), VW_OK);
+    assert_memory_equal(ia->data, ib->data, (size_t)64 * 64 * 3);
+    vw_image_free(ia);
+    vw_image_free(ib);
+    vw_shearwarp_free(a);
+    vw_shearwarp_free(b);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 static void test_slab_closed_form(void **state)
 {
     (void)state;
@@ -500,6 +538,7 @@ int main(void)
         cmocka_unit_test(test_slice_aligned_rgb_thresholds),
         cmocka_unit_test(test_slice_aligned_anisotropic),
         cmocka_unit_test(test_slice_aligned_supersampled),
+        cmocka_unit_test(test_supersample_raised_after_first_frame),
         cmocka_unit_test(test_slab_closed_form),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_no_allocation_per_frame),
