@@ -71,7 +71,10 @@ typedef enum vw_status {
  * that with a malloc_fn and no realloc_fn, realloc is done as malloc_fn +
  * copy + free_fn.  An arena allocator passes a free_fn that does nothing.
  * Calls may come from the context's worker threads (vw_ctx_set_threads),
- * so hooks must be thread-safe unless the context uses one thread. */
+ * so hooks must be thread-safe unless the context uses one thread.
+ * Blocks must be aligned as malloc's are (16 bytes on x86-64: the SSE2
+ * paths rely on it); a misaligned block is handed back to free_fn and the
+ * allocation fails with VW_ERR_ARG. */
 typedef struct vw_allocator {
     void *(*malloc_fn)(size_t size, void *user);
     void *(*realloc_fn)(void *ptr, size_t size, void *user);

@@ -1,6 +1,8 @@
 /* core.c - contexts, errors, accounted allocation. */
 #include "vw_internal.h"
 
+#include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -8,6 +10,25 @@
  * against the memory limit; 16 bytes keeps the payload aligned for any
  * type including SSE/AVX loads of 16 bytes. */
 #define VW_HDR 16
+
+/* What a hook's blocks must be aligned to: the SSE2 paths load and store
+ * 16 bytes aligned; elsewhere what malloc promises. */
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#define VW_ALIGN 16
+#else
+#define VW_ALIGN _Alignof(max_align_t)
+#endif
+
+/* A misaligned block from the caller's hook: handed back, an error. */
+static int misaligned(vw_ctx *ctx, unsigned char *p)
+{
+    if ((uintptr_t)p % VW_ALIGN == 0)
+        return 0;
+    ctx->alloc.free_fn(p, ctx->alloc.user);
+    vw__err(ctx, VW_ERR_ARG, "the allocation hook returned a block not aligned to %d bytes, "
+            "which the library needs (see vw_allocator)", (int)VW_ALIGN);
+    return 1;
+}
 
 static void *libc_malloc(size_t n, void *u) { (void)u; return malloc(n); }
 static void *libc_realloc(void *p, size_t n, void *u) { (void)u; return realloc(p, n); }
@@ -174,10 +195,25 @@ void *vw__malloc(vw_ctx *ctx, size_t size)
         vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
         return NULL;
     }
+    if (misaligned(ctx, p))
+        return NULL;
     memcpy(p, &size, sizeof size);
     atomic_fetch_add(&ctx->nalloc, 1);
     account(ctx, size, 0);
     return p + VW_HDR;
+}
+
+void *vw__malloc_optional(vw_ctx *ctx, size_t size)
+{
+    int status = ctx->status;
+    char saved[VW_ERRLEN];
+    memcpy(saved, ctx->err, sizeof saved);
+    void *p = vw__malloc(ctx, size);
+    if (!p) {
+        ctx->status = status;
+        memcpy(ctx->err, saved, sizeof saved);
+    }
+    return p;
 }
 
 void *vw__calloc(vw_ctx *ctx, size_t n, size_t size)
@@ -218,6 +254,10 @@ void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
     }
     if (!p) {
         vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
+        return NULL;
+    }
+    if (misaligned(ctx, p)) { /* the old block is gone (moved, then handed back) */
+        account(ctx, 0, old);
         return NULL;
     }
     memcpy(p, &size, sizeof size);

@@ -58,6 +58,43 @@ static void test_alloc_hook_failure(void **state)
     vw_ctx_free(ctx);
 }
 
+/* A hook whose blocks (after the first: the context itself) are half of
+ * malloc's alignment off it: the library refuses them with a message
+ * instead of crashing in SIMD code. */
+#define ALIGN _Alignof(max_align_t)
+static void *off_malloc(size_t n, void *u)
+{
+    int *calls = u;
+    unsigned char *p = malloc(n + ALIGN);
+    if (!p)
+        return NULL;
+    size_t off = (*calls)++ ? ALIGN / 2 : ALIGN;
+    p[off - 1] = (unsigned char)off; /* for off_free */
+    return p + off;
+}
+static void off_free(void *p, void *u)
+{
+    (void)u;
+    if (p)
+        free((unsigned char *)p - ((unsigned char *)p)[-1]);
+}
+
+static void test_alloc_hook_misaligned(void **state)
+{
+    (void)state;
+    int calls = 0;
+    vw_allocator a = { off_malloc, NULL, off_free, &calls };
+    vw_ctx *ctx = vw_ctx_new(&a);
+    assert_non_null(ctx);
+    vw_volume *v = NULL;
+    size_t dim[3] = { 4, 4, 4 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U8), VW_ERR_ARG);
+    assert_null(v);
+    assert_non_null(strstr(vw_ctx_error(ctx), "not aligned"));
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
 static void test_volume_overflow(void **state)
 {
     (void)state;
@@ -184,6 +221,7 @@ int main(void)
         cmocka_unit_test(test_memory_limit),
         cmocka_unit_test(test_calloc_overflow),
         cmocka_unit_test(test_alloc_hook_failure),
+        cmocka_unit_test(test_alloc_hook_misaligned),
         cmocka_unit_test(test_volume_overflow),
         cmocka_unit_test(test_parallel_for),
         cmocka_unit_test(test_camera_axis_view),
