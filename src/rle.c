@@ -569,9 +569,11 @@ static int stream(bld *B, vw_rle *r, const vw__slice_src *src)
     for (size_t k0 = 0; k0 < B->nz && st == VW_OK; k0 += K) {
         size_t k1 = B->nz - k0 < K ? B->nz : k0 + K;
         const uint8_t *slab = NULL;
-        if (vw_ctx_interrupted(ctx))
-            return vw__err(ctx, VW_ERR_INTERRUPTED, "interrupted at slice %zu of %zu", k0,
-                           B->nz);
+        if (vw_ctx_interrupted(ctx)) {
+            st = vw__err(ctx, VW_ERR_INTERRUPTED, "interrupted at slice %zu of %zu", k0,
+                         B->nz);
+            break;
+        }
         st = src->get(src->user, k0, k1, buf, &slab);
         if (st == VW_OK)
             st = take_slab(B, slab, k0, k1, nt);

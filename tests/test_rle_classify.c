@@ -147,6 +147,26 @@ static void test_rle_classify_bad_arguments(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Interrupted before it starts: its own status, nothing left allocated
+ * (the slab buffer of the streamed path once leaked). */
+static void test_rle_classify_interrupted(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 16, 16, 24 };
+    vw_volume *vol = blob(ctx, dim, VW_U8, 3);
+    size_t base = vw_ctx_memory_in_use(ctx);
+    vw_params p;
+    vw_params_init(&p);
+    vw_ctx_interrupt(ctx);
+    vw_rle *rle = (vw_rle *)vol;
+    assert_int_equal(vw_rle_classify(ctx, &rle, vol, &p, 0.05), VW_ERR_INTERRUPTED);
+    assert_null(rle);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), base);
+    vw_volume_free(vol);
+    vw_ctx_free(ctx);
+}
+
 /* The memory limit: a limit below what the work needs fails cleanly with
  * a message, leaving nothing allocated. */
 static void test_rle_classify_memory_limit(void **state)
@@ -185,6 +205,7 @@ int main(void)
         cmocka_unit_test(test_rle_classify_equals_two_step),
         cmocka_unit_test(test_rle_classify_with_options),
         cmocka_unit_test(test_rle_classify_bad_arguments),
+        cmocka_unit_test(test_rle_classify_interrupted),
         cmocka_unit_test(test_rle_classify_memory_limit),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
