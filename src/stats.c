@@ -68,12 +68,10 @@ int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
      * blocks are summed by the worker pool and added in block order, so the
      * result does not depend on the threads (without memory for the block
      * results: one block at a time). */
-    block_sum one, *part = nb > 1 ? vw__malloc(ctx, nb * sizeof *part) : NULL;
+    block_sum one, *part = nb > 1 ? vw__malloc_optional(ctx, nb * sizeof *part) : NULL;
     if (part) {
         stats_job job = { vol, n, part };
         vw__parallel_for(ctx, 0, nb, 4, stats_blocks, &job);
-    } else {
-        vw_ctx_clear_error(ctx);
     }
     for (size_t k = 0; k < nb; k++) {
         block_sum *r = part ? &part[k] : &one;

@@ -44,6 +44,9 @@ void vw__warn(vw_ctx *ctx, const char *fmt, ...)
  * bytes" / "... exceeds the memory limit") and return NULL. */
 void *vw__malloc(vw_ctx *ctx, size_t size);
 void *vw__calloc(vw_ctx *ctx, size_t n, size_t size); /* zeroed, n*size checked */
+/* vw__malloc for a block the caller can do without (it has a slower path):
+ * a failure leaves the context's error and status as they were. */
+void *vw__malloc_optional(vw_ctx *ctx, size_t size);
 void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size);
 void vw__free(vw_ctx *ctx, void *ptr);
 char *vw__strdup(vw_ctx *ctx, const char *s);

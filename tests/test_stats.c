@@ -2,6 +2,8 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 
 static void check_ramp(vw_type type)
 {
@@ -42,6 +44,42 @@ static void test_u8(void **s) { (void)s; check_ramp(VW_U8); }
 static void test_i16(void **s) { (void)s; check_ramp(VW_I16); }
 static void test_f32(void **s) { (void)s; check_ramp(VW_F32); }
 
+/* A successful vw_volume_stats leaves an earlier error alone, also when
+ * its optional block-sum buffer does not fit the memory limit (it then
+ * sums one block at a time, to the same result). */
+static void test_earlier_error_kept(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *big = NULL;
+    size_t dim[3] = { 80, 40, 40 }, huge[3] = { SIZE_MAX / 2, SIZE_MAX / 2, 8 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U8), VW_OK);
+    for (size_t n = 0; n < 80 * 40 * 40; n++)
+        ((uint8_t *)v->data)[n] = (uint8_t)(n * 7);
+    vw_stats full, tight;
+    assert_int_equal(vw_volume_stats(ctx, v, &full), VW_OK);
+    assert_int_not_equal(vw_volume_new(ctx, &big, huge, VW_U8), VW_OK);
+    int status = vw_ctx_status(ctx);
+    char msg[1024];
+    snprintf(msg, sizeof msg, "%s", vw_ctx_error(ctx));
+    assert_int_not_equal(status, VW_OK);
+    vw_ctx_set_max_memory(ctx, vw_ctx_memory_in_use(ctx) + 16);
+    assert_int_equal(vw_volume_stats(ctx, v, &tight), VW_OK);
+    assert_int_equal(vw_ctx_status(ctx), status);
+    assert_string_equal(vw_ctx_error(ctx), msg);
+    assert_true(tight.mean == full.mean && tight.stddev == full.stddev);
+    vw_ctx_set_max_memory(ctx, 0);
+    vw_volume *small;
+    size_t sd[3] = { 8, 8, 8 };
+    assert_int_equal(vw_volume_new(ctx, &small, sd, VW_U8), VW_OK);
+    assert_int_not_equal(vw_volume_new(ctx, &big, huge, VW_U8), VW_OK);
+    assert_int_equal(vw_volume_stats(ctx, small, &tight), VW_OK);
+    assert_int_equal(vw_ctx_status(ctx), status);
+    vw_volume_free(small);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 static void test_nan_skipped(void **s)
 {
     (void)s;
@@ -67,6 +105,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_u8), cmocka_unit_test(test_i16),
         cmocka_unit_test(test_f32), cmocka_unit_test(test_nan_skipped),
+        cmocka_unit_test(test_earlier_error_kept),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
