@@ -518,6 +518,17 @@ static void fhist_range(void *arg, size_t b, size_t e, int worker)
     }
 }
 
+/* Workers for per-worker histograms of nb bins over n values: no more
+ * than leave each a few dozen values per bin, so the histograms together
+ * stay under 1/8 byte per value whatever the thread count (a small
+ * 16-bit volume is counted by one worker in one histogram). */
+static int hist_workers(vw_ctx *ctx, size_t n, size_t nb)
+{
+    size_t most = n / (64 * nb);
+    int threads = vw__threads(ctx, 0);
+    return most < 1 ? 1 : most < (size_t)threads ? (int)most : threads;
+}
+
 static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s,
                               const double p[2], double q[2])
 {
@@ -525,7 +536,7 @@ static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s
         return vw_volume_percentiles(ctx, v, p, 2, q);
     /* per-worker histograms, summed: the counts do not depend on who
      * counted what */
-    int threads = vw__threads(ctx, 0);
+    int threads = hist_workers(ctx, vw_volume_count(v), NBINS);
     fhist_job job = { v, s->min, NBINS / (s->max - s->min), NULL };
     job.h = vw__calloc(ctx, (size_t)NBINS * (size_t)threads, sizeof *job.h);
     if (!job.h)
@@ -660,11 +671,11 @@ static int int_stats(vw_ctx *ctx, const vw_volume *in, const size_t lo[3], const
                      const vw_prep_opts *o, vw_stats *s, double q[2])
 {
     double off;
-    int threads = vw__threads(ctx, 0);
     hist_job job = { in, { lo[0], lo[1], lo[2] }, { dim[0], dim[1], dim[2] },
                      vw__window_lut_size(in->type, &off), NULL };
     if (in->type == VW_U8)
         job.nb = 5 * 256; /* the histogram and four partial ones (hist_slices) */
+    int threads = hist_workers(ctx, dim[0] * dim[1] * dim[2], job.nb);
     job.hist = vw__calloc(ctx, job.nb * (size_t)threads, sizeof *job.hist);
     if (!job.hist)
         return ctx->status;

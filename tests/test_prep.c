@@ -315,6 +315,42 @@ static void test_float_percentile_window_skips_nonfinite(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The precompute's working memory does not grow with the thread count
+ * on a small 16-bit volume (its window statistics once took a 65536-bin
+ * histogram per worker: 512 KB more per thread), so whether it fits
+ * --max-memory does not depend on --threads. */
+static void check_peak_by_threads(vw_type type)
+{
+    size_t peak[2];
+    for (int r = 0; r < 2; r++) {
+        vw_ctx *ctx = vw_ctx_new(NULL);
+        vw_ctx_set_threads(ctx, r ? 8 : 1);
+        size_t dim[3] = { 32, 32, 32 };
+        vw_volume *v;
+        assert_int_equal(vw_volume_new(ctx, &v, dim, type), VW_OK);
+        for (size_t i = 0; i < 32 * 32 * 32; i++) {
+            if (type == VW_U16)
+                ((uint16_t *)v->data)[i] = (uint16_t)(i * 37 % 4000);
+            else
+                ((float *)v->data)[i] = (float)(i * 37 % 4000);
+        }
+        size_t base = vw_ctx_memory_in_use(ctx);
+        vw_params p;
+        vw_params_init(&p);
+        vw_classified *cv;
+        assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_OK);
+        peak[r] = vw_ctx_memory_peak(ctx) - base;
+        vw_classified_free(cv);
+        vw_volume_free(v);
+        vw_ctx_free(ctx);
+    }
+    /* 7 more workers' slices and buffers: well under one histogram each */
+    if (peak[1] > peak[0] + 7 * 64 * 1024)
+        fail_msg("peak %zu bytes with 8 threads, %zu with 1", peak[1], peak[0]);
+}
+static void test_peak_memory_by_threads_u16(void **state) { (void)state; check_peak_by_threads(VW_U16); }
+static void test_peak_memory_by_threads_f32(void **state) { (void)state; check_peak_by_threads(VW_F32); }
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -328,6 +364,8 @@ int main(void)
         cmocka_unit_test(test_integer_statistics_by_histogram),
         cmocka_unit_test(test_float_window_exact),
         cmocka_unit_test(test_float_percentile_window_skips_nonfinite),
+        cmocka_unit_test(test_peak_memory_by_threads_u16),
+        cmocka_unit_test(test_peak_memory_by_threads_f32),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
