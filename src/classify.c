@@ -232,16 +232,28 @@ static inline uint8_t scale_color(uint32_t K, uint32_t S)
     return (uint8_t)(c > 255 ? 255 : c);
 }
 
+/* Whether cell v of the table is 0 by its row's zero_g (a group of cells
+ * that all are is classified 0 without reading the table). */
+static inline unsigned zero_cell(const uint16_t *zg, unsigned v)
+{
+    return (v & 255u) < zg[v >> 8];
+}
+
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
 /* Gray, four voxels at a time: K S + 128 < 2^24 is exact in float and
  * the division by 256 too, so this is scale_color's integer result. */
-static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
-                             uint8_t *o)
+static size_t classify_gray4(const uint32_t *lut, const uint16_t *zg, const uint16_t *vg,
+                             const uint8_t *S, size_t n, uint8_t *o)
 {
     const __m128 c128 = _mm_set1_ps(128.0f), inv256 = _mm_set1_ps(1.0f / 256.0f);
     const __m128i lo8 = _mm_set1_epi32(0xff), z = _mm_setzero_si128();
     size_t i = 0;
     for (; i + 4 <= n; i += 4) {
+        if (zero_cell(zg, vg[i]) & zero_cell(zg, vg[i + 1]) & zero_cell(zg, vg[i + 2]) &
+            zero_cell(zg, vg[i + 3])) {
+            _mm_storel_epi64((__m128i *)(o + 2 * i), z);
+            continue;
+        }
         __m128i x = _mm_setr_epi32((int)lut[vg[i]], (int)lut[vg[i + 1]], (int)lut[vg[i + 2]],
                                    (int)lut[vg[i + 3]]);
         int s4;
@@ -261,13 +273,17 @@ static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint
 
 /* RGB, one voxel per vector: lanes (Kr, Kg, Kb, 0) times (S_r, S_g, S_b) as
  * in classify_gray4; the alpha byte from the cell.  nshade 1 or 3. */
-static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8_t *S,
-                            int nshade, size_t n, uint8_t *o)
+static size_t classify_rgb1(const uint64_t *lut, const uint16_t *zg, const uint16_t *vg,
+                            const uint8_t *S, int nshade, size_t n, uint8_t *o)
 {
     const __m128 c128 = _mm_set1_ps(128.0f), inv256 = _mm_set1_ps(1.0f / 256.0f);
     const __m128i z = _mm_setzero_si128();
     size_t i = 0;
     for (; i + 1 < n; i++) { /* the last voxel scalar: 4-byte loads of S */
+        if (zero_cell(zg, vg[i])) {
+            memset(o + 4 * i, 0, 4);
+            continue;
+        }
         __m128i x = _mm_loadl_epi64((const __m128i *)(lut + vg[i]));
         __m128i K = _mm_unpacklo_epi16(_mm_srli_si128(x, 1), z);
         uint32_t s3;
@@ -294,13 +310,17 @@ static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8
  * (K S + 128) >> 8 = (hi << 8) + ((lo + 128) >> 8) fits 16 bits; the
  * average instruction forms lo + 128 without overflow.  Exactly
  * scale_color, clamp included. */
-static size_t classify_rgb2(const uint64_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
-                            uint8_t *o)
+static size_t classify_rgb2(const uint64_t *lut, const uint16_t *zg, const uint16_t *vg,
+                            const uint8_t *S, size_t n, uint8_t *o)
 {
     const __m128i c127 = _mm_set1_epi16(127), c255 = _mm_set1_epi16(255);
     const __m128i alpha = _mm_set_epi32(0, 0xff, 0, 0xff);
     size_t i = 0;
     for (; i + 2 <= n; i += 2) {
+        if (zero_cell(zg, vg[i]) & zero_cell(zg, vg[i + 1])) {
+            _mm_storel_epi64((__m128i *)(o + 4 * i), _mm_setzero_si128());
+            continue;
+        }
         __m128i x = _mm_set_epi64x((long long)lut[vg[i + 1]], (long long)lut[vg[i]]);
         __m128i K = _mm_srli_epi64(_mm_slli_epi64(x, 8), 16); /* Kr Kg Kb 0 */
         short s0 = S[i], s1 = S[i + 1];
@@ -314,24 +334,24 @@ static size_t classify_rgb2(const uint64_t *lut, const uint16_t *vg, const uint8
     return i;
 }
 #else
-static size_t classify_rgb2(const uint64_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
-                            uint8_t *o)
+static size_t classify_rgb2(const uint64_t *lut, const uint16_t *zg, const uint16_t *vg,
+                            const uint8_t *S, size_t n, uint8_t *o)
 {
-    (void)lut, (void)vg, (void)S, (void)n, (void)o;
+    (void)lut, (void)zg, (void)vg, (void)S, (void)n, (void)o;
     return 0;
 }
 
-static size_t classify_rgb1(const uint64_t *lut, const uint16_t *vg, const uint8_t *S,
-                            int nshade, size_t n, uint8_t *o)
+static size_t classify_rgb1(const uint64_t *lut, const uint16_t *zg, const uint16_t *vg,
+                            const uint8_t *S, int nshade, size_t n, uint8_t *o)
 {
-    (void)lut, (void)vg, (void)S, (void)nshade, (void)n, (void)o;
+    (void)lut, (void)zg, (void)vg, (void)S, (void)nshade, (void)n, (void)o;
     return 0;
 }
 
-static size_t classify_gray4(const uint32_t *lut, const uint16_t *vg, const uint8_t *S, size_t n,
-                             uint8_t *o)
+static size_t classify_gray4(const uint32_t *lut, const uint16_t *zg, const uint16_t *vg,
+                             const uint8_t *S, size_t n, uint8_t *o)
 {
-    (void)lut, (void)vg, (void)S, (void)n, (void)o;
+    (void)lut, (void)zg, (void)vg, (void)S, (void)n, (void)o;
     return 0;
 }
 #endif
@@ -341,14 +361,14 @@ void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S
 {
     if (t->lut1) {
         const uint32_t *lut = t->lut1;
-        for (size_t i = classify_gray4(lut, vg, S, n, o); i < n; i++) {
+        for (size_t i = classify_gray4(lut, t->zero_g, vg, S, n, o); i < n; i++) {
             uint32_t x = lut[vg[i]];
             o[2 * i] = scale_color(x >> 8, S[i]);
             o[2 * i + 1] = (uint8_t)x;
         }
     } else if (t->nshade == 1) {
         const uint64_t *lut = t->lut3;
-        for (size_t i = classify_rgb2(lut, vg, S, n, o); i < n; i++) {
+        for (size_t i = classify_rgb2(lut, t->zero_g, vg, S, n, o); i < n; i++) {
             uint64_t x = lut[vg[i]];
             uint32_t s = S[i];
             o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, s);
@@ -358,7 +378,7 @@ void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S
         }
     } else {
         const uint64_t *lut = t->lut3;
-        for (size_t i = classify_rgb1(lut, vg, S, 3, n, o); i < n; i++) {
+        for (size_t i = classify_rgb1(lut, t->zero_g, vg, S, 3, n, o); i < n; i++) {
             uint64_t x = lut[vg[i]];
             o[4 * i] = scale_color((uint32_t)(x >> 8) & 0xffff, S[3 * i]);
             o[4 * i + 1] = scale_color((uint32_t)(x >> 24) & 0xffff, S[3 * i + 1]);
@@ -389,6 +409,23 @@ static uint32_t color_fixed(double c, double smax)
     return K > 65535 ? 65535 : (uint32_t)K;
 }
 
+/* A squared gradient magnitude m2 below which the shader's q_g (255
+ * sqrt(|grad|) + 0.5 truncated, |grad| = m2 / sqrt(m2) clamped to 1: q_g
+ * is about 255 m2^(1/4)) is below g for certain: ((g - 1/2) / 255)^4, less
+ * 1e-3 relative, a margin far above the float rounding of the chain (a
+ * few 1e-7); a voxel above it gets its exact q_g.  0 for g = 0 (never
+ * below), infinity for g = 256 (a zero row: every finite m2). */
+static float zero_m2(int g)
+{
+    if (g == 0)
+        return 0.0f;
+    if (g >= 256)
+        return INFINITY;
+    double t = (g - 0.5) / 255.0;
+    t *= t;
+    return (float)(t * t * (1.0 - 1e-3));
+}
+
 typedef struct table_job {
     vw__ctable *tab;
     const vw_transfer *t;
@@ -402,7 +439,8 @@ static void table_rows(void *arg, size_t b, size_t e, int worker)
     const table_job *job = arg;
     vw__ctable *tab = job->tab;
     (void)worker;
-    for (size_t qf = b; qf < e; qf++)
+    for (size_t qf = b; qf < e; qf++) {
+        int first = 256; /* the row's first nonzero cell */
         for (int qg = 0; qg < 256; qg++) {
             double a, c[3];
             vw_transfer_eval(job->t, vw__dequant_value((int)qf), vw__dequant_grad(qg), &a, c);
@@ -421,7 +459,12 @@ static void table_rows(void *arg, size_t b, size_t e, int worker)
             }
             if (K)
                 tab->colored[cell >> 3] |= (uint8_t)(1u << (cell & 7));
+            if (first == 256 && (tab->lut1 ? tab->lut1[cell] != 0 : tab->lut3[cell] != 0))
+                first = qg;
         }
+        tab->zero_g[qf] = (uint16_t)first;
+        tab->zero_m2[qf] = zero_m2(first);
+    }
 }
 
 /* Fills the 65536-cell table: cell (q_f, q_g) = the direct formula at the

@@ -93,7 +93,10 @@ typedef struct vw__ctable vw__ctable;
 /* One row: quantized value and gradient index into vg, S bytes (nch per
  * voxel) into out, q_g counted in hist (may be NULL).  With a table tab,
  * voxels whose cell has color 0 (classified color 0 whatever S is) get
- * S = 0 without shading: for callers that only classify the row. */
+ * S = 0 without shading, and voxels below their row's zero_m2 get S = 0
+ * and q_g = 0 without the gradient's magnitude (unless hist is given):
+ * for callers that only classify the row, whose classified bytes are the
+ * same as with the exact q_g and S. */
 void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const float *gz,
                    const float *row, size_t nx, float drow, uint16_t *vg, uint8_t *out,
                    size_t *hist, const vw__ctable *tab);
@@ -116,6 +119,13 @@ struct vw__ctable {
     uint64_t *lut3;  /* RGB: Kb << 40 | Kg << 24 | Kr << 8 | alpha */
     uint8_t *colored; /* bit per cell: color K != 0 (8 KB, stays in L1) */
     int nshade;      /* S bytes per voxel: 1 or 3 */
+    /* Row q_f is 0 (no color, alpha 0) in every cell with q_g <
+     * zero_g[q_f] (256: the whole row), so such a voxel classifies to 0
+     * whatever its shading.  zero_m2[q_f]: a squared gradient magnitude
+     * below which q_g < zero_g[q_f] for certain (0: none), so that the
+     * shader can tell without the square roots.  All 0: no shortcut. */
+    uint16_t zero_g[256];
+    float zero_m2[256];
 };
 
 /* Whether the cell has color 0, so its classified color is 0 whatever S

@@ -133,10 +133,19 @@ static void shade_span(const vw__shader *sd, const float *gx, const float *gy, c
         K[c] = sd->ks[c] * tb;
     }
     const float cue0 = 1.0f / k1;
+    const float *zm2 = tab && !hist ? tab->zero_m2 : NULL;
     for (size_t i = i0; i < i1; i++) {
         float x = gx[i], y = gy[i], z = gz[i];
-        float inv, diff = 0.0f, spec = 0.0f;
-        int qg = grad_index(x * x + y * y + z * z, &inv);
+        float inv, diff = 0.0f, spec = 0.0f, m2 = x * x + y * y + z * z;
+        int qf = vw__quant_value(row[i]);
+        if (zm2 && m2 < zm2[qf]) {
+            /* cell (q_f, q_g) is 0 whatever q_g below zero_g, as is (q_f, 0) */
+            vg[i] = (uint16_t)(qf << 8);
+            for (int c = 0; c < nch; c++)
+                out[(size_t)nch * i + c] = 0;
+            continue;
+        }
+        int qg = grad_index(m2, &inv);
         if (inv > 0.0f) {
             /* N = -grad / |grad| (see vw_shading) */
             float n0 = -x * inv, n1 = -y * inv, n2 = -z * inv;
@@ -153,7 +162,7 @@ static void shade_span(const vw__shader *sd, const float *gx, const float *gy, c
         }
         if (hist)
             hist[qg]++;
-        vg[i] = (uint16_t)(vw__quant_value(row[i]) << 8 | qg);
+        vg[i] = (uint16_t)(qf << 8 | qg);
         if (tab && vw__ctable_colorless(tab, vg[i])) {
             for (int c = 0; c < nch; c++)
                 out[(size_t)nch * i + c] = 0;
@@ -207,20 +216,37 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
     }
     const __m128 cue0 = _mm_set1_ps(1.0f / sd->k1);
     const uint8_t *colored = tab ? tab->colored : NULL; /* a local: stores may alias */
+    const float *zm2 = tab && !hist ? tab->zero_m2 : NULL;
+    static const uint8_t zeros[12];
     size_t n4 = nx & ~(size_t)3, i = 0;
     for (; i < n4; i += 4) {
         __m128 x = _mm_loadu_ps(gx + i), y = _mm_loadu_ps(gy + i), z = _mm_loadu_ps(gz + i);
         __m128 m2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+        /* q_f clamped to 0..255 as vw__quant_value: bytes 0..3, and << 8 */
+        __m128i qf = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(row + i), c255), half));
+        qf = _mm_packs_epi32(qf, qf);
+        qf = _mm_packus_epi16(qf, qf);
+        __m128i qf16 = _mm_unpacklo_epi8(_mm_setzero_si128(), qf);
+        if (zm2) {
+            unsigned b = (unsigned)_mm_cvtsi128_si32(qf);
+            __m128 t = _mm_setr_ps(zm2[b & 255], zm2[(b >> 8) & 255], zm2[(b >> 16) & 255],
+                                   zm2[b >> 24]);
+            if (_mm_movemask_ps(_mm_cmplt_ps(m2, t)) == 15) {
+                /* all four classify to 0 (see shade_span): no roots, no shading */
+                _mm_storel_epi64((__m128i *)(vg + i), qf16);
+                if (nch == 1)
+                    memcpy(out + i, zeros, 4);
+                else
+                    memcpy(out + 3 * i, zeros, 12);
+                continue;
+            }
+        }
         __m128 ok = _mm_cmpgt_ps(m2, tiny);
         __m128 inv = _mm_and_ps(ok, _mm_div_ps(one, _mm_sqrt_ps(m2)));
         __m128 m = _mm_min_ps(_mm_mul_ps(m2, inv), one);
         __m128i qg = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(c255, _mm_sqrt_ps(m)), half));
         qg = _mm_and_si128(qg, _mm_castps_si128(ok));
-        __m128i qf = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(row + i), c255), half));
-        /* (q_f << 8 | q_g), q_f clamped to 0..255 as vw__quant_value */
-        __m128i qf16 = _mm_packs_epi32(qf, qf);
-        qf16 = _mm_unpacklo_epi8(_mm_setzero_si128(), _mm_packus_epi16(qf16, qf16));
-        __m128i v16 = _mm_or_si128(qf16, _mm_packs_epi32(qg, qg));
+        __m128i v16 = _mm_or_si128(qf16, _mm_packs_epi32(qg, qg)); /* q_f << 8 | q_g */
         _mm_storel_epi64((__m128i *)(vg + i), v16);
         if (hist) {
             int q[4];
@@ -231,7 +257,6 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
                          vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 1)) |
                          vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 2)) |
                          vw__bit(colored, (unsigned)_mm_extract_epi16(v16, 3)))) {
-            static const uint8_t zeros[12];
             if (nch == 1)
                 memcpy(out + i, zeros, 4);
             else

@@ -434,7 +434,8 @@ static void test_table_map_formula(void **state)
             S[3 * i + c] = (uint8_t)(i < 256 ? 255 - c : (int)(seed >> (c + 3)));
     }
     for (int mode = 0; mode < 3; mode++) {
-        vw__ctable t = { mode == 0 ? lut1 : NULL, mode ? lut3 : NULL, NULL, mode == 2 ? 3 : 1 };
+        vw__ctable t = { .lut1 = mode == 0 ? lut1 : NULL, .lut3 = mode ? lut3 : NULL,
+                         .nshade = mode == 2 ? 3 : 1 };
         vw__classify_span(&t, vg, S, N, o);
         int vb = mode ? 4 : 2, nc = mode ? 3 : 1;
         for (int i = 0; i < N; i++) {
@@ -453,6 +454,68 @@ static void test_table_map_formula(void **state)
     vw_ctx_free(ctx);
 }
 
+/* A table whose rows are 0 below zero_g (as vw__ctable_new makes them)
+ * maps through the zero_g shortcut to exactly the formula's bytes: runs of
+ * voxels all in zero cells (the SIMD groups of 4, 2 and 1 voxels), zero
+ * cells next to nonzero ones, and cells just at the boundary. */
+static void test_table_map_zero_rows(void **state)
+{
+    (void)state;
+    enum { N = 1031 };
+    uint32_t *lut1 = test_malloc(65536 * sizeof *lut1);
+    uint64_t *lut3 = test_malloc(65536 * sizeof *lut3);
+    uint16_t vg[N];
+    uint8_t S[3 * N], o[4 * N];
+    vw__ctable t;
+    memset(&t, 0, sizeof t);
+    unsigned seed = 7;
+    for (int qf = 0; qf < 256; qf++)
+        t.zero_g[qf] = (uint16_t)(qf % 5 == 0 ? 256 : qf % 5 == 1 ? 0 : qf);
+    for (size_t c = 0; c < 65536; c++) {
+        seed = seed * 1103515245u + 12345u;
+        int zero = (c & 255) < t.zero_g[c >> 8];
+        uint32_t K = (seed >> 4) & 0xffff;
+        lut1[c] = zero ? 0 : K << 8 | (uint32_t)((c * 3 + 1) & 0xff);
+        lut3[c] = zero ? 0 : (uint64_t)(K ^ 0x5555) << 40 | (uint64_t)(K >> 1) << 24 |
+                             (uint64_t)K << 8 | ((c * 7 + 1) & 0xff);
+    }
+    for (int i = 0; i < N; i++) {
+        seed = seed * 1103515245u + 12345u;
+        int qf = (int)(seed >> 8) & 255;
+        if ((i / 9) % 3 == 0)
+            qf = 5 * ((int)(seed >> 16) % 51); /* runs of zero rows */
+        int g = t.zero_g[qf] > 255 ? 255 : t.zero_g[qf];
+        /* around the boundary: g - 1 (zero), g (nonzero unless the row is) */
+        int qg = (i / 9) % 3 == 1 ? (int)(seed >> 20) & 255 : g - (int)((seed >> 12) & 1);
+        vg[i] = (uint16_t)(qf << 8 | (qg < 0 ? 0 : qg));
+        for (int c = 0; c < 3; c++)
+            S[3 * i + c] = (uint8_t)(seed >> (c + 3));
+    }
+    size_t zeros = 0;
+    for (int mode = 0; mode < 3; mode++) {
+        t.lut1 = mode == 0 ? lut1 : NULL;
+        t.lut3 = mode ? lut3 : NULL;
+        t.nshade = mode == 2 ? 3 : 1;
+        memset(o, 0xee, sizeof o);
+        vw__classify_span(&t, vg, S, N, o);
+        int vb = mode ? 4 : 2, nc = mode ? 3 : 1;
+        for (int i = 0; i < N; i++) {
+            uint64_t x = mode ? lut3[vg[i]] : lut1[vg[i]];
+            zeros += x == 0;
+            for (int c = 0; c < nc; c++) {
+                uint32_t K = (uint32_t)(x >> (8 + 16 * c)) & 0xffff;
+                uint32_t s = S[mode == 2 ? 3 * i + c : i];
+                uint32_t want = (K * s + 128) >> 8;
+                assert_int_equal(o[vb * i + c], want > 255 ? 255 : want);
+            }
+            assert_int_equal(o[vb * i + nc], x & 0xff);
+        }
+    }
+    assert_true(zeros > N && zeros < 2 * N); /* both kinds of cells occur */
+    test_free(lut1);
+    test_free(lut3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -468,6 +531,7 @@ int main(void)
         cmocka_unit_test(test_default_classification_shows_sphere),
         cmocka_unit_test(test_memory_limit_failures_are_clean),
         cmocka_unit_test(test_table_map_formula),
+        cmocka_unit_test(test_table_map_zero_rows),
         cmocka_unit_test(test_presets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -200,6 +200,80 @@ static void test_row_kernel_matches_reference(void **state)
     vw_ctx_free(ctx);
 }
 
+/* With the table given, voxels whose cell is 0 by its row's zero_g (q_g
+ * small, or a value whose whole row is 0) are not shaded and get q_g = 0
+ * when their squared gradient is below zero_m2: the classified bytes are
+ * those of the fully shaded row all the same, for gradients on both sides
+ * of each row's threshold (one float step away included), in groups of
+ * four all below it (the SIMD shortcut) and mixed, gray and RGB. */
+static void test_zero_cells_classify_the_same(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    enum { NX = 4 * 300 + 3 };
+    static float gx[NX], gy[NX], gz[NX], row[NX];
+    static uint16_t vg[NX], vg_ref[NX];
+    static uint8_t S[3 * NX], S_ref[3 * NX], o[4 * NX], o_ref[4 * NX];
+    vw_transfer tin, t;
+    vw_transfer_init(&tin);
+    tin.nopacity = 2;
+    tin.opacity_unit = VW_UNIT_WINDOW;
+    tin.opacity_x[0] = 0.2, tin.opacity_a[0] = 0;
+    tin.opacity_x[1] = 0.5, tin.opacity_a[1] = 1;
+    tin.ngradient = 3;
+    tin.gradient_x[0] = 0, tin.gradient_a[0] = 0;
+    tin.gradient_x[1] = 0.02, tin.gradient_a[1] = 0;
+    tin.gradient_x[2] = 0.1, tin.gradient_a[2] = 1;
+    tin.gradient_max = 1;
+    tin.ramp_color[0] = 1, tin.ramp_color[1] = 0.85, tin.ramp_color[2] = 0.7;
+    assert_int_equal(vw__transfer_prepare(ctx, &t, &tin, NULL, 0), VW_OK);
+    size_t dim[3] = { NX, 5, 5 };
+    double sp[3] = { 1, 1, 1 };
+    for (int color = 1; color <= 3; color += 2) {
+        vw_shading s;
+        vw_shading_init(&s);
+        s.depth_cue[1] = color == 3 ? 1.5 : 0.0;
+        s.ambient[2] = color == 3 ? 0.3 : s.ambient[0]; /* 3 shading bytes */
+        vw__shader sd;
+        assert_int_equal(vw__shader_init(ctx, &sd, &s, color, dim, sp), VW_OK);
+        vw__ctable tab;
+        assert_int_equal(vw__ctable_new(ctx, &tab, &t, sd.shade_max, color, sd.nch), VW_OK);
+        unsigned seed = 4242;
+        for (int i = 0; i < NX; i++) {
+            seed = seed * 1103515245u + 12345u;
+            int qf = (int)(seed >> 8) & 255;
+            row[i] = (float)qf / 255.0f;
+            float m2, lim = tab.zero_m2[qf];
+            if (!(lim > 0) || isinf(lim))
+                lim = 1e-3f;
+            switch ((i / 4) % 4) {
+            case 0: m2 = lim * 0.5f; break;                         /* all four below */
+            case 1: m2 = nextafterf(lim, (i & 1) ? 0.0f : 1.0f); break; /* one step away */
+            case 2: m2 = lim * (i & 1 ? 0.999f : 1.001f); break;
+            default: m2 = (float)((seed >> 4) & 0xfff) / 40000.0f;  /* anything */
+            }
+            float g = sqrtf(m2);
+            /* along a mixed direction, scaled to squared magnitude m2 */
+            float d[3] = { 0.48f, -0.6f, 0.64f };
+            gx[i] = g * d[(i + 0) % 3], gy[i] = g * d[(i + 1) % 3], gz[i] = g * d[(i + 2) % 3];
+        }
+        float drow = vw__shader_depth(&sd, 1, 2);
+        vw__shade_row(&sd, gx, gy, gz, row, NX, drow, vg, S, NULL, &tab);
+        vw__shade_row_ref(&sd, gx, gy, gz, row, NX, drow, vg_ref, S_ref, NULL);
+        vw__classify_span(&tab, vg, S, NX, o);
+        vw__classify_span(&tab, vg_ref, S_ref, NX, o_ref);
+        assert_memory_equal(o, o_ref, (size_t)(color + 1) * NX);
+        size_t skipped = 0, kept = 0;
+        for (int i = 0; i < NX; i++) {
+            skipped += vg[i] != vg_ref[i];
+            kept += o_ref[(color + 1) * i + color] != 0;
+        }
+        assert_true(skipped > NX / 8 && kept > NX / 8); /* both cases occur */
+        vw__ctable_free(ctx, &tab);
+    }
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -209,6 +283,7 @@ int main(void)
         cmocka_unit_test(test_bad_coefficients_named),
         cmocka_unit_test(test_fast_path_matches_eq2),
         cmocka_unit_test(test_row_kernel_matches_reference),
+        cmocka_unit_test(test_zero_cells_classify_the_same),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
