@@ -430,13 +430,14 @@ typedef struct table_job {
     vw__ctable *tab;
     const vw_transfer *t;
     double shade_max;
+    uint8_t dark[256]; /* per row: a cell at or above zero_g with color 0 */
 } table_job;
 
 /* Rows qf of the table (a row's 256 cells own 32 bytes of `colored`, so
  * rows can be filled by different workers). */
 static void table_rows(void *arg, size_t b, size_t e, int worker)
 {
-    const table_job *job = arg;
+    table_job *job = arg;
     vw__ctable *tab = job->tab;
     (void)worker;
     for (size_t qf = b; qf < e; qf++) {
@@ -464,6 +465,8 @@ static void table_rows(void *arg, size_t b, size_t e, int worker)
         }
         tab->zero_g[qf] = (uint16_t)first;
         tab->zero_m2[qf] = zero_m2(first);
+        for (int qg = first; qg < 256 && !job->dark[qf]; qg++)
+            job->dark[qf] = !vw__bit(tab->colored, (unsigned)(qf << 8 | (size_t)qg));
     }
 }
 
@@ -484,9 +487,19 @@ int vw__ctable_new(vw_ctx *ctx, vw__ctable *tab, const vw_transfer *t, double sh
         vw__ctable_free(ctx, tab);
         return ctx->status;
     }
-    table_job job = { tab, t, shade_max };
+    table_job job = { tab, t, shade_max, { 0 } };
     vw__parallel_for(ctx, 0, 256, 16, table_rows, &job);
+    for (int qf = 0; qf < 256; qf++)
+        tab->dark |= job.dark[qf];
     return VW_OK;
+}
+
+int vw__ctable_row_zero(const vw__ctable *t, const float *f, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (t->zero_g[vw__quant_value(f[i])] < 256)
+            return 0;
+    return 1;
 }
 
 void vw__ctable_free(vw_ctx *ctx, vw__ctable *tab)

@@ -126,6 +126,9 @@ struct vw__ctable {
      * shader can tell without the square roots.  All 0: no shortcut. */
     uint16_t zero_g[256];
     float zero_m2[256];
+    /* Whether some cell at or above its row's zero_g has color 0, i.e.
+     * whether `colored` can tell the shader more than zero_g does. */
+    int dark;
 };
 
 /* Whether the cell has color 0, so its classified color is 0 whatever S
@@ -144,6 +147,10 @@ static inline int vw__ctable_colorless(const vw__ctable *t, unsigned cell)
 int vw__ctable_new(vw_ctx *ctx, vw__ctable *t, const vw_transfer *resolved,
                    double shade_max, int color, int nshade);
 void vw__ctable_free(vw_ctx *ctx, vw__ctable *t);
+/* Whether every voxel of the row (n working values) has a table row that
+ * is 0 throughout, so that it classifies to 0 bytes whatever its gradient
+ * and shading. */
+int vw__ctable_row_zero(const vw__ctable *t, const float *f, size_t n);
 /* n voxels: classified bytes (color + 1 per voxel) into out. */
 void vw__classify_span(const vw__ctable *t, const uint16_t *vg, const uint8_t *S, size_t n,
                        uint8_t *out);

@@ -215,7 +215,8 @@ void vw__shade_row(const vw__shader *sd, const float *gx, const float *gy, const
         K[c] = _mm_set1_ps(sd->ks[c] * tb);
     }
     const __m128 cue0 = _mm_set1_ps(1.0f / sd->k1);
-    const uint8_t *colored = tab ? tab->colored : NULL; /* a local: stores may alias */
+    /* (a local: stores may alias) only when it tells more than zm2 */
+    const uint8_t *colored = tab && (tab->dark || hist) ? tab->colored : NULL;
     const float *zm2 = tab && !hist ? tab->zero_m2 : NULL;
     static const uint8_t zeros[12];
     size_t n4 = nx & ~(size_t)3, i = 0;

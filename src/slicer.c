@@ -89,6 +89,12 @@ static void slab_run(void *arg, size_t b, size_t e, int w)
             const float *zp = slice_at(s, w, hi_edge ? k : k + 1);
             float cz = lo_edge || hi_edge ? 2.0f * sd->gs[2] : sd->gs[2];
             for (size_t j = 0; j < ny; j++) {
+                uint8_t *o = job->out ? job->out + ((k - job->k0) * ny + j) * nx * vb : NULL;
+                if (o && vw__ctable_row_zero(&s->tab, z0 + j * nx, nx)) {
+                    /* 0 bytes whatever the gradients: skip them and the shading */
+                    memset(o, 0, nx * vb);
+                    continue;
+                }
                 vw__gradient_row(zm, z0, zp, cz, nx, ny, j, sd->gs, gx, gy, gz);
                 if (!job->out) {
                     vw__gradient_hist_row(gx, gy, gz, nx, s->hist[w]);
@@ -96,8 +102,7 @@ static void slab_run(void *arg, size_t b, size_t e, int w)
                 }
                 vw__shade_row(sd, gx, gy, gz, z0 + j * nx, nx, vw__shader_depth(sd, j, k), vg,
                               S, NULL, &s->tab);
-                vw__classify_span(&s->tab, vg, S, nx,
-                                  job->out + ((k - job->k0) * ny + j) * nx * vb);
+                vw__classify_span(&s->tab, vg, S, nx, o);
             }
         }
     }

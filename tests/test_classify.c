@@ -516,6 +516,56 @@ static void test_table_map_zero_rows(void **state)
     test_free(lut3);
 }
 
+/* vw__ctable_new's row summaries: zero_g is each row's first nonzero
+ * cell; a row of values all in rows that are 0 throughout is recognized,
+ * one voxel elsewhere is enough to not be; `dark` is set only by a color
+ * 0 cell above zero_g (a black material), not by the 0 cells of zero_g. */
+static void test_table_row_summaries(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_transfer tin, t;
+    vw_transfer_init(&tin);
+    tin.nopacity = 3;
+    tin.opacity_unit = VW_UNIT_WINDOW;
+    tin.opacity_x[0] = 0.2, tin.opacity_a[0] = 0;
+    tin.opacity_x[1] = 0.5, tin.opacity_a[1] = 1;
+    tin.opacity_x[2] = 0.8, tin.opacity_a[2] = 0;
+    tin.ngradient = 2;
+    tin.gradient_x[0] = 0.01, tin.gradient_a[0] = 0;
+    tin.gradient_x[1] = 0.1, tin.gradient_a[1] = 1;
+    tin.gradient_max = 1;
+    for (int black = 0; black < 2; black++)
+        for (int color = 1; color <= 3; color += 2) {
+            for (int c = 0; c < 3; c++)
+                tin.ramp_color[c] = black ? 0.0 : 0.5 + 0.2 * c;
+            assert_int_equal(vw__transfer_prepare(ctx, &t, &tin, NULL, 0), VW_OK);
+            vw__ctable tab;
+            assert_int_equal(vw__ctable_new(ctx, &tab, &t, 1.5, color, 1), VW_OK);
+            int empty_rows = 0;
+            for (int qf = 0; qf < 256; qf++) {
+                int first = 256;
+                for (int qg = 255; qg >= 0; qg--) {
+                    unsigned cell = (unsigned)(qf << 8 | qg);
+                    if (color == 1 ? tab.lut1[cell] != 0 : tab.lut3[cell] != 0)
+                        first = qg;
+                }
+                assert_int_equal(tab.zero_g[qf], first);
+                empty_rows += first == 256;
+            }
+            assert_true(empty_rows > 80 && empty_rows < 200);
+            assert_int_equal(tab.dark, black);
+            float row[37];
+            for (int i = 0; i < 37; i++)
+                row[i] = (i % 2 ? 0.1f : 0.9f) + (float)i * 1e-3f; /* rows 0 throughout */
+            assert_true(vw__ctable_row_zero(&tab, row, 37));
+            row[36] = 0.4f;
+            assert_false(vw__ctable_row_zero(&tab, row, 37));
+            vw__ctable_free(ctx, &tab);
+        }
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -532,6 +582,7 @@ int main(void)
         cmocka_unit_test(test_memory_limit_failures_are_clean),
         cmocka_unit_test(test_table_map_formula),
         cmocka_unit_test(test_table_map_zero_rows),
+        cmocka_unit_test(test_table_row_summaries),
         cmocka_unit_test(test_presets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
