@@ -496,7 +496,20 @@ int vw__ctable_new(vw_ctx *ctx, vw__ctable *tab, const vw_transfer *t, double sh
 
 int vw__ctable_row_zero(const vw__ctable *t, const float *f, size_t n)
 {
-    for (size_t i = 0; i < n; i++)
+    size_t i = 0;
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+    /* q_f of four voxels as the shader's SIMD path forms it (== vw__quant_value) */
+    const __m128 c255 = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
+    const uint16_t *zg = t->zero_g;
+    for (; i + 4 <= n; i += 4) {
+        __m128i q = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_loadu_ps(f + i), c255), half));
+        q = _mm_packs_epi32(q, q);
+        unsigned b = (unsigned)_mm_cvtsi128_si32(_mm_packus_epi16(q, q));
+        if ((zg[b & 255] & zg[(b >> 8) & 255] & zg[(b >> 16) & 255] & zg[b >> 24]) < 256)
+            return 0;
+    }
+#endif
+    for (; i < n; i++)
         if (t->zero_g[vw__quant_value(f[i])] < 256)
             return 0;
     return 1;

@@ -67,7 +67,12 @@ void vw__window_span(const vw_volume *in, size_t start, size_t n, const float *l
     switch (in->type) {
     case VW_U8: {
         const uint8_t *p = (const uint8_t *)d + start;
-        for (size_t i = 0; i < n; i++) out[i] = lut[p[i]];
+        size_t i = 0;
+        for (; i + 4 <= n; i += 4) { /* unrolled: the loop's own cost was half of it */
+            float a = lut[p[i]], b = lut[p[i + 1]], c = lut[p[i + 2]], e = lut[p[i + 3]];
+            out[i] = a, out[i + 1] = b, out[i + 2] = c, out[i + 3] = e;
+        }
+        for (; i < n; i++) out[i] = lut[p[i]];
         break;
     }
     case VW_I8: {

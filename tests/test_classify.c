@@ -559,8 +559,15 @@ static void test_table_row_summaries(void **state)
             for (int i = 0; i < 37; i++)
                 row[i] = (i % 2 ? 0.1f : 0.9f) + (float)i * 1e-3f; /* rows 0 throughout */
             assert_true(vw__ctable_row_zero(&tab, row, 37));
-            row[36] = 0.4f;
+            row[36] = 0.4f; /* in the tail */
             assert_false(vw__ctable_row_zero(&tab, row, 37));
+            assert_true(vw__ctable_row_zero(&tab, row, 36));
+            for (int i = 0; i < 36; i++) { /* in each lane of a group of four */
+                float keep = row[i];
+                row[i] = 0.4f;
+                assert_false(vw__ctable_row_zero(&tab, row, 36));
+                row[i] = keep;
+            }
             vw__ctable_free(ctx, &tab);
         }
     vw_ctx_free(ctx);
