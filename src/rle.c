@@ -399,7 +399,10 @@ static void stack(bld *B, int worker, size_t row0, size_t rstride, size_t n, siz
             /* across the slices, rows are far apart: fetch ahead */
             size_t ahead = row + 2 * rstride;
             __builtin_prefetch(B->mask + ahead * W);
-            __builtin_prefetch(B->V + (size_t)B->roff[ahead] * vb);
+            const uint8_t *a0 = B->V + (size_t)B->roff[ahead] * vb,
+                          *a1 = B->V + (size_t)B->roff[ahead + 1] * vb;
+            for (; a0 < a1; a0 += 64)
+                __builtin_prefetch(a0);
         }
         for (size_t w = 0; w < W; w++) {
             uint64_t pw = prev ? prev[w] : 0, t = m[w] ^ pw;
