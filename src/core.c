@@ -91,8 +91,16 @@ size_t vw_ctx_max_memory(const vw_ctx *ctx) { return ctx->max_memory; }
 size_t vw_ctx_memory_in_use(const vw_ctx *ctx) { return atomic_load(&ctx->in_use); }
 size_t vw_ctx_memory_peak(const vw_ctx *ctx) { return atomic_load(&ctx->peak); }
 size_t vw_ctx_alloc_count(const vw_ctx *ctx) { return atomic_load(&ctx->nalloc); }
-void vw_ctx_interrupt(vw_ctx *ctx) { ctx->interrupted = 1; }
-int vw_ctx_interrupted(const vw_ctx *ctx) { return ctx->interrupted != 0; }
+_Static_assert(ATOMIC_INT_LOCK_FREE == 2, "vw_ctx_interrupt is called from signal handlers");
+
+void vw_ctx_interrupt(vw_ctx *ctx)
+{
+    atomic_store_explicit(&ctx->interrupted, 1, memory_order_relaxed);
+}
+int vw_ctx_interrupted(const vw_ctx *ctx)
+{
+    return atomic_load_explicit(&ctx->interrupted, memory_order_relaxed) != 0;
+}
 
 const char *vw_version(void) { return VW_VERSION_STRING; }
 

@@ -182,7 +182,7 @@ static void render_rows(void *arg, size_t begin, size_t end, int worker)
     int N = j->nray, nc = j->nc;
     double inv = 1.0 / ((double)N * N);
     for (size_t row = begin; row < end; row++) {
-        if (j->ctx->interrupted)
+        if (vw_ctx_interrupted(j->ctx))
             return;
         uint8_t *dst = (uint8_t *)j->out->data + row * j->out->stride;
         for (int u = 0; u < j->out->width; u++) {
@@ -290,7 +290,7 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
      * is complete and the same, so that is not an error of the render. */
     if (vw__parallel_for(ctx, nt, (size_t)out->height, 1, render_rows, &j) != VW_OK)
         vw_ctx_clear_error(ctx);
-    if (ctx->interrupted)
+    if (vw_ctx_interrupted(ctx))
         return vw__err(ctx, VW_ERR_INTERRUPTED, "ray casting: interrupted");
     return VW_OK;
 }

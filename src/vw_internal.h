@@ -24,7 +24,9 @@ struct vw_ctx {
     atomic_size_t in_use;
     atomic_size_t peak;
     atomic_size_t nalloc;
-    volatile sig_atomic_t interrupted;
+    /* set by a signal handler, read by the worker threads: a lock-free
+     * atomic is both async-signal-safe and free of data races */
+    atomic_int interrupted;
     vw_pool *pool;
 };
 

@@ -6,6 +6,7 @@
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -211,7 +212,8 @@ int cli_parse_size(const char *s, int *w, int *h)
 }
 
 static vw_ctx *signal_ctx;
-static volatile sig_atomic_t signal_seen;
+/* atomic, not volatile sig_atomic_t: rotate's frame workers read it */
+static atomic_int signal_seen;
 
 static void on_signal(int sig)
 {
