@@ -73,8 +73,9 @@ typedef enum vw_status {
  * Calls may come from the context's worker threads (vw_ctx_set_threads),
  * so hooks must be thread-safe unless the context uses one thread.
  * Blocks must be aligned as malloc's are (16 bytes on x86-64: the SSE2
- * paths rely on it); a misaligned block is handed back to free_fn and the
- * allocation fails with VW_ERR_ARG. */
+ * paths rely on it); a misaligned block from malloc_fn is handed back to
+ * free_fn and the allocation fails with VW_ERR_ARG (realloc_fn's blocks
+ * are trusted to keep the alignment their malloc_fn block had). */
 typedef struct vw_allocator {
     void *(*malloc_fn)(size_t size, void *user);
     void *(*realloc_fn)(void *ptr, size_t size, void *user);

@@ -252,9 +252,14 @@ void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
         return NULL;
     unsigned char *p;
     if (ctx->alloc.realloc_fn) {
+        /* not checked for alignment: a moved block cannot be given back
+         * without losing the caller's bytes, and every block began as an
+         * aligned (checked) malloc of the same hooks */
         p = ctx->alloc.realloc_fn(base, total, ctx->alloc.user);
     } else {
         p = ctx->alloc.malloc_fn(total, ctx->alloc.user);
+        if (p && misaligned(ctx, p))
+            return NULL; /* like any failed realloc: the old block stays */
         if (p) {
             memcpy(p + VW_HDR, ptr, old < size ? old : size);
             ctx->alloc.free_fn(base, ctx->alloc.user);
@@ -262,10 +267,6 @@ void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
     }
     if (!p) {
         vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
-        return NULL;
-    }
-    if (misaligned(ctx, p)) { /* the old block is gone (moved, then handed back) */
-        account(ctx, 0, old);
         return NULL;
     }
     memcpy(p, &size, sizeof size);

@@ -64,11 +64,12 @@ static void test_alloc_hook_failure(void **state)
 #define ALIGN _Alignof(max_align_t)
 static void *off_malloc(size_t n, void *u)
 {
-    int *calls = u;
+    int *aligned_left = u; /* how many blocks to give aligned first */
     unsigned char *p = malloc(n + ALIGN);
     if (!p)
         return NULL;
-    size_t off = (*calls)++ ? ALIGN / 2 : ALIGN;
+    size_t off = *aligned_left > 0 ? ALIGN : ALIGN / 2;
+    --*aligned_left;
     p[off - 1] = (unsigned char)off; /* for off_free */
     return p + off;
 }
@@ -82,8 +83,8 @@ static void off_free(void *p, void *u)
 static void test_alloc_hook_misaligned(void **state)
 {
     (void)state;
-    int calls = 0;
-    vw_allocator a = { off_malloc, NULL, off_free, &calls };
+    int aligned_left = 1; /* the context itself */
+    vw_allocator a = { off_malloc, NULL, off_free, &aligned_left };
     vw_ctx *ctx = vw_ctx_new(&a);
     assert_non_null(ctx);
     vw_volume *v = NULL;
@@ -91,6 +92,28 @@ static void test_alloc_hook_misaligned(void **state)
     assert_int_equal(vw_volume_new(ctx, &v, dim, VW_U8), VW_ERR_ARG);
     assert_null(v);
     assert_non_null(strstr(vw_ctx_error(ctx), "not aligned"));
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
+/* Growing a block into a misaligned one fails like any realloc: NULL,
+ * and the old block still valid, with its bytes. */
+static void test_alloc_hook_misaligned_realloc(void **state)
+{
+    (void)state;
+    int aligned_left = 2; /* the context and the first block */
+    vw_allocator a = { off_malloc, NULL, off_free, &aligned_left };
+    vw_ctx *ctx = vw_ctx_new(&a);
+    unsigned char *p = vw__malloc(ctx, 64);
+    assert_non_null(p);
+    for (int i = 0; i < 64; i++)
+        p[i] = (unsigned char)i;
+    assert_null(vw__realloc(ctx, p, 4096));
+    assert_non_null(strstr(vw_ctx_error(ctx), "not aligned"));
+    for (int i = 0; i < 64; i++)
+        assert_int_equal(p[i], i);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 64);
+    vw__free(ctx, p);
     assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
     vw_ctx_free(ctx);
 }
@@ -222,6 +245,7 @@ int main(void)
         cmocka_unit_test(test_calloc_overflow),
         cmocka_unit_test(test_alloc_hook_failure),
         cmocka_unit_test(test_alloc_hook_misaligned),
+        cmocka_unit_test(test_alloc_hook_misaligned_realloc),
         cmocka_unit_test(test_volume_overflow),
         cmocka_unit_test(test_parallel_for),
         cmocka_unit_test(test_camera_axis_view),
