@@ -1,4 +1,4 @@
-/* bench-precompute.c - times the precompute of issue 3 (not a test):
+/* bench-precompute.c - times the precompute (not a test):
  *   prep      vw_prep (window; statistics and percentiles included)
  *   shade     vw_shaded_new (gradients + eq. 2 shading + quantization)
  *   classify  vw_shaded_classify into a new classified volume (table + map)

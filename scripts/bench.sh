@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Side-by-side benchmark: voxwarp against VolPack (the original shear-warp
 # library) and VTK's CPU ray caster, on the same volumes, transfer
-# functions, thresholds, image sizes and views (issue 7).
+# functions, thresholds, image sizes and views.
 #
 #   scripts/bench.sh            full run (about 10 minutes on 2 cores), writes
 #                               bench/results.md

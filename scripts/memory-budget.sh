@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Peak resident memory of `voxwarp rotate` against the memory the job
 # needs: raw volume + run-length encoded classified volume + images
-# (issue 10's goal: peak RSS within 1.25x of that sum).
+# (the aim: peak RSS within 1.25x of that sum).
 #
 #   scripts/memory-budget.sh [VOLUME ...]   default: ch2 and a 256^3 phantom
 #   VW_BIN=build-nooiio/voxwarp scripts/memory-budget.sh   another build

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # validate.sh - shear-warp against the ray caster on real volumes and
-# phantoms (issue 5).  For each volume: PSNR over 64 view directions spread
+# phantoms.  For each volume: PSNR over 64 view directions spread
 # over the sphere (median, worst, worst view), and a rotation through the
 # principal-axis switch (11 frames 1 degree apart around it: 40..50 degrees
 # of azimuth for cubic voxels; the largest frame-to-frame RMSE against the

@@ -123,8 +123,8 @@ static void test_frame_count_and_names(void **state)
     free(err);
 }
 
-/* render is another engineer's command; until it is built in, the
- * comparisons with it cannot run */
+/* the comparisons with render need a tool that has the render
+ * command */
 static int have_render(void)
 {
     return tu_run(NULL, NULL, "render --help") == 0;

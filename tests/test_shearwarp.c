@@ -43,7 +43,7 @@ static vw_classified *ball(vw_ctx *ctx, const size_t dim[3], const double sp[3],
     return cv;
 }
 
-/* The slice-aligned ray caster of DESIGN.md: a ray through the center of
+/* A slice-aligned reference ray caster: a ray through the center of
  * each intermediate pixel, one sample on each slice plane (there
  * trilinear interpolation is bilinear within the slice), the same
  * premultiplied, opacity-corrected voxel values, front to back.  Returns
