@@ -12,6 +12,11 @@
 # Options after the mode are passed to scripts/bench/run.py (full run only):
 #   --reps N (3)  --volumes brainsmall,ch2,lung1,ml256  --no-vtk  --out FILE
 #
+# The volumes are tests/data's, except lung1: samples/lung1_image.nrrd,
+# which the full run fetches with scripts/fetch-samples.sh when it is
+# missing (offline: --volumes brainsmall,ch2,ml256).  --smoke needs only
+# tests/data.
+#
 # Needs libvolpack1-dev (installed here when missing and running as root),
 # a C compiler and libpng; the full run also python3; the VTK part needs
 # python3-vtk9 and, without a display, xvfb-run (all: install-deps.sh --bench).

@@ -1,7 +1,8 @@
 #!/bin/sh
 # Regenerates the pictures in README.md (doc/img/) from the sample volumes
 # with the built tool.  Needs ImageMagick's montage; lung1 comes from
-# ../shared/data (skipped with a message where it is absent).
+# samples/ (fetched by scripts/fetch-samples.sh; the CT presets are left
+# out with a message where it cannot be had).
 set -eu
 cd "$(dirname "$0")/.."
 V=${VOXWARP:-build/voxwarp}
@@ -10,15 +11,14 @@ trap 'rm -rf "$T"' EXIT
 mkdir -p doc/img
 "$V" rotate tests/data/brainsmall.den --preset mri-head --frames 6 --quiet -o "$T/spin_%d.png"
 montage "$T"/spin_[0-5].png -tile 6x1 -geometry +2+2 -background black doc/img/rotate.png
-L=../shared/data/lung1_image.nrrd
 set --
-if [ -f "$L" ]; then
+if L=$(sh scripts/fetch-samples.sh --path lung1_image.nrrd); then
     for p in ct-skin ct-bone ct-skin-bone; do
         "$V" render "$L" --preset $p --size 256 -o "$T/$p.png"
         set -- "$@" "$T/$p.png"
     done
 else
-    echo "make-figures.sh: $L not found: CT presets left out" >&2
+    echo "make-figures.sh: no lung1_image.nrrd (above): CT presets left out" >&2
 fi
 "$V" render tests/data/ch2.nii.gz --preset mri-head --azimuth 150 --size 256 -o "$T/mri-head.png"
 "$V" render tests/data/1C3W_10.mrc --preset density-iso --zoom 2 --size 256 -o "$T/density-iso.png"

@@ -32,9 +32,7 @@ read -r -a extra <<<"${MB_ARGS:-}"
 
 vols=("$@")
 if [ ${#vols[@]} -eq 0 ]; then
-    for f in ../shared/data/ch2.nii.gz tests/data/ch2.nii.gz; do
-        [ -f "$f" ] && { vols+=("$f"); break; }
-    done
+    vols+=(tests/data/ch2.nii.gz)
     "$bin" phantom shells --size 256 -o "$tmp/shells256.nrrd"
     vols+=("$tmp/shells256.nrrd")
 fi

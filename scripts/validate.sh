@@ -36,18 +36,12 @@ LIBS=$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz)
 cc -std=c11 -O2 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -o $B/swcheck scripts/swcheck.c \
     $B/libvoxwarp.a $LIBS -lm -pthread
 
-data() { # the first of ../shared/data/NAME, tests/data/NAME
-    for d in ../shared/data tests/data; do
-        [ -f "$d/$1" ] && { echo "$d/$1"; return; }
-    done
-    echo ""
-}
-
-# name | volume | options
+# name | volume (sample:NAME is tests/data/NAME or samples/NAME, fetched by
+# scripts/fetch-samples.sh when needed) | options
 cases=(
-    "brainsmall|$(data brainsmall.den)|--spacing 1,1,1.3 --window 0,255 --up 1"
-    "ch2|$(data ch2.nii.gz)|--window 0,255"
-    "lung1|$(data lung1_image.nrrd)|--window -1000,1000 --ramp 100:0,130:1"
+    "brainsmall|sample:brainsmall.den|--spacing 1,1,1.3 --window 0,255 --up 1"
+    "ch2|sample:ch2.nii.gz|--window 0,255"
+    "lung1|sample:lung1_image.nrrd|--window -1000,1000 --ramp 100:0,130:1"
     "sphere64|phantom:sphere:64|--ramp 100:0,160:1 --gradient-ramp 0:1"
     "sphere64z3|phantom:sphere:64|--spacing 1,1,3 --ramp 100:0,160:1 --gradient-ramp 0:1"
     "shells64|phantom:shells:64|--ramp 60:0,90:1 --gradient-ramp 0:0,10:1"
@@ -59,8 +53,9 @@ printf '%-11s %7s %7s %-22s %s\n' volume median worst "worst view (az, el)" \
     "axis switch: max/median frame RMSE (shearwarp | raycast)"
 for c in "${cases[@]}"; do
     IFS='|' read -r name vol opts <<<"$c"
-    if [ -z "$vol" ]; then
-        printf '%-11s (not found: skipped)\n' "$name"
+    if [ "${vol#sample:}" != "$vol" ] &&
+        ! vol=$(sh scripts/fetch-samples.sh --path "${vol#sample:}"); then
+        printf '%-11s (not available, see the message above: skipped)\n' "$name"
         continue
     fi
     # shellcheck disable=SC2086

@@ -9,17 +9,31 @@
   ml256       Marschner-Lobb signal (f_M = 6, alpha = 0.25 on [-1, 1]^3),
               256^3 samples, [0, 1] -> 0..255
 
-  mkvol.py OUTDIR DATADIR NAME...   prints "NAME FILE X,Y,Z SX,SY,SZ" per
-                                    volume; an existing file is reused.
-Standard library only (no numpy)."""
+  mkvol.py OUTDIR NAME...   prints "NAME FILE X,Y,Z SX,SY,SZ" per volume;
+                            an existing file is reused.
+The sample files are tests/data's, or samples/'s (lung1, fetched by
+scripts/fetch-samples.sh when missing).  Standard library only (no numpy)."""
 
 import gzip
 import math
 import os
 import struct
+import subprocess
 import sys
 
 CT_WINDOW = (-1000.0, 1000.0)
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def sample(name):
+    """Path of sample file NAME, as scripts/fetch-samples.sh --path finds
+    (or fetches) it."""
+    p = subprocess.run(["sh", "scripts/fetch-samples.sh", "--path", name], cwd=ROOT,
+                       stdout=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        raise SystemExit("mkvol.py: %s is not available (see above); the other volumes "
+                         "can be run with --volumes" % name)
+    return os.path.join(ROOT, p.stdout.strip())
 
 
 def den(path):
@@ -81,28 +95,28 @@ def marschner_lobb(n, fm=6.0, alpha=0.25):
     return bytes(out), (n, n, n), (1.0, 1.0, 1.0)
 
 
-def make(name, datadir):
+def make(name):
     if name == "brainsmall":
-        return den(os.path.join(datadir, "brainsmall.den"))
+        return den(sample("brainsmall.den"))
     if name == "ch2":
-        return nifti(os.path.join(datadir, "ch2.nii.gz"))
+        return nifti(sample("ch2.nii.gz"))
     if name == "lung1":
-        return nrrd_window(os.path.join(datadir, "lung1_image.nrrd"), *CT_WINDOW)
+        return nrrd_window(sample("lung1_image.nrrd"), *CT_WINDOW)
     if name == "ml256":
         return marschner_lobb(256)
     raise SystemExit("mkvol.py: unknown volume %s" % name)
 
 
 def main():
-    if len(sys.argv) < 4:
+    if len(sys.argv) < 3:
         raise SystemExit(__doc__)
-    outdir, datadir = sys.argv[1], sys.argv[2]
+    outdir = sys.argv[1]
     os.makedirs(outdir, exist_ok=True)
-    for name in sys.argv[3:]:
+    for name in sys.argv[2:]:
         path = os.path.join(outdir, name + ".u8")
         meta = path + ".txt"
         if not (os.path.exists(path) and os.path.exists(meta)):
-            data, dim, spacing = make(name, datadir)
+            data, dim, spacing = make(name)
             if len(data) != dim[0] * dim[1] * dim[2]:
                 raise SystemExit("mkvol.py: %s: %d bytes for %s" % (name, len(data), dim))
             with open(path + ".tmp", "wb") as f:

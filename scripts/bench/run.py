@@ -147,8 +147,10 @@ def main():
     os.makedirs(img_dir, exist_ok=True)
     started = time.time()
 
-    p = subprocess.run([sys.executable, "scripts/bench/mkvol.py", data_dir, "../shared/data"]
-                       + vols, stdout=subprocess.PIPE, text=True, check=True)
+    p = subprocess.run([sys.executable, "scripts/bench/mkvol.py", data_dir] + vols,
+                       stdout=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        raise SystemExit("run.py: the input volumes could not be made (see above)")
     inputs = {}
     for line in p.stdout.splitlines():
         name, path, dim, spacing = line.split()
