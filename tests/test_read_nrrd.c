@@ -169,7 +169,7 @@ static void test_lung1(void **state)
     (void)state;
     const char *path = tu_shared("lung1_image.nrrd");
     if (!path)
-        tu_skip("lung1_image.nrrd not in ../shared/data or $VW_SHARED_DATA");
+        tu_skip("lung1_image.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
     vw_ctx *ctx = vw_ctx_new(NULL);
     vw_volume *v = tr_read(ctx, path, NULL);
     assert_int_equal(v->type, VW_I16);

@@ -20,8 +20,8 @@ const char *tu_data(const char *name)
 
 const char *tu_shared(const char *name)
 {
-    const char *dir = getenv("VW_SHARED_DATA");
-    snprintf(path_buf, sizeof path_buf, "%s/%s", dir ? dir : "../shared/data", name);
+    const char *dir = getenv("VW_SAMPLES");
+    snprintf(path_buf, sizeof path_buf, "%s/%s", dir ? dir : "samples", name);
     return access(path_buf, R_OK) == 0 ? path_buf : NULL;
 }
 

@@ -12,8 +12,9 @@
 
 /* Path of a file in tests/data (static buffer, valid until the next call). */
 const char *tu_data(const char *name);
-/* Path of a file in ../shared/data (or $VW_SHARED_DATA), or NULL if it is
- * not there; tests that need it call skip() then. */
+/* Path of a sample fetched by scripts/fetch-samples.sh into samples/ (or
+ * $VW_SAMPLES), or NULL if it is not there; tests that need it call skip()
+ * then. */
 const char *tu_shared(const char *name);
 /* A fresh temporary folder for this test process (created once, removed at
  * exit), and a path inside it (static buffer). */
