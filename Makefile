@@ -3,7 +3,7 @@
 #   make                 build/libvoxwarp.a, build/voxwarp and, with OpenImageIO,
 #                        the plugin build/voxwarp-oiio.so (src/oiio.cpp), which
 #                        the library dlopen()s on first use of such a format
-#   make test            build and run the cmocka test suite
+#   make test            build and run the cmocka test suite and tests/fresh-clone.sh
 #   make SANITIZE=1 test the same under AddressSanitizer + UBSan (build-san/)
 #   make THREADS=0       no pthreads: everything runs on the calling thread
 #   make OIIO=0          never use OpenImageIO even if pkg-config finds it
@@ -140,6 +140,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
 # the test programs are in $(BUILD)/tests/, not next to the plugin
 test: $(LIB) $(BIN) $(PLUGIN) $(EX_BIN) $(TEST_BIN)
 	@VW_BIN=$(BUILD)/voxwarp VOXWARP_PLUGIN_DIR=$(BUILD) sh tests/run.sh $(TEST_BIN)
+	@sh tests/fresh-clone.sh
 
 install: $(LIB) $(BIN) $(PLUGIN)
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig \
