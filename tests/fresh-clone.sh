@@ -16,10 +16,8 @@ pass() { passed=$((passed + 1)); }
 fail() { echo "fresh-clone: FAILED: $*" >&2; fails=$((fails + 1)); }
 
 # --- no path of the developers' machine ------------------------------------
-# README.md joins this list once its examples use samples/ (see
-# scripts/fetch-samples.sh).
 hits=$(grep -rInE '\.\./shared|shared/data' scripts src doc .ci tests/data/SOURCES.md \
-    tests/*.c tests/*.h Makefile)
+    tests/*.c tests/*.h Makefile README.md)
 if [ -n "$hits" ]; then
     fail "these lines read ../shared/data, which a fresh clone does not have (use tests/data or samples/):"
     echo "$hits" >&2
