@@ -1,7 +1,9 @@
 /* pipeline.h - private pieces shared by prep.c, gradient.c, shade.c,
  * classify.c and slicer.c: the per-row kernels of the precompute (one
  * implementation, used by the two-stage path of section 5.1 and by the
- * streaming slicer alike, so both give the same bytes by construction). */
+ * streaming slicer alike, so both give the same bytes by construction).
+ * The kernels know nothing of the slicer or of the precompute's entry
+ * (precompute.c), which sit above them. */
 #ifndef VW_PIPELINE_H
 #define VW_PIPELINE_H
 
@@ -163,27 +165,6 @@ int vw__transfer_prepare(vw_ctx *ctx, vw_transfer *t, const vw_transfer *tin,
                          const vw_prep_info *info, double blur);
 /* Section 5.2: blur the opacities of cv only. */
 int vw__blur_opacity(vw_ctx *ctx, vw_classified *cv, double sigma);
-
-/* ---- slicer.c: the streaming classifier ---- */
-
-typedef struct vw__slicer vw__slicer;
-/* Prepares classification of vol with p (statistics, window, gradient_max,
- * tables).  Working memory: a few slices per thread, the tables, and
- *  - with blur or resampling (whole-volume by nature), or a crop of data
- *    wider than 16 bits: the prepared f32 copy (4 bytes per voxel);
- *  - with an opacity blur: the whole classified volume.
- * vol must stay alive and unchanged until vw__slicer_free. */
-int vw__slicer_new(vw_ctx *ctx, vw__slicer **out, const vw_volume *vol, const vw_params *p);
-/* dims, spacing, color (1 or 3) of the classified volume it makes */
-void vw__slicer_info(const vw__slicer *s, size_t dim[3], double spacing[3], int *color);
-/* Classified z-slices [k0, k1) into out ((k1-k0)*dim[0]*dim[1]*(color+1)
- * bytes, layout of vw_classified.data), byte-identical to what
- * vw_classify_volume gives for those slices.  Any ranges in any order
- * work; each call windows two neighbouring slices per slab of work beyond
- * its own, so ranges of 8 slices or more are efficient.  Uses the
- * context's threads. */
-int vw__slicer_slices(vw__slicer *s, size_t k0, size_t k1, uint8_t *out);
-void vw__slicer_free(vw__slicer *s);
 
 /* Quantization of section 5.1 (documented with vw_shaded). */
 static inline int vw__quant_value(float f)

@@ -5,7 +5,7 @@
  * store of section 5.1 (nobody reclassifies this result).  The row kernels
  * are the ones of the two-stage path (vw_prep + vw_shaded_new +
  * vw_shaded_classify), so both give the same bytes. */
-#include "pipeline.h"
+#include "slicer.h"
 
 #include <string.h>
 

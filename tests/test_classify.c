@@ -306,6 +306,60 @@ static void test_reclassify_in_place(void **state)
     vw_ctx_free(ctx);
 }
 
+/* vw_classify_volume refuses what it cannot read, with VW_ERR_ARG and the
+ * message in the context, and leaves *out NULL (a missing pointer used to
+ * be dereferenced, a volume without data read). */
+static void test_classify_volume_checks_arguments(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v;
+    vw_params p;
+    vw_params_init(&p);
+    assert_int_equal(vw_phantom(ctx, &v, "sphere", 8), VW_OK);
+    vw_classified *cv = (vw_classified *)&p;
+    assert_int_equal(vw_classify_volume(ctx, &cv, NULL, &p), VW_ERR_ARG);
+    assert_null(cv);
+    assert_non_null(strstr(vw_ctx_error(ctx), "classifying: no volume"));
+    cv = (vw_classified *)&p;
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, NULL), VW_ERR_ARG);
+    assert_null(cv);
+    assert_non_null(strstr(vw_ctx_error(ctx), "no parameters"));
+    assert_int_equal(vw_classify_volume(ctx, NULL, v, &p), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "classifying: no place for the result"));
+    assert_int_equal(vw_classify_volume(NULL, &cv, v, &p), VW_ERR_ARG);
+    vw_volume bad = *v;
+    bad.data = NULL;
+    assert_int_equal(vw_classify_volume(ctx, &cv, &bad, &p), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "no data"));
+    bad = *v;
+    bad.type = (vw_type)0;
+    assert_int_equal(vw_classify_volume(ctx, &cv, &bad, &p), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "unknown type"));
+    bad = *v;
+    bad.dim[1] = 0;
+    assert_int_equal(vw_classify_volume(ctx, &cv, &bad, &p), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "empty axis"));
+    assert_null(cv);
+    /* a bad parameter is reported by the check of its own part */
+    p.color = 2;
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_ERR_ARG);
+    assert_null(cv);
+    assert_non_null(strstr(vw_ctx_error(ctx), "color must be 1"));
+    vw_params_init(&p);
+    p.blur_opacity = -1;
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_ERR_ARG);
+    assert_null(cv);
+    assert_non_null(strstr(vw_ctx_error(ctx), "opacity blur"));
+    /* and the same arguments are fine once they are right */
+    vw_params_init(&p);
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_OK);
+    assert_non_null(cv);
+    vw_classified_free(cv);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 static void test_opacity_blur_keeps_colors(void **state)
 {
     (void)state;
@@ -591,6 +645,7 @@ int main(void)
         cmocka_unit_test(test_table_map_zero_rows),
         cmocka_unit_test(test_table_row_summaries),
         cmocka_unit_test(test_presets),
+        cmocka_unit_test(test_classify_volume_checks_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

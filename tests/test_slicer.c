@@ -5,7 +5,7 @@
  * memory. */
 #include "testutil.h"
 
-#include "pipeline.h"
+#include "slicer.h"
 
 #include <math.h>
 #include <string.h>
