@@ -1,9 +1,9 @@
-/* pipeline.h - private pieces shared by prep.c, gradient.c, shade.c,
- * classify.c and slicer.c: the per-row kernels of the precompute (one
- * implementation, used by the two-stage path of section 5.1 and by the
- * streaming slicer alike, so both give the same bytes by construction).
- * The kernels know nothing of the slicer or of the precompute's entry
- * (precompute.c), which sit above them. */
+/* pipeline.h - private pieces shared by stats.c, prep.c, gradient.c,
+ * shade.c, classify.c and slicer.c: the per-row kernels of the precompute
+ * (one implementation, used by the two-stage path of section 5.1 and by
+ * the streaming slicer alike, so both give the same bytes by
+ * construction).  The kernels know nothing of the slicer or of the
+ * precompute's entry (precompute.c), which sit above them. */
 #ifndef VW_PIPELINE_H
 #define VW_PIPELINE_H
 
@@ -24,6 +24,23 @@ struct vw_shaded {
     int have_info;
 };
 
+/* ---- stats.c: the statistics of a window ---- */
+
+/* Integer types of at most 16 bits, whose statistics and window go by a
+ * table of every possible value: the number of values (256 or 65536; 0
+ * for other types) and the first one. */
+size_t vw__value_bins(vw_type type, double *first);
+/* Statistics of the box [lo, lo + dim) of v (the whole volume unless v is
+ * of such an integer type) into *s: count, finite, min, max, and mean and
+ * stddev unless `moments` is 0 (then they may be left 0).  With pct (two
+ * percentiles 0..100) also the values at them into q, in the convention
+ * of vw_volume_percentiles: exact for those integer types, else to half a
+ * bin of 65536 between min and max.  The one way the library computes
+ * statistics: vw_volume_stats and the window of vw_prep and of the
+ * streaming classifier both come here. */
+int vw__stats_box(vw_ctx *ctx, const vw_volume *v, const size_t lo[3], const size_t dim[3],
+                  int moments, const double *pct, vw_stats *s, double q[2]);
+
 /* ---- prep.c ---- */
 
 /* The window of vw_volume_window for one value: clamp((v - lo) scale). */
@@ -35,10 +52,8 @@ static inline float vw__window_value(double v, double lo, double scale)
     return t >= 1 ? 1.0f : (float)t;
 }
 
-/* Entries of the window table of an integer type of at most 16 bits (256
- * or 65536; 0 for other types) and the value of entry 0. */
-size_t vw__window_lut_size(vw_type type, double *offset);
-/* The table itself (vw__free it): entry n = window of value n + offset. */
+/* The window table of such a type (vw__free it): entry n = window of
+ * value n + first (vw__value_bins). */
 float *vw__window_lut(vw_ctx *ctx, vw_type type, double lo, double hi);
 /* n voxels of `in` from linear index start, windowed into out: by the
  * table for integer types of at most 16 bits, else by lo and scale. */

@@ -124,18 +124,12 @@ static void window_slices(void *arg, size_t k0, size_t k1, int worker)
     vw__window_span(job->in, b, e - b, job->lut, job->lo, job->scale, job->out + b);
 }
 
-size_t vw__window_lut_size(vw_type type, double *offset)
-{
-    *offset = type == VW_I8 ? -128.0 : type == VW_I16 ? -32768.0 : 0.0;
-    return type == VW_U8 || type == VW_I8 ? 256 : type == VW_U16 || type == VW_I16 ? 65536 : 0;
-}
-
 /* Integer types of at most 16 bits: one table entry per possible value
  * instead of arithmetic per voxel. */
 float *vw__window_lut(vw_ctx *ctx, vw_type type, double lo, double hi)
 {
     double off, scale = 1.0 / (hi - lo);
-    size_t nlut = vw__window_lut_size(type, &off);
+    size_t nlut = vw__value_bins(type, &off);
     float *lut = vw__malloc(ctx, nlut * sizeof *lut);
     if (lut)
         for (size_t n = 0; n < nlut; n++)
@@ -156,7 +150,7 @@ int vw_volume_window(vw_ctx *ctx, vw_volume **out, const vw_volume *in, double l
     window_job job = { in, v->data, NULL, lo, 1.0 / (hi - lo), in->dim[0] * in->dim[1] };
     float *lut = NULL;
     double off;
-    if (vw__window_lut_size(in->type, &off)) {
+    if (vw__value_bins(in->type, &off)) {
         lut = vw__window_lut(ctx, in->type, lo, hi);
         if (!lut) {
             vw_volume_free(v);
@@ -454,289 +448,24 @@ int vw_volume_resample(vw_ctx *ctx, vw_volume **out, const vw_volume *in,
 
 /* ---- the whole preparation ---- */
 
-/* Percentiles for the window.  Integer types of up to 16 bits: exact
- * (vw_volume_percentiles uses a histogram).  Others: a histogram of
- * NBINS bins between min and max; a value of a given rank is taken as
- * the center of its bin, so the error is below (max - min) / (2 NBINS):
- * invisible in a display window and far cheaper than sorting a copy of
- * 10^7 values. */
-#define NBINS 65536
-
-static double value_at_rank(const size_t *h, size_t r, const vw_stats *s)
-{
-    size_t acc = 0;
-    int b = 0;
-    while (b < NBINS - 1 && acc + h[b] <= r)
-        acc += h[b++];
-    double v = s->min + (b + 0.5) * (s->max - s->min) / NBINS;
-    return v < s->min ? s->min : v > s->max ? s->max : v;
-}
-
-typedef struct fhist_job {
-    const vw_volume *v;
-    double min, scale;
-    size_t *h; /* NBINS per worker */
-} fhist_job;
-
-static void fhist_range(void *arg, size_t b, size_t e, int worker)
-{
-    const fhist_job *job = arg;
-    const vw_volume *v = job->v;
-    size_t *h = job->h + (size_t)worker * NBINS;
-#if defined(__SSE2__) && !defined(VW_NO_SIMD)
-    if (v->type == VW_F32) {
-        /* the scalar loop's (long)((x - min) scale) four at a time: finite
-         * x lies in [min, max], so the truncation fits 32 bits */
-        const float *f = v->data;
-        const __m128d mn = _mm_set1_pd(job->min), sc = _mm_set1_pd(job->scale),
-                      top = _mm_set1_pd(NBINS - 1);
-        for (; b + 4 <= e; b += 4) {
-            __m128 x = _mm_loadu_ps(f + b);
-            int ok = _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(x, x), _mm_setzero_ps()));
-            if (ok != 15) { /* a non-finite value among them: one at a time */
-                for (size_t i = b; i < b + 4; i++)
-                    if (isfinite(f[i])) {
-                        long bin = (long)(((double)f[i] - job->min) * job->scale);
-                        h[bin < 0 ? 0 : bin >= NBINS ? NBINS - 1 : bin]++;
-                    }
-                continue;
-            }
-            /* finite: (x - min) scale is in [0, NBINS]; the clamp to
-             * NBINS - 1 before the truncation gives the same bin */
-            __m128i lo = _mm_cvttpd_epi32(
-                _mm_min_pd(_mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(x), mn), sc), top));
-            __m128i hi = _mm_cvttpd_epi32(_mm_min_pd(
-                _mm_mul_pd(_mm_sub_pd(_mm_cvtps_pd(_mm_movehl_ps(x, x)), mn), sc), top));
-            h[_mm_cvtsi128_si32(lo)]++;
-            h[_mm_cvtsi128_si32(_mm_shuffle_epi32(lo, 0x55))]++;
-            h[_mm_cvtsi128_si32(hi)]++;
-            h[_mm_cvtsi128_si32(_mm_shuffle_epi32(hi, 0x55))]++;
-        }
-    }
-#endif
-    for (size_t i = b; i < e; i++) {
-        double x = v->type == VW_F32 ? ((const float *)v->data)[i] : vw_volume_get_index(v, i);
-        if (!isfinite(x))
-            continue;
-        long bin = (long)((x - job->min) * job->scale);
-        h[bin < 0 ? 0 : bin >= NBINS ? NBINS - 1 : bin]++;
-    }
-}
-
-/* Workers for per-worker histograms of nb bins over n values: no more
- * than leave each a few dozen values per bin, so the histograms together
- * stay under 1/8 byte per value whatever the thread count (a small
- * 16-bit volume is counted by one worker in one histogram). */
-static int hist_workers(vw_ctx *ctx, size_t n, size_t nb)
-{
-    size_t most = n / (64 * nb);
-    int threads = vw__threads(ctx, 0);
-    return most < 1 ? 1 : most < (size_t)threads ? (int)most : threads;
-}
-
-static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s,
-                              const double p[2], double q[2])
-{
-    if (vw_type_size(v->type) <= 2 || s->finite == 0 || !(s->max > s->min))
-        return vw_volume_percentiles(ctx, v, p, 2, q);
-    /* per-worker histograms, summed: the counts do not depend on who
-     * counted what */
-    int threads = hist_workers(ctx, vw_volume_count(v), NBINS);
-    fhist_job job = { v, s->min, NBINS / (s->max - s->min), NULL };
-    job.h = vw__calloc(ctx, (size_t)NBINS * (size_t)threads, sizeof *job.h);
-    if (!job.h)
-        return ctx->status;
-    size_t *h = job.h;
-    int st = vw__parallel_for(ctx, threads, vw_volume_count(v), (size_t)1 << 18, fhist_range,
-                              &job);
-    for (int w = 1; w < threads; w++)
-        for (size_t i = 0; i < NBINS; i++)
-            h[i] += job.h[(size_t)w * NBINS + i];
-    for (int k = 0; k < 2 && !st; k++) {
-        /* the same convention as vw_volume_percentiles: rank p/100 (N-1),
-         * linear between the values of the two ranks around it; each value
-         * is known to half a bin (the center of its bin) */
-        double rank = p[k] / 100.0 * (double)(s->finite - 1);
-        size_t r0 = (size_t)floor(rank);
-        double v0 = value_at_rank(h, r0, s), v1 = r0 + 1 < s->finite ? value_at_rank(h, r0 + 1, s) : v0;
-        q[k] = v0 + (rank - (double)r0) * (v1 - v0);
-    }
-    vw__free(ctx, job.h);
-    return st;
-}
-
-/* Finite count, min and max of f32 data (what the percentile window of
- * float data needs when nothing reads the mean). */
-static void float_range(const vw_volume *v, vw_stats *s)
-{
-    const float *f = v->data;
-    double lo = INFINITY, hi = -INFINITY;
-    size_t n = vw_volume_count(v), finite = 0, i = 0;
-#if defined(__SSE2__) && !defined(VW_NO_SIMD)
-    /* four lanes; x - x is 0 exactly for finite x (NaN for inf and NaN).
-     * The order of equal minima (-0, +0) may differ from the scalar loop,
-     * which the window does not see (it uses min only in x - min). */
-    __m128 vlo = _mm_set1_ps(INFINITY), vhi = _mm_set1_ps(-INFINITY);
-    __m128i cnt = _mm_setzero_si128();
-    for (; i + 4 <= n; i += 4) {
-        __m128 x = _mm_loadu_ps(f + i);
-        __m128 ok = _mm_cmpeq_ps(_mm_sub_ps(x, x), _mm_setzero_ps());
-        vlo = _mm_min_ps(_mm_or_ps(_mm_and_ps(ok, x), _mm_andnot_ps(ok, vlo)), vlo);
-        vhi = _mm_max_ps(_mm_or_ps(_mm_and_ps(ok, x), _mm_andnot_ps(ok, vhi)), vhi);
-        cnt = _mm_sub_epi32(cnt, _mm_castps_si128(ok));
-        if ((i & ((1u << 30) - 4)) == 0) { /* before a lane's count could overflow */
-            int c[4];
-            _mm_storeu_si128((__m128i *)c, cnt);
-            finite += (size_t)(unsigned)c[0] + (unsigned)c[1] + (unsigned)c[2] + (unsigned)c[3];
-            cnt = _mm_setzero_si128();
-        }
-    }
-    float l4[4], h4[4];
-    int c[4];
-    _mm_storeu_ps(l4, vlo);
-    _mm_storeu_ps(h4, vhi);
-    _mm_storeu_si128((__m128i *)c, cnt);
-    for (int t = 0; t < 4; t++) {
-        finite += (unsigned)c[t];
-        if (l4[t] < lo) lo = l4[t];
-        if (h4[t] > hi) hi = h4[t];
-    }
-#endif
-    for (; i < n; i++) {
-        double x = f[i];
-        if (!isfinite(x))
-            continue;
-        finite++;
-        if (x < lo) lo = x;
-        if (x > hi) hi = x;
-    }
-    memset(s, 0, sizeof *s);
-    s->count = n;
-    s->finite = finite;
-    if (finite) {
-        s->min = lo;
-        s->max = hi;
-    }
-}
-
-/* Statistics of an integer volume of at most 16 bits over a box, by one
- * histogram pass (per worker, over z-slices): exact percentiles, and
- * mean and standard deviation summed per bin. */
-typedef struct hist_job {
-    const vw_volume *in;
-    size_t lo[3], dim[3];
-    size_t nb;
-    size_t *hist; /* nb per worker */
-} hist_job;
-
-static void hist_slices(void *arg, size_t k0, size_t k1, int worker)
-{
-    const hist_job *job = arg;
-    size_t *h = job->hist + (size_t)worker * job->nb;
-    const size_t nx = job->in->dim[0], ny = job->in->dim[1], n = job->dim[0];
-    for (size_t k = k0; k < k1; k++)
-        for (size_t j = 0; j < job->dim[1]; j++) {
-            size_t base = ((k + job->lo[2]) * ny + j + job->lo[1]) * nx + job->lo[0];
-            switch (job->in->type) {
-            case VW_U8: {
-                /* four counters per value: neighbouring voxels of equal
-                 * value (most of them) do not wait for each other's
-                 * increment; summed below */
-                const uint8_t *d = (const uint8_t *)job->in->data + base;
-                size_t *h4 = h + 256, i = 0;
-                for (; i + 4 <= n; i += 4) {
-                    h4[d[i]]++;
-                    h4[256 + d[i + 1]]++;
-                    h4[512 + d[i + 2]]++;
-                    h4[768 + d[i + 3]]++;
-                }
-                for (; i < n; i++) h[d[i]]++;
-                break;
-            }
-            case VW_I8: {
-                const int8_t *d = (const int8_t *)job->in->data + base;
-                for (size_t i = 0; i < n; i++) h[d[i] + 128]++;
-                break;
-            }
-            case VW_U16: {
-                const uint16_t *d = (const uint16_t *)job->in->data + base;
-                for (size_t i = 0; i < n; i++) h[d[i]]++;
-                break;
-            }
-            default: {
-                const int16_t *d = (const int16_t *)job->in->data + base;
-                for (size_t i = 0; i < n; i++) h[d[i] + 32768]++;
-                break;
-            }
-            }
-        }
-}
-
-static int int_stats(vw_ctx *ctx, const vw_volume *in, const size_t lo[3], const size_t dim[3],
-                     const vw_prep_opts *o, vw_stats *s, double q[2])
-{
-    double off;
-    hist_job job = { in, { lo[0], lo[1], lo[2] }, { dim[0], dim[1], dim[2] },
-                     vw__window_lut_size(in->type, &off), NULL };
-    if (in->type == VW_U8)
-        job.nb = 5 * 256; /* the histogram and four partial ones (hist_slices) */
-    int threads = hist_workers(ctx, dim[0] * dim[1] * dim[2], job.nb);
-    job.hist = vw__calloc(ctx, job.nb * (size_t)threads, sizeof *job.hist);
-    if (!job.hist)
-        return ctx->status;
-    vw__parallel_for(ctx, threads, dim[2], 4, hist_slices, &job);
-    size_t *h = job.hist, stride = job.nb, nb = in->type == VW_U8 ? 256 : job.nb;
-    for (int w = 0; w < threads; w++)
-        for (size_t b = w ? 0 : nb; b < stride; b++)
-            h[b % nb] += job.hist[(size_t)w * stride + b];
-    double sum = 0, sum2 = 0;
-    size_t n = dim[0] * dim[1] * dim[2], first = nb, last = 0;
-    for (size_t b = 0; b < nb; b++)
-        if (h[b]) {
-            double v = (double)b + off, c = (double)h[b];
-            sum += v * c;
-            sum2 += v * v * c;
-            if (first == nb)
-                first = b;
-            last = b;
-        }
-    memset(s, 0, sizeof *s);
-    s->count = s->finite = n;
-    s->min = (double)first + off;
-    s->max = (double)last + off;
-    s->mean = sum / (double)n;
-    double var = sum2 / (double)n - s->mean * s->mean;
-    s->stddev = var > 0 ? sqrt(var) : 0;
-    if (o->window_mode == VW_WINDOW_PERCENTILE)
-        vw__hist_percentiles(h, nb, -off, n, o->window, 2, q);
-    vw__free(ctx, job.hist);
-    return VW_OK;
-}
-
 int vw__prep_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
                     vw_prep_info *info, int moments)
 {
     vw_stats s;
-    double q[2] = { 0, 0 }, off;
+    double q[2] = { 0, 0 };
     int st = VW_OK;
     memset(&s, 0, sizeof s);
     if (o->window_mode == VW_WINDOW_VALUE && !moments) {
         /* nothing reads the statistics: mean and stddev stay 0 */
-    } else if (vw__window_lut_size(v->type, &off)) {
+    } else {
         size_t lo[3] = { 0, 0, 0 }, dim[3] = { v->dim[0], v->dim[1], v->dim[2] };
         if (o->crop)
             for (int a = 0; a < 3; a++) {
                 lo[a] = o->crop_lo[a];
                 dim[a] = o->crop_hi[a] - o->crop_lo[a];
             }
-        st = int_stats(ctx, v, lo, dim, o, &s, q);
-    } else {
-        if (!moments && o->window_mode == VW_WINDOW_PERCENTILE && v->type == VW_F32)
-            float_range(v, &s); /* min and max are all the window needs */
-        else
-            st = vw_volume_stats(ctx, v, &s);
-        if (!st && o->window_mode == VW_WINDOW_PERCENTILE)
-            st = window_percentiles(ctx, v, &s, o->window, q);
+        st = vw__stats_box(ctx, v, lo, dim, moments || o->window_mode == VW_WINDOW_SIGMA,
+                           o->window_mode == VW_WINDOW_PERCENTILE ? o->window : NULL, &s, q);
     }
     if (st)
         return st;

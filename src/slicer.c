@@ -144,7 +144,7 @@ static int setup_source(vw__slicer *s, const vw_volume *vol, const vw_prep_opts 
         st = check_crop(ctx, vol, o);
     if (st)
         return st;
-    int lut = vw__window_lut_size(vol->type, &off) != 0;
+    int lut = vw__value_bins(vol->type, &off) != 0;
     if (vw__prep_is_whole_volume(o, vol->spacing) || (o->crop && !lut)) {
         if ((st = vw_prep(ctx, &s->own, info, vol, o)))
             return st;

@@ -1,6 +1,8 @@
 /* test_stats.c - statistics and percentiles, histogram and sort paths. */
 #include "testutil.h"
 
+#include "pipeline.h"
+
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -36,6 +38,60 @@ static void check_ramp(vw_type type)
     assert_true(fabs(q[3] - (99 + off)) < 1e-12);
     double bad = 101;
     assert_int_equal(vw_volume_percentiles(ctx, v, &bad, 1, q), VW_ERR_ARG);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+/* The one statistics entry (vw__stats_box) over a box of an integer
+ * volume gives what vw_volume_stats and vw_volume_percentiles give for the
+ * cropped copy, and its range-only pass of f32 data the min and max of
+ * the full pass. */
+static void test_stats_box(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v, *c;
+    size_t dim[3] = { 13, 11, 9 }, lo[3] = { 2, 3, 1 }, hi[3] = { 12, 7, 8 }, box[3];
+    for (int a = 0; a < 3; a++)
+        box[a] = hi[a] - lo[a];
+    double pct[2] = { 3, 97.5 }, q[2], qc[2];
+    vw_stats st, sc;
+    for (int t = 0; t < 4; t++) {
+        vw_type type = t == 0 ? VW_U8 : t == 1 ? VW_I8 : t == 2 ? VW_U16 : VW_I16;
+        assert_int_equal(vw_volume_new(ctx, &v, dim, type), VW_OK);
+        for (size_t n = 0; n < 13 * 11 * 9; n++) {
+            unsigned x = (unsigned)(n * 2654435761u >> 7);
+            switch (type) {
+            case VW_U8: ((uint8_t *)v->data)[n] = (uint8_t)x; break;
+            case VW_I8: ((int8_t *)v->data)[n] = (int8_t)(uint8_t)x; break;
+            case VW_U16: ((uint16_t *)v->data)[n] = (uint16_t)x; break;
+            default: ((int16_t *)v->data)[n] = (int16_t)(uint16_t)x; break;
+            }
+        }
+        assert_int_equal(vw__stats_box(ctx, v, lo, box, 1, pct, &st, q), VW_OK);
+        assert_int_equal(vw_volume_crop(ctx, &c, v, lo, hi), VW_OK);
+        assert_int_equal(vw_volume_stats(ctx, c, &sc), VW_OK);
+        assert_int_equal(vw_volume_percentiles(ctx, c, pct, 2, qc), VW_OK);
+        assert_int_equal(st.count, box[0] * box[1] * box[2]);
+        assert_int_equal(st.finite, sc.finite);
+        assert_true(st.min == sc.min && st.max == sc.max && st.mean == sc.mean &&
+                    st.stddev == sc.stddev);
+        assert_true(q[0] == qc[0] && q[1] == qc[1]);
+        assert_true((st.min < 0) == (type == VW_I8 || type == VW_I16));
+        vw_volume_free(c);
+        vw_volume_free(v);
+    }
+    const size_t zero[3] = { 0, 0, 0 };
+    assert_int_equal(vw_volume_new(ctx, &v, dim, VW_F32), VW_OK);
+    for (size_t n = 0; n < 13 * 11 * 9; n++)
+        ((float *)v->data)[n] = n % 17 == 5 ? NAN : (float)sin((double)n) * 40.0f;
+    assert_int_equal(vw__stats_box(ctx, v, zero, dim, 0, pct, &st, q), VW_OK);
+    assert_int_equal(vw_volume_stats(ctx, v, &sc), VW_OK);
+    assert_int_equal(st.finite, sc.finite);
+    assert_true(st.finite < st.count);
+    assert_true(st.min == sc.min && st.max == sc.max && st.mean == 0 && st.stddev == 0);
+    assert_true(sc.stddev > 0);
+    assert_true(q[0] > sc.min && q[0] < q[1] && q[1] < sc.max);
     vw_volume_free(v);
     vw_ctx_free(ctx);
 }
@@ -106,6 +162,7 @@ int main(void)
         cmocka_unit_test(test_u8), cmocka_unit_test(test_i16),
         cmocka_unit_test(test_f32), cmocka_unit_test(test_nan_skipped),
         cmocka_unit_test(test_earlier_error_kept),
+        cmocka_unit_test(test_stats_box),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
