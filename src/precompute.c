@@ -1,8 +1,10 @@
 /* precompute.c - the one door of the precompute: parameters, and the
  * input volume to classified voxels (dense, or straight into run-length
- * encodings).  It drives the streaming classifier (slicer.c), which runs
- * the kernels of prep.c, gradient.c, shade.c and classify.c; none of
- * those calls back up into this file. */
+ * encodings).  It sets up the window (prep.c, stats.c), the shading
+ * (shade.c) and the table (classify.c) and has the streaming classifier
+ * (slicer.c) run their kernels slab by slab; none of those calls back up
+ * into this file. */
+#include "precompute.h"
 #include "rle_build.h"
 #include "slicer.h"
 
@@ -28,6 +30,150 @@ void vw_params_init(vw_params *p)
     t->gradient_a[0] = 0.0;
     t->gradient_x[1] = 0.25;
     t->gradient_a[1] = 1.0;
+}
+
+/* ---- the streaming precompute ---- */
+
+struct vw__precompute {
+    vw_ctx *ctx;
+    size_t dim[3];
+    double spacing[3];
+    int color;
+    vw_volume *own;       /* the prepared f32 copy (blur, resample, crop of wide types) */
+    float *wlut;          /* window table of integer types up to 16 bits */
+    vw__shader sd;
+    vw__ctable tab;
+    vw__slicer *slicer;
+    vw_classified *whole; /* with an opacity blur: the whole result */
+};
+
+static int check_crop(vw_ctx *ctx, const vw_volume *in, const vw_prep_opts *o)
+{
+    for (int a = 0; a < 3 && o->crop; a++)
+        if (o->crop_lo[a] >= o->crop_hi[a] || o->crop_hi[a] > in->dim[a])
+            return vw__err(ctx, VW_ERR_ARG, "cropping: axis %c range %zu:%zu is empty or "
+                           "outside 0:%zu", "xyz"[a], o->crop_lo[a], o->crop_hi[a],
+                           in->dim[a]);
+    return VW_OK;
+}
+
+/* The source: the input read through its crop box and window, or (for
+ * whole-volume preparation) the prepared copy. */
+static int setup_source(vw__precompute *pc, vw__slicer_src *src, const vw_volume *vol,
+                        const vw_prep_opts *o, vw_prep_info *info, int moments)
+{
+    vw_ctx *ctx = pc->ctx;
+    double off;
+    int st = vw__prep_check(ctx, o);
+    if (!st)
+        st = check_crop(ctx, vol, o);
+    if (st)
+        return st;
+    int lut = vw__value_bins(vol->type, &off) != 0;
+    if (vw__prep_is_whole_volume(o, vol->spacing) || (o->crop && !lut)) {
+        if ((st = vw_prep(ctx, &pc->own, info, vol, o)))
+            return st;
+        src->vol = pc->own;
+        src->in_place = 1;
+        memcpy(src->dim, pc->own->dim, sizeof src->dim);
+        memcpy(pc->spacing, pc->own->spacing, sizeof pc->spacing);
+        return VW_OK;
+    }
+    if ((st = vw__prep_window(ctx, vol, o, info, moments)))
+        return vw__err_prefix(ctx, "preparing the volume");
+    src->vol = vol;
+    for (int a = 0; a < 3; a++) {
+        src->lo[a] = o->crop ? o->crop_lo[a] : 0;
+        src->dim[a] = o->crop ? o->crop_hi[a] - o->crop_lo[a] : vol->dim[a];
+    }
+    memcpy(pc->spacing, vol->spacing, sizeof pc->spacing);
+    src->wlo = info->lo;
+    src->wscale = 1.0 / (info->hi - info->lo);
+    if (lut) {
+        src->wlut = pc->wlut = vw__window_lut(ctx, vol->type, info->lo, info->hi);
+        if (!src->wlut)
+            return vw__err_prefix(ctx, "preparing the volume");
+    }
+    return VW_OK;
+}
+
+
+int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
+                       const vw_params *p)
+{
+    vw_prep_info info;
+    vw_transfer t;
+    vw__slicer_src src = { 0 };
+    *out = NULL;
+    vw__precompute *pc = vw__calloc(ctx, 1, sizeof *pc);
+    if (!pc)
+        return ctx->status;
+    pc->ctx = ctx;
+    pc->color = p->color;
+    int st = setup_source(pc, &src, vol, &p->prep, &info, vw__transfer_uses_sigma(&p->transfer));
+    memcpy(pc->dim, src.dim, sizeof pc->dim);
+    if (!st)
+        st = vw__shader_init(ctx, &pc->sd, &p->shading, p->color, pc->dim, pc->spacing);
+    if (!st)
+        st = vw__transfer_prepare(ctx, &t, &p->transfer, &info, p->blur_opacity);
+    if (!st && (st = vw__slicer_new(ctx, &pc->slicer, &src, &pc->sd, pc->color)))
+        vw__err_prefix(ctx, "classifying");
+    if (!st && t.gradient_max == 0 && vw__transfer_uses_gmax(&t)) {
+        /* the automatic gradient_max needs every voxel's q_g first */
+        size_t hist[256];
+        if (!(st = vw__slicer_gradient_hist(pc->slicer, hist)))
+            t.gradient_max = vw__gradient_max(hist);
+    }
+    if (!st && (st = vw__ctable_new(ctx, &pc->tab, &t, pc->sd.shade_max, pc->color, pc->sd.nch)))
+        vw__err_prefix(ctx, "classifying");
+    if (!st)
+        vw__slicer_set_table(pc->slicer, &pc->tab);
+    if (!st && p->blur_opacity > 0) {
+        /* section 5.2's opacity blur needs every slice first */
+        st = vw_classified_new(ctx, &pc->whole, pc->dim, pc->spacing, pc->color);
+        if (!st)
+            st = vw__slicer_slices(pc->slicer, 0, pc->dim[2], pc->whole->data);
+        if (!st)
+            st = vw__blur_opacity(ctx, pc->whole, p->blur_opacity);
+        if (st)
+            vw__err_prefix(ctx, "classifying");
+    }
+    if (st) {
+        vw__precompute_free(pc);
+        return st;
+    }
+    *out = pc;
+    return VW_OK;
+}
+
+void vw__precompute_info(const vw__precompute *pc, size_t dim[3], double spacing[3],
+                         int *color)
+{
+    memcpy(dim, pc->dim, sizeof pc->dim);
+    memcpy(spacing, pc->spacing, sizeof pc->spacing);
+    *color = pc->color;
+}
+
+int vw__precompute_slices(vw__precompute *pc, size_t k0, size_t k1, uint8_t *out)
+{
+    if (!pc->whole || k0 > k1 || k1 > pc->dim[2]) /* the slicer reports a bad range */
+        return vw__slicer_slices(pc->slicer, k0, k1, out);
+    size_t bytes = pc->dim[0] * pc->dim[1] * (size_t)(pc->color + 1);
+    memcpy(out, pc->whole->data + k0 * bytes, (k1 - k0) * bytes);
+    return VW_OK;
+}
+
+void vw__precompute_free(vw__precompute *pc)
+{
+    if (!pc)
+        return;
+    vw_ctx *ctx = pc->ctx;
+    vw__slicer_free(pc->slicer);
+    vw_volume_free(pc->own);
+    vw__free(ctx, pc->wlut);
+    vw__ctable_free(ctx, &pc->tab);
+    vw_classified_free(pc->whole);
+    vw__free(ctx, pc);
 }
 
 /* ---- the whole precompute: through the streaming classifier ---- */
@@ -59,18 +205,18 @@ int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
     int st = check_input(ctx, out, vol, p, "classifying");
     if (st)
         return st;
-    vw__slicer *s;
+    vw__precompute *s;
     vw_classified *cv = NULL;
     size_t dim[3];
     double spacing[3];
     int color;
-    if ((st = vw__slicer_new(ctx, &s, vol, p)))
+    if ((st = vw__precompute_new(ctx, &s, vol, p)))
         return st;
-    vw__slicer_info(s, dim, spacing, &color);
+    vw__precompute_info(s, dim, spacing, &color);
     st = vw_classified_new(ctx, &cv, dim, spacing, color);
     if (!st)
-        st = vw__slicer_slices(s, 0, dim[2], cv->data);
-    vw__slicer_free(s);
+        st = vw__precompute_slices(s, 0, dim[2], cv->data);
+    vw__precompute_free(s);
     if (st) {
         vw_classified_free(cv);
         return vw__err_prefix(ctx, "classifying");
@@ -83,10 +229,10 @@ int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
  * the streaming classifier into the run-length encoder (rle.c), so the
  * dense classified volume never exists ---- */
 
-static int slicer_get(void *user, size_t k0, size_t k1, uint8_t *buf, const uint8_t **out)
+static int slices_get(void *user, size_t k0, size_t k1, uint8_t *buf, const uint8_t **out)
 {
     *out = buf;
-    return vw__slicer_slices(user, k0, k1, buf);
+    return vw__precompute_slices(user, k0, k1, buf);
 }
 
 int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_params *p,
@@ -100,16 +246,16 @@ int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_pa
     if (!(min_opacity >= 0 && min_opacity <= 1))
         return vw__err(ctx, VW_ERR_ARG, "run-length encoding: minimum opacity %g is not in "
                        "0..1", min_opacity);
-    vw__slicer *s;
-    if ((st = vw__slicer_new(ctx, &s, vol, p)))
+    vw__precompute *s;
+    if ((st = vw__precompute_new(ctx, &s, vol, p)))
         return st;
     size_t dim[3];
     double spacing[3];
     int color;
-    vw__slicer_info(s, dim, spacing, &color);
-    vw__slice_src src = { slicer_get, s, 0 };
+    vw__precompute_info(s, dim, spacing, &color);
+    vw__slice_src src = { slices_get, s, 0 };
     st = vw__rle_stream(ctx, out, dim, spacing, color, min_opacity, &src);
-    vw__slicer_free(s);
+    vw__precompute_free(s);
     return st;
 }
 

@@ -1,11 +1,11 @@
-/* test_slicer.c - the streaming classifier (src/slicer.c): the same bytes
- * as the two-stage path of section 5.1 (vw_prep + vw_shaded_new +
- * vw_shaded_classify) for every input type, crop, blur, color mode and
- * way of cutting the slice range, and only a few slices of working
- * memory. */
+/* test_slicer.c - the streaming classifier (src/slicer.c, set up by the
+ * precompute's entry, src/precompute.c): the same bytes as the two-stage
+ * path of section 5.1 (vw_prep + vw_shaded_new + vw_shaded_classify) for
+ * every input type, crop, blur, color mode and way of cutting the slice
+ * range, and only a few slices of working memory. */
 #include "testutil.h"
 
-#include "slicer.h"
+#include "precompute.h"
 
 #include <math.h>
 #include <string.h>
@@ -70,12 +70,12 @@ static void check_same(const vw_volume *v, const vw_params *p, int threads, cons
         visible += ref->data[n] > 0;
     assert_true(visible > 0 && visible < bytes / vb); /* a real test: some, not all */
 
-    vw__slicer *s;
-    assert_int_equal(vw__slicer_new(ctx, &s, v, p), VW_OK);
+    vw__precompute *s;
+    assert_int_equal(vw__precompute_new(ctx, &s, v, p), VW_OK);
     size_t dim[3];
     double sp[3];
     int color;
-    vw__slicer_info(s, dim, sp, &color);
+    vw__precompute_info(s, dim, sp, &color);
     assert_memory_equal(dim, ref->dim, sizeof dim);
     assert_memory_equal(sp, ref->spacing, sizeof sp);
     assert_int_equal(color, ref->color);
@@ -84,11 +84,11 @@ static void check_same(const vw_volume *v, const vw_params *p, int threads, cons
     size_t k0 = 0;
     for (int c = 0; k0 < dim[2]; c++) {
         size_t k1 = cuts && cuts[c] && cuts[c] < dim[2] ? cuts[c] : dim[2];
-        assert_int_equal(vw__slicer_slices(s, k0, k1, buf + k0 * slice), VW_OK);
+        assert_int_equal(vw__precompute_slices(s, k0, k1, buf + k0 * slice), VW_OK);
         k0 = k1;
     }
     assert_memory_equal(buf, ref->data, bytes);
-    vw__slicer_free(s);
+    vw__precompute_free(s);
 
     vw_classified *cv;
     assert_int_equal(vw_classify_volume(ctx, &cv, v, p), VW_OK);
@@ -213,17 +213,17 @@ static void test_working_memory_is_a_few_slices(void **state)
     vw_params p;
     vw_params_init(&p);
     size_t base = vw_ctx_memory_in_use(ctx), slice = 32 * 32;
-    vw__slicer *s;
-    assert_int_equal(vw__slicer_new(ctx, &s, v, &p), VW_OK);
+    vw__precompute *s;
+    assert_int_equal(vw__precompute_new(ctx, &s, v, &p), VW_OK);
     size_t used = vw_ctx_memory_in_use(ctx) - base;
     size_t bound = 65536 * sizeof(uint32_t) + 2 * 3 * slice * sizeof(float) + 32768;
     assert_true(used <= bound);
     assert_true(used < slice * 256 * sizeof(float) / 3);
     uint8_t *buf = test_malloc(2 * slice * 10);
-    assert_int_equal(vw__slicer_slices(s, 100, 110, buf), VW_OK);
+    assert_int_equal(vw__precompute_slices(s, 100, 110, buf), VW_OK);
     assert_int_equal(vw_ctx_memory_in_use(ctx) - base, used); /* no allocation per call */
     test_free(buf);
-    vw__slicer_free(s);
+    vw__precompute_free(s);
     assert_int_equal(vw_ctx_memory_in_use(ctx), base);
     vw_volume_free(v);
     vw_ctx_free(ctx);
@@ -236,17 +236,17 @@ static void test_bad_range_and_bad_crop(void **state)
     vw_volume *v = make_volume(ctx, VW_U8, 8, 8, 8);
     vw_params p;
     vw_params_init(&p);
-    vw__slicer *s;
+    vw__precompute *s;
     uint8_t buf[8 * 8 * 2];
-    assert_int_equal(vw__slicer_new(ctx, &s, v, &p), VW_OK);
-    assert_int_equal(vw__slicer_slices(s, 7, 9, buf), VW_ERR_ARG);
+    assert_int_equal(vw__precompute_new(ctx, &s, v, &p), VW_OK);
+    assert_int_equal(vw__precompute_slices(s, 7, 9, buf), VW_ERR_ARG);
     assert_non_null(strstr(vw_ctx_error(ctx), "slices 7..9"));
-    assert_int_equal(vw__slicer_slices(s, 3, 2, buf), VW_ERR_ARG);
-    vw__slicer_free(s);
+    assert_int_equal(vw__precompute_slices(s, 3, 2, buf), VW_ERR_ARG);
+    vw__precompute_free(s);
     p.prep.crop = 1;
     p.prep.crop_hi[0] = p.prep.crop_hi[1] = 8;
     p.prep.crop_hi[2] = 9;
-    assert_int_equal(vw__slicer_new(ctx, &s, v, &p), VW_ERR_ARG);
+    assert_int_equal(vw__precompute_new(ctx, &s, v, &p), VW_ERR_ARG);
     assert_null(s);
     assert_non_null(strstr(vw_ctx_error(ctx), "axis z range 0:9"));
     vw_volume_free(v);
