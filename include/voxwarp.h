@@ -35,8 +35,24 @@
  *    (premultiplied) voxel values; the classified volume itself stores
  *    straight (not premultiplied) 8-bit color, which keeps the color of a
  *    faint voxel exact.
+ *  - Names: functions vw_<noun>_<verb>, types vw_<noun>, macros VW_.  A
+ *    function that makes an object stores it in *out and returns a
+ *    status; the caller owns the object and frees it with the matching
+ *    _free (vw_volume_free for every function that makes a vw_volume,
+ *    whatever its name).  _new makes one from nothing or from another
+ *    object, _read from a file, _open starts a file written in pieces;
+ *    the stages are named after what they do (vw_prep, vw_classify_volume,
+ *    vw_rle_build, vw_phantom).  Option structs have an _init that sets
+ *    the defaults: call it, then set fields by name (never initialize one
+ *    by position: fields may be added).
  *
- * Prototypes are grouped by source file under comments naming it.
+ * The sections follow the pipeline, top to bottom:
+ *   1. contexts, errors, version      7. run-length encodings
+ *   2. the volume                     8. the view (camera)
+ *   3. reading and writing volumes    9. the renderers
+ *   4. preparation                   10. images and image files
+ *   5. shading and classification    11. utilities
+ *   6. the classified volume, the precompute and its cache
  */
 #ifndef VOXWARP_H
 #define VOXWARP_H
@@ -48,11 +64,24 @@
 extern "C" {
 #endif
 
+/* ================================================================== */
+/* 1. Contexts, errors, version                                       */
+/* ================================================================== */
+
+/* Every call takes a context (or an object that remembers one): it holds
+ * the allocator, the last error message, the thread count and the memory
+ * limit.  Errors are returned as a negative vw_status; the message of the
+ * function that found the problem is then in vw_ctx_error(). */
+
+/* The version of this header; vw_version() is the library's, so a program
+ * can check that the two agree. */
+#define VW_VERSION_MAJOR 0
+#define VW_VERSION_MINOR 1
+#define VW_VERSION_PATCH 0
 #define VW_VERSION_STRING "0.1.0"
 
-/* ------------------------------------------------------------------ */
-/* core.c: contexts, errors, allocation                               */
-/* ------------------------------------------------------------------ */
+/* The renderers (section 9) draw into images, defined in section 10. */
+typedef struct vw_image vw_image;
 
 typedef enum vw_status {
     VW_OK = 0,
@@ -124,12 +153,22 @@ size_t vw_ctx_alloc_count(const vw_ctx *ctx);
 void vw_ctx_interrupt(vw_ctx *ctx);
 int vw_ctx_interrupted(const vw_ctx *ctx);
 
+/* A short name of a status ("ok", "i/o error", "invalid argument", ...;
+ * "unknown error" for another value).  A static string. */
 const char *vw_status_name(int status);
+/* "MAJOR.MINOR.PATCH": the version of the library linked in (VW_VERSION_STRING of the
+ * header it was built with).  A static string. */
 const char *vw_version(void);
 
-/* ------------------------------------------------------------------ */
-/* volume.c: the volume model                                         */
-/* ------------------------------------------------------------------ */
+/* ================================================================== */
+/* 2. The volume                                                      */
+/* ================================================================== */
+
+/* The input of the pipeline: a regular 3-D grid of scalar samples f0 of
+ * any of eight types (the paper's f0 at the voxel centers), with a
+ * physical voxel spacing.
+ * Made by the readers (section 3), by vw_volume_new (zero-filled) or by
+ * vw_phantom. */
 
 typedef enum vw_type {
     VW_U8 = 1, VW_I8, VW_U16, VW_I16, VW_U32, VW_I32, VW_F32, VW_F64
@@ -143,7 +182,8 @@ int vw_type_parse(const char *name, vw_type *out);
 
 /* A scalar volume.  Values are kept exactly as read (no conversion), in the
  * machine's byte order, i fastest: voxel (i,j,k) is element
- * (k * dim[1] + j) * dim[0] + i of `data`. */
+ * (k * dim[1] + j) * dim[0] + i of `data`.  Read-only once made: several
+ * threads may read one volume. */
 typedef struct vw_volume {
     vw_ctx *ctx;
     size_t dim[3];      /* each >= 1 */
@@ -154,9 +194,11 @@ typedef struct vw_volume {
 } vw_volume;
 
 /* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for
- * overflow and against the memory limit before allocating. */
+ * overflow (VW_ERR_LIMIT) and against the memory limit before allocating.
+ * *out is the caller's: vw_volume_free. */
 int vw_volume_new(vw_ctx *ctx, vw_volume **out, const size_t dim[3],
                   vw_type type);
+/* Frees the volume and its data.  Accepts NULL. */
 void vw_volume_free(vw_volume *vol);
 size_t vw_volume_count(const vw_volume *vol); /* number of voxels */
 /* Value of voxel (i, j, k) as a double (no bounds check). */
@@ -164,41 +206,19 @@ double vw_volume_get(const vw_volume *vol, size_t i, size_t j, size_t k);
 /* Value of the n-th voxel in memory order as a double. */
 double vw_volume_get_index(const vw_volume *vol, size_t n);
 
-/* ------------------------------------------------------------------ */
-/* image.c: images                                                    */
-/* ------------------------------------------------------------------ */
-
-/* An 8- or 16-bit image, row 0 at the top, `stride` bytes between rows,
- * channels interleaved (1 gray, 2 gray+alpha, 3 RGB, 4 RGBA); 16-bit
- * samples in the machine's byte order.  A caller may fill one in with its
- * own buffer (owned = 0) and render into it. */
-typedef struct vw_image {
-    vw_ctx *ctx;
-    int width, height;
-    int channels;  /* 1..4 */
-    int depth;     /* bits per sample: 8 or 16 */
-    size_t stride; /* bytes per row, >= width * channels * depth / 8 */
-    void *data;
-    int owned;     /* 1: data is freed by vw_image_free */
-} vw_image;
-
-int vw_image_new(vw_ctx *ctx, vw_image **out, int width, int height,
-                 int channels, int depth);
-void vw_image_free(vw_image *img);
-
-/* ------------------------------------------------------------------ */
-/* threads.c: the worker pool (used by the library's own stages)      */
-/* ------------------------------------------------------------------ */
-
-/* Number of online cores (at least 1). */
-int vw_cpu_count(void);
-
 /* ================================================================== */
-/* Readers and writers of volumes (read*.c, write_nrrd.c), statistics */
-/* (stats.c), PNG (png.c).                                            */
+/* 3. Reading and writing volumes                                     */
 /* ================================================================== */
 
-/* read.c: reading a volume.  Formats (auto-detected from the magic bytes,
+/* Every reader makes a new vw_volume (*out, the caller's: vw_volume_free)
+ * holding the file's values unconverted, with the file's spacing.  The
+ * volume-file formats are parsed by the library itself; slice stacks and
+ * DICOM series too for PNG and DICOM files; other image formats go through
+ * OpenImageIO when it is built. */
+
+/* ---- volume files ---- */
+
+/* Reading a volume.  Formats (auto-detected from the magic bytes,
  * then from the file name's extension; `format` forces one):
  *   "nrrd"   NRRD .nrrd / .nhdr (attached or detached data; raw, gzip and
  *            text encodings; every scalar type except 64-bit integers)
@@ -211,7 +231,7 @@ int vw_cpu_count(void);
  *   "raw"    headerless: raw_dim, raw_type, raw_big_endian, raw_offset
  * 4-D files with size-1 axes are squeezed to 3-D; 2-D files become one
  * slice.  Values are kept exactly (no conversion) except NIfTI scaling.
- * Image formats (section "Image formats via OpenImageIO" below): a folder,
+ * Image formats (vw_have_oiio and the readers after it, below): a folder,
  * a glob or a printf pattern is a slice stack or DICOM series
  * (vw_stack_read); .dcm files "dicom"; .tif/.tiff "tiff" (every page a
  * slice); .vdb "vdb"; .png, .jpg and other 2-D images "stack" (one slice);
@@ -227,12 +247,16 @@ typedef struct vw_read_opts {
     int allow_detached;   /* 1 (default): NRRD / MetaImage headers may name
                              a separate data file (relative to the header);
                              0 forbids it (fuzzing, untrusted input) */
-    char *hints;          /* optional caller buffer of hints_size bytes that
-                             receives the orientation notes a file carries
-                             ("space left-posterior-superior", "qform_code 1
-                             (scanner), sform_code 4 (MNI)", "MAPC/MAPR/MAPS
-                             3 1 2"); "" if none.  The volume itself is
-                             always in index order, unrotated. */
+    /* hints: an output, not an option.  The read never writes this struct
+     * but does write the caller's buffer `hints` points to (hints_size
+     * bytes), so one vw_read_opts with a hints buffer must not be used by
+     * two reads at once.  NULL (the default): no notes.  The buffer
+     * receives the orientation notes a file carries ("space
+     * left-posterior-superior", "qform_code 1 (scanner), sform_code 4
+     * (MNI)", "MAPC/MAPR/MAPS 3 1 2"), "; " between notes, always
+     * terminated and truncated to fit; "" if none.  The volume itself is
+     * always in index order, unrotated. */
+    char *hints;
     size_t hints_size;
     const char *series;   /* DICOM series UID (see vw_dicom_read), or NULL */
     int channel;          /* slices: 0 luma (default), 1..4 one channel */
@@ -256,92 +280,117 @@ int vw_read_opts_parse_raw(vw_read_opts *opts, const char *spec);
 /* The name of a format detected for a buffer ("nrrd", ...), or NULL. */
 const char *vw_format_detect(const void *buf, size_t len, const char *name);
 
-/* write_nrrd.c: writes vol as NRRD0004 (attached data, spacings, the
+/* ---- image formats as volumes: slice stacks, multi-page TIFF, DICOM
+ * series, OpenVDB ---- */
+
+/* OpenImageIO is optional (make OIIO=0 leaves it out) and, when built,
+ * lives in the plugin voxwarp-oiio.so, loaded the first time one of its
+ * formats is used (looked for in $VOXWARP_PLUGIN_DIR, then the running
+ * program's folder, then $(PREFIX)/lib/voxwarp).  Without it, every
+ * format below that needs it fails with VW_ERR_UNSUPPORTED and a message
+ * saying "built without OpenImageIO" or which plugin files were tried;
+ * PNG slice stacks, DICOM series and PNG output work in both builds.
+ * 1 if the OpenImageIO formats can be used (loads the plugin). */
+int vw_have_oiio(void);
+/* Why they cannot: "" if they can, else the message (a static string). */
+const char *vw_oiio_why(void);
+
+/* How color slices become scalars. */
+#define VW_CHANNEL_LUMA 0
+
+typedef struct vw_stack_opts {
+    double spacing[3];  /* > 0: use this spacing for that axis; 0: from the
+                           files' metadata if they carry it, else 1 */
+    int channel;        /* VW_CHANNEL_LUMA (default): gray slices as they
+                           are (an alpha channel is dropped); RGB(A) slices
+                           become the Rec. 709 luma 0.2126 R + 0.7152 G +
+                           0.0722 B of the stored values, rounded to the
+                           nearest integer for integer types.  1..4: that
+                           channel only (1 = red or gray). */
+    const char *series; /* DICOM: the SeriesInstanceUID to read when a
+                           folder holds several series (NULL: it must hold
+                           exactly one).  Not copied. */
+} vw_stack_opts;
+
+void vw_stack_opts_init(vw_stack_opts *opts); /* zero spacing, luma, NULL */
+
+/* A stack of 2-D slices as a volume (slice k = the k-th
+ * file; row 0 of each file is j = 0).  `spec` is
+ *  - a folder: its image files (by extension: png, tif, tiff, jpg, jpeg,
+ *    exr, bmp, pgm, ppm, pnm, tga, webp, ...; hidden files skipped),
+ *  - a glob: "scan/slice*.png",
+ *  - or a printf pattern with one integer conversion: "img_%03d.png",
+ *    numbered from 0 (or 1 if there is no 0) up to the first gap.
+ * Files are taken in natural order ("img2" before "img10").  All slices
+ * must have the same size, channel count and sample type; a mismatch is
+ * VW_ERR_FORMAT naming the offending file.  PNG slices are read with
+ * libpng (both builds), other formats through OpenImageIO.  A folder or
+ * glob whose files are DICOM (.dcm, or "DICM" at byte 128) is read as a
+ * DICOM series (vw_dicom_read).  Sample types are kept (u8, u16, f32 ...).
+ * opts may be NULL (defaults).  *out is owned by the caller. */
+int vw_stack_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack_opts *opts);
+
+/* A multi-page image file (multi-page TIFF as written by
+ * microscopes and ImageJ; any format with several subimages) as a volume,
+ * page k = slice k.  Needs OpenImageIO. */
+int vw_multipage_read(vw_ctx *ctx, vw_volume **out, const char *path,
+                      const vw_stack_opts *opts);
+
+/* A volume stored as a 3-D image (OpenVDB grids through
+ * OpenImageIO's dense access): the first grid's first channel as f32.
+ * Needs OpenImageIO. */
+int vw_volume3d_read(vw_ctx *ctx, vw_volume **out, const char *path);
+
+/* A DICOM series: a folder (every file that is DICOM), a
+ * glob, or a single file.  Own parser (no OpenImageIO or DCMTK needed):
+ * uncompressed little-endian transfer syntaxes only (implicit VR
+ * 1.2.840.10008.1.2, explicit VR 1.2.840.10008.1.2.1); others are
+ * VW_ERR_UNSUPPORTED naming the syntax.  Monochrome, 8 or 16 bits
+ * allocated, one frame per file.
+ *  - Slices are ordered by Image Position (Patient) projected on the
+ *    slice normal (row x column of Image Orientation (Patient)), not by
+ *    file name or Instance Number; without position, by Instance Number.
+ *  - Spacing: Pixel Spacing (row spacing -> j, column spacing -> i) and
+ *    the distance between consecutive slice positions (not Slice
+ *    Thickness); unevenly spaced slices are an error.
+ *  - Rescale Slope / Intercept are applied: CT values come out in
+ *    Hounsfield units.  The result is i16 when every rescaled value is an
+ *    integer that fits (the usual CT), else f32; without rescale the
+ *    stored type (u8, u16, i16) is kept.
+ *  - Several series (SeriesInstanceUID) and opts->series NULL: VW_ERR_ARG
+ *    with a message listing each UID with its slice count and description.
+ *  - Not supported: gantry tilt / sheared stacks (an error when the slice
+ *    positions do not lie along the normal), compressed pixel data,
+ *    multi-frame files, color.
+ * The volume's axes are the image's: i along a row, j down the columns,
+ * k along the normal in increasing position. */
+int vw_dicom_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack_opts *opts);
+
+/* ---- writing a volume ---- */
+
+/* Writes vol as NRRD0004 (attached data, spacings, the
  * machine's byte order; gzip = 1 compresses with zlib).  Atomic: the file
  * appears complete or not at all. */
 int vw_volume_write_nrrd(vw_ctx *ctx, const vw_volume *vol, const char *path, int gzip);
 
-/* png.c: PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
- * honouring img->stride.  `level` is the zlib level 0..9 (-1 = default 6;
- * 1..3 is much faster for rotation sequences at a few % larger files).
- * vw_png_write is atomic (temporary file in the same folder + rename). */
-int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level);
-/* Writes a PNG through a callback (streaming: a pipe, a socket, memory):
- * write(user, data, n) must consume all n bytes and return 0, or nonzero
- * to stop with VW_ERR_IO.  Not atomic. */
-typedef int (*vw_write_fn)(void *user, const void *data, size_t n);
-int vw_png_write_cb(vw_ctx *ctx, vw_write_fn write, void *user, const vw_image *img,
-                    int level);
-/* Reads a PNG (any libpng-supported kind: palette and < 8 bits are
- * expanded; 16-bit kept as 16-bit in machine order) into a new image. */
-int vw_png_read(vw_ctx *ctx, vw_image **out, const char *path);
-
-/* stats.c */
-typedef struct vw_stats {
-    size_t count;   /* voxels */
-    size_t finite;  /* voxels with a finite value (NaN / inf are skipped) */
-    double min, max, mean, stddev; /* over the finite values (0 if none) */
-} vw_stats;
-
-int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st);
-/* Exact percentiles (p[q] in 0..100) of the finite values, linearly
- * interpolated between ranks: out[q] for each of the np entries of p.
- * Integer types up to 16 bits use a histogram (no copy); others sort a
- * double copy (8 bytes per voxel, counted against the memory limit). */
-int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, int np,
-                          double *out);
-
 /* ================================================================== */
-/* Levoy's pipeline: prep.c, gradient.c, shade.c, classify.c,         */
-/* classified.c, cache.c, preset.c, phantom.c                         */
+/* 4. Preparation                                                     */
 /* ================================================================== */
 
-/* The classified volume: the output of the pipeline and the only input of
- * both renderers.  Per voxel an 8-bit straight (not premultiplied) color
- * and an 8-bit opacity: `color` = 1 (gray; 2 bytes per voxel: g, a) or
- * 3 (RGB; 4 bytes per voxel: r, g, b, a).  Voxel (i,j,k) starts at byte
- * ((k * dim[1] + j) * dim[0] + i) * (color + 1).  Opacity is for the
- * reference length L0 = min(spacing) (see the conventions above). */
-typedef struct vw_classified {
-    vw_ctx *ctx;
-    size_t dim[3];
-    double spacing[3];
-    int color;      /* 1 or 3 */
-    uint8_t *data;  /* owned */
-} vw_classified;
+/* Data preparation f0 -> f1 (paper sections 5.2 and 6): crop, window the
+ * values to [0, 1], blur, resample to finer or isotropic voxels.  Each
+ * function makes a new volume (the caller's: vw_volume_free; f32 but for
+ * vw_volume_crop, which keeps the type) and only reads its input; vw_prep
+ * does all the steps in one call, the vw_volume_* functions one each. */
 
-/* A zero (transparent) classified volume. */
-int vw_classified_new(vw_ctx *ctx, vw_classified **out, const size_t dim[3],
-                      const double spacing[3], int color);
-void vw_classified_free(vw_classified *cv);
-
-/* ---- phantom.c: analytic test volumes ---- */
-
-/* An f32 volume of n x n x n voxels (n >= 2), spacing 1, sampled on
- * [-1, 1]^3 (voxel i at u = 2 i / (n - 1) - 1).  `kind`:
- *  "sphere": 1 inside radius 0.6, 0 outside, with a linear edge one voxel
- *            wide (value 0.5 on the radius);
- *  "shells": nested spheres of radii 0.8, 0.55, 0.3 adding 1/3 each (values
- *            1/3, 2/3, 1 from the outside in; one-voxel linear edges), for
- *            several isosurfaces;
- *  "slab":   1 where |u_x| < 0.5 (a slab perpendicular to x), same edges;
- *  "ramp":   u -> (u_x + 1) / 2, i.e. i / (n - 1), linear along x;
- *  "ml":     the Marschner-Lobb signal (f_M = 6, alpha = 0.25), in [0, 1].
- * Unknown kinds are VW_ERR_ARG with a message listing the valid ones. */
-int vw_phantom(vw_ctx *ctx, vw_volume **out, const char *kind, size_t n);
-/* The name of the i-th phantom kind, NULL past the end. */
-const char *vw_phantom_name(int i);
-
-/* ---- prep.c: data preparation f0 -> f1 (paper sections 5.2, 6) ---- */
-
-enum {
+typedef enum vw_window_mode {
     VW_WINDOW_PERCENTILE = 0, /* window[] are percentiles of the values */
     VW_WINDOW_VALUE = 1,      /* window[] are data values */
     VW_WINDOW_SIGMA = 2       /* window[] are mean + window[] * stddev */
-};
+} vw_window_mode;
 
 typedef struct vw_prep_opts {
-    int window_mode;        /* VW_WINDOW_* (default PERCENTILE) */
+    vw_window_mode window_mode; /* default VW_WINDOW_PERCENTILE */
     double window[2];       /* low, high: mapped to 0 and 1, clamped
                                (default 0.1, 99.9 percentiles) */
     double blur;            /* Gaussian sigma in input voxels, 0 = none */
@@ -389,8 +438,19 @@ int vw_volume_resample(vw_ctx *ctx, vw_volume **out, const vw_volume *in,
 /* Keeps lo[a] <= index < hi[a] (same type as the input). */
 int vw_volume_crop(vw_ctx *ctx, vw_volume **out, const vw_volume *in, const size_t lo[3],
                    const size_t hi[3]);
+/* ================================================================== */
+/* 5. Shading and classification                                      */
+/* ================================================================== */
 
-/* ---- gradient.c: the paper's central-difference gradient ---- */
+/* Levoy's two per-voxel quantities, each a formula of the paper: the color
+ * of the surface at a voxel by Phong shading of the gradient direction
+ * (equation 2), and its opacity and material color by a
+ * transfer function of the value and the gradient magnitude (section 4,
+ * equations 3 and 4).  These functions evaluate the formulas directly;
+ * section 6 applies them to every voxel.  vw_params gathers the settings
+ * of sections 4 and 5; presets fill it in by name. */
+
+/* ---- the paper's central-difference gradient ---- */
 
 /* grad f at voxel (i, j, k) of an f32 volume, in value units per physical
  * unit: (f(i+1) - f(i-1)) / (2 h_x) inside; at a border voxel the
@@ -399,7 +459,7 @@ int vw_volume_crop(vw_ctx *ctx, vw_volume **out, const vw_volume *in, const size
  * by L0 (gradient per reference length). */
 void vw_gradient_at(const vw_volume *f, size_t i, size_t j, size_t k, double g[3]);
 
-/* ---- shade.c: Phong shading, equation 2 ---- */
+/* ---- Phong shading, equation 2 ---- */
 
 /* Equation 2 of the paper, per color channel lambda:
  *   c = c_p k_a + c_p / (k1 + k2 d) [k_d (N.L) + k_s (N.H)^n]
@@ -418,7 +478,7 @@ void vw_gradient_at(const vw_volume *f, size_t i, size_t j, size_t k, double g[3
  * faces.  A zero gradient gives the ambient term only.
  * Reference view: lights are fixed to the volume (as in the paper: in a
  * rotation sequence the light sources travel with the data).  The
- * defaults are for the default view of camera.c (vw_view_init: up +z,
+ * defaults are for the default view (section 8, vw_view_init: up +z,
  * azimuth 0, viewer on the -y side): viewer = (0, -1, 0) in object axes. */
 typedef struct vw_shading {
     double ambient[3];   /* k_a per channel r, g, b (0.15); gray mode
@@ -441,14 +501,14 @@ void vw_shade(const vw_shading *s, const double n[3], double d, double S[3]);
  * message naming the bad one. */
 int vw_shading_check(vw_ctx *ctx, const vw_shading *s);
 
-/* ---- classify.c: opacity and material color (paper section 4) ---- */
+/* ---- opacity and material color (paper section 4) ---- */
 
 /* Units of a value in a transfer function. */
-enum {
+typedef enum vw_unit {
     VW_UNIT_DATA = 0,   /* the data's own values (HU, density, ...) */
     VW_UNIT_WINDOW = 1, /* the working range: 0 = window low, 1 = high */
     VW_UNIT_SIGMA = 2   /* mean + x * stddev of the input data */
-};
+} vw_unit;
 
 #define VW_MAX_ISO 8
 #define VW_MAX_TISSUE 8
@@ -464,7 +524,7 @@ enum {
  * voxels).  Several are combined as alpha = 1 - prod(1 - alpha_n). */
 typedef struct vw_iso {
     double value;    /* f_v */
-    int unit;        /* VW_UNIT_* of value */
+    vw_unit unit;    /* of value */
     double alpha;    /* alpha_v, 0..1 */
     double r;        /* transition thickness in voxels (L0), > 0 */
     double color[3]; /* material color, 0..1 */
@@ -479,7 +539,7 @@ typedef struct vw_iso {
  * The color is interpolated the same way between the tissue colors. */
 typedef struct vw_tissue {
     double value;
-    int unit;
+    vw_unit unit;
     double alpha;
     double color[3];
 } vw_tissue;
@@ -501,7 +561,7 @@ typedef struct vw_transfer {
     vw_tissue tissue[VW_MAX_TISSUE];
     int nopacity;                  /* points of ramp_o (0 = no part 3) */
     double opacity_x[VW_MAX_RAMP], opacity_a[VW_MAX_RAMP];
-    int opacity_unit;              /* VW_UNIT_* of opacity_x */
+    vw_unit opacity_unit;          /* of opacity_x */
     int ngradient;                 /* points of ramp_g */
     double gradient_x[VW_MAX_RAMP], gradient_a[VW_MAX_RAMP];
     double ramp_color[3];          /* material color of part 3 (white) */
@@ -521,6 +581,73 @@ int vw_transfer_resolve(vw_ctx *ctx, vw_transfer *out, const vw_transfer *in,
 void vw_transfer_eval(const vw_transfer *t, double f, double g, double *alpha,
                       double color[3]);
 
+/* ---- all the settings of the precompute ---- */
+
+typedef struct vw_params {
+    vw_prep_opts prep;
+    vw_shading shading;
+    vw_transfer transfer;
+    union {
+        int channels;     /* 1 gray (default), 3 RGB */
+        int color;        /* the same field under its former name */
+    };
+    double blur_opacity;  /* 0 = none */
+} vw_params;
+
+/* Defaults: percentile window 0.1..99.9, default shading, gray, and the
+ * default classification (a surface on CT, MRI and density maps alike):
+ * the product form with ramp_o through (0.2, 0), (0.5, 0.9) in window
+ * units and ramp_g through (0, 0), (0.25, 1) of gradient_max: voxels
+ * brighter than the middle of the window, where the value changes. */
+void vw_params_init(vw_params *p);
+/* A one-line description of the parameters (stored in caches).  Returns
+ * the length it needed (like snprintf). */
+int vw_params_describe(const vw_params *p, char *buf, size_t size);
+
+/* ---- named starting points ---- */
+
+/* Sets the parts of *p that preset `name` defines (window, transfer
+ * function, color mode, shading); other fields are left as they are.
+ * Unknown name: VW_ERR_ARG, the message lists the valid ones. */
+int vw_preset_apply(vw_ctx *ctx, vw_params *p, const char *name);
+/* The i-th preset's name and one-line summary; NULL past the end. */
+const char *vw_preset_name(int i);
+const char *vw_preset_summary(int i);
+
+/* ================================================================== */
+/* 6. The classified volume, the precompute and its cache             */
+/* ================================================================== */
+
+/* The precompute of paper section 5.1: every voxel prepared, shaded and
+ * classified once, giving the classified volume (color + opacity per
+ * voxel) that both renderers read for any view.  In one call
+ * (vw_classify_volume) or in two stages (vw_shaded_new once, then
+ * vw_shaded_classify per transfer function, cheap).  A classified volume
+ * can be saved to and loaded from a .vwc cache file. */
+
+/* The classified volume: the output of the pipeline and the only input of
+ * both renderers.  Per voxel an 8-bit straight (not premultiplied) color
+ * and an 8-bit opacity: `channels` = 1 (gray; 2 bytes per voxel: g, a)
+ * or 3 (RGB; 4 bytes per voxel: r, g, b, a).  Voxel (i,j,k) starts at
+ * byte ((k * dim[1] + j) * dim[0] + i) * (channels + 1).  Opacity is for the
+ * reference length L0 = min(spacing) (see the conventions above). */
+typedef struct vw_classified {
+    vw_ctx *ctx;
+    size_t dim[3];
+    double spacing[3];
+    union {
+        int channels; /* 1 (gray) or 3 (RGB) color channels */
+        int color;    /* the same field under its former name */
+    };
+    uint8_t *data;    /* owned: freed by vw_classified_free */
+} vw_classified;
+
+/* A zero (transparent) classified volume; *out is the caller's. */
+int vw_classified_new(vw_ctx *ctx, vw_classified **out, const size_t dim[3],
+                      const double spacing[3], int channels);
+/* Accepts NULL. */
+void vw_classified_free(vw_classified *cv);
+
 /* ---- the two-stage precompute of section 5.1 ---- */
 
 /* Per voxel: the quantized working value, the quantized gradient magnitude
@@ -538,18 +665,19 @@ void vw_transfer_eval(const vw_transfer *t, double f, double g, double *alpha,
  * (f, g); the opacity is then rounded to 8 bits. */
 typedef struct vw_shaded vw_shaded;
 
-/* Shades `f1` (the f32 output of vw_prep) for `color` = 1 (gray) or 3
+/* Shades `f1` (the f32 output of vw_prep) for `channels` = 1 (gray) or 3
  * (RGB); `info` is copied (NULL: window units are the only valid ones).
- * Threads: the context's setting. */
+ * Threads: the context's setting.  *out is the caller's: vw_shaded_free
+ * (which accepts NULL); f1 is not kept. */
 int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
-                  const vw_shading *shading, int color);
+                  const vw_shading *shading, int channels);
 void vw_shaded_free(vw_shaded *sh);
 /* The automatic gradient_max of this volume (see vw_transfer). */
 double vw_shaded_gradient_max(const vw_shaded *sh);
 
 /* Classifies: builds the lookup table for `t` (any units; resolved here)
  * and maps every voxel.  If *cv is a classified volume of the same dims
- * and color it is overwritten in place (no allocation: the fast path of a
+ * and channels it is overwritten in place (no allocation: the fast path of a
  * transfer-function change), else a new one is made (*cv must then be
  * NULL).  blur_opacity > 0: the opacities (not the colors) are then
  * blurred with that Gaussian sigma in voxels (section 5.2). */
@@ -558,20 +686,6 @@ int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
 
 /* ---- the whole precompute in one call ---- */
 
-typedef struct vw_params {
-    vw_prep_opts prep;
-    vw_shading shading;
-    vw_transfer transfer;
-    int color;            /* 1 gray (default), 3 RGB */
-    double blur_opacity;  /* 0 = none */
-} vw_params;
-
-/* Defaults: percentile window 0.1..99.9, default shading, gray, and the
- * default classification (a surface on CT, MRI and density maps alike):
- * the product form with ramp_o through (0.2, 0), (0.5, 0.9) in window
- * units and ramp_g through (0, 0), (0.25, 1) of gradient_max: voxels
- * brighter than the middle of the window, where the value changes. */
-void vw_params_init(vw_params *p);
 /* The same bytes as vw_prep + vw_shaded_new + vw_shaded_classify, made in
  * one streaming pass over z-slabs: no f32 copy of the prepared volume and
  * no per-voxel store, so the working memory beyond `vol` and the result is
@@ -582,23 +696,10 @@ void vw_params_init(vw_params *p);
  * the context's setting. */
 int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
                        const vw_params *p);
-/* A one-line description of the parameters (stored in caches).  Returns
- * the length it needed (like snprintf). */
-int vw_params_describe(const vw_params *p, char *buf, size_t size);
 
-/* ---- preset.c: named starting points ---- */
+/* ---- the .vwc classified-volume cache ---- */
 
-/* Sets the parts of *p that preset `name` defines (window, transfer
- * function, color mode, shading); other fields are left as they are.
- * Unknown name: VW_ERR_ARG, the message lists the valid ones. */
-int vw_preset_apply(vw_ctx *ctx, vw_params *p, const char *name);
-/* The i-th preset's name and one-line summary; NULL past the end. */
-const char *vw_preset_name(int i);
-const char *vw_preset_summary(int i);
-
-/* ---- cache.c: the .vwc classified-volume cache ---- */
-
-/* Layout (little-endian): "VWCACHE\0", u32 version (1), u32 color,
+/* Layout (little-endian): "VWCACHE\0", u32 version (1), u32 channels,
  * u64 dim[3], f64 spacing[3], u32 length of the parameter text, the text
  * (not terminated), u64 payload length, the payload (vw_classified data),
  * then u32 CRC-32 (zlib) of everything before it.  Written atomically.
@@ -614,8 +715,55 @@ int vw_cache_read(vw_ctx *ctx, vw_classified **out, const char *path, char *para
 int vw_cache_probe(const char *path);
 
 /* ================================================================== */
-/* camera.c: the view and the object-to-image matrix                  */
+/* 7. Run-length encodings                                            */
 /* ================================================================== */
+
+/* The shear-warp renderer's input (Lacroute and Levoy 1994):
+ * the classified volume run-length encoded three times, once per
+ * principal axis, so that each view streams through the slices of one of
+ * them and skips transparent voxels.  Made from a classified volume
+ * (vw_rle_build) or straight from a volume (vw_rle_classify, the
+ * low-memory precompute). */
+
+/* Three run-length encodings of a classified volume, one per principal
+ * axis, skipping voxels with opacity <= min_opacity.  Built once, reused
+ * for every view; read-only after building (may be shared by threads). */
+typedef struct vw_rle vw_rle;
+/* Encodes cv (only read; the encodings keep no pointer to it: it may be
+ * freed after).  *out is the caller's: vw_rle_free, which accepts NULL. */
+int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_opacity);
+void vw_rle_free(vw_rle *rle);
+/* The low-memory precompute: vw_classify_volume(vol, p) and vw_rle_build
+ * in one pass over slabs of z-slices, giving byte for byte the encodings
+ * vw_rle_build makes of vw_classify_volume's output, without ever holding
+ * the dense classified volume.  Working memory beyond the encodings: a
+ * few slices, one bit per voxel and 4 bytes per voxel row (plus what the
+ * options need whole: the f32 copy of vw_prep for blur, resampling or a
+ * crop of data wider than 16 bits; the classified volume for an opacity
+ * blur).  `vol` is only read: the caller may free it once this returns.
+ * For a rotation sequence from a volume file, this is the precompute:
+ * use vw_classify_volume + vw_rle_build only when the dense volume is
+ * wanted too (a cache file, the ray caster, reclassification). */
+int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_params *p,
+                    double min_opacity);
+/* The classified volume an encoding stands for: dims, spacing, channels
+ * (1 gray, 3 RGB: those of the images it renders).  Any argument but rle
+ * may be NULL. */
+void vw_rle_info(const vw_rle *rle, size_t dim[3], double spacing[3], int *channels);
+
+/* The size of the encodings.  Bytes held by the encoding of
+ * principal axis `axis` (runs, voxel data and scanline index), and the
+ * number of non-transparent voxels (the same for every axis). */
+size_t vw_rle_bytes(const vw_rle *rle, int axis);
+size_t vw_rle_voxels(const vw_rle *rle);
+
+/* ================================================================== */
+/* 8. The view                                                        */
+/* ================================================================== */
+
+/* What the camera sees: an orthographic view given by angles, zoom, pan
+ * and image size, and the object-to-image matrix both renderers derive
+ * from it. */
 
 /* An orthographic view.  Object space: the volume centered at the origin,
  * physical units (index * spacing minus the center).  The base orientation
@@ -652,8 +800,17 @@ double vw_view_scale(const vw_view *view, const size_t dim[3],
                      const double spacing[3]);
 
 /* ================================================================== */
-/* Rendering options shared by both renderers                         */
+/* 9. The renderers                                                   */
 /* ================================================================== */
+
+/* Two renderers of the same picture: the reference ray caster (Levoy 1988,
+ * section 2 and equation 1) over a classified volume, and the fast
+ * shear-warp renderer (Lacroute and Levoy 1994) over its run-length
+ * encodings.  Both render into a caller-provided vw_image (section 10) and
+ * follow one convention, written next to vw_raycast, so that their images
+ * agree pixel by pixel within the interpolation they differ in. */
+
+/* ---- rendering options shared by both renderers ---- */
 
 typedef struct vw_render_opts {
     double background[3];     /* opaque background color, 0..1 (black) */
@@ -669,12 +826,10 @@ typedef struct vw_render_opts {
 
 void vw_render_opts_init(vw_render_opts *opts);
 
-/* ================================================================== */
-/* raycast.c: the reference ray caster (Levoy 1988, section 2)        */
-/* ================================================================== */
+/* ---- the reference ray caster (Levoy 1988) ---- */
 
 /* Renders `view` of `cv` into `out`, which the caller provides:
- * view->width x view->height, cv->color channels (1 gray or 3 RGB), depth
+ * view->width x view->height, cv->channels (1 gray or 3 RGB), depth
  * 8.  One ray per pixel center (opts->rays_per_pixel N: an N x N grid per
  * pixel, averaged), samples every opts->step * L0 along the ray,
  * trilinear interpolation, equation 1 over an opaque background.  Safe to
@@ -709,39 +864,15 @@ void vw_render_opts_init(vw_render_opts *opts);
 int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
                const vw_render_opts *opts);
 
-/* ================================================================== */
-/* Shear-warp: factor.c, rle.c, composite.c, warp.c, shearwarp.c      */
-/* ================================================================== */
-
-/* Three run-length encodings of a classified volume, one per principal
- * axis, skipping voxels with opacity <= min_opacity.  Built once, reused
- * for every view; read-only after building (may be shared by threads). */
-typedef struct vw_rle vw_rle;
-int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_opacity);
-void vw_rle_free(vw_rle *rle);
-/* The low-memory precompute: vw_classify_volume(vol, p) and vw_rle_build
- * in one pass over slabs of z-slices, giving byte for byte the encodings
- * vw_rle_build makes of vw_classify_volume's output, without ever holding
- * the dense classified volume.  Working memory beyond the encodings: a
- * few slices, one bit per voxel and 4 bytes per voxel row (plus what the
- * options need whole: the f32 copy of vw_prep for blur, resampling or a
- * crop of data wider than 16 bits; the classified volume for an opacity
- * blur).  `vol` is only read: the caller may free it once this returns.
- * For a rotation sequence from a volume file, this is the precompute:
- * use vw_classify_volume + vw_rle_build only when the dense volume is
- * wanted too (a cache file, the ray caster, reclassification). */
-int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_params *p,
-                    double min_opacity);
-/* The classified volume an encoding stands for: dims, spacing, color (1
- * gray, 3 RGB: the channels of the images it renders).  Any argument but
- * rle may be NULL. */
-void vw_rle_info(const vw_rle *rle, size_t dim[3], double spacing[3], int *color);
+/* ---- the shear-warp renderer (Lacroute and Levoy 1994) ---- */
 
 /* A shear-warp renderer over one vw_rle: holds the per-view buffers
  * (intermediate image, ...) so that rendering a sequence of views does not
  * allocate per frame.  One renderer per thread; several renderers may
  * share one vw_rle. */
 typedef struct vw_shearwarp vw_shearwarp;
+/* *out is the caller's: vw_shearwarp_free (accepts NULL).  The renderer
+ * reads `rle` at every render: rle must outlive it. */
 int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle);
 void vw_shearwarp_free(vw_shearwarp *sw);
 /* Renders `view` into `out` (caller-provided, as for vw_raycast). */
@@ -772,50 +903,103 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
 #define VW_SUPERSAMPLE_MAX 16
 int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
 
-/* factor.c: the shear-warp factorization of an object-to-image matrix M
- * (Lacroute and Levoy 1994, section 3).  With the principal axis c (the
- * voxel index axis most parallel to the viewing direction) and the
- * permutation i' = axis perm[0], j' = perm[1], k' = perm[2] = c, voxel
- * (i', j') of slice k' lands on the intermediate image at
- *     u = ssi * (i' + si * k' + ti),   v = ss * (j' + sj * k' + tj)
- * (every offset >= 0; ssi columns and ss rows per voxel, see
- * vw_shearwarp_set_supersample), and the image position of the voxel is
- *     x = warp[0] . (u, v, 1),  y = warp[1] . (u, v, 1),
- *     z = depth . (u, v, k', 1).
- * Slices are composited front to back from k' = kfirst in steps kstep. */
-typedef struct vw_factor {
-    int axis;               /* principal axis c: 0 = i, 1 = j, 2 = k */
-    int perm[3];            /* i', j', k' = c (i' finer, j' coarser spacing) */
-    size_t ni, nj, nk;      /* volume size along i', j', k' */
-    double si, sj, ti, tj;  /* shear and translation; |si|, |sj| <= 1 */
-    int width, height;      /* intermediate image size in pixels */
-    double warp[2][3];      /* intermediate (u, v, 1) -> image (x, y) */
-    double depth[4];        /* (u, v, k', 1) -> image z (toward viewer) */
-    long kfirst, kstep;     /* front-to-back slice order: kstep = +-1 */
-    double sample_length;   /* physical distance between slices along a ray */
-    int ss;                 /* intermediate rows per voxel row (>= 1) */
-    int ssi;                /* intermediate columns per voxel column (>= 1) */
-} vw_factor;
+/* ================================================================== */
+/* 10. Images and image files                                         */
+/* ================================================================== */
 
-/* Fills *f from M (see vw_view_matrix) for a volume of size dim, spacing
- * `spacing`, with the automatic supersampling.  VW_ERR_ARG if M is
- * singular. */
-int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim[3],
-                   const double spacing[3]);
+/* The renderers' output, and writing it: PNG (libpng, always built), other
+ * image formats and animated GIF through OpenImageIO.  Image files can
+ * also be read back (vw_png_read) for comparisons. */
 
-/* rle.c: the size of the encodings.  Bytes held by the encoding of
- * principal axis `axis` (runs, voxel data and scanline index), and the
- * number of non-transparent voxels (the same for every axis). */
-size_t vw_rle_bytes(const vw_rle *rle, int axis);
-size_t vw_rle_voxels(const vw_rle *rle);
-/* Decodes the encoding of `axis` back into a dense classified volume
- * (caller-provided, same size and color as the source): non-transparent
- * voxels as stored, transparent ones all zero.  For tests. */
-int vw_rle_decode(const vw_rle *rle, int axis, vw_classified *out);
+/* An 8- or 16-bit image, row 0 at the top, `stride` bytes between rows,
+ * channels interleaved (1 gray, 2 gray+alpha, 3 RGB, 4 RGBA); 16-bit
+ * samples in the machine's byte order.  A caller may fill one in with its
+ * own buffer (owned = 0) and render into it. */
+typedef struct vw_image {
+    vw_ctx *ctx;
+    int width, height;
+    int channels;  /* 1..4 */
+    int depth;     /* bits per sample: 8 or 16 */
+    size_t stride; /* bytes per row, >= width * channels * depth / 8 */
+    void *data;
+    int owned;     /* 1: data is freed by vw_image_free */
+} vw_image;
+
+/* A zero-filled (black, transparent) image with rows packed (stride =
+ * width * channels * depth / 8), owned = 1; *out is the caller's. */
+int vw_image_new(vw_ctx *ctx, vw_image **out, int width, int height,
+                 int channels, int depth);
+/* Frees the image and, if owned, its data.  Accepts NULL. */
+void vw_image_free(vw_image *img);
+
+/* PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
+ * honouring img->stride.  `level` is the zlib level 0..9 (-1 = default 6;
+ * 1..3 is much faster for rotation sequences at a few % larger files).
+ * vw_png_write is atomic (temporary file in the same folder + rename). */
+int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level);
+/* Writes a PNG through a callback (streaming: a pipe, a socket, memory):
+ * write(user, data, n) must consume all n bytes and return 0, or nonzero
+ * to stop with VW_ERR_IO.  Not atomic. */
+typedef int (*vw_write_fn)(void *user, const void *data, size_t n);
+int vw_png_write_cb(vw_ctx *ctx, vw_write_fn write, void *user, const vw_image *img,
+                    int level);
+/* Reads a PNG (any libpng-supported kind: palette and < 8 bits are
+ * expanded; 16-bit kept as 16-bit in machine order) into a new image. */
+int vw_png_read(vw_ctx *ctx, vw_image **out, const char *path);
+
+/* Writing images in other formats, by extension. */
+typedef struct vw_image_write_opts {
+    int quality; /* JPEG quality 1..100 (0 = 90) */
+} vw_image_write_opts;
+
+/* Writes `img` to `path`, the format chosen by the extension: .png with
+ * libpng (both builds); anything else through OpenImageIO: .tif/.tiff
+ * (8 or 16 bits as the image), .exr (float 0..1), .jpg/.jpeg (8 bits),
+ * .bmp, .tga, .webp, ...  The file appears atomically (temporary file,
+ * then rename): a failure leaves no partial file.  opts may be NULL. */
+int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
+                   const vw_image_write_opts *opts);
+
+/* An animated GIF written frame by frame (rotation
+ * sequences: `voxwarp rotate -o spin.gif --fps 24`).  Needs OpenImageIO
+ * (its GIF writer: per-frame 256-color palette with dithering, loops
+ * forever).  GIF stores the frame delay in 1/100 s, so the rate is
+ * 100 / round(100 / fps) (24 fps -> 25 fps).  Frames must all be
+ * width x height; gray frames are written as gray RGB, alpha is dropped.
+ * Nothing appears at `path` until vw_gif_close succeeds. */
+typedef struct vw_gif vw_gif;
+int vw_gif_open(vw_ctx *ctx, vw_gif **out, const char *path, int width, int height,
+                double fps);
+int vw_gif_add(vw_gif *gif, const vw_image *frame);
+/* Finishes the file and renames it into place; frees the writer. */
+int vw_gif_close(vw_gif *gif);
+/* Discards an unfinished GIF (no file left behind); accepts NULL. */
+void vw_gif_free(vw_gif *gif);
 
 /* ================================================================== */
-/* compare.c: image comparison                                        */
+/* 11. Utilities                                                      */
 /* ================================================================== */
+
+/* Statistics of a volume, comparison of two images, analytic test
+ * volumes, and the machine's core count. */
+
+/* ---- statistics of a volume ---- */
+
+typedef struct vw_stats {
+    size_t count;   /* voxels */
+    size_t finite;  /* voxels with a finite value (NaN / inf are skipped) */
+    double min, max, mean, stddev; /* over the finite values (0 if none) */
+} vw_stats;
+
+int vw_volume_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st);
+/* Exact percentiles (p[q] in 0..100) of the finite values, linearly
+ * interpolated between ranks: out[q] for each of the np entries of p.
+ * Integer types up to 16 bits use a histogram (no copy); others sort a
+ * double copy (8 bytes per voxel, counted against the memory limit). */
+int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, int np,
+                          double *out);
+
+/* ---- comparing two images ---- */
 
 /* How two images differ, in sample units (0..255 for 8-bit images,
  * 0..65535 for 16-bit). */
@@ -833,122 +1017,27 @@ typedef struct vw_image_diff {
 int vw_image_compare(vw_ctx *ctx, vw_image_diff *out, const vw_image *a, const vw_image *b,
                      double threshold);
 
-/* ================================================================== */
-/* Image formats via OpenImageIO: oiio.cpp, read_stack.c,             */
-/* read_dicom.c, write_image.c                                        */
-/* ================================================================== */
+/* ---- analytic test volumes ---- */
 
-/* OpenImageIO is optional (make OIIO=0 leaves it out) and, when built,
- * lives in the plugin voxwarp-oiio.so, loaded the first time one of its
- * formats is used (looked for in $VOXWARP_PLUGIN_DIR, then the running
- * program's folder, then $(PREFIX)/lib/voxwarp).  Without it, every
- * format below that needs it fails with VW_ERR_UNSUPPORTED and a message
- * saying "built without OpenImageIO" or which plugin files were tried;
- * PNG slice stacks, DICOM series and PNG output work in both builds.
- * 1 if the OpenImageIO formats can be used (loads the plugin). */
-int vw_have_oiio(void);
-/* Why they cannot: "" if they can, else the message (a static string). */
-const char *vw_oiio_why(void);
+/* An f32 volume of n x n x n voxels (n >= 2), spacing 1, sampled on
+ * [-1, 1]^3 (voxel i at u = 2 i / (n - 1) - 1).  `kind`:
+ *  "sphere": 1 inside radius 0.6, 0 outside, with a linear edge one voxel
+ *            wide (value 0.5 on the radius);
+ *  "shells": nested spheres of radii 0.8, 0.55, 0.3 adding 1/3 each (values
+ *            1/3, 2/3, 1 from the outside in; one-voxel linear edges), for
+ *            several isosurfaces;
+ *  "slab":   1 where |u_x| < 0.5 (a slab perpendicular to x), same edges;
+ *  "ramp":   u -> (u_x + 1) / 2, i.e. i / (n - 1), linear along x;
+ *  "ml":     the Marschner-Lobb signal (f_M = 6, alpha = 0.25), in [0, 1].
+ * Unknown kinds are VW_ERR_ARG with a message listing the valid ones. */
+int vw_phantom(vw_ctx *ctx, vw_volume **out, const char *kind, size_t n);
+/* The name of the i-th phantom kind, NULL past the end. */
+const char *vw_phantom_name(int i);
 
-/* How color slices become scalars. */
-#define VW_CHANNEL_LUMA 0
+/* ---- the machine ---- */
 
-typedef struct vw_stack_opts {
-    double spacing[3];  /* > 0: use this spacing for that axis; 0: from the
-                           files' metadata if they carry it, else 1 */
-    int channel;        /* VW_CHANNEL_LUMA (default): gray slices as they
-                           are (an alpha channel is dropped); RGB(A) slices
-                           become the Rec. 709 luma 0.2126 R + 0.7152 G +
-                           0.0722 B of the stored values, rounded to the
-                           nearest integer for integer types.  1..4: that
-                           channel only (1 = red or gray). */
-    const char *series; /* DICOM: the SeriesInstanceUID to read when a
-                           folder holds several series (NULL: it must hold
-                           exactly one).  Not copied. */
-} vw_stack_opts;
-
-void vw_stack_opts_init(vw_stack_opts *opts); /* zero spacing, luma, NULL */
-
-/* read_stack.c: a stack of 2-D slices as a volume (slice k = the k-th
- * file; row 0 of each file is j = 0).  `spec` is
- *  - a folder: its image files (by extension: png, tif, tiff, jpg, jpeg,
- *    exr, bmp, pgm, ppm, pnm, tga, webp, ...; hidden files skipped),
- *  - a glob: "scan/slice*.png",
- *  - or a printf pattern with one integer conversion: "img_%03d.png",
- *    numbered from 0 (or 1 if there is no 0) up to the first gap.
- * Files are taken in natural order ("img2" before "img10").  All slices
- * must have the same size, channel count and sample type; a mismatch is
- * VW_ERR_FORMAT naming the offending file.  PNG slices are read with
- * libpng (both builds), other formats through OpenImageIO.  A folder or
- * glob whose files are DICOM (.dcm, or "DICM" at byte 128) is read as a
- * DICOM series (vw_dicom_read).  Sample types are kept (u8, u16, f32 ...).
- * opts may be NULL (defaults).  *out is owned by the caller. */
-int vw_stack_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack_opts *opts);
-
-/* read_stack.c: a multi-page image file (multi-page TIFF as written by
- * microscopes and ImageJ; any format with several subimages) as a volume,
- * page k = slice k.  Needs OpenImageIO. */
-int vw_multipage_read(vw_ctx *ctx, vw_volume **out, const char *path,
-                      const vw_stack_opts *opts);
-
-/* read_stack.c: a volume stored as a 3-D image (OpenVDB grids through
- * OpenImageIO's dense access): the first grid's first channel as f32.
- * Needs OpenImageIO. */
-int vw_volume3d_read(vw_ctx *ctx, vw_volume **out, const char *path);
-
-/* read_dicom.c: a DICOM series: a folder (every file that is DICOM), a
- * glob, or a single file.  Own parser (no OpenImageIO or DCMTK needed):
- * uncompressed little-endian transfer syntaxes only (implicit VR
- * 1.2.840.10008.1.2, explicit VR 1.2.840.10008.1.2.1); others are
- * VW_ERR_UNSUPPORTED naming the syntax.  Monochrome, 8 or 16 bits
- * allocated, one frame per file.
- *  - Slices are ordered by Image Position (Patient) projected on the
- *    slice normal (row x column of Image Orientation (Patient)), not by
- *    file name or Instance Number; without position, by Instance Number.
- *  - Spacing: Pixel Spacing (row spacing -> j, column spacing -> i) and
- *    the distance between consecutive slice positions (not Slice
- *    Thickness); unevenly spaced slices are an error.
- *  - Rescale Slope / Intercept are applied: CT values come out in
- *    Hounsfield units.  The result is i16 when every rescaled value is an
- *    integer that fits (the usual CT), else f32; without rescale the
- *    stored type (u8, u16, i16) is kept.
- *  - Several series (SeriesInstanceUID) and opts->series NULL: VW_ERR_ARG
- *    with a message listing each UID with its slice count and description.
- *  - Not supported: gantry tilt / sheared stacks (an error when the slice
- *    positions do not lie along the normal), compressed pixel data,
- *    multi-frame files, color.
- * The volume's axes are the image's: i along a row, j down the columns,
- * k along the normal in increasing position. */
-int vw_dicom_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack_opts *opts);
-
-/* write_image.c: output by extension. */
-typedef struct vw_image_write_opts {
-    int quality; /* JPEG quality 1..100 (0 = 90) */
-} vw_image_write_opts;
-
-/* Writes `img` to `path`, the format chosen by the extension: .png with
- * libpng (both builds); anything else through OpenImageIO: .tif/.tiff
- * (8 or 16 bits as the image), .exr (float 0..1), .jpg/.jpeg (8 bits),
- * .bmp, .tga, .webp, ...  The file appears atomically (temporary file,
- * then rename): a failure leaves no partial file.  opts may be NULL. */
-int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
-                   const vw_image_write_opts *opts);
-
-/* write_image.c: an animated GIF written frame by frame (rotation
- * sequences: `voxwarp rotate -o spin.gif --fps 24`).  Needs OpenImageIO
- * (its GIF writer: per-frame 256-color palette with dithering, loops
- * forever).  GIF stores the frame delay in 1/100 s, so the rate is
- * 100 / round(100 / fps) (24 fps -> 25 fps).  Frames must all be
- * width x height; gray frames are written as gray RGB, alpha is dropped.
- * Nothing appears at `path` until vw_gif_close succeeds. */
-typedef struct vw_gif vw_gif;
-int vw_gif_open(vw_ctx *ctx, vw_gif **out, const char *path, int width, int height,
-                double fps);
-int vw_gif_add(vw_gif *gif, const vw_image *frame);
-/* Finishes the file and renames it into place; frees the writer. */
-int vw_gif_close(vw_gif *gif);
-/* Discards an unfinished GIF (no file left behind); accepts NULL. */
-void vw_gif_free(vw_gif *gif);
+/* Number of online cores (at least 1). */
+int vw_cpu_count(void);
 
 #ifdef __cplusplus
 }

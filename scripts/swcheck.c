@@ -24,6 +24,7 @@
 #include <time.h>
 
 #include "voxwarp.h"
+#include "vw_test.h" /* vw_factor_view */
 
 #define MAXR 16
 typedef struct ramp {

@@ -33,7 +33,7 @@ done
 B=build-nooiio
 make -s -j2 OIIO=0 $B/libvoxwarp.a
 LIBS=$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz)
-cc -std=c11 -O2 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -o $B/swcheck scripts/swcheck.c \
+cc -std=c11 -O2 -Wall -Wextra -D_DEFAULT_SOURCE -Iinclude -Isrc -o $B/swcheck scripts/swcheck.c \
     $B/libvoxwarp.a $LIBS -lm -pthread
 
 data() { # the first of ../shared/data/NAME, tests/data/NAME

@@ -3,6 +3,7 @@
 #define VW_INTERNAL_H
 
 #include "voxwarp.h"
+#include "vw_test.h" /* vw_factor, used by the renderer */
 
 #include <stdarg.h>
 #include <stdatomic.h>

@@ -2,6 +2,7 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -238,6 +239,30 @@ static void test_camera_oblique_is_similarity(void **state)
     vw_ctx_free(ctx);
 }
 
+/* `channels` is the one name of the channel count; `color`, its former
+ * name in vw_classified and vw_params, must stay the same storage so that
+ * code written against it keeps working. */
+static void test_channel_count_alias(void **state)
+{
+    (void)state;
+    vw_params p;
+    vw_params_init(&p);
+    assert_int_equal(p.channels, 1);
+    p.color = 3;
+    assert_int_equal(p.channels, 3);
+    assert_int_equal(offsetof(vw_params, color), offsetof(vw_params, channels));
+    vw_ctx *ctx = tu_ctx_new();
+    const size_t dim[3] = { 2, 2, 2 };
+    const double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = NULL;
+    assert_int_equal(vw_classified_new(ctx, &cv, dim, sp, 3), VW_OK);
+    assert_int_equal(cv->channels, 3);
+    assert_int_equal(cv->color, 3);
+    assert_int_equal(offsetof(vw_classified, color), offsetof(vw_classified, channels));
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -250,6 +275,7 @@ int main(void)
         cmocka_unit_test(test_parallel_for),
         cmocka_unit_test(test_camera_axis_view),
         cmocka_unit_test(test_camera_oblique_is_similarity),
+        cmocka_unit_test(test_channel_count_alias),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

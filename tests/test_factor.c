@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "vw_internal.h"
+#include "vw_test.h" /* vw_factor, vw_factor_view */
 
 static double urand(double lo, double hi) { return lo + (hi - lo) * (rand() / (double)RAND_MAX); }
 

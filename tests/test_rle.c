@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "rle_build.h"
+#include "vw_test.h" /* vw_rle_decode */
 
 /* A random classified volume: blocks of opacity noise, some runs longer
  * than 255 voxels (split runs), some all-transparent scanlines. */

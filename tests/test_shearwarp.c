@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "shearwarp.h"
+#include "vw_test.h" /* vw_factor */
 
 /* A soft ball with a hollow core, colored by position: opacity ramps over
  * two voxels at each shell surface, like a classified isosurface. */

@@ -75,14 +75,14 @@ static const cli_opt shade_opts[] = {
 /* ---- value parsers ---- */
 
 /* A number with an optional unit: "1.5s" sigma, "0.4w" window, else data. */
-static int parse_value(const char *s, double *v, int *unit)
+static int parse_value(const char *s, double *v, vw_unit *unit)
 {
     char buf[64];
     size_t n = strlen(s);
     if (n == 0 || n >= sizeof buf)
         return -1;
     memcpy(buf, s, n + 1);
-    *unit = 0;
+    *unit = VW_UNIT_DATA;
     if (buf[n - 1] == 's' || buf[n - 1] == 'w') {
         *unit = buf[n - 1] == 's' ? VW_UNIT_SIGMA : VW_UNIT_WINDOW;
         buf[n - 1] = 0;
@@ -142,7 +142,8 @@ static int split(const char *s, char sep, char *buf, size_t size, char **f, int 
 }
 
 /* "V:A,V:A,..." with increasing V; values may carry a unit (all the same). */
-static int parse_ramp(const char *s, int units_ok, int *n, double *x, double *a, int *unit)
+static int parse_ramp(const char *s, int units_ok, int *n, double *x, double *a,
+                      vw_unit *unit)
 {
     char buf[1024], *pts[VW_MAX_RAMP];
     int np = split(s, ',', buf, sizeof buf, pts, VW_MAX_RAMP);
@@ -150,7 +151,7 @@ static int parse_ramp(const char *s, int units_ok, int *n, double *x, double *a,
         return -1;
     for (int i = 0; i < np; i++) {
         char *colon = strchr(pts[i], ':');
-        int u = 0;
+        vw_unit u = VW_UNIT_DATA;
         if (!colon)
             return -1;
         *colon = 0;
@@ -303,7 +304,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
             return BAD("--opacity-ramp '%s': expected V:A,V:A,... with increasing V (one "
                        "unit for all) and A in 0..1", value);
     } else if (strcmp(name, "gradient-ramp") == 0) {
-        int unit = 0;
+        vw_unit unit = VW_UNIT_DATA;
         if (parse_ramp(value, 0, &t->ngradient, t->gradient_x, t->gradient_a, &unit))
             return BAD("--gradient-ramp '%s': expected G:A,G:A,... with increasing G and A "
                        "in 0..1", value);
