@@ -72,9 +72,12 @@ int main(void)
                 int outer = (x - 8) * (x - 8) + y * y + (z + 8) * (z + 8) < 64;
                 voxels[(k * N + j) * N + i] = (uint16_t)(inner || outer ? 1000 : 50);
             }
-    /* A volume that borrows the buffer: filled in by hand, never passed
-     * to vw_volume_free (which would free `data`). */
-    vw_volume vol = { ctx, { N, N, N }, { 1, 1, 1 }, VW_U16, voxels, "" };
+    /* A volume that borrows the buffer: no copy, and vw_volume_free
+     * leaves `voxels` alone. */
+    const size_t dim[3] = { N, N, N };
+    vw_volume *vol = NULL;
+    if (vw_volume_wrap(ctx, &vol, dim, VW_U16, voxels, sizeof voxels))
+        return fail(ctx, "wrapping the voxels");
 
     /* 3. Classify and encode: Levoy's pipeline with the default transfer
      * function (a surface where the value rises through the middle of the
@@ -87,7 +90,7 @@ int main(void)
     vw_render_opts ropts;
     vw_render_opts_init(&ropts);
     vw_rle *rle = NULL;
-    if (vw_rle_classify(ctx, &rle, &vol, &params, ropts.min_opacity))
+    if (vw_rle_classify(ctx, &rle, vol, &params, ropts.min_opacity))
         return fail(ctx, "classifying");
 
     /* 4. The shear-warp renderer: a renderer holding the per-view buffers. */
@@ -98,9 +101,10 @@ int main(void)
     /* 5. The program's framebuffer, described to the library (owned = 0:
      * the library never frees it); its channels are the encodings'. */
     static uint8_t fb[H][W];
-    int color;
-    vw_rle_info(rle, NULL, NULL, &color);
-    vw_image img = { ctx, W, H, color, 8, W, fb, 0 };
+    int channels;
+    vw_rle_info(rle, NULL, NULL, &channels);
+    vw_image img = { .ctx = ctx, .width = W, .height = H, .channels = channels, .depth = 8,
+                     .stride = W, .data = fb, .owned = 0 };
 
     vw_view view;
     vw_view_init(&view);
@@ -134,6 +138,7 @@ int main(void)
 
     vw_shearwarp_free(sw);
     vw_rle_free(rle);
+    vw_volume_free(vol);
     vw_ctx_free(ctx);
     printf("hook calls: %zu, blocks left: %zu\n", count.calls, count.live);
     return count.live == 0 && per_rotation == 0 && lit > 0 ? 0 : 1;

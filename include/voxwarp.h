@@ -40,7 +40,8 @@
  *    status; the caller owns the object and frees it with the matching
  *    _free (vw_volume_free for every function that makes a vw_volume,
  *    whatever its name).  _new makes one from nothing or from another
- *    object, _read from a file, _open starts a file written in pieces;
+ *    object, _read from a file, _wrap over the caller's memory (borrowed,
+ *    never freed by the library), _open starts a file written in pieces;
  *    the stages are named after what they do (vw_prep, vw_classify_volume,
  *    vw_rle_build, vw_phantom).  Option structs have an _init that sets
  *    the defaults: call it, then set fields by name (never initialize one
@@ -167,8 +168,8 @@ const char *vw_version(void);
 /* The input of the pipeline: a regular 3-D grid of scalar samples f0 of
  * any of eight types (the paper's f0 at the voxel centers), with a
  * physical voxel spacing.
- * Made by the readers (section 3), by vw_volume_new (zero-filled) or by
- * vw_phantom. */
+ * Made by the readers (section 3), by vw_volume_new (zero-filled), by
+ * vw_volume_wrap (over the caller's own samples) or by vw_phantom. */
 
 typedef enum vw_type {
     VW_U8 = 1, VW_I8, VW_U16, VW_I16, VW_U32, VW_I32, VW_F32, VW_F64
@@ -189,8 +190,11 @@ typedef struct vw_volume {
     size_t dim[3];      /* each >= 1 */
     double spacing[3];  /* physical size of a voxel, finite and > 0 */
     vw_type type;
-    void *data;         /* owned by the volume */
+    void *data;         /* the samples (see owned) */
     char format[16];    /* reader that produced it ("nrrd", ...), or "" */
+    int owned;          /* 1: data is freed by vw_volume_free (every
+                           function that makes a volume but
+                           vw_volume_wrap); 0: borrowed from the caller */
 } vw_volume;
 
 /* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for
@@ -198,7 +202,16 @@ typedef struct vw_volume {
  * *out is the caller's: vw_volume_free. */
 int vw_volume_new(vw_ctx *ctx, vw_volume **out, const size_t dim[3],
                   vw_type type);
-/* Frees the volume and its data.  Accepts NULL. */
+/* A volume over the caller's samples (no copy): `data` holds size bytes,
+ * at least dim[0]*dim[1]*dim[2] voxels of `type` in the layout above,
+ * aligned for the type; spacing 1 (set vol->spacing after).  VW_ERR_ARG
+ * for a NULL, misaligned or too small buffer or a bad type or dimension,
+ * VW_ERR_LIMIT if the dimensions overflow.  The buffer is borrowed: it
+ * must outlive the volume, the library only reads it, and vw_volume_free
+ * frees the volume but not the buffer. */
+int vw_volume_wrap(vw_ctx *ctx, vw_volume **out, const size_t dim[3], vw_type type,
+                   void *data, size_t size);
+/* Frees the volume and, if owned, its data.  Accepts NULL. */
 void vw_volume_free(vw_volume *vol);
 size_t vw_volume_count(const vw_volume *vol); /* number of voxels */
 /* Value of voxel (i, j, k) as a double (no bounds check). */

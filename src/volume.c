@@ -1,6 +1,7 @@
 /* volume.c - the scalar volume model. */
 #include "vw_internal.h"
 
+#include <stdint.h>
 #include <string.h>
 #include <strings.h>
 
@@ -46,31 +47,78 @@ int vw_type_parse(const char *name, vw_type *out)
     return VW_ERR_ARG;
 }
 
-int vw_volume_new(vw_ctx *ctx, vw_volume **out, const size_t dim[3], vw_type type)
+/* The checks vw_volume_new and vw_volume_wrap share: a known type, each
+ * dimension >= 1, and a byte count that fits in size_t (into *bytes). */
+static int check_shape(vw_ctx *ctx, const size_t dim[3], vw_type type, size_t *bytes)
 {
-    size_t esize = vw_type_size(type), count, bytes;
-    *out = NULL;
+    size_t esize = vw_type_size(type), count;
     if (!esize)
         return vw__err(ctx, VW_ERR_ARG, "unknown voxel type %d", (int)type);
     if (dim[0] < 1 || dim[1] < 1 || dim[2] < 1)
         return vw__err(ctx, VW_ERR_ARG, "volume dimensions %zux%zux%zu: each must be >= 1",
                        dim[0], dim[1], dim[2]);
-    if (!vw__mul3(dim[0], dim[1], dim[2], &count) || !vw__mul(count, esize, &bytes))
+    if (!vw__mul3(dim[0], dim[1], dim[2], &count) || !vw__mul(count, esize, bytes))
         return vw__err(ctx, VW_ERR_LIMIT, "volume dimensions %zux%zux%zu of %s overflow the "
                        "address space", dim[0], dim[1], dim[2], vw_type_name(type));
+    return VW_OK;
+}
+
+/* The volume object around `data`, which it owns or borrows. */
+static vw_volume *make_volume(vw_ctx *ctx, const size_t dim[3], vw_type type)
+{
     vw_volume *v = vw__calloc(ctx, 1, sizeof *v);
     if (!v)
+        return NULL;
+    v->ctx = ctx;
+    memcpy(v->dim, dim, sizeof v->dim);
+    v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
+    v->type = type;
+    return v;
+}
+
+int vw_volume_new(vw_ctx *ctx, vw_volume **out, const size_t dim[3], vw_type type)
+{
+    size_t bytes;
+    *out = NULL;
+    int st = check_shape(ctx, dim, type, &bytes);
+    if (st)
+        return st;
+    vw_volume *v = make_volume(ctx, dim, type);
+    if (!v)
         return ctx->status;
-    v->data = vw__calloc(ctx, count, esize);
+    v->data = vw__calloc(ctx, bytes / vw_type_size(type), vw_type_size(type));
     if (!v->data) {
         vw__free(ctx, v);
         return vw__err_prefix(ctx, "allocating a %zux%zux%zu %s volume", dim[0], dim[1],
                               dim[2], vw_type_name(type));
     }
-    v->ctx = ctx;
-    memcpy(v->dim, dim, sizeof v->dim);
-    v->spacing[0] = v->spacing[1] = v->spacing[2] = 1.0;
-    v->type = type;
+    v->owned = 1;
+    *out = v;
+    return VW_OK;
+}
+
+int vw_volume_wrap(vw_ctx *ctx, vw_volume **out, const size_t dim[3], vw_type type,
+                   void *data, size_t size)
+{
+    size_t bytes;
+    *out = NULL;
+    int st = check_shape(ctx, dim, type, &bytes);
+    if (st)
+        return st;
+    if (!data)
+        return vw__err(ctx, VW_ERR_ARG, "wrapping a volume: no buffer");
+    /* the readers of a volume load whole samples: a misaligned buffer
+     * would make every access undefined behaviour, not merely slow */
+    if ((uintptr_t)data % vw_type_size(type))
+        return vw__err(ctx, VW_ERR_ARG, "wrapping a volume: buffer not aligned for %s samples",
+                       vw_type_name(type));
+    if (size < bytes)
+        return vw__err(ctx, VW_ERR_ARG, "wrapping a %zux%zux%zu %s volume: buffer of %zu bytes, "
+                       "%zu needed", dim[0], dim[1], dim[2], vw_type_name(type), size, bytes);
+    vw_volume *v = make_volume(ctx, dim, type);
+    if (!v)
+        return ctx->status;
+    v->data = data;
     *out = v;
     return VW_OK;
 }
@@ -79,7 +127,8 @@ void vw_volume_free(vw_volume *vol)
 {
     if (!vol)
         return;
-    vw__free(vol->ctx, vol->data);
+    if (vol->owned)
+        vw__free(vol->ctx, vol->data);
     vw__free(vol->ctx, vol);
 }
 
