@@ -821,7 +821,8 @@ double vw_view_scale(const vw_view *view, const size_t dim[3],
  * shear-warp renderer (Lacroute and Levoy 1994) over its run-length
  * encodings.  Both render into a caller-provided vw_image (section 10) and
  * follow one convention, written next to vw_raycast, so that their images
- * agree pixel by pixel within the interpolation they differ in. */
+ * can be compared pixel by pixel: they differ only in how they
+ * interpolate. */
 
 /* ---- rendering options shared by both renderers ---- */
 
@@ -957,7 +958,8 @@ typedef int (*vw_write_fn)(void *user, const void *data, size_t n);
 int vw_png_write_cb(vw_ctx *ctx, vw_write_fn write, void *user, const vw_image *img,
                     int level);
 /* Reads a PNG (any libpng-supported kind: palette and < 8 bits are
- * expanded; 16-bit kept as 16-bit in machine order) into a new image. */
+ * expanded; 16-bit kept as 16-bit in machine order) into a new image
+ * (*out, the caller's: vw_image_free). */
 int vw_png_read(vw_ctx *ctx, vw_image **out, const char *path);
 
 /* Writing images in other formats, by extension. */
@@ -984,7 +986,9 @@ typedef struct vw_gif vw_gif;
 int vw_gif_open(vw_ctx *ctx, vw_gif **out, const char *path, int width, int height,
                 double fps);
 int vw_gif_add(vw_gif *gif, const vw_image *frame);
-/* Finishes the file and renames it into place; frees the writer. */
+/* *out is finished by vw_gif_close or dropped by vw_gif_free, one of the
+ * two.  Finishes the file and renames it into place; frees the writer
+ * whatever the outcome (on failure no file is left). */
 int vw_gif_close(vw_gif *gif);
 /* Discards an unfinished GIF (no file left behind); accepts NULL. */
 void vw_gif_free(vw_gif *gif);
