@@ -270,11 +270,18 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_
     if (ctx->pool && ctx->pool->nthreads < nt - 1)
         vw__pool_free(ctx);
     if (!ctx->pool) {
-        int st = pool_start(ctx, nt - 1);
-        if (st != VW_OK) {
+        /* A pool that cannot start is not the caller's failure: the work
+         * runs serially, with the same result, and the context's status
+         * and message stay as they were before the attempt. */
+        int status = ctx->status;
+        char err[VW_ERRLEN];
+        memcpy(err, ctx->err, sizeof err);
+        if (pool_start(ctx, nt - 1) != VW_OK) {
             vw__pool_free(ctx);
+            ctx->status = status;
+            memcpy(ctx->err, err, sizeof err);
             run_serial(n, chunk, fn, arg);
-            return st;
+            return VW_OK;
         }
     }
     vw_pool *p = ctx->pool;

@@ -60,7 +60,9 @@ int vw__check_budget(vw_ctx *ctx, size_t size, const char *what);
 /* Overflow-checked size arithmetic: return 0 on overflow. */
 int vw__mul(size_t a, size_t b, size_t *out);
 int vw__mul3(size_t a, size_t b, size_t c, size_t *out);
+int vw__add(size_t a, size_t b, size_t *out);
 
+/* ---- factor.c ---- */
 /* The axis order of principal axis c (factor.c): perm = { i', j', k' = c },
  * i' along the scanlines, j' the rows of a slice: (c + 1, c + 2) mod 3,
  * swapped when spacing says axis c + 1 is coarser than c + 2 (j' is the
@@ -81,7 +83,6 @@ int vw__supersample_auto(const double spacing[3], int c, int which);
 /* The pixels per voxel a setting gives (vw_shearwarp_set_supersample's
  * ss: > 0 forced, 0 automatic, -N automatic but at most N). */
 int vw__supersample_pick(int ss, const double spacing[3], int c, int which);
-int vw__add(size_t a, size_t b, size_t *out);
 
 /* ---- volume.c ---- */
 /* The n-th element of an array of `type` as a double. */
@@ -93,8 +94,8 @@ double vw__sample_get(const void *data, vw_type type, size_t n);
  * `worker` is in [0, threads) and identifies per-worker scratch.  Chunks
  * are dealt dynamically, so fn must make each item's result independent of
  * which worker computes it (that is what keeps images bit-identical).
- * Returns VW_OK, or an error if the pool could not be started (then fn was
- * run serially). */
+ * Returns VW_OK: if the pool cannot start, fn runs serially on the calling
+ * thread (the same result) and the context's error is left as it was. */
 typedef void (*vw_range_fn)(void *arg, size_t begin, size_t end, int worker);
 int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk,
                      vw_range_fn fn, void *arg);

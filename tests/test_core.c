@@ -154,6 +154,40 @@ static void test_parallel_for(void **state)
     vw_ctx_free(ctx);
 }
 
+/* An allocator that fails every allocation once armed. */
+static void *armed_malloc(size_t n, void *u)
+{
+    return *(int *)u ? NULL : malloc(n);
+}
+
+/* A pool that cannot start: the items run serially, the call succeeds and
+ * an error the context held before is still there, unchanged. */
+static void test_parallel_for_pool_fails(void **state)
+{
+    (void)state;
+    int armed = 0;
+    vw_allocator al = { armed_malloc, NULL, NULL, &armed };
+    vw_ctx *ctx = vw_ctx_new(&al);
+    assert_non_null(ctx);
+    long out[1000];
+    sq_arg a = { out };
+    armed = 1;
+    memset(out, 0, sizeof out);
+    assert_int_equal(vw__parallel_for(ctx, 2, 1000, 7, square, &a), VW_OK);
+    for (size_t n = 0; n < 1000; n++)
+        assert_int_equal(out[n], (long)(n * n));
+    assert_int_equal(vw_ctx_status(ctx), VW_OK);
+    assert_string_equal(vw_ctx_error(ctx), "");
+    vw__err(ctx, VW_ERR_IO, "an earlier error");
+    memset(out, 0, sizeof out);
+    assert_int_equal(vw__parallel_for(ctx, 2, 1000, 7, square, &a), VW_OK);
+    assert_int_equal(out[999], 999L * 999);
+    assert_int_equal(vw_ctx_status(ctx), VW_ERR_IO);
+    assert_string_equal(vw_ctx_error(ctx), "an earlier error");
+    armed = 0;
+    vw_ctx_free(ctx);
+}
+
 /* Apply M to a voxel position. */
 static void apply(const double M[3][4], const double p[3], double q[3])
 {
@@ -248,6 +282,7 @@ int main(void)
         cmocka_unit_test(test_alloc_hook_misaligned_realloc),
         cmocka_unit_test(test_volume_overflow),
         cmocka_unit_test(test_parallel_for),
+        cmocka_unit_test(test_parallel_for_pool_fails),
         cmocka_unit_test(test_camera_axis_view),
         cmocka_unit_test(test_camera_oblique_is_similarity),
     };
