@@ -110,14 +110,14 @@ cli_pipeline *cli_pipeline_new(void);
 void cli_pipeline_free(cli_pipeline *p);
 /* Fills up to `max` option groups; returns how many. */
 int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max);
-/* Reads `path` (a volume in any supported format, or a .vwc cache) and
- * makes the classified volume with the options given, recording the load,
- * prep and classify times in *t (may be NULL).  Errors are printed as
- * "voxwarp CMD: ..."; returns CLI_OK, CLI_FAIL or CLI_USAGE. */
 /* The up axis (0..2) and sign of the reference view for which the shading
  * is computed (default +z): set it to the first view's before loading, so
  * --light is where the option says in that picture. */
 void cli_pipeline_set_up(cli_pipeline *p, int axis, int sign);
+/* Reads `path` (a volume in any supported format, or a .vwc cache) and
+ * makes the classified volume with the options given, recording the load,
+ * prep and classify times in *t (may be NULL).  Errors are printed as
+ * "voxwarp CMD: ..."; returns CLI_OK, CLI_FAIL or CLI_USAGE. */
 int cli_pipeline_load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out, cli_timings *t);
 /* The same for the shear-warp renderer: the run-length encodings with
