@@ -1,6 +1,6 @@
 /* camera.c - the orthographic view and the one object-to-image matrix that
  * both renderers use. */
-#include "vw_internal.h"
+#include "render_common.h"
 
 #include <math.h>
 #include <string.h>
@@ -26,12 +26,10 @@ static void matmul3(double out[3][3], const double a[3][3], const double b[3][3]
 /* Radius of the bounding sphere of the voxel centers, never zero. */
 static double bounding_radius(const size_t dim[3], const double spacing[3])
 {
-    double r2 = 0, smin = spacing[0];
+    double r2 = 0, smin = vw__spacing_min(spacing);
     for (int a = 0; a < 3; a++) {
         double e = (double)(dim[a] - 1) * spacing[a];
         r2 += e * e;
-        if (spacing[a] < smin)
-            smin = spacing[a];
     }
     double r = 0.5 * sqrt(r2);
     return r > 0.5 * smin ? r : 0.5 * smin;
@@ -97,11 +95,3 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_
     return VW_OK;
 }
 
-void vw_render_opts_init(vw_render_opts *opts)
-{
-    memset(opts, 0, sizeof *opts);
-    opts->early_termination = 1.0;
-    opts->min_opacity = 0.0;
-    opts->step = 1.0;
-    opts->rays_per_pixel = 1;
-}

@@ -42,15 +42,6 @@
  * branches; 10000, one interval per line, costs 20% more). */
 #define GAP 6
 
-void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte)
-{
-    for (int a = 0; a < 256; a++) {
-        double ac = a <= min_byte ? 0.0 : 1.0 - pow(1.0 - a / 255.0, exponent);
-        alpha[a] = (float)ac;
-        cscale[a] = (float)(ac / 255.0);
-    }
-}
-
 typedef struct line {
     float *buf;   /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
     int32_t *iv;  /* decoded voxel intervals [iv[2n], iv[2n+1]) */
@@ -525,12 +516,18 @@ static line *get_line(const vw__composite_job *job, scratch *s, long row, const 
 static void band(void *varg, size_t begin, size_t end, int worker)
 {
     vw__composite_job *job = varg;
-    if (vw_ctx_interrupted(job->ctx))
-        return;
     const vw_factor *f = job->f;
     const vw__rle_axis *ax = job->ax;
     const int nc = job->nc;
     const int32_t W = f->width;
+    if (vw_ctx_interrupted(job->ctx)) {
+        /* nothing written: vw__composite still reads these rows' spans */
+        for (size_t v = begin; v < end; v++) {
+            job->row_lo[v] = W;
+            job->row_hi[v] = 0;
+        }
+        return;
+    }
     scratch s;
     scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
     s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */

@@ -9,7 +9,7 @@
  * per slice in (i', j'), so sliding slice k' by (si k', sj k') makes every
  * ray perpendicular to the slices.  What remains of M is a 2-D affine map
  * of the sheared (intermediate) image. */
-#include "vw_internal.h"
+#include "render_common.h"
 
 #include <math.h>
 #include <string.h>
@@ -35,7 +35,7 @@ int vw__supersample_auto(const double spacing[3], int c, int which)
 {
     int perm[3];
     vw__axis_perm(c, spacing, perm);
-    double h = fmin(spacing[0], fmin(spacing[1], spacing[2]));
+    double h = vw__spacing_min(spacing);
     double r = spacing[perm[which]] / h;
     if (!(r >= 1.5))
         return 1;

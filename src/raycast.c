@@ -14,7 +14,7 @@
  * neighbouring pixels never see a different sampling phase.  Rays are
  * traced front to back (decreasing z) so that early termination can stop
  * them; without it this is exactly the back-to-front sum of equation 1. */
-#include "vw_internal.h"
+#include "render_common.h"
 
 #include <math.h>
 #include <string.h>
@@ -215,17 +215,7 @@ static int check_args(vw_ctx *ctx, const vw_image *out, const vw_classified *cv,
     if (o->rays_per_pixel < 1 || o->rays_per_pixel > 16)
         return vw__err(ctx, VW_ERR_ARG, "ray casting: %d rays per pixel: must be 1..16",
                        o->rays_per_pixel);
-    if (!(o->early_termination > 0 && o->early_termination <= 1))
-        return vw__err(ctx, VW_ERR_ARG, "ray casting: early termination %g: must be in (0, 1]",
-                       o->early_termination);
-    if (!(o->min_opacity >= 0 && o->min_opacity < 1))
-        return vw__err(ctx, VW_ERR_ARG, "ray casting: minimum opacity %g: must be in [0, 1)",
-                       o->min_opacity);
-    for (int c = 0; c < 3; c++)
-        if (!(o->background[c] >= 0 && o->background[c] <= 1))
-            return vw__err(ctx, VW_ERR_ARG, "ray casting: background %g: must be in 0..1",
-                           o->background[c]);
-    return VW_OK;
+    return vw__render_opts_check(ctx, "ray casting", o);
 }
 
 int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
@@ -266,18 +256,11 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     }
     /* The sample spacing L = step * L0 (physical); image units are pixels,
      * scale pixels per physical unit. */
-    double L0 = cv->spacing[0];
-    for (int a = 1; a < 3; a++)
-        if (cv->spacing[a] < L0)
-            L0 = cv->spacing[a];
-    j.zstep = opts->step * L0 * vw_view_scale(view, cv->dim, cv->spacing);
+    j.zstep = opts->step * vw__spacing_min(cv->spacing) * vw_view_scale(view, cv->dim, cv->spacing);
 
     /* Per-voxel opacity correction for L / L0 = step, once per render. */
-    for (int a = 0; a < 256; a++) {
-        double a0 = a / 255.0;
-        j.alpha[a] = a0 <= opts->min_opacity ? 0.0 : 1.0 - pow(1.0 - a0, opts->step);
-        j.cscale[a] = j.alpha[a] / 255.0;
-    }
+    vw__opacity_correct(j.alpha, j.cscale, opts->step,
+                        vw__opacity_threshold(opts->min_opacity));
     if (j.nc == 1) {
         j.bg[0] = (opts->background[0] + opts->background[1] + opts->background[2]) / 3.0;
     } else {
@@ -286,10 +269,9 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     }
 
     int nt = vw__threads(ctx, opts->threads);
-    /* If the pool cannot start, the rows were rendered serially: the image
-     * is complete and the same, so that is not an error of the render. */
-    if (vw__parallel_for(ctx, nt, (size_t)out->height, 1, render_rows, &j) != VW_OK)
-        vw_ctx_clear_error(ctx);
+    st = vw__parallel_for(ctx, nt, (size_t)out->height, 1, render_rows, &j);
+    if (st != VW_OK)
+        return st;
     if (vw_ctx_interrupted(ctx))
         return vw__err(ctx, VW_ERR_INTERRUPTED, "ray casting: interrupted");
     return VW_OK;

@@ -8,15 +8,6 @@
 
 #include <string.h>
 
-int vw__opacity_threshold(double min_opacity)
-{
-    int t = -1;
-    for (int a = 0; a < 256; a++)
-        if (a / 255.0 <= min_opacity)
-            t = a;
-    return t;
-}
-
 /* ---- the builder ----
  *
  * The encodings are built from z-slices delivered in increasing order,

@@ -156,18 +156,11 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         out->channels != rle->color || out->depth != 8)
         return vw__err(ctx, VW_ERR_ARG, "shear-warp: the output image must be %dx%d, %d "
                        "channel(s), 8 bits", view->width, view->height, rle->color);
-    if (!(opts->early_termination > 0 && opts->early_termination <= 1))
-        return vw__err(ctx, VW_ERR_ARG, "shear-warp: early termination %g: must be in (0, 1]",
-                       opts->early_termination);
-    if (!(opts->min_opacity >= 0 && opts->min_opacity < 1))
-        return vw__err(ctx, VW_ERR_ARG, "shear-warp: minimum opacity %g: must be in [0, 1)",
-                       opts->min_opacity);
-    for (int c = 0; c < 3; c++)
-        if (!(opts->background[c] >= 0 && opts->background[c] <= 1))
-            return vw__err(ctx, VW_ERR_ARG, "shear-warp: background %g: must be in 0..1",
-                           opts->background[c]);
+    int st = vw__render_opts_check(ctx, "shear-warp", opts);
+    if (st != VW_OK)
+        return st;
     double M[3][4];
-    int st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
+    st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
     if (st != VW_OK)
         return st;
     vw_factor *f = &sw->f;
@@ -181,15 +174,11 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         return st;
 
     /* Opacity correction for the sheared sample spacing, once per view. */
-    double l0 = rle->spacing[0];
-    for (int a = 1; a < 3; a++)
-        if (rle->spacing[a] < l0)
-            l0 = rle->spacing[a];
     float alpha[256], cscale[256];
     int min_byte = vw__opacity_threshold(opts->min_opacity);
     if (min_byte < rle->min_byte)
         min_byte = rle->min_byte;
-    vw__opacity_tables(alpha, cscale, f->sample_length / l0, min_byte);
+    vw__opacity_tables(alpha, cscale, f->sample_length / vw__spacing_min(rle->spacing), min_byte);
 
     sw->stride = (size_t)f->width * nc;
     vw__fiximg fx = { .fix = sw->fix, .lanes = nc == 4 ? 4 : 1, .W = f->width,

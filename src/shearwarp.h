@@ -3,7 +3,7 @@
 #ifndef VW_SHEARWARP_H
 #define VW_SHEARWARP_H
 
-#include "vw_internal.h"
+#include "render_common.h"
 
 /* One principal axis's encoding.  Scanline s = k' * nj + j' (slice k',
  * row j') is a list of byte run lengths along i', alternately transparent
@@ -32,15 +32,6 @@ struct vw_rle {
     size_t nvox;        /* non-transparent voxels */
     vw__rle_axis axis[3];
 };
-
-/* The largest 8-bit opacity a with a / 255 <= min_opacity (-1 if none):
- * the one comparison both renderers use for "transparent". */
-int vw__opacity_threshold(double min_opacity);
-
-/* Per-view tables of the shared convention: for opacity byte a,
- * alpha[a] = 1 - (1 - a/255)^(L/L0) and cscale[a] = alpha[a] / 255 (so a
- * color byte c premultiplies to c * cscale[a]); bytes <= min_byte are 0. */
-void vw__opacity_tables(float alpha[256], float cscale[256], double exponent, int min_byte);
 
 /* The warp's input (warp.c): the intermediate image with the background
  * composited, C + (1 - A) bg, as 15-bit fixed point (value * 255 * 128):

@@ -531,6 +531,108 @@ static void test_vs_raycast_supersampled_cubic(void **state)
     check_supersample_gain(dim, sp, 1.0, 0.0, 2.5, 2, 38.0);
 }
 
+/* An interrupted compositing writes no pixel, and the spans of written
+ * pixels it leaves behind say so (the bands that stop still mark their
+ * rows empty), whatever the row arrays held from before. */
+static void test_composite_interrupted_spans(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 16, 16, 16 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = ball(ctx, dim, sp, 1);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 32;
+    view.azimuth = 20;
+    double M[3][4];
+    vw_factor f;
+    assert_int_equal(vw_view_matrix(ctx, M, &view, dim, sp), VW_OK);
+    assert_int_equal(vw__factor(ctx, &f, M, dim, sp, 0), VW_OK);
+    int nc = 2;
+    size_t h = (size_t)f.height;
+    float *img = calloc((size_t)f.width * h * nc, sizeof *img);
+    int16_t *fix = calloc(vw__fix_samples((size_t)f.width, h), sizeof *fix);
+    int32_t *rows = malloc(2 * h * sizeof *rows);
+    size_t per = vw__composite_scratch(f.ni, (size_t)f.width);
+    char *scratch = malloc(per);
+    assert_true(img && fix && rows && scratch);
+    for (size_t v = 0; v < h; v++) { /* spans a previous frame left */
+        rows[v] = 0;
+        rows[h + v] = 7;
+    }
+    float alpha[256], cscale[256];
+    vw__opacity_tables(alpha, cscale, f.sample_length, -1);
+    vw__fiximg fx = { .fix = fix, .lanes = 1, .W = f.width, .H = f.height };
+    fx.fstride = (size_t)(f.width + 2 * VW__PAD);
+    vw__composite_job job = {
+        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .alpha = alpha, .cscale = cscale,
+        .early = 1.0f, .img = img, .stride = (size_t)f.width * nc, .fx = &fx,
+        .row_lo = rows, .row_hi = rows + h, .scratch = scratch, .scratch_bytes = per,
+        .ctx = ctx,
+    };
+    vw_ctx_interrupt(ctx);
+    assert_int_equal(vw__composite(&job, 1), VW_OK);
+    for (size_t v = 0; v < h; v++)
+        assert_true(rows[v] >= rows[h + v]);
+    assert_true(fx.u0 >= fx.u1 && fx.v0 >= fx.v1);
+    free(img);
+    free(fix);
+    free(rows);
+    free(scratch);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+/* An allocator that fails every allocation once armed. */
+static void *armed_malloc(size_t n, void *u)
+{
+    return *(int *)u ? NULL : malloc(n);
+}
+
+/* A worker pool that cannot start does not fail the frame: it is rendered
+ * on the calling thread, the same image, and the context holds no error. */
+static void test_pool_failure_renders(void **state)
+{
+    (void)state;
+    int armed = 0;
+    vw_allocator al = { armed_malloc, NULL, NULL, &armed };
+    vw_ctx *ctx = vw_ctx_new(&al);
+    vw_ctx_set_threads(ctx, 2);
+    size_t dim[3] = { 16, 16, 16 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = ball(ctx, dim, sp, 3);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 48;
+    view.azimuth = 30;
+    view.elevation = 15;
+    vw_image *ia = image_for(ctx, &view, 3), *ib = image_for(ctx, &view, 3);
+    assert_int_equal(vw_shearwarp_render(sw, ia, &view, NULL), VW_OK);
+    vw__pool_free(ctx); /* the next frame starts the pool again */
+    armed = 1;
+    assert_int_equal(vw_shearwarp_render(sw, ib, &view, NULL), VW_OK);
+    assert_int_equal(vw_ctx_status(ctx), VW_OK);
+    assert_int_equal(vw_raycast(ctx, ib, cv, &view, NULL), VW_OK);
+    assert_int_equal(vw_ctx_status(ctx), VW_OK);
+    assert_int_equal(vw_shearwarp_render(sw, ib, &view, NULL), VW_OK);
+    armed = 0;
+    assert_memory_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
+    vw_image_free(ia);
+    vw_image_free(ib);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -540,6 +642,8 @@ int main(void)
         cmocka_unit_test(test_slice_aligned_supersampled),
         cmocka_unit_test(test_supersample_raised_after_first_frame),
         cmocka_unit_test(test_slab_closed_form),
+        cmocka_unit_test(test_composite_interrupted_spans),
+        cmocka_unit_test(test_pool_failure_renders),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_no_allocation_per_frame),
         cmocka_unit_test(test_vs_raycast_gray),
