@@ -11,8 +11,8 @@
 /* ---- the builder ----
  *
  * The encodings are built from z-slices delivered in increasing order,
- * so that nobody needs the dense classified volume (issue 10's memory
- * budget), in two phases:
+ * so that nobody needs the dense classified volume (the precompute's
+ * memory stays near the encodings' size), in two phases:
  *
  *  A. per slab of slices: one opacity bit per voxel (the mask, 1/16 of a
  *     gray classified volume) and the opaque voxels packed in memory

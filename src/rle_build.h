@@ -28,7 +28,7 @@ int vw__rle_stream(vw_ctx *ctx, vw_rle **out, const size_t dim[3], const double 
                    int color, double min_opacity, const vw__slice_src *src);
 /* The same with each axis's i', j', k' given (perm[c][2] == c; NULL:
  * vw__axis_perm's), so that tests reach every scanline order whatever
- * vw__axis_perm decides today.  The renderer must use vw__axis_perm's. */
+ * vw__axis_perm decides.  The renderer must use vw__axis_perm's. */
 int vw__rle_stream_perm(vw_ctx *ctx, vw_rle **out, const size_t dim[3],
                         const double spacing[3], int color, double min_opacity,
                         const vw__slice_src *src, const int perm[3][3]);

@@ -633,6 +633,92 @@ static void test_pool_failure_renders(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The renderer object renders what the renderer of its kind renders with
+ * the same options, from a classified volume or from shared encodings,
+ * and rejects what they reject when it is made. */
+static void test_renderer_object(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 16, 12, 10 };
+    double sp[3] = { 1, 1, 2 };
+    vw_classified *cv = ball(ctx, dim, sp, 3);
+    vw_renderer_opts o;
+    vw_renderer_opts_init(&o);
+    o.render.min_opacity = 0.05;
+    o.render.early_termination = 0.95;
+    o.render.background[1] = 0.5;
+    o.warp_filter = VW_WARP_BICUBIC;
+    o.supersample = 2;
+    vw_view view;
+    vw_view_init(&view);
+    view.width = view.height = 40;
+    view.azimuth = 25;
+    view.elevation = -15;
+    size_t bytes = (size_t)40 * 40 * 3;
+    vw_image *want = image_for(ctx, &view, 3), *got = image_for(ctx, &view, 3);
+
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, o.render.min_opacity), VW_OK);
+    vw_shearwarp *sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_filter(sw, VW_WARP_BICUBIC), VW_OK);
+    assert_int_equal(vw_shearwarp_set_supersample(sw, 2), VW_OK);
+    assert_int_equal(vw_shearwarp_render(sw, want, &view, &o.render), VW_OK);
+    vw_renderer *r;
+    assert_int_equal(vw_renderer_new(ctx, &r, VW_RENDERER_SHEARWARP, &o, cv), VW_OK);
+    assert_int_equal(vw_renderer_get_kind(r), VW_RENDERER_SHEARWARP);
+    assert_int_equal(vw_renderer_render(r, got, &view), VW_OK);
+    assert_memory_equal(want->data, got->data, bytes);
+    vw_renderer_free(r);
+    memset(got->data, 0, bytes);
+    assert_int_equal(vw_renderer_new_rle(ctx, &r, &o, rle), VW_OK);
+    assert_int_equal(vw_renderer_render(r, got, &view), VW_OK);
+    assert_memory_equal(want->data, got->data, bytes);
+    vw_renderer_free(r);
+
+    o.render.rays_per_pixel = 2;
+    assert_int_equal(vw_raycast(ctx, want, cv, &view, &o.render), VW_OK);
+    assert_int_equal(vw_renderer_new(ctx, &r, VW_RENDERER_RAYCAST, &o, cv), VW_OK);
+    assert_int_equal(vw_renderer_get_kind(r), VW_RENDERER_RAYCAST);
+    assert_int_equal(vw_renderer_render(r, got, &view), VW_OK);
+    assert_memory_equal(want->data, got->data, bytes);
+    vw_renderer_free(r);
+    /* the options are copied when it is made */
+    vw_renderer_opts bad = o;
+    assert_int_equal(vw_renderer_new(ctx, &r, VW_RENDERER_RAYCAST, &bad, cv), VW_OK);
+    bad.render.early_termination = 0;
+    assert_int_equal(vw_renderer_render(r, got, &view), VW_OK);
+    vw_renderer_free(r);
+    assert_int_equal(vw_renderer_new(ctx, &r, VW_RENDERER_RAYCAST, &bad, cv), VW_OK);
+    assert_int_equal(vw_renderer_render(r, got, &view), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "ray casting: early termination"));
+    vw_renderer_free(r);
+
+    size_t before = vw_ctx_memory_in_use(ctx);
+    assert_int_equal(vw_renderer_new(ctx, &r, (vw_renderer_kind)7, &o, cv), VW_ERR_ARG);
+    assert_null(r);
+    assert_int_equal(vw_renderer_new(ctx, &r, VW_RENDERER_RAYCAST, NULL, NULL), VW_ERR_ARG);
+    assert_null(r);
+    bad = o;
+    bad.warp_filter = (vw_warp_filter)5;
+    assert_int_equal(vw_renderer_new(ctx, &r, VW_RENDERER_SHEARWARP, &bad, cv), VW_ERR_ARG);
+    assert_null(r);
+    bad = o;
+    bad.supersample = VW_SUPERSAMPLE_MAX + 1;
+    assert_int_equal(vw_renderer_new_rle(ctx, &r, &bad, rle), VW_ERR_ARG);
+    assert_null(r);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), before);
+    vw_renderer_free(NULL);
+
+    vw_image_free(want);
+    vw_image_free(got);
+    vw_shearwarp_free(sw);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -644,6 +730,7 @@ int main(void)
         cmocka_unit_test(test_slab_closed_form),
         cmocka_unit_test(test_composite_interrupted_spans),
         cmocka_unit_test(test_pool_failure_renders),
+        cmocka_unit_test(test_renderer_object),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_no_allocation_per_frame),
         cmocka_unit_test(test_vs_raycast_gray),

@@ -138,39 +138,18 @@ const char *cli_pipeline_params(const cli_pipeline *p);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */
-enum { CLI_SHEARWARP = 0, CLI_RAYCAST = 1 };
 typedef struct cli_view {
     vw_view view;
-    vw_render_opts ropts;
-    int renderer;   /* CLI_SHEARWARP (default) or CLI_RAYCAST */
+    vw_renderer_kind renderer; /* VW_RENDERER_SHEARWARP (default) or _RAYCAST */
+    vw_renderer_opts ropts;    /* the options of vw_renderer_new */
     const char *cmd; /* command name for option errors (cli_view_init: "") */
     int up_given;   /* --up was given (else the default up axis applies) */
-    int warp_filter; /* shearwarp: VW_WARP_BILINEAR (default) or VW_WARP_BICUBIC */
-    int supersample; /* shearwarp: rows per voxel row, 0 = automatic (default) */
 } cli_view;
 void cli_view_init(cli_view *v);
 int cli_view_groups(cli_view *v, cli_group *groups, int max);
 /* Unless --up was given, sets the up axis that shows the volume in `path`
  * upright: +z, or -y for VolPack .den files.  Call after parsing. */
 void cli_view_default_up(cli_view *v, const char *path);
-
-/* A renderer chosen by the options: shear-warp (builds the run-length
- * encodings once) or the ray caster.  Renders any number of views; one
- * renderer per thread (several may share cv, each with its own ctx).
- * cli_renderer_new prints its errors as "voxwarp CMD: ..." and returns
- * CLI_OK or CLI_FAIL; cv and ctx must outlive the renderer. */
-typedef struct cli_renderer cli_renderer;
-int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_classified *cv,
-                     cli_renderer **out);
-/* A shear-warp renderer over encodings made already (e.g. by
- * cli_pipeline_load_rle); it takes ownership of rle (freed with the
- * renderer, or here on failure). */
-int cli_renderer_new_rle(const char *cmd, const cli_view *v, vw_ctx *ctx, vw_rle *rle,
-                         cli_renderer **out);
-/* Renders `view` into img (width x height of the view, cv->color channels,
- * 8 bits).  Returns a vw_status. */
-int cli_renderer_render(cli_renderer *r, vw_image *img, const vw_view *view);
-void cli_renderer_free(cli_renderer *r);
 
 /* ---- frames.c: rotation sequences (rotate) ---- */
 /* Checks an output name pattern: exactly one frame-number field %d, %Nd or

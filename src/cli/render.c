@@ -67,7 +67,7 @@ static void print_json(const cli_timings *t, const cli_view *v, const char *outp
     printf("\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
            "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
            "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
-           v->renderer == CLI_RAYCAST ? "raycast" : "shearwarp", v->view.width, v->view.height,
+           v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width, v->view.height,
            t->load, t->prep, t->classify, t->encode, t->render, t->write, total);
 }
 
@@ -106,41 +106,46 @@ int cmd_render(int argc, char **argv)
         return CLI_FAIL;
     }
     cli_install_signals(ctx);
-    vw_ctx_set_threads(ctx, v.ropts.threads);
+    vw_ctx_set_threads(ctx, v.ropts.render.threads);
     cli_timings t;
     memset(&t, 0, sizeof t);
     vw_classified *cv = NULL;
-    cli_renderer *r = NULL;
+    vw_rle *rle = NULL;
+    vw_renderer *r = NULL;
     vw_image *img = NULL;
     cli_view_default_up(&v, pos[0]);
     cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
     int color;
     double t0;
-    if (v.renderer == CLI_SHEARWARP) {
+    if (v.renderer == VW_RENDERER_SHEARWARP) {
         /* the low-memory path: straight to the encodings, no dense volume */
-        vw_rle *rle = NULL;
-        rc = cli_pipeline_load_rle(CMD, p, ctx, pos[0], v.ropts.min_opacity, &rle, &t);
+        rc = cli_pipeline_load_rle(CMD, p, ctx, pos[0], v.ropts.render.min_opacity, &rle, &t);
         if (rc != CLI_OK)
             goto done;
         vw_rle_info(rle, NULL, NULL, &color);
         t0 = cli_now();
-        rc = cli_renderer_new_rle(CMD, &v, ctx, rle, &r);
+        int st = vw_renderer_new_rle(ctx, &r, &v.ropts, rle);
         t.encode += cli_now() - t0;
+        if (st != VW_OK) {
+            rc = cli_lib_error(CMD, ctx);
+            goto done;
+        }
     } else {
         rc = cli_pipeline_load(CMD, p, ctx, pos[0], &cv, &t);
         if (rc != CLI_OK)
             goto done;
         color = cv->color;
-        rc = cli_renderer_new(CMD, &v, ctx, cv, &r);
+        if (vw_renderer_new(ctx, &r, v.renderer, &v.ropts, cv) != VW_OK) {
+            rc = cli_lib_error(CMD, ctx);
+            goto done;
+        }
     }
-    if (rc != CLI_OK)
-        goto done;
     if (vw_image_new(ctx, &img, v.view.width, v.view.height, color, 8) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;
     }
     t0 = cli_now();
-    if (cli_renderer_render(r, img, &v.view) != VW_OK) {
+    if (vw_renderer_render(r, img, &v.view) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;
     }
@@ -155,7 +160,8 @@ int cmd_render(int argc, char **argv)
         print_json(&t, &v, ra.output);
 done:
     vw_image_free(img);
-    cli_renderer_free(r);
+    vw_renderer_free(r);
+    vw_rle_free(rle);
     vw_classified_free(cv);
     cli_pipeline_free(p);
     vw_ctx_free(ctx);

@@ -10,11 +10,11 @@
  * (vw_rle_classify): the dense classified volume is never made.
  *
  * Parallelism is frame-parallel (frames.c): each of --jobs worker threads
- * has its own context, shear-warp renderer and image, renders whole frames
- * single-threaded and encodes them itself.  Measured on the 2-core
+ * has its own context, renderer (vw_renderer) and image, renders whole
+ * frames single-threaded and encodes them itself.  Measured on a 2-core
  * machine, this beats rendering each frame with all threads and encoding
- * it afterwards, because PNG compression then overlaps rendering (see
- * /work/notes/rotate.md).  The encodings are shared read-only.
+ * it afterwards, because PNG compression then overlaps rendering.  The
+ * encodings are shared read-only.
  *
  * Frame k is rendered exactly as `voxwarp render --azimuth A` renders it
  * (same view, same options, same renderer call; images are bit-identical
@@ -186,7 +186,7 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
 
 typedef struct worker {
     vw_ctx *ctx;
-    vw_shearwarp *sw;
+    vw_renderer *rdr;
     vw_image *img;
     uint8_t *rec;        /* stream record */
     double render_s, write_s;
@@ -216,8 +216,7 @@ static int render_frame(void *user, int wi, long k)
     vw_view view = r->v->view;
     view.azimuth = cli_frame_angle(r->o->from, r->o->to, r->o->frames, k);
     double t0 = cli_now();
-    int st = r->rle ? vw_shearwarp_render(w->sw, w->img, &view, &r->v->ropts)
-                    : vw_raycast(w->ctx, w->img, r->cv, &view, &r->v->ropts);
+    int st = vw_renderer_render(w->rdr, w->img, &view);
     double t1 = cli_now();
     w->render_s += t1 - t0;
     if (st)
@@ -301,11 +300,11 @@ static int workers_new(rotate_run *r, int threads_per_job)
         if (!w->ctx)
             return CLI_FAIL;
         vw_ctx_set_threads(w->ctx, threads_per_job);
-        /* the renderer set up as cli_renderer_new does for render, but
-         * over the one shared run-length encoding */
-        if ((r->rle && (vw_shearwarp_new(w->ctx, &w->sw, r->rle) ||
-                        vw_shearwarp_set_filter(w->sw, (vw_warp_filter)r->v->warp_filter) ||
-                        vw_shearwarp_set_supersample(w->sw, r->v->supersample))) ||
+        /* the renderer render makes, shear-warp over the one shared
+         * run-length encoding */
+        int st = r->rle ? vw_renderer_new_rle(w->ctx, &w->rdr, &r->v->ropts, r->rle)
+                        : vw_renderer_new(w->ctx, &w->rdr, r->v->renderer, &r->v->ropts, r->cv);
+        if (st != VW_OK ||
             vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->color, 8))
             return cli_lib_error(CMD, w->ctx);
         if (r->streaming && !(w->rec = malloc(r->rec_bytes)))
@@ -319,7 +318,7 @@ static void workers_free(rotate_run *r)
     if (!r->w)
         return;
     for (int i = 0; i < r->nworkers; i++) {
-        vw_shearwarp_free(r->w[i].sw);
+        vw_renderer_free(r->w[i].rdr);
         vw_image_free(r->w[i].img);
         free(r->w[i].rec);
         vw_ctx_free(r->w[i].ctx);
@@ -445,9 +444,10 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     vw_classified *cv = NULL;
     /* shear-warp: the low-memory precompute, straight from the volume to
      * the encodings (the raw volume is freed once classified, the dense
-     * classified volume never made: issue 10's memory budget) */
-    int rc = v->renderer == CLI_SHEARWARP
-                 ? cli_pipeline_load_rle(CMD, p, r->ctx, input, v->ropts.min_opacity, &r->rle, &t)
+     * classified volume never made) */
+    int rc = v->renderer == VW_RENDERER_SHEARWARP
+                 ? cli_pipeline_load_rle(CMD, p, r->ctx, input, v->ropts.render.min_opacity,
+                                         &r->rle, &t)
                  : cli_pipeline_load(CMD, p, r->ctx, input, &cv, &t);
     if (rc)
         return cli_signal_status() ? cli_signal_status() : rc;
@@ -456,13 +456,15 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         vw_rle_info(r->rle, NULL, NULL, &r->color);
     else
         r->color = cv->color;
-    int threads = v->ropts.threads > 0 ? v->ropts.threads : vw_ctx_threads(r->ctx);
+    int threads = v->ropts.render.threads;
+    if (threads <= 0)
+        threads = vw_ctx_threads(r->ctx);
     if (threads <= 0)
         threads = vw_cpu_count();
     /* Files: twice as many jobs as threads, because each frame file is
      * fsynced before its rename (the library's atomic write) and a job
-     * waiting for the disk leaves its core to another (measured: see
-     * /work/notes/rotate.md).  Streams and GIFs do not wait: one per thread. */
+     * waiting for the disk leaves its core to another (measured).  Streams
+     * and GIFs do not wait: one per thread. */
     int files = o->kind == OUT_PNG || o->kind == OUT_IMAGE;
     r->nworkers = (int)(o->jobs ? o->jobs : files ? 2 * threads : threads);
     if (r->nworkers > end - first)
@@ -470,7 +472,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     int per_job = threads / r->nworkers > 1 ? threads / r->nworkers : 1;
     if (r->nworkers > 256)
         r->nworkers = 256;
-    v->ropts.threads = per_job; /* images do not depend on the count */
+    v->ropts.render.threads = per_job; /* images do not depend on the count */
     if (r->streaming) {
         r->stream.width = v->view.width;
         r->stream.height = v->view.height;

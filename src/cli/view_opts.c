@@ -1,5 +1,5 @@
 /* view_opts.c - the camera and renderer options shared by render and
- * rotate, and the renderer they choose (ray caster or shear-warp). */
+ * rotate: the view, and the kind and options of the vw_renderer they make. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -95,13 +95,13 @@ static int opacity_value(const char *cmd, const char *name, const char *value, d
 static int render_handle(void *state, const char *name, const char *value)
 {
     cli_view *cv = state;
-    vw_render_opts *o = &cv->ropts;
+    vw_render_opts *o = &cv->ropts.render;
     long n;
     if (strcmp(name, "renderer") == 0) {
         if (strcmp(value, "raycast") == 0)
-            cv->renderer = CLI_RAYCAST;
+            cv->renderer = VW_RENDERER_RAYCAST;
         else if (strcmp(value, "shearwarp") == 0 || strcmp(value, "shear-warp") == 0)
-            cv->renderer = CLI_SHEARWARP;
+            cv->renderer = VW_RENDERER_SHEARWARP;
         else
             return cli_usage_error(cv->cmd, "--renderer '%s': expected shearwarp or raycast",
                                    value);
@@ -120,24 +120,24 @@ static int render_handle(void *state, const char *name, const char *value)
         return opacity_value(cv->cmd, name, value, 0.001, 0, 1000, 0, &o->step);
     } else if (strcmp(name, "warp-filter") == 0) {
         if (strcmp(value, "bilinear") == 0)
-            cv->warp_filter = VW_WARP_BILINEAR;
+            cv->ropts.warp_filter = VW_WARP_BILINEAR;
         else if (strcmp(value, "bicubic") == 0)
-            cv->warp_filter = VW_WARP_BICUBIC;
+            cv->ropts.warp_filter = VW_WARP_BICUBIC;
         else
             return cli_usage_error(cv->cmd, "--warp-filter '%s': expected bilinear or bicubic",
                                    value);
     } else if (strcmp(name, "slice-supersample") == 0) {
         if (strcmp(value, "auto") == 0)
-            cv->supersample = 0;
+            cv->ropts.supersample = 0;
         else if (strncmp(value, "auto:", 5) == 0 &&
                  !cli_parse_int(value + 5, 1, VW_SUPERSAMPLE_MAX, &n))
-            cv->supersample = -(int)n;
+            cv->ropts.supersample = -(int)n;
         else if (cli_parse_int(value, 1, VW_SUPERSAMPLE_MAX, &n))
             return cli_usage_error(cv->cmd, "--slice-supersample '%s': expected auto, "
                                    "auto:MAX or N, with MAX and N in 1..%d",
                                    value, VW_SUPERSAMPLE_MAX);
         else
-            cv->supersample = (int)n;
+            cv->ropts.supersample = (int)n;
     } else if (strcmp(name, "rays-per-pixel") == 0) {
         if (cli_parse_int(value, 1, 16, &n))
             return cli_usage_error(cv->cmd, "--rays-per-pixel '%s': expected 1..16", value);
@@ -154,8 +154,8 @@ void cli_view_init(cli_view *v)
 {
     memset(v, 0, sizeof *v);
     vw_view_init(&v->view);
-    vw_render_opts_init(&v->ropts);
-    v->renderer = CLI_SHEARWARP;
+    vw_renderer_opts_init(&v->ropts);
+    v->renderer = VW_RENDERER_SHEARWARP;
     v->cmd = "";
 }
 
@@ -191,73 +191,4 @@ void cli_view_default_up(cli_view *v, const char *path)
     int den = fmt && strcmp(fmt, "den") == 0;
     v->view.up_axis = den ? 1 : 2;
     v->view.up_sign = den ? -1 : 1;
-}
-
-struct cli_renderer {
-    int kind;
-    vw_ctx *ctx;
-    const vw_classified *cv;
-    vw_render_opts ropts;
-    vw_rle *rle;          /* shear-warp: the encodings, built once */
-    vw_shearwarp *sw;     /* shear-warp: per-view buffers */
-};
-
-int cli_renderer_new(const char *cmd, const cli_view *v, vw_ctx *ctx, const vw_classified *cv,
-                     cli_renderer **out)
-{
-    *out = NULL;
-    if (v->renderer == CLI_SHEARWARP) {
-        vw_rle *rle;
-        if (vw_rle_build(ctx, &rle, cv, v->ropts.min_opacity) != VW_OK)
-            return cli_lib_error(cmd, ctx);
-        return cli_renderer_new_rle(cmd, v, ctx, rle, out);
-    }
-    cli_renderer *r = calloc(1, sizeof *r);
-    if (!r)
-        return cli_fail(cmd, "out of memory");
-    r->kind = v->renderer;
-    r->ctx = ctx;
-    r->cv = cv;
-    r->ropts = v->ropts;
-    *out = r;
-    return CLI_OK;
-}
-
-int cli_renderer_new_rle(const char *cmd, const cli_view *v, vw_ctx *ctx, vw_rle *rle,
-                         cli_renderer **out)
-{
-    *out = NULL;
-    cli_renderer *r = calloc(1, sizeof *r);
-    if (!r) {
-        vw_rle_free(rle);
-        return cli_fail(cmd, "out of memory");
-    }
-    r->kind = CLI_SHEARWARP;
-    r->ctx = ctx;
-    r->ropts = v->ropts;
-    r->rle = rle;
-    if (vw_shearwarp_new(ctx, &r->sw, r->rle) != VW_OK ||
-        vw_shearwarp_set_filter(r->sw, (vw_warp_filter)v->warp_filter) != VW_OK ||
-        vw_shearwarp_set_supersample(r->sw, v->supersample) != VW_OK) {
-        cli_renderer_free(r);
-        return cli_lib_error(cmd, ctx);
-    }
-    *out = r;
-    return CLI_OK;
-}
-
-int cli_renderer_render(cli_renderer *r, vw_image *img, const vw_view *view)
-{
-    if (r->kind == CLI_SHEARWARP)
-        return vw_shearwarp_render(r->sw, img, view, &r->ropts);
-    return vw_raycast(r->ctx, img, r->cv, view, &r->ropts);
-}
-
-void cli_renderer_free(cli_renderer *r)
-{
-    if (!r)
-        return;
-    vw_shearwarp_free(r->sw);
-    vw_rle_free(r->rle);
-    free(r);
 }
