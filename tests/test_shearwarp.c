@@ -587,10 +587,12 @@ static void test_composite_interrupted_spans(void **state)
     vw_ctx_free(ctx);
 }
 
-/* An allocator that fails every allocation once armed. */
-static void *armed_malloc(size_t n, void *u)
+/* An allocator whose fail_at-th call fails (fail_at < 0: every call). */
+typedef struct { int calls, fail_at; } nth_fail;
+static void *nth_malloc(size_t n, void *u)
 {
-    return *(int *)u ? NULL : malloc(n);
+    nth_fail *c = u;
+    return c->fail_at < 0 || ++c->calls == c->fail_at ? NULL : malloc(n);
 }
 
 /* A worker pool that cannot start does not fail the frame: it is rendered
@@ -598,8 +600,8 @@ static void *armed_malloc(size_t n, void *u)
 static void test_pool_failure_renders(void **state)
 {
     (void)state;
-    int armed = 0;
-    vw_allocator al = { armed_malloc, NULL, NULL, &armed };
+    nth_fail c = { 0, 0 };
+    vw_allocator al = { nth_malloc, NULL, NULL, &c };
     vw_ctx *ctx = vw_ctx_new(&al);
     vw_ctx_set_threads(ctx, 2);
     size_t dim[3] = { 16, 16, 16 };
@@ -617,13 +619,13 @@ static void test_pool_failure_renders(void **state)
     vw_image *ia = image_for(ctx, &view, 3), *ib = image_for(ctx, &view, 3);
     assert_int_equal(vw_shearwarp_render(sw, ia, &view, NULL), VW_OK);
     vw__pool_free(ctx); /* the next frame starts the pool again */
-    armed = 1;
+    c.fail_at = -1;
     assert_int_equal(vw_shearwarp_render(sw, ib, &view, NULL), VW_OK);
     assert_int_equal(vw_ctx_status(ctx), VW_OK);
     assert_int_equal(vw_raycast(ctx, ib, cv, &view, NULL), VW_OK);
     assert_int_equal(vw_ctx_status(ctx), VW_OK);
     assert_int_equal(vw_shearwarp_render(sw, ib, &view, NULL), VW_OK);
-    armed = 0;
+    c.fail_at = 0;
     assert_memory_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
     vw_image_free(ia);
     vw_image_free(ib);
@@ -719,6 +721,42 @@ static void test_renderer_object(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Whichever allocation fails while a renderer is made, the call fails
+ * cleanly: no renderer, every block given back. */
+static void test_renderer_new_allocation_failures(void **state)
+{
+    (void)state;
+    nth_fail c = { 0, 0 };
+    vw_allocator al = { nth_malloc, NULL, NULL, &c };
+    vw_ctx *ctx = vw_ctx_new(&al);
+    vw_ctx_set_threads(ctx, 1);
+    size_t dim[3] = { 8, 8, 8 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = ball(ctx, dim, sp, 1);
+    size_t before = vw_ctx_memory_in_use(ctx);
+    int failures = 0;
+    for (int n = 1;; n++) {
+        c.calls = 0;
+        c.fail_at = n;
+        vw_renderer *r = NULL;
+        int st = vw_renderer_new(ctx, &r, VW_RENDERER_SHEARWARP, NULL, cv);
+        c.fail_at = 0;
+        if (st == VW_OK) {
+            vw_renderer_free(r);
+            break;
+        }
+        assert_int_equal(st, VW_ERR_NOMEM);
+        assert_null(r);
+        assert_int_equal(vw_ctx_memory_in_use(ctx), before);
+        failures++;
+        assert_true(n < 1000);
+    }
+    assert_true(failures >= 3); /* the object, the encodings, the renderer */
+    assert_int_equal(vw_ctx_memory_in_use(ctx), before);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -731,6 +769,7 @@ int main(void)
         cmocka_unit_test(test_composite_interrupted_spans),
         cmocka_unit_test(test_pool_failure_renders),
         cmocka_unit_test(test_renderer_object),
+        cmocka_unit_test(test_renderer_new_allocation_failures),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_no_allocation_per_frame),
         cmocka_unit_test(test_vs_raycast_gray),
