@@ -956,7 +956,10 @@ void vw_gif_free(vw_gif *gif);
 /* ================================================================== */
 
 /* The shear-warp renderer (fast) or the ray caster (the reference). */
-typedef enum vw_renderer_kind { VW_RENDERER_SHEARWARP = 0, VW_RENDERER_RAYCAST = 1 } vw_renderer_kind;
+typedef enum vw_renderer_kind {
+    VW_RENDERER_SHEARWARP = 0,
+    VW_RENDERER_RAYCAST = 1
+} vw_renderer_kind;
 
 /* Everything a renderer of either kind reads; each kind ignores what is
  * only the other's. */

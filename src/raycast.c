@@ -3,7 +3,8 @@
  * It favours clarity over speed: it is the standard the shear-warp renderer
  * is checked against.  The convention it implements (per-voxel opacity
  * correction and premultiplication, then trilinear interpolation, then
- * equation 1) is written out in voxwarp.h next to vw_raycast.
+ * equation 1) is written out in voxwarp.h next to vw_raycast; its tables
+ * come from render_common.c, as the shear-warp renderer's do.
  *
  * Geometry: the inverse of the view's object-to-image matrix M takes an
  * image point (x, y, z) back to voxel index space, so the ray through
@@ -256,7 +257,8 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     }
     /* The sample spacing L = step * L0 (physical); image units are pixels,
      * scale pixels per physical unit. */
-    j.zstep = opts->step * vw__spacing_min(cv->spacing) * vw_view_scale(view, cv->dim, cv->spacing);
+    j.zstep = opts->step * vw__spacing_min(cv->spacing) *
+              vw_view_scale(view, cv->dim, cv->spacing);
 
     /* Per-voxel opacity correction for L / L0 = step, once per render. */
     vw__opacity_correct(j.alpha, j.cscale, opts->step,

@@ -178,7 +178,8 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     int min_byte = vw__opacity_threshold(opts->min_opacity);
     if (min_byte < rle->min_byte)
         min_byte = rle->min_byte;
-    vw__opacity_tables(alpha, cscale, f->sample_length / vw__spacing_min(rle->spacing), min_byte);
+    vw__opacity_tables(alpha, cscale, f->sample_length / vw__spacing_min(rle->spacing),
+                       min_byte);
 
     sw->stride = (size_t)f->width * nc;
     vw__fiximg fx = { .fix = sw->fix, .lanes = nc == 4 ? 4 : 1, .W = f->width,

@@ -67,7 +67,8 @@ static void print_json(const cli_timings *t, const cli_view *v, const char *outp
     printf("\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
            "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
            "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
-           v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width, v->view.height,
+           v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width,
+           v->view.height,
            t->load, t->prep, t->classify, t->encode, t->render, t->write, total);
 }
 
