@@ -8,20 +8,11 @@
 
 #include <string.h>
 
-int vw__opacity_threshold(double min_opacity)
-{
-    int t = -1;
-    for (int a = 0; a < 256; a++)
-        if (a / 255.0 <= min_opacity)
-            t = a;
-    return t;
-}
-
 /* ---- the builder ----
  *
  * The encodings are built from z-slices delivered in increasing order,
- * so that nobody needs the dense classified volume (issue 10's memory
- * budget), in two phases:
+ * so that nobody needs the dense classified volume (the precompute's
+ * memory stays near the encodings' size), in two phases:
  *
  *  A. per slab of slices: one opacity bit per voxel (the mask, 1/16 of a
  *     gray classified volume) and the opaque voxels packed in memory
