@@ -917,6 +917,46 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
 #define VW_SUPERSAMPLE_MAX 16
 int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
 
+/* ---- either renderer behind one object (renderer.c) ---- */
+
+/* The shear-warp renderer (fast) or the ray caster (the reference). */
+typedef enum vw_renderer_kind {
+    VW_RENDERER_SHEARWARP = 0,
+    VW_RENDERER_RAYCAST = 1
+} vw_renderer_kind;
+
+/* Everything a renderer of either kind reads; each kind ignores what is
+ * only the other's. */
+typedef struct vw_renderer_opts {
+    vw_render_opts render;      /* both kinds */
+    vw_warp_filter warp_filter; /* shear-warp: as vw_shearwarp_set_filter */
+    int supersample;            /* shear-warp: as vw_shearwarp_set_supersample */
+} vw_renderer_opts;
+/* vw_render_opts_init's options, bilinear warp, automatic supersampling. */
+void vw_renderer_opts_init(vw_renderer_opts *opts);
+
+/* A renderer holds its kind, a copy of its options and its input, and
+ * renders any number of views of it; one renderer per thread (several may
+ * share their input, each with its own context). */
+typedef struct vw_renderer vw_renderer;
+/* A renderer of `kind` over cv, which must outlive it: the ray caster
+ * samples cv; shear-warp makes its run-length encodings of cv here (with
+ * opts->render.min_opacity) and frees them with the renderer.  opts NULL:
+ * the defaults of vw_renderer_opts_init.  Returns VW_ERR_ARG for an
+ * unknown kind, no volume or a bad warp filter or supersampling. */
+int vw_renderer_new(vw_ctx *ctx, vw_renderer **out, vw_renderer_kind kind,
+                    const vw_renderer_opts *opts, const vw_classified *cv);
+/* A shear-warp renderer over encodings made already (vw_rle_build,
+ * vw_rle_classify), which must outlive it and may be shared. */
+int vw_renderer_new_rle(vw_ctx *ctx, vw_renderer **out, const vw_renderer_opts *opts,
+                        const vw_rle *rle);
+/* Renders `view` into `out` (caller-provided: the view's size, the input's
+ * channels, 8 bits), exactly as vw_shearwarp_render or vw_raycast does. */
+int vw_renderer_render(vw_renderer *r, vw_image *out, const vw_view *view);
+vw_renderer_kind vw_renderer_get_kind(const vw_renderer *r);
+/* Accepts NULL. */
+void vw_renderer_free(vw_renderer *r);
+
 /* ================================================================== */
 /* 10. Images and image files                                         */
 /* ================================================================== */
@@ -1055,49 +1095,6 @@ const char *vw_phantom_name(int i);
 
 /* Number of online cores (at least 1). */
 int vw_cpu_count(void);
-
-/* renderer object */
-/* ================================================================== */
-/* Either renderer behind one object: renderer.c                      */
-/* ================================================================== */
-
-/* The shear-warp renderer (fast) or the ray caster (the reference). */
-typedef enum vw_renderer_kind {
-    VW_RENDERER_SHEARWARP = 0,
-    VW_RENDERER_RAYCAST = 1
-} vw_renderer_kind;
-
-/* Everything a renderer of either kind reads; each kind ignores what is
- * only the other's. */
-typedef struct vw_renderer_opts {
-    vw_render_opts render;      /* both kinds */
-    vw_warp_filter warp_filter; /* shear-warp: as vw_shearwarp_set_filter */
-    int supersample;            /* shear-warp: as vw_shearwarp_set_supersample */
-} vw_renderer_opts;
-/* vw_render_opts_init's options, bilinear warp, automatic supersampling. */
-void vw_renderer_opts_init(vw_renderer_opts *opts);
-
-/* A renderer holds its kind, a copy of its options and its input, and
- * renders any number of views of it; one renderer per thread (several may
- * share their input, each with its own context). */
-typedef struct vw_renderer vw_renderer;
-/* A renderer of `kind` over cv, which must outlive it: the ray caster
- * samples cv; shear-warp makes its run-length encodings of cv here (with
- * opts->render.min_opacity) and frees them with the renderer.  opts NULL:
- * the defaults of vw_renderer_opts_init.  Returns VW_ERR_ARG for an
- * unknown kind, no volume or a bad warp filter or supersampling. */
-int vw_renderer_new(vw_ctx *ctx, vw_renderer **out, vw_renderer_kind kind,
-                    const vw_renderer_opts *opts, const vw_classified *cv);
-/* A shear-warp renderer over encodings made already (vw_rle_build,
- * vw_rle_classify), which must outlive it and may be shared. */
-int vw_renderer_new_rle(vw_ctx *ctx, vw_renderer **out, const vw_renderer_opts *opts,
-                        const vw_rle *rle);
-/* Renders `view` into `out` (caller-provided: the view's size, the input's
- * channels, 8 bits), exactly as vw_shearwarp_render or vw_raycast does. */
-int vw_renderer_render(vw_renderer *r, vw_image *out, const vw_view *view);
-vw_renderer_kind vw_renderer_get_kind(const vw_renderer *r);
-/* Accepts NULL. */
-void vw_renderer_free(vw_renderer *r);
 
 #ifdef __cplusplus
 }
