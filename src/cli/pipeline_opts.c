@@ -566,10 +566,12 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         rc = load_cache(cmd, p, ctx, path, &dense);
         double t1 = cli_now();
         t->load = t1 - t0;
-        if (rc || !rle) {
+        if (!rle) {
             *cv = dense;
             return rc;
         }
+        if (rc)
+            return rc; /* load_cache left nothing to free */
         /* a cache holds the dense classified volume: encode it, drop it */
         if (vw_rle_build(ctx, rle, dense, min_opacity))
             rc = cli_lib_error(cmd, ctx);
