@@ -74,6 +74,14 @@ vw_ctx *cli_ctx_new(const char *cmd);
 /* Monotonic clock in seconds. */
 double cli_now(void);
 
+/* JSON output, one style for every command's --json: a string with its
+ * escapes, a number (null for what JSON cannot hold). */
+void cli_json_string(FILE *fp, const char *s);
+void cli_json_number(FILE *fp, double v);
+
+/* How many voxels of a classified volume are not fully transparent. */
+size_t cli_classified_visible(const vw_classified *cv);
+
 /* Phase times in seconds, reported by --json. */
 typedef struct cli_timings {
     double load, prep, classify, encode, render, write;
@@ -133,8 +141,19 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
  * cli_pipeline_load (still exit status 2, naming the option). */
 void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd);
 /* The parameters the last successful load used, as one line of text
- * ("" after loading a cache); owned by p. */
+ * (after loading a cache: the text stored in it); owned by p.  It starts
+ * with "up=SA " (sign, axis letter: "up=-y"), the up axis of the view the
+ * shading was computed for; prep stores the text in the cache, so that a
+ * render of the cache is the render of the volume. */
 const char *cli_pipeline_params(const cli_pipeline *p);
+/* The up axis of a cache's parameter text into *axis, *sign; returns 1,
+ * or 0 (and +z, what an older voxwarp's cache was shaded for) when the
+ * text does not carry one. */
+int cli_cache_up(const char *text, int *axis, int *sign);
+struct cli_view;
+/* After a load, unless --up was given: the up axis the load was shaded
+ * for (the default up of the volume file, or the one a cache carries). */
+void cli_pipeline_view_up(const cli_pipeline *p, struct cli_view *v);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */

@@ -2,6 +2,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 
@@ -31,7 +32,9 @@ static void help(const cli_group *groups, int ngroups)
            "Prints a volume's format, dimensions, voxel type, spacing, physical extent\n"
            "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
            "percentiles, and the orientation notes the file carries (NRRD space,\n"
-           "NIfTI qform/sform codes, MRC axis order).\n"
+           "NIfTI qform/sform codes, MRC axis order).  Of a .vwc cache (voxwarp prep):\n"
+           "dimensions, color, spacing, visible voxels, up axis, the parameters that\n"
+           "made it and its sizes.\n"
            "Formats: NRRD (.nrrd .nhdr), NIfTI-1 (.nii .nii.gz), MetaImage (.mha\n"
            ".mhd), MRC / CCP4 (.mrc .map .ccp4), VolPack .den, raw (--raw).\n");
     cli_print_groups(stdout, groups, ngroups);
@@ -44,29 +47,8 @@ static void help(const cli_group *groups, int ngroups)
            "Exit status: 0 success, 1 unreadable or invalid file, 2 usage error.\n");
 }
 
-/* A JSON number, or null for a value JSON cannot hold. */
-static void json_num(double v)
-{
-    if (isfinite(v))
-        printf("%.17g", v);
-    else
-        printf("null");
-}
-
-static void json_str(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            printf("\\%c", c);
-        else if (c < 0x20)
-            printf("\\u%04x", c);
-        else
-            putchar(c);
-    }
-    putchar('"');
-}
+static void json_num(double v) { cli_json_number(stdout, v); }
+static void json_str(const char *s) { cli_json_string(stdout, s); }
 
 static void json_vec(const char *key, const double v[3])
 {
@@ -131,6 +113,64 @@ static void print_text(const char *path, const vw_volume *v, const vw_stats *st,
                st->count - st->finite);
 }
 
+/* A .vwc cache: what it holds and what made it. */
+static int info_cache(const char *path, vw_ctx *ctx, int json)
+{
+    vw_classified *cv = NULL;
+    char params[4096];
+    struct stat sb;
+    if (vw_cache_read(ctx, &cv, path, params, sizeof params))
+        return cli_lib_error(cmd, ctx);
+    if (stat(path, &sb) != 0)
+        sb.st_size = 0;
+    size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2];
+    size_t payload = count * ((size_t)cv->channels + 1);
+    size_t visible = cli_classified_visible(cv);
+    int axis, sign;
+    int recorded = cli_cache_up(params, &axis, &sign);
+    char up[3] = { sign > 0 ? '+' : '-', "xyz"[axis], 0 };
+    /* the description without the leading up=, which has its own line */
+    const char *desc = strncmp(params, "up=", 3) == 0 && strchr(params, ' ')
+                           ? strchr(params, ' ') + 1 : params;
+    double ext[3];
+    for (int a = 0; a < 3; a++)
+        ext[a] = (double)cv->dim[a] * cv->spacing[a];
+    const char *color = cv->channels == 3 ? "rgb" : "gray";
+    if (json) {
+        printf("{\"file\": ");
+        json_str(path);
+        printf(", \"format\": \"vwc\", \"dims\": [%zu, %zu, %zu], \"channels\": %d, "
+               "\"color\": \"%s\"", cv->dim[0], cv->dim[1], cv->dim[2], cv->channels, color);
+        json_vec("spacing", cv->spacing);
+        json_vec("extent", ext);
+        printf(", \"voxels\": %zu, \"visible\": %zu, \"up\": \"%s\", \"parameters\": ",
+               count, visible, up);
+        json_str(desc);
+        printf(", \"payload_bytes\": %zu, \"file_bytes\": %lld}\n", payload,
+               (long long)sb.st_size);
+    } else {
+        printf("file:        %s\n", path);
+        printf("format:      vwc (classified-volume cache, made by voxwarp prep)\n");
+        printf("dimensions:  %zu x %zu x %zu (%zu voxels)\n", cv->dim[0], cv->dim[1],
+               cv->dim[2], count);
+        printf("color:       %s (%d channel%s + opacity, 8 bits each)\n", color, cv->channels,
+               cv->channels == 1 ? "" : "s");
+        printf("spacing:     %.6g x %.6g x %.6g\n", cv->spacing[0], cv->spacing[1],
+               cv->spacing[2]);
+        printf("extent:      %.6g x %.6g x %.6g\n", ext[0], ext[1], ext[2]);
+        printf("visible:     %zu voxels (%.1f%%) not transparent\n", visible,
+               100.0 * (double)visible / (double)count);
+        printf("up:          %s (%s)\n", up,
+               recorded ? "the default view's up axis; the shading was made for it"
+                        : "not recorded: a cache of an older voxwarp");
+        printf("parameters:  %s\n", desc[0] ? desc : "(none recorded)");
+        printf("size:        %zu bytes of voxels, %lld bytes of file\n", payload,
+               (long long)sb.st_size);
+    }
+    vw_classified_free(cv);
+    return CLI_OK;
+}
+
 int cmd_info(int argc, char **argv)
 {
     info_state is = { 0 };
@@ -154,6 +194,11 @@ int cmd_info(int argc, char **argv)
     vw_ctx *ctx = cli_ctx_new(cmd);
     if (!ctx)
         return CLI_FAIL;
+    if (vw_cache_probe(pos[0])) {
+        st = info_cache(pos[0], ctx, is.json);
+        vw_ctx_free(ctx);
+        return st;
+    }
     vw_volume *v = NULL;
     vw_stats s;
     static const double p[3] = { 1, 50, 99 };

@@ -28,6 +28,7 @@ struct cli_pipeline {
                                no command name was known at parse time */
     int classification_given;
     int ref_up_axis, ref_up_sign; /* the reference view's up axis (+z) */
+    int up_axis, up_sign;   /* the one the last load was shaded for */
     char desc[2048];        /* the parameters of the last load */
 };
 
@@ -433,8 +434,8 @@ cli_pipeline *cli_pipeline_new(void)
         return NULL;
     cli_input_init(&p->input);
     vw_params_init(&p->scratch);
-    p->ref_up_axis = 2;
-    p->ref_up_sign = 1;
+    p->ref_up_axis = p->up_axis = 2;
+    p->ref_up_sign = p->up_sign = 1;
     return p;
 }
 
@@ -513,6 +514,25 @@ static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params
     return CLI_OK;
 }
 
+/* A cache's parameter text starts with "up=SA " (S the sign, A the axis
+ * letter): the up axis of the view its shading was computed for, which
+ * render and rotate then take as theirs, as they would for the volume it
+ * was made from (a .den head stands on -y).  This extends the format
+ * compatibly: an older voxwarp reads the text as description only, and a
+ * text without it (an older voxwarp's cache) stands for +z, the view such
+ * a cache was shaded for. */
+int cli_cache_up(const char *text, int *axis, int *sign)
+{
+    *axis = 2;
+    *sign = 1;
+    if (strncmp(text, "up=", 3) != 0 || (text[3] != '+' && text[3] != '-') || !text[4] ||
+        !strchr("xyz", text[4]) || (text[5] != ' ' && text[5] != 0))
+        return 0;
+    *sign = text[3] == '+' ? 1 : -1;
+    *axis = text[4] - 'x';
+    return 1;
+}
+
 static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out)
 {
@@ -521,8 +541,9 @@ static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
                                "classification and shading options (--%s) cannot change it; "
                                "run voxwarp prep again", path,
                                p->nrec ? p->rec_name[0] : "preset");
-    if (vw_cache_read(ctx, out, path, NULL, 0))
+    if (vw_cache_read(ctx, out, path, p->desc, sizeof p->desc))
         return cli_lib_error(cmd, ctx);
+    cli_cache_up(p->desc, &p->up_axis, &p->up_sign);
     return CLI_OK;
 }
 
@@ -561,6 +582,9 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         t = &dummy;
     if (p->error[0])
         return cli_usage_error(cmd, "%s", p->error);
+    p->desc[0] = 0;
+    p->up_axis = p->ref_up_axis;
+    p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
     if (vw_cache_probe(path)) {
         rc = load_cache(cmd, p, ctx, path, &dense);
@@ -598,7 +622,9 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         rc = cli_lib_error(cmd, ctx);
         return bad_param ? CLI_USAGE : rc;
     }
-    vw_params_describe(&par, p->desc, sizeof p->desc);
+    int n = snprintf(p->desc, sizeof p->desc, "up=%c%c ", p->up_sign > 0 ? '+' : '-',
+                     "xyz"[p->up_axis]);
+    vw_params_describe(&par, p->desc + n, sizeof p->desc - (size_t)n);
     return CLI_OK;
 }
 
@@ -617,3 +643,11 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }
+
+void cli_pipeline_view_up(const cli_pipeline *p, cli_view *v)
+{
+    if (v->up_given)
+        return;
+    v->view.up_axis = p->up_axis;
+    v->view.up_sign = p->up_sign;
+}

@@ -100,9 +100,8 @@ int cmd_prep(int argc, char **argv)
         t.write = cli_now() - t0;
     }
     if (!rc) {
-        size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2], visible = 0;
-        for (size_t v = 0; v < count; v++)
-            visible += cv->data[v * (size_t)(cv->color + 1) + (size_t)cv->color] != 0;
+        size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2];
+        size_t visible = cli_classified_visible(cv);
         printf("%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
                "%.3f s, classify %.3f s, write %.3f s\n",
                s.output, cv->dim[0], cv->dim[1], cv->dim[2], cv->color == 3 ? "rgb" : "gray",

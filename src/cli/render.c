@@ -56,15 +56,9 @@ static void help(const cli_group *g, int ng)
 static void print_json(const cli_timings *t, const cli_view *v, const char *output)
 {
     double total = t->load + t->prep + t->classify + t->encode + t->render + t->write;
-    printf("{\"output\": \"");
-    for (const char *c = output; *c; c++) /* JSON string escapes */
-        if (*c == '"' || *c == '\\')
-            printf("\\%c", *c);
-        else if ((unsigned char)*c < 0x20)
-            printf("\\u%04x", (unsigned char)*c);
-        else
-            putchar(*c);
-    printf("\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
+    printf("{\"output\": ");
+    cli_json_string(stdout, output);
+    printf(", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
            "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
            "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
            v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width,
@@ -141,6 +135,7 @@ int cmd_render(int argc, char **argv)
             goto done;
         }
     }
+    cli_pipeline_view_up(p, &v); /* a cache: the up axis it was made for */
     if (vw_image_new(ctx, &img, v.view.width, v.view.height, color, 8) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;

@@ -327,21 +327,6 @@ static void workers_free(rotate_run *r)
     r->w = NULL;
 }
 
-static void json_string(FILE *fp, const char *s)
-{
-    fputc('"', fp);
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            fprintf(fp, "\\%c", c);
-        else if (c < 0x20)
-            fprintf(fp, "\\u%04x", c);
-        else
-            fputc(c, fp);
-    }
-    fputc('"', fp);
-}
-
 static void print_json(const rotate_run *r, const char *input, long first, long end,
                        const cli_timings *t, double precompute_s, double frames_s, int status)
 {
@@ -355,9 +340,9 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
     getrusage(RUSAGE_SELF, &ru);
     FILE *fp = stdout;
     fprintf(fp, "{\n  \"command\": \"rotate\",\n  \"input\": ");
-    json_string(fp, input);
+    cli_json_string(fp, input);
     fprintf(fp, ",\n  \"output\": ");
-    json_string(fp, r->o->output);
+    cli_json_string(fp, r->o->output);
     fprintf(fp,
             ",\n  \"frames\": %ld,\n  \"first\": %ld,\n  \"end\": %ld,\n  \"written\": %ld,\n"
             "  \"interrupted\": %s,\n  \"width\": %d,\n  \"height\": %d,\n  \"channels\": %d,\n"
@@ -452,6 +437,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     if (rc)
         return cli_signal_status() ? cli_signal_status() : rc;
     r->cv = cv;
+    cli_pipeline_view_up(p, v); /* a cache: the up axis it was made for */
     if (r->rle)
         vw_rle_info(r->rle, NULL, NULL, &r->color);
     else

@@ -311,3 +311,35 @@ double cli_now(void)
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
+
+void cli_json_string(FILE *fp, const char *s)
+{
+    fputc('"', fp);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\')
+            fprintf(fp, "\\%c", c);
+        else if (c < 0x20)
+            fprintf(fp, "\\u%04x", c);
+        else
+            fputc(c, fp);
+    }
+    fputc('"', fp);
+}
+
+void cli_json_number(FILE *fp, double v)
+{
+    if (isfinite(v))
+        fprintf(fp, "%.17g", v);
+    else
+        fprintf(fp, "null");
+}
+
+size_t cli_classified_visible(const vw_classified *cv)
+{
+    size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2], visible = 0;
+    size_t step = (size_t)cv->channels + 1;
+    for (size_t v = 0; v < count; v++)
+        visible += cv->data[v * step + (size_t)cv->channels] != 0;
+    return visible;
+}
