@@ -113,7 +113,7 @@ static void test_json(void **state)
     assert_non_null(strstr(out, ", 0.4375, "));
     assert_non_null(strstr(out, "\"voxels\": 480"));
     assert_non_null(strstr(out, "\"orientation\": \"MAPC/MAPR/MAPS 2 1 3"));
-    static const char *keys[] = { "file", "spacing", "extent", "min", "max", "mean", "p1",
+    static const char *keys[] = { "input", "spacing", "extent", "min", "max", "mean", "p1",
                                   "p50", "p99" };
     for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
         char q[32];
@@ -182,11 +182,64 @@ static void test_exit_codes(void **state)
     free(out);
 }
 
+/* Every command's --json: one object on one line that starts with its
+ * command's name, and the same key for the same thing ("input", "output",
+ * "dims", "width", "height", "channels", "timings", "total_seconds"). */
+static void test_every_command_json(void **state)
+{
+    (void)state;
+    char vol[512], vwc[512], png[512], frames[512];
+    snprintf(vol, sizeof vol, "%s", tu_tmp("j.nrrd"));
+    snprintf(vwc, sizeof vwc, "%s", tu_tmp("j.vwc"));
+    snprintf(png, sizeof png, "%s", tu_tmp("j.png"));
+    snprintf(frames, sizeof frames, "%s", tu_tmp("j_%d.png"));
+    struct {
+        const char *cmd;
+        char args[2048];
+        const char *keys[8];
+    } runs[] = {
+        { "phantom", "", { "\"output\": ", "\"dims\": [8, 8, 8]" } },
+        { "version", "--json", { "\"version\": \"" VW_VERSION_STRING "\"" } },
+        { "info", "", { "\"input\": ", "\"dims\": [8, 8, 8]" } },
+        { "prep", "", { "\"input\": ", "\"output\": ", "\"dims\": [8, 8, 8]",
+                        "\"channels\": 1", "\"timings\": {\"load\": ", "\"total_seconds\": " } },
+        { "info", "", { "\"input\": ", "\"dims\": [8, 8, 8]", "\"channels\": 1" } },
+        { "render", "", { "\"input\": ", "\"output\": ", "\"width\": 16", "\"height\": 16",
+                          "\"channels\": 1", "\"timings\": {\"load\": ", "\"total_seconds\": " } },
+        { "rotate", "", { "\"input\": ", "\"output\": ", "\"width\": 16", "\"height\": 16",
+                          "\"channels\": 1", "\"timings\": {\"load\": ", "\"total_seconds\": " } },
+        { "compare", "", { "\"inputs\": [", "\"psnr\": null" } },
+    };
+    snprintf(runs[0].args, sizeof runs[0].args, "ml --size 8 -o '%s' --json", vol);
+    snprintf(runs[2].args, sizeof runs[2].args, "'%s' --json", vol);
+    snprintf(runs[3].args, sizeof runs[3].args, "'%s' -o '%s' --json", vol, vwc);
+    snprintf(runs[4].args, sizeof runs[4].args, "'%s' --json", vwc);
+    snprintf(runs[5].args, sizeof runs[5].args, "'%s' --size 16 -o '%s' --json", vwc, png);
+    snprintf(runs[6].args, sizeof runs[6].args, "'%s' --size 16 --frames 2 -o '%s' --json", vol,
+             frames);
+    snprintf(runs[7].args, sizeof runs[7].args, "'%s' '%s' --json", png, png);
+    for (size_t r = 0; r < sizeof runs / sizeof runs[0]; r++) {
+        char *out = NULL, head[64];
+        if (tu_run(&out, NULL, "%s %s", runs[r].cmd, runs[r].args) != 0)
+            fail_msg("%s %s failed", runs[r].cmd, runs[r].args);
+        snprintf(head, sizeof head, "{\"command\": \"%s\", ", runs[r].cmd);
+        if (!is_json(out) || strncmp(out, head, strlen(head)) != 0 ||
+            strchr(out, '\n') != out + strlen(out) - 1)
+            fail_msg("%s --json: not one JSON object on one line starting %s: %s", runs[r].cmd,
+                     head, out);
+        for (int k = 0; k < 8 && runs[r].keys[k]; k++)
+            if (!strstr(out, runs[r].keys[k]))
+                fail_msg("%s --json: no %s in %s", runs[r].cmd, runs[r].keys[k], out);
+        free(out);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_text_output), cmocka_unit_test(test_json),
         cmocka_unit_test(test_input_options), cmocka_unit_test(test_exit_codes),
+        cmocka_unit_test(test_every_command_json),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

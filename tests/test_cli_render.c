@@ -127,7 +127,7 @@ static void test_render_size_and_json(void **state)
     assert_int_equal(tu_run(&out, NULL, "render '%s' " CLASSIFY " --size 40x30 --json -o '%s'",
                             shells(), png), 0);
     const char *keys[] = { "\"load\": ", "\"prep\": ", "\"classify\": ", "\"encode\": ",
-                           "\"render\": ", "\"write\": ", "\"total\": ",
+                           "\"render\": ", "\"write\": ", "\"total_seconds\": ",
                            "\"renderer\": \"shearwarp\"" };
     for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
         if (!strstr(out, keys[k]))

@@ -74,18 +74,36 @@ vw_ctx *cli_ctx_new(const char *cmd);
 /* Monotonic clock in seconds. */
 double cli_now(void);
 
-/* JSON output, one style for every command's --json: a string with its
- * escapes, a number (null for what JSON cannot hold). */
-void cli_json_string(FILE *fp, const char *s);
-void cli_json_number(FILE *fp, double v);
-
-/* How many voxels of a classified volume are not fully transparent. */
-size_t cli_classified_visible(const vw_classified *cv);
-
 /* Phase times in seconds, reported by --json. */
 typedef struct cli_timings {
     double load, prep, classify, encode, render, write;
 } cli_timings;
+
+/* --json, one style for every command: one object on one line of stdout,
+ * {"command": "NAME", ...}, the same key for the same thing everywhere
+ * ("input", "output", "dims", "width", "height", "channels", "timings",
+ * "total_seconds").  cli_json_begin opens it, each field call prints
+ * ", KEY: value", cli_json_end closes it.  Numbers JSON cannot hold
+ * (infinity, NaN) are null. */
+void cli_json_begin(const char *cmd);
+void cli_json_key(const char *key);   /* ", KEY: ": the caller prints the value */
+void cli_json_string(const char *s);  /* a value: the string with its escapes */
+void cli_json_str(const char *key, const char *s);
+void cli_json_num(const char *key, double v);
+void cli_json_int(const char *key, long long v);
+void cli_json_bool(const char *key, int v);
+void cli_json_vec(const char *key, const double *v, int n);
+void cli_json_dims(const size_t dim[3]);
+/* "timings": {load, prep, classify, encode, render, write} in seconds
+ * (rotate: render and write summed over its jobs). */
+void cli_json_timings(const cli_timings *t);
+/* A time in seconds (microseconds resolution); "total_seconds" is the
+ * command's wall-clock time from loading to the last write. */
+void cli_json_seconds(const char *key, double s);
+void cli_json_end(void);
+
+/* How many voxels of a classified volume are not fully transparent. */
+size_t cli_classified_visible(const vw_classified *cv);
 
 /* ---- util.c: the tool's memory limit (--max-memory, in the Input
  * group).  Every context cli_ctx_new makes gets cli_max_memory(): the
@@ -146,10 +164,16 @@ void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd);
  * shading was computed for; prep stores the text in the cache, so that a
  * render of the cache is the render of the volume. */
 const char *cli_pipeline_params(const cli_pipeline *p);
-/* The up axis of a cache's parameter text into *axis, *sign; returns 1,
- * or 0 (and +z, what an older voxwarp's cache was shaded for) when the
- * text does not carry one. */
-int cli_cache_up(const char *text, int *axis, int *sign);
+/* A cache's parameter text taken apart: its up axis (+z, what an older
+ * voxwarp's cache was shaded for, when the text does not record one) and
+ * the parameters after it (a pointer into text). */
+typedef struct cli_cache_info {
+    int axis, sign;     /* 0..2, +-1 */
+    int recorded;       /* the text records the up axis */
+    char up[3];         /* "-y" */
+    const char *params;
+} cli_cache_info;
+void cli_cache_text(const char *text, cli_cache_info *out);
 struct cli_view;
 /* After a load, unless --up was given: the up axis the load was shaded
  * for (the default up of the volume file, or the one a cache carries). */

@@ -1,7 +1,6 @@
 /* compare.c - voxwarp compare: how much two PNG images differ (RMSE, PSNR,
  * max difference, differing pixels), with pass/fail thresholds for
  * scripts and tests. */
-#include <math.h>
 #include <string.h>
 
 #include "cli.h"
@@ -64,14 +63,6 @@ static void help(const cli_group *g)
            "  voxwarp compare a.png b.png --threshold 2 --max-rmse 1.5\n");
 }
 
-static void print_number(const char *key, double v, const char *sep)
-{
-    if (isinf(v))
-        printf("\"%s\": null%s", key, sep); /* JSON has no infinity */
-    else
-        printf("\"%s\": %.6g%s", key, v, sep);
-}
-
 int cmd_compare(int argc, char **argv)
 {
     compare_args a = { 0, 0, 0, 0, 0, 0 };
@@ -102,12 +93,21 @@ int cmd_compare(int argc, char **argv)
     int psnr_ok = !a.has_psnr || d.psnr >= a.min_psnr;
     int rmse_ok = !a.has_rmse || d.rmse <= a.max_rmse;
     if (a.json) {
-        printf("{");
-        print_number("rmse", d.rmse, ", ");
-        print_number("psnr", d.psnr, ", ");
-        print_number("max_abs", d.max_abs, ", ");
-        printf("\"differing\": %zu, \"pixels\": %zu, \"threshold\": %.6g, \"pass\": %s}\n",
-               d.differing, d.pixels, a.threshold, psnr_ok && rmse_ok ? "true" : "false");
+        cli_json_begin(CMD);
+        cli_json_key("inputs");
+        printf("[");
+        cli_json_string(pos[0]);
+        printf(", ");
+        cli_json_string(pos[1]);
+        printf("]");
+        cli_json_num("rmse", d.rmse);
+        cli_json_num("psnr", d.psnr);
+        cli_json_num("max_abs", d.max_abs);
+        cli_json_int("differing", (long long)d.differing);
+        cli_json_int("pixels", (long long)d.pixels);
+        cli_json_num("threshold", a.threshold);
+        cli_json_bool("pass", psnr_ok && rmse_ok);
+        cli_json_end();
     } else {
         printf("rmse %.4f  psnr %.2f dB  max %.0f  differing %zu of %zu pixels (> %g)\n",
                d.rmse, d.psnr, d.max_abs, d.differing, d.pixels, a.threshold);

@@ -47,49 +47,30 @@ static void help(const cli_group *groups, int ngroups)
            "Exit status: 0 success, 1 unreadable or invalid file, 2 usage error.\n");
 }
 
-static void json_num(double v) { cli_json_number(stdout, v); }
-static void json_str(const char *s) { cli_json_string(stdout, s); }
-
-static void json_vec(const char *key, const double v[3])
-{
-    printf(", \"%s\": [", key);
-    for (int a = 0; a < 3; a++) {
-        if (a)
-            printf(", ");
-        json_num(v[a]);
-    }
-    printf("]");
-}
-
 static void print_json(const char *path, const vw_volume *v, const vw_stats *st, const double q[3],
                        const char *hints)
 {
     double ext[3];
     for (int a = 0; a < 3; a++)
         ext[a] = (double)v->dim[a] * v->spacing[a];
-    printf("{\"file\": ");
-    json_str(path);
-    printf(", \"format\": \"%s\", \"dims\": [%zu, %zu, %zu], \"type\": \"%s\"", v->format,
-           v->dim[0], v->dim[1], v->dim[2], vw_type_name(v->type));
-    json_vec("spacing", v->spacing);
-    json_vec("extent", ext);
-    printf(", \"voxels\": %zu, \"finite\": %zu, \"min\": ", st->count, st->finite);
-    json_num(st->min);
-    printf(", \"max\": ");
-    json_num(st->max);
-    printf(", \"mean\": ");
-    json_num(st->mean);
-    printf(", \"stddev\": ");
-    json_num(st->stddev);
-    printf(", \"p1\": ");
-    json_num(q[0]);
-    printf(", \"p50\": ");
-    json_num(q[1]);
-    printf(", \"p99\": ");
-    json_num(q[2]);
-    printf(", \"orientation\": ");
-    json_str(hints);
-    printf("}\n");
+    cli_json_begin(cmd);
+    cli_json_str("input", path);
+    cli_json_str("format", v->format);
+    cli_json_dims(v->dim);
+    cli_json_str("type", vw_type_name(v->type));
+    cli_json_vec("spacing", v->spacing, 3);
+    cli_json_vec("extent", ext, 3);
+    cli_json_int("voxels", (long long)st->count);
+    cli_json_int("finite", (long long)st->finite);
+    cli_json_num("min", st->min);
+    cli_json_num("max", st->max);
+    cli_json_num("mean", st->mean);
+    cli_json_num("stddev", st->stddev);
+    cli_json_num("p1", q[0]);
+    cli_json_num("p50", q[1]);
+    cli_json_num("p99", q[2]);
+    cli_json_str("orientation", hints);
+    cli_json_end();
 }
 
 static void print_text(const char *path, const vw_volume *v, const vw_stats *st, const double q[3],
@@ -126,28 +107,29 @@ static int info_cache(const char *path, vw_ctx *ctx, int json)
     size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2];
     size_t payload = count * ((size_t)cv->channels + 1);
     size_t visible = cli_classified_visible(cv);
-    int axis, sign;
-    int recorded = cli_cache_up(params, &axis, &sign);
-    char up[3] = { sign > 0 ? '+' : '-', "xyz"[axis], 0 };
-    /* the description without the leading up=, which has its own line */
-    const char *desc = strncmp(params, "up=", 3) == 0 && strchr(params, ' ')
-                           ? strchr(params, ' ') + 1 : params;
+    cli_cache_info ci;
+    cli_cache_text(params, &ci);
+    const char *up = ci.up, *desc = ci.params;
     double ext[3];
     for (int a = 0; a < 3; a++)
         ext[a] = (double)cv->dim[a] * cv->spacing[a];
     const char *color = cv->channels == 3 ? "rgb" : "gray";
     if (json) {
-        printf("{\"file\": ");
-        json_str(path);
-        printf(", \"format\": \"vwc\", \"dims\": [%zu, %zu, %zu], \"channels\": %d, "
-               "\"color\": \"%s\"", cv->dim[0], cv->dim[1], cv->dim[2], cv->channels, color);
-        json_vec("spacing", cv->spacing);
-        json_vec("extent", ext);
-        printf(", \"voxels\": %zu, \"visible\": %zu, \"up\": \"%s\", \"parameters\": ",
-               count, visible, up);
-        json_str(desc);
-        printf(", \"payload_bytes\": %zu, \"file_bytes\": %lld}\n", payload,
-               (long long)sb.st_size);
+        cli_json_begin(cmd);
+        cli_json_str("input", path);
+        cli_json_str("format", "vwc");
+        cli_json_dims(cv->dim);
+        cli_json_int("channels", cv->channels);
+        cli_json_str("color", color);
+        cli_json_vec("spacing", cv->spacing, 3);
+        cli_json_vec("extent", ext, 3);
+        cli_json_int("voxels", (long long)count);
+        cli_json_int("visible", (long long)visible);
+        cli_json_str("up", up);
+        cli_json_str("parameters", desc);
+        cli_json_int("payload_bytes", (long long)payload);
+        cli_json_int("file_bytes", (long long)sb.st_size);
+        cli_json_end();
     } else {
         printf("file:        %s\n", path);
         printf("format:      vwc (classified-volume cache, made by voxwarp prep)\n");
@@ -161,7 +143,7 @@ static int info_cache(const char *path, vw_ctx *ctx, int json)
         printf("visible:     %zu voxels (%.1f%%) not transparent\n", visible,
                100.0 * (double)visible / (double)count);
         printf("up:          %s (%s)\n", up,
-               recorded ? "the default view's up axis; the shading was made for it"
+               ci.recorded ? "the default view's up axis; the shading was made for it"
                         : "not recorded: a cache of an older voxwarp");
         printf("parameters:  %s\n", desc[0] ? desc : "(none recorded)");
         printf("size:        %zu bytes of voxels, %lld bytes of file\n", payload,

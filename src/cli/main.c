@@ -5,19 +5,43 @@
 #include "cli.h"
 
 /* Adding a command = one file defining cmd_NAME + one line here. */
+static int version_handle(void *state, const char *name, const char *value)
+{
+    (void)name;
+    (void)value;
+    *(int *)state = 1; /* --json, the only option */
+    return 0;
+}
+
 static int cmd_version(int argc, char **argv)
 {
+    static const cli_opt opts[] = {
+        { "json", NULL, "print the version as one JSON object" },
+        { NULL, NULL, NULL },
+    };
+    int json = 0;
+    cli_group g = { "Options", opts, version_handle, &json };
     char *pos[1];
     int npos, help;
-    int rc = cli_parse("version", argc, argv, NULL, 0, pos, 0, &npos, &help);
+    int rc = cli_parse("version", argc, argv, &g, 1, pos, 0, &npos, &help);
     if (rc)
         return rc;
     if (help) {
-        printf("usage: voxwarp version\n\nPrints the version (as voxwarp --version does).\n\n"
-               "Examples:\n  voxwarp version\n");
+        printf("usage: voxwarp version [--json]\n\nPrints the version (as voxwarp --version "
+               "does) and, with --json, whether\nimages other than PNG can be written "
+               "(OpenImageIO).\n");
+        cli_print_groups(stdout, &g, 1);
+        printf("\nExamples:\n  voxwarp version\n  voxwarp version --json\n");
         return CLI_OK;
     }
-    printf("voxwarp %s\n", vw_version());
+    if (json) {
+        cli_json_begin("version");
+        cli_json_str("version", vw_version());
+        cli_json_bool("openimageio", vw_have_oiio());
+        cli_json_end();
+    } else {
+        printf("voxwarp %s\n", vw_version());
+    }
     return CLI_OK;
 }
 

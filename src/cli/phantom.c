@@ -7,13 +7,14 @@
 typedef struct phantom_state {
     const char *output;
     long size;
-    int gzip;
+    int gzip, json;
 } phantom_state;
 
 static const cli_opt phantom_opts[] = {
     { "size", "N", "N x N x N voxels, 2..1024 (default 64)" },
     { "output", "FILE.nrrd", "where to write (default KIND.nrrd; also -o)" },
     { "gzip", NULL, "compress the NRRD data" },
+    { "json", NULL, "print what was written as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -27,13 +28,15 @@ static int phantom_handle(void *state, const char *name, const char *value)
         s->output = value;
     } else if (strcmp(name, "gzip") == 0) {
         s->gzip = 1;
+    } else if (strcmp(name, "json") == 0) {
+        s->json = 1;
     }
     return 0;
 }
 
 static void help(const cli_group *groups)
 {
-    printf("usage: voxwarp phantom KIND [--size N] [-o OUT.nrrd]\n"
+    printf("usage: voxwarp phantom KIND [--size N] [-o OUT.nrrd] [--gzip] [--json]\n"
            "\n"
            "Writes an analytic f32 test volume sampled on [-1,1]^3 as NRRD.  KIND:\n"
            "  sphere  1 inside radius 0.6 (one-voxel linear edge)\n"
@@ -51,7 +54,7 @@ static void help(const cli_group *groups)
 
 int cmd_phantom(int argc, char **argv)
 {
-    phantom_state s = { NULL, 64, 0 };
+    phantom_state s = { NULL, 64, 0, 0 };
     cli_group g = { "Options", phantom_opts, phantom_handle, &s };
     char *pos[1];
     int npos, want_help;
@@ -77,9 +80,18 @@ int cmd_phantom(int argc, char **argv)
         return CLI_FAIL;
     vw_volume *v = NULL;
     rc = CLI_OK;
-    if (vw_phantom(ctx, &v, pos[0], (size_t)s.size) ||
-        vw_volume_write_nrrd(ctx, v, s.output ? s.output : def, s.gzip))
+    const char *out = s.output ? s.output : def;
+    if (vw_phantom(ctx, &v, pos[0], (size_t)s.size) || vw_volume_write_nrrd(ctx, v, out, s.gzip))
         rc = cli_lib_error("phantom", ctx);
+    else if (s.json) {
+        cli_json_begin("phantom");
+        cli_json_str("kind", pos[0]);
+        cli_json_str("output", out);
+        cli_json_dims(v->dim);
+        cli_json_str("type", vw_type_name(v->type));
+        cli_json_bool("gzip", s.gzip);
+        cli_json_end();
+    }
     vw_volume_free(v);
     vw_ctx_free(ctx);
     return rc;

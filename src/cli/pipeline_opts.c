@@ -521,16 +521,21 @@ static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params
  * compatibly: an older voxwarp reads the text as description only, and a
  * text without it (an older voxwarp's cache) stands for +z, the view such
  * a cache was shaded for. */
-int cli_cache_up(const char *text, int *axis, int *sign)
+void cli_cache_text(const char *text, cli_cache_info *out)
 {
-    *axis = 2;
-    *sign = 1;
-    if (strncmp(text, "up=", 3) != 0 || (text[3] != '+' && text[3] != '-') || !text[4] ||
-        !strchr("xyz", text[4]) || (text[5] != ' ' && text[5] != 0))
-        return 0;
-    *sign = text[3] == '+' ? 1 : -1;
-    *axis = text[4] - 'x';
-    return 1;
+    out->axis = 2;
+    out->sign = 1;
+    out->recorded = strncmp(text, "up=", 3) == 0 && (text[3] == '+' || text[3] == '-') &&
+                    text[4] && strchr("xyz", text[4]) && (text[5] == ' ' || text[5] == 0);
+    out->params = text;
+    if (out->recorded) {
+        out->sign = text[3] == '+' ? 1 : -1;
+        out->axis = text[4] - 'x';
+        out->params = text[5] ? text + 6 : text + 5;
+    }
+    out->up[0] = out->sign > 0 ? '+' : '-';
+    out->up[1] = "xyz"[out->axis];
+    out->up[2] = 0;
 }
 
 static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
@@ -543,7 +548,10 @@ static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
                                p->nrec ? p->rec_name[0] : "preset");
     if (vw_cache_read(ctx, out, path, p->desc, sizeof p->desc))
         return cli_lib_error(cmd, ctx);
-    cli_cache_up(p->desc, &p->up_axis, &p->up_sign);
+    cli_cache_info ci;
+    cli_cache_text(p->desc, &ci);
+    p->up_axis = ci.axis;
+    p->up_sign = ci.sign;
     return CLI_OK;
 }
 

@@ -8,11 +8,13 @@
 typedef struct prep_state {
     const char *output;
     long threads;
+    int json;
 } prep_state;
 
 static const cli_opt output_opts[] = {
     { "output", "FILE.vwc", "the cache file to write (required; also -o)" },
     { "threads", "N", "worker threads (default: all cores)" },
+    { "json", NULL, "print the summary as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -24,6 +26,8 @@ static int output_handle(void *state, const char *name, const char *value)
     } else if (strcmp(name, "threads") == 0) {
         if (cli_parse_int(value, 0, 256, &s->threads))
             return cli_usage_error("prep", "--threads '%s': expected 0..256", value);
+    } else if (strcmp(name, "json") == 0) {
+        s->json = 1;
     }
     return 0;
 }
@@ -52,9 +56,29 @@ static void help(const cli_group *groups, int n)
            "\nExit status: 0 ok, 1 input or runtime error, 2 usage error.\n");
 }
 
+static void print_json(const prep_state *s, const char *input, const vw_classified *cv,
+                       size_t visible, const char *params, const cli_timings *t)
+{
+    cli_cache_info ci;
+    cli_cache_text(params, &ci);
+    cli_json_begin("prep");
+    cli_json_str("input", input);
+    cli_json_str("output", s->output);
+    cli_json_dims(cv->dim);
+    cli_json_int("channels", cv->channels);
+    cli_json_str("color", cv->channels == 3 ? "rgb" : "gray");
+    cli_json_int("voxels", (long long)(cv->dim[0] * cv->dim[1] * cv->dim[2]));
+    cli_json_int("visible", (long long)visible);
+    cli_json_str("up", ci.up);
+    cli_json_str("parameters", ci.params);
+    cli_json_timings(t);
+    cli_json_seconds("total_seconds", t->load + t->prep + t->classify + t->write);
+    cli_json_end();
+}
+
 int cmd_prep(int argc, char **argv)
 {
-    prep_state s = { NULL, 0 };
+    prep_state s = { NULL, 0, 0 };
     cli_group groups[8];
     cli_pipeline *p = cli_pipeline_new();
     if (!p)
@@ -102,10 +126,14 @@ int cmd_prep(int argc, char **argv)
     if (!rc) {
         size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2];
         size_t visible = cli_classified_visible(cv);
+        if (s.json) {
+            print_json(&s, pos[0], cv, visible, cli_pipeline_params(p), &t);
+        } else {
         printf("%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
                "%.3f s, classify %.3f s, write %.3f s\n",
                s.output, cv->dim[0], cv->dim[1], cv->dim[2], cv->color == 3 ? "rgb" : "gray",
                100.0 * (double)visible / (double)count, t.load, t.prep, t.classify, t.write);
+        }
     }
     vw_classified_free(cv);
     vw_ctx_free(ctx);

@@ -14,7 +14,7 @@ typedef struct render_args {
 static const cli_opt render_own_opts[] = {
     { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
                            "with OpenImageIO" },
-    { "json", NULL, "print the time of each phase (seconds) as one JSON object" },
+    { "json", NULL, "print a summary (size, time of each phase) as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -53,17 +53,20 @@ static void help(const cli_group *g, int ng)
            "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n");
 }
 
-static void print_json(const cli_timings *t, const cli_view *v, const char *output)
+static void print_json(const cli_timings *t, const cli_view *v, const char *input,
+                       const char *output, int channels)
 {
-    double total = t->load + t->prep + t->classify + t->encode + t->render + t->write;
-    printf("{\"output\": ");
-    cli_json_string(stdout, output);
-    printf(", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
-           "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
-           "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
-           v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width,
-           v->view.height,
-           t->load, t->prep, t->classify, t->encode, t->render, t->write, total);
+    cli_json_begin(CMD);
+    cli_json_str("input", input);
+    cli_json_str("output", output);
+    cli_json_str("renderer", v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp");
+    cli_json_int("width", v->view.width);
+    cli_json_int("height", v->view.height);
+    cli_json_int("channels", channels);
+    cli_json_timings(t);
+    cli_json_seconds("total_seconds",
+                     t->load + t->prep + t->classify + t->encode + t->render + t->write);
+    cli_json_end();
 }
 
 int cmd_render(int argc, char **argv)
@@ -153,7 +156,7 @@ int cmd_render(int argc, char **argv)
     }
     t.write = cli_now() - t0;
     if (ra.json)
-        print_json(&t, &v, ra.output);
+        print_json(&t, &v, pos[0], ra.output, color);
 done:
     vw_image_free(img);
     vw_renderer_free(r);

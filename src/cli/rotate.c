@@ -338,30 +338,29 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
         encoding += vw_rle_bytes(r->rle, a);
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
-    FILE *fp = stdout;
-    fprintf(fp, "{\n  \"command\": \"rotate\",\n  \"input\": ");
-    cli_json_string(fp, input);
-    fprintf(fp, ",\n  \"output\": ");
-    cli_json_string(fp, r->o->output);
-    fprintf(fp,
-            ",\n  \"frames\": %ld,\n  \"first\": %ld,\n  \"end\": %ld,\n  \"written\": %ld,\n"
-            "  \"interrupted\": %s,\n  \"width\": %d,\n  \"height\": %d,\n  \"channels\": %d,\n"
-            "  \"renderer\": \"%s\",\n  \"jobs\": %d,\n",
-            r->o->frames, first, end, r->written, status >= 128 ? "true" : "false",
-            r->v->view.width, r->v->view.height, r->color,
-            r->rle ? "shearwarp" : "raycast", r->nworkers);
-    fprintf(fp,
-            "  \"timings\": {\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, "
-            "\"encode\": %.6f, \"render\": %.6f, \"write\": %.6f},\n",
-            t->load, t->prep, t->classify, t->encode, t->render, t->write);
-    fprintf(fp,
-            "  \"precompute_seconds\": %.6f,\n  \"frames_seconds\": %.6f,\n"
-            "  \"total_seconds\": %.6f,\n  \"fps\": %.3f,\n"
-            "  \"memory_peak_bytes\": %zu,\n  \"encoding_bytes\": %zu,\n"
-            "  \"max_rss_bytes\": %ld\n}\n",
-            precompute_s, frames_s, precompute_s + frames_s,
-            frames_s > 0 ? (double)r->written / frames_s : 0.0, peak, encoding,
-            ru.ru_maxrss * 1024L);
+    cli_json_begin(CMD);
+    cli_json_str("input", input);
+    cli_json_str("output", r->o->output);
+    cli_json_int("frames", r->o->frames);
+    cli_json_int("first", first);
+    cli_json_int("end", end);
+    cli_json_int("written", r->written);
+    cli_json_bool("interrupted", status >= 128);
+    cli_json_str("renderer", r->rle ? "shearwarp" : "raycast");
+    cli_json_int("width", r->v->view.width);
+    cli_json_int("height", r->v->view.height);
+    cli_json_int("channels", r->color);
+    cli_json_int("jobs", r->nworkers);
+    cli_json_timings(t);
+    cli_json_seconds("precompute_seconds", precompute_s);
+    cli_json_seconds("frames_seconds", frames_s);
+    cli_json_seconds("total_seconds", precompute_s + frames_s);
+    cli_json_key("fps");
+    printf("%.3f", frames_s > 0 ? (double)r->written / frames_s : 0.0);
+    cli_json_int("memory_peak_bytes", (long long)peak);
+    cli_json_int("encoding_bytes", (long long)encoding);
+    cli_json_int("max_rss_bytes", ru.ru_maxrss * 1024LL);
+    cli_json_end();
 }
 
 /* Checks the combination of output options; fills the stream shape later. */

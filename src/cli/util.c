@@ -312,27 +312,87 @@ double cli_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-void cli_json_string(FILE *fp, const char *s)
+/* ---- --json: one style for every command ---- */
+
+void cli_json_begin(const char *cmd) { printf("{\"command\": \"%s\"", cmd); }
+
+void cli_json_key(const char *key) { printf(", \"%s\": ", key); }
+
+void cli_json_end(void) { printf("}\n"); }
+
+void cli_json_string(const char *s)
 {
-    fputc('"', fp);
+    putchar('"');
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
         if (c == '"' || c == '\\')
-            fprintf(fp, "\\%c", c);
+            printf("\\%c", c);
         else if (c < 0x20)
-            fprintf(fp, "\\u%04x", c);
+            printf("\\u%04x", c);
         else
-            fputc(c, fp);
+            putchar(c);
     }
-    fputc('"', fp);
+    putchar('"');
 }
 
-void cli_json_number(FILE *fp, double v)
+void cli_json_str(const char *key, const char *s)
 {
+    cli_json_key(key);
+    cli_json_string(s);
+}
+
+void cli_json_num(const char *key, double v)
+{
+    cli_json_key(key);
     if (isfinite(v))
-        fprintf(fp, "%.17g", v);
+        printf("%.17g", v);
     else
-        fprintf(fp, "null");
+        printf("null"); /* JSON has no infinity or NaN */
+}
+
+void cli_json_int(const char *key, long long v)
+{
+    cli_json_key(key);
+    printf("%lld", v);
+}
+
+void cli_json_bool(const char *key, int v)
+{
+    cli_json_key(key);
+    printf(v ? "true" : "false");
+}
+
+void cli_json_vec(const char *key, const double *v, int n)
+{
+    cli_json_key(key);
+    putchar('[');
+    for (int i = 0; i < n; i++) {
+        if (i)
+            printf(", ");
+        if (isfinite(v[i]))
+            printf("%.17g", v[i]);
+        else
+            printf("null");
+    }
+    putchar(']');
+}
+
+void cli_json_dims(const size_t dim[3])
+{
+    printf(", \"dims\": [%zu, %zu, %zu]", dim[0], dim[1], dim[2]);
+}
+
+void cli_json_timings(const cli_timings *t)
+{
+    printf(", \"timings\": {\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, "
+           "\"encode\": %.6f, \"render\": %.6f, \"write\": %.6f}",
+           t->load, t->prep, t->classify, t->encode, t->render, t->write);
+}
+
+void cli_json_seconds(const char *key, double s)
+{
+    cli_json_key(key);
+    printf("%.6f", s);
 }
 
 size_t cli_classified_visible(const vw_classified *cv)
