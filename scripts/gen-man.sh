@@ -35,9 +35,17 @@ to_man() {
         if (n) print "\\fB" esc(substr(opt, 1, n - 1)) "\\fR " esc(substr(opt, n + 1))
         else print "\\fB" esc(opt) "\\fR"
         if (text != "") print esc(text)
+        intag = 1
     }
     {
         line = $0
+        # a wrapped option text: its further lines are deeply indented
+        if (intag && pending == "" && line ~ /^                             [^ ]/) {
+            sub(/^ +/, "", line)
+            print esc(line)
+            next
+        }
+        intag = 0
         if (pending != "") {
             # a long option: its text is on the next, deeply indented line
             if (line ~ /^                            */) {
@@ -105,8 +113,9 @@ EOF
     cat <<'EOF'
 .SH EXIT STATUS
 0 success; 1 input or runtime error; 2 usage error (a one\-line message on
-standard error; an unknown option lists the valid ones); 130 or 143
-interrupted by SIGINT or SIGTERM.
+standard error; an unknown option names the nearest valid one); 130 or 143
+interrupted by SIGINT or SIGTERM; 141 when the program reading standard
+output closed the pipe early (SIGPIPE).
 .SH SIGNALS
 SIGINT (Ctrl\-C) and SIGTERM stop long work.  \fBrotate\fR finishes the
 frames in flight and stops: frames already written are complete files, and

@@ -393,7 +393,7 @@ static void test_invalid_arguments_exit_2(void **state)
              vw_have_oiio() ? "gif" : "tif");
     BAD(bad_out, vw_have_oiio() ? "one animation" : "needs OpenImageIO");
     BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
-    BAD("--frames 4 -o 'f_%d.png' --no-such-option", "valid options:");
+    BAD("--frames 4 -o 'f_%d.png' --no-such-option", "voxwarp rotate --help lists the options");
     expect_usage("", "needs one input");
 #undef BAD
 }
@@ -473,7 +473,7 @@ static void test_json_summary(void **state)
 
 /* Every subcommand listed by 'voxwarp --help' has --help
  * with examples, and an unknown option is a usage error (status 2) that
- * lists the valid options. */
+ * says where the valid options are listed. */
 static void test_every_command_scriptable(void **state)
 {
     (void)state;
@@ -491,7 +491,7 @@ static void test_every_command_scriptable(void **state)
         if (!strstr(out, "Examples:") && !strstr(out, "Example:"))
             fail_msg("voxwarp %s --help has no examples", cmd);
         int st = tu_run(NULL, &err, "%s --no-such-option x", cmd);
-        if (st != 2 || !strstr(err, "unknown option") || !strstr(err, "valid options:"))
+        if (st != 2 || !strstr(err, "unknown option") || !strstr(err, "--help lists the options"))
             fail_msg("voxwarp %s --no-such-option: status %d, stderr %s", cmd, st, err);
         free(out);
         free(err);

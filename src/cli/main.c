@@ -78,16 +78,36 @@ static void usage(FILE *fp)
         fprintf(fp, "  %-10s %s\n", commands[c].name, commands[c].summary);
     fprintf(fp,
             "\n"
-            "Run 'voxwarp COMMAND --help' for a command's options and examples.\n"
+            "Run 'voxwarp COMMAND --help' (or 'voxwarp help COMMAND') for a command's\n"
+            "options and examples.\n"
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
-            "130 / 143 interrupted by SIGINT / SIGTERM.\n");
+            "130 / 143 interrupted by SIGINT / SIGTERM, 141 stdout was a pipe that its\n"
+            "reader closed early (SIGPIPE, e.g. voxwarp rotate ... -o - --raw | head -c 9).\n");
+}
+
+static void unknown_command(const char *name)
+{
+    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", name);
+    for (size_t c = 0; c < ncommands; c++)
+        fprintf(stderr, " %s", commands[c].name);
+    fprintf(stderr, "\n");
 }
 
 int main(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
+        return CLI_USAGE;
+    }
+    if (strcmp(argv[1], "help") == 0 && argc > 2) {
+        /* "voxwarp help CMD" is "voxwarp CMD --help" */
+        for (size_t c = 0; c < ncommands; c++)
+            if (strcmp(argv[2], commands[c].name) == 0) {
+                char *args[] = { argv[2], "--help", NULL };
+                return commands[c].run(2, args);
+            }
+        unknown_command(argv[2]);
         return CLI_USAGE;
     }
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
@@ -102,9 +122,6 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < ncommands; c++)
         if (strcmp(argv[1], commands[c].name) == 0)
             return commands[c].run(argc - 1, argv + 1);
-    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", argv[1]);
-    for (size_t c = 0; c < ncommands; c++)
-        fprintf(stderr, " %s", commands[c].name);
-    fprintf(stderr, "\n");
+    unknown_command(argv[1]);
     return CLI_USAGE;
 }

@@ -47,8 +47,8 @@ static void help(const cli_group *groups)
     cli_print_groups(stdout, groups, 1);
     printf("\nExamples:\n"
            "  voxwarp phantom sphere --size 64 -o sphere.nrrd\n"
-           "  voxwarp phantom ml --size 41 -o ml.nrrd && voxwarp prep ml.nrrd --iso 0.5w:1:1 "
-           "-o ml.vwc\n"
+           "  voxwarp phantom ml --size 41 -o ml.nrrd && \\\n"
+           "      voxwarp prep ml.nrrd --iso 0.5w:1:1 -o ml.vwc\n"
            "\nExit status: 0 ok, 1 runtime error, 2 usage error.\n");
 }
 

@@ -169,9 +169,12 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
             "      -o 'frames/head_%%04d.png'\n"
             "  voxwarp rotate ch2.nii.gz --preset mri-head --size 512x512 --frames 360 \\\n"
             "      --png-level 1 -o 'spin/f_%%03d.png' --json\n"
-            "  voxwarp rotate head.vwc --frames 360 --axis x --from -90 --to 90 -o 'nod_%%04d.png'\n"
-            "  voxwarp rotate head.vwc --frames 360 -o - --y4m | ffmpeg -i - -c:v libx264 spin.mp4\n"
-            "  voxwarp rotate head.vwc --frames 360 -o - --raw --pix-fmt rgb24 --size 512x512 | \\\n"
+            "  voxwarp rotate head.vwc --frames 360 --axis x --from -90 --to 90 \\\n"
+            "      -o 'nod_%%04d.png'\n"
+            "  voxwarp rotate head.vwc --frames 360 -o - --y4m | \\\n"
+            "      ffmpeg -i - -c:v libx264 spin.mp4\n"
+            "  voxwarp rotate head.vwc --frames 360 -o - --raw --pix-fmt rgb24 \\\n"
+            "      --size 512x512 | \\\n"
             "      ffmpeg -f rawvideo -pixel_format rgb24 -video_size 512x512 -framerate 30 \\\n"
             "      -i - -c:v libx264 -pix_fmt yuv420p spin.mp4\n"
             "  seq 0 3 | xargs -P 4 -I{} voxwarp rotate head.vwc --frames 360 \\\n"
@@ -179,7 +182,8 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
             "130 / 143 interrupted by SIGINT / SIGTERM (after the frames in flight are\n"
-            "written; no partial file remains).\n");
+            "written; no partial file remains), 141 with -o -: the program reading the\n"
+            "stream closed it early (SIGPIPE; e.g. | head -c N).\n");
 }
 
 /* ---- the run ---- */

@@ -24,13 +24,69 @@ static const cli_opt *find_opt(const cli_group *groups, int ngroups, const char 
     return NULL;
 }
 
-static void list_options(const char *cmd, const cli_group *groups, int ngroups)
+/* Edit distance (insertions, deletions, substitutions, and swaps of two
+ * neighbours: the common typing slips) between a[0..na) and b. */
+static size_t edit_distance(const char *a, size_t na, const char *b)
 {
-    fprintf(stderr, "voxwarp %s: valid options:", cmd);
+    size_t nb = strlen(b);
+    if (na > 63 || nb > 63)
+        return SIZE_MAX;
+    size_t d[64][64];
+    for (size_t i = 0; i <= na; i++)
+        for (size_t j = 0; j <= nb; j++) {
+            if (i == 0 || j == 0) {
+                d[i][j] = i + j;
+                continue;
+            }
+            size_t best = d[i - 1][j - 1] + (a[i - 1] != b[j - 1]);
+            if (d[i - 1][j] + 1 < best)
+                best = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < best)
+                best = d[i][j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
+                d[i - 2][j - 2] + 1 < best)
+                best = d[i - 2][j - 2] + 1;
+            d[i][j] = best;
+        }
+    return d[na][nb];
+}
+
+/* "unknown option '--azimth'; did you mean --azimuth?": the nearest option
+ * (the only one the name begins, else the fewest edits: none for names of
+ * one or two letters, one up to five, a third of the length beyond), and
+ * where the whole list is. */
+static int unknown_option(const char *cmd, const char *word, const char *name, size_t len,
+                          const cli_group *groups, int ngroups)
+{
+    const char *best = NULL;
+    size_t best_d = SIZE_MAX;
+    int prefixes = 0;
+    const char *prefix = NULL;
     for (int g = 0; g < ngroups; g++)
-        for (const cli_opt *o = groups[g].opts; o->name; o++)
-            fprintf(stderr, " --%s", o->name);
-    fprintf(stderr, " --help\n");
+        for (const cli_opt *o = groups[g].opts; o->name; o++) {
+            if (len > 0 && strncmp(o->name, name, len) == 0) {
+                prefixes++;
+                prefix = o->name;
+            }
+            size_t d = edit_distance(name, len, o->name);
+            if (d < best_d) {
+                best_d = d;
+                best = o->name;
+            }
+        }
+    if (edit_distance(name, len, "help") < best_d) {
+        best_d = edit_distance(name, len, "help");
+        best = "help";
+    }
+    if (prefixes == 1)
+        best = prefix;
+    else if (best_d > (len <= 2 ? 0 : len < 6 ? 1 : len / 3))
+        best = NULL;
+    if (best)
+        return cli_usage_error(cmd, "unknown option '%s'; did you mean --%s? (voxwarp %s "
+                               "--help lists the options)", word, best, cmd);
+    return cli_usage_error(cmd, "unknown option '%s' (voxwarp %s --help lists the options)",
+                           word, cmd);
 }
 
 int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, int ngroups,
@@ -66,16 +122,14 @@ int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, i
             eq = strchr(name, '=');
             len = eq ? (size_t)(eq - name) : strlen(name);
         } else {
-            cli_usage_error(cmd, "unknown option '%s'", w);
-            list_options(cmd, groups, ngroups);
-            return CLI_USAGE;
+            return unknown_option(cmd, w, w + 1, strlen(w + 1), groups, ngroups);
         }
         const cli_group *g = NULL;
         const cli_opt *o = find_opt(groups, ngroups, name, len, &g);
         if (!o) {
-            cli_usage_error(cmd, "unknown option '--%.*s'", (int)len, name);
-            list_options(cmd, groups, ngroups);
-            return CLI_USAGE;
+            char word[80];
+            snprintf(word, sizeof word, "--%.*s", (int)len, name);
+            return unknown_option(cmd, word, name, len, groups, ngroups);
         }
         const char *value = NULL;
         if (o->arg) {
@@ -95,6 +149,31 @@ int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, i
     return 0;
 }
 
+/* Help columns: "  --name ARG" in 26, the text from column 29, lines of at
+ * most HELP_WIDTH characters (wrapped at spaces) so that help fits an
+ * 80-column terminal. */
+#define HELP_WIDTH 79
+#define HELP_INDENT 29
+
+static void print_wrapped(FILE *fp, const char *text)
+{
+    const int width = HELP_WIDTH - HELP_INDENT;
+    for (int first = 1; *text; first = 0) {
+        int n = (int)strlen(text);
+        if (n > width) {
+            n = width;
+            while (n > 0 && text[n] != ' ')
+                n--;
+            if (n == 0) /* one word longer than the column: let it overflow */
+                n = (int)strcspn(text, " ");
+        }
+        fprintf(fp, "%*s%.*s\n", first ? 0 : HELP_INDENT, "", n, text);
+        text += n;
+        while (*text == ' ')
+            text++;
+    }
+}
+
 void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
 {
     for (int g = 0; g < ngroups; g++) {
@@ -103,10 +182,11 @@ void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
             char left[64];
             snprintf(left, sizeof left, "--%s%s%s", o->name, o->arg ? " " : "",
                      o->arg ? o->arg : "");
-            if (strlen(left) > 26)
-                fprintf(fp, "  %s\n  %-26s %s\n", left, "", o->help);
+            if (strlen(left) > HELP_INDENT - 3)
+                fprintf(fp, "  %s\n%*s", left, HELP_INDENT, "");
             else
-                fprintf(fp, "  %-26s %s\n", left, o->help);
+                fprintf(fp, "  %-*s ", HELP_INDENT - 3, left);
+            print_wrapped(fp, o->help);
         }
     }
 }
