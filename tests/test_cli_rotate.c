@@ -200,11 +200,28 @@ static void test_frame_equals_render_raycast(void **state)
     assert_same_file(frame, single);
 }
 
+/* The temporary folders `one` and `pieces` hold the same files, frames
+ * 0..n-1 named by `name` (a printf format), with the same bytes. */
+static void assert_same_frames(const char *one, const char *pieces, const char *name, int n)
+{
+    char *nf = list_dir(tu_tmp(one)), *np = list_dir(tu_tmp(pieces));
+    assert_string_equal(nf, np);
+    free(nf);
+    free(np);
+    for (int k = 0; k < n; k++) {
+        char file[64], a[600], b[600];
+        snprintf(file, sizeof file, name, k);
+        snprintf(a, sizeof a, "%s/%s/%s", tu_tmpdir(), one, file);
+        snprintf(b, sizeof b, "%s/%s/%s", tu_tmpdir(), pieces, file);
+        assert_same_file(a, b);
+    }
+}
+
 static void test_frame_range_pieces_equal_full_run(void **state)
 {
     (void)state;
     const char *vol = volume_path();
-    char full[600], part[600], a[600], b[600];
+    char full[600], part[600];
     snprintf(full, sizeof full, "%s/full/f_%%03d.png", tu_tmpdir());
     snprintf(part, sizeof part, "%s/part/f_%%03d.png", tu_tmpdir());
     assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 -o '%s'", vol, full), 0);
@@ -214,15 +231,46 @@ static void test_frame_range_pieces_equal_full_run(void **state)
                             "--jobs 1 -o '%s'", vol, part), 0);
     assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 --frame-range 2/3 "
                             "-o '%s'", vol, part), 0);
-    char *nf = list_dir(tu_tmp("full")), *np = list_dir(tu_tmp("part"));
-    assert_string_equal(nf, np);
-    free(nf);
-    free(np);
-    for (int k = 0; k < 9; k++) {
-        snprintf(a, sizeof a, "%s/full/f_%03d.png", tu_tmpdir(), k);
-        snprintf(b, sizeof b, "%s/part/f_%03d.png", tu_tmpdir(), k);
-        assert_same_file(a, b);
+    assert_same_frames("full", "part", "f_%03d.png", 9);
+}
+
+/* A job array larger than the sequence: 8 pieces of 3 frames.  The empty
+ * pieces succeed and write nothing (not even the folder); the others
+ * together are the whole run. */
+static void test_frame_range_more_pieces_than_frames(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char full[600], part[600];
+    snprintf(full, sizeof full, "%s/full3/f_%%d.png", tu_tmpdir());
+    snprintf(part, sizeof part, "%s/part8/f_%%d.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 3 -o '%s'", vol, full), 0);
+    long first, end;
+    int empty = 0;
+    for (int p = 0; p < 8; p++) {
+        char *out = NULL, *err = NULL, spec[16];
+        snprintf(spec, sizeof spec, "%d/8", p);
+        assert_int_equal(cli_parse_frame_range(spec, 3, &first, &end), 0);
+        int st = tu_run(&out, &err, "rotate '%s' " OPTS " --frames 3 --frame-range %d/8 --json "
+                        "-o '%s'", vol, p, part);
+        if (st != 0)
+            fail_msg("piece %d/8 of 3 frames: exit %d: %s", p, st, err);
+        if (first == end) {
+            empty++;
+            assert_non_null(strstr(err, "nothing to do"));
+            assert_non_null(strstr(out, "\"written\": 0"));
+            struct stat sb;
+            if (p == 0) /* the first piece is empty: no folder yet */
+                assert_true(stat(tu_tmp("part8"), &sb) != 0);
+        }
+        free(out);
+        free(err);
     }
+    assert_int_equal(empty, 5);
+    assert_same_frames("full3", "part8", "f_%d.png", 3);
+    /* a range written out past the end is still a mistake */
+    assert_int_equal(cli_parse_frame_range("3:5", 3, &first, &end), -1);
+    assert_int_equal(cli_parse_frame_range("8/8", 3, &first, &end), -1);
 }
 
 /* Runs the tool with stdout to a file (streams are binary). */
@@ -527,6 +575,7 @@ int main(void)
         cmocka_unit_test(test_help_has_examples),
         cmocka_unit_test(test_list_prints_angles),
         cmocka_unit_test(test_json_summary),
+        cmocka_unit_test(test_frame_range_more_pieces_than_frames),
         cmocka_unit_test(test_every_command_scriptable),
         cmocka_unit_test(test_man_page_in_step_with_help),
     };

@@ -204,7 +204,9 @@ int cli_frame_name(char *buf, size_t n, const char *pattern, long k);
  * (to the end), ":J", "I" (one frame) or "P/Q" (piece P of Q, P from 0:
  * frames P*N/Q .. (P+1)*N/Q - 1, so Q pieces tile the sequence), for a
  * sequence of N = `frames` frames; J beyond the end is clamped so
- * fixed-size pieces split any sequence.  Returns 0, or -1 if the range is malformed or empty. */
+ * fixed-size pieces split any sequence.  Returns 0, or -1 if the range is
+ * malformed or empty; a piece P/Q may be empty (*first == *end: Q is more
+ * than the frame count), which is 0. */
 int cli_parse_frame_range(const char *s, long frames, long *first, long *end);
 /* The azimuth of frame k of n in equal steps from `from` toward `to`, the
  * end excluded (a closed loop): from + (to - from) * k / n.  rotate and the

@@ -83,7 +83,8 @@ int cli_parse_frame_range(const char *s, long frames, long *first, long *end)
 {
     const char *c = strchr(s, ':'), *slash = strchr(s, '/');
     long a = 0, b = frames;
-    if (slash && !c) {
+    int piece_form = slash && !c;
+    if (piece_form) {
         /* piece P of Q: [P N / Q, (P + 1) N / Q), so the pieces tile 0..N */
         long piece, pieces;
         if (parse_index(s, (size_t)(slash - s), &piece) ||
@@ -103,7 +104,9 @@ int cli_parse_frame_range(const char *s, long frames, long *first, long *end)
     }
     if (b > frames)
         b = frames;
-    if (a >= b)
+    /* a piece may be empty (more pieces than frames: a job array larger
+     * than the sequence), a range written out may not */
+    if (a > b || (a == b && !piece_form))
         return -1;
     *first = a;
     *end = b;

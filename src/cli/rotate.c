@@ -61,7 +61,9 @@ static const cli_opt rotate_table[] = {
     { "axis", "up|x|y|z", "turn about the view's up axis (default) or a volume axis" },
     { "from", "DEG", "azimuth of frame 0 (default: --azimuth, 0)" },
     { "to", "DEG", "end azimuth, excluded (default: --from + 360)" },
-    { "frame-range", "I:J|P/Q", "only frames I..J-1 (J clamped to N), or piece P of Q (from 0)" },
+    { "frame-range", "I:J|P/Q", "only frames I..J-1 (J clamped to N), or piece P of Q (from 0; "
+                                        "with Q > N some pieces are empty: exit 0, nothing "
+                                        "written)" },
     { "png-level", "0..9", "zlib level of the PNGs (default 6, as render; 1 is faster)" },
     { "raw", NULL, "with -o -: raw frames back to back on stdout" },
     { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered)" },
@@ -588,6 +590,24 @@ int cmd_rotate(int argc, char **argv)
     }
     if (o.list) {
         rc = list_frames(&o, first, end);
+        goto done;
+    }
+    if (first == end) {
+        /* an empty piece of a job array larger than the sequence: done */
+        if (!o.quiet)
+            fprintf(stderr, "voxwarp %s: --frame-range %s: no frames in this piece of %ld "
+                    "frames; nothing to do\n", CMD, o.range, o.frames);
+        if (o.json) {
+            cli_json_begin(CMD);
+            cli_json_str("input", pos[0]);
+            cli_json_str("output", o.output);
+            cli_json_int("frames", o.frames);
+            cli_json_int("first", first);
+            cli_json_int("end", end);
+            cli_json_int("written", 0);
+            cli_json_bool("interrupted", 0);
+            cli_json_end();
+        }
         goto done;
     }
     ctx = cli_ctx_new(CMD);
