@@ -102,6 +102,12 @@ void cli_json_timings(const cli_timings *t);
 void cli_json_seconds(const char *key, double s);
 void cli_json_end(void);
 
+/* Before any long work: can a file be made in the folder of output
+ * `path`?  With `create` (rotate makes the folders of its pattern) a
+ * missing folder is fine if its nearest existing parent is writable.
+ * Returns CLI_OK, or CLI_FAIL after a message naming the folder. */
+int cli_output_check(const char *cmd, const char *path, int create);
+
 /* How many voxels of a classified volume are not fully transparent. */
 size_t cli_classified_visible(const vw_classified *cv);
 

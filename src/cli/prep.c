@@ -99,6 +99,8 @@ int cmd_prep(int argc, char **argv)
         rc = cli_usage_error("prep", "expected one input file (see voxwarp prep --help)");
     if (!rc && !s.output)
         rc = cli_usage_error("prep", "-o OUT.vwc is required");
+    if (!rc) /* an output that cannot be written is found now, not after the work */
+        rc = cli_output_check("prep", s.output, 0);
     if (rc) {
         cli_pipeline_free(p);
         return rc;

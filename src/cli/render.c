@@ -98,6 +98,11 @@ int cmd_render(int argc, char **argv)
                                               : "no output: give -o FILE.png");
     }
 
+    /* an output that cannot be written is found now, not after the work */
+    if ((rc = cli_output_check(CMD, ra.output, 0))) {
+        cli_pipeline_free(p);
+        return rc;
+    }
     vw_ctx *ctx = cli_ctx_new(CMD);
     if (!ctx) {
         cli_pipeline_free(p);

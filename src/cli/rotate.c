@@ -610,6 +610,10 @@ int cmd_rotate(int argc, char **argv)
         }
         goto done;
     }
+    /* an output folder that cannot be made or written is found now, not
+     * after the precompute */
+    if (o.kind != OUT_STREAM && (rc = cli_output_check(CMD, o.output, 1)))
+        goto done;
     ctx = cli_ctx_new(CMD);
     if (!ctx) {
         rc = CLI_FAIL;

@@ -9,6 +9,7 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -482,4 +483,49 @@ size_t cli_classified_visible(const vw_classified *cv)
     for (size_t v = 0; v < count; v++)
         visible += cv->data[v * step + (size_t)cv->channels] != 0;
     return visible;
+}
+
+int cli_output_check(const char *cmd, const char *path, int create)
+{
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    size_t n = slash ? (size_t)(slash - path) : 0;
+    if (n >= sizeof dir)
+        return cli_fail(cmd, "-o %s: the name is too long", path);
+    if (slash && n == 0)
+        n = 1; /* "/f.png": the root */
+    memcpy(dir, slash ? path : ".", slash ? n : 1);
+    dir[slash ? n : 1] = 0;
+    if (create && strchr(dir, '%'))
+        return CLI_OK; /* a folder per frame, made by the user */
+    struct stat sb;
+    /* rotate makes the missing folders: their nearest existing parent
+     * must then take them */
+    while (stat(dir, &sb) != 0) {
+        char *up = strrchr(dir, '/');
+        if (errno == ENOENT && !create)
+            return cli_fail(cmd, "-o %s: folder %s does not exist (%s does not create "
+                            "folders)", path, dir, cmd);
+        if (errno != ENOENT)
+            return cli_fail(cmd, "-o %s: cannot write in folder %s: %s", path, dir,
+                            strerror(errno));
+        if (!up)
+            strcpy(dir, ".");
+        else if (up == dir)
+            dir[1] = 0;
+        else
+            *up = 0;
+    }
+    if (!S_ISDIR(sb.st_mode))
+        return cli_fail(cmd, "-o %s: %s is not a folder", path, dir);
+    /* the one test that answers for permissions, read-only mounts and
+     * access lists alike: make a file there (and remove it) */
+    char probe[4200];
+    snprintf(probe, sizeof probe, "%s/.voxwarp-probe-XXXXXX", dir);
+    int fd = mkstemp(probe);
+    if (fd < 0)
+        return cli_fail(cmd, "-o %s: cannot write in folder %s: %s", path, dir, strerror(errno));
+    close(fd);
+    unlink(probe);
+    return CLI_OK;
 }
