@@ -89,11 +89,36 @@ static void check(int den)
 static void test_light_nrrd(void **s) { (void)s; check(0); }
 static void test_light_den(void **s) { (void)s; check(1); }
 
+/* There is one light: a second --light is a usage error, not a silent
+ * replacement of the first (prep, render and rotate alike). */
+static void test_light_twice_refused(void **state)
+{
+    (void)state;
+    char vol[512], out[600];
+    snprintf(vol, sizeof vol, "%s", tu_tmp("twice.nrrd"));
+    write_sphere(vol, 0);
+    static const char *const cmds[][3] = { { "render", "--size 16", "x.png" },
+                                           { "rotate", "--size 16", "f_%d.png" },
+                                           { "prep", "", "x.vwc" } };
+    for (int c = 0; c < 3; c++) {
+        char *err = NULL;
+        snprintf(out, sizeof out, "%s/%s", tu_tmpdir(), cmds[c][2]);
+        int st = tu_run(NULL, &err, "%s '%s' --light 1,0,0 %s --light=0,1,0 -o '%s'",
+                        cmds[c][0], vol, cmds[c][1], out);
+        if (st != 2 || !strstr(err, "--light '0,1,0': --light was given already"))
+            fail_msg("%s with two --light: status %d, stderr %s", cmds[c][0], st, err);
+        free(err);
+    }
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' --light 1,0,0 --size 16 -o '%s/one.png'", vol,
+                            tu_tmpdir()), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_light_nrrd),
         cmocka_unit_test(test_light_den),
+        cmocka_unit_test(test_light_twice_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

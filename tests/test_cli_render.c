@@ -177,6 +177,42 @@ static void test_render_renderers_agree(void **state)
     assert_true(png_psnr(sw, other) < 30);
 }
 
+/* An isovalue beyond the data's values (in data, sigma or window units)
+ * warns that the image will be empty, and it is; one inside does not. */
+static void test_render_iso_beyond_data_warns(void **state)
+{
+    (void)state;
+    char png[512];
+    keep(png, tu_tmp("iso_empty.png"));
+    static const char *const beyond[][2] = {
+        { "--iso 300:1:1", "--iso 300 is above the data's values (0..202)" },
+        { "--iso -5:1:1", "--iso -5 is below the data's values (0..202)" },
+        { "--iso 20s:1:1", "--iso 20s (= " },
+        { "--iso 1.5w:1:1", "--iso 1.5w is above the window (0..1)" },
+    };
+    for (size_t i = 0; i < sizeof beyond / sizeof beyond[0]; i++) {
+        char *err = NULL;
+        assert_int_equal(tu_run(NULL, &err, "render '%s' %s --size 32 -o '%s'",
+                                tu_data("brainsmall.den"), beyond[i][0], png), 0);
+        if (!strstr(err, beyond[i][1]) || !strstr(err, "will be empty"))
+            fail_msg("%s: no warning '%s': %s", beyond[i][0], beyond[i][1], err);
+        free(err);
+    }
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img = read_png(ctx, png);
+    const uint8_t *p = img->data;
+    for (int y = 0; y < img->height; y++)
+        for (int x = 0; x < img->width * img->channels; x++)
+            assert_int_equal(p[(size_t)y * img->stride + (size_t)x], 0);
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+    char *err = NULL;
+    assert_int_equal(tu_run(NULL, &err, "render '%s' --iso 100:1:1 --iso 0.5w:1:1 --size 32 "
+                            "-o '%s'", tu_data("brainsmall.den"), png), 0);
+    assert_string_equal(err, "");
+    free(err);
+}
+
 /* Outside the volume the image is the background, exactly. */
 static void test_render_background(void **state)
 {
@@ -302,6 +338,7 @@ int main(void)
         cmocka_unit_test(test_compare_thresholds),
         cmocka_unit_test(test_compare_errors),
         cmocka_unit_test(test_render_size_and_json),
+        cmocka_unit_test(test_render_iso_beyond_data_warns),
         cmocka_unit_test(test_render_threads_identical),
         cmocka_unit_test(test_render_renderers_agree),
         cmocka_unit_test(test_render_background),

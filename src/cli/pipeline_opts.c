@@ -27,6 +27,7 @@ struct cli_pipeline {
     char error[512];        /* the first bad option, reported by load when
                                no command name was known at parse time */
     int classification_given;
+    int light_given;
     int ref_up_axis, ref_up_sign; /* the reference view's up axis (+z) */
     int up_axis, up_sign;   /* the one the last load was shaded for */
     char desc[2048];        /* the parameters of the last load */
@@ -62,7 +63,7 @@ static const cli_opt class_opts[] = {
 
 static const cli_opt shade_opts[] = {
     { "light", "X,Y,Z", "toward the light in the reference view: x right, y up, z toward "
-                        "the viewer (default -1,1,2)" },
+                        "the viewer (default -1,1,2); one light, one --light" },
     { "ambient", "K|R,G,B", "ambient coefficient k_a (0.15), one or per channel" },
     { "diffuse", "K|R,G,B", "diffuse coefficient k_d (0.7)" },
     { "specular", "K|R,G,B", "specular coefficient k_s (0.3)" },
@@ -418,6 +419,13 @@ static int pipeline_handle(void *state, const char *name, const char *value)
     }
     if (p->nrec >= MAX_RECORDED)
         return report(p, "too many preparation, classification and shading options");
+    if (strcmp(name, "light") == 0 && p->light_given++) {
+        /* the shading has one light: a second --light would replace the
+         * first without a word, and never add a light */
+        snprintf(err, sizeof err, "--light '%s': --light was given already; there is one "
+                 "light source: give one --light", value);
+        return report(p, err);
+    }
     if (apply_option(&p->scratch, name, value, err, sizeof err))
         return report(p, err);
     if (is_classification(name))
@@ -555,6 +563,52 @@ static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     return CLI_OK;
 }
 
+/* An isovalue outside the values the data take gives no surface (at most
+ * a trace where the thickness term reaches past the largest value): a
+ * picture of the background only, after the whole precompute.  Warn.
+ * Data and sigma units are checked against the whole volume's values
+ * (a crop only narrows them; sigma units only without a crop, whose
+ * mean and deviation differ), window units against the window. */
+static int warn_empty_iso(const char *cmd, vw_ctx *ctx, const vw_volume *vol,
+                          const vw_params *par)
+{
+    const vw_transfer *t = &par->transfer;
+    vw_stats st;
+    int have_stats = 0;
+    for (int i = 0; i < t->niso; i++) {
+        const vw_iso *s = &t->iso[i];
+        double v = s->value, lo, hi;
+        if (s->unit == VW_UNIT_WINDOW) {
+            lo = 0;
+            hi = 1;
+        } else if (s->unit == VW_UNIT_DATA || !par->prep.crop) {
+            if (!have_stats && vw_volume_stats(ctx, vol, &st))
+                return cli_lib_error(cmd, ctx);
+            have_stats = 1;
+            if (st.finite == 0)
+                return CLI_OK;
+            if (s->unit == VW_UNIT_SIGMA)
+                v = st.mean + s->value * st.stddev;
+            lo = st.min;
+            hi = st.max;
+        } else {
+            continue;
+        }
+        if (v >= lo && v <= hi)
+            continue;
+        char given[64];
+        if (s->unit == VW_UNIT_SIGMA)
+            snprintf(given, sizeof given, "%gs (= %g)", s->value, v);
+        else
+            snprintf(given, sizeof given, "%g%s", v, s->unit == VW_UNIT_WINDOW ? "w" : "");
+        fprintf(stderr, "voxwarp %s: warning: --iso %s is %s the %s (%g..%g): its surface, "
+                "and so the image, will be empty or nearly so\n", cmd, given,
+                v < lo ? "below" : "above", s->unit == VW_UNIT_WINDOW ? "window" : "data's values",
+                lo, hi);
+    }
+    return CLI_OK;
+}
+
 /* The volume in path (not a cache) read, and the parameters for it with
  * the light and viewer in the reference view's object axes. */
 static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
@@ -564,7 +618,8 @@ static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     p->input.cmd = cmd;
     if ((rc = cli_input_read(cmd, &p->input, ctx, path, vol)))
         return rc;
-    if ((rc = build_params(cmd, p, ctx, par, *vol))) {
+    if ((rc = build_params(cmd, p, ctx, par, *vol)) ||
+        (rc = warn_empty_iso(cmd, ctx, *vol, par))) {
         vw_volume_free(*vol);
         *vol = NULL;
         return rc;
