@@ -331,6 +331,27 @@ static void test_render_usage_errors(void **state)
     assert_null(fp); /* no output appeared for any failed run */
 }
 
+/* An output name whose format cannot hold one picture: a usage error
+ * before any work, saying what to do, naming no library function. */
+static void test_render_output_format(void **state)
+{
+    (void)state;
+    static const char *const cases[][2] = {
+        { "one.gif", "one.png, or use voxwarp rotate -o " },
+        { "noext", "the extension chooses the format: give a name ending in .png" },
+        { "d.x/noext", "the extension chooses the format" },
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        char out[512], *err = NULL;
+        keep(out, tu_tmp(cases[c][0]));
+        int st = tu_run(NULL, &err, "render '%s' -o '%s'", tu_tmp("nothing.nrrd"), out);
+        if (st != 2 || !strstr(err, cases[c][1]) || strstr(err, "vw_") || strstr(err, "nothing"))
+            fail_msg("-o %s: exit %d, %s", cases[c][0], st, err);
+        free(err);
+        assert_null(fopen(out, "rb"));
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -346,6 +367,7 @@ int main(void)
         cmocka_unit_test(test_render_golden),
         cmocka_unit_test(test_render_supersample_cap),
         cmocka_unit_test(test_render_usage_errors),
+        cmocka_unit_test(test_render_output_format),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,6 +1,7 @@
 /* render.c - voxwarp render: one image of a volume (or a cache) with the
  * pipeline, camera and renderer options. */
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
 
@@ -69,6 +70,25 @@ static void print_json(const cli_timings *t, const cli_view *v, const char *inpu
     cli_json_end();
 }
 
+/* The image format follows the name's extension: one that cannot hold
+ * this one picture is a usage error, found before any work. */
+static int check_format(const char *output)
+{
+    const char *dot = strrchr(output, '.');
+    if (dot && strchr(dot, '/'))
+        dot = NULL;
+    if (!dot || !dot[1])
+        return cli_usage_error(CMD, "-o %s: the extension chooses the format: give a name "
+                               "ending in .png (or .tif, .jpg, .exr ... with OpenImageIO)",
+                               output);
+    if (strcasecmp(dot, ".gif") == 0)
+        return cli_usage_error(CMD, "-o %s: render writes one image and a GIF is written as "
+                               "an animation: write %.*s.png, or use voxwarp rotate -o %s "
+                               "for an animated GIF of a turn", output, (int)(dot - output),
+                               output, output);
+    return CLI_OK;
+}
+
 int cmd_render(int argc, char **argv)
 {
     render_args ra = { NULL, 0 };
@@ -99,7 +119,7 @@ int cmd_render(int argc, char **argv)
     }
 
     /* an output that cannot be written is found now, not after the work */
-    if ((rc = cli_output_check(CMD, ra.output, 0))) {
+    if ((rc = check_format(ra.output)) || (rc = cli_output_check(CMD, ra.output, 0))) {
         cli_pipeline_free(p);
         return rc;
     }
