@@ -549,6 +549,49 @@ static void test_every_command_scriptable(void **state)
     free(list);
 }
 
+/* README's statements about output depth and memory, checked: rendered
+ * PNGs are 8-bit, and the --max-memory figures it gives for ch2 hold
+ * (and the one below them fails, naming the limit). */
+static void test_readme_claims_hold(void **state)
+{
+    (void)state;
+    size_t n;
+    unsigned char *readme = slurp_file("README.md", &n);
+    assert_non_null(readme);
+    readme[n - 1] = 0;
+    const char *text = (const char *)readme;
+    assert_null(strstr(text, "`.png` (8/16-bit"));
+    assert_non_null(strstr(text, "fits in `--max-memory 30M` with the default\n"
+                                 "  classification, 32M with `--preset mri-head`, 49M with "
+                                 "`--color rgb`,\n  22M with `--preset mri-head --renderer "
+                                 "raycast`"));
+    free(readme);
+    char pattern[600];
+    snprintf(pattern, sizeof pattern, "%s/mem/f_%%d.png", tu_tmpdir());
+    static const struct { const char *opts; int status; } runs[] = {
+        { "--max-memory 30M", 0 },
+        { "--preset mri-head --max-memory 32M", 0 },
+        { "--preset mri-head --max-memory 30M", 1 },
+        { "--color rgb --max-memory 49M", 0 },
+        { "--preset mri-head --renderer raycast --max-memory 22M", 0 },
+    };
+    for (size_t r = 0; r < sizeof runs / sizeof runs[0]; r++) {
+        char *err = NULL;
+        int st = tu_run(NULL, &err, "rotate '%s' --size 256 --frames 2 --quiet %s -o '%s'",
+                        tu_data("ch2.nii.gz"), runs[r].opts, pattern);
+        if (st != runs[r].status || (st && !strstr(err, "exceeds the memory limit")))
+            fail_msg("rotate ch2 %s: exit %d (want %d): %s", runs[r].opts, st, runs[r].status,
+                     err);
+        free(err);
+    }
+    /* bit depth, byte 24 of a PNG (in IHDR) */
+    unsigned char *png = slurp_file(tu_tmp("mem/f_0.png"), &n);
+    assert_non_null(png);
+    assert_true(n > 25);
+    assert_int_equal(png[24], 8);
+    free(png);
+}
+
 static void test_man_page_in_step_with_help(void **state)
 {
     (void)state;
@@ -576,6 +619,7 @@ int main(void)
         cmocka_unit_test(test_list_prints_angles),
         cmocka_unit_test(test_json_summary),
         cmocka_unit_test(test_frame_range_more_pieces_than_frames),
+        cmocka_unit_test(test_readme_claims_hold),
         cmocka_unit_test(test_every_command_scriptable),
         cmocka_unit_test(test_man_page_in_step_with_help),
     };
