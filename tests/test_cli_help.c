@@ -7,7 +7,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 /* The commands 'voxwarp --help' lists, as a NULL-terminated array (the
  * names point into one malloc'd block, freed with the array's text). */
@@ -136,6 +138,102 @@ static void test_closed_pipe_is_141(void **state)
     free(out);
 }
 
+/* Whether `prog` is a program on PATH. */
+static int have_program(const char *prog)
+{
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "command -v '%s' >/dev/null 2>&1", prog);
+    return system(cmd) == 0;
+}
+
+/* Why example `line` cannot run here (NULL: it can): a sample not
+ * fetched, or a pipe into a program that is missing or slow (ffmpeg). */
+static const char *cannot_run(const char *line)
+{
+    const char *s = strstr(line, "samples/");
+    if (s) {
+        char path[256];
+        size_t n = strcspn(s, " '\"");
+        snprintf(path, sizeof path, "%.*s", (int)n, s);
+        if (access(path, R_OK) != 0)
+            return "needs samples/ (sh scripts/fetch-samples.sh)";
+    }
+    if (strstr(line, "ffmpeg"))
+        return "pipes into ffmpeg";
+    for (const char *p = strchr(line, '|'); p; p = strchr(p + 1, '|')) {
+        char prog[64];
+        if (sscanf(p + 1, " %63[^ ]", prog) == 1 && !have_program(prog))
+            return "pipes into a program that is not installed";
+    }
+    return NULL;
+}
+
+/* Every example of every --help that starts with "voxwarp " runs from
+ * the source tree and exits 0: in a fresh folder per command holding
+ * links to tests/ and samples/, with the tool under test first on PATH
+ * as "voxwarp" (so examples that call it twice, or through xargs, run it
+ * too), in the order given, since a later example may use an earlier
+ * one's output.  Lines ending in a backslash continue. */
+static void test_help_examples_run(void **state)
+{
+    (void)state;
+    char root[2048], bin[4096], *text, **cmds = commands(&text);
+    assert_non_null(getcwd(root, sizeof root));
+    if (tu_bin()[0] == '/')
+        snprintf(bin, sizeof bin, "%s", tu_bin());
+    else
+        snprintf(bin, sizeof bin, "%s/%s", root, tu_bin());
+    int ran = 0, skipped = 0;
+    for (int c = 0; cmds[c]; c++) {
+        char *help = NULL, dir[512], cmd[16384];
+        assert_int_equal(tu_run(&help, NULL, "%s --help", cmds[c]), 0);
+        snprintf(dir, sizeof dir, "%s", tu_mkdir(cmds[c]));
+        snprintf(cmd, sizeof cmd, "cd '%s' && mkdir bin && ln -s '%s' bin/voxwarp && "
+                 "ln -s '%s/tests' tests && { [ ! -d '%s/samples' ] || ln -s '%s/samples' "
+                 "samples; }", dir, bin, root, root, root);
+        assert_int_equal(system(cmd), 0);
+        char *ex = strstr(help, "\nExamples:\n");
+        assert_non_null(ex);
+        char line[4096] = "";
+        for (char *p = strchr(ex + 1, '\n') + 1; *p && *p != '\n';) {
+            char *e = strchr(p, '\n');
+            size_t n = e ? (size_t)(e - p) : strlen(p);
+            while (n && p[0] == ' ')
+                p++, n--;
+            strncat(line, p, n < sizeof line - strlen(line) - 1 ? n : sizeof line - strlen(line) - 1);
+            p = e ? e + 1 : p + n;
+            size_t len = strlen(line);
+            if (len && line[len - 1] == '\\') { /* continued */
+                line[len - 1] = ' ';
+                continue;
+            }
+            if (strncmp(line, "voxwarp ", 8) == 0) {
+                const char *why = cannot_run(line);
+                if (why) {
+                    print_message("[  SKIP EX ] %s: %s\n", why, line);
+                    skipped++;
+                } else {
+                    snprintf(cmd, sizeof cmd, "cd '%s' && PATH=\"$PWD/bin:$PATH\" && "
+                             "{ %s ; } >/dev/null 2>out.err </dev/null", dir, line);
+                    int st = system(cmd);
+                    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+                        snprintf(cmd, sizeof cmd, "cat '%s/out.err' >&2", dir);
+                        if (system(cmd)) { /* the message is only a help */
+                        }
+                        fail_msg("voxwarp %s --help example fails (%d): %s", cmds[c], st, line);
+                    }
+                    ran++;
+                }
+            }
+            line[0] = 0;
+        }
+        free(help);
+    }
+    free(text);
+    assert_true(ran >= 20);
+    (void)skipped;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -143,6 +241,7 @@ int main(void)
         cmocka_unit_test(test_help_fits_80_columns),
         cmocka_unit_test(test_unknown_option_suggests),
         cmocka_unit_test(test_closed_pipe_is_141),
+        cmocka_unit_test(test_help_examples_run),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -58,9 +58,11 @@ static void help(const cli_group *g)
            "met or an image cannot be read or the images differ in size, 2 usage error.\n"
            "\n"
            "Examples:\n"
+           "  voxwarp render tests/data/brainsmall.den -o shearwarp.png\n"
+           "  voxwarp render tests/data/brainsmall.den --renderer raycast -o raycast.png\n"
            "  voxwarp compare shearwarp.png raycast.png\n"
-           "  voxwarp compare out.png golden.png --min-psnr 35 --json\n"
-           "  voxwarp compare a.png b.png --threshold 2 --max-rmse 1.5\n");
+           "  voxwarp compare shearwarp.png raycast.png --min-psnr 35 --json\n"
+           "  voxwarp compare shearwarp.png raycast.png --threshold 2 --max-rmse 4\n");
 }
 
 int cmd_compare(int argc, char **argv)

@@ -41,8 +41,9 @@ static void help(const cli_group *groups, int ngroups)
     printf("\n"
            "Examples:\n"
            "  voxwarp info tests/data/brainsmall.den\n"
-           "  voxwarp info head.nii.gz --json | jq .spacing\n"
-           "  voxwarp info ct.raw --raw 512,512,200:i16:big:0 --spacing 0.7,0.7,2\n"
+           "  voxwarp info tests/data/ch2.nii.gz --json | jq .spacing\n"
+           "  voxwarp info tests/data/brainsmall.den --raw 128,128,84:u8:little:62 \\\n"
+           "      --spacing 1,1,1.3\n"
            "\n"
            "Exit status: 0 success, 1 unreadable or invalid file, 2 usage error.\n");
 }

@@ -47,13 +47,13 @@ static void help(const cli_group *groups, int n)
            "orange skin bone), #rrggbb or R,G,B in 0..1.\n");
     cli_print_groups(stdout, groups, n);
     printf("\nExamples:\n"
-           "  voxwarp prep ch2.nii.gz -o head.vwc\n"
+           "  voxwarp prep tests/data/ch2.nii.gz -o head.vwc\n"
            "  voxwarp prep samples/lung1_image.nrrd --preset ct-skin-bone --isotropic \\\n"
            "      -o chest.vwc\n"
            "    (samples/: made by sh scripts/fetch-samples.sh in the source tree)\n"
-           "  voxwarp prep 1C3W_10.mrc --preset density-shells -o bR.vwc\n"
-           "  voxwarp prep map.mrc --iso 1.5s:1:1:yellow --iso 3s:0.5:1:red \\\n"
-           "      --color rgb -o m.vwc\n"
+           "  voxwarp prep tests/data/1C3W_10.mrc --preset density-shells -o bR.vwc\n"
+           "  voxwarp prep tests/data/1C3W_10.mrc --iso 1.5s:1:1:yellow \\\n"
+           "      --iso 3s:0.5:1:red --color rgb -o bR-rgb.vwc\n"
            "\nExit status: 0 ok, 1 input or runtime error, 2 usage error.\n");
 }
 

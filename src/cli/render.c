@@ -46,11 +46,14 @@ static void help(const cli_group *g, int ng)
            "130 / 143 interrupted (no partial file is left).\n"
            "\n"
            "Examples:\n"
-           "  voxwarp render head.nrrd --preset ct-skin -o head.png\n"
-           "  voxwarp render brainsmall.den --preset mri-head --azimuth 180 -o face.png\n"
+           "  voxwarp render tests/data/brainsmall.den --preset mri-head --azimuth 180 \\\n"
+           "      -o face.png\n"
+           "  voxwarp render samples/lung1_image.nrrd --preset ct-skin -o chest.png\n"
+           "  voxwarp render samples/lung1_image.nrrd --preset ct-bone --json -o lung.png\n"
+           "    (samples/: made by sh scripts/fetch-samples.sh in the source tree)\n"
+           "  voxwarp prep tests/data/ch2.nii.gz --preset mri-head -o head.vwc\n"
            "  voxwarp render head.vwc --azimuth 30 --elevation 20 --size 512x512 -o a.png\n"
            "  voxwarp render head.vwc --renderer raycast --rays-per-pixel 2 -o ref.png\n"
-           "  voxwarp render lung.nrrd --preset ct-bone --json -o lung.png\n"
            "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n");
 }
 
