@@ -5,9 +5,15 @@
 #                        the library dlopen()s on first use of such a format
 #   make test            build and run the cmocka test suite
 #   make SANITIZE=1 test the same under AddressSanitizer + UBSan (build-san/)
+#   make TSAN=1 test     the same under ThreadSanitizer (build-tsan/)
 #   make THREADS=0       no pthreads: everything runs on the calling thread
 #   make OIIO=0          never use OpenImageIO even if pkg-config finds it
-#   make install PREFIX=/usr/local [DESTDIR=...]
+#   make install PREFIX=/usr/local [DESTDIR=...]   (make uninstall: the same
+#                        variables remove exactly what install put there)
+#   make check-install   tests/install.sh: install into a temporary folder,
+#                        build examples/*.c against the installed voxwarp.pc
+#                        (shared and --static), run them, uninstall
+#   make check-config    tests/config.sh: changed flags rebuild the objects
 #   make bench           scripts/bench.sh (not part of the tests)
 #   make fuzz [FUZZ_SECONDS=300]  libFuzzer on every reader (clang)
 
@@ -16,6 +22,7 @@ CC      ?= cc
 CXX     ?= c++
 OPT     ?= -O2
 SANITIZE ?= 0
+TSAN    ?= 0
 THREADS ?= 1
 OIIO    ?= auto
 
@@ -26,6 +33,12 @@ endif
 VARIANT :=
 ifeq ($(SANITIZE),1)
   VARIANT := $(VARIANT)-san
+endif
+ifeq ($(TSAN),1)
+  ifeq ($(SANITIZE),1)
+    $(error TSAN=1 and SANITIZE=1 cannot be combined)
+  endif
+  VARIANT := $(VARIANT)-tsan
 endif
 ifeq ($(THREADS),0)
   VARIANT := $(VARIANT)-nothreads
@@ -53,6 +66,13 @@ ifeq ($(SANITIZE),1)
   CXXFLAGS += $(SANFLAGS)
   LDFLAGS  += $(SANFLAGS)
 endif
+ifeq ($(TSAN),1)
+  TSANFLAGS := -fsanitize=thread -fno-omit-frame-pointer
+  CFLAGS   += $(TSANFLAGS)
+  CXXFLAGS += $(TSANFLAGS)
+  LDFLAGS  += $(TSANFLAGS)
+  TEST_ENV := TSAN_OPTIONS="suppressions=$(CURDIR)/tests/tsan.supp $(TSAN_OPTIONS)"
+endif
 ifeq ($(THREADS),0)
   CPPFLAGS += -DVW_NO_THREADS
 else
@@ -70,15 +90,27 @@ ifeq ($(OIIO),1)
   LDLIBS   += $(shell printf '\043include <dlfcn.h>\nint main(void){return !dlopen(0,0);}' | \
                 $(CC) -x c - -o /dev/null 2>/dev/null || echo -ldl)
   PLUGIN   := $(BUILD)/voxwarp-oiio.so
-  # the install folder is compiled into oiio_load.o: rebuild it when
-  # PREFIX changes (make install PREFIX=/opt after a plain make)
-  PREFIX_STAMP := $(BUILD)/obj/prefix
-  $(shell mkdir -p $(BUILD)/obj && { [ "`cat $(PREFIX_STAMP) 2>/dev/null`" = "$(PREFIX)" ] || \
-      echo "$(PREFIX)" > $(PREFIX_STAMP); })
+endif
+
+# Every object and program depends on $(CONFIG), which holds the flags
+# they are built with and is rewritten only when those change (make CFLAGS=..,
+# OPT=.., THREADS=.. into an existing build folder, OpenImageIO installed
+# since the last build, PREFIX compiled into oiio_load.o), so a build never
+# mixes objects made with different flags.
+CONFIG := $(BUILD)/config
+CONFIG_TEXT := CC=$(CC) CXX=$(CXX) CPPFLAGS=$(CPPFLAGS) CFLAGS=$(CFLAGS) \
+  CXXFLAGS=$(CXXFLAGS) LDFLAGS=$(LDFLAGS) LDLIBS=$(LDLIBS) \
+  OIIO_CFLAGS=$(OIIO_CFLAGS) OIIO_LIBS=$(OIIO_LIBS)
+ifneq ($(CONFIG_TEXT),$(file <$(CONFIG)))
+  $(shell mkdir -p $(BUILD))
+  $(file >$(CONFIG),$(CONFIG_TEXT))
 endif
 
 LIB_SRC  := $(wildcard src/*.c)
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
+# the shared library's objects: position-independent, kept apart so that
+# the static library and the programs keep their non-PIC code
+PIC_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/pic/%.o)
 CLI_SRC  := $(wildcard src/cli/*.c)
 CLI_OBJ  := $(CLI_SRC:src/cli/%.c=$(BUILD)/obj/cli/%.o)
 TEST_SRC := $(wildcard tests/test_*.c)
@@ -87,31 +119,52 @@ TEST_LIB := $(BUILD)/obj/tests/testutil.o
 HDRS     := include/voxwarp.h src/vw_internal.h $(wildcard src/*.h)
 
 LIB := $(BUILD)/libvoxwarp.a
+VERSION := $(shell sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)
+MAJOR   := $(firstword $(subst ., ,$(VERSION)))
+SONAME  := libvoxwarp.so.$(MAJOR)
+SOLIB   := $(BUILD)/libvoxwarp.so.$(VERSION)
+# only the public API (vw_ and a letter) is exported from the shared
+# library; the vw__ internals shared between the sources stay local
+SOMAP   := $(BUILD)/libvoxwarp.map
 BIN := $(BUILD)/voxwarp
 # examples/*.c: programs using only the public header (built by default)
 EX_BIN := $(patsubst examples/%.c,$(BUILD)/examples/%,$(wildcard examples/*.c))
 
-.PHONY: all test install clean bench fuzz examples
-all: $(LIB) $(BIN) $(PLUGIN) $(EX_BIN)
+.PHONY: all test install uninstall check-install check-config clean bench fuzz examples
+all: $(LIB) $(SOLIB) $(BIN) $(PLUGIN) $(EX_BIN)
 examples: $(EX_BIN)
 
-$(BUILD)/obj/%.o: src/%.c $(HDRS)
+$(BUILD)/obj/%.o: src/%.c $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/obj/pic/%.o: src/%.c $(HDRS) $(CONFIG)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -fPIC -c $< -o $@
+
+$(SOMAP): $(CONFIG)
+	printf '{\n  global: vw_[a-z]*;\n  local: *;\n};\n' > $@
+
+# -z defs: the library names every library it needs, so that a program
+# links with -lvoxwarp alone (pkg-config --libs); the unversioned name
+# is for the linker, the soname for the loader
+$(SOLIB): $(PIC_OBJ) $(SOMAP)
+	$(CC) -shared $(LDFLAGS) -Wl,-soname,$(SONAME) -Wl,--version-script,$(SOMAP) \
+	    -Wl,-z,defs $(PIC_OBJ) $(LDLIBS) -o $@
+	ln -sf $(notdir $@) $(BUILD)/$(SONAME)
+	ln -sf $(SONAME) $(BUILD)/libvoxwarp.so
 
 # only vw_oiio_plugin_v1 is exported; -z defs: the plugin must not need
 # any symbol of the program (it gets the core functions it calls from the
 # loader), so it loads into any program linked with libvoxwarp.a
-$(BUILD)/obj/plugin/oiio.o: src/oiio.cpp $(HDRS)
+$(BUILD)/obj/plugin/oiio.o: src/oiio.cpp $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CXX) $(CPPFLAGS) $(OIIO_CFLAGS) $(CXXFLAGS) -fPIC -fvisibility=hidden -c $< -o $@
 
-$(BUILD)/obj/oiio_load.o: $(PREFIX_STAMP)
-
-$(PLUGIN): $(BUILD)/obj/plugin/oiio.o
+$(PLUGIN): $(BUILD)/obj/plugin/oiio.o $(CONFIG)
 	$(CXX) -shared $(LDFLAGS) -Wl,-z,defs $< $(OIIO_LIBS) -o $@
 
-$(BUILD)/obj/cli/%.o: src/cli/%.c src/cli/cli.h $(HDRS)
+$(BUILD)/obj/cli/%.o: src/cli/%.c src/cli/cli.h $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
@@ -119,39 +172,59 @@ $(LIB): $(LIB_OBJ)
 	@rm -f $@
 	$(AR) rcs $@ $^
 
-$(BIN): $(CLI_OBJ) $(LIB)
+$(BIN): $(CLI_OBJ) $(LIB) $(CONFIG)
 	$(CC) $(LDFLAGS) $(CLI_OBJ) $(LIB) $(LDLIBS) -o $@
 
-$(BUILD)/examples/%: examples/%.c include/voxwarp.h $(LIB)
+$(BUILD)/examples/%: examples/%.c include/voxwarp.h $(LIB) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) -Iinclude $(CFLAGS) $(LDFLAGS) $< $(LIB) $(LDLIBS) -o $@
 
-$(BUILD)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h) $(HDRS)
+$(BUILD)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h) $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
 # these tests compile the CLI sources they test into themselves
 $(BUILD)/obj/tests/test_stream.o $(BUILD)/obj/tests/test_cli_rotate.o: $(CLI_SRC) src/cli/cli.h
 
-$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB)
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_LIB) $(LIB) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $< $(TEST_LIB) $(LIB) -lcmocka $(LDLIBS) -o $@
 
 # the test programs are in $(BUILD)/tests/, not next to the plugin
 test: $(LIB) $(BIN) $(PLUGIN) $(EX_BIN) $(TEST_BIN)
-	@VW_BIN=$(BUILD)/voxwarp VOXWARP_PLUGIN_DIR=$(BUILD) sh tests/run.sh $(TEST_BIN)
+	@$(TEST_ENV) VW_BIN=$(BUILD)/voxwarp VOXWARP_PLUGIN_DIR=$(BUILD) sh tests/run.sh $(TEST_BIN)
 
-install: $(LIB) $(BIN) $(PLUGIN)
-	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig \
+LIBDIR := $(DESTDIR)$(PREFIX)/lib
+install: $(LIB) $(SOLIB) $(BIN) $(PLUGIN)
+	install -d $(DESTDIR)$(PREFIX)/include $(LIBDIR)/pkgconfig \
 	    $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1
 	install -m 644 include/voxwarp.h $(DESTDIR)$(PREFIX)/include/
-	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/
+	install -m 644 $(LIB) $(LIBDIR)/
+	install -m 755 $(SOLIB) $(LIBDIR)/
+	ln -sf $(notdir $(SOLIB)) $(LIBDIR)/$(SONAME)
+	ln -sf $(SONAME) $(LIBDIR)/libvoxwarp.so
 	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/
-	[ -z "$(PLUGIN)" ] || { install -d $(DESTDIR)$(PREFIX)/lib/voxwarp && \
-	    install -m 755 $(PLUGIN) $(DESTDIR)$(PREFIX)/lib/voxwarp/; }
+	[ -z "$(PLUGIN)" ] || { install -d $(LIBDIR)/voxwarp && \
+	    install -m 755 $(PLUGIN) $(LIBDIR)/voxwarp/; }
 	[ ! -f doc/voxwarp.1 ] || install -m 644 doc/voxwarp.1 $(DESTDIR)$(PREFIX)/share/man/man1/
-	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(shell sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)|' \
-	    -e 's|@LIBS@|$(LDLIBS)|' voxwarp.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/voxwarp.pc
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' \
+	    -e 's|@LIBS@|$(LDLIBS)|' voxwarp.pc.in > $(LIBDIR)/pkgconfig/voxwarp.pc
+
+# removes what install puts there (whatever the build options were: the
+# plugin and the man page too), then the folders it made if now empty
+uninstall:
+	rm -f $(DESTDIR)$(PREFIX)/include/voxwarp.h $(LIBDIR)/libvoxwarp.a \
+	    $(LIBDIR)/libvoxwarp.so $(LIBDIR)/$(SONAME) $(LIBDIR)/$(notdir $(SOLIB)) \
+	    $(DESTDIR)$(PREFIX)/bin/voxwarp $(LIBDIR)/voxwarp/voxwarp-oiio.so \
+	    $(DESTDIR)$(PREFIX)/share/man/man1/voxwarp.1 $(LIBDIR)/pkgconfig/voxwarp.pc
+	rmdir $(LIBDIR)/voxwarp $(LIBDIR)/pkgconfig 2>/dev/null || true
+
+check-install: $(LIB) $(SOLIB) $(BIN) $(PLUGIN)
+	sh tests/install.sh "$(MAKE)" "$(PREFIX)"
+
+# tests/config.sh: changed flags rebuild the objects (a temporary folder)
+check-config:
+	sh tests/config.sh "$(MAKE)"
 
 FUZZ_SECONDS ?= 60
 fuzz:
