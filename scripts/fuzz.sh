@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Fuzzes every input format with libFuzzer (clang, ASan + UBSan).
+# Fuzzes every input format with libFuzzer (clang, ASan + UBSan), and the
+# render paths: target "render" (tests/fuzz/fuzz_render.c) reads a volume
+# of any format, classifies it and renders it with both renderers.
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]    (default 30 s, all)
 # Seeds: see seeds_for below, and the regression inputs in
 # tests/data/bad/<target>/.  A crash, leak, hang (> 10 s per input) or
@@ -12,16 +14,24 @@ cd "$(dirname "$0")/.."
 secs=${1:-30}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom)
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom render)
 CC=${FUZZ_CC:-clang}
 B=build-fuzz
 flags="-g -O1 -std=c11 -D_DEFAULT_SOURCE -Iinclude -Isrc -fno-omit-frame-pointer \
   -fsanitize=address,undefined -fno-sanitize-recover=undefined -DVW_NO_THREADS"
 mkdir -p "$B/obj"
+# objects made with other flags or another compiler are rebuilt
+if [ "$(cat "$B/obj/flags" 2>/dev/null)" != "$CC $flags" ]; then
+    rm -f "$B"/obj/*.o
+    printf '%s\n' "$CC $flags" > "$B/obj/flags"
+fi
+# the newest header: every source includes the public one and some private
+newest=include/voxwarp.h
+for h in src/*.h; do [ ! "$h" -nt "$newest" ] || newest=$h; done
 objs=()
 for s in src/*.c; do
     o="$B/obj/$(basename "${s%.c}").o"
-    if [ ! -f "$o" ] || [ "$s" -nt "$o" ] || [ include/voxwarp.h -nt "$o" ]; then
+    if [ ! -f "$o" ] || [ "$s" -nt "$o" ] || [ "$newest" -nt "$o" ]; then
         $CC $flags -fsanitize=fuzzer-no-link -c "$s" -o "$o"
     fi
     objs+=("$o")
@@ -34,6 +44,11 @@ seeds_for() {
     ls tests/fuzz/seeds/"$1"/* 2>/dev/null || true
     case "$1" in
     mrc) find tests/data -maxdepth 1 \( -name '*.map' -o -name '*.ccp4' -o -name '*.mrc' \) -size -400k ;;
+    # every format read from memory, and the small sample files
+    render)
+        ls tests/fuzz/seeds/{nrrd,nifti,meta,mrc,den}/* 2>/dev/null || true
+        find tests/data -maxdepth 1 -type f \( -name '*.map' -o -name '*.ccp4' -o -name '*.mrc' \
+            -o -name '*.den' -o -name '*.nii*' -o -name '*.nrrd' -o -name '*.mha' \) -size -400k ;;
     esac
 }
 
@@ -41,8 +56,12 @@ status=0
 for t in "${targets[@]}"; do
     d="$B/$t"
     mkdir -p "$d/corpus"
-    $CC $flags -fsanitize=fuzzer -DFUZZ_FORMAT="\"$t\"" tests/fuzz/fuzz_read.c "${objs[@]}" \
-        $libs -o "$d/fuzz_$t"
+    if [ "$t" = render ]; then
+        $CC $flags -fsanitize=fuzzer tests/fuzz/fuzz_render.c "${objs[@]}" $libs -o "$d/fuzz_$t"
+    else
+        $CC $flags -fsanitize=fuzzer -DFUZZ_FORMAT="\"$t\"" tests/fuzz/fuzz_read.c "${objs[@]}" \
+            $libs -o "$d/fuzz_$t"
+    fi
     for f in $(seeds_for "$t"); do cp -n "$f" "$d/corpus/" 2>/dev/null || true; done
     [ ! -d "tests/data/bad/$t" ] || cp -n tests/data/bad/"$t"/* "$d/corpus/" 2>/dev/null || true
     [ -n "$(ls -A "$d/corpus")" ] || printf 'seed' > "$d/corpus/seed"
