@@ -84,7 +84,14 @@ endif
 # library's loader (src/oiio_load.c) needs dlopen, in libc since glibc 2.34.
 PLUGIN :=
 ifeq ($(OIIO),1)
-  CPPFLAGS += -DVW_HAVE_OIIO -DVW_PLUGIN_DIR='"$(PREFIX)/lib/voxwarp"'
+  CPPFLAGS += -DVW_HAVE_OIIO
+  # the install folder is compiled into these objects only: they depend
+  # on a stamp of their own, so that make install PREFIX=/opt after a
+  # plain make rebuilds them and not the whole build
+  PREFIX_STAMP := $(BUILD)/prefix
+  PREFIX_OBJ := $(BUILD)/obj/oiio_load.o $(BUILD)/obj/pic/oiio_load.o \
+                $(BUILD)/obj/tests/test_plugin.o
+  $(PREFIX_OBJ): CPPFLAGS += -DVW_PLUGIN_DIR='"$(PREFIX)/lib/voxwarp"'
   OIIO_CFLAGS := $(shell pkg-config --cflags OpenImageIO)
   OIIO_LIBS := $(shell pkg-config --libs OpenImageIO)
   LDLIBS   += $(shell printf '\043include <dlfcn.h>\nint main(void){return !dlopen(0,0);}' | \
@@ -95,8 +102,8 @@ endif
 # Every object and program depends on $(CONFIG), which holds the flags
 # they are built with and is rewritten only when those change (make CFLAGS=..,
 # OPT=.., THREADS=.. into an existing build folder, OpenImageIO installed
-# since the last build, PREFIX compiled into oiio_load.o), so a build never
-# mixes objects made with different flags.
+# since the last build), so a build never mixes objects made with
+# different flags.
 CONFIG := $(BUILD)/config
 CONFIG_TEXT := CC=$(CC) CXX=$(CXX) CPPFLAGS=$(CPPFLAGS) CFLAGS=$(CFLAGS) \
   CXXFLAGS=$(CXXFLAGS) LDFLAGS=$(LDFLAGS) LDLIBS=$(LDLIBS) \
@@ -104,6 +111,12 @@ CONFIG_TEXT := CC=$(CC) CXX=$(CXX) CPPFLAGS=$(CPPFLAGS) CFLAGS=$(CFLAGS) \
 ifneq ($(CONFIG_TEXT),$(file <$(CONFIG)))
   $(shell mkdir -p $(BUILD))
   $(file >$(CONFIG),$(CONFIG_TEXT))
+endif
+ifneq ($(PREFIX_STAMP),)
+  ifneq ($(PREFIX),$(file <$(PREFIX_STAMP)))
+    $(shell mkdir -p $(BUILD))
+    $(file >$(PREFIX_STAMP),$(PREFIX))
+  endif
 endif
 
 LIB_SRC  := $(wildcard src/*.c)
@@ -137,6 +150,10 @@ examples: $(EX_BIN)
 $(BUILD)/obj/%.o: src/%.c $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+ifneq ($(PREFIX_OBJ),)
+$(PREFIX_OBJ): $(PREFIX_STAMP)
+endif
 
 $(BUILD)/obj/pic/%.o: src/%.c $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)

@@ -1,8 +1,9 @@
 #!/bin/sh
 # Checks that a build folder never mixes objects made with different
 # flags: after a build, changing CFLAGS, OPT, THREADS or OIIO (OpenImageIO
-# installed or removed), or PREFIX (compiled in with OpenImageIO) rebuilds
-# the objects, and an unchanged configuration rebuilds nothing.  Uses a
+# installed or removed) rebuilds the objects, changing PREFIX (compiled in
+# with OpenImageIO) the plugin loader, and an unchanged configuration
+# rebuilds nothing.  Uses a
 # temporary build folder and one object of the library and one of the
 # programs, so it takes a few seconds.
 #   sh tests/config.sh [MAKE]          (make check-config runs it)
@@ -37,8 +38,14 @@ build "OPT changed" OIIO=0 OPT=-O1
 build "THREADS=0" OIIO=0 OPT=-O1 THREADS=0
 if [ "$have_oiio" = 1 ]; then
     build "OpenImageIO found" OIIO=1 OPT=-O1 THREADS=0
-    build "PREFIX changed" OIIO=1 OPT=-O1 THREADS=0 PREFIX=/opt/vw
-    grep -q 'VW_PLUGIN_DIR=.*/opt/vw/lib/voxwarp' "$b/config" || fail "the config does not hold the plugin folder"
+    # PREFIX is compiled into the plugin loader only: that one is rebuilt
+    $make BUILD="$b" OIIO=1 OPT=-O1 THREADS=0 PREFIX=/opt/vw $objs >"$tmp/log" 2>&1 ||
+        { cat "$tmp/log" >&2; fail "PREFIX changed: make failed"; }
+    grep -q -- "VW_PLUGIN_DIR=.*/opt/vw/lib/voxwarp.* -o $b/obj/oiio_load.o\$" "$tmp/log" ||
+        fail "PREFIX changed: oiio_load.o was not rebuilt with the new plugin folder"
+    ! grep -q -- "-o $b/obj/core.o\$" "$tmp/log" || fail "PREFIX changed: core.o was rebuilt"
+    $make -q BUILD="$b" OIIO=1 OPT=-O1 THREADS=0 PREFIX=/opt/vw $objs ||
+        fail "PREFIX changed: a second make is not up to date"
 else
     echo "config.sh: OpenImageIO not installed, its cases skipped"
 fi
