@@ -1,6 +1,7 @@
 # voxwarp - build with GNU make.
 #
-#   make                 build/libvoxwarp.a, build/voxwarp and, with OpenImageIO,
+#   make                 build/libvoxwarp.a, build/libvoxwarp.so, build/voxwarp
+#                        and, with OpenImageIO,
 #                        the plugin build/voxwarp-oiio.so (src/oiio.cpp), which
 #                        the library dlopen()s on first use of such a format
 #   make test            build and run the cmocka test suite
@@ -8,14 +9,19 @@
 #   make TSAN=1 test     the same under ThreadSanitizer (build-tsan/)
 #   make THREADS=0       no pthreads: everything runs on the calling thread
 #   make OIIO=0          never use OpenImageIO even if pkg-config finds it
-#   make install PREFIX=/usr/local [DESTDIR=...]   (make uninstall: the same
-#                        variables remove exactly what install put there)
+#   make install PREFIX=/usr/local [DESTDIR=...]   the header, libvoxwarp.a,
+#                        libvoxwarp.so.VERSION (+ the .so.MAJOR and .so
+#                        links; run ldconfig after installing into a system
+#                        folder), the tool, the plugin, voxwarp.pc, the man
+#                        page; make uninstall with the same variables
+#                        removes them
 #   make check-install   tests/install.sh: install into a temporary folder,
 #                        build examples/*.c against the installed voxwarp.pc
 #                        (shared and --static), run them, uninstall
 #   make check-config    tests/config.sh: changed flags rebuild the objects
 #   make bench           scripts/bench.sh (not part of the tests)
-#   make fuzz [FUZZ_SECONDS=300]  libFuzzer on every reader (clang)
+#   make fuzz [FUZZ_SECONDS=300]  libFuzzer on every reader and the render
+#                        paths (clang)
 
 PREFIX  ?= /usr/local
 CC      ?= cc
