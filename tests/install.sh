@@ -16,11 +16,18 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "install.sh: $*" >&2; exit 1; }
 
+# a build that is up to date must stay so (see the end)
+uptodate=0
+$make -q --no-print-directory PREFIX="$prefix" all && uptodate=1
 $make -s DESTDIR="$tmp" PREFIX="$prefix" install >/dev/null
 lib=$tmp$prefix/lib
-# the installed .pc names $prefix; the sysroot maps it into DESTDIR
-export PKG_CONFIG_LIBDIR="$lib/pkgconfig" PKG_CONFIG_PATH= PKG_CONFIG_SYSROOT_DIR="$tmp"
-pkg-config --exists voxwarp || fail "pkg-config does not find the installed voxwarp.pc"
+# the installed .pc names $prefix; the sysroot maps it into DESTDIR.  Only
+# for these calls: make must keep finding libpng and OpenImageIO, or the
+# build's configuration would change (and everything be rebuilt).
+pc() {
+    PKG_CONFIG_LIBDIR="$lib/pkgconfig" PKG_CONFIG_PATH= PKG_CONFIG_SYSROOT_DIR="$tmp" pkg-config "$@"
+}
+pc --exists voxwarp || fail "pkg-config does not find the installed voxwarp.pc"
 
 version=$(sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)
 soname=libvoxwarp.so.${version%%.*}
@@ -46,14 +53,14 @@ for src in examples/*.c; do
     ex=$(basename "$src" .c)
     # shared: -lvoxwarp alone must bring its own dependencies
     # shellcheck disable=SC2046
-    $cc "$src" $(pkg-config --cflags --libs voxwarp) -o "$tmp/$ex-shared" ||
+    $cc "$src" $(pc --cflags --libs voxwarp) -o "$tmp/$ex-shared" ||
         fail "$ex does not link against the shared library"
     readelf -d "$tmp/$ex-shared" | grep -q "NEEDED.*\[$soname\]" ||
         fail "$ex-shared does not use $soname"
     LD_LIBRARY_PATH="$lib" "$tmp/$ex-shared" >"$tmp/out-shared" || fail "$ex-shared failed"
     # static: libvoxwarp.a plus Libs.private must be enough
     # shellcheck disable=SC2046
-    $cc "$src" $(pkg-config --cflags voxwarp) $(pkg-config --static --libs voxwarp |
+    $cc "$src" $(pc --cflags voxwarp) $(pc --static --libs voxwarp |
         sed 's/-lvoxwarp/-Wl,-Bstatic -lvoxwarp -Wl,-Bdynamic/') -o "$tmp/$ex-static" ||
         fail "$ex does not link against the static library with pkg-config --static"
     ! readelf -d "$tmp/$ex-static" | grep -q 'NEEDED.*libvoxwarp' ||
@@ -68,4 +75,7 @@ $make -s DESTDIR="$tmp" PREFIX="$prefix" uninstall >/dev/null
 rm -f "$tmp/dynsyms" "$tmp/public" "$tmp/out-shared" "$tmp/out-static" "$tmp"/*-shared "$tmp"/*-static
 left=$(find "$tmp" ! -type d)
 [ -z "$left" ] || fail "make uninstall left: $left"
+# installing and uninstalling changed nothing in the build
+[ "$uptodate" = 0 ] || $make -q --no-print-directory PREFIX="$prefix" all ||
+    fail "the build is no longer up to date after install and uninstall"
 echo "install: $n example(s) built and run against the installed library, shared and static; uninstall clean"
