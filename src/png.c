@@ -1,7 +1,8 @@
 /* png.c - PNG output and input through libpng.  libpng reports errors with
  * longjmp; every setjmp stays in this file, and libpng allocates through
  * the context (so its memory counts against the limit). */
-#include "read_internal.h" /* vw__host_big_endian */
+#include "bytes.h"
+#include "vw_internal.h"
 
 #include <errno.h>
 #include <png.h>

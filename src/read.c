@@ -1,6 +1,6 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
-#include "vw_oiio.h"
+#include "vw_formats.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 void vw_read_opts_init(vw_read_opts *o)
 {
@@ -33,47 +34,6 @@ size_t vw__header_line(const char *b, size_t len, size_t pos, size_t *next)
     if (n && b[pos + n - 1] == '\r')
         n--;
     return n;
-}
-
-int vw__host_big_endian(void)
-{
-    const uint16_t one = 1;
-    unsigned char b;
-    memcpy(&b, &one, 1);
-    return b == 0;
-}
-
-uint16_t vw__get16(const unsigned char *p, int big)
-{
-    return big ? (uint16_t)(p[0] << 8 | p[1]) : (uint16_t)(p[1] << 8 | p[0]);
-}
-
-uint32_t vw__get32(const unsigned char *p, int big)
-{
-    if (big)
-        return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
-    return (uint32_t)p[3] << 24 | (uint32_t)p[2] << 16 | (uint32_t)p[1] << 8 | p[0];
-}
-
-float vw__getf32(const unsigned char *p, int big)
-{
-    uint32_t u = vw__get32(p, big);
-    float f;
-    memcpy(&f, &u, sizeof f);
-    return f;
-}
-
-void vw__swap(void *data, size_t n, size_t size)
-{
-    unsigned char *p = data;
-    if (size < 2)
-        return;
-    for (size_t e = 0; e < n; e++, p += size)
-        for (size_t a = 0, b = size - 1; a < b; a++, b--) {
-            unsigned char t = p[a];
-            p[a] = p[b];
-            p[b] = t;
-        }
 }
 
 int vw__vol_alloc(const vw__src *src, vw_volume **out, const size_t dim[3], vw_type type)
@@ -187,121 +147,105 @@ void vw__hint(const vw__src *src, const char *fmt, ...)
     va_end(ap);
 }
 
-/* ---- detection ---- */
-
-static int has_suffix(const char *name, const char *suf)
+/* The error for a --format no row names: every accepted name. */
+static int unknown_format(vw_ctx *ctx, const char *name, const char *fmt)
 {
-    size_t n = strlen(name), s = strlen(suf);
-    return n >= s && strcasecmp(name + n - s, suf) == 0;
+    char list[512];
+    vw_format_list(list, sizeof list);
+    return vw__err(ctx, VW_ERR_ARG, "reading %s: unknown format '%s' (known: %s)", name, fmt,
+                   list);
 }
 
-static int looks_nifti(const unsigned char *p, size_t len)
-{
-    if (len < 348)
-        return 0;
-    uint32_t le = vw__get32(p, 0), be = vw__get32(p, 1);
-    if (le == 540 || be == 540) /* NIfTI-2: magic right after sizeof_hdr */
-        return memcmp(p + 4, "n+2", 4) == 0 || memcmp(p + 4, "ni2", 4) == 0;
-    return (le == 348 || be == 348) &&
-           (memcmp(p + 344, "n+1", 4) == 0 || memcmp(p + 344, "ni1", 4) == 0);
-}
-
-static int looks_meta(const unsigned char *p, size_t len)
-{
-    static const char *const keys[] = { "ObjectType", "NDims", "DimSize", "ElementType",
-                                  "Comment", "ObjectSubType", "TransformType" };
-    for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
-        size_t n = strlen(keys[k]);
-        if (len > n && strncmp((const char *)p, keys[k], n) == 0 &&
-            (p[n] == ' ' || p[n] == '=' || p[n] == '\t'))
-            return 1;
-    }
-    return 0;
-}
-
-static int looks_den(const unsigned char *p, size_t len)
-{
-    if (len < 62)
-        return 0;
-    int big = p[0] == 0 && p[1] == 1;
-    if (!big && !(p[0] == 1 && p[1] == 0))
-        return 0;
-    /* map_len[3] at byte 50, map_length at 58: a header that adds up */
-    uint64_t prod = 1;
-    for (int a = 0; a < 3; a++)
-        prod *= vw__get16(p + 50 + 2 * a, big);
-    return prod > 0 && prod == vw__get32(p + 58, big);
-}
-
-const char *vw_format_detect(const void *buf, size_t len, const char *name)
-{
-    const unsigned char *p = buf;
-    if (len >= 4 && memcmp(p, "NRRD", 4) == 0)
-        return "nrrd";
-    if (looks_nifti(p, len))
-        return "nifti";
-    if (len >= 1024 && memcmp(p + 208, "MAP", 3) == 0)
-        return "mrc";
-    if (vw__is_gzip(p, len) && name && (has_suffix(name, ".nii.gz") || has_suffix(name, ".nii")))
-        return "nifti";
-    if (looks_meta(p, len))
-        return "meta";
-    if (looks_den(p, len))
-        return "den";
-    if (!name)
-        return vw__is_gzip(p, len) ? "nifti" : NULL;
-    static const struct { const char *suf, *fmt; } ext[] = {
-        { ".nrrd", "nrrd" }, { ".nhdr", "nrrd" }, { ".nii", "nifti" }, { ".nii.gz", "nifti" },
-        { ".mha", "meta" },  { ".mhd", "meta" },  { ".mrc", "mrc" },   { ".map", "mrc" },
-        { ".ccp4", "mrc" },  { ".mrcs", "mrc" },  { ".rec", "mrc" },   { ".den", "den" },
-    };
-    for (size_t e = 0; e < sizeof ext / sizeof ext[0]; e++)
-        if (has_suffix(name, ext[e].suf))
-            return ext[e].fmt;
-    /* a gzip stream of unknown name: NIfTI is the only gzip-wrapped format */
-    return vw__is_gzip(p, len) ? "nifti" : NULL;
-}
-
-typedef int (*reader_fn)(const vw__src *, vw_volume **);
-static const struct { const char *name; reader_fn fn; } readers[] = {
-    { "raw", vw__read_raw },   { "nrrd", vw__read_nrrd }, { "nifti", vw__read_nifti },
-    { "meta", vw__read_meta }, { "mrc", vw__read_mrc },   { "den", vw__read_den },
-};
-
-static int read_src(const vw__src *src, vw_volume **out)
+static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
 {
     vw_ctx *ctx = src->ctx;
     if (src->opts->hints && src->opts->hints_size)
         src->opts->hints[0] = 0;
-    const char *fmt = src->opts->format;
-    if (!fmt)
-        fmt = vw_format_detect(src->buf, src->len, src->name);
-    if (!fmt)
-        return vw__err(ctx, VW_ERR_FORMAT,
-                       "reading %s: unknown format (not NRRD, NIfTI-1, MetaImage, MRC/CCP4 or "
-                       "VolPack .den; use --format, or --raw for headerless data)", src->name);
-    if (vw__ieq(fmt, "mhd") || vw__ieq(fmt, "mha") || vw__ieq(fmt, "metaimage"))
-        fmt = "meta";
-    else if (vw__ieq(fmt, "ccp4") || vw__ieq(fmt, "map"))
-        fmt = "mrc";
-    else if (vw__ieq(fmt, "nii"))
-        fmt = "nifti";
-    for (size_t r = 0; r < sizeof readers / sizeof readers[0]; r++)
-        if (vw__ieq(fmt, readers[r].name)) {
-            int st = readers[r].fn(src, out);
-            if (st) {
-                vw_volume_free(*out);
-                *out = NULL;
-                return st;
-            }
-            if (src->opts->spacing_set)
-                memcpy((*out)->spacing, src->opts->spacing, sizeof (*out)->spacing);
-            snprintf((*out)->format, sizeof (*out)->format, "%s", readers[r].name);
-            return VW_OK;
+    if (!f) {
+        const char *fmt = vw_format_detect(src->buf, src->len, src->name);
+        if (!fmt) {
+            char list[256];
+            vw__format_titles(list, sizeof list);
+            return vw__err(ctx, VW_ERR_FORMAT, "reading %s: unknown format (not %s; use "
+                           "--format, or --raw for headerless data)", src->name, list);
         }
-    return vw__err(ctx, VW_ERR_ARG,
-                   "reading %s: unknown format '%s' (known: raw nrrd nifti meta mrc den)",
-                   src->name, fmt);
+        f = vw__format_find(fmt);
+    }
+    if (!f->read_buf)
+        return vw__err(ctx, VW_ERR_ARG, "reading %s: the %s reader needs a file or folder "
+                       "name, not bytes in memory", src->name, f->name);
+    int st = f->read_buf(src, out);
+    if (st) {
+        vw_volume_free(*out);
+        *out = NULL;
+        return st;
+    }
+    if (src->opts->spacing_set)
+        memcpy((*out)->spacing, src->opts->spacing, sizeof (*out)->spacing);
+    snprintf((*out)->format, sizeof (*out)->format, "%s", f->name);
+    return VW_OK;
+}
+
+/* The --format row, or NULL to detect; an unknown name is an error. */
+static int forced_format(vw_ctx *ctx, const vw_read_opts *o, const char *name,
+                         const vw__format **f)
+{
+    *f = NULL;
+    if (!o->format)
+        return VW_OK;
+    *f = vw__format_find(o->format);
+    return *f ? VW_OK : unknown_format(ctx, name, o->format);
+}
+
+/* The path reader that claims `path` by its name, its kind (folder,
+ * pattern) or its first bytes, or NULL to leave it to the buffer readers
+ * (the order is the table's; see read_internal.h). */
+static const vw__format *path_format(const char *path)
+{
+    struct stat st;
+    int exists = stat(path, &st) == 0, dir = exists && S_ISDIR(st.st_mode);
+    unsigned char head[132];
+    size_t nhead = 0;
+    int have_head = 0;
+    const vw__format *f;
+    for (size_t i = 0; (f = vw__format_at(i)) != NULL; i++)
+        if ((f->flags & VW__FMT_SPEC) &&
+            (dir || (!exists && (strpbrk(path, "*?[") || vw__path_is_pattern(path)))))
+            return f;
+    for (size_t i = 0; (f = vw__format_at(i)) != NULL; i++) {
+        if (!f->read_path || ((f->flags & VW__FMT_EXISTING) && !exists))
+            continue;
+        if (vw__format_has_ext(f, path))
+            return f;
+        if (f->probe && exists && !dir) {
+            if (!have_head) {
+                FILE *fp = fopen(path, "rb");
+                if (fp) {
+                    nhead = fread(head, 1, sizeof head, fp);
+                    fclose(fp);
+                }
+                have_head = 1;
+            }
+            if (f->probe(head, nhead))
+                return f;
+        }
+    }
+    return NULL;
+}
+
+static int read_path(vw_ctx *ctx, const vw__format *f, vw_volume **out, const char *path,
+                     const vw_read_opts *ro)
+{
+    vw_stack_opts o;
+    vw_stack_opts_init(&o);
+    if (ro->spacing_set)
+        memcpy(o.spacing, ro->spacing, sizeof o.spacing);
+    o.series = ro->series;
+    o.channel = ro->channel;
+    int st = f->read_path(ctx, out, path, &o);
+    if (!st && ro->spacing_set)
+        memcpy((*out)->spacing, ro->spacing, sizeof (*out)->spacing);
+    return st;
 }
 
 static int check_opts(vw_ctx *ctx, const vw_read_opts *o, const char *name)
@@ -331,8 +275,11 @@ int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len
         opts = &def;
     }
     vw__src src = { ctx, buf, len, name ? name : "<memory>", NULL, opts, 0 };
+    const vw__format *f;
     int st = check_opts(ctx, opts, src.name);
-    return st ? st : read_src(&src, out);
+    if (!st)
+        st = forced_format(ctx, opts, src.name, &f);
+    return st ? st : read_src(&src, f, out);
 }
 
 int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read_opts *opts)
@@ -345,20 +292,23 @@ int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read
         vw_read_opts_init(&def);
         opts = &def;
     }
+    const vw__format *f;
     int st = check_opts(ctx, opts, base_name(path));
+    if (!st)
+        st = forced_format(ctx, opts, base_name(path), &f);
     if (st)
         return st;
     if (opts->hints && opts->hints_size)
         opts->hints[0] = 0;
-    int handled = 0;
-    st = vw__read_image_formats(ctx, out, path, opts, &handled); /* read_stack.c */
-    if (handled)
-        return st;
+    if (!f)
+        f = path_format(path);
+    if (f && f->read_path)
+        return read_path(ctx, f, out, path, opts);
     int mapped = vw__map_file(ctx, path, &buf, &len) == VW_OK;
     if (!mapped && (st = vw__read_file(ctx, path, &buf, &len, 0)))
         return st;
     vw__src src = { ctx, buf, len, base_name(path), path, opts, mapped };
-    st = read_src(&src, out);
+    st = read_src(&src, f, out);
     if (mapped)
         vw__unmap_file(buf, len);
     else

@@ -13,8 +13,7 @@
  *
  * Two passes: headers of every file first (kept small: numbers and the
  * UID), then after sorting, the pixel data file by file into the volume. */
-#include "vw_oiio.h"
-#include "vw_internal.h"
+#include "read_internal.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -37,12 +36,6 @@ typedef struct dcm_info {
     char syntax[68];    /* TransferSyntaxUID */
 } dcm_info;
 
-static unsigned rd16(const unsigned char *p) { return p[0] | (unsigned)p[1] << 8; }
-static uint32_t rd32(const unsigned char *p)
-{
-    return p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
 int vw__is_dicom(const char *path)
 {
     size_t n = strlen(path);
@@ -52,9 +45,14 @@ int vw__is_dicom(const char *path)
     if (!fp)
         return 0;
     unsigned char b[132];
-    int ok = fread(b, 1, sizeof b, fp) == sizeof b && memcmp(b + 128, "DICM", 4) == 0;
+    size_t got = fread(b, 1, sizeof b, fp);
     fclose(fp);
-    return ok;
+    return vw__dicom_probe(b, got);
+}
+
+int vw__dicom_probe(const unsigned char *head, size_t len)
+{
+    return len >= 132 && memcmp(head + 128, "DICM", 4) == 0;
 }
 
 /* VRs whose explicit encoding has 2 reserved bytes and a 32-bit length
@@ -118,8 +116,8 @@ static int next_element(cursor *c, unsigned *group, unsigned *elem, char vr[3], 
     if (c->len - c->pos < 8)
         return 0;
     const unsigned char *p = c->buf + c->pos;
-    *group = rd16(p);
-    *elem = rd16(p + 2);
+    *group = vw__get16(p, 0);
+    *elem = vw__get16(p + 2, 0);
     vr[0] = vr[1] = vr[2] = 0;
     /* item and delimitation tags never carry a VR (PS3.5 7.5) */
     if (c->explicit_vr && *group != 0xFFFE) {
@@ -128,14 +126,14 @@ static int next_element(cursor *c, unsigned *group, unsigned *elem, char vr[3], 
         if (long_vr(p + 4)) {
             if (c->len - c->pos < 12)
                 return 0;
-            *vlen = rd32(p + 8);
+            *vlen = vw__get32(p + 8, 0);
             c->pos += 12;
         } else {
-            *vlen = rd16(p + 6);
+            *vlen = vw__get16(p + 6, 0);
             c->pos += 8;
         }
     } else {
-        *vlen = rd32(p + 4);
+        *vlen = vw__get32(p + 4, 0);
         c->pos += 8;
     }
     return 1;
@@ -193,13 +191,13 @@ static void take_element(dcm_info *d, unsigned g, unsigned e, const unsigned cha
             d->has_orient = 1;
         }
         break;
-    case 0x00280002: if (len >= 2) d->spp = (int)rd16(v); break;
+    case 0x00280002: if (len >= 2) d->spp = (int)vw__get16(v, 0); break;
     case 0x00280008:
         get_string(s, sizeof s, v, len);
         d->frames = atoi(s);
         break;
-    case 0x00280010: if (len >= 2) d->rows = (int)rd16(v); break;
-    case 0x00280011: if (len >= 2) d->cols = (int)rd16(v); break;
+    case 0x00280010: if (len >= 2) d->rows = (int)vw__get16(v, 0); break;
+    case 0x00280011: if (len >= 2) d->cols = (int)vw__get16(v, 0); break;
     case 0x00280030:
         if (get_ds(v, len, x, 2) == 2 && x[0] > 0 && x[1] > 0) {
             d->spacing[0] = x[0];
@@ -207,9 +205,9 @@ static void take_element(dcm_info *d, unsigned g, unsigned e, const unsigned cha
             d->has_spacing = 1;
         }
         break;
-    case 0x00280100: if (len >= 2) d->bits_alloc = (int)rd16(v); break;
-    case 0x00280101: if (len >= 2) d->bits_stored = (int)rd16(v); break;
-    case 0x00280103: if (len >= 2) d->is_signed = rd16(v) == 1; break;
+    case 0x00280100: if (len >= 2) d->bits_alloc = (int)vw__get16(v, 0); break;
+    case 0x00280101: if (len >= 2) d->bits_stored = (int)vw__get16(v, 0); break;
+    case 0x00280103: if (len >= 2) d->is_signed = vw__get16(v, 0) == 1; break;
     case 0x00281052: if (get_ds(v, len, x, 1) == 1) d->intercept = x[0]; break;
     case 0x00281053: if (get_ds(v, len, x, 1) == 1) d->slope = x[0]; break;
     case 0x7FE00010:
@@ -235,7 +233,7 @@ static int parse(vw_ctx *ctx, dcm_info *d, const unsigned char *buf, size_t len)
     d->frames = 1;
     if (len >= 132 && memcmp(buf + 128, "DICM", 4) == 0) {
         c.pos = 132;
-        while (c.len - c.pos >= 8 && rd16(buf + c.pos) == 0x0002) {
+        while (c.len - c.pos >= 8 && vw__get16(buf + c.pos, 0) == 0x0002) {
             if (!next_element(&c, &g, &e, vr, &vlen) || vlen > c.len - c.pos)
                 return vw__err(ctx, VW_ERR_FORMAT, "reading %s: truncated file meta header",
                                d->path);
@@ -430,7 +428,7 @@ static int cmp_instance(const void *a, const void *b)
 static long raw_sample(const dcm_info *d, const unsigned char *px, size_t p)
 {
     int b = d->bits_stored;
-    long raw = d->bits_alloc == 8 ? px[p] : (long)rd16(px + 2 * p);
+    long raw = d->bits_alloc == 8 ? px[p] : (long)vw__get16(px + 2 * p, 0);
     raw &= b >= 16 ? 0xFFFFL : (1L << b) - 1;
     if (d->is_signed && (raw & (1L << (b - 1))))
         raw -= 1L << b;
@@ -604,7 +602,7 @@ int vw_dicom_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack
         vw_stack_opts_init(&def);
         opts = &def;
     }
-    int st = vw__stack_list(ctx, spec, vw__is_dicom, &paths, &n);
+    int st = vw__paths_list(ctx, spec, vw__is_dicom, &paths, &n);
     if (st)
         return st;
     st = vw__dicom_read_list(ctx, out, spec, paths, n, opts);

@@ -3,18 +3,13 @@
  * go through libpng (png.c) so that the minimal build reads them; every
  * other format goes through OpenImageIO (the plugin oiio.cpp, loaded by
  * oiio_load.c), or fails saying why OpenImageIO is not there. */
+#include "read_internal.h"
 #include "vw_oiio.h"
-#include "vw_internal.h"
 
-#include <ctype.h>
-#include <dirent.h>
-#include <errno.h>
-#include <glob.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 
 void vw_stack_opts_init(vw_stack_opts *opts)
 {
@@ -28,211 +23,6 @@ void vw__slice_free(vw_ctx *ctx, vw__slice *s)
         return;
     vw__free(ctx, s->data);
     memset(s, 0, sizeof *s);
-}
-
-/* ---- natural order and file lists ---- */
-
-int vw__natcmp(const char *a, const char *b)
-{
-    while (*a && *b) {
-        if (isdigit((unsigned char)*a) && isdigit((unsigned char)*b)) {
-            const char *za = a, *zb = b;
-            while (*za == '0')
-                za++;
-            while (*zb == '0')
-                zb++;
-            size_t la = 0, lb = 0;
-            while (isdigit((unsigned char)za[la]))
-                la++;
-            while (isdigit((unsigned char)zb[lb]))
-                lb++;
-            if (la != lb)
-                return la < lb ? -1 : 1;
-            int c = memcmp(za, zb, la);
-            if (c)
-                return c;
-            /* equal values: fewer leading zeros first, then go on */
-            if (za - a != zb - b)
-                return (za - a) < (zb - b) ? -1 : 1;
-            a = za + la;
-            b = zb + lb;
-            continue;
-        }
-        if (*a != *b)
-            return (unsigned char)*a < (unsigned char)*b ? -1 : 1;
-        a++;
-        b++;
-    }
-    return (unsigned char)*a - (unsigned char)*b;
-}
-
-static int natcmp_ptr(const void *a, const void *b)
-{
-    return vw__natcmp(*(char *const *)a, *(char *const *)b);
-}
-
-void vw__paths_free(vw_ctx *ctx, char **paths, size_t n)
-{
-    if (!paths)
-        return;
-    for (size_t i = 0; i < n; i++)
-        vw__free(ctx, paths[i]);
-    vw__free(ctx, paths);
-}
-
-typedef struct pathlist {
-    char **v;
-    size_t n, cap;
-} pathlist;
-
-static int pathlist_add(vw_ctx *ctx, pathlist *l, const char *dir, const char *name)
-{
-    if (l->n == l->cap) {
-        size_t cap = l->cap ? 2 * l->cap : 64;
-        char **v = vw__realloc(ctx, l->v, cap * sizeof *v);
-        if (!v)
-            return ctx->status;
-        l->v = v;
-        l->cap = cap;
-    }
-    size_t len = (dir ? strlen(dir) + 1 : 0) + strlen(name) + 1;
-    char *p = vw__malloc(ctx, len);
-    if (!p)
-        return ctx->status;
-    if (dir)
-        snprintf(p, len, "%s/%s", dir, name);
-    else
-        snprintf(p, len, "%s", name);
-    l->v[l->n++] = p;
-    return VW_OK;
-}
-
-static int is_regular(const char *path)
-{
-    struct stat st;
-    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
-}
-
-static int list_folder(vw_ctx *ctx, const char *dir, int (*accept)(const char *),
-                       pathlist *l)
-{
-    DIR *d = opendir(dir);
-    if (!d)
-        return vw__err(ctx, VW_ERR_IO, "reading %s: %s", dir, strerror(errno));
-    struct dirent *e;
-    int st = VW_OK;
-    while (!st && (e = readdir(d)) != NULL) {
-        if (e->d_name[0] == '.')
-            continue;
-        st = pathlist_add(ctx, l, dir, e->d_name);
-        if (!st && (!is_regular(l->v[l->n - 1]) || (accept && !accept(l->v[l->n - 1]))))
-            vw__free(ctx, l->v[--l->n]);
-    }
-    closedir(d);
-    return st;
-}
-
-static int list_glob(vw_ctx *ctx, const char *pattern, pathlist *l)
-{
-    glob_t g;
-    int r = glob(pattern, GLOB_NOSORT, NULL, &g);
-    if (r == GLOB_NOMATCH)
-        return vw__err(ctx, VW_ERR_IO, "reading %s: no file matches", pattern);
-    if (r != 0)
-        return vw__err(ctx, VW_ERR_IO, "reading %s: cannot expand the pattern", pattern);
-    int st = VW_OK;
-    for (size_t i = 0; !st && i < g.gl_pathc; i++)
-        if (is_regular(g.gl_pathv[i]))
-            st = pathlist_add(ctx, l, NULL, g.gl_pathv[i]);
-    globfree(&g);
-    return st;
-}
-
-/* A printf pattern holds exactly one %d / %i / %u conversion (flags '0',
- * '-', ' ', '+' and a width allowed) and otherwise only "%%". */
-static int printf_conversions(const char *s)
-{
-    int n = 0;
-    for (; *s; s++) {
-        if (*s != '%')
-            continue;
-        if (s[1] == '%') {
-            s++;
-            continue;
-        }
-        s++;
-        while (*s && strchr("0- +", *s))
-            s++;
-        while (isdigit((unsigned char)*s))
-            s++;
-        if (*s != 'd' && *s != 'i' && *s != 'u')
-            return -1;
-        n++;
-    }
-    return n;
-}
-
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wformat-nonliteral"
-static int list_pattern(vw_ctx *ctx, const char *pattern, pathlist *l)
-{
-    size_t len = strlen(pattern) + 32;
-    char *buf = vw__malloc(ctx, len);
-    if (!buf)
-        return ctx->status;
-    int st = VW_OK;
-    /* validated above: one integer conversion, so this is safe */
-    int first = 0;
-    snprintf(buf, len, pattern, 0);
-    if (!is_regular(buf))
-        first = 1;
-    for (int i = first; !st && i < 1000000000; i++) {
-        snprintf(buf, len, pattern, i);
-        if (!is_regular(buf))
-            break;
-        st = pathlist_add(ctx, l, NULL, buf);
-    }
-    if (!st && l->n == 0) {
-        snprintf(buf, len, pattern, 1);
-        st = vw__err(ctx, VW_ERR_IO, "reading %s: no file (tried numbers 0 and 1: %s)",
-                     pattern, buf);
-    }
-    vw__free(ctx, buf);
-    return st;
-}
-#pragma GCC diagnostic pop
-
-int vw__stack_list(vw_ctx *ctx, const char *spec, int (*accept)(const char *), char ***paths,
-                   size_t *n)
-{
-    pathlist l = { NULL, 0, 0 };
-    struct stat st;
-    int status, conv = printf_conversions(spec);
-    *paths = NULL;
-    *n = 0;
-    if (stat(spec, &st) == 0 && S_ISDIR(st.st_mode))
-        status = list_folder(ctx, spec, accept, &l);
-    else if (strpbrk(spec, "*?["))
-        status = list_glob(ctx, spec, &l);
-    else if (conv == 1)
-        status = list_pattern(ctx, spec, &l);
-    else if (conv > 1 || conv < 0)
-        return vw__err(ctx, VW_ERR_ARG, "reading %s: a slice pattern needs exactly one "
-                       "integer conversion such as %%03d", spec);
-    else if (stat(spec, &st) == 0 && S_ISREG(st.st_mode))
-        status = pathlist_add(ctx, &l, NULL, spec);
-    else
-        return vw__err(ctx, VW_ERR_IO, "reading %s: no such file or folder", spec);
-    if (!status && l.n == 0)
-        status = vw__err(ctx, VW_ERR_IO, "reading %s: no image files there", spec);
-    if (status) {
-        vw__paths_free(ctx, l.v, l.n);
-        return status;
-    }
-    qsort(l.v, l.n, sizeof *l.v, natcmp_ptr);
-    *paths = l.v;
-    *n = l.n;
-    return VW_OK;
 }
 
 /* ---- slices ---- */
@@ -397,7 +187,7 @@ int vw_stack_read(vw_ctx *ctx, vw_volume **out, const char *spec, const vw_stack
     char **paths;
     size_t n;
     *out = NULL;
-    int st = vw__stack_list(ctx, spec, is_image_file, &paths, &n);
+    int st = vw__paths_list(ctx, spec, is_image_file, &paths, &n);
     if (st)
         return st;
     if (vw__is_dicom(paths[0])) {
@@ -473,56 +263,10 @@ int vw_volume3d_read(vw_ctx *ctx, vw_volume **out, const char *path)
     return vw__oiio_read_volume(ctx, path, out);
 }
 
-/* ---- the hook of vw_volume_read (read.c) ---- */
+/* ---- the rows of the format registry (formats.c) ---- */
 
-static int has_conversion(const char *s)
+int vw__read_vdb(vw_ctx *ctx, vw_volume **out, const char *path, const vw_stack_opts *o)
 {
-    return printf_conversions(s) > 0;
-}
-
-int vw__read_image_formats(vw_ctx *ctx, vw_volume **out, const char *path,
-                           const vw_read_opts *ro, int *handled)
-{
-    static const char *const slice_ext[] = { "png", "jpg", "jpeg", "exr", "bmp", "pgm",
-                                             "ppm", "pnm", "tga", "webp", "jp2", NULL };
-    const char *fmt = ro->format, *ext = extension(path);
-    struct stat st;
-    int exists = stat(path, &st) == 0, dir = exists && S_ISDIR(st.st_mode);
-    *handled = 0;
-    if (!fmt) {
-        if (dir || (!exists && (strpbrk(path, "*?[") || has_conversion(path))))
-            fmt = "stack";
-        else if (strcasecmp(ext, "tif") == 0 || strcasecmp(ext, "tiff") == 0)
-            fmt = "tiff";
-        else if (strcasecmp(ext, "vdb") == 0)
-            fmt = "vdb";
-        else if (exists && vw__is_dicom(path))
-            fmt = "dicom";
-        for (int i = 0; !fmt && slice_ext[i]; i++)
-            if (strcasecmp(ext, slice_ext[i]) == 0)
-                fmt = "stack";
-        if (!fmt)
-            return VW_OK;
-    }
-    vw_stack_opts o;
-    vw_stack_opts_init(&o);
-    if (ro->spacing_set)
-        memcpy(o.spacing, ro->spacing, sizeof o.spacing);
-    o.series = ro->series;
-    o.channel = ro->channel;
-    int status;
-    if (strcasecmp(fmt, "stack") == 0)
-        status = vw_stack_read(ctx, out, path, &o);
-    else if (strcasecmp(fmt, "dicom") == 0 || strcasecmp(fmt, "dcm") == 0)
-        status = vw_dicom_read(ctx, out, path, &o);
-    else if (strcasecmp(fmt, "tiff") == 0 || strcasecmp(fmt, "tif") == 0)
-        status = vw_multipage_read(ctx, out, path, &o);
-    else if (strcasecmp(fmt, "vdb") == 0)
-        status = vw_volume3d_read(ctx, out, path);
-    else
-        return VW_OK;
-    *handled = 1;
-    if (!status && ro->spacing_set)
-        memcpy((*out)->spacing, ro->spacing, sizeof (*out)->spacing);
-    return status;
+    (void)o;
+    return vw_volume3d_read(ctx, out, path);
 }

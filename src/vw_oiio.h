@@ -1,6 +1,6 @@
 /* vw_oiio.h - the C interface of src/oiio.cpp (the only file that sees
- * OpenImageIO) and of the slice helpers shared by read_stack.c,
- * read_dicom.c and write_image.c.  Library-private.
+ * OpenImageIO), used by read_stack.c (slices, pages, VDB) and
+ * write_image.c (images, GIF).  Library-private.
  *
  * oiio.cpp is not in libvoxwarp.a: it is the plugin voxwarp-oiio.so,
  * which oiio_load.c dlopen()s the first time an OpenImageIO format is used
@@ -107,33 +107,6 @@ typedef const vw__oiio_plugin *(*vw__oiio_plugin_fn)(const vw__oiio_host *host);
  * first call), else why not: "built without OpenImageIO" or which plugin
  * files were tried and dlerror() for each. */
 const char *vw__oiio_why(void);
-
-/* ---- read_stack.c ---- */
-/* Natural order of file names: runs of digits compare by value ("img2" <
- * "img10"), everything else bytewise.  strcmp-like result. */
-int vw__natcmp(const char *a, const char *b);
-/* Expands a slice specification into file paths in natural order: a
- * folder (its regular files, hidden ones skipped, filtered by `accept` if
- * not NULL), a glob ("dir/slice*.png"), or a printf pattern with one integer
- * conversion ("img_%03d.png": numbers from 0 or 1 up to the first missing
- * one).  *paths and each string are vw__malloc'd: free with
- * vw__paths_free. */
-int vw__stack_list(vw_ctx *ctx, const char *spec, int (*accept)(const char *path),
-                   char ***paths, size_t *n);
-void vw__paths_free(vw_ctx *ctx, char **paths, size_t n);
-/* The hook of vw_volume_read: reads `path` and sets *handled when it is a
- * folder, a glob, a pattern, an image or DICOM file, or opts->format names
- * one of "stack", "dicom", "tiff", "vdb"; else leaves *handled 0. */
-int vw__read_image_formats(vw_ctx *ctx, vw_volume **out, const char *path,
-                           const vw_read_opts *opts, int *handled);
-
-/* ---- read_dicom.c ---- */
-/* 1 if the file starts with a DICOM preamble ("DICM" at byte 128) or is
- * named *.dcm. */
-int vw__is_dicom(const char *path);
-/* Reads the series among `paths` (spec names them in messages). */
-int vw__dicom_read_list(vw_ctx *ctx, vw_volume **out, const char *spec, char **paths,
-                        size_t n, const vw_stack_opts *opts);
 
 #ifdef __cplusplus
 }

@@ -1,5 +1,7 @@
 /* write_nrrd.c - writes a volume as NRRD0004 with attached data. */
-#include "read_internal.h"
+#include "bytes.h"
+#include "vw_internal.h"
+#include "zalloc.h"
 
 #include <limits.h>
 #include <string.h>

@@ -1,6 +1,8 @@
 /* test_cli_info.c - voxwarp info. */
 #include "testutil.h"
 
+#include "vw_formats.h"
+
 #include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -182,11 +184,84 @@ static void test_exit_codes(void **state)
     free(out);
 }
 
+/* --format with a name no reader has is a usage error (exit 2) before the
+ * file is opened, listing every name and alias --format accepts. */
+static void test_format_bogus(void **state)
+{
+    (void)state;
+    char *err;
+    assert_int_equal(tu_run(NULL, &err, "info --format bogus %s", tu_tmp("missing.nrrd")), 2);
+    assert_non_null(strstr(err, "voxwarp info: --format 'bogus': unknown format (known: "));
+    /* the library's list (test_read_formats checks that it holds every
+     * name and alias) */
+    char list[512], want[600];
+    vw_format_list(list, sizeof list);
+    snprintf(want, sizeof want, "(known: %s)\n", list);
+    assert_non_null(strstr(err, want));
+    static const char *names[] = { "stack", "dicom", "tiff", "vdb", "multipage", "raw" };
+    for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
+        assert_non_null(strstr(err, names[k]));
+    free(err);
+    char den[512];
+    snprintf(den, sizeof den, "%s", tu_data("brainsmall.den"));
+    assert_int_equal(tu_run(NULL, &err, "render %s --format multipag -o %s", den,
+                            tu_tmp("x.png")), 2);
+    assert_non_null(strstr(err, "voxwarp render: --format 'multipag': unknown format"));
+    free(err);
+}
+
+/* The format `info` prints is a name --format takes, and forcing it reads
+ * the same volume: for every format this build reads from the test data
+ * (OpenVDB only with OpenImageIO) and a PNG slice folder. */
+static void test_info_format_accepted(void **state)
+{
+    (void)state;
+    /* tu_data, tu_tmp and tu_mkdir share one buffer: copy each path */
+    char dir[512], path[600], files[6][512];
+    snprintf(dir, sizeof dir, "%s", tu_mkdir("slices"));
+    for (int k = 1; k <= 2; k++) {
+        snprintf(path, sizeof path, "%s/s%d.png", dir, k);
+        char den[512];
+        snprintf(den, sizeof den, "%s", tu_data("brainsmall.den"));
+        assert_int_equal(tu_run(NULL, NULL, "render %s --size 8 -o %s", den, path), 0);
+    }
+    snprintf(files[0], sizeof files[0], "%s", tu_tmp("p.nrrd"));
+    assert_int_equal(tu_run(NULL, NULL, "phantom sphere --size 8 -o %s", files[0]), 0);
+    static const char *data[] = { "brainsmall.den", "ch2.nii.gz", "1C3W_10.mrc", "tiny.vdb" };
+    for (size_t f = 0; f < 4; f++)
+        snprintf(files[f + 1], sizeof files[f + 1], "%s", tu_data(data[f]));
+    snprintf(files[5], sizeof files[5], "%s", dir);
+    int read = 0;
+    for (size_t f = 0; f < 6; f++) {
+        char *out, *out2;
+        if (tu_run(&out, NULL, "info --json %s", files[f]) != 0) {
+            /* only OpenVDB may be missing (a build without OpenImageIO) */
+            assert_non_null(strstr(files[f], ".vdb"));
+            free(out);
+            continue;
+        }
+        read++;
+        const char *p = strstr(out, "\"format\": \"");
+        assert_non_null(p);
+        char fmt[32];
+        size_t n = strcspn(p + 11, "\"");
+        assert_true(n < sizeof fmt);
+        memcpy(fmt, p + 11, n);
+        fmt[n] = 0;
+        assert_int_equal(tu_run(&out2, NULL, "info --json --format %s %s", fmt, files[f]), 0);
+        assert_string_equal(out, out2);
+        free(out);
+        free(out2);
+    }
+    assert_true(read >= 5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_text_output), cmocka_unit_test(test_json),
         cmocka_unit_test(test_input_options), cmocka_unit_test(test_exit_codes),
+        cmocka_unit_test(test_format_bogus),  cmocka_unit_test(test_info_format_accepted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

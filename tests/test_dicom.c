@@ -10,7 +10,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "vw_oiio.h"
+#include "read_internal.h"
 
 typedef struct buf {
     unsigned char *p;

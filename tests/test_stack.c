@@ -10,6 +10,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "read_internal.h"
 #include "vw_oiio.h"
 
 /* The value slice k of a test stack holds at pixel (x, y). */

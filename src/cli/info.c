@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "vw_formats.h"
 
 static const char *cmd = "info";
 
@@ -32,8 +33,10 @@ static void help(const cli_group *groups, int ngroups)
            "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
            "percentiles, and the orientation notes the file carries (NRRD space,\n"
            "NIfTI qform/sform codes, MRC axis order).\n"
-           "Formats: NRRD (.nrrd .nhdr), NIfTI-1 (.nii .nii.gz), MetaImage (.mha\n"
-           ".mhd), MRC / CCP4 (.mrc .map .ccp4), VolPack .den, raw (--raw).\n");
+           "\n"
+           "Formats (the names --format takes):\n");
+    for (size_t i = 0; vw_format_name(i); i++)
+        printf("  %-8s %s\n", vw_format_name(i), vw_format_about(i));
     cli_print_groups(stdout, groups, ngroups);
     printf("\n"
            "Examples:\n"

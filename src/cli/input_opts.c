@@ -1,12 +1,15 @@
 /* input_opts.c - the "Input" option group: how to read a volume file. */
+#include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
+#include "vw_formats.h"
 
-static const cli_opt input_opts[] = {
-    { "format", "NAME", "force the reader: nrrd, nifti, meta, mrc, den, raw, stack, dicom, "
-                        "tiff, vdb (default: detected from the magic bytes, then the "
-                        "extension; a folder, glob or %03d pattern is a slice stack)" },
+/* --format's help: the names come from the library's list of readers */
+static char format_help[640];
+
+static cli_opt input_opts[] = {
+    { "format", "NAME", format_help },
     { "series", "UID", "DICOM: the SeriesInstanceUID to read from a folder of several" },
     { "channel", "N", "color slices: use channel N (1..4) instead of the luma "
                       "0.2126 R + 0.7152 G + 0.0722 B" },
@@ -24,6 +27,12 @@ static int input_handle(void *state, const char *name, const char *value)
 {
     cli_input *in = state;
     if (strcmp(name, "format") == 0) {
+        if (!vw_format_canonical(value)) {
+            char list[512];
+            vw_format_list(list, sizeof list);
+            return cli_usage_error(in->cmd, "--format '%s': unknown format (known: %s)", value,
+                                   list);
+        }
         in->ropts.format = value;
     } else if (strcmp(name, "raw") == 0) {
         if (vw_read_opts_parse_raw(&in->ropts, value))
@@ -64,6 +73,11 @@ int cli_input_groups(cli_input *in, cli_group *groups, int max)
 {
     if (max < 1)
         return 0;
+    char list[512];
+    vw_format_list(list, sizeof list);
+    snprintf(format_help, sizeof format_help, "force the reader: %s (default: detected from "
+             "the magic bytes, then the extension; a folder, glob or %%03d pattern is a slice "
+             "stack)", list);
     groups[0] = (cli_group){ "Input", input_opts, input_handle, in };
     return 1;
 }
