@@ -2,7 +2,6 @@
  * Detection (vw_format_detect, vw_volume_read), the --format names and
  * their error message, and the help texts all iterate this table. */
 #include "read_internal.h"
-#include "vw_formats.h"
 
 #include <stdio.h>
 #include <string.h>

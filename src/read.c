@@ -1,6 +1,5 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
-#include "vw_formats.h"
 
 #include <ctype.h>
 #include <errno.h>

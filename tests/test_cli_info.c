@@ -1,7 +1,6 @@
 /* test_cli_info.c - voxwarp info. */
 #include "testutil.h"
 
-#include "vw_formats.h"
 
 #include <ctype.h>
 #include <stdio.h>

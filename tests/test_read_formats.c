@@ -3,7 +3,6 @@
 #include "tu_read.h"
 
 #include "read_internal.h"
-#include "vw_formats.h"
 
 /* Every name and alias resolves to its own row, no name is taken twice,
  * and the public list agrees with the table. */

@@ -4,7 +4,6 @@
 #include <string.h>
 
 #include "cli.h"
-#include "vw_formats.h"
 
 static const char *cmd = "info";
 

@@ -3,7 +3,6 @@
 #include <string.h>
 
 #include "cli.h"
-#include "vw_formats.h"
 
 /* --format's help: the names come from the library's list of readers */
 static char format_help[640];
