@@ -70,8 +70,7 @@ int vw__vol_fill(const vw__src *src, vw_volume *vol, const unsigned char *data, 
     if (src->mapped && data >= src->buf && data + need <= src->buf + src->len) {
         /* out of the file's map a slab at a time, each slab's pages given
          * back once copied: the file and the volume are not both resident
-         * (issue 10's memory budget: a raw 256^3 f32 volume peaked at
-         * twice its size) */
+         * (otherwise a raw 256^3 f32 volume peaks at twice its size) */
         const size_t slab = (size_t)4 << 20;
         for (size_t off = 0; off < need; off += slab) {
             size_t n1 = need - off < slab ? need - off : slab;
