@@ -35,8 +35,10 @@ static void help(const cli_group *groups, int ngroups)
            "NIfTI qform/sform codes, MRC axis order).  Of a .vwc cache (voxwarp prep):\n"
            "dimensions, color, spacing, visible voxels, up axis, the parameters that\n"
            "made it and its sizes.\n"
-           "Formats: NRRD (.nrrd .nhdr), NIfTI-1 (.nii .nii.gz), MetaImage (.mha\n"
-           ".mhd), MRC / CCP4 (.mrc .map .ccp4), VolPack .den, raw (--raw).\n");
+           "\n"
+           "Formats (the names --format takes):\n");
+    for (size_t i = 0; vw_format_name(i); i++)
+        printf("  %-8s %s\n", vw_format_name(i), vw_format_about(i));
     cli_print_groups(stdout, groups, ngroups);
     printf("\n"
            "Examples:\n"
