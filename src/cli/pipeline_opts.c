@@ -567,7 +567,8 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         double t1 = cli_now();
         t->load = t1 - t0;
         if (rc || !rle) {
-            *cv = dense;
+            if (cv) /* NULL for the encodings (a failed read leaves dense NULL) */
+                *cv = dense;
             return rc;
         }
         /* a cache holds the dense classified volume: encode it, drop it */
