@@ -798,13 +798,34 @@ typedef struct vw_view {
 
 void vw_view_init(vw_view *view); /* 0 degrees, up +z, zoom 1, 256x256 */
 
+/* The geometry both renderers accept (vw_view_matrix checks it, the
+ * readers check the spacing of what they read):
+ *  - each voxel spacing in [VW_SPACING_MIN, VW_SPACING_MAX], any unit
+ *    from light years to femtometres: the squared extents of the volume
+ *    stay normal doubles;
+ *  - the largest spacing at most VW_SPACING_RATIO_MAX times the smallest:
+ *    the ray caster's samples per ray grow with the ratio (real
+ *    anisotropic data stays below ~100; beyond 1e4 a voxel is a needle);
+ *  - zoom in [VW_ZOOM_MIN, VW_ZOOM_MAX] (below, the volume is a fraction
+ *    of a pixel in any image; above, one voxel fills the image of a
+ *    5000-voxel-wide volume) and |pan| <= VW_PAN_MAX pixels, so that image
+ *    coordinates stay far inside int32 and the renderers' fixed-point
+ *    positions inside int64. */
+#define VW_SPACING_MIN 1e-100
+#define VW_SPACING_MAX 1e100
+#define VW_SPACING_RATIO_MAX 1e4
+#define VW_ZOOM_MIN 1e-4
+#define VW_ZOOM_MAX 1e4
+#define VW_PAN_MAX 1e9
+
 /* The object-to-image matrix M (3 rows of [R | t]) taking a voxel index
  * position (i, j, k, 1) to image coordinates (x, y, z): x to the right and
  * y down in pixels, pixel (u, v) covering [u, u+1) x [v, v+1) (center at
  * u + 0.5, v + 0.5); z toward the viewer (larger is nearer), in the same
  * pixel units.  The linear part is a rotation times the spacing times one
  * uniform scale (pixels per physical unit).  Returns VW_ERR_ARG for a bad
- * view (size < 1, zoom <= 0, bad up axis, non-finite angle). */
+ * view (size < 1, zoom or pan out of the bounds above, bad up axis,
+ * non-finite angle) or spacings out of the bounds above. */
 int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view,
                    const size_t dim[3], const double spacing[3]);
 

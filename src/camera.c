@@ -47,17 +47,23 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_
     if (view->width < 1 || view->height < 1)
         return vw__err(ctx, VW_ERR_ARG, "image size %dx%d: must be at least 1x1", view->width,
                        view->height);
-    if (!(view->zoom > 0) || !isfinite(view->zoom))
-        return vw__err(ctx, VW_ERR_ARG, "zoom %g: must be a positive number", view->zoom);
+    if (!(view->zoom >= VW_ZOOM_MIN && view->zoom <= VW_ZOOM_MAX))
+        return vw__err(ctx, VW_ERR_ARG, "zoom %g: must be in %g .. %g", view->zoom, VW_ZOOM_MIN,
+                       VW_ZOOM_MAX);
     if (view->up_axis < 0 || view->up_axis > 2 || (view->up_sign != 1 && view->up_sign != -1))
         return vw__err(ctx, VW_ERR_ARG, "up axis: must be one of +x -x +y -y +z -z");
     if (!isfinite(view->azimuth) || !isfinite(view->elevation) || !isfinite(view->roll) ||
         !isfinite(view->pan[0]) || !isfinite(view->pan[1]))
         return vw__err(ctx, VW_ERR_ARG, "view angles and pan must be finite numbers");
+    for (int a = 0; a < 2; a++)
+        if (fabs(view->pan[a]) > VW_PAN_MAX)
+            return vw__err(ctx, VW_ERR_ARG, "pan %g pixels: must be within +-%g", view->pan[a],
+                           VW_PAN_MAX);
     for (int a = 0; a < 3; a++)
-        if (dim[a] < 1 || !(spacing[a] > 0) || !isfinite(spacing[a]))
-            return vw__err(ctx, VW_ERR_ARG, "volume axis %d: size %zu, spacing %g: invalid", a,
-                           dim[a], spacing[a]);
+        if (dim[a] < 1)
+            return vw__err(ctx, VW_ERR_ARG, "volume axis %d: size 0", a);
+    if (vw__spacing_check(ctx, VW_ERR_ARG, spacing) != VW_OK)
+        return vw__err_prefix(ctx, "the volume");
 
     /* Base orientation: eye x = the axis after `up`, eye y = +-up, eye z =
      * their cross product (right-handed, so the determinant stays +1). */

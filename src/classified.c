@@ -1,5 +1,5 @@
 /* classified.c - the classified (color + opacity) volume. */
-#include "vw_internal.h"
+#include "render_common.h"
 
 #include <math.h>
 #include <string.h>
@@ -15,10 +15,9 @@ int vw_classified_new(vw_ctx *ctx, vw_classified **out, const size_t dim[3],
     for (int a = 0; a < 3; a++) {
         if (dim[a] < 1)
             return vw__err(ctx, VW_ERR_ARG, "classified volume: dimension %d is zero", a);
-        if (!(spacing[a] > 0) || !isfinite(spacing[a]))
-            return vw__err(ctx, VW_ERR_ARG, "classified volume: spacing %g is invalid",
-                           spacing[a]);
     }
+    if (vw__spacing_check(ctx, VW_ERR_ARG, spacing) != VW_OK)
+        return vw__err_prefix(ctx, "classified volume");
     if (!vw__mul3(dim[0], dim[1], dim[2], &count))
         return vw__err(ctx, VW_ERR_LIMIT, "classified volume %zux%zux%zu: too large", dim[0],
                        dim[1], dim[2]);

@@ -26,6 +26,16 @@
  * box before interpolation. */
 #define RC_EPS 1e-6
 
+/* Sample indices m along a ray stay below this in magnitude: exactly
+ * representable, and far inside int64 (the spacing and zoom bounds keep
+ * them below ~1e13; the test keeps a non-finite depth from the
+ * conversion). */
+#define RC_M_MAX 0x1p53
+
+/* A ray looks at the interrupt flag every this many samples: one ray of a
+ * needle-like volume at a small step can take seconds. */
+#define RC_POLL 65536
+
 typedef struct rc_job {
     vw_ctx *ctx;
     const vw_classified *cv;
@@ -72,7 +82,7 @@ static size_t cell(double p, double lim, size_t stride, double *frac, size_t *st
         *step = 0;
         return 0;
     }
-    if (p < 0)
+    if (!(p >= 0)) /* and NaN */
         p = 0;
     if (p > lim)
         p = lim;
@@ -144,9 +154,12 @@ static void cast(const rc_job *j, double x, double y, double out[3])
         if (z2 < zhi)
             zhi = z2;
     }
-    if (zlo <= zhi) {
-        long mhi = (long)floor(zhi / j->zstep), mlo = (long)ceil(zlo / j->zstep);
-        for (long m = mhi; m >= mlo; m--) {
+    double mh = floor(zhi / j->zstep), ml = ceil(zlo / j->zstep);
+    if (ml <= mh && fabs(mh) < RC_M_MAX && fabs(ml) < RC_M_MAX) {
+        int64_t mhi = (int64_t)mh, mlo = (int64_t)ml;
+        for (int64_t m = mhi; m >= mlo; m--) {
+            if ((mhi - m) % RC_POLL == RC_POLL - 1 && vw_ctx_interrupted(j->ctx))
+                break;
             double z = (double)m * j->zstep, p[3], c[3];
             for (int a = 0; a < 3; a++)
                 p[a] = p0[a] + z * j->dz[a];

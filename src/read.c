@@ -1,5 +1,6 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
+#include "render_common.h"
 #include "vw_oiio.h"
 
 #include <ctype.h>
@@ -262,6 +263,18 @@ const char *vw_format_detect(const void *buf, size_t len, const char *name)
     return vw__is_gzip(p, len) ? "nifti" : NULL;
 }
 
+/* Every reader's result (or the --spacing override) within the geometry
+ * the renderers accept, checked once here so that the message names the
+ * file; *out freed on failure. */
+static int check_geometry(vw_ctx *ctx, vw_volume **out, const char *name)
+{
+    if (vw__spacing_check(ctx, VW_ERR_FORMAT, (*out)->spacing) == VW_OK)
+        return VW_OK;
+    vw_volume_free(*out);
+    *out = NULL;
+    return vw__err_prefix(ctx, "reading %s", name);
+}
+
 typedef int (*reader_fn)(const vw__src *, vw_volume **);
 static const struct { const char *name; reader_fn fn; } readers[] = {
     { "raw", vw__read_raw },   { "nrrd", vw__read_nrrd }, { "nifti", vw__read_nifti },
@@ -297,7 +310,7 @@ static int read_src(const vw__src *src, vw_volume **out)
             if (src->opts->spacing_set)
                 memcpy((*out)->spacing, src->opts->spacing, sizeof (*out)->spacing);
             snprintf((*out)->format, sizeof (*out)->format, "%s", readers[r].name);
-            return VW_OK;
+            return check_geometry(ctx, out, src->name);
         }
     return vw__err(ctx, VW_ERR_ARG,
                    "reading %s: unknown format '%s' (known: raw nrrd nifti meta mrc den)",
@@ -353,7 +366,7 @@ int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read
     int handled = 0;
     st = vw__read_image_formats(ctx, out, path, opts, &handled); /* read_stack.c */
     if (handled)
-        return st;
+        return st ? st : check_geometry(ctx, out, base_name(path));
     int mapped = vw__map_file(ctx, path, &buf, &len) == VW_OK;
     if (!mapped && (st = vw__read_file(ctx, path, &buf, &len, 0)))
         return st;

@@ -14,6 +14,26 @@ double vw__spacing_min(const double spacing[3])
     return l0;
 }
 
+int vw__spacing_check(vw_ctx *ctx, int status, const double spacing[3])
+{
+    int lo = 0, hi = 0;
+    for (int a = 0; a < 3; a++) {
+        double s = spacing[a];
+        if (!(s >= VW_SPACING_MIN && s <= VW_SPACING_MAX))
+            return vw__err(ctx, status, "spacing %g along %c: must be in %g .. %g", s, "xyz"[a],
+                           VW_SPACING_MIN, VW_SPACING_MAX);
+        if (s < spacing[lo])
+            lo = a;
+        if (s > spacing[hi])
+            hi = a;
+    }
+    if (spacing[hi] / spacing[lo] > VW_SPACING_RATIO_MAX)
+        return vw__err(ctx, status, "spacing %g along %c is %g times the %g along %c: at most "
+                       "%g times", spacing[hi], "xyz"[hi], spacing[hi] / spacing[lo],
+                       spacing[lo], "xyz"[lo], VW_SPACING_RATIO_MAX);
+    return VW_OK;
+}
+
 int vw__opacity_threshold(double min_opacity)
 {
     int t = -1;

@@ -12,6 +12,14 @@
  * classified opacities are defined for (and the ray caster's step 1). */
 double vw__spacing_min(const double spacing[3]);
 
+/* Checks spacing against the bounds both renderers accept
+ * (VW_SPACING_MIN/MAX, VW_SPACING_RATIO_MAX in voxwarp.h); `status` is the
+ * error to return (VW_ERR_FORMAT for a file's spacing, VW_ERR_ARG for a
+ * caller's).  The message names the axis, the value and the bound
+ * ("spacing 1e+300 along x: ..."), for the caller to prefix with the
+ * file. */
+int vw__spacing_check(vw_ctx *ctx, int status, const double spacing[3]);
+
 /* The largest 8-bit opacity a with a / 255 <= min_opacity (-1 if none):
  * the one comparison both renderers and the encoder use for
  * "transparent". */

@@ -1,5 +1,6 @@
 /* view_opts.c - the camera and renderer options shared by render and
  * rotate: the view, and the kind and options of the vw_renderer they make. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -57,9 +58,10 @@ static int camera_handle(void *state, const char *name, const char *value)
                                    value);
         cv->up_given = 1;
     } else if (strcmp(name, "pan") == 0) {
-        if (cli_parse_doubles(value, v->pan, 2))
-            return cli_usage_error(cv->cmd, "--pan '%s': expected X,Y in pixels, e.g. 10,-5",
-                                   value);
+        if (cli_parse_doubles(value, v->pan, 2) || fabs(v->pan[0]) > VW_PAN_MAX ||
+            fabs(v->pan[1]) > VW_PAN_MAX)
+            return cli_usage_error(cv->cmd, "--pan '%s': expected X,Y in pixels, each within "
+                                   "+-%g, e.g. 10,-5", value, VW_PAN_MAX);
     } else if (strcmp(name, "size") == 0) {
         if (cli_parse_size(value, &v->width, &v->height))
             return cli_usage_error(cv->cmd, "--size '%s': expected WxH (1..32768), e.g. "
@@ -67,8 +69,9 @@ static int camera_handle(void *state, const char *name, const char *value)
     } else if (cli_parse_double(value, &d)) {
         return cli_usage_error(cv->cmd, "--%s '%s': expected a number", name, value);
     } else if (strcmp(name, "zoom") == 0) {
-        if (!(d > 0))
-            return cli_usage_error(cv->cmd, "--zoom %s: must be > 0", value);
+        if (!(d >= VW_ZOOM_MIN && d <= VW_ZOOM_MAX))
+            return cli_usage_error(cv->cmd, "--zoom %s: must be in %g .. %g", value,
+                                   VW_ZOOM_MIN, VW_ZOOM_MAX);
         v->zoom = d;
     } else if (strcmp(name, "azimuth") == 0) {
         v->azimuth = d;

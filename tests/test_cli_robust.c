@@ -1,0 +1,235 @@
+/* test_cli_robust.c - voxwarp render on hostile geometry and data: every
+ * case ends promptly with one clear message (naming the file or the
+ * option), exit 1 for a file and 2 for an option, and no output file.
+ * Every run goes through timeout(1), so that a regression to a hang
+ * fails the test instead of stalling the suite. */
+#include "testutil.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+/* Runs `sh -c script` with $VW in the environment naming the tool; the
+ * exit status (128 + signal for a killed shell). */
+static int sh(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static int sh(const char *fmt, ...)
+{
+    char script[4096];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(script, sizeof script, fmt, ap);
+    va_end(ap);
+    setenv("VW", tu_bin(), 1);
+    int st = system(script);
+    if (st == -1)
+        return -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+/* A 2x2x2 u8 NRRD with the given "spacings:" text, at tu_tmp(name)
+ * (returned in a static buffer of its own). */
+static const char *nrrd(const char *name, const char *spacings)
+{
+    static char path[512];
+    char text[512];
+    int n = snprintf(text, sizeof text,
+                     "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: %s\n"
+                     "encoding: raw\n\n", spacings);
+    memcpy(text + n, "\1\2\3\4\5\6\7\10", 8);
+    snprintf(path, sizeof path, "%s", tu_tmp(name));
+    tu_write(path, text, (size_t)n + 8);
+    return path;
+}
+
+static int exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+/* Renders `input` with `opts` (both renderers), expecting exit `want`,
+ * stderr containing `msg`, and no output image. */
+static void render_fails(const char *input, const char *opts, int want, const char *msg)
+{
+    static const char *const renderers[] = { "shearwarp", "raycast" };
+    char out[512], errp[512];
+    snprintf(out, sizeof out, "%s", tu_tmp("out.png"));
+    snprintf(errp, sizeof errp, "%s", tu_tmp("render.err"));
+    for (int r = 0; r < 2; r++) {
+        unlink(out);
+        int rc = sh("timeout -s KILL 60 \"$VW\" render '%s' --renderer %s %s -o '%s' 2>'%s'",
+                    input, renderers[r], opts, out, errp);
+        FILE *fp = fopen(errp, "rb");
+        char err[2048] = "";
+        if (fp) {
+            err[fread(err, 1, sizeof err - 1, fp)] = 0;
+            fclose(fp);
+        }
+        if (rc != want || !strstr(err, msg))
+            fail_msg("render %s --renderer %s %s: exit %d (want %d), stderr '%s' (want '%s')",
+                     input, renderers[r], opts, rc, want, err, msg);
+        assert_false(exists(out));
+        /* one message, one line */
+        const char *nl = strchr(err, '\n');
+        assert_true(nl && nl[1] == 0);
+    }
+}
+
+/* Spacings out of range (1e300 made the ray caster cast +-inf to long and
+ * loop ~2^63 times, deaf to SIGTERM; 5e-324 the same; a ratio of 1e30 or
+ * 1e20 overflowed the warp): refused when the file is read. */
+static void test_file_spacing(void **state)
+{
+    (void)state;
+    render_fails(nrrd("sp.nrrd", "1e300 1 1"), "", 1,
+                 "voxwarp render: reading sp.nrrd: spacing 1e+300 along x: must be in");
+    render_fails(nrrd("sp.nrrd", "5e-324 1 1"), "", 1,
+                 "reading sp.nrrd: spacing 4.94066e-324 along x: must be in");
+    render_fails(nrrd("sp.nrrd", "1 1e-30 1"), "", 1,
+                 "reading sp.nrrd: spacing 1 along x is 1e+30 times the 1e-30 along y: at "
+                 "most 10000 times");
+    render_fails(nrrd("sp.nrrd", "1 1 1e20"), "", 1,
+                 "reading sp.nrrd: spacing 1e+20 along z is 1e+20 times the 1 along x");
+    /* the --spacing override is checked the same way */
+    render_fails(nrrd("sp.nrrd", "1 1 1"), "--spacing 1,1,1e-6", 1,
+                 "reading sp.nrrd: spacing 1 along x is 1e+06 times the 1e-06 along z");
+}
+
+/* Uniform extreme spacings are within the bounds and render the picture
+ * of spacing 1 (the view is scale-free). */
+static void test_file_spacing_uniform(void **state)
+{
+    (void)state;
+    char ref[512], img[512];
+    snprintf(ref, sizeof ref, "%s", tu_tmp("ref.png"));
+    snprintf(img, sizeof img, "%s", tu_tmp("img.png"));
+    static const char *const renderers[] = { "shearwarp", "raycast" };
+    for (int r = 0; r < 2; r++) {
+        assert_int_equal(sh("timeout -s KILL 60 \"$VW\" render '%s' --renderer %s --size 32 "
+                            "--azimuth 30 --elevation 20 -o '%s' 2>/dev/null",
+                            nrrd("one.nrrd", "1 1 1"), renderers[r], ref), 0);
+        static const char *const sp[] = { "1e-30 1e-30 1e-30", "3e38 3e38 3e38",
+                                          "1e-100 1e-100 1e-100", "1e100 1e100 1e100" };
+        for (int s = 0; s < 4; s++) {
+            assert_int_equal(sh("timeout -s KILL 60 \"$VW\" render '%s' --renderer %s --size 32 "
+                                "--azimuth 30 --elevation 20 -o '%s'",
+                                nrrd("uni.nrrd", sp[s]), renderers[r], img), 0);
+            if (sh("\"$VW\" compare '%s' '%s' --min-psnr 40 >/dev/null", ref, img) != 0)
+                fail_msg("%s, spacing %s: not the picture of spacing 1", renderers[r], sp[s]);
+        }
+    }
+}
+
+/* A cache whose spacing bytes were patched (and its checksum fixed): the
+ * same refusal, naming the cache. */
+static void patched_cache(const char *path, double s)
+{
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    unsigned char buf[4096];
+    size_t n = fread(buf, 1, sizeof buf, fp);
+    fclose(fp);
+    assert_true(n > 64 && n < sizeof buf);
+    /* "VWCACHE\0", u32 version, u32 channels, u64 dim[3], then f64 spacing[3] */
+    uint64_t bits;
+    memcpy(&bits, &s, 8);
+    for (int b = 0; b < 8; b++)
+        buf[40 + b] = (unsigned char)(bits >> (8 * b));
+    uLong crc = crc32(0L, buf, (uInt)(n - 4));
+    for (int b = 0; b < 4; b++)
+        buf[n - 4 + b] = (unsigned char)(crc >> (8 * b));
+    char bad[512];
+    snprintf(bad, sizeof bad, "%s", tu_tmp("bad.vwc"));
+    tu_write(bad, buf, n);
+}
+
+static void test_cache_spacing(void **state)
+{
+    (void)state;
+    char cache[512], bad[512];
+    snprintf(cache, sizeof cache, "%s", tu_tmp("c.vwc"));
+    snprintf(bad, sizeof bad, "%s", tu_tmp("bad.vwc"));
+    assert_int_equal(sh("\"$VW\" prep '%s' -o '%s' >/dev/null", nrrd("ok.nrrd", "1 1 1"), cache),
+                     0);
+    /* a cache that fails to read (here truncated) is an error, not a crash
+     * (the shear-warp path stored the missing volume through NULL) */
+    tu_write(bad, "VWCACHE", 8);
+    render_fails(bad, "", 1, "bad.vwc: truncated header");
+    patched_cache(cache, 1e300);
+    render_fails(bad, "", 1, "bad.vwc: classified volume: spacing 1e+300 along x: must be in");
+    patched_cache(cache, 5e-324);
+    render_fails(bad, "", 1, "spacing 4.94066e-324 along x: must be in");
+    patched_cache(cache, 1e-30);
+    render_fails(bad, "", 1, "spacing 1 along y is 1e+30 times the 1e-30 along x");
+}
+
+/* Zoom and pan out of range are usage errors naming the option. */
+static void test_view_options(void **state)
+{
+    (void)state;
+    const char *in = nrrd("ok.nrrd", "1 1 1");
+    char file[512];
+    snprintf(file, sizeof file, "%s", in);
+    render_fails(file, "--zoom 1e300", 2, "voxwarp render: --zoom 1e300: must be in 0.0001 .. "
+                 "10000");
+    render_fails(file, "--zoom 1e-300", 2, "--zoom 1e-300: must be in");
+    render_fails(file, "--zoom 1e15", 2, "--zoom 1e15: must be in");
+    render_fails(file, "--zoom 1e-15", 2, "--zoom 1e-15: must be in");
+    render_fails(file, "--pan 1e15,1e15", 2, "--pan '1e15,1e15': expected X,Y in pixels, each "
+                 "within +-1e+09");
+    render_fails(file, "--pan 0,-2e9", 2, "--pan '0,-2e9'");
+}
+
+/* The bounds themselves render (nothing to see, but no overflow). */
+static void test_view_bounds_render(void **state)
+{
+    (void)state;
+    const char *in = nrrd("ok.nrrd", "1 1 1e4");
+    char file[512], out[512];
+    snprintf(file, sizeof file, "%s", in);
+    snprintf(out, sizeof out, "%s", tu_tmp("b.png"));
+    static const char *const opts[] = { "--zoom 1e4", "--zoom 1e-4", "--pan 1e9,-1e9",
+                                        "--zoom 1e4 --pan 1e9,1e9", "--zoom 1e-4 --pan 3,1e9",
+                                        "--zoom 1e4 --elevation 90" };
+    for (int r = 0; r < 2; r++)
+        for (size_t o = 0; o < sizeof opts / sizeof opts[0]; o++)
+            if (sh("timeout -s KILL 60 \"$VW\" render '%s' --renderer %s %s --size 64 -o '%s'",
+                   file, r ? "raycast" : "shearwarp", opts[o], out) != 0)
+                fail_msg("%s %s: failed", r ? "raycast" : "shearwarp", opts[o]);
+}
+
+/* A needle-like volume (spacing ratio 1e4, the bound) at a fine step
+ * casts ~1e7 samples per ray: SIGTERM stops it within a second or two,
+ * not at the end of the row or of the ray (an uninterruptible ray took
+ * ~25 s a row here). */
+static void test_raycast_interruptible(void **state)
+{
+    (void)state;
+    char file[512], out[512];
+    snprintf(file, sizeof file, "%s", nrrd("needle.nrrd", "1e4 1 1"));
+    snprintf(out, sizeof out, "%s", tu_tmp("n.png"));
+    unlink(out);
+    int rc = sh("\"$VW\" render '%s' --renderer raycast --step 0.001 --azimuth 90 --zoom 1000 "
+                "--rays-per-pixel 4 --threads 1 -o '%s' 2>/dev/null & p=$!; sleep 1; kill -TERM $p; "
+                "( sleep 8; kill -KILL $p 2>/dev/null ) & w=$!; wait $p; rc=$?; kill $w "
+                "2>/dev/null; exit $rc", file, out);
+    assert_int_equal(rc, 143);
+    assert_false(exists(out));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_file_spacing),
+        cmocka_unit_test(test_file_spacing_uniform),
+        cmocka_unit_test(test_cache_spacing),
+        cmocka_unit_test(test_view_options),
+        cmocka_unit_test(test_view_bounds_render),
+        cmocka_unit_test(test_raycast_interruptible),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
