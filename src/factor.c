@@ -9,7 +9,7 @@
  * per slice in (i', j'), so sliding slice k' by (si k', sj k') makes every
  * ray perpendicular to the slices.  What remains of M is a 2-D affine map
  * of the sheared (intermediate) image. */
-#include "render_common.h"
+#include "shearwarp.h"
 
 #include <math.h>
 #include <string.h>
@@ -80,7 +80,8 @@ int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim
             c = a;
         }
     if (!(dmax > 0) || !isfinite(dmax))
-        return vw__err(ctx, VW_ERR_ARG, "factoring the view: the view matrix is singular");
+        return vw__err(ctx, VW_ERR_ARG, "factoring the view: the view matrix is singular or "
+                       "not finite (its image rows have no common normal)");
     int perm[3];
     vw__axis_perm(c, spacing, perm);
     int pi = perm[0], pj = perm[1], pk = perm[2];
@@ -107,6 +108,11 @@ int vw__factor(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t dim
      * last at most at ss (nj - 1) + ceil(ss |sj| kmax); rows up to ss - 1
      * below it still read it (ss = 1: the unsupersampled size, one row to
      * spare).  The same for the columns with ssi. */
+    if ((double)f->ssi * ((double)f->ni + kmax + 2) > VW__SIDE_MAX ||
+        (double)f->ss * ((double)f->nj + kmax + 2) > VW__SIDE_MAX)
+        return vw__err(ctx, VW_ERR_LIMIT, "factoring the view: the intermediate image of "
+                       "%zux%zux%zu voxels (%dx%d per voxel) would be wider than %g pixels",
+                       f->ni, f->nj, f->nk, f->ssi, f->ss, VW__SIDE_MAX);
     f->width = extent(f->ni, fabs(f->si) * kmax, f->ssi);
     f->height = extent(f->nj, fabs(f->sj) * kmax, f->ss);
 

@@ -39,6 +39,11 @@ struct vw_rle {
  * background pixels on each side, pixel (u, v) at
  * fix[(v + VW__PAD) * fstride + (u + VW__PAD) * lanes]. */
 #define VW__PAD 2
+
+/* The largest side of an intermediate image (factor.c refuses views
+ * needing more): ints for its sizes, and the warp's 32.32 fixed-point
+ * positions across it far inside int64. */
+#define VW__SIDE_MAX 0x1p28
 #define VW__ALIGN16 _Alignas(16)
 typedef struct vw__fiximg {
     int16_t *fix;

@@ -29,11 +29,20 @@
 #define WROUND (1 << (WBITS - 1))
 #define ONE32 ((int64_t)1 << 32)    /* 1.0 in 32.32 fixed point */
 
+/* Intermediate positions (in pixels) the 32.32 fixed-point stepping may
+ * reach: |position| * 2^32 stays below 2^61, so a row's positions, steps
+ * and clip_span's differences never overflow int64.  A row reaching
+ * farther (a tiny zoom of a needle-like volume: thousands of intermediate
+ * pixels per image pixel; the view bounds cannot exclude it) is resampled
+ * pixel by pixel from double positions instead. */
+#define POS_MAX 0x1p29
+
 typedef struct warp_job {
     vw_image *out;
     const vw__fiximg *fx;
     int filter;
     double inv[2][3];  /* image (x, y, 1) -> intermediate (u, v) */
+    int steps;         /* the per-pixel steps inv[.][0] fit the fixed point */
 } warp_job;
 
 /* --- pass 1 (run by the compositor's bands): C + (1 - A) bg --------- */
@@ -264,6 +273,63 @@ static inline uint32_t bilinear_rgb4(const int16_t *fix, size_t fstride, int64_t
 }
 #endif
 
+#ifdef VW_SSE2
+/* bilinear_rgb4 at (U, V) with the weights of its own fraction. */
+static inline uint32_t rgb_px(const int16_t *fix, size_t fstride, int64_t U, int64_t V)
+{
+    uint32_t fu = (uint32_t)(U >> (32 - WBITS)) & (WONE - 1);
+    uint32_t fv = (uint32_t)(V >> (32 - WBITS)) & (WONE - 1);
+    return bilinear_rgb4(fix, fstride, U, V, _mm_set1_epi32((int)((fu << 16) | (WONE - fu))),
+                         _mm_set1_epi32((int)((fv << 16) | (WONE - fv))));
+}
+#endif
+
+/* One pixel at (U, V) (32.32, its footprint inside the padded image) by
+ * the job's filter. */
+static void warp_pixel(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+{
+    if (j->filter == VW_WARP_BICUBIC) {
+        bicubic(j, U, V, o);
+    } else if (j->fx->lanes == 1) {
+        bilinear_gray(j, U, V, o);
+    } else {
+#ifdef VW_SSE2
+        const int16_t *fix = j->fx->fix + (size_t)VW__PAD * j->fx->fstride + VW__PAD * 4;
+        uint32_t px = rgb_px(fix, j->fx->fstride, U, V);
+        o[0] = (uint8_t)px;
+        o[1] = (uint8_t)(px >> 8);
+        o[2] = (uint8_t)(px >> 16);
+#else
+        bilinear_rgb(j, U, V, o);
+#endif
+    }
+}
+
+/* Row y when its positions are out of the fixed point's reach: each
+ * pixel's position from doubles, converted only when its footprint
+ * touches the written box (floor(u) in [u0 - 1, u1 - 1], as clip_span
+ * keeps it; non-finite positions are background). */
+static void warp_row_far(const warp_job *j, uint8_t *row, double u0, double v0,
+                         const uint8_t bg8[3])
+{
+    const vw__fiximg *fx = j->fx;
+    const int ncol = fx->lanes == 4 ? 3 : 1;
+    const double F = 4294967296.0; /* 2^32 */
+    for (long x = 0; x < j->out->width; x++) {
+        uint8_t *o = row + x * ncol;
+        double u = u0 + (double)x * j->inv[0][0], v = v0 + (double)x * j->inv[1][0];
+        if (u >= fx->u0 - 1 && u < fx->u1 && v >= fx->v0 - 1 && v < fx->v1) {
+            int64_t U = (int64_t)llrint(u * F), V = (int64_t)llrint(v * F);
+            long iu = (long)(U >> 32), iv = (long)(V >> 32);
+            if (iu >= fx->u0 - 1 && iu < fx->u1 && iv >= fx->v0 - 1 && iv < fx->v1) {
+                warp_pixel(j, U, V, o);
+                continue;
+            }
+        }
+        memcpy(o, bg8, (size_t)ncol);
+    }
+}
+
 static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 {
     (void)worker;
@@ -274,12 +340,20 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
     for (int c = 0; c < ncol; c++)
         bg8[c] = to8(fix15(fx->bg[c]));
     const double F = 4294967296.0; /* 2^32 */
-    const int64_t dU = (int64_t)llrint(j->inv[0][0] * F), dV = (int64_t)llrint(j->inv[1][0] * F);
+    const int64_t dU = j->steps ? (int64_t)llrint(j->inv[0][0] * F) : 0;
+    const int64_t dV = j->steps ? (int64_t)llrint(j->inv[1][0] * F) : 0;
+    const double reach[2] = { (double)width * fabs(j->inv[0][0]),
+                              (double)width * fabs(j->inv[1][0]) };
     for (size_t y = begin; y < end; y++) {
         uint8_t *row = (uint8_t *)j->out->data + y * j->out->stride;
         double cy = (double)y + 0.5;
-        int64_t U0 = (int64_t)llrint((j->inv[0][0] * 0.5 + j->inv[0][1] * cy + j->inv[0][2]) * F);
-        int64_t V0 = (int64_t)llrint((j->inv[1][0] * 0.5 + j->inv[1][1] * cy + j->inv[1][2]) * F);
+        double u0 = j->inv[0][0] * 0.5 + j->inv[0][1] * cy + j->inv[0][2];
+        double v0 = j->inv[1][0] * 0.5 + j->inv[1][1] * cy + j->inv[1][2];
+        if (!j->steps || !(fabs(u0) + reach[0] < POS_MAX && fabs(v0) + reach[1] < POS_MAX)) {
+            warp_row_far(j, row, u0, v0, bg8);
+            continue;
+        }
+        int64_t U0 = (int64_t)llrint(u0 * F), V0 = (int64_t)llrint(v0 * F);
         /* the span whose 2x2 (or 4x4) footprint touches the written box
          * [u0, u1) x [v0, v1): floor(u) in [u0 - 1, u1 - 1], same for v
          * (within the padded image, so the loop needs no bounds checks) */
@@ -367,11 +441,7 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
                 U += dU, V += dV;
             }
             for (; x < x1; x++, U += dU, V += dV, o += 3) {
-                uint32_t fu = (uint32_t)(U >> (32 - WBITS)) & (WONE - 1);
-                uint32_t fv = (uint32_t)(V >> (32 - WBITS)) & (WONE - 1);
-                uint32_t px = bilinear_rgb4(fix, fstride, U, V,
-                                            _mm_set1_epi32((int)((fu << 16) | (WONE - fu))),
-                                            _mm_set1_epi32((int)((fv << 16) | (WONE - fv))));
+                uint32_t px = rgb_px(fix, fstride, U, V);
                 if (x + 1 < x1) {
                     memcpy(o, &px, 4); /* the 4th byte is the next pixel's */
                 } else {
@@ -402,6 +472,11 @@ int vw__warp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw_factor *f, int
     j.inv[1][1] = A[0][0] / det;
     j.inv[0][2] = -(j.inv[0][0] * A[0][2] + j.inv[0][1] * A[1][2]);
     j.inv[1][2] = -(j.inv[1][0] * A[0][2] + j.inv[1][1] * A[1][2]);
+    j.steps = fabs(j.inv[0][0]) < POS_MAX && fabs(j.inv[1][0]) < POS_MAX;
+    /* the written box in 32.32 (clip_span's bounds) far inside int64 */
+    if (fx->W > VW__SIDE_MAX || fx->H > VW__SIDE_MAX)
+        return vw__err(ctx, VW_ERR_LIMIT, "warping: intermediate image %dx%d: too large", fx->W,
+                       fx->H);
     /* the border rows (the bands wrote the rest) */
     for (long p = 0; p < VW__PAD; p++) {
         vw__resolve_row(fx, NULL, 0, -1 - p, 0, 0);

@@ -167,6 +167,102 @@ static void test_cache_spacing(void **state)
     render_fails(bad, "", 1, "spacing 1 along y is 1e+30 times the 1e-30 along x");
 }
 
+static void put32(unsigned char *p, uint32_t v)
+{
+    for (int b = 0; b < 4; b++)
+        p[b] = (unsigned char)(v >> (8 * b));
+}
+
+static void putf(unsigned char *p, float f)
+{
+    uint32_t v;
+    memcpy(&v, &f, 4);
+    put32(p, v);
+}
+
+/* A little-endian 2x2x2 MRC map (signed bytes) with cell lengths cell[],
+ * at tu_tmp(name). */
+static const char *mrc(const char *name, const float cell[3])
+{
+    static char path[512];
+    unsigned char buf[1024 + 8];
+    memset(buf, 0, sizeof buf);
+    for (int a = 0; a < 3; a++) {
+        put32(buf + 4 * a, 2);           /* NX NY NZ */
+        put32(buf + 4 * (7 + a), 2);     /* MX MY MZ */
+        putf(buf + 4 * (10 + a), cell[a]);
+        putf(buf + 4 * (13 + a), 90);    /* alpha beta gamma */
+        put32(buf + 4 * (16 + a), (uint32_t)a + 1); /* MAPC MAPR MAPS */
+    }
+    memcpy(buf + 208, "MAP ", 4);
+    buf[212] = 0x44;
+    buf[213] = 0x41;
+    for (int v = 0; v < 8; v++)
+        buf[1024 + v] = (unsigned char)(10 * v + 5);
+    snprintf(path, sizeof path, "%s", tu_tmp(name));
+    tu_write(path, buf, sizeof buf);
+    return path;
+}
+
+/* A little-endian 2x2x2 u8 NIfTI-1 file with pixdim[1..3] = pd[] and
+ * scl_slope `slope`, at tu_tmp(name). */
+static const char *nifti(const char *name, const float pd[3], float slope)
+{
+    static char path[512];
+    unsigned char buf[352 + 8];
+    memset(buf, 0, sizeof buf);
+    put32(buf, 348);
+    const short dim[8] = { 3, 2, 2, 2, 1, 1, 1, 1 };
+    memcpy(buf + 40, dim, sizeof dim); /* the tests run little-endian or through qemu */
+    buf[70] = 2;                        /* datatype: uint8 */
+    buf[72] = 8;                        /* bitpix */
+    putf(buf + 76, 1);
+    for (int a = 0; a < 3; a++)
+        putf(buf + 80 + 4 * a, pd[a]);
+    putf(buf + 108, 352);
+    putf(buf + 112, slope);
+    memcpy(buf + 344, "n+1", 4);
+    for (int v = 0; v < 8; v++)
+        buf[352 + v] = (unsigned char)(10 * v + 5);
+    snprintf(path, sizeof path, "%s", tu_tmp(name));
+    tu_write(path, buf, sizeof buf);
+    return path;
+}
+
+/* MRC cells of 1e-30 (spacing 5e-31) and NIfTI pixdim 3e38 are uniform
+ * spacings inside the bounds: both render, with nothing overflowing (they
+ * overflowed the warp's fixed point); one axis alone that small or large
+ * is refused naming the file. */
+static void test_mrc_nifti_spacing(void **state)
+{
+    (void)state;
+    char out[512];
+    snprintf(out, sizeof out, "%s", tu_tmp("mn.png"));
+    const float tiny[3] = { 1e-30f, 1e-30f, 1e-30f }, huge[3] = { 3e38f, 3e38f, 3e38f };
+    const char *files[2];
+    char f0[512], f1[512];
+    snprintf(f0, sizeof f0, "%s", mrc("tiny.mrc", tiny));
+    snprintf(f1, sizeof f1, "%s", nifti("huge.nii", huge, 0));
+    files[0] = f0;
+    files[1] = f1;
+    for (int f = 0; f < 2; f++)
+        for (int r = 0; r < 2; r++)
+            for (int z = 0; z < 3; z++) {
+                static const char *const zooms[] = { "1", "1e-4", "1e4" };
+                unlink(out);
+                if (sh("timeout -s KILL 60 \"$VW\" render '%s' --renderer %s --zoom %s "
+                       "--azimuth 30 --elevation 20 --size 16 -o '%s' 2>/dev/null", files[f],
+                       r ? "raycast" : "shearwarp", zooms[z], out) != 0 || !exists(out))
+                    fail_msg("%s --renderer %s --zoom %s: failed", files[f],
+                             r ? "raycast" : "shearwarp", zooms[z]);
+            }
+    const float one_tiny[3] = { 1, 1e-30f, 1 }, one_huge[3] = { 3e38f, 1, 1 };
+    render_fails(mrc("bad.mrc", one_tiny), "", 1, "reading bad.mrc: spacing 0.5 along x is "
+                 "1e+30 times the 5e-31 along y");
+    render_fails(nifti("bad.nii", one_huge, 0), "", 1, "reading bad.nii: spacing 3e+38 along x "
+                 "is 3e+38 times the 1 along y");
+}
+
 /* Zoom and pan out of range are usage errors naming the option. */
 static void test_view_options(void **state)
 {
@@ -227,6 +323,7 @@ int main(void)
         cmocka_unit_test(test_file_spacing),
         cmocka_unit_test(test_file_spacing_uniform),
         cmocka_unit_test(test_cache_spacing),
+        cmocka_unit_test(test_mrc_nifti_spacing),
         cmocka_unit_test(test_view_options),
         cmocka_unit_test(test_view_bounds_render),
         cmocka_unit_test(test_raycast_interruptible),
