@@ -8,6 +8,7 @@
  * vox_offset (usually 0). */
 #include "read_internal.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -210,19 +211,37 @@ static int load_header(const vw__src *src, vw__gz *gz, unsigned char h[NII2_HDR]
     return VW_OK;
 }
 
-/* scl_slope != 0 and not the identity: f32 = stored * slope + inter. */
+/* scl_slope != 0 and not the identity: f32 = stored * slope + inter, or
+ * f64 where a finite stored value scales beyond the f32 range (u8 data
+ * with scl_slope 3.4e38 would be all infinities); beyond the f64 range
+ * an error. */
 static int apply_scaling(const vw__src *src, vw_volume **vol, double slope, double inter)
 {
     if (slope == 0 || (slope == 1 && inter == 0))
         return VW_OK;
     vw_volume *in = *vol, *f;
-    int st = vw__vol_alloc(src, &f, in->dim, VW_F32);
+    size_t n = vw_volume_count(in);
+    vw_type type = VW_F32;
+    for (size_t i = 0; i < n; i++) {
+        double v = vw_volume_get_index(in, i), x = v * slope + inter;
+        if (isfinite(v) && !isfinite(x))
+            return vw__err(src->ctx, VW_ERR_FORMAT, "reading %s: scl_slope %g, scl_inter %g: "
+                           "the stored value %g scales to %g", src->name, slope, inter, v, x);
+        if (isfinite(v) && fabs(x) > FLT_MAX)
+            type = VW_F64;
+    }
+    int st = vw__vol_alloc(src, &f, in->dim, type);
     if (st)
         return st;
-    size_t n = vw_volume_count(in);
     float *d = f->data;
-    for (size_t i = 0; i < n; i++)
-        d[i] = (float)(vw_volume_get_index(in, i) * slope + inter);
+    double *d64 = f->data;
+    for (size_t i = 0; i < n; i++) {
+        double x = vw_volume_get_index(in, i) * slope + inter;
+        if (type == VW_F64)
+            d64[i] = x;
+        else
+            d[i] = (float)x;
+    }
     memcpy(f->spacing, in->spacing, sizeof f->spacing);
     vw_volume_free(in);
     *vol = f;

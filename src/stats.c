@@ -46,7 +46,10 @@ typedef struct block_sum {
     double lo, hi, s, s2;
 } block_sum;
 
-static void sum_block(const vw_volume *vol, size_t b, size_t e, block_sum *r)
+/* The sums are of v * scale: 1, or (for values whose squares or sums
+ * leave the doubles, |v| up to 1e308 or down to denormals) a power of two
+ * that brings them near 1, exactly. */
+static void sum_block(const vw_volume *vol, size_t b, size_t e, double scale, block_sum *r)
 {
     double lo = INFINITY, hi = -INFINITY, s = 0, s2 = 0;
     size_t finite = 0;
@@ -58,6 +61,7 @@ static void sum_block(const vw_volume *vol, size_t b, size_t e, block_sum *r)
         finite++;                            \
         if (v < lo) lo = v;                  \
         if (v > hi) hi = v;                  \
+        v *= scale;                          \
         s += v;                              \
         s2 += v * v;                         \
     }
@@ -79,6 +83,7 @@ static void sum_block(const vw_volume *vol, size_t b, size_t e, block_sum *r)
 typedef struct stats_job {
     const vw_volume *vol;
     size_t n;
+    double scale;
     block_sum *part;
 } stats_job;
 
@@ -88,11 +93,11 @@ static void stats_blocks(void *arg, size_t b, size_t e, int worker)
     (void)worker;
     for (size_t k = b; k < e; k++)
         sum_block(job->vol, k * BLOCK, (k + 1) * BLOCK < job->n ? (k + 1) * BLOCK : job->n,
-                  &job->part[k]);
+                  job->scale, &job->part[k]);
 }
 
-/* Count, finite, min, max, mean and stddev of any volume by block sums. */
-static void block_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
+/* The statistics of vol by block sums of v * scale. */
+static void block_pass(vw_ctx *ctx, const vw_volume *vol, double scale, vw_stats *st)
 {
     size_t n = vw_volume_count(vol), nb = (n + BLOCK - 1) / BLOCK;
     double lo = INFINITY, hi = -INFINITY, sum = 0, sum2 = 0;
@@ -103,13 +108,13 @@ static void block_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
      * results: one block at a time). */
     block_sum one, *part = nb > 1 ? vw__malloc_optional(ctx, nb * sizeof *part) : NULL;
     if (part) {
-        stats_job job = { vol, n, part };
+        stats_job job = { vol, n, scale, part };
         vw__parallel_for(ctx, 0, nb, 4, stats_blocks, &job);
     }
     for (size_t k = 0; k < nb; k++) {
         block_sum *r = part ? &part[k] : &one;
         if (!part)
-            sum_block(vol, k * BLOCK, (k + 1) * BLOCK < n ? (k + 1) * BLOCK : n, r);
+            sum_block(vol, k * BLOCK, (k + 1) * BLOCK < n ? (k + 1) * BLOCK : n, scale, r);
         finite += r->finite;
         if (r->lo < lo) lo = r->lo;
         if (r->hi > hi) hi = r->hi;
@@ -118,6 +123,22 @@ static void block_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
     }
     vw__free(ctx, part);
     set_stats(st, n, finite, lo, hi, sum, sum2);
+    st->mean /= scale;
+    st->stddev /= scale;
+}
+
+/* Count, finite, min, max, mean and stddev of any volume by block sums:
+ * once unscaled (every volume whose sums of squares stay normal doubles:
+ * |v| in about 1e-150 .. 1e150), again scaled by a power of two when the
+ * values are so large or small that they do not. */
+static void block_stats(vw_ctx *ctx, const vw_volume *vol, vw_stats *st)
+{
+    block_pass(ctx, vol, 1.0, st);
+    double m = fmax(fabs(st->min), fabs(st->max));
+    if (st->finite && m > 0 && (m > 0x1p500 || m < 0x1p-500)) {
+        int e = -ilogb(m); /* 2^e m in [1, 2); |e| <= 1000 keeps 2^e a double */
+        block_pass(ctx, vol, ldexp(1.0, e < -1000 ? -1000 : e > 1000 ? 1000 : e), st);
+    }
 }
 
 /* ---- min and max of f32 data ---- */
@@ -289,6 +310,14 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* a + f (b - a) for f in [0, 1]; weighted when b - a overflows (values
+ * of both signs near 1e308). */
+static double lerp(double a, double b, double f)
+{
+    double d = b - a;
+    return isfinite(d) ? a + f * d : a * (1 - f) + b * f;
+}
+
 /* Value at rank r (0-based) of the sorted finite values, with linear
  * interpolation between ranks for fractional positions. */
 static double at_rank(const double *sorted, size_t n, double pos)
@@ -296,8 +325,7 @@ static double at_rank(const double *sorted, size_t n, double pos)
     size_t r = (size_t)floor(pos);
     if (r + 1 >= n)
         return sorted[n - 1];
-    double f = pos - (double)r;
-    return sorted[r] + f * (sorted[r + 1] - sorted[r]);
+    return lerp(sorted[r], sorted[r + 1], pos - (double)r);
 }
 
 void vw__hist_percentiles(const size_t *h, size_t nb, double off, size_t n, const double *p,
@@ -370,21 +398,28 @@ int vw_volume_percentiles(vw_ctx *ctx, const vw_volume *vol, const double *p, in
  * 10^7 values. */
 #define NBINS 65536
 
-static double value_at_rank(const size_t *h, size_t r, const vw_stats *s)
+/* The bins split [min, max] of the values x * pre evenly: pre is 1 but
+ * for ranges that the doubles cannot hold (max - min overflows: 1/2) or
+ * whose NBINS-th part is not a normal double (a denormal range: 2^600),
+ * powers of two that keep the bins exact. */
+typedef struct fhist_job {
+    const vw_volume *v;
+    double min, scale, pre; /* bin of x: (x pre - min pre) scale */
+    size_t *h; /* NBINS per worker */
+} fhist_job;
+
+static double value_at_rank(const size_t *h, size_t r, const vw_stats *s, const fhist_job *job)
 {
     size_t acc = 0;
     int b = 0;
     while (b < NBINS - 1 && acc + h[b] <= r)
         acc += h[b++];
-    double v = s->min + (b + 0.5) * (s->max - s->min) / NBINS;
+    double pre = job->pre, lo = s->min * pre, d = s->max * pre - lo;
+    /* (b + 0.5) d of a range near 1e308 would overflow: d / NBINS first
+     * there, and only there (the rounding of every other window stays) */
+    double v = (pre == 1 ? lo + (b + 0.5) * d / NBINS : lo + (b + 0.5) * (d / NBINS)) / pre;
     return v < s->min ? s->min : v > s->max ? s->max : v;
 }
-
-typedef struct fhist_job {
-    const vw_volume *v;
-    double min, scale;
-    size_t *h; /* NBINS per worker */
-} fhist_job;
 
 static void fhist_range(void *arg, size_t b, size_t e, int worker)
 {
@@ -392,7 +427,7 @@ static void fhist_range(void *arg, size_t b, size_t e, int worker)
     const vw_volume *v = job->v;
     size_t *h = job->h + (size_t)worker * NBINS;
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
-    if (v->type == VW_F32) {
+    if (v->type == VW_F32 && job->pre == 1) { /* f32 ranges never need pre */
         /* the scalar loop's (long)((x - min) scale) four at a time: finite
          * x lies in [min, max], so the truncation fits 32 bits */
         const float *f = v->data;
@@ -422,12 +457,15 @@ static void fhist_range(void *arg, size_t b, size_t e, int worker)
         }
     }
 #endif
+    const double pre = job->pre, mp = job->min * pre;
     for (size_t i = b; i < e; i++) {
         double x = v->type == VW_F32 ? ((const float *)v->data)[i] : vw_volume_get_index(v, i);
         if (!isfinite(x))
             continue;
-        long bin = (long)((x - job->min) * job->scale);
-        h[bin < 0 ? 0 : bin >= NBINS ? NBINS - 1 : bin]++;
+        /* finite x lies in [min, max]: t in [0, NBINS], up to rounding */
+        double t = (x * pre - mp) * job->scale;
+        long bin = t < NBINS ? (long)t : NBINS - 1;
+        h[bin < 0 ? 0 : bin]++;
     }
 }
 
@@ -441,7 +479,8 @@ static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s
     /* per-worker histograms, summed: the counts do not depend on who
      * counted what */
     int threads = hist_workers(ctx, vw_volume_count(v), NBINS);
-    fhist_job job = { v, s->min, NBINS / (s->max - s->min), NULL };
+    double pre = !isfinite(s->max - s->min) ? 0.5 : s->max - s->min < 0x1p-900 ? 0x1p600 : 1.0;
+    fhist_job job = { v, s->min, NBINS / (s->max * pre - s->min * pre), pre, NULL };
     job.h = vw__calloc(ctx, (size_t)NBINS * (size_t)threads, sizeof *job.h);
     if (!job.h)
         return ctx->status;
@@ -457,8 +496,9 @@ static int window_percentiles(vw_ctx *ctx, const vw_volume *v, const vw_stats *s
          * is known to half a bin (the center of its bin) */
         double rank = p[k] / 100.0 * (double)(s->finite - 1);
         size_t r0 = (size_t)floor(rank);
-        double v0 = value_at_rank(h, r0, s), v1 = r0 + 1 < s->finite ? value_at_rank(h, r0 + 1, s) : v0;
-        q[k] = v0 + (rank - (double)r0) * (v1 - v0);
+        double v0 = value_at_rank(h, r0, s, &job);
+        double v1 = r0 + 1 < s->finite ? value_at_rank(h, r0 + 1, s, &job) : v0;
+        q[k] = lerp(v0, v1, rank - (double)r0);
     }
     vw__free(ctx, job.h);
     return st;
@@ -492,6 +532,9 @@ int vw__stats_box(vw_ctx *ctx, const vw_volume *v, const size_t lo[3], const siz
         float_range(v, s); /* min and max are all a percentile window needs */
     else
         block_stats(ctx, v, s);
+    if (pct && s->finite == 0)
+        return vw__err(ctx, VW_ERR_FORMAT, "no finite value for a window: the %zu voxels are "
+                       "all NaN or infinite", s->count);
     return pct ? window_percentiles(ctx, v, s, pct, q) : VW_OK;
 }
 

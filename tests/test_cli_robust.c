@@ -5,6 +5,7 @@
  * fails the test instead of stalling the suite. */
 #include "testutil.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -49,6 +50,22 @@ static int exists(const char *path)
 {
     struct stat st;
     return stat(path, &st) == 0;
+}
+
+/* Runs `voxwarp ARGS` (through timeout) with stdout into *out; the exit
+ * status. */
+static int run_out(char **out, const char *args)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s", tu_tmp("run.out"));
+    int rc = sh("timeout -s KILL 60 \"$VW\" %s >'%s' 2>&1", args, path);
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    static char buf[8192];
+    buf[fread(buf, 1, sizeof buf - 1, fp)] = 0;
+    fclose(fp);
+    *out = buf;
+    return rc;
 }
 
 /* Renders `input` with `opts` (both renderers), expecting exit `want`,
@@ -204,30 +221,68 @@ static const char *mrc(const char *name, const float cell[3])
     return path;
 }
 
-/* A little-endian 2x2x2 u8 NIfTI-1 file with pixdim[1..3] = pd[] and
- * scl_slope `slope`, at tu_tmp(name). */
-static const char *nifti(const char *name, const float pd[3], float slope)
+/* A little-endian 2x2x2 NIfTI-1 file with pixdim[1..3] = pd[] and
+ * scl_slope `slope`, at tu_tmp(name): u8 voxels 5, 15, ..., 75, or with
+ * f64 != NULL f64 voxels f64[0..8). */
+static const char *nifti_of(const char *name, const float pd[3], float slope,
+                            const double *f64)
 {
     static char path[512];
-    unsigned char buf[352 + 8];
+    unsigned char buf[352 + 64];
     memset(buf, 0, sizeof buf);
     put32(buf, 348);
     const short dim[8] = { 3, 2, 2, 2, 1, 1, 1, 1 };
     memcpy(buf + 40, dim, sizeof dim); /* the tests run little-endian or through qemu */
-    buf[70] = 2;                        /* datatype: uint8 */
-    buf[72] = 8;                        /* bitpix */
+    buf[70] = f64 ? 64 : 2;             /* datatype: float64 or uint8 */
+    buf[72] = f64 ? 64 : 8;             /* bitpix */
     putf(buf + 76, 1);
     for (int a = 0; a < 3; a++)
         putf(buf + 80 + 4 * a, pd[a]);
     putf(buf + 108, 352);
     putf(buf + 112, slope);
     memcpy(buf + 344, "n+1", 4);
-    for (int v = 0; v < 8; v++)
-        buf[352 + v] = (unsigned char)(10 * v + 5);
+    if (f64)
+        memcpy(buf + 352, f64, 64);
+    else
+        for (int v = 0; v < 8; v++)
+            buf[352 + v] = (unsigned char)(10 * v + 5);
     snprintf(path, sizeof path, "%s", tu_tmp(name));
-    tu_write(path, buf, sizeof buf);
+    tu_write(path, buf, 352 + (f64 ? 64 : 8));
     return path;
 }
+
+static const char *nifti(const char *name, const float pd[3], float slope)
+{
+    return nifti_of(name, pd, slope, NULL);
+}
+
+/* scl_slope 3.4e38 scales u8 data beyond f32: the values are kept in f64
+ * (they were all infinities: NaN statistics in info, exit 2 in render);
+ * a scaled value beyond f64 is an error naming the file. */
+static void test_nifti_slope(void **state)
+{
+    (void)state;
+    const float one[3] = { 1, 1, 1 };
+    char file[512], args[2048], out[512], *text;
+    snprintf(file, sizeof file, "%s", nifti("slope.nii", one, 3.4e38f));
+    snprintf(out, sizeof out, "%s", tu_tmp("s.png"));
+    snprintf(args, sizeof args, "info '%s'", file);
+    assert_int_equal(run_out(&text, args), 0);
+    if (!strstr(text, "f64") || !strstr(text, "min / max:   1.7e+39 / 2.55e+40") ||
+        strstr(text, "nan") || strstr(text, "non-finite"))
+        fail_msg("info:\n%s", text);
+    for (int r = 0; r < 2; r++) {
+        snprintf(args, sizeof args, "render '%s' --renderer %s -o '%s'", file,
+                 r ? "raycast" : "shearwarp", out);
+        if (run_out(&text, args) != 0)
+            fail_msg("%s", text);
+    }
+    const double big[8] = { 1, 2, 3, 1e308, 5, 6, 7, 8 };
+    render_fails(nifti_of("big.nii", one, 10, big), "", 1, "reading big.nii: scl_slope 10, "
+                 "scl_inter 0: the stored value 1e+308 scales to inf");
+}
+
+
 
 /* MRC cells of 1e-30 (spacing 5e-31) and NIfTI pixdim 3e38 are uniform
  * spacings inside the bounds: both render, with nothing overflowing (they
@@ -261,6 +316,51 @@ static void test_mrc_nifti_spacing(void **state)
                  "1e+30 times the 5e-31 along y");
     render_fails(nifti("bad.nii", one_huge, 0), "", 1, "reading bad.nii: spacing 3e+38 along x "
                  "is 3e+38 times the 1 along y");
+}
+
+/* A 2x2x2 f64 NRRD of the values v[8]. */
+static const char *nrrd_f64(const char *name, const double v[8])
+{
+    static char path[512];
+    char text[512];
+    int n = snprintf(text, sizeof text, "NRRD0004\ntype: double\ndimension: 3\nsizes: 2 2 2\n"
+                     "endian: little\nencoding: raw\n\n");
+    memcpy(text + n, v, 64); /* the tests run little-endian or through qemu */
+    snprintf(path, sizeof path, "%s", tu_tmp(name));
+    tu_write(path, text, (size_t)n + 64);
+    return path;
+}
+
+/* Data at the ends of the doubles: a denormal range and a range that
+ * overflows get finite statistics in info and render (the histogram cast
+ * NaN to long, and info showed stddev inf and a median of inf); data with
+ * no finite value is one error, exit 1 (it was "window nan..nan is not
+ * finite", exit 2). */
+static void test_extreme_values(void **state)
+{
+    (void)state;
+    const double den[8] = { 0, 0, 0, 0, 0, 0, 0, 1e-310 };
+    const double ovf[8] = { -1e308, 1e308, -1e308, 1e308, -1e308, 1e308, -1e308, 1e308 };
+    const double nan8[8] = { NAN, NAN, NAN, NAN, INFINITY, -INFINITY, NAN, NAN };
+    char file[512], args[2048], out[512], *text;
+    snprintf(out, sizeof out, "%s", tu_tmp("x.png"));
+    const double *vals[2] = { den, ovf };
+    for (int t = 0; t < 2; t++) {
+        snprintf(file, sizeof file, "%s", nrrd_f64("x.nrrd", vals[t]));
+        snprintf(args, sizeof args, "info '%s'", file);
+        assert_int_equal(run_out(&text, args), 0);
+        if (strstr(text, "nan") || strstr(text, "inf"))
+            fail_msg("info of case %d:\n%s", t, text);
+        for (int r = 0; r < 2; r++) {
+            snprintf(args, sizeof args, "render '%s' --renderer %s -o '%s'", file,
+                     r ? "raycast" : "shearwarp", out);
+            if (run_out(&text, args) != 0)
+                fail_msg("case %d: %s", t, text);
+        }
+    }
+    snprintf(file, sizeof file, "%s", nrrd_f64("allnan.nrrd", nan8));
+    render_fails(file, "", 1, "no finite value for a window: the 8 voxels are all NaN or "
+                 "infinite");
 }
 
 /* Zoom and pan out of range are usage errors naming the option. */
@@ -324,6 +424,8 @@ int main(void)
         cmocka_unit_test(test_file_spacing_uniform),
         cmocka_unit_test(test_cache_spacing),
         cmocka_unit_test(test_mrc_nifti_spacing),
+        cmocka_unit_test(test_nifti_slope),
+        cmocka_unit_test(test_extreme_values),
         cmocka_unit_test(test_view_options),
         cmocka_unit_test(test_view_bounds_render),
         cmocka_unit_test(test_raycast_interruptible),

@@ -6,6 +6,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 static void check_ramp(vw_type type)
 {
@@ -156,6 +157,110 @@ static void test_nan_skipped(void **s)
     vw_ctx_free(ctx);
 }
 
+/* An f64 volume of n voxels: value v[i % nv] at voxel i. */
+static vw_volume *f64_volume(vw_ctx *ctx, size_t n, const double *v, size_t nv)
+{
+    vw_volume *vol;
+    size_t dim[3] = { n, 1, 1 };
+    assert_int_equal(vw_volume_new(ctx, &vol, dim, VW_F64), VW_OK);
+    for (size_t i = 0; i < n; i++)
+        ((double *)vol->data)[i] = v[i % nv];
+    return vol;
+}
+
+/* The window statistics of the whole of vol (percentiles p), through the
+ * histogram of non-integer data. */
+static void window_of(vw_ctx *ctx, const vw_volume *vol, const double p[2], vw_stats *st,
+                      double q[2])
+{
+    const size_t zero[3] = { 0, 0, 0 };
+    assert_int_equal(vw__stats_box(ctx, vol, zero, vol->dim, 1, p, st, q), VW_OK);
+}
+
+/* A denormal range (all 0 and one 1e-310) is a valid tiny range: its
+ * histogram scale NBINS / 1e-310 overflowed to inf and (x - min) * inf
+ * gave NaN bins (a NaN cast to long), and the squares of the values
+ * underflowed to a zero stddev. */
+static void test_denormal_range(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = tu_ctx_new();
+    const double v[8] = { 0, 0, 0, 0, 0, 0, 0, 1e-310 };
+    vw_volume *vol = f64_volume(ctx, 8, v, 8);
+    vw_stats st;
+    assert_int_equal(vw_volume_stats(ctx, vol, &st), VW_OK);
+    assert_true(st.min == 0 && st.max == 1e-310);
+    assert_true(fabs(st.mean / 1.25e-311 - 1) < 1e-9);
+    /* population stddev: sqrt(7) / 8 * 1e-310 */
+    assert_true(fabs(st.stddev / (sqrt(7.0) / 8 * 1e-310) - 1) < 1e-6);
+    const double p[2] = { 0.1, 99.9 };
+    double q[2];
+    window_of(ctx, vol, p, &st, q);
+    /* each value known to half a bin: 1e-310 / (2 * 65536) */
+    assert_true(q[0] >= 0 && q[0] < 1e-315);
+    assert_true(q[1] > 0.9e-310 && q[1] <= 1e-310);
+    vw_volume_free(vol);
+    /* many voxels: the histogram, not the exact sort, decides */
+    const double w[4] = { 0, 2e-310, 4e-310, 1e-310 };
+    vol = f64_volume(ctx, 100000, w, 4);
+    const double p2[2] = { 0, 50 };
+    window_of(ctx, vol, p2, &st, q);
+    assert_true(q[0] >= 0 && q[0] < 4e-310 / 65536);
+    if (!(fabs(q[1] / 1.5e-310 - 1) < 1e-3))
+        fail_msg("median %g, want 1.5e-310", q[1]);
+    vw_volume_free(vol);
+    tu_ctx_done(ctx);
+}
+
+/* A range that overflows (-1e308 .. 1e308: max - min is inf, and so are
+ * the sums of squares) is binned and summed in a scaled domain: finite
+ * statistics and percentiles, not inf or NaN. */
+static void test_overflowing_range(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = tu_ctx_new();
+    const double v[2] = { -1e308, 1e308 };
+    vw_volume *vol = f64_volume(ctx, 8, v, 2);
+    vw_stats st;
+    assert_int_equal(vw_volume_stats(ctx, vol, &st), VW_OK);
+    assert_true(st.mean == 0);
+    assert_true(fabs(st.stddev / 1e308 - 1) < 1e-12);
+    double p[3] = { 1, 50, 99 }, q[3];
+    assert_int_equal(vw_volume_percentiles(ctx, vol, p, 3, q), VW_OK);
+    assert_true(q[1] == 0); /* halfway between -1e308 and 1e308 */
+    assert_true(fabs(q[0] / -1e308 - 1) < 1e-12 && fabs(q[2] / 1e308 - 1) < 1e-12);
+    vw_volume_free(vol);
+    /* the histogram path: a quarter each at -1e308, -5e307, 5e307, 1e308 */
+    const double w[4] = { -1e308, -5e307, 5e307, 1e308 };
+    vol = f64_volume(ctx, 100000, w, 4);
+    const double pw[2] = { 10, 60 };
+    window_of(ctx, vol, pw, &st, q);
+    assert_true(isfinite(st.mean) && isfinite(st.stddev) && fabs(st.mean) < 1e295);
+    if (!(fabs(q[0] / -1e308 - 1) < 1e-3 && fabs(q[1] / 5e307 - 1) < 1e-3))
+        fail_msg("window %g..%g, want -1e308..5e307", q[0], q[1]);
+    vw_volume_free(vol);
+    tu_ctx_done(ctx);
+}
+
+/* A window of data with no finite value is one clear error (the prep
+ * stage reported "window nan..nan is not finite" as a usage error). */
+static void test_no_finite_window(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = tu_ctx_new();
+    const double v[2] = { NAN, INFINITY };
+    vw_volume *vol = f64_volume(ctx, 6, v, 2);
+    const size_t zero[3] = { 0, 0, 0 };
+    const double p[2] = { 1, 99 };
+    vw_stats st;
+    double q[2];
+    assert_int_equal(vw__stats_box(ctx, vol, zero, vol->dim, 0, p, &st, q), VW_ERR_FORMAT);
+    assert_non_null(strstr(vw_ctx_error(ctx), "no finite value for a window: the 6 voxels are "
+                                              "all NaN or infinite"));
+    vw_volume_free(vol);
+    tu_ctx_done(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -163,6 +268,9 @@ int main(void)
         cmocka_unit_test(test_f32), cmocka_unit_test(test_nan_skipped),
         cmocka_unit_test(test_earlier_error_kept),
         cmocka_unit_test(test_stats_box),
+        cmocka_unit_test(test_denormal_range),
+        cmocka_unit_test(test_overflowing_range),
+        cmocka_unit_test(test_no_finite_window),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
