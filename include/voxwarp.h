@@ -236,7 +236,8 @@ double vw_volume_get_index(const vw_volume *vol, size_t n);
  *   "nrrd"   NRRD .nrrd / .nhdr (attached or detached data; raw, gzip and
  *            text encodings; every scalar type except 64-bit integers)
  *   "nifti"  NIfTI-1 / NIfTI-2 .nii, .nii.gz, .hdr + .img (scl_slope /
- *            scl_inter applied -> f32, f64 beyond its range; a 4-D file gives its first volume)
+ *            scl_inter applied -> f32, f64 beyond its range; a 4-D file
+ *            gives its first volume)
  *   "meta"   MetaImage .mha / .mhd (+ data file; CompressedData = zlib)
  *   "mrc"    MRC2014 / CCP4 maps .mrc .map .ccp4 (modes 0,1,2,6; axes
  *            permuted to x, y, z order)
