@@ -158,7 +158,7 @@ static void cast(const rc_job *j, double x, double y, double out[3])
     if (ml <= mh && fabs(mh) < RC_M_MAX && fabs(ml) < RC_M_MAX) {
         int64_t mhi = (int64_t)mh, mlo = (int64_t)ml;
         for (int64_t m = mhi; m >= mlo; m--) {
-            if ((mhi - m) % RC_POLL == RC_POLL - 1 && vw_ctx_interrupted(j->ctx))
+            if (((mhi - m) & (RC_POLL - 1)) == RC_POLL - 1 && vw_ctx_interrupted(j->ctx))
                 break;
             double z = (double)m * j->zstep, p[3], c[3];
             for (int a = 0; a < 3; a++)
