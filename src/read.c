@@ -1,5 +1,6 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
+#include "render_common.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -154,6 +155,24 @@ static int unknown_format(vw_ctx *ctx, const char *name, const char *fmt)
                    list);
 }
 
+static const char *base_name(const char *path)
+{
+    const char *s = strrchr(path, '/');
+    return s ? s + 1 : path;
+}
+
+/* Every reader's result (or the --spacing override) within the geometry
+ * the renderers accept, checked once here so that the message names the
+ * file; *out freed on failure. */
+static int check_geometry(vw_ctx *ctx, vw_volume **out, const char *name)
+{
+    if (vw__spacing_check(ctx, VW_ERR_FORMAT, (*out)->spacing) == VW_OK)
+        return VW_OK;
+    vw_volume_free(*out);
+    *out = NULL;
+    return vw__err_prefix(ctx, "reading %s", name);
+}
+
 static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
 {
     vw_ctx *ctx = src->ctx;
@@ -181,7 +200,7 @@ static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
     if (src->opts->spacing_set)
         memcpy((*out)->spacing, src->opts->spacing, sizeof (*out)->spacing);
     snprintf((*out)->format, sizeof (*out)->format, "%s", f->name);
-    return VW_OK;
+    return check_geometry(src->ctx, out, src->name);
 }
 
 /* The --format row, or NULL to detect; an unknown name is an error. */
@@ -243,7 +262,7 @@ static int read_path(vw_ctx *ctx, const vw__format *f, vw_volume **out, const ch
     int st = f->read_path(ctx, out, path, &o);
     if (!st && ro->spacing_set)
         memcpy((*out)->spacing, ro->spacing, sizeof (*out)->spacing);
-    return st;
+    return st ? st : check_geometry(ctx, out, base_name(path));
 }
 
 static int check_opts(vw_ctx *ctx, const vw_read_opts *o, const char *name)
@@ -255,12 +274,6 @@ static int check_opts(vw_ctx *ctx, const vw_read_opts *o, const char *name)
                                "reading %s: spacing override %g for axis %d must be finite "
                                "and > 0", name, o->spacing[a], a + 1);
     return VW_OK;
-}
-
-static const char *base_name(const char *path)
-{
-    const char *s = strrchr(path, '/');
-    return s ? s + 1 : path;
 }
 
 int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len,
