@@ -181,6 +181,33 @@ const char *vw_type_name(vw_type type); /* "u8", "i16", "f32", ... */
  * VW_OK or VW_ERR_ARG (no message written: the caller knows the context). */
 int vw_type_parse(const char *name, vw_type *out);
 
+/* Which way the patient lies in a volume (medical files say so: NIfTI
+ * sform / qform, NRRD space directions, MetaImage TransformMatrix, DICOM
+ * Image Orientation).  voxwarp shows every volume in one patient frame,
+ * LPS, DICOM's: +x toward the patient's left, +y posterior, +z superior.
+ * The readers bring a volume into it (vw_volume_reorient) by reordering
+ * its voxels, exactly: flips and axis permutations of the samples and the
+ * spacing, never a resampling.  So the same head stored RAS, LAS, LPS or
+ * with its axes in another order gives the same voxels, and a view
+ * (section 8: up +z, azimuth 0, the viewer on the -y side) shows its face,
+ * the patient's left on the picture's right.  A frame rotated off the
+ * anatomical axes (oblique) cannot be reordered exactly: the voxels go to
+ * the nearest anatomical frame and the rotation is not applied (a
+ * warning says so).  Files without orientation (den, raw, MRC, slices,
+ * phantoms) keep their index order; a view takes their axes as L, P, S.
+ * Letters: the direction each index axis i, j, k increases toward, one of
+ * L/R, P/A, S/I each ("RAS": i toward the patient's right, j anterior, k
+ * superior; the NIfTI and DICOM sense of the letters). */
+typedef struct vw_orient {
+    char axes[4];    /* the voxels' frame now: "LPS" after reorienting,
+                        as stored with vw_read_opts.file_order; "" unknown */
+    char stored[4];  /* the frame the file stored the voxels in ("" unknown) */
+    double oblique;  /* the largest angle in degrees between a stored
+                        axis and its anatomical axis (0: aligned) */
+    char source[40]; /* the header field it came from ("NIfTI sform",
+                        "NRRD space directions", ...), "" if none */
+} vw_orient;
+
 /* A scalar volume.  Values are kept exactly as read (no conversion), in the
  * machine's byte order, i fastest: voxel (i,j,k) is element
  * (k * dim[1] + j) * dim[0] + i of `data`.  Read-only once made: several
@@ -195,6 +222,7 @@ typedef struct vw_volume {
     int owned;          /* 1: data is freed by vw_volume_free (every
                            function that makes a volume but
                            vw_volume_wrap); 0: borrowed from the caller */
+    vw_orient orient;   /* the patient frame, all zero if unknown */
 } vw_volume;
 
 /* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for
@@ -218,6 +246,14 @@ size_t vw_volume_count(const vw_volume *vol); /* number of voxels */
 double vw_volume_get(const vw_volume *vol, size_t i, size_t j, size_t k);
 /* Value of the n-th voxel in memory order as a double. */
 double vw_volume_get_index(const vw_volume *vol, size_t n);
+/* Reorders the voxels and the spacing of a volume whose vol->orient.axes
+ * is known into LPS (vol->orient.axes becomes "LPS"); nothing to do for an
+ * unknown or LPS frame.  Flips alone are done in place; a permutation of
+ * the axes makes a new buffer (then owned), so a wrapped volume's own
+ * buffer is left as it was.  VW_ERR_ARG for letters that are not one of
+ * L/R, P/A, S/I each, VW_ERR_NOMEM / VW_ERR_LIMIT if the copy cannot be
+ * made (the volume is then unchanged).  The readers call it. */
+int vw_volume_reorient(vw_volume *vol);
 
 /* ================================================================== */
 /* 3. Reading and writing volumes                                     */
@@ -244,6 +280,13 @@ double vw_volume_get_index(const vw_volume *vol, size_t n);
  *   "raw"    headerless: raw_dim, raw_type, raw_big_endian, raw_offset
  * 4-D files with size-1 axes are squeezed to 3-D; 2-D files become one
  * slice.  Values are kept exactly (no conversion) except NIfTI scaling.
+ * The patient frame (vw_orient): NIfTI sform (sform_code > 0), else qform
+ * (qform_code > 0); NRRD space directions in a space named
+ * right-anterior-superior, left-anterior-superior or
+ * left-posterior-superior (or RAS, LAS, LPS; "-time" allowed); MetaImage
+ * TransformMatrix (ITK's LPS directions), else AnatomicalOrientation
+ * (ITK's letters, which name where each axis comes from: "RAI" = LPS).
+ * Unless opts->file_order, such a volume is reordered to LPS.
  * Image formats (vw_have_oiio and the readers after it, below): a folder,
  * a glob or a printf pattern is a slice stack or DICOM series
  * (vw_stack_read); .dcm files "dicom"; .tif/.tiff "tiff" (every page a
@@ -267,12 +310,16 @@ typedef struct vw_read_opts {
      * receives the orientation notes a file carries ("space
      * left-posterior-superior", "qform_code 1 (scanner), sform_code 4
      * (MNI)", "MAPC/MAPR/MAPS 3 1 2"), "; " between notes, always
-     * terminated and truncated to fit; "" if none.  The volume itself is
-     * always in index order, unrotated. */
+     * terminated and truncated to fit; "" if none.  The frame the voxels
+     * were brought into is in vol->orient. */
     char *hints;
     size_t hints_size;
     const char *series;   /* DICOM series UID (see vw_dicom_read), or NULL */
     int channel;          /* slices: 0 luma (default), 1..4 one channel */
+    int file_order;       /* 0 (default): a volume whose file gives its
+                             patient frame is reordered to LPS (section 2,
+                             vw_orient); 1: its voxels stay in the file's
+                             index order (vol->orient says how they lie) */
 } vw_read_opts;
 
 void vw_read_opts_init(vw_read_opts *opts); /* auto, u8 raw, detached ok */

@@ -1,5 +1,6 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
+#include "orient.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -154,6 +155,19 @@ static int unknown_format(vw_ctx *ctx, const char *name, const char *fmt)
                    list);
 }
 
+/* Every read ends here, whatever the reader: the one place where the
+ * volume goes into the patient frame (orient.c).  A --spacing override
+ * has replaced the file's spacing before, in the file's axis order. */
+static int finish(vw_ctx *ctx, const char *name, vw_volume **out, const vw_read_opts *o)
+{
+    int st = vw__orient_finish(ctx, name, *out, o);
+    if (st) {
+        vw_volume_free(*out);
+        *out = NULL;
+    }
+    return st;
+}
+
 static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
 {
     vw_ctx *ctx = src->ctx;
@@ -181,7 +195,7 @@ static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
     if (src->opts->spacing_set)
         memcpy((*out)->spacing, src->opts->spacing, sizeof (*out)->spacing);
     snprintf((*out)->format, sizeof (*out)->format, "%s", f->name);
-    return VW_OK;
+    return finish(ctx, src->name, out, src->opts);
 }
 
 /* The --format row, or NULL to detect; an unknown name is an error. */
@@ -231,6 +245,12 @@ static const vw__format *path_format(const char *path)
     return NULL;
 }
 
+static const char *base_name(const char *path)
+{
+    const char *s = strrchr(path, '/');
+    return s ? s + 1 : path;
+}
+
 static int read_path(vw_ctx *ctx, const vw__format *f, vw_volume **out, const char *path,
                      const vw_read_opts *ro)
 {
@@ -241,9 +261,11 @@ static int read_path(vw_ctx *ctx, const vw__format *f, vw_volume **out, const ch
     o.series = ro->series;
     o.channel = ro->channel;
     int st = f->read_path(ctx, out, path, &o);
-    if (!st && ro->spacing_set)
+    if (st)
+        return st;
+    if (ro->spacing_set)
         memcpy((*out)->spacing, ro->spacing, sizeof (*out)->spacing);
-    return st;
+    return finish(ctx, base_name(path), out, ro);
 }
 
 static int check_opts(vw_ctx *ctx, const vw_read_opts *o, const char *name)
@@ -255,12 +277,6 @@ static int check_opts(vw_ctx *ctx, const vw_read_opts *o, const char *name)
                                "reading %s: spacing override %g for axis %d must be finite "
                                "and > 0", name, o->spacing[a], a + 1);
     return VW_OK;
-}
-
-static const char *base_name(const char *path)
-{
-    const char *s = strrchr(path, '/');
-    return s ? s + 1 : path;
 }
 
 int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len,

@@ -5,6 +5,7 @@
  * the data follow it (LOCAL) or are in the named file, relative to the
  * header.  HeaderSize skips bytes of the data file (-1: the data are its
  * last bytes); CompressedData = True means one zlib stream. */
+#include "orient.h"
 #include "read_internal.h"
 
 #include <ctype.h>
@@ -28,6 +29,9 @@ typedef struct meta_hdr {
     int compressed;
     long long header_size; /* -2 unset */
     int channels;
+    double matrix[16]; /* TransformMatrix: NDims x NDims, one axis's direction after another */
+    int nmatrix;
+    char anatomy[4];   /* AnatomicalOrientation, ITK's letters, or "" */
     char datafile[META_LINE];
 } meta_hdr;
 
@@ -139,6 +143,10 @@ static int parse_line(const vw__src *src, char *key, char *v, meta_hdr *h)
                            "images are supported", src->name, v);
     } else if (vw__ieq(key, "AnatomicalOrientation")) {
         vw__hint(src, "AnatomicalOrientation %s", v);
+        snprintf(h->anatomy, sizeof h->anatomy, "%.3s", strlen(v) == 3 ? v : "");
+    } else if (vw__ieq(key, "TransformMatrix") || vw__ieq(key, "Orientation") ||
+               vw__ieq(key, "Rotation")) {
+        return numbers(src, key, v, h->matrix, 16, &h->nmatrix);
     } else if (vw__ieq(key, "ElementDataFile")) {
         snprintf(h->datafile, sizeof h->datafile, "%s", v);
     } else if (vw__ieq(key, "BinaryData")) {
@@ -269,6 +277,34 @@ static int read_data(const vw__src *src, meta_hdr *h, const unsigned char *p, si
     return st ? st : vw__vol_fill(src, *out, p + skip, len - skip, h->big, "data");
 }
 
+/* The patient frame: TransformMatrix (ITK writes it in LPS, the direction
+ * of axis 0, then of axis 1, ...) when it has NDims x NDims numbers for 2
+ * or 3 dimensions, else AnatomicalOrientation, whose ITK letters name the
+ * side each axis comes from ("RAI": i runs from the right to the left,
+ * so "RAI" is LPS in voxwarp's letters). */
+static void patient_frame(const meta_hdr *h, vw_volume *vol)
+{
+    int n = h->ndims;
+    if ((n == 2 || n == 3) && h->nmatrix == n * n) {
+        double dir[3][3] = { { 0 } };
+        for (int a = 0; a < n; a++)
+            for (int c = 0; c < n; c++)
+                dir[a][c] = h->matrix[a * n + c];
+        if (n == 2)
+            dir[2][2] = 1;
+        vw__orient_set_dirs(vol, (const double (*)[3])dir, "MetaImage TransformMatrix");
+    } else if (h->anatomy[0]) {
+        static const char from[] = "RLAPIS", to[] = "LRPASI";
+        char letters[4];
+        for (int a = 0; a < 4; a++) {
+            const char *p = a < 3 ? strchr(from, toupper((unsigned char)h->anatomy[a])) : NULL;
+            letters[a] = p ? to[p - from] : 0;
+        }
+        if (strlen(letters) == 3)
+            vw__orient_set_letters(vol, letters, "MetaImage AnatomicalOrientation");
+    }
+}
+
 int vw__read_meta(const vw__src *src, vw_volume **out)
 {
     meta_hdr h;
@@ -294,7 +330,9 @@ int vw__read_meta(const vw__src *src, vw_volume **out)
         st = read_data(src, &h, data, len, out);
         vw__free(src->ctx, data);
     }
-    if (!st)
+    if (!st) {
         memcpy((*out)->spacing, h.spacing, sizeof h.spacing);
+        patient_frame(&h, *out);
+    }
     return st;
 }

@@ -6,6 +6,7 @@
  * as its first volume (with a warning).  A header with magic "ni1\0" (a
  * .hdr / .img pair) has its voxels in the .img file next to it, from
  * vox_offset (usually 0). */
+#include "orient.h"
 #include "read_internal.h"
 
 #include <math.h>
@@ -43,6 +44,8 @@ typedef struct nii_info {
     double spacing[3];
     double slope, inter;
     int pair;       /* magic "ni1": voxels in the .img file */
+    double dir[3][3]; /* direction of each index axis, LPS (when source) */
+    const char *source; /* "NIfTI sform" / "NIfTI qform", NULL: none */
 } nii_info;
 
 /* The header fields voxwarp uses, as stored (NIfTI-1 or NIfTI-2). */
@@ -52,6 +55,8 @@ typedef struct nii_raw {
     double pixdim[4];
     double vox_offset, slope, inter;
     int qform, sform;
+    double quatern[3]; /* b, c, d; pixdim[0] is qfac */
+    double srow[3][4];
 } nii_raw;
 
 static uint64_t get64(const unsigned char *p, int big)
@@ -69,7 +74,8 @@ static double getf64(const unsigned char *p, int big)
 }
 
 /* NIfTI-1: 348 bytes; dim int16 at 40, datatype 70, pixdim float 76,
- * vox_offset 108, scl_slope / inter 112 / 116, qform / sform 252 / 254. */
+ * vox_offset 108, scl_slope / inter 112 / 116, qform / sform 252 / 254,
+ * quatern_b/c/d float 256, srow_x/y/z float[4] 280. */
 static void raw_v1(const unsigned char *h, int big, nii_raw *r)
 {
     for (int a = 0; a < 8; a++)
@@ -82,11 +88,16 @@ static void raw_v1(const unsigned char *h, int big, nii_raw *r)
     r->inter = vw__getf32(h + 116, big);
     r->qform = (int16_t)vw__get16(h + 252, big);
     r->sform = (int16_t)vw__get16(h + 254, big);
+    for (int a = 0; a < 3; a++)
+        r->quatern[a] = vw__getf32(h + 256 + 4 * a, big);
+    for (int a = 0; a < 12; a++)
+        r->srow[a / 4][a % 4] = vw__getf32(h + 280 + 4 * a, big);
 }
 
 /* NIfTI-2: 540 bytes; datatype int16 at 12, dim int64 at 16, pixdim
  * double at 104, vox_offset int64 at 168, scl_slope / inter double at
- * 176 / 184, qform / sform int32 at 344 / 348. */
+ * 176 / 184, qform / sform int32 at 344 / 348, quatern_b/c/d double at
+ * 352, srow_x/y/z double[4] at 400. */
 static void raw_v2(const unsigned char *h, int big, nii_raw *r)
 {
     r->datatype = (int16_t)vw__get16(h + 12, big);
@@ -99,6 +110,45 @@ static void raw_v2(const unsigned char *h, int big, nii_raw *r)
     r->inter = getf64(h + 184, big);
     r->qform = (int32_t)vw__get32(h + 344, big);
     r->sform = (int32_t)vw__get32(h + 348, big);
+    for (int a = 0; a < 3; a++)
+        r->quatern[a] = getf64(h + 352 + 8 * a, big);
+    for (int a = 0; a < 12; a++)
+        r->srow[a / 4][a % 4] = getf64(h + 400 + 8 * a, big);
+}
+
+/* The patient frame the header gives (NIfTI's world is RAS: x and y are
+ * negated into LPS): the sform when sform_code > 0, else the qform when
+ * qform_code > 0 (the spec's methods 3 and 2); neither: none (method 1,
+ * ANALYZE's index order). */
+static void nii_frame(const nii_raw *r, nii_info *ni)
+{
+    static const double to_lps[3] = { -1, -1, 1 };
+    double m[3][3]; /* m[row][a]: world component `row` of index axis a */
+    if (r->sform > 0) {
+        for (int row = 0; row < 3; row++)
+            for (int a = 0; a < 3; a++)
+                m[row][a] = r->srow[row][a];
+        ni->source = "NIfTI sform";
+    } else if (r->qform > 0) {
+        double b = r->quatern[0], c = r->quatern[1], d = r->quatern[2];
+        double a2 = 1.0 - (b * b + c * c + d * d), a = a2 > 0 ? sqrt(a2) : 0;
+        double qfac = r->pixdim[0] < 0 ? -1 : 1; /* 0 means 1 */
+        double R[3][3] = {
+            { a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c) },
+            { 2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b) },
+            { 2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b },
+        };
+        for (int row = 0; row < 3; row++)
+            for (int k = 0; k < 3; k++)
+                m[row][k] = R[row][k] * (k == 2 ? qfac : 1);
+        ni->source = "NIfTI qform";
+    } else {
+        ni->source = NULL;
+        return;
+    }
+    for (int a = 0; a < 3; a++)
+        for (int row = 0; row < 3; row++)
+            ni->dir[a][row] = to_lps[row] * m[row][a];
 }
 
 /* Which NIfTI a header is: 1 or 2 (and its byte order), 0 if neither. */
@@ -153,6 +203,7 @@ static int check_raw(const vw__src *src, const nii_raw *r, size_t hdr_size, nii_
     vw__hint(src, "qform_code %d (%s), sform_code %d (%s)", r->qform,
              r->qform >= 0 && r->qform <= 5 ? xform[r->qform] : "invalid", r->sform,
              r->sform >= 0 && r->sform <= 5 ? xform[r->sform] : "invalid");
+    nii_frame(r, ni);
     ni->slope = r->slope;
     ni->inter = r->inter;
     if (!isfinite(ni->slope) || !isfinite(ni->inter))
@@ -321,5 +372,9 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
     if (st)
         return st;
     memcpy((*out)->spacing, ni.spacing, sizeof ni.spacing);
-    return apply_scaling(src, out, ni.slope, ni.inter);
+    if ((st = apply_scaling(src, out, ni.slope, ni.inter)))
+        return st;
+    if (ni.source)
+        vw__orient_set_dirs(*out, (const double (*)[3])ni.dir, ni.source);
+    return VW_OK;
 }

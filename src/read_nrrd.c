@@ -5,6 +5,7 @@
  * pairs and "#" comments, ignored) up to an empty line; attached data
  * follows it.  Axes beyond three are accepted when they have size 1 (they
  * are squeezed away); fewer than three are padded with size-1 axes. */
+#include "orient.h"
 #include "read_internal.h"
 
 #include <ctype.h>
@@ -12,6 +13,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #define NRRD_MAXDIM 16
 #define NRRD_LINE 4096
@@ -26,7 +28,9 @@ typedef struct nrrd_hdr {
     int nspacings;
     double dirlen[NRRD_MAXDIM]; /* length of each space direction, NAN = none */
     int axis_aligned[NRRD_MAXDIM];
+    double dirvec[NRRD_MAXDIM][3]; /* first three components of each direction */
     int ndirs;
+    int space_sign[3]; /* the space's axes in LPS (RAS: -1 -1 1); 0: not anatomical */
     vw_type type;
     int endian;       /* -1 unset, 0 little, 1 big */
     int encoding;     /* -1 unset */
@@ -165,11 +169,32 @@ static int parse_dirs(const vw__src *src, char *v, nrrd_hdr *h)
         int nonzero = 0;
         for (int k = 0; k < nc; k++)
             nonzero += fabs(c[k]) > 1e-6 * cmax;
+        for (int k = 0; k < 3; k++)
+            h->dirvec[a][k] = k < nc ? c[k] : 0;
         h->dirlen[a] = sqrt(len2);
         h->axis_aligned[a] = nonzero <= 1;
         p = close + 1;
     }
     return VW_OK;
+}
+
+/* The patient spaces of the spec, as the signs that take their axes to
+ * LPS; any other space (scanner-xyz, 3D-right-handed, ...) is none. */
+static void space_frame(const char *v, int sign[3])
+{
+    static const struct { const char *name, *abbr; int sign[3]; } spaces[] = {
+        { "right-anterior-superior", "RAS", { -1, -1, 1 } },
+        { "left-anterior-superior", "LAS", { 1, -1, 1 } },
+        { "left-posterior-superior", "LPS", { 1, 1, 1 } },
+    };
+    memset(sign, 0, 3 * sizeof *sign);
+    for (size_t n = 0; n < sizeof spaces / sizeof spaces[0]; n++) {
+        size_t ln = strlen(spaces[n].name), la = strlen(spaces[n].abbr);
+        if ((strncasecmp(v, spaces[n].name, ln) == 0 &&
+             (v[ln] == 0 || vw__ieq(v + ln, "-time"))) ||
+            (strncasecmp(v, spaces[n].abbr, la) == 0 && (v[la] == 0 || vw__ieq(v + la, "T"))))
+            memcpy(sign, spaces[n].sign, 3 * sizeof *sign);
+    }
 }
 
 static int parse_field(const vw__src *src, const char *key, char *v, nrrd_hdr *h)
@@ -227,6 +252,7 @@ static int parse_field(const vw__src *src, const char *key, char *v, nrrd_hdr *h
         h->line_skip = (size_t)l;
     } else if (vw__ieq(key, "space")) {
         vw__hint(src, "space %s", v);
+        space_frame(v, h->space_sign);
     } else if (vw__ieq(key, "data file") || vw__ieq(key, "datafile")) {
         if (strncmp(v, "LIST", 4) == 0 || strchr(v, '%'))
             return vw__err(ctx, VW_ERR_UNSUPPORTED,
@@ -547,6 +573,34 @@ static int read_data(const vw__src *src, const nrrd_hdr *h, vw_volume **out, con
     return read_hex(src, *out, p + skip, len - skip, h->endian == 1);
 }
 
+/* The frame of the kept axes when the space is a patient space and each
+ * kept axis has a direction (a padded axis of a 2-D image: the normal of
+ * the other two); the orientation warns about an oblique one. */
+static int patient_frame(const nrrd_hdr *h, const int axes[3], vw_volume *vol)
+{
+    double dir[3][3];
+    int missing = -1;
+    if (!h->space_sign[0] || !h->ndirs)
+        return 0;
+    for (int a = 0; a < 3; a++) {
+        if (axes[a] < 0 || isnan(h->dirlen[axes[a]])) {
+            if (missing >= 0)
+                return 0;
+            missing = a;
+            continue;
+        }
+        for (int c = 0; c < 3; c++)
+            dir[a][c] = h->space_sign[c] * h->dirvec[axes[a]][c];
+    }
+    if (missing >= 0) {
+        const double *u = dir[(missing + 1) % 3], *w = dir[(missing + 2) % 3];
+        dir[missing][0] = u[1] * w[2] - u[2] * w[1];
+        dir[missing][1] = u[2] * w[0] - u[0] * w[2];
+        dir[missing][2] = u[0] * w[1] - u[1] * w[0];
+    }
+    return vw__orient_set_dirs(vol, (const double (*)[3])dir, "NRRD space directions");
+}
+
 int vw__read_nrrd(const vw__src *src, vw_volume **out)
 {
     nrrd_hdr h;
@@ -564,16 +618,14 @@ int vw__read_nrrd(const vw__src *src, vw_volume **out)
         return st;
     size_t dim[3];
     double sp[3];
-    int warned = 0;
+    int aligned = 1;
     for (int a = 0; a < 3; a++) {
         dim[a] = axes[a] < 0 ? 1 : h.sizes[axes[a]];
         sp[a] = 1.0;
         if (axes[a] >= 0 && (st = axis_spacing(src, &h, axes[a], &sp[a])))
             return st;
-        if (axes[a] >= 0 && h.ndirs && !h.axis_aligned[axes[a]] && !warned++)
-            vw__warn(src->ctx, "%s: space directions are not axis-aligned; the volume is "
-                     "read unrotated, with the length of each direction as spacing",
-                     src->name);
+        if (axes[a] >= 0 && h.ndirs && !h.axis_aligned[axes[a]])
+            aligned = 0;
     }
     if (h.datafile[0]) {
         unsigned char *data;
@@ -589,7 +641,13 @@ int vw__read_nrrd(const vw__src *src, vw_volume **out)
                            src->name);
         st = read_data(src, &h, out, dim, src->buf + off, src->len - off);
     }
-    if (!st)
+    if (!st) {
         memcpy((*out)->spacing, sp, sizeof sp);
+        /* a patient frame's obliqueness is the orientation's to report */
+        if (!patient_frame(&h, axes, *out) && !aligned)
+            vw__warn(src->ctx, "%s: space directions are not axis-aligned; the volume is "
+                     "read unrotated, with the length of each direction as spacing",
+                     src->name);
+    }
     return st;
 }

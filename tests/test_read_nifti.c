@@ -117,7 +117,8 @@ static void test_scaling(void **state)
 
 /* Colin27 from mricron-data, cross-checked with nibabel 5
  * (nib.load(...).dataobj): shape (181, 217, 181) uint8, zooms (1, 1, 1),
- * a[90,100,80] = 37, a[100,120,90] = 31, max 254. */
+ * a[90,100,80] = 37, a[100,120,90] = 31, max 254; the sform is the
+ * identity in RAS, so in LPS voxel (i, j, k) is at (180 - i, 216 - j, k). */
 static void test_ch2(void **state)
 {
     (void)state;
@@ -127,15 +128,25 @@ static void test_ch2(void **state)
     vw_read_opts_init(&o);
     o.hints = hints;
     o.hints_size = sizeof hints;
+    o.file_order = 1;
     vw_volume *v = tr_read(ctx, tu_data("ch2.nii.gz"), &o);
     assert_string_equal(hints, "qform_code 0 (unknown), sform_code 4 (MNI)");
+    assert_string_equal(v->orient.axes, "RAS");
+    assert_int_equal(vw_volume_get(v, 90, 100, 80), 37);
+    assert_int_equal(vw_volume_get(v, 100, 120, 90), 31);
+    vw_volume_free(v);
+    o.file_order = 0;
+    v = tr_read(ctx, tu_data("ch2.nii.gz"), &o);
+    assert_string_equal(v->orient.stored, "RAS");
+    assert_string_equal(v->orient.axes, "LPS");
+    assert_string_equal(v->orient.source, "NIfTI sform");
     assert_int_equal(v->type, VW_U8);
     assert_int_equal(v->dim[0], 181);
     assert_int_equal(v->dim[1], 217);
     assert_int_equal(v->dim[2], 181);
     assert_true(v->spacing[0] == 1 && v->spacing[1] == 1 && v->spacing[2] == 1);
-    assert_int_equal(vw_volume_get(v, 90, 100, 80), 37);
-    assert_int_equal(vw_volume_get(v, 100, 120, 90), 31);
+    assert_int_equal(vw_volume_get(v, 180 - 90, 216 - 100, 80), 37);
+    assert_int_equal(vw_volume_get(v, 180 - 100, 216 - 120, 90), 31);
     vw_stats st;
     assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
     assert_true(st.min == 0 && st.max == 254);

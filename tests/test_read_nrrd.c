@@ -139,6 +139,7 @@ static void test_space_directions_and_squeeze(void **state)
     vw_read_opts_init(&o);
     o.hints = hints;
     o.hints_size = sizeof hints;
+    o.file_order = 1;
     vw_volume *v = tr_read(ctx, tu_tmp("sd.nrrd"), &o);
     assert_string_equal(hints, "space left-post");
     assert_int_equal(v->dim[0], 2);
@@ -146,6 +147,17 @@ static void test_space_directions_and_squeeze(void **state)
     assert_int_equal(v->dim[2], 4);
     assert_true(v->spacing[0] == 0.5 && v->spacing[1] == 1.5 && v->spacing[2] == 2);
     assert_int_equal(vw_volume_get(v, 1, 2, 3), 9);
+    assert_int_equal(w.count, 0);
+    assert_string_equal(v->orient.axes, "ALS"); /* the kept axes: -y, +x, +z */
+    vw_volume_free(v);
+    /* in LPS: x = stored j, y = 1 - stored i, z = stored k */
+    o.file_order = 0;
+    v = tr_read(ctx, tu_tmp("sd.nrrd"), &o);
+    assert_int_equal(v->dim[0], 3);
+    assert_int_equal(v->dim[1], 2);
+    assert_int_equal(v->dim[2], 4);
+    assert_true(v->spacing[0] == 1.5 && v->spacing[1] == 0.5 && v->spacing[2] == 2);
+    assert_int_equal(vw_volume_get(v, 2, 0, 3), 9);
     assert_int_equal(w.count, 0);
     vw_volume_free(v);
     tr_write2(tu_tmp("rot.nrrd"),

@@ -22,7 +22,7 @@ static void test_wrap_borrows(void **state)
     assert_true(vw_volume_get(vol, 4, 3, 2) == 1059);
     assert_true(vw_volume_get(vol, 1, 2, 1) == 1000 + (1 * 4 + 2) * 5 + 1);
     /* no copy: the context holds only the volume object */
-    assert_true(vw_ctx_memory_in_use(ctx) < 60 * sizeof *buf);
+    assert_true(vw_ctx_memory_in_use(ctx) <= sizeof *vol);
     vw_volume_free(vol); /* a freed buffer would fail here under ASan */
     assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
     assert_int_equal(buf[59], 1059);

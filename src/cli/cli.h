@@ -144,6 +144,7 @@ typedef struct cli_view {
     vw_renderer_opts ropts;    /* the options of vw_renderer_new */
     const char *cmd; /* command name for option errors (cli_view_init: "") */
     int up_given;   /* --up was given (else the default up axis applies) */
+    int named_view; /* --view: 1 + its index in view_opts.c's table, 0 = none */
 } cli_view;
 void cli_view_init(cli_view *v);
 int cli_view_groups(cli_view *v, cli_group *groups, int max);

@@ -30,8 +30,10 @@ static void help(const cli_group *groups, int ngroups)
            "\n"
            "Prints a volume's format, dimensions, voxel type, spacing, physical extent\n"
            "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
-           "percentiles, and the orientation notes the file carries (NRRD space,\n"
-           "NIfTI qform/sform codes, MRC axis order).\n"
+           "percentiles, the patient frame the file gives (\"RAS (NIfTI sform),\n"
+           "reordered to LPS\": voxwarp shows every oriented volume in LPS, and the\n"
+           "dimensions printed are the reordered ones) and the orientation notes it\n"
+           "carries (NRRD space, NIfTI qform/sform codes, MRC axis order).\n"
            "\n"
            "Formats (the names --format takes):\n");
     for (size_t i = 0; vw_format_name(i); i++)
@@ -109,6 +111,21 @@ static void print_json(const char *path, const vw_volume *v, const vw_stats *st,
     json_num(q[2]);
     printf(", \"orientation\": ");
     json_str(hints);
+    const vw_orient *o = &v->orient;
+    printf(", \"patient_frame\": ");
+    if (o->stored[0]) {
+        printf("{\"stored\": ");
+        json_str(o->stored);
+        printf(", \"shown\": ");
+        json_str(o->axes);
+        printf(", \"source\": ");
+        json_str(o->source);
+        printf(", \"oblique_degrees\": ");
+        json_num(o->oblique);
+        printf("}");
+    } else {
+        printf("null");
+    }
     printf("}\n");
 }
 
@@ -126,8 +143,19 @@ static void print_text(const char *path, const vw_volume *v, const vw_stats *st,
     printf("min / max:   %.6g / %.6g\n", st->min, st->max);
     printf("mean:        %.6g (stddev %.6g)\n", st->mean, st->stddev);
     printf("percentiles: 1%%: %.6g, 50%%: %.6g, 99%%: %.6g\n", q[0], q[1], q[2]);
-    if (hints[0])
-        printf("orientation: %s (voxels kept in file index order)\n", hints);
+    const vw_orient *o = &v->orient;
+    char oblique[96] = "";
+    if (o->oblique > 0)
+        snprintf(oblique, sizeof oblique, ", oblique: %.3g degrees off, not rotated",
+                 o->oblique);
+    if (o->stored[0])
+        printf("orientation: %s%s (%s%s), %s %s%s%s\n", o->oblique > 0 ? "nearest " : "",
+               o->stored, o->source, oblique,
+               strcmp(o->stored, o->axes) ? "reordered to" : "shown as", o->axes,
+               hints[0] ? "; " : "", hints);
+    else
+        printf("orientation: none (voxels as stored; --view takes the axes as L, P, S)%s%s\n",
+               hints[0] ? "; " : "", hints);
     if (st->finite < st->count)
         printf("non-finite:  %zu voxels (NaN or infinite, left out above)\n",
                st->count - st->finite);

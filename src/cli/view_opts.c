@@ -7,12 +7,16 @@
 #include "cli.h"
 
 static const cli_opt camera_opts[] = {
+    { "view", "SIDE", "look at the patient from anterior (the face, the default for "
+                      "oriented files), posterior, left, right (superior up), superior or "
+                      "inferior (anterior up); --azimuth and --elevation turn from there; "
+                      "files without orientation are taken as L, P, S" },
     { "azimuth", "DEG", "turn the volume about its up axis; positive moves the viewer to "
                         "the right (0)" },
     { "elevation", "DEG", "raise the viewer above the horizon; 90 looks down the up axis (0)" },
     { "roll", "DEG", "turn the picture counterclockwise (0)" },
-    { "up", "AXIS", "volume axis shown upright: +x -x +y -y +z -z (default +z, the head "
-                    "end of CT and MRI slices; -y for VolPack .den files)" },
+    { "up", "AXIS", "volume axis shown upright: +x -x +y -y +z -z (default +z, superior "
+                    "for CT and MRI, which are read in LPS; -y for VolPack .den files)" },
     { "zoom", "Z", "magnification; 1 = the volume's bounding sphere fills the image (1)" },
     { "pan", "X,Y", "shift the picture by X pixels right and Y pixels up (0,0)" },
     { "size", "WxH", "image size in pixels, or N for NxN (256x256)" },
@@ -37,6 +41,45 @@ static const cli_opt render_opts[] = {
     { NULL, NULL, NULL },
 };
 
+/* The named views in the LPS frame the readers bring oriented volumes
+ * into, each as an up axis and an azimuth (vw_view_matrix's base view
+ * with up +z puts the viewer on -y, anterior, the patient's left on the
+ * right): the four sides with superior up; superior and inferior with
+ * anterior (-y) up, the viewer on +z (the patient's right on the right,
+ * as seen from above) or -z (the left on the right, as a radiologist's
+ * axial slice).  --azimuth is added to the view's angle, so it turns from
+ * there about the same up axis, and --elevation raises the viewer toward
+ * it. */
+static const struct {
+    const char *name;
+    int up_axis, up_sign;
+    double azimuth;
+} named_views[] = {
+    { "anterior", 2, 1, 0 },  { "posterior", 2, 1, 180 }, { "left", 2, 1, 90 },
+    { "right", 2, 1, -90 },   { "superior", 1, -1, 90 },  { "inferior", 1, -1, -90 },
+};
+#define NVIEWS (int)(sizeof named_views / sizeof named_views[0])
+
+static double view_azimuth(const cli_view *cv)
+{
+    return cv->named_view ? named_views[cv->named_view - 1].azimuth : 0;
+}
+
+static int parse_view(cli_view *cv, const char *value)
+{
+    for (int n = 0; n < NVIEWS; n++)
+        if (strcmp(value, named_views[n].name) == 0) {
+            /* an --azimuth given before stays relative to the new view */
+            cv->view.azimuth += named_views[n].azimuth - view_azimuth(cv);
+            cv->view.up_axis = named_views[n].up_axis;
+            cv->view.up_sign = named_views[n].up_sign;
+            cv->named_view = n + 1;
+            return 0;
+        }
+    return cli_usage_error(cv->cmd, "--view '%s': expected anterior, posterior, left, right, "
+                           "superior or inferior", value);
+}
+
 static int parse_up(const char *s, vw_view *v)
 {
     if (strlen(s) != 2 || (s[0] != '+' && s[0] != '-') || s[1] < 'x' || s[1] > 'z')
@@ -51,7 +94,18 @@ static int camera_handle(void *state, const char *name, const char *value)
     cli_view *cv = state;
     vw_view *v = &cv->view;
     double d;
-    if (strcmp(name, "up") == 0) {
+    if (strcmp(name, "view") == 0) {
+        if (cv->up_given)
+            return cli_usage_error(cv->cmd, "--view and --up cannot be combined: a view "
+                                   "sets its own up axis");
+        int st = parse_view(cv, value);
+        if (st)
+            return st;
+        cv->up_given = 1;
+    } else if (strcmp(name, "up") == 0) {
+        if (cv->named_view)
+            return cli_usage_error(cv->cmd, "--view and --up cannot be combined: a view "
+                                   "sets its own up axis");
         if (parse_up(value, v))
             return cli_usage_error(cv->cmd, "--up '%s': expected one of +x -x +y -y +z -z",
                                    value);
@@ -71,7 +125,7 @@ static int camera_handle(void *state, const char *name, const char *value)
             return cli_usage_error(cv->cmd, "--zoom %s: must be > 0", value);
         v->zoom = d;
     } else if (strcmp(name, "azimuth") == 0) {
-        v->azimuth = d;
+        v->azimuth = view_azimuth(cv) + d;
     } else if (strcmp(name, "elevation") == 0) {
         v->elevation = d;
     } else {
@@ -169,13 +223,16 @@ int cli_view_groups(cli_view *v, cli_group *groups, int max)
     return n;
 }
 
-/* Which volume axis stands upright by default.  CT and MRI in NRRD, NIfTI
- * and MetaImage files keep the slice axis k along the body's long axis
- * with +z superior (LPS / RAS), so +z shows them upright; checked by eye on
- * lung1_image.nrrd (CT, LPS) and ch2.nii.gz (MRI, RAS).  VolPack's .den
- * head (brainsmall.den) stores the head's long axis along -y instead, so
- * .den files default to -y.  The format is detected from the file's first
- * bytes and name, as the readers do; --up always wins. */
+/* Which volume axis stands upright by default.  The readers bring CT and
+ * MRI files that give their patient frame (NIfTI, NRRD, MetaImage, DICOM)
+ * into LPS, +z superior, whatever order the file stores the axes in, so
+ * +z shows them upright and azimuth 0 is the anterior view (checked by
+ * eye on lung1_image.nrrd, CT stored LPS, and ch2.nii.gz, MRI stored
+ * RAS); files without a frame (density maps, phantoms) keep +z.  VolPack's
+ * .den head (brainsmall.den) stores the head's long axis along -y
+ * instead, so .den files default to -y.  The format is detected from the
+ * file's first bytes and name, as the readers do; --up and --view always
+ * win. */
 void cli_view_default_up(cli_view *v, const char *path)
 {
     if (v->up_given)
