@@ -481,11 +481,15 @@ void vw_prep_opts_init(vw_prep_opts *o);
  * sigma units can be mapped to the working range. */
 typedef struct vw_prep_info {
     double lo, hi;        /* the data values mapped to 0 and 1 */
-    double mean, stddev;  /* of the input's finite values (after crop) */
+    double mean, stddev;  /* of the input's finite values (all of them:
+                             a crop does not change the statistics) */
 } vw_prep_info;
 
 /* f1 = clamp((f0 - lo) / (hi - lo), 0, 1) over the cropped input, then
  * blurred, then resampled (in this order: crop, window, blur, resample).
+ * The statistics of a percentile or sigma window (and of transfer-function
+ * values in sigma units) are those of the whole input, not of the crop
+ * box: a crop is a view of the data, so it keeps every threshold.
  * The result is f32 in [0, 1] with the new spacing; non-finite input
  * values become 0.  `info` may be NULL.  Percentiles of data wider than
  * 16 bits come from a 65536-bin histogram (error < (max - min) / 131072).

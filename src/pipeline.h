@@ -59,9 +59,8 @@ float *vw__window_lut(vw_ctx *ctx, vw_type type, double lo, double hi);
  * table for integer types of at most 16 bits, else by lo and scale. */
 void vw__window_span(const vw_volume *in, size_t start, size_t n, const float *lut, double lo,
                      double scale, float *out);
-/* Checks o; computes the window and the statistics of `in` restricted to
- * o's crop box (if any) exactly as vw_prep does.  Types of more than 16
- * bits need the box to be the whole volume (vw_prep crops them first).
+/* Checks o; computes the window and the statistics of `in` exactly as
+ * vw_prep does: of the whole volume, also when o crops it.
  * moments = 0: mean and stddev are not needed (left 0), so a value window
  * reads no voxel. */
 int vw__prep_check(vw_ctx *ctx, const vw_prep_opts *o);

@@ -458,13 +458,11 @@ int vw__prep_window(vw_ctx *ctx, const vw_volume *v, const vw_prep_opts *o,
     if (o->window_mode == VW_WINDOW_VALUE && !moments) {
         /* nothing reads the statistics: mean and stddev stay 0 */
     } else {
-        size_t lo[3] = { 0, 0, 0 }, dim[3] = { v->dim[0], v->dim[1], v->dim[2] };
-        if (o->crop)
-            for (int a = 0; a < 3; a++) {
-                lo[a] = o->crop_lo[a];
-                dim[a] = o->crop_hi[a] - o->crop_lo[a];
-            }
-        st = vw__stats_box(ctx, v, lo, dim, moments || o->window_mode == VW_WINDOW_SIGMA,
+        /* over the whole volume, whatever the crop: a crop is a view of the
+         * data, and statistics of the box would move a window or an
+         * isovalue in sigma or percentile units with the box */
+        const size_t lo[3] = { 0, 0, 0 };
+        st = vw__stats_box(ctx, v, lo, v->dim, moments || o->window_mode == VW_WINDOW_SIGMA,
                            o->window_mode == VW_WINDOW_PERCENTILE ? o->window : NULL, &s, q);
     }
     if (st)
@@ -545,17 +543,16 @@ int vw_prep(vw_ctx *ctx, vw_volume **out, vw_prep_info *info, const vw_volume *i
     int st = vw__prep_check(ctx, o);
     if (st)
         return st;
+    st = vw__prep_window(ctx, in, o, info, 1); /* of the whole volume */
+    if (st)
+        return st;
     if (o->crop) {
         st = vw_volume_crop(ctx, &cropped, in, o->crop_lo, o->crop_hi);
         if (st)
             return st;
         src = cropped;
     }
-    vw_prep_opts uncropped = *o; /* src is cropped already */
-    uncropped.crop = 0;
-    st = vw__prep_window(ctx, src, &uncropped, info, 1);
-    if (!st)
-        st = vw_volume_window(ctx, &cur, src, info->lo, info->hi);
+    st = vw_volume_window(ctx, &cur, src, info->lo, info->hi);
     vw_volume_free(cropped);
     if (!st && o->blur > 0) {
         st = vw_volume_blur(ctx, &next, cur, o->blur);

@@ -206,8 +206,8 @@ static void test_crop_and_isotropic(void **state)
 /* The statistics of integer data come from one histogram pass (per
  * worker, four partial counts for 8 bits): the same percentiles as
  * vw_volume_percentiles and the same mean and standard deviation as
- * vw_volume_stats, on the crop box, for each integer type and 1 or 3
- * threads. */
+ * vw_volume_stats, of the whole volume even when it is cropped (a crop
+ * keeps every threshold), for each integer type and 1 or 3 threads. */
 static void test_integer_statistics_by_histogram(void **state)
 {
     (void)state;
@@ -243,8 +243,9 @@ static void test_integer_statistics_by_histogram(void **state)
             assert_int_equal(vw_volume_crop(ctx, &c, v, lo, hi), VW_OK);
             double q[2];
             vw_stats st;
-            assert_int_equal(vw_volume_percentiles(ctx, c, o.window, 2, q), VW_OK);
-            assert_int_equal(vw_volume_stats(ctx, c, &st), VW_OK);
+            assert_int_equal(vw_volume_percentiles(ctx, v, o.window, 2, q), VW_OK);
+            assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
+            assert_int_equal(f1->dim[0], c->dim[0]);
             assert_true(info.lo == q[0] && info.hi == q[1]);
             assert_true(fabs(info.mean - st.mean) <= 1e-12 * fabs(st.mean));
             assert_true(fabs(info.stddev - st.stddev) <= 1e-9 * st.stddev);
