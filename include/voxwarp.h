@@ -774,6 +774,15 @@ int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
 int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
                        const vw_params *p);
 
+/* The thresholds `p` resolves to on `vol`, as vw_classify_volume computes
+ * them: the window and the statistics (of the whole volume, whatever the
+ * crop) into *info, and, if resolved is not NULL, the transfer function
+ * with every value in window units (vw_transfer_resolve; value v in data
+ * units is info->lo + v (info->hi - info->lo)).  Reads the volume once
+ * (for a percentile or sigma window); classifies nothing. */
+int vw_params_resolve(vw_ctx *ctx, const vw_volume *vol, const vw_params *p,
+                      vw_prep_info *info, vw_transfer *resolved);
+
 /* ---- the .vwc classified-volume cache ---- */
 
 /* Layout (little-endian): "VWCACHE\0", u32 version (1), u32 channels,

@@ -197,6 +197,23 @@ static int check_input(vw_ctx *ctx, const void *out, const vw_volume *vol, const
     return VW_OK;
 }
 
+int vw_params_resolve(vw_ctx *ctx, const vw_volume *vol, const vw_params *p,
+                      vw_prep_info *info, vw_transfer *resolved)
+{
+    vw_prep_info tmp;
+    int st = check_input(ctx, info ? (void *)info : (void *)&tmp, vol, p, "resolving the "
+                         "parameters");
+    if (!info)
+        info = &tmp;
+    if (!st)
+        st = vw__prep_check(ctx, &p->prep);
+    if (!st)
+        st = vw__prep_window(ctx, vol, &p->prep, info, 1);
+    if (!st && resolved)
+        st = vw_transfer_resolve(ctx, resolved, &p->transfer, info);
+    return st ? vw__err_prefix(ctx, "resolving the parameters") : VW_OK;
+}
+
 int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
                        const vw_params *p)
 {

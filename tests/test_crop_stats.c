@@ -5,6 +5,8 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* The Marschner-Lobb phantom as `type` (scaled to 0..200 for integers). */
@@ -111,11 +113,50 @@ static void test_prep_info_ignores_crop(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The tool prints the thresholds it resolved, in data units: render
+ * --json as "thresholds", --verbose on stderr (prep and render); a crop
+ * leaves them as they are, and 0 sigma is the mean. */
+static void test_cli_thresholds(void **state)
+{
+    (void)state;
+    char vol[512], *whole = NULL, *part = NULL, *err = NULL, png[512];
+    snprintf(vol, sizeof vol, "%s", tu_data("brainsmall.den")); /* tu_* share a buffer */
+    snprintf(png, sizeof png, "%s", tu_tmp("t.png"));
+    assert_int_equal(tu_run(&whole, NULL, "render '%s' --iso 0s:1:1 --tissue 2s:0.5 --size 16 "
+                            "--json -o '%s'", vol, png), 0);
+    assert_int_equal(tu_run(&part, &err, "render '%s' --iso 0s:1:1 --tissue 2s:0.5 --size 16 "
+                            "--crop 0:50,:,5: --json --verbose -o '%s'", vol, png), 0);
+    const char *a = strstr(whole, "\"thresholds\": {"), *b = strstr(part, "\"thresholds\": {");
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_string_equal(a, b);
+    double mean, iso;
+    const char *m = strstr(a, "\"mean\": "), *i = strstr(a, "\"iso\": [");
+    assert_non_null(m);
+    assert_non_null(i);
+    mean = strtod(m + 8, NULL);
+    iso = strtod(i + 8, NULL);
+    assert_true(mean != 0 && fabs(iso - mean) <= 1e-12 * fabs(mean));
+    assert_non_null(strstr(a, "\"tissue\": ["));
+    assert_non_null(strstr(err, "voxwarp render: window "));
+    assert_non_null(strstr(err, "voxwarp render: iso 1 at "));
+    assert_non_null(strstr(err, "voxwarp render: tissue 1 at "));
+    free(whole);
+    free(part);
+    free(err);
+    err = NULL;
+    assert_int_equal(tu_run(NULL, &err, "prep '%s' --preset density-shells --verbose -o '%s'",
+                            vol, tu_tmp("t.vwc")), 0);
+    assert_non_null(strstr(err, "voxwarp prep: iso 3 at "));
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_iso_in_sigma_units),
         cmocka_unit_test(test_prep_info_ignores_crop),
+        cmocka_unit_test(test_cli_thresholds),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -135,6 +135,14 @@ void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd);
 /* The parameters the last successful load used, as one line of text
  * ("" after loading a cache); owned by p. */
 const char *cli_pipeline_params(const cli_pipeline *p);
+/* Before loading: have the load resolve the thresholds (an extra
+ * statistics pass), which --verbose also prints on stderr. */
+void cli_pipeline_want_thresholds(cli_pipeline *p);
+/* The last load's thresholds as a JSON object in data units ({"window":
+ * [lo, hi], "mean", "stddev", "iso": [...], "tissue": [...],
+ * "opacity_ramp": [[x, a], ...]}), or "null" (a cache, or not wanted);
+ * owned by p. */
+const char *cli_pipeline_thresholds(const cli_pipeline *p);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */

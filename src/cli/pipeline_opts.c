@@ -7,6 +7,8 @@
  * recorded options in command-line order are applied, so an explicit
  * option overrides that part of a preset whatever the order. */
 #include <ctype.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -29,6 +31,9 @@ struct cli_pipeline {
     int classification_given;
     int ref_up_axis, ref_up_sign; /* the reference view's up axis (+z) */
     char desc[2048];        /* the parameters of the last load */
+    int verbose;            /* --verbose: the thresholds on stderr */
+    int want_thresholds;    /* cli_pipeline_want_thresholds was called */
+    char thresholds[2048];  /* JSON of the last load's thresholds, "null" */
 };
 
 static const cli_opt prep_opts[] = {
@@ -39,7 +44,10 @@ static const cli_opt prep_opts[] = {
     { "supersample", "X,Y,Z", "cubic B-spline resampling factors per axis (e.g. 1,1,4)" },
     { "isotropic", NULL, "resample every axis to the smallest voxel spacing" },
     { "crop", "X0:X1,Y0:Y1,Z0:Z1", "keep voxels X0 <= x < X1 ...; an empty bound is the edge "
-                                   "(e.g. :,:,20:)" },
+                                   "(e.g. :,:,20:); percentiles and sigma units stay those of "
+                                   "the whole volume" },
+    { "verbose", NULL, "print the resolved window and every iso, tissue and opacity-ramp "
+                       "value in data units on stderr" },
     { NULL, NULL, NULL },
 };
 
@@ -401,6 +409,10 @@ static int pipeline_handle(void *state, const char *name, const char *value)
 {
     cli_pipeline *p = state;
     char err[400];
+    if (strcmp(name, "verbose") == 0) {
+        p->verbose = 1;
+        return 0;
+    }
     if (strcmp(name, "preset") == 0) {
         for (int i = 0; vw_preset_name(i); i++)
             if (strcmp(value, vw_preset_name(i)) == 0) {
@@ -547,6 +559,70 @@ static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     return CLI_OK;
 }
 
+/* Appends to buf (size n) like snprintf, never past the end. */
+static void append(char *buf, size_t n, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static void append(char *buf, size_t n, const char *fmt, ...)
+{
+    size_t len = strlen(buf);
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf + len, n - len, fmt, ap);
+    va_end(ap);
+}
+
+/* The window and every transfer-function value in data units, as the
+ * precompute resolves them (statistics of the whole volume): into
+ * p->thresholds as JSON, and with --verbose on stderr. */
+static int report_thresholds(const char *cmd, cli_pipeline *p, vw_ctx *ctx,
+                             const vw_volume *vol, const vw_params *par)
+{
+    vw_prep_info info;
+    vw_transfer t;
+    if (vw_params_resolve(ctx, vol, par, &info, &t)) {
+        int bad_param = vw_ctx_status(ctx) == VW_ERR_ARG;
+        int rc = cli_lib_error(cmd, ctx);
+        return bad_param ? CLI_USAGE : rc;
+    }
+    double w = info.hi - info.lo;
+    char *j = p->thresholds;
+    size_t n = sizeof p->thresholds;
+    j[0] = 0;
+    append(j, n, "{\"window\": [%.17g, %.17g], \"mean\": %.17g, \"stddev\": %.17g", info.lo,
+           info.hi, info.mean, info.stddev);
+    if (p->verbose)
+        fprintf(stderr, "voxwarp %s: window %g .. %g (data units; mean %g, sd %g of the whole "
+                "volume)\n", cmd, info.lo, info.hi, info.mean, info.stddev);
+    append(j, n, ", \"iso\": [");
+    for (int k = 0; k < t.niso; k++) {
+        append(j, n, "%s%.17g", k ? ", " : "", info.lo + t.iso[k].value * w);
+        if (p->verbose)
+            fprintf(stderr, "voxwarp %s: iso %d at %g (alpha %g, r %g)\n", cmd, k + 1,
+                    info.lo + t.iso[k].value * w, t.iso[k].alpha, t.iso[k].r);
+    }
+    append(j, n, "], \"tissue\": [");
+    for (int k = 0; k < t.ntissue; k++) {
+        append(j, n, "%s%.17g", k ? ", " : "", info.lo + t.tissue[k].value * w);
+        if (p->verbose)
+            fprintf(stderr, "voxwarp %s: tissue %d at %g (alpha %g)\n", cmd, k + 1,
+                    info.lo + t.tissue[k].value * w, t.tissue[k].alpha);
+    }
+    append(j, n, "], \"opacity_ramp\": [");
+    if (p->verbose && t.nopacity)
+        fprintf(stderr, "voxwarp %s: opacity ramp", cmd);
+    for (int k = 0; k < t.nopacity; k++) {
+        append(j, n, "%s[%.17g, %.17g]", k ? ", " : "", info.lo + t.opacity_x[k] * w,
+               t.opacity_a[k]);
+        if (p->verbose)
+            fprintf(stderr, "%s %g:%g", k ? "," : "", info.lo + t.opacity_x[k] * w,
+                    t.opacity_a[k]);
+    }
+    if (p->verbose && t.nopacity)
+        fprintf(stderr, "\n");
+    append(j, n, "]}");
+    return CLI_OK;
+}
+
 /* cli_pipeline_load (rle NULL: the classified volume into *cv) and
  * cli_pipeline_load_rle (the encodings into *rle) in one. */
 static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
@@ -579,6 +655,11 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     }
     if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
         return rc;
+    if ((p->verbose || p->want_thresholds) &&
+        (rc = report_thresholds(cmd, p, ctx, vol, &par))) {
+        vw_volume_free(vol);
+        return rc;
+    }
     double t1 = cli_now();
     t->load = t1 - t0;
     /* One fused pass (window, gradient, shading, classification, and
@@ -615,3 +696,10 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }
+
+void cli_pipeline_want_thresholds(cli_pipeline *p) { p->want_thresholds = 1; }
+
+const char *cli_pipeline_thresholds(const cli_pipeline *p)
+{
+    return p->thresholds[0] ? p->thresholds : "null";
+}

@@ -14,7 +14,8 @@ typedef struct render_args {
 static const cli_opt render_own_opts[] = {
     { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
                            "with OpenImageIO" },
-    { "json", NULL, "print the time of each phase (seconds) as one JSON object" },
+    { "json", NULL, "print the time of each phase (seconds) and the resolved thresholds (data "
+                    "units) as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -53,7 +54,8 @@ static void help(const cli_group *g, int ng)
            "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n");
 }
 
-static void print_json(const cli_timings *t, const cli_view *v, const char *output)
+static void print_json(const cli_timings *t, const cli_view *v, const char *output,
+                       const char *thresholds)
 {
     double total = t->load + t->prep + t->classify + t->encode + t->render + t->write;
     printf("{\"output\": \"");
@@ -66,10 +68,10 @@ static void print_json(const cli_timings *t, const cli_view *v, const char *outp
             putchar(*c);
     printf("\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
            "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
-           "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
+           "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f, \"thresholds\": %s}\n",
            v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width,
            v->view.height,
-           t->load, t->prep, t->classify, t->encode, t->render, t->write, total);
+           t->load, t->prep, t->classify, t->encode, t->render, t->write, total, thresholds);
 }
 
 int cmd_render(int argc, char **argv)
@@ -116,6 +118,8 @@ int cmd_render(int argc, char **argv)
     vw_image *img = NULL;
     cli_view_default_up(&v, pos[0]);
     cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
+    if (ra.json)
+        cli_pipeline_want_thresholds(p);
     int color;
     double t0;
     if (v.renderer == VW_RENDERER_SHEARWARP) {
@@ -158,7 +162,7 @@ int cmd_render(int argc, char **argv)
     }
     t.write = cli_now() - t0;
     if (ra.json)
-        print_json(&t, &v, ra.output);
+        print_json(&t, &v, ra.output, cli_pipeline_thresholds(p));
 done:
     vw_image_free(img);
     vw_renderer_free(r);
