@@ -271,6 +271,8 @@ static void test_nifti2(void **state)
             }
             put64(h + 168, 544, big);
             put32(h + 348, 1, big); /* sform_code */
+            for (int a = 0; a < 3; a++) /* srow_x/y/z at 400: RAS, the pixdims */
+                putd(h + 400 + 32 * a + 8 * a, 0.125 * (a + 1), big);
             size_t n;
             unsigned char *raw = tr_bytes(v, big, &n), *all = malloc(544 + n);
             memcpy(all, h, 544);
@@ -278,9 +280,19 @@ static void test_nifti2(void **state)
             size_t zn = 544 + n;
             unsigned char *z = gz ? tr_deflate(all, 544 + n, 1, &zn) : all;
             tu_write(tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), z, zn);
-            vw_volume *back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), NULL);
+            vw_read_opts o;
+            vw_read_opts_init(&o);
+            o.file_order = 1;
+            vw_volume *back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), &o);
             tr_same_voxels(v, back);
             assert_true(back->spacing[0] == 0.125 && back->spacing[2] == 0.375);
+            assert_string_equal(back->orient.axes, "RAS");
+            assert_string_equal(back->orient.source, "NIfTI sform");
+            vw_volume_free(back);
+            /* in LPS, x and y run the other way */
+            back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), NULL);
+            assert_true(vw_volume_get(back, 0, 0, 3) == vw_volume_get(v, 2, 1, 3));
+            assert_true(vw_volume_get(back, 2, 0, 1) == vw_volume_get(v, 0, 1, 1));
             vw_volume_free(back);
             tu_write(tu_tmp("v2t.nii"), all, 500); /* truncated NIfTI-2 header */
             tr_fails(tu_tmp("v2t.nii"), NULL, VW_ERR_FORMAT, "540 bytes expected, found 500");
