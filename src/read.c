@@ -1,6 +1,7 @@
 /* read.c - reading volumes: format detection, dispatch, shared checks. */
 #include "read_internal.h"
 #include "render_common.h"
+#include "orient.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -161,16 +162,21 @@ static const char *base_name(const char *path)
     return s ? s + 1 : path;
 }
 
-/* Every reader's result (or the --spacing override) within the geometry
- * the renderers accept, checked once here so that the message names the
- * file; *out freed on failure. */
-static int check_geometry(vw_ctx *ctx, vw_volume **out, const char *name)
+/* Every read ends here, whatever the reader: the one place where the
+ * volume goes into the patient frame (orient.c) and where its geometry is
+ * checked against what the renderers accept (so that the message names
+ * the file).  A --spacing override has replaced the file's spacing
+ * before, in the file's axis order. */
+static int finish(vw_ctx *ctx, const char *name, vw_volume **out, const vw_read_opts *o)
 {
-    if (vw__spacing_check(ctx, VW_ERR_FORMAT, (*out)->spacing) == VW_OK)
-        return VW_OK;
-    vw_volume_free(*out);
-    *out = NULL;
-    return vw__err_prefix(ctx, "reading %s", name);
+    int st = vw__orient_finish(ctx, name, *out, o);
+    if (!st && vw__spacing_check(ctx, VW_ERR_FORMAT, (*out)->spacing) != VW_OK)
+        st = vw__err_prefix(ctx, "reading %s", name);
+    if (st) {
+        vw_volume_free(*out);
+        *out = NULL;
+    }
+    return st;
 }
 
 static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
@@ -200,7 +206,7 @@ static int read_src(const vw__src *src, const vw__format *f, vw_volume **out)
     if (src->opts->spacing_set)
         memcpy((*out)->spacing, src->opts->spacing, sizeof (*out)->spacing);
     snprintf((*out)->format, sizeof (*out)->format, "%s", f->name);
-    return check_geometry(src->ctx, out, src->name);
+    return finish(ctx, src->name, out, src->opts);
 }
 
 /* The --format row, or NULL to detect; an unknown name is an error. */
@@ -260,9 +266,11 @@ static int read_path(vw_ctx *ctx, const vw__format *f, vw_volume **out, const ch
     o.series = ro->series;
     o.channel = ro->channel;
     int st = f->read_path(ctx, out, path, &o);
-    if (!st && ro->spacing_set)
+    if (st)
+        return st;
+    if (ro->spacing_set)
         memcpy((*out)->spacing, ro->spacing, sizeof (*out)->spacing);
-    return st ? st : check_geometry(ctx, out, base_name(path));
+    return finish(ctx, base_name(path), out, ro);
 }
 
 static int check_opts(vw_ctx *ctx, const vw_read_opts *o, const char *name)

@@ -31,10 +31,12 @@ static void help(const cli_group *groups, int ngroups)
            "\n"
            "Prints a volume's format, dimensions, voxel type, spacing, physical extent\n"
            "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
-           "percentiles, and the orientation notes the file carries (NRRD space,\n"
-           "NIfTI qform/sform codes, MRC axis order).  Of a .vwc cache (voxwarp prep):\n"
-           "dimensions, color, spacing, visible voxels, up axis, the parameters that\n"
-           "made it and its sizes.\n"
+           "percentiles, the patient frame the file gives (\"RAS (NIfTI sform),\n"
+           "reordered to LPS\": voxwarp shows every oriented volume in LPS, and the\n"
+           "dimensions printed are the reordered ones) and the orientation notes it\n"
+           "carries (NRRD space, NIfTI qform/sform codes, MRC axis order).  Of a .vwc\n"
+           "cache (voxwarp prep): dimensions, color, spacing, visible voxels, up axis,\n"
+           "the parameters that made it and its sizes.\n"
            "\n"
            "Formats (the names --format takes):\n");
     for (size_t i = 0; vw_format_name(i); i++)
@@ -73,6 +75,21 @@ static void print_json(const char *path, const vw_volume *v, const vw_stats *st,
     cli_json_num("p50", q[1]);
     cli_json_num("p99", q[2]);
     cli_json_str("orientation", hints);
+    const vw_orient *o = &v->orient;
+    cli_json_key("patient_frame");
+    if (o->stored[0]) {
+        printf("{\"stored\": ");
+        cli_json_string(o->stored);
+        printf(", \"shown\": ");
+        cli_json_string(o->axes);
+        printf(", \"source\": ");
+        cli_json_string(o->source);
+        printf(", \"oblique_degrees\": ");
+        printf(isfinite(o->oblique) ? "%.17g" : "null", o->oblique);
+        printf("}");
+    } else {
+        printf("null");
+    }
     cli_json_end();
 }
 
@@ -90,8 +107,19 @@ static void print_text(const char *path, const vw_volume *v, const vw_stats *st,
     printf("min / max:   %.6g / %.6g\n", st->min, st->max);
     printf("mean:        %.6g (stddev %.6g)\n", st->mean, st->stddev);
     printf("percentiles: 1%%: %.6g, 50%%: %.6g, 99%%: %.6g\n", q[0], q[1], q[2]);
-    if (hints[0])
-        printf("orientation: %s (voxels kept in file index order)\n", hints);
+    const vw_orient *o = &v->orient;
+    char oblique[96] = "";
+    if (o->oblique > 0)
+        snprintf(oblique, sizeof oblique, ", oblique: %.3g degrees off, not rotated",
+                 o->oblique);
+    if (o->stored[0])
+        printf("orientation: %s%s (%s%s), %s %s%s%s\n", o->oblique > 0 ? "nearest " : "",
+               o->stored, o->source, oblique,
+               strcmp(o->stored, o->axes) ? "reordered to" : "shown as", o->axes,
+               hints[0] ? "; " : "", hints);
+    else
+        printf("orientation: none (voxels as stored; --view takes the axes as L, P, S)%s%s\n",
+               hints[0] ? "; " : "", hints);
     if (st->finite < st->count)
         printf("non-finite:  %zu voxels (NaN or infinite, left out above)\n",
                st->count - st->finite);

@@ -15,7 +15,8 @@ typedef struct render_args {
 static const cli_opt render_own_opts[] = {
     { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
                            "with OpenImageIO" },
-    { "json", NULL, "print a summary (size, time of each phase) as one JSON object" },
+    { "json", NULL, "print a summary (size, time of each phase, the resolved thresholds in "
+                    "data units) as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -58,7 +59,7 @@ static void help(const cli_group *g, int ng)
 }
 
 static void print_json(const cli_timings *t, const cli_view *v, const char *input,
-                       const char *output, int channels)
+                       const char *output, int channels, const char *thresholds)
 {
     cli_json_begin(CMD);
     cli_json_str("input", input);
@@ -70,6 +71,8 @@ static void print_json(const cli_timings *t, const cli_view *v, const char *inpu
     cli_json_timings(t);
     cli_json_seconds("total_seconds",
                      t->load + t->prep + t->classify + t->encode + t->render + t->write);
+    cli_json_key("thresholds");
+    fputs(thresholds, stdout);
     cli_json_end();
 }
 
@@ -141,6 +144,8 @@ int cmd_render(int argc, char **argv)
     vw_image *img = NULL;
     cli_view_default_up(&v, pos[0]);
     cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
+    if (ra.json)
+        cli_pipeline_want_thresholds(p);
     int color;
     double t0;
     if (v.renderer == VW_RENDERER_SHEARWARP) {
@@ -184,7 +189,7 @@ int cmd_render(int argc, char **argv)
     }
     t.write = cli_now() - t0;
     if (ra.json)
-        print_json(&t, &v, pos[0], ra.output, color);
+        print_json(&t, &v, pos[0], ra.output, color, cli_pipeline_thresholds(p));
 done:
     vw_image_free(img);
     vw_renderer_free(r);
