@@ -12,19 +12,44 @@
  * transfer syntaxes are refused by name.
  *
  * Two passes: headers of every file first (kept small: numbers and the
- * UID), then after sorting, the pixel data file by file into the volume. */
+ * UID), then after sorting, the pixel data file by file into the volume.
+ *
+ * A folder is rarely one series: PACS exports add scouts, reports,
+ * structure sets and compressed series.  So a file's problem is not an
+ * error by itself: pass one notes it with the file, files are grouped by
+ * series, and only a problem in the series that is read stops the read.
+ * Everything else is skipped and summed up in one warning. */
 #include "read_internal.h"
 
 #include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+
+/* What a file is to the series reader. */
+enum {
+    DCM_IMAGE,    /* a slice, or meant to be one (see status) */
+    DCM_OTHER,    /* parsed, no image in it: a report, a structure set */
+    DCM_UNPARSED, /* a transfer syntax whose data set this parser cannot
+                     read (deflate, big endian): its series is unknown */
+};
 
 /* What we keep of one file. */
 typedef struct dcm_info {
     const char *path;   /* not owned */
     char uid[68];       /* SeriesInstanceUID (64 chars max) */
     char desc[68];      /* SeriesDescription, truncated */
+    char sop[68];       /* SOP Class UID (data set, else file meta) */
+    int kind;           /* DCM_* */
+    int status;         /* VW_OK, or why it cannot be a slice: */
+    char why[200];      /* the problem, without the file name */
+    int cut;            /* the data set ended early: damaged file */
+    int compressed;     /* encapsulated pixel data (JPEG, RLE ...) */
+    size_t series;      /* DCM_IMAGE: index of its series */
+    const char *const *label; /* DCM_OTHER: what it is (other_label) */
     int explicit_vr;
     int rows, cols, bits_alloc, bits_stored, is_signed, spp, frames;
     int has_pos, has_orient, has_spacing, instance;
@@ -36,10 +61,15 @@ typedef struct dcm_info {
     char syntax[68];    /* TransferSyntaxUID */
 } dcm_info;
 
-int vw__is_dicom(const char *path)
+static int has_dcm_extension(const char *path)
 {
     size_t n = strlen(path);
-    if (n > 4 && strcasecmp(path + n - 4, ".dcm") == 0)
+    return n > 4 && strcasecmp(path + n - 4, ".dcm") == 0;
+}
+
+int vw__is_dicom(const char *path)
+{
+    if (has_dcm_extension(path))
         return 1;
     FILE *fp = fopen(path, "rb");
     if (!fp)
@@ -102,6 +132,63 @@ static int get_ds(const unsigned char *p, size_t len, double *out, int want)
         s = end + 1;
     }
     return n;
+}
+
+/* An Integer String value, clamped to int. */
+static int get_is(const unsigned char *p, size_t len)
+{
+    char s[32];
+    get_string(s, sizeof s, p, len);
+    long v = strtol(s, NULL, 10);
+    return v > INT32_MAX ? INT32_MAX : v < INT32_MIN ? INT32_MIN : (int)v;
+}
+
+/* Notes why file d cannot be a slice; the message is written only if the
+ * file turns out to matter (see vw__dicom_read_list). */
+__attribute__((format(printf, 3, 4)))
+static int bad(dcm_info *d, int status, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(d->why, sizeof d->why, fmt, ap);
+    va_end(ap);
+    d->status = status;
+    return status;
+}
+
+/* Names of the transfer syntaxes a user may meet (PS3.6 Annex A). */
+static const char *syntax_name(const char *uid)
+{
+    static const char *const t[][2] = {
+        { "1.2.840.10008.1.2.1.99", "deflated explicit VR little endian" },
+        { "1.2.840.10008.1.2.2", "explicit VR big endian" },
+        { "1.2.840.10008.1.2.4.50", "JPEG baseline" },
+        { "1.2.840.10008.1.2.4.51", "JPEG extended" },
+        { "1.2.840.10008.1.2.4.57", "JPEG lossless" },
+        { "1.2.840.10008.1.2.4.70", "JPEG lossless" },
+        { "1.2.840.10008.1.2.4.80", "JPEG-LS lossless" },
+        { "1.2.840.10008.1.2.4.81", "JPEG-LS near-lossless" },
+        { "1.2.840.10008.1.2.4.90", "JPEG 2000 lossless" },
+        { "1.2.840.10008.1.2.4.91", "JPEG 2000" },
+        { "1.2.840.10008.1.2.4.92", "JPEG 2000 multi-component lossless" },
+        { "1.2.840.10008.1.2.4.93", "JPEG 2000 multi-component" },
+        { "1.2.840.10008.1.2.4.201", "HTJ2K lossless" },
+        { "1.2.840.10008.1.2.4.202", "HTJ2K lossless RPCL" },
+        { "1.2.840.10008.1.2.4.203", "HTJ2K" },
+        { "1.2.840.10008.1.2.5", "RLE lossless" },
+    };
+    for (size_t i = 0; i < sizeof t / sizeof t[0]; i++)
+        if (strcmp(uid, t[i][0]) == 0)
+            return t[i][1];
+    return strncmp(uid, "1.2.840.10008.1.2.4.", 20) == 0 ? "compressed" : NULL;
+}
+
+/* Syntaxes whose data set is explicit VR little endian and whose Pixel
+ * Data alone is encapsulated (PS3.5 A.4): the header still parses. */
+static int is_encapsulated_syntax(const char *uid)
+{
+    return strncmp(uid, "1.2.840.10008.1.2.4.", 20) == 0 ||
+           strcmp(uid, "1.2.840.10008.1.2.5") == 0;
 }
 
 typedef struct cursor {
@@ -170,15 +257,12 @@ static void take_element(dcm_info *d, unsigned g, unsigned e, const unsigned cha
                          uint32_t len, size_t off)
 {
     double x[6];
-    char s[32];
     uint32_t tag = (uint32_t)g << 16 | e;
     switch (tag) {
+    case 0x00080016: get_string(d->sop, sizeof d->sop, v, len); break;
     case 0x0008103E: get_string(d->desc, sizeof d->desc, v, len); break;
     case 0x0020000E: get_string(d->uid, sizeof d->uid, v, len); break;
-    case 0x00200013:
-        get_string(s, sizeof s, v, len);
-        d->instance = atoi(s);
-        break;
+    case 0x00200013: d->instance = get_is(v, len); break;
     case 0x00200032:
         if (get_ds(v, len, x, 3) == 3) {
             memcpy(d->pos, x, sizeof d->pos);
@@ -192,10 +276,7 @@ static void take_element(dcm_info *d, unsigned g, unsigned e, const unsigned cha
         }
         break;
     case 0x00280002: if (len >= 2) d->spp = (int)vw__get16(v, 0); break;
-    case 0x00280008:
-        get_string(s, sizeof s, v, len);
-        d->frames = atoi(s);
-        break;
+    case 0x00280008: d->frames = get_is(v, len); break;
     case 0x00280010: if (len >= 2) d->rows = (int)vw__get16(v, 0); break;
     case 0x00280011: if (len >= 2) d->cols = (int)vw__get16(v, 0); break;
     case 0x00280030:
@@ -220,8 +301,8 @@ static void take_element(dcm_info *d, unsigned g, unsigned e, const unsigned cha
 }
 
 /* Parses the file meta group (always explicit VR little endian) and the
- * data set.  Writes one message naming the file on failure. */
-static int parse(vw_ctx *ctx, dcm_info *d, const unsigned char *buf, size_t len)
+ * data set up to Pixel Data.  A problem is noted in d (see bad). */
+static void parse(dcm_info *d, const unsigned char *buf, size_t len)
 {
     cursor c = { buf, len, 0, 1 };
     unsigned g, e;
@@ -231,84 +312,162 @@ static int parse(vw_ctx *ctx, dcm_info *d, const unsigned char *buf, size_t len)
     d->intercept = 0.0;
     d->spp = 1;
     d->frames = 1;
+    d->kind = DCM_IMAGE;
     if (len >= 132 && memcmp(buf + 128, "DICM", 4) == 0) {
         c.pos = 132;
         while (c.len - c.pos >= 8 && vw__get16(buf + c.pos, 0) == 0x0002) {
-            if (!next_element(&c, &g, &e, vr, &vlen) || vlen > c.len - c.pos)
-                return vw__err(ctx, VW_ERR_FORMAT, "reading %s: truncated file meta header",
-                               d->path);
+            if (!next_element(&c, &g, &e, vr, &vlen) || vlen > c.len - c.pos) {
+                d->cut = 1;
+                bad(d, VW_ERR_FORMAT, "truncated file meta header (cut short?)");
+                return;
+            }
             if (e == 0x0010)
                 get_string(d->syntax, sizeof d->syntax, buf + c.pos, vlen);
+            else if (e == 0x0002)
+                get_string(d->sop, sizeof d->sop, buf + c.pos, vlen);
             c.pos += vlen;
         }
     } else {
         /* no preamble (old files): implicit VR little endian from byte 0 */
         snprintf(d->syntax, sizeof d->syntax, "1.2.840.10008.1.2");
     }
-    if (strcmp(d->syntax, "1.2.840.10008.1.2") == 0)
+    const char *name = syntax_name(d->syntax);
+    if (strcmp(d->syntax, "1.2.840.10008.1.2") == 0) {
         c.explicit_vr = 0;
-    else if (strcmp(d->syntax, "1.2.840.10008.1.2.1") == 0)
+    } else if (strcmp(d->syntax, "1.2.840.10008.1.2.1") == 0) {
         c.explicit_vr = 1;
-    else
-        return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: transfer syntax %s not supported "
-                       "(only uncompressed little endian: 1.2.840.10008.1.2 and .1.2.1)",
-                       d->path, d->syntax[0] ? d->syntax : "(missing)");
+    } else if (is_encapsulated_syntax(d->syntax)) {
+        c.explicit_vr = 1;
+        d->compressed = 1;
+    } else {
+        d->kind = DCM_UNPARSED;
+        bad(d, VW_ERR_UNSUPPORTED, "transfer syntax %s%s%s%s not supported",
+            d->syntax[0] ? d->syntax : "(missing)", name ? " (" : "", name ? name : "",
+            name ? ")" : "");
+        return;
+    }
     d->explicit_vr = c.explicit_vr;
     while (next_element(&c, &g, &e, vr, &vlen)) {
         if (vlen == 0xFFFFFFFFu) {
-            if (g == 0x7FE0 && e == 0x0010)
-                return vw__err(ctx, VW_ERR_UNSUPPORTED,
-                               "reading %s: encapsulated pixel data not supported", d->path);
-            if (!skip_undefined(&c, 0))
-                return vw__err(ctx, VW_ERR_FORMAT, "reading %s: unterminated sequence in "
-                               "element (%04X,%04X)", d->path, g, e);
+            if (g == 0x7FE0 && e == 0x0010) {
+                /* encapsulated: the fragments are not parsed */
+                d->have_pixels = 1;
+                if (!d->compressed)
+                    bad(d, VW_ERR_FORMAT, "encapsulated Pixel Data in the uncompressed "
+                        "transfer syntax %s", d->syntax);
+                return;
+            }
+            if (!skip_undefined(&c, 0)) {
+                d->cut = 1;
+                bad(d, VW_ERR_FORMAT, "unterminated sequence in element (%04X,%04X) (cut "
+                    "short?)", g, e);
+                return;
+            }
             continue;
         }
-        if (vlen > c.len - c.pos)
-            return vw__err(ctx, VW_ERR_FORMAT, "reading %s: element (%04X,%04X) of %u bytes "
-                           "runs past the end of the file (%zu bytes)", d->path, g, e,
-                           (unsigned)vlen, len);
+        if (vlen > c.len - c.pos) {
+            d->cut = 1;
+            bad(d, VW_ERR_FORMAT, "element (%04X,%04X) of %u bytes runs past the end of the "
+                "file (%zu bytes; cut short?)", g, e, (unsigned)vlen, len);
+            return;
+        }
         take_element(d, g, e, buf + c.pos, vlen, c.pos);
         c.pos += vlen;
         if (d->have_pixels)
             break;
     }
-    return VW_OK;
+    if (!d->have_pixels && c.pos < c.len) {
+        d->cut = 1;
+        bad(d, VW_ERR_FORMAT, "the file ends inside an element header at byte %zu (cut "
+            "short?)", c.pos);
+    }
+}
+
+/* SOP classes of images (PS3.4 B.5: the storage classes under
+ * 1.2.840.10008.5.1.4.1.1): CR, CT, MR, US, secondary capture, XA, NM,
+ * VL, PET, RT Image and Dose, with their enhanced variants. */
+static int image_sop_class(const char *sop)
+{
+    static const char root[] = "1.2.840.10008.5.1.4.1.1.";
+    if (strncmp(sop, root, sizeof root - 1) != 0)
+        return 0;
+    char *end;
+    long a = strtol(sop + sizeof root - 1, &end, 10);
+    if (a == 481)
+        return *end == '.' && (end[1] == '1' || end[1] == '2') && (end[2] == 0 || end[2] == '.');
+    static const long img[] = { 1, 2, 3, 4, 6, 7, 12, 13, 20, 77, 128, 130 };
+    for (size_t i = 0; i < sizeof img / sizeof img[0]; i++)
+        if (a == img[i])
+            return 1;
+    return 0;
 }
 
 /* Header checks for one slice: what this reader can turn into a volume. */
-static int check_slice(vw_ctx *ctx, const dcm_info *d)
+static int check_slice(dcm_info *d)
 {
-    if (!d->have_pixels)
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: no Pixel Data element", d->path);
     if (d->rows < 1 || d->cols < 1)
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: Rows %d / Columns %d invalid", d->path,
-                       d->rows, d->cols);
+        return bad(d, VW_ERR_FORMAT, "Rows %d / Columns %d invalid", d->rows, d->cols);
     if (d->spp != 1)
-        return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: %d samples per pixel (color) not "
-                       "supported", d->path, d->spp);
+        return bad(d, VW_ERR_UNSUPPORTED, "%d samples per pixel (color) not supported",
+                   d->spp);
     if (d->frames != 1)
-        return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: multi-frame file (%d frames) not "
-                       "supported", d->path, d->frames);
+        return bad(d, VW_ERR_UNSUPPORTED, "multi-frame file (%d frames) not supported",
+                   d->frames);
     if (d->bits_alloc != 8 && d->bits_alloc != 16)
-        return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: Bits Allocated %d not supported "
-                       "(8 or 16)", d->path, d->bits_alloc);
+        return bad(d, VW_ERR_UNSUPPORTED, "Bits Allocated %d not supported (8 or 16)",
+                   d->bits_alloc);
     if (d->bits_stored < 1 || d->bits_stored > d->bits_alloc)
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: Bits Stored %d with Bits Allocated %d",
-                       d->path, d->bits_stored, d->bits_alloc);
+        return bad(d, VW_ERR_FORMAT, "Bits Stored %d with Bits Allocated %d", d->bits_stored,
+                   d->bits_alloc);
     if (!isfinite(d->slope) || d->slope == 0 || !isfinite(d->intercept))
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: Rescale Slope %g / Intercept %g "
-                       "invalid", d->path, d->slope, d->intercept);
-    size_t need = (size_t)d->rows * (size_t)d->cols * (size_t)(d->bits_alloc / 8);
-    if (d->pixel_len < need)
-        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: Pixel Data has %zu bytes, %dx%d of %d "
-                       "bits need %zu", d->path, d->pixel_len, d->cols, d->rows,
-                       d->bits_alloc, need);
+        return bad(d, VW_ERR_FORMAT, "Rescale Slope %g / Intercept %g invalid", d->slope,
+                   d->intercept);
+    /* in 64 bits: 65535 x 65535 x 2 does not fit a 32-bit size_t */
+    uint64_t need = (uint64_t)d->rows * (uint64_t)d->cols * (uint64_t)(d->bits_alloc / 8);
+    if ((uint64_t)d->pixel_len < need)
+        return bad(d, VW_ERR_FORMAT, "Pixel Data has %zu bytes, %dx%d of %d bits need %llu",
+                   d->pixel_len, d->cols, d->rows, d->bits_alloc, (unsigned long long)need);
     return VW_OK;
 }
 
 static void raw_range(dcm_info *d, const unsigned char *px);
 
+/* What a file without an image is, by SOP class (PS3.4 annex B), for
+ * the summary of skipped files: { singular, plural }. */
+static const char *const *other_label(const char *sop)
+{
+    static const char *const t[][3] = {
+        { "1.2.840.10008.1.3.10", "DICOMDIR", "DICOMDIRs" },
+        { "1.2.840.10008.5.1.4.1.1.481.3", "RT Structure Set", "RT Structure Sets" },
+        { "1.2.840.10008.5.1.4.1.1.481.5", "RT Plan", "RT Plans" },
+        { "1.2.840.10008.5.1.4.1.1.481.8", "RT Ion Plan", "RT Ion Plans" },
+        { "1.2.840.10008.5.1.4.1.1.88.59", "Key Object Selection", "Key Object Selections" },
+        { "1.2.840.10008.5.1.4.1.1.88.", "Structured Report", "Structured Reports" },
+        { "1.2.840.10008.5.1.4.1.1.11.", "Presentation State", "Presentation States" },
+        { "1.2.840.10008.5.1.4.1.1.104.", "encapsulated document", "encapsulated documents" },
+        { "1.2.840.10008.5.1.4.1.1.66", "Raw Data object", "Raw Data objects" },
+        { "1.2.840.10008.5.1.4.1.1.66.1", "Spatial Registration", "Spatial Registrations" },
+        { "1.2.840.10008.5.1.4.1.1.66.3", "Deformable Registration",
+          "Deformable Registrations" },
+        { "", "file without Pixel Data", "files without Pixel Data" },
+    };
+    size_t i = 0;
+    for (; t[i][0][0]; i++) {
+        size_t k = strlen(t[i][0]);
+        /* a UID ending in '.' names a family of classes */
+        if (t[i][0][k - 1] == '.' ? strncmp(sop, t[i][0], k) == 0 : strcmp(sop, t[i][0]) == 0)
+            break;
+    }
+    return t[i] + 1;
+}
+
+/* What a folder may hold besides DICOM (a preview, a text file): the
+ * stack reader hands every image file over once the first is DICOM. */
+static const char *const not_dicom[2] = { "file that is not DICOM", "files that are not DICOM" };
+
+/* Pass one for one file: what it is, and if it is a slice, its header
+ * and value range.  Only reading the file can fail here (I/O, memory);
+ * what is wrong with the file itself is noted in d. */
 static int read_header(vw_ctx *ctx, dcm_info *d)
 {
     unsigned char *buf;
@@ -316,14 +475,33 @@ static int read_header(vw_ctx *ctx, dcm_info *d)
     int st = vw__read_file(ctx, d->path, &buf, &len, 0);
     if (st)
         return st;
-    st = parse(ctx, d, buf, len);
-    if (!st && d->have_pixels) {
-        st = check_slice(ctx, d);
-        if (!st)
+    if (!vw__dicom_probe(buf, len) && !has_dcm_extension(d->path)) {
+        d->kind = DCM_OTHER;
+        d->label = not_dicom;
+        vw__free(ctx, buf);
+        return VW_OK;
+    }
+    parse(d, buf, len);
+    if (d->status) {
+        /* noted by parse */
+    } else if (d->compressed) {
+        const char *name = syntax_name(d->syntax);
+        bad(d, VW_ERR_UNSUPPORTED, "transfer syntax %s (%s) not supported", d->syntax, name);
+    } else if (d->have_pixels) {
+        if (!check_slice(d))
             raw_range(d, buf + d->pixel_off);
+    } else if (d->rows || d->cols || d->bits_alloc || image_sop_class(d->sop)) {
+        /* an image without Pixel Data: cut short between two elements (a
+         * cut anywhere else ends inside one, which parse notes) */
+        bad(d, VW_ERR_FORMAT, "no Pixel Data element, though the file is an image (cut "
+            "short?)");
+        d->cut = 1;
+    } else {
+        d->kind = DCM_OTHER;
+        d->label = other_label(d->sop);
     }
     vw__free(ctx, buf);
-    return st;
+    return VW_OK;
 }
 
 static int cmp_d(const void *a, const void *b)
@@ -332,35 +510,194 @@ static int cmp_d(const void *a, const void *b)
     return x->d < y->d ? -1 : x->d > y->d ? 1 : 0;
 }
 
-/* "found 2 series in DIR: UID (N slices, "desc"), ...": VW_ERR_ARG. */
-static int series_error(vw_ctx *ctx, const char *spec, dcm_info *info, size_t n,
-                        const char *wanted)
+/* A series among pass one's files. */
+typedef struct dcm_series {
+    const dcm_info *first; /* its first file in path order */
+    const dcm_info *bad;   /* its first file that cannot be a slice, or NULL */
+    size_t count;
+} dcm_series;
+
+/* Groups the image files by Series Instance UID, in path order. */
+static size_t group_series(dcm_info *info, size_t n, dcm_series *ser)
 {
-    char msg[VW_ERRLEN];
-    size_t used = 0, nseries = 0;
-    msg[0] = 0;
+    size_t ns = 0;
     for (size_t i = 0; i < n; i++) {
-        int seen = !info[i].have_pixels;
-        for (size_t j = 0; j < i && !seen; j++)
-            seen = strcmp(info[j].uid, info[i].uid) == 0;
+        dcm_info *d = &info[i];
+        if (d->kind != DCM_IMAGE)
+            continue;
+        size_t g = 0;
+        while (g < ns && strcmp(ser[g].first->uid, d->uid) != 0)
+            g++;
+        if (g == ns)
+            ser[ns++].first = d;
+        d->series = g;
+        ser[g].count++;
+        if (d->status && !ser[g].bad)
+            ser[g].bad = d;
+    }
+    return ns;
+}
+
+/* A message built in a fixed buffer; what does not fit ends in "...". */
+typedef struct text {
+    char *p;
+    size_t cap, n;
+} text;
+
+__attribute__((format(printf, 2, 3)))
+static void text_add(text *t, const char *fmt, ...)
+{
+    if (t->n >= t->cap)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    int k = vsnprintf(t->p + t->n, t->cap - t->n, fmt, ap);
+    va_end(ap);
+    if (k >= 0 && (size_t)k < t->cap - t->n) {
+        t->n += (size_t)k;
+    } else {
+        t->n = t->cap;
+        if (t->cap >= 4)
+            memcpy(t->p + t->cap - 4, "...", 4);
+    }
+}
+
+/* "UID (N slices of C x R, "desc")"; the size only for a readable series. */
+static void series_label(text *t, const dcm_series *g)
+{
+    const dcm_info *f = g->first;
+    text_add(t, "%s (%zu slice%s", f->uid[0] ? f->uid : "(no UID)", g->count,
+             g->count == 1 ? "" : "s");
+    if (!g->bad)
+        text_add(t, " of %d x %d", f->cols, f->rows);
+    if (f->desc[0])
+        text_add(t, ", \"%s\"", f->desc);
+    text_add(t, ")");
+}
+
+static void list_readable(text *t, const dcm_series *ser, size_t ns)
+{
+    const char *sep = "";
+    for (size_t g = 0; g < ns; g++)
+        if (!ser[g].bad) {
+            text_add(t, "%s", sep);
+            series_label(t, &ser[g]);
+            sep = ", ";
+        }
+}
+
+/* Everything but series `chosen` (and but the readable series unless
+ * with_readable): files without an image by kind, files in a syntax this
+ * parser cannot read by syntax, series that cannot be read with the
+ * reason.  `lead` goes before the first item, if any. */
+static void list_rest(text *t, const char *lead, const dcm_info *info, size_t n,
+                        const dcm_series *ser, size_t ns, const dcm_series *chosen,
+                        int with_readable)
+{
+    size_t items = 0;
+    for (size_t i = 0; i < n; i++) {
+        const dcm_info *d = &info[i];
+        if (d->kind == DCM_IMAGE)
+            continue;
+        /* first of its kind: count the others */
+        int seen = 0;
+        size_t count = 0;
+        for (size_t j = 0; j < n && !seen; j++) {
+            const dcm_info *e = &info[j];
+            int same = e->kind == d->kind && (d->kind == DCM_OTHER ? e->label == d->label
+                                              : strcmp(e->syntax, d->syntax) == 0);
+            seen = same && j < i;
+            count += same;
+        }
         if (seen)
             continue;
-        size_t count = 0;
-        for (size_t j = i; j < n; j++)
-            count += info[j].have_pixels && strcmp(info[j].uid, info[i].uid) == 0;
-        nseries++;
-        if (used < sizeof msg - 1)
-            used += (size_t)snprintf(msg + used, sizeof msg - used, "%s%s (%zu slice%s%s%s%s)",
-                                     nseries > 1 ? ", " : "", info[i].uid[0] ? info[i].uid
-                                     : "(no UID)", count, count == 1 ? "" : "s",
-                                     info[i].desc[0] ? ", \"" : "", info[i].desc,
-                                     info[i].desc[0] ? "\"" : "");
+        text_add(t, "%s", items++ ? ", " : lead);
+        if (d->kind == DCM_OTHER)
+            text_add(t, "%zu %s", count, d->label[count != 1]);
+        else
+            text_add(t, "%zu file%s: %s", count, count == 1 ? "" : "s", d->why);
     }
-    if (wanted)
-        return vw__err(ctx, VW_ERR_ARG, "reading %s: no series %s; the series are: %s", spec,
-                       wanted, msg);
-    return vw__err(ctx, VW_ERR_ARG, "reading %s: %zu series found, choose one with --series "
-                   "UID: %s", spec, nseries, msg);
+    for (size_t g = 0; g < ns; g++) {
+        if (&ser[g] == chosen || (!ser[g].bad && !with_readable))
+            continue;
+        text_add(t, "%sseries ", items++ ? ", " : lead);
+        series_label(t, &ser[g]);
+        const dcm_info *b = ser[g].bad;
+        if (b && b->compressed)
+            text_add(t, ": %s", b->why);
+        else if (b)
+            text_add(t, ": %s: %s", b->path, b->why);
+    }
+}
+
+static const char only_syntaxes[] = "only uncompressed little endian is read: "
+                                   "1.2.840.10008.1.2 and 1.2.840.10008.1.2.1";
+
+/* The series to read: opts->series, else the only readable one.  Writes
+ * the error when there is none to read, or when it cannot be read. */
+static int choose_series(vw_ctx *ctx, const char *spec, const dcm_info *info, size_t n,
+                         const dcm_series *ser, size_t ns, const char *want,
+                         const dcm_series **pick)
+{
+    char msg[VW_ERRLEN];
+    text t = { msg, sizeof msg, 0 };
+    msg[0] = 0;
+    *pick = NULL;
+    for (size_t i = 0; i < n; i++)
+        if (info[i].kind == DCM_IMAGE && info[i].cut && !info[i].uid[0])
+            return vw__err(ctx, info[i].status, "reading %s: %s%s", info[i].path, info[i].why,
+                           n > 1 ? "; it ends before its Series Instance UID, so it may be a "
+                           "slice of any series" : "");
+    size_t nread = 0;
+    for (size_t g = 0; g < ns; g++)
+        if (!ser[g].bad && nread++ == 0)
+            *pick = &ser[g];
+    if (want) {
+        *pick = NULL;
+        for (size_t g = 0; g < ns && !*pick; g++)
+            if (strcmp(ser[g].first->uid, want) == 0)
+                *pick = &ser[g];
+        if (!*pick) {
+            if (nread) {
+                text_add(&t, "the readable series are: ");
+                list_readable(&t, ser, ns);
+            }
+            list_rest(&t, nread ? "; not readable: " : "found: ", info, n, ser, ns, NULL, 0);
+            return vw__err(ctx, VW_ERR_ARG, "reading %s: no series %s; %s", spec, want, msg);
+        }
+    } else if (nread > 1) {
+        list_readable(&t, ser, ns);
+        list_rest(&t, "; not readable: ", info, n, ser, ns, NULL, 0);
+        return vw__err(ctx, VW_ERR_ARG, "reading %s: %zu series found, choose one with "
+                       "--series UID: %s", spec, nread, msg);
+    } else if (nread == 0 && ns == 1) {
+        *pick = &ser[0];
+    } else if (nread == 0 && ns > 1) {
+        list_rest(&t, "", info, n, ser, ns, NULL, 0);
+        return vw__err(ctx, ser[0].bad->status, "reading %s: no readable series: %s", spec,
+                       msg);
+    } else if (nread == 0) {
+        int unparsed = 0;
+        for (size_t i = 0; i < n; i++)
+            unparsed |= info[i].kind == DCM_UNPARSED;
+        if (n == 1 && unparsed)
+            return vw__err(ctx, info[0].status, "reading %s: %s (%s)", info[0].path,
+                           info[0].why, only_syntaxes);
+        list_rest(&t, "", info, n, ser, ns, NULL, 0);
+        if (unparsed)
+            return vw__err(ctx, VW_ERR_UNSUPPORTED, "reading %s: %s; no readable image (%s)",
+                           spec, msg, only_syntaxes);
+        return vw__err(ctx, VW_ERR_FORMAT, "reading %s: %s, no image", spec, msg);
+    }
+    const dcm_info *b = (*pick)->bad;
+    if (b && b->compressed)
+        return vw__err(ctx, b->status, "reading %s: %s: compressed pixel data (%zu file%s of "
+                       "series %s); decompress first, e.g. with gdcmconv --raw or dcmdjpeg",
+                       b->path, b->why, (*pick)->count, (*pick)->count == 1 ? "" : "s",
+                       b->uid[0] ? b->uid : "(no UID)");
+    if (b)
+        return vw__err(ctx, b->status, "reading %s: %s", b->path, b->why);
+    return VW_OK;
 }
 
 /* Orders the slices along the normal n = row x column direction and
@@ -561,33 +898,33 @@ int vw__dicom_read_list(vw_ctx *ctx, vw_volume **out, const char *spec, char **p
 {
     *out = NULL;
     dcm_info *info = vw__calloc(ctx, n, sizeof *info);
+    dcm_series *ser = vw__calloc(ctx, n, sizeof *ser);
     dcm_info **sel = vw__calloc(ctx, n, sizeof *sel);
-    int st = info && sel ? VW_OK : ctx->status;
+    int st = info && ser && sel ? VW_OK : ctx->status;
     for (size_t i = 0; !st && i < n; i++) {
         info[i].path = paths[i];
         st = read_header(ctx, &info[i]);
     }
-    size_t ns = 0;
-    if (!st) {
-        const char *want = o->series;
-        for (size_t i = 0; !want && i < n; i++)
-            if (info[i].have_pixels)
-                want = info[i].uid;
-        if (!want)
-            want = info[0].uid;
-        size_t nimg = 0;
-        /* files without pixel data (DICOMDIR, reports) are not slices */
-        for (size_t i = 0; i < n; i++) {
-            nimg += info[i].have_pixels;
-            if (info[i].have_pixels && strcmp(info[i].uid, want) == 0)
-                sel[ns++] = &info[i];
-        }
-        if (ns == 0 || (!o->series && ns != nimg))
-            st = series_error(ctx, spec, info, n, o->series);
-    }
+    const dcm_series *pick = NULL;
+    size_t ns = st ? 0 : group_series(info, n, ser), nsel = 0;
     if (!st)
-        st = build_volume(ctx, out, spec, sel, ns, o);
+        st = choose_series(ctx, spec, info, n, ser, ns, o->series, &pick);
+    if (!st) {
+        for (size_t i = 0; i < n; i++)
+            if (info[i].kind == DCM_IMAGE && &ser[info[i].series] == pick)
+                sel[nsel++] = &info[i];
+        st = build_volume(ctx, out, spec, sel, nsel, o);
+    }
+    if (!st && nsel < n) {
+        /* one warning for all: a PACS export may hold hundreds of files */
+        char msg[VW_ERRLEN];
+        text t = { msg, sizeof msg, 0 };
+        msg[0] = 0;
+        list_rest(&t, "", info, n, ser, ns, pick, 1);
+        vw__warn(ctx, "reading %s: skipped %zu of %zu files: %s", spec, n - nsel, n, msg);
+    }
     vw__free(ctx, info);
+    vw__free(ctx, ser);
     vw__free(ctx, sel);
     return st;
 }
