@@ -335,7 +335,7 @@ typedef struct vw_stack_opts {
                            channel only (1 = red or gray). */
     const char *series; /* DICOM: the SeriesInstanceUID to read when a
                            folder holds several series (NULL: it must hold
-                           exactly one).  Not copied. */
+                           exactly one readable series).  Not copied. */
 } vw_stack_opts;
 
 void vw_stack_opts_init(vw_stack_opts *opts); /* zero spacing, luma, NULL */
@@ -383,8 +383,14 @@ int vw_volume3d_read(vw_ctx *ctx, vw_volume **out, const char *path);
  *    Hounsfield units.  The result is i16 when every rescaled value is an
  *    integer that fits (the usual CT), else f32; without rescale the
  *    stored type (u8, u16, i16) is kept.
- *  - Several series (SeriesInstanceUID) and opts->series NULL: VW_ERR_ARG
- *    with a message listing each UID with its slice count and description.
+ *  - One series is read; files that are not an image of it (reports,
+ *    structure sets, other series, compressed series) are skipped with
+ *    one warning.  A problem is an error only in the series read: a
+ *    compressed one is VW_ERR_UNSUPPORTED naming the transfer syntax, a
+ *    slice cut short VW_ERR_FORMAT naming the file.
+ *  - Several readable series (SeriesInstanceUID) and opts->series NULL:
+ *    VW_ERR_ARG with a message listing each UID with its slice count,
+ *    size and description.
  *  - Not supported: gantry tilt / sheared stacks (an error when the slice
  *    positions do not lie along the normal), compressed pixel data,
  *    multi-frame files, color.
