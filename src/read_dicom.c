@@ -61,15 +61,10 @@ typedef struct dcm_info {
     char syntax[68];    /* TransferSyntaxUID */
 } dcm_info;
 
-static int has_dcm_extension(const char *path)
-{
-    size_t n = strlen(path);
-    return n > 4 && strcasecmp(path + n - 4, ".dcm") == 0;
-}
-
 int vw__is_dicom(const char *path)
 {
-    if (has_dcm_extension(path))
+    size_t n = strlen(path);
+    if (n > 4 && strcasecmp(path + n - 4, ".dcm") == 0)
         return 1;
     FILE *fp = fopen(path, "rb");
     if (!fp)
@@ -465,6 +460,15 @@ static const char *const *other_label(const char *sop)
  * stack reader hands every image file over once the first is DICOM. */
 static const char *const not_dicom[2] = { "file that is not DICOM", "files that are not DICOM" };
 
+/* Files without the PS3.10 preamble (older ones) start with their data
+ * set, whose first element is of the command (0000) or identifying
+ * (0008) group; anything else is not DICOM, and not a damaged slice. */
+static int bare_data_set(const unsigned char *buf, size_t len)
+{
+    unsigned g = len >= 8 ? vw__get16(buf, 0) : 0xFFFF;
+    return g == 0x0000 || g == 0x0008;
+}
+
 /* Pass one for one file: what it is, and if it is a slice, its header
  * and value range.  Only reading the file can fail here (I/O, memory);
  * what is wrong with the file itself is noted in d. */
@@ -475,7 +479,7 @@ static int read_header(vw_ctx *ctx, dcm_info *d)
     int st = vw__read_file(ctx, d->path, &buf, &len, 0);
     if (st)
         return st;
-    if (!vw__dicom_probe(buf, len) && !has_dcm_extension(d->path)) {
+    if (!vw__dicom_probe(buf, len) && !bare_data_set(buf, len)) {
         d->kind = DCM_OTHER;
         d->label = not_dicom;
         vw__free(ctx, buf);

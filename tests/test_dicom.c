@@ -90,6 +90,7 @@ typedef struct slice_spec {
     const char *sop;     /* SOP Class UID (default CT Image Storage) */
     int no_image;        /* no image attributes and no Pixel Data (RTSTRUCT, SR) */
     const char *desc;    /* Series Description (default "test series") */
+    int bare;            /* no preamble nor file meta (older files) */
 } slice_spec;
 
 /* Pixel Data as written below: the element's explicit VR header (12
@@ -211,13 +212,15 @@ static void write_dicom(const char *path, const slice_spec *s)
     if (!s->no_image)
         image_part(&ds, s, syntax);
     buf f = { 0 };
-    unsigned char pre[128] = { 0 };
-    put(&f, pre, 128);
-    put(&f, "DICM", 4);
-    f.explicit_vr = 1;
-    unsigned char len[4] = { meta.n & 0xFF, (meta.n >> 8) & 0xFF, 0, 0 };
-    el(&f, 2, 0, "UL", len, 4);
-    put(&f, meta.p, meta.n);
+    if (!s->bare) {
+        unsigned char pre[128] = { 0 };
+        put(&f, pre, 128);
+        put(&f, "DICM", 4);
+        f.explicit_vr = 1;
+        unsigned char len[4] = { meta.n & 0xFF, (meta.n >> 8) & 0xFF, 0, 0 };
+        el(&f, 2, 0, "UL", len, 4);
+        put(&f, meta.p, meta.n);
+    }
     put(&f, ds.p, ds.n);
     assert_true(s->cut < f.n);
     tu_write(path, f.p, f.n - s->cut);
@@ -326,6 +329,33 @@ static void test_oblique_normal_implicit_vr_float(void **state)
         for (int j = 0; j < 5; j++)
             for (int i = 0; i < 6; i++)
                 assert_true(vw_volume_get(v, i, j, k) == 0.5 * stored(i, j, k, 1) + 3);
+    vw_volume_free(v);
+    tu_ctx_done(ctx);
+}
+
+/* Files without preamble nor file meta (implicit VR from byte 0), named
+ * without .dcm: one by its name, several by a glob. */
+static void test_bare_data_sets(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("bare");
+    slice_spec base = ct_base();
+    base.bare = 1;
+    base.syntax = "1.2.840.10008.1.2";
+    double z[3] = { 0, 0, 1 };
+    write_series(dir, "1.2.3.8", 3, &base, z, 1.5, "IM");
+    char p[4096];
+    snprintf(p, sizeof p, "%s/IMq", dir);
+    vw_volume *v;
+    assert_int_equal(vw_dicom_read(ctx, &v, p, NULL), VW_OK);
+    assert_int_equal(v->dim[2], 1);
+    vw_volume_free(v);
+    snprintf(p, sizeof p, "%s/IM*", dir);
+    assert_int_equal(vw_dicom_read(ctx, &v, p, NULL), VW_OK);
+    assert_int_equal(v->dim[2], 3);
+    assert_true(fabs(v->spacing[2] - 1.5) < 1e-9);
+    assert_int_equal((int)vw_volume_get(v, 2, 1, 2), stored(2, 1, 2, 0) - 1024);
     vw_volume_free(v);
     tu_ctx_done(ctx);
 }
@@ -869,6 +899,7 @@ int main(void)
         cmocka_unit_test(test_ct_series_order_spacing_rescale),
         cmocka_unit_test(test_oblique_normal_implicit_vr_float),
         cmocka_unit_test(test_signed_storage_stays_i16),
+        cmocka_unit_test(test_bare_data_sets),
         cmocka_unit_test(test_several_series),
         cmocka_unit_test(test_cli_series),
         cmocka_unit_test(test_tilted_stack_refused),
