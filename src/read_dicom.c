@@ -61,10 +61,15 @@ typedef struct dcm_info {
     char syntax[68];    /* TransferSyntaxUID */
 } dcm_info;
 
-int vw__is_dicom(const char *path)
+static int dcm_extension(const char *path)
 {
     size_t n = strlen(path);
-    if (n > 4 && strcasecmp(path + n - 4, ".dcm") == 0)
+    return n > 4 && strcasecmp(path + n - 4, ".dcm") == 0;
+}
+
+int vw__is_dicom(const char *path)
+{
+    if (dcm_extension(path))
         return 1;
     FILE *fp = fopen(path, "rb");
     if (!fp)
@@ -461,12 +466,40 @@ static const char *const *other_label(const char *sop)
 static const char *const not_dicom[2] = { "file that is not DICOM", "files that are not DICOM" };
 
 /* Files without the PS3.10 preamble (older ones) start with their data
- * set, whose first element is of the command (0000) or identifying
- * (0008) group; anything else is not DICOM, and not a damaged slice. */
+ * set in implicit VR: an element of the identifying group (0008), or the
+ * command group's length (0000,0000), 4 bytes (zeros, as in a file cut
+ * inside its preamble, are not).  Anything else is not DICOM, rather
+ * than a damaged slice. */
 static int bare_data_set(const unsigned char *buf, size_t len)
 {
-    unsigned g = len >= 8 ? vw__get16(buf, 0) : 0xFFFF;
-    return g == 0x0000 || g == 0x0008;
+    if (len < 8)
+        return 0;
+    return vw__get16(buf, 0) == 0x0008 ||
+           (vw__get32(buf, 0) == 0 && vw__get32(buf + 4, 0) == 4);
+}
+
+/* After parse: what a file whose header parsed is, and if it is a
+ * slice, its value range. */
+static void classify(dcm_info *d, const unsigned char *buf)
+{
+    if (d->status)
+        return; /* noted by parse */
+    if (d->compressed) {
+        bad(d, VW_ERR_UNSUPPORTED, "transfer syntax %s (%s) not supported", d->syntax,
+            syntax_name(d->syntax));
+    } else if (d->have_pixels) {
+        if (!check_slice(d))
+            raw_range(d, buf + d->pixel_off);
+    } else if (d->rows || d->cols || d->bits_alloc || image_sop_class(d->sop)) {
+        /* an image without Pixel Data: cut short between two elements (a
+         * cut anywhere else ends inside one, which parse notes) */
+        d->cut = 1;
+        bad(d, VW_ERR_FORMAT, "no Pixel Data element, though the file is an image (cut "
+            "short?)");
+    } else {
+        d->kind = DCM_OTHER;
+        d->label = other_label(d->sop);
+    }
 }
 
 /* Pass one for one file: what it is, and if it is a slice, its header
@@ -479,30 +512,18 @@ static int read_header(vw_ctx *ctx, dcm_info *d)
     int st = vw__read_file(ctx, d->path, &buf, &len, 0);
     if (st)
         return st;
-    if (!vw__dicom_probe(buf, len) && !bare_data_set(buf, len)) {
-        d->kind = DCM_OTHER;
-        d->label = not_dicom;
-        vw__free(ctx, buf);
-        return VW_OK;
-    }
-    parse(d, buf, len);
-    if (d->status) {
-        /* noted by parse */
-    } else if (d->compressed) {
-        const char *name = syntax_name(d->syntax);
-        bad(d, VW_ERR_UNSUPPORTED, "transfer syntax %s (%s) not supported", d->syntax, name);
-    } else if (d->have_pixels) {
-        if (!check_slice(d))
-            raw_range(d, buf + d->pixel_off);
-    } else if (d->rows || d->cols || d->bits_alloc || image_sop_class(d->sop)) {
-        /* an image without Pixel Data: cut short between two elements (a
-         * cut anywhere else ends inside one, which parse notes) */
-        bad(d, VW_ERR_FORMAT, "no Pixel Data element, though the file is an image (cut "
-            "short?)");
+    if (vw__dicom_probe(buf, len) || bare_data_set(buf, len)) {
+        parse(d, buf, len);
+        classify(d, buf);
+    } else if (dcm_extension(d->path)) {
+        /* named as DICOM: a file cut inside its preamble, or garbage */
+        d->kind = DCM_IMAGE;
         d->cut = 1;
+        bad(d, VW_ERR_FORMAT, "no DICOM preamble and no data set at its start (%zu bytes; "
+            "cut short?)", len);
     } else {
         d->kind = DCM_OTHER;
-        d->label = other_label(d->sop);
+        d->label = not_dicom;
     }
     vw__free(ctx, buf);
     return VW_OK;

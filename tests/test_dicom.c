@@ -710,10 +710,17 @@ static void test_truncated_slice(void **state)
     size_t px = pixel_element_size(&s);
     /* inside Pixel Data, right before it, inside its element header, inside
      * the value before it (Rescale Slope "1 ") */
-    size_t cuts[] = { 10, px, px - 4, px + 1 };
+    size_t cuts[] = { 10, px, px - 4, px + 1, 0 };
     const char *where[] = { "(7FE0,0010) of 60 bytes runs past the end", "no Pixel Data",
-                            "ends inside an element header", "(0028,1053) of 2 bytes runs" };
-    for (int c = 0; c < 4; c++)
+                            "ends inside an element header", "(0028,1053) of 2 bytes runs",
+                            "no DICOM preamble" };
+    /* and inside the preamble: 100 bytes left */
+    write_eight(tu_mkdir("whole"), -1, 0);
+    struct stat fs;
+    assert_int_equal(stat(tu_tmp("whole/t0.dcm"), &fs), 0);
+    assert_true(fs.st_size > 100);
+    cuts[4] = (size_t)fs.st_size - 100;
+    for (int c = 0; c < 5; c++)
         for (int k = 3; k <= 7; k += 4) {
             char name[64];
             snprintf(name, sizeof name, "cut%d_%d", c, k);
