@@ -19,6 +19,7 @@
  * error by itself: pass one notes it with the file, files are grouped by
  * series, and only a problem in the series that is read stops the read.
  * Everything else is skipped and summed up in one warning. */
+#include "orient.h"
 #include "read_internal.h"
 
 #include <math.h>
@@ -914,6 +915,17 @@ static int build_volume(vw_ctx *ctx, vw_volume **out, const char *spec, dcm_info
     for (int a = 0; a < 3; a++)
         v->spacing[a] = o->spacing[a] > 0 ? o->spacing[a] : meta[a];
     snprintf(v->format, sizeof v->format, "dicom");
+    /* DICOM patient coordinates are LPS: x runs along the rows' direction
+     * cosines, y along the columns', z along the normal the slices were
+     * sorted on (increasing position), so the frame is known only when
+     * they were sorted by position */
+    if (positioned && s[0]->has_orient) {
+        const double *c = s[0]->orient;
+        double dir[3][3] = { { c[0], c[1], c[2] }, { c[3], c[4], c[5] },
+                             { c[1] * c[5] - c[2] * c[4], c[2] * c[3] - c[0] * c[5],
+                               c[0] * c[4] - c[1] * c[3] } };
+        vw__orient_set_dirs(v, dir, "DICOM Image Orientation (Patient)");
+    }
     *out = v;
     return VW_OK;
 }

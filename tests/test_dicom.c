@@ -333,6 +333,42 @@ static void test_oblique_normal_implicit_vr_float(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Image Orientation (Patient) gives the patient frame: the coronal
+ * series above (rows along +x = L, columns along -z = I, slices along
+ * +y = P, "LIP") is reordered by vw_volume_read into LPS exactly, as every
+ * oriented format is, so a DICOM series and a NIfTI or NRRD copy of the
+ * same head give the same voxels. */
+static void test_orientation_to_lps(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const char *dir = tu_mkdir("cor_lps");
+    slice_spec base = ct_base();
+    base.orient[4] = 0;
+    base.orient[5] = -1;
+    double y[3] = { 0, 1, 0 };
+    write_series(dir, "1.2.3.9", 6, &base, y, 1.25, "s");
+    vw_volume *file, *lps;
+    assert_int_equal(vw_dicom_read(ctx, &file, dir, NULL), VW_OK);
+    assert_string_equal(file->orient.stored, "LIP");
+    assert_int_equal(vw_volume_read(ctx, &lps, dir, NULL), VW_OK);
+    assert_string_equal(lps->orient.stored, "LIP");
+    assert_string_equal(lps->orient.axes, "LPS");
+    assert_string_equal(lps->orient.source, "DICOM Image Orientation (Patient)");
+    assert_int_equal(lps->dim[0], 6);
+    assert_int_equal(lps->dim[1], 6);
+    assert_int_equal(lps->dim[2], 5);
+    assert_true(fabs(lps->spacing[1] - 1.25) < 1e-9);
+    assert_true(fabs(lps->spacing[2] - file->spacing[1]) < 1e-12);
+    for (int k = 0; k < 5; k++)
+        for (int j = 0; j < 6; j++)
+            for (int i = 0; i < 6; i++)
+                assert_true(vw_volume_get(lps, i, j, k) == vw_volume_get(file, i, 4 - k, j));
+    vw_volume_free(file);
+    vw_volume_free(lps);
+    tu_ctx_done(ctx);
+}
+
 /* Files without preamble nor file meta (implicit VR from byte 0), named
  * without .dcm: one by its name, several by a glob. */
 static void test_bare_data_sets(void **state)
@@ -905,6 +941,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ct_series_order_spacing_rescale),
         cmocka_unit_test(test_oblique_normal_implicit_vr_float),
+        cmocka_unit_test(test_orientation_to_lps),
         cmocka_unit_test(test_signed_storage_stays_i16),
         cmocka_unit_test(test_bare_data_sets),
         cmocka_unit_test(test_several_series),
