@@ -20,7 +20,7 @@ if L=$(sh scripts/fetch-samples.sh --path lung1_image.nrrd); then
 else
     echo "make-figures.sh: no lung1_image.nrrd (above): CT presets left out" >&2
 fi
-"$V" render tests/data/ch2.nii.gz --preset mri-head --azimuth 150 --size 256 -o "$T/mri-head.png"
+"$V" render tests/data/ch2.nii.gz --preset mri-head --azimuth -30 --size 256 -o "$T/mri-head.png"
 "$V" render tests/data/1C3W_10.mrc --preset density-iso --zoom 2 --size 256 -o "$T/density-iso.png"
 "$V" render tests/data/1C3W_10.mrc --preset density-shells --zoom 2 --size 256 -o "$T/density-shells.png"
 montage -label '%t' "$@" "$T/mri-head.png" "$T/density-iso.png" "$T/density-shells.png" \
