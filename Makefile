@@ -206,6 +206,9 @@ $(BUILD)/obj/tests/%.o: tests/%.c $(wildcard tests/*.h) $(HDRS) $(CONFIG)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
+# the fuzz regression test compiles the render fuzzer's harness into itself
+$(BUILD)/obj/tests/test_fuzz_regress.o: tests/fuzz/fuzz_render.c
+
 # these tests compile the CLI sources they test into themselves
 $(BUILD)/obj/tests/test_stream.o $(BUILD)/obj/tests/test_cli_rotate.o: $(CLI_SRC) src/cli/cli.h
 

@@ -2,8 +2,12 @@
  * (every file in tests/data/bad/FORMAT/) is read again, with the format forced and
  * with detection, under the same 256 MiB limit as the fuzzers.  The test
  * passes when each read returns (OK or an error with a message): a crash,
- * leak or sanitizer report fails the run. */
+ * leak or sanitizer report fails the run.  The inputs that broke the render
+ * paths (tests/data/bad/render/) go through the render fuzzer's own
+ * harness, compiled in here: read, classify, both renderers. */
 #include "testutil.h"
+
+#include "fuzz/fuzz_render.c"
 
 #include <dirent.h>
 #include <stdio.h>
@@ -55,6 +59,45 @@ static int read_one(const char *path, const char *format)
     return results;
 }
 
+/* The bytes of `path` (free them); *n their count. */
+static unsigned char *slurp(const char *path, size_t *n)
+{
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long len = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    unsigned char *buf = malloc(len > 0 ? (size_t)len : 1);
+    assert_int_equal(fread(buf, 1, (size_t)len, fp), (size_t)len);
+    fclose(fp);
+    *n = (size_t)len;
+    return buf;
+}
+
+static void test_bad_render_inputs(void **state)
+{
+    (void)state;
+    char dir[512];
+    snprintf(dir, sizeof dir, "%s/render", tu_data("bad"));
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    int total = 0;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        if (e->d_name[0] == '.')
+            continue;
+        char path[1024];
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        size_t n;
+        unsigned char *buf = slurp(path, &n);
+        assert_int_equal(LLVMFuzzerTestOneInput(buf, n), 0);
+        free(buf);
+        total++;
+    }
+    closedir(d);
+    assert_true(total >= 1);
+}
+
 static void test_bad_inputs(void **state)
 {
     (void)state;
@@ -85,6 +128,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_bad_render_inputs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
