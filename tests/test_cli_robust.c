@@ -361,6 +361,8 @@ static void test_extreme_values(void **state)
     snprintf(file, sizeof file, "%s", nrrd_f64("allnan.nrrd", nan8));
     render_fails(file, "", 1, "no finite value for a window: the 8 voxels are all NaN or "
                  "infinite");
+    /* the message names the file the data came from */
+    render_fails(file, "", 1, "allnan.nrrd: ");
 }
 
 /* Zoom and pan out of range are usage errors naming the option. */

@@ -658,16 +658,30 @@ static void append(char *buf, size_t n, const char *fmt, ...)
 /* The window and every transfer-function value in data units, as the
  * precompute resolves them (statistics of the whole volume): into
  * p->thresholds as JSON, and with --verbose on stderr. */
-static int report_thresholds(const char *cmd, cli_pipeline *p, vw_ctx *ctx,
+/* A failed precompute of `path`: a parameter the library rejects (e.g.
+ * two tissues at one value once converted to the same units) is a usage
+ * error; a problem of the data (no finite value, the memory limit) names
+ * the file. */
+static int precompute_error(const char *cmd, vw_ctx *ctx, const char *path)
+{
+    int st = vw_ctx_status(ctx);
+    if (st == VW_ERR_ARG) {
+        cli_lib_error(cmd, ctx);
+        return CLI_USAGE;
+    }
+    if (st == VW_ERR_INTERRUPTED)
+        return cli_lib_error(cmd, ctx);
+    fprintf(stderr, "voxwarp %s: %s: %s\n", cmd, path, vw_ctx_error(ctx));
+    return CLI_FAIL;
+}
+
+static int report_thresholds(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                              const vw_volume *vol, const vw_params *par)
 {
     vw_prep_info info;
     vw_transfer t;
-    if (vw_params_resolve(ctx, vol, par, &info, &t)) {
-        int bad_param = vw_ctx_status(ctx) == VW_ERR_ARG;
-        int rc = cli_lib_error(cmd, ctx);
-        return bad_param ? CLI_USAGE : rc;
-    }
+    if (vw_params_resolve(ctx, vol, par, &info, &t))
+        return precompute_error(cmd, ctx, path);
     double w = info.hi - info.lo;
     char *j = p->thresholds;
     size_t n = sizeof p->thresholds;
@@ -745,7 +759,7 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
         return rc;
     if ((p->verbose || p->want_thresholds) &&
-        (rc = report_thresholds(cmd, p, ctx, vol, &par))) {
+        (rc = report_thresholds(cmd, p, ctx, path, vol, &par))) {
         vw_volume_free(vol);
         return rc;
     }
@@ -759,13 +773,8 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     vw_volume_free(vol);
     t->prep = 0;
     t->classify = cli_now() - t1;
-    if (st) {
-        /* a parameter the library rejects (e.g. two tissues at one value
-         * once converted to the same units) is a usage error */
-        int bad_param = vw_ctx_status(ctx) == VW_ERR_ARG;
-        rc = cli_lib_error(cmd, ctx);
-        return bad_param ? CLI_USAGE : rc;
-    }
+    if (st)
+        return precompute_error(cmd, ctx, path);
     int n = snprintf(p->desc, sizeof p->desc, "up=%c%c ", p->up_sign > 0 ? '+' : '-',
                      "xyz"[p->up_axis]);
     vw_params_describe(&par, p->desc + n, sizeof p->desc - (size_t)n);
