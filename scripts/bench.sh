@@ -4,13 +4,31 @@
 # functions, thresholds, image sizes and views.
 #
 #   scripts/bench.sh            full run (about 10 minutes on 2 cores), writes
-#                               bench/results.md
+#                               bench/results.md: the per-frame sweep, then
+#                               the --rotate rows
+#   scripts/bench.sh --rotate   only the end-to-end job: `voxwarp rotate` of
+#                               ch2 (--preset mri-head), 360 frames at
+#                               512x512 to PNG files and as a raw stream to
+#                               /dev/null, wall and CPU time with and
+#                               without the precompute (--json phases);
+#                               under a minute
+#   scripts/bench.sh --scale    growth with the volume and image size:
+#                               Marschner-Lobb 128^3..512^3 at 256^2..2048^2,
+#                               voxwarp (1 and 2 threads) and VolPack: frame
+#                               time, precompute, encoding bytes, peak
+#                               memory; a table in bench/results.md and the
+#                               plot bench/scale.svg (a few minutes on 2
+#                               cores; the volumes, up to 128 MB each, are
+#                               written once to build/bench/data)
 #   scripts/bench.sh --smoke    one tiny configuration of each program, a few
 #                               seconds (run by .ci/run)
 #   make bench                  the same as scripts/bench.sh
 #
-# Options after the mode are passed to scripts/bench/run.py (full run only):
-#   --reps N (3)  --volumes brainsmall,ch2,lung1,ml256  --no-vtk  --out FILE
+# Each mode rewrites only its own sections of bench/results.md and keeps
+# the others and everything from "# Other measurements" on.  Options after
+# the mode are passed to scripts/bench/run.py:
+#   --reps N (3; full and --rotate)  --volumes brainsmall,ch2,lung1,ml256
+#   --no-vtk  --out FILE
 #
 # The volumes are tests/data's, except lung1: samples/lung1_image.nrrd,
 # which the full run fetches with scripts/fetch-samples.sh when it is
@@ -27,10 +45,12 @@ OUT=build/bench
 mkdir -p "$OUT"
 
 mode=full
-if [ "${1:-}" = "--smoke" ]; then
-    mode=smoke
+case "${1:-}" in
+--smoke | --rotate | --scale)
+    mode=${1#--}
     shift
-fi
+    ;;
+esac
 
 say() { echo "bench: $*" >&2; }
 
@@ -51,7 +71,11 @@ CFLAGS_BENCH="-std=c11 -O2 -Wall -Wextra -D_DEFAULT_SOURCE"
 PNGLIBS=$(pkg-config --libs libpng 2>/dev/null || echo -lpng)
 $CC $CFLAGS_BENCH -o "$OUT/volpack_driver" scripts/bench/volpack_driver.c \
     scripts/bench/bench_common.c -lvolpack $PNGLIBS -lm
-make -s -j2 build/libvoxwarp.a >&2
+if [ "$mode" = smoke ]; then
+    make -s -j2 build/libvoxwarp.a >&2
+else
+    make -s -j2 build/libvoxwarp.a build/voxwarp >&2
+fi
 VW_LIBS="$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -pthread"
 $CC $CFLAGS_BENCH -pthread -Iinclude -o "$OUT/voxwarp_driver" scripts/bench/voxwarp_driver.c \
     scripts/bench/bench_common.c build/libvoxwarp.a $VW_LIBS
@@ -102,4 +126,5 @@ if [ -z "$PY" ]; then
     say "the full run needs python3 (scripts/install-deps.sh --bench)"
     exit 1
 fi
-exec "$PY" scripts/bench/run.py --root "$ROOT" --bin "$OUT" --vtk-run "$VTK_RUN" "$@"
+exec "$PY" scripts/bench/run.py --root "$ROOT" --bin "$OUT" --voxwarp build/voxwarp \
+    --mode "$mode" --vtk-run "$VTK_RUN" "$@"

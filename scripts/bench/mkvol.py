@@ -7,7 +7,8 @@
   lung1       chest CT lung1_image.nrrd (512x512x48 int16 Hounsfield units,
               0.57x0.57x5 mm), windowed -1000..1000 HU -> 0..255
   ml256       Marschner-Lobb signal (f_M = 6, alpha = 0.25 on [-1, 1]^3),
-              256^3 samples, [0, 1] -> 0..255
+              256^3 samples, [0, 1] -> 0..255; mlN: N^3 samples of it (the
+              scale run's family, N = 8..1024)
 
   mkvol.py OUTDIR NAME...   prints "NAME FILE X,Y,Z SX,SY,SZ" per volume;
                             an existing file is reused.
@@ -102,8 +103,8 @@ def make(name):
         return nifti(sample("ch2.nii.gz"))
     if name == "lung1":
         return nrrd_window(sample("lung1_image.nrrd"), *CT_WINDOW)
-    if name == "ml256":
-        return marschner_lobb(256)
+    if name.startswith("ml") and name[2:].isdigit() and 8 <= int(name[2:]) <= 1024:
+        return marschner_lobb(int(name[2:]))
     raise SystemExit("mkvol.py: unknown volume %s" % name)
 
 

@@ -6,14 +6,24 @@ program in turn (VolPack, voxwarp, VTK, then the next configuration), and
 the whole sweep is repeated --reps times, so that machine drift hits every
 program alike.  Each program run precomputes once and renders the 36 views
 at 256x256 and 512x512 (voxwarp with 1 and 2 threads); the frame times of
-all repetitions are pooled.  Writes bench/results.md (Markdown) and the raw
-records to build/bench/raw.json.  Standard library only."""
+all repetitions are pooled.  The full run also times the end-to-end
+`voxwarp rotate` job (--mode rotate: only that); --mode scale renders a
+family of synthesized volumes (Marschner-Lobb, 128^3..512^3) at image
+sizes 256^2..2048^2 with voxwarp and VolPack and draws bench/scale.svg.
+
+Each mode rewrites only its own sections of bench/results.md (Markdown):
+the sections of the other modes, any section it does not know and
+everything from a "# Other measurements" heading on are kept as they are
+in the file.  Raw records go to build/bench/raw*.json.  Standard library
+only."""
 
 import argparse
-import datetime
 import json
+import math
 import os
 import platform
+import resource
+import shutil
 import shlex
 import statistics
 import subprocess
@@ -112,8 +122,7 @@ def machine():
                 vtk=out(["dpkg-query", "-W", "-f=${Version}", "python3-vtk9"]) or "?",
                 cc=out(["cc", "--version"]).splitlines()[0] if out(["cc", "--version"]) else "?",
                 commit=out(["git", "rev-parse", "--short", "HEAD"]) or "?",
-                load=open("/proc/loadavg").read().split()[0] if os.path.exists("/proc/loadavg")
-                else "?")
+                load=load_average())
 
 
 def stats(xs):
@@ -132,6 +141,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--root", required=True)
     ap.add_argument("--bin", required=True)
+    ap.add_argument("--voxwarp", default="build/voxwarp", help="the command-line tool")
+    ap.add_argument("--mode", choices=("full", "rotate", "scale"), default="full")
     ap.add_argument("--vtk-run", default="")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--vtk-reps", type=int, default=1,
@@ -141,24 +152,31 @@ def main():
     ap.add_argument("--out", default="bench/results.md")
     a = ap.parse_args()
     os.chdir(a.root)
+    started = time.time()
+    sections = []
+    if a.mode == "full":
+        sections += full_run(a)
+    if a.mode in ("full", "rotate"):
+        sections += rotate_run(a)
+    if a.mode == "scale":
+        sections += scale_run(a)
+    write_results(a.out, sections)
+    sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, time.time() - started))
+
+
+def full_run(a):
+    """The side-by-side sweep; returns the results' header and sections."""
     vols = a.volumes.split(",")
     data_dir = os.path.join(a.bin, "data")
     img_dir = os.path.join(a.bin, "images")
     os.makedirs(img_dir, exist_ok=True)
     started = time.time()
+    inputs = make_volumes(data_dir, vols)
+    for name in vols:
+        inputs[name] += ["--ramp", VOLUMES[name]["ramp"], "--gradient-ramp",
+                         VOLUMES[name]["gramp"], "--up", str(VOLUMES[name]["up"])]
 
-    p = subprocess.run([sys.executable, "scripts/bench/mkvol.py", data_dir] + vols,
-                       stdout=subprocess.PIPE, text=True)
-    if p.returncode != 0:
-        raise SystemExit("run.py: the input volumes could not be made (see above)")
-    inputs = {}
-    for line in p.stdout.splitlines():
-        name, path, dim, spacing = line.split()
-        inputs[name] = ["--input", path, "--dim", dim, "--spacing", spacing,
-                        "--ramp", VOLUMES[name]["ramp"], "--gradient-ramp",
-                        VOLUMES[name]["gramp"], "--up", str(VOLUMES[name]["up"])]
-
-    timev = ["/usr/bin/time", "-v"] if os.access("/usr/bin/time", os.X_OK) else []
+    timev = time_v()
     vtk = a.vtk_run.split() if a.vtk_run and not a.no_vtk else []
     records, failures = [], []
     log = open(os.path.join(a.bin, "run.log"), "w")
@@ -198,8 +216,439 @@ def main():
     elapsed = time.time() - started
     with open(os.path.join(a.bin, "raw.json"), "w") as f:
         json.dump(dict(machine=m, records=records), f)
-    write_markdown(a.out, records, vols, m, a.reps, min(a.reps, a.vtk_reps), elapsed, failures)
-    sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, elapsed))
+    return split_sections(write_markdown(records, vols, m, a.reps, min(a.reps, a.vtk_reps),
+                                         elapsed, failures))
+
+
+TITLE = "# voxwarp vs VolPack vs VTK: side-by-side benchmark"
+OTHER = "# Other measurements"
+
+
+def make_volumes(data_dir, names):
+    """{name: driver arguments of its 8-bit file} (scripts/bench/mkvol.py)."""
+    p = subprocess.run([sys.executable, "scripts/bench/mkvol.py", data_dir] + names,
+                       stdout=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        raise SystemExit("run.py: the input volumes could not be made (see above)")
+    inputs = {}
+    for line in p.stdout.splitlines():
+        name, path, dim, spacing = line.split()
+        inputs[name] = ["--input", path, "--dim", dim, "--spacing", spacing]
+    return inputs
+
+
+def time_v():
+    return ["/usr/bin/time", "-v"] if os.access("/usr/bin/time", os.X_OK) else []
+
+
+def machine_line(m, load=True):
+    return ("Machine: %s, %s cores, %s RAM, Linux %s, %s; VolPack %s, VTK %s "
+            "(python3-vtk9)%s." %
+            (m["cpu"], m["cores"], m["memory"], m["kernel"], m["cc"], m["volpack"], m["vtk"],
+             "; load average at the end %s" % m["load"] if load else ""))
+
+
+def load_average():
+    try:
+        return "%s / %s / %s (1 / 5 / 15 min)" % tuple(open("/proc/loadavg").read().split()[:3])
+    except OSError:
+        return "?"
+
+
+def load_note(load):
+    """A warning for the results when other work shared the cores."""
+    try:
+        busy = float(load.split()[0]) > 0.5 * (os.cpu_count() or 1)
+    except (ValueError, IndexError):
+        busy = False
+    return (" The machine was shared and loaded during the run: the times are "
+            "indicative (a quiet run gives lower ones); ratios measured in the same run "
+            "are disturbed less." if busy else "")
+
+
+# --- bench/results.md, section by section --------------------------------
+#
+# Every "## " heading starts a section; the lines before the first one are
+# the header (the title and the full run's method).  A mode replaces the
+# sections it writes (matched by heading) and keeps the others, so a
+# --scale run does not lose the full run's tables and a section added by
+# hand or another script stays.  Everything from "# Other measurements" on
+# is kept verbatim.
+
+def split_sections(lines):
+    """[(heading or None for the header, [lines])] of Markdown lines."""
+    out = [(None, [])]
+    for line in "\n".join(lines).split("\n"):
+        if line.startswith("## "):
+            out.append((line[3:].strip(), []))
+        out[-1][1].append(line)
+    return out if out[0][1] else out[1:]
+
+
+def write_results(path, new):
+    old_text = open(path).read() if os.path.exists(path) else ""
+    head, sep, other = old_text.partition("\n" + OTHER + "\n")
+    if not sep and old_text.startswith(OTHER + "\n"):
+        head, sep, other = "", "\n", old_text[len(OTHER) + 1:]
+    old = split_sections(head.rstrip("\n").split("\n")) if head.strip() else []
+    fresh = {h: body for h, body in new}
+    # Headings run.py wrote before under other names: replaced by the new ones.
+    renamed = {"Targets": "Goals"}
+    seen, out = set(), []
+    for h, body in old:
+        key = renamed.get(h, h)
+        if key in fresh and key not in seen:
+            out.append((key, fresh[key]))
+            seen.add(key)
+        elif key not in fresh:
+            out.append((h, body))
+    for h, body in new:
+        if h not in seen:
+            # A new section: after the last kept section of its own mode (the
+            # order of `new`), else at the end.
+            pos = len(out)
+            names = [x for x, _ in new]
+            for k in range(len(out) - 1, -1, -1):
+                if out[k][0] in names and names.index(out[k][0]) < names.index(h):
+                    pos = k + 1
+                    break
+            out.insert(pos, (h, body))
+            seen.add(h)
+    if not out or out[0][0] is not None:
+        out.insert(0, (None, [TITLE, ""]))
+    text = "\n".join("\n".join(body).rstrip("\n") + "\n" for _, body in out)
+    if sep:
+        text += "\n" + OTHER + "\n" + other
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    with open(path + ".tmp", "w") as f:
+        f.write(text)
+    os.replace(path + ".tmp", path)
+
+
+# --- the end-to-end rotate job ---------------------------------------------
+
+ROTATE_INPUT = ["tests/data/ch2.nii.gz", "--preset", "mri-head"]
+ROTATE_FRAMES = 360
+ROTATE_SIZE = "512x512"
+
+
+def timed(cmd, stdout=subprocess.DEVNULL):
+    """(wall s, CPU s = user + system of the child, stdout text)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.time()
+    p = subprocess.run(cmd, stdout=stdout, stderr=subprocess.PIPE, text=True)
+    wall = time.time() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise SystemExit("run.py: %s failed (%d): %s" % (" ".join(cmd), p.returncode,
+                                                         p.stderr.strip()))
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, p.stdout if stdout == subprocess.PIPE else ""
+
+
+def rotate_run(a):
+    """Wall and CPU time of `voxwarp rotate` of ch2, 360 frames at 512x512:
+    PNG files (default level 6 and level 1) and a raw stream to /dev/null,
+    with the precompute and after it; --reps interleaved repetitions."""
+    tool = a.voxwarp
+    if not os.access(tool, os.X_OK):
+        raise SystemExit("run.py: no %s (make)" % tool)
+    frames_dir = os.path.join(a.bin, "rotate")
+    base = [tool, "rotate"] + ROTATE_INPUT + ["--size", ROTATE_SIZE, "--quiet"]
+    png = os.path.join(frames_dir, "f_%04d.png")
+    configs = [
+        ("PNG files, `--png-level 6` (default)", base + ["--frames", str(ROTATE_FRAMES),
+                                                          "-o", png, "--json"]),
+        ("PNG files, `--png-level 1`", base + ["--frames", str(ROTATE_FRAMES), "-o", png,
+                                               "--png-level", "1", "--json"]),
+        ("raw stream, `--raw -o - > /dev/null`", base + ["--frames", str(ROTATE_FRAMES),
+                                                         "-o", "-", "--raw"]),
+        ("precompute + 1 frame, raw stream", base + ["--frames", "1", "-o", "-", "--raw"]),
+    ]
+    load0 = load_average()
+    res = {name: [] for name, _ in configs}
+    started = time.time()
+    for rep in range(a.reps):
+        for name, cmd in configs:
+            shutil.rmtree(frames_dir, ignore_errors=True)
+            js = "--json" in cmd
+            wall, cpu, out = timed(cmd, subprocess.PIPE if js else subprocess.DEVNULL)
+            rec = dict(wall=wall, cpu=cpu)
+            if js:
+                j = json.loads(out)
+                rec.update(pre=j["precompute_seconds"], after=j["frames_seconds"],
+                           timings=j["timings"], rss=j["max_rss_bytes"] / 1048576,
+                           enc=j["encoding_bytes"], jobs=j["jobs"])
+            res[name].append(rec)
+            sys.stderr.write("bench: rotate rep %d %-40s %6.2f s\n" % (rep + 1, name, wall))
+    shutil.rmtree(frames_dir, ignore_errors=True)
+    m = machine()
+    with open(os.path.join(a.bin, "raw-rotate.json"), "w") as f:
+        json.dump(dict(machine=m, results=res), f)
+
+    def med(name, key):
+        xs = [r[key] for r in res[name] if key in r]
+        return statistics.median(xs) if xs else None
+
+    one = configs[3][0]
+    pre_wall, pre_cpu = med(one, "wall"), med(one, "cpu")
+    raw_name = configs[2][0]
+    raw_after = med(raw_name, "wall") - pre_wall
+    L = ["## Rotation sequences (`voxwarp rotate`)\n"]
+    L.append("The end-to-end job: `voxwarp rotate tests/data/ch2.nii.gz --preset mri-head "
+             "--frames %d --size %s --quiet` (ch2 181x217x181, gray), read, classified and "
+             "run-length encoded once, then the frames rendered and written, frame-parallel "
+             "(`--jobs` default). Measured at commit %s, %d interleaved repetitions "
+             "(%.0f s), medians. %s Load average before %s, after %s.%s" %
+             (ROTATE_FRAMES, ROTATE_SIZE, m["commit"], a.reps, time.time() - started,
+              machine_line(m, load=False), load0, load_average(), load_note(load0)))
+    L.append("")
+    L.append("Wall = the whole command; CPU = user + system seconds of the process (all "
+             "threads). *After the precompute*: the PNG rows' wall time is rotate's own "
+             "`frames_seconds` (`--json`), the raw stream's (where `--json` cannot share "
+             "stdout) its wall time minus that of the same command with `--frames 1`; CPU "
+             "after the precompute subtracts that 1-frame run's CPU time. `vs raw` = the "
+             "row's wall time after the precompute / the raw stream's. CPU / wall above 1: "
+             "both cores busy.\n")
+    L.append("| output | wall s | precompute s | after precompute s | fps | vs raw | CPU s | "
+             "CPU after precompute s | CPU / wall | max RSS MB |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    for name, cmd in configs[:3]:
+        wall, cpu = med(name, "wall"), med(name, "cpu")
+        if name == raw_name:
+            pre, after, rss = pre_wall, raw_after, None
+        else:
+            pre, after, rss = med(name, "pre"), med(name, "after"), med(name, "rss")
+        L.append("| %s | %.2f | %.2f | %.2f | %.0f | %.2fx | %.2f | %.2f | %.2f | %s |" % (
+            name, wall, pre, after, ROTATE_FRAMES / after, after / raw_after, cpu,
+            cpu - pre_cpu, cpu / wall, "%.0f" % rss if rss else "n/a"))
+    png0 = configs[0][0]
+    t = {k: statistics.median([r["timings"][k] for r in res[png0]])
+         for k in res[png0][0]["timings"]}
+    L.append("")
+    L.append("The precompute alone (`--frames 1`, raw stream, whole command including the "
+             "one frame): %.2f s wall, %.2f s CPU. Its phases from `--json` (default PNG "
+             "row, s): %s (encode 0: the encodings are built in the classify pass); they "
+             "hold %.1f MB. `render` and `write` there are the workers' wall times summed "
+             "(%d workers on %s cores, so waiting for a core counts): %.2f s and %.2f s.\n" %
+             (pre_wall, pre_cpu, ", ".join("%s %.3f" % (k, t[k])
+                                         for k in ("load", "prep", "classify", "encode")),
+              res[png0][0]["enc"] / 1e6, res[png0][0]["jobs"], m["cores"], t["render"],
+              t["write"]))
+    return split_sections(L)
+
+
+# --- scale: volume size and image size -------------------------------------
+
+SCALE_N = [128, 256, 384, 512]
+SCALE_SIZES = [256, 512, 1024, 2048]
+SCALE_VIEWS = {128: 72, 256: 48, 384: 36, 512: 24}
+SCALE_RAMP = "108:0,128:1,148:0"
+# The gradient ramp of ml256 (0:0,1:0,4:1 value units per voxel), scaled
+# with the voxel size so that every N gets the same transfer function of
+# the continuous signal on [-1, 1]^3.
+SCALE_GRAMP = (0.0, 1.0, 4.0)
+
+
+def scale_run(a):
+    data_dir = os.path.join(a.bin, "data")
+    inputs = make_volumes(data_dir, ["ml%d" % n for n in SCALE_N])
+    timev = time_v()
+    load0 = load_average()
+    started = time.time()
+    recs = {}
+    log = open(os.path.join(a.bin, "run-scale.log"), "w")
+    for n in SCALE_N:
+        g = 255.0 / (n - 1)
+        gramp = "%g:0,%g:0,%g:1" % tuple(x * g for x in SCALE_GRAMP)
+        args = inputs["ml%d" % n] + COMMON + [
+            "--ramp", SCALE_RAMP, "--gradient-ramp", gramp, "--up", "2", "--color", "rgb",
+            "--sizes", ",".join(map(str, SCALE_SIZES)), "--views", str(SCALE_VIEWS[n])]
+        for prog, extra in (("volpack", []), ("voxwarp", ["--threads", "1,2",
+                                                          "--no-breakdown"])):
+            rec = run(timev + [os.path.join(a.bin, prog + "_driver")] + args + extra, log)
+            if "failed" in rec:
+                raise SystemExit("run.py: %s on ml%d failed: %s" % (prog, n, rec["failed"]))
+            recs[(prog, n)] = rec
+            sys.stderr.write("bench: scale ml%d %-7s %5.1f s\n" % (n, prog, rec["wall_s"]))
+    log.close()
+    m = machine()
+    with open(os.path.join(a.bin, "raw-scale.json"), "w") as f:
+        json.dump(dict(machine=m, records={"%s/%d" % k: v for k, v in recs.items()}), f)
+
+    def frame(prog, n, size, threads=1, field="frames"):
+        xs = recs[(prog, n)].get(field, {}).get("%d/%d" % (size, threads), [])
+        return statistics.median(xs) if xs else None
+
+    def rss(prog, n):
+        r = recs[(prog, n)]
+        return r.get("time_maxrss_kb", r.get("maxrss_kb", 0)) / 1024
+
+    def slope(xs, ys):
+        """Exponent k of y ~ x^k: least squares on the logarithms."""
+        lx, ly = [math.log(x) for x in xs], [math.log(y) for y in ys]
+        mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+        return sum((u - mx) * (v - my) for u, v in zip(lx, ly)) / \
+            sum((u - mx) ** 2 for u in lx)
+
+    L = ["## Scale: volume size and image size\n"]
+    L.append("`scripts/bench.sh --scale`: the Marschner-Lobb signal of ml256 sampled at "
+             "N^3 = %s (8-bit, scripts/bench/mkvol.py), one transfer function of the "
+             "signal for all (value ramp %s; gradient ramp %s value units per voxel at "
+             "256^3, scaled by 255 / (N - 1) with the voxel size), RGB, thresholds 0.95 / "
+             "0.05, the full run's shading and elevation, square images %s. Per-frame times "
+             "are medians over the views (%s views for N = %s), ms; one run at commit %s "
+             "(%.0f s). %s Load average before %s, after %s.%s\n" %
+             (", ".join(map(str, SCALE_N)), SCALE_RAMP,
+              "%g:0,%g:0,%g:1" % SCALE_GRAMP, ", ".join("%d^2" % s for s in SCALE_SIZES),
+              "/".join(str(SCALE_VIEWS[n]) for n in SCALE_N),
+              "/".join(map(str, SCALE_N)), m["commit"], time.time() - started,
+              machine_line(m, load=False), load0, load_average(), load_note(load0)))
+    L.append("Per volume: the non-transparent voxels (voxwarp's), the bytes of the three "
+             "run-length encodings as each library reports them, the precompute "
+             "(voxwarp: `vw_rle_classify` on all cores; VolPack: vpVolumeNormals + "
+             "vpClassifyVolume) and the peak memory of the driver process (maximum "
+             "resident set size from `/usr/bin/time -v`, which includes the driver's own "
+             "copy of the 8-bit volume, N^3 bytes, and the largest image).\n")
+    L.append("| N | voxels | kept | voxwarp encoding MB | VolPack encoding MB | voxwarp "
+             "precompute ms | VolPack precompute ms | voxwarp / VolPack | voxwarp peak MB | "
+             "VolPack peak MB |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    for n in SCALE_N:
+        w, v = recs[("voxwarp", n)], recs[("volpack", n)]
+        wp, vp = w["precompute"]["precompute"], v["precompute"]["precompute"]
+        L.append("| %d | %.1f M | %.2f M | %.1f | %.1f | %.0f | %.0f | %.2f | %.0f | %.0f |" % (
+            n, n ** 3 / 1e6, w["voxels"] / 1e6, w["encoding_bytes"] / 1e6,
+            v["encoding_bytes"] / 1e6, wp, vp, wp / vp, rss("voxwarp", n), rss("volpack", n)))
+    L.append("")
+    L.append("Per frame, ms: wall time, and the process CPU time of the 1-thread frames, "
+             "which the other load on the machine disturbs less (the growth exponents "
+             "below and the plot use it). `VolPack / voxwarp` = VolPack's median / "
+             "voxwarp's on one thread (above 1 voxwarp is faster).\n")
+    L.append("| N | image | voxwarp 1t | voxwarp 2t | VolPack | VolPack / voxwarp | voxwarp "
+             "1t CPU | VolPack CPU | VolPack / voxwarp by CPU |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    for n in SCALE_N:
+        for size in SCALE_SIZES:
+            w1, w2, v1 = frame("voxwarp", n, size), frame("voxwarp", n, size, 2), \
+                frame("volpack", n, size)
+            c1, cv = frame("voxwarp", n, size, 1, "cpu"), frame("volpack", n, size, 1, "cpu")
+            L.append("| %d | %d | %.2f | %.2f | %.2f | %s | %.2f | %.2f | %s |" % (
+                n, size, w1, w2, v1, ratio(v1, w1), c1, cv, ratio(cv, c1)))
+    L.append("")
+
+    # Growth: exponents of the fitted power laws, on CPU times.
+    def cpu(prog, n, size):
+        return frame(prog, n, size, 1, "cpu")
+
+    def fit_n(prog, size):
+        return slope(SCALE_N, [cpu(prog, n, size) for n in SCALE_N])
+
+    def fit_img(prog, n):
+        return slope(SCALE_SIZES, [cpu(prog, n, s) for s in SCALE_SIZES])
+
+    def pre(prog, n):
+        return recs[(prog, n)]["precompute"]["precompute"]
+
+    kept = [recs[("voxwarp", n)]["voxels"] / n ** 3 for n in SCALE_N]
+    L.append("Growth (exponent k of a least-squares fit y ~ x^k over the four sizes, CPU "
+             "times): the frame time grows with the volume edge N as N^%s at images %s "
+             "(VolPack N^%s), and with the image edge as size^%s for N = %s (VolPack "
+             "size^%s): the compositing, proportional to the kept voxels, dominates until "
+             "the image has many more pixels than the volume has voxels across, when the "
+             "warp's per-pixel work (size^2) takes over. Precompute ~ N^%.2f (VolPack "
+             "N^%.2f; the voxel count is N^3), encoding bytes ~ N^%.2f (the kept share of "
+             "the voxels, %.1f-%.1f %%, is about the same at every N), peak memory ~ N^%.2f "
+             "(VolPack N^%.2f).\n" %
+             ("/".join("%.2f" % fit_n("voxwarp", s) for s in SCALE_SIZES),
+              "/".join(map(str, SCALE_SIZES)),
+              "/".join("%.2f" % fit_n("volpack", s) for s in SCALE_SIZES),
+              "/".join("%.2f" % fit_img("voxwarp", n) for n in SCALE_N),
+              "/".join(map(str, SCALE_N)),
+              "/".join("%.2f" % fit_img("volpack", n) for n in SCALE_N),
+              slope(SCALE_N, [pre("voxwarp", n) for n in SCALE_N]),
+              slope(SCALE_N, [pre("volpack", n) for n in SCALE_N]),
+              slope(SCALE_N, [recs[("voxwarp", n)]["encoding_bytes"] for n in SCALE_N]),
+              100 * min(kept), 100 * max(kept),
+              slope(SCALE_N, [rss("voxwarp", n) for n in SCALE_N]),
+              slope(SCALE_N, [rss("volpack", n) for n in SCALE_N])))
+    svg = os.path.join(os.path.dirname(a.out) or ".", "scale.svg")
+    write_scale_svg(svg, recs, lambda prog, n, size: cpu(prog, n, size), rss)
+    L.append("Plot: [scale.svg](scale.svg), drawn by scripts/bench/run.py itself (log-log "
+             "axes): the 1-thread frame CPU time against N per image size and against the image size per N "
+             "(voxwarp 1 thread, solid; VolPack, dashed), precompute and peak memory "
+             "against N.\n")
+    return split_sections(L)
+
+
+def write_scale_svg(path, recs, frame, rss):
+    """Three log-log panels, plain SVG (no plotting library needed)."""
+    colors = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"]
+    panels = []
+    panels.append(("frame CPU time, ms, against N (volume N^3)", SCALE_N,
+                   [("%d^2" % s, [frame("voxwarp", n, s) for n in SCALE_N], colors[i], False)
+                    for i, s in enumerate(SCALE_SIZES)] +
+                   [("", [frame("volpack", n, s) for n in SCALE_N], colors[i], True)
+                    for i, s in enumerate(SCALE_SIZES)]))
+    panels.append(("frame CPU time, ms, against image size", SCALE_SIZES,
+                   [("N=%d" % n, [frame("voxwarp", n, s) for s in SCALE_SIZES], colors[i],
+                     False) for i, n in enumerate(SCALE_N)] +
+                   [("", [frame("volpack", n, s) for s in SCALE_SIZES], colors[i], True)
+                    for i, n in enumerate(SCALE_N)]))
+    panels.append(("precompute ms, peak MB, against N", SCALE_N,
+                   [("precompute", [recs[("voxwarp", n)]["precompute"]["precompute"]
+                                    for n in SCALE_N], colors[0], False),
+                    ("", [recs[("volpack", n)]["precompute"]["precompute"]
+                          for n in SCALE_N], colors[0], True),
+                    ("peak MB", [rss("voxwarp", n) for n in SCALE_N], colors[1], False),
+                    ("", [rss("volpack", n) for n in SCALE_N], colors[1], True)]))
+    pw, ph, ml, mt, mb = 330, 260, 48, 28, 36
+    out = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" '
+           'font-family="sans-serif" font-size="10">' % (pw * len(panels), ph + 14),
+           '<rect width="100%" height="100%" fill="white"/>']
+    for k, (title, xs, series) in enumerate(panels):
+        x0, x1, y0, y1 = k * pw + ml, (k + 1) * pw - 12, mt, ph - mb
+        ys = [y for _, s, _, _ in series for y in s if y]
+        lx = (math.log10(min(xs)), math.log10(max(xs)))
+        ly = (math.floor(math.log10(min(ys))), math.ceil(math.log10(max(ys))))
+
+        def px(x):
+            return x0 + (math.log10(x) - lx[0]) / (lx[1] - lx[0]) * (x1 - x0)
+
+        def py(y):
+            return y1 - (math.log10(y) - ly[0]) / (ly[1] - ly[0]) * (y1 - y0)
+
+        out.append('<text x="%d" y="16">%s</text>' % (x0, title))
+        out.append('<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="#888"/>'
+                   % (x0, y0, x1 - x0, y1 - y0))
+        for x in xs:
+            out.append('<line x1="%.1f" y1="%d" x2="%.1f" y2="%d" stroke="#ddd"/>'
+                       '<text x="%.1f" y="%d" text-anchor="middle">%d</text>' %
+                       (px(x), y0, px(x), y1, px(x), y1 + 12, x))
+        for e in range(int(ly[0]), int(ly[1]) + 1):
+            for mant in (1, 2, 5):
+                y = mant * 10.0 ** e
+                if y > 10.0 ** ly[1] * 1.0001:
+                    break
+                out.append('<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#eee"/>' %
+                           (x0, py(y), x1, py(y)))
+                out.append('<text x="%d" y="%.1f" text-anchor="end">%g</text>' %
+                           (x0 - 3, py(y) + 3, y))
+        legend = 0
+        for label, s, color, dashed in series:
+            pts = " ".join("%.1f,%.1f" % (px(x), py(y)) for x, y in zip(xs, s) if y)
+            out.append('<polyline points="%s" fill="none" stroke="%s" stroke-width="1.5"%s/>'
+                       % (pts, color, ' stroke-dasharray="4,3"' if dashed else ""))
+            if label:
+                out.append('<text x="%d" y="%d" fill="%s">%s</text>' %
+                           (x0 + 6, y0 + 12 + 12 * legend, color, label))
+                legend += 1
+    out.append('<text x="%d" y="%d">solid: voxwarp (1 thread), dashed: VolPack; log-log '
+               'axes; scripts/bench.sh --scale</text>' % (ml, ph + 8))
+    out.append("</svg>")
+    with open(path + ".tmp", "w") as f:
+        f.write("\n".join(out) + "\n")
+    os.replace(path + ".tmp", path)
 
 
 def each(vols, sizes=True):
@@ -229,16 +678,12 @@ def pick(records, prog, vol, color=None, et=None, mo=None):
             (et is None or prog == "vtk" or (r["et"], r["mo"]) == (et, mo))]
 
 
-def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
+def write_markdown(records, vols, m, reps, vtk_reps, elapsed, failures):
     has_vtk = any(r["program"] == "vtk" for r in records)
-    L = []
-    L.append("# voxwarp vs VolPack vs VTK: side-by-side benchmark\n")
-    L.append("Measured %s UTC by `scripts/bench.sh` (%d repetitions, %.0f s), commit %s." %
-             (datetime.datetime.utcnow().strftime("%Y-%m-%d %H:%M"), reps, elapsed, m["commit"]))
-    L.append("Machine: %s, %s cores, %s RAM, Linux %s, %s; VolPack %s, VTK %s "
-             "(python3-vtk9); load average at the end %s.\n" %
-             (m["cpu"], m["cores"], m["memory"], m["kernel"], m["cc"], m["volpack"], m["vtk"],
-              m["load"]))
+    L = [TITLE + "\n"]
+    L.append("Measured by `scripts/bench.sh` (%d repetitions, %.0f s) at commit %s." %
+             (reps, elapsed, m["commit"]))
+    L.append(machine_line(m) + "\n")
     L.append("Same 8-bit volume for all programs, opacity = value ramp x gradient-magnitude "
              "ramp, Phong shading with one white directional light (fixed to the volume), "
              "36 views 10 degrees apart at elevation 20, zoom 1 (the bounding sphere fills "
@@ -313,7 +758,7 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
              "run-length encodings, which vpClassifyVolume also builds, in one pass over "
              "z-slabs); the breakdown columns time the two-step path on the same volume: "
              "classify = vw_classify_volume (the dense classified volume), rle = vw_rle_build "
-             "of it. Median over %d repetitions, ms. Target (issue 3): voxwarp <= 1/3 of "
+             "of it. Median over %d repetitions, ms. Goal: voxwarp <= 1/3 of "
              "VolPack.\n" % reps)
     L.append("| volume | color | min opacity | VolPack normals | VolPack classify | VolPack "
              "total | voxwarp classify | rle | voxwarp total | voxwarp / "
@@ -385,8 +830,8 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
         L.append(row)
     L.append("")
 
-    L.append("## Targets\n")
-    L.append("Issue 5: RGB 512x512, voxwarp 1 thread >= 1x VolPack (aim 3x), 2 threads "
+    L.append("## Goals\n")
+    L.append("Rendering: RGB 512x512, voxwarp 1 thread >= 1x VolPack (aim 3x), 2 threads "
              ">= 1.8x, on brainsmall, ch2 and the 256^3 Marschner-Lobb phantom.\n")
     L.append("| volume | ET / min | VolPack ms | voxwarp 1t speedup | (by CPU time) | "
              "voxwarp 2t speedup | met |")
@@ -402,7 +847,7 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
                 vol, et, mo, vp[0], s1, "%.2fx" % c1 if c1 else "n/a", s2,
                 "yes" if ok else "**no**"))
     L.append("")
-    L.append("Issue 3: precompute voxwarp <= 1/3 of VolPack (ch2 and the 256^3 phantom "
+    L.append("Precompute: voxwarp <= 1/3 of VolPack (ch2 and the 256^3 phantom "
              "named; all shown).\n")
     L.append("| volume | color | min opacity | voxwarp / VolPack | met |")
     L.append("|---|---|---|---|---|")
@@ -416,10 +861,7 @@ def write_markdown(path, records, vols, m, reps, vtk_reps, elapsed, failures):
              % (len(slower), len(speed), (": " + "; ".join(slower)) if slower else "."))
     L.append("Images of the compared view: build/bench/images/ after a run "
              "(volpack_*.png, voxwarp_*.png, vtk_*.png).")
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    with open(path + ".tmp", "w") as f:
-        f.write("\n".join(L) + "\n")
-    os.replace(path + ".tmp", path)
+    return L
 
 
 if __name__ == "__main__":

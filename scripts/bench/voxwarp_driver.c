@@ -18,7 +18,10 @@
  *       --gradient-ramp 0:0,5:0,20:1 --sizes 256,512 --threads 1,2
  * Options: voxwarp_driver --help, plus --reference PREFIX: compare the
  * saved view with PREFIX_SIZE.raw (another program's image of it) and
- * print "psnr SIZE DB".  Output format: bench_common.h.
+ * print "psnr SIZE DB"; --no-breakdown: skip the two-step path, whose dense
+ * classified volume would otherwise dominate the peak memory of a large
+ * volume (the scale run measures what render and rotate hold).  Output
+ * format: bench_common.h.
  */
 #include "bench_common.h"
 
@@ -119,13 +122,20 @@ static void compare(vw_ctx *ctx, const vw_image *img, const char *prefix, int si
 int main(int argc, char **argv)
 {
     const char *reference = NULL;
-    /* --reference is this driver's own; the rest are common. */
-    for (int i = 1; i + 1 < argc; i++)
-        if (!strcmp(argv[i], "--reference")) {
+    int breakdown = 1;
+    /* --reference and --no-breakdown are this driver's own; the rest are
+     * common. */
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--no-breakdown")) {
+            breakdown = 0;
+            memmove(argv + i, argv + i + 1, (argc - i) * sizeof *argv);
+            argc--;
+            i--;
+        } else if (i + 1 < argc && !strcmp(argv[i], "--reference")) {
             reference = argv[i + 1];
             memmove(argv + i, argv + i + 2, (argc - i - 1) * sizeof *argv);
             argc -= 2;
-            break;
+            i--;
         }
     bench_args a;
     bench_parse(&a, argc, argv, NAME);
@@ -145,24 +155,29 @@ int main(int argc, char **argv)
     vw_classified *cv = NULL;
     double t0 = bench_now_ms();
     check(ctx, vw_rle_classify(ctx, &rle, vol, &par, a.min_opacity), "vw_rle_classify");
-    double t1 = bench_now_ms();
-    check(ctx, vw_classify_volume(ctx, &cv, vol, &par), "vw_classify_volume");
-    double t2 = bench_now_ms();
-    check(ctx, vw_rle_build(ctx, &rle2, cv, a.min_opacity), "vw_rle_build");
-    double t3 = bench_now_ms();
-    for (int ax = 0; ax < 3; ax++)
-        if (vw_rle_bytes(rle, ax) != vw_rle_bytes(rle2, ax)) {
-            fprintf(stderr, NAME ": vw_rle_classify and vw_rle_build differ\n");
-            return 1;
-        }
-    vw_rle_free(rle2);
-    vw_classified_free(cv); /* the renderer reads only the encodings */
+    double t1 = bench_now_ms(), t2 = t1, t3 = t1;
+    if (breakdown) {
+        check(ctx, vw_classify_volume(ctx, &cv, vol, &par), "vw_classify_volume");
+        t2 = bench_now_ms();
+        check(ctx, vw_rle_build(ctx, &rle2, cv, a.min_opacity), "vw_rle_build");
+        t3 = bench_now_ms();
+        for (int ax = 0; ax < 3; ax++)
+            if (vw_rle_bytes(rle, ax) != vw_rle_bytes(rle2, ax)) {
+                fprintf(stderr, NAME ": vw_rle_classify and vw_rle_build differ\n");
+                return 1;
+            }
+        vw_rle_free(rle2);
+        vw_classified_free(cv); /* the renderer reads only the encodings */
+    }
     vw_volume_free(vol);
 
     size_t count = a.dim[0] * a.dim[1] * a.dim[2];
     printf("program voxwarp\n");
     printf("voxels %zu %zu\n", vw_rle_voxels(rle), count);
-    printf("precompute_ms %.3f classify_ms %.3f rle_ms %.3f\n", t1 - t0, t2 - t1, t3 - t2);
+    if (breakdown)
+        printf("precompute_ms %.3f classify_ms %.3f rle_ms %.3f\n", t1 - t0, t2 - t1, t3 - t2);
+    else
+        printf("precompute_ms %.3f\n", t1 - t0);
     printf("encoding_bytes %zu\n", vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) +
                                        vw_rle_bytes(rle, 2));
 
