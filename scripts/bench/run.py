@@ -554,11 +554,12 @@ def scale_run(a):
     L.append("Growth (exponent k of a least-squares fit y ~ x^k over the four sizes, CPU "
              "times): the frame time grows with the volume edge N as N^%s at images %s "
              "(VolPack N^%s), and with the image edge as size^%s for N = %s (VolPack "
-             "size^%s): the compositing, proportional to the kept voxels, dominates until "
-             "the image has many more pixels than the volume has voxels across, when the "
-             "warp's per-pixel work (size^2) takes over. Precompute ~ N^%.2f (VolPack "
+             "size^%s): the compositing dominates (it grows more slowly than the N^3 kept "
+             "voxels: early ray termination stops at the front layers) until the image has "
+             "many more pixels than the volume has voxels across, when the warp's "
+             "per-pixel work (size^2) takes over. Precompute ~ N^%.2f (VolPack "
              "N^%.2f; the voxel count is N^3), encoding bytes ~ N^%.2f (the kept share of "
-             "the voxels, %.1f-%.1f %%, is about the same at every N), peak memory ~ N^%.2f "
+             "the voxels, %s %%, is about the same at every N), peak memory ~ N^%.2f "
              "(VolPack N^%.2f).\n" %
              ("/".join("%.2f" % fit_n("voxwarp", s) for s in SCALE_SIZES),
               "/".join(map(str, SCALE_SIZES)),
@@ -569,7 +570,7 @@ def scale_run(a):
               slope(SCALE_N, [pre("voxwarp", n) for n in SCALE_N]),
               slope(SCALE_N, [pre("volpack", n) for n in SCALE_N]),
               slope(SCALE_N, [recs[("voxwarp", n)]["encoding_bytes"] for n in SCALE_N]),
-              100 * min(kept), 100 * max(kept),
+              "-".join(sorted({"%.1f" % (100 * k) for k in (min(kept), max(kept))})),
               slope(SCALE_N, [rss("voxwarp", n) for n in SCALE_N]),
               slope(SCALE_N, [rss("volpack", n) for n in SCALE_N])))
     svg = os.path.join(os.path.dirname(a.out) or ".", "scale.svg")
