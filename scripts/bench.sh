@@ -11,13 +11,15 @@
 #                               512x512 to PNG files and as a raw stream to
 #                               /dev/null, wall and CPU time with and
 #                               without the precompute (--json phases);
-#                               under a minute
+#                               about a minute
 #   scripts/bench.sh --scale    growth with the volume and image size:
 #                               Marschner-Lobb 128^3..512^3 at 256^2..2048^2,
 #                               voxwarp (1 and 2 threads) and VolPack: frame
 #                               time, precompute, encoding bytes, peak
 #                               memory; a table in bench/results.md and the
-#                               plot bench/scale.svg (a few minutes on 2
+#                               plot bench/scale.svg (an SVG that run.py
+#                               writes itself: no plotting package; a few
+#                               minutes on 2
 #                               cores; the volumes, up to 128 MB each, are
 #                               written once to build/bench/data)
 #   scripts/bench.sh --smoke    one tiny configuration of each program, a few
