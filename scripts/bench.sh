@@ -18,10 +18,9 @@
 #                               time, precompute, encoding bytes, peak
 #                               memory; a table in bench/results.md and the
 #                               plot bench/scale.svg (an SVG that run.py
-#                               writes itself: no plotting package; a few
-#                               minutes on 2
-#                               cores; the volumes, up to 128 MB each, are
-#                               written once to build/bench/data)
+#                               writes itself: no plotting package); a few
+#                               minutes on 2 cores, the volumes (up to
+#                               128 MB each) written once to build/bench/data
 #   scripts/bench.sh --smoke    one tiny configuration of each program, a few
 #                               seconds (run by .ci/run)
 #   make bench                  the same as scripts/bench.sh
