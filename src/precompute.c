@@ -111,6 +111,10 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
     pc->ctx = ctx;
     pc->color = p->color;
     int st = setup_source(pc, &src, vol, &p->prep, &info, vw__transfer_uses_sigma(&p->transfer));
+    /* the whole-volume preparation does not stop when interrupted: its
+     * result is thrown away here instead */
+    if (!st && vw_ctx_interrupted(ctx))
+        st = vw__err(ctx, VW_ERR_INTERRUPTED, "interrupted");
     memcpy(pc->dim, src.dim, sizeof pc->dim);
     if (!st)
         st = vw__shader_init(ctx, &pc->sd, &p->shading, p->color, pc->dim, pc->spacing);
@@ -124,6 +128,8 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
         if (!(st = vw__slicer_gradient_hist(pc->slicer, hist)))
             t.gradient_max = vw__gradient_max(hist);
     }
+    if (st == VW_ERR_INTERRUPTED)
+        vw__err_prefix(ctx, "classifying");
     if (!st && (st = vw__ctable_new(ctx, &pc->tab, &t, pc->sd.shade_max, pc->color, pc->sd.nch)))
         vw__err_prefix(ctx, "classifying");
     if (!st)

@@ -117,7 +117,7 @@ static int run(vw__slicer *s, size_t k0, size_t k1, uint8_t *out)
     size_t slab = (n + (size_t)s->threads - 1) / (size_t)s->threads;
     slab = slab < 1 ? 1 : slab > SLAB ? SLAB : slab;
     slab_job job = { s, k0, k1, slab, out };
-    return vw__parallel_for(s->ctx, s->threads, (n + slab - 1) / slab, 1, slab_run, &job);
+    return vw__parallel_for_int(s->ctx, s->threads, (n + slab - 1) / slab, 1, slab_run, &job);
 }
 
 static int alloc_workers(vw__slicer *s, int in_place)

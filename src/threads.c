@@ -27,21 +27,33 @@ int vw__threads(const vw_ctx *ctx, int requested)
     return n > 256 ? 256 : n;
 }
 
-static void run_serial(size_t n, size_t chunk, vw_range_fn fn, void *arg)
+/* check: stop dealing chunks once the context is interrupted */
+static void run_serial(vw_ctx *ctx, int check, size_t n, size_t chunk, vw_range_fn fn,
+                       void *arg)
 {
-    for (size_t b = 0; b < n; b += chunk)
+    for (size_t b = 0; b < n && !(check && vw_ctx_interrupted(ctx)); b += chunk)
         fn(arg, b, b + chunk < n ? b + chunk : n, 0);
+}
+
+/* What an interruptible loop returns: the chunks already dealt have
+ * finished, the rest were never started. */
+static int loop_status(vw_ctx *ctx, int check)
+{
+    if (check && vw_ctx_interrupted(ctx))
+        return vw__err(ctx, VW_ERR_INTERRUPTED, "interrupted");
+    return VW_OK;
 }
 
 #ifdef VW_NO_THREADS
 
 void vw__pool_free(vw_ctx *ctx) { (void)ctx; }
 
-int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_fn fn, void *arg)
+static int parallel_for(vw_ctx *ctx, int check, int threads, size_t n, size_t chunk,
+                        vw_range_fn fn, void *arg)
 {
-    (void)ctx; (void)threads;
-    run_serial(n, chunk ? chunk : 1, fn, arg);
-    return VW_OK;
+    (void)threads;
+    run_serial(ctx, check, n, chunk ? chunk : 1, fn, arg);
+    return loop_status(ctx, check);
 }
 
 #else
@@ -93,6 +105,7 @@ struct vw_pool {
     vw_range_fn fn;
     void *arg;
     size_t n, chunk;
+    int check;             /* interruptible (vw__parallel_for_int) */
     atomic_int pending;    /* helpers still working on it */
     long spin;             /* the caller's spin budget (ns) */
     atomic_size_t next;
@@ -136,6 +149,8 @@ static void pool_free(vw_ctx *ctx, void *p)
 static void drain(vw_pool *p, int worker)
 {
     for (;;) {
+        if (p->check && vw_ctx_interrupted(p->ctx))
+            break;
         size_t b = atomic_fetch_add(&p->next, p->chunk);
         if (b >= p->n)
             break;
@@ -258,14 +273,15 @@ static int pool_start(vw_ctx *ctx, int helpers)
     return VW_OK;
 }
 
-int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_fn fn, void *arg)
+static int parallel_for(vw_ctx *ctx, int check, int threads, size_t n, size_t chunk,
+                        vw_range_fn fn, void *arg)
 {
     int nt = vw__threads(ctx, threads);
     if (chunk == 0)
         chunk = 1;
     if (nt <= 1 || n <= chunk) {
-        run_serial(n, chunk, fn, arg);
-        return VW_OK;
+        run_serial(ctx, check, n, chunk, fn, arg);
+        return loop_status(ctx, check);
     }
     if (ctx->pool && ctx->pool->nthreads < nt - 1)
         vw__pool_free(ctx);
@@ -280,11 +296,12 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_
             vw__pool_free(ctx);
             ctx->status = status;
             memcpy(ctx->err, err, sizeof err);
-            run_serial(n, chunk, fn, arg);
-            return VW_OK;
+            run_serial(ctx, check, n, chunk, fn, arg);
+            return loop_status(ctx, check);
         }
     }
     vw_pool *p = ctx->pool;
+    p->check = check;
     p->fn = fn;
     p->arg = arg;
     p->n = n;
@@ -323,7 +340,18 @@ int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_
         }
     }
     p->spin = spin_adapt(p->spin, ok);
-    return VW_OK;
+    return loop_status(ctx, check);
 }
 
 #endif
+
+int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_fn fn, void *arg)
+{
+    return parallel_for(ctx, 0, threads, n, chunk, fn, arg);
+}
+
+int vw__parallel_for_int(vw_ctx *ctx, int threads, size_t n, size_t chunk, vw_range_fn fn,
+                         void *arg)
+{
+    return parallel_for(ctx, 1, threads, n, chunk, fn, arg);
+}

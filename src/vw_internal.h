@@ -100,6 +100,11 @@ double vw__sample_get(const void *data, vw_type type, size_t n);
 typedef void (*vw_range_fn)(void *arg, size_t begin, size_t end, int worker);
 int vw__parallel_for(vw_ctx *ctx, int threads, size_t n, size_t chunk,
                      vw_range_fn fn, void *arg);
+/* vw__parallel_for for a loop whose partial result the caller throws
+ * away: once the context is interrupted no further chunk starts, and it
+ * returns VW_ERR_INTERRUPTED ("interrupted", for the caller to prefix). */
+int vw__parallel_for_int(vw_ctx *ctx, int threads, size_t n, size_t chunk,
+                         vw_range_fn fn, void *arg);
 /* Effective thread count for a request (0 = the context's setting). */
 int vw__threads(const vw_ctx *ctx, int requested);
 void vw__pool_free(vw_ctx *ctx);

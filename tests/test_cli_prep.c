@@ -1,9 +1,15 @@
 /* test_cli_prep.c - voxwarp prep and the shared pipeline options. */
 #include "testutil.h"
 
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
 
 static char phantom[512], cache[512];
 
@@ -153,6 +159,75 @@ static void test_help_lists_every_option(void **state)
     free(out);
 }
 
+/* Does process pid catch SIGINT yet?  (Linux /proc: the tool installs
+ * its handler before it reads the input.) */
+static int catches_sigint(pid_t pid)
+{
+    char path[64], line[256];
+    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
+    FILE *fp = fopen(path, "r");
+    if (!fp)
+        return 0;
+    unsigned long long mask = 0;
+    while (fgets(line, sizeof line, fp))
+        if (sscanf(line, "SigCgt: %llx", &mask) == 1)
+            break;
+    fclose(fp);
+    return (mask >> (SIGINT - 1)) & 1;
+}
+
+/* SIGINT while prep reads or classifies a large volume: the precompute
+ * stops, no cache (and no temporary file) is written, exit 130. */
+static void test_sigint_stops_the_precompute(void **state)
+{
+    (void)state;
+    const size_t n = 400, count = n * n * n;
+    unsigned char *v = malloc(count);
+    assert_non_null(v);
+    for (size_t k = 0; k < n; k++)
+        for (size_t j = 0; j < n; j++)
+            for (size_t i = 0; i < n; i++)
+                v[(k * n + j) * n + i] = (unsigned char)(i * 3 + j * 5 + k * 7);
+    char raw[600], dir[600], out[700];
+    snprintf(raw, sizeof raw, "%s", tu_tmp("big400.u8"));
+    tu_write(raw, v, count);
+    free(v);
+    snprintf(dir, sizeof dir, "%s", tu_mkdir("prep-int"));
+    snprintf(out, sizeof out, "%s/big.vwc", dir);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        int fd = open("/dev/null", O_WRONLY);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        execl(tu_bin(), tu_bin(), "prep", raw, "--raw", "400,400,400:u8", "--threads", "2",
+              "-o", out, (char *)NULL);
+        _exit(127);
+    }
+    /* signal once the handler is there (reading and classifying take a
+     * second from then); without /proc, after 0.3 s */
+    for (int i = 0; i < 5000 && !catches_sigint(pid); i++) {
+        struct timespec ts = { 0, 100000L };
+        nanosleep(&ts, NULL);
+        if (i == 3000 && access("/proc/self/status", F_OK) != 0)
+            break;
+    }
+    kill(pid, SIGINT);
+    int st;
+    assert_int_equal(waitpid(pid, &st, 0), pid);
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 130);
+    assert_int_equal(access(out, F_OK), -1);
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL)
+        if (e->d_name[0] != '.')
+            fail_msg("prep left %s behind", e->d_name);
+    closedir(d);
+    unlink(raw);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -162,6 +237,7 @@ int main(void)
         cmocka_unit_test(test_preset_then_override),
         cmocka_unit_test(test_cache_input_and_damage),
         cmocka_unit_test(test_help_lists_every_option),
+        cmocka_unit_test(test_sigint_stops_the_precompute),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

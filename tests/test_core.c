@@ -155,6 +155,53 @@ static void test_parallel_for(void **state)
     vw_ctx_free(ctx);
 }
 
+typedef struct { long *out; vw_ctx *ctx; } int_arg;
+static void square_then_stop(void *arg, size_t b, size_t e, int w)
+{
+    (void)w;
+    int_arg *a = arg;
+    for (size_t n = b; n < e; n++) {
+        a->out[n] = (long)(n * n);
+        if (n == 100)
+            vw_ctx_interrupt(a->ctx);
+    }
+}
+
+/* The interruptible loop deals no chunk after the interrupt and says so;
+ * the plain one ignores it.  The precompute uses the first, so that an
+ * interrupted classification returns VW_ERR_INTERRUPTED and nothing else. */
+static void test_parallel_for_interrupt(void **state)
+{
+    (void)state;
+    long out[1000];
+    for (int t = 1; t <= 4; t++) {
+        vw_ctx *ctx = vw_ctx_new(NULL);
+        int_arg a = { out, ctx };
+        memset(out, 0, sizeof out);
+        assert_int_equal(vw__parallel_for_int(ctx, t, 1000, 7, square_then_stop, &a),
+                         VW_ERR_INTERRUPTED);
+        assert_int_equal(out[100], 100 * 100);
+        assert_int_equal(out[999], 0); /* at most t - 1 chunks were in flight */
+        assert_int_equal(vw_ctx_status(ctx), VW_ERR_INTERRUPTED);
+        memset(out, 0, sizeof out);
+        assert_int_equal(vw__parallel_for(ctx, t, 1000, 7, square_then_stop, &a), VW_OK);
+        assert_int_equal(out[999], 999L * 999);
+        vw_ctx_free(ctx);
+    }
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = NULL;
+    vw_classified *cv = NULL;
+    vw_params p;
+    vw_params_init(&p);
+    assert_int_equal(vw_phantom(ctx, &v, "sphere", 32), VW_OK);
+    vw_ctx_interrupt(ctx);
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_ERR_INTERRUPTED);
+    assert_null(cv);
+    assert_non_null(strstr(vw_ctx_error(ctx), "interrupted"));
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 /* An allocator that fails every allocation once armed. */
 static void *armed_malloc(size_t n, void *u)
 {
@@ -308,6 +355,7 @@ int main(void)
         cmocka_unit_test(test_volume_overflow),
         cmocka_unit_test(test_parallel_for),
         cmocka_unit_test(test_parallel_for_pool_fails),
+        cmocka_unit_test(test_parallel_for_interrupt),
         cmocka_unit_test(test_camera_axis_view),
         cmocka_unit_test(test_camera_oblique_is_similarity),
         cmocka_unit_test(test_channel_count_alias),

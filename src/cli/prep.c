@@ -49,7 +49,8 @@ static void help(const cli_group *groups, int n)
            "  voxwarp prep 1C3W_10.mrc --preset density-shells -o bR.vwc\n"
            "  voxwarp prep map.mrc --iso 1.5s:1:1:yellow --iso 3s:0.5:1:red --color rgb "
            "-o m.vwc\n"
-           "\nExit status: 0 ok, 1 input or runtime error, 2 usage error.\n");
+           "\nExit status: 0 ok, 1 input or runtime error, 2 usage error,\n"
+           "130 / 143 interrupted by SIGINT / SIGTERM (no cache is written).\n");
 }
 
 int cmd_prep(int argc, char **argv)
@@ -93,6 +94,11 @@ int cmd_prep(int argc, char **argv)
     cli_view_default_up(&v, pos[0]);
     cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
     rc = cli_pipeline_load("prep", p, ctx, pos[0], &cv, &t);
+    if (!rc && vw_ctx_interrupted(ctx)) {
+        /* the signal came after the last check of the precompute */
+        fprintf(stderr, "voxwarp prep: interrupted\n");
+        rc = cli_signal_status() ? cli_signal_status() : CLI_SIGINT;
+    }
     if (!rc) {
         double t0 = cli_now();
         if (vw_cache_write(ctx, s.output, cv, cli_pipeline_params(p)))
