@@ -143,6 +143,13 @@ int vw_ctx_threads(const vw_ctx *ctx);
  * exceed it fails with VW_ERR_LIMIT and a message naming the limit. */
 void vw_ctx_set_max_memory(vw_ctx *ctx, size_t bytes);
 size_t vw_ctx_max_memory(const vw_ctx *ctx);
+/* Makes ctx's allocations count against owner's limit and in-use total as
+ * well as its own, so that contexts working side by side (one per thread)
+ * share one budget: owner's memory in use and peak then include theirs.
+ * Call it before allocating through ctx; owner must outlive ctx.  An owner
+ * that shares another's budget passes that one on (one level); NULL
+ * undoes it. */
+void vw_ctx_share_memory(vw_ctx *ctx, vw_ctx *owner);
 /* Bytes currently allocated through the context, and the peak so far. */
 size_t vw_ctx_memory_in_use(const vw_ctx *ctx);
 size_t vw_ctx_memory_peak(const vw_ctx *ctx);

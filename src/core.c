@@ -88,6 +88,14 @@ void vw_ctx_set_threads(vw_ctx *ctx, int threads) { ctx->threads = threads < 0 ?
 int vw_ctx_threads(const vw_ctx *ctx) { return vw__threads(ctx, 0); }
 void vw_ctx_set_max_memory(vw_ctx *ctx, size_t bytes) { ctx->max_memory = bytes; }
 size_t vw_ctx_max_memory(const vw_ctx *ctx) { return ctx->max_memory; }
+
+void vw_ctx_share_memory(vw_ctx *ctx, vw_ctx *owner)
+{
+    /* one level, so that a charge is two counters, never a chain */
+    if (owner && owner->budget)
+        owner = owner->budget;
+    ctx->budget = owner == ctx ? NULL : owner;
+}
 size_t vw_ctx_memory_in_use(const vw_ctx *ctx) { return atomic_load(&ctx->in_use); }
 size_t vw_ctx_memory_peak(const vw_ctx *ctx) { return atomic_load(&ctx->peak); }
 size_t vw_ctx_alloc_count(const vw_ctx *ctx) { return atomic_load(&ctx->nalloc); }
@@ -169,24 +177,87 @@ int vw__mul3(size_t a, size_t b, size_t c, size_t *out)
     return vw__mul(a, b, &t) && vw__mul(t, c, out);
 }
 
-int vw__check_budget(vw_ctx *ctx, size_t size, const char *what)
+/* The limit a context's allocations meet: its own and, when it shares
+ * another's (vw_ctx_share_memory), that one's, which its siblings charge
+ * too.  Reserving is one compare-and-swap per counter, so that contexts
+ * on several threads cannot together pass a limit each checks alone. */
+static int over(vw_ctx *c, size_t size, size_t *used)
 {
-    size_t used = atomic_load(&ctx->in_use), total;
-    if (ctx->max_memory && (!vw__add(used, size, &total) || total > ctx->max_memory))
+    size_t total;
+    *used = atomic_load(&c->in_use);
+    return c->max_memory && (!vw__add(*used, size, &total) || total > c->max_memory);
+}
+
+static int limit_error(vw_ctx *ctx, const vw_ctx *c, size_t size, size_t used, const char *what)
+{
+    if (c != ctx)
         return vw__err(ctx, VW_ERR_LIMIT,
                        "%s needs %zu bytes, which exceeds the memory limit of %zu bytes "
-                       "(%zu already in use)", what, size, ctx->max_memory, used);
+                       "shared with other contexts (%zu already in use)", what, size,
+                       c->max_memory, used);
+    return vw__err(ctx, VW_ERR_LIMIT,
+                   "%s needs %zu bytes, which exceeds the memory limit of %zu bytes "
+                   "(%zu already in use)", what, size, c->max_memory, used);
+}
+
+int vw__check_budget(vw_ctx *ctx, size_t size, const char *what)
+{
+    size_t used;
+    if (over(ctx, size, &used))
+        return limit_error(ctx, ctx, size, used, what);
+    if (ctx->budget && over(ctx->budget, size, &used))
+        return limit_error(ctx, ctx->budget, size, used, what);
     return VW_OK;
 }
 
-static void account(vw_ctx *ctx, size_t add, size_t sub)
+static void raise_peak(vw_ctx *c, size_t now)
 {
-    size_t now = atomic_fetch_add(&ctx->in_use, add) + add;
-    if (sub)
-        now = atomic_fetch_sub(&ctx->in_use, sub) - sub;
-    size_t peak = atomic_load(&ctx->peak);
-    while (now > peak && !atomic_compare_exchange_weak(&ctx->peak, &peak, now))
+    size_t peak = atomic_load(&c->peak);
+    while (now > peak && !atomic_compare_exchange_weak(&c->peak, &peak, now))
         ;
+}
+
+/* Adds size to c's in-use total unless that passes its limit. */
+static int take(vw_ctx *c, size_t size, size_t *used)
+{
+    size_t cur = atomic_load(&c->in_use), total;
+    do {
+        *used = cur;
+        if (!vw__add(cur, size, &total) || (c->max_memory && total > c->max_memory))
+            return 0;
+    } while (!atomic_compare_exchange_weak(&c->in_use, &cur, total));
+    raise_peak(c, total);
+    return 1;
+}
+
+static int reserve(vw_ctx *ctx, size_t size, const char *what)
+{
+    size_t used;
+    if (!take(ctx, size, &used))
+        return limit_error(ctx, ctx, size, used, what);
+    if (ctx->budget && !take(ctx->budget, size, &used)) {
+        atomic_fetch_sub(&ctx->in_use, size);
+        return limit_error(ctx, ctx->budget, size, used, what);
+    }
+    return VW_OK;
+}
+
+static void release(vw_ctx *ctx, size_t size)
+{
+    atomic_fetch_sub(&ctx->in_use, size);
+    if (ctx->budget)
+        atomic_fetch_sub(&ctx->budget->in_use, size);
+}
+
+int vw__charge(vw_ctx *ctx, size_t size, const char *what)
+{
+    return reserve(ctx, size, what);
+}
+
+void vw__uncharge(vw_ctx *ctx, size_t size)
+{
+    if (size)
+        release(ctx, size);
 }
 
 void *vw__malloc(vw_ctx *ctx, size_t size)
@@ -196,18 +267,20 @@ void *vw__malloc(vw_ctx *ctx, size_t size)
         vw__err(ctx, VW_ERR_NOMEM, "out of memory: %zu bytes requested", size);
         return NULL;
     }
-    if (vw__check_budget(ctx, size, "an allocation") != VW_OK)
+    if (reserve(ctx, size, "an allocation") != VW_OK)
         return NULL;
     unsigned char *p = ctx->alloc.malloc_fn(total, ctx->alloc.user);
     if (!p) {
+        release(ctx, size);
         vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
         return NULL;
     }
-    if (misaligned(ctx, p))
+    if (misaligned(ctx, p)) {
+        release(ctx, size);
         return NULL;
+    }
     memcpy(p, &size, sizeof size);
     atomic_fetch_add(&ctx->nalloc, 1);
-    account(ctx, size, 0);
     return p + VW_HDR;
 }
 
@@ -248,7 +321,7 @@ void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
         vw__err(ctx, VW_ERR_NOMEM, "out of memory: %zu bytes requested", size);
         return NULL;
     }
-    if (size > old && vw__check_budget(ctx, size - old, "an allocation") != VW_OK)
+    if (size > old && reserve(ctx, size - old, "an allocation") != VW_OK)
         return NULL;
     unsigned char *p;
     if (ctx->alloc.realloc_fn) {
@@ -258,20 +331,26 @@ void *vw__realloc(vw_ctx *ctx, void *ptr, size_t size)
         p = ctx->alloc.realloc_fn(base, total, ctx->alloc.user);
     } else {
         p = ctx->alloc.malloc_fn(total, ctx->alloc.user);
-        if (p && misaligned(ctx, p))
+        if (p && misaligned(ctx, p)) {
+            if (size > old)
+                release(ctx, size - old);
             return NULL; /* like any failed realloc: the old block stays */
+        }
         if (p) {
             memcpy(p + VW_HDR, ptr, old < size ? old : size);
             ctx->alloc.free_fn(base, ctx->alloc.user);
         }
     }
     if (!p) {
+        if (size > old)
+            release(ctx, size - old);
         vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes", size);
         return NULL;
     }
     memcpy(p, &size, sizeof size);
     atomic_fetch_add(&ctx->nalloc, 1);
-    account(ctx, size, old);
+    if (size < old)
+        release(ctx, old - size);
     return p + VW_HDR;
 }
 
@@ -282,7 +361,7 @@ void vw__free(vw_ctx *ctx, void *ptr)
     unsigned char *base = (unsigned char *)ptr - VW_HDR;
     size_t size;
     memcpy(&size, base, sizeof size);
-    atomic_fetch_sub(&ctx->in_use, size);
+    release(ctx, size);
     ctx->alloc.free_fn(base, ctx->alloc.user);
 }
 

@@ -126,42 +126,159 @@ int vw__read_file(vw_ctx *ctx, const char *path, unsigned char **data, size_t *l
     return VW_OK;
 }
 
-int vw__map_file(vw_ctx *ctx, const char *path, unsigned char **map, size_t *len)
+/* ---- input ---- */
+
+/* Reads n bytes at offset off (off < 0: from the stream's position) into
+ * dst; *got is how many came before the end of the file.  A signal that
+ * interrupts the read is retried unless it interrupted the context. */
+static int read_fd(vw_ctx *ctx, int fd, unsigned char *dst, size_t n, off_t off, size_t *got,
+                   const char *name)
 {
-    (void)ctx;
-    *map = NULL;
-    *len = 0;
-    int fd = open(path, O_RDONLY);
-    if (fd < 0)
-        return VW_ERR_UNSUPPORTED;
-    struct stat st;
-    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size <= 0 ||
-        (uintmax_t)st.st_size > SIZE_MAX) {
-        close(fd);
-        return VW_ERR_UNSUPPORTED;
+    *got = 0;
+    while (*got < n) {
+        size_t want = n - *got > ((size_t)1 << 30) ? (size_t)1 << 30 : n - *got;
+        ssize_t r = off < 0 ? read(fd, dst + *got, want)
+                            : pread(fd, dst + *got, want, off + (off_t)*got);
+        if (r == 0)
+            break;
+        if (r < 0) {
+            if (errno == EINTR && !vw_ctx_interrupted(ctx))
+                continue;
+            if (errno == EINTR)
+                return vw__err(ctx, VW_ERR_INTERRUPTED, "reading %s: interrupted", name);
+            return vw__err(ctx, VW_ERR_IO, "reading %s: %s", name, strerror(errno));
+        }
+        *got += (size_t)r;
     }
-    void *p = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_PRIVATE, fd, 0);
-    close(fd);
-    if (p == MAP_FAILED)
-        return VW_ERR_UNSUPPORTED;
-    *map = p;
-    *len = (size_t)st.st_size;
     return VW_OK;
 }
 
-void vw__unmap_file(unsigned char *map, size_t len)
+static void close_fd(vw_infile *f)
 {
-    if (map)
-        munmap(map, len);
+    if (f->fd >= 0 && f->own_fd)
+        close(f->fd);
+    f->fd = -1;
 }
 
-void vw__drop_pages(const unsigned char *from, const unsigned char *to)
+static int shrank(vw_ctx *ctx, const vw_infile *f, size_t at)
 {
-    long ps = sysconf(_SC_PAGESIZE);
-    if (ps <= 0)
-        return;
-    uintptr_t a = ((uintptr_t)from + (uintptr_t)ps - 1) & ~((uintptr_t)ps - 1);
-    uintptr_t b = (uintptr_t)to & ~((uintptr_t)ps - 1);
-    if (b > a)
-        madvise((void *)a, b - a, MADV_DONTNEED); /* advice: failure changes nothing */
+    return vw__err(ctx, VW_ERR_IO, "reading %s: the file shrank while it was read (it had %zu "
+                   "bytes, it ends at %zu)", f->name, f->len, at);
+}
+
+/* A stream (stdin, a pipe, a device) read to its end into a growing,
+ * counted buffer. */
+static int read_stream(vw_ctx *ctx, vw_infile *f)
+{
+    size_t cap = 0;
+    for (;;) {
+        if (f->len == cap) {
+            size_t ncap = cap ? cap * 2 : (size_t)1 << 20;
+            if (ncap < cap)
+                return vw__err(ctx, VW_ERR_LIMIT, "reading %s: too large", f->name);
+            unsigned char *nb = vw__realloc(ctx, f->buf, ncap);
+            if (!nb)
+                return vw__err_prefix(ctx, "reading %s", f->name);
+            f->buf = nb;
+            cap = ncap;
+        }
+        size_t got;
+        int st = read_fd(ctx, f->fd, f->buf + f->len, cap - f->len, -1, &got, f->name);
+        if (st)
+            return st;
+        if (got == 0)
+            break;
+        f->len += got;
+    }
+    f->loaded = f->len;
+    return VW_OK;
+}
+
+int vw__in_open(vw_ctx *ctx, vw_infile *f, const char *path, const char *name, size_t prefix)
+{
+    memset(f, 0, sizeof *f);
+    f->name = name;
+    int is_stdin = strcmp(path, "-") == 0;
+    f->fd = is_stdin ? STDIN_FILENO : open(path, O_RDONLY);
+    f->own_fd = !is_stdin;
+    if (f->fd < 0) {
+        f->fd = -1;
+        return vw__err(ctx, VW_ERR_IO, "reading %s: %s", name, strerror(errno));
+    }
+    struct stat st;
+    int rc;
+    if (fstat(f->fd, &st) != 0) {
+        rc = vw__err(ctx, VW_ERR_IO, "reading %s: %s", name, strerror(errno));
+    } else if (S_ISDIR(st.st_mode)) {
+        rc = vw__err(ctx, VW_ERR_IO, "reading %s: is a folder", name);
+    } else if (!S_ISREG(st.st_mode)) {
+        rc = read_stream(ctx, f);
+    } else if ((uintmax_t)st.st_size > SIZE_MAX / 2) {
+        rc = vw__err(ctx, VW_ERR_LIMIT, "reading %s: file of %jd bytes is too large", name,
+                     (intmax_t)st.st_size);
+    } else {
+        f->len = (size_t)st.st_size;
+        if (f->len <= prefix) {
+            f->buf = vw__malloc(ctx, f->len ? f->len : 1);
+        } else {
+            /* untouched pages of the reservation are neither memory nor
+             * swap; only what is read is counted */
+            void *p = mmap(NULL, f->len, PROT_READ | PROT_WRITE,
+                           MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+            if (p != MAP_FAILED) {
+                f->buf = p;
+                f->reserved = f->len;
+            } else {
+                vw__err(ctx, VW_ERR_NOMEM, "cannot reserve %zu bytes of address space",
+                        f->len);
+            }
+        }
+        rc = f->buf ? vw__in_load(ctx, f, f->len < prefix ? f->len : prefix)
+                    : vw__err_prefix(ctx, "reading %s", name);
+    }
+    if (rc)
+        vw__in_close(ctx, f);
+    else if (f->loaded == f->len)
+        close_fd(f);
+    return rc;
+}
+
+int vw__in_load(vw_ctx *ctx, vw_infile *f, size_t end)
+{
+    if (end <= f->loaded)
+        return VW_OK;
+    size_t n = end - f->loaded, got;
+    if (f->reserved) {
+        if (vw__charge(ctx, n, "reading the file"))
+            return vw__err_prefix(ctx, "reading %s", f->name);
+        f->charged += n;
+    }
+    int st = read_fd(ctx, f->fd, f->buf + f->loaded, n, (off_t)f->loaded, &got, f->name);
+    if (!st && got < n)
+        st = shrank(ctx, f, f->loaded + got);
+    if (st)
+        return st;
+    f->loaded = end;
+    if (f->loaded == f->len)
+        close_fd(f);
+    return VW_OK;
+}
+
+int vw__in_pread(vw_ctx *ctx, vw_infile *f, void *dst, size_t off, size_t n)
+{
+    size_t got;
+    int st = read_fd(ctx, f->fd, dst, n, (off_t)off, &got, f->name);
+    return st ? st : got < n ? shrank(ctx, f, off + got) : VW_OK;
+}
+
+void vw__in_close(vw_ctx *ctx, vw_infile *f)
+{
+    close_fd(f);
+    if (f->reserved)
+        munmap(f->buf, f->reserved);
+    else
+        vw__free(ctx, f->buf);
+    vw__uncharge(ctx, f->charged);
+    memset(f, 0, sizeof *f);
+    f->fd = -1;
 }

@@ -43,6 +43,9 @@ int vw__gz_plausible(const vw__src *src, size_t compressed, size_t expected)
 int vw__gz_open(vw__gz *gz, const vw__src *src, const unsigned char *in, size_t len)
 {
     memset(gz, 0, sizeof *gz);
+    int st = vw__src_need(src, in, len); /* the compressed bytes, whole */
+    if (st)
+        return st;
     gz->src = *src;
     gz->src.buf = in;
     gz->src.len = len;

@@ -6,6 +6,7 @@
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -67,22 +68,51 @@ int vw__vol_fill(const vw__src *src, vw_volume *vol, const unsigned char *data, 
                        "reading %s: %s: %zux%zux%zu %s voxels need %zu bytes, found %zu",
                        src->name, where, vol->dim[0], vol->dim[1], vol->dim[2],
                        vw_type_name(vol->type), need, avail);
-    if (src->mapped && data >= src->buf && data + need <= src->buf + src->len) {
-        /* out of the file's map a slab at a time, each slab's pages given
-         * back once copied: the file and the volume are not both resident
-         * (otherwise a raw 256^3 f32 volume peaks at twice its size) */
-        const size_t slab = (size_t)4 << 20;
-        for (size_t off = 0; off < need; off += slab) {
-            size_t n1 = need - off < slab ? need - off : slab;
-            memcpy((unsigned char *)vol->data + off, data + off, n1);
-            vw__drop_pages(data + off, data + off + n1);
-        }
+    vw_infile *f = src->file;
+    if (f && data >= f->buf && need <= f->len && data - f->buf <= (ptrdiff_t)(f->len - need) &&
+        (size_t)(data - f->buf) + need > f->loaded) {
+        /* the payload is read from the file straight into the volume:
+         * one copy, and the file and the volume are not both resident */
+        size_t off = (size_t)(data - f->buf);
+        size_t have = off < f->loaded ? f->loaded - off : 0;
+        memcpy(vol->data, data, have);
+        int st = vw__in_pread(src->ctx, f, (unsigned char *)vol->data + have, off + have,
+                              need - have);
+        if (st)
+            return st;
     } else {
         memcpy(vol->data, data, need);
     }
     if (big_endian != vw__host_big_endian())
         vw__swap(vol->data, n, esize);
     return VW_OK;
+}
+
+int vw__src_need(const vw__src *src, const unsigned char *p, size_t n)
+{
+    vw_infile *f = src->file;
+    if (!f || p < f->buf || p > f->buf + f->len || n > (size_t)(f->buf + f->len - p))
+        return VW_OK;
+    return vw__in_load(src->ctx, f, (size_t)(p - f->buf) + n);
+}
+
+int vw__src_header(const vw__src *src, const char *const *ends)
+{
+    vw_infile *f = src->file;
+    if (!f || f->loaded == f->len)
+        return VW_OK;
+    const unsigned char *end = f->buf + f->loaded;
+    for (; *ends; ends++) {
+        size_t n = strlen(*ends);
+        for (const unsigned char *m = f->buf; (size_t)(end - m) >= n; m++) {
+            if (!(m = memchr(m, (*ends)[0], (size_t)(end - m - n) + 1)))
+                break;
+            if (memcmp(m, *ends, n) == 0)
+                return (*ends)[n - 1] == '\n' || memchr(m + n, '\n', (size_t)(end - m - n))
+                           ? VW_OK : vw__in_load(src->ctx, f, f->len);
+        }
+    }
+    return vw__in_load(src->ctx, f, f->len);
 }
 
 int vw__check_spacing(const vw__src *src, const char *field, int axis, double s)
@@ -215,7 +245,7 @@ static const vw__format *path_format(const char *path)
             continue;
         if (vw__format_has_ext(f, path))
             return f;
-        if (f->probe && exists && !dir) {
+        if (f->probe && exists && S_ISREG(st.st_mode)) {
             if (!have_head) {
                 FILE *fp = fopen(path, "rb");
                 if (fp) {
@@ -272,7 +302,7 @@ int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len
         vw_read_opts_init(&def);
         opts = &def;
     }
-    vw__src src = { ctx, buf, len, name ? name : "<memory>", NULL, opts, 0 };
+    vw__src src = { ctx, buf, len, name ? name : "<memory>", NULL, opts, NULL };
     const vw__format *f;
     int st = check_opts(ctx, opts, src.name);
     if (!st)
@@ -280,11 +310,13 @@ int vw_volume_read_mem(vw_ctx *ctx, vw_volume **out, const void *buf, size_t len
     return st ? st : read_src(&src, f, out);
 }
 
+/* What is read of a file before its format is known: every header, and
+ * a small file whole. */
+#define IN_PREFIX ((size_t)1 << 20)
+
 int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read_opts *opts)
 {
     vw_read_opts def;
-    unsigned char *buf;
-    size_t len;
     *out = NULL;
     if (!opts) {
         vw_read_opts_init(&def);
@@ -302,15 +334,12 @@ int vw_volume_read(vw_ctx *ctx, vw_volume **out, const char *path, const vw_read
         f = path_format(path);
     if (f && f->read_path)
         return read_path(ctx, f, out, path, opts);
-    int mapped = vw__map_file(ctx, path, &buf, &len) == VW_OK;
-    if (!mapped && (st = vw__read_file(ctx, path, &buf, &len, 0)))
+    vw_infile in;
+    if ((st = vw__in_open(ctx, &in, path, base_name(path), IN_PREFIX)))
         return st;
-    vw__src src = { ctx, buf, len, base_name(path), path, opts, mapped };
+    vw__src src = { ctx, in.buf, in.len, base_name(path), path, opts, &in };
     st = read_src(&src, f, out);
-    if (mapped)
-        vw__unmap_file(buf, len);
-    else
-        vw__free(ctx, buf);
+    vw__in_close(ctx, &in);
     return st;
 }
 

@@ -20,7 +20,12 @@ typedef struct vw__src {
     const char *name;         /* for messages ("head.nrrd") */
     const char *path;         /* NULL for memory buffers */
     const vw_read_opts *opts; /* never NULL */
-    int mapped;               /* buf is a read-only map of the file (vw__map_file) */
+    /* the file buf belongs to, or NULL (memory: all len bytes are there).
+     * Bytes of the file past file->loaded are not in buf yet: a reader
+     * hands a raw payload to vw__vol_fill, which reads it straight into
+     * the volume, and calls vw__src_need before touching other bytes
+     * there (or vw__src_header for a text header). */
+    vw_infile *file;
 } vw__src;
 
 /* The readers: parse src into a new volume.  Each writes its own errors. */
@@ -112,6 +117,14 @@ int vw__vol_alloc(const vw__src *src, vw_volume **out, const size_t dim[3], vw_t
  * bytes expected and found ("data of N voxels needs M bytes, found K"). */
 int vw__vol_fill(const vw__src *src, vw_volume *vol, const unsigned char *data,
                  size_t avail, int big_endian, const char *where);
+/* Makes sure the bytes p[0, n) of src are in memory (a no-op for memory
+ * buffers and for bytes not from src's file, e.g. detached data). */
+int vw__src_need(const vw__src *src, const unsigned char *p, size_t n);
+/* For a text header that ends at the first of `ends` (e.g. "\n\n"; a
+ * marker that does not end in '\n' means the end of its line): makes sure
+ * the whole header is in memory, reading the whole file if it does not
+ * end within the part already read. */
+int vw__src_header(const vw__src *src, const char *const *ends);
 /* Checks spacing s of axis `axis` (finite, > 0) read from `field`; writes
  * the error if not.  Skipped (VW_OK) when the caller overrides spacing. */
 int vw__check_spacing(const vw__src *src, const char *field, int axis, double s);

@@ -275,7 +275,10 @@ int vw__read_meta(const vw__src *src, vw_volume **out)
     memset(&h, 0, sizeof h);
     h.header_size = -2;
     size_t off = 0;
-    int st = parse_header(src, &h, &off);
+    static const char *const header_end[] = { "ElementDataFile", NULL };
+    int st = vw__src_header(src, header_end);
+    if (!st)
+        st = parse_header(src, &h, &off);
     if (!st)
         st = check_header(src, &h);
     if (st)

@@ -179,6 +179,10 @@ int vw__read_mrc(const vw__src *src, vw_volume **out)
         return st;
     vw_volume *v = *out;
     memcpy(v->spacing, sp, sizeof sp);
+    if (axis[0] == 0 && axis[1] == 1 && axis[2] == 2) /* in x, y, z order already */
+        return vw__vol_fill(src, v, p + off, avail, big, "data");
+    if ((st = vw__src_need(src, p + off, need)))
+        return st;
     /* Permute: file element (c, r, s) goes to the volume index whose
      * x, y, z coordinates are c, r, s placed on axis[0..2]. */
     size_t stride[3] = { 1, dim[0], dim[0] * dim[1] };

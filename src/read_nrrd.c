@@ -485,7 +485,10 @@ static int read_data(const vw__src *src, const nrrd_hdr *h, vw_volume **out, con
                      const unsigned char *p, size_t len)
 {
     size_t esize = vw_type_size(h->type), count, need;
-    int st = skip_lines(src, &p, &len, h->line_skip);
+    /* only a raw payload is read straight into the volume */
+    int st = h->line_skip || h->encoding != ENC_RAW ? vw__src_need(src, p, len) : VW_OK;
+    if (!st)
+        st = skip_lines(src, &p, &len, h->line_skip);
     if (st)
         return st;
     if (!vw__mul3(dim[0], dim[1], dim[2], &count) || !vw__mul(count, esize, &need))
@@ -554,7 +557,10 @@ int vw__read_nrrd(const vw__src *src, vw_volume **out)
     h.endian = -1;
     h.encoding = -1;
     size_t off = 0;
-    int st = parse_header(src, &h, &off);
+    static const char *const header_end[] = { "\n\n", "\n\r\n", NULL };
+    int st = vw__src_header(src, header_end);
+    if (!st)
+        st = parse_header(src, &h, &off);
     if (!st)
         st = check_header(src, &h);
     int axes[3];

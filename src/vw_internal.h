@@ -22,6 +22,9 @@ struct vw_ctx {
     void *warn_user;
     int threads;
     size_t max_memory;
+    /* the context whose limit and in-use total are charged as well (one
+     * level: never itself shared), or NULL (vw_ctx_share_memory) */
+    vw_ctx *budget;
     atomic_size_t in_use;
     atomic_size_t peak;
     atomic_size_t nalloc;
@@ -57,6 +60,11 @@ char *vw__strdup(vw_ctx *ctx, const char *s);
  * (VW_ERR_LIMIT, naming `what`) and returns it if not, else VW_OK.  Use it
  * before work whose size a header promises (e.g. decompression). */
 int vw__check_budget(vw_ctx *ctx, size_t size, const char *what);
+/* Counts `size` bytes the library holds outside the allocator (e.g. pages
+ * of an anonymous mapping) against the memory limit, or fails like
+ * vw__check_budget; vw__uncharge gives them back. */
+int vw__charge(vw_ctx *ctx, size_t size, const char *what);
+void vw__uncharge(vw_ctx *ctx, size_t size);
 
 /* Overflow-checked size arithmetic: return 0 on overflow. */
 int vw__mul(size_t a, size_t b, size_t *out);
@@ -135,15 +143,35 @@ void vw__out_abort(vw_ctx *ctx, vw_outfile *out);
  * `max` bytes (0 = the memory limit, if any); errors name the path. */
 int vw__read_file(vw_ctx *ctx, const char *path, unsigned char **data,
                   size_t *len, size_t max);
-/* The regular file at path mapped read-only (*map, *len > 0), so a reader
- * can copy a volume out of it without a second, heap copy of the file
- * being resident at the same time: vw__drop_pages gives back the pages of
- * a range already read (it is read from the file again if touched).  Not
- * counted against the memory limit (the pages are the file's).  Returns
- * VW_ERR_UNSUPPORTED, with no message, when the file cannot be mapped (an
- * empty file, a pipe, no mmap): read it with vw__read_file instead. */
-int vw__map_file(vw_ctx *ctx, const char *path, unsigned char **map, size_t *len);
-void vw__unmap_file(unsigned char *map, size_t len);
-void vw__drop_pages(const unsigned char *from, const unsigned char *to);
+/* ---- fileio.c: input ----
+ * A file to parse: buf has len bytes, of which [0, loaded) are read.
+ * A regular file larger than a prefix is read lazily: buf is reserved
+ * (anonymous memory, untouched pages cost nothing) and only its first
+ * bytes are read; the rest is read on demand, straight into the
+ * destination where possible (vw__in_pread), so the file and the volume
+ * are never both resident.  Reading with read() rather than a map of the
+ * file: a map turns a file truncated while it is read into SIGBUS, which
+ * a library cannot handle; read() turns it into an error.  Stdin ("-"),
+ * pipes and other streams are read whole.  What is read is counted
+ * against the memory limit. */
+typedef struct vw_infile {
+    int fd;             /* open while [loaded, len) remains to be read, else -1 */
+    int own_fd;         /* 0 for standard input: not closed */
+    unsigned char *buf;
+    size_t len, loaded;
+    size_t reserved;    /* > 0: buf is an anonymous mapping of this size */
+    size_t charged;     /* bytes counted against the memory limit */
+    const char *name;   /* for messages */
+} vw_infile;
+/* Opens path ("-": standard input) and reads its first bytes (at least
+ * `prefix`, all of a file no larger; a stream whole).  Errors name `name`. */
+int vw__in_open(vw_ctx *ctx, vw_infile *f, const char *path, const char *name, size_t prefix);
+/* Makes buf[0, end) read (end <= len).  A file that ends early is an
+ * error: "the file shrank while it was read". */
+int vw__in_load(vw_ctx *ctx, vw_infile *f, size_t end);
+/* Reads n bytes at offset off of the file into dst, bypassing buf: the
+ * bytes [off, off + n) of buf stay unread.  Needs off + n <= len. */
+int vw__in_pread(vw_ctx *ctx, vw_infile *f, void *dst, size_t off, size_t n);
+void vw__in_close(vw_ctx *ctx, vw_infile *f);
 
 #endif
