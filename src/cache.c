@@ -104,6 +104,10 @@ int vw_cache_write(vw_ctx *ctx, const char *path, const vw_classified *cv, const
 int vw_cache_probe(const char *path)
 {
     char magic[8];
+    struct stat sb;
+    /* a FIFO's bytes would be gone for the reader that comes next */
+    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return 0;
     FILE *fp = fopen(path, "rb");
     if (!fp)
         return 0;

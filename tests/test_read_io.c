@@ -291,6 +291,17 @@ static void test_stdin_and_fifo(void **state)
     assert_int_equal(mkfifo(fifo, 0600), 0);
     snprintf(cmd, sizeof cmd, "cat '%s' > '%s' & %s info '%s'", path, fifo, tu_bin(), fifo);
     same_report(path, cmd);
+    /* prep probes its input (cache? .den?) before reading it: not a FIFO's
+     * bytes, or the reader would miss them and wait for more */
+    char vwc[2][700];
+    for (int k = 0; k < 2; k++)
+        snprintf(vwc[k], sizeof vwc[k], "%s.%d.vwc", path, k);
+    snprintf(cmd, sizeof cmd, "cat '%s' > '%s' & timeout 60 %s prep '%s' -o '%s' > /dev/null",
+             path, fifo, tu_bin(), fifo, vwc[0]);
+    assert_int_equal(system(cmd), 0);
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o '%s'", path, vwc[1]), 0);
+    snprintf(cmd, sizeof cmd, "cmp -s '%s' '%s'", vwc[0], vwc[1]);
+    assert_int_equal(system(cmd), 0);
     unlink(fifo);
     snprintf(gz, sizeof gz, "%s", tu_tmp("pipe.gz.nrrd"));
     assert_int_equal(tu_run(NULL, NULL, "phantom sphere --size 40 --gzip -o '%s'", gz), 0);

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 
@@ -182,7 +183,9 @@ void cli_view_default_up(cli_view *v, const char *path)
         return;
     unsigned char buf[1024];
     size_t n = 0;
-    FILE *fp = fopen(path, "rb");
+    struct stat sb;
+    /* not a FIFO's bytes: they would be gone for the reader */
+    FILE *fp = stat(path, &sb) == 0 && S_ISREG(sb.st_mode) ? fopen(path, "rb") : NULL;
     if (fp) {
         n = fread(buf, 1, sizeof buf, fp);
         fclose(fp);
