@@ -267,6 +267,10 @@ typedef struct vw_read_opts {
     int allow_detached;   /* 1 (default): NRRD / MetaImage headers may name
                              a separate data file (relative to the header);
                              0 forbids it (fuzzing, untrusted input) */
+    int allow_outside;    /* 0 (default): such a file must be named by a
+                             relative path inside the header's folder (no
+                             absolute path, no ".." above it); 1 allows any
+                             path */
     /* hints: an output, not an option.  The read never writes this struct
      * but does write the caller's buffer `hints` points to (hints_size
      * bytes), so one vw_read_opts with a hints buffer must not be used by

@@ -126,6 +126,27 @@ int vw__check_spacing(const vw__src *src, const char *field, int axis, double s)
     return VW_OK;
 }
 
+/* 1 if a relative path stays inside its folder: no component ".." takes
+ * it above where it started (symbolic links are not followed here). */
+static int inside_folder(const char *path)
+{
+    if (path[0] == '/')
+        return 0;
+    long depth = 0;
+    for (const char *p = path; *p;) {
+        size_t n = strcspn(p, "/");
+        if (n == 2 && p[0] == '.' && p[1] == '.')
+            depth--;
+        else if (n && !(n == 1 && p[0] == '.'))
+            depth++;
+        if (depth < 0)
+            return 0;
+        p += n;
+        p += *p == '/';
+    }
+    return 1;
+}
+
 int vw__read_detached(const vw__src *src, const char *field, const char *fname,
                       unsigned char **data, size_t *len)
 {
@@ -142,6 +163,12 @@ int vw__read_detached(const vw__src *src, const char *field, const char *fname,
                        "from memory cannot resolve", src->name, field, fname);
     if (!fname[0])
         return vw__err(ctx, VW_ERR_FORMAT, "reading %s: %s: empty file name", src->name, field);
+    if (!src->opts->allow_outside && !inside_folder(fname))
+        return vw__err(ctx, VW_ERR_UNSUPPORTED,
+                       "reading %s: %s: '%s' is outside the header's folder (%s); a header "
+                       "may only name a data file beside or below it unless that is allowed "
+                       "(--allow-outside-data)", src->name, field, fname,
+                       fname[0] == '/' ? "an absolute path" : "'..' leads above it");
     /* relative names are relative to the header's folder */
     const char *slash = strrchr(src->path, '/');
     size_t dirlen = (fname[0] == '/' || !slash) ? 0 : (size_t)(slash - src->path) + 1;

@@ -52,6 +52,14 @@ static void test_every_type_both_orders(void **state)
     vw_ctx_free(ctx);
 }
 
+/* ElementDataFile may not point anywhere: /etc/passwd, ../x */
+static void test_data_file_confined(void **state)
+{
+    (void)state;
+    tr_data_file_confined("NDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\n"
+                          "ElementDataFile = %s\n", "mhd");
+}
+
 /* HeaderSize skips bytes of the data file; -1 takes its last bytes.
  * ElementSize stands in for a missing ElementSpacing; 2-D pads to 3-D. */
 static void test_header_size_and_2d(void **state)
@@ -158,6 +166,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_every_type_both_orders),
+        cmocka_unit_test(test_data_file_confined),
         cmocka_unit_test(test_header_size_and_2d),
         cmocka_unit_test(test_bad_headers),
         cmocka_unit_test(test_bad_spacing),

@@ -89,6 +89,14 @@ static void test_detached_and_skips(void **state)
     vw_ctx_free(ctx);
 }
 
+/* `data file:` may not point anywhere: /etc/passwd, ../x */
+static void test_data_file_confined(void **state)
+{
+    (void)state;
+    tr_data_file_confined("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\n"
+                          "encoding: raw\ndata file: %s\n", "nhdr");
+}
+
 static void test_text_and_hex(void **state)
 {
     (void)state;
@@ -416,6 +424,7 @@ int main(void)
         cmocka_unit_test(test_round_trip_every_type),
         cmocka_unit_test(test_byte_orders_and_encodings),
         cmocka_unit_test(test_detached_and_skips),
+        cmocka_unit_test(test_data_file_confined),
         cmocka_unit_test(test_text_and_hex),
         cmocka_unit_test(test_space_directions_and_squeeze),
         cmocka_unit_test(test_lung1),

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <zlib.h>
 
 static const vw_type tr_types[] = { VW_U8, VW_I8, VW_U16, VW_I16, VW_U32, VW_I32, VW_F32, VW_F64 };
@@ -127,6 +128,51 @@ static inline vw_volume *tr_read(vw_ctx *ctx, const char *path, const vw_read_op
     assert_int_equal(st, VW_OK);
     assert_non_null(v);
     return v;
+}
+
+/* A header (printf format `fmt` with one %s: the data file's name, and
+ * an extension) naming data files inside and outside its folder: inside
+ * ones are read, absolute paths and ".." above the folder refused unless
+ * allow_outside. */
+static inline void tr_data_file_confined(const char *fmt, const char *ext)
+{
+    char dir[600], hdr[700], text[2048], name[700];
+    snprintf(dir, sizeof dir, "%s", tu_mkdir(ext));
+    snprintf(name, sizeof name, "%s/sub", dir);
+    assert_int_equal(mkdir(name, 0700), 0);
+    snprintf(name, sizeof name, "%s/sub/deeper", dir);
+    assert_int_equal(mkdir(name, 0700), 0);
+    const unsigned char d[8] = { 1, 2, 3, 4, 5, 6, 7, 8 };
+    snprintf(name, sizeof name, "%s/out.raw", dir);
+    tu_write(name, d, sizeof d);
+    snprintf(name, sizeof name, "%s/sub/in.raw", dir);
+    tu_write(name, d, sizeof d);
+    char abs_in[700];
+    assert_non_null(realpath(name, abs_in));
+    struct { const char *file; int inside; } cases[] = {
+        { "in.raw", 1 }, { "./in.raw", 1 }, { "deeper/../in.raw", 1 }, { "../out.raw", 0 },
+        { "deeper/../../out.raw", 0 }, { "../sub/in.raw", 0 }, { abs_in, 0 },
+    };
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_read_opts o;
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        snprintf(hdr, sizeof hdr, "%s/sub/h%zu.%s", dir, k, ext);
+        snprintf(text, sizeof text, fmt, cases[k].file);
+        tr_write2(hdr, text, NULL, 0);
+        vw_read_opts_init(&o);
+        if (cases[k].inside) {
+            vw_volume *v = tr_read(ctx, hdr, &o);
+            assert_memory_equal(v->data, d, sizeof d);
+            vw_volume_free(v);
+        } else {
+            tr_fails(hdr, &o, VW_ERR_UNSUPPORTED, "outside the header's folder");
+            o.allow_outside = 1;
+            vw_volume *v = tr_read(ctx, hdr, &o);
+            assert_memory_equal(v->data, d, sizeof d);
+            vw_volume_free(v);
+        }
+    }
+    vw_ctx_free(ctx);
 }
 
 /* Collects warnings for tests that expect one. */

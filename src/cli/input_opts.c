@@ -16,6 +16,8 @@ static cli_opt input_opts[] = {
       "headerless data: dimensions, voxel type (u8 i8 u16 i16 u32 i32 f32 f64), byte order "
       "(little), bytes to skip (0)" },
     { "spacing", "A,B,C", "voxel spacing along x, y, z, replacing the file's" },
+    { "allow-outside-data", NULL, "let a NRRD or MetaImage header name a data file outside "
+                                  "its folder (an absolute path or ../)" },
     { "max-memory", "SIZE", "fail early, with a message, instead of holding more than SIZE "
                             "bytes at once (e.g. 512M, 2G; 0 = no limit; default 3/4 of "
                             "physical memory)" },
@@ -51,6 +53,8 @@ static int input_handle(void *state, const char *name, const char *value)
                                    "e.g. 1,1,2.5", value);
         memcpy(in->ropts.spacing, s, sizeof s);
         in->ropts.spacing_set = 1;
+    } else if (strcmp(name, "allow-outside-data") == 0) {
+        in->ropts.allow_outside = 1;
     } else if (strcmp(name, "max-memory") == 0) {
         size_t bytes;
         if (cli_parse_bytes(value, &bytes))
