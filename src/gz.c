@@ -93,6 +93,7 @@ static int gz_pull(vw__gz *gz, unsigned char *out, size_t n, size_t *got, const 
         int z = inflate(&gz->zs, Z_NO_FLUSH);
         gz->in_pos += in0 - gz->zs.avail_in;
         *got += want - gz->zs.avail_out;
+        gz->out += want - gz->zs.avail_out;
         if (z == Z_STREAM_END) {
             /* another gzip member may follow (gzip files may be concatenated) */
             if (gz->src.len - gz->in_pos >= 3 && vw__is_gzip(gz->src.buf + gz->in_pos, 3)) {
@@ -135,9 +136,21 @@ int vw__gz_skip(vw__gz *gz, size_t n, const char *what)
 
 int vw__gz_finish(vw__gz *gz, const char *what)
 {
-    size_t got;
+    size_t got, declared = gz->out;
+    unsigned char extra[1];
     /* inflating on to the end of the stream makes zlib check the gzip CRC
-     * (or zlib Adler-32); a little trailing data is tolerated unchecked */
+     * (or zlib Adler-32); one byte more than declared is already too many */
+    int st = gz_pull(gz, extra, 1, &got, what);
+    if (!st && got)
+        st = vw__err(gz->src.ctx, VW_ERR_FORMAT,
+                     "reading %s: %s inflates to more than the %zu bytes the header "
+                     "declares", gz->src.name, what, declared);
+    return st;
+}
+
+int vw__gz_finish_partial(vw__gz *gz, const char *what)
+{
+    size_t got;
     return gz_pull(gz, NULL, 65536, &got, what);
 }
 

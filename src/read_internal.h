@@ -151,6 +151,7 @@ typedef struct vw__gz {
     vw__src src;
     z_stream zs;
     size_t in_pos; /* bytes of input consumed */
+    size_t out;    /* bytes inflated so far (read or skipped) */
     int open, done;
 } vw__gz;
 int vw__gz_open(vw__gz *gz, const vw__src *src, const unsigned char *in, size_t len);
@@ -159,9 +160,16 @@ int vw__gz_open(vw__gz *gz, const vw__src *src, const unsigned char *in, size_t 
 int vw__gz_read(vw__gz *gz, void *out, size_t n, const char *what);
 /* Inflates and discards n bytes. */
 int vw__gz_skip(vw__gz *gz, size_t n, const char *what);
-/* Inflates on to the stream's end (within 64 KiB), so that zlib verifies
- * the checksum: corruption inside the data is caught, not read. */
+/* Checks the stream's end: it must end where the bytes read so far
+ * (the size the header declares) do, so that zlib verifies the checksum
+ * (corruption inside the data is caught, not read), and a stream that
+ * inflates further is refused: "gzip data inflates to more than the N
+ * bytes the header declares" (`what` = "gzip data"). */
 int vw__gz_finish(vw__gz *gz, const char *what);
+/* For a stream that holds more than was read (the further volumes of a
+ * 4-D NIfTI): inflates on within 64 KiB, so that a small file's checksum
+ * is still verified, and accepts what follows. */
+int vw__gz_finish_partial(vw__gz *gz, const char *what);
 void vw__gz_close(vw__gz *gz);
 /* Checks that `compressed` bytes can expand to `expected` at all (deflate
  * expands at most about 1032:1): refuses a header whose promised size the

@@ -307,8 +307,9 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
             st = vw__vol_alloc(src, out, ni.dim, ni.type);
         if (!st)
             st = vw__gz_read(&gz, (*out)->data, need, "voxel data");
-        if (!st)
-            st = vw__gz_finish(&gz, "voxel data");
+        if (!st) /* a 4-D file's further volumes follow */
+            st = ni.extra > 1 ? vw__gz_finish_partial(&gz, "voxel data")
+                              : vw__gz_finish(&gz, "voxel data");
         if (!st && ni.big != vw__host_big_endian())
             vw__swap((*out)->data, count, vw_type_size(ni.type));
     } else if (!st && ni.pair) {

@@ -160,6 +160,13 @@ static void test_missing_data_file_and_corrupt_zlib(void **state)
     tr_write2(tu_tmp("zt.mha"), h, z, zn / 3);
     tr_fails(tu_tmp("zt.mha"), NULL, VW_ERR_FORMAT, "zt.mha");
     free(z);
+    /* 4096 bytes where the header declares 8x8x8 = 512 */
+    z = tr_deflate(d, sizeof d, 0, &zn);
+    tr_write2(tu_tmp("zm.mha"), "NDims = 3\nDimSize = 8 8 8\nElementType = MET_UCHAR\n"
+              "CompressedData = True\nElementDataFile = LOCAL\n", z, zn);
+    tr_fails(tu_tmp("zm.mha"), NULL, VW_ERR_FORMAT,
+             "CompressedData inflates to more than the 512 bytes the header declares");
+    free(z);
 }
 
 int main(void)

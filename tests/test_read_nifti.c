@@ -73,6 +73,37 @@ static void write_nii(const char *path, const vw_volume *v, int big, int gz, flo
     free(raw);
 }
 
+/* A .nii.gz must end where its header says: more data is refused, but
+ * a 4-D file's further volumes are what it declares. */
+static void test_gzip_longer_than_declared(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = tr_pattern(ctx, VW_U8, 4, 3, 2);
+    static const float pix[3] = { 1, 1, 1 };
+    unsigned char all[352 + 2 * 24];
+    header(all, v->dim, nii_code(VW_U8), 0, pix, 0, 0);
+    memcpy(all + 352, v->data, 24);
+    memcpy(all + 352 + 24, v->data, 24);
+    size_t zn;
+    unsigned char *z = tr_deflate(all, sizeof all, 1, &zn);
+    tu_write(tu_tmp("more.nii.gz"), z, zn);
+    free(z);
+    tr_fails(tu_tmp("more.nii.gz"), NULL, VW_ERR_FORMAT,
+             "voxel data inflates to more than the 376 bytes the header declares");
+    put16(all + 40, 4, 0); /* dim[0] = 4, dim[4] = 2: two volumes */
+    put16(all + 48, 2, 0);
+    z = tr_deflate(all, sizeof all, 1, &zn);
+    tu_write(tu_tmp("two.nii.gz"), z, zn);
+    free(z);
+    vw_ctx_set_warning_handler(ctx, NULL, NULL);
+    vw_volume *back = tr_read(ctx, tu_tmp("two.nii.gz"), NULL);
+    assert_memory_equal(back->data, v->data, 24);
+    vw_volume_free(back);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 static void test_every_type_both_orders(void **state)
 {
     (void)state;
@@ -322,6 +353,7 @@ static void test_corrupt_gzip(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_gzip_longer_than_declared),
         cmocka_unit_test(test_every_type_both_orders), cmocka_unit_test(test_scaling),
         cmocka_unit_test(test_ch2),                    cmocka_unit_test(test_bad_headers),
         cmocka_unit_test(test_huge_dims),              cmocka_unit_test(test_bad_spacing),

@@ -333,14 +333,30 @@ static void test_gzip_bomb(void **state)
               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 10000 10000 40\n" /* 32-bit too */
               "encoding: gzip\n\n", z, zn);
     tr_fails(tu_tmp("bomb.nrrd"), NULL, VW_ERR_FORMAT, "cannot hold");
-    /* 4 MiB of zeros, header says 8x8x8: only 512 bytes come out */
+    /* 4 MiB of zeros, header says 8x8x8: only 512 bytes (and one more)
+     * come out, and the stream that goes on is refused */
     tr_write2(tu_tmp("more.nrrd"),
               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 8 8 8\nencoding: gzip\n\n", z, zn);
+    tr_fails(tu_tmp("more.nrrd"), NULL, VW_ERR_FORMAT,
+             "gzip data inflates to more than the 512 bytes the header declares");
     vw_ctx *ctx = vw_ctx_new(NULL);
-    vw_volume *v = tr_read(ctx, tu_tmp("more.nrrd"), NULL);
+    vw_volume *v;
+    assert_int_equal(vw_volume_read(ctx, &v, tu_tmp("more.nrrd"), NULL), VW_ERR_FORMAT);
+    assert_true(vw_ctx_memory_peak(ctx) < n);
+    /* with a byte skip, the declared size is both */
+    tr_write2(tu_tmp("more2.nrrd"), "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 8 8 8\n"
+              "encoding: gzip\nbyte skip: 100\n\n", z, zn);
+    tr_fails(tu_tmp("more2.nrrd"), NULL, VW_ERR_FORMAT, "more than the 612 bytes");
+    /* exactly the declared size is fine */
+    size_t en;
+    unsigned char *exact = tr_deflate(zeros, 512, 1, &en);
+    tr_write2(tu_tmp("exact.nrrd"),
+              "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 8 8 8\nencoding: gzip\n\n", exact,
+              en);
+    v = tr_read(ctx, tu_tmp("exact.nrrd"), NULL);
     assert_int_equal(vw_volume_count(v), 512);
     vw_volume_free(v);
-    assert_true(vw_ctx_memory_peak(ctx) < n);
+    free(exact);
     /* and the memory limit holds for a plausible but large promise */
     vw_ctx_set_max_memory(ctx, 1 << 20);
     tr_write2(tu_tmp("lim.nrrd"),
