@@ -8,6 +8,10 @@
 
 #include "vw_internal.h"
 
+#ifndef VW_NO_THREADS
+#include <pthread.h>
+#endif
+
 static void test_memory_limit(void **state)
 {
     (void)state;
@@ -202,6 +206,83 @@ static void test_parallel_for_interrupt(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Contexts that share a budget (vw_ctx_share_memory) cannot pass it
+ * together, though each alone would fit; the owner sees their total. */
+static void test_shared_budget(void **state)
+{
+    (void)state;
+    vw_ctx *owner = vw_ctx_new(NULL), *a = vw_ctx_new(NULL), *b = vw_ctx_new(NULL);
+    vw_ctx_set_max_memory(owner, 1000);
+    vw_ctx_share_memory(a, owner);
+    vw_ctx_share_memory(b, a); /* a's budget is owner's: passed on */
+    void *pa = vw__malloc(a, 600);
+    assert_non_null(pa);
+    assert_null(vw__malloc(b, 600));
+    assert_int_equal(vw_ctx_status(b), VW_ERR_LIMIT);
+    assert_non_null(strstr(vw_ctx_error(b), "shared with other contexts"));
+    assert_int_equal(vw_ctx_memory_in_use(b), 0);
+    void *pb = vw__malloc(b, 300);
+    assert_non_null(pb);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 900);
+    assert_null(vw__malloc(owner, 200));
+    /* realloc charges the difference */
+    assert_null(vw__realloc(b, pb, 500));
+    pb = vw__realloc(b, pb, 100);
+    assert_non_null(pb);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 700);
+    assert_int_equal(vw_ctx_memory_in_use(b), 100);
+    vw__free(a, pa);
+    vw__free(b, pb);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 0);
+    assert_int_equal(vw_ctx_memory_peak(owner), 900);
+    vw_ctx_free(a);
+    vw_ctx_free(b);
+    vw_ctx_free(owner);
+}
+
+/* Two threads allocating through two contexts of one budget: the total
+ * never passes it (the check and the charge are one atomic step). */
+typedef struct { vw_ctx *ctx; int got; } grab_arg;
+static void *grab(void *u)
+{
+    grab_arg *g = u;
+    void *p[64];
+    for (int round = 0; round < 200; round++) {
+        int n = 0;
+        while (n < 64 && (p[n] = vw__malloc_optional(g->ctx, 100)) != NULL)
+            n++;
+        g->got += n;
+        while (n > 0)
+            vw__free(g->ctx, p[--n]);
+    }
+    return NULL;
+}
+
+static void test_shared_budget_threads(void **state)
+{
+    (void)state;
+#ifndef VW_NO_THREADS
+    vw_ctx *owner = vw_ctx_new(NULL);
+    vw_ctx_set_max_memory(owner, 100 * 40);
+    grab_arg g[2];
+    pthread_t t[2];
+    for (int i = 0; i < 2; i++) {
+        g[i].ctx = vw_ctx_new(NULL);
+        g[i].got = 0;
+        vw_ctx_share_memory(g[i].ctx, owner);
+        assert_int_equal(pthread_create(&t[i], NULL, grab, &g[i]), 0);
+    }
+    for (int i = 0; i < 2; i++) {
+        pthread_join(t[i], NULL);
+        assert_true(g[i].got > 0);
+        vw_ctx_free(g[i].ctx);
+    }
+    assert_true(vw_ctx_memory_peak(owner) <= 100 * 40);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 0);
+    vw_ctx_free(owner);
+#endif
+}
+
 /* An allocator that fails every allocation once armed. */
 static void *armed_malloc(size_t n, void *u)
 {
@@ -356,6 +437,8 @@ int main(void)
         cmocka_unit_test(test_parallel_for),
         cmocka_unit_test(test_parallel_for_pool_fails),
         cmocka_unit_test(test_parallel_for_interrupt),
+        cmocka_unit_test(test_shared_budget),
+        cmocka_unit_test(test_shared_budget_threads),
         cmocka_unit_test(test_camera_axis_view),
         cmocka_unit_test(test_camera_oblique_is_similarity),
         cmocka_unit_test(test_channel_count_alias),

@@ -22,6 +22,7 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -188,7 +189,7 @@ typedef struct worker {
     vw_ctx *ctx;
     vw_renderer *rdr;
     vw_image *img;
-    uint8_t *rec;        /* stream record */
+    vw_image *rec;       /* stream record: rec_bytes bytes in rec->data */
     double render_s, write_s;
 } worker;
 
@@ -222,7 +223,7 @@ static int render_frame(void *user, int wi, long k)
     if (st)
         return cli_lib_error(CMD, w->ctx);
     if (r->o->kind == OUT_STREAM) {
-        cli_stream_convert(&r->stream, w->img, w->rec);
+        cli_stream_convert(&r->stream, w->img, w->rec->data);
     } else if (r->o->kind != OUT_GIF) {
         char name[4096];
         if (cli_frame_name(name, sizeof name, r->o->output, k))
@@ -244,7 +245,7 @@ static int emit_frame(void *user, int wi, long k)
         /* the GIF writer's context is used by one emitting thread at a time */
         if (vw_gif_add(r->gif, w->img))
             return cli_lib_error(CMD, r->ctx);
-    } else if (fwrite(w->rec, 1, r->rec_bytes, stdout) != r->rec_bytes) {
+    } else if (fwrite(w->rec->data, 1, r->rec_bytes, stdout) != r->rec_bytes) {
         return cli_fail(CMD, "frame %ld: writing to stdout: %s", k, strerror(errno));
     }
     w->write_s += cli_now() - t0;
@@ -299,6 +300,8 @@ static int workers_new(rotate_run *r, int threads_per_job)
         w->ctx = cli_ctx_new(CMD);
         if (!w->ctx)
             return CLI_FAIL;
+        /* --max-memory is the process's: every job charges the run's budget */
+        vw_ctx_share_memory(w->ctx, r->ctx);
         vw_ctx_set_threads(w->ctx, threads_per_job);
         /* the renderer render makes, shear-warp over the one shared
          * run-length encoding */
@@ -307,8 +310,14 @@ static int workers_new(rotate_run *r, int threads_per_job)
         if (st != VW_OK ||
             vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->color, 8))
             return cli_lib_error(CMD, w->ctx);
-        if (r->streaming && !(w->rec = malloc(r->rec_bytes)))
-            return cli_fail(CMD, "out of memory for a %zu-byte frame", r->rec_bytes);
+        /* the record is a byte buffer; as a one-channel image it is
+         * allocated through the context, so the budget counts it */
+        size_t width = r->rec_bytes < 65536 ? r->rec_bytes : 65536;
+        size_t rows = width ? (r->rec_bytes + width - 1) / width : 0;
+        if (r->streaming && rows > INT_MAX)
+            return cli_fail(CMD, "a frame of %zu bytes is too large", r->rec_bytes);
+        if (r->streaming && vw_image_new(w->ctx, &w->rec, (int)width, (int)rows, 1, 8))
+            return cli_lib_error(CMD, w->ctx);
     }
     return 0;
 }
@@ -320,7 +329,7 @@ static void workers_free(rotate_run *r)
     for (int i = 0; i < r->nworkers; i++) {
         vw_renderer_free(r->w[i].rdr);
         vw_image_free(r->w[i].img);
-        free(r->w[i].rec);
+        vw_image_free(r->w[i].rec);
         vw_ctx_free(r->w[i].ctx);
     }
     free(r->w);
@@ -345,9 +354,7 @@ static void json_string(FILE *fp, const char *s)
 static void print_json(const rotate_run *r, const char *input, long first, long end,
                        const cli_timings *t, double precompute_s, double frames_s, int status)
 {
-    size_t peak = vw_ctx_memory_peak(r->ctx);
-    for (int i = 0; i < r->nworkers; i++)
-        peak += vw_ctx_memory_peak(r->w[i].ctx);
+    size_t peak = vw_ctx_memory_peak(r->ctx); /* the jobs' included: they share it */
     size_t encoding = 0; /* the three run-length encodings (0: ray caster) */
     for (int a = 0; r->rle && a < 3; a++)
         encoding += vw_rle_bytes(r->rle, a);
