@@ -44,7 +44,7 @@ static void test_jobs_within_the_limit(void **state)
     const char *p = strstr(out, "\"memory_peak_bytes\": ");
     assert_non_null(p);
     unsigned long long peak = strtoull(p + strlen("\"memory_peak_bytes\": "), NULL, 10);
-    assert_true(peak > 4 * 256 * 256 * 3); /* the four jobs' images are in it */
+    assert_true(peak > 4 * 256 * 256); /* the four jobs' (gray) images are in it */
     assert_true(peak <= 20u << 20);
     free(out);
     free(err);

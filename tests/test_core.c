@@ -242,6 +242,7 @@ static void test_shared_budget(void **state)
 
 /* Two threads allocating through two contexts of one budget: the total
  * never passes it (the check and the charge are one atomic step). */
+#ifndef VW_NO_THREADS
 typedef struct { vw_ctx *ctx; int got; } grab_arg;
 static void *grab(void *u)
 {
@@ -257,6 +258,7 @@ static void *grab(void *u)
     }
     return NULL;
 }
+#endif
 
 static void test_shared_budget_threads(void **state)
 {
