@@ -202,8 +202,8 @@ int vw__in_open(vw_ctx *ctx, vw_infile *f, const char *path, const char *name, s
     f->fd = is_stdin ? STDIN_FILENO : open(path, O_RDONLY);
     f->own_fd = !is_stdin;
     if (f->fd < 0) {
-        f->fd = -1;
-        return vw__err(ctx, VW_ERR_IO, "reading %s: %s", name, strerror(errno));
+        f->fd = -1; /* the path as given: which file was not found matters */
+        return vw__err(ctx, VW_ERR_IO, "reading %s: %s", path, strerror(errno));
     }
     struct stat st;
     int rc;
