@@ -1,9 +1,12 @@
 /* read_internal.h - what the volume readers (read*.c, gz.c, formats.c)
  * share.
  *
- * Every single-file reader is a parser over a buffer holding the whole
- * file; a file path is known only to resolve detached data files.  That
- * keeps one code path for files and memory (vw_volume_read_mem, fuzzing).
+ * Every single-file reader is a parser over a buffer of the whole file;
+ * a file path is known only to resolve detached data files.  That keeps
+ * one code path for files and memory (vw_volume_read_mem, fuzzing).  Of a
+ * large file only the first bytes are in the buffer at first (see
+ * vw__src.file): the raw payload goes through vw__vol_fill, anything else
+ * past the headers through vw__src_need first.
  * Only readers of several files or of OpenImageIO formats (slice stacks,
  * DICOM series, TIFF pages, VDB) take a path. */
 #ifndef VW_READ_INTERNAL_H
