@@ -143,6 +143,13 @@ int vw_ctx_threads(const vw_ctx *ctx);
  * exceed it fails with VW_ERR_LIMIT and a message naming the limit. */
 void vw_ctx_set_max_memory(vw_ctx *ctx, size_t bytes);
 size_t vw_ctx_max_memory(const vw_ctx *ctx);
+/* Makes ctx's allocations count against owner's limit and in-use total as
+ * well as its own, so that contexts working side by side (one per thread)
+ * share one budget: owner's memory in use and peak then include theirs.
+ * Call it before allocating through ctx; owner must outlive ctx.  An owner
+ * that shares another's budget passes that one on (one level); NULL
+ * undoes it. */
+void vw_ctx_share_memory(vw_ctx *ctx, vw_ctx *owner);
 /* Bytes currently allocated through the context, and the peak so far. */
 size_t vw_ctx_memory_in_use(const vw_ctx *ctx);
 size_t vw_ctx_memory_peak(const vw_ctx *ctx);
@@ -304,6 +311,10 @@ typedef struct vw_read_opts {
     int allow_detached;   /* 1 (default): NRRD / MetaImage headers may name
                              a separate data file (relative to the header);
                              0 forbids it (fuzzing, untrusted input) */
+    int allow_outside;    /* 0 (default): such a file must be named by a
+                             relative path inside the header's folder (no
+                             absolute path, no ".." above it); 1 allows any
+                             path */
     /* hints: an output, not an option.  The read never writes this struct
      * but does write the caller's buffer `hints` points to (hints_size
      * bytes), so one vw_read_opts with a hints buffer must not be used by

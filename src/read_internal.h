@@ -1,9 +1,12 @@
 /* read_internal.h - what the volume readers (read*.c, gz.c, formats.c)
  * share.
  *
- * Every single-file reader is a parser over a buffer holding the whole
- * file; a file path is known only to resolve detached data files.  That
- * keeps one code path for files and memory (vw_volume_read_mem, fuzzing).
+ * Every single-file reader is a parser over a buffer of the whole file;
+ * a file path is known only to resolve detached data files.  That keeps
+ * one code path for files and memory (vw_volume_read_mem, fuzzing).  Of a
+ * large file only the first bytes are in the buffer at first (see
+ * vw__src.file): the raw payload goes through vw__vol_fill, anything else
+ * past the headers through vw__src_need first.
  * Only readers of several files or of OpenImageIO formats (slice stacks,
  * DICOM series, TIFF pages, VDB) take a path. */
 #ifndef VW_READ_INTERNAL_H
@@ -20,7 +23,12 @@ typedef struct vw__src {
     const char *name;         /* for messages ("head.nrrd") */
     const char *path;         /* NULL for memory buffers */
     const vw_read_opts *opts; /* never NULL */
-    int mapped;               /* buf is a read-only map of the file (vw__map_file) */
+    /* the file buf belongs to, or NULL (memory: all len bytes are there).
+     * Bytes of the file past file->loaded are not in buf yet: a reader
+     * hands a raw payload to vw__vol_fill, which reads it straight into
+     * the volume, and calls vw__src_need before touching other bytes
+     * there (or vw__src_header for a text header). */
+    vw_infile *file;
 } vw__src;
 
 /* The readers: parse src into a new volume.  Each writes its own errors. */
@@ -112,6 +120,14 @@ int vw__vol_alloc(const vw__src *src, vw_volume **out, const size_t dim[3], vw_t
  * bytes expected and found ("data of N voxels needs M bytes, found K"). */
 int vw__vol_fill(const vw__src *src, vw_volume *vol, const unsigned char *data,
                  size_t avail, int big_endian, const char *where);
+/* Makes sure the bytes p[0, n) of src are in memory (a no-op for memory
+ * buffers and for bytes not from src's file, e.g. detached data). */
+int vw__src_need(const vw__src *src, const unsigned char *p, size_t n);
+/* For a text header that ends at the first of `ends` (e.g. "\n\n"; a
+ * marker that does not end in '\n' means the end of its line): makes sure
+ * the whole header is in memory, reading the whole file if it does not
+ * end within the part already read. */
+int vw__src_header(const vw__src *src, const char *const *ends);
 /* Checks spacing s of axis `axis` (finite, > 0) read from `field`; writes
  * the error if not.  Skipped (VW_OK) when the caller overrides spacing. */
 int vw__check_spacing(const vw__src *src, const char *field, int axis, double s);
@@ -138,6 +154,7 @@ typedef struct vw__gz {
     vw__src src;
     z_stream zs;
     size_t in_pos; /* bytes of input consumed */
+    size_t out;    /* bytes inflated so far (read or skipped) */
     int open, done;
 } vw__gz;
 int vw__gz_open(vw__gz *gz, const vw__src *src, const unsigned char *in, size_t len);
@@ -146,9 +163,16 @@ int vw__gz_open(vw__gz *gz, const vw__src *src, const unsigned char *in, size_t 
 int vw__gz_read(vw__gz *gz, void *out, size_t n, const char *what);
 /* Inflates and discards n bytes. */
 int vw__gz_skip(vw__gz *gz, size_t n, const char *what);
-/* Inflates on to the stream's end (within 64 KiB), so that zlib verifies
- * the checksum: corruption inside the data is caught, not read. */
+/* Checks the stream's end: it must end where the bytes read so far
+ * (the size the header declares) do, so that zlib verifies the checksum
+ * (corruption inside the data is caught, not read), and a stream that
+ * inflates further is refused: "gzip data inflates to more than the N
+ * bytes the header declares" (`what` = "gzip data"). */
 int vw__gz_finish(vw__gz *gz, const char *what);
+/* For a stream that holds more than was read (the further volumes of a
+ * 4-D NIfTI): inflates on within 64 KiB, so that a small file's checksum
+ * is still verified, and accepts what follows. */
+int vw__gz_finish_partial(vw__gz *gz, const char *what);
 void vw__gz_close(vw__gz *gz);
 /* Checks that `compressed` bytes can expand to `expected` at all (deflate
  * expands at most about 1032:1): refuses a header whose promised size the

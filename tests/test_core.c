@@ -8,6 +8,10 @@
 
 #include "vw_internal.h"
 
+#ifndef VW_NO_THREADS
+#include <pthread.h>
+#endif
+
 static void test_memory_limit(void **state)
 {
     (void)state;
@@ -153,6 +157,132 @@ static void test_parallel_for(void **state)
             assert_int_equal(out[n], (long)(n * n));
     }
     vw_ctx_free(ctx);
+}
+
+typedef struct { long *out; vw_ctx *ctx; } int_arg;
+static void square_then_stop(void *arg, size_t b, size_t e, int w)
+{
+    (void)w;
+    int_arg *a = arg;
+    for (size_t n = b; n < e; n++) {
+        a->out[n] = (long)(n * n);
+        if (n == 100)
+            vw_ctx_interrupt(a->ctx);
+    }
+}
+
+/* The interruptible loop deals no chunk after the interrupt and says so;
+ * the plain one ignores it.  The precompute uses the first, so that an
+ * interrupted classification returns VW_ERR_INTERRUPTED and nothing else. */
+static void test_parallel_for_interrupt(void **state)
+{
+    (void)state;
+    long out[1000];
+    for (int t = 1; t <= 4; t++) {
+        vw_ctx *ctx = vw_ctx_new(NULL);
+        int_arg a = { out, ctx };
+        memset(out, 0, sizeof out);
+        assert_int_equal(vw__parallel_for_int(ctx, t, 1000, 7, square_then_stop, &a),
+                         VW_ERR_INTERRUPTED);
+        assert_int_equal(out[100], 100 * 100);
+        assert_int_equal(out[999], 0); /* at most t - 1 chunks were in flight */
+        assert_int_equal(vw_ctx_status(ctx), VW_ERR_INTERRUPTED);
+        memset(out, 0, sizeof out);
+        assert_int_equal(vw__parallel_for(ctx, t, 1000, 7, square_then_stop, &a), VW_OK);
+        assert_int_equal(out[999], 999L * 999);
+        vw_ctx_free(ctx);
+    }
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_volume *v = NULL;
+    vw_classified *cv = NULL;
+    vw_params p;
+    vw_params_init(&p);
+    assert_int_equal(vw_phantom(ctx, &v, "sphere", 32), VW_OK);
+    vw_ctx_interrupt(ctx);
+    assert_int_equal(vw_classify_volume(ctx, &cv, v, &p), VW_ERR_INTERRUPTED);
+    assert_null(cv);
+    assert_non_null(strstr(vw_ctx_error(ctx), "interrupted"));
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
+/* Contexts that share a budget (vw_ctx_share_memory) cannot pass it
+ * together, though each alone would fit; the owner sees their total. */
+static void test_shared_budget(void **state)
+{
+    (void)state;
+    vw_ctx *owner = vw_ctx_new(NULL), *a = vw_ctx_new(NULL), *b = vw_ctx_new(NULL);
+    vw_ctx_set_max_memory(owner, 1000);
+    vw_ctx_share_memory(a, owner);
+    vw_ctx_share_memory(b, a); /* a's budget is owner's: passed on */
+    void *pa = vw__malloc(a, 600);
+    assert_non_null(pa);
+    assert_null(vw__malloc(b, 600));
+    assert_int_equal(vw_ctx_status(b), VW_ERR_LIMIT);
+    assert_non_null(strstr(vw_ctx_error(b), "shared with other contexts"));
+    assert_int_equal(vw_ctx_memory_in_use(b), 0);
+    void *pb = vw__malloc(b, 300);
+    assert_non_null(pb);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 900);
+    assert_null(vw__malloc(owner, 200));
+    /* realloc charges the difference */
+    assert_null(vw__realloc(b, pb, 500));
+    pb = vw__realloc(b, pb, 100);
+    assert_non_null(pb);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 700);
+    assert_int_equal(vw_ctx_memory_in_use(b), 100);
+    vw__free(a, pa);
+    vw__free(b, pb);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 0);
+    assert_int_equal(vw_ctx_memory_peak(owner), 900);
+    vw_ctx_free(a);
+    vw_ctx_free(b);
+    vw_ctx_free(owner);
+}
+
+/* Two threads allocating through two contexts of one budget: the total
+ * never passes it (the check and the charge are one atomic step). */
+#ifndef VW_NO_THREADS
+typedef struct { vw_ctx *ctx; int got; } grab_arg;
+static void *grab(void *u)
+{
+    grab_arg *g = u;
+    void *p[64];
+    for (int round = 0; round < 200; round++) {
+        int n = 0;
+        while (n < 64 && (p[n] = vw__malloc_optional(g->ctx, 100)) != NULL)
+            n++;
+        g->got += n;
+        while (n > 0)
+            vw__free(g->ctx, p[--n]);
+    }
+    return NULL;
+}
+#endif
+
+static void test_shared_budget_threads(void **state)
+{
+    (void)state;
+#ifndef VW_NO_THREADS
+    vw_ctx *owner = vw_ctx_new(NULL);
+    vw_ctx_set_max_memory(owner, 100 * 40);
+    grab_arg g[2];
+    pthread_t t[2];
+    for (int i = 0; i < 2; i++) {
+        g[i].ctx = vw_ctx_new(NULL);
+        g[i].got = 0;
+        vw_ctx_share_memory(g[i].ctx, owner);
+        assert_int_equal(pthread_create(&t[i], NULL, grab, &g[i]), 0);
+    }
+    for (int i = 0; i < 2; i++) {
+        pthread_join(t[i], NULL);
+        assert_true(g[i].got > 0);
+        vw_ctx_free(g[i].ctx);
+    }
+    assert_true(vw_ctx_memory_peak(owner) <= 100 * 40);
+    assert_int_equal(vw_ctx_memory_in_use(owner), 0);
+    vw_ctx_free(owner);
+#endif
 }
 
 /* An allocator that fails every allocation once armed. */
@@ -308,6 +438,9 @@ int main(void)
         cmocka_unit_test(test_volume_overflow),
         cmocka_unit_test(test_parallel_for),
         cmocka_unit_test(test_parallel_for_pool_fails),
+        cmocka_unit_test(test_parallel_for_interrupt),
+        cmocka_unit_test(test_shared_budget),
+        cmocka_unit_test(test_shared_budget_threads),
         cmocka_unit_test(test_camera_axis_view),
         cmocka_unit_test(test_camera_oblique_is_similarity),
         cmocka_unit_test(test_channel_count_alias),
