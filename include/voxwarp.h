@@ -1002,7 +1002,10 @@ void vw_image_free(vw_image *img);
 /* PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
  * honouring img->stride.  `level` is the zlib level 0..9 (-1 = default 6;
  * 1..3 is much faster for rotation sequences at a few % larger files).
- * vw_png_write is atomic (temporary file in the same folder + rename). */
+ * vw_png_write is atomic (temporary file in the same folder + rename).
+ * For every file writer (PNG, other images, GIF, NRRD, cache): a symbolic
+ * link is followed and its target replaced; a character device or a FIFO
+ * is written in place (not replaced); the path "-" is standard output. */
 int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level);
 /* Writes a PNG through a callback (streaming: a pipe, a socket, memory):
  * write(user, data, n) must consume all n bytes and return 0, or nonzero

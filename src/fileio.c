@@ -3,6 +3,8 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -16,73 +18,220 @@
 _Static_assert(sizeof(off_t) >= 8 && sizeof(ino_t) >= 8,
                "build voxwarp with -D_FILE_OFFSET_BITS=64 (the Makefile does)");
 
-int vw__out_open(vw_ctx *ctx, vw_outfile *out, const char *path)
+/* The name a symbolic link at `path` finally points to (a relative target
+ * is relative to the link's folder), or a copy of path if it is not a
+ * link; a dangling link gives the name to create.  NULL with errno set
+ * (ELOOP after 40 links, as the kernel) or the context's message. */
+static char *follow_links(vw_ctx *ctx, const char *path)
 {
-    size_t n = strlen(path);
-    memset(out, 0, sizeof *out);
-    out->path = vw__strdup(ctx, path);
-    out->tmp = vw__malloc(ctx, n + 16);
-    if (!out->path || !out->tmp) {
-        vw__free(ctx, out->path);
-        vw__free(ctx, out->tmp);
-        return ctx->status;
+    char *cur = vw__strdup(ctx, path);
+    for (int hops = 0; cur; hops++) {
+        struct stat st;
+        if (lstat(cur, &st) != 0 || !S_ISLNK(st.st_mode))
+            return cur;
+        char target[PATH_MAX];
+        ssize_t n = hops == 40 ? -1 : readlink(cur, target, sizeof target - 1);
+        if (n < 0 || (size_t)n >= sizeof target - 1) {
+            int e = hops == 40 ? ELOOP : n < 0 ? errno : ENAMETOOLONG;
+            vw__free(ctx, cur);
+            errno = e;
+            return NULL;
+        }
+        target[n] = 0;
+        const char *slash = strrchr(cur, '/');
+        size_t dir = target[0] == '/' || !slash ? 0 : (size_t)(slash - cur) + 1;
+        char *next = vw__malloc(ctx, dir + (size_t)n + 1);
+        if (next) {
+            memcpy(next, cur, dir);
+            memcpy(next + dir, target, (size_t)n + 1);
+        }
+        vw__free(ctx, cur);
+        cur = next;
     }
-    snprintf(out->tmp, n + 16, "%s.XXXXXX", path);
+    errno = 0; /* out of memory: the context has the message */
+    return NULL;
+}
+
+/* A new empty file with a short name (".vwXXXXXX": a name of NAME_MAX
+ * characters still leaves room) in folder `dir` of length dlen (0: the
+ * current folder).  Returns its descriptor, -1 (errno) or -2 (no memory). */
+static int make_temp(vw_ctx *ctx, vw_outfile *out, const char *dir, size_t dlen)
+{
+    static const char pat[] = ".vwXXXXXX";
+    out->tmp = vw__malloc(ctx, dlen + sizeof pat + 1);
+    if (!out->tmp)
+        return -2; /* the context has the message */
+    memcpy(out->tmp, dir, dlen);
+    if (dlen && dir[dlen - 1] != '/')
+        out->tmp[dlen++] = '/';
+    memcpy(out->tmp + dlen, pat, sizeof pat);
     int fd = mkstemp(out->tmp);
     if (fd < 0) {
         int e = errno;
-        vw__free(ctx, out->path);
         vw__free(ctx, out->tmp);
-        out->path = out->tmp = NULL;
-        return vw__err(ctx, VW_ERR_IO, "writing %s: %s", path, strerror(e));
+        out->tmp = NULL;
+        errno = e;
     }
-    /* mkstemp makes 0600; give the file the usual permissions. */
-    mode_t mask = umask(0);
-    umask(mask);
-    fchmod(fd, 0666 & ~mask);
-    out->fp = fdopen(fd, "wb");
-    if (!out->fp) {
-        int e = errno;
-        close(fd);
-        unlink(out->tmp);
-        vw__free(ctx, out->path);
-        vw__free(ctx, out->tmp);
-        out->path = out->tmp = NULL;
-        return vw__err(ctx, VW_ERR_IO, "writing %s: %s", path, strerror(e));
-    }
-    return VW_OK;
+    return fd;
 }
 
 static void out_release(vw_ctx *ctx, vw_outfile *out)
 {
     vw__free(ctx, out->path);
     vw__free(ctx, out->tmp);
+    vw__free(ctx, out->dest);
     memset(out, 0, sizeof *out);
+}
+
+/* Gives up opening: e is the reason (0: the message is already set). */
+static int out_fail(vw_ctx *ctx, vw_outfile *out, int e)
+{
+    int st = e ? vw__err(ctx, VW_ERR_IO, "writing %s: %s", out->path, strerror(e))
+               : ctx->status;
+    if (out->direct && out->direct != stdout)
+        fclose(out->direct);
+    out_release(ctx, out);
+    return st;
+}
+
+static int out_setup(vw_ctx *ctx, vw_outfile *out, const char *path, int named)
+{
+    memset(out, 0, sizeof *out);
+    int to_stdout = strcmp(path, "-") == 0;
+    out->path = vw__strdup(ctx, to_stdout ? "standard output" : path);
+    if (!out->path)
+        return ctx->status;
+    struct stat st;
+    memset(&st, 0, sizeof st);
+    int have = 0;
+    if (to_stdout) {
+        out->direct = stdout;
+    } else {
+        /* stat follows the links, also the kernel's (/dev/stdout) */
+        have = stat(path, &st) == 0;
+        if (have && S_ISDIR(st.st_mode))
+            return out_fail(ctx, out, EISDIR);
+        if (have && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode))) {
+            /* opening a FIFO waits for its reader, as the shell's > does */
+            int fd = open(path, O_WRONLY | O_NOCTTY | O_CLOEXEC);
+            if (fd < 0 || !(out->direct = fdopen(fd, "wb"))) {
+                int e = errno;
+                if (fd >= 0)
+                    close(fd);
+                return out_fail(ctx, out, e);
+            }
+        } else if (have && !S_ISREG(st.st_mode)) {
+            vw__err(ctx, VW_ERR_IO, "writing %s: not a regular file, character device or FIFO",
+                    path);
+            return out_fail(ctx, out, 0);
+        } else if (!(out->dest = follow_links(ctx, path))) {
+            return out_fail(ctx, out, errno);
+        }
+    }
+    if (out->direct && !named) {
+        out->fp = out->direct;
+        return VW_OK;
+    }
+    int fd;
+    if (out->direct) {
+        const char *dir = getenv("TMPDIR");
+        if (!dir || !*dir)
+            dir = "/tmp";
+        fd = make_temp(ctx, out, dir, strlen(dir));
+    } else {
+        const char *slash = strrchr(out->dest, '/');
+        fd = make_temp(ctx, out, out->dest, slash ? (size_t)(slash - out->dest) + 1 : 0);
+    }
+    if (fd < 0)
+        return out_fail(ctx, out, fd == -2 ? 0 : errno);
+    /* mkstemp makes 0600: a replaced file keeps its permissions, a new one
+     * gets the usual ones */
+    mode_t mask = umask(0);
+    umask(mask);
+    fchmod(fd, have && S_ISREG(st.st_mode) ? st.st_mode & 07777 : 0666 & ~mask);
+    if (named) {
+        close(fd);
+        return VW_OK;
+    }
+    if (!(out->fp = fdopen(fd, "wb"))) {
+        int e = errno;
+        close(fd);
+        unlink(out->tmp);
+        return out_fail(ctx, out, e);
+    }
+    return VW_OK;
+}
+
+int vw__out_open(vw_ctx *ctx, vw_outfile *out, const char *path)
+{
+    return out_setup(ctx, out, path, 0);
+}
+
+int vw__out_open_named(vw_ctx *ctx, vw_outfile *out, const char *path)
+{
+    return out_setup(ctx, out, path, 1);
 }
 
 void vw__out_abort(vw_ctx *ctx, vw_outfile *out)
 {
-    if (out->fp)
+    if (out->fp && out->fp != out->direct)
         fclose(out->fp);
+    if (out->direct && out->direct != stdout)
+        fclose(out->direct);
     if (out->tmp)
         unlink(out->tmp);
     out_release(ctx, out);
 }
 
+/* Copies the finished temporary file into the device, FIFO or stdout. */
+static int copy_out(const char *from, FILE *to)
+{
+    FILE *in = fopen(from, "rb");
+    if (!in)
+        return errno;
+    char buf[65536];
+    size_t n;
+    int e = 0;
+    while (!e && (n = fread(buf, 1, sizeof buf, in)) > 0)
+        if (fwrite(buf, 1, n, to) != n)
+            e = errno ? errno : EIO;
+    if (!e && ferror(in))
+        e = EIO;
+    fclose(in);
+    return e;
+}
+
 int vw__out_commit(vw_ctx *ctx, vw_outfile *out)
 {
     int e = 0;
-    if (fflush(out->fp) != 0 || ferror(out->fp))
-        e = errno ? errno : EIO;
-    if (!e && fsync(fileno(out->fp)) != 0 && errno != EINVAL && errno != EROFS)
+    errno = 0;
+    if (out->fp) {
+        if (fflush(out->fp) != 0 || ferror(out->fp))
+            e = errno ? errno : EIO;
+        if (out->fp != out->direct) {
+            if (!e && fsync(fileno(out->fp)) != 0 && errno != EINVAL && errno != EROFS)
+                e = errno;
+            if (fclose(out->fp) != 0 && !e)
+                e = errno ? errno : EIO;
+        }
+        out->fp = NULL;
+    }
+    if (out->direct) {
+        if (!e && out->tmp)
+            e = copy_out(out->tmp, out->direct);
+        if (out->tmp)
+            unlink(out->tmp);
+        if (!e && (fflush(out->direct) != 0 || ferror(out->direct)))
+            e = errno ? errno : EIO;
+        if (out->direct != stdout && fclose(out->direct) != 0 && !e)
+            e = errno ? errno : EIO;
+        out->direct = NULL;
+    } else if (!e && rename(out->tmp, out->dest) != 0) {
         e = errno;
-    if (fclose(out->fp) != 0 && !e)
-        e = errno ? errno : EIO;
-    out->fp = NULL;
-    if (!e && rename(out->tmp, out->path) != 0)
-        e = errno;
+    }
     if (e) {
-        unlink(out->tmp);
+        if (out->tmp)
+            unlink(out->tmp);
         vw__err(ctx, VW_ERR_IO, "writing %s: %s", out->path, strerror(e));
         out_release(ctx, out);
         return VW_ERR_IO;

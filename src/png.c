@@ -50,9 +50,12 @@ static void glue_free(png_structp png, png_voidp p)
 static void glue_write(png_structp png, png_bytep data, size_t n)
 {
     png_glue *g = png_get_io_ptr(png);
+    errno = 0; /* a reason only if the writer gives one */
     if (g->write(g->user, data, n)) {
+        int e = errno;
         if (!g->status)
-            g->status = vw__err(g->ctx, VW_ERR_IO, "%s %s: write failed", g->doing, g->name);
+            g->status = vw__err(g->ctx, VW_ERR_IO, "%s %s: %s", g->doing, g->name,
+                                e ? strerror(e) : "write failed");
         png_error(png, "write failed");
     }
 }
@@ -129,7 +132,7 @@ int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level)
         return st;
     if ((st = vw__out_open(ctx, &of, path)))
         return st;
-    png_glue g = { ctx, path, "writing", fp_write, of.fp, 0 };
+    png_glue g = { ctx, of.path, "writing", fp_write, of.fp, 0 }; /* "-": standard output */
     st = write_png(&g, img, level);
     if (st) {
         vw__out_abort(ctx, &of);

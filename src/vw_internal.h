@@ -111,17 +111,28 @@ void vw__hist_percentiles(const size_t *h, size_t nb, double off, size_t n, cons
                           int np, double *out);
 
 /* ---- fileio.c: atomic output ---- */
-/* An output file written to "<path>.XXXXXX.tmp" in the same folder and
- * renamed over `path` only by vw__out_commit, so an interrupted or failed
- * write never leaves a partial file and never destroys an existing one. */
+/* An output file.  A regular file (or a new name) is written under a short
+ * temporary name in its folder and renamed over the name only by
+ * vw__out_commit, so an interrupted or failed write never leaves a partial
+ * file and never destroys an existing one; a symbolic link is followed and
+ * its target replaced that way.  A character device (/dev/null) or a FIFO
+ * is written in place, and "-" is standard output: renaming over those
+ * would replace the device or pipe by a regular file. */
 typedef struct vw_outfile {
-    FILE *fp;
-    char *path;
-    char *tmp;
+    FILE *fp;     /* where the caller writes (NULL when opened by name) */
+    char *path;   /* the name in messages */
+    char *tmp;    /* the temporary file, NULL when writing in place */
+    char *dest;   /* what tmp is renamed to (symbolic links followed) */
+    FILE *direct; /* the device, FIFO or stdout written in place */
 } vw_outfile;
 int vw__out_open(vw_ctx *ctx, vw_outfile *out, const char *path);
-/* Flushes, fsyncs, closes and renames.  On any error removes the temporary
- * file and returns the error. */
+/* For writers that need a file name (OpenImageIO): out->tmp is a reserved
+ * empty file to write by name and out->fp is NULL.  When the destination is
+ * written in place, tmp is in $TMPDIR (or /tmp) and vw__out_commit copies it
+ * there. */
+int vw__out_open_named(vw_ctx *ctx, vw_outfile *out, const char *path);
+/* Flushes, fsyncs, closes and renames (or copies).  On any error removes
+ * the temporary file and returns the error. */
 int vw__out_commit(vw_ctx *ctx, vw_outfile *out);
 /* Closes and removes the temporary file (no error possible). */
 void vw__out_abort(vw_ctx *ctx, vw_outfile *out);

@@ -2,13 +2,15 @@
  * extension (PNG through libpng, everything else through OpenImageIO),
  * and animated GIFs for rotation sequences.  Every file is written under
  * a temporary name in the same folder and renamed into place at the end,
- * like vw_png_write, so a failed or interrupted write leaves nothing. */
+ * like vw_png_write, so a failed or interrupted write leaves nothing (a
+ * device, FIFO or "-" gets the finished file copied in, see fileio.c). */
 #include "vw_oiio.h"
 #include "vw_internal.h"
 
 #include <errno.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static const char *extension(const char *path)
@@ -17,26 +19,24 @@ static const char *extension(const char *path)
     return dot && (!slash || dot > slash) && dot[1] ? dot + 1 : NULL;
 }
 
-/* A reserved temporary name next to `path` (created empty by mkstemp, so
- * no other writer can take it); the format library then rewrites it. */
-static int temp_reserve(vw_ctx *ctx, vw_outfile *out, const char *path)
-{
-    int st = vw__out_open(ctx, out, path);
-    if (st)
-        return st;
-    fclose(out->fp);
-    out->fp = NULL;
-    return VW_OK;
-}
-
+/* A reserved temporary name (created empty, so no other writer can take
+ * it); the format library then rewrites it by name. */
 static int temp_finish(vw_ctx *ctx, vw_outfile *out, int status)
 {
-    if (!status && rename(out->tmp, out->path) != 0)
-        status = vw__err(ctx, VW_ERR_IO, "writing %s: %s", out->path, strerror(errno));
-    if (status)
-        unlink(out->tmp);
-    vw__out_abort(ctx, out); /* frees the names; the file is gone or renamed */
-    return status;
+    if (status) {
+        vw__out_abort(ctx, out);
+        return status;
+    }
+    return vw__out_commit(ctx, out); /* renames it, or copies it to a device */
+}
+
+/* Standard output ("-"), a character device or a FIFO: names that need
+ * no extension (/dev/stdout, a pipe); they get PNG. */
+static int in_place(const char *path)
+{
+    struct stat st;
+    return strcmp(path, "-") == 0 ||
+           (stat(path, &st) == 0 && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)));
 }
 
 static int check_image(vw_ctx *ctx, const char *path, const vw_image *img)
@@ -55,6 +55,8 @@ int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
     int st = check_image(ctx, path, img);
     if (st)
         return st;
+    if (!ext && in_place(path))
+        return vw_png_write(ctx, path, img, -1); /* a stream: the default format */
     if (!ext)
         return vw__err(ctx, VW_ERR_ARG, "writing %s: no extension to choose the format by "
                        "(.png, .tif, .exr, .jpg, ...)", path);
@@ -70,7 +72,7 @@ int vw_image_write(vw_ctx *ctx, const char *path, const vw_image *img,
     if (quality > 100)
         quality = 100;
     vw_outfile out;
-    st = temp_reserve(ctx, &out, path);
+    st = vw__out_open_named(ctx, &out, path);
     if (st)
         return st;
     st = vw__oiio_write(ctx, out.tmp, ext, img, quality);
@@ -104,13 +106,11 @@ int vw_gif_open(vw_ctx *ctx, vw_gif **out, const char *path, int width, int heig
     g->width = width;
     g->height = height;
     g->rgb = vw__malloc(ctx, (size_t)width * (size_t)height * 3);
-    int st = g->rgb ? temp_reserve(ctx, &g->out, path) : ctx->status;
+    int st = g->rgb ? vw__out_open_named(ctx, &g->out, path) : ctx->status;
     if (!st) {
         st = vw__oiio_gif_open(ctx, &g->w, g->out.tmp, width, height, fps);
-        if (st) {
-            unlink(g->out.tmp);
+        if (st)
             vw__out_abort(ctx, &g->out);
-        }
     }
     if (st) {
         vw__free(ctx, g->rgb);
@@ -182,7 +182,6 @@ void vw_gif_free(vw_gif *g)
     char saved[VW_ERRLEN];
     snprintf(saved, sizeof saved, "%s", vw_ctx_error(ctx));
     vw__oiio_gif_close(ctx, g->w);
-    unlink(g->out.tmp);
     vw__out_abort(ctx, &g->out);
     vw__free(ctx, g->rgb);
     vw__free(ctx, g);

@@ -3,6 +3,7 @@
 #include "vw_internal.h"
 #include "zalloc.h"
 
+#include <errno.h>
 #include <limits.h>
 #include <string.h>
 
@@ -48,7 +49,8 @@ static int write_gzip(vw_ctx *ctx, FILE *fp, const unsigned char *data, size_t n
             size_t have = sizeof buf - zs.avail_out;
             if (z == Z_STREAM_ERROR || fwrite(buf, 1, have, fp) != have) {
                 deflateEnd(&zs);
-                return vw__err(ctx, VW_ERR_IO, "writing %s: write failed", path);
+                return vw__err(ctx, VW_ERR_IO, "writing %s: %s", path,
+                               errno ? strerror(errno) : "write failed");
             }
         } while (zs.avail_out == 0);
         pos += chunk;
@@ -70,6 +72,7 @@ int vw_volume_write_nrrd(vw_ctx *ctx, const vw_volume *vol, const char *path, in
     int st = vw__out_open(ctx, &of, path);
     if (st)
         return st;
+    errno = 0;
     /* %.17g keeps every double exact through the round trip */
     fprintf(of.fp,
             "NRRD0004\n"
@@ -86,9 +89,10 @@ int vw_volume_write_nrrd(vw_ctx *ctx, const vw_volume *vol, const char *path, in
             vol->spacing[1], vol->spacing[2], vw__host_big_endian() ? "big" : "little",
             gzip ? "gzip" : "raw");
     if (gzip)
-        st = write_gzip(ctx, of.fp, vol->data, bytes, path);
+        st = write_gzip(ctx, of.fp, vol->data, bytes, of.path);
     else if (fwrite(vol->data, 1, bytes, of.fp) != bytes)
-        st = vw__err(ctx, VW_ERR_IO, "writing %s: write failed", path);
+        st = vw__err(ctx, VW_ERR_IO, "writing %s: %s", of.path,
+                     errno ? strerror(errno) : "write failed");
     if (st) {
         vw__out_abort(ctx, &of);
         return st;

@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "vw_internal.h"
 #include "vw_oiio.h"
@@ -255,6 +257,43 @@ static void test_gif_failures_leave_nothing(void **state)
     tu_ctx_done(ctx);
 }
 
+/* A TIFF to a FIFO named out.tif: OpenImageIO writes a file by name, so
+ * the finished file is copied into the FIFO (which stays one); the bytes
+ * read from it are the TIFF a regular write makes. */
+static void test_tiff_to_fifo(void **state)
+{
+    (void)state;
+    if (!vw_have_oiio())
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
+    const char *dir = tu_mkdir("fifo");
+    char fifo[600], got[600], plain[600];
+    snprintf(fifo, sizeof fifo, "%s/out.tif", dir);
+    snprintf(got, sizeof got, "%s/got.tif", tu_tmpdir());
+    snprintf(plain, sizeof plain, "%s/plain.tif", tu_tmpdir());
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    int pid = tu_fifo_drain(fifo, got);
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = make_image(ctx, 20, 10, 3, 8);
+    assert_int_equal(vw_image_write(ctx, fifo, img, NULL), VW_OK);
+    tu_fifo_done(pid);
+    struct stat st;
+    assert_int_equal(lstat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(count_files(dir, ""), 3); /* ".", ".." and the FIFO */
+    assert_int_equal(vw_image_write(ctx, plain, img, NULL), VW_OK);
+    unsigned char *a, *b;
+    size_t na, nb;
+    assert_int_equal(vw__read_file(ctx, got, &a, &na, 0), VW_OK);
+    assert_int_equal(vw__read_file(ctx, plain, &b, &nb, 0), VW_OK);
+    assert_true(na > 100);
+    assert_int_equal(na, nb);
+    assert_memory_equal(a, b, na);
+    vw__free(ctx, a);
+    vw__free(ctx, b);
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+}
+
 static void test_without_oiio(void **state)
 {
     (void)state;
@@ -279,6 +318,7 @@ int main(void)
         cmocka_unit_test(test_jpeg_quality),
         cmocka_unit_test(test_animated_gif),
         cmocka_unit_test(test_gif_failures_leave_nothing),
+        cmocka_unit_test(test_tiff_to_fifo),
         cmocka_unit_test(test_without_oiio),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,7 +1,8 @@
 /* test_output_atomic.c - no lost output: every writer of a file (PNG,
  * NRRD, .vwc cache) that fails part-way (here: a file-size limit, as on a
  * full disk) returns an error, leaves no partial or temporary file, and
- * does not destroy an existing file of the same name. */
+ * does not destroy an existing file of the same name; a FIFO, a device
+ * or a symbolic link is written through, not replaced. */
 #include "testutil.h"
 
 #include <dirent.h>
@@ -132,6 +133,105 @@ static void test_unwritable_folder(void **s)
     vw_ctx_free(ctx);
 }
 
+/* Writing to a FIFO: the bytes go to its reader (a child copying them to
+ * a file), the FIFO stays a FIFO, no temporary file is left. */
+static void check_fifo(int which, const char *name)
+{
+    const char *dir = tu_mkdir(name);
+    char fifo[600], got[600];
+    snprintf(fifo, sizeof fifo, "%s/out", dir);
+    snprintf(got, sizeof got, "%s.got", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    int pid = tu_fifo_drain(fifo, got);
+    assert_int_equal(write_one(which, fifo), VW_OK);
+    tu_fifo_done(pid);
+    struct stat st;
+    assert_int_equal(lstat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(count_entries(dir), 1);
+    /* the reader got the whole file: the same bytes as a regular write */
+    char plain[600];
+    snprintf(plain, sizeof plain, "%s.plain", dir);
+    assert_int_equal(write_one(which, plain), VW_OK);
+    struct stat a, b;
+    assert_int_equal(stat(got, &a), 0);
+    assert_int_equal(stat(plain, &b), 0);
+    assert_true(a.st_size > 1000);
+    assert_int_equal(a.st_size, b.st_size);
+}
+
+static void test_png_fifo(void **s) { (void)s; check_fifo(W_PNG, "png-fifo"); }
+static void test_nrrd_fifo(void **s) { (void)s; check_fifo(W_NRRD, "nrrd-fifo"); }
+static void test_cache_fifo(void **s) { (void)s; check_fifo(W_CACHE, "cache-fifo"); }
+
+/* A symbolic link (relative, in another folder) is followed: the target is
+ * replaced, the link stays a link, no temporary is left in either folder. */
+static void test_symlink_followed(void **s)
+{
+    (void)s;
+    char dir[512], sub[600], target[700], link[700];
+    snprintf(dir, sizeof dir, "%s", tu_mkdir("symlink"));
+    snprintf(sub, sizeof sub, "%s/sub", dir);
+    assert_int_equal(mkdir(sub, 0755), 0);
+    snprintf(target, sizeof target, "%s/target", dir);
+    snprintf(link, sizeof link, "%s/link", sub);
+    tu_write(target, "old", 3);
+    assert_int_equal(symlink("../target", link), 0);
+    assert_int_equal(write_one(W_PNG, link), VW_OK);
+    struct stat st;
+    assert_int_equal(lstat(link, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    assert_int_equal(lstat(target, &st), 0);
+    assert_true(S_ISREG(st.st_mode) && st.st_size > 1000);
+    assert_int_equal(count_entries(dir), 2); /* target and sub */
+    assert_int_equal(count_entries(sub), 1);
+    /* a dangling link creates its target */
+    assert_int_equal(unlink(target), 0);
+    assert_int_equal(write_one(W_NRRD, link), VW_OK);
+    assert_int_equal(lstat(target, &st), 0);
+    assert_true(S_ISREG(st.st_mode) && st.st_size > 1000);
+}
+
+/* A character device is written, not replaced by a regular file. */
+static void test_dev_null(void **s)
+{
+    (void)s;
+    assert_int_equal(write_one(W_PNG, "/dev/null"), VW_OK);
+    assert_int_equal(write_one(W_CACHE, "/dev/null"), VW_OK);
+    struct stat st;
+    assert_int_equal(stat("/dev/null", &st), 0);
+    assert_true(S_ISCHR(st.st_mode));
+}
+
+/* A name of NAME_MAX (255) characters: the temporary name is short. */
+static void test_longest_name(void **s)
+{
+    (void)s;
+    const char *dir = tu_mkdir("long");
+    char name[256], path[1024];
+    memset(name, 'n', 255);
+    name[255] = 0;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    assert_int_equal(write_one(W_PNG, path), VW_OK);
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal(count_entries(dir), 1);
+}
+
+/* A directory is an error naming the file, not a rename over it. */
+static void test_directory(void **s)
+{
+    (void)s;
+    const char *dir = tu_mkdir("isdir");
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img;
+    assert_int_equal(vw_image_new(ctx, &img, 4, 4, 1, 8), VW_OK);
+    assert_int_equal(vw_png_write(ctx, dir, img, 1), VW_ERR_IO);
+    assert_non_null(strstr(vw_ctx_error(ctx), "Is a directory"));
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -139,6 +239,13 @@ int main(void)
         cmocka_unit_test(test_nrrd_full_disk),
         cmocka_unit_test(test_cache_full_disk),
         cmocka_unit_test(test_unwritable_folder),
+        cmocka_unit_test(test_png_fifo),
+        cmocka_unit_test(test_nrrd_fifo),
+        cmocka_unit_test(test_cache_fifo),
+        cmocka_unit_test(test_symlink_followed),
+        cmocka_unit_test(test_dev_null),
+        cmocka_unit_test(test_longest_name),
+        cmocka_unit_test(test_directory),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

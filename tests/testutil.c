@@ -139,3 +139,26 @@ int tu_run(char **out, char **err, const char *fmt, ...)
         return WEXITSTATUS(st);
     return 128 + WTERMSIG(st);
 }
+
+int tu_fifo_drain(const char *fifo, const char *to)
+{
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        alarm(30);
+        FILE *in = fopen(fifo, "rb"), *out = fopen(to, "wb");
+        char buf[4096];
+        size_t n;
+        while (in && out && (n = fread(buf, 1, sizeof buf, in)) > 0)
+            fwrite(buf, 1, n, out);
+        _exit(!in || !out || fclose(out) != 0);
+    }
+    return (int)pid;
+}
+
+void tu_fifo_done(int pid)
+{
+    int ws;
+    assert_int_equal(waitpid((pid_t)pid, &ws, 0), (pid_t)pid);
+    assert_true(WIFEXITED(ws) && WEXITSTATUS(ws) == 0);
+}

@@ -39,6 +39,12 @@ int tu_run(char **out, char **err, const char *fmt, ...) __attribute__((format(p
         print_message("[  REASON  ] %s\n", (why));                             \
         skip();                                                                \
     } while (0)
+/* A child process that copies what it reads from the FIFO `fifo` into the
+ * file `to` (giving up after 30 s, so a writer that never opens the FIFO
+ * fails a test instead of hanging it); tu_fifo_done waits for it and
+ * fails the test unless it copied cleanly. */
+int tu_fifo_drain(const char *fifo, const char *to);
+void tu_fifo_done(int pid);
 /* Path of the voxwarp tool under test. */
 const char *tu_bin(void);
 /* The tool's ELF file, for tests that inspect the binary rather than run

@@ -12,7 +12,7 @@ typedef struct phantom_state {
 
 static const cli_opt phantom_opts[] = {
     { "size", "N", "N x N x N voxels, 2..1024 (default 64)" },
-    { "output", "FILE.nrrd", "where to write (default KIND.nrrd; also -o)" },
+    { "output", "FILE.nrrd", "where to write (default KIND.nrrd; also -o; - for stdout)" },
     { "gzip", NULL, "compress the NRRD data" },
     { NULL, NULL, NULL },
 };

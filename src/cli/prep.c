@@ -11,7 +11,7 @@ typedef struct prep_state {
 } prep_state;
 
 static const cli_opt output_opts[] = {
-    { "output", "FILE.vwc", "the cache file to write (required; also -o)" },
+    { "output", "FILE.vwc", "the cache file to write (required; also -o; - for stdout)" },
     { "threads", "N", "worker threads (default: all cores)" },
     { NULL, NULL, NULL },
 };
@@ -103,7 +103,8 @@ int cmd_prep(int argc, char **argv)
         size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2], visible = 0;
         for (size_t v = 0; v < count; v++)
             visible += cv->data[v * (size_t)(cv->color + 1) + (size_t)cv->color] != 0;
-        printf("%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
+        /* with -o - the cache is on stdout: the summary goes to stderr */
+        fprintf(strcmp(s.output, "-") ? stdout : stderr, "%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
                "%.3f s, classify %.3f s, write %.3f s\n",
                s.output, cv->dim[0], cv->dim[1], cv->dim[2], cv->color == 3 ? "rgb" : "gray",
                100.0 * (double)visible / (double)count, t.load, t.prep, t.classify, t.write);

@@ -13,7 +13,7 @@ typedef struct render_args {
 
 static const cli_opt render_own_opts[] = {
     { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
-                           "with OpenImageIO" },
+                           "with OpenImageIO; - for PNG on stdout" },
     { "json", NULL, "print the time of each phase (seconds) as one JSON object" },
     { NULL, NULL, NULL },
 };
@@ -99,6 +99,10 @@ int cmd_render(int argc, char **argv)
         cli_pipeline_free(p);
         return cli_usage_error(CMD, npos != 1 ? "expected one input file; see --help"
                                               : "no output: give -o FILE.png");
+    }
+    if (ra.json && strcmp(ra.output, "-") == 0) {
+        cli_pipeline_free(p);
+        return cli_usage_error(CMD, "--json cannot share stdout with the image of -o -");
     }
 
     vw_ctx *ctx = cli_ctx_new(CMD);

@@ -1,0 +1,173 @@
+/* test_cli_output.c - where the tool's output goes: "-o -" (stdout) for
+ * every command that writes one file, FIFOs, devices and symbolic links
+ * written through (not replaced), the longest file names. */
+#include "testutil.h"
+
+#include <dirent.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static char phantom[512];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(phantom, sizeof phantom, "%s", tu_tmp("sphere.nrrd"));
+    return tu_run(NULL, NULL, "phantom sphere --size 20 -o '%s'", phantom) == 0 ? 0 : -1;
+}
+
+static unsigned char *slurp(const char *path, size_t *n)
+{
+    unsigned char *data;
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long len = ftell(fp);
+    rewind(fp);
+    data = malloc((size_t)len + 1);
+    assert_int_equal(fread(data, 1, (size_t)len, fp), (size_t)len);
+    fclose(fp);
+    *n = (size_t)len;
+    return data;
+}
+
+/* The same bytes with -o - as with -o FILE. */
+static void same_as_file(const char *cmd, const char *ext)
+{
+    char file[600], piped[700];
+    snprintf(file, sizeof file, "%s", tu_tmp(ext));
+    snprintf(piped, sizeof piped, "%s.stdout", file);
+    assert_int_equal(tu_run(NULL, NULL, "%s -o '%s'", cmd, file), 0);
+    /* tu_run appends its own redirections: they go to the (exit) */
+    assert_int_equal(tu_run(NULL, NULL, "%s -o - > '%s'; (exit $?)", cmd, piped), 0);
+    size_t a, b;
+    unsigned char *x = slurp(file, &a), *y = slurp(piped, &b);
+    assert_true(a > 100);
+    assert_int_equal(a, b);
+    assert_memory_equal(x, y, a);
+    free(x);
+    free(y);
+}
+
+static void test_stdout(void **state)
+{
+    (void)state;
+    char cmd[700];
+    same_as_file("phantom shells --size 16", "p.nrrd");
+    snprintf(cmd, sizeof cmd, "render '%s' --size 32", phantom);
+    same_as_file(cmd, "r.png");
+    snprintf(cmd, sizeof cmd, "prep '%s'", phantom);
+    same_as_file(cmd, "c.vwc");
+    /* prep's summary goes to stderr then, render --json is refused */
+    char errfile[600], *err;
+    snprintf(errfile, sizeof errfile, "%s", tu_tmp("prep.err"));
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o - >/dev/null 2>'%s'; (exit $?)", phantom,
+                            errfile), 0);
+    size_t n;
+    char *msg = (char *)slurp(errfile, &n);
+    msg[n] = 0;
+    assert_non_null(strstr(msg, "20x20x20 gray"));
+    free(msg);
+    assert_int_equal(tu_run(NULL, &err, "render '%s' --json -o - > /dev/null", phantom), 2);
+    assert_non_null(strstr(err, "--json cannot share stdout"));
+    free(err);
+}
+
+/* A FIFO gets the image through it (a reader in the background), and
+ * stays a FIFO; /dev/null stays a character device. */
+static void test_fifo_and_device(void **state)
+{
+    (void)state;
+    const char *dir = tu_mkdir("fifo");
+    char fifo[600], got[600];
+    snprintf(fifo, sizeof fifo, "%s/view", dir);
+    snprintf(got, sizeof got, "%s/got.png", tu_tmpdir());
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    /* the reader gives up after 30 s, so a tool that never opens the FIFO
+     * fails the test instead of hanging it */
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 24 -o '%s' & "
+                            "timeout 30 cat '%s' > '%s'; wait $!",
+                            phantom, fifo, fifo, got), 0);
+    struct stat st;
+    assert_int_equal(lstat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img;
+    assert_int_equal(vw_png_read(ctx, &img, got), VW_OK);
+    assert_int_equal(img->width, 24);
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 8 -o /dev/null", phantom), 0);
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o /dev/null", phantom), 0);
+    assert_int_equal(stat("/dev/null", &st), 0);
+    assert_true(S_ISCHR(st.st_mode));
+}
+
+static int entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        n += strcmp(e->d_name, ".") && strcmp(e->d_name, "..");
+    closedir(d);
+    return n;
+}
+
+/* -o LINK writes the link's target; the link stays. */
+static void test_symlink(void **state)
+{
+    (void)state;
+    const char *d = tu_mkdir("link");
+    char dir[512], target[600], link[600];
+    snprintf(dir, sizeof dir, "%s", d);
+    snprintf(target, sizeof target, "%s/real.vwc", dir);
+    snprintf(link, sizeof link, "%s/link.vwc", dir);
+    tu_write(target, "old", 3);
+    assert_int_equal(symlink("real.vwc", link), 0);
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o '%s'", phantom, link), 0);
+    struct stat st;
+    assert_int_equal(lstat(link, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_classified *cv;
+    assert_int_equal(vw_cache_read(ctx, &cv, target, NULL, 0), VW_OK);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+    assert_int_equal(entries(dir), 2);
+}
+
+/* A 255-character name (NAME_MAX) for each writer. */
+static void test_longest_name(void **state)
+{
+    (void)state;
+    const char *d = tu_mkdir("long");
+    char dir[512], base[256], path[1024];
+    snprintf(dir, sizeof dir, "%s", d);
+    memset(base, 'x', 251);
+    base[251] = 0;
+    snprintf(path, sizeof path, "%s/%s.png", dir, base);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 8 -o '%s'", phantom, path), 0);
+    snprintf(path, sizeof path, "%s/%s.vwc", dir, base);
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o '%s'", phantom, path), 0);
+    base[250] = 0;
+    snprintf(path, sizeof path, "%s/%s.nrrd", dir, base);
+    assert_int_equal(tu_run(NULL, NULL, "phantom ramp --size 8 -o '%s'", path), 0);
+    assert_int_equal(entries(dir), 3);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_stdout),
+        cmocka_unit_test(test_fifo_and_device),
+        cmocka_unit_test(test_symlink),
+        cmocka_unit_test(test_longest_name),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
