@@ -52,7 +52,8 @@ void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups);
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 int cli_fail(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* Reports a library error: "voxwarp CMD: <ctx message>", returns CLI_FAIL,
- * or CLI_SIGINT / CLI_SIGTERM when the error is an interruption. */
+ * or cli_signal_status() after a signal (nothing printed after SIGPIPE:
+ * the output's reader went away). */
 int cli_lib_error(const char *cmd, vw_ctx *ctx);
 
 /* Value parsers: return 0 on success, -1 if `s` is not entirely valid. */
@@ -63,10 +64,14 @@ int cli_parse_doubles(const char *s, double *out, int n);
 /* "WxH" (also "N" for NxN). */
 int cli_parse_size(const char *s, int *w, int *h);
 
-/* Signals: after cli_install_signals(ctx), SIGINT / SIGTERM interrupt the
- * context's work; cli_signal_status() gives 130 / 143 (0 if none). */
+/* Signals: after cli_install_signals(ctx), SIGHUP, SIGINT, SIGPIPE,
+ * SIGALRM, SIGTERM, SIGUSR1/2, SIGXCPU and SIGXFSZ interrupt the context's
+ * work; cli_signal_status() gives 128 + the signal (0 if none), the status
+ * a shell shows for a process killed by it.  cli_pipe_closed(): the signal
+ * was SIGPIPE (the reader of stdout went away). */
 void cli_install_signals(vw_ctx *ctx);
 int cli_signal_status(void);
+int cli_pipe_closed(void);
 
 /* A new context with the CLI's warning handler ("voxwarp: warning: ..."). */
 vw_ctx *cli_ctx_new(const char *cmd);

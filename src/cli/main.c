@@ -57,7 +57,7 @@ static void usage(FILE *fp)
             "Run 'voxwarp COMMAND --help' for a command's options and examples.\n"
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
-            "130 / 143 interrupted by SIGINT / SIGTERM.\n");
+            "128 + N stopped by signal N (130 SIGINT, 141 SIGPIPE, 143 SIGTERM, ...).\n");
 }
 
 int main(int argc, char **argv)

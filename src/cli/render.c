@@ -42,7 +42,7 @@ static void help(const cli_group *g, int ng)
     cli_print_groups(stdout, g, ng);
     printf("\n"
            "Exit status: 0 written, 1 input or runtime error, 2 usage error,\n"
-           "130 / 143 interrupted (no partial file is left).\n"
+           "128 + N stopped by signal N, e.g. 130 SIGINT (no partial file is left).\n"
            "\n"
            "Examples:\n"
            "  voxwarp render head.nrrd --preset ct-skin -o head.png\n"

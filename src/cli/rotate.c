@@ -178,8 +178,8 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
             "      --frame-range {}/4 -o 'f_%%04d.png'     # 4 pieces, 4 processes\n"
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
-            "130 / 143 interrupted by SIGINT / SIGTERM (after the frames in flight are\n"
-            "written; no partial file remains).\n");
+            "128 + N stopped by signal N, e.g. 130 SIGINT, 143 SIGTERM (after the frames\n"
+            "in flight are written; no partial file remains).\n");
 }
 
 /* ---- the run ---- */

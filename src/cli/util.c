@@ -124,6 +124,8 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
 
 int cli_fail(const char *cmd, const char *fmt, ...)
 {
+    if (cli_pipe_closed())
+        return CLI_FAIL; /* quietly, as cli_lib_error */
     va_list ap;
     va_start(ap, fmt);
     fprintf(stderr, "voxwarp %s: ", cmd);
@@ -135,13 +137,15 @@ int cli_fail(const char *cmd, const char *fmt, ...)
 
 int cli_lib_error(const char *cmd, vw_ctx *ctx)
 {
-    int st = vw_ctx_status(ctx);
-    fprintf(stderr, "voxwarp %s: %s\n", cmd, vw_ctx_error(ctx));
-    if (st == VW_ERR_INTERRUPTED) {
-        int s = cli_signal_status();
-        return s ? s : CLI_SIGINT;
-    }
-    return CLI_FAIL;
+    int st = vw_ctx_status(ctx), sig = cli_signal_status();
+    /* a closed pipe ends the output quietly, as for other tools in a
+     * pipeline; other errors after a signal (a write cut short by
+     * SIGXFSZ) are the signal's doing: its status */
+    if (!cli_pipe_closed())
+        fprintf(stderr, "voxwarp %s: %s\n", cmd, vw_ctx_error(ctx));
+    if (sig)
+        return sig;
+    return st == VW_ERR_INTERRUPTED ? CLI_SIGINT : CLI_FAIL;
 }
 
 int cli_parse_double(const char *s, double *out)
@@ -222,20 +226,33 @@ static void on_signal(int sig)
         vw_ctx_interrupt(signal_ctx);
 }
 
+/* The signals whose default action ends the process without a core dump
+ * and that a terminal, a pipe, a batch scheduler or a resource limit sends:
+ * each stops the work the way Ctrl-C does, so no temporary file is left
+ * (killed by the default action, a writer would leave its temporary). */
+static const int stop_signals[] = { SIGHUP, SIGINT, SIGPIPE, SIGALRM, SIGTERM,
+                                    SIGUSR1, SIGUSR2, SIGXCPU, SIGXFSZ };
+
 void cli_install_signals(vw_ctx *ctx)
 {
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
+    sa.sa_handler = on_signal; /* no SA_RESTART: a blocked open() returns */
     sigemptyset(&sa.sa_mask);
     signal_ctx = ctx;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    for (size_t i = 0; i < sizeof stop_signals / sizeof stop_signals[0]; i++)
+        sigaction(stop_signals[i], &sa, NULL);
 }
 
 int cli_signal_status(void)
 {
-    return signal_seen == SIGINT ? CLI_SIGINT : signal_seen == SIGTERM ? CLI_SIGTERM : 0;
+    int sig = signal_seen;
+    return sig ? 128 + sig : 0;
+}
+
+int cli_pipe_closed(void)
+{
+    return signal_seen == SIGPIPE;
 }
 
 static void cli_warn(const char *msg, void *user)
