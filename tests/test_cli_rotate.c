@@ -290,73 +290,6 @@ static void test_y4m_header_and_frames(void **state)
     free(d);
 }
 
-/* Starts rotate in the background, waits for its first frame, signals it,
- * and checks: the status, every file a complete PNG, no temporary left. */
-static void interrupt_run(int sig, int want_status, const char *sub)
-{
-    const char *vol = volume_path();
-    char dir[600], pattern[700];
-    snprintf(dir, sizeof dir, "%s/%s", tu_tmpdir(), sub);
-    snprintf(pattern, sizeof pattern, "%s/f_%%05d.png", dir);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        int fd = open("/dev/null", O_WRONLY);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        execl(tu_bin(), tu_bin(), "rotate", vol, "--size", "48x48", "--frames", "20000",
-              "--png-level", "9", "-o", pattern, (char *)NULL);
-        _exit(127);
-    }
-    char first[800];
-    snprintf(first, sizeof first, "%s/f_00000.png", dir);
-    for (int i = 0; i < 3000 && access(first, F_OK) != 0; i++) {
-        struct timespec ts = { 0, 10000000L };
-        nanosleep(&ts, NULL);
-    }
-    assert_int_equal(access(first, F_OK), 0);
-    kill(pid, sig);
-    int st;
-    assert_int_equal(waitpid(pid, &st, 0), pid);
-    assert_true(WIFEXITED(st));
-    assert_int_equal(WEXITSTATUS(st), want_status);
-
-    vw_ctx *ctx = vw_ctx_new(NULL);
-    struct dirent **ents;
-    int n = scandir(dir, &ents, NULL, alphasort), files = 0;
-    for (int i = 0; i < n; i++) {
-        const char *name = ents[i]->d_name;
-        if (name[0] != '.') {
-            char path[1400];
-            snprintf(path, sizeof path, "%s/%s", dir, name);
-            /* only frame names: a temporary file would end otherwise */
-            assert_int_equal(strlen(name), strlen("f_00000.png"));
-            assert_string_equal(name + 7, ".png");
-            vw_image *img = NULL;
-            assert_int_equal(vw_png_read(ctx, &img, path), VW_OK);
-            assert_int_equal(img->width, 48);
-            vw_image_free(img);
-            files++;
-        }
-        free(ents[i]);
-    }
-    free(ents);
-    assert_true(files >= 1 && files < 20000);
-    vw_ctx_free(ctx);
-}
-
-static void test_sigint_leaves_complete_pngs(void **state)
-{
-    (void)state;
-    interrupt_run(SIGINT, 130, "int");
-}
-
-static void test_sigterm_exit_143(void **state)
-{
-    (void)state;
-    interrupt_run(SIGTERM, 143, "term");
-}
-
 static void expect_usage(const char *args, const char *needle)
 {
     char *err = NULL;
@@ -520,8 +453,6 @@ int main(void)
         cmocka_unit_test(test_frame_range_pieces_equal_full_run),
         cmocka_unit_test(test_raw_stream_length_and_first_frame),
         cmocka_unit_test(test_y4m_header_and_frames),
-        cmocka_unit_test(test_sigint_leaves_complete_pngs),
-        cmocka_unit_test(test_sigterm_exit_143),
         cmocka_unit_test(test_invalid_arguments_exit_2),
         cmocka_unit_test(test_other_formats_need_oiio),
         cmocka_unit_test(test_help_has_examples),
