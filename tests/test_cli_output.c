@@ -1,13 +1,17 @@
 /* test_cli_output.c - where the tool's output goes: "-o -" (stdout) for
  * every command that writes one file, FIFOs, devices and symbolic links
- * written through (not replaced), the longest file names. */
+ * written through (not replaced), the longest file names, write errors on
+ * stdout and a reader of stdout that goes away. */
 #include "testutil.h"
 
 #include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 static char phantom[512];
@@ -161,6 +165,87 @@ static void test_longest_name(void **state)
     assert_int_equal(entries(dir), 3);
 }
 
+/* Runs the tool with stdout going to `to`; *err gets its stderr. */
+static int run_to(const char *to, char **err, const char *args)
+{
+    char errfile[600];
+    static int serial;
+    snprintf(errfile, sizeof errfile, "%s/to%d.err", tu_tmpdir(), serial++);
+    /* tu_run appends its own redirections: they go to the (exit) */
+    int st = tu_run(NULL, NULL, "%s >'%s' 2>'%s'; (exit $?)", args, to, errfile);
+    size_t n;
+    *err = (char *)slurp(errfile, &n);
+    (*err)[n] = 0;
+    return st;
+}
+
+/* A full disk under stdout is an error with a message, for every command
+ * (results are flushed at exit, after the command has returned). */
+static void test_stdout_full(void **state)
+{
+    (void)state;
+    if (access("/dev/full", W_OK) != 0)
+        tu_skip("no /dev/full");
+    char args[4][700];
+    snprintf(args[0], sizeof args[0], "info '%s'", phantom);
+    snprintf(args[1], sizeof args[1], "info --json '%s'", phantom);
+    snprintf(args[2], sizeof args[2], "render --json '%s' --size 8 -o '%s'", phantom,
+             tu_tmp("full.png"));
+    snprintf(args[3], sizeof args[3], "version");
+    const char *cmd[4] = { "info", "info", "render", "version" };
+    for (int i = 0; i < 4; i++) {
+        char *err, want[128];
+        int st = run_to("/dev/full", &err, args[i]);
+        snprintf(want, sizeof want, "voxwarp %s: writing standard output: No space left on "
+                 "device\n", cmd[i]);
+        if (st != 1 || strcmp(err, want) != 0)
+            fail_msg("%s > /dev/full: status %d, stderr '%s'", args[i], st, err);
+        free(err);
+    }
+    char *err;
+    assert_int_equal(run_to("/dev/full", &err, "--help"), 1);
+    assert_string_equal(err, "voxwarp: writing standard output: No space left on device\n");
+    free(err);
+}
+
+/* A reader that goes away (head -c 100) stops a stream with the documented
+ * status 141 (128 + SIGPIPE), having stopped cleanly rather than been
+ * killed by the signal (which a shell's $? would not tell apart). */
+static void test_stream_reader_gone(void **state)
+{
+    (void)state;
+    const char *kind[2] = { "--y4m", "--raw" };
+    for (int i = 0; i < 2; i++) {
+        int fds[2];
+        assert_int_equal(pipe(fds), 0);
+        pid_t pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            int null = open("/dev/null", O_WRONLY);
+            dup2(fds[1], 1);
+            dup2(null, 2);
+            close(fds[0]);
+            signal(SIGPIPE, SIG_DFL);
+            execl(tu_bin(), tu_bin(), "rotate", phantom, "--frames", "200", "--size", "64",
+                  kind[i], "-o", "-", (char *)NULL);
+            _exit(127);
+        }
+        close(fds[1]);
+        char buf[100];
+        size_t got = 0;
+        ssize_t n;
+        while (got < sizeof buf && (n = read(fds[0], buf + got, sizeof buf - got)) > 0)
+            got += (size_t)n;
+        assert_int_equal(got, sizeof buf);
+        close(fds[0]);
+        int ws;
+        assert_int_equal(waitpid(pid, &ws, 0), pid);
+        if (!WIFEXITED(ws))
+            fail_msg("rotate %s: killed by signal %d", kind[i], WTERMSIG(ws));
+        assert_int_equal(WEXITSTATUS(ws), 141);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -168,6 +253,8 @@ int main(void)
         cmocka_unit_test(test_fifo_and_device),
         cmocka_unit_test(test_symlink),
         cmocka_unit_test(test_longest_name),
+        cmocka_unit_test(test_stdout_full),
+        cmocka_unit_test(test_stream_reader_gone),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -1,4 +1,6 @@
 /* main.c - voxwarp: dispatch to one subcommand per file. */
+#include <errno.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -60,6 +62,24 @@ static void usage(FILE *fp)
             "128 + N stopped by signal N (130 SIGINT, 141 SIGPIPE, 143 SIGTERM, ...).\n");
 }
 
+/* Results on stdout reach the file or pipe when the stream is flushed,
+ * mostly at the end: a full disk shows up only here, after the command has
+ * returned, so every command's status passes through this check.  A closed
+ * pipe (with SIGPIPE caught) keeps the signal's status, silently. */
+static int close_stdout(const char *cmd, int rc)
+{
+    int earlier = ferror(stdout);
+    errno = 0;
+    int e = fclose(stdout) != 0 ? (errno ? errno : EIO) : 0;
+    if (!earlier && !e)
+        return rc;
+    if (e == EPIPE || cli_pipe_closed())
+        return rc ? rc : cli_signal_status() ? cli_signal_status() : 128 + SIGPIPE;
+    fprintf(stderr, "voxwarp%s%s: writing standard output: %s\n", cmd ? " " : "", cmd ? cmd : "",
+            e ? strerror(e) : "write error");
+    return rc ? rc : CLI_FAIL;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -69,15 +89,15 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
         strcmp(argv[1], "help") == 0) {
         usage(stdout);
-        return CLI_OK;
+        return close_stdout(NULL, CLI_OK);
     }
     if (strcmp(argv[1], "--version") == 0) {
         printf("voxwarp %s\n", vw_version());
-        return CLI_OK;
+        return close_stdout(NULL, CLI_OK);
     }
     for (size_t c = 0; c < ncommands; c++)
         if (strcmp(argv[1], commands[c].name) == 0)
-            return commands[c].run(argc - 1, argv + 1);
+            return close_stdout(commands[c].name, commands[c].run(argc - 1, argv + 1));
     fprintf(stderr, "voxwarp: unknown command '%s'; commands:", argv[1]);
     for (size_t c = 0; c < ncommands; c++)
         fprintf(stderr, " %s", commands[c].name);
