@@ -122,7 +122,9 @@ typedef struct vw_ctx vw_ctx;
 vw_ctx *vw_ctx_new(const vw_allocator *alloc);
 void vw_ctx_free(vw_ctx *ctx);
 
-/* The message of the most recent error ("" if none).  Owned by ctx. */
+/* The message of the most recent error ("" if none).  Owned by ctx.
+ * Messages and warnings are escaped as by vw_text_escape (they may quote a
+ * file's bytes), so they are safe to print on a terminal. */
 const char *vw_ctx_error(const vw_ctx *ctx);
 /* The status of the most recent error (VW_OK if none). */
 int vw_ctx_status(const vw_ctx *ctx);
@@ -153,6 +155,13 @@ size_t vw_ctx_alloc_count(const vw_ctx *ctx);
  * check; it then returns VW_ERR_INTERRUPTED.  Async-signal-safe. */
 void vw_ctx_interrupt(vw_ctx *ctx);
 int vw_ctx_interrupted(const vw_ctx *ctx);
+
+/* Copies the text src into dst (cap bytes, always terminated if cap > 0)
+ * with every control character (C0, DEL, C1) and every byte that is not
+ * part of valid UTF-8 written as \xNN (ESC is \x1b), so that text taken
+ * from a file cannot send escape sequences to a terminal.  Stops before a
+ * piece that does not fit.  Returns the length of dst. */
+size_t vw_text_escape(char *dst, size_t cap, const char *src);
 
 /* A short name of a status ("ok", "i/o error", "invalid argument", ...;
  * "unknown error" for another value).  A static string. */

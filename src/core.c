@@ -119,11 +119,64 @@ const char *vw_status_name(int status)
     }
 }
 
+/* Bytes of the printable UTF-8 character at s, 0 for a control character
+ * (C0, DEL, C1: a terminal acts on those) or a byte that starts no valid
+ * sequence (overlong, surrogate, beyond U+10FFFF, cut short). */
+static size_t printable_len(const unsigned char *s)
+{
+    unsigned c = s[0];
+    if (c < 0x20 || c == 0x7f)
+        return 0;
+    if (c < 0x80)
+        return 1;
+    size_t n = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3
+             : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+    for (size_t i = 1; i < n; i++)
+        if ((s[i] & 0xc0) != 0x80)
+            return 0;
+    if ((c == 0xc2 && s[1] < 0xa0) ||            /* U+0080..U+009F: C1 */
+        (c == 0xe0 && s[1] < 0xa0) ||            /* overlong */
+        (c == 0xed && s[1] >= 0xa0) ||           /* surrogates */
+        (c == 0xf0 && s[1] < 0x90) || (c == 0xf4 && s[1] >= 0x90))
+        return 0;
+    return n;
+}
+
+size_t vw_text_escape(char *dst, size_t cap, const char *src)
+{
+    const unsigned char *s = (const unsigned char *)src;
+    size_t o = 0;
+    if (!cap)
+        return 0;
+    while (*s) {
+        size_t n = printable_len(s), len = n ? n : 4;
+        if (o + len >= cap)
+            break; /* never half a character or half an escape */
+        if (n)
+            memcpy(dst + o, s, n);
+        else
+            snprintf(dst + o, 5, "\\x%02x", *s);
+        o += len;
+        s += n ? n : 1;
+    }
+    dst[o] = 0;
+    return o;
+}
+
+/* Formats a message into dst (VW_ERRLEN bytes), escaped: messages quote
+ * names and fields from files, which must not reach a terminal raw. */
+static void format_escaped(char *dst, const char *fmt, va_list ap)
+{
+    char raw[VW_ERRLEN];
+    vsnprintf(raw, sizeof raw, fmt, ap);
+    vw_text_escape(dst, VW_ERRLEN, raw);
+}
+
 int vw__err(vw_ctx *ctx, int status, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(ctx->err, sizeof ctx->err, fmt, ap);
+    format_escaped(ctx->err, fmt, ap);
     va_end(ap);
     ctx->status = status;
     return status;
@@ -134,7 +187,7 @@ int vw__err_prefix(vw_ctx *ctx, const char *fmt, ...)
     char prefix[VW_ERRLEN];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(prefix, sizeof prefix, fmt, ap);
+    format_escaped(prefix, fmt, ap);
     va_end(ap);
     size_t pl = strlen(prefix), ol = strlen(ctx->err);
     if (pl > VW_ERRLEN - 3)
@@ -156,7 +209,7 @@ void vw__warn(vw_ctx *ctx, const char *fmt, ...)
     if (!ctx->warn)
         return;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    format_escaped(msg, fmt, ap);
     va_end(ap);
     ctx->warn(msg, ctx->warn_user);
 }

@@ -1,7 +1,8 @@
 /* test_cli_output.c - where the tool's output goes: "-o -" (stdout) for
  * every command that writes one file, FIFOs, devices and symbolic links
  * written through (not replaced), the longest file names, write errors on
- * stdout and a reader of stdout that goes away. */
+ * stdout and a reader of stdout that goes away, and messages that quote a
+ * file's or an argument's bytes escaped. */
 #include "testutil.h"
 
 #include <dirent.h>
@@ -246,6 +247,55 @@ static void test_stream_reader_gone(void **state)
     }
 }
 
+/* Control characters, C1 controls and bytes that are not UTF-8 become
+ * \xNN; printable UTF-8 stays; a piece that does not fit is left out
+ * whole. */
+static void test_text_escape(void **state)
+{
+    (void)state;
+    char out[64];
+    assert_int_equal(vw_text_escape(out, sizeof out, "a\x1b[31mb\tc"), 15);
+    assert_string_equal(out, "a\\x1b[31mb\\x09c");
+    vw_text_escape(out, sizeof out, "\xc2\x9b" "2J \xff \xc3\xa9 \xe2\x82\xac \xed\xa0\x80 \x7f");
+    assert_string_equal(out, "\\xc2\\x9b2J \\xff \xc3\xa9 \xe2\x82\xac \\xed\\xa0\\x80 \\x7f");
+    vw_text_escape(out, sizeof out, "\xe2\x82"); /* cut short */
+    assert_string_equal(out, "\\xe2\\x82");
+    assert_int_equal(vw_text_escape(out, 6, "ab\x1b"), 2); /* "\x1b" does not fit */
+    assert_string_equal(out, "ab");
+    assert_int_equal(vw_text_escape(out, 3, "\xc3\xa9\xc3\xa9"), 2);
+    assert_string_equal(out, "\xc3\xa9");
+}
+
+static int has_raw_controls(const char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 && *s != '\n')
+            return 1;
+    return 0;
+}
+
+/* A hostile header's escape sequence reaches the message escaped, both in
+ * the library's message and in the tool's own (an argument). */
+static void test_messages_escaped(void **state)
+{
+    (void)state;
+    char path[600];
+    snprintf(path, sizeof path, "%s", tu_tmp("esc.nrrd"));
+    static const char hdr[] = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\n"
+                              "encoding: raw\nbo\x1b]0;owned\x07gus\xff\n\n12345678";
+    tu_write(path, hdr, sizeof hdr - 1);
+    char *err;
+    assert_int_equal(tu_run(NULL, &err, "info '%s'", path), 1);
+    assert_non_null(strstr(err, "bo\\x1b]0;owned\\x07gus\\xff"));
+    assert_false(has_raw_controls(err));
+    free(err);
+    assert_int_equal(tu_run(NULL, &err, "render '%s' --size $(printf '1\\033[2J') -o x.png",
+                            path), 2);
+    assert_non_null(strstr(err, "\\x1b[2J"));
+    assert_false(has_raw_controls(err));
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -255,6 +305,8 @@ int main(void)
         cmocka_unit_test(test_longest_name),
         cmocka_unit_test(test_stdout_full),
         cmocka_unit_test(test_stream_reader_gone),
+        cmocka_unit_test(test_text_escape),
+        cmocka_unit_test(test_messages_escaped),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -98,7 +98,9 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < ncommands; c++)
         if (strcmp(argv[1], commands[c].name) == 0)
             return close_stdout(commands[c].name, commands[c].run(argc - 1, argv + 1));
-    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", argv[1]);
+    char name[256];
+    vw_text_escape(name, sizeof name, argv[1]);
+    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", name);
     for (size_t c = 0; c < ncommands; c++)
         fprintf(stderr, " %s", commands[c].name);
     fprintf(stderr, "\n");

@@ -111,13 +111,21 @@ void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
     }
 }
 
+/* "voxwarp CMD: message" on stderr, escaped as the library's messages
+ * are: arguments and file names may hold escape sequences. */
+static void print_escaped(const char *cmd, const char *fmt, va_list ap)
+{
+    char raw[2048], msg[2048];
+    vsnprintf(raw, sizeof raw, fmt, ap);
+    vw_text_escape(msg, sizeof msg, raw);
+    fprintf(stderr, "voxwarp %s: %s\n", cmd, msg);
+}
+
 int cli_usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "voxwarp %s: ", cmd);
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
+    print_escaped(cmd, fmt, ap);
     va_end(ap);
     return CLI_USAGE;
 }
@@ -128,9 +136,7 @@ int cli_fail(const char *cmd, const char *fmt, ...)
         return CLI_FAIL; /* quietly, as cli_lib_error */
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "voxwarp %s: ", cmd);
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
+    print_escaped(cmd, fmt, ap);
     va_end(ap);
     return CLI_FAIL;
 }
