@@ -1,7 +1,8 @@
 /* test_cli_signals.c - every signal a terminal, a pipe, a scheduler or a
  * resource limit sends to end a process stops a rotation cleanly: the
  * documented status 128 + the signal, every frame file complete, no
- * temporary file (hidden or not) left in the folder. */
+ * temporary file (hidden or not) left in the folder; and jobs that all
+ * fail at once report it once. */
 #include "testutil.h"
 
 #include <dirent.h>
@@ -90,12 +91,31 @@ static void test_usr2(void **s) { (void)s; interrupt_rotate(SIGUSR2, "usr2"); }
 static void test_xcpu(void **s) { (void)s; interrupt_rotate(SIGXCPU, "xcpu"); }
 static void test_xfsz(void **s) { (void)s; interrupt_rotate(SIGXFSZ, "xfsz"); }
 
+/* Every frame failing at once (its folder, one per frame, does not
+ * exist): the jobs in flight all fail for the same reason, and one
+ * message says it, with the reason. */
+static void test_failing_jobs_one_message(void **state)
+{
+    (void)state;
+    char *err;
+    int st = tu_run(NULL, &err, "rotate '%s' --size 512 --jobs 4 --frames 40 -o '%s/no%%d/f.png'",
+                    volume, tu_tmpdir());
+    assert_int_equal(st, 1);
+    int lines = 0;
+    for (const char *p = err; *p; p++)
+        lines += *p == '\n';
+    if (lines != 1 || !strstr(err, "No such file or directory"))
+        fail_msg("stderr: %s", err);
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hup),  cmocka_unit_test(test_int),  cmocka_unit_test(test_pipe),
         cmocka_unit_test(test_alrm), cmocka_unit_test(test_term), cmocka_unit_test(test_usr1),
         cmocka_unit_test(test_usr2), cmocka_unit_test(test_xcpu), cmocka_unit_test(test_xfsz),
+        cmocka_unit_test(test_failing_jobs_one_message),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

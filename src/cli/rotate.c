@@ -22,6 +22,7 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -207,7 +208,15 @@ typedef struct rotate_run {
     vw_gif *gif;
     cli_progress progress;
     long written;
+    atomic_int failed; /* a frame failed: its message is printed */
 } rotate_run;
+
+/* The jobs in flight when the disk fills up all fail, for one reason: the
+ * first failure is reported, the others only stop. */
+static int frame_error(rotate_run *r, vw_ctx *ctx)
+{
+    return atomic_exchange(&r->failed, 1) ? CLI_FAIL : cli_lib_error(CMD, ctx);
+}
 
 static int render_frame(void *user, int wi, long k)
 {
@@ -220,7 +229,7 @@ static int render_frame(void *user, int wi, long k)
     double t1 = cli_now();
     w->render_s += t1 - t0;
     if (st)
-        return cli_lib_error(CMD, w->ctx);
+        return frame_error(r, w->ctx);
     if (r->o->kind == OUT_STREAM) {
         cli_stream_convert(&r->stream, w->img, w->rec);
     } else if (r->o->kind != OUT_GIF) {
@@ -229,7 +238,7 @@ static int render_frame(void *user, int wi, long k)
             return cli_fail(CMD, "frame %ld: file name too long", k);
         if (r->o->kind == OUT_PNG ? vw_png_write(w->ctx, name, w->img, r->o->png_level)
                                   : vw_image_write(w->ctx, name, w->img, NULL))
-            return cli_lib_error(CMD, w->ctx);
+            return frame_error(r, w->ctx);
     }
     w->write_s += cli_now() - t1;
     return 0;
@@ -243,7 +252,7 @@ static int emit_frame(void *user, int wi, long k)
     if (r->gif) {
         /* the GIF writer's context is used by one emitting thread at a time */
         if (vw_gif_add(r->gif, w->img))
-            return cli_lib_error(CMD, r->ctx);
+            return frame_error(r, r->ctx);
     } else if (fwrite(w->rec, 1, r->rec_bytes, stdout) != r->rec_bytes) {
         return cli_fail(CMD, "frame %ld: writing to stdout: %s", k, strerror(errno));
     }
