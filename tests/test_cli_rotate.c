@@ -200,11 +200,28 @@ static void test_frame_equals_render_raycast(void **state)
     assert_same_file(frame, single);
 }
 
+/* The temporary folders `one` and `pieces` hold the same files, frames
+ * 0..n-1 named by `name` (a printf format), with the same bytes. */
+static void assert_same_frames(const char *one, const char *pieces, const char *name, int n)
+{
+    char *nf = list_dir(tu_tmp(one)), *np = list_dir(tu_tmp(pieces));
+    assert_string_equal(nf, np);
+    free(nf);
+    free(np);
+    for (int k = 0; k < n; k++) {
+        char file[64], a[600], b[600];
+        snprintf(file, sizeof file, name, k);
+        snprintf(a, sizeof a, "%s/%s/%s", tu_tmpdir(), one, file);
+        snprintf(b, sizeof b, "%s/%s/%s", tu_tmpdir(), pieces, file);
+        assert_same_file(a, b);
+    }
+}
+
 static void test_frame_range_pieces_equal_full_run(void **state)
 {
     (void)state;
     const char *vol = volume_path();
-    char full[600], part[600], a[600], b[600];
+    char full[600], part[600];
     snprintf(full, sizeof full, "%s/full/f_%%03d.png", tu_tmpdir());
     snprintf(part, sizeof part, "%s/part/f_%%03d.png", tu_tmpdir());
     assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 -o '%s'", vol, full), 0);
@@ -214,15 +231,46 @@ static void test_frame_range_pieces_equal_full_run(void **state)
                             "--jobs 1 -o '%s'", vol, part), 0);
     assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 9 --frame-range 2/3 "
                             "-o '%s'", vol, part), 0);
-    char *nf = list_dir(tu_tmp("full")), *np = list_dir(tu_tmp("part"));
-    assert_string_equal(nf, np);
-    free(nf);
-    free(np);
-    for (int k = 0; k < 9; k++) {
-        snprintf(a, sizeof a, "%s/full/f_%03d.png", tu_tmpdir(), k);
-        snprintf(b, sizeof b, "%s/part/f_%03d.png", tu_tmpdir(), k);
-        assert_same_file(a, b);
+    assert_same_frames("full", "part", "f_%03d.png", 9);
+}
+
+/* A job array larger than the sequence: 8 pieces of 3 frames.  The empty
+ * pieces succeed and write nothing (not even the folder); the others
+ * together are the whole run. */
+static void test_frame_range_more_pieces_than_frames(void **state)
+{
+    (void)state;
+    const char *vol = volume_path();
+    char full[600], part[600];
+    snprintf(full, sizeof full, "%s/full3/f_%%d.png", tu_tmpdir());
+    snprintf(part, sizeof part, "%s/part8/f_%%d.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --frames 3 -o '%s'", vol, full), 0);
+    long first, end;
+    int empty = 0;
+    for (int p = 0; p < 8; p++) {
+        char *out = NULL, *err = NULL, spec[16];
+        snprintf(spec, sizeof spec, "%d/8", p);
+        assert_int_equal(cli_parse_frame_range(spec, 3, &first, &end), 0);
+        int st = tu_run(&out, &err, "rotate '%s' " OPTS " --frames 3 --frame-range %d/8 --json "
+                        "-o '%s'", vol, p, part);
+        if (st != 0)
+            fail_msg("piece %d/8 of 3 frames: exit %d: %s", p, st, err);
+        if (first == end) {
+            empty++;
+            assert_non_null(strstr(err, "nothing to do"));
+            assert_non_null(strstr(out, "\"written\": 0"));
+            struct stat sb;
+            if (p == 0) /* the first piece is empty: no folder yet */
+                assert_true(stat(tu_tmp("part8"), &sb) != 0);
+        }
+        free(out);
+        free(err);
     }
+    assert_int_equal(empty, 5);
+    assert_same_frames("full3", "part8", "f_%d.png", 3);
+    /* a range written out past the end is still a mistake */
+    assert_int_equal(cli_parse_frame_range("3:5", 3, &first, &end), -1);
+    assert_int_equal(cli_parse_frame_range("8/8", 3, &first, &end), -1);
 }
 
 /* Runs the tool with stdout to a file (streams are binary). */
@@ -326,7 +374,7 @@ static void test_invalid_arguments_exit_2(void **state)
              vw_have_oiio() ? "gif" : "tif");
     BAD(bad_out, vw_have_oiio() ? "one animation" : "needs OpenImageIO");
     BAD("--frames 4 -o 'f_%d.png' --from 5 --to 5", "same angle");
-    BAD("--frames 4 -o 'f_%d.png' --no-such-option", "valid options:");
+    BAD("--frames 4 -o 'f_%d.png' --no-such-option", "voxwarp rotate --help lists the options");
     expect_usage("", "needs one input");
 #undef BAD
 }
@@ -406,7 +454,7 @@ static void test_json_summary(void **state)
 
 /* Every subcommand listed by 'voxwarp --help' has --help
  * with examples, and an unknown option is a usage error (status 2) that
- * lists the valid options. */
+ * says where the valid options are listed. */
 static void test_every_command_scriptable(void **state)
 {
     (void)state;
@@ -424,7 +472,7 @@ static void test_every_command_scriptable(void **state)
         if (!strstr(out, "Examples:") && !strstr(out, "Example:"))
             fail_msg("voxwarp %s --help has no examples", cmd);
         int st = tu_run(NULL, &err, "%s --no-such-option x", cmd);
-        if (st != 2 || !strstr(err, "unknown option") || !strstr(err, "valid options:"))
+        if (st != 2 || !strstr(err, "unknown option") || !strstr(err, "--help lists the options"))
             fail_msg("voxwarp %s --no-such-option: status %d, stderr %s", cmd, st, err);
         free(out);
         free(err);
@@ -432,6 +480,49 @@ static void test_every_command_scriptable(void **state)
     }
     assert_true(checked >= 5);
     free(list);
+}
+
+/* README's statements about output depth and memory, checked: rendered
+ * PNGs are 8-bit, and the --max-memory figures it gives for ch2 hold
+ * (and the one below them fails, naming the limit). */
+static void test_readme_claims_hold(void **state)
+{
+    (void)state;
+    size_t n;
+    unsigned char *readme = slurp_file("README.md", &n);
+    assert_non_null(readme);
+    readme[n - 1] = 0;
+    const char *text = (const char *)readme;
+    assert_null(strstr(text, "`.png` (8/16-bit"));
+    assert_non_null(strstr(text, "fits in `--max-memory 30M` with the default\n"
+                                 "  classification, 32M with `--preset mri-head`, 49M with "
+                                 "`--color rgb`,\n  22M with `--preset mri-head --renderer "
+                                 "raycast`"));
+    free(readme);
+    char pattern[600];
+    snprintf(pattern, sizeof pattern, "%s/mem/f_%%d.png", tu_tmpdir());
+    static const struct { const char *opts; int status; } runs[] = {
+        { "--max-memory 30M", 0 },
+        { "--preset mri-head --max-memory 32M", 0 },
+        { "--preset mri-head --max-memory 30M", 1 },
+        { "--color rgb --max-memory 49M", 0 },
+        { "--preset mri-head --renderer raycast --max-memory 22M", 0 },
+    };
+    for (size_t r = 0; r < sizeof runs / sizeof runs[0]; r++) {
+        char *err = NULL;
+        int st = tu_run(NULL, &err, "rotate '%s' --size 256 --frames 2 --quiet %s -o '%s'",
+                        tu_data("ch2.nii.gz"), runs[r].opts, pattern);
+        if (st != runs[r].status || (st && !strstr(err, "exceeds the memory limit")))
+            fail_msg("rotate ch2 %s: exit %d (want %d): %s", runs[r].opts, st, runs[r].status,
+                     err);
+        free(err);
+    }
+    /* bit depth, byte 24 of a PNG (in IHDR) */
+    unsigned char *png = slurp_file(tu_tmp("mem/f_0.png"), &n);
+    assert_non_null(png);
+    assert_true(n > 25);
+    assert_int_equal(png[24], 8);
+    free(png);
 }
 
 static void test_man_page_in_step_with_help(void **state)
@@ -458,6 +549,8 @@ int main(void)
         cmocka_unit_test(test_help_has_examples),
         cmocka_unit_test(test_list_prints_angles),
         cmocka_unit_test(test_json_summary),
+        cmocka_unit_test(test_frame_range_more_pieces_than_frames),
+        cmocka_unit_test(test_readme_claims_hold),
         cmocka_unit_test(test_every_command_scriptable),
         cmocka_unit_test(test_man_page_in_step_with_help),
     };

@@ -84,6 +84,43 @@ typedef struct cli_timings {
     double load, prep, classify, encode, render, write;
 } cli_timings;
 
+/* --json, one style for every command: one object on one line of stdout,
+ * {"command": "NAME", ...}, the same key for the same thing everywhere
+ * ("input", "output", "dims", "width", "height", "channels", "timings",
+ * "total_seconds").  cli_json_begin opens it, each field call prints
+ * ", KEY: value", cli_json_end closes it.  Numbers JSON cannot hold
+ * (infinity, NaN) are null. */
+void cli_json_begin(const char *cmd);
+void cli_json_key(const char *key);   /* ", KEY: ": the caller prints the value */
+void cli_json_string(const char *s);  /* a value: the string with its escapes */
+void cli_json_str(const char *key, const char *s);
+void cli_json_num(const char *key, double v);
+void cli_json_int(const char *key, long long v);
+void cli_json_bool(const char *key, int v);
+void cli_json_vec(const char *key, const double *v, int n);
+void cli_json_dims(const size_t dim[3]);
+/* "timings": {load, prep, classify, encode, render, write} in seconds
+ * (rotate: render and write summed over its jobs). */
+void cli_json_timings(const cli_timings *t);
+/* A time in seconds (microseconds resolution); "total_seconds" is the
+ * command's wall-clock time from loading to the last write. */
+void cli_json_seconds(const char *key, double s);
+void cli_json_end(void);
+
+/* Before any long work: can a file be made in the folder of output
+ * `path`?  With `create` (rotate makes the folders of its pattern) a
+ * missing folder is fine if its nearest existing parent is writable.
+ * Returns CLI_OK, or CLI_FAIL after a message naming the folder.  An
+ * output written in place (cli_output_in_place) passes; a symbolic link
+ * is checked at its target. */
+int cli_output_check(const char *cmd, const char *path, int create);
+/* "-" (stdout), a character device or a FIFO: written in place, not
+ * replaced (so no folder is written in, and no extension is needed). */
+int cli_output_in_place(const char *path);
+
+/* How many voxels of a classified volume are not fully transparent. */
+size_t cli_classified_visible(const vw_classified *cv);
+
 /* ---- util.c: the tool's memory limit (--max-memory, in the Input
  * group).  Every context cli_ctx_new makes gets cli_max_memory(): the
  * value given, else 3/4 of physical memory; 0 = no limit. ---- */
@@ -138,8 +175,25 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
  * cli_pipeline_load (still exit status 2, naming the option). */
 void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd);
 /* The parameters the last successful load used, as one line of text
- * ("" after loading a cache); owned by p. */
+ * (after loading a cache: the text stored in it); owned by p.  It starts
+ * with "up=SA " (sign, axis letter: "up=-y"), the up axis of the view the
+ * shading was computed for; prep stores the text in the cache, so that a
+ * render of the cache is the render of the volume. */
 const char *cli_pipeline_params(const cli_pipeline *p);
+/* A cache's parameter text taken apart: its up axis (+z, what an older
+ * voxwarp's cache was shaded for, when the text does not record one) and
+ * the parameters after it (a pointer into text). */
+typedef struct cli_cache_info {
+    int axis, sign;     /* 0..2, +-1 */
+    int recorded;       /* the text records the up axis */
+    char up[3];         /* "-y" */
+    const char *params;
+} cli_cache_info;
+void cli_cache_text(const char *text, cli_cache_info *out);
+struct cli_view;
+/* After a load, unless --up was given: the up axis the load was shaded
+ * for (the default up of the volume file, or the one a cache carries). */
+void cli_pipeline_view_up(const cli_pipeline *p, struct cli_view *v);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */
@@ -166,7 +220,9 @@ int cli_frame_name(char *buf, size_t n, const char *pattern, long k);
  * (to the end), ":J", "I" (one frame) or "P/Q" (piece P of Q, P from 0:
  * frames P*N/Q .. (P+1)*N/Q - 1, so Q pieces tile the sequence), for a
  * sequence of N = `frames` frames; J beyond the end is clamped so
- * fixed-size pieces split any sequence.  Returns 0, or -1 if the range is malformed or empty. */
+ * fixed-size pieces split any sequence.  Returns 0, or -1 if the range is
+ * malformed or empty; a piece P/Q may be empty (*first == *end: Q is more
+ * than the frame count), which is 0. */
 int cli_parse_frame_range(const char *s, long frames, long *first, long *end);
 /* The azimuth of frame k of n in equal steps from `from` toward `to`, the
  * end excluded (a closed loop): from + (to - from) * k / n.  rotate and the

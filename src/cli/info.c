@@ -2,6 +2,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 
@@ -31,7 +32,9 @@ static void help(const cli_group *groups, int ngroups)
            "Prints a volume's format, dimensions, voxel type, spacing, physical extent\n"
            "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
            "percentiles, and the orientation notes the file carries (NRRD space,\n"
-           "NIfTI qform/sform codes, MRC axis order).\n"
+           "NIfTI qform/sform codes, MRC axis order).  Of a .vwc cache (voxwarp prep):\n"
+           "dimensions, color, spacing, visible voxels, up axis, the parameters that\n"
+           "made it and its sizes.\n"
            "\n"
            "Formats (the names --format takes):\n");
     for (size_t i = 0; vw_format_name(i); i++)
@@ -40,45 +43,11 @@ static void help(const cli_group *groups, int ngroups)
     printf("\n"
            "Examples:\n"
            "  voxwarp info tests/data/brainsmall.den\n"
-           "  voxwarp info head.nii.gz --json | jq .spacing\n"
-           "  voxwarp info ct.raw --raw 512,512,200:i16:big:0 --spacing 0.7,0.7,2\n"
+           "  voxwarp info tests/data/ch2.nii.gz --json | jq .spacing\n"
+           "  voxwarp info tests/data/brainsmall.den --raw 128,128,84:u8:little:62 \\\n"
+           "      --spacing 1,1,1.3\n"
            "\n"
            "Exit status: 0 success, 1 unreadable or invalid file, 2 usage error.\n");
-}
-
-/* A JSON number, or null for a value JSON cannot hold. */
-static void json_num(double v)
-{
-    if (isfinite(v))
-        printf("%.17g", v);
-    else
-        printf("null");
-}
-
-static void json_str(const char *s)
-{
-    putchar('"');
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            printf("\\%c", c);
-        else if (c < 0x20)
-            printf("\\u%04x", c);
-        else
-            putchar(c);
-    }
-    putchar('"');
-}
-
-static void json_vec(const char *key, const double v[3])
-{
-    printf(", \"%s\": [", key);
-    for (int a = 0; a < 3; a++) {
-        if (a)
-            printf(", ");
-        json_num(v[a]);
-    }
-    printf("]");
 }
 
 static void print_json(const char *path, const vw_volume *v, const vw_stats *st, const double q[3],
@@ -87,29 +56,24 @@ static void print_json(const char *path, const vw_volume *v, const vw_stats *st,
     double ext[3];
     for (int a = 0; a < 3; a++)
         ext[a] = (double)v->dim[a] * v->spacing[a];
-    printf("{\"file\": ");
-    json_str(path);
-    printf(", \"format\": \"%s\", \"dims\": [%zu, %zu, %zu], \"type\": \"%s\"", v->format,
-           v->dim[0], v->dim[1], v->dim[2], vw_type_name(v->type));
-    json_vec("spacing", v->spacing);
-    json_vec("extent", ext);
-    printf(", \"voxels\": %zu, \"finite\": %zu, \"min\": ", st->count, st->finite);
-    json_num(st->min);
-    printf(", \"max\": ");
-    json_num(st->max);
-    printf(", \"mean\": ");
-    json_num(st->mean);
-    printf(", \"stddev\": ");
-    json_num(st->stddev);
-    printf(", \"p1\": ");
-    json_num(q[0]);
-    printf(", \"p50\": ");
-    json_num(q[1]);
-    printf(", \"p99\": ");
-    json_num(q[2]);
-    printf(", \"orientation\": ");
-    json_str(hints);
-    printf("}\n");
+    cli_json_begin(cmd);
+    cli_json_str("input", path);
+    cli_json_str("format", v->format);
+    cli_json_dims(v->dim);
+    cli_json_str("type", vw_type_name(v->type));
+    cli_json_vec("spacing", v->spacing, 3);
+    cli_json_vec("extent", ext, 3);
+    cli_json_int("voxels", (long long)st->count);
+    cli_json_int("finite", (long long)st->finite);
+    cli_json_num("min", st->min);
+    cli_json_num("max", st->max);
+    cli_json_num("mean", st->mean);
+    cli_json_num("stddev", st->stddev);
+    cli_json_num("p1", q[0]);
+    cli_json_num("p50", q[1]);
+    cli_json_num("p99", q[2]);
+    cli_json_str("orientation", hints);
+    cli_json_end();
 }
 
 static void print_text(const char *path, const vw_volume *v, const vw_stats *st, const double q[3],
@@ -131,6 +95,65 @@ static void print_text(const char *path, const vw_volume *v, const vw_stats *st,
     if (st->finite < st->count)
         printf("non-finite:  %zu voxels (NaN or infinite, left out above)\n",
                st->count - st->finite);
+}
+
+/* A .vwc cache: what it holds and what made it. */
+static int info_cache(const char *path, vw_ctx *ctx, int json)
+{
+    vw_classified *cv = NULL;
+    char params[4096];
+    struct stat sb;
+    if (vw_cache_read(ctx, &cv, path, params, sizeof params))
+        return cli_lib_error(cmd, ctx);
+    if (stat(path, &sb) != 0)
+        sb.st_size = 0;
+    size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2];
+    size_t payload = count * ((size_t)cv->channels + 1);
+    size_t visible = cli_classified_visible(cv);
+    cli_cache_info ci;
+    cli_cache_text(params, &ci);
+    const char *up = ci.up, *desc = ci.params;
+    double ext[3];
+    for (int a = 0; a < 3; a++)
+        ext[a] = (double)cv->dim[a] * cv->spacing[a];
+    const char *color = cv->channels == 3 ? "rgb" : "gray";
+    if (json) {
+        cli_json_begin(cmd);
+        cli_json_str("input", path);
+        cli_json_str("format", "vwc");
+        cli_json_dims(cv->dim);
+        cli_json_int("channels", cv->channels);
+        cli_json_str("color", color);
+        cli_json_vec("spacing", cv->spacing, 3);
+        cli_json_vec("extent", ext, 3);
+        cli_json_int("voxels", (long long)count);
+        cli_json_int("visible", (long long)visible);
+        cli_json_str("up", up);
+        cli_json_str("parameters", desc);
+        cli_json_int("payload_bytes", (long long)payload);
+        cli_json_int("file_bytes", (long long)sb.st_size);
+        cli_json_end();
+    } else {
+        printf("file:        %s\n", path);
+        printf("format:      vwc (classified-volume cache, made by voxwarp prep)\n");
+        printf("dimensions:  %zu x %zu x %zu (%zu voxels)\n", cv->dim[0], cv->dim[1],
+               cv->dim[2], count);
+        printf("color:       %s (%d channel%s + opacity, 8 bits each)\n", color, cv->channels,
+               cv->channels == 1 ? "" : "s");
+        printf("spacing:     %.6g x %.6g x %.6g\n", cv->spacing[0], cv->spacing[1],
+               cv->spacing[2]);
+        printf("extent:      %.6g x %.6g x %.6g\n", ext[0], ext[1], ext[2]);
+        printf("visible:     %zu voxels (%.1f%%) not transparent\n", visible,
+               100.0 * (double)visible / (double)count);
+        printf("up:          %s (%s)\n", up,
+               ci.recorded ? "the default view's up axis; the shading was made for it"
+                        : "not recorded: a cache of an older voxwarp");
+        printf("parameters:  %s\n", desc[0] ? desc : "(none recorded)");
+        printf("size:        %zu bytes of voxels, %lld bytes of file\n", payload,
+               (long long)sb.st_size);
+    }
+    vw_classified_free(cv);
+    return CLI_OK;
 }
 
 int cmd_info(int argc, char **argv)
@@ -156,6 +179,11 @@ int cmd_info(int argc, char **argv)
     vw_ctx *ctx = cli_ctx_new(cmd);
     if (!ctx)
         return CLI_FAIL;
+    if (vw_cache_probe(pos[0])) {
+        st = info_cache(pos[0], ctx, is.json);
+        vw_ctx_free(ctx);
+        return st;
+    }
     vw_volume *v = NULL;
     vw_stats s;
     static const double p[3] = { 1, 50, 99 };

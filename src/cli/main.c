@@ -7,19 +7,43 @@
 #include "cli.h"
 
 /* Adding a command = one file defining cmd_NAME + one line here. */
+static int version_handle(void *state, const char *name, const char *value)
+{
+    (void)name;
+    (void)value;
+    *(int *)state = 1; /* --json, the only option */
+    return 0;
+}
+
 static int cmd_version(int argc, char **argv)
 {
+    static const cli_opt opts[] = {
+        { "json", NULL, "print the version as one JSON object" },
+        { NULL, NULL, NULL },
+    };
+    int json = 0;
+    cli_group g = { "Options", opts, version_handle, &json };
     char *pos[1];
     int npos, help;
-    int rc = cli_parse("version", argc, argv, NULL, 0, pos, 0, &npos, &help);
+    int rc = cli_parse("version", argc, argv, &g, 1, pos, 0, &npos, &help);
     if (rc)
         return rc;
     if (help) {
-        printf("usage: voxwarp version\n\nPrints the version (as voxwarp --version does).\n\n"
-               "Examples:\n  voxwarp version\n");
+        printf("usage: voxwarp version [--json]\n\nPrints the version (as voxwarp --version "
+               "does) and, with --json, whether\nimages other than PNG can be written "
+               "(OpenImageIO).\n");
+        cli_print_groups(stdout, &g, 1);
+        printf("\nExamples:\n  voxwarp version\n  voxwarp version --json\n");
         return CLI_OK;
     }
-    printf("voxwarp %s\n", vw_version());
+    if (json) {
+        cli_json_begin("version");
+        cli_json_str("version", vw_version());
+        cli_json_bool("openimageio", vw_have_oiio());
+        cli_json_end();
+    } else {
+        printf("voxwarp %s\n", vw_version());
+    }
     return CLI_OK;
 }
 
@@ -56,10 +80,13 @@ static void usage(FILE *fp)
         fprintf(fp, "  %-10s %s\n", commands[c].name, commands[c].summary);
     fprintf(fp,
             "\n"
-            "Run 'voxwarp COMMAND --help' for a command's options and examples.\n"
+            "Run 'voxwarp COMMAND --help' (or 'voxwarp help COMMAND') for a command's\n"
+            "options and examples.\n"
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
-            "128 + N stopped by signal N (130 SIGINT, 141 SIGPIPE, 143 SIGTERM, ...).\n");
+            "128 + N stopped by signal N: 130 SIGINT, 143 SIGTERM, 129 SIGHUP ..., and\n"
+            "141 stdout was a pipe that its reader closed early (SIGPIPE, e.g. voxwarp\n"
+            "rotate ... -o - --raw | head -c 9).\n");
 }
 
 /* Results on stdout reach the file or pipe when the stream is flushed,
@@ -80,10 +107,30 @@ static int close_stdout(const char *cmd, int rc)
     return rc ? rc : CLI_FAIL;
 }
 
+static void unknown_command(const char *arg)
+{
+    char name[256];
+    vw_text_escape(name, sizeof name, arg);
+    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", name);
+    for (size_t c = 0; c < ncommands; c++)
+        fprintf(stderr, " %s", commands[c].name);
+    fprintf(stderr, "\n");
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
+        return CLI_USAGE;
+    }
+    if (strcmp(argv[1], "help") == 0 && argc > 2) {
+        /* "voxwarp help CMD" is "voxwarp CMD --help" */
+        for (size_t c = 0; c < ncommands; c++)
+            if (strcmp(argv[2], commands[c].name) == 0) {
+                char *args[] = { argv[2], "--help", NULL };
+                return close_stdout(argv[2], commands[c].run(2, args));
+            }
+        unknown_command(argv[2]);
         return CLI_USAGE;
     }
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
@@ -98,11 +145,6 @@ int main(int argc, char **argv)
     for (size_t c = 0; c < ncommands; c++)
         if (strcmp(argv[1], commands[c].name) == 0)
             return close_stdout(commands[c].name, commands[c].run(argc - 1, argv + 1));
-    char name[256];
-    vw_text_escape(name, sizeof name, argv[1]);
-    fprintf(stderr, "voxwarp: unknown command '%s'; commands:", name);
-    for (size_t c = 0; c < ncommands; c++)
-        fprintf(stderr, " %s", commands[c].name);
-    fprintf(stderr, "\n");
+    unknown_command(argv[1]);
     return CLI_USAGE;
 }

@@ -27,7 +27,9 @@ struct cli_pipeline {
     char error[512];        /* the first bad option, reported by load when
                                no command name was known at parse time */
     int classification_given;
+    int light_given;
     int ref_up_axis, ref_up_sign; /* the reference view's up axis (+z) */
+    int up_axis, up_sign;   /* the one the last load was shaded for */
     char desc[2048];        /* the parameters of the last load */
 };
 
@@ -61,7 +63,7 @@ static const cli_opt class_opts[] = {
 
 static const cli_opt shade_opts[] = {
     { "light", "X,Y,Z", "toward the light in the reference view: x right, y up, z toward "
-                        "the viewer (default -1,1,2)" },
+                        "the viewer (default -1,1,2); one light, one --light" },
     { "ambient", "K|R,G,B", "ambient coefficient k_a (0.15), one or per channel" },
     { "diffuse", "K|R,G,B", "diffuse coefficient k_d (0.7)" },
     { "specular", "K|R,G,B", "specular coefficient k_s (0.3)" },
@@ -417,6 +419,13 @@ static int pipeline_handle(void *state, const char *name, const char *value)
     }
     if (p->nrec >= MAX_RECORDED)
         return report(p, "too many preparation, classification and shading options");
+    if (strcmp(name, "light") == 0 && p->light_given++) {
+        /* the shading has one light: a second --light would replace the
+         * first without a word, and never add a light */
+        snprintf(err, sizeof err, "--light '%s': --light was given already; there is one "
+                 "light source: give one --light", value);
+        return report(p, err);
+    }
     if (apply_option(&p->scratch, name, value, err, sizeof err))
         return report(p, err);
     if (is_classification(name))
@@ -433,8 +442,8 @@ cli_pipeline *cli_pipeline_new(void)
         return NULL;
     cli_input_init(&p->input);
     vw_params_init(&p->scratch);
-    p->ref_up_axis = 2;
-    p->ref_up_sign = 1;
+    p->ref_up_axis = p->up_axis = 2;
+    p->ref_up_sign = p->up_sign = 1;
     return p;
 }
 
@@ -513,6 +522,30 @@ static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params
     return CLI_OK;
 }
 
+/* A cache's parameter text starts with "up=SA " (S the sign, A the axis
+ * letter): the up axis of the view its shading was computed for, which
+ * render and rotate then take as theirs, as they would for the volume it
+ * was made from (a .den head stands on -y).  This extends the format
+ * compatibly: an older voxwarp reads the text as description only, and a
+ * text without it (an older voxwarp's cache) stands for +z, the view such
+ * a cache was shaded for. */
+void cli_cache_text(const char *text, cli_cache_info *out)
+{
+    out->axis = 2;
+    out->sign = 1;
+    out->recorded = strncmp(text, "up=", 3) == 0 && (text[3] == '+' || text[3] == '-') &&
+                    text[4] && strchr("xyz", text[4]) && (text[5] == ' ' || text[5] == 0);
+    out->params = text;
+    if (out->recorded) {
+        out->sign = text[3] == '+' ? 1 : -1;
+        out->axis = text[4] - 'x';
+        out->params = text[5] ? text + 6 : text + 5;
+    }
+    out->up[0] = out->sign > 0 ? '+' : '-';
+    out->up[1] = "xyz"[out->axis];
+    out->up[2] = 0;
+}
+
 static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out)
 {
@@ -521,8 +554,58 @@ static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
                                "classification and shading options (--%s) cannot change it; "
                                "run voxwarp prep again", path,
                                p->nrec ? p->rec_name[0] : "preset");
-    if (vw_cache_read(ctx, out, path, NULL, 0))
+    if (vw_cache_read(ctx, out, path, p->desc, sizeof p->desc))
         return cli_lib_error(cmd, ctx);
+    cli_cache_info ci;
+    cli_cache_text(p->desc, &ci);
+    p->up_axis = ci.axis;
+    p->up_sign = ci.sign;
+    return CLI_OK;
+}
+
+/* An isovalue outside the values the data take gives no surface (at most
+ * a trace where the thickness term reaches past the largest value): a
+ * picture of the background only, after the whole precompute.  Warn.
+ * Data and sigma units are checked against the whole volume's values
+ * (a crop only narrows them; sigma units only without a crop, whose
+ * mean and deviation differ), window units against the window. */
+static int warn_empty_iso(const char *cmd, vw_ctx *ctx, const vw_volume *vol,
+                          const vw_params *par)
+{
+    const vw_transfer *t = &par->transfer;
+    vw_stats st;
+    int have_stats = 0;
+    for (int i = 0; i < t->niso; i++) {
+        const vw_iso *s = &t->iso[i];
+        double v = s->value, lo, hi;
+        if (s->unit == VW_UNIT_WINDOW) {
+            lo = 0;
+            hi = 1;
+        } else if (s->unit == VW_UNIT_DATA || !par->prep.crop) {
+            if (!have_stats && vw_volume_stats(ctx, vol, &st))
+                return cli_lib_error(cmd, ctx);
+            have_stats = 1;
+            if (st.finite == 0)
+                return CLI_OK;
+            if (s->unit == VW_UNIT_SIGMA)
+                v = st.mean + s->value * st.stddev;
+            lo = st.min;
+            hi = st.max;
+        } else {
+            continue;
+        }
+        if (v >= lo && v <= hi)
+            continue;
+        char given[64];
+        if (s->unit == VW_UNIT_SIGMA)
+            snprintf(given, sizeof given, "%gs (= %g)", s->value, v);
+        else
+            snprintf(given, sizeof given, "%g%s", v, s->unit == VW_UNIT_WINDOW ? "w" : "");
+        fprintf(stderr, "voxwarp %s: warning: --iso %s is %s the %s (%g..%g): its surface, "
+                "and so the image, will be empty or nearly so\n", cmd, given,
+                v < lo ? "below" : "above", s->unit == VW_UNIT_WINDOW ? "window" : "data's values",
+                lo, hi);
+    }
     return CLI_OK;
 }
 
@@ -535,7 +618,8 @@ static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     p->input.cmd = cmd;
     if ((rc = cli_input_read(cmd, &p->input, ctx, path, vol)))
         return rc;
-    if ((rc = build_params(cmd, p, ctx, par, *vol))) {
+    if ((rc = build_params(cmd, p, ctx, par, *vol)) ||
+        (rc = warn_empty_iso(cmd, ctx, *vol, par))) {
         vw_volume_free(*vol);
         *vol = NULL;
         return rc;
@@ -561,15 +645,20 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         t = &dummy;
     if (p->error[0])
         return cli_usage_error(cmd, "%s", p->error);
+    p->desc[0] = 0;
+    p->up_axis = p->ref_up_axis;
+    p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
     if (vw_cache_probe(path)) {
         rc = load_cache(cmd, p, ctx, path, &dense);
         double t1 = cli_now();
         t->load = t1 - t0;
-        if (rc || !rle) {
+        if (!rle) {
             *cv = dense;
             return rc;
         }
+        if (rc)
+            return rc; /* load_cache left nothing to free */
         /* a cache holds the dense classified volume: encode it, drop it */
         if (vw_rle_build(ctx, rle, dense, min_opacity))
             rc = cli_lib_error(cmd, ctx);
@@ -596,7 +685,9 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         rc = cli_lib_error(cmd, ctx);
         return bad_param ? CLI_USAGE : rc;
     }
-    vw_params_describe(&par, p->desc, sizeof p->desc);
+    int n = snprintf(p->desc, sizeof p->desc, "up=%c%c ", p->up_sign > 0 ? '+' : '-',
+                     "xyz"[p->up_axis]);
+    vw_params_describe(&par, p->desc + n, sizeof p->desc - (size_t)n);
     return CLI_OK;
 }
 
@@ -615,3 +706,11 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }
+
+void cli_pipeline_view_up(const cli_pipeline *p, cli_view *v)
+{
+    if (v->up_given)
+        return;
+    v->view.up_axis = p->up_axis;
+    v->view.up_sign = p->up_sign;
+}

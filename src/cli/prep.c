@@ -8,11 +8,13 @@
 typedef struct prep_state {
     const char *output;
     long threads;
+    int json;
 } prep_state;
 
 static const cli_opt output_opts[] = {
     { "output", "FILE.vwc", "the cache file to write (required; also -o; - for stdout)" },
     { "threads", "N", "worker threads (default: all cores)" },
+    { "json", NULL, "print the summary as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -24,6 +26,8 @@ static int output_handle(void *state, const char *name, const char *value)
     } else if (strcmp(name, "threads") == 0) {
         if (cli_parse_int(value, 0, 256, &s->threads))
             return cli_usage_error("prep", "--threads '%s': expected 0..256", value);
+    } else if (strcmp(name, "json") == 0) {
+        s->json = 1;
     }
     return 0;
 }
@@ -43,18 +47,39 @@ static void help(const cli_group *groups, int n)
            "orange skin bone), #rrggbb or R,G,B in 0..1.\n");
     cli_print_groups(stdout, groups, n);
     printf("\nExamples:\n"
-           "  voxwarp prep ch2.nii.gz -o head.vwc\n"
-           "  voxwarp prep samples/lung1_image.nrrd --preset ct-skin-bone --isotropic -o chest.vwc\n"
+           "  voxwarp prep tests/data/ch2.nii.gz -o head.vwc\n"
+           "  voxwarp prep samples/lung1_image.nrrd --preset ct-skin-bone --isotropic \\\n"
+           "      -o chest.vwc\n"
            "    (samples/: made by sh scripts/fetch-samples.sh in the source tree)\n"
-           "  voxwarp prep 1C3W_10.mrc --preset density-shells -o bR.vwc\n"
-           "  voxwarp prep map.mrc --iso 1.5s:1:1:yellow --iso 3s:0.5:1:red --color rgb "
-           "-o m.vwc\n"
+           "  voxwarp prep tests/data/1C3W_10.mrc --preset density-shells -o bR.vwc\n"
+           "  voxwarp prep tests/data/1C3W_10.mrc --iso 1.5s:1:1:yellow \\\n"
+           "      --iso 3s:0.5:1:red --color rgb -o bR-rgb.vwc\n"
            "\nExit status: 0 ok, 1 input or runtime error, 2 usage error.\n");
+}
+
+static void print_json(const prep_state *s, const char *input, const vw_classified *cv,
+                       size_t visible, const char *params, const cli_timings *t)
+{
+    cli_cache_info ci;
+    cli_cache_text(params, &ci);
+    cli_json_begin("prep");
+    cli_json_str("input", input);
+    cli_json_str("output", s->output);
+    cli_json_dims(cv->dim);
+    cli_json_int("channels", cv->channels);
+    cli_json_str("color", cv->channels == 3 ? "rgb" : "gray");
+    cli_json_int("voxels", (long long)(cv->dim[0] * cv->dim[1] * cv->dim[2]));
+    cli_json_int("visible", (long long)visible);
+    cli_json_str("up", ci.up);
+    cli_json_str("parameters", ci.params);
+    cli_json_timings(t);
+    cli_json_seconds("total_seconds", t->load + t->prep + t->classify + t->write);
+    cli_json_end();
 }
 
 int cmd_prep(int argc, char **argv)
 {
-    prep_state s = { NULL, 0 };
+    prep_state s = { NULL, 0, 0 };
     cli_group groups[8];
     cli_pipeline *p = cli_pipeline_new();
     if (!p)
@@ -74,6 +99,10 @@ int cmd_prep(int argc, char **argv)
         rc = cli_usage_error("prep", "expected one input file (see voxwarp prep --help)");
     if (!rc && !s.output)
         rc = cli_usage_error("prep", "-o OUT.vwc is required");
+    if (!rc && s.json && strcmp(s.output, "-") == 0)
+        rc = cli_usage_error("prep", "--json cannot share stdout with the cache of -o -");
+    if (!rc) /* an output that cannot be written is found now, not after the work */
+        rc = cli_output_check("prep", s.output, 0);
     if (rc) {
         cli_pipeline_free(p);
         return rc;
@@ -100,14 +129,18 @@ int cmd_prep(int argc, char **argv)
         t.write = cli_now() - t0;
     }
     if (!rc) {
-        size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2], visible = 0;
-        for (size_t v = 0; v < count; v++)
-            visible += cv->data[v * (size_t)(cv->color + 1) + (size_t)cv->color] != 0;
+        size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2];
+        size_t visible = cli_classified_visible(cv);
+        if (s.json) {
+            print_json(&s, pos[0], cv, visible, cli_pipeline_params(p), &t);
+        } else {
         /* with -o - the cache is on stdout: the summary goes to stderr */
-        fprintf(strcmp(s.output, "-") ? stdout : stderr, "%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
+        fprintf(strcmp(s.output, "-") ? stdout : stderr,
+               "%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
                "%.3f s, classify %.3f s, write %.3f s\n",
                s.output, cv->dim[0], cv->dim[1], cv->dim[2], cv->color == 3 ? "rgb" : "gray",
                100.0 * (double)visible / (double)count, t.load, t.prep, t.classify, t.write);
+        }
     }
     vw_classified_free(cv);
     vw_ctx_free(ctx);

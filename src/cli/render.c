@@ -1,6 +1,7 @@
 /* render.c - voxwarp render: one image of a volume (or a cache) with the
  * pipeline, camera and renderer options. */
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
 
@@ -14,7 +15,7 @@ typedef struct render_args {
 static const cli_opt render_own_opts[] = {
     { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
                            "with OpenImageIO; - for PNG on stdout" },
-    { "json", NULL, "print the time of each phase (seconds) as one JSON object" },
+    { "json", NULL, "print a summary (size, time of each phase) as one JSON object" },
     { NULL, NULL, NULL },
 };
 
@@ -45,31 +46,52 @@ static void help(const cli_group *g, int ng)
            "128 + N stopped by signal N, e.g. 130 SIGINT (no partial file is left).\n"
            "\n"
            "Examples:\n"
-           "  voxwarp render head.nrrd --preset ct-skin -o head.png\n"
-           "  voxwarp render brainsmall.den --preset mri-head --azimuth 180 -o face.png\n"
+           "  voxwarp render tests/data/brainsmall.den --preset mri-head --azimuth 180 \\\n"
+           "      -o face.png\n"
+           "  voxwarp render samples/lung1_image.nrrd --preset ct-skin -o chest.png\n"
+           "  voxwarp render samples/lung1_image.nrrd --preset ct-bone --json -o lung.png\n"
+           "    (samples/: made by sh scripts/fetch-samples.sh in the source tree)\n"
+           "  voxwarp prep tests/data/ch2.nii.gz --preset mri-head -o head.vwc\n"
            "  voxwarp render head.vwc --azimuth 30 --elevation 20 --size 512x512 -o a.png\n"
            "  voxwarp render head.vwc --renderer raycast --rays-per-pixel 2 -o ref.png\n"
-           "  voxwarp render lung.nrrd --preset ct-bone --json -o lung.png\n"
            "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n");
 }
 
-static void print_json(const cli_timings *t, const cli_view *v, const char *output)
+static void print_json(const cli_timings *t, const cli_view *v, const char *input,
+                       const char *output, int channels)
 {
-    double total = t->load + t->prep + t->classify + t->encode + t->render + t->write;
-    printf("{\"output\": \"");
-    for (const char *c = output; *c; c++) /* JSON string escapes */
-        if (*c == '"' || *c == '\\')
-            printf("\\%c", *c);
-        else if ((unsigned char)*c < 0x20)
-            printf("\\u%04x", (unsigned char)*c);
-        else
-            putchar(*c);
-    printf("\", \"renderer\": \"%s\", \"width\": %d, \"height\": %d, "
-           "\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, \"encode\": %.6f, "
-           "\"render\": %.6f, \"write\": %.6f, \"total\": %.6f}\n",
-           v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp", v->view.width,
-           v->view.height,
-           t->load, t->prep, t->classify, t->encode, t->render, t->write, total);
+    cli_json_begin(CMD);
+    cli_json_str("input", input);
+    cli_json_str("output", output);
+    cli_json_str("renderer", v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp");
+    cli_json_int("width", v->view.width);
+    cli_json_int("height", v->view.height);
+    cli_json_int("channels", channels);
+    cli_json_timings(t);
+    cli_json_seconds("total_seconds",
+                     t->load + t->prep + t->classify + t->encode + t->render + t->write);
+    cli_json_end();
+}
+
+/* The image format follows the name's extension: one that cannot hold
+ * this one picture is a usage error, found before any work. */
+static int check_format(const char *output)
+{
+    const char *dot = strrchr(output, '.');
+    if (dot && strchr(dot, '/'))
+        dot = NULL;
+    if ((!dot || !dot[1]) && cli_output_in_place(output))
+        return CLI_OK; /* stdout, a device, a pipe: PNG */
+    if (!dot || !dot[1])
+        return cli_usage_error(CMD, "-o %s: the extension chooses the format: give a name "
+                               "ending in .png (or .tif, .jpg, .exr ... with OpenImageIO)",
+                               output);
+    if (strcasecmp(dot, ".gif") == 0)
+        return cli_usage_error(CMD, "-o %s: render writes one image and a GIF is written as "
+                               "an animation: write %.*s.png, or use voxwarp rotate -o %s "
+                               "for an animated GIF of a turn", output, (int)(dot - output),
+                               output, output);
+    return CLI_OK;
 }
 
 int cmd_render(int argc, char **argv)
@@ -105,6 +127,11 @@ int cmd_render(int argc, char **argv)
         return cli_usage_error(CMD, "--json cannot share stdout with the image of -o -");
     }
 
+    /* an output that cannot be written is found now, not after the work */
+    if ((rc = check_format(ra.output)) || (rc = cli_output_check(CMD, ra.output, 0))) {
+        cli_pipeline_free(p);
+        return rc;
+    }
     vw_ctx *ctx = cli_ctx_new(CMD);
     if (!ctx) {
         cli_pipeline_free(p);
@@ -145,6 +172,7 @@ int cmd_render(int argc, char **argv)
             goto done;
         }
     }
+    cli_pipeline_view_up(p, &v); /* a cache: the up axis it was made for */
     if (vw_image_new(ctx, &img, v.view.width, v.view.height, color, 8) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;
@@ -162,7 +190,7 @@ int cmd_render(int argc, char **argv)
     }
     t.write = cli_now() - t0;
     if (ra.json)
-        print_json(&t, &v, ra.output);
+        print_json(&t, &v, pos[0], ra.output, color);
 done:
     vw_image_free(img);
     vw_renderer_free(r);

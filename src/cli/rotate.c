@@ -62,7 +62,9 @@ static const cli_opt rotate_table[] = {
     { "axis", "up|x|y|z", "turn about the view's up axis (default) or a volume axis" },
     { "from", "DEG", "azimuth of frame 0 (default: --azimuth, 0)" },
     { "to", "DEG", "end azimuth, excluded (default: --from + 360)" },
-    { "frame-range", "I:J|P/Q", "only frames I..J-1 (J clamped to N), or piece P of Q (from 0)" },
+    { "frame-range", "I:J|P/Q", "only frames I..J-1 (J clamped to N), or piece P of Q (from 0; "
+                                        "with Q > N some pieces are empty: exit 0, nothing "
+                                        "written)" },
     { "png-level", "0..9", "zlib level of the PNGs (default 6, as render; 1 is faster)" },
     { "raw", NULL, "with -o -: raw frames back to back on stdout" },
     { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered)" },
@@ -166,21 +168,26 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
             "  stderr; the progress line only when stderr is a terminal.\n"
             "\n"
             "Examples:\n"
-            "  voxwarp rotate tests/data/brainsmall.den --preset mri-head --frames 72 \\\n"
+            "  voxwarp rotate tests/data/brainsmall.den --preset mri-head --frames 24 \\\n"
             "      -o 'frames/head_%%04d.png'\n"
-            "  voxwarp rotate ch2.nii.gz --preset mri-head --size 512x512 --frames 360 \\\n"
-            "      --png-level 1 -o 'spin/f_%%03d.png' --json\n"
-            "  voxwarp rotate head.vwc --frames 360 --axis x --from -90 --to 90 -o 'nod_%%04d.png'\n"
-            "  voxwarp rotate head.vwc --frames 360 -o - --y4m | ffmpeg -i - -c:v libx264 spin.mp4\n"
-            "  voxwarp rotate head.vwc --frames 360 -o - --raw --pix-fmt rgb24 --size 512x512 | \\\n"
+            "  voxwarp rotate tests/data/ch2.nii.gz --preset mri-head --size 512x512 \\\n"
+            "      --frames 12 --png-level 1 -o 'spin/f_%%03d.png' --json\n"
+            "  voxwarp prep tests/data/ch2.nii.gz --preset mri-head -o head.vwc\n"
+            "  voxwarp rotate head.vwc --frames 20 --axis x --from -90 --to 90 \\\n"
+            "      -o 'nod/f_%%04d.png'\n"
+            "  voxwarp rotate head.vwc --frames 360 -o - --y4m | \\\n"
+            "      ffmpeg -i - -c:v libx264 spin.mp4\n"
+            "  voxwarp rotate head.vwc --frames 360 -o - --raw --pix-fmt rgb24 \\\n"
+            "      --size 512x512 | \\\n"
             "      ffmpeg -f rawvideo -pixel_format rgb24 -video_size 512x512 -framerate 30 \\\n"
             "      -i - -c:v libx264 -pix_fmt yuv420p spin.mp4\n"
             "  seq 0 3 | xargs -P 4 -I{} voxwarp rotate head.vwc --frames 360 \\\n"
             "      --frame-range {}/4 -o 'f_%%04d.png'     # 4 pieces, 4 processes\n"
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
-            "128 + N stopped by signal N, e.g. 130 SIGINT, 143 SIGTERM (after the frames\n"
-            "in flight are written; no partial file remains).\n");
+            "128 + N stopped by signal N: 130 SIGINT, 143 SIGTERM, 129 SIGHUP ... (after\n"
+            "the frames in flight are written; no partial file remains), 141 with -o -:\n"
+            "the program reading the stream closed it early (SIGPIPE; e.g. | head -c N).\n");
 }
 
 /* ---- the run ---- */
@@ -336,21 +343,6 @@ static void workers_free(rotate_run *r)
     r->w = NULL;
 }
 
-static void json_string(FILE *fp, const char *s)
-{
-    fputc('"', fp);
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
-        if (c == '"' || c == '\\')
-            fprintf(fp, "\\%c", c);
-        else if (c < 0x20)
-            fprintf(fp, "\\u%04x", c);
-        else
-            fputc(c, fp);
-    }
-    fputc('"', fp);
-}
-
 static void print_json(const rotate_run *r, const char *input, long first, long end,
                        const cli_timings *t, double precompute_s, double frames_s, int status)
 {
@@ -362,30 +354,29 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
         encoding += vw_rle_bytes(r->rle, a);
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
-    FILE *fp = stdout;
-    fprintf(fp, "{\n  \"command\": \"rotate\",\n  \"input\": ");
-    json_string(fp, input);
-    fprintf(fp, ",\n  \"output\": ");
-    json_string(fp, r->o->output);
-    fprintf(fp,
-            ",\n  \"frames\": %ld,\n  \"first\": %ld,\n  \"end\": %ld,\n  \"written\": %ld,\n"
-            "  \"interrupted\": %s,\n  \"width\": %d,\n  \"height\": %d,\n  \"channels\": %d,\n"
-            "  \"renderer\": \"%s\",\n  \"jobs\": %d,\n",
-            r->o->frames, first, end, r->written, status >= 128 ? "true" : "false",
-            r->v->view.width, r->v->view.height, r->color,
-            r->rle ? "shearwarp" : "raycast", r->nworkers);
-    fprintf(fp,
-            "  \"timings\": {\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, "
-            "\"encode\": %.6f, \"render\": %.6f, \"write\": %.6f},\n",
-            t->load, t->prep, t->classify, t->encode, t->render, t->write);
-    fprintf(fp,
-            "  \"precompute_seconds\": %.6f,\n  \"frames_seconds\": %.6f,\n"
-            "  \"total_seconds\": %.6f,\n  \"fps\": %.3f,\n"
-            "  \"memory_peak_bytes\": %zu,\n  \"encoding_bytes\": %zu,\n"
-            "  \"max_rss_bytes\": %ld\n}\n",
-            precompute_s, frames_s, precompute_s + frames_s,
-            frames_s > 0 ? (double)r->written / frames_s : 0.0, peak, encoding,
-            ru.ru_maxrss * 1024L);
+    cli_json_begin(CMD);
+    cli_json_str("input", input);
+    cli_json_str("output", r->o->output);
+    cli_json_int("frames", r->o->frames);
+    cli_json_int("first", first);
+    cli_json_int("end", end);
+    cli_json_int("written", r->written);
+    cli_json_bool("interrupted", status >= 128);
+    cli_json_str("renderer", r->rle ? "shearwarp" : "raycast");
+    cli_json_int("width", r->v->view.width);
+    cli_json_int("height", r->v->view.height);
+    cli_json_int("channels", r->color);
+    cli_json_int("jobs", r->nworkers);
+    cli_json_timings(t);
+    cli_json_seconds("precompute_seconds", precompute_s);
+    cli_json_seconds("frames_seconds", frames_s);
+    cli_json_seconds("total_seconds", precompute_s + frames_s);
+    cli_json_key("fps");
+    printf("%.3f", frames_s > 0 ? (double)r->written / frames_s : 0.0);
+    cli_json_int("memory_peak_bytes", (long long)peak);
+    cli_json_int("encoding_bytes", (long long)encoding);
+    cli_json_int("max_rss_bytes", ru.ru_maxrss * 1024LL);
+    cli_json_end();
 }
 
 /* Checks the combination of output options; fills the stream shape later. */
@@ -461,6 +452,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     if (rc)
         return cli_signal_status() ? cli_signal_status() : rc;
     r->cv = cv;
+    cli_pipeline_view_up(p, v); /* a cache: the up axis it was made for */
     if (r->rle)
         vw_rle_info(r->rle, NULL, NULL, &r->color);
     else
@@ -610,6 +602,28 @@ int cmd_rotate(int argc, char **argv)
         rc = list_frames(&o, first, end);
         goto done;
     }
+    if (first == end) {
+        /* an empty piece of a job array larger than the sequence: done */
+        if (!o.quiet)
+            fprintf(stderr, "voxwarp %s: --frame-range %s: no frames in this piece of %ld "
+                    "frames; nothing to do\n", CMD, o.range, o.frames);
+        if (o.json) {
+            cli_json_begin(CMD);
+            cli_json_str("input", pos[0]);
+            cli_json_str("output", o.output);
+            cli_json_int("frames", o.frames);
+            cli_json_int("first", first);
+            cli_json_int("end", end);
+            cli_json_int("written", 0);
+            cli_json_bool("interrupted", 0);
+            cli_json_end();
+        }
+        goto done;
+    }
+    /* an output folder that cannot be made or written is found now, not
+     * after the precompute */
+    if (o.kind != OUT_STREAM && (rc = cli_output_check(CMD, o.output, 1)))
+        goto done;
     ctx = cli_ctx_new(CMD);
     if (!ctx) {
         rc = CLI_FAIL;

@@ -9,6 +9,7 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -24,13 +25,69 @@ static const cli_opt *find_opt(const cli_group *groups, int ngroups, const char 
     return NULL;
 }
 
-static void list_options(const char *cmd, const cli_group *groups, int ngroups)
+/* Edit distance (insertions, deletions, substitutions, and swaps of two
+ * neighbours: the common typing slips) between a[0..na) and b. */
+static size_t edit_distance(const char *a, size_t na, const char *b)
 {
-    fprintf(stderr, "voxwarp %s: valid options:", cmd);
+    size_t nb = strlen(b);
+    if (na > 63 || nb > 63)
+        return SIZE_MAX;
+    size_t d[64][64];
+    for (size_t i = 0; i <= na; i++)
+        for (size_t j = 0; j <= nb; j++) {
+            if (i == 0 || j == 0) {
+                d[i][j] = i + j;
+                continue;
+            }
+            size_t best = d[i - 1][j - 1] + (a[i - 1] != b[j - 1]);
+            if (d[i - 1][j] + 1 < best)
+                best = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < best)
+                best = d[i][j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] &&
+                d[i - 2][j - 2] + 1 < best)
+                best = d[i - 2][j - 2] + 1;
+            d[i][j] = best;
+        }
+    return d[na][nb];
+}
+
+/* "unknown option '--azimth'; did you mean --azimuth?": the nearest option
+ * (the only one the name begins, else the fewest edits: none for names of
+ * one or two letters, one up to five, a third of the length beyond), and
+ * where the whole list is. */
+static int unknown_option(const char *cmd, const char *word, const char *name, size_t len,
+                          const cli_group *groups, int ngroups)
+{
+    const char *best = NULL;
+    size_t best_d = SIZE_MAX;
+    int prefixes = 0;
+    const char *prefix = NULL;
     for (int g = 0; g < ngroups; g++)
-        for (const cli_opt *o = groups[g].opts; o->name; o++)
-            fprintf(stderr, " --%s", o->name);
-    fprintf(stderr, " --help\n");
+        for (const cli_opt *o = groups[g].opts; o->name; o++) {
+            if (len > 0 && strncmp(o->name, name, len) == 0) {
+                prefixes++;
+                prefix = o->name;
+            }
+            size_t d = edit_distance(name, len, o->name);
+            if (d < best_d) {
+                best_d = d;
+                best = o->name;
+            }
+        }
+    if (edit_distance(name, len, "help") < best_d) {
+        best_d = edit_distance(name, len, "help");
+        best = "help";
+    }
+    if (prefixes == 1)
+        best = prefix;
+    else if (best_d > (len <= 2 ? 0 : len < 6 ? 1 : len / 3))
+        best = NULL;
+    if (best)
+        return cli_usage_error(cmd, "unknown option '%s'; did you mean --%s? (voxwarp %s "
+                               "--help lists the options)", word, best, cmd);
+    return cli_usage_error(cmd, "unknown option '%s' (voxwarp %s --help lists the options)",
+                           word, cmd);
 }
 
 int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, int ngroups,
@@ -66,16 +123,14 @@ int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, i
             eq = strchr(name, '=');
             len = eq ? (size_t)(eq - name) : strlen(name);
         } else {
-            cli_usage_error(cmd, "unknown option '%s'", w);
-            list_options(cmd, groups, ngroups);
-            return CLI_USAGE;
+            return unknown_option(cmd, w, w + 1, strlen(w + 1), groups, ngroups);
         }
         const cli_group *g = NULL;
         const cli_opt *o = find_opt(groups, ngroups, name, len, &g);
         if (!o) {
-            cli_usage_error(cmd, "unknown option '--%.*s'", (int)len, name);
-            list_options(cmd, groups, ngroups);
-            return CLI_USAGE;
+            char word[80];
+            snprintf(word, sizeof word, "--%.*s", (int)len, name);
+            return unknown_option(cmd, word, name, len, groups, ngroups);
         }
         const char *value = NULL;
         if (o->arg) {
@@ -95,6 +150,31 @@ int cli_parse(const char *cmd, int argc, char **argv, const cli_group *groups, i
     return 0;
 }
 
+/* Help columns: "  --name ARG" in 26, the text from column 29, lines of at
+ * most HELP_WIDTH characters (wrapped at spaces) so that help fits an
+ * 80-column terminal. */
+#define HELP_WIDTH 79
+#define HELP_INDENT 29
+
+static void print_wrapped(FILE *fp, const char *text)
+{
+    const int width = HELP_WIDTH - HELP_INDENT;
+    for (int first = 1; *text; first = 0) {
+        int n = (int)strlen(text);
+        if (n > width) {
+            n = width;
+            while (n > 0 && text[n] != ' ')
+                n--;
+            if (n == 0) /* one word longer than the column: let it overflow */
+                n = (int)strcspn(text, " ");
+        }
+        fprintf(fp, "%*s%.*s\n", first ? 0 : HELP_INDENT, "", n, text);
+        text += n;
+        while (*text == ' ')
+            text++;
+    }
+}
+
 void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
 {
     for (int g = 0; g < ngroups; g++) {
@@ -103,10 +183,11 @@ void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
             char left[64];
             snprintf(left, sizeof left, "--%s%s%s", o->name, o->arg ? " " : "",
                      o->arg ? o->arg : "");
-            if (strlen(left) > 26)
-                fprintf(fp, "  %s\n  %-26s %s\n", left, "", o->help);
+            if (strlen(left) > HELP_INDENT - 3)
+                fprintf(fp, "  %s\n%*s", left, HELP_INDENT, "");
             else
-                fprintf(fp, "  %-26s %s\n", left, o->help);
+                fprintf(fp, "  %-*s ", HELP_INDENT - 3, left);
+            print_wrapped(fp, o->help);
         }
     }
 }
@@ -333,4 +414,158 @@ double cli_now(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- --json: one style for every command ---- */
+
+void cli_json_begin(const char *cmd) { printf("{\"command\": \"%s\"", cmd); }
+
+void cli_json_key(const char *key) { printf(", \"%s\": ", key); }
+
+void cli_json_end(void) { printf("}\n"); }
+
+void cli_json_string(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\')
+            printf("\\%c", c);
+        else if (c < 0x20)
+            printf("\\u%04x", c);
+        else
+            putchar(c);
+    }
+    putchar('"');
+}
+
+void cli_json_str(const char *key, const char *s)
+{
+    cli_json_key(key);
+    cli_json_string(s);
+}
+
+void cli_json_num(const char *key, double v)
+{
+    cli_json_key(key);
+    if (isfinite(v))
+        printf("%.17g", v);
+    else
+        printf("null"); /* JSON has no infinity or NaN */
+}
+
+void cli_json_int(const char *key, long long v)
+{
+    cli_json_key(key);
+    printf("%lld", v);
+}
+
+void cli_json_bool(const char *key, int v)
+{
+    cli_json_key(key);
+    printf(v ? "true" : "false");
+}
+
+void cli_json_vec(const char *key, const double *v, int n)
+{
+    cli_json_key(key);
+    putchar('[');
+    for (int i = 0; i < n; i++) {
+        if (i)
+            printf(", ");
+        if (isfinite(v[i]))
+            printf("%.17g", v[i]);
+        else
+            printf("null");
+    }
+    putchar(']');
+}
+
+void cli_json_dims(const size_t dim[3])
+{
+    printf(", \"dims\": [%zu, %zu, %zu]", dim[0], dim[1], dim[2]);
+}
+
+void cli_json_timings(const cli_timings *t)
+{
+    printf(", \"timings\": {\"load\": %.6f, \"prep\": %.6f, \"classify\": %.6f, "
+           "\"encode\": %.6f, \"render\": %.6f, \"write\": %.6f}",
+           t->load, t->prep, t->classify, t->encode, t->render, t->write);
+}
+
+void cli_json_seconds(const char *key, double s)
+{
+    cli_json_key(key);
+    printf("%.6f", s);
+}
+
+size_t cli_classified_visible(const vw_classified *cv)
+{
+    size_t count = cv->dim[0] * cv->dim[1] * cv->dim[2], visible = 0;
+    size_t step = (size_t)cv->channels + 1;
+    for (size_t v = 0; v < count; v++)
+        visible += cv->data[v * step + (size_t)cv->channels] != 0;
+    return visible;
+}
+
+int cli_output_in_place(const char *path)
+{
+    struct stat sb;
+    return strcmp(path, "-") == 0 ||
+           (stat(path, &sb) == 0 && (S_ISCHR(sb.st_mode) || S_ISFIFO(sb.st_mode)));
+}
+
+int cli_output_check(const char *cmd, const char *path, int create)
+{
+    struct stat sb;
+    if (cli_output_in_place(path))
+        return CLI_OK; /* stdout, /dev/null, a pipe: no folder to write in */
+    if (lstat(path, &sb) == 0 && S_ISLNK(sb.st_mode)) {
+        /* the link's target is replaced: its folder must take the new file
+         * (a dangling link is left to the write, which names the problem) */
+        char *real = realpath(path, NULL);
+        int rc = real ? cli_output_check(cmd, real, create) : CLI_OK;
+        free(real);
+        return rc;
+    }
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    size_t n = slash ? (size_t)(slash - path) : 0;
+    if (n >= sizeof dir)
+        return cli_fail(cmd, "-o %s: the name is too long", path);
+    if (slash && n == 0)
+        n = 1; /* "/f.png": the root */
+    memcpy(dir, slash ? path : ".", slash ? n : 1);
+    dir[slash ? n : 1] = 0;
+    if (create && strchr(dir, '%'))
+        return CLI_OK; /* a folder per frame, made by the user */
+    /* rotate makes the missing folders: their nearest existing parent
+     * must then take them */
+    while (stat(dir, &sb) != 0) {
+        char *up = strrchr(dir, '/');
+        if (errno == ENOENT && !create)
+            return cli_fail(cmd, "-o %s: folder %s does not exist (%s does not create "
+                            "folders)", path, dir, cmd);
+        if (errno != ENOENT)
+            return cli_fail(cmd, "-o %s: cannot write in folder %s: %s", path, dir,
+                            strerror(errno));
+        if (!up)
+            strcpy(dir, ".");
+        else if (up == dir)
+            dir[1] = 0;
+        else
+            *up = 0;
+    }
+    if (!S_ISDIR(sb.st_mode))
+        return cli_fail(cmd, "-o %s: %s is not a folder", path, dir);
+    /* the one test that answers for permissions, read-only mounts and
+     * access lists alike: make a file there (and remove it) */
+    char probe[4200];
+    snprintf(probe, sizeof probe, "%s/.voxwarp-probe-XXXXXX", dir);
+    int fd = mkstemp(probe);
+    if (fd < 0)
+        return cli_fail(cmd, "-o %s: cannot write in folder %s: %s", path, dir, strerror(errno));
+    close(fd);
+    unlink(probe);
+    return CLI_OK;
 }
