@@ -78,9 +78,15 @@ static void test_stdout(void **state)
     msg[n] = 0;
     assert_non_null(strstr(msg, "20x20x20 gray"));
     free(msg);
-    assert_int_equal(tu_run(NULL, &err, "render '%s' --json -o - > /dev/null", phantom), 2);
-    assert_non_null(strstr(err, "--json cannot share stdout"));
-    free(err);
+    const char *json[3] = { "render '%s' --json -o -", "prep '%s' --json -o -",
+                            "phantom sphere --json -o -%.0s" };
+    for (int i = 0; i < 3; i++) {
+        char args[700];
+        snprintf(args, sizeof args, json[i], phantom);
+        assert_int_equal(tu_run(NULL, &err, "%s", args), 2);
+        assert_non_null(strstr(err, "--json cannot share stdout"));
+        free(err);
+    }
 }
 
 /* A FIFO gets the image through it (a reader in the background), and
