@@ -117,7 +117,8 @@ static void test_scaling(void **state)
 
 /* Colin27 from mricron-data, cross-checked with nibabel 5
  * (nib.load(...).dataobj): shape (181, 217, 181) uint8, zooms (1, 1, 1),
- * a[90,100,80] = 37, a[100,120,90] = 31, max 254. */
+ * a[90,100,80] = 37, a[100,120,90] = 31, max 254; the sform is the
+ * identity in RAS, so in LPS voxel (i, j, k) is at (180 - i, 216 - j, k). */
 static void test_ch2(void **state)
 {
     (void)state;
@@ -127,15 +128,25 @@ static void test_ch2(void **state)
     vw_read_opts_init(&o);
     o.hints = hints;
     o.hints_size = sizeof hints;
+    o.file_order = 1;
     vw_volume *v = tr_read(ctx, tu_data("ch2.nii.gz"), &o);
     assert_string_equal(hints, "qform_code 0 (unknown), sform_code 4 (MNI)");
+    assert_string_equal(v->orient.axes, "RAS");
+    assert_int_equal(vw_volume_get(v, 90, 100, 80), 37);
+    assert_int_equal(vw_volume_get(v, 100, 120, 90), 31);
+    vw_volume_free(v);
+    o.file_order = 0;
+    v = tr_read(ctx, tu_data("ch2.nii.gz"), &o);
+    assert_string_equal(v->orient.stored, "RAS");
+    assert_string_equal(v->orient.axes, "LPS");
+    assert_string_equal(v->orient.source, "NIfTI sform");
     assert_int_equal(v->type, VW_U8);
     assert_int_equal(v->dim[0], 181);
     assert_int_equal(v->dim[1], 217);
     assert_int_equal(v->dim[2], 181);
     assert_true(v->spacing[0] == 1 && v->spacing[1] == 1 && v->spacing[2] == 1);
-    assert_int_equal(vw_volume_get(v, 90, 100, 80), 37);
-    assert_int_equal(vw_volume_get(v, 100, 120, 90), 31);
+    assert_int_equal(vw_volume_get(v, 180 - 90, 216 - 100, 80), 37);
+    assert_int_equal(vw_volume_get(v, 180 - 100, 216 - 120, 90), 31);
     vw_stats st;
     assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
     assert_true(st.min == 0 && st.max == 254);
@@ -260,6 +271,8 @@ static void test_nifti2(void **state)
             }
             put64(h + 168, 544, big);
             put32(h + 348, 1, big); /* sform_code */
+            for (int a = 0; a < 3; a++) /* srow_x/y/z at 400: RAS, the pixdims */
+                putd(h + 400 + 32 * a + 8 * a, 0.125 * (a + 1), big);
             size_t n;
             unsigned char *raw = tr_bytes(v, big, &n), *all = malloc(544 + n);
             memcpy(all, h, 544);
@@ -267,9 +280,19 @@ static void test_nifti2(void **state)
             size_t zn = 544 + n;
             unsigned char *z = gz ? tr_deflate(all, 544 + n, 1, &zn) : all;
             tu_write(tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), z, zn);
-            vw_volume *back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), NULL);
+            vw_read_opts o;
+            vw_read_opts_init(&o);
+            o.file_order = 1;
+            vw_volume *back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), &o);
             tr_same_voxels(v, back);
             assert_true(back->spacing[0] == 0.125 && back->spacing[2] == 0.375);
+            assert_string_equal(back->orient.axes, "RAS");
+            assert_string_equal(back->orient.source, "NIfTI sform");
+            vw_volume_free(back);
+            /* in LPS, x and y run the other way */
+            back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), NULL);
+            assert_true(vw_volume_get(back, 0, 0, 3) == vw_volume_get(v, 2, 1, 3));
+            assert_true(vw_volume_get(back, 2, 0, 1) == vw_volume_get(v, 0, 1, 1));
             vw_volume_free(back);
             tu_write(tu_tmp("v2t.nii"), all, 500); /* truncated NIfTI-2 header */
             tr_fails(tu_tmp("v2t.nii"), NULL, VW_ERR_FORMAT, "540 bytes expected, found 500");

@@ -194,6 +194,14 @@ struct cli_view;
 /* After a load, unless --up was given: the up axis the load was shaded
  * for (the default up of the volume file, or the one a cache carries). */
 void cli_pipeline_view_up(const cli_pipeline *p, struct cli_view *v);
+/* Before loading: have the load resolve the thresholds (an extra
+ * statistics pass), which --verbose also prints on stderr. */
+void cli_pipeline_want_thresholds(cli_pipeline *p);
+/* The last load's thresholds as a JSON object in data units ({"window":
+ * [lo, hi], "mean", "stddev", "iso": [...], "tissue": [...],
+ * "opacity_ramp": [[x, a], ...]}), or "null" (a cache, or not wanted);
+ * owned by p. */
+const char *cli_pipeline_thresholds(const cli_pipeline *p);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */
@@ -203,6 +211,7 @@ typedef struct cli_view {
     vw_renderer_opts ropts;    /* the options of vw_renderer_new */
     const char *cmd; /* command name for option errors (cli_view_init: "") */
     int up_given;   /* --up was given (else the default up axis applies) */
+    int named_view; /* --view: 1 + its index in view_opts.c's table, 0 = none */
 } cli_view;
 void cli_view_init(cli_view *v);
 int cli_view_groups(cli_view *v, cli_group *groups, int max);
