@@ -4,11 +4,13 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 /* On 32-bit Linux (armhf) the default 32-bit off_t and ino_t make stat()
@@ -52,20 +54,42 @@ static char *follow_links(vw_ctx *ctx, const char *path)
     return NULL;
 }
 
-/* A new empty file with a short name (".vwXXXXXX": a name of NAME_MAX
- * characters still leaves room) in folder `dir` of length dlen (0: the
- * current folder).  Returns its descriptor, -1 (errno) or -2 (no memory). */
+/* A new empty file with a short name (".vw" and six characters: a name of
+ * NAME_MAX characters still leaves room) in folder `dir` of length dlen
+ * (0: the current folder), made with mode 0666 so that the kernel applies
+ * the umask: reading the umask takes setting it, which is not safe while
+ * other threads create files (rotate's jobs).  Returns its descriptor, -1
+ * (errno) or -2 (no memory). */
 static int make_temp(vw_ctx *ctx, vw_outfile *out, const char *dir, size_t dlen)
 {
-    static const char pat[] = ".vwXXXXXX";
-    out->tmp = vw__malloc(ctx, dlen + sizeof pat + 1);
+    static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+    out->tmp = vw__malloc(ctx, dlen + 11);
     if (!out->tmp)
         return -2; /* the context has the message */
     memcpy(out->tmp, dir, dlen);
     if (dlen && dir[dlen - 1] != '/')
         out->tmp[dlen++] = '/';
-    memcpy(out->tmp + dlen, pat, sizeof pat);
-    int fd = mkstemp(out->tmp);
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    uint64_t x = (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 30) ^
+                 ((uint64_t)getpid() << 20) ^ (uintptr_t)out;
+    int fd = -1;
+    for (int tries = 0; fd < 0 && tries < 100; tries++) {
+        /* splitmix64 of the time, the process, the caller's record (apart
+         * for writers at the same time) and the try */
+        uint64_t z = x + 0x9e3779b97f4a7c15u * (uint64_t)(tries + 1);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+        z ^= z >> 31;
+        char *p = out->tmp + dlen;
+        memcpy(p, ".vw", 3);
+        for (int k = 0; k < 6; k++, z /= 36)
+            p[3 + k] = digits[z % 36];
+        p[9] = 0;
+        fd = open(out->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd < 0 && errno != EEXIST)
+            break;
+    }
     if (fd < 0) {
         int e = errno;
         vw__free(ctx, out->tmp);
@@ -144,11 +168,8 @@ static int out_setup(vw_ctx *ctx, vw_outfile *out, const char *path, int named)
     }
     if (fd < 0)
         return out_fail(ctx, out, fd == -2 ? 0 : errno);
-    /* mkstemp makes 0600: a replaced file keeps its permissions, a new one
-     * gets the usual ones */
-    mode_t mask = umask(0);
-    umask(mask);
-    fchmod(fd, have && S_ISREG(st.st_mode) ? st.st_mode & 07777 : 0666 & ~mask);
+    if (have && S_ISREG(st.st_mode))
+        fchmod(fd, st.st_mode & 07777); /* a replaced file keeps its permissions */
     if (named) {
         close(fd);
         return VW_OK;

@@ -218,6 +218,26 @@ static void test_longest_name(void **s)
     assert_int_equal(count_entries(dir), 1);
 }
 
+/* A new file gets the permissions the umask allows, a replaced one keeps
+ * its own (the temporary file is made with them, not with 0600). */
+static void test_permissions(void **s)
+{
+    (void)s;
+    const char *dir = tu_mkdir("perm");
+    char path[600];
+    snprintf(path, sizeof path, "%s/out", dir);
+    mode_t old = umask(027);
+    assert_int_equal(write_one(W_PNG, path), VW_OK);
+    umask(old);
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal(st.st_mode & 0777, 0640);
+    assert_int_equal(chmod(path, 0604), 0);
+    assert_int_equal(write_one(W_NRRD, path), VW_OK);
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal(st.st_mode & 0777, 0604);
+}
+
 /* A directory is an error naming the file, not a rename over it. */
 static void test_directory(void **s)
 {
@@ -246,6 +266,7 @@ int main(void)
         cmocka_unit_test(test_dev_null),
         cmocka_unit_test(test_longest_name),
         cmocka_unit_test(test_directory),
+        cmocka_unit_test(test_permissions),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
