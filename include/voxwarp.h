@@ -122,7 +122,9 @@ typedef struct vw_ctx vw_ctx;
 vw_ctx *vw_ctx_new(const vw_allocator *alloc);
 void vw_ctx_free(vw_ctx *ctx);
 
-/* The message of the most recent error ("" if none).  Owned by ctx. */
+/* The message of the most recent error ("" if none).  Owned by ctx.
+ * Messages and warnings are escaped as by vw_text_escape (they may quote a
+ * file's bytes), so they are safe to print on a terminal. */
 const char *vw_ctx_error(const vw_ctx *ctx);
 /* The status of the most recent error (VW_OK if none). */
 int vw_ctx_status(const vw_ctx *ctx);
@@ -160,6 +162,13 @@ size_t vw_ctx_alloc_count(const vw_ctx *ctx);
  * check; it then returns VW_ERR_INTERRUPTED.  Async-signal-safe. */
 void vw_ctx_interrupt(vw_ctx *ctx);
 int vw_ctx_interrupted(const vw_ctx *ctx);
+
+/* Copies the text src into dst (cap bytes, always terminated if cap > 0)
+ * with every control character (C0, DEL, C1) and every byte that is not
+ * part of valid UTF-8 written as \xNN (ESC is \x1b), so that text taken
+ * from a file cannot send escape sequences to a terminal.  Stops before a
+ * piece that does not fit.  Returns the length of dst. */
+size_t vw_text_escape(char *dst, size_t cap, const char *src);
 
 /* A short name of a status ("ok", "i/o error", "invalid argument", ...;
  * "unknown error" for another value).  A static string. */
@@ -1101,7 +1110,10 @@ void vw_image_free(vw_image *img);
 /* PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
  * honouring img->stride.  `level` is the zlib level 0..9 (-1 = default 6;
  * 1..3 is much faster for rotation sequences at a few % larger files).
- * vw_png_write is atomic (temporary file in the same folder + rename). */
+ * vw_png_write is atomic (temporary file in the same folder + rename).
+ * For every file writer (PNG, other images, GIF, NRRD, cache): a symbolic
+ * link is followed and its target replaced; a character device or a FIFO
+ * is written in place (not replaced); the path "-" is standard output. */
 int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level);
 /* Writes a PNG through a callback (streaming: a pipe, a socket, memory):
  * write(user, data, n) must consume all n bytes and return 0, or nonzero

@@ -1,4 +1,6 @@
 /* main.c - voxwarp: dispatch to one subcommand per file. */
+#include <errno.h>
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -82,12 +84,33 @@ static void usage(FILE *fp)
             "options and examples.\n"
             "\n"
             "Exit status: 0 success, 1 input or runtime error, 2 usage error,\n"
-            "130 / 143 interrupted by SIGINT / SIGTERM, 141 stdout was a pipe that its\n"
-            "reader closed early (SIGPIPE, e.g. voxwarp rotate ... -o - --raw | head -c 9).\n");
+            "128 + N stopped by signal N: 130 SIGINT, 143 SIGTERM, 129 SIGHUP ..., and\n"
+            "141 stdout was a pipe that its reader closed early (SIGPIPE, e.g. voxwarp\n"
+            "rotate ... -o - --raw | head -c 9).\n");
 }
 
-static void unknown_command(const char *name)
+/* Results on stdout reach the file or pipe when the stream is flushed,
+ * mostly at the end: a full disk shows up only here, after the command has
+ * returned, so every command's status passes through this check.  A closed
+ * pipe (with SIGPIPE caught) keeps the signal's status, silently. */
+static int close_stdout(const char *cmd, int rc)
 {
+    int earlier = ferror(stdout);
+    errno = 0;
+    int e = fclose(stdout) != 0 ? (errno ? errno : EIO) : 0;
+    if (!earlier && !e)
+        return rc;
+    if (e == EPIPE || cli_pipe_closed())
+        return rc ? rc : cli_signal_status() ? cli_signal_status() : 128 + SIGPIPE;
+    fprintf(stderr, "voxwarp%s%s: writing standard output: %s\n", cmd ? " " : "", cmd ? cmd : "",
+            e ? strerror(e) : "write error");
+    return rc ? rc : CLI_FAIL;
+}
+
+static void unknown_command(const char *arg)
+{
+    char name[256];
+    vw_text_escape(name, sizeof name, arg);
     fprintf(stderr, "voxwarp: unknown command '%s'; commands:", name);
     for (size_t c = 0; c < ncommands; c++)
         fprintf(stderr, " %s", commands[c].name);
@@ -105,7 +128,7 @@ int main(int argc, char **argv)
         for (size_t c = 0; c < ncommands; c++)
             if (strcmp(argv[2], commands[c].name) == 0) {
                 char *args[] = { argv[2], "--help", NULL };
-                return commands[c].run(2, args);
+                return close_stdout(argv[2], commands[c].run(2, args));
             }
         unknown_command(argv[2]);
         return CLI_USAGE;
@@ -113,15 +136,15 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
         strcmp(argv[1], "help") == 0) {
         usage(stdout);
-        return CLI_OK;
+        return close_stdout(NULL, CLI_OK);
     }
     if (strcmp(argv[1], "--version") == 0) {
         printf("voxwarp %s\n", vw_version());
-        return CLI_OK;
+        return close_stdout(NULL, CLI_OK);
     }
     for (size_t c = 0; c < ncommands; c++)
         if (strcmp(argv[1], commands[c].name) == 0)
-            return commands[c].run(argc - 1, argv + 1);
+            return close_stdout(commands[c].name, commands[c].run(argc - 1, argv + 1));
     unknown_command(argv[1]);
     return CLI_USAGE;
 }

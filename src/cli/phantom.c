@@ -12,7 +12,7 @@ typedef struct phantom_state {
 
 static const cli_opt phantom_opts[] = {
     { "size", "N", "N x N x N voxels, 2..1024 (default 64)" },
-    { "output", "FILE.nrrd", "where to write (default KIND.nrrd; also -o)" },
+    { "output", "FILE.nrrd", "where to write (default KIND.nrrd; also -o; - for stdout)" },
     { "gzip", NULL, "compress the NRRD data" },
     { "json", NULL, "print what was written as one JSON object" },
     { NULL, NULL, NULL },
@@ -73,6 +73,8 @@ int cmd_phantom(int argc, char **argv)
     if (!known)
         return cli_usage_error("phantom", "unknown kind '%s' (valid: sphere, shells, slab, "
                                "ramp, ml)", pos[0]);
+    if (s.json && s.output && strcmp(s.output, "-") == 0)
+        return cli_usage_error("phantom", "--json cannot share stdout with the volume of -o -");
     char def[64];
     snprintf(def, sizeof def, "%s.nrrd", pos[0]);
     vw_ctx *ctx = cli_ctx_new("phantom");

@@ -12,7 +12,7 @@ typedef struct prep_state {
 } prep_state;
 
 static const cli_opt output_opts[] = {
-    { "output", "FILE.vwc", "the cache file to write (required; also -o)" },
+    { "output", "FILE.vwc", "the cache file to write (required; also -o; - for stdout)" },
     { "threads", "N", "worker threads (default: all cores)" },
     { "json", NULL, "print the summary as one JSON object" },
     { NULL, NULL, NULL },
@@ -100,6 +100,8 @@ int cmd_prep(int argc, char **argv)
         rc = cli_usage_error("prep", "expected one input file (see voxwarp prep --help)");
     if (!rc && !s.output)
         rc = cli_usage_error("prep", "-o OUT.vwc is required");
+    if (!rc && s.json && strcmp(s.output, "-") == 0)
+        rc = cli_usage_error("prep", "--json cannot share stdout with the cache of -o -");
     if (!rc) /* an output that cannot be written is found now, not after the work */
         rc = cli_output_check("prep", s.output, 0);
     if (rc) {
@@ -138,7 +140,9 @@ int cmd_prep(int argc, char **argv)
         if (s.json) {
             print_json(&s, pos[0], cv, visible, cli_pipeline_params(p), &t);
         } else {
-        printf("%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
+        /* with -o - the cache is on stdout: the summary goes to stderr */
+        fprintf(strcmp(s.output, "-") ? stdout : stderr,
+               "%s: %zux%zux%zu %s, %.1f%% of voxels not transparent; load %.3f s, prep "
                "%.3f s, classify %.3f s, write %.3f s\n",
                s.output, cv->dim[0], cv->dim[1], cv->dim[2], cv->color == 3 ? "rgb" : "gray",
                100.0 * (double)visible / (double)count, t.load, t.prep, t.classify, t.write);

@@ -14,7 +14,7 @@ typedef struct render_args {
 
 static const cli_opt render_own_opts[] = {
     { "output", "FILE.png", "the image to write (required; also -o); .png, or .tif .jpg ... "
-                           "with OpenImageIO" },
+                           "with OpenImageIO; - for PNG on stdout" },
     { "json", NULL, "print a summary (size, time of each phase, the resolved thresholds in "
                     "data units) as one JSON object" },
     { NULL, NULL, NULL },
@@ -44,7 +44,7 @@ static void help(const cli_group *g, int ng)
     cli_print_groups(stdout, g, ng);
     printf("\n"
            "Exit status: 0 written, 1 input or runtime error, 2 usage error,\n"
-           "130 / 143 interrupted (no partial file is left).\n"
+           "128 + N stopped by signal N, e.g. 130 SIGINT (no partial file is left).\n"
            "\n"
            "Examples:\n"
            "  voxwarp render tests/data/brainsmall.den --preset mri-head --azimuth 180 \\\n"
@@ -83,6 +83,8 @@ static int check_format(const char *output)
     const char *dot = strrchr(output, '.');
     if (dot && strchr(dot, '/'))
         dot = NULL;
+    if ((!dot || !dot[1]) && cli_output_in_place(output))
+        return CLI_OK; /* stdout, a device, a pipe: PNG */
     if (!dot || !dot[1])
         return cli_usage_error(CMD, "-o %s: the extension chooses the format: give a name "
                                "ending in .png (or .tif, .jpg, .exr ... with OpenImageIO)",
@@ -122,6 +124,10 @@ int cmd_render(int argc, char **argv)
         cli_pipeline_free(p);
         return cli_usage_error(CMD, npos != 1 ? "expected one input file; see --help"
                                               : "no output: give -o FILE.png");
+    }
+    if (ra.json && strcmp(ra.output, "-") == 0) {
+        cli_pipeline_free(p);
+        return cli_usage_error(CMD, "--json cannot share stdout with the image of -o -");
     }
 
     /* an output that cannot be written is found now, not after the work */

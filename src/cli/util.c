@@ -192,37 +192,47 @@ void cli_print_groups(FILE *fp, const cli_group *groups, int ngroups)
     }
 }
 
+/* "voxwarp CMD: message" on stderr, escaped as the library's messages
+ * are: arguments and file names may hold escape sequences. */
+static void print_escaped(const char *cmd, const char *fmt, va_list ap)
+{
+    char raw[2048], msg[2048];
+    vsnprintf(raw, sizeof raw, fmt, ap);
+    vw_text_escape(msg, sizeof msg, raw);
+    fprintf(stderr, "voxwarp %s: %s\n", cmd, msg);
+}
+
 int cli_usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "voxwarp %s: ", cmd);
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
+    print_escaped(cmd, fmt, ap);
     va_end(ap);
     return CLI_USAGE;
 }
 
 int cli_fail(const char *cmd, const char *fmt, ...)
 {
+    if (cli_pipe_closed())
+        return CLI_FAIL; /* quietly, as cli_lib_error */
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "voxwarp %s: ", cmd);
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, "\n");
+    print_escaped(cmd, fmt, ap);
     va_end(ap);
     return CLI_FAIL;
 }
 
 int cli_lib_error(const char *cmd, vw_ctx *ctx)
 {
-    int st = vw_ctx_status(ctx);
-    fprintf(stderr, "voxwarp %s: %s\n", cmd, vw_ctx_error(ctx));
-    if (st == VW_ERR_INTERRUPTED) {
-        int s = cli_signal_status();
-        return s ? s : CLI_SIGINT;
-    }
-    return CLI_FAIL;
+    int st = vw_ctx_status(ctx), sig = cli_signal_status();
+    /* a closed pipe ends the output quietly, as for other tools in a
+     * pipeline; other errors after a signal (a write cut short by
+     * SIGXFSZ) are the signal's doing: its status */
+    if (!cli_pipe_closed())
+        fprintf(stderr, "voxwarp %s: %s\n", cmd, vw_ctx_error(ctx));
+    if (sig)
+        return sig;
+    return st == VW_ERR_INTERRUPTED ? CLI_SIGINT : CLI_FAIL;
 }
 
 int cli_parse_double(const char *s, double *out)
@@ -303,20 +313,33 @@ static void on_signal(int sig)
         vw_ctx_interrupt(signal_ctx);
 }
 
+/* The signals whose default action ends the process without a core dump
+ * and that a terminal, a pipe, a batch scheduler or a resource limit sends:
+ * each stops the work the way Ctrl-C does, so no temporary file is left
+ * (killed by the default action, a writer would leave its temporary). */
+static const int stop_signals[] = { SIGHUP, SIGINT, SIGPIPE, SIGALRM, SIGTERM,
+                                    SIGUSR1, SIGUSR2, SIGXCPU, SIGXFSZ };
+
 void cli_install_signals(vw_ctx *ctx)
 {
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
+    sa.sa_handler = on_signal; /* no SA_RESTART: a blocked open() returns */
     sigemptyset(&sa.sa_mask);
     signal_ctx = ctx;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
+    for (size_t i = 0; i < sizeof stop_signals / sizeof stop_signals[0]; i++)
+        sigaction(stop_signals[i], &sa, NULL);
 }
 
 int cli_signal_status(void)
 {
-    return signal_seen == SIGINT ? CLI_SIGINT : signal_seen == SIGTERM ? CLI_SIGTERM : 0;
+    int sig = signal_seen;
+    return sig ? 128 + sig : 0;
+}
+
+int cli_pipe_closed(void)
+{
+    return signal_seen == SIGPIPE;
 }
 
 static void cli_warn(const char *msg, void *user)
@@ -485,8 +508,26 @@ size_t cli_classified_visible(const vw_classified *cv)
     return visible;
 }
 
+int cli_output_in_place(const char *path)
+{
+    struct stat sb;
+    return strcmp(path, "-") == 0 ||
+           (stat(path, &sb) == 0 && (S_ISCHR(sb.st_mode) || S_ISFIFO(sb.st_mode)));
+}
+
 int cli_output_check(const char *cmd, const char *path, int create)
 {
+    struct stat sb;
+    if (cli_output_in_place(path))
+        return CLI_OK; /* stdout, /dev/null, a pipe: no folder to write in */
+    if (lstat(path, &sb) == 0 && S_ISLNK(sb.st_mode)) {
+        /* the link's target is replaced: its folder must take the new file
+         * (a dangling link is left to the write, which names the problem) */
+        char *real = realpath(path, NULL);
+        int rc = real ? cli_output_check(cmd, real, create) : CLI_OK;
+        free(real);
+        return rc;
+    }
     char dir[4096];
     const char *slash = strrchr(path, '/');
     size_t n = slash ? (size_t)(slash - path) : 0;
@@ -498,7 +539,6 @@ int cli_output_check(const char *cmd, const char *path, int create)
     dir[slash ? n : 1] = 0;
     if (create && strchr(dir, '%'))
         return CLI_OK; /* a folder per frame, made by the user */
-    struct stat sb;
     /* rotate makes the missing folders: their nearest existing parent
      * must then take them */
     while (stat(dir, &sb) != 0) {
