@@ -407,6 +407,14 @@ static void test_view_bounds_render(void **state)
 static void test_raycast_interruptible(void **state)
 {
     (void)state;
+#ifdef __SANITIZE_THREAD__
+    /* ThreadSanitizer defers an asynchronous signal until the thread
+     * reaches a point where its runtime delivers it (a blocking call),
+     * which the ray loop never reaches: the handler runs only when the
+     * render ends, so the stop cannot be timed here (the other builds run
+     * this test) */
+    tu_skip("a ThreadSanitizer build delivers the signal only after the render");
+#endif
     char file[512], out[512];
     snprintf(file, sizeof file, "%s", nrrd("needle.nrrd", "1e4 1 1"));
     snprintf(out, sizeof out, "%s", tu_tmp("n.png"));
