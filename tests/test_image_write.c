@@ -4,6 +4,8 @@
  * file's bytes (Graphic Control Extension, GIF89a). */
 #include "testutil.h"
 
+#include <ctype.h>
+
 #include <dirent.h>
 #include <math.h>
 #include <stdio.h>
@@ -260,6 +262,26 @@ static void test_gif_failures_leave_nothing(void **state)
 /* A TIFF to a FIFO named out.tif: OpenImageIO writes a file by name, so
  * the finished file is copied into the FIFO (which stays one); the bytes
  * read from it are the TIFF a regular write makes. */
+/* Blanks, in both files, a TIFF DateTime value ("YYYY:MM:DD HH:MM:SS")
+ * found at the same offset: two writes a second apart differ there. */
+static void blank_datetime(unsigned char *a, unsigned char *b, size_t n)
+{
+    static const char shape[] = "dddd:dd:dd dd:dd:dd";
+    for (size_t i = 0; i + sizeof shape - 1 <= n; i++) {
+        size_t k = 0;
+        for (; k < sizeof shape - 1; k++) {
+            int digit = shape[k] == 'd';
+            if ((digit && !(isdigit(a[i + k]) && isdigit(b[i + k]))) ||
+                (!digit && (a[i + k] != (unsigned char)shape[k] || b[i + k] != a[i + k])))
+                break;
+        }
+        if (k == sizeof shape - 1) {
+            memset(a + i, 0, k);
+            memset(b + i, 0, k);
+        }
+    }
+}
+
 static void test_tiff_to_fifo(void **state)
 {
     (void)state;
@@ -287,6 +309,7 @@ static void test_tiff_to_fifo(void **state)
     assert_int_equal(vw__read_file(ctx, plain, &b, &nb, 0), VW_OK);
     assert_true(na > 100);
     assert_int_equal(na, nb);
+    blank_datetime(a, b, na);
     assert_memory_equal(a, b, na);
     vw__free(ctx, a);
     vw__free(ctx, b);
