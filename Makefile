@@ -9,6 +9,7 @@
 #   make TSAN=1 test     the same under ThreadSanitizer (build-tsan/)
 #   make THREADS=0       no pthreads: everything runs on the calling thread
 #   make OIIO=0          never use OpenImageIO even if pkg-config finds it
+#   make DEFLATE=0       PNGs through libpng only, even if libdeflate is found
 #   make install PREFIX=/usr/local [DESTDIR=...]   the header, libvoxwarp.a,
 #                        libvoxwarp.so.VERSION (+ the .so.MAJOR and .so
 #                        links; run ldconfig after installing into a system
@@ -31,9 +32,13 @@ SANITIZE ?= 0
 TSAN    ?= 0
 THREADS ?= 1
 OIIO    ?= auto
+DEFLATE ?= auto
 
 ifeq ($(OIIO),auto)
   OIIO := $(shell pkg-config --exists OpenImageIO 2>/dev/null && echo 1 || echo 0)
+endif
+ifeq ($(DEFLATE),auto)
+  DEFLATE := $(shell pkg-config --exists libdeflate 2>/dev/null && echo 1 || echo 0)
 endif
 
 VARIANT :=
@@ -52,6 +57,9 @@ endif
 ifeq ($(origin OIIO)$(OIIO),command line0)
   VARIANT := $(VARIANT)-nooiio
 endif
+ifeq ($(origin DEFLATE)$(DEFLATE),command line0)
+  VARIANT := $(VARIANT)-nodeflate
+endif
 BUILD ?= build$(VARIANT)
 
 WARN     := -Wall -Wextra
@@ -64,6 +72,10 @@ CFLAGS   += -std=c11 $(OPT) $(WARN)
 CXXFLAGS ?= -g
 CXXFLAGS += -std=c++17 $(OPT) $(WARN)
 LDLIBS   := $(shell pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm
+ifeq ($(DEFLATE),1)
+  CPPFLAGS += -DVW_HAVE_LIBDEFLATE
+  LDLIBS   += $(shell pkg-config --libs libdeflate)
+endif
 
 ifeq ($(SANITIZE),1)
   SANFLAGS := -fsanitize=address,undefined,float-cast-overflow \

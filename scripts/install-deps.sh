@@ -12,7 +12,7 @@
 #  Homebrew: pkg-config libpng cmocka; Alpine: build-base pkgconf zlib-dev
 #  libpng-dev cmocka-dev).
 set -eu
-pkgs="build-essential pkg-config zlib1g-dev libpng-dev libcmocka-dev"
+pkgs="build-essential pkg-config zlib1g-dev libpng-dev libdeflate-dev libcmocka-dev"
 update=0
 for a in "$@"; do
     case "$a" in

@@ -1,12 +1,29 @@
-/* png.c - PNG output and input through libpng.  libpng reports errors with
- * longjmp; every setjmp stays in this file, and libpng allocates through
- * the context (so its memory counts against the limit). */
+/* png.c - PNG output and input through libpng, and (built with libdeflate)
+ * a writer of its own for the default settings.  libpng reports errors
+ * with longjmp; every setjmp stays in this file, and libpng allocates
+ * through the context (so its memory counts against the limit). */
 #include "bytes.h"
 #include "vw_internal.h"
 
 #include <errno.h>
 #include <png.h>
+#include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+#ifdef VW_HAVE_LIBDEFLATE
+#include <libdeflate.h>
+#include <zlib.h>
+#endif
+
+/* The default settings (level -1), chosen by measurement on rendered
+ * frames (scripts/bench-png.sh: large black backgrounds, smooth shading).
+ * The Paeth filter on every row compresses them within 2% of libpng's
+ * adaptive filtering at level 6, and costs one pass instead of five.
+ * libdeflate level 3 then gives files within a few % of zlib level 6 at
+ * about 3x less CPU than libpng at level 6; without libdeflate, zlib level
+ * 4 (libpng's Z_FILTERED for filtered rows) is the speed / size trade. */
+#define PNG_DEFLATE_LEVEL 3
+#define PNG_ZLIB_DEFAULT_LEVEL 4
 
 /* libpng's error and memory callbacks reach the context through this. */
 typedef struct png_glue {
@@ -71,20 +88,170 @@ static int check_image(vw_ctx *ctx, const vw_image *img, const char *name)
     return VW_OK;
 }
 
+static const int color_type[] = { 0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA,
+                                  PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA };
+
+#ifdef VW_HAVE_LIBDEFLATE
+/* The container written by hand (libpng cannot hand its filtered rows to
+ * another compressor): signature, IHDR, the image in IDAT chunks, IEND;
+ * nothing else, as libpng writes for this file. */
+
+/* IDAT chunks of at most this many bytes (the format allows 2^31 - 1). */
+#define PNG_IDAT_MAX ((size_t)1 << 30)
+
+static void put_be32(unsigned char *p, uint32_t v)
+{
+    p[0] = (unsigned char)(v >> 24);
+    p[1] = (unsigned char)(v >> 16);
+    p[2] = (unsigned char)(v >> 8);
+    p[3] = (unsigned char)v;
+}
+
+static int put_chunk(png_glue *g, const char *type, const unsigned char *data, size_t n)
+{
+    unsigned char head[8], crc[4];
+    put_be32(head, (uint32_t)n);
+    memcpy(head + 4, type, 4);
+    uLong c = crc32(crc32(0L, Z_NULL, 0), head + 4, 4);
+    if (n)
+        c = crc32(c, data, (uInt)n);
+    put_be32(crc, (uint32_t)c);
+    if (g->write(g->user, head, 8) || (n && g->write(g->user, data, n)) ||
+        g->write(g->user, crc, 4))
+        return vw__err(g->ctx, VW_ERR_IO, "%s %s: write failed", g->doing, g->name);
+    return VW_OK;
+}
+
+/* One row with the filter byte first: Paeth, except row 0 (no row above),
+ * Sub, which is what Paeth reduces to there.  `up` and `cur` are the rows
+ * in the file's byte order (16-bit samples big-endian). */
+static void filter_row(unsigned char *out, const unsigned char *cur, const unsigned char *up,
+                       size_t n, size_t bpp)
+{
+    size_t i;
+    if (!up) {
+        *out++ = 1;
+        for (i = 0; i < bpp; i++)
+            out[i] = cur[i];
+        for (; i < n; i++)
+            out[i] = (unsigned char)(cur[i] - cur[i - bpp]);
+        return;
+    }
+    *out++ = 4;
+    for (i = 0; i < bpp; i++)
+        out[i] = (unsigned char)(cur[i] - up[i]);
+    while (i < n) {
+        /* Rendered frames are mostly black: where this row and the one
+         * above are zero from i - bpp to i + 7, the 8 outputs are zero. */
+        if (i + 8 <= n) {
+            uint64_t c0, c1, u0, u1;
+            memcpy(&c0, cur + i - bpp, 8);
+            memcpy(&c1, cur + i, 8);
+            memcpy(&u0, up + i - bpp, 8);
+            memcpy(&u1, up + i, 8);
+            if (!(c0 | c1 | u0 | u1)) {
+                memset(out + i, 0, 8);
+                i += 8;
+                continue;
+            }
+        }
+        size_t end = i + 8 < n ? i + 8 : n;
+        for (; i < end; i++) {
+            int a = cur[i - bpp], b = up[i], c = up[i - bpp];
+            int p = b - c, q = a - c;
+            int pa = abs(p), pb = abs(q), pc = abs(p + q);
+            /* the spec's order on ties: a, then b, then c */
+            if (pb < pa)
+                pa = pb, a = b;
+            if (pc < pa)
+                a = c;
+            out[i] = (unsigned char)(cur[i] - a);
+        }
+    }
+}
+
+static int write_png_deflate(png_glue *g, const vw_image *img)
+{
+    vw_ctx *ctx = g->ctx;
+    size_t bpp = (size_t)img->channels * (size_t)(img->depth / 8);
+    size_t n = (size_t)img->width * bpp, h = (size_t)img->height;
+    int swap = img->depth == 16 && !vw__host_big_endian();
+    if (n + 1 > SIZE_MAX / h)
+        return vw__err(ctx, VW_ERR_ARG, "writing %s: image too large", g->name);
+    size_t raw_n = h * (n + 1);
+    struct libdeflate_compressor *z = libdeflate_alloc_compressor(PNG_DEFLATE_LEVEL);
+    if (!z)
+        return vw__err(ctx, VW_ERR_NOMEM, "writing %s: cannot start libdeflate", g->name);
+    size_t bound = libdeflate_zlib_compress_bound(z, raw_n);
+    unsigned char *raw = vw__malloc(ctx, raw_n);
+    unsigned char *zbuf = raw ? vw__malloc(ctx, bound) : NULL;
+    unsigned char *rows = zbuf && swap ? vw__malloc(ctx, 2 * n) : NULL;
+    int st = VW_OK;
+    if (!zbuf || (swap && !rows)) {
+        st = vw__err_prefix(ctx, "writing %s", g->name);
+        goto done;
+    }
+    const unsigned char *up = NULL;
+    for (size_t y = 0; y < h; y++) {
+        const unsigned char *cur = (const unsigned char *)img->data + y * img->stride;
+        if (swap) { /* two row copies in turn: this one and the one above */
+            unsigned char *c = rows + (y & 1) * n;
+            memcpy(c, cur, n);
+            vw__swap(c, n / 2, 2);
+            cur = c;
+        }
+        filter_row(raw + y * (n + 1), cur, up, n, bpp);
+        up = cur;
+    }
+    size_t zn = libdeflate_zlib_compress(z, raw, raw_n, zbuf, bound);
+    if (!zn) { /* cannot happen with the bound's room; kept as an error, not a bad file */
+        st = vw__err(ctx, VW_ERR_FORMAT, "writing %s: compression failed", g->name);
+        goto done;
+    }
+    static const unsigned char sig[8] = { 137, 80, 78, 71, 13, 10, 26, 10 };
+    unsigned char ihdr[13];
+    put_be32(ihdr, (uint32_t)img->width);
+    put_be32(ihdr + 4, (uint32_t)img->height);
+    ihdr[8] = (unsigned char)img->depth;
+    ihdr[9] = (unsigned char)color_type[img->channels];
+    ihdr[10] = ihdr[11] = ihdr[12] = 0; /* deflate, adaptive filtering, no interlace */
+    if (g->write(g->user, sig, 8)) {
+        st = vw__err(ctx, VW_ERR_IO, "%s %s: write failed", g->doing, g->name);
+        goto done;
+    }
+    if ((st = put_chunk(g, "IHDR", ihdr, sizeof ihdr)))
+        goto done;
+    for (size_t off = 0; off < zn; off += PNG_IDAT_MAX)
+        if ((st = put_chunk(g, "IDAT", zbuf + off, zn - off < PNG_IDAT_MAX ? zn - off
+                                                                          : PNG_IDAT_MAX)))
+            goto done;
+    st = put_chunk(g, "IEND", NULL, 0);
+done:
+    vw__free(ctx, rows);
+    vw__free(ctx, zbuf);
+    vw__free(ctx, raw);
+    libdeflate_free_compressor(z);
+    return st;
+}
+#endif
+
 static int write_png(png_glue *g, const vw_image *img, int level)
 {
-    static const int color_type[] = { 0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA,
-                                      PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA };
     int st = check_image(g->ctx, img, g->name);
     if (st)
         return st;
     if (level < -1 || level > 9)
         return vw__err(g->ctx, VW_ERR_ARG, "writing %s: compression level %d not in -1..9",
                        g->name, level);
+#ifdef VW_HAVE_LIBDEFLATE
+    if (level < 0)
+        return write_png_deflate(g, img);
+#endif
     png_structp png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, g, glue_error,
                                                 glue_warning, g, glue_malloc, glue_free);
-    if (!png)
-        return vw__err(g->ctx, VW_ERR_NOMEM, "writing %s: cannot start libpng", g->name);
+    if (!png) /* glue_malloc has said why when it was the memory limit */
+        return g->status ? g->status
+                         : vw__err(g->ctx, VW_ERR_NOMEM, "writing %s: cannot start libpng", g->name);
     png_infop info = png_create_info_struct(png);
     if (!info || setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
@@ -95,10 +262,12 @@ static int write_png(png_glue *g, const vw_image *img, int level)
     png_set_IHDR(png, info, (png_uint_32)img->width, (png_uint_32)img->height, img->depth,
                  color_type[img->channels], PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
-    png_set_compression_level(png, level < 0 ? 6 : level);
+    png_set_compression_level(png, level < 0 ? PNG_ZLIB_DEFAULT_LEVEL : level);
     /* Adaptive filtering tries five filters per row; at fast levels the Sub
      * filter alone compresses rendered images nearly as well, much faster. */
-    if (level >= 0 && level <= 3)
+    if (level < 0)
+        png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_PAETH);
+    else if (level <= 3)
         png_set_filter(png, PNG_FILTER_TYPE_BASE, level == 0 ? PNG_FILTER_NONE : PNG_FILTER_SUB);
     png_write_info(png, info);
     if (img->depth == 16 && !vw__host_big_endian())

@@ -1,9 +1,12 @@
 /* test_png.c - PNG output through libpng and back. */
 #include "testutil.h"
 
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <zlib.h>
 
 /* Fills an image with a pattern that differs in every sample. */
 static void fill(vw_image *img)
@@ -172,13 +175,177 @@ static void test_write_error(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Patterns for the default writer: a rendered frame's kind (black border,
+ * smooth ramps, a hard edge) and noise (incompressible: the output bound). */
+static void fill_kind(vw_image *img, int kind)
+{
+    uint32_t r = 12345;
+    int n = img->width * img->channels;
+    for (int y = 0; y < img->height; y++) {
+        unsigned char *row = (unsigned char *)img->data + (size_t)y * img->stride;
+        for (int x = 0; x < n; x++) {
+            unsigned v;
+            r = r * 1664525u + 1013904223u;
+            if (kind == 0)
+                v = (unsigned)(y * 977 + x * 131 + 7);
+            else if (kind == 1)
+                v = x < n / 4 || y < img->height / 4 ? 0 : (unsigned)(x * 3 + y * 5 + (x > n / 2) * 90);
+            else
+                v = r >> 8;
+            if (img->depth == 8)
+                row[x] = (unsigned char)v;
+            else
+                ((uint16_t *)row)[x] = (uint16_t)(kind == 2 ? v : v * 37);
+        }
+    }
+}
+
+static uint32_t be32(const unsigned char *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
+
+/* Checks a PNG's container without libpng: the signature, IHDR first and
+ * as the image says, IDATs in one run, IEND last and nothing after it,
+ * every CRC, and a zlib stream holding exactly one filter byte (0..4) and
+ * the row bytes per row. */
+static void check_container(const unsigned char *p, size_t n, const vw_image *img)
+{
+    static const unsigned char sig[8] = { 137, 80, 78, 71, 13, 10, 26, 10 };
+    static const int color_type[] = { 0, 0, 4, 2, 6 };
+    assert_true(n >= 8 + 25 + 12 + 12);
+    assert_memory_equal(p, sig, 8);
+    size_t at = 8, zn = 0;
+    int chunks = 0, idat_done = 0, iend = 0;
+    unsigned char *z = malloc(n);
+    assert_non_null(z);
+    while (at < n) {
+        assert_false(iend);
+        assert_true(n - at >= 12);
+        uint32_t len = be32(p + at);
+        assert_true(len <= n - at - 12);
+        const unsigned char *type = p + at + 4, *data = p + at + 8;
+        uLong crc = crc32(crc32(0L, Z_NULL, 0), type, 4);
+        crc = crc32(crc, data, len);
+        assert_int_equal(be32(data + len), (uint32_t)crc);
+        if (chunks == 0) {
+            assert_memory_equal(type, "IHDR", 4);
+            assert_int_equal(len, 13);
+            assert_int_equal(be32(data), img->width);
+            assert_int_equal(be32(data + 4), img->height);
+            assert_int_equal(data[8], img->depth);
+            assert_int_equal(data[9], color_type[img->channels]);
+            assert_int_equal(data[10] | data[11] | data[12], 0);
+        } else if (!memcmp(type, "IDAT", 4)) {
+            assert_false(idat_done);
+            memcpy(z + zn, data, len);
+            zn += len;
+        } else {
+            if (zn)
+                idat_done = 1;
+            iend = !memcmp(type, "IEND", 4);
+            if (iend)
+                assert_int_equal(len, 0);
+        }
+        chunks++;
+        at += 12 + (size_t)len;
+    }
+    assert_true(iend);
+    assert_true(zn > 0);
+    size_t row = (size_t)img->width * img->channels * img->depth / 8;
+    uLongf rn = (uLongf)((row + 1) * img->height + 1);
+    unsigned char *raw = malloc(rn);
+    assert_non_null(raw);
+    assert_int_equal(uncompress(raw, &rn, z, (uLong)zn), Z_OK);
+    assert_int_equal(rn, (row + 1) * img->height);
+    for (int y = 0; y < img->height; y++)
+        assert_true(raw[(size_t)y * (row + 1)] <= 4);
+    free(raw);
+    free(z);
+}
+
+/* The default settings (level -1: libdeflate's writer where built with it,
+ * else libpng) decode with libpng to exactly the pixels written: every
+ * channel count and depth, widths 1 and odd, one row, one pixel, rows with
+ * padding, rendered-like, noisy and incompressible content; the callback
+ * gives the file's bytes and the container is strict. */
+static void test_default_exact(void **state)
+{
+    (void)state;
+    static const int sizes[][2] = { { 1, 1 }, { 1, 6 }, { 7, 1 }, { 13, 7 }, { 101, 9 } };
+    static unsigned char mem[1 << 16], file[1 << 16];
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    for (int depth = 8; depth <= 16; depth += 8)
+        for (int c = 1; c <= 4; c++)
+            for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++)
+                for (int kind = 0; kind < 3; kind++)
+                    for (int pad = 0; pad <= 3; pad += 3) {
+                        int w = sizes[s][0], h = sizes[s][1];
+                        size_t stride = (size_t)w * c * depth / 8 + (size_t)pad * 2;
+                        unsigned char *buf = malloc(stride * h);
+                        assert_non_null(buf);
+                        memset(buf, 0xa5, stride * h);
+                        vw_image img = { ctx, w, h, c, depth, stride, buf, 0 };
+                        fill_kind(&img, kind);
+                        membuf m = { mem, 0, sizeof mem, -1 };
+                        assert_int_equal(vw_png_write_cb(ctx, mem_write, &m, &img, -1), VW_OK);
+                        check_container(mem, m.n, &img);
+                        const char *path = tu_tmp("default.png");
+                        assert_int_equal(vw_png_write(ctx, path, &img, -1), VW_OK);
+                        FILE *fp = fopen(path, "rb");
+                        assert_non_null(fp);
+                        size_t n = fread(file, 1, sizeof file, fp);
+                        fclose(fp);
+                        assert_int_equal(n, m.n);
+                        assert_memory_equal(file, mem, n);
+                        vw_image *back = NULL;
+                        assert_int_equal(vw_png_read(ctx, &back, path), VW_OK);
+                        check_same(&img, back);
+                        vw_image_free(back);
+                        free(buf);
+                    }
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
+/* The default writer's failures: a sink failing at every point of the
+ * file (signature, IHDR, IDAT, IEND, a CRC) is VW_ERR_IO, the memory limit
+ * is VW_ERR_LIMIT with no file left, and nothing stays allocated. */
+static void test_default_errors(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img;
+    assert_int_equal(vw_image_new(ctx, &img, 40, 30, 3, 16), VW_OK);
+    fill_kind(img, 1);
+    size_t held = vw_ctx_memory_in_use(ctx);
+    static unsigned char mem[1 << 16];
+    membuf ok = { mem, 0, sizeof mem, -1 };
+    assert_int_equal(vw_png_write_cb(ctx, mem_write, &ok, img, -1), VW_OK);
+    for (size_t cut = 0; cut < ok.n; cut += cut < 64 ? 1 : 97) {
+        membuf f = { mem, 0, sizeof mem, (int)cut };
+        assert_int_equal(vw_png_write_cb(ctx, mem_write, &f, img, -1), VW_ERR_IO);
+        assert_non_null(strstr(vw_ctx_error(ctx), "write failed"));
+    }
+    assert_int_equal(vw_ctx_memory_in_use(ctx), held);
+    vw_ctx_set_max_memory(ctx, held + 1000);
+    assert_int_equal(vw_png_write(ctx, tu_tmp("limit.png"), img, -1), VW_ERR_LIMIT);
+    assert_non_null(strstr(vw_ctx_error(ctx), "limit.png"));
+    assert_int_not_equal(access(tu_tmp("limit.png"), F_OK), 0);
+    vw_ctx_set_max_memory(ctx, 0);
+    vw_image_free(img);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip_8bit), cmocka_unit_test(test_round_trip_16bit),
         cmocka_unit_test(test_levels),          cmocka_unit_test(test_stride),
         cmocka_unit_test(test_callback),        cmocka_unit_test(test_read_errors),
-        cmocka_unit_test(test_write_error),
+        cmocka_unit_test(test_write_error),     cmocka_unit_test(test_default_exact),
+        cmocka_unit_test(test_default_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -64,7 +64,7 @@ static const cli_opt rotate_table[] = {
     { "frame-range", "I:J|P/Q", "only frames I..J-1 (J clamped to N), or piece P of Q (from 0; "
                                         "with Q > N some pieces are empty: exit 0, nothing "
                                         "written)" },
-    { "png-level", "0..9", "zlib level of the PNGs (default 6, as render; 1 is faster)" },
+    { "png-level", "0..9", "zlib level of the PNGs through libpng (default: faster settings, as render)" },
     { "raw", NULL, "with -o -: raw frames back to back on stdout" },
     { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered)" },
     { "y4m", NULL, "with -o -: a YUV4MPEG2 stream on stdout (BT.601, 4:2:0)" },
