@@ -10,20 +10,27 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef VW_HAVE_LIBDEFLATE
-#include <libdeflate.h>
 #include <zlib.h>
+#ifdef VW_HAVE_LIBDEFLATE
+#include "zalloc.h"
+
+#include <libdeflate.h>
+#include <limits.h>
 #endif
 
 /* The default settings (level -1), chosen by measurement on rendered
  * frames (scripts/bench-png.sh: large black backgrounds, smooth shading).
  * The Paeth filter on every row compresses them within 2% of libpng's
  * adaptive filtering at level 6, and costs one pass instead of five.
- * libdeflate level 3 then gives files within a few % of zlib level 6 at
- * about 3x less CPU than libpng at level 6; without libdeflate, zlib level
- * 4 (libpng's Z_FILTERED for filtered rows) is the speed / size trade. */
+ * 8-bit gray: zlib's run-length strategy (Z_RLE) is as small as level 6
+ * and faster than any other; it finds only runs of one byte, so on color
+ * (smooth shading repeats with the pixel's period) it is up to 1.45x
+ * larger.  Color and 16 bits: libdeflate level 3, within a few % of zlib
+ * level 6 at about 3x less CPU; without libdeflate, zlib level 4 (libpng's
+ * Z_FILTERED for filtered rows) is the speed / size trade. */
 #define PNG_DEFLATE_LEVEL 3
 #define PNG_ZLIB_DEFAULT_LEVEL 4
+#define PNG_RLE(img) ((img)->channels == 1 && (img)->depth == 8)
 
 /* libpng's error and memory callbacks reach the context through this. */
 typedef struct png_glue {
@@ -178,11 +185,27 @@ static int write_png_deflate(png_glue *g, const vw_image *img)
     int swap = img->depth == 16 && !vw__host_big_endian();
     if (n + 1 > SIZE_MAX / h)
         return vw__err(ctx, VW_ERR_ARG, "writing %s: image too large", g->name);
-    size_t raw_n = h * (n + 1);
-    struct libdeflate_compressor *z = libdeflate_alloc_compressor(PNG_DEFLATE_LEVEL);
-    if (!z)
-        return vw__err(ctx, VW_ERR_NOMEM, "writing %s: cannot start libdeflate", g->name);
-    size_t bound = libdeflate_zlib_compress_bound(z, raw_n);
+    size_t raw_n = h * (n + 1), bound;
+    /* zlib's input and output counts are 32-bit: a gray image of over
+     * 2 GB goes to libdeflate */
+    int rle = PNG_RLE(img) && raw_n <= UINT_MAX / 2;
+    struct libdeflate_compressor *z = NULL;
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    zs.zalloc = vw__zalloc;
+    zs.zfree = vw__zfree;
+    zs.opaque = ctx;
+    if (rle) {
+        if (deflateInit2(&zs, 1, Z_DEFLATED, 15, 8, Z_RLE) != Z_OK)
+            return vw__err_prefix(ctx, "writing %s: starting zlib", g->name);
+        bound = deflateBound(&zs, (uLong)raw_n);
+    } else {
+        /* libdeflate 1.14 allocates its state (0.7 MB) with malloc, outside
+         * the context's memory limit */
+        if (!(z = libdeflate_alloc_compressor(PNG_DEFLATE_LEVEL)))
+            return vw__err(ctx, VW_ERR_NOMEM, "writing %s: cannot start libdeflate", g->name);
+        bound = libdeflate_zlib_compress_bound(z, raw_n);
+    }
     unsigned char *raw = vw__malloc(ctx, raw_n);
     unsigned char *zbuf = raw ? vw__malloc(ctx, bound) : NULL;
     unsigned char *rows = zbuf && swap ? vw__malloc(ctx, 2 * n) : NULL;
@@ -203,7 +226,16 @@ static int write_png_deflate(png_glue *g, const vw_image *img)
         filter_row(raw + y * (n + 1), cur, up, n, bpp);
         up = cur;
     }
-    size_t zn = libdeflate_zlib_compress(z, raw, raw_n, zbuf, bound);
+    size_t zn;
+    if (rle) {
+        zs.next_in = raw;
+        zs.avail_in = (uInt)raw_n;
+        zs.next_out = zbuf;
+        zs.avail_out = (uInt)bound;
+        zn = deflate(&zs, Z_FINISH) == Z_STREAM_END ? (size_t)zs.total_out : 0;
+    } else {
+        zn = libdeflate_zlib_compress(z, raw, raw_n, zbuf, bound);
+    }
     if (!zn) { /* cannot happen with the bound's room; kept as an error, not a bad file */
         st = vw__err(ctx, VW_ERR_FORMAT, "writing %s: compression failed", g->name);
         goto done;
@@ -230,7 +262,10 @@ done:
     vw__free(ctx, rows);
     vw__free(ctx, zbuf);
     vw__free(ctx, raw);
-    libdeflate_free_compressor(z);
+    if (rle)
+        deflateEnd(&zs);
+    else
+        libdeflate_free_compressor(z);
     return st;
 }
 #endif
@@ -265,9 +300,11 @@ static int write_png(png_glue *g, const vw_image *img, int level)
     png_set_compression_level(png, level < 0 ? PNG_ZLIB_DEFAULT_LEVEL : level);
     /* Adaptive filtering tries five filters per row; at fast levels the Sub
      * filter alone compresses rendered images nearly as well, much faster. */
-    if (level < 0)
+    if (level < 0) {
         png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_PAETH);
-    else if (level <= 3)
+        if (PNG_RLE(img))
+            png_set_compression_strategy(png, Z_RLE);
+    } else if (level <= 3)
         png_set_filter(png, PNG_FILTER_TYPE_BASE, level == 0 ? PNG_FILTER_NONE : PNG_FILTER_SUB);
     png_write_info(png, info);
     if (img->depth == 16 && !vw__host_big_endian())

@@ -310,32 +310,36 @@ static void test_default_exact(void **state)
 
 /* The default writer's failures: a sink failing at every point of the
  * file (signature, IHDR, IDAT, IEND, a CRC) is VW_ERR_IO, the memory limit
- * is VW_ERR_LIMIT with no file left, and nothing stays allocated. */
+ * is VW_ERR_LIMIT with no file left, and nothing stays allocated; for both
+ * compressors of the default (color or 16 bits, and 8-bit gray). */
 static void test_default_errors(void **state)
 {
     (void)state;
-    vw_ctx *ctx = vw_ctx_new(NULL);
-    vw_image *img;
-    assert_int_equal(vw_image_new(ctx, &img, 40, 30, 3, 16), VW_OK);
-    fill_kind(img, 1);
-    size_t held = vw_ctx_memory_in_use(ctx);
-    static unsigned char mem[1 << 16];
-    membuf ok = { mem, 0, sizeof mem, -1 };
-    assert_int_equal(vw_png_write_cb(ctx, mem_write, &ok, img, -1), VW_OK);
-    for (size_t cut = 0; cut < ok.n; cut += cut < 64 ? 1 : 97) {
-        membuf f = { mem, 0, sizeof mem, (int)cut };
-        assert_int_equal(vw_png_write_cb(ctx, mem_write, &f, img, -1), VW_ERR_IO);
-        assert_non_null(strstr(vw_ctx_error(ctx), "write failed"));
+    static const int kinds[][2] = { { 3, 16 }, { 1, 8 } }; /* libdeflate's and Z_RLE's */
+    for (int k = 0; k < 2; k++) {
+        vw_ctx *ctx = vw_ctx_new(NULL);
+        vw_image *img;
+        assert_int_equal(vw_image_new(ctx, &img, 40, 30, kinds[k][0], kinds[k][1]), VW_OK);
+        fill_kind(img, 1);
+        size_t held = vw_ctx_memory_in_use(ctx);
+        static unsigned char mem[1 << 16];
+        membuf ok = { mem, 0, sizeof mem, -1 };
+        assert_int_equal(vw_png_write_cb(ctx, mem_write, &ok, img, -1), VW_OK);
+        for (size_t cut = 0; cut < ok.n; cut += cut < 64 ? 1 : 97) {
+            membuf f = { mem, 0, sizeof mem, (int)cut };
+            assert_int_equal(vw_png_write_cb(ctx, mem_write, &f, img, -1), VW_ERR_IO);
+            assert_non_null(strstr(vw_ctx_error(ctx), "write failed"));
+        }
+        assert_int_equal(vw_ctx_memory_in_use(ctx), held);
+        vw_ctx_set_max_memory(ctx, held + 1000);
+        assert_int_equal(vw_png_write(ctx, tu_tmp("limit.png"), img, -1), VW_ERR_LIMIT);
+        assert_non_null(strstr(vw_ctx_error(ctx), "limit.png"));
+        assert_int_not_equal(access(tu_tmp("limit.png"), F_OK), 0);
+        vw_ctx_set_max_memory(ctx, 0);
+        vw_image_free(img);
+        assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+        vw_ctx_free(ctx);
     }
-    assert_int_equal(vw_ctx_memory_in_use(ctx), held);
-    vw_ctx_set_max_memory(ctx, held + 1000);
-    assert_int_equal(vw_png_write(ctx, tu_tmp("limit.png"), img, -1), VW_ERR_LIMIT);
-    assert_non_null(strstr(vw_ctx_error(ctx), "limit.png"));
-    assert_int_not_equal(access(tu_tmp("limit.png"), F_OK), 0);
-    vw_ctx_set_max_memory(ctx, 0);
-    vw_image_free(img);
-    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
-    vw_ctx_free(ctx);
 }
 
 int main(void)
