@@ -342,6 +342,55 @@ static void test_default_errors(void **state)
     }
 }
 
+/* Rendered frames (the tool's rotate, an odd size, gray and RGB) decode
+ * from the default PNGs and from level 6's to exactly the pixels that the
+ * same sequence streams raw. */
+static void test_rendered_exact(void **state)
+{
+    (void)state;
+    const char *colors[] = { "", "--color rgb" };
+    char vol[512]; /* tu_data's and tu_tmp's buffers are reused */
+    snprintf(vol, sizeof vol, "%s", tu_data("brainsmall.den"));
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    for (int c = 0; c < 2; c++) {
+        const char *opts = "--preset mri-head --frames 3 --size 97x61 --quiet";
+        char raw_path[512], pattern[512], frame[600];
+        snprintf(raw_path, sizeof raw_path, "%s", tu_tmp("rendered.raw"));
+        /* tu_run's redirections go to the last command: "&& true" */
+        assert_int_equal(tu_run(NULL, NULL, "rotate '%s' %s %s -o - --raw >'%s' && true", vol,
+                                opts, colors[c], raw_path), 0);
+        FILE *fp = fopen(raw_path, "rb");
+        assert_non_null(fp);
+        static unsigned char raw[3 * 97 * 61 * 3 + 1];
+        size_t frame_bytes = (size_t)97 * 61 * (c ? 3 : 1);
+        assert_int_equal(fread(raw, 1, sizeof raw, fp), 3 * frame_bytes);
+        fclose(fp);
+        for (int level = -1; level <= 6; level += 7) {
+            snprintf(pattern, sizeof pattern, "%s", tu_tmp("rendered_%d.png"));
+            char lv[32] = ""; /* the default: no --png-level */
+            if (level >= 0)
+                snprintf(lv, sizeof lv, "--png-level %d", level);
+            assert_int_equal(tu_run(NULL, NULL, "rotate '%s' %s %s %s -o '%s'", vol, opts,
+                                    colors[c], lv, pattern), 0);
+            for (int k = 0; k < 3; k++) {
+                snprintf(frame, sizeof frame, pattern, k);
+                vw_image *back = NULL;
+                assert_int_equal(vw_png_read(ctx, &back, frame), VW_OK);
+                assert_int_equal(back->width, 97);
+                assert_int_equal(back->height, 61);
+                assert_int_equal(back->channels, c ? 3 : 1);
+                assert_int_equal(back->depth, 8);
+                for (int y = 0; y < 61; y++)
+                    assert_memory_equal((unsigned char *)back->data + y * back->stride,
+                                        raw + k * frame_bytes + (size_t)y * 97 * (c ? 3 : 1),
+                                        (size_t)97 * (c ? 3 : 1));
+                vw_image_free(back);
+            }
+        }
+    }
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -349,7 +398,7 @@ int main(void)
         cmocka_unit_test(test_levels),          cmocka_unit_test(test_stride),
         cmocka_unit_test(test_callback),        cmocka_unit_test(test_read_errors),
         cmocka_unit_test(test_write_error),     cmocka_unit_test(test_default_exact),
-        cmocka_unit_test(test_default_errors),
+        cmocka_unit_test(test_default_errors),  cmocka_unit_test(test_rendered_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
