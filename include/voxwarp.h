@@ -1089,9 +1089,10 @@ void vw_image_free(vw_image *img);
 
 /* PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
  * honouring img->stride.  `level` 0..9 is libpng's zlib level (1..3 much
- * faster than 6 at larger files); -1, the default, is the Paeth filter
- * compressed by libdeflate when built with it, else libpng at level 4:
- * about 3x (2x) less CPU than level 6 on rendered frames, within 10%.
+ * faster than 6 at larger files); -1, the default, is the Paeth filter,
+ * then zlib's Z_RLE for 8-bit gray, libdeflate level 3 for the rest (libpng
+ * level 4 in a build without libdeflate): on rendered frames 3.7-5x less
+ * CPU than level 6 (2-3x without libdeflate) for files within 3% (16%).
  * vw_png_write is atomic (temporary file in the same folder + rename). */
 int vw_png_write(vw_ctx *ctx, const char *path, const vw_image *img, int level);
 /* Writes a PNG through a callback (streaming: a pipe, a socket, memory):
