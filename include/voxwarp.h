@@ -1108,8 +1108,11 @@ int vw_image_new(vw_ctx *ctx, vw_image **out, int width, int height,
 void vw_image_free(vw_image *img);
 
 /* PNG output and input (libpng).  8- or 16-bit, 1..4 channels,
- * honouring img->stride.  `level` is the zlib level 0..9 (-1 = default 6;
- * 1..3 is much faster for rotation sequences at a few % larger files).
+ * honouring img->stride.  `level` 0..9 is libpng's zlib level (1..3 much
+ * faster than 6 at larger files); -1, the default, is the Paeth filter,
+ * then zlib's Z_RLE for 8-bit gray, libdeflate level 3 for the rest (libpng
+ * level 4 in a build without libdeflate): on rendered frames 3.7-5x less
+ * CPU than level 6 (2-3x without libdeflate) for files within 3% (16%).
  * vw_png_write is atomic (temporary file in the same folder + rename).
  * For every file writer (PNG, other images, GIF, NRRD, cache): a symbolic
  * link is followed and its target replaced; a character device or a FIFO
