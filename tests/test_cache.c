@@ -18,19 +18,6 @@ static vw_classified *make_cv(vw_ctx *ctx, int color)
     return cv;
 }
 
-static unsigned char *slurp(const char *path, size_t *len)
-{
-    FILE *fp = fopen(path, "rb");
-    assert_non_null(fp);
-    fseek(fp, 0, SEEK_END);
-    *len = (size_t)ftell(fp);
-    rewind(fp);
-    unsigned char *b = malloc(*len);
-    assert_int_equal(fread(b, 1, *len, fp), *len);
-    fclose(fp);
-    return b;
-}
-
 static void test_round_trip_bit_for_bit(void **state)
 {
     (void)state;
@@ -63,7 +50,7 @@ static void check_damage(void (*damage)(unsigned char *b, size_t *len), const ch
     size_t len;
     snprintf(path, sizeof path, "%s", tu_tmp("d.vwc"));
     assert_int_equal(vw_cache_write(ctx, path, cv, "p"), VW_OK);
-    unsigned char *b = slurp(path, &len);
+    unsigned char *b = tu_slurp(path, &len);
     damage(b, &len);
     tu_write(path, b, len);
     free(b);

@@ -37,20 +37,6 @@ static const char *cache(void)
     return path;
 }
 
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *fp = fopen(path, "rb");
-    assert_non_null(fp);
-    fseek(fp, 0, SEEK_END);
-    long len = ftell(fp);
-    fseek(fp, 0, SEEK_SET);
-    unsigned char *buf = malloc((size_t)len + 1);
-    assert_int_equal(fread(buf, 1, (size_t)len, fp), (size_t)len);
-    fclose(fp);
-    *n = (size_t)len;
-    return buf;
-}
-
 /* `voxwarp CMD FILE OPTS -o OUT` for render and rotate, with the default
  * renderer and the ray caster: exit status `status` (a plain error, not a
  * signal), stderr naming the command and containing `msg`, no output. */
@@ -102,7 +88,7 @@ static void test_cache_truncated(void **state)
 {
     (void)state;
     size_t n;
-    unsigned char *d = slurp(cache(), &n);
+    unsigned char *d = tu_slurp(cache(), &n);
     char path[512];
     keep(path, tu_tmp("truncated.vwc"));
     tu_write(path, d, n / 2);
@@ -114,7 +100,7 @@ static void test_cache_flipped_byte(void **state)
 {
     (void)state;
     size_t n;
-    unsigned char *d = slurp(cache(), &n);
+    unsigned char *d = tu_slurp(cache(), &n);
     d[n - 100] ^= 0x10; /* in the payload */
     char path[512];
     keep(path, tu_tmp("flipped.vwc"));
@@ -133,7 +119,7 @@ static void test_cache_memory_limit(void **state)
 static void assert_same_file(const char *a, const char *b)
 {
     size_t na, nb;
-    unsigned char *da = slurp(a, &na), *db = slurp(b, &nb);
+    unsigned char *da = tu_slurp(a, &na), *db = tu_slurp(b, &nb);
     if (na != nb || memcmp(da, db, na) != 0)
         fail_msg("%s and %s differ", a, b);
     free(da);
@@ -209,7 +195,7 @@ static void test_cache_info(void **state)
     assert_int_equal(tu_run(NULL, NULL, "prep '%s' --color rgb --window 10,200 -o '%s'", den,
                             vwc), 0);
     size_t n;
-    free(slurp(vwc, &n));
+    free(tu_slurp(vwc, &n));
     char *out = NULL, want[128];
     assert_int_equal(tu_run(&out, NULL, "info '%s'", vwc), 0);
     snprintf(want, sizeof want, "%zu bytes of file", n);

@@ -26,21 +26,6 @@ static int setup(void **state)
     return tu_run(NULL, NULL, "phantom sphere --size 20 -o '%s'", phantom) == 0 ? 0 : -1;
 }
 
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    unsigned char *data;
-    FILE *fp = fopen(path, "rb");
-    assert_non_null(fp);
-    fseek(fp, 0, SEEK_END);
-    long len = ftell(fp);
-    rewind(fp);
-    data = malloc((size_t)len + 1);
-    assert_int_equal(fread(data, 1, (size_t)len, fp), (size_t)len);
-    fclose(fp);
-    *n = (size_t)len;
-    return data;
-}
-
 /* The same bytes with -o - as with -o FILE. */
 static void same_as_file(const char *cmd, const char *ext)
 {
@@ -51,7 +36,7 @@ static void same_as_file(const char *cmd, const char *ext)
     /* tu_run appends its own redirections: they go to the (exit) */
     assert_int_equal(tu_run(NULL, NULL, "%s -o - > '%s'; (exit $?)", cmd, piped), 0);
     size_t a, b;
-    unsigned char *x = slurp(file, &a), *y = slurp(piped, &b);
+    unsigned char *x = tu_slurp(file, &a), *y = tu_slurp(piped, &b);
     assert_true(a > 100);
     assert_int_equal(a, b);
     assert_memory_equal(x, y, a);
@@ -74,7 +59,7 @@ static void test_stdout(void **state)
     assert_int_equal(tu_run(NULL, NULL, "prep '%s' -o - >/dev/null 2>'%s'; (exit $?)", phantom,
                             errfile), 0);
     size_t n;
-    char *msg = (char *)slurp(errfile, &n);
+    char *msg = (char *)tu_slurp(errfile, &n);
     msg[n] = 0;
     assert_non_null(strstr(msg, "20x20x20 gray"));
     free(msg);
@@ -183,7 +168,7 @@ static int run_to(const char *to, char **err, const char *args)
     /* tu_run appends its own redirections: they go to the (exit) */
     int st = tu_run(NULL, NULL, "%s >'%s' 2>'%s'; (exit $?)", args, to, errfile);
     size_t n;
-    *err = (char *)slurp(errfile, &n);
+    *err = (char *)tu_slurp(errfile, &n);
     (*err)[n] = 0;
     return st;
 }

@@ -18,14 +18,8 @@ static const char *formats[] = { "nrrd", "nifti", "meta", "mrc", "den", "raw" };
 
 static int read_one(const char *path, const char *format)
 {
-    FILE *fp = fopen(path, "rb");
-    assert_non_null(fp);
-    fseek(fp, 0, SEEK_END);
-    long n = ftell(fp);
-    fseek(fp, 0, SEEK_SET);
-    unsigned char *buf = malloc(n > 0 ? (size_t)n : 1);
-    assert_int_equal(fread(buf, 1, (size_t)n, fp), (size_t)n);
-    fclose(fp);
+    size_t n;
+    unsigned char *buf = tu_slurp(path, &n);
     int results = 0;
     for (int pass = 0; pass < 2; pass++) {
         vw_ctx *ctx = vw_ctx_new(NULL);
@@ -42,7 +36,7 @@ static int read_one(const char *path, const char *format)
             o.raw_offset = 4;
         }
         vw_volume *v = NULL;
-        int st = vw_volume_read_mem(ctx, &v, buf, (size_t)n, path, &o);
+        int st = vw_volume_read_mem(ctx, &v, buf, n, path, &o);
         if (st != VW_OK) {
             assert_null(v);
             assert_true(strlen(vw_ctx_error(ctx)) > 0);
@@ -57,21 +51,6 @@ static int read_one(const char *path, const char *format)
     }
     free(buf);
     return results;
-}
-
-/* The bytes of `path` (free them); *n their count. */
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *fp = fopen(path, "rb");
-    assert_non_null(fp);
-    fseek(fp, 0, SEEK_END);
-    long len = ftell(fp);
-    fseek(fp, 0, SEEK_SET);
-    unsigned char *buf = malloc(len > 0 ? (size_t)len : 1);
-    assert_int_equal(fread(buf, 1, (size_t)len, fp), (size_t)len);
-    fclose(fp);
-    *n = (size_t)len;
-    return buf;
 }
 
 static void test_bad_render_inputs(void **state)
@@ -89,7 +68,7 @@ static void test_bad_render_inputs(void **state)
         char path[1024];
         snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
         size_t n;
-        unsigned char *buf = slurp(path, &n);
+        unsigned char *buf = tu_slurp(path, &n);
         assert_int_equal(LLVMFuzzerTestOneInput(buf, n), 0);
         free(buf);
         total++;

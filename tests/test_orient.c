@@ -370,24 +370,10 @@ static void test_oblique(void **state)
 
 /* ---- the tool ---- */
 
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *fp = fopen(path, "rb");
-    assert_non_null(fp);
-    fseek(fp, 0, SEEK_END);
-    long len = ftell(fp);
-    fseek(fp, 0, SEEK_SET);
-    unsigned char *b = malloc((size_t)len + 1);
-    assert_int_equal(fread(b, 1, (size_t)len, fp), (size_t)len);
-    fclose(fp);
-    *n = (size_t)len;
-    return b;
-}
-
 static void same_file(const char *a, const char *b)
 {
     size_t na, nb;
-    unsigned char *pa = slurp(a, &na), *pb = slurp(b, &nb);
+    unsigned char *pa = tu_slurp(a, &na), *pb = tu_slurp(b, &nb);
     if (na != nb || memcmp(pa, pb, na))
         fail_msg("%s and %s differ", a, b);
     free(pa);
@@ -439,7 +425,7 @@ static void test_cli_same_image(void **state)
     assert_int_equal(tu_run(NULL, NULL, "render '%s' --preset mri-head --size 48 --view "
                             "posterior -o '%s'", paths[1], out), 0);
     size_t na, nb;
-    unsigned char *pa = slurp(ref, &na), *pb = slurp(out, &nb);
+    unsigned char *pa = tu_slurp(ref, &na), *pb = tu_slurp(out, &nb);
     assert_true(na != nb || memcmp(pa, pb, na) != 0);
     free(pa);
     free(pb);

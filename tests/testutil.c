@@ -83,6 +83,23 @@ void tu_write(const char *path, const void *data, size_t n)
     assert_int_equal(fclose(fp), 0);
 }
 
+unsigned char *tu_slurp(const char *path, size_t *n)
+{
+    FILE *fp = fopen(path, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long len = ftell(fp);
+    assert_true(len >= 0);
+    rewind(fp);
+    unsigned char *buf = malloc((size_t)len + 1);
+    assert_non_null(buf);
+    assert_int_equal(fread(buf, 1, (size_t)len, fp), (size_t)len);
+    fclose(fp);
+    buf[len] = 0;
+    *n = (size_t)len;
+    return buf;
+}
+
 const char *tu_bin(void)
 {
     const char *b = getenv("VW_BIN");

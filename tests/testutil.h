@@ -28,6 +28,9 @@ vw_ctx *tu_ctx_new(void);
 void tu_ctx_done(vw_ctx *ctx);
 /* Writes n bytes to path; fails the test on error. */
 void tu_write(const char *path, const void *data, size_t n);
+/* The bytes of the file at path (malloc'd, with a NUL after the n bytes
+ * put in *n); fails the test if it cannot be read. */
+unsigned char *tu_slurp(const char *path, size_t *n);
 /* Runs "$VW_BIN args..." through sh with stdout and stderr captured into
  * *out and *err (malloc'd, may be NULL to discard); returns the exit status
  * (or 128 + signal). */
