@@ -239,6 +239,10 @@ typedef struct vw_volume {
                            function that makes a volume but
                            vw_volume_wrap); 0: borrowed from the caller */
     vw_orient orient;   /* the patient frame, all zero if unknown */
+    double origin[3];   /* physical position of voxel (0, 0, 0): MRC/CCP4
+                           maps, Angstrom (the ORIGIN words if not all 0,
+                           else NXSTART NYSTART NZSTART * spacing, as
+                           ChimeraX places maps); 0 for other formats */
 } vw_volume;
 
 /* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for
@@ -1222,6 +1226,159 @@ const char *vw_phantom_name(int i);
 
 /* Number of online cores (at least 1). */
 int vw_cpu_count(void);
+
+/* ================================================================== */
+/* 12. Merged visualizations: geometry and a second volume            */
+/* ================================================================== */
+
+/* Levoy's conclusion: to see geometry and sampled data with correct
+ * visibility, scan-convert the geometry into the sampled array and merge
+ * classified volumes voxel by voxel, before the encodings; either
+ * renderer then draws the ensemble as one volume (a merged volume costs
+ * nothing more per frame).  Everything here works on the classified
+ * volume's grid: voxel (i, j, k) lies at the physical position
+ * origin + (i, j, k) * spacing (vw_grid). */
+
+/* Where a grid lies: physical position of voxel (i, j, k) = origin +
+ * (i, j, k) * spacing, per axis. */
+typedef struct vw_grid {
+    size_t dim[3];
+    double origin[3];
+    double spacing[3];
+} vw_grid;
+
+/* The grid of `cv`, the classified volume vw_classify_volume(vol, p) made:
+ * its dims and spacing, and the origin of vol (vw_volume.origin) moved by
+ * p's crop (crop_lo * spacing); a resampling keeps the end voxels'
+ * positions (vw_volume_resample), so it does not move the origin. */
+void vw_classified_grid(const vw_classified *cv, const vw_volume *vol, const vw_params *p,
+                        vw_grid *out);
+
+/* ---- atomic models (PDB, mmCIF) ---- */
+
+typedef struct vw_atom {
+    double pos[3];      /* orthogonal coordinates, Angstrom */
+    char element[4];    /* "C", "FE" (upper case; from the element column,
+                           else from the atom name) */
+    char name[8];       /* atom name ("CA") */
+} vw_atom;
+
+/* An atomic model: the first model of the file, the first alternative
+ * location of each atom (blank or the first letter seen), hydrogens
+ * kept.  Bonds: the file's CONECT records (PDB) if any, else distance
+ * rules (see vw_molecule_bonds). */
+typedef struct vw_molecule {
+    vw_ctx *ctx;
+    size_t natoms;
+    vw_atom *atoms;
+    size_t nbonds;
+    size_t (*bonds)[2]; /* atom indices */
+} vw_molecule;
+
+/* Reads a PDB (ATOM / HETATM / CONECT / MODEL / ENDMDL records, fixed
+ * columns) or mmCIF (_atom_site loop: Cartn_x/y/z, type_symbol,
+ * label_atom_id or auth_atom_id, label_alt_id, pdbx_PDB_model_num) file;
+ * which is decided by the content ("data_" / "loop_" first: mmCIF).
+ * Strict: a malformed coordinate, a non-finite or absurd (|x| > 1e5 A)
+ * coordinate, a line longer than 4096 bytes, more than 10,000,000 atoms
+ * or a CONECT to an unknown serial is VW_ERR_FORMAT, the message naming
+ * the file and line.  No atoms: VW_ERR_FORMAT.  *out is the caller's:
+ * vw_molecule_free.  vw_molecule_parse reads `len` bytes in memory
+ * (`name` for messages). */
+int vw_molecule_read(vw_ctx *ctx, vw_molecule **out, const char *path);
+int vw_molecule_parse(vw_ctx *ctx, vw_molecule **out, const char *name, const void *data,
+                      size_t len);
+void vw_molecule_free(vw_molecule *m);
+/* Bonds by distance, replacing m's: atoms i, j are bonded when their
+ * distance is above 0.4 A and below r_i + r_j + 0.4 A, r the covalent
+ * radius of the element (H 0.31, C 0.76, N 0.71, O 0.66, P 1.07, S 1.05,
+ * others 1.2); found through a grid of cells (linear time). */
+int vw_molecule_bonds(vw_ctx *ctx, vw_molecule *m);
+/* The CPK color of an element (C gray, O red, N blue, S yellow, H white,
+ * P orange, others pink), r, g, b in 0..1. */
+void vw_element_color(const char *element, double rgb[3]);
+
+/* ---- triangle meshes (STL, OBJ) ---- */
+
+typedef struct vw_mesh {
+    vw_ctx *ctx;
+    size_t ntris;
+    float (*tris)[9];   /* three vertices x, y, z each, physical units */
+} vw_mesh;
+
+/* Reads binary STL (80-byte header, u32 count, 50 bytes a triangle: the
+ * count must match the file's size exactly), ASCII STL ("solid" ...
+ * "facet" ... "vertex x y z" ...) or Wavefront OBJ ("v x y z", "f a b c
+ * ..." with a/b/c or negative indices; polygons are fanned; other records
+ * ignored).  Strict: non-finite or absurd (> 1e7) coordinates, a face
+ * index out of range, a line longer than 4096 bytes, more than 50,000,000
+ * triangles, a truncated file: VW_ERR_FORMAT naming the file and line
+ * (or byte offset).  vw_mesh_parse: the same on `len` bytes in memory. */
+int vw_mesh_read(vw_ctx *ctx, vw_mesh **out, const char *path);
+int vw_mesh_parse(vw_ctx *ctx, vw_mesh **out, const char *name, const void *data, size_t len);
+void vw_mesh_free(vw_mesh *m);
+
+/* ---- scan conversion ---- */
+
+/* Geometry scan-converted onto a grid, antialiased as Levoy's isosurfaces
+ * are: from the signed distance d to the surface (negative inside), the
+ * value f = clamp(0.5 - d / h, 0, 1) with h the smallest spacing, a linear
+ * edge one voxel wide (vw_phantom's edges), so the surface is the 0.5
+ * isosurface of a smooth field; and per voxel the color of the nearest
+ * primitive.  vw_geometry_classify makes it a classified volume. */
+typedef struct vw_geometry {
+    vw_volume *field;   /* f32, the grid's dims and spacing */
+    uint8_t *rgb;       /* 3 bytes per voxel, the nearest primitive's color */
+} vw_geometry;
+
+void vw_geometry_free(vw_ctx *ctx, vw_geometry *g);
+
+typedef struct vw_ballstick {
+    double atom_radius;  /* sphere radius, physical units (0.4) */
+    double bond_radius;  /* cylinder radius (0.15); 0 = no bonds */
+} vw_ballstick;
+void vw_ballstick_init(vw_ballstick *o);
+
+/* Atoms as spheres and bonds as cylinders (each half the color of its
+ * atom), CPK colors, at the atoms' coordinates on `grid` (vw_grid:
+ * physical = origin + index * spacing).  Each primitive is written into
+ * the voxels of its bounding box only, so the cost is the number of atoms
+ * times the voxels of one atom (10,000 atoms into 256^3 in well under a
+ * second).  Geometry outside the grid is clipped. */
+int vw_scan_molecule(vw_ctx *ctx, vw_geometry *out, const vw_grid *grid,
+                     const vw_molecule *m, const vw_ballstick *o);
+/* A closed triangle mesh, in the grid's physical frame, colored `rgb`
+ * (0..1): inside from the parity of crossings along each voxel row (x),
+ * distance to the nearest triangle within the edge band.  An open mesh
+ * gives the parity's result (a surface where the rows cross it). */
+int vw_scan_mesh(vw_ctx *ctx, vw_geometry *out, const vw_grid *grid, const vw_mesh *m,
+                 const double rgb[3]);
+/* The classified volume of a geometry (RGB): the field classified by `p`
+ * (vw_classify_volume; p->channels is taken as 3 and the window as the
+ * values 0..1), each voxel's color then multiplied by the geometry's
+ * color (so a white material is tinted; the specular term is tinted
+ * too).  `p` NULL: an isosurface at 0.5, opacity 1, thickness 1 voxel,
+ * default shading. */
+int vw_geometry_classify(vw_ctx *ctx, vw_classified **out, const vw_geometry *g,
+                         const vw_params *p);
+
+/* ---- merging classified volumes ---- */
+
+/* dst and src (same dims; gray or RGB each) merged voxel by voxel into
+ * *dst: opacity 1 - (1 - a1)(1 - a2); color the premultiplied sum
+ * a1 c1 + a2 c2 normalized by a1 + a2 (so each contributes in proportion
+ * to its opacity, and the straight color stays within 0..1), i.e. the
+ * premultiplied color (a1 c1 + a2 c2) a / (a1 + a2).  A gray volume
+ * merged with an RGB one becomes RGB (*dst is then replaced).  Different
+ * dims: VW_ERR_ARG. */
+int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *src);
+/* src (lying at physical origin src_origin) resampled onto `grid`:
+ * trilinear interpolation of premultiplied color and opacity at each grid
+ * voxel's physical position (transparent outside src), the opacity then
+ * corrected from src's reference length min(src spacing) to the grid's
+ * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels). */
+int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified *src,
+                           const double src_origin[3], const vw_grid *grid);
 
 #ifdef __cplusplus
 }

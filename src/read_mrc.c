@@ -106,6 +106,25 @@ static int cell_spacing(const vw__src *src, const unsigned char *p, int big,
     return VW_OK;
 }
 
+/* Where voxel (0, 0, 0) lies, in Angstrom along x, y, z: the ORIGIN words
+ * (MRC2014, cryo-EM maps) when set, else the start indices (per file
+ * axis, so permuted as the voxels are) times the spacing (X-ray maps,
+ * whose box starts at NCSTART... of the cell's grid). */
+static void map_origin(const unsigned char *p, int big, const int axis[3], const double sp[3],
+                       double origin[3])
+{
+    int set = 0;
+    for (int a = 0; a < 3; a++) {
+        double o = vw__getf32(p + 4 * (49 + a), big);
+        origin[a] = isfinite(o) && fabs(o) < 1e9 ? o : 0;
+        set |= origin[a] != 0;
+    }
+    if (set)
+        return;
+    for (int f = 0; f < 3; f++)
+        origin[axis[f]] = (double)word(p, 4 + f, big) * sp[axis[f]];
+}
+
 int vw__read_mrc(const vw__src *src, vw_volume **out)
 {
     const unsigned char *p = src->buf;
@@ -179,6 +198,7 @@ int vw__read_mrc(const vw__src *src, vw_volume **out)
         return st;
     vw_volume *v = *out;
     memcpy(v->spacing, sp, sizeof sp);
+    map_origin(p, big, axis, sp, v->origin);
     if (axis[0] == 0 && axis[1] == 1 && axis[2] == 2) /* in x, y, z order already */
         return vw__vol_fill(src, v, p + off, avail, big, "data");
     if ((st = vw__src_need(src, p + off, need)))
