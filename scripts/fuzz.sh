@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Fuzzes every input format with libFuzzer (clang, ASan + UBSan), and the
 # render paths: target "render" (tests/fuzz/fuzz_render.c) reads a volume
-# of any format, classifies it and renders it with both renderers.
+# of any format, classifies it and renders it with both renderers; targets
+# "mol" and "mesh" (tests/fuzz/fuzz_geom.c) read atoms and meshes and
+# scan-convert them.
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]    (default 30 s, all)
 # Seeds: see seeds_for below, and the regression inputs in
 # tests/data/bad/<target>/.  A crash, leak, hang (> 10 s per input) or
@@ -14,7 +16,7 @@ cd "$(dirname "$0")/.."
 secs=${1:-30}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom render)
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom render mol mesh)
 CC=${FUZZ_CC:-clang}
 B=build-fuzz
 flags="-g -O1 -std=c11 -D_DEFAULT_SOURCE -Iinclude -Isrc -fno-omit-frame-pointer \
@@ -44,6 +46,7 @@ seeds_for() {
     ls tests/fuzz/seeds/"$1"/* 2>/dev/null || true
     case "$1" in
     mrc) find tests/data -maxdepth 1 \( -name '*.map' -o -name '*.ccp4' -o -name '*.mrc' \) -size -400k ;;
+    mol) find tests/data/model \( -name '*.pdb' -o -name '*.cif' \) -size -400k ;;
     # every format read from memory, and the small sample files
     render)
         ls tests/fuzz/seeds/{nrrd,nifti,meta,mrc,den}/* 2>/dev/null || true
@@ -58,6 +61,9 @@ for t in "${targets[@]}"; do
     mkdir -p "$d/corpus"
     if [ "$t" = render ]; then
         $CC $flags -fsanitize=fuzzer tests/fuzz/fuzz_render.c "${objs[@]}" $libs -o "$d/fuzz_$t"
+    elif [ "$t" = mol ] || [ "$t" = mesh ]; then # the geometry readers + scan conversion
+        $CC $flags -fsanitize=fuzzer -DFUZZ_GEOM=$([ "$t" = mol ] && echo 1 || echo 2) \
+            tests/fuzz/fuzz_geom.c "${objs[@]}" $libs -o "$d/fuzz_$t"
     else
         $CC $flags -fsanitize=fuzzer -DFUZZ_FORMAT="\"$t\"" tests/fuzz/fuzz_read.c "${objs[@]}" \
             $libs -o "$d/fuzz_$t"

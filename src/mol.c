@@ -315,7 +315,9 @@ static int cif_next(mol_build *b, const char *d, size_t n, size_t *pos, size_t *
 {
     size_t p = *pos;
     for (;;) {
-        while (p < n && (d[p] == ' ' || d[p] == '\t' || d[p] == '\r' || d[p] == '\n')) {
+        /* every isspace() blank, as the word below ends at one (a word
+         * must never be empty: the scan would not advance) */
+        while (p < n && isspace((unsigned char)d[p])) {
             if (d[p] == '\n') {
                 (*line)++;
                 *col = 0;
@@ -670,7 +672,8 @@ int vw_molecule_bonds(vw_ctx *ctx, vw_molecule *m)
                     }
                 }
     }
-    qsort(bonds, nb, sizeof *bonds, cmp_bond);
+    if (nb) /* qsort's base must not be NULL, even for no element */
+        qsort(bonds, nb, sizeof *bonds, cmp_bond);
     vw__free(ctx, m->bonds);
     m->bonds = bonds;
     m->nbonds = nb;
@@ -703,7 +706,7 @@ static int add_conect(mol_build *b)
         if (!st) {
             b->m->bonds = p;
             for (size_t k = 0; k < nconect; k++)
-                if (!bsearch(conect[k], b->m->bonds, nd, sizeof *conect, cmp_bond))
+                if (!nd || !bsearch(conect[k], b->m->bonds, nd, sizeof *conect, cmp_bond))
                     memcpy(b->m->bonds[b->m->nbonds++], conect[k], sizeof *conect);
         }
     }

@@ -171,6 +171,10 @@ static void test_hostile(void **state)
     expect_error("data_x\nloop_\n_atom_site.id\n_atom_site.Cartn_x\n_atom_site.Cartn_y\n"
                  "_atom_site.Cartn_z\n1 'abc 2.0 3.0\n", 0, "unterminated", 0);
     expect_error("data_x\n_cell.length_a 10\n", 0, "no _atom_site loop", 0);
+    /* blanks other than space, tab and line ends (a vertical tab, a form
+     * feed) separate words too: found by the fuzzer as an endless loop */
+    expect_error("data_x\vloop_\f_atom_site.id\v_atom_site.Cartn_x\v1\f", 0, "no "
+                 "_atom_site.cartn_y", 0);
 }
 
 static void test_colors(void **state)

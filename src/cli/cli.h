@@ -203,6 +203,34 @@ void cli_pipeline_want_thresholds(cli_pipeline *p);
  * owned by p. */
 const char *cli_pipeline_thresholds(const cli_pipeline *p);
 
+/* cli_pipeline_load, and where the classified volume lies: the physical
+ * position of its voxel 0 (the volume's origin, moved by --crop; 0 for a
+ * cache, which keeps no origin).  For the volumes merge_opts.c places. */
+int cli_pipeline_load_placed(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                             vw_classified **out, double origin[3]);
+/* A color name (white, red, bone, ...), #rrggbb / rrggbb, or R,G,B in
+ * 0..1; 0, or -1 if invalid. */
+int cli_parse_color(const char *s, double c[3]);
+
+/* ---- merge_opts.c: the "Merging" group (--overlay, --atoms, --mesh),
+ * part of the pipeline's groups; cli_pipeline_load applies it to the
+ * classified volume before the encodings. ---- */
+typedef struct cli_merge cli_merge;
+cli_merge *cli_merge_new(void);
+void cli_merge_free(cli_merge *m);
+void cli_merge_set_cmd(cli_merge *m, const char *cmd);
+cli_group cli_merge_group(cli_merge *m);
+/* Something to merge was given (or a bad merge option, reported by
+ * cli_merge_apply). */
+int cli_merge_active(const cli_merge *m);
+/* Appends " overlay=... atoms=... mesh=..." to the NUL-terminated buf. */
+void cli_merge_describe(const cli_merge *m, char *buf, size_t size);
+/* Merges every overlay, the atoms and the meshes into *cv, whose grid is
+ * `grid`; `par` the main volume's parameters (their shading lights the
+ * geometry), up_axis / up_sign the reference view's up. */
+int cli_merge_apply(const char *cmd, cli_merge *m, vw_ctx *ctx, const vw_params *par,
+                    const vw_grid *grid, int up_axis, int up_sign, vw_classified **cv);
+
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */
 typedef struct cli_view {

@@ -36,6 +36,8 @@ struct cli_pipeline {
     int verbose;            /* --verbose: the thresholds on stderr */
     int want_thresholds;    /* cli_pipeline_want_thresholds was called */
     char thresholds[2048];  /* JSON of the last load's thresholds, "null" */
+    cli_merge *merge;       /* --overlay, --atoms, --mesh (merge_opts.c) */
+    double origin[3];       /* where the last load's grid lies */
 };
 
 static const cli_opt prep_opts[] = {
@@ -110,7 +112,7 @@ static const struct { const char *name; double c[3]; } colors[] = {
 };
 
 /* A color name, #rrggbb / rrggbb, or R,G,B in 0..1. */
-static int parse_color(const char *s, double c[3])
+int cli_parse_color(const char *s, double c[3])
 {
     for (size_t i = 0; i < sizeof colors / sizeof colors[0]; i++)
         if (strcmp(s, colors[i].name) == 0) {
@@ -290,7 +292,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
             return BAD("--iso '%s': ALPHA must be 0..1", value);
         if (cli_parse_double(f[2], &s.r) || !(s.r > 0 && s.r <= 1000))
             return BAD("--iso '%s': R must be a thickness in (0, 1000] voxels", value);
-        if (n == 4 && parse_color(f[3], s.color))
+        if (n == 4 && cli_parse_color(f[3], s.color))
             return BAD("--iso '%s': unknown color '%s' (a name, #rrggbb or R,G,B)", value,
                        f[3]);
         if (t->niso >= VW_MAX_ISO)
@@ -304,7 +306,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
             return BAD("--tissue '%s': expected VALUE:ALPHA[:COLOR], e.g. 400:1:bone", value);
         if (cli_parse_double(f[1], &s.alpha) || !(s.alpha >= 0 && s.alpha <= 1))
             return BAD("--tissue '%s': ALPHA must be 0..1", value);
-        if (n == 3 && parse_color(f[2], s.color))
+        if (n == 3 && cli_parse_color(f[2], s.color))
             return BAD("--tissue '%s': unknown color '%s'", value, f[2]);
         if (t->ntissue >= VW_MAX_TISSUE)
             return BAD("--tissue: at most %d tissues", VW_MAX_TISSUE);
@@ -322,7 +324,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
         if (cli_parse_double(value, &t->gradient_max) || !(t->gradient_max > 0))
             return BAD("--gradient-max '%s': expected a number > 0", value);
     } else if (strcmp(name, "ramp-color") == 0) {
-        if (parse_color(value, t->ramp_color))
+        if (cli_parse_color(value, t->ramp_color))
             return BAD("--ramp-color '%s': unknown color (a name, #rrggbb or R,G,B)", value);
     } else if (strcmp(name, "blur-opacity") == 0) {
         if (cli_parse_double(value, &p->blur_opacity) ||
@@ -450,8 +452,10 @@ static int pipeline_handle(void *state, const char *name, const char *value)
 cli_pipeline *cli_pipeline_new(void)
 {
     cli_pipeline *p = calloc(1, sizeof *p);
-    if (!p)
+    if (!p || !(p->merge = cli_merge_new())) {
+        free(p);
         return NULL;
+    }
     cli_input_init(&p->input);
     vw_params_init(&p->scratch);
     p->ref_up_axis = p->up_axis = 2;
@@ -483,23 +487,30 @@ static void reorient(double v[3], int u, int sign)
     v[0] = o[0], v[1] = o[1], v[2] = o[2];
 }
 
-void cli_pipeline_free(cli_pipeline *p) { free(p); }
+void cli_pipeline_free(cli_pipeline *p)
+{
+    if (p)
+        cli_merge_free(p->merge);
+    free(p);
+}
 
 void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd)
 {
     p->cmd = cmd;
     p->input.cmd = cmd;
+    cli_merge_set_cmd(p->merge, cmd);
 }
 
 int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max)
 {
     int n = cli_input_groups(&p->input, groups, max);
-    const cli_group mine[3] = {
+    const cli_group mine[4] = {
         { "Preparation", prep_opts, pipeline_handle, p },
         { "Classification", class_opts, pipeline_handle, p },
         { "Shading", shade_opts, pipeline_handle, p },
+        cli_merge_group(p->merge),
     };
-    for (int g = 0; g < 3 && n < max; g++)
+    for (int g = 0; g < 4 && n < max; g++)
         groups[n++] = mine[g];
     return n;
 }
@@ -739,7 +750,12 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     p->up_axis = p->ref_up_axis;
     p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
+    int merging = cli_merge_active(p->merge);
+    memset(p->origin, 0, sizeof p->origin);
     if (vw_cache_probe(path)) {
+        if (merging) /* a cache has no origin and no transfer function left */
+            return cli_usage_error(cmd, "--overlay, --atoms and --mesh need a volume file, "
+                                   "not a cache (%s): give them to prep", path);
         rc = load_cache(cmd, p, ctx, path, &dense);
         double t1 = cli_now();
         t->load = t1 - t0;
@@ -767,17 +783,45 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     t->load = t1 - t0;
     /* One fused pass (window, gradient, shading, classification, and
      * for rle the encodings): the preparation's time is part of
-     * t->classify. */
-    st = rle ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
-             : vw_classify_volume(ctx, cv, vol, &par);
+     * t->classify.  Merging needs the dense classified volume: the
+     * encodings are then made of the merged one. */
+    for (int a = 0; a < 3; a++)
+        p->origin[a] = vol->origin[a] +
+                       (par.prep.crop ? (double)par.prep.crop_lo[a] * vol->spacing[a] : 0);
+    st = rle && !merging ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
+                         : vw_classify_volume(ctx, rle ? &dense : cv, vol, &par);
+    vw_grid grid;
+    if (!st && merging)
+        vw_classified_grid(rle ? dense : *cv, vol, &par, &grid);
     vw_volume_free(vol);
     t->prep = 0;
     t->classify = cli_now() - t1;
     if (st)
         return precompute_error(cmd, ctx, path);
+    if (merging) {
+        rc = cli_merge_apply(cmd, p->merge, ctx, &par, &grid, p->ref_up_axis, p->ref_up_sign,
+                             rle ? &dense : cv);
+        if (!rc && rle) {
+            double t2 = cli_now();
+            if (vw_rle_build(ctx, rle, dense, min_opacity))
+                rc = cli_lib_error(cmd, ctx);
+            t->encode = cli_now() - t2;
+        }
+        vw_classified_free(dense);
+        if (rc) {
+            if (!rle) {
+                vw_classified_free(*cv);
+                *cv = NULL;
+            }
+            return rc;
+        }
+        t->classify = cli_now() - t1 - t->encode;
+    }
     int n = snprintf(p->desc, sizeof p->desc, "up=%c%c ", p->up_sign > 0 ? '+' : '-',
                      "xyz"[p->up_axis]);
     vw_params_describe(&par, p->desc + n, sizeof p->desc - (size_t)n);
+    if (merging)
+        cli_merge_describe(p->merge, p->desc, sizeof p->desc);
     return CLI_OK;
 }
 
@@ -793,6 +837,15 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
 {
     *out = NULL;
     return load(cmd, p, ctx, path, NULL, out, min_opacity, t);
+}
+
+int cli_pipeline_load_placed(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                             vw_classified **out, double origin[3])
+{
+    *out = NULL;
+    int rc = load(cmd, p, ctx, path, out, NULL, 0, NULL);
+    memcpy(origin, p->origin, sizeof p->origin);
+    return rc;
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }

@@ -1,0 +1,193 @@
+/* test_cli_merge.c - --overlay, --atoms and --mesh on prep, render and
+ * rotate. */
+#include "tu_mesh.h"
+
+#include <unistd.h>
+
+static char phantom[512], other[512], stl[512];
+
+static int setup(void **state)
+{
+    (void)state;
+    snprintf(phantom, sizeof phantom, "%s", tu_tmp("shells.nrrd"));
+    snprintf(other, sizeof other, "%s", tu_tmp("sphere.nrrd"));
+    snprintf(stl, sizeof stl, "%s", tu_tmp("ball.stl"));
+    /* a sphere mesh poking out of the shells toward +x */
+    const double c[3] = { 36, 24, 24 };
+    size_t n;
+    float *tri = tm_icosphere(3, c, 8, &n);
+    tm_write_stl_binary(stl, tri, n);
+    free(tri);
+    return tu_run(NULL, NULL, "phantom shells --size 48 -o '%s'", phantom) == 0 &&
+                   tu_run(NULL, NULL, "phantom sphere --size 32 -o '%s'", other) == 0
+               ? 0
+               : -1;
+}
+
+/* tu_tmp(name) in one of 8 buffers of its own: several in one command */
+static const char *T(const char *name)
+{
+    static char buf[8][512];
+    static int next;
+    char *b = buf[next++ % 8];
+    snprintf(b, sizeof buf[0], "%s", tu_tmp(name));
+    return b;
+}
+
+/* Runs the tool; fails with its messages unless it exits 0. */
+#define RUN_OK(...)                                                                      \
+    do {                                                                                 \
+        char *err_ = NULL;                                                               \
+        if (tu_run(NULL, &err_, __VA_ARGS__) != 0)                                       \
+            fail_msg("voxwarp failed: %s", err_);                                        \
+        free(err_);                                                                      \
+    } while (0)
+
+static size_t red_pixels(const char *png)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = NULL;
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    assert_int_equal(img->channels, 3);
+    size_t red = 0;
+    const uint8_t *p = img->data;
+    for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
+        red += p[3 * i] > p[3 * i + 1] + 40;
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+    return red;
+}
+
+/* A mesh merged: the cache of prep renders as the volume file does (the
+ * merge happens before the encodings, whichever path makes them), the
+ * two renderers agree, the red mesh shows. */
+static void test_mesh(void **state)
+{
+    (void)state;
+    const char *opts = "--mesh-color red --elevation 10 --azimuth 30 --size 160";
+    RUN_OK("render '%s' --mesh '%s' %s -o '%s'", phantom, stl,
+                            opts, T("m_sw.png"));
+    RUN_OK("render '%s' --mesh '%s' %s --renderer raycast -o '%s'",
+                            phantom, stl, opts, T("m_rc.png"));
+    RUN_OK("prep '%s' --mesh '%s' --mesh-color red -o '%s'",
+                            phantom, stl, T("m.vwc"));
+    RUN_OK("render '%s' --elevation 10 --azimuth 30 --size 160 "
+                            "-o '%s'", T("m.vwc"), T("m_cache.png"));
+    RUN_OK("compare '%s' '%s' --max-rmse 0", T("m_sw.png"),
+                            T("m_cache.png"));
+    char *out;
+    assert_int_equal(tu_run(&out, NULL, "compare '%s' '%s' --min-psnr 35", T("m_sw.png"),
+                            T("m_rc.png")), 0);
+    free(out);
+    assert_true(red_pixels(T("m_sw.png")) > 200);
+    assert_int_equal(tu_run(&out, NULL, "info '%s'", T("m.vwc")), 0);
+    assert_non_null(strstr(out, "mesh="));
+    free(out);
+    /* rotate draws the same merged volume: its frame 0 is the render */
+    RUN_OK("rotate '%s' --mesh '%s' %s --frames 4 -o '%s'",
+                            phantom, stl, opts, T("rot_%d.png"));
+    RUN_OK("compare '%s' '%s' --max-rmse 0", T("m_sw.png"),
+                            T("rot_0.png"));
+}
+
+/* A second volume with its own classification, placed on the first. */
+static void test_overlay(void **state)
+{
+    (void)state;
+    RUN_OK("render '%s' --overlay '%s' --overlay-window 0,1 "
+                            "--overlay-iso 0.5w:1:1:red --size 160 -o '%s'", phantom, other,
+                            T("o.png"));
+    assert_true(red_pixels(T("o.png")) > 200);
+    RUN_OK("render '%s' --overlay '%s' --overlay-window 0,1 --overlay-iso 0.5w:1:1:red "
+           "--size 160 --renderer raycast -o '%s'", phantom, other, T("o_rc.png"));
+    RUN_OK("compare '%s' '%s' --min-psnr 35", T("o.png"), T("o_rc.png"));
+}
+
+/* Atoms on their map, with a crop: the ball and stick lands on the same
+ * voxels of the density, the crop only moves the grid's origin.  The
+ * cached volumes agree away from the crop's faces (where the density's
+ * gradients are one-sided). */
+static void test_atoms_with_crop(void **state)
+{
+    (void)state;
+    char map[512], pdb[512];
+    snprintf(map, sizeof map, "%s", tu_data("model/1orc_map.ccp4"));
+    snprintf(pdb, sizeof pdb, "%s", tu_data("model/1orc.pdb"));
+    RUN_OK("prep '%s' --preset density-iso --atoms '%s' "
+                            "--atom-radius 0.7 --bond-radius 0.3 -o '%s'", map, pdb,
+                            T("a.vwc"));
+    RUN_OK("prep '%s' --preset density-iso --atoms '%s' "
+                            "--atom-radius 0.7 --bond-radius 0.3 --crop 10:60,5:50,20: -o '%s'",
+                            map, pdb, T("b.vwc"));
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *a = NULL, *b = NULL;
+    assert_int_equal(vw_cache_read(ctx, &a, T("a.vwc"), NULL, 0), VW_OK);
+    assert_int_equal(vw_cache_read(ctx, &b, T("b.vwc"), NULL, 0), VW_OK);
+    assert_int_equal(a->channels, 3);
+    assert_int_equal(b->dim[0], 50);
+    size_t lo[3] = { 10, 5, 20 }, same = 0, visible = 0;
+    for (size_t k = 2; k + 2 < b->dim[2]; k++)
+        for (size_t j = 2; j + 2 < b->dim[1]; j++)
+            for (size_t i = 2; i + 2 < b->dim[0]; i++) {
+                const uint8_t *p = b->data + 4 * ((k * b->dim[1] + j) * b->dim[0] + i);
+                const uint8_t *q =
+                    a->data + 4 * (((k + lo[2]) * a->dim[1] + j + lo[1]) * a->dim[0] + i + lo[0]);
+                same += memcmp(p, q, 4) == 0;
+                visible += p[3] != 0;
+            }
+    size_t inner = (b->dim[0] - 4) * (b->dim[1] - 4) * (b->dim[2] - 4);
+    assert_true(visible > 1000);
+    assert_int_equal(same, inner);
+    vw_classified_free(a);
+    vw_classified_free(b);
+    tu_ctx_done(ctx);
+}
+
+static void expect(int status, const char *what, const char *args)
+{
+    char *err = NULL;
+    int rc = tu_run(NULL, &err, "%s", args);
+    if (rc != status || !strstr(err, what))
+        fail_msg("'%s': status %d (expected %d), stderr '%s' lacks '%s'", args, rc, status, err,
+                 what);
+    free(err);
+}
+
+static void test_errors(void **state)
+{
+    (void)state;
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "render '%s' --atoms '%s' -o '%s'", phantom, T("none.pdb"),
+             T("x.png"));
+    expect(1, "none.pdb", cmd);
+    /* a truncated STL: the reader's message, no image */
+    size_t n;
+    unsigned char *d = tu_slurp(stl, &n);
+    tu_write(T("cut.stl"), d, n - 30);
+    free(d);
+    snprintf(cmd, sizeof cmd, "render '%s' --mesh '%s' -o '%s'", phantom, T("cut.stl"),
+             T("x.png"));
+    expect(1, "cut.stl: binary STL", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --atoms a.pdb --atom-radius -1 -o x.png", phantom);
+    expect(2, "--atom-radius '-1'", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --overlay-iso 0.5:1:1 -o x.png", phantom);
+    expect(2, "give --overlay FILE first", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --mesh '%s' --mesh-color nocolor -o x.png", phantom,
+             stl);
+    expect(2, "--mesh-color 'nocolor'", cmd);
+    RUN_OK("prep '%s' -o '%s'", phantom, T("p.vwc"));
+    snprintf(cmd, sizeof cmd, "render '%s' --mesh '%s' -o x.png", T("p.vwc"), stl);
+    expect(2, "need a volume file, not a cache", cmd);
+    assert_false(access(T("x.png"), F_OK) == 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mesh),
+        cmocka_unit_test(test_overlay),
+        cmocka_unit_test(test_atoms_with_crop),
+        cmocka_unit_test(test_errors),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
