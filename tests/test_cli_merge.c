@@ -43,6 +43,26 @@ static const char *T(const char *name)
         free(err_);                                                                      \
     } while (0)
 
+/* The red pixels' count and mean column. */
+static size_t red_centroid(const char *png, double *mean_u)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = NULL;
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    size_t red = 0;
+    double su = 0;
+    const uint8_t *p = img->data;
+    for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
+        if (p[3 * i] > p[3 * i + 1] + 40) {
+            red++;
+            su += (double)(i % (size_t)img->width);
+        }
+    *mean_u = red ? su / (double)red : 0;
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+    return red;
+}
+
 static size_t red_pixels(const char *png)
 {
     vw_ctx *ctx = tu_ctx_new();
@@ -101,6 +121,20 @@ static void test_overlay(void **state)
     RUN_OK("render '%s' --overlay '%s' --overlay-window 0,1 --overlay-iso 0.5w:1:1:red "
            "--size 160 --renderer raycast -o '%s'", phantom, other, T("o_rc.png"));
     RUN_OK("compare '%s' '%s' --min-psnr 35", T("o.png"), T("o_rc.png"));
+    /* --overlay-origin moves it (+x: to the right in the default view,
+     * 160 pixels for the 47 mm of the grid, about 3.4 per mm), and
+     * --overlay-spacing scales it (twice the size: four times the area) */
+    RUN_OK("render '%s' --overlay '%s' --overlay-window 0,1 --overlay-iso 0.5w:1:1:red "
+           "--overlay-origin 10,0,0 --size 160 -o '%s'", phantom, other, T("o10.png"));
+    RUN_OK("render '%s' --overlay '%s' --overlay-window 0,1 --overlay-iso 0.5w:1:1:red "
+           "--overlay-spacing 0.5,0.5,0.5 --size 160 -o '%s'", phantom, other, T("oh.png"));
+    double u0, u10, uh;
+    size_t n0 = red_centroid(T("o.png"), &u0), n10 = red_centroid(T("o10.png"), &u10);
+    size_t nh = red_centroid(T("oh.png"), &uh);
+    print_message("overlay: %zu red pixels at column %.1f; moved 10 mm: %zu at %.1f; half "
+                  "the spacing: %zu\n", n0, u0, n10, u10, nh);
+    assert_true(u10 - u0 > 20);
+    assert_true(nh < n0 / 2);
 }
 
 /* Atoms on their map, with a crop: the ball and stick lands on the same

@@ -18,6 +18,8 @@ struct cli_merge {
     int noverlay;
     const char *overlay[MAX_OVERLAY];
     cli_pipeline *opl[MAX_OVERLAY]; /* its own classification options */
+    int placed[MAX_OVERLAY];        /* --overlay-origin given */
+    double origin[MAX_OVERLAY][3];
     const char *atoms;
     vw_ballstick ball;
     int nmesh;
@@ -36,6 +38,9 @@ static const cli_opt merge_opts[] = {
     { "overlay-iso", "VALUE:ALPHA:R[:COLOR]", "an isovalue surface of the last --overlay (as "
                                               "--iso); repeatable" },
     { "overlay-window", "LO,HI", "the window of the last --overlay (as --window)" },
+    { "overlay-spacing", "X,Y,Z", "voxel size of the last --overlay (as --spacing)" },
+    { "overlay-origin", "X,Y,Z", "where the last --overlay's first voxel lies, physical "
+                                 "units (default its file's origin: MRC maps; else 0)" },
     { "atoms", "FILE", "a PDB or mmCIF model drawn as ball and stick in CPK colors at its "
                        "coordinates (Angstrom: a map's frame, origin included)" },
     { "atom-radius", "R", "sphere radius of --atoms (default 0.4)" },
@@ -92,6 +97,14 @@ static int merge_handle(void *state, const char *name, const char *value)
         m->overlay[m->noverlay++] = value;
         /* in color: an overlay is told apart by its color */
         return overlay_option(m, name, "color", "rgb");
+    } else if (strcmp(name, "overlay-origin") == 0) {
+        double o[3];
+        if (!m->noverlay)
+            return merge_error(m, "--%s '%s': give --overlay FILE first", name, value);
+        if (cli_parse_doubles(value, o, 3) || !isfinite(o[0] + o[1] + o[2]))
+            return merge_error(m, "--%s '%s': expected X,Y,Z", name, value);
+        memcpy(m->origin[m->noverlay - 1], o, sizeof o);
+        m->placed[m->noverlay - 1] = 1;
     } else if (strncmp(name, "overlay-", 8) == 0) {
         return overlay_option(m, name, name + 8, value);
     } else if (strcmp(name, "atoms") == 0) {
@@ -165,6 +178,10 @@ void cli_merge_describe(const cli_merge *m, char *buf, size_t size)
     for (int k = 0; k < m->noverlay && n < size; k++)
         n += (size_t)snprintf(buf + n, size - n, " overlay=%s [%s]", m->overlay[k],
                               cli_pipeline_params(m->opl[k]));
+    for (int k = 0; k < m->noverlay && n < size; k++)
+        if (m->placed[k])
+            n += (size_t)snprintf(buf + n, size - n, " overlay-origin=%g,%g,%g",
+                                  m->origin[k][0], m->origin[k][1], m->origin[k][2]);
     if (m->atoms && n < size)
         n += (size_t)snprintf(buf + n, size - n, " atoms=%s atom-radius=%g bond-radius=%g",
                               m->atoms, m->ball.atom_radius, m->ball.bond_radius);
@@ -206,6 +223,8 @@ int cli_merge_apply(const char *cmd, cli_merge *m, vw_ctx *ctx, const vw_params 
         int rc_ = cli_pipeline_load_placed(cmd, m->opl[k], ctx, m->overlay[k], &oc, origin);
         if (rc_)
             return rc_;
+        if (m->placed[k])
+            memcpy(origin, m->origin[k], sizeof origin);
         int st = vw_classified_resample(ctx, &rc, oc, origin, grid);
         vw_classified_free(oc);
         if (!st)
