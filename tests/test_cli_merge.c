@@ -177,6 +177,27 @@ static void test_atoms_with_crop(void **state)
     tu_ctx_done(ctx);
 }
 
+/* README's third example: lung1's tumour label over its CT (the same
+ * grid), red inside the chest. */
+static void test_label_over_ct(void **state)
+{
+    (void)state;
+    char img[512], label[512];
+    const char *p = tu_shared("lung1_image.nrrd");
+    if (!p)
+        tu_skip("lung1_image.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
+    snprintf(img, sizeof img, "%s", p);
+    if (!(p = tu_shared("lung1_label.nrrd")))
+        tu_skip("lung1_label.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
+    snprintf(label, sizeof label, "%s", p);
+    RUN_OK("render '%s' --preset ct-bone --crop 120:320,200:480,18:48 --overlay '%s' "
+           "--overlay-window 0,1 --overlay-iso 0.5w:1:1:red --elevation 30 --azimuth 20 "
+           "-o '%s'", img, label, T("tumour.png"));
+    size_t red = red_pixels(T("tumour.png"));
+    print_message("lung1 tumour label: %zu red pixels\n", red);
+    assert_true(red > 20);
+}
+
 static void expect(int status, const char *what, const char *args)
 {
     char *err = NULL;
@@ -204,6 +225,13 @@ static void test_errors(void **state)
     expect(1, "cut.stl: binary STL", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --atoms a.pdb --atom-radius -1 -o x.png", phantom);
     expect(2, "--atom-radius '-1'", cmd);
+    /* an overlay's own errors say which overlay */
+    snprintf(cmd, sizeof cmd, "render '%s' --overlay '%s' --overlay-iso bad -o x.png", phantom,
+             other);
+    expect(2, "voxwarp render: --overlay 1: --iso 'bad'", cmd);
+    snprintf(cmd, sizeof cmd, "rotate '%s' --overlay '%s' --overlay '%s' --frames 2 -o 'x%%d.png'",
+             phantom, other, T("none.nrrd"));
+    expect(1, "voxwarp rotate: --overlay 2: reading", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --overlay-iso 0.5:1:1 -o x.png", phantom);
     expect(2, "give --overlay FILE first", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --mesh '%s' --mesh-color nocolor -o x.png", phantom,
@@ -221,6 +249,7 @@ int main(void)
         cmocka_unit_test(test_mesh),
         cmocka_unit_test(test_overlay),
         cmocka_unit_test(test_atoms_with_crop),
+        cmocka_unit_test(test_label_over_ct),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, setup, NULL);

@@ -18,6 +18,7 @@ struct cli_merge {
     int noverlay;
     const char *overlay[MAX_OVERLAY];
     cli_pipeline *opl[MAX_OVERLAY]; /* its own classification options */
+    char ocmd[MAX_OVERLAY][48];     /* "render: --overlay 2": its messages */
     int placed[MAX_OVERLAY];        /* --overlay-origin given */
     double origin[MAX_OVERLAY][3];
     const char *atoms;
@@ -93,6 +94,11 @@ static int merge_handle(void *state, const char *name, const char *value)
         cli_pipeline *p = cli_pipeline_new();
         if (!p)
             return merge_error(m, "--%s '%s': out of memory", name, value);
+        /* the overlay's option and reading errors say whose they are */
+        snprintf(m->ocmd[m->noverlay], sizeof m->ocmd[0], "%s: --overlay %d",
+                 m->cmd ? m->cmd : "", m->noverlay + 1);
+        if (m->cmd)
+            cli_pipeline_set_cmd(p, m->ocmd[m->noverlay]);
         m->opl[m->noverlay] = p;
         m->overlay[m->noverlay++] = value;
         /* in color: an overlay is told apart by its color */
@@ -220,7 +226,10 @@ int cli_merge_apply(const char *cmd, cli_merge *m, vw_ctx *ctx, const vw_params 
         vw_classified *oc = NULL, *rc = NULL;
         double origin[3];
         cli_pipeline_set_up(m->opl[k], up_axis, up_sign);
-        int rc_ = cli_pipeline_load_placed(cmd, m->opl[k], ctx, m->overlay[k], &oc, origin);
+        if (!m->cmd) /* not known while parsing (rotate): now */
+            snprintf(m->ocmd[k], sizeof m->ocmd[0], "%s: --overlay %d", cmd, k + 1);
+        int rc_ = cli_pipeline_load_placed(m->ocmd[k], m->opl[k], ctx, m->overlay[k], &oc,
+                                           origin);
         if (rc_)
             return rc_;
         if (m->placed[k])
