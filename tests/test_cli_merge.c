@@ -100,6 +100,10 @@ static void test_mesh(void **state)
                             T("m_rc.png")), 0);
     free(out);
     assert_true(red_pixels(T("m_sw.png")) > 200);
+    /* a translucent mesh: the shells show through, fewer pixels stay red */
+    RUN_OK("render '%s' --mesh '%s' %s --geometry-opacity 0.2 -o '%s'", phantom, stl, opts,
+           T("m_t.png"));
+    assert_true(red_pixels(T("m_t.png")) < red_pixels(T("m_sw.png")) / 2);
     assert_int_equal(tu_run(&out, NULL, "info '%s'", T("m.vwc")), 0);
     assert_non_null(strstr(out, "mesh="));
     free(out);
