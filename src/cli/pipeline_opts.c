@@ -785,14 +785,14 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
      * for rle the encodings): the preparation's time is part of
      * t->classify.  Merging needs the dense classified volume: the
      * encodings are then made of the merged one. */
-    for (int a = 0; a < 3; a++)
-        p->origin[a] = vol->origin[a] +
-                       (par.prep.crop ? (double)par.prep.crop_lo[a] * vol->spacing[a] : 0);
     st = rle && !merging ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
                          : vw_classify_volume(ctx, rle ? &dense : cv, vol, &par);
     vw_grid grid;
-    if (!st && merging)
-        vw_classified_grid(rle ? dense : *cv, vol, &par, &grid);
+    const vw_classified *made = rle ? dense : *cv;
+    if (!st && made) { /* where it lies: for merging, and for an overlay */
+        vw_classified_grid(made, vol, &par, &grid);
+        memcpy(p->origin, grid.origin, sizeof p->origin);
+    }
     vw_volume_free(vol);
     t->prep = 0;
     t->classify = cli_now() - t1;
