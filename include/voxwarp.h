@@ -54,6 +54,7 @@
  *   4. preparation                   10. images and image files
  *   5. shading and classification    11. utilities
  *   6. the classified volume, the precompute and its cache
+ *  12. projection modes (MIP, MinIP, average), colormaps, antialiasing
  */
 #ifndef VOXWARP_H
 #define VOXWARP_H
@@ -1222,6 +1223,98 @@ const char *vw_phantom_name(int i);
 
 /* Number of online cores (at least 1). */
 int vw_cpu_count(void);
+
+/* ================================================================== */
+/* 12. Projection modes, colormaps and antialiasing                   */
+/* ================================================================== */
+
+/* Besides compositing (sections 6-9), a ray can be reduced to one number
+ * of the windowed data value f1 (vw_prep's output, 0..1): its maximum
+ * (MIP), its minimum (MinIP) or its mean (average, an X-ray-like
+ * picture).  Both renderers do it: a shear-warp projector (fast, over
+ * 16-bit encodings of f1 per principal axis) and a reference ray caster
+ * (trilinear samples every step along each ray, clipped to the box of the
+ * voxel centers as in vw_raycast), on the same vw_view.  Their output is
+ * two float planes, the projected value (0..1) and the coverage (the
+ * fraction of the pixel whose rays meet the box of voxel centers: 0 or 1
+ * per ray, fractional at the box's silhouette in shear-warp), which a
+ * colormap turns into an image over a background; the coverage is also
+ * the alpha a transparent background needs. */
+typedef enum vw_project_mode {
+    VW_PROJECT_MIP = 1,     /* maximum along the ray */
+    VW_PROJECT_MINIP = 2,   /* minimum along the ray */
+    VW_PROJECT_AVERAGE = 3  /* mean of the samples along the ray */
+} vw_project_mode;
+/* "mip", "minip", "average"; NULL for another value. */
+const char *vw_project_mode_name(vw_project_mode mode);
+
+/* The shear-warp projector over f1 (f32, values in 0..1; others are
+ * clamped): builds its three encodings here (2 bytes per voxel per axis,
+ * plus per scanline the span of voxels that can matter to `mode`: for MIP
+ * and average those above 0, for MinIP those below 1; the rest is never
+ * visited).  f1 may be freed after this.  *out: vw_projector_free. */
+typedef struct vw_projector vw_projector;
+int vw_projector_new(vw_ctx *ctx, vw_projector **out, const vw_volume *f1,
+                     vw_project_mode mode);
+void vw_projector_free(vw_projector *p);
+/* Projects `view` into value[] and coverage[] (caller's, view->width *
+ * view->height floats each, row 0 at the top; coverage may be NULL).
+ * Value is the coverage-weighted mean of the warped intermediate value
+ * where coverage > 0, and 0 where it is 0.  threads 0 = the context's. */
+int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw_view *view,
+                        int threads);
+
+/* The reference: one ray per pixel center (N x N sub-pixel rays averaged,
+ * value weighted by coverage), trilinear samples of f1 every step * L0 on
+ * the same sample planes as vw_raycast (step 0.001..1000, 1 = L0). */
+int vw_project_raycast(vw_ctx *ctx, float *value, float *coverage, const vw_volume *f1,
+                       vw_project_mode mode, const vw_view *view, double step,
+                       int rays_per_pixel, int threads);
+
+/* ---- colormaps ---- */
+
+/* A map from a value in 0..1 to a color (r, g, b, a in 0..1), piecewise
+ * linear between its control points.  Named maps: "gray" (one channel),
+ * "hot", "viridis", "magma", "inferno", "plasma", "cividis" (matplotlib's
+ * 256-entry tables).  Files:
+ *  - a text table, one control point per line, "VALUE R G B [A]" with
+ *    R G B A in 0..1 (A default 1), '#' comments and blank lines allowed,
+ *    VALUEs strictly increasing, at least 2 points;
+ *  - ParaView's JSON colormap (the file ParaView exports: an object or an
+ *    array whose first element is one), its "RGBPoints" [x, r, g, b, ...]
+ *    and "ColorSpace" ("RGB", the default, or "Lab": interpolated in
+ *    CIELAB).
+ * The first value of a file maps to 0 and the last to 1 (as ParaView
+ * rescales a map to the data range).  Errors name the file and line. */
+typedef struct vw_colormap vw_colormap;
+/* A named map, else the file `name_or_path` (.json: ParaView; else a text
+ * table).  Unknown names that are not files list the named maps. */
+int vw_colormap_new(vw_ctx *ctx, vw_colormap **out, const char *name_or_path);
+/* Parses a colormap from memory (`what` names it in errors); json 1 for
+ * ParaView's format, 0 for a text table. */
+int vw_colormap_parse(vw_ctx *ctx, vw_colormap **out, const char *text, size_t n,
+                      int json, const char *what);
+void vw_colormap_free(vw_colormap *cm);
+/* The i-th named map, NULL past the end. */
+const char *vw_colormap_name(int i);
+/* 1 for gray (the output image is gray), 3 otherwise. */
+int vw_colormap_channels(const vw_colormap *cm);
+/* The color at v (clamped to 0..1). */
+void vw_colormap_eval(const vw_colormap *cm, double v, double rgba[4]);
+/* out (caller's: width x height, vw_colormap_channels channels, 8 bits) =
+ * per pixel with k = coverage * a(value): k * rgb(value) + (1 - k) *
+ * background (a gray image's background is the mean of the three),
+ * rounded to nearest.  coverage NULL = 1. */
+int vw_colormap_apply(vw_ctx *ctx, vw_image *out, const vw_colormap *cm, const float *value,
+                      const float *coverage, const double background[3]);
+
+/* ---- antialiasing ---- */
+
+/* Box-filters `in` (8 bits, any channels) by n x n into out (caller's,
+ * in->width / n x in->height / n, same channels): each output sample is
+ * the mean of its n x n input samples, rounded to nearest.  Rendering n
+ * times larger and reducing is what ChimeraX's "supersample" does. */
+int vw_image_reduce(vw_ctx *ctx, vw_image *out, const vw_image *in, int n);
 
 #ifdef __cplusplus
 }
