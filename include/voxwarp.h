@@ -895,6 +895,13 @@ typedef struct vw_view {
                       smaller image side; 2 = twice as large */
     double pan[2]; /* image offset in pixels, +x right, +y up */
     int width, height; /* image size in pixels */
+    /* An optional extra rotation applied after the angles, about an axis
+     * of the camera frame (x right, y up, z toward the viewer): orbits
+     * composed of turns (over the poles, about any axis) instead of
+     * azimuth and elevation, which flip at the poles.  turn_axis (0, 0, 0),
+     * the default, is none; it need not be of unit length. */
+    double turn_axis[3];
+    double turn;   /* degrees, counterclockwise seen from the axis's tip */
 } vw_view;
 
 void vw_view_init(vw_view *view); /* 0 degrees, up +z, zoom 1, 256x256 */
@@ -1256,6 +1263,9 @@ const char *vw_project_mode_name(vw_project_mode mode);
 typedef struct vw_projector vw_projector;
 int vw_projector_new(vw_ctx *ctx, vw_projector **out, const vw_volume *f1,
                      vw_project_mode mode);
+/* A projector over the encodings of `src` (which must outlive it), with
+ * its own context and buffers: one per thread, the encodings made once. */
+int vw_projector_new_shared(vw_ctx *ctx, vw_projector **out, const vw_projector *src);
 void vw_projector_free(vw_projector *p);
 /* Projects `view` into value[] and coverage[] (caller's, view->width *
  * view->height floats each, row 0 at the top; coverage may be NULL).
@@ -1263,6 +1273,8 @@ void vw_projector_free(vw_projector *p);
  * where coverage > 0, and 0 where it is 0.  threads 0 = the context's. */
 int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw_view *view,
                         int threads);
+/* The mode a projector was made for. */
+vw_project_mode vw_projector_mode(const vw_projector *p);
 
 /* The reference: one ray per pixel center (N x N sub-pixel rays averaged,
  * value weighted by coverage), trilinear samples of f1 every step * L0 on

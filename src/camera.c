@@ -55,6 +55,9 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_
     if (!isfinite(view->azimuth) || !isfinite(view->elevation) || !isfinite(view->roll) ||
         !isfinite(view->pan[0]) || !isfinite(view->pan[1]))
         return vw__err(ctx, VW_ERR_ARG, "view angles and pan must be finite numbers");
+    if (!isfinite(view->turn) || !isfinite(view->turn_axis[0]) ||
+        !isfinite(view->turn_axis[1]) || !isfinite(view->turn_axis[2]))
+        return vw__err(ctx, VW_ERR_ARG, "view turn: its angle and axis must be finite numbers");
     for (int a = 0; a < 2; a++)
         if (fabs(view->pan[a]) > VW_PAN_MAX)
             return vw__err(ctx, VW_ERR_ARG, "pan %g pixels: must be within +-%g", view->pan[a],
@@ -85,6 +88,23 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_
     matmul3(R, Ry, B);
     matmul3(R, Rx, R);
     matmul3(R, Rz, R);
+    double tn = sqrt(view->turn_axis[0] * view->turn_axis[0] +
+                     view->turn_axis[1] * view->turn_axis[1] +
+                     view->turn_axis[2] * view->turn_axis[2]);
+    if (tn > 0) {
+        /* Rodrigues' formula about the unit axis, in eye coordinates: the
+         * turn happens after the angles, in the camera frame */
+        double k[3] = { view->turn_axis[0] / tn, view->turn_axis[1] / tn,
+                        view->turn_axis[2] / tn };
+        double th = view->turn * d2r, c = cos(th), sn = sin(th), T[3][3];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++)
+                T[a][b] = (1 - c) * k[a] * k[b] + (a == b ? c : 0);
+        T[0][1] -= sn * k[2], T[1][0] += sn * k[2];
+        T[0][2] += sn * k[1], T[2][0] -= sn * k[1];
+        T[1][2] -= sn * k[0], T[2][1] += sn * k[0];
+        matmul3(R, T, R);
+    }
 
     double sc = vw_view_scale(view, dim, spacing);
     const double flip[3] = { sc, -sc, sc }; /* image y runs down */

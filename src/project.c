@@ -46,6 +46,7 @@ struct vw_projector {
     size_t dim[3];
     double spacing[3];
     pr_axis ax[3];
+    const vw_projector *owner; /* shared encodings: the owner's ax */
     float *img;          /* intermediate: value, count per pixel */
     size_t img_cap;      /* floats */
 };
@@ -116,6 +117,23 @@ static void build_slices(void *arg, size_t begin, size_t end, int worker)
             ax->lo[s] = lo;
             ax->hi[s] = hi;
         }
+}
+
+int vw_projector_new_shared(vw_ctx *ctx, vw_projector **out, const vw_projector *src)
+{
+    *out = NULL;
+    if (!src)
+        return vw__err(ctx, VW_ERR_ARG, "projection: no projector to share");
+    vw_projector *p = vw__calloc(ctx, 1, sizeof *p);
+    if (!p)
+        return vw__err_prefix(ctx, "projection");
+    p->ctx = ctx;
+    p->mode = src->mode;
+    memcpy(p->dim, src->dim, sizeof p->dim);
+    memcpy(p->spacing, src->spacing, sizeof p->spacing);
+    p->owner = src->owner ? src->owner : src;
+    *out = p;
+    return VW_OK;
 }
 
 int vw_projector_new(vw_ctx *ctx, vw_projector **out, const vw_volume *f1,
@@ -351,7 +369,8 @@ int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw
         p->img_cap = need;
     }
     int nt = vw__threads(ctx, threads);
-    comp_job cj = { p, &p->ax[f.axis], &f, p->img, f.width };
+    const pr_axis *axes = p->owner ? p->owner->ax : p->ax;
+    comp_job cj = { p, &axes[f.axis], &f, p->img, f.width };
     int st = vw__parallel_for_int(ctx, nt, (size_t)f.height, 4, comp_rows, &cj);
     if (st != VW_OK)
         return vw__err_prefix(ctx, "projection");
@@ -378,3 +397,5 @@ int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw
         return vw__err_prefix(ctx, "projection");
     return VW_OK;
 }
+
+vw_project_mode vw_projector_mode(const vw_projector *p) { return p->mode; }

@@ -203,6 +203,14 @@ void cli_pipeline_want_thresholds(cli_pipeline *p);
  * owned by p. */
 const char *cli_pipeline_thresholds(const cli_pipeline *p);
 
+/* For the projection modes (modes.c): the volume in `path` prepared by
+ * the preparation options (window, blur, crop, resampling; a --preset's
+ * window) into f1 in 0..1, the values a projection shows.  A cache, or a
+ * classification or shading option, is a usage error naming `why` (e.g.
+ * "--mode mip"). */
+int cli_pipeline_load_prepared(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                               const char *why, vw_volume **out, cli_timings *t);
+
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */
 typedef struct cli_view {
@@ -218,6 +226,80 @@ int cli_view_groups(cli_view *v, cli_group *groups, int max);
 /* Unless --up was given, sets the up axis that shows the volume in `path`
  * upright: +z, or -y for VolPack .den files.  Call after parsing. */
 void cli_view_default_up(cli_view *v, const char *path);
+
+/* ---- modes.c: projection modes, colormaps, antialiasing (render,
+ * rotate) ---- */
+typedef struct cli_modes {
+    vw_project_mode mode;  /* 0: composite (the classification) */
+    const char *colormap;  /* --colormap, NULL = gray */
+    int antialias;         /* N: N x N larger, box-filtered down (1 = none) */
+    const char *cmd;
+    /* made by cli_modes_load for a projection mode: */
+    vw_colormap *cmap;     /* read-only, shared by the painters */
+    vw_projector *proj;    /* shear-warp: the encodings, shared */
+    vw_volume *f1;         /* ray caster: the prepared values, shared */
+} cli_modes;
+void cli_modes_init(cli_modes *m, const char *cmd);
+int cli_modes_groups(cli_modes *m, cli_group *groups, int max);
+/* For a projection mode: the colormap, then the prepared values of `path`
+ * (cli_pipeline_load_prepared), then for shear-warp the projector (the
+ * values freed).  Composite: nothing.
+ * Returns a CLI status, the error printed. */
+int cli_modes_load(cli_modes *m, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                   const cli_view *v, cli_timings *t);
+/* Option combinations: --colormap without a projection mode. */
+int cli_modes_check(const cli_modes *m);
+/* Channels of a projection's images (the colormap's), 0 for composite. */
+int cli_modes_channels(const cli_modes *m);
+void cli_modes_free(cli_modes *m);
+
+/* One thread's frame maker: a composite through its vw_renderer (rdr), or
+ * a projection (its own projector over the shared encodings, or the ray
+ * caster over the shared values) through the colormap; with --antialias N
+ * rendered N x N larger (pan scaled too) and reduced by vw_image_reduce. */
+typedef struct cli_painter {
+    vw_ctx *ctx;
+    const cli_modes *m;
+    const cli_view *v;
+    vw_renderer *rdr;
+    vw_projector *proj;
+    vw_image *big;
+    float *value, *cov;
+} cli_painter;
+/* A CLI status, the error printed.  width x height: the output's size;
+ * channels: its channels. */
+int cli_painter_init(cli_painter *pt, vw_ctx *ctx, const cli_modes *m, const cli_view *v,
+                     vw_renderer *rdr, int channels, int width, int height);
+/* Renders `view` into out (width x height); a library status (the
+ * message in pt->ctx). */
+int cli_paint(cli_painter *pt, vw_image *out, const vw_view *view);
+void cli_painter_free(cli_painter *pt);
+
+/* ---- movie.c: rock, bounce, constant step, camera-frame turns (rotate;
+ * render's --turn) ---- */
+typedef struct cli_movie {
+    double rock;      /* --rock DEG: the swing, 0 = none */
+    int bounce;       /* --bounce */
+    double step;      /* --step DEG per frame, 0 = the period over the frames */
+    int turn;         /* --turn given: angles are vw_view.turn about axis */
+    double axis[3];   /* camera-frame axis of --turn */
+    double angle;     /* render: --turn-angle */
+    int have_angle;
+    const char *cmd;
+} cli_movie;
+void cli_movie_init(cli_movie *m, const char *cmd);
+/* render = 1: --turn, --turn-angle; 0: rotate's --rock ... --turn. */
+int cli_movie_groups(cli_movie *m, int render, cli_group *groups, int max);
+/* Option combinations (have_to: --to given; have_axis: --axis given). */
+int cli_movie_check(const cli_movie *m, int have_to, int have_axis);
+/* The angle of frame k of n (see movie.c); without rock, bounce or step
+ * exactly cli_frame_angle. */
+double cli_movie_angle(const cli_movie *m, double from, double to, long n, long k);
+/* Puts a sequence's angle into the view: view->turn (about the --turn
+ * axis) or the azimuth. */
+void cli_movie_view(const cli_movie *m, vw_view *view, double angle);
+/* "yaw" (camera y), "pitch" (x), "roll" (z) or "X,Y,Z" (nonzero). 0 or -1. */
+int cli_parse_turn_axis(const char *s, double axis[3]);
 
 /* ---- frames.c: rotation sequences (rotate) ---- */
 /* Checks an output name pattern: exactly one frame-number field %d, %Nd or

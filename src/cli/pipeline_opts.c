@@ -621,8 +621,12 @@ static int warn_empty_iso(const char *cmd, vw_ctx *ctx, const vw_volume *vol,
     return CLI_OK;
 }
 
+static int report_thresholds(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                             const vw_volume *vol, const vw_params *par);
+
 /* The volume in path (not a cache) read, and the parameters for it with
- * the light and viewer in the reference view's object axes. */
+ * the light and viewer in the reference view's object axes (and with
+ * --verbose or cli_pipeline_want_thresholds, the thresholds resolved). */
 static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_volume **vol, vw_params *par)
 {
@@ -639,6 +643,12 @@ static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     if (p->ref_up_axis != 2 || p->ref_up_sign != 1) {
         reorient(par->shading.light, p->ref_up_axis, p->ref_up_sign);
         reorient(par->shading.viewer, p->ref_up_axis, p->ref_up_sign);
+    }
+    if ((p->verbose || p->want_thresholds) &&
+        (rc = report_thresholds(cmd, p, ctx, path, *vol, par))) {
+        vw_volume_free(*vol);
+        *vol = NULL;
+        return rc;
     }
     return CLI_OK;
 }
@@ -758,11 +768,6 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     }
     if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
         return rc;
-    if ((p->verbose || p->want_thresholds) &&
-        (rc = report_thresholds(cmd, p, ctx, path, vol, &par))) {
-        vw_volume_free(vol);
-        return rc;
-    }
     double t1 = cli_now();
     t->load = t1 - t0;
     /* One fused pass (window, gradient, shading, classification, and
@@ -810,4 +815,52 @@ void cli_pipeline_want_thresholds(cli_pipeline *p) { p->want_thresholds = 1; }
 const char *cli_pipeline_thresholds(const cli_pipeline *p)
 {
     return p->thresholds[0] ? p->thresholds : "null";
+}
+
+/* ---- the projection modes: the prepared values, not a classification ---- */
+
+static int is_preparation(const char *name)
+{
+    static const char *const prep[] = { "window", "sigma-window", "blur", "supersample",
+                                        "isotropic", "crop", NULL };
+    for (int i = 0; prep[i]; i++)
+        if (strcmp(name, prep[i]) == 0)
+            return 1;
+    return 0;
+}
+
+int cli_pipeline_load_prepared(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                               const char *why, vw_volume **out, cli_timings *t)
+{
+    cli_timings dummy;
+    vw_volume *vol = NULL;
+    vw_params par;
+    int rc;
+    *out = NULL;
+    if (!t)
+        t = &dummy;
+    if (p->error[0])
+        return cli_usage_error(cmd, "%s", p->error);
+    /* a classification or shading option would be ignored without a word */
+    for (int r = 0; r < p->nrec; r++)
+        if (!is_preparation(p->rec_name[r]))
+            return cli_usage_error(cmd, "--%s does not apply to %s, which shows the windowed "
+                                   "values (use --window and --colormap)", p->rec_name[r], why);
+    if (vw_cache_probe(path))
+        return cli_usage_error(cmd, "%s is a classified-volume cache: %s needs the data values; "
+                               "give the volume file", path, why);
+    p->desc[0] = 0;
+    p->up_axis = p->ref_up_axis;
+    p->up_sign = p->ref_up_sign;
+    double t0 = cli_now();
+    if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
+        return rc;
+    double t1 = cli_now();
+    t->load = t1 - t0;
+    int st = vw_prep(ctx, out, NULL, vol, &par.prep);
+    vw_volume_free(vol);
+    t->prep = cli_now() - t1;
+    if (st)
+        return precompute_error(cmd, ctx, path);
+    return CLI_OK;
 }

@@ -59,12 +59,15 @@ static void help(const cli_group *g, int ng)
 }
 
 static void print_json(const cli_timings *t, const cli_view *v, const char *input,
-                       const char *output, int channels, const char *thresholds)
+                       const char *output, int channels, const char *thresholds,
+                       const cli_modes *md)
 {
     cli_json_begin(CMD);
     cli_json_str("input", input);
     cli_json_str("output", output);
     cli_json_str("renderer", v->renderer == VW_RENDERER_RAYCAST ? "raycast" : "shearwarp");
+    if (md->mode)
+        cli_json_str("mode", vw_project_mode_name(md->mode));
     cli_json_int("width", v->view.width);
     cli_json_int("height", v->view.height);
     cli_json_int("channels", channels);
@@ -107,9 +110,15 @@ int cmd_render(int argc, char **argv)
     if (!p)
         return cli_fail(CMD, "out of memory");
     cli_pipeline_set_cmd(p, CMD);
+    cli_modes md;
+    cli_modes_init(&md, CMD);
+    cli_movie mv;
+    cli_movie_init(&mv, CMD);
     cli_group g[16];
     int ng = cli_pipeline_groups(p, g, 12);
     ng += cli_view_groups(&v, g + ng, 15 - ng);
+    ng += cli_modes_groups(&md, g + ng, 15 - ng);
+    ng += cli_movie_groups(&mv, 1, g + ng, 15 - ng);
     g[ng++] = (cli_group){ "Output", render_own_opts, render_own_handle, &ra };
     char *pos[1];
     int npos, want_help, rc;
@@ -130,8 +139,12 @@ int cmd_render(int argc, char **argv)
         return cli_usage_error(CMD, "--json cannot share stdout with the image of -o -");
     }
 
+    if (mv.turn)
+        cli_movie_view(&mv, &v.view, mv.angle);
     /* an output that cannot be written is found now, not after the work */
-    if ((rc = check_format(ra.output)) || (rc = cli_output_check(CMD, ra.output, 0))) {
+    if ((rc = cli_movie_check(&mv, 0, 0)) || (rc = cli_modes_check(&md)) ||
+        (rc = check_format(ra.output)) ||
+        (rc = cli_output_check(CMD, ra.output, 0))) {
         cli_pipeline_free(p);
         return rc;
     }
@@ -148,13 +161,20 @@ int cmd_render(int argc, char **argv)
     vw_rle *rle = NULL;
     vw_renderer *r = NULL;
     vw_image *img = NULL;
+    cli_painter pt;
+    memset(&pt, 0, sizeof pt);
     cli_view_default_up(&v, pos[0]);
     cli_pipeline_set_up(p, v.view.up_axis, v.view.up_sign);
     if (ra.json)
         cli_pipeline_want_thresholds(p);
     int color;
     double t0;
-    if (v.renderer == VW_RENDERER_SHEARWARP) {
+    if (md.mode) {
+        /* a projection: the prepared values, through the colormap */
+        if ((rc = cli_modes_load(&md, p, ctx, pos[0], &v, &t)) != CLI_OK)
+            goto done;
+        color = cli_modes_channels(&md);
+    } else if (v.renderer == VW_RENDERER_SHEARWARP) {
         /* the low-memory path: straight to the encodings, no dense volume */
         rc = cli_pipeline_load_rle(CMD, p, ctx, pos[0], v.ropts.render.min_opacity, &rle, &t);
         if (rc != CLI_OK)
@@ -182,8 +202,10 @@ int cmd_render(int argc, char **argv)
         rc = cli_lib_error(CMD, ctx);
         goto done;
     }
+    if ((rc = cli_painter_init(&pt, ctx, &md, &v, r, color, v.view.width, v.view.height)))
+        goto done;
     t0 = cli_now();
-    if (vw_renderer_render(r, img, &v.view) != VW_OK) {
+    if (cli_paint(&pt, img, &v.view) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;
     }
@@ -195,8 +217,10 @@ int cmd_render(int argc, char **argv)
     }
     t.write = cli_now() - t0;
     if (ra.json)
-        print_json(&t, &v, pos[0], ra.output, color, cli_pipeline_thresholds(p));
+        print_json(&t, &v, pos[0], ra.output, color, cli_pipeline_thresholds(p), &md);
 done:
+    cli_painter_free(&pt);
+    cli_modes_free(&md);
     vw_image_free(img);
     vw_renderer_free(r);
     vw_rle_free(rle);

@@ -198,12 +198,15 @@ typedef struct worker {
     vw_renderer *rdr;
     vw_image *img;
     vw_image *rec;       /* stream record: rec_bytes bytes in rec->data */
+    cli_painter pt;      /* the frame maker over rdr, or a projection (modes.c) */
     double render_s, write_s;
 } worker;
 
 typedef struct rotate_run {
     const rotate_opts *o;
     cli_view *v;
+    cli_modes *md;           /* projection mode, colormap, antialiasing */
+    const cli_movie *mv;     /* rock, bounce, step, turn (movie.c) */
     vw_ctx *ctx;
     const vw_classified *cv; /* the ray caster's input (NULL for shear-warp) */
     vw_rle *rle;             /* shear-warp's input */
@@ -231,9 +234,9 @@ static int render_frame(void *user, int wi, long k)
     rotate_run *r = user;
     worker *w = &r->w[wi];
     vw_view view = r->v->view;
-    view.azimuth = cli_frame_angle(r->o->from, r->o->to, r->o->frames, k);
+    cli_movie_view(r->mv, &view, cli_movie_angle(r->mv, r->o->from, r->o->to, r->o->frames, k));
     double t0 = cli_now();
-    int st = vw_renderer_render(w->rdr, w->img, &view);
+    int st = cli_paint(&w->pt, w->img, &view);
     double t1 = cli_now();
     w->render_s += t1 - t0;
     if (st)
@@ -321,11 +324,17 @@ static int workers_new(rotate_run *r, int threads_per_job)
         vw_ctx_set_threads(w->ctx, threads_per_job);
         /* the renderer render makes, shear-warp over the one shared
          * run-length encoding */
-        int st = r->rle ? vw_renderer_new_rle(w->ctx, &w->rdr, &r->v->ropts, r->rle)
-                        : vw_renderer_new(w->ctx, &w->rdr, r->v->renderer, &r->v->ropts, r->cv);
+        int st = r->md->mode ? VW_OK
+                 : r->rle    ? vw_renderer_new_rle(w->ctx, &w->rdr, &r->v->ropts, r->rle)
+                             : vw_renderer_new(w->ctx, &w->rdr, r->v->renderer, &r->v->ropts,
+                                               r->cv);
         if (st != VW_OK ||
             vw_image_new(w->ctx, &w->img, r->v->view.width, r->v->view.height, r->color, 8))
             return cli_lib_error(CMD, w->ctx);
+        int rc = cli_painter_init(&w->pt, w->ctx, r->md, r->v, w->rdr, r->color,
+                                  r->v->view.width, r->v->view.height);
+        if (rc)
+            return rc;
         /* the record is a byte buffer; as a one-channel image it is
          * allocated through the context, so the budget counts it */
         size_t width = r->rec_bytes < 65536 ? r->rec_bytes : 65536;
@@ -343,6 +352,7 @@ static void workers_free(rotate_run *r)
     if (!r->w)
         return;
     for (int i = 0; i < r->nworkers; i++) {
+        cli_painter_free(&r->w[i].pt);
         vw_renderer_free(r->w[i].rdr);
         vw_image_free(r->w[i].img);
         vw_image_free(r->w[i].rec);
@@ -369,7 +379,9 @@ static void print_json(const rotate_run *r, const char *input, long first, long 
     cli_json_int("end", end);
     cli_json_int("written", r->written);
     cli_json_bool("interrupted", status >= 128);
-    cli_json_str("renderer", r->rle ? "shearwarp" : "raycast");
+    cli_json_str("renderer", r->v->renderer == VW_RENDERER_SHEARWARP ? "shearwarp" : "raycast");
+    if (r->md->mode)
+        cli_json_str("mode", vw_project_mode_name(r->md->mode));
     cli_json_int("width", r->v->view.width);
     cli_json_int("height", r->v->view.height);
     cli_json_int("channels", r->color);
@@ -429,13 +441,13 @@ static int check_output(rotate_opts *o)
     return 0;
 }
 
-static int list_frames(const rotate_opts *o, long first, long end)
+static int list_frames(const rotate_opts *o, const cli_movie *mv, long first, long end)
 {
     for (long k = first; k < end; k++) {
         char name[4096] = "-";
         if (strcmp(o->output, "-") && cli_frame_name(name, sizeof name, o->output, k))
             return cli_fail(CMD, "frame %ld: file name too long", k);
-        printf("%ld %.17g %s\n", k, cli_frame_angle(o->from, o->to, o->frames, k), name);
+        printf("%ld %.17g %s\n", k, cli_movie_angle(mv, o->from, o->to, o->frames, k), name);
     }
     return fflush(stdout) ? cli_fail(CMD, "writing to stdout: %s", strerror(errno)) : CLI_OK;
 }
@@ -452,7 +464,8 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
     /* shear-warp: the low-memory precompute, straight from the volume to
      * the encodings (the raw volume is freed once classified, the dense
      * classified volume never made) */
-    int rc = v->renderer == VW_RENDERER_SHEARWARP
+    int rc = r->md->mode ? cli_modes_load(r->md, p, r->ctx, input, v, &t)
+             : v->renderer == VW_RENDERER_SHEARWARP
                  ? cli_pipeline_load_rle(CMD, p, r->ctx, input, v->ropts.render.min_opacity,
                                          &r->rle, &t)
                  : cli_pipeline_load(CMD, p, r->ctx, input, &cv, &t);
@@ -460,7 +473,9 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         return cli_signal_status() ? cli_signal_status() : rc;
     r->cv = cv;
     cli_pipeline_view_up(p, v); /* a cache: the up axis it was made for */
-    if (r->rle)
+    if (r->md->mode)
+        r->color = cli_modes_channels(r->md);
+    else if (r->rle)
         vw_rle_info(r->rle, NULL, NULL, &r->color);
     else
         r->color = cv->color;
@@ -562,11 +577,17 @@ int cmd_rotate(int argc, char **argv)
     cli_pipeline *p = cli_pipeline_new();
     if (!p)
         return cli_fail(CMD, "out of memory");
+    cli_modes md;
+    cli_modes_init(&md, CMD);
+    cli_movie mv;
+    cli_movie_init(&mv, CMD);
     cli_group groups[16];
     int ng = 0;
     groups[ng++] = (cli_group){ "Rotation and output", rotate_table, rotate_handle, &o };
+    ng += cli_movie_groups(&mv, 0, groups + ng, 16 - ng);
     ng += cli_pipeline_groups(p, groups + ng, 16 - ng);
     ng += cli_view_groups(&v, groups + ng, 16 - ng);
+    ng += cli_modes_groups(&md, groups + ng, 16 - ng);
     char *pos[1];
     int npos, help, rc;
     vw_ctx *ctx = NULL;
@@ -580,10 +601,11 @@ int cmd_rotate(int argc, char **argv)
         rc = cli_usage_error(CMD, "needs one input FILE or CACHE (voxwarp rotate --help)");
         goto done;
     }
-    if ((rc = check_output(&o)))
+    if ((rc = check_output(&o)) || (rc = cli_movie_check(&mv, o.have_to, o.axis >= 0)) ||
+        (rc = cli_modes_check(&md)))
         goto done;
     if (!o.have_from)
-        o.from = v.view.azimuth;
+        o.from = mv.turn ? 0 : v.view.azimuth; /* a turn starts from the view as given */
     if (!o.have_to)
         o.to = o.from + 360.0;
     if (o.from == o.to) {
@@ -606,7 +628,7 @@ int cmd_rotate(int argc, char **argv)
         goto done;
     }
     if (o.list) {
-        rc = list_frames(&o, first, end);
+        rc = list_frames(&o, &mv, first, end);
         goto done;
     }
     if (first == end) {
@@ -646,12 +668,15 @@ int cmd_rotate(int argc, char **argv)
     memset(&r, 0, sizeof r);
     r.o = &o;
     r.v = &v;
+    r.md = &md;
+    r.mv = &mv;
     r.ctx = ctx;
     r.streaming = o.kind == OUT_STREAM;
     r.stream = (cli_stream){ o.y4m ? CLI_STREAM_Y4M : CLI_STREAM_RAW, 0, 0, o.pix_channels,
                              o.chroma, o.fps_num, o.fps_den };
     rc = run(&r, p, pos[0], first, end);
 done:
+    cli_modes_free(&md);
     cli_pipeline_free(p);
     vw_ctx_free(ctx);
     return rc;
