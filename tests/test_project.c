@@ -394,11 +394,42 @@ static void test_bad_arguments(void **state)
     assert_int_equal(vw_projector_new(ctx, &p, f, VW_PROJECT_AVERAGE), VW_OK);
     assert_int_equal(vw_projector_render(p, val, NULL, &v, 0), VW_ERR_ARG);
     assert_non_null(strstr(vw_ctx_error(ctx), "zoom"));
+    v.zoom = 1;
+    v.turn_axis[1] = 1;
+    v.turn = NAN;
+    assert_int_equal(vw_projector_render(p, val, NULL, &v, 0), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "view turn: its angle and axis must be finite"));
     assert_null(vw_project_mode_name((vw_project_mode)0));
     assert_string_equal(vw_project_mode_name(VW_PROJECT_MINIP), "minip");
     vw_projector_free(p);
     vw_volume_free(f);
     vw_volume_free(u8);
+    tu_ctx_done(ctx);
+}
+
+/* A projector sharing another's encodings (one per thread) renders the
+ * same planes, and threads do not change them. */
+static void test_shared_projector(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new(), *c2 = tu_ctx_new();
+    vw_volume *f = phantom(ctx, "shells", 33);
+    vw_projector *p = NULL, *q = NULL;
+    assert_int_equal(vw_projector_new(ctx, &p, f, VW_PROJECT_AVERAGE), VW_OK);
+    assert_int_equal(vw_projector_new_shared(c2, &q, p), VW_OK);
+    vw_volume_free(f); /* the encodings do not need it */
+    assert_int_equal(vw_projector_mode(q), VW_PROJECT_AVERAGE);
+    vw_view v = view_at(70, 41, -23);
+    planes a = planes_new(70), b = planes_new(70);
+    assert_int_equal(vw_projector_render(p, a.value, a.cov, &v, 1), VW_OK);
+    assert_int_equal(vw_projector_render(q, b.value, b.cov, &v, 2), VW_OK);
+    assert_memory_equal(a.value, b.value, 70 * 70 * sizeof(float));
+    assert_memory_equal(a.cov, b.cov, 70 * 70 * sizeof(float));
+    planes_free(&a);
+    planes_free(&b);
+    vw_projector_free(q);
+    vw_projector_free(p);
+    tu_ctx_done(c2);
     tu_ctx_done(ctx);
 }
 
@@ -413,6 +444,7 @@ int main(void)
         cmocka_unit_test(test_antialias_reduces_aliasing),
         cmocka_unit_test(test_reduce),
         cmocka_unit_test(test_bad_arguments),
+        cmocka_unit_test(test_shared_projector),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
