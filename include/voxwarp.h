@@ -1239,7 +1239,7 @@ int vw_cpu_count(void);
  * of the windowed data value f1 (vw_prep's output, 0..1): its maximum
  * (MIP), its minimum (MinIP) or its mean (average, an X-ray-like
  * picture).  Both renderers do it: a shear-warp projector (fast, over
- * 16-bit encodings of f1 per principal axis) and a reference ray caster
+ * 8-bit encodings of f1 per principal axis) and a reference ray caster
  * (trilinear samples every step along each ray, clipped to the box of the
  * voxel centers as in vw_raycast), on the same vw_view.  Their output is
  * two float planes, the projected value (0..1) and the coverage (the
@@ -1256,7 +1256,7 @@ typedef enum vw_project_mode {
 const char *vw_project_mode_name(vw_project_mode mode);
 
 /* The shear-warp projector over f1 (f32, values in 0..1; others are
- * clamped): builds its three encodings here (2 bytes per voxel per axis,
+ * clamped): builds its three encodings here (1 byte per voxel per axis,
  * plus per scanline the span of voxels that can matter to `mode`: for MIP
  * and average those above 0, for MinIP those below 1; the rest is never
  * visited).  f1 may be freed after this.  *out: vw_projector_free. */

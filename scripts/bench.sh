@@ -21,6 +21,10 @@
 #                               writes itself: no plotting package); a few
 #                               minutes on 2 cores, the volumes (up to
 #                               128 MB each) written once to build/bench/data
+#   scripts/bench.sh --modes [REPS]  MIP: voxwarp shear-warp, voxwarp ray
+#                               caster and VTK's MIP in one run, PSNR per
+#                               mode, the encoding's precision
+#                               (scripts/bench-modes.sh); about a minute
 #   scripts/bench.sh --smoke    one tiny configuration of each program, a few
 #                               seconds (run by .ci/run)
 #   make bench                  the same as scripts/bench.sh
@@ -46,6 +50,11 @@ OUT=build/bench
 mkdir -p "$OUT"
 
 mode=full
+if [ "${1:-}" = --modes ]; then
+    # the projection modes (MIP against the ray caster and VTK): their own script
+    shift
+    exec scripts/bench-modes.sh "$@"
+fi
 case "${1:-}" in
 --smoke | --rotate | --scale)
     mode=${1#--}

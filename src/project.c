@@ -15,16 +15,22 @@
  * (as the ray caster does per pixel) and keep the coverage, which a
  * transparent background will need as the alpha.
  *
- * Encodings: f1 quantized to 16 bits, one dense copy per principal axis in
+ * Encodings: f1 quantized to 8 bits, one dense copy per principal axis in
  * that axis's slice order (i' fastest), and per scanline the span
  * [lo, hi) of voxels that can change the result: for MIP and average the
  * voxels above 0 (0 never raises a maximum and adds nothing to a sum; the
  * count of samples comes from the geometry alone), for MinIP those below
  * the largest code.  Background (air, the outside of a density map) is
- * most of a typical volume; its scanlines cost one comparison.  16 bits
- * rather than 8: an 8-bit code bands visibly in MIPs of smooth data seen
- * through a narrow window (256 levels across the window, against 65536,
- * the difference scripts/bench-modes.sh measures). */
+ * most of a typical volume; its scanlines cost one comparison.
+ *
+ * 8 bits, not 16, by measurement (scripts/bench-modes.sh --banding): the
+ * window is applied before the encoding, so a code step is one gray level
+ * of the picture; the ray caster's MIP of 8-bit-quantized values against
+ * its MIP of the float values, through a narrow window (60th..99.9th
+ * percentile of ch2), is 66 dB (average: 87 dB), an error far below the
+ * output's own rounding, and below shear-warp's difference from the ray
+ * caster (32 and 55 dB there) by a wide margin.  16 bits would double the
+ * encodings and the memory traffic for nothing visible. */
 #include "render_common.h"
 
 #include <math.h>
@@ -32,11 +38,11 @@
 
 #include "vw_test.h"
 
-#define CODE_MAX 65535.0f
+#define CODE_MAX 255.0f
 
 typedef struct pr_axis {
     size_t ni, nj, nk;
-    uint16_t *v;         /* ni * nj * nk, scanline s = k' nj + j' */
+    uint8_t *v;         /* ni * nj * nk, scanline s = k' nj + j' */
     uint32_t *lo, *hi;   /* per scanline: the span that can matter */
 } pr_axis;
 
@@ -74,13 +80,13 @@ void vw_projector_free(vw_projector *p)
     vw__free(p->ctx, p);
 }
 
-static uint16_t code(float f)
+static uint8_t code(float f)
 {
     if (!(f > 0)) /* and NaN */
         return 0;
     if (f >= 1)
-        return 65535;
-    return (uint16_t)(f * CODE_MAX + 0.5f);
+        return 255;
+    return (uint8_t)(f * CODE_MAX + 0.5f);
 }
 
 typedef struct build_job {
@@ -88,7 +94,7 @@ typedef struct build_job {
     size_t dim[3];
     pr_axis *ax;
     int perm[3];
-    uint16_t neutral;
+    uint8_t neutral;
 } build_job;
 
 /* Slices [begin, end) of one axis's encoding. */
@@ -102,11 +108,11 @@ static void build_slices(void *arg, size_t begin, size_t end, int worker)
     for (size_t k = begin; k < end; k++)
         for (size_t j = 0; j < ax->nj; j++) {
             size_t s = k * ax->nj + j;
-            uint16_t *row = ax->v + s * ax->ni;
+            uint8_t *row = ax->v + s * ax->ni;
             const float *in = b->src + k * sk + j * sj;
             uint32_t lo = (uint32_t)ax->ni, hi = 0;
             for (size_t i = 0; i < ax->ni; i++) {
-                uint16_t c = code(in[i * si]);
+                uint8_t c = code(in[i * si]);
                 row[i] = c;
                 if (c != b->neutral) {
                     if (lo > i)
@@ -167,7 +173,7 @@ int vw_projector_new(vw_ctx *ctx, vw_projector **out, const vw_volume *f1,
         b.src = f1->data;
         memcpy(b.dim, f1->dim, sizeof b.dim);
         vw__axis_perm(c, f1->spacing, b.perm);
-        b.neutral = mode == VW_PROJECT_MINIP ? 65535 : 0;
+        b.neutral = mode == VW_PROJECT_MINIP ? 255 : 0;
         pr_axis *ax = &p->ax[c];
         ax->ni = f1->dim[b.perm[0]];
         ax->nj = f1->dim[b.perm[1]];
@@ -218,6 +224,34 @@ static size_t cell(double p, size_t n, size_t *upper, float *frac)
     *upper = i + 1 < n ? i + 1 : i;
     *frac = (float)(p - (double)i);
     return i;
+}
+
+/* Pixels [a, b] of an intermediate row from voxel rows r0, r1 (already
+ * at pixel a's lower neighbour) with the same weights for all: the
+ * compositing's inner loop, one per mode so that it stays branch-free. */
+static void run(vw_project_mode mode, float *row, const uint8_t *r0, const uint8_t *r1, long a,
+                long b, float fi, float fj, float sc)
+{
+    const float w0 = (1 - fi) * (1 - fj) * sc, w1 = fi * (1 - fj) * sc;
+    const float w2 = (1 - fi) * fj * sc, w3 = fi * fj * sc;
+    float *px = row + 2 * a;
+    long n = b - a + 1;
+#define PR_SAMPLE(i) (w0 * r0[i] + w1 * r0[(i) + 1] + w2 * r1[i] + w3 * r1[(i) + 1])
+    if (mode == VW_PROJECT_MIP) {
+        for (long i = 0; i < n; i++) {
+            float s = PR_SAMPLE(i);
+            px[2 * i] = s > px[2 * i] ? s : px[2 * i];
+        }
+    } else if (mode == VW_PROJECT_MINIP) {
+        for (long i = 0; i < n; i++) {
+            float s = PR_SAMPLE(i);
+            px[2 * i] = s < px[2 * i] ? s : px[2 * i];
+        }
+    } else {
+        for (long i = 0; i < n; i++)
+            px[2 * i] += PR_SAMPLE(i);
+    }
+#undef PR_SAMPLE
 }
 
 static void comp_rows(void *arg, size_t begin, size_t end, int worker)
@@ -273,24 +307,41 @@ static void comp_rows(void *arg, size_t begin, size_t end, int worker)
                 a = ulo;
             if (b > uhi)
                 b = uhi;
-            const uint16_t *r0 = ax->v + s0 * ax->ni, *r1 = ax->v + s1 * ax->ni;
+            const uint8_t *r0 = ax->v + s0 * ax->ni, *r1 = ax->v + s1 * ax->ni;
+            long fa = b + 1, fb = b, d0 = 0;
+            float fi = 0;
+            if (f->ssi == 1) {
+                /* one column per voxel: every pixel of the slice row has
+                 * the same weights, i0 = u + d0; the interior [fa, fb]
+                 * (both neighbours inside) runs without clamping */
+                double ib = floor(-off);
+                d0 = (long)ib;
+                fi = (float)(-off - ib);
+                fa = a > -d0 ? a : -d0;
+                fb = b < (long)ax->ni - 2 - d0 ? b : (long)ax->ni - 2 - d0;
+                if (fa <= fb)
+                    run(mode, row, r0 + fa + d0, r1 + fa + d0, fa, fb, fi, fj, sc);
+                else
+                    fa = b + 1, fb = b;
+            }
             for (long u = a; u <= b; u++) {
-                size_t i1;
-                float fi;
-                size_t i0 = cell((double)u / f->ssi - off, ax->ni, &i1, &fi);
-                float top = r0[i0] + fi * ((float)r0[i1] - r0[i0]);
-                float bot = r1[i0] + fi * ((float)r1[i1] - r1[i0]);
-                float s = (top + fj * (bot - top)) * sc;
-                float *px = row + 2 * u;
-                if (mode == VW_PROJECT_MIP) {
-                    if (s > px[0])
-                        px[0] = s;
-                } else if (mode == VW_PROJECT_MINIP) {
-                    if (s < px[0])
-                        px[0] = s;
-                } else {
-                    px[0] += s;
+                if (u == fa) {
+                    u = fb;
+                    continue;
                 }
+                size_t i1;
+                float fu;
+                size_t i0 = cell((double)u / f->ssi - off, ax->ni, &i1, &fu);
+                float w[4] = { (1 - fu) * (1 - fj) * sc, fu * (1 - fj) * sc, (1 - fu) * fj * sc,
+                               fu * fj * sc };
+                float s = w[0] * r0[i0] + w[1] * r0[i1] + w[2] * r1[i0] + w[3] * r1[i1];
+                float *px = row + 2 * u;
+                if (mode == VW_PROJECT_MIP)
+                    px[0] = s > px[0] ? s : px[0];
+                else if (mode == VW_PROJECT_MINIP)
+                    px[0] = s < px[0] ? s : px[0];
+                else
+                    px[0] += s;
             }
         }
         for (int u = 0; u < j->W; u++) {
