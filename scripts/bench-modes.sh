@@ -6,7 +6,8 @@
 # in one run: the two voxwarp renderers interleaved view by view, VTK after
 # them in each repetition; medians over views and repetitions.  Then the
 # PSNR of shear-warp against the ray caster per mode, and the 8-bit
-# encoding's precision (--banding).  Prints markdown tables on stdout.
+# encoding's precision, and antialiasing against a converged reference.
+# Prints markdown tables on stdout.
 #
 #   scripts/bench-modes.sh [REPS]     (default 3; about a minute on 2 cores)
 #   scripts/bench.sh --modes [REPS]   the same
@@ -65,6 +66,26 @@ for v in "${vols[@]}"; do
 done
 "$OUT/modes_driver" banding tests/data/ch2.nii.gz $SIZE 4 '60%,99.9%' >>"$log"
 
+# Antialiasing: --antialias N (N x N larger, box-filtered down) against a
+# converged reference (--antialias 8), 96x96 pictures of minified volumes
+# (about 0.3 pixel per voxel), PSNR of the 8-bit images.
+make -s -j2 build/voxwarp >&2
+aa_cases=("tests/data/ch2.nii.gz --preset mri-head --azimuth 30 --elevation 10"
+          "tests/data/1C3W_10.mrc --mode mip --colormap inferno --azimuth 30 --elevation 20"
+          "tests/data/ch2.nii.gz --mode average --azimuth 60")
+for c in "${aa_cases[@]}"; do
+    # shellcheck disable=SC2086
+    build/voxwarp render $c --size 96 --antialias 8 -o "$OUT/aa_ref.png"
+    line="antialias $(tr ' ' '~' <<<"$c")"
+    for n in 1 2 3 4; do
+        # shellcheck disable=SC2086
+        build/voxwarp render $c --size 96 --antialias $n -o "$OUT/aa_$n.png"
+        p=$(build/voxwarp compare "$OUT/aa_$n.png" "$OUT/aa_ref.png" | awk '{ print $4 }')
+        line="$line $p"
+    done
+    echo "$line" >>"$log"
+done
+
 "$PY" - "$log" "$REPS" <<'EOF'
 import statistics, sys
 rows = {}
@@ -105,4 +126,11 @@ for n, v in q.items():
 print()
 for b in banding:
     print("- " + b)
+aa = [l.split() for l in open(sys.argv[1]) if l.startswith("antialias ")]
+if aa:
+    print("\nAntialiasing (--antialias N, box filter) against --antialias 8, 96x96, PSNR in dB:\n")
+    print("| picture | N = 1 | 2 | 3 | 4 |")
+    print("|---|---|---|---|---|")
+    for w in aa:
+        print("| `%s` | %s |" % (w[1].replace("~", " ").replace("tests/data/", ""), " | ".join(w[2:6])))
 EOF
