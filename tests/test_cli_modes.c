@@ -209,6 +209,9 @@ static void test_errors(void **state)
     expect(2, args, "--iso does not apply to --mode minip");
     snprintf(args, sizeof args, "'%s' --mode mip --antialias 9 -o '%s'", in, out);
     expect(2, args, "--antialias '9': expected a whole number 1..8");
+    /* the projection's planes count against --max-memory */
+    snprintf(args, sizeof args, "'%s' --mode mip --size 2000 --max-memory 8M -o '%s'", in, out);
+    expect(1, args, "exceeds the memory limit");
     char *err = NULL;
     assert_int_equal(tu_run(NULL, &err, "prep '%s' -o '%s'", in, cache), 0);
     free(err);

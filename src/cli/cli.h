@@ -264,7 +264,8 @@ typedef struct cli_painter {
     vw_renderer *rdr;
     vw_projector *proj;
     vw_image *big;
-    float *value, *cov;
+    vw_volume *planes[2]; /* a projection's value and coverage */
+    float *value, *cov;   /* their samples */
 } cli_painter;
 /* A CLI status, the error printed.  width x height: the output's size;
  * channels: its channels. */

@@ -127,15 +127,17 @@ int cli_painter_init(cli_painter *pt, vw_ctx *ctx, const cli_modes *m, const cli
     pt->v = v;
     pt->rdr = rdr;
     int n = m->antialias;
-    size_t px = (size_t)width * (size_t)n * (size_t)height * (size_t)n;
     if (m->mode && m->proj && vw_projector_new_shared(ctx, &pt->proj, m->proj) != VW_OK)
         return cli_lib_error(m->cmd, ctx);
     if (m->mode) {
-        pt->value = malloc(px * sizeof *pt->value);
-        pt->cov = malloc(px * sizeof *pt->cov);
-        if (!pt->value || !pt->cov)
-            return cli_fail(m->cmd, "out of memory for a %dx%d projection", width * n,
-                            height * n);
+        /* the two float planes as one-slice volumes: allocated through the
+         * context, so --max-memory counts them */
+        size_t dim[3] = { (size_t)width * (size_t)n, (size_t)height * (size_t)n, 1 };
+        if (vw_volume_new(ctx, &pt->planes[0], dim, VW_F32) != VW_OK ||
+            vw_volume_new(ctx, &pt->planes[1], dim, VW_F32) != VW_OK)
+            return cli_lib_error(m->cmd, ctx);
+        pt->value = pt->planes[0]->data;
+        pt->cov = pt->planes[1]->data;
     }
     if (n > 1 && vw_image_new(ctx, &pt->big, width * n, height * n, channels, 8) != VW_OK)
         return cli_lib_error(m->cmd, ctx);
@@ -146,8 +148,8 @@ void cli_painter_free(cli_painter *pt)
 {
     vw_projector_free(pt->proj);
     vw_image_free(pt->big);
-    free(pt->value);
-    free(pt->cov);
+    vw_volume_free(pt->planes[0]);
+    vw_volume_free(pt->planes[1]);
     memset(pt, 0, sizeof *pt);
 }
 

@@ -156,7 +156,9 @@ static void usage(FILE *fp, const cli_group *groups, int ngroups)
             "sequence loops.  Frame k is byte for byte the image of\n"
             "'voxwarp render --azimuth A' with the same options, where\n"
             "A = from + (to - from) * k / N (printed by --list).  Frames are rendered\n"
-            "and encoded in parallel, one frame per thread (--jobs).\n");
+            "and encoded in parallel, one frame per thread (--jobs).  --rock, --bounce,\n"
+            "--step and --turn make other sequences (--list prints their angles; with\n"
+            "--turn frame k is 'voxwarp render --turn AXIS --turn-angle A').\n");
     cli_print_groups(fp, groups, ngroups);
     fprintf(fp,
             "\n"
