@@ -55,7 +55,9 @@ static void help(const cli_group *g, int ng)
            "  voxwarp prep tests/data/ch2.nii.gz --preset mri-head -o head.vwc\n"
            "  voxwarp render head.vwc --azimuth 30 --elevation 20 --size 512x512 -o a.png\n"
            "  voxwarp render head.vwc --renderer raycast --rays-per-pixel 2 -o ref.png\n"
-           "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n");
+           "  voxwarp render head.vwc --zoom 2.5 --slice-supersample 2 -o close.png\n"
+           "  voxwarp render tests/data/1C3W_10.mrc --mode mip --colormap inferno \\\n"
+           "      --antialias 2 -o mip.png\n");
 }
 
 static void print_json(const cli_timings *t, const cli_view *v, const char *input,
