@@ -221,6 +221,64 @@ static void test_apply(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Hostile input: thousands of mutations (byte flips, truncations,
+ * insertions of JSON punctuation) of a valid table and a valid ParaView
+ * file either parse or fail with a message; never a crash or a leak
+ * (this runs under ASan in make SANITIZE=1 test). */
+static void test_mutations(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const char *seeds[2] = {
+        "# t\n-1 0 0 0 0\n0.5, 1, 0.5, 0  # c\n2 1 1 1 1\n",
+        "[{\"ColorSpace\": \"Lab\", \"Name\": \"a\\\"b\", \"x\": [1, {\"y\": null}],"
+        " \"RGBPoints\": [0, 0, 0, 0, 0.5, 1, 0, 0, 1, 1, 1, 1]}]",
+    };
+    const char punct[] = "[]{},:\"\\0123456789.-eE \n#";
+    uint32_t r = 12345;
+    int ok = 0, bad = 0;
+    for (int json = 0; json < 2; json++) {
+        size_t n0 = strlen(seeds[json]);
+        for (int it = 0; it < 3000; it++) {
+            char buf[256];
+            memcpy(buf, seeds[json], n0);
+            size_t n = n0;
+            int edits = 1 + (int)((r = r * 1103515245 + 12345) >> 16) % 4;
+            for (int e = 0; e < edits; e++) {
+                r = r * 1103515245 + 12345;
+                size_t at = (r >> 8) % (n ? n : 1);
+                int kind = (int)(r >> 24) % 3;
+                if (kind == 0 && n)
+                    buf[at] = punct[(r >> 4) % (sizeof punct - 1)];
+                else if (kind == 1)
+                    n = at; /* truncate */
+                else if (n + 1 < sizeof buf) {
+                    memmove(buf + at + 1, buf + at, n - at);
+                    buf[at] = punct[(r >> 12) % (sizeof punct - 1)];
+                    n++;
+                }
+            }
+            vw_colormap *cm = NULL;
+            int st = vw_colormap_parse(ctx, &cm, buf, n, json, "m");
+            if (st == VW_OK) {
+                double c[4];
+                vw_colormap_eval(cm, 0.3, c);
+                for (int k = 0; k < 4; k++)
+                    assert_true(c[k] >= 0 && c[k] <= 1);
+                vw_colormap_free(cm);
+                ok++;
+            } else {
+                assert_null(cm);
+                assert_true(strlen(vw_ctx_error(ctx)) > 10);
+                bad++;
+            }
+        }
+    }
+    print_message("mutations: %d parsed, %d refused\n", ok, bad);
+    assert_true(ok > 100 && bad > 1000);
+    tu_ctx_done(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -229,6 +287,7 @@ int main(void)
         cmocka_unit_test(test_paraview_json),
         cmocka_unit_test(test_files),
         cmocka_unit_test(test_apply),
+        cmocka_unit_test(test_mutations),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
