@@ -175,6 +175,29 @@ static void test_slab_closed_forms(void **state)
     tu_ctx_done(ctx);
 }
 
+/* For each mode, the worst PSNR of shear-warp against the ray caster over
+ * the n views `dirs` (azimuth, elevation) must reach want[mode]. */
+static void check_modes(vw_ctx *ctx, const vw_volume *f, const double (*dirs)[2], int n,
+                        const double want[3], const char *what)
+{
+    for (int m = 0; m < 3; m++) {
+        double worst = INFINITY;
+        for (int d = 0; d < n; d++) {
+            vw_view v = view_at(96, dirs[d][0], dirs[d][1]);
+            planes a = shear(ctx, f, MODES[m], &v), b = ray(ctx, f, MODES[m], &v);
+            double q = psnr(&a, &b);
+            worst = q < worst ? q : worst;
+            planes_free(&a);
+            planes_free(&b);
+        }
+        print_message("%s%s: shear-warp vs ray caster, worst of %d views %.1f dB\n",
+                      vw_project_mode_name(MODES[m]), what, n, worst);
+        if (!(worst >= want[m]))
+            fail_msg("%s%s: %.1f dB < %.0f dB", vw_project_mode_name(MODES[m]), what, worst,
+                     want[m]);
+    }
+}
+
 /* Shear-warp against the ray caster, each mode, many oblique views of the
  * Marschner-Lobb signal (smooth but full of detail). */
 static void test_shear_vs_ray(void **state)
@@ -185,22 +208,7 @@ static void test_shear_vs_ray(void **state)
     const double dirs[6][2] = { { 10, 5 },   { 33, 28 }, { 71, -40 },
                                 { 135, 12 }, { 222, 60 }, { 300, -17 } };
     const double want[3] = { 27, 27, 38 }; /* dB, measured 28.6, 28.6, 39.6 */
-    for (int m = 0; m < 3; m++) {
-        double worst = INFINITY;
-        for (int d = 0; d < 6; d++) {
-            vw_view v = view_at(96, dirs[d][0], dirs[d][1]);
-            planes a = shear(ctx, f, MODES[m], &v), b = ray(ctx, f, MODES[m], &v);
-            double q = psnr(&a, &b);
-            print_message("  %s view %d: %.1f dB\n", vw_project_mode_name(MODES[m]), d, q);
-            worst = q < worst ? q : worst;
-            planes_free(&a);
-            planes_free(&b);
-        }
-        print_message("%s: shear-warp vs ray caster, worst of 6 views %.1f dB\n",
-                      vw_project_mode_name(MODES[m]), worst);
-        if (!(worst >= want[m]))
-            fail_msg("%s: %.1f dB < %.0f dB", vw_project_mode_name(MODES[m]), worst, want[m]);
-    }
+    check_modes(ctx, f, dirs, 6, want, "");
     vw_volume_free(f);
     tu_ctx_done(ctx);
 }
@@ -309,6 +317,61 @@ static double img_psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
     vw_image_diff d;
     assert_int_equal(vw_image_compare(ctx, &d, a, b, 0), VW_OK);
     return d.psnr;
+}
+
+/* Anisotropic voxels (thick slices) make the factorization supersample
+ * the intermediate image (several pixels per voxel): the projector's
+ * generic path, checked against the ray caster for each mode. */
+static void test_anisotropic_supersampled(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *f = phantom(ctx, "ml", 40);
+    f->spacing[1] = 0.6;
+    f->spacing[2] = 2.5; /* 0.6 x 1 x 2.5: 4 rows per slice for side views */
+    const double dirs[4][2] = { { 0, 0 }, { 70, 10 }, { 20, 75 }, { 140, -35 } };
+    const double want[3] = { 30, 31, 39 }; /* dB, measured 32.2, 32.5, 41.1 */
+    check_modes(ctx, f, dirs, 4, want, ", spacing 1 x 0.6 x 2.5");
+    vw_volume_free(f);
+    tu_ctx_done(ctx);
+}
+
+/* A real CT (samples/lung1_image.nrrd, 0.57 x 0.57 x 5 mm) through a
+ * -1000..2000 HU window: the MIP shows bone (above 1000 HU somewhere),
+ * and the renderers agree. */
+static void test_mip_real_ct(void **state)
+{
+    (void)state;
+    const char *path = tu_shared("lung1_image.nrrd");
+    if (!path)
+        tu_skip("lung1_image.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *raw = NULL, *f = NULL;
+    assert_int_equal(vw_volume_read(ctx, &raw, path, NULL), VW_OK);
+    vw_prep_opts po;
+    vw_prep_opts_init(&po);
+    po.window_mode = VW_WINDOW_VALUE;
+    po.window[0] = -1000;
+    po.window[1] = 2000;
+    assert_int_equal(vw_prep(ctx, &f, NULL, raw, &po), VW_OK);
+    vw_volume_free(raw);
+    const double dirs[2][2] = { { 0, 0 }, { 35, 20 } };
+    for (int d = 0; d < 2; d++) {
+        vw_view v = view_at(160, dirs[d][0], dirs[d][1]);
+        planes a = shear(ctx, f, VW_PROJECT_MIP, &v), b = ray(ctx, f, VW_PROJECT_MIP, &v);
+        double q = psnr(&a, &b);
+        float top = 0;
+        for (int i = 0; i < 160 * 160; i++)
+            top = b.value[i] > top ? b.value[i] : top;
+        print_message("lung1 MIP view %d: %.1f dB, brightest %.0f HU\n", d, q,
+                      -1000 + 3000.0 * top);
+        assert_true(q > 35);
+        assert_true(-1000 + 3000.0 * top > 1000);
+        planes_free(&a);
+        planes_free(&b);
+    }
+    vw_volume_free(f);
+    tu_ctx_done(ctx);
 }
 
 /* Antialiasing: a thin-feature phantom (smooth lines about a voxel wide
@@ -441,6 +504,8 @@ int main(void)
         cmocka_unit_test(test_shear_vs_ray),
         cmocka_unit_test(test_mip_ct_phantom),
         cmocka_unit_test(test_mip_density_map),
+        cmocka_unit_test(test_anisotropic_supersampled),
+        cmocka_unit_test(test_mip_real_ct),
         cmocka_unit_test(test_antialias_reduces_aliasing),
         cmocka_unit_test(test_reduce),
         cmocka_unit_test(test_bad_arguments),
