@@ -64,6 +64,12 @@ static void test_rock_is_seamless_and_even(void **state)
     }
     assert_true(fabs(lo - (10 - 20)) < 1e-9 && fabs(hi - (10 + 20)) < 1e-9);
     assert_true(a[0] == 10);
+    /* one frame past the period (the same step): frame N is frame 0 */
+    n = list_angles("--rock 40 --step 5 --frames 17 --from 10", a, 64);
+    assert_int_equal(n, 17);
+    assert_true(fabs(a[16] - a[0]) < 1e-9);
+    n = list_angles("--bounce --to 60 --step 10 --frames 13", a, 64);
+    assert_true(fabs(a[12] - a[0]) < 1e-9);
 }
 
 static void test_bounce_is_seamless_and_even(void **state)
