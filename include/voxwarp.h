@@ -241,10 +241,22 @@ typedef struct vw_volume {
                            function that makes a volume but
                            vw_volume_wrap); 0: borrowed from the caller */
     vw_orient orient;   /* the patient frame, all zero if unknown */
-    double origin[3];   /* physical position of voxel (0, 0, 0): MRC/CCP4
-                           maps, Angstrom (the ORIGIN words if not all 0,
-                           else NXSTART NYSTART NZSTART * spacing, as
-                           ChimeraX places maps); 0 for other formats */
+    double origin[3];   /* physical position of voxel (0, 0, 0); voxel
+                           (i, j, k) lies at origin + (i, j, k) * spacing
+                           (vw_grid).  MRC/CCP4 maps: Angstrom (the ORIGIN
+                           words if not all 0, else NXSTART NYSTART NZSTART
+                           * spacing, as ChimeraX places maps).  Oriented
+                           volumes (NRRD space origin, NIfTI sform srow_*[3]
+                           or qform qoffset_*, DICOM Image Position
+                           (Patient) of the first slice in the stacking
+                           order, MetaImage Offset): in LPS patient
+                           coordinates (NIfTI's RAS x and y negated), of
+                           the voxel 0 the volume has after reordering
+                           (vw_volume_reorient moves it; with
+                           vw_read_opts.file_order the stored voxel 0).  An
+                           oblique frame's rotation is dropped about the
+                           stored voxel 0, whose position stays exact.
+                           0 when the file gives none. */
 } vw_volume;
 
 /* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for

@@ -6,7 +6,14 @@
  * vw__orient_set_letters); vw__orient_finish, called once after every
  * read, warns about an oblique frame and reorders.  Reordering moves whole
  * samples (flips and axis permutations): no value changes, so a volume
- * without orientation, or already LPS, keeps its bytes. */
+ * without orientation, or already LPS, keeps its bytes.
+ *
+ * The origin (vw_volume.origin) the readers give is the LPS position of
+ * the stored voxel 0, exact also for an oblique frame; reordering moves it
+ * to the new voxel 0 along the nearest anatomical axes.  For an oblique
+ * frame the rotation is dropped about the stored voxel 0: that voxel is
+ * where the file says, the others are off by about the angle times their
+ * distance to it (the warning names the angle). */
 #include "orient.h"
 
 #include <math.h>
@@ -164,7 +171,7 @@ int vw_volume_reorient(vw_volume *vol)
         return vw__err(ctx, VW_ERR_ARG, "reorienting a volume: '%.3s' is not a patient frame "
                        "(one of L/R, P/A, S/I per axis)", o->axes);
     size_t es = vw_type_size(vol->type), nd[3];
-    double sp[3];
+    double sp[3], org[3];
     ptrdiff_t stride[3] = { 1, (ptrdiff_t)vol->dim[0],
                             (ptrdiff_t)(vol->dim[0] * vol->dim[1]) };
     ptrdiff_t base = 0, step[3];
@@ -175,8 +182,13 @@ int vw_volume_reorient(vw_volume *vol)
         nd[b] = vol->dim[a];
         sp[b] = vol->spacing[a];
         step[b] = sign[a] * stride[a];
-        if (sign[a] < 0)
+        /* the new voxel 0 is the old voxel dim - 1 along a flipped axis:
+         * dim - 1 voxels the other way along the same anatomical axis */
+        org[b] = vol->origin[b];
+        if (sign[a] < 0) {
             base += (ptrdiff_t)(vol->dim[a] - 1) * stride[a];
+            org[b] -= (double)(vol->dim[a] - 1) * vol->spacing[a];
+        }
     }
     void *dst = vol->data;
     if (permuted) {
@@ -201,6 +213,7 @@ int vw_volume_reorient(vw_volume *vol)
     }
     memcpy(vol->dim, nd, sizeof nd);
     memcpy(vol->spacing, sp, sizeof sp);
+    memcpy(vol->origin, org, sizeof org);
     memcpy(o->axes, "LPS", 4);
     return VW_OK;
 }

@@ -915,6 +915,11 @@ static int build_volume(vw_ctx *ctx, vw_volume **out, const char *spec, dcm_info
     for (int a = 0; a < 3; a++)
         v->spacing[a] = o->spacing[a] > 0 ? o->spacing[a] : meta[a];
     snprintf(v->format, sizeof v->format, "dicom");
+    /* voxel 0 is the first pixel of the first slice in the stacking
+     * order, at that slice's Image Position (Patient), LPS */
+    if (positioned && isfinite(s[0]->pos[0]) && isfinite(s[0]->pos[1]) &&
+        isfinite(s[0]->pos[2]))
+        memcpy(v->origin, s[0]->pos, sizeof v->origin);
     /* DICOM patient coordinates are LPS: x runs along the rows' direction
      * cosines, y along the columns', z along the normal the slices were
      * sorted on (increasing position), so the frame is known only when

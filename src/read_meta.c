@@ -32,6 +32,8 @@ typedef struct meta_hdr {
     double matrix[16]; /* TransformMatrix: NDims x NDims, one axis's direction after another */
     int nmatrix;
     char anatomy[4];   /* AnatomicalOrientation, ITK's letters, or "" */
+    double offset[16]; /* Offset (Origin, Position): voxel 0's position, LPS */
+    int noffset;
     char datafile[META_LINE];
 } meta_hdr;
 
@@ -147,6 +149,8 @@ static int parse_line(const vw__src *src, char *key, char *v, meta_hdr *h)
     } else if (vw__ieq(key, "TransformMatrix") || vw__ieq(key, "Orientation") ||
                vw__ieq(key, "Rotation")) {
         return numbers(src, key, v, h->matrix, 16, &h->nmatrix);
+    } else if (vw__ieq(key, "Offset") || vw__ieq(key, "Origin") || vw__ieq(key, "Position")) {
+        return numbers(src, key, v, h->offset, 16, &h->noffset);
     } else if (vw__ieq(key, "ElementDataFile")) {
         snprintf(h->datafile, sizeof h->datafile, "%s", v);
     } else if (vw__ieq(key, "BinaryData")) {
@@ -335,6 +339,9 @@ int vw__read_meta(const vw__src *src, vw_volume **out)
     }
     if (!st) {
         memcpy((*out)->spacing, h.spacing, sizeof h.spacing);
+        /* ITK's physical space is LPS, with or without a TransformMatrix */
+        for (int a = 0; a < 3 && a < h.noffset && h.noffset <= 16; a++)
+            (*out)->origin[a] = isfinite(h.offset[a]) ? h.offset[a] : 0;
         patient_frame(&h, *out);
     }
     return st;

@@ -46,6 +46,7 @@ typedef struct nii_info {
     double slope, inter;
     int pair;       /* magic "ni1": voxels in the .img file */
     double dir[3][3]; /* direction of each index axis, LPS (when source) */
+    double origin[3];   /* voxel 0's LPS position (when source) */
     const char *source; /* "NIfTI sform" / "NIfTI qform", NULL: none */
 } nii_info;
 
@@ -58,6 +59,7 @@ typedef struct nii_raw {
     int qform, sform;
     double quatern[3]; /* b, c, d; pixdim[0] is qfac */
     double srow[3][4];
+    double qoffset[3];
 } nii_raw;
 
 static uint64_t get64(const unsigned char *p, int big)
@@ -76,7 +78,7 @@ static double getf64(const unsigned char *p, int big)
 
 /* NIfTI-1: 348 bytes; dim int16 at 40, datatype 70, pixdim float 76,
  * vox_offset 108, scl_slope / inter 112 / 116, qform / sform 252 / 254,
- * quatern_b/c/d float 256, srow_x/y/z float[4] 280. */
+ * quatern_b/c/d float 256, qoffset_x/y/z 268, srow_x/y/z float[4] 280. */
 static void raw_v1(const unsigned char *h, int big, nii_raw *r)
 {
     for (int a = 0; a < 8; a++)
@@ -89,8 +91,10 @@ static void raw_v1(const unsigned char *h, int big, nii_raw *r)
     r->inter = vw__getf32(h + 116, big);
     r->qform = (int16_t)vw__get16(h + 252, big);
     r->sform = (int16_t)vw__get16(h + 254, big);
-    for (int a = 0; a < 3; a++)
+    for (int a = 0; a < 3; a++) {
         r->quatern[a] = vw__getf32(h + 256 + 4 * a, big);
+        r->qoffset[a] = vw__getf32(h + 268 + 4 * a, big);
+    }
     for (int a = 0; a < 12; a++)
         r->srow[a / 4][a % 4] = vw__getf32(h + 280 + 4 * a, big);
 }
@@ -98,7 +102,7 @@ static void raw_v1(const unsigned char *h, int big, nii_raw *r)
 /* NIfTI-2: 540 bytes; datatype int16 at 12, dim int64 at 16, pixdim
  * double at 104, vox_offset int64 at 168, scl_slope / inter double at
  * 176 / 184, qform / sform int32 at 344 / 348, quatern_b/c/d double at
- * 352, srow_x/y/z double[4] at 400. */
+ * 352, qoffset_x/y/z double at 376, srow_x/y/z double[4] at 400. */
 static void raw_v2(const unsigned char *h, int big, nii_raw *r)
 {
     r->datatype = (int16_t)vw__get16(h + 12, big);
@@ -111,8 +115,10 @@ static void raw_v2(const unsigned char *h, int big, nii_raw *r)
     r->inter = getf64(h + 184, big);
     r->qform = (int32_t)vw__get32(h + 344, big);
     r->sform = (int32_t)vw__get32(h + 348, big);
-    for (int a = 0; a < 3; a++)
+    for (int a = 0; a < 3; a++) {
         r->quatern[a] = getf64(h + 352 + 8 * a, big);
+        r->qoffset[a] = getf64(h + 376 + 8 * a, big);
+    }
     for (int a = 0; a < 12; a++)
         r->srow[a / 4][a % 4] = getf64(h + 400 + 8 * a, big);
 }
@@ -125,10 +131,13 @@ static void nii_frame(const nii_raw *r, nii_info *ni)
 {
     static const double to_lps[3] = { -1, -1, 1 };
     double m[3][3]; /* m[row][a]: world component `row` of index axis a */
+    double org[3];  /* world position of voxel 0 */
     if (r->sform > 0) {
-        for (int row = 0; row < 3; row++)
+        for (int row = 0; row < 3; row++) {
             for (int a = 0; a < 3; a++)
                 m[row][a] = r->srow[row][a];
+            org[row] = r->srow[row][3];
+        }
         ni->source = "NIfTI sform";
     } else if (r->qform > 0) {
         double b = r->quatern[0], c = r->quatern[1], d = r->quatern[2];
@@ -142,6 +151,7 @@ static void nii_frame(const nii_raw *r, nii_info *ni)
         for (int row = 0; row < 3; row++)
             for (int k = 0; k < 3; k++)
                 m[row][k] = R[row][k] * (k == 2 ? qfac : 1);
+        memcpy(org, r->qoffset, sizeof org);
         ni->source = "NIfTI qform";
     } else {
         ni->source = NULL;
@@ -150,6 +160,10 @@ static void nii_frame(const nii_raw *r, nii_info *ni)
     for (int a = 0; a < 3; a++)
         for (int row = 0; row < 3; row++)
             ni->dir[a][row] = to_lps[row] * m[row][a];
+    /* a non-finite offset (a damaged header) places the volume at 0 */
+    int finite = isfinite(org[0]) && isfinite(org[1]) && isfinite(org[2]);
+    for (int row = 0; row < 3; row++)
+        ni->origin[row] = finite ? to_lps[row] * org[row] : 0;
 }
 
 /* Which NIfTI a header is: 1 or 2 (and its byte order), 0 if neither. */
@@ -394,7 +408,9 @@ int vw__read_nifti(const vw__src *src, vw_volume **out)
     memcpy((*out)->spacing, ni.spacing, sizeof ni.spacing);
     if ((st = apply_scaling(src, out, ni.slope, ni.inter)))
         return st;
-    if (ni.source)
+    if (ni.source) {
         vw__orient_set_dirs(*out, (const double (*)[3])ni.dir, ni.source);
+        memcpy((*out)->origin, ni.origin, sizeof ni.origin);
+    }
     return VW_OK;
 }

@@ -31,6 +31,7 @@ typedef struct nrrd_hdr {
     double dirvec[NRRD_MAXDIM][3]; /* first three components of each direction */
     int ndirs;
     int space_sign[3]; /* the space's axes in LPS (RAS: -1 -1 1); 0: not anatomical */
+    double origin[3];  /* space origin, its first three components, 0 if none */
     vw_type type;
     int endian;       /* -1 unset, 0 little, 1 big */
     int encoding;     /* -1 unset */
@@ -128,6 +129,33 @@ static int parse_doubles(const vw__src *src, const char *field, char *v, double 
     return VW_OK;
 }
 
+/* One vector "(a,b,...)" at p (at its '('): its components into c (up to
+ * NRRD_MAXDIM, *nc of them); *after points past the ')'. */
+static int parse_vector(const vw__src *src, const char *field, char *p, double *c, int *nc,
+                        char **after)
+{
+    char *close = strchr(p, ')');
+    if (!close)
+        return bad(src, field, "missing ')' in '%s'", p);
+    *close = 0;
+    *nc = 0;
+    for (char *q = p + 1; *nc < NRRD_MAXDIM;) {
+        char *end;
+        c[*nc] = strtod(q, &end);
+        if (end == q)
+            return bad(src, field, "bad vector component in '(%s)'", p + 1);
+        end = skip_ws(end);
+        (*nc)++;
+        if (*end == 0)
+            break;
+        if (*end != ',')
+            return bad(src, field, "bad vector '(%s)'", p + 1);
+        q = end + 1;
+    }
+    *after = close + 1;
+    return VW_OK;
+}
+
 /* "space directions: (a,b,c) (d,e,f) none ..." -> lengths and alignment */
 static int parse_dirs(const vw__src *src, char *v, nrrd_hdr *h)
 {
@@ -144,27 +172,14 @@ static int parse_dirs(const vw__src *src, char *v, nrrd_hdr *h)
         }
         if (*p != '(')
             return bad(src, "space directions", "expected '(' or 'none' at '%s'", p);
-        char *close = strchr(p, ')');
-        if (!close)
-            return bad(src, "space directions", "missing ')' in '%s'", p);
-        *close = 0;
         double c[NRRD_MAXDIM], len2 = 0, cmax = 0;
-        int nc = 0;
-        for (char *q = p + 1; nc < NRRD_MAXDIM;) {
-            char *end;
-            c[nc] = strtod(q, &end);
-            if (end == q)
-                return bad(src, "space directions", "bad vector component in '(%s)'", p + 1);
-            end = skip_ws(end);
-            len2 += c[nc] * c[nc];
-            if (fabs(c[nc]) > cmax)
-                cmax = fabs(c[nc]);
-            nc++;
-            if (*end == 0)
-                break;
-            if (*end != ',')
-                return bad(src, "space directions", "bad vector '(%s)'", p + 1);
-            q = end + 1;
+        int nc, st = parse_vector(src, "space directions", p, c, &nc, &p);
+        if (st)
+            return st;
+        for (int k = 0; k < nc; k++) {
+            len2 += c[k] * c[k];
+            if (fabs(c[k]) > cmax)
+                cmax = fabs(c[k]);
         }
         int nonzero = 0;
         for (int k = 0; k < nc; k++)
@@ -173,8 +188,29 @@ static int parse_dirs(const vw__src *src, char *v, nrrd_hdr *h)
             h->dirvec[a][k] = k < nc ? c[k] : 0;
         h->dirlen[a] = sqrt(len2);
         h->axis_aligned[a] = nonzero <= 1;
-        p = close + 1;
     }
+    return VW_OK;
+}
+
+/* "space origin: (x,y,z)": where the first sample lies in the space.  A
+ * component that is not finite (the spec's "nan" for unknown) leaves the
+ * origin 0. */
+static int parse_origin(const vw__src *src, char *v, nrrd_hdr *h)
+{
+    char *p = skip_ws(v), *after;
+    double c[NRRD_MAXDIM];
+    int nc, finite = 1;
+    if (*p != '(')
+        return bad(src, "space origin", "'%s' is not a vector '(x,y,z)'", v);
+    int st = parse_vector(src, "space origin", p, c, &nc, &after);
+    if (st)
+        return st;
+    if (*skip_ws(after))
+        return bad(src, "space origin", "'%s' after the vector", skip_ws(after));
+    for (int k = 0; k < nc; k++)
+        finite &= isfinite(c[k]);
+    for (int k = 0; k < 3; k++)
+        h->origin[k] = finite && k < nc ? c[k] : 0;
     return VW_OK;
 }
 
@@ -214,6 +250,8 @@ static int parse_field(const vw__src *src, const char *key, char *v, nrrd_hdr *h
         return parse_doubles(src, "spacings", v, h->spacings, &h->nspacings);
     } else if (vw__ieq(key, "space directions")) {
         return parse_dirs(src, v, h);
+    } else if (vw__ieq(key, "space origin")) {
+        return parse_origin(src, v, h);
     } else if (vw__ieq(key, "endian")) {
         if (vw__ieq(v, "little"))
             h->endian = 0;
@@ -260,7 +298,7 @@ static int parse_field(const vw__src *src, const char *key, char *v, nrrd_hdr *h
                            "supported", src->name, v);
         snprintf(h->datafile, sizeof h->datafile, "%s", v);
     }
-    /* other fields (space, origin, kinds, labels, ...) do not affect the voxels */
+    /* other fields (kinds, labels, ...) do not affect the voxels */
     return VW_OK;
 }
 
@@ -649,6 +687,10 @@ int vw__read_nrrd(const vw__src *src, vw_volume **out)
     }
     if (!st) {
         memcpy((*out)->spacing, sp, sizeof sp);
+        /* a patient space's origin goes to LPS like its directions; any
+         * other space's is taken as it is */
+        for (int c = 0; c < 3; c++)
+            (*out)->origin[c] = (h.space_sign[0] ? h.space_sign[c] : 1) * h.origin[c];
         /* a patient frame's obliqueness is the orientation's to report */
         if (!patient_frame(&h, axes, *out) && !aligned)
             vw__warn(src->ctx, "%s: space directions are not axis-aligned; the volume is "

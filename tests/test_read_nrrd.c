@@ -180,6 +180,62 @@ static void test_space_directions_and_squeeze(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The space origin is the LPS position of voxel 0 of the volume as
+ * returned: as stored with file_order, else of the reordered volume's
+ * voxel 0 (stored voxel (0, 2, 0) here: axis 1 runs toward the right). */
+static void test_space_origin(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    unsigned char data[24] = { 0 };
+    data[0] = 7;
+    /* RAS: (10, 20, 30) is LPS (-10, -20, 30); axes P, R, S */
+    tr_write2(tu_tmp("org.nrrd"),
+              "NRRD0004\ntype: uint8\ndimension: 3\nspace: RAS\nsizes: 2 3 4\n"
+              "space directions: (0,-0.5,0) (1.5,0,0) (0,0,2)\n"
+              "space origin: (10, 20,30)\nencoding: raw\n\n", data, 24);
+    vw_read_opts o;
+    vw_read_opts_init(&o);
+    o.file_order = 1;
+    vw_volume *v = tr_read(ctx, tu_tmp("org.nrrd"), &o);
+    assert_string_equal(v->orient.axes, "PRS");
+    assert_true(v->origin[0] == -10 && v->origin[1] == -20 && v->origin[2] == 30);
+    /* reordering by hand moves it the same way */
+    assert_int_equal(vw_volume_reorient(v), VW_OK);
+    assert_true(v->origin[0] == -13 && v->origin[1] == -20 && v->origin[2] == 30);
+    vw_volume_free(v);
+    v = tr_read(ctx, tu_tmp("org.nrrd"), NULL);
+    assert_int_equal(v->dim[0], 3);
+    /* LPS x of new voxel n0 = -10 - 1.5 * (2 - n0): -13 at n0 = 0 */
+    assert_true(v->origin[0] == -13 && v->origin[1] == -20 && v->origin[2] == 30);
+    assert_int_equal(vw_volume_get(v, 2, 0, 0), 7); /* the stored voxel 0 */
+    vw_volume_free(v);
+    /* identity LPS directions: the origin as written */
+    tr_write2(tu_tmp("org2.nrrd"),
+              "NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\n"
+              "sizes: 2 3 4\nspace directions: (1,0,0) (0,1,0) (0,0,1)\n"
+              "space origin: (-1.5,2.25,-100)\nencoding: raw\n\n", data, 24);
+    v = tr_read(ctx, tu_tmp("org2.nrrd"), NULL);
+    assert_true(v->origin[0] == -1.5 && v->origin[1] == 2.25 && v->origin[2] == -100);
+    vw_volume_free(v);
+    /* a non-patient space: taken as it is; "nan" (unknown): 0 */
+    tr_write2(tu_tmp("org3.nrrd"),
+              "NRRD0004\ntype: uint8\ndimension: 3\nspace: 3D-right-handed\nsizes: 2 3 4\n"
+              "space directions: (1,0,0) (0,1,0) (0,0,1)\n"
+              "space origin: (4,5,6)\nencoding: raw\n\n", data, 24);
+    v = tr_read(ctx, tu_tmp("org3.nrrd"), NULL);
+    assert_true(v->origin[0] == 4 && v->origin[1] == 5 && v->origin[2] == 6);
+    vw_volume_free(v);
+    tr_write2(tu_tmp("org4.nrrd"),
+              "NRRD0004\ntype: uint8\ndimension: 3\nspace: LPS\nsizes: 2 3 4\n"
+              "space directions: (1,0,0) (0,1,0) (0,0,1)\n"
+              "space origin: (nan,nan,nan)\nencoding: raw\n\n", data, 24);
+    v = tr_read(ctx, tu_tmp("org4.nrrd"), NULL);
+    assert_true(v->origin[0] == 0 && v->origin[1] == 0 && v->origin[2] == 0);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 /* The pyradiomics CT: cross-checked with pynrrd 1.1 (nrrd.read):
  * shape (512, 512, 48) int16, space directions diag(0.5703125, 0.5703125,
  * 5), d[0,0,0] = -997, d[1,2,3] = -995, d[256,256,24] = -843,
@@ -250,6 +306,12 @@ static void test_bad_headers(void **state)
                "data file: LIST\n\n", VW_ERR_UNSUPPORTED, "multiple data files");
     bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
                "this line has no colon\n\n", VW_ERR_FORMAT, "field: value");
+    bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+               "space origin: 1,2,3\n\n", VW_ERR_FORMAT, "space origin: '1,2,3' is not");
+    bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+               "space origin: (1,x,3)\n\n", VW_ERR_FORMAT, "space origin: bad vector");
+    bad_header("NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+               "space origin: (1,2,3) (4,5,6)\n\n", VW_ERR_FORMAT, "'(4,5,6)' after the vector");
 }
 
 static void test_bad_spacing(void **state)
@@ -455,6 +517,7 @@ int main(void)
         cmocka_unit_test(test_data_file_confined),
         cmocka_unit_test(test_text_and_hex),
         cmocka_unit_test(test_space_directions_and_squeeze),
+        cmocka_unit_test(test_space_origin),
         cmocka_unit_test(test_lung1),
         cmocka_unit_test(test_bad_headers),
         cmocka_unit_test(test_bad_spacing),

@@ -30,13 +30,14 @@ static void help(const cli_group *groups, int ngroups)
     printf("usage: voxwarp info FILE [--json] [input options]\n"
            "\n"
            "Prints a volume's format, dimensions, voxel type, spacing, physical extent\n"
-           "(dimensions x spacing), min / max / mean, the 1st / 50th / 99th\n"
-           "percentiles, the patient frame the file gives (\"RAS (NIfTI sform),\n"
-           "reordered to LPS\": voxwarp shows every oriented volume in LPS, and the\n"
-           "dimensions printed are the reordered ones) and the orientation notes it\n"
-           "carries (NRRD space, NIfTI qform/sform codes, MRC axis order).  Of a .vwc\n"
-           "cache (voxwarp prep): dimensions, color, spacing, visible voxels, up axis,\n"
-           "the parameters that made it and its sizes.\n"
+           "(dimensions x spacing), origin (where voxel 0 lies, physical units: LPS\n"
+           "for an oriented volume; 0 if the file gives none), min / max / mean, the\n"
+           "1st / 50th / 99th percentiles, the patient frame the file gives (\"RAS\n"
+           "(NIfTI sform), reordered to LPS\": voxwarp shows every oriented volume in\n"
+           "LPS, and the dimensions printed are the reordered ones) and the\n"
+           "orientation notes it carries (NRRD space, NIfTI qform/sform codes, MRC\n"
+           "axis order).  Of a .vwc cache (voxwarp prep): dimensions, color, spacing,\n"
+           "visible voxels, up axis, the parameters that made it and its sizes.\n"
            "\n"
            "Formats (the names --format takes):\n");
     for (size_t i = 0; vw_format_name(i); i++)
@@ -65,6 +66,7 @@ static void print_json(const char *path, const vw_volume *v, const vw_stats *st,
     cli_json_str("type", vw_type_name(v->type));
     cli_json_vec("spacing", v->spacing, 3);
     cli_json_vec("extent", ext, 3);
+    cli_json_vec("origin", v->origin, 3);
     cli_json_int("voxels", (long long)st->count);
     cli_json_int("finite", (long long)st->finite);
     cli_json_num("min", st->min);
@@ -104,6 +106,7 @@ static void print_text(const char *path, const vw_volume *v, const vw_stats *st,
     printf("spacing:     %.6g x %.6g x %.6g\n", v->spacing[0], v->spacing[1], v->spacing[2]);
     printf("extent:      %.6g x %.6g x %.6g\n", (double)v->dim[0] * v->spacing[0],
            (double)v->dim[1] * v->spacing[1], (double)v->dim[2] * v->spacing[2]);
+    printf("origin:      %.6g, %.6g, %.6g\n", v->origin[0], v->origin[1], v->origin[2]);
     printf("min / max:   %.6g / %.6g\n", st->min, st->max);
     printf("mean:        %.6g (stddev %.6g)\n", st->mean, st->stddev);
     printf("percentiles: 1%%: %.6g, 50%%: %.6g, 99%%: %.6g\n", q[0], q[1], q[2]);
