@@ -290,6 +290,8 @@ static void test_ct_series_order_spacing_rescale(void **state)
     assert_true(fabs(v->spacing[0] - 0.8) < 1e-12);
     assert_true(fabs(v->spacing[1] - 0.7) < 1e-12);
     assert_true(fabs(v->spacing[2] - 2.5) < 1e-9);
+    /* voxel 0: the first slice's Image Position (Patient) */
+    assert_true(v->origin[0] == -10.5 && v->origin[1] == 20 && v->origin[2] == 7);
     for (int k = 0; k < 7; k++)
         for (int y = 0; y < 5; y++)
             for (int x = 0; x < 6; x++)
@@ -364,6 +366,11 @@ static void test_orientation_to_lps(void **state)
         for (int j = 0; j < 6; j++)
             for (int i = 0; i < 6; i++)
                 assert_true(vw_volume_get(lps, i, j, k) == vw_volume_get(file, i, 4 - k, j));
+    /* the stored voxel 0 is the first slice's position; the new one is its
+     * last row, 4 rows down the columns (-z) */
+    assert_true(file->origin[0] == -10.5 && file->origin[1] == 20 && file->origin[2] == 7);
+    assert_true(lps->origin[0] == -10.5 && lps->origin[1] == 20 &&
+                fabs(lps->origin[2] - (7 - 4 * file->spacing[1])) < 1e-12);
     vw_volume_free(file);
     vw_volume_free(lps);
     tu_ctx_done(ctx);
@@ -415,6 +422,8 @@ static void test_signed_storage_stays_i16(void **state)
     /* positions decrease with k: increasing position = reverse order */
     for (int k = 0; k < 3; k++)
         assert_int_equal((int)vw_volume_get(v, 4, 3, k), stored(4, 3, 2 - k, 1) - 1024);
+    /* so voxel 0 lies in the last file's slice, at z = 7 - 2 * 0.625 */
+    assert_true(v->origin[0] == -10.5 && v->origin[1] == 20 && v->origin[2] == 5.75);
     vw_volume_free(v);
     tu_ctx_done(ctx);
 }

@@ -25,7 +25,8 @@ static int letter(char c, int *sign)
 /* The copy of an LPS volume `lps` stored in `frame`: stored voxel i (index
  * i_a along stored axis a, whose letter names LPS axis b) is the LPS voxel
  * at n_b = i_a, or dim - 1 - i_a when the letter is R, A or I.  Spacing
- * goes with the axes.  The voxels are bytes (u8). */
+ * goes with the axes; the origin is where the stored voxel 0 lies in LPS:
+ * lps's origin moved dim - 1 voxels along each R, A or I axis. */
 static vw_volume *store_in(vw_ctx *ctx, const vw_volume *lps, const char *frame)
 {
     int b[3], s[3];
@@ -47,8 +48,11 @@ static vw_volume *store_in(vw_ctx *ctx, const vw_volume *lps, const char *frame)
                 size_t dst = (i[2] * dim[1] + i[1]) * dim[0] + i[0];
                 memcpy((char *)v->data + dst * es, (const char *)lps->data + src * es, es);
             }
-    for (int a = 0; a < 3; a++)
+    for (int a = 0; a < 3; a++) {
         v->spacing[a] = lps->spacing[b[a]];
+        v->origin[b[a]] = lps->origin[b[a]] +
+                          (s[a] > 0 ? 0 : (double)(dim[a] - 1) * lps->spacing[b[a]]);
+    }
     return v;
 }
 
@@ -93,6 +97,10 @@ static void write_nifti(const char *path, const vw_volume *v, const char *frame,
     int16_t qcode = quat ? 1 : 0, scode = quat ? 0 : 2;
     memcpy(h + 252, &qcode, 2);
     memcpy(h + 254, &scode, 2);
+    /* NIfTI's world is RAS: the origin as qoffset_x/y/z or srow_*[3] */
+    const double ras[3] = { -v->origin[0], -v->origin[1], v->origin[2] };
+    for (int a = 0; a < 3; a++)
+        putf(h + (quat ? 268 + 4 * a : 292 + 16 * a), (float)ras[a]);
     if (quat)
         for (int a = 0; a < 3; a++)
             putf(h + 256 + 4 * a, (float)quat[a]);
@@ -112,11 +120,15 @@ static void write_nifti(const char *path, const vw_volume *v, const char *frame,
     assert_int_equal(fclose(fp), 0);
 }
 
-/* A NRRD file of u8 `v` with space directions for `frame`, written in the
- * patient space `space` (right-anterior-superior or left-posterior-superior). */
+/* A NRRD file of u8 `v` with space directions for `frame` and its origin,
+ * written in the patient space right-anterior-superior (ras) or
+ * left-posterior-superior. */
 static void write_nrrd(const char *path, const vw_volume *v, const char *frame, int ras)
 {
     char hdr[1024], dirs[512] = "";
+    double org[3] = { v->origin[0], v->origin[1], v->origin[2] };
+    if (ras)
+        org[0] = -org[0], org[1] = -org[1];
     for (int a = 0; a < 3; a++) {
         double d[3];
         axis_dir(frame, a, v->spacing[a], d);
@@ -127,13 +139,14 @@ static void write_nrrd(const char *path, const vw_volume *v, const char *frame, 
     }
     snprintf(hdr, sizeof hdr,
              "NRRD0004\ntype: uchar\ndimension: 3\nspace: %s\nsizes: %zu %zu %zu\n"
-             "space directions:%s\nencoding: raw\n\n",
+             "space directions:%s\nspace origin: (%.17g,%.17g,%.17g)\nencoding: raw\n\n",
              ras ? "right-anterior-superior" : "left-posterior-superior", v->dim[0], v->dim[1],
-             v->dim[2], dirs);
+             v->dim[2], dirs, org[0], org[1], org[2]);
     tr_write2(path, hdr, v->data, vw_volume_count(v));
 }
 
-/* A MetaImage file of u8 `v` with TransformMatrix for `frame` (ITK: LPS). */
+/* A MetaImage file of u8 `v` with TransformMatrix for `frame` and its
+ * origin as Offset (ITK: LPS). */
 static void write_meta(const char *path, const vw_volume *v, const char *frame)
 {
     char hdr[1024], m[256] = "";
@@ -144,14 +157,16 @@ static void write_meta(const char *path, const vw_volume *v, const char *frame)
     }
     snprintf(hdr, sizeof hdr,
              "ObjectType = Image\nNDims = 3\nDimSize = %zu %zu %zu\nElementSpacing = %.17g "
-             "%.17g %.17g\nTransformMatrix =%s\nElementType = MET_UCHAR\n"
-             "ElementDataFile = LOCAL\n", v->dim[0], v->dim[1], v->dim[2], v->spacing[0],
-             v->spacing[1], v->spacing[2], m);
+             "%.17g %.17g\nTransformMatrix =%s\nOffset = %.17g %.17g %.17g\n"
+             "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n", v->dim[0], v->dim[1],
+             v->dim[2], v->spacing[0], v->spacing[1], v->spacing[2], m, v->origin[0],
+             v->origin[1], v->origin[2]);
     tr_write2(path, hdr, v->data, vw_volume_count(v));
 }
 
 /* ch2 as voxwarp shows it (LPS), with unequal spacing so that a lost or
- * unpermuted spacing shows. */
+ * unpermuted spacing shows, and an origin off 0 on every axis (exact in
+ * the float fields of NIfTI-1, as are the offsets a flip adds). */
 static vw_volume *ch2_lps(vw_ctx *ctx)
 {
     vw_volume *v = tr_read(ctx, tu_data("ch2.nii.gz"), NULL);
@@ -160,21 +175,27 @@ static vw_volume *ch2_lps(vw_ctx *ctx)
     v->spacing[0] = 1;
     v->spacing[1] = 1.25;
     v->spacing[2] = 1.5;
+    v->origin[0] = -90.5;
+    v->origin[1] = 12.25;
+    v->origin[2] = -71;
     return v;
 }
 
 static void same_volume(const vw_volume *a, const vw_volume *b)
 {
     tr_same_voxels(a, b);
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 3; k++) {
         assert_true(tr_close(a->spacing[k], b->spacing[k], 1e-6));
+        if (!tr_close(a->origin[k], b->origin[k], 1e-9))
+            fail_msg("origin[%d]: %.17g, expected %.17g", k, a->origin[k], b->origin[k]);
+    }
 }
 
 /* ---- the library ---- */
 
 /* vw_volume_reorient against an independent forward map, for every kind of
  * frame: flips only (in place), permutations (a copy), a wrapped buffer
- * (left as it was). */
+ * (left as it was); the origin goes to the new voxel 0. */
 static void test_reorient(void **state)
 {
     (void)state;
@@ -182,6 +203,9 @@ static void test_reorient(void **state)
     static const char *frames[] = { "LPS", "RAS", "LAS", "RPI", "PIR", "SAL", "ILA", "ASR" };
     for (size_t f = 0; f < sizeof frames / sizeof frames[0]; f++) {
         vw_volume *lps = tr_pattern(ctx, VW_U16, 3, 4, 5);
+        lps->origin[0] = 3.5;
+        lps->origin[1] = -2;
+        lps->origin[2] = 7.25;
         vw_volume *v = store_in(ctx, lps, frames[f]);
         memcpy(v->orient.axes, frames[f], 4);
         assert_int_equal(vw_volume_reorient(v), VW_OK);
@@ -200,6 +224,7 @@ static void test_reorient(void **state)
         vw_volume *w;
         assert_int_equal(vw_volume_wrap(ctx, &w, st->dim, VW_U16, buf, bytes), VW_OK);
         memcpy(w->spacing, st->spacing, sizeof w->spacing);
+        memcpy(w->origin, st->origin, sizeof w->origin);
         memcpy(w->orient.axes, frames[f], 4);
         assert_int_equal(vw_volume_reorient(w), VW_OK);
         same_volume(w, lps);
@@ -340,7 +365,8 @@ static void test_oblique(void **state)
     /* in RAS space: axis 0 toward -x (right in LPS... written RAS: +x = right) */
     snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\n"
              "space: right-anterior-superior\nsizes: 3 4 5\nspace directions: (%.17g,%.17g,0) "
-             "(%.17g,%.17g,0) (0,0,1)\nencoding: raw\n\n", c, s, -s, c);
+             "(%.17g,%.17g,0) (0,0,1)\nspace origin: (1,2,3)\nencoding: raw\n\n", c, s, -s,
+             c);
     const char *path = tu_tmp("oblique.nrrd");
     tr_write2(path, hdr, st->data, 60);
     vw_volume *v = tr_read(ctx, path, NULL);
@@ -351,6 +377,11 @@ static void test_oblique(void **state)
     assert_string_equal(v->orient.stored, "RAS");
     assert_true(fabs(v->orient.oblique - 20) < 1e-6);
     tr_same_voxels(v, lps);
+    /* the rotation is dropped about the stored voxel 0, at LPS (-1, -2, 3):
+     * the new voxel 0 (stored (2, 3, 0)) is 2 and 3 unit voxels along -x
+     * and -y from it */
+    assert_true(tr_close(v->origin[0], -3, 1e-12) && tr_close(v->origin[1], -5, 1e-12) &&
+                v->origin[2] == 3);
     vw_volume_free(v);
 
     snprintf(hdr, sizeof hdr, "NRRD0004\ntype: uchar\ndimension: 3\nspace: RAS\nsizes: 3 4 5\n"

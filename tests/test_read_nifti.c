@@ -165,6 +165,8 @@ static void test_ch2(void **state)
     assert_string_equal(v->orient.axes, "RAS");
     assert_int_equal(vw_volume_get(v, 90, 100, 80), 37);
     assert_int_equal(vw_volume_get(v, 100, 120, 90), 31);
+    /* srow_*[3] = (-90, -125, -71) in RAS */
+    assert_true(v->origin[0] == 90 && v->origin[1] == 125 && v->origin[2] == -71);
     vw_volume_free(v);
     o.file_order = 0;
     v = tr_read(ctx, tu_data("ch2.nii.gz"), &o);
@@ -178,6 +180,8 @@ static void test_ch2(void **state)
     assert_true(v->spacing[0] == 1 && v->spacing[1] == 1 && v->spacing[2] == 1);
     assert_int_equal(vw_volume_get(v, 180 - 90, 216 - 100, 80), 37);
     assert_int_equal(vw_volume_get(v, 180 - 100, 216 - 120, 90), 31);
+    /* voxel 0 is stored voxel (180, 216, 0): RAS (90, 91, -71) */
+    assert_true(v->origin[0] == -90 && v->origin[1] == -91 && v->origin[2] == -71);
     vw_stats st;
     assert_int_equal(vw_volume_stats(ctx, v, &st), VW_OK);
     assert_true(st.min == 0 && st.max == 254);
@@ -302,8 +306,10 @@ static void test_nifti2(void **state)
             }
             put64(h + 168, 544, big);
             put32(h + 348, 1, big); /* sform_code */
-            for (int a = 0; a < 3; a++) /* srow_x/y/z at 400: RAS, the pixdims */
+            for (int a = 0; a < 3; a++) { /* srow_x/y/z at 400: RAS, the pixdims */
                 putd(h + 400 + 32 * a + 8 * a, 0.125 * (a + 1), big);
+                putd(h + 400 + 32 * a + 24, a + 1.0, big); /* voxel 0 at RAS (1, 2, 3) */
+            }
             size_t n;
             unsigned char *raw = tr_bytes(v, big, &n), *all = malloc(544 + n);
             memcpy(all, h, 544);
@@ -319,12 +325,31 @@ static void test_nifti2(void **state)
             assert_true(back->spacing[0] == 0.125 && back->spacing[2] == 0.375);
             assert_string_equal(back->orient.axes, "RAS");
             assert_string_equal(back->orient.source, "NIfTI sform");
+            assert_true(back->origin[0] == -1 && back->origin[1] == -2 && back->origin[2] == 3);
             vw_volume_free(back);
-            /* in LPS, x and y run the other way */
+            /* in LPS, x and y run the other way: voxel 0 is stored (2, 1, 0),
+             * at LPS (-1 - 2 * 0.125, -2 - 1 * 0.25, 3) */
             back = tr_read(ctx, tu_tmp(gz ? "v2.nii.gz" : "v2.nii"), NULL);
             assert_true(vw_volume_get(back, 0, 0, 3) == vw_volume_get(v, 2, 1, 3));
             assert_true(vw_volume_get(back, 2, 0, 1) == vw_volume_get(v, 0, 1, 1));
+            assert_true(back->origin[0] == -1.25 && back->origin[1] == -2.25 &&
+                        back->origin[2] == 3);
             vw_volume_free(back);
+            if (!gz) { /* the same frame as the qform (identity: RAS), qoffset at 376 */
+                unsigned char *q = malloc(544 + n);
+                memcpy(q, all, 544 + n);
+                put32(q + 344, 1, big); /* qform_code */
+                put32(q + 348, 0, big); /* sform_code */
+                for (int a = 0; a < 3; a++)
+                    putd(q + 376 + 8 * a, a + 1.0, big);
+                tu_write(tu_tmp("v2q.nii"), q, 544 + n);
+                free(q);
+                back = tr_read(ctx, tu_tmp("v2q.nii"), NULL);
+                assert_string_equal(back->orient.source, "NIfTI qform");
+                assert_true(back->origin[0] == -1.25 && back->origin[1] == -2.25 &&
+                            back->origin[2] == 3);
+                vw_volume_free(back);
+            }
             tu_write(tu_tmp("v2t.nii"), all, 500); /* truncated NIfTI-2 header */
             tr_fails(tu_tmp("v2t.nii"), NULL, VW_ERR_FORMAT, "540 bytes expected, found 500");
             if (gz)
