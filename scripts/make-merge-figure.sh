@@ -13,7 +13,7 @@ trap 'rm -rf "$T"' EXIT
 mkdir -p doc/img
 "$V" phantom shells --size 61 -o "$T/dose.nrrd"
 "$V" render tests/data/ch2.nii.gz --preset mri-head --overlay "$T/dose.nrrd" \
-    --overlay-window 0,1 --overlay-origin 95,-5,105 --overlay-iso 0.3w:0.3:1:yellow \
+    --overlay-window 0,1 --overlay-origin 5,-96,34 --overlay-iso 0.3w:0.3:1:yellow \
     --overlay-iso 0.62w:0.6:1:orange --overlay-iso 0.95w:0.95:1:red --azimuth -30 \
     --size 256 -o "$T/a.png"
 "$V" render tests/data/model/1orc_map.ccp4 --supersample 2,2,2 --crop 24:48,24:48,24:48 \

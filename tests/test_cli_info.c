@@ -114,7 +114,7 @@ static void test_json(void **state)
     assert_non_null(strstr(out, ", 0.4375, "));
     assert_non_null(strstr(out, "\"voxels\": 480"));
     assert_non_null(strstr(out, "\"orientation\": \"MAPC/MAPR/MAPS 2 1 3"));
-    static const char *keys[] = { "input", "spacing", "extent", "min", "max", "mean", "p1",
+    static const char *keys[] = { "input", "spacing", "extent", "origin", "min", "max", "mean", "p1",
                                   "p50", "p99" };
     for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
         char q[32];
@@ -125,6 +125,32 @@ static void test_json(void **state)
     assert_false(is_json("{\"a\": [1, 2,]}")); /* the checker can fail */
     free(out);
     free(err);
+}
+
+/* The origin, text and JSON: where voxel 0 lies after reordering to LPS
+ * (a RAS file's space origin (10, 20, 30) is LPS (-10, -20, 30); its
+ * axis 1 runs toward the right, so voxel 0 is 2 voxels of 1.5 further
+ * right); 0 for a format without one. */
+static void test_origin(void **state)
+{
+    (void)state;
+    static const char hdr[] = "NRRD0004\ntype: uint8\ndimension: 3\nspace: RAS\n"
+                              "sizes: 2 3 4\nspace directions: (0,-0.5,0) (1.5,0,0) (0,0,2)\n"
+                              "space origin: (10,20,30)\nencoding: raw\n\n";
+    unsigned char file[sizeof hdr - 1 + 24] = { 0 };
+    memcpy(file, hdr, sizeof hdr - 1);
+    tu_write(tu_tmp("origin.nrrd"), file, sizeof file);
+    char *out;
+    assert_int_equal(tu_run(&out, NULL, "info %s", tu_tmp("origin.nrrd")), 0);
+    assert_non_null(strstr(out, "\norigin:      -13, -20, 30\n"));
+    free(out);
+    assert_int_equal(tu_run(&out, NULL, "info --json %s", tu_tmp("origin.nrrd")), 0);
+    assert_true(is_json(out));
+    assert_non_null(strstr(out, "\"extent\": [4.5, 1, 8], \"origin\": [-13, -20, 30], "));
+    free(out);
+    assert_int_equal(tu_run(&out, NULL, "info %s", tu_data("brainsmall.den")), 0);
+    assert_non_null(strstr(out, "\norigin:      0, 0, 0\n"));
+    free(out);
 }
 
 /* Input options: --raw with --spacing, --format forcing a reader. */
@@ -311,6 +337,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_text_output), cmocka_unit_test(test_json),
+        cmocka_unit_test(test_origin),
         cmocka_unit_test(test_input_options), cmocka_unit_test(test_exit_codes),
         cmocka_unit_test(test_format_bogus),  cmocka_unit_test(test_info_format_accepted),
         cmocka_unit_test(test_every_command_json),

@@ -41,13 +41,14 @@ static const cli_opt merge_opts[] = {
     { "overlay-window", "LO,HI", "the window of the last --overlay (as --window)" },
     { "overlay-spacing", "X,Y,Z", "voxel size of the last --overlay (as --spacing)" },
     { "overlay-origin", "X,Y,Z", "where the last --overlay's first voxel lies, physical "
-                                 "units (default its file's origin: MRC maps; else 0)" },
+                                 "units (default its file's origin, 0 if it has none)" },
     { "atoms", "FILE", "a PDB or mmCIF model drawn as ball and stick in CPK colors at its "
                        "coordinates (Angstrom: a map's frame, origin included)" },
     { "atom-radius", "R", "sphere radius of --atoms (default 0.4)" },
     { "bond-radius", "R", "bond cylinder radius of --atoms (default 0.15, 0: no bonds)" },
-    { "mesh", "FILE", "an STL or OBJ triangle mesh in the volume's physical frame (mm from "
-                      "the first voxel's center, after reorienting); repeatable (8)" },
+    { "mesh", "FILE", "an STL or OBJ triangle mesh in the volume's physical frame (its "
+                      "file's origin and spacing, LPS after reorienting: scanner "
+                      "coordinates); repeatable (8)" },
     { "mesh-color", "COLOR", "color of the last --mesh (name, #rrggbb or R,G,B; white)" },
     { "geometry-opacity", "A", "opacity of the --atoms and --mesh surfaces (default 1)" },
     { NULL, NULL, NULL },
