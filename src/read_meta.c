@@ -340,7 +340,7 @@ int vw__read_meta(const vw__src *src, vw_volume **out)
     if (!st) {
         memcpy((*out)->spacing, h.spacing, sizeof h.spacing);
         /* ITK's physical space is LPS, with or without a TransformMatrix */
-        for (int a = 0; a < 3 && a < h.noffset && h.noffset <= 16; a++)
+        for (int a = 0; a < 3 && a < h.noffset; a++)
             (*out)->origin[a] = isfinite(h.offset[a]) ? h.offset[a] : 0;
         patient_frame(&h, *out);
     }

@@ -65,17 +65,7 @@ static size_t red_centroid(const char *png, double *mean_u)
 
 static size_t red_pixels(const char *png)
 {
-    vw_ctx *ctx = tu_ctx_new();
-    vw_image *img = NULL;
-    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
-    assert_int_equal(img->channels, 3);
-    size_t red = 0;
-    const uint8_t *p = img->data;
-    for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
-        red += p[3 * i] > p[3 * i + 1] + 40;
-    vw_image_free(img);
-    tu_ctx_done(ctx);
-    return red;
+    return tm_red_pixels(png);
 }
 
 /* A mesh merged: the cache of prep renders as the volume file does (the

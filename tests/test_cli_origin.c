@@ -85,21 +85,6 @@ static int setup(void **state)
     return 0;
 }
 
-/* The red pixels of a PNG (a red mesh or overlay), their count. */
-static size_t red_pixels(const char *png)
-{
-    vw_ctx *ctx = tu_ctx_new();
-    vw_image *img = NULL;
-    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
-    size_t red = 0;
-    const uint8_t *p = img->data;
-    for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
-        red += p[3 * i] > p[3 * i + 1] + 40;
-    vw_image_free(img);
-    tu_ctx_done(ctx);
-    return red;
-}
-
 static void run_ok(const char *fmt, ...)
 {
     char cmd[4096];
@@ -141,7 +126,7 @@ static void test_mesh_in_scanner_coordinates(void **state)
                renderers[r], ref);
         run_ok("render '%s' --mesh '%s' %s --renderer %s -o '%s'", ras, ball_scanner, opts,
                renderers[r], got);
-        size_t nref = red_pixels(ref), ngot = red_pixels(got);
+        size_t nref = tm_red_pixels(ref), ngot = tm_red_pixels(got);
         print_message("%s: %zu red pixels over the volume at 0, %zu in scanner coordinates\n",
                       renderers[r], nref, ngot);
         assert_true(nref > 200);
@@ -149,7 +134,7 @@ static void test_mesh_in_scanner_coordinates(void **state)
         run_ok("compare '%s' '%s' --min-psnr 40", ref, got);
         run_ok("render '%s' --mesh '%s' %s --renderer %s -o '%s'", ras, ball0, opts,
                renderers[r], got);
-        assert_int_equal(red_pixels(got), 0);
+        assert_int_equal(tm_red_pixels(got), 0);
     }
 }
 
@@ -164,12 +149,12 @@ static void test_overlay_by_origins(void **state)
     snprintf(got, sizeof got, "%s", tu_tmp("ogot.png"));
     run_ok("render '%s' --overlay '%s' %s -o '%s'", shells, sphere, opts, ref);
     run_ok("render '%s' --overlay '%s' %s -o '%s'", ras, over, opts, got);
-    assert_true(red_pixels(ref) > 200);
+    assert_true(tm_red_pixels(ref) > 200);
     run_ok("compare '%s' '%s' --max-rmse 0", ref, got);
     /* --overlay-origin still overrides the file's */
     run_ok("render '%s' --overlay '%s' %s --overlay-origin 0,0,0 -o '%s'", ras, over, opts,
            got);
-    assert_int_equal(red_pixels(got), 0);
+    assert_int_equal(tm_red_pixels(got), 0);
 }
 
 int main(void)

@@ -87,6 +87,36 @@ static void test_header_size_and_2d(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Offset (or its synonyms Origin, Position) is voxel 0's position in ITK's
+ * LPS, with or without a frame; reordering moves it to the new voxel 0. */
+static void test_offset(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    unsigned char d[24] = { 0 };
+    tr_write2(tu_tmp("off.mha"), "NDims = 3\nDimSize = 2 3 4\nOffset = 1.5 -2 3\n"
+              "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n", d, 24);
+    vw_volume *v = tr_read(ctx, tu_tmp("off.mha"), NULL);
+    assert_string_equal(v->orient.axes, "");
+    assert_true(v->origin[0] == 1.5 && v->origin[1] == -2 && v->origin[2] == 3);
+    vw_volume_free(v);
+    /* ITK's "RAS" is LPI in voxwarp's letters: z reverses, voxel 0 is
+     * stored slice 3, 3 slices of 0.5 below */
+    tr_write2(tu_tmp("off2.mha"), "NDims = 3\nDimSize = 2 3 4\nOrigin = 1.5 -2 3\n"
+              "ElementSpacing = 1 1 0.5\nAnatomicalOrientation = RAS\n"
+              "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n", d, 24);
+    v = tr_read(ctx, tu_tmp("off2.mha"), NULL);
+    assert_string_equal(v->orient.stored, "LPI");
+    assert_true(v->origin[0] == 1.5 && v->origin[1] == -2 && v->origin[2] == 1.5);
+    vw_volume_free(v);
+    tr_write2(tu_tmp("off3.mha"), "NDims = 2\nDimSize = 4 6\nPosition = 5 6\n"
+              "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n", d, 24);
+    v = tr_read(ctx, tu_tmp("off3.mha"), NULL);
+    assert_true(v->origin[0] == 5 && v->origin[1] == 6 && v->origin[2] == 0);
+    vw_volume_free(v);
+    vw_ctx_free(ctx);
+}
+
 static void bad_mha(const char *hdr, size_t data, int status, const char *what)
 {
     unsigned char *buf = calloc(1, data + 1);
@@ -175,6 +205,7 @@ int main(void)
         cmocka_unit_test(test_every_type_both_orders),
         cmocka_unit_test(test_data_file_confined),
         cmocka_unit_test(test_header_size_and_2d),
+        cmocka_unit_test(test_offset),
         cmocka_unit_test(test_bad_headers),
         cmocka_unit_test(test_bad_spacing),
         cmocka_unit_test(test_missing_data_file_and_corrupt_zlib),

@@ -127,4 +127,20 @@ static inline vw_image *tm_render(vw_ctx *ctx, const vw_classified *cv, double a
     return img;
 }
 
+/* The red pixels of an RGB PNG (a red mesh or overlay), their count. */
+static inline size_t tm_red_pixels(const char *png)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = NULL;
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    assert_int_equal(img->channels, 3);
+    size_t red = 0;
+    const uint8_t *p = img->data;
+    for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++)
+        red += p[3 * i] > p[3 * i + 1] + 40;
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+    return red;
+}
+
 #endif
