@@ -3,6 +3,9 @@
  *
  *   swcheck validate [opts] VOLUME   PSNR of shear-warp vs the ray caster
  *                                    over N view directions
+ *   swcheck reference [opts] VOLUME  PSNR of shear-warp and of the ray
+ *                                    caster (both at their defaults)
+ *                                    against a converged ray caster
  *   swcheck rotate   [opts] VOLUME   11 frames 1 degree apart about the
  *                                    principal-axis switch (40..50 for
  *                                    cubic voxels): frame-to-frame RMSE
@@ -11,11 +14,13 @@
  *
  * VOLUME is a file the library reads, "raw:X,Y,Z:TYPE[:little|big][:OFF]
  * :PATH", "ml:N" (an N^3 Marschner-Lobb volume, made here) or
- * "phantom:KIND:N" (vw_phantom; values 0..1 map to 0..255).  The volume is mapped
+ * "phantom:KIND:N" (vw_phantom; values 0..1 map to 0..255), or a .vwc cache
+ * made by `voxwarp prep` (classified as the tool does: presets, up axis).  The volume is mapped
  * to 8 bits through a window (default its 1st..99.5th percentile, or
  * --window LO,HI), then classified as the benchmark does: opacity = value
  * ramp x gradient-magnitude ramp (central differences / 2, 8-bit units per
- * voxel), color = diffuse shading with the gradient as normal.  On an
+ * voxel), color = diffuse shading with the gradient as normal (a cache is
+ * used as it is).  On an
  * error it prints one line and exits 1 (a script tool, not library code). */
 #include <math.h>
 #include <stdio.h>
@@ -42,11 +47,15 @@ typedef struct args {
     int color;
     int size, views, threads;
     double elevation, zoom, early, min_op;
-    int up;
+    int up, up_sign;
+    double bg;          /* background gray level, 0..1 */
     int bicubic;
     int ss;             /* --supersample: 0 automatic */
     int refdiv;         /* --fine-ref N: also compare with a ray caster at step / N */
     double az_offset;   /* --az-offset D: rotate's frames start D degrees later */
+    double ref_step;    /* reference: the converged ray caster's step (0.25) */
+    int ref_rays;       /* and its rays per pixel along each image axis (4) */
+    int check_ref;      /* reference: also the reference at half the step, twice the rays */
     const char *save;
 } args;
 
@@ -229,6 +238,23 @@ static vw_classified *classify(vw_ctx *ctx, const args *a, size_t *nonzero)
     return cv;
 }
 
+/* A classified volume from a cache made by `voxwarp prep` (its preset,
+ * window and shading exactly as the tool makes them); the view's up axis
+ * is the one the cache records, the one its shading was made for. */
+static vw_classified *load_cache(vw_ctx *ctx, args *a)
+{
+    vw_classified *cv;
+    char params[1024];
+    if (vw_cache_read(ctx, &cv, a->input, params, sizeof params) != VW_OK)
+        die("reading the cache", ctx);
+    if (strncmp(params, "up=", 3) == 0 && (params[3] == '+' || params[3] == '-') &&
+        params[4] >= 'x' && params[4] <= 'z') {
+        a->up_sign = params[3] == '+' ? 1 : -1;
+        a->up = params[4] - 'x';
+    }
+    return cv;
+}
+
 static vw_image *new_image(vw_ctx *ctx, const vw_view *v, int color)
 {
     vw_image *img;
@@ -243,6 +269,7 @@ static void base_view(const args *a, vw_view *v)
     v->width = v->height = a->size;
     v->zoom = a->zoom;
     v->up_axis = a->up;
+    v->up_sign = a->up_sign;
     v->elevation = a->elevation;
 }
 
@@ -252,7 +279,7 @@ static void base_opts(const args *a, vw_render_opts *o)
     o->early_termination = a->early;
     o->min_opacity = a->min_op;
     o->threads = a->threads;
-    o->background[0] = o->background[1] = o->background[2] = 0.1;
+    o->background[0] = o->background[1] = o->background[2] = a->bg;
 }
 
 static int cmp_double(const void *x, const void *y)
@@ -277,6 +304,27 @@ static void save_png(vw_ctx *ctx, const args *a, const char *tag, const vw_image
         die("writing a PNG", ctx);
 }
 
+/* The shear-warp factorization of view v of cv. */
+static vw_factor factor(vw_ctx *ctx, const vw_view *v, const vw_classified *cv)
+{
+    double M[3][4];
+    vw_factor f;
+    if (vw_view_matrix(ctx, M, v, cv->dim, cv->spacing) != VW_OK ||
+        vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
+        die("factoring", ctx);
+    return f;
+}
+
+/* View n of `views` directions spread evenly over the sphere (a Fibonacci
+ * lattice), as azimuth and elevation about the view's up axis. */
+static void fib_view(vw_view *v, int n, int views)
+{
+    double z = 1 - (2.0 * n + 1) / views, r = sqrt(1 - z * z);
+    double phi = n * M_PI * (3 - sqrt(5.0));
+    v->azimuth = fmod(phi * 180 / M_PI, 360);
+    v->elevation = atan2(z, r) * 180 / M_PI;
+}
+
 /* Both renderers over `views` directions spread evenly over the sphere
  * (a Fibonacci lattice): PSNR median, worst and the worst view. */
 static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
@@ -291,19 +339,11 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
     double *pf[2] = { malloc(sizeof(double) * a->views), malloc(sizeof(double) * a->views) };
     double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
     for (int n = 0; n < a->views; n++) {
-        double z = 1 - (2.0 * n + 1) / a->views, r = sqrt(1 - z * z);
-        double phi = n * M_PI * (3 - sqrt(5.0));
-        v.azimuth = fmod(phi * 180 / M_PI, 360);
-        v.elevation = atan2(z, r) * 180 / M_PI;
+        fib_view(&v, n, a->views);
         if (vw_shearwarp_render(sw, sa, &v, &o) != VW_OK)
             die("shear-warp", ctx);
         /* the ray caster samples at the sheared slice spacing */
-        double M[3][4];
-        vw_factor f;
-        if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
-            vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
-            die("factoring", ctx);
-        o.step = f.sample_length / l0;
+        o.step = factor(ctx, &v, cv).sample_length / l0;
         if (vw_raycast(ctx, ra, cv, &v, &o) != VW_OK)
             die("ray caster", ctx);
         vw_image_diff d;
@@ -351,21 +391,154 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
     vw_image_free(ra);
 }
 
+/* PSNR of a against b (both the view's size and channels). */
+static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
+{
+    vw_image_diff d;
+    if (vw_image_compare(ctx, &d, a, b, 0) != VW_OK)
+        die("compare", ctx);
+    return d.psnr;
+}
+
+static double minimum(const double *v, int n, int *at)
+{
+    int k = 0;
+    for (int i = 1; i < n; i++)
+        if (v[i] < v[k])
+            k = i;
+    if (at)
+        *at = k;
+    return v[k];
+}
+
+/* Bins of the sheared sample spacing L / L0 (1 along an axis, up to
+ * sqrt(3) for cubic voxels at the diagonal, more for anisotropic ones):
+ * where shear-warp's one sample per slice is sparsest. */
+static const double spacing_bins[] = { 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1e9 };
+#define NBINS (int)(sizeof spacing_bins / sizeof spacing_bins[0] - 1)
+
+/* Over `views` directions (the Fibonacci lattice of validate): shear-warp
+ * at its defaults (a) and the ray caster at its defaults, step 1 and one
+ * ray per pixel (b), each against a converged reference, the ray caster
+ * at --ref-step with --ref-rays x --ref-rays rays per pixel; and (c)
+ * shear-warp against (b).  The gap a - b per view says how much further
+ * from the converged image shear-warp is than the ray caster. */
+static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
+{
+    vw_view v;
+    base_view(a, &v);
+    vw_render_opts o;
+    base_opts(a, &o);
+    vw_render_opts ro = o;
+    ro.step = a->ref_step;
+    ro.rays_per_pixel = a->ref_rays;
+    vw_image *si = new_image(ctx, &v, cv->color), *ri = new_image(ctx, &v, cv->color);
+    vw_image *fi = new_image(ctx, &v, cv->color), *ci = new_image(ctx, &v, cv->color);
+    int nv = a->views;
+    double *val[6];
+    for (int k = 0; k < 6; k++)
+        val[k] = malloc(sizeof(double) * nv);
+    double *sa = val[0], *rb = val[1], *sc = val[2], *gap = val[3], *cs = val[4], *cr = val[5];
+    double *ratio = malloc(sizeof(double) * nv), l0 = fmin(cv->spacing[0],
+                                                            fmin(cv->spacing[1], cv->spacing[2]));
+    double t[3] = { 0, 0, 0 };
+    printf("reference step %g rays %dx%d | default ray caster step %g rays 1 | size %d | "
+           "early %g min_opacity %g\n", ro.step, ro.rays_per_pixel, ro.rays_per_pixel, o.step,
+           a->size, o.early_termination, o.min_opacity);
+    for (int n = 0; n < nv; n++) {
+        fib_view(&v, n, nv);
+        ratio[n] = factor(ctx, &v, cv).sample_length / l0;
+        double t0 = now_ms();
+        if (vw_shearwarp_render(sw, si, &v, &o) != VW_OK)
+            die("shear-warp", ctx);
+        double t1 = now_ms();
+        if (vw_raycast(ctx, ri, cv, &v, &o) != VW_OK)
+            die("ray caster", ctx);
+        double t2 = now_ms();
+        if (vw_raycast(ctx, fi, cv, &v, &ro) != VW_OK)
+            die("reference ray caster", ctx);
+        t[0] += t1 - t0;
+        t[1] += t2 - t1;
+        t[2] += now_ms() - t2;
+        sa[n] = psnr(ctx, si, fi);
+        rb[n] = psnr(ctx, ri, fi);
+        sc[n] = psnr(ctx, si, ri);
+        gap[n] = sa[n] - rb[n];
+        if (a->check_ref) {
+            /* is the reference converged: half its step, twice its rays */
+            vw_render_opts co = ro;
+            co.step = ro.step / 2;
+            if (vw_raycast(ctx, ci, cv, &v, &co) != VW_OK)
+                die("finer reference", ctx);
+            cs[n] = psnr(ctx, fi, ci);
+            co = ro;
+            co.rays_per_pixel = 2 * ro.rays_per_pixel;
+            if (vw_raycast(ctx, ci, cv, &v, &co) != VW_OK)
+                die("finer reference", ctx);
+            cr[n] = psnr(ctx, fi, ci);
+        }
+        printf("view %d az %.1f el %.1f spacing %.3f sw_ref %.2f rc_ref %.2f sw_rc %.2f "
+               "gap %.2f", n, v.azimuth, v.elevation, ratio[n], sa[n], rb[n], sc[n], gap[n]);
+        if (a->check_ref)
+            printf(" ref_vs_half_step %.2f ref_vs_double_rays %.2f", cs[n], cr[n]);
+        printf("\n");
+        if (n == 0 || gap[n] < minimum(gap, n, NULL)) {
+            save_png(ctx, a, "gap_sw", si);
+            save_png(ctx, a, "gap_rc", ri);
+            save_png(ctx, a, "gap_ref", fi);
+        }
+    }
+    /* per bin of L / L0: views, median gap and worst gap */
+    printf("gap_by_spacing");
+    double *g = malloc(sizeof(double) * nv);
+    for (int b = 0; b < NBINS; b++) {
+        int m = 0;
+        for (int n = 0; n < nv; n++)
+            if (ratio[n] >= spacing_bins[b] && ratio[n] < spacing_bins[b + 1])
+                g[m++] = gap[n];
+        if (m)
+            printf(" [%g,%g):%d:%.2f:%.2f", spacing_bins[b],
+                   fmin(spacing_bins[b + 1], 9), m, median(g, m), minimum(g, m, NULL));
+    }
+    printf("\n");
+    free(g);
+    int wg, ws;
+    double wgap = minimum(gap, nv, &wg), wsa = minimum(sa, nv, &ws);
+    double waz[2], wel[2];
+    fib_view(&v, wg, nv);
+    waz[0] = v.azimuth, wel[0] = v.elevation;
+    fib_view(&v, ws, nv);
+    waz[1] = v.azimuth, wel[1] = v.elevation;
+    double wrb = minimum(rb, nv, NULL), wsc = minimum(sc, nv, NULL);
+    printf("summary views %d sw_ref %.2f %.2f rc_ref %.2f %.2f sw_rc %.2f %.2f "
+           "gap %.2f %.2f gap_view %.1f %.1f sw_ref_view %.1f %.1f ms %.1f %.1f %.1f\n", nv,
+           median(sa, nv), wsa, median(rb, nv), wrb, median(sc, nv), wsc, median(gap, nv),
+           wgap, waz[0], wel[0], waz[1], wel[1], t[0] / nv, t[1] / nv, t[2] / nv);
+    if (a->check_ref) {
+        double wcs = minimum(cs, nv, NULL), wcr = minimum(cr, nv, NULL);
+        printf("converged views %d half_step %.2f %.2f double_rays %.2f %.2f\n", nv,
+               median(cs, nv), wcs, median(cr, nv), wcr);
+    }
+    for (int k = 0; k < 6; k++)
+        free(val[k]);
+    free(ratio);
+    vw_image_free(si);
+    vw_image_free(ri);
+    vw_image_free(fi);
+    vw_image_free(ci);
+}
+
 /* The azimuth in [0, 90) where the principal axis changes during a
  * rotation about the up axis (45 degrees for cubic voxels), to 1/8 degree. */
 static double find_switch(vw_ctx *ctx, vw_view v, const vw_classified *cv)
 {
     int prev = -1;
     for (double az = 0; az < 90; az += 0.125) {
-        double M[3][4];
-        vw_factor f;
         v.azimuth = az;
-        if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
-            vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
-            die("factoring", ctx);
-        if (prev >= 0 && f.axis != prev)
+        int axis = factor(ctx, &v, cv).axis;
+        if (prev >= 0 && axis != prev)
             return az;
-        prev = f.axis;
+        prev = axis;
     }
     return 45;
 }
@@ -387,12 +560,7 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
     double az0 = floor(find_switch(ctx, v, cv)) - 5 + a->az_offset;
     for (int n = 0; n <= 10; n++) {
         v.azimuth = az0 + n;
-        double M[3][4];
-        vw_factor f;
-        if (vw_view_matrix(ctx, M, &v, cv->dim, cv->spacing) != VW_OK ||
-            vw_factor_view(ctx, &f, M, cv->dim, cv->spacing) != VW_OK)
-            die("factoring", ctx);
-        o.step = f.sample_length / l0;
+        o.step = factor(ctx, &v, cv).sample_length / l0;
         vw_image *s = img[0][n & 1], *r = img[1][n & 1];
         if (vw_shearwarp_render(sw, s, &v, &o) != VW_OK || vw_raycast(ctx, r, cv, &v, &o) != VW_OK)
             die("rendering", ctx);
@@ -463,7 +631,7 @@ static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_she
 static void usage(void)
 {
     fprintf(stderr,
-            "usage: swcheck validate|rotate|time [options] VOLUME\n"
+            "usage: swcheck validate|reference|rotate|time [options] VOLUME\n"
             "  --ramp V:A,...  --gradient-ramp G:A,...  (8-bit value units; 0:0,24:1 / "
             "0:0,5:0,20:1)\n"
             "  --window LO,HI  --spacing X,Y,Z  --color gray|rgb  --size N (256)\n"
@@ -472,7 +640,10 @@ static void usage(void)
             "  --bicubic  --supersample N (0 = automatic, 1 = off)\n"
             "  --fine-ref N (validate: both renderers against a ray caster at step / N)\n"
             "  --az-offset D (rotate: start D degrees later, e.g. 0.5 to miss 45)\n"
-            "  --save PREFIX (PNG of the worst view / view 0)\n");
+            "  --ref-step S (reference: 0.25)  --ref-rays N (reference: 4, N x N per pixel)\n"
+            "  --check-ref (reference: also the reference at half the step, twice the rays)\n"
+            "  reference defaults: --early 1 --min-opacity 0, black background\n"
+            "  --save PREFIX (PNG of the worst view / view 0 / the largest gap)\n");
     exit(2);
 }
 
@@ -486,17 +657,32 @@ int main(int argc, char **argv)
     a.elevation = 20;
     a.zoom = 1;
     a.up = 2;
+    a.up_sign = 1;
     a.early = 0.95;
     a.min_op = 0.05;
+    a.bg = 0.1;
+    a.ref_step = 0.25;
+    a.ref_rays = 4;
     parse_ramp(&a.vr, "0:0,24:1");
     parse_ramp(&a.gr, "0:0,5:0,20:1");
     if (argc < 3)
         usage();
     a.mode = argv[1];
+    if (!strcmp(a.mode, "reference")) {
+        /* the renderers' own defaults (and voxwarp's): exact thresholds,
+         * a black background */
+        a.early = 1;
+        a.min_op = 0;
+        a.bg = 0;
+    }
     for (int i = 2; i < argc; i++) {
         const char *o = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(o, "--bicubic") == 0) {
             a.bicubic = 1;
+            continue;
+        }
+        if (strcmp(o, "--check-ref") == 0) {
+            a.check_ref = 1;
             continue;
         }
         if (strncmp(o, "--", 2) != 0) {
@@ -539,6 +725,10 @@ int main(int argc, char **argv)
             a.az_offset = atof(val);
         else if (!strcmp(o, "--fine-ref"))
             a.refdiv = atoi(val);
+        else if (!strcmp(o, "--ref-step"))
+            a.ref_step = atof(val);
+        else if (!strcmp(o, "--ref-rays"))
+            a.ref_rays = atoi(val);
         else if (!strcmp(o, "--save"))
             a.save = val;
         else
@@ -552,7 +742,7 @@ int main(int argc, char **argv)
     vw_ctx_set_warning_handler(ctx, NULL, NULL);
     size_t nz;
     double t0 = now_ms();
-    vw_classified *cv = classify(ctx, &a, &nz);
+    vw_classified *cv = vw_cache_probe(a.input) ? load_cache(ctx, &a) : classify(ctx, &a, &nz);
     double t1 = now_ms();
     vw_rle *rle;
     if (vw_rle_build(ctx, &rle, cv, a.min_op) != VW_OK)
@@ -573,9 +763,10 @@ int main(int argc, char **argv)
            a.input, cv->dim[0], cv->dim[1], cv->dim[2], cv->spacing[0], cv->spacing[1],
            cv->spacing[2], cv->color, vw_rle_voxels(rle),
            vw_rle_voxels(rle) ? bytes / 3.0 / vw_rle_voxels(rle) : 0.0, t1 - t0, t2 - t1);
-    (void)nz;
     if (!strcmp(a.mode, "validate"))
         run_validate(ctx, &a, cv, sw);
+    else if (!strcmp(a.mode, "reference"))
+        run_reference(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "rotate"))
         run_rotate(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "time"))
