@@ -17,7 +17,10 @@
 #
 # 2. Against a converged reference (--only reference): each volume
 #    classified by `voxwarp prep` with its preset (density maps:
-#    density-iso; MRI: mri-head; CT: ct-skin-bone), and over the same 64
+#    density-iso; MRI: mri-head; CT: ct-skin-bone; the density maps are
+#    1C3W_10 and EMD-3001 and the map computed from the atomic model 1orc
+#    at 0.5 A per voxel, tests/data/model; 5i55_tiny, 6 x 8 x 10 voxels, is
+#    too small to say anything), and over the same 64
 #    views (a) shear-warp and (b) the ray caster, both at their defaults
 #    (automatic supersampling; step 1, one ray per pixel; thresholds 1 and
 #    0, black background, as `voxwarp render`), each against a converged
@@ -123,6 +126,7 @@ fi
 refs=(
     "1C3W_10|1C3W_10.mrc|--preset density-iso"
     "EMD-3001|EMD-3001.map|--preset density-iso"
+    "1orc-model|model/1orc_map.ccp4|--preset density-iso"
     "brainsmall|brainsmall.den|--preset mri-head --spacing 1,1,1.3"
     "ch2|ch2.nii.gz|--preset mri-head"
     "lung1|lung1_image.nrrd|--preset ct-skin-bone"
