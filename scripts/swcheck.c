@@ -56,6 +56,7 @@ typedef struct args {
     double ref_step;    /* reference: the converged ray caster's step (0.25) */
     int ref_rays;       /* and its rays per pixel along each image axis (4) */
     int check_ref;      /* reference: also the reference at half the step, twice the rays */
+    int ss_extra;       /* reference: also shear-warp with N x N supersampling forced (2) */
     const char *save;
 } args;
 
@@ -423,7 +424,8 @@ static const double spacing_bins[] = { 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1e9 };
  * at --ref-step with --ref-rays x --ref-rays rays per pixel; and (c)
  * shear-warp against (b).  The gap a - b per view says how much further
  * from the converged image shear-warp is than the ray caster. */
-static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
+static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw,
+                          vw_shearwarp *sw2)
 {
     vw_view v;
     base_view(a, &v);
@@ -435,10 +437,11 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
     vw_image *si = new_image(ctx, &v, cv->color), *ri = new_image(ctx, &v, cv->color);
     vw_image *fi = new_image(ctx, &v, cv->color), *ci = new_image(ctx, &v, cv->color);
     int nv = a->views;
-    double *val[6];
-    for (int k = 0; k < 6; k++)
+    double *val[8];
+    for (int k = 0; k < 8; k++)
         val[k] = malloc(sizeof(double) * nv);
     double *sa = val[0], *rb = val[1], *sc = val[2], *gap = val[3], *cs = val[4], *cr = val[5];
+    double *rs = val[6], *s2 = val[7];
     double *ratio = malloc(sizeof(double) * nv), l0 = fmin(cv->spacing[0],
                                                             fmin(cv->spacing[1], cv->spacing[2]));
     double t[3] = { 0, 0, 0 };
@@ -464,6 +467,18 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
         rb[n] = psnr(ctx, ri, fi);
         sc[n] = psnr(ctx, si, ri);
         gap[n] = sa[n] - rb[n];
+        /* the ray caster with shear-warp's sample spacing along the ray:
+         * what the sampling along the ray alone costs it */
+        vw_render_opts so = o;
+        so.step = ratio[n];
+        if (vw_raycast(ctx, ci, cv, &v, &so) != VW_OK)
+            die("ray caster", ctx);
+        rs[n] = psnr(ctx, ci, fi);
+        /* shear-warp with N x N intermediate pixels per voxel forced: what
+         * the in-slice resampling costs it */
+        if (vw_shearwarp_render(sw2, ci, &v, &o) != VW_OK)
+            die("shear-warp", ctx);
+        s2[n] = psnr(ctx, ci, fi);
         if (a->check_ref) {
             /* is the reference converged: half its step, twice its rays */
             vw_render_opts co = ro;
@@ -478,7 +493,8 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
             cr[n] = psnr(ctx, fi, ci);
         }
         printf("view %d az %.1f el %.1f spacing %.3f sw_ref %.2f rc_ref %.2f sw_rc %.2f "
-               "gap %.2f", n, v.azimuth, v.elevation, ratio[n], sa[n], rb[n], sc[n], gap[n]);
+               "gap %.2f rcs_ref %.2f sw%d_ref %.2f", n, v.azimuth, v.elevation, ratio[n], sa[n],
+               rb[n], sc[n], gap[n], rs[n], a->ss_extra, s2[n]);
         if (a->check_ref)
             printf(" ref_vs_half_step %.2f ref_vs_double_rays %.2f", cs[n], cr[n]);
         printf("\n");
@@ -489,18 +505,24 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
         }
     }
     /* per bin of L / L0: views, median gap and worst gap */
+    /* per bin of L / L0: views, the gap's median and worst, and the median
+     * of what sampling at L costs the ray caster (rcs_ref - rc_ref): the
+     * part of the gap that more samples along the ray could recover */
     printf("gap_by_spacing");
-    double *g = malloc(sizeof(double) * nv);
+    double *g = malloc(sizeof(double) * nv), *h = malloc(sizeof(double) * nv);
     for (int b = 0; b < NBINS; b++) {
         int m = 0;
         for (int n = 0; n < nv; n++)
-            if (ratio[n] >= spacing_bins[b] && ratio[n] < spacing_bins[b + 1])
+            if (ratio[n] >= spacing_bins[b] && ratio[n] < spacing_bins[b + 1]) {
+                h[m] = rs[n] - rb[n];
                 g[m++] = gap[n];
+            }
         if (m)
-            printf(" [%g,%g):%d:%.2f:%.2f", spacing_bins[b],
-                   fmin(spacing_bins[b + 1], 9), m, median(g, m), minimum(g, m, NULL));
+            printf(" [%g,%g):%d:%.2f:%.2f:%.2f", spacing_bins[b], fmin(spacing_bins[b + 1], 9),
+                   m, median(g, m), minimum(g, m, NULL), median(h, m));
     }
     printf("\n");
+    free(h);
     free(g);
     int wg, ws;
     double wgap = minimum(gap, nv, &wg), wsa = minimum(sa, nv, &ws);
@@ -509,17 +531,20 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
     waz[0] = v.azimuth, wel[0] = v.elevation;
     fib_view(&v, ws, nv);
     waz[1] = v.azimuth, wel[1] = v.elevation;
-    double wrb = minimum(rb, nv, NULL), wsc = minimum(sc, nv, NULL);
+    double wrb = minimum(rb, nv, NULL), wsc = minimum(sc, nv, NULL), wrs = minimum(rs, nv, NULL);
+    double ws2 = minimum(s2, nv, NULL);
     printf("summary views %d sw_ref %.2f %.2f rc_ref %.2f %.2f sw_rc %.2f %.2f "
-           "gap %.2f %.2f gap_view %.1f %.1f sw_ref_view %.1f %.1f ms %.1f %.1f %.1f\n", nv,
-           median(sa, nv), wsa, median(rb, nv), wrb, median(sc, nv), wsc, median(gap, nv),
-           wgap, waz[0], wel[0], waz[1], wel[1], t[0] / nv, t[1] / nv, t[2] / nv);
+           "gap %.2f %.2f gap_view %.1f %.1f sw_ref_view %.1f %.1f ms %.1f %.1f %.1f "
+           "rcs_ref %.2f %.2f sw%d_ref %.2f %.2f\n", nv, median(sa, nv), wsa, median(rb, nv),
+           wrb, median(sc, nv), wsc, median(gap, nv), wgap, waz[0], wel[0], waz[1], wel[1],
+           t[0] / nv, t[1] / nv, t[2] / nv, median(rs, nv), wrs, a->ss_extra, median(s2, nv),
+           ws2);
     if (a->check_ref) {
         double wcs = minimum(cs, nv, NULL), wcr = minimum(cr, nv, NULL);
         printf("converged views %d half_step %.2f %.2f double_rays %.2f %.2f\n", nv,
                median(cs, nv), wcs, median(cr, nv), wcr);
     }
-    for (int k = 0; k < 6; k++)
+    for (int k = 0; k < 8; k++)
         free(val[k]);
     free(ratio);
     vw_image_free(si);
@@ -642,6 +667,7 @@ static void usage(void)
             "  --az-offset D (rotate: start D degrees later, e.g. 0.5 to miss 45)\n"
             "  --ref-step S (reference: 0.25)  --ref-rays N (reference: 4, N x N per pixel)\n"
             "  --check-ref (reference: also the reference at half the step, twice the rays)\n"
+            "  --also-supersample N (reference: also shear-warp at N x N forced; 2)\n"
             "  reference defaults: --early 1 --min-opacity 0, black background\n"
             "  --save PREFIX (PNG of the worst view / view 0 / the largest gap)\n");
     exit(2);
@@ -663,6 +689,7 @@ int main(int argc, char **argv)
     a.bg = 0.1;
     a.ref_step = 0.25;
     a.ref_rays = 4;
+    a.ss_extra = 2;
     parse_ramp(&a.vr, "0:0,24:1");
     parse_ramp(&a.gr, "0:0,5:0,20:1");
     if (argc < 3)
@@ -729,6 +756,8 @@ int main(int argc, char **argv)
             a.ref_step = atof(val);
         else if (!strcmp(o, "--ref-rays"))
             a.ref_rays = atoi(val);
+        else if (!strcmp(o, "--also-supersample"))
+            a.ss_extra = atoi(val);
         else if (!strcmp(o, "--save"))
             a.save = val;
         else
@@ -755,6 +784,11 @@ int main(int argc, char **argv)
         die("filter", ctx);
     if (vw_shearwarp_set_supersample(sw, a.ss) != VW_OK)
         die("supersample", ctx);
+    vw_shearwarp *sw2 = NULL;
+    if (!strcmp(a.mode, "reference") &&
+        (vw_shearwarp_new(ctx, &sw2, rle) != VW_OK ||
+         vw_shearwarp_set_supersample(sw2, a.ss_extra) != VW_OK))
+        die("renderer", ctx);
     size_t bytes = 0;
     for (int ax = 0; ax < 3; ax++)
         bytes += vw_rle_bytes(rle, ax);
@@ -766,7 +800,7 @@ int main(int argc, char **argv)
     if (!strcmp(a.mode, "validate"))
         run_validate(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "reference"))
-        run_reference(ctx, &a, cv, sw);
+        run_reference(ctx, &a, cv, sw, sw2);
     else if (!strcmp(a.mode, "rotate"))
         run_rotate(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "time"))
@@ -774,6 +808,7 @@ int main(int argc, char **argv)
     else
         usage();
     vw_shearwarp_free(sw);
+    vw_shearwarp_free(sw2);
     vw_rle_free(rle);
     vw_classified_free(cv);
     vw_ctx_free(ctx);

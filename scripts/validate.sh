@@ -18,19 +18,23 @@
 # 2. Against a converged reference (--only reference): each volume
 #    classified by `voxwarp prep` with its preset (density maps:
 #    density-iso; MRI: mri-head; CT: ct-skin-bone; the density maps are
-#    1C3W_10 and EMD-3001 and the map computed from the atomic model 1orc
-#    at 0.5 A per voxel, tests/data/model; 5i55_tiny, 6 x 8 x 10 voxels, is
-#    too small to say anything), and over the same 64
-#    views (a) shear-warp and (b) the ray caster, both at their defaults
-#    (automatic supersampling; step 1, one ray per pixel; thresholds 1 and
-#    0, black background, as `voxwarp render`), each against a converged
-#    reference, the ray caster at step 0.25 with 4 x 4 rays per pixel, and
-#    (c) shear-warp against (b).  gap = (a) - (b) per view: how much
-#    further from the converged image shear-warp is than the ray caster
-#    (negative: further).  Goals: gap median >= -1 dB and worst >= -2 dB
-#    per volume; (c) median >= 35 dB and worst >= 30 dB.  One volume is
-#    also rendered at half the reference's step and with twice its rays on
-#    16 views, to show that the reference has converged.
+#    1C3W_10, EMD-3001 and the map computed from the atomic model 1orc at
+#    0.5 A per voxel, tests/data/model; 5i55_tiny, 6 x 8 x 10 voxels, is
+#    too small to say anything), and over the same 64 views (a) shear-warp
+#    and (b) the ray caster, both at their defaults (automatic
+#    supersampling; step 1, one ray per pixel; thresholds 1 and 0, black
+#    background, as `voxwarp render`), each against a converged
+#    reference, the ray caster at step 0.25 with 4 x 4 rays per pixel;
+#    (c) shear-warp against (b); (d) the ray caster at shear-warp's sample
+#    spacing along the ray (L / L0: 1 to 1.73 for cubic voxels) against
+#    the reference, what that sampling alone costs; (e) shear-warp with
+#    2 x 2 supersampling forced against the reference, what the in-slice
+#    resampling costs.  gap = (a) - (b) per
+#    view: how much further from the converged image shear-warp is than
+#    the ray caster (negative: further).  Goals: gap median >= -1 dB and worst >= -2 dB
+#    per volume; (c) median >= 35 dB and worst >= 30 dB.  Two density maps
+#    are also rendered at half the reference's step and with twice its
+#    rays on 16 views, to show that the reference has converged.
 #
 #   bash scripts/validate.sh [--views N] [--size N] [--threads N] [--quick]
 #                            [--only agree|reference] [--out DIR]
@@ -131,10 +135,10 @@ refs=(
     "ch2|ch2.nii.gz|--preset mri-head"
     "lung1|lung1_image.nrrd|--preset ct-skin-bone"
 )
-rviews=$views check_views=16
+rviews=$views check_views=16 checks="1C3W_10 1orc-model"
 if [ "$quick" = 1 ]; then
     refs=("${refs[0]}" "${refs[1]}")
-    rviews=16 check_views=4
+    rviews=16 check_views=4 checks=1C3W_10
 fi
 mkdir -p "$out"
 tmp=$(mktemp -d)
@@ -143,8 +147,9 @@ echo
 echo "Against the converged reference (ray caster, step 0.25, 4 x 4 rays per pixel):" \
     "$rviews views, ${size:-160} x ${size:-160}, PSNR in dB, median / worst;" \
     "gap = (a) - (b), worst view in brackets (azimuth, elevation)"
-printf '%-11s %-13s %-13s %-13s %-28s %s\n' volume "(a) sw-ref" "(b) rc-ref" "(c) sw-rc" \
-    "gap (a)-(b) [worst view]" "ms per frame sw / rc / ref"
+printf '%-11s %-13s %-13s %-13s %-28s %-13s %-13s %s\n' volume "(a) sw-ref" "(b) rc-ref" \
+    "(c) sw-rc" "gap (a)-(b) [worst view]" "(d) rcL-ref" "(e) sw2-ref" \
+    "ms per frame sw / rc / ref"
 for c in "${refs[@]}"; do
     IFS='|' read -r name file opts <<<"$c"
     if ! vol=$(sample "$file"); then
@@ -158,22 +163,28 @@ for c in "${refs[@]}"; do
         "$tmp/$name.vwc" >"$out/$name.txt"
     awk -v name="$name" '$1 == "summary" {
         gap = sprintf("%5.2f / %5.2f [%s, %s]", $14, $15, $17, $18)
-        printf "%-11s %5.2f / %5.2f %5.2f / %5.2f %5.2f / %5.2f %-28s %s / %s / %s\n",
-            name, $5, $6, $8, $9, $11, $12, gap, $23, $24, $25 }' "$out/$name.txt"
+        printf "%-11s %5.2f / %5.2f %5.2f / %5.2f %5.2f / %5.2f %-28s %5.2f / %5.2f %5.2f / %5.2f",
+            name, $5, $6, $8, $9, $11, $12, gap, $27, $28, $30, $31
+        printf " %s / %s / %s\n", $23, $24, $25 }' "$out/$name.txt"
 done
 echo
-echo "gap by shear-warp's sample spacing along the ray, L / L0: [bin):views:median:worst"
+echo "gap by shear-warp's sample spacing along the ray, L / L0, [bin):views:median:worst of the" \
+    "gap:median of (d) - (b), what sampling at L costs the ray caster"
 for c in "${refs[@]}"; do
     IFS='|' read -r name file opts <<<"$c"
     [ -f "$out/$name.txt" ] || continue
     printf '%-11s %s\n' "$name" "$(grep '^gap_by_spacing' "$out/$name.txt" | cut -d' ' -f2-)"
 done
-# the reference converged: half its step, twice its rays (first volume)
-IFS='|' read -r name file opts <<<"${refs[0]}"
+# the reference converged: half its step, twice its rays (the density
+# maps, whose thin isosurfaces converge slowest)
 echo
-echo "$name: the reference against itself at half the step / with 8 x 8 rays," \
+echo "The reference against itself at half the step / with 8 x 8 rays per pixel," \
     "$check_views views (median / worst dB):"
-$B/swcheck reference --views "$check_views" --size "${size:-160}" --threads "$threads" \
-    --check-ref "$tmp/$name.vwc" >"$out/$name-converged.txt"
-awk '$1 == "converged" { printf "  step 0.125: %s / %s   8 x 8 rays: %s / %s\n", $5, $6, $8, $9 }' \
-    "$out/$name-converged.txt"
+for name in $checks; do
+    [ -f "$tmp/$name.vwc" ] || continue
+    $B/swcheck reference --views "$check_views" --size "${size:-160}" --threads "$threads" \
+        --check-ref "$tmp/$name.vwc" >"$out/$name-converged.txt"
+    awk -v name="$name" '$1 == "converged" {
+        printf "%-11s step 0.125: %s / %s   8 x 8 rays: %s / %s\n", name, $5, $6, $8, $9 }' \
+        "$out/$name-converged.txt"
+done
