@@ -437,11 +437,12 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
     vw_image *si = new_image(ctx, &v, cv->color), *ri = new_image(ctx, &v, cv->color);
     vw_image *fi = new_image(ctx, &v, cv->color), *ci = new_image(ctx, &v, cv->color);
     int nv = a->views;
-    double *val[8];
-    for (int k = 0; k < 8; k++)
+    double *val[11];
+    for (int k = 0; k < 11; k++)
         val[k] = malloc(sizeof(double) * nv);
     double *sa = val[0], *rb = val[1], *sc = val[2], *gap = val[3], *cs = val[4], *cr = val[5];
-    double *rs = val[6], *s2 = val[7];
+    double *rs = val[6], *s2 = val[7], *p1 = val[8], *sp1 = val[9], *rp1 = val[10];
+    vw_image *pi = new_image(ctx, &v, cv->color);
     double *ratio = malloc(sizeof(double) * nv), l0 = fmin(cv->spacing[0],
                                                             fmin(cv->spacing[1], cv->spacing[2]));
     double t[3] = { 0, 0, 0 };
@@ -479,6 +480,16 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
         if (vw_shearwarp_render(sw2, ci, &v, &o) != VW_OK)
             die("shear-warp", ctx);
         s2[n] = psnr(ctx, ci, fi);
+        /* the reference's step with one ray per pixel center: converged
+         * along the ray but point-sampled in the image, like both
+         * renderers; against it the sampling along the ray shows alone */
+        vw_render_opts po = ro;
+        po.rays_per_pixel = 1;
+        if (vw_raycast(ctx, pi, cv, &v, &po) != VW_OK)
+            die("ray caster", ctx);
+        p1[n] = psnr(ctx, pi, fi);
+        sp1[n] = psnr(ctx, si, pi);
+        rp1[n] = psnr(ctx, ri, pi);
         if (a->check_ref) {
             /* is the reference converged: half its step, twice its rays */
             vw_render_opts co = ro;
@@ -493,8 +504,9 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
             cr[n] = psnr(ctx, fi, ci);
         }
         printf("view %d az %.1f el %.1f spacing %.3f sw_ref %.2f rc_ref %.2f sw_rc %.2f "
-               "gap %.2f rcs_ref %.2f sw%d_ref %.2f", n, v.azimuth, v.elevation, ratio[n], sa[n],
-               rb[n], sc[n], gap[n], rs[n], a->ss_extra, s2[n]);
+               "gap %.2f rcs_ref %.2f sw%d_ref %.2f ref1_ref %.2f sw_ref1 %.2f rc_ref1 %.2f", n,
+               v.azimuth, v.elevation, ratio[n], sa[n], rb[n], sc[n], gap[n], rs[n], a->ss_extra,
+               s2[n], p1[n], sp1[n], rp1[n]);
         if (a->check_ref)
             printf(" ref_vs_half_step %.2f ref_vs_double_rays %.2f", cs[n], cr[n]);
         printf("\n");
@@ -532,20 +544,23 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
     fib_view(&v, ws, nv);
     waz[1] = v.azimuth, wel[1] = v.elevation;
     double wrb = minimum(rb, nv, NULL), wsc = minimum(sc, nv, NULL), wrs = minimum(rs, nv, NULL);
-    double ws2 = minimum(s2, nv, NULL);
+    double ws2 = minimum(s2, nv, NULL), wp1 = minimum(p1, nv, NULL);
+    double wsp1 = minimum(sp1, nv, NULL), wrp1 = minimum(rp1, nv, NULL);
     printf("summary views %d sw_ref %.2f %.2f rc_ref %.2f %.2f sw_rc %.2f %.2f "
            "gap %.2f %.2f gap_view %.1f %.1f sw_ref_view %.1f %.1f ms %.1f %.1f %.1f "
-           "rcs_ref %.2f %.2f sw%d_ref %.2f %.2f\n", nv, median(sa, nv), wsa, median(rb, nv),
+           "rcs_ref %.2f %.2f sw%d_ref %.2f %.2f ref1_ref %.2f %.2f sw_ref1 %.2f %.2f "
+           "rc_ref1 %.2f %.2f\n", nv, median(sa, nv), wsa, median(rb, nv),
            wrb, median(sc, nv), wsc, median(gap, nv), wgap, waz[0], wel[0], waz[1], wel[1],
            t[0] / nv, t[1] / nv, t[2] / nv, median(rs, nv), wrs, a->ss_extra, median(s2, nv),
-           ws2);
+           ws2, median(p1, nv), wp1, median(sp1, nv), wsp1, median(rp1, nv), wrp1);
     if (a->check_ref) {
         double wcs = minimum(cs, nv, NULL), wcr = minimum(cr, nv, NULL);
         printf("converged views %d half_step %.2f %.2f double_rays %.2f %.2f\n", nv,
                median(cs, nv), wcs, median(cr, nv), wcr);
     }
-    for (int k = 0; k < 8; k++)
+    for (int k = 0; k < 11; k++)
         free(val[k]);
+    vw_image_free(pi);
     free(ratio);
     vw_image_free(si);
     vw_image_free(ri);

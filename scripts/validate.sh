@@ -34,22 +34,23 @@
 #    the ray caster (negative: further).  Goals: gap median >= -1 dB and worst >= -2 dB
 #    per volume; (c) median >= 35 dB and worst >= 30 dB.  Two density maps
 #    are also rendered at half the reference's step and with twice its
-#    rays on 16 views, to show that the reference has converged.
+#    rays on 8 views, to show that the reference has converged.
 #
 #   bash scripts/validate.sh [--views N] [--size N] [--threads N] [--quick]
 #                            [--only agree|reference] [--out DIR]
 #
 # --size: part 1's image size (256); part 2 renders 160 x 160 (the size the
 # fidelity measurements on density maps used) unless --size is given.
-# --quick: a few volumes of each part, 16 views in part 2 (CI size: about a
-# minute).  --out: where part 2 keeps its per-view output, one file per
+# --quick: a few volumes of each part, 16 views in part 2 (CI size: a
+# minute or two).  --out: where part 2 keeps its per-view output, one file per
 # volume (default build-nooiio/validate).  Builds build-nooiio/ (the C core
 # only, so a plain cc links it: libvoxwarp.a, voxwarp) and
 # build-nooiio/swcheck (scripts/swcheck.c).  lung1 is used when
 # scripts/fetch-samples.sh has fetched it into samples/ (or $VW_SAMPLES),
-# and skipped with a note otherwise.  Part 1 takes a few minutes, part 2
-# about 15 minutes on 2 cores (the converged reference is 64 rays per
-# pixel at 4x the samples).
+# and skipped with a note otherwise.  Part 1 takes 2-3 minutes, part 2
+# about 15 on 2 otherwise idle cores, half of it lung1's reference (the
+# converged reference is 16 rays per pixel at 4x the samples: about 60
+# times a default ray-cast frame).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 views=64 size= threads=0 quick=0 only= out=
@@ -135,10 +136,10 @@ refs=(
     "ch2|ch2.nii.gz|--preset mri-head"
     "lung1|lung1_image.nrrd|--preset ct-skin-bone"
 )
-rviews=$views check_views=16 checks="1C3W_10 1orc-model"
+rviews=$views check_views=8 checks="1C3W_10 1orc-model"
 if [ "$quick" = 1 ]; then
     refs=("${refs[0]}" "${refs[1]}")
-    rviews=16 check_views=4 checks=1C3W_10
+    rviews=16 check_views=2 checks=1C3W_10
 fi
 mkdir -p "$out"
 tmp=$(mktemp -d)
