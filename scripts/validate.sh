@@ -47,8 +47,8 @@
 # only, so a plain cc links it: libvoxwarp.a, voxwarp) and
 # build-nooiio/swcheck (scripts/swcheck.c).  lung1 is used when
 # scripts/fetch-samples.sh has fetched it into samples/ (or $VW_SAMPLES),
-# and skipped with a note otherwise.  Part 1 takes 2-3 minutes, part 2
-# about 15 on 2 otherwise idle cores, half of it lung1's reference (the
+# and skipped with a note otherwise.  The whole script takes about 15
+# minutes on 2 otherwise idle cores, half of it lung1's reference (the
 # converged reference is 16 rays per pixel at 4x the samples: about 60
 # times a default ray-cast frame).
 set -euo pipefail
