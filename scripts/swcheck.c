@@ -516,7 +516,6 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
             save_png(ctx, a, "gap_ref", fi);
         }
     }
-    /* per bin of L / L0: views, median gap and worst gap */
     /* per bin of L / L0: views, the gap's median and worst, and the median
      * of what sampling at L costs the ray caster (rcs_ref - rc_ref): the
      * part of the gap that more samples along the ray could recover */
