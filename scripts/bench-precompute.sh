@@ -8,9 +8,10 @@ set -e
 reps=${1:-5}
 # libvoxwarp.a is C only: OpenImageIO is the plugin build/voxwarp-oiio.so,
 # loaded only if an OpenImageIO format is used (not here)
-cc -O2 -Iinclude scripts/bench-precompute.c build/libvoxwarp.a \
-    $(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -pthread \
-    -o build/bench-precompute
+# the link line of the build (build/config: libdeflate when the library uses it)
+libs=$(sed -n 's/.*LDLIBS=\(.*\) OIIO_CFLAGS=.*/\1/p' build/config 2>/dev/null)
+[ -n "$libs" ] || libs="$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -pthread"
+cc -O2 -Iinclude scripts/bench-precompute.c build/libvoxwarp.a $libs -o build/bench-precompute
 ch2=tests/data/ch2.nii.gz
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'); $(date -u +%Y-%m-%dT%H:%MZ)"
 for t in 0 1; do
