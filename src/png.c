@@ -16,6 +16,9 @@
 
 #include <libdeflate.h>
 #include <limits.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 #endif
 
 /* The default settings (level -1), chosen by measurement on rendered
@@ -122,15 +125,34 @@ static int put_chunk(png_glue *g, const char *type, const unsigned char *data, s
     unsigned char head[8], crc[4];
     put_be32(head, (uint32_t)n);
     memcpy(head + 4, type, 4);
-    uLong c = crc32(crc32(0L, Z_NULL, 0), head + 4, 4);
+    /* libdeflate's CRC (carry-less multiply where the CPU has it) */
+    uint32_t c = libdeflate_crc32(0, head + 4, 4);
     if (n)
-        c = crc32(c, data, (uInt)n);
-    put_be32(crc, (uint32_t)c);
+        c = libdeflate_crc32(c, data, n);
+    put_be32(crc, c);
     if (g->write(g->user, head, 8) || (n && g->write(g->user, data, n)) ||
         g->write(g->user, crc, 4))
         return vw__err(g->ctx, VW_ERR_IO, "%s %s: write failed", g->doing, g->name);
     return VW_OK;
 }
+
+#ifdef __SSE2__
+/* The Paeth predictor of 8 samples (0..255 in 16-bit lanes): a, unless b
+ * is strictly nearer, then c if strictly nearer than both (the spec's
+ * order on ties, as the scalar loop below). */
+static __m128i paeth8(__m128i a, __m128i b, __m128i c)
+{
+    __m128i z = _mm_setzero_si128();
+    __m128i p = _mm_sub_epi16(b, c), q = _mm_sub_epi16(a, c), s = _mm_add_epi16(p, q);
+    __m128i pa = _mm_max_epi16(p, _mm_sub_epi16(z, p));
+    __m128i pb = _mm_max_epi16(q, _mm_sub_epi16(z, q));
+    __m128i pc = _mm_max_epi16(s, _mm_sub_epi16(z, s));
+    __m128i m = _mm_cmplt_epi16(pb, pa);
+    __m128i best = _mm_or_si128(_mm_and_si128(m, b), _mm_andnot_si128(m, a));
+    m = _mm_cmplt_epi16(pc, _mm_min_epi16(pa, pb));
+    return _mm_or_si128(_mm_and_si128(m, c), _mm_andnot_si128(m, best));
+}
+#endif
 
 /* One row with the filter byte first: Paeth, except row 0 (no row above),
  * Sub, which is what Paeth reduces to there.  `up` and `cur` are the rows
@@ -150,6 +172,22 @@ static void filter_row(unsigned char *out, const unsigned char *cur, const unsig
     *out++ = 4;
     for (i = 0; i < bpp; i++)
         out[i] = (unsigned char)(cur[i] - up[i]);
+#ifdef __SSE2__
+    /* Encoding's predictions depend on the input bytes only (not on the
+     * outputs, as decoding's do): 16 at a time, in 16-bit lanes. */
+    for (; i + 16 <= n; i += 16) {
+        __m128i x = _mm_loadu_si128((const __m128i *)(cur + i));
+        __m128i a = _mm_loadu_si128((const __m128i *)(cur + i - bpp));
+        __m128i b = _mm_loadu_si128((const __m128i *)(up + i));
+        __m128i c = _mm_loadu_si128((const __m128i *)(up + i - bpp));
+        __m128i z = _mm_setzero_si128();
+        __m128i pred = _mm_packus_epi16(paeth8(_mm_unpacklo_epi8(a, z), _mm_unpacklo_epi8(b, z),
+                                               _mm_unpacklo_epi8(c, z)),
+                                        paeth8(_mm_unpackhi_epi8(a, z), _mm_unpackhi_epi8(b, z),
+                                               _mm_unpackhi_epi8(c, z)));
+        _mm_storeu_si128((__m128i *)(out + i), _mm_sub_epi8(x, pred));
+    }
+#endif
     while (i < n) {
         /* Rendered frames are mostly black: where this row and the one
          * above are zero from i - bpp to i + 7, the 8 outputs are zero. */
