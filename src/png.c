@@ -218,6 +218,104 @@ static void filter_row(unsigned char *out, const unsigned char *cur, const unsig
     }
 }
 
+/* The signature and IHDR. */
+static int put_head(png_glue *g, const vw_image *img)
+{
+    static const unsigned char sig[8] = { 137, 80, 78, 71, 13, 10, 26, 10 };
+    unsigned char ihdr[13];
+    put_be32(ihdr, (uint32_t)img->width);
+    put_be32(ihdr + 4, (uint32_t)img->height);
+    ihdr[8] = (unsigned char)img->depth;
+    ihdr[9] = (unsigned char)color_type[img->channels];
+    ihdr[10] = ihdr[11] = ihdr[12] = 0; /* deflate, adaptive filtering, no interlace */
+    if (g->write(g->user, sig, 8))
+        return vw__err(g->ctx, VW_ERR_IO, "%s %s: write failed", g->doing, g->name);
+    return put_chunk(g, "IHDR", ihdr, sizeof ihdr);
+}
+
+/* 8-bit gray: zlib's Z_RLE fed a band of filtered rows at a time (no copy
+ * of the whole image), its output in IDATs of up to PNG_RLE_OUT bytes (one
+ * for a 512^2 frame).  zlib writes a raw deflate stream and the zlib
+ * header and Adler-32 are put here: libdeflate's Adler-32 (SIMD) is
+ * several times faster than zlib's, and the bytes are the same. */
+#define PNG_RLE_BAND ((size_t)1 << 15)
+#define PNG_RLE_OUT ((size_t)1 << 16)
+
+static int write_png_rle(png_glue *g, const vw_image *img)
+{
+    vw_ctx *ctx = g->ctx;
+    size_t n = (size_t)img->width, h = (size_t)img->height;
+    size_t rows = PNG_RLE_BAND / (n + 1) ? PNG_RLE_BAND / (n + 1) : 1;
+    if (rows > h)
+        rows = h;
+    if (n + 1 > SIZE_MAX / rows)
+        return vw__err(ctx, VW_ERR_ARG, "writing %s: image too large", g->name);
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    zs.zalloc = vw__zalloc;
+    zs.zfree = vw__zfree;
+    zs.opaque = ctx;
+    /* level 1 with Z_RLE: zlib's header would be 78 01 */
+    if (deflateInit2(&zs, 1, Z_DEFLATED, -15, 8, Z_RLE) != Z_OK)
+        return vw__err_prefix(ctx, "writing %s: starting zlib", g->name);
+    unsigned char *band = vw__malloc(ctx, rows * (n + 1));
+    unsigned char *out = band ? vw__malloc(ctx, PNG_RLE_OUT) : NULL;
+    int st = VW_OK;
+    if (!out) {
+        st = vw__err_prefix(ctx, "writing %s", g->name);
+        goto done;
+    }
+    if ((st = put_head(g, img)))
+        goto done;
+    out[0] = 0x78;
+    out[1] = 0x01;
+    zs.next_out = out + 2;
+    zs.avail_out = (uInt)(PNG_RLE_OUT - 2);
+    uint32_t adler = 1;
+    const unsigned char *up = NULL;
+    for (size_t y0 = 0; y0 < h; y0 += rows) {
+        size_t k = h - y0 < rows ? h - y0 : rows;
+        for (size_t j = 0; j < k; j++) {
+            const unsigned char *cur = (const unsigned char *)img->data + (y0 + j) * img->stride;
+            filter_row(band + j * (n + 1), cur, up, n, 1);
+            up = cur;
+        }
+        adler = libdeflate_adler32(adler, band, k * (n + 1));
+        zs.next_in = band;
+        zs.avail_in = (uInt)(k * (n + 1));
+        int flush = y0 + k == h ? Z_FINISH : Z_NO_FLUSH, r;
+        do {
+            r = deflate(&zs, flush);
+            if (r != Z_OK && r != Z_STREAM_END && r != Z_BUF_ERROR) {
+                st = vw__err(ctx, VW_ERR_FORMAT, "writing %s: compression failed", g->name);
+                goto done;
+            }
+            if (!zs.avail_out) {
+                if ((st = put_chunk(g, "IDAT", out, PNG_RLE_OUT)))
+                    goto done;
+                zs.next_out = out;
+                zs.avail_out = (uInt)PNG_RLE_OUT;
+            }
+        } while (r != Z_STREAM_END && (zs.avail_in || flush == Z_FINISH));
+    }
+    size_t used = PNG_RLE_OUT - zs.avail_out;
+    if (PNG_RLE_OUT - used < 4) {
+        if ((st = put_chunk(g, "IDAT", out, used)))
+            goto done;
+        used = 0;
+    }
+    put_be32(out + used, adler);
+    if ((st = put_chunk(g, "IDAT", out, used + 4)))
+        goto done;
+    st = put_chunk(g, "IEND", NULL, 0);
+done:
+    vw__free(ctx, out);
+    vw__free(ctx, band);
+    deflateEnd(&zs);
+    return st;
+}
+
+/* Color and 16 bits: the whole filtered image to libdeflate at once. */
 static int write_png_deflate(png_glue *g, const vw_image *img)
 {
     vw_ctx *ctx = g->ctx;
@@ -227,26 +325,12 @@ static int write_png_deflate(png_glue *g, const vw_image *img)
     if (n + 1 > SIZE_MAX / h)
         return vw__err(ctx, VW_ERR_ARG, "writing %s: image too large", g->name);
     size_t raw_n = h * (n + 1), bound;
-    /* zlib's input and output counts are 32-bit: a gray image of over
-     * 2 GB goes to libdeflate */
-    int rle = PNG_RLE(img) && raw_n <= UINT_MAX / 2;
-    struct libdeflate_compressor *z = NULL;
-    z_stream zs;
-    memset(&zs, 0, sizeof zs);
-    zs.zalloc = vw__zalloc;
-    zs.zfree = vw__zfree;
-    zs.opaque = ctx;
-    if (rle) {
-        if (deflateInit2(&zs, 1, Z_DEFLATED, 15, 8, Z_RLE) != Z_OK)
-            return vw__err_prefix(ctx, "writing %s: starting zlib", g->name);
-        bound = deflateBound(&zs, (uLong)raw_n);
-    } else {
-        /* libdeflate 1.14 allocates its state (0.7 MB) with malloc, outside
-         * the context's memory limit */
-        if (!(z = libdeflate_alloc_compressor(PNG_DEFLATE_LEVEL)))
-            return vw__err(ctx, VW_ERR_NOMEM, "writing %s: cannot start libdeflate", g->name);
-        bound = libdeflate_zlib_compress_bound(z, raw_n);
-    }
+    /* libdeflate 1.14 allocates its state (0.7 MB) with malloc, outside
+     * the context's memory limit */
+    struct libdeflate_compressor *z = libdeflate_alloc_compressor(PNG_DEFLATE_LEVEL);
+    if (!z)
+        return vw__err(ctx, VW_ERR_NOMEM, "writing %s: cannot start libdeflate", g->name);
+    bound = libdeflate_zlib_compress_bound(z, raw_n);
     unsigned char *raw = vw__malloc(ctx, raw_n);
     unsigned char *zbuf = raw ? vw__malloc(ctx, bound) : NULL;
     unsigned char *rows = zbuf && swap ? vw__malloc(ctx, 2 * n) : NULL;
@@ -267,32 +351,12 @@ static int write_png_deflate(png_glue *g, const vw_image *img)
         filter_row(raw + y * (n + 1), cur, up, n, bpp);
         up = cur;
     }
-    size_t zn;
-    if (rle) {
-        zs.next_in = raw;
-        zs.avail_in = (uInt)raw_n;
-        zs.next_out = zbuf;
-        zs.avail_out = (uInt)bound;
-        zn = deflate(&zs, Z_FINISH) == Z_STREAM_END ? (size_t)zs.total_out : 0;
-    } else {
-        zn = libdeflate_zlib_compress(z, raw, raw_n, zbuf, bound);
-    }
+    size_t zn = libdeflate_zlib_compress(z, raw, raw_n, zbuf, bound);
     if (!zn) { /* cannot happen with the bound's room; kept as an error, not a bad file */
         st = vw__err(ctx, VW_ERR_FORMAT, "writing %s: compression failed", g->name);
         goto done;
     }
-    static const unsigned char sig[8] = { 137, 80, 78, 71, 13, 10, 26, 10 };
-    unsigned char ihdr[13];
-    put_be32(ihdr, (uint32_t)img->width);
-    put_be32(ihdr + 4, (uint32_t)img->height);
-    ihdr[8] = (unsigned char)img->depth;
-    ihdr[9] = (unsigned char)color_type[img->channels];
-    ihdr[10] = ihdr[11] = ihdr[12] = 0; /* deflate, adaptive filtering, no interlace */
-    if (g->write(g->user, sig, 8)) {
-        st = vw__err(ctx, VW_ERR_IO, "%s %s: write failed", g->doing, g->name);
-        goto done;
-    }
-    if ((st = put_chunk(g, "IHDR", ihdr, sizeof ihdr)))
+    if ((st = put_head(g, img)))
         goto done;
     for (size_t off = 0; off < zn; off += PNG_IDAT_MAX)
         if ((st = put_chunk(g, "IDAT", zbuf + off, zn - off < PNG_IDAT_MAX ? zn - off
@@ -303,10 +367,7 @@ done:
     vw__free(ctx, rows);
     vw__free(ctx, zbuf);
     vw__free(ctx, raw);
-    if (rle)
-        deflateEnd(&zs);
-    else
-        libdeflate_free_compressor(z);
+    libdeflate_free_compressor(z);
     return st;
 }
 #endif
@@ -321,7 +382,7 @@ static int write_png(png_glue *g, const vw_image *img, int level)
                        g->name, level);
 #ifdef VW_HAVE_LIBDEFLATE
     if (level < 0)
-        return write_png_deflate(g, img);
+        return PNG_RLE(img) ? write_png_rle(g, img) : write_png_deflate(g, img);
 #endif
     png_structp png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, g, glue_error,
                                                 glue_warning, g, glue_malloc, glue_free);

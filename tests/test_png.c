@@ -391,6 +391,58 @@ static void test_rendered_exact(void **state)
     vw_ctx_free(ctx);
 }
 
+/* 8-bit gray goes to zlib a band of rows at a time and comes out in
+ * IDATs of up to 64 KiB: noise images of many heights (several bands,
+ * several IDATs, the Adler-32 falling at the end of a full IDAT or in a
+ * chunk of its own) decode to their pixels with a strict container; the
+ * sizes include one where the last IDAT holds only the Adler-32. */
+static void test_gray_bands(void **state)
+{
+    (void)state;
+    static unsigned char mem[1 << 18];
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    int adler_alone = 0, many = 0;
+    for (int h = 8640; h < 8660; h++) {
+        vw_image *img;
+        assert_int_equal(vw_image_new(ctx, &img, 7, h, 1, 8), VW_OK);
+        fill_kind(img, 2);
+        membuf m = { mem, 0, sizeof mem, -1 };
+        assert_int_equal(vw_png_write_cb(ctx, mem_write, &m, img, -1), VW_OK);
+        check_container(mem, m.n, img);
+        /* the IDATs' lengths: 64 KiB but the last, and the one before an
+         * Adler-32 alone (that did not fit: up to 3 bytes short) */
+        size_t at = 8, len[8];
+        int idats = 0;
+        while (at + 12 <= m.n) {
+            uint32_t l = be32(mem + at);
+            if (!memcmp(mem + at + 4, "IDAT", 4)) {
+                assert_true(idats < 8);
+                len[idats++] = l;
+            }
+            at += 12 + (size_t)l;
+        }
+        size_t last = len[idats - 1];
+        for (int i = 0; i + 1 < idats; i++)
+            if (i + 2 == idats && last == 4)
+                assert_true(len[i] > (1 << 16) - 4 && len[i] <= (1 << 16));
+            else
+                assert_int_equal(len[i], 1 << 16);
+        adler_alone |= last == 4;
+        many |= idats >= 2;
+        vw_image *back = NULL;
+        const char *path = tu_tmp("bands.png");
+        assert_int_equal(vw_png_write(ctx, path, img, -1), VW_OK);
+        assert_int_equal(vw_png_read(ctx, &back, path), VW_OK);
+        check_same(img, back);
+        vw_image_free(back);
+        vw_image_free(img);
+    }
+    assert_true(adler_alone);
+    assert_true(many);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -399,6 +451,7 @@ int main(void)
         cmocka_unit_test(test_callback),        cmocka_unit_test(test_read_errors),
         cmocka_unit_test(test_write_error),     cmocka_unit_test(test_default_exact),
         cmocka_unit_test(test_default_errors),  cmocka_unit_test(test_rendered_exact),
+        cmocka_unit_test(test_gray_bands),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
