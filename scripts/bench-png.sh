@@ -10,6 +10,8 @@
 #
 # Usage: scripts/bench-png.sh [options]
 #   --bin BIN        the voxwarp to run (build/voxwarp)
+#   --old-bin BIN    the voxwarp of the old settings (--bin): another build's
+#                    default against this one's (with --old '')
 #   --runs N         rounds (3)
 #   --frames N       frames per job (360), 512x512 (--size WxH)
 #   --old 'ARGS'     rotate options of the old settings ('--png-level 6':
@@ -21,12 +23,13 @@
 #   --smoke          2 frames, 1 round, 64x64: that the script runs
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=build/voxwarp runs=3 frames=360 size=512x512
+bin=build/voxwarp old_bin= runs=3 frames=360 size=512x512
 old='--png-level 6' new=''
 volumes=ch2,shells,brain,braingray
 while [ $# -gt 0 ]; do
     case "$1" in
     --bin) bin=$2; shift ;;
+    --old-bin) old_bin=$2; shift ;;
     --runs) runs=$2; shift ;;
     --frames) frames=$2; shift ;;
     --size) size=$2; shift ;;
@@ -39,6 +42,8 @@ while [ $# -gt 0 ]; do
     shift
 done
 [ -x "$bin" ] || { echo "bench-png.sh: no $bin (run make)" >&2; exit 2; }
+old_bin=${old_bin:-$bin}
+[ -x "$old_bin" ] || { echo "bench-png.sh: no $old_bin" >&2; exit 2; }
 command -v /usr/bin/time >/dev/null || { echo "bench-png.sh: needs /usr/bin/time" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -67,7 +72,7 @@ run() {
     raw) /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$bin" rotate "$@" --frames "$frames" \
             --size "$size" --quiet -o - --raw >/dev/null ;;
     # shellcheck disable=SC2086
-    old) /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$bin" rotate "$@" --frames "$frames" \
+    old) /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$old_bin" rotate "$@" --frames "$frames" \
             --size "$size" --quiet -o "$tmp/f/f_%04d.png" $old ;;
     # shellcheck disable=SC2086
     new) /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$bin" rotate "$@" --frames "$frames" \
@@ -79,7 +84,7 @@ run() {
 }
 
 echo "PNG writing in voxwarp rotate: $frames frames of $size per job, $runs rounds (medians)"
-echo "old: '$old'   new: '${new:-(default)}'   binary: $bin"
+echo "old: '${old:-(default)}' ($old_bin)   new: '${new:-(default)}' ($bin)"
 echo "machine: $(nproc) cores, $(sed -n 's/^model name[^:]*: //p' /proc/cpuinfo | head -n 1)"
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo
