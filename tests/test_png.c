@@ -409,6 +409,7 @@ static void test_gray_bands(void **state)
         membuf m = { mem, 0, sizeof mem, -1 };
         assert_int_equal(vw_png_write_cb(ctx, mem_write, &m, img, -1), VW_OK);
         check_container(mem, m.n, img);
+#ifdef VW_HAVE_LIBDEFLATE /* (libpng's IDATs are of 8 KiB) */
         /* the IDATs' lengths: 64 KiB but the last, and the one before an
          * Adler-32 alone (that did not fit: up to 3 bytes short) */
         size_t at = 8, len[8];
@@ -429,6 +430,7 @@ static void test_gray_bands(void **state)
                 assert_int_equal(len[i], 1 << 16);
         adler_alone |= last == 4;
         many |= idats >= 2;
+#endif
         vw_image *back = NULL;
         const char *path = tu_tmp("bands.png");
         assert_int_equal(vw_png_write(ctx, path, img, -1), VW_OK);
@@ -437,8 +439,12 @@ static void test_gray_bands(void **state)
         vw_image_free(back);
         vw_image_free(img);
     }
+#ifdef VW_HAVE_LIBDEFLATE
     assert_true(adler_alone);
     assert_true(many);
+#else
+    (void)adler_alone, (void)many;
+#endif
     assert_int_equal(vw_ctx_memory_in_use(ctx), 0);
     vw_ctx_free(ctx);
 }
