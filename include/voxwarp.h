@@ -1380,6 +1380,52 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
 int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified *src,
                            const double src_origin[3], const vw_grid *grid);
 
+/* ---- regions, masks and probabilities (combine.c) ---- */
+
+/* Cut-aways and combined classifications act on the classified volume,
+ * before the encodings, like merging: both renderers, the cache and every
+ * frame of a rotation see one volume, and a region is cut exactly at
+ * voxel resolution, never per ray. */
+
+typedef enum vw_region_kind {
+    VW_REGION_HALF = 1, /* the voxels p with n . (p - c) >= offset: p the
+                           voxel's physical position (index * spacing), c
+                           the volume's center, n the unit normal */
+    VW_REGION_BOX,      /* the voxels with lo <= index <= hi on each axis */
+    VW_REGION_MASK      /* the voxels where `mask` (same dims) is nonzero,
+                           or equals `label` when label >= 0 */
+} vw_region_kind;
+
+typedef struct vw_region {
+    vw_region_kind kind;
+    double normal[3];      /* HALF: need not be unit, not zero */
+    double offset;         /* HALF: along the unit normal, physical units */
+    long lo[3], hi[3];     /* BOX: voxel indices, inclusive */
+    const vw_volume *mask; /* MASK: borrowed */
+    double label;          /* MASK: < 0 any nonzero value */
+} vw_region;
+
+/* Whether voxel (i, j, k) of a dim-sized volume with that spacing lies
+ * in r (r checked by the functions below: call them first). */
+int vw_region_contains(const vw_region *r, const size_t dim[3], const double spacing[3],
+                       size_t i, size_t j, size_t k);
+/* The voxels of *dst inside r replaced by src's (same dims: the paper's
+ * figure 8, two classifications of one volume each in its own region).
+ * A gray *dst with an RGB src becomes RGB (*dst is then replaced); a gray
+ * src in an RGB *dst is gray in every channel.  VW_ERR_ARG: different
+ * dims, a zero normal, a mask of other dims. */
+int vw_classified_select(vw_ctx *ctx, vw_classified **dst, const vw_classified *src,
+                         const vw_region *r);
+/* Carving: the voxels of cv inside r (keep 0) or outside it (keep 1) made
+ * transparent (color and opacity 0). */
+int vw_classified_cut(vw_ctx *ctx, vw_classified *cv, const vw_region *r, int keep);
+/* Each voxel's opacity multiplied by prob / full (a probability or
+ * confidence volume of the same dims; full 1 for 0..1, 255 for 0..255;
+ * 0: 255 when some value exceeds 1, else 1).  VW_ERR_ARG: other dims, a
+ * value below 0, above full, or not finite. */
+int vw_classified_probability(vw_ctx *ctx, vw_classified *cv, const vw_volume *prob,
+                              double full);
+
 #ifdef __cplusplus
 }
 #endif

@@ -23,12 +23,12 @@ void vw_classified_grid(const vw_classified *cv, const vw_volume *vol, const vw_
     }
 }
 
-/* A gray classified volume as RGB (the gray value in every channel). */
-static int to_rgb(vw_ctx *ctx, vw_classified **out, const vw_classified *g)
+int vw__classified_rgb(vw_ctx *ctx, vw_classified **out, const vw_classified *g,
+                       const char *what)
 {
     int st = vw_classified_new(ctx, out, g->dim, g->spacing, 3);
     if (st)
-        return vw__err_prefix(ctx, "merging");
+        return vw__err_prefix(ctx, "%s", what);
     size_t n = g->dim[0] * g->dim[1] * g->dim[2];
     const uint8_t *s = g->data;
     uint8_t *d = (*out)->data;
@@ -50,7 +50,7 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
                            src->dim[2]);
     if (d->channels < src->channels) {
         vw_classified *rgb;
-        int st = to_rgb(ctx, &rgb, d);
+        int st = vw__classified_rgb(ctx, &rgb, d, "merging");
         if (st)
             return st;
         vw_classified_free(d);

@@ -185,4 +185,9 @@ int vw__in_load(vw_ctx *ctx, vw_infile *f, size_t end);
 int vw__in_pread(vw_ctx *ctx, vw_infile *f, void *dst, size_t off, size_t n);
 void vw__in_close(vw_ctx *ctx, vw_infile *f);
 
+/* A gray classified volume as RGB (the gray value in every channel);
+ * on failure the message is prefixed with `what` (merge.c). */
+int vw__classified_rgb(vw_ctx *ctx, vw_classified **out, const vw_classified *g,
+                       const char *what);
+
 #endif

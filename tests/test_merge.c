@@ -141,12 +141,6 @@ static void test_classified_grid(void **state)
     tu_ctx_done(ctx);
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* Shells (gray, the default classification) merged with a red sphere of
  * another grid (coarser, shifted: resampled), and a sphere mesh: the
  * shear-warp image matches the ray caster's as for one volume (median
@@ -184,22 +178,7 @@ static void test_merged_in_both_renderers(void **state)
     assert_int_equal(vw_classified_resample(ctx, &rb, cb, b->origin, &g), VW_OK);
     assert_int_equal(vw_classified_merge(ctx, &ca, rb), VW_OK);
     assert_int_equal(ca->channels, 3);
-    const double views[6][2] = { { 0, 0 }, { 40, 10 }, { 100, -30 }, { 170, 50 },
-                                 { 230, 20 }, { 300, -60 } };
-    double psnr[6];
-    for (int k = 0; k < 6; k++) {
-        vw_image *sw = tm_render(ctx, ca, views[k][0], views[k][1], VW_RENDERER_SHEARWARP);
-        vw_image *rc = tm_render(ctx, ca, views[k][0], views[k][1], VW_RENDERER_RAYCAST);
-        vw_image_diff d;
-        assert_int_equal(vw_image_compare(ctx, &d, sw, rc, 0), VW_OK);
-        psnr[k] = d.psnr;
-        vw_image_free(sw);
-        vw_image_free(rc);
-    }
-    qsort(psnr, 6, sizeof psnr[0], cmp_double);
-    print_message("merged volume, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median "
-                  "%.1f\n", psnr[0], psnr[5], (psnr[2] + psnr[3]) / 2);
-    assert_true((psnr[2] + psnr[3]) / 2 >= 35);
+    assert_true(tm_median_psnr(ctx, ca, "merged volume") >= 35);
     /* the red sphere shows: the merged image is not the shells' alone */
     vw_image *m = tm_render(ctx, ca, 0, 0, VW_RENDERER_SHEARWARP);
     vw_image *s = tm_render(ctx, alone, 0, 0, VW_RENDERER_SHEARWARP);

@@ -127,4 +127,33 @@ static inline vw_image *tm_render(vw_ctx *ctx, const vw_classified *cv, double a
     return img;
 }
 
+static inline int tm_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Shear-warp against the ray caster on cv at six views (tm_render): the
+ * median PSNR, printed with the range under `what`. */
+static inline double tm_median_psnr(vw_ctx *ctx, const vw_classified *cv, const char *what)
+{
+    const double views[6][2] = { { 0, 0 }, { 40, 10 }, { 100, -30 }, { 170, 50 },
+                                 { 230, 20 }, { 300, -60 } };
+    double psnr[6];
+    for (int k = 0; k < 6; k++) {
+        vw_image *sw = tm_render(ctx, cv, views[k][0], views[k][1], VW_RENDERER_SHEARWARP);
+        vw_image *rc = tm_render(ctx, cv, views[k][0], views[k][1], VW_RENDERER_RAYCAST);
+        vw_image_diff d;
+        assert_int_equal(vw_image_compare(ctx, &d, sw, rc, 0), VW_OK);
+        psnr[k] = d.psnr;
+        vw_image_free(sw);
+        vw_image_free(rc);
+    }
+    qsort(psnr, 6, sizeof psnr[0], tm_cmp_double);
+    double med = (psnr[2] + psnr[3]) / 2;
+    print_message("%s, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n", what,
+                  psnr[0], psnr[5], med);
+    return med;
+}
+
 #endif
