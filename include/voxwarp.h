@@ -1425,6 +1425,12 @@ int vw_classified_cut(vw_ctx *ctx, vw_classified *cv, const vw_region *r, int ke
  * value below 0, above full, or not finite. */
 int vw_classified_probability(vw_ctx *ctx, vw_classified *cv, const vw_volume *prob,
                               double full);
+/* vol (lying at vol->origin with vol->spacing) placed on `grid` by
+ * nearest-neighbour sampling at each grid voxel's physical position (0
+ * outside vol): a mask, label or probability volume of the same frame as
+ * a cropped or resampled classified volume.  *out is new, vol's type. */
+int vw_volume_place_nearest(vw_ctx *ctx, vw_volume **out, const vw_volume *vol,
+                            const vw_grid *grid);
 
 #ifdef __cplusplus
 }

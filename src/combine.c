@@ -169,3 +169,53 @@ int vw_classified_probability(vw_ctx *ctx, vw_classified *cv, const vw_volume *p
     }
     return VW_OK;
 }
+
+int vw_volume_place_nearest(vw_ctx *ctx, vw_volume **out, const vw_volume *vol,
+                            const vw_grid *grid)
+{
+    *out = NULL;
+    int st = vw_volume_new(ctx, out, grid->dim, vol->type);
+    if (st)
+        return vw__err_prefix(ctx, "placing a volume on a grid");
+    memcpy((*out)->spacing, grid->spacing, sizeof grid->spacing);
+    memcpy((*out)->origin, grid->origin, sizeof grid->origin);
+    (*out)->orient = vol->orient;
+    size_t es = vw_type_size(vol->type);
+    /* per axis, each grid index's source index, or SIZE_MAX outside */
+    size_t *map[3] = { NULL, NULL, NULL };
+    for (int a = 0; a < 3 && !st; a++) {
+        map[a] = vw__calloc(ctx, grid->dim[a], sizeof *map[a]);
+        if (!map[a]) {
+            st = ctx->status;
+            break;
+        }
+        for (size_t i = 0; i < grid->dim[a]; i++) {
+            double u = (grid->origin[a] + (double)i * grid->spacing[a] - vol->origin[a]) /
+                       vol->spacing[a];
+            /* a hair of tolerance: a position half way rounds the same way
+             * on every axis and on every machine */
+            double r = floor(u + 0.5 + 1e-9);
+            map[a][i] = r >= 0 && r < (double)vol->dim[a] ? (size_t)r : SIZE_MAX;
+        }
+    }
+    if (!st) {
+        uint8_t *o = (*out)->data;
+        const uint8_t *s = vol->data;
+        for (size_t k = 0; k < grid->dim[2]; k++)
+            for (size_t j = 0; j < grid->dim[1]; j++)
+                for (size_t i = 0; i < grid->dim[0]; i++, o += es) {
+                    size_t si = map[0][i], sj = map[1][j], sk = map[2][k];
+                    if (si == SIZE_MAX || sj == SIZE_MAX || sk == SIZE_MAX)
+                        continue;
+                    memcpy(o, s + ((sk * vol->dim[1] + sj) * vol->dim[0] + si) * es, es);
+                }
+    }
+    for (int a = 0; a < 3; a++)
+        vw__free(ctx, map[a]);
+    if (st) {
+        vw_volume_free(*out);
+        *out = NULL;
+        return vw__err_prefix(ctx, "placing a volume on a grid");
+    }
+    return VW_OK;
+}

@@ -195,6 +195,45 @@ static void test_probability(void **state)
     tu_ctx_done(ctx);
 }
 
+/* A label volume placed on a grid of its frame: a crop (shifted origin)
+ * takes its voxels exactly, a finer grid the nearest one, outside is 0. */
+static void test_place_nearest(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const size_t dim[3] = { 6, 5, 4 };
+    vw_volume *m = NULL;
+    assert_int_equal(vw_volume_new(ctx, &m, dim, VW_U16), VW_OK);
+    uint16_t *mv = m->data;
+    for (size_t v = 0; v < 120; v++)
+        mv[v] = (uint16_t)(v + 1);
+    for (int a = 0; a < 3; a++)
+        m->spacing[a] = 2;
+    m->origin[2] = 10;
+    /* the crop 2:5, 1:, 0:3 */
+    vw_grid crop = { .dim = { 3, 4, 3 }, .spacing = { 2, 2, 2 }, .origin = { 4, 2, 10 } };
+    vw_volume *c = NULL;
+    assert_int_equal(vw_volume_place_nearest(ctx, &c, m, &crop), VW_OK);
+    assert_int_equal(c->type, VW_U16);
+    const uint16_t *cv = c->data;
+    for (size_t k = 0; k < 3; k++)
+        for (size_t j = 0; j < 4; j++)
+            for (size_t i = 0; i < 3; i++)
+                assert_int_equal(cv[(k * 4 + j) * 3 + i],
+                                 mv[(k * 5 + (j + 1)) * 6 + (i + 2)]);
+    vw_volume_free(c);
+    /* twice as fine, starting one source voxel before the first: at
+     * source positions -1 (outside: 0), -0.5, 0, 0.5 (half way rounds up) */
+    vw_grid fine = { .dim = { 4, 1, 1 }, .spacing = { 1, 1, 1 }, .origin = { -2, 0, 10 } };
+    assert_int_equal(vw_volume_place_nearest(ctx, &c, m, &fine), VW_OK);
+    cv = c->data;
+    const uint16_t want[4] = { 0, 1, 1, 2 };
+    assert_memory_equal(cv, want, sizeof want);
+    vw_volume_free(c);
+    vw_volume_free(m);
+    tu_ctx_done(ctx);
+}
+
 /* Figure 8 on the shells phantom: a gray classification on the -x half,
  * a red one (another transfer function) on the +x half; the shear-warp
  * image matches the ray caster's (median PSNR >= 35 dB over the views),
@@ -245,6 +284,7 @@ int main(void)
         cmocka_unit_test(test_select_gray_rgb_errors),
         cmocka_unit_test(test_cut_mask_and_label),
         cmocka_unit_test(test_probability),
+        cmocka_unit_test(test_place_nearest),
         cmocka_unit_test(test_combined_in_both_renderers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
