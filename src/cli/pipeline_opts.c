@@ -37,6 +37,7 @@ struct cli_pipeline {
     int want_thresholds;    /* cli_pipeline_want_thresholds was called */
     char thresholds[2048];  /* JSON of the last load's thresholds, "null" */
     cli_merge *merge;       /* --overlay, --atoms, --mesh (merge_opts.c) */
+    cli_combine *combine;   /* --part, --carve, --mask, ... (combine_opts.c) */
     double origin[3];       /* where the last load's grid lies */
 };
 
@@ -452,7 +453,9 @@ static int pipeline_handle(void *state, const char *name, const char *value)
 cli_pipeline *cli_pipeline_new(void)
 {
     cli_pipeline *p = calloc(1, sizeof *p);
-    if (!p || !(p->merge = cli_merge_new())) {
+    if (!p || !(p->merge = cli_merge_new()) || !(p->combine = cli_combine_new())) {
+        if (p)
+            cli_merge_free(p->merge);
         free(p);
         return NULL;
     }
@@ -489,8 +492,10 @@ static void reorient(double v[3], int u, int sign)
 
 void cli_pipeline_free(cli_pipeline *p)
 {
-    if (p)
+    if (p) {
         cli_merge_free(p->merge);
+        cli_combine_free(p->combine);
+    }
     free(p);
 }
 
@@ -499,18 +504,20 @@ void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd)
     p->cmd = cmd;
     p->input.cmd = cmd;
     cli_merge_set_cmd(p->merge, cmd);
+    cli_combine_set_cmd(p->combine, cmd);
 }
 
 int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max)
 {
     int n = cli_input_groups(&p->input, groups, max);
-    const cli_group mine[4] = {
+    const cli_group mine[5] = {
         { "Preparation", prep_opts, pipeline_handle, p },
         { "Classification", class_opts, pipeline_handle, p },
         { "Shading", shade_opts, pipeline_handle, p },
         cli_merge_group(p->merge),
+        cli_combine_group(p->combine),
     };
-    for (int g = 0; g < 4 && n < max; g++)
+    for (int g = 0; g < 5 && n < max; g++)
         groups[n++] = mine[g];
     return n;
 }
@@ -751,12 +758,25 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
     int merging = cli_merge_active(p->merge);
+    int combining = cli_combine_active(p->combine);
     memset(p->origin, 0, sizeof p->origin);
     if (vw_cache_probe(path)) {
         if (merging) /* a cache has no origin and no transfer function left */
             return cli_usage_error(cmd, "--overlay, --atoms and --mesh need a volume file, "
                                    "not a cache (%s): give them to prep", path);
         rc = load_cache(cmd, p, ctx, path, &dense);
+        if (!rc && combining) { /* a cache lies at origin 0 */
+            vw_grid cg = { .origin = { 0, 0, 0 } };
+            memcpy(cg.dim, dense->dim, sizeof cg.dim);
+            memcpy(cg.spacing, dense->spacing, sizeof cg.spacing);
+            rc = cli_combine_apply(cmd, p->combine, ctx, &cg, &dense);
+            if (rc) {
+                vw_classified_free(dense);
+                dense = NULL;
+            } else {
+                cli_combine_describe(p->combine, p->desc, sizeof p->desc);
+            }
+        }
         double t1 = cli_now();
         t->load = t1 - t0;
         if (!rle) {
@@ -785,7 +805,7 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
      * for rle the encodings): the preparation's time is part of
      * t->classify.  Merging needs the dense classified volume: the
      * encodings are then made of the merged one. */
-    st = rle && !merging ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
+    st = rle && !merging && !combining ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
                          : vw_classify_volume(ctx, rle ? &dense : cv, vol, &par);
     vw_grid grid;
     const vw_classified *made = rle ? dense : *cv;
@@ -798,9 +818,12 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     t->classify = cli_now() - t1;
     if (st)
         return precompute_error(cmd, ctx, path);
-    if (merging) {
-        rc = cli_merge_apply(cmd, p->merge, ctx, &par, &grid, p->ref_up_axis, p->ref_up_sign,
-                             rle ? &dense : cv);
+    if (merging || combining) {
+        rc = merging ? cli_merge_apply(cmd, p->merge, ctx, &par, &grid, p->ref_up_axis,
+                                       p->ref_up_sign, rle ? &dense : cv)
+                     : CLI_OK;
+        if (!rc && combining)
+            rc = cli_combine_apply(cmd, p->combine, ctx, &grid, rle ? &dense : cv);
         if (!rc && rle) {
             double t2 = cli_now();
             if (vw_rle_build(ctx, rle, dense, min_opacity))
@@ -822,6 +845,8 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     vw_params_describe(&par, p->desc + n, sizeof p->desc - (size_t)n);
     if (merging)
         cli_merge_describe(p->merge, p->desc, sizeof p->desc);
+    if (combining)
+        cli_combine_describe(p->combine, p->desc, sizeof p->desc);
     return CLI_OK;
 }
 
