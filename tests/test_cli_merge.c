@@ -1,5 +1,6 @@
 /* test_cli_merge.c - --overlay, --atoms and --mesh on prep, render and
  * rotate. */
+#include "tu_cli.h"
 #include "tu_mesh.h"
 
 #include <unistd.h>
@@ -23,25 +24,6 @@ static int setup(void **state)
                ? 0
                : -1;
 }
-
-/* tu_tmp(name) in one of 8 buffers of its own: several in one command */
-static const char *T(const char *name)
-{
-    static char buf[8][512];
-    static int next;
-    char *b = buf[next++ % 8];
-    snprintf(b, sizeof buf[0], "%s", tu_tmp(name));
-    return b;
-}
-
-/* Runs the tool; fails with its messages unless it exits 0. */
-#define RUN_OK(...)                                                                      \
-    do {                                                                                 \
-        char *err_ = NULL;                                                               \
-        if (tu_run(NULL, &err_, __VA_ARGS__) != 0)                                       \
-            fail_msg("voxwarp failed: %s", err_);                                        \
-        free(err_);                                                                      \
-    } while (0)
 
 /* The red pixels' count and mean column. */
 static size_t red_centroid(const char *png, double *mean_u)
@@ -200,16 +182,6 @@ static void test_label_over_ct(void **state)
     size_t red = red_pixels(T("tumour.png"));
     print_message("lung1 tumour label: %zu red pixels\n", red);
     assert_true(red > 20);
-}
-
-static void expect(int status, const char *what, const char *args)
-{
-    char *err = NULL;
-    int rc = tu_run(NULL, &err, "%s", args);
-    if (rc != status || !strstr(err, what))
-        fail_msg("'%s': status %d (expected %d), stderr '%s' lacks '%s'", args, rc, status, err,
-                 what);
-    free(err);
 }
 
 static void test_errors(void **state)
