@@ -1432,6 +1432,54 @@ int vw_classified_probability(vw_ctx *ctx, vw_classified *cv, const vw_volume *p
 int vw_volume_place_nearest(vw_ctx *ctx, vw_volume **out, const vw_volume *vol,
                             const vw_grid *grid);
 
+/* ---- label maps and their color tables (labels.c, colortable.c) ---- */
+
+#define VW_MAX_LABEL 65535
+
+typedef struct vw_label_color {
+    int defined;       /* the table gives this label */
+    double rgb[3];     /* 0..1 */
+    double alpha;      /* opacity 0..1 (0: not drawn) */
+    char name[64];     /* as in the file, truncated */
+} vw_label_color;
+
+typedef struct vw_color_table {
+    vw_ctx *ctx;
+    int max_label;          /* the largest label given */
+    vw_label_color *entry;  /* max_label + 1 entries, by label */
+} vw_color_table;
+
+/* Reads a 3D Slicer color table (.ctbl / .txt: "LABEL NAME R G B A", R G
+ * B A integers 0..255) or an ITK-SNAP label description file ("IDX R G B
+ * A VIS MSH "NAME"", A in 0..1, VIS 0 hides the label); '#' starts a
+ * comment.  Strict: a malformed or out-of-range field, a label above
+ * VW_MAX_LABEL or given twice, a line over 4096 bytes, a NUL byte, the
+ * two formats mixed or no label at all are VW_ERR_FORMAT naming the file
+ * and line.  *out is the caller's: vw_color_table_free.
+ * vw_color_table_parse: the same on len bytes (name for messages). */
+int vw_color_table_read(vw_ctx *ctx, vw_color_table **out, const char *path);
+int vw_color_table_parse(vw_ctx *ctx, vw_color_table **out, const char *name, const void *data,
+                         size_t len);
+void vw_color_table_free(vw_color_table *t);
+
+/* A label map (integer values 0..VW_MAX_LABEL, any type) classified by a
+ * color table, RGB: each label's indicator is smoothed by a Gaussian of
+ * `smooth` voxels (0: none, a staircase at voxel size; 1 is a good
+ * default), the surface drawn where the smoothed indicator of the drawn
+ * labels (alpha > 0) crosses 0.5, shaded with its gradient by p's
+ * shading (vw_geometry_classify; p NULL: the defaults), each voxel's
+ * color and opacity the smoothed mean of the nearby labels'.  Labels the
+ * table lacks are not drawn.  A value not an integer in range:
+ * VW_ERR_ARG naming the voxel. */
+int vw_classify_labels(vw_ctx *ctx, vw_classified **out, const vw_volume *labels,
+                       const vw_color_table *t, double smooth, const vw_params *p);
+/* Labels modulating a classification: each voxel's color multiplied by
+ * its label's table color (the bone colored by its label); voxels of a
+ * label the table lacks, or of label 0, keep theirs.  Same dims; a gray
+ * *cv becomes RGB (replaced). */
+int vw_classified_tint(vw_ctx *ctx, vw_classified **cv, const vw_volume *labels,
+                       const vw_color_table *t);
+
 #ifdef __cplusplus
 }
 #endif

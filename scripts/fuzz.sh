@@ -3,7 +3,8 @@
 # render paths: target "render" (tests/fuzz/fuzz_render.c) reads a volume
 # of any format, classifies it and renders it with both renderers; targets
 # "mol" and "mesh" (tests/fuzz/fuzz_geom.c) read atoms and meshes and
-# scan-convert them.
+# scan-convert them; target "ctbl" (tests/fuzz/fuzz_colortable.c) reads
+# color tables and classifies a label map with them.
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]    (default 30 s, all)
 # Seeds: see seeds_for below, and the regression inputs in
 # tests/data/bad/<target>/.  A crash, leak, hang (> 10 s per input) or
@@ -16,7 +17,7 @@ cd "$(dirname "$0")/.."
 secs=${1:-30}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom render mol mesh)
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti meta mrc den raw cache png dicom render mol mesh ctbl)
 CC=${FUZZ_CC:-clang}
 B=build-fuzz
 flags="-g -O1 -std=c11 -D_DEFAULT_SOURCE -Iinclude -Isrc -fno-omit-frame-pointer \
@@ -46,6 +47,7 @@ seeds_for() {
     ls tests/fuzz/seeds/"$1"/* 2>/dev/null || true
     case "$1" in
     mrc) find tests/data -maxdepth 1 \( -name '*.map' -o -name '*.ccp4' -o -name '*.mrc' \) -size -400k ;;
+    ctbl) ls tests/data/slicer-colors.ctbl tests/data/itksnap-labels.txt ;;
     mol) find tests/data/model \( -name '*.pdb' -o -name '*.cif' \) -size -400k ;;
     # every format read from memory, and the small sample files
     render)
@@ -64,6 +66,9 @@ for t in "${targets[@]}"; do
     elif [ "$t" = mol ] || [ "$t" = mesh ]; then # the geometry readers + scan conversion
         $CC $flags -fsanitize=fuzzer -DFUZZ_GEOM=$([ "$t" = mol ] && echo 1 || echo 2) \
             tests/fuzz/fuzz_geom.c "${objs[@]}" $libs -o "$d/fuzz_$t"
+    elif [ "$t" = ctbl ]; then
+        $CC $flags -fsanitize=fuzzer tests/fuzz/fuzz_colortable.c "${objs[@]}" $libs \
+            -o "$d/fuzz_$t"
     else
         $CC $flags -fsanitize=fuzzer -DFUZZ_FORMAT="\"$t\"" tests/fuzz/fuzz_read.c "${objs[@]}" \
             $libs -o "$d/fuzz_$t"
