@@ -203,6 +203,73 @@ static void test_probability(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Count of pixels where channel c dominates (> 30, the others below
+ * frac of it). */
+static size_t dominant_by(const char *png, int c, double frac)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = NULL;
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    assert_int_equal(img->channels, 3);
+    size_t n = 0;
+    const uint8_t *p = img->data;
+    for (size_t i = 0; i < (size_t)img->width * (size_t)img->height; i++, p += 3)
+        n += p[c] > 30 && p[(c + 1) % 3] < p[c] * frac && p[(c + 2) % 3] < p[c] * frac;
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+    return n;
+}
+
+static size_t dominant(const char *png, int c) { return dominant_by(png, c, 0.125); }
+
+/* A label map with a color table: its labels' colors appear (label 1
+ * red, 2 green), in both formats of table; tinting colors the shells by
+ * the labels; the cache of prep holds the same; the lung1 tumour label
+ * (when fetched) shows red over its CT. */
+static void test_label_map(void **state)
+{
+    (void)state;
+    write_nrrd(T("lm.nrrd"), 0, labels);
+    const char *ct = "1 one 255 0 0 255\n2 two 0 255 0 255\n";
+    tu_write(T("lm.ctbl"), ct, strlen(ct));
+    RUN_OK("render '%s' --label-map '%s' --color-table '%s' --elevation 20 -o '%s'", phantom,
+           T("lm.nrrd"), T("lm.ctbl"), T("lm.png"));
+    size_t r = dominant(T("lm.png"), 0), g = dominant(T("lm.png"), 1);
+    print_message("label map: red %zu, green %zu pixels\n", r, g);
+    assert_true(r > 300 && g > 300);
+    RUN_OK("prep '%s' --label-map '%s' --color-table '%s' -o '%s'", phantom, T("lm.nrrd"),
+           T("lm.ctbl"), T("lm.vwc"));
+    RUN_OK("render '%s' --elevation 20 -o '%s'", T("lm.vwc"), T("lm2.png"));
+    RUN_OK("compare '%s' '%s' --max-rmse 0", T("lm.png"), T("lm2.png"));
+    /* ITK-SNAP's format: label 1 red, 2 green at opacity 0.5 */
+    char itk[512]; /* tu_data's buffer is tu_tmp's */
+    snprintf(itk, sizeof itk, "%s", tu_data("itksnap-labels.txt"));
+    RUN_OK("render '%s' --label-map '%s' --color-table '%s' --elevation 20 -o '%s'", phantom,
+           T("lm.nrrd"), itk, T("lm3.png"));
+    assert_true(dominant(T("lm3.png"), 0) > 300);
+    /* the translucent green shows the red through it: not the opaque one */
+    assert_int_not_equal(tu_run(NULL, NULL, "compare '%s' '%s' --max-rmse 1", T("lm.png"),
+                                T("lm3.png")), 0);
+    /* tint: the gray shells become red and green where the labels are
+     * (label 1 on every other row: mixed with gray along the rays) */
+    RUN_OK("render '%s' --label-map '%s' --color-table '%s' --label-mode tint -o '%s'",
+           phantom, T("lm.nrrd"), T("lm.ctbl"), T("tint.png"));
+    assert_true(dominant_by(T("tint.png"), 0, 0.75) > 100 && dominant(T("tint.png"), 1) > 100);
+    char img[512], label[512];
+    const char *p = tu_shared("lung1_image.nrrd");
+    if (!p)
+        tu_skip("lung1_image.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
+    snprintf(img, sizeof img, "%s", p);
+    if (!(p = tu_shared("lung1_label.nrrd")))
+        tu_skip("lung1_label.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
+    snprintf(label, sizeof label, "%s", p);
+    RUN_OK("render '%s' --preset ct-bone --label-map '%s' --color-table '%s' --label-mode tint "
+           "--elevation 30 -o '%s'", img, label, T("lm.ctbl"), T("lung.png"));
+    RUN_OK("render '%s' --preset ct-bone --label-map '%s' --color-table '%s' --elevation 30 "
+           "-o '%s'", img, label, T("lm.ctbl"), T("tumour.png"));
+    assert_true(dominant(T("tumour.png"), 0) > 20);
+}
+
 static void test_errors(void **state)
 {
     (void)state;
@@ -245,6 +312,22 @@ static void test_errors(void **state)
     /* rotate knows no command name while parsing: the message is the same */
     snprintf(cmd, sizeof cmd, "rotate '%s' --carve bad --frames 2 -o '%s/x%%d.png'", gray, tu_tmpdir());
     expect(2, "voxwarp rotate: --carve 'bad': expected", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-map '%s' -o '%s'", gray, phantom, xo);
+    expect(2, "--label-map and --color-table go together", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-mode paint -o '%s'", gray, xo);
+    expect(2, "--label-mode 'paint': expected replace or tint", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-smooth -1 -o '%s'", gray, xo);
+    expect(2, "--label-smooth '-1'", cmd);
+    tu_write(T("bad.ctbl"), "1 a 0 0 0 255\n2 b 0 0 0\n", 24);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-map '%s' --color-table '%s' -o '%s'", gray,
+             phantom, T("bad.ctbl"), xo);
+    expect(1, "bad.ctbl:2: expected LABEL NAME R G B A", cmd);
+    /* the phantom's values are no labels */
+    char slicer[512];
+    snprintf(slicer, sizeof slicer, "%s", tu_data("slicer-colors.ctbl"));
+    snprintf(cmd, sizeof cmd, "render '%s' --label-map '%s' --color-table '%s' -o '%s'",
+             phantom, phantom, slicer, xo);
+    expect(1, "not a label", cmd);
     assert_false(access(xo, F_OK) == 0);
 }
 
@@ -254,6 +337,7 @@ int main(void)
         cmocka_unit_test(test_figure8),
         cmocka_unit_test(test_mask_and_carve),
         cmocka_unit_test(test_probability),
+        cmocka_unit_test(test_label_map),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, setup, NULL);

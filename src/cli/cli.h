@@ -232,7 +232,7 @@ int cli_merge_apply(const char *cmd, cli_merge *m, vw_ctx *ctx, const vw_params 
                     const vw_grid *grid, int up_axis, int up_sign, vw_classified **cv);
 
 /* ---- combine_opts.c: the "Regions" group (--part, --part-region,
- * --carve, --keep, --mask, --probability), part of the pipeline's groups;
+ * --label-map, --color-table, --carve, --keep, --mask, --probability), part of the pipeline's groups;
  * cli_pipeline_load applies it to the classified volume after merging,
  * before the encodings. ---- */
 typedef struct cli_combine cli_combine;
@@ -245,10 +245,12 @@ cli_group cli_combine_group(cli_combine *c);
 int cli_combine_active(const cli_combine *c);
 /* Appends " part=... carve=... keep=... probability=..." to buf. */
 void cli_combine_describe(const cli_combine *c, char *buf, size_t size);
-/* The parts, then the carving, then the probability applied to *cv, whose
- * grid is `grid` (where the masks and probabilities are placed). */
-int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_grid *grid,
-                      vw_classified **cv);
+/* The label map, the parts, then the carving, then the probability
+ * applied to *cv, whose grid is `grid` (where the masks, labels and
+ * probabilities are placed); par shades the labels' surfaces (NULL: the
+ * defaults, for a cache). */
+int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_params *par,
+                      const vw_grid *grid, vw_classified **cv);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */

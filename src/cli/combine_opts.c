@@ -1,6 +1,7 @@
 /* combine_opts.c - the "Regions" option group of prep, render and rotate:
  * parts of other classified volumes inside regions (--part, the paper's
- * figure 8 from two caches), carving (--carve, --keep, --mask) and
+ * figure 8 from two caches), label maps with their color tables
+ * (--label-map, --color-table), carving (--carve, --keep, --mask) and
  * probability volumes (--probability), applied to the classified volume
  * before it is encoded (cli_pipeline_load calls cli_combine_apply, after
  * merging), so both renderers, the cache and a rotation see one volume. */
@@ -30,6 +31,9 @@ struct cli_combine {
     int ncut;
     spec cut[MAX_CUT];
     int keep[MAX_CUT];
+    const char *labels, *ctable; /* --label-map, --color-table */
+    int tint;              /* --label-mode tint (else replace) */
+    double smooth;         /* --label-smooth */
     const char *prob;
     double full;           /* --probability's scale: 0 found from the values */
     char error[400];       /* the first bad option (cmd unknown) */
@@ -45,6 +49,15 @@ static const cli_opt combine_opts[] = {
                                "box:I0,J0,K0,I1,J1,K1 (voxel indices, inclusive) or "
                                "mask:FILE[:LABEL] (its nonzero voxels, or those equal to "
                                "LABEL)" },
+    { "label-map", "FILE", "an integer label volume of this volume's frame (nearest voxel) "
+                           "drawn with --color-table" },
+    { "color-table", "FILE", "the colors and opacities of the labels: a 3D Slicer color "
+                             "table (.ctbl, .txt) or an ITK-SNAP label description file" },
+    { "label-mode", "replace|tint", "replace: the labels' surfaces instead of this "
+                                    "classification (default); tint: this classification's "
+                                    "colors times the labels'" },
+    { "label-smooth", "SIGMA", "Gaussian smoothing of the labels' boundaries in voxels "
+                               "(default 1; 0: voxel staircase)" },
     { "carve", "REGION", "make the voxels inside REGION (as --part-region) transparent; "
                          "repeatable (8 with --keep and --mask)" },
     { "keep", "REGION", "make the voxels outside REGION transparent; repeatable" },
@@ -176,6 +189,20 @@ static int combine_handle(void *state, const char *name, const char *value)
             return combine_error(c, region_help, name, value);
         }
         c->keep[c->ncut++] = keep;
+    } else if (strcmp(name, "label-map") == 0 || strcmp(name, "color-table") == 0) {
+        const char **f = name[0] == 'l' ? &c->labels : &c->ctable;
+        if (*f)
+            return combine_error(c, "--%s '%s': given already", name, value);
+        *f = value;
+    } else if (strcmp(name, "label-mode") == 0) {
+        if (strcmp(value, "replace") && strcmp(value, "tint"))
+            return combine_error(c, "--%s '%s': expected replace or tint", name, value);
+        c->tint = value[0] == 't';
+    } else if (strcmp(name, "label-smooth") == 0) {
+        double v;
+        if (cli_parse_double(value, &v) || !(v >= 0 && v <= 64))
+            return combine_error(c, "--%s '%s': expected a sigma in 0..64 voxels", name, value);
+        c->smooth = v;
     } else if (strcmp(name, "probability") == 0) {
         size_t n;
         if (c->prob)
@@ -198,7 +225,13 @@ static int combine_handle(void *state, const char *name, const char *value)
     return 0;
 }
 
-cli_combine *cli_combine_new(void) { return calloc(1, sizeof(cli_combine)); }
+cli_combine *cli_combine_new(void)
+{
+    cli_combine *c = calloc(1, sizeof *c);
+    if (c)
+        c->smooth = 1;
+    return c;
+}
 
 static int owns_prob(const cli_combine *c) { return c->prob && c->full; }
 
@@ -221,12 +254,16 @@ cli_group cli_combine_group(cli_combine *c)
 
 int cli_combine_active(const cli_combine *c)
 {
-    return c && (c->npart || c->ncut || c->prob || c->error[0]);
+    return c && (c->npart || c->ncut || c->prob || c->labels || c->ctable || c->error[0]);
 }
 
 void cli_combine_describe(const cli_combine *c, char *buf, size_t size)
 {
     size_t n = strlen(buf);
+    if (c->labels && n < size)
+        n += (size_t)snprintf(buf + n, size - n, " labels=%s color-table=%s label-mode=%s "
+                              "label-smooth=%g", c->labels, c->ctable,
+                              c->tint ? "tint" : "replace", c->smooth);
     for (int k = 0; k < c->npart && n < size; k++)
         n += (size_t)snprintf(buf + n, size - n, " part=%s region=%s", c->part[k],
                               c->preg[k].text);
@@ -269,11 +306,47 @@ static int apply_region(const char *cmd, vw_ctx *ctx, const vw_grid *grid, spec 
     return st ? cli_lib_error(cmd, ctx) : CLI_OK;
 }
 
-int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_grid *grid,
-                      vw_classified **cv)
+/* The label map drawn (replacing *cv) or tinting *cv. */
+static int apply_labels(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_params *par,
+                        const vw_grid *grid, vw_classified **cv)
+{
+    if (!c->labels || !c->ctable)
+        return cli_usage_error(cmd, "--label-map and --color-table go together");
+    vw_color_table *t = NULL;
+    vw_volume *lab = NULL;
+    if (vw_color_table_read(ctx, &t, c->ctable))
+        return cli_lib_error(cmd, ctx);
+    int rc = read_placed(cmd, ctx, c->labels, grid, &lab);
+    if (rc) {
+        vw_color_table_free(t);
+        return rc;
+    }
+    int st;
+    if (c->tint) {
+        st = vw_classified_tint(ctx, cv, lab, t);
+    } else {
+        vw_classified *lc = NULL;
+        st = vw_classify_labels(ctx, &lc, lab, t, c->smooth, par);
+        if (!st) {
+            vw_classified_free(*cv);
+            *cv = lc;
+        }
+    }
+    vw_volume_free(lab);
+    vw_color_table_free(t);
+    return st ? cli_lib_error(cmd, ctx) : CLI_OK;
+}
+
+int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_params *par,
+                      const vw_grid *grid, vw_classified **cv)
 {
     if (c->error[0])
         return cli_usage_error(cmd, "%s", c->error);
+    if (c->labels || c->ctable) {
+        int rc = apply_labels(cmd, c, ctx, par, grid, cv);
+        if (rc)
+            return rc;
+    }
     for (int k = 0; k < c->npart; k++) {
         if (!c->pregion[k])
             return cli_usage_error(cmd, "--part %s: give its --part-region", c->part[k]);

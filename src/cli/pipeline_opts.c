@@ -769,7 +769,7 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
             vw_grid cg = { .origin = { 0, 0, 0 } };
             memcpy(cg.dim, dense->dim, sizeof cg.dim);
             memcpy(cg.spacing, dense->spacing, sizeof cg.spacing);
-            rc = cli_combine_apply(cmd, p->combine, ctx, &cg, &dense);
+            rc = cli_combine_apply(cmd, p->combine, ctx, NULL, &cg, &dense);
             if (rc) {
                 vw_classified_free(dense);
                 dense = NULL;
@@ -823,7 +823,7 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                                        p->ref_up_sign, rle ? &dense : cv)
                      : CLI_OK;
         if (!rc && combining)
-            rc = cli_combine_apply(cmd, p->combine, ctx, &grid, rle ? &dense : cv);
+            rc = cli_combine_apply(cmd, p->combine, ctx, &par, &grid, rle ? &dense : cv);
         if (!rc && rle) {
             double t2 = cli_now();
             if (vw_rle_build(ctx, rle, dense, min_opacity))
