@@ -224,8 +224,7 @@ static size_t dominant(const char *png, int c) { return dominant_by(png, c, 0.12
 
 /* A label map with a color table: its labels' colors appear (label 1
  * red, 2 green), in both formats of table; tinting colors the shells by
- * the labels; the cache of prep holds the same; the lung1 tumour label
- * (when fetched) shows red over its CT. */
+ * the labels; the cache of prep holds the same. */
 static void test_label_map(void **state)
 {
     (void)state;
@@ -255,6 +254,15 @@ static void test_label_map(void **state)
     RUN_OK("render '%s' --label-map '%s' --color-table '%s' --label-mode tint -o '%s'",
            phantom, T("lm.nrrd"), T("lm.ctbl"), T("tint.png"));
     assert_true(dominant_by(T("tint.png"), 0, 0.75) > 100 && dominant(T("tint.png"), 1) > 100);
+}
+
+/* lung1's tumour label (when fetched): drawn red, and tinting the bone
+ * classification. */
+static void test_label_map_lung1(void **state)
+{
+    (void)state;
+    const char *ct = "1 tumour 255 0 0 255\n";
+    tu_write(T("lung.ctbl"), ct, strlen(ct));
     char img[512], label[512];
     const char *p = tu_shared("lung1_image.nrrd");
     if (!p)
@@ -264,10 +272,15 @@ static void test_label_map(void **state)
         tu_skip("lung1_label.nrrd not in samples/ (sh scripts/fetch-samples.sh)");
     snprintf(label, sizeof label, "%s", p);
     RUN_OK("render '%s' --preset ct-bone --label-map '%s' --color-table '%s' --label-mode tint "
-           "--elevation 30 -o '%s'", img, label, T("lm.ctbl"), T("lung.png"));
+           "--elevation 30 -o '%s'", img, label, T("lung.ctbl"), T("lung.png"));
     RUN_OK("render '%s' --preset ct-bone --label-map '%s' --color-table '%s' --elevation 30 "
-           "-o '%s'", img, label, T("lm.ctbl"), T("tumour.png"));
-    assert_true(dominant(T("tumour.png"), 0) > 20);
+           "-o '%s'", img, label, T("lung.ctbl"), T("tumour.png"));
+    /* (tinting ct-bone shows no red: the tumour is soft tissue, which
+     * that preset leaves transparent; the run checks the label map and
+     * the CT share a grid) */
+    size_t drawn = dominant(T("tumour.png"), 0);
+    print_message("lung1 tumour label: %zu red pixels\n", drawn);
+    assert_true(drawn > 20);
 }
 
 static void test_errors(void **state)
@@ -338,6 +351,7 @@ int main(void)
         cmocka_unit_test(test_mask_and_carve),
         cmocka_unit_test(test_probability),
         cmocka_unit_test(test_label_map),
+        cmocka_unit_test(test_label_map_lung1),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
