@@ -172,6 +172,53 @@ static void test_mask_and_carve(void **state)
     RUN_OK("compare '%s' '%s' --max-rmse 0", T("m1.png"), T("m2.png"));
 }
 
+/* labels() as an MRC map (mode 0, 1 A voxels) whose ORIGIN words put
+ * voxel 0 at (100, 200, 300) */
+static void write_mrc(const char *path)
+{
+    unsigned char *b = calloc(1, 1024 + 64000);
+    int32_t w[24] = { 40, 40, 40, 0, 0, 0, 0, 40, 40, 40 };
+    float cell[6] = { 40, 40, 40, 90, 90, 90 }, origin[3] = { 100, 200, 300 };
+    memcpy(b, w, 40);
+    memcpy(b + 40, cell, sizeof cell);
+    int32_t axes[3] = { 1, 2, 3 };
+    memcpy(b + 64, axes, sizeof axes);
+    memcpy(b + 196, origin, sizeof origin);
+    memcpy(b + 208, "MAP ", 4);
+    b[212] = 0x44, b[213] = 0x44;
+    unsigned char *d = b + 1024;
+    for (size_t k = 0; k < 40; k++)
+        for (size_t j = 0; j < 40; j++)
+            for (size_t i = 0; i < 40; i++)
+                *d++ = (unsigned char)labels(i, j, k);
+    tu_write(path, b, 1024 + 64000);
+    free(b);
+}
+
+/* A cache keeps no origin: a mask with one is taken to start where the
+ * cache does (the same voxels as the mask without an origin); on a volume
+ * file at origin 0 the same mask lies elsewhere (nothing removed). */
+static void test_mask_on_cache_with_origin(void **state)
+{
+    (void)state;
+    write_nrrd(T("lab0.nrrd"), 0, labels);
+    write_mrc(T("lab.mrc"));
+    RUN_OK("prep '%s' --mask '%s:remove' -o '%s'", gray, T("lab.mrc"), T("c_mrc.vwc"));
+    RUN_OK("prep '%s' --mask '%s:remove' -o '%s'", gray, T("lab0.nrrd"), T("c_nrrd.vwc"));
+    RUN_OK("prep '%s' --mask '%s:remove' -o '%s'", phantom, T("lab.mrc"), T("v_mrc.vwc"));
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *a = read_cache(ctx, T("c_mrc.vwc")), *b = read_cache(ctx, T("c_nrrd.vwc")),
+                  *c = read_cache(ctx, T("v_mrc.vwc")), *g = read_cache(ctx, gray);
+    assert_memory_equal(a->data, b->data, 2 * 64000);
+    assert_memory_equal(c->data, g->data, 2 * 64000);
+    assert_memory_not_equal(a->data, g->data, 2 * 64000);
+    vw_classified_free(a);
+    vw_classified_free(b);
+    vw_classified_free(c);
+    vw_classified_free(g);
+    tu_ctx_done(ctx);
+}
+
 /* Probability 0.5 halves the opacity, 0 removes the voxel; a 0..255
  * volume (255 = 1) leaves it as it was. */
 static void test_probability(void **state)
@@ -349,6 +396,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_figure8),
         cmocka_unit_test(test_mask_and_carve),
+        cmocka_unit_test(test_mask_on_cache_with_origin),
         cmocka_unit_test(test_probability),
         cmocka_unit_test(test_label_map),
         cmocka_unit_test(test_label_map_lung1),

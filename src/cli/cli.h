@@ -247,8 +247,9 @@ int cli_combine_active(const cli_combine *c);
 void cli_combine_describe(const cli_combine *c, char *buf, size_t size);
 /* The label map, the parts, then the carving, then the probability
  * applied to *cv, whose grid is `grid` (where the masks, labels and
- * probabilities are placed); par shades the labels' surfaces (NULL: the
- * defaults, for a cache). */
+ * probabilities are placed); par shades the labels' surfaces.  par NULL:
+ * a cache, whose grid has no origin (the masks are taken to start where
+ * it starts) and whose labels get the default shading. */
 int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_params *par,
                       const vw_grid *grid, vw_classified **cv);
 

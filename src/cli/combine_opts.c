@@ -274,13 +274,17 @@ void cli_combine_describe(const cli_combine *c, char *buf, size_t size)
         snprintf(buf + n, size - n, " probability=%s:%g", c->prob, c->full);
 }
 
-/* The volume in `path` placed on `grid` (nearest voxel). */
+/* The volume in `path` placed on `grid` (nearest voxel).  A grid whose
+ * origin is unknown (a cache's) is taken to start where the volume does. */
 static int read_placed(const char *cmd, vw_ctx *ctx, const char *path, const vw_grid *grid,
-                       vw_volume **out)
+                       int no_origin, vw_volume **out)
 {
     vw_volume *vol = NULL;
     *out = NULL;
-    if (vw_volume_read(ctx, &vol, path, NULL) || vw_volume_place_nearest(ctx, out, vol, grid)) {
+    vw_grid g = *grid;
+    if (vw_volume_read(ctx, &vol, path, NULL) == VW_OK && no_origin)
+        memcpy(g.origin, vol->origin, sizeof g.origin);
+    if (!vol || vw_volume_place_nearest(ctx, out, vol, &g)) {
         vw_volume_free(vol);
         return cli_lib_error(cmd, ctx);
     }
@@ -289,12 +293,13 @@ static int read_placed(const char *cmd, vw_ctx *ctx, const char *path, const vw_
 }
 
 /* Applies region s (mask read if it has one) by select (part) or cut. */
-static int apply_region(const char *cmd, vw_ctx *ctx, const vw_grid *grid, spec *s,
+static int apply_region(const char *cmd, vw_ctx *ctx, const vw_params *par,
+                        const vw_grid *grid, spec *s,
                         const vw_classified *part, int keep, vw_classified **cv)
 {
     vw_volume *m = NULL;
     if (s->mask) {
-        int rc = read_placed(cmd, ctx, s->mask, grid, &m);
+        int rc = read_placed(cmd, ctx, s->mask, grid, !par, &m);
         if (rc)
             return rc;
         s->r.mask = m;
@@ -316,7 +321,7 @@ static int apply_labels(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_p
     vw_volume *lab = NULL;
     if (vw_color_table_read(ctx, &t, c->ctable))
         return cli_lib_error(cmd, ctx);
-    int rc = read_placed(cmd, ctx, c->labels, grid, &lab);
+    int rc = read_placed(cmd, ctx, c->labels, grid, !par, &lab);
     if (rc) {
         vw_color_table_free(t);
         return rc;
@@ -356,19 +361,19 @@ int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_par
         vw_classified *pc = NULL;
         if (vw_cache_read(ctx, &pc, c->part[k], NULL, 0))
             return cli_lib_error(cmd, ctx);
-        int rc = apply_region(cmd, ctx, grid, &c->preg[k], pc, 0, cv);
+        int rc = apply_region(cmd, ctx, par, grid, &c->preg[k], pc, 0, cv);
         vw_classified_free(pc);
         if (rc)
             return rc;
     }
     for (int k = 0; k < c->ncut; k++) {
-        int rc = apply_region(cmd, ctx, grid, &c->cut[k], NULL, c->keep[k], cv);
+        int rc = apply_region(cmd, ctx, par, grid, &c->cut[k], NULL, c->keep[k], cv);
         if (rc)
             return rc;
     }
     if (c->prob) {
         vw_volume *pv = NULL;
-        int rc = read_placed(cmd, ctx, c->prob, grid, &pv);
+        int rc = read_placed(cmd, ctx, c->prob, grid, !par, &pv);
         if (rc)
             return rc;
         int st = vw_classified_probability(ctx, *cv, pv, c->full);
