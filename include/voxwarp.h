@@ -54,7 +54,8 @@
  *   4. preparation                   10. images and image files
  *   5. shading and classification    11. utilities
  *   6. the classified volume, the precompute and its cache
- *  12. merged visualizations (geometry, a second volume)
+ *  12. merged visualizations (geometry, a second volume), regions, masks,
+ *      probabilities, label maps
  *  13. projection modes (MIP, MinIP, average), colormaps, antialiasing
  */
 #ifndef VOXWARP_H
@@ -1400,6 +1401,106 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
  * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels). */
 int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified *src,
                            const double src_origin[3], const vw_grid *grid);
+
+/* ---- regions, masks and probabilities (combine.c) ---- */
+
+/* Cut-aways and combined classifications act on the classified volume,
+ * before the encodings, like merging: both renderers, the cache and every
+ * frame of a rotation see one volume, and a region is cut exactly at
+ * voxel resolution, never per ray. */
+
+typedef enum vw_region_kind {
+    VW_REGION_HALF = 1, /* the voxels p with n . (p - c) >= offset: p the
+                           voxel's physical position (index * spacing), c
+                           the volume's center, n the unit normal */
+    VW_REGION_BOX,      /* the voxels with lo <= index <= hi on each axis */
+    VW_REGION_MASK      /* the voxels where `mask` (same dims) is nonzero,
+                           or equals `label` when label >= 0 */
+} vw_region_kind;
+
+typedef struct vw_region {
+    vw_region_kind kind;
+    double normal[3];      /* HALF: need not be unit, not zero */
+    double offset;         /* HALF: along the unit normal, physical units */
+    long lo[3], hi[3];     /* BOX: voxel indices, inclusive */
+    const vw_volume *mask; /* MASK: borrowed */
+    double label;          /* MASK: < 0 any nonzero value */
+} vw_region;
+
+/* Whether voxel (i, j, k) of a dim-sized volume with that spacing lies
+ * in r (r checked by the functions below: call them first). */
+int vw_region_contains(const vw_region *r, const size_t dim[3], const double spacing[3],
+                       size_t i, size_t j, size_t k);
+/* The voxels of *dst inside r replaced by src's (same dims: the paper's
+ * figure 8, two classifications of one volume each in its own region).
+ * A gray *dst with an RGB src becomes RGB (*dst is then replaced); a gray
+ * src in an RGB *dst is gray in every channel.  VW_ERR_ARG: different
+ * dims, a zero normal, a mask of other dims. */
+int vw_classified_select(vw_ctx *ctx, vw_classified **dst, const vw_classified *src,
+                         const vw_region *r);
+/* Carving: the voxels of cv inside r (keep 0) or outside it (keep 1) made
+ * transparent (color and opacity 0). */
+int vw_classified_cut(vw_ctx *ctx, vw_classified *cv, const vw_region *r, int keep);
+/* Each voxel's opacity multiplied by prob / full (a probability or
+ * confidence volume of the same dims; full 1 for 0..1, 255 for 0..255;
+ * 0: 255 when some value exceeds 1, else 1).  VW_ERR_ARG: other dims, a
+ * value below 0, above full, or not finite. */
+int vw_classified_probability(vw_ctx *ctx, vw_classified *cv, const vw_volume *prob,
+                              double full);
+/* vol (lying at vol->origin with vol->spacing) placed on `grid` by
+ * nearest-neighbour sampling at each grid voxel's physical position (0
+ * outside vol): a mask, label or probability volume of the same frame as
+ * a cropped or resampled classified volume.  *out is new, vol's type. */
+int vw_volume_place_nearest(vw_ctx *ctx, vw_volume **out, const vw_volume *vol,
+                            const vw_grid *grid);
+
+/* ---- label maps and their color tables (labels.c, colortable.c) ---- */
+
+#define VW_MAX_LABEL 65535
+
+typedef struct vw_label_color {
+    int defined;       /* the table gives this label */
+    double rgb[3];     /* 0..1 */
+    double alpha;      /* opacity 0..1 (0: not drawn) */
+    char name[64];     /* as in the file, truncated */
+} vw_label_color;
+
+typedef struct vw_color_table {
+    vw_ctx *ctx;
+    int max_label;          /* the largest label given */
+    vw_label_color *entry;  /* max_label + 1 entries, by label */
+} vw_color_table;
+
+/* Reads a 3D Slicer color table (.ctbl / .txt: "LABEL NAME R G B A", R G
+ * B A integers 0..255) or an ITK-SNAP label description file ("IDX R G B
+ * A VIS MSH "NAME"", A in 0..1, VIS 0 hides the label); '#' starts a
+ * comment.  Strict: a malformed or out-of-range field, a label above
+ * VW_MAX_LABEL or given twice, a line over 4096 bytes, a NUL byte, the
+ * two formats mixed or no label at all are VW_ERR_FORMAT naming the file
+ * and line.  *out is the caller's: vw_color_table_free.
+ * vw_color_table_parse: the same on len bytes (name for messages). */
+int vw_color_table_read(vw_ctx *ctx, vw_color_table **out, const char *path);
+int vw_color_table_parse(vw_ctx *ctx, vw_color_table **out, const char *name, const void *data,
+                         size_t len);
+void vw_color_table_free(vw_color_table *t);
+
+/* A label map (integer values 0..VW_MAX_LABEL, any type) classified by a
+ * color table, RGB: each label's indicator is smoothed by a Gaussian of
+ * `smooth` voxels (0: none, a staircase at voxel size; 1 is a good
+ * default), the surface drawn where the smoothed indicator of the drawn
+ * labels (alpha > 0) crosses 0.5, shaded with its gradient by p's
+ * shading (vw_geometry_classify; p NULL: the defaults), each voxel's
+ * color and opacity the smoothed mean of the nearby labels'.  Labels the
+ * table lacks are not drawn.  A value not an integer in range:
+ * VW_ERR_ARG naming the voxel. */
+int vw_classify_labels(vw_ctx *ctx, vw_classified **out, const vw_volume *labels,
+                       const vw_color_table *t, double smooth, const vw_params *p);
+/* Labels modulating a classification: each voxel's color multiplied by
+ * its label's table color (the bone colored by its label); voxels of a
+ * label the table lacks, or of label 0, keep theirs.  Same dims; a gray
+ * *cv becomes RGB (replaced). */
+int vw_classified_tint(vw_ctx *ctx, vw_classified **cv, const vw_volume *labels,
+                       const vw_color_table *t);
 
 /* ================================================================== */
 /* 13. Projection modes, colormaps and antialiasing                   */
