@@ -605,6 +605,71 @@ void vw_shade(const vw_shading *s, const double n[3], double d, double S[3]);
  * message naming the bad one. */
 int vw_shading_check(vw_ctx *ctx, const vw_shading *s);
 
+/* ---- per-view ("camera") lighting ---- */
+
+/* Two ways to light the volume.  VW_LIGHTING_BAKED (the paper's method):
+ * equation 2 is evaluated once, for the reference view, and baked into
+ * the classified colors; in a rotation the lights turn with the volume.
+ * VW_LIGHTING_CAMERA: the classified volume keeps the unshaded material
+ * color and a quantized normal per voxel (vw_classified.normal), and each
+ * render shades it for its own view with the lights of
+ * vw_render_opts.lighting (a table over the normal codes per frame), so
+ * lights fixed to the camera stay with the viewer. */
+typedef enum vw_lighting_mode {
+    VW_LIGHTING_BAKED = 0,
+    VW_LIGHTING_CAMERA = 1
+} vw_lighting_mode;
+
+#define VW_MAX_LIGHTS 4
+
+/* A directional light of the camera mode. */
+typedef struct vw_light {
+    double dir[3];      /* toward the light, need not be unit: eye
+                           coordinates (x right, y up, z toward the viewer)
+                           of every view, or with `volume` object axes */
+    double color[3];    /* 0..1 (white) */
+    double intensity;   /* >= 0 (1) */
+    int volume;         /* 0: fixed to the camera, 1: fixed to the volume */
+} vw_light;
+
+/* The lights and equation 2's coefficients of the camera mode (the
+ * coefficients mean what they mean in vw_shading).  Per channel and per
+ * voxel of material color c and normal N, at depth d along this view:
+ *   c (k_a + 1 / (k1 + k2 d) sum_l I_l col_l [k_d (N.L_l) + k_s (N.H_l)^n])
+ * with the one- or two-sided rule of vw_shading (N flipped toward this
+ * view's viewer); a voxel without gradient gets c k_a. */
+typedef struct vw_lighting {
+    int nlights;        /* 0..VW_MAX_LIGHTS (0: ambient only) */
+    vw_light light[VW_MAX_LIGHTS];
+    double ambient[3], diffuse[3], specular[3];
+    double shininess;
+    double depth_cue[2];
+    int two_sided;
+} vw_lighting;
+
+/* One white light at eye (-1, 1, 2) (upper left, in front: the baked
+ * mode's default light, but fixed to the camera) and vw_shading_init's
+ * coefficients. */
+void vw_lighting_init(vw_lighting *l);
+/* Copies the coefficients of s (not its light or viewer) into l. */
+void vw_lighting_coefficients(vw_lighting *l, const vw_shading *s);
+/* Replaces the lights by a preset: "headlight" (one white light from the
+ * viewer) or "three-point" (key upper left in front, fill right at 0.4,
+ * back light behind above at 0.6; all fixed to the camera).  VW_ERR_ARG
+ * for another name, the message lists them. */
+int vw_lighting_preset(vw_ctx *ctx, vw_lighting *l, const char *name);
+/* Checks the coefficients and lights; VW_ERR_ARG naming the bad one. */
+int vw_lighting_check(vw_ctx *ctx, const vw_lighting *l);
+
+/* The normal code of the camera mode: an octahedral map of the unit
+ * sphere onto 256 x 256 cells (code = u | v << 8), code 0 reserved for
+ * "no gradient" (its direction, -z, has three other codes).  Median
+ * angular error 0.24 degrees, worst 0.55 (measured over a million random
+ * directions, tests/test_shade.c). */
+uint16_t vw_normal_encode(const double n[3]);
+/* The unit direction of a code (0 for code 0). */
+void vw_normal_decode(uint16_t code, double n[3]);
+
 /* ---- opacity and material color (paper section 4) ---- */
 
 /* Units of a value in a transfer function. */
@@ -696,6 +761,10 @@ typedef struct vw_params {
         int color;        /* the same field under its former name */
     };
     double blur_opacity;  /* 0 = none */
+    int lighting;         /* vw_lighting_mode: VW_LIGHTING_BAKED (default)
+                             shades with `shading` into the colors;
+                             VW_LIGHTING_CAMERA classifies unshaded colors
+                             and adds the normal plane (shading unused) */
 } vw_params;
 
 /* Defaults: percentile window 0.1..99.9, default shading, gray, and the
@@ -744,6 +813,9 @@ typedef struct vw_classified {
         int color;    /* the same field under its former name */
     };
     uint8_t *data;    /* owned: freed by vw_classified_free */
+    uint16_t *normal; /* camera lighting: one normal code per voxel
+                         (vw_normal_encode), same order; NULL in the baked
+                         mode.  Owned. */
 } vw_classified;
 
 /* A zero (transparent) classified volume; *out is the caller's. */
@@ -751,6 +823,8 @@ int vw_classified_new(vw_ctx *ctx, vw_classified **out, const size_t dim[3],
                       const double spacing[3], int channels);
 /* Accepts NULL. */
 void vw_classified_free(vw_classified *cv);
+/* Gives cv a zero normal plane (the camera mode) if it has none. */
+int vw_classified_add_normals(vw_classified *cv);
 
 /* ---- the two-stage precompute of section 5.1 ---- */
 
@@ -957,6 +1031,9 @@ typedef struct vw_render_opts {
                                  (default 1) */
     int rays_per_pixel;       /* ray caster: N x N rays per pixel (1) */
     int threads;              /* 0 = the context's setting */
+    vw_lighting lighting;     /* camera mode (an input with normals):
+                                 the lights and coefficients of every
+                                 view; ignored for a baked input */
 } vw_render_opts;
 
 void vw_render_opts_init(vw_render_opts *opts);

@@ -43,5 +43,14 @@ void vw_classified_free(vw_classified *cv)
     if (!cv)
         return;
     vw__free(cv->ctx, cv->data);
+    vw__free(cv->ctx, cv->normal);
     vw__free(cv->ctx, cv);
+}
+
+int vw_classified_add_normals(vw_classified *cv)
+{
+    if (cv->normal)
+        return VW_OK;
+    cv->normal = vw__calloc(cv->ctx, cv->dim[0] * cv->dim[1] * cv->dim[2], sizeof *cv->normal);
+    return cv->normal ? VW_OK : vw__err_prefix(cv->ctx, "allocating the normal plane");
 }

@@ -160,6 +160,53 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
     }
 }
 
+/* The camera mode's premultiply: n voxels from voxel i of scanline
+ * `row`, each shaded for this view (vw__lit: c' = c cscale[a] F(code, d))
+ * as it is decoded, so that each voxel row is shaded once however many
+ * intermediate rows read it. */
+static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_t *vox,
+                            int32_t n, int32_t i, long row)
+{
+    const vw__lit *L = job->lit;
+    const float *cs = job->cscale, *al = job->alpha, *T = L->tab;
+    const int vb = job->vb;
+    if (!L->cue) {
+        if (job->nc == 2) {
+            for (int32_t m = 0; m < n; m++, vox += 4, d += 2) {
+                unsigned a = vox[3];
+                d[0] = (float)vox[0] * cs[a] * T[vox[1] | vox[2] << 8];
+                d[1] = al[a];
+            }
+        } else {
+            for (int32_t m = 0; m < n; m++, vox += 6, d += 4) {
+                unsigned a = vox[5];
+                const float *F = T + 4 * (vox[3] | vox[4] << 8);
+                float k = cs[a];
+                d[0] = (float)vox[0] * k * F[0];
+                d[1] = (float)vox[1] * k * F[1];
+                d[2] = (float)vox[2] * k * F[2];
+                d[3] = al[a];
+            }
+        }
+        return;
+    }
+    /* depth along this view, linear in the voxel position */
+    const size_t nj = job->ax->nj;
+    const float d0 = (float)(job->cue_d0 + job->cue_step[1] * (double)((size_t)row % nj) +
+                             job->cue_step[2] * (double)((size_t)row / nj));
+    const float di = (float)job->cue_step[0], k1 = L->k1, k2 = L->k2;
+    const int nch = job->nc == 2 ? 1 : 3, st = L->stride;
+    for (int32_t m = 0; m < n; m++, vox += vb, d += job->nc) {
+        unsigned a = vox[vb - 1];
+        const float *F = T + st * (vox[nch] | vox[nch + 1] << 8);
+        float cue = 1.0f / (k1 + k2 * (d0 + di * (float)(i + m)));
+        float k = cs[a];
+        for (int c = 0; c < nch; c++)
+            d[c] = (float)vox[c] * k * (L->ka[c] + cue * F[c]);
+        d[nch] = al[a];
+    }
+}
+
 /* Clears slot `l` (its decoded intervals back to zero) for scanline
  * `row`, whose runs and voxels start at *run and *vox. */
 static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long row, const uint8_t **run,
@@ -172,7 +219,7 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
     l->niv = 0;
     l->row = row;
     *run = job->ax->runs + job->ax->run_off[row];
-    *vox = job->ax->vox + (size_t)job->ax->vox_off[row] * (nc == 4 ? 4 : 2);
+    *vox = job->ax->vox + (size_t)job->ax->vox_off[row] * (size_t)job->vb;
 }
 
 /* Steps *i past a line's next transparent run (and zero-length voxel
@@ -206,7 +253,10 @@ static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_
         l->iv[2 * l->niv + 1] = i + len;
         l->niv++;
     }
-    premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
+    if (job->lit)
+        premultiply_lit(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, i, l->row);
+    else
+        premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
 }
 
 /* After the rejected run [*i, *i + len): steps past it and past the runs
@@ -238,7 +288,7 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
                    int32_t *nxB, int32_t iu)
 {
     const vw__rle_axis *ax = job->ax;
-    const int vb = job->nc == 4 ? 4 : 2;
+    const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
     int32_t i = 0, ni = (int32_t)ax->ni;
@@ -303,7 +353,7 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
                         int32_t iu)
 {
     const vw__rle_axis *ax = job->ax;
-    const int vb = job->nc == 4 ? 4 : 2;
+    const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
     int32_t i = 0, ni = (int32_t)ax->ni;

@@ -39,6 +39,7 @@ struct vw__precompute {
     size_t dim[3];
     double spacing[3];
     int color;
+    int camera;           /* VW_LIGHTING_CAMERA: unshaded colors + normal codes */
     vw_volume *own;       /* the prepared f32 copy (blur, resample, crop of wide types) */
     float *wlut;          /* window table of integer types up to 16 bits */
     vw__shader sd;
@@ -110,6 +111,23 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
         return ctx->status;
     pc->ctx = ctx;
     pc->color = p->color;
+    if (p->lighting != VW_LIGHTING_BAKED && p->lighting != VW_LIGHTING_CAMERA) {
+        vw__free(ctx, pc);
+        return vw__err(ctx, VW_ERR_ARG, "classifying: unknown lighting mode %d", p->lighting);
+    }
+    pc->camera = p->lighting == VW_LIGHTING_CAMERA;
+    /* The camera mode classifies with S = 1 (k_a = 1, no diffuse or
+     * specular term, S_max = 1: shading byte 255), so the table's colors
+     * are the unshaded material colors; each view shades them. */
+    vw_shading unit = p->shading;
+    if (pc->camera) {
+        for (int c = 0; c < 3; c++) {
+            unit.ambient[c] = 1;
+            unit.diffuse[c] = unit.specular[c] = 0;
+        }
+        unit.depth_cue[0] = 1;
+        unit.depth_cue[1] = 0;
+    }
     int st = setup_source(pc, &src, vol, &p->prep, &info, vw__transfer_uses_sigma(&p->transfer));
     /* the whole-volume preparation does not stop when interrupted: its
      * result is thrown away here instead */
@@ -117,7 +135,7 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
         st = vw__err(ctx, VW_ERR_INTERRUPTED, "interrupted");
     memcpy(pc->dim, src.dim, sizeof pc->dim);
     if (!st)
-        st = vw__shader_init(ctx, &pc->sd, &p->shading, p->color, pc->dim, pc->spacing);
+        st = vw__shader_init(ctx, &pc->sd, &unit, p->color, pc->dim, pc->spacing);
     if (!st)
         st = vw__transfer_prepare(ctx, &t, &p->transfer, &info, p->blur_opacity);
     if (!st && (st = vw__slicer_new(ctx, &pc->slicer, &src, &pc->sd, pc->color)))
@@ -137,8 +155,11 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
     if (!st && p->blur_opacity > 0) {
         /* section 5.2's opacity blur needs every slice first */
         st = vw_classified_new(ctx, &pc->whole, pc->dim, pc->spacing, pc->color);
+        if (!st && pc->camera)
+            st = vw_classified_add_normals(pc->whole);
         if (!st)
-            st = vw__slicer_slices(pc->slicer, 0, pc->dim[2], pc->whole->data);
+            st = vw__slicer_slices(pc->slicer, 0, pc->dim[2], pc->whole->data,
+                                   pc->whole->normal);
         if (!st)
             st = vw__blur_opacity(ctx, pc->whole, p->blur_opacity);
         if (st)
@@ -153,19 +174,26 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
 }
 
 void vw__precompute_info(const vw__precompute *pc, size_t dim[3], double spacing[3],
-                         int *color)
+                         int *color, int *camera)
 {
+    if (camera)
+        *camera = pc->camera;
     memcpy(dim, pc->dim, sizeof pc->dim);
     memcpy(spacing, pc->spacing, sizeof pc->spacing);
     *color = pc->color;
 }
 
-int vw__precompute_slices(vw__precompute *pc, size_t k0, size_t k1, uint8_t *out)
+int vw__precompute_slices(vw__precompute *pc, size_t k0, size_t k1, uint8_t *out,
+                          uint16_t *nrm)
 {
+    if (!pc->camera)
+        nrm = NULL;
     if (!pc->whole || k0 > k1 || k1 > pc->dim[2]) /* the slicer reports a bad range */
-        return vw__slicer_slices(pc->slicer, k0, k1, out);
-    size_t bytes = pc->dim[0] * pc->dim[1] * (size_t)(pc->color + 1);
+        return vw__slicer_slices(pc->slicer, k0, k1, out, nrm);
+    size_t slice = pc->dim[0] * pc->dim[1], bytes = slice * (size_t)(pc->color + 1);
     memcpy(out, pc->whole->data + k0 * bytes, (k1 - k0) * bytes);
+    if (nrm)
+        memcpy(nrm, pc->whole->normal + k0 * slice, (k1 - k0) * slice * sizeof *nrm);
     return VW_OK;
 }
 
@@ -232,13 +260,15 @@ int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
     vw_classified *cv = NULL;
     size_t dim[3];
     double spacing[3];
-    int color;
+    int color, camera;
     if ((st = vw__precompute_new(ctx, &s, vol, p)))
         return st;
-    vw__precompute_info(s, dim, spacing, &color);
+    vw__precompute_info(s, dim, spacing, &color, &camera);
     st = vw_classified_new(ctx, &cv, dim, spacing, color);
+    if (!st && camera)
+        st = vw_classified_add_normals(cv);
     if (!st)
-        st = vw__precompute_slices(s, 0, dim[2], cv->data);
+        st = vw__precompute_slices(s, 0, dim[2], cv->data, cv->normal);
     vw__precompute_free(s);
     if (st) {
         vw_classified_free(cv);
@@ -252,10 +282,26 @@ int vw_classify_volume(vw_ctx *ctx, vw_classified **out, const vw_volume *vol,
  * the streaming classifier into the run-length encoder (rle.c), so the
  * dense classified volume never exists ---- */
 
+/* The encoder's slices: classified bytes, or in the camera mode the
+ * interleaved voxels of vw__rle_interleave. */
+typedef struct slices_user {
+    vw__precompute *pc;
+    size_t slice;        /* voxels per slice */
+    int color;
+    uint8_t *cls;        /* camera: a slab of classified bytes */
+    uint16_t *nrm;       /* camera: its normal codes */
+} slices_user;
+
 static int slices_get(void *user, size_t k0, size_t k1, uint8_t *buf, const uint8_t **out)
 {
+    slices_user *u = user;
     *out = buf;
-    return vw__precompute_slices(user, k0, k1, buf);
+    if (!u->cls)
+        return vw__precompute_slices(u->pc, k0, k1, buf, NULL);
+    int st = vw__precompute_slices(u->pc, k0, k1, u->cls, u->nrm);
+    if (!st)
+        vw__rle_interleave(buf, u->cls, u->nrm, (k1 - k0) * u->slice, u->color);
+    return st;
 }
 
 int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_params *p,
@@ -274,10 +320,21 @@ int vw_rle_classify(vw_ctx *ctx, vw_rle **out, const vw_volume *vol, const vw_pa
         return st;
     size_t dim[3];
     double spacing[3];
-    int color;
-    vw__precompute_info(s, dim, spacing, &color);
-    vw__slice_src src = { slices_get, s, 0 };
-    st = vw__rle_stream(ctx, out, dim, spacing, color, min_opacity, &src);
+    int color, camera;
+    vw__precompute_info(s, dim, spacing, &color, &camera);
+    slices_user u = { s, dim[0] * dim[1], color, NULL, NULL };
+    if (camera) {
+        size_t K = dim[2] < VW__RLE_SLAB ? dim[2] : VW__RLE_SLAB;
+        u.cls = vw__calloc(ctx, K * u.slice, (size_t)color + 1);
+        u.nrm = u.cls ? vw__calloc(ctx, K * u.slice, sizeof *u.nrm) : NULL;
+        if (!u.nrm)
+            st = vw__err_prefix(ctx, "classifying into run-length encodings");
+    }
+    vw__slice_src src = { slices_get, &u, 0 };
+    if (!st)
+        st = vw__rle_stream_lit(ctx, out, dim, spacing, color, camera, min_opacity, &src, NULL);
+    vw__free(ctx, u.cls);
+    vw__free(ctx, u.nrm);
     vw__precompute_free(s);
     return st;
 }
@@ -341,5 +398,9 @@ int vw_params_describe(const vw_params *p, char *buf, size_t size)
            s->diffuse[0], s->diffuse[1], s->diffuse[2], s->specular[0], s->specular[1],
            s->specular[2], s->shininess, s->depth_cue[0], s->depth_cue[1],
            s->two_sided ? "two-sided" : "one-sided");
+    /* the camera mode's classified colors are unshaded: the shading above is
+     * not in them (baked text unchanged) */
+    if (p->lighting == VW_LIGHTING_CAMERA)
+        APPEND(" lighting=camera");
     return (int)len;
 }

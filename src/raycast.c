@@ -51,6 +51,7 @@ typedef struct rc_job {
     double bg[3];             /* background per output channel */
     double alpha[256];        /* corrected opacity a' per 8-bit opacity */
     double cscale[256];       /* a' / 255: straight 8-bit color -> c' */
+    const vw__lit *lit;       /* camera mode: this view's shading, else NULL */
 } rc_job;
 
 /* Inverse of the 3x3 linear part of M (a scaled rotation, never singular
@@ -94,15 +95,31 @@ static size_t cell(double p, double lim, size_t stride, double *frac, size_t *st
     return i;
 }
 
+/* The camera mode's shading factor of voxel n (index position p) for
+ * channel ch (vw__lit), applied before interpolation as the shear-warp
+ * compositor applies it when it decodes the voxel. */
+static double lit_factor(const rc_job *j, size_t n, const size_t p[3], int ch)
+{
+    const vw__lit *L = j->lit;
+    const float *F = L->tab + (size_t)L->stride * j->cv->normal[n];
+    if (!L->cue)
+        return F[ch];
+    float d = (float)(L->d0 + L->dstep[0] * (double)p[0] + L->dstep[1] * (double)p[1] +
+                      L->dstep[2] * (double)p[2]);
+    return L->ka[ch] + F[ch] / (L->k1 + L->k2 * d);
+}
+
 /* Trilinear interpolation (paper figure 2) of the opacity-corrected,
- * premultiplied values of the eight voxels around p: color into c[0..nc),
- * opacity returned. */
+ * premultiplied (and in the camera mode shaded) values of the eight
+ * voxels around p: color into c[0..nc), opacity returned. */
 static double sample(const rc_job *j, const double p[3], double c[3])
 {
     double f[3];
-    size_t s[3], off = 0;
-    for (int a = 0; a < 3; a++)
-        off += cell(p[a], j->lim[a], j->stride[a], &f[a], &s[a]) * j->stride[a];
+    size_t s[3], idx[3], off = 0;
+    for (int a = 0; a < 3; a++) {
+        idx[a] = cell(p[a], j->lim[a], j->stride[a], &f[a], &s[a]);
+        off += idx[a] * j->stride[a];
+    }
     const uint8_t *v0 = j->cv->data + off;
     int nc = j->nc;
     double acc = 0;
@@ -110,10 +127,13 @@ static double sample(const rc_job *j, const double p[3], double c[3])
     for (int corner = 0; corner < 8; corner++) {
         double w = 1;
         const uint8_t *v = v0;
+        size_t q[3];
         for (int a = 0; a < 3; a++) {
+            q[a] = idx[a];
             if (corner & (1 << a)) {
                 w *= f[a];
                 v += s[a];
+                q[a] += s[a] != 0;
             } else {
                 w *= 1 - f[a];
             }
@@ -123,8 +143,14 @@ static double sample(const rc_job *j, const double p[3], double c[3])
             continue;
         acc += w * j->alpha[a8];
         double cw = w * j->cscale[a8];
-        for (int ch = 0; ch < nc; ch++)
-            c[ch] += cw * v[ch];
+        if (j->lit) {
+            size_t n = (size_t)(v - j->cv->data) / (size_t)(nc + 1);
+            for (int ch = 0; ch < nc; ch++)
+                c[ch] += cw * v[ch] * lit_factor(j, n, q, ch);
+        } else {
+            for (int ch = 0; ch < nc; ch++)
+                c[ch] += cw * v[ch];
+        }
     }
     return acc;
 }
@@ -284,7 +310,22 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     }
 
     int nt = vw__threads(ctx, opts->threads);
+    vw__lit lit;
+    float *ltab = NULL;
+    if (cv->normal) {
+        ltab = vw__malloc(ctx, VW__NCODES * (size_t)(cv->color == 3 ? 4 : 1) * sizeof(float));
+        if (!ltab)
+            return vw__err_prefix(ctx, "ray casting: the shading table");
+        st = vw__lit_build(ctx, &lit, ltab, &opts->lighting, M, cv->dim, cv->spacing, cv->color,
+                           nt);
+        if (st != VW_OK) {
+            vw__free(ctx, ltab);
+            return vw__err_prefix(ctx, "ray casting");
+        }
+        j.lit = &lit;
+    }
     st = vw__parallel_for(ctx, nt, (size_t)out->height, 1, render_rows, &j);
+    vw__free(ctx, ltab);
     if (st != VW_OK)
         return st;
     if (vw_ctx_interrupted(ctx))

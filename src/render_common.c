@@ -68,6 +68,7 @@ void vw_render_opts_init(vw_render_opts *opts)
     opts->min_opacity = 0.0;
     opts->step = 1.0;
     opts->rays_per_pixel = 1;
+    vw_lighting_init(&opts->lighting);
 }
 
 int vw__render_opts_check(vw_ctx *ctx, const char *who, const vw_render_opts *o)
@@ -82,5 +83,165 @@ int vw__render_opts_check(vw_ctx *ctx, const char *who, const vw_render_opts *o)
         if (!(o->background[c] >= 0 && o->background[c] <= 1))
             return vw__err(ctx, VW_ERR_ARG, "%s: background %g: must be in 0..1", who,
                            o->background[c]);
+    return VW_OK;
+}
+
+void vw__depth_plane(const double v[3], const size_t dim[3], const double sp[3], double *d0,
+                     double dstep[3])
+{
+    double dmin = INFINITY, dmax = -INFINITY;
+    for (int c = 0; c < 8; c++) {
+        double e = 0;
+        for (int a = 0; a < 3; a++)
+            e -= ((c >> a) & 1 ? (double)(dim[a] - 1) * sp[a] : 0.0) * v[a];
+        dmin = fmin(dmin, e);
+        dmax = fmax(dmax, e);
+    }
+    double span = dmax - dmin > 0 ? dmax - dmin : 1.0;
+    *d0 = -dmin / span;
+    for (int a = 0; a < 3; a++)
+        dstep[a] = -v[a] * sp[a] / span;
+}
+
+/* ---- the camera mode's table ---- */
+
+#define LIT_SPEC_N 4096
+
+typedef struct lit_job {
+    vw__lit *L;
+    int nl, nch, two;
+    float v[3];
+    float l[VW_MAX_LIGHTS][3], h[VW_MAX_LIGHTS][3];
+    float kd[3][VW_MAX_LIGHTS], ks[3][VW_MAX_LIGHTS]; /* k * intensity * light color */
+    float add[3], mul;   /* entry = add + mul * T: (k_a, 1 / k1) or (0, 1) */
+    float spec[LIT_SPEC_N + 1];
+} lit_job;
+
+static void lit_codes(void *arg, size_t begin, size_t end, int worker)
+{
+    (void)worker;
+    const lit_job *J = arg;
+    const int stride = J->L->stride, nch = J->nch;
+    float *tab = J->L->tab;
+    for (size_t q = begin; q < end; q++) {
+        float T[3] = { 0, 0, 0 };
+        if (q) {
+            double nd[3];
+            vw_normal_decode((uint16_t)q, nd);
+            float n[3] = { (float)nd[0], (float)nd[1], (float)nd[2] };
+            if (J->two && n[0] * J->v[0] + n[1] * J->v[1] + n[2] * J->v[2] < 0)
+                for (int a = 0; a < 3; a++)
+                    n[a] = -n[a];
+            for (int k = 0; k < J->nl; k++) {
+                float nl = n[0] * J->l[k][0] + n[1] * J->l[k][1] + n[2] * J->l[k][2];
+                if (!(nl > 0))
+                    continue;
+                float nh = n[0] * J->h[k][0] + n[1] * J->h[k][1] + n[2] * J->h[k][2];
+                float sp = nh > 0 ? J->spec[(int)((nh < 1 ? nh : 1) * LIT_SPEC_N + 0.5f)] : 0;
+                for (int c = 0; c < nch; c++)
+                    T[c] += J->kd[c][k] * nl + J->ks[c][k] * sp;
+            }
+        }
+        float *e = tab + q * (size_t)stride;
+        for (int c = 0; c < nch; c++)
+            e[c] = J->add[c] + J->mul * T[c];
+        for (int c = nch; c < stride; c++)
+            e[c] = 0;
+    }
+}
+
+/* Unit object-space (physical axes) direction of eye vector e (x right,
+ * y up, z toward the viewer) under the view matrix M. */
+static void eye_to_object(const double M[3][4], const double sp[3], const double e[3],
+                          double o[3])
+{
+    const double img[3] = { e[0], -e[1], e[2] }; /* image y points down */
+    double n = 0;
+    for (int a = 0; a < 3; a++) {
+        o[a] = 0;
+        for (int r = 0; r < 3; r++)
+            o[a] += M[r][a] / sp[a] * img[r];
+        n += o[a] * o[a];
+    }
+    n = sqrt(n);
+    for (int a = 0; a < 3; a++)
+        o[a] = n > 0 ? o[a] / n : 0;
+}
+
+static void unit_or_zero(const double in[3], double out[3])
+{
+    double n = sqrt(in[0] * in[0] + in[1] * in[1] + in[2] * in[2]);
+    for (int a = 0; a < 3; a++)
+        out[a] = n > 0 ? in[a] / n : 0;
+}
+
+int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, const vw_lighting *lg,
+                  const double M[3][4], const size_t dim[3], const double sp[3], int nch,
+                  int threads)
+{
+    int st = vw_lighting_check(ctx, lg);
+    if (st)
+        return st;
+    lit_job *J = vw__calloc(ctx, 1, sizeof *J);
+    if (!J)
+        return ctx->status;
+    memset(L, 0, sizeof *L);
+    L->on = 1;
+    L->stride = nch == 3 ? 4 : 1;
+    L->tab = tab;
+    L->k1 = (float)lg->depth_cue[0];
+    L->k2 = (float)lg->depth_cue[1];
+    L->cue = lg->depth_cue[1] > 0;
+    static const double luma[3] = { 0.299, 0.587, 0.114 };
+    double v[3], ez[3] = { 0, 0, 1 };
+    eye_to_object(M, sp, ez, v);
+    vw__depth_plane(v, dim, sp, &L->d0, L->dstep);
+    J->L = L;
+    J->nch = nch;
+    J->nl = lg->nlights;
+    J->two = lg->two_sided;
+    for (int a = 0; a < 3; a++)
+        J->v[a] = (float)v[a];
+    for (int k = 0; k < lg->nlights; k++) {
+        const vw_light *li = &lg->light[k];
+        double l[3], s[3], h[3];
+        if (li->volume)
+            unit_or_zero(li->dir, l);
+        else
+            eye_to_object(M, sp, li->dir, l);
+        for (int a = 0; a < 3; a++)
+            s[a] = l[a] + v[a];
+        unit_or_zero(s, h);
+        if (h[0] == 0 && h[1] == 0 && h[2] == 0) /* light exactly behind: no highlight */
+            memcpy(h, v, sizeof h);
+        for (int a = 0; a < 3; a++) {
+            J->l[k][a] = (float)l[a];
+            J->h[k][a] = (float)h[a];
+        }
+        for (int c = 0; c < nch; c++) {
+            double col, kd, ks;
+            if (nch == 3) {
+                col = li->color[c];
+                kd = lg->diffuse[c];
+                ks = lg->specular[c];
+            } else {
+                col = luma[0] * li->color[0] + luma[1] * li->color[1] + luma[2] * li->color[2];
+                kd = (lg->diffuse[0] + lg->diffuse[1] + lg->diffuse[2]) / 3;
+                ks = (lg->specular[0] + lg->specular[1] + lg->specular[2]) / 3;
+            }
+            J->kd[c][k] = (float)(kd * col * li->intensity);
+            J->ks[c][k] = (float)(ks * col * li->intensity);
+        }
+    }
+    for (int c = 0; c < nch; c++)
+        L->ka[c] = (float)(nch == 3 ? lg->ambient[c]
+                           : (lg->ambient[0] + lg->ambient[1] + lg->ambient[2]) / 3);
+    for (int c = 0; c < nch; c++)
+        J->add[c] = L->cue ? 0.0f : L->ka[c];
+    J->mul = L->cue ? 1.0f : (float)(1.0 / lg->depth_cue[0]);
+    for (int t = 0; t <= LIT_SPEC_N; t++)
+        J->spec[t] = (float)pow((double)t / LIT_SPEC_N, lg->shininess);
+    vw__parallel_for(ctx, threads, VW__NCODES, 4096, lit_codes, J);
+    vw__free(ctx, J);
     return VW_OK;
 }

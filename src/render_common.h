@@ -37,4 +37,36 @@ void vw__opacity_tables(float alpha[256], float cscale[256], double ratio, int m
  * 2: must be in (0, 1]"). */
 int vw__render_opts_check(vw_ctx *ctx, const char *who, const vw_render_opts *o);
 
+/* The depth d of equation 2 as a linear function of the voxel index
+ * position: distance from the picture plane perpendicular to the unit
+ * viewer direction v, 0 at the nearest corner of the box of voxel
+ * centers, 1 at the farthest: d = d0 + sum dstep[a] index[a]. */
+void vw__depth_plane(const double v[3], const size_t dim[3], const double sp[3], double *d0,
+                     double dstep[3]);
+
+/* ---- the camera mode's per-view shading (vw_lighting) ----
+ * A voxel of straight color c (0..255 bytes) and normal code q is shaded
+ * to c * F_ch(q, d): with a constant depth cue (k2 = 0),
+ * F = tab[q] = k_a + T(q) / k1; else F = k_a + tab[q] / (k1 + k2 d),
+ * tab[q] = T(q), d the voxel's depth along this view.  T(q) is the sum
+ * over the lights of equation 2's diffuse and specular terms for the
+ * direction of code q (code 0: T = 0).  Both renderers use this table
+ * (in floats), so they shade every voxel the same way. */
+#define VW__NCODES 65536
+typedef struct vw__lit {
+    int on;           /* the input has normals: shade per view */
+    int stride;       /* floats per code: 1 gray, 4 RGB (r, g, b, 0) */
+    int cue;          /* k2 > 0: per-voxel depth cue */
+    float *tab;       /* VW__NCODES * stride floats (the caller's buffer) */
+    float ka[4], k1, k2;
+    double d0, dstep[3]; /* this view's depth plane (vw__depth_plane) */
+} vw__lit;
+/* Fills L (and its table, tab: VW__NCODES * (nch == 3 ? 4 : 1) floats)
+ * for the view of matrix M over a volume of dim and spacing, with `nch`
+ * 1 (gray: luminance of the light colors, mean coefficients) or 3.
+ * Threads over the codes. */
+int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, const vw_lighting *lg,
+                  const double M[3][4], const size_t dim[3], const double sp[3], int nch,
+                  int threads);
+
 #endif

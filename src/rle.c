@@ -38,7 +38,7 @@
 #define VW_SSE2 1
 #endif
 
-#define SLAB 8 /* slices per source call (the streaming classifier's unit) */
+#define SLAB VW__RLE_SLAB
 
 /* Bytes of one run of `len` voxels: runs over 255 are split by a
  * zero-length run of the other kind (255, 0, 255, 0, ..., rest). */
@@ -60,8 +60,10 @@ static inline void copy_voxel(uint8_t *d, const uint8_t *s, int vb)
 {
     if (vb == 2)
         memcpy(d, s, 2);
-    else
+    else if (vb == 4)
         memcpy(d, s, 4);
+    else
+        memcpy(d, s, 6);
 }
 
 typedef struct bld {
@@ -123,7 +125,7 @@ static size_t mask_row(const uint8_t *src, size_t nx, int vb, int mb, uint64_t *
         uint64_t word = 0;
         size_t b = 0;
 #ifdef VW_SSE2
-        for (; b + 16 <= len; b += 16)
+        for (; vb <= 4 && b + 16 <= len; b += 16)
             word |= (uint64_t)alpha16(p + b * vb, vb, thr) << b;
 #endif
         for (; b < len; b++)
@@ -415,8 +417,10 @@ static void stack(bld *B, int worker, size_t row0, size_t rstride, size_t n, siz
             const uint8_t *src = B->V + (size_t)B->roff[row] * vb;
             if (vb == 2)
                 scatter(vp, m, W, src, 2);
-            else
+            else if (vb == 4)
                 scatter(vp, m, W, src, 4);
+            else
+                scatter(vp, m, W, src, 6);
         }
         prev = m;
     }
@@ -595,6 +599,13 @@ int vw__rle_stream_perm(vw_ctx *ctx, vw_rle **out, const size_t dim[3],
                         const double spacing[3], int color, double min_opacity,
                         const vw__slice_src *src, const int perm[3][3])
 {
+    return vw__rle_stream_lit(ctx, out, dim, spacing, color, 0, min_opacity, src, perm);
+}
+
+int vw__rle_stream_lit(vw_ctx *ctx, vw_rle **out, const size_t dim[3], const double spacing[3],
+                       int color, int lit, double min_opacity, const vw__slice_src *src,
+                       const int perm[3][3])
+{
     *out = NULL;
     if (color != 1 && color != 3)
         return vw__err(ctx, VW_ERR_ARG, "run-length encoding: color must be 1 or 3");
@@ -615,7 +626,8 @@ int vw__rle_stream_perm(vw_ctx *ctx, vw_rle **out, const size_t dim[3],
     memcpy(r->dim, dim, sizeof r->dim);
     memcpy(r->spacing, spacing, sizeof r->spacing);
     r->color = color;
-    r->vbytes = color + 1;
+    r->lit = lit != 0;
+    r->vbytes = color + 1 + (lit ? 2 : 0);
     r->min_byte = vw__opacity_threshold(min_opacity);
     bld B = { .ctx = ctx, .nx = dim[0], .ny = dim[1], .nz = dim[2], .W = (dim[0] + 63) / 64,
               .vb = r->vbytes, .mb = r->min_byte };
@@ -646,6 +658,28 @@ int vw__rle_stream(vw_ctx *ctx, vw_rle **out, const size_t dim[3], const double 
     return vw__rle_stream_perm(ctx, out, dim, spacing, color, min_opacity, src, NULL);
 }
 
+void vw__rle_interleave(uint8_t *dst, const uint8_t *cls, const uint16_t *nrm, size_t n,
+                        int color)
+{
+    for (size_t v = 0; v < n; v++, cls += color + 1) {
+        for (int c = 0; c < color; c++)
+            *dst++ = cls[c];
+        *dst++ = (uint8_t)(nrm[v] & 255);
+        *dst++ = (uint8_t)(nrm[v] >> 8);
+        *dst++ = cls[color];
+    }
+}
+
+static int lit_slices(void *user, size_t k0, size_t k1, uint8_t *buf, const uint8_t **out)
+{
+    const vw_classified *cv = user;
+    size_t slice = cv->dim[0] * cv->dim[1];
+    vw__rle_interleave(buf, cv->data + k0 * slice * (size_t)(cv->color + 1),
+                       cv->normal + k0 * slice, (k1 - k0) * slice, cv->color);
+    *out = buf;
+    return VW_OK;
+}
+
 static int dense_slices(void *user, size_t k0, size_t k1, uint8_t *buf, const uint8_t **out)
 {
     const vw_classified *cv = user;
@@ -660,6 +694,11 @@ int vw_rle_build(vw_ctx *ctx, vw_rle **out, const vw_classified *cv, double min_
     *out = NULL;
     if (!cv || (cv->color != 1 && cv->color != 3) || !cv->data)
         return vw__err(ctx, VW_ERR_ARG, "run-length encoding: not a classified volume");
+    if (cv->normal) {
+        vw__slice_src lit = { lit_slices, (void *)cv, 0 };
+        return vw__rle_stream_lit(ctx, out, cv->dim, cv->spacing, cv->color, 1, min_opacity,
+                                  &lit, NULL);
+    }
     vw__slice_src src = { dense_slices, (void *)cv, 1 };
     return vw__rle_stream(ctx, out, cv->dim, cv->spacing, cv->color, min_opacity, &src);
 }
@@ -701,15 +740,18 @@ void vw_rle_info(const vw_rle *rle, size_t dim[3], double spacing[3], int *color
 int vw_rle_decode(const vw_rle *r, int axis, vw_classified *out)
 {
     vw_ctx *ctx = r->ctx;
-    if (axis < 0 || axis > 2 || out->color != r->color ||
+    if (axis < 0 || axis > 2 || out->color != r->color || (r->lit && !out->normal) ||
         memcmp(out->dim, r->dim, sizeof r->dim) != 0)
         return vw__err(ctx, VW_ERR_ARG, "decoding a run-length encoding: bad axis or volume");
     const vw__rle_axis *ax = &r->axis[axis];
     int perm[3];
     vw__axis_perm(axis, r->spacing, perm);
     size_t st[3] = { 1, r->dim[0], r->dim[0] * r->dim[1] };
-    int vb = r->vbytes;
-    memset(out->data, 0, r->dim[0] * r->dim[1] * r->dim[2] * (size_t)vb);
+    int vb = r->vbytes, cb = r->color + 1;
+    size_t count = r->dim[0] * r->dim[1] * r->dim[2];
+    memset(out->data, 0, count * (size_t)cb);
+    if (out->normal)
+        memset(out->normal, 0, count * sizeof *out->normal);
     for (size_t k = 0; k < ax->nk; k++)
         for (size_t j = 0; j < ax->nj; j++) {
             size_t s = k * ax->nj + j;
@@ -723,7 +765,13 @@ int vw_rle_decode(const vw_rle *r, int axis, vw_classified *out)
                                    "overruns", axis, s);
                 for (size_t n = 0; kind && n < len; n++) {
                     size_t off = (i + n) * st[perm[0]] + j * st[perm[1]] + k * st[perm[2]];
-                    memcpy(out->data + off * vb, vox, (size_t)vb);
+                    if (r->lit) {
+                        memcpy(out->data + off * cb, vox, (size_t)r->color);
+                        out->data[off * cb + r->color] = vox[vb - 1];
+                        out->normal[off] = (uint16_t)(vox[r->color] | vox[r->color + 1] << 8);
+                    } else {
+                        memcpy(out->data + off * vb, vox, (size_t)vb);
+                    }
                     vox += vb;
                 }
                 i += len;

@@ -33,4 +33,17 @@ int vw__rle_stream_perm(vw_ctx *ctx, vw_rle **out, const size_t dim[3],
                         const double spacing[3], int color, double min_opacity,
                         const vw__slice_src *src, const int perm[3][3]);
 
+/* The same with `lit` (the camera mode): the source's voxels are
+ * color + 3 bytes, vw__rle_interleave's layout. */
+int vw__rle_stream_lit(vw_ctx *ctx, vw_rle **out, const size_t dim[3], const double spacing[3],
+                       int color, int lit, double min_opacity, const vw__slice_src *src,
+                       const int perm[3][3]);
+/* n voxels of classified bytes cls (color + 1 each) and their normal codes
+ * into dst as the lit encodings hold them: the color bytes, the code's
+ * low and high byte, the opacity. */
+void vw__rle_interleave(uint8_t *dst, const uint8_t *cls, const uint16_t *nrm, size_t n,
+                        int color);
+/* Slices per source call (the streaming classifier's unit). */
+#define VW__RLE_SLAB 8
+
 #endif

@@ -3,6 +3,7 @@
  * magnitude, shading factor) that classification then maps with one table
  * lookup per voxel. */
 #include "pipeline.h"
+#include "render_common.h"
 
 #include <math.h>
 #include <string.h>
@@ -369,18 +370,11 @@ void vw__gradient_hist_row(const float *gx, const float *gy, const float *gz, si
 static void depth_plane(vw__shader *sd, const double v[3], const size_t dim[3],
                         const double sp[3])
 {
-    double dmin = INFINITY, dmax = -INFINITY;
-    for (int c = 0; c < 8; c++) {
-        double e = 0;
-        for (int a = 0; a < 3; a++)
-            e -= ((c >> a) & 1 ? (double)(dim[a] - 1) * sp[a] : 0.0) * v[a];
-        dmin = fmin(dmin, e);
-        dmax = fmax(dmax, e);
-    }
-    double span = dmax - dmin > 0 ? dmax - dmin : 1.0;
-    sd->d0 = (float)(-dmin / span);
+    double d0, dstep[3];
+    vw__depth_plane(v, dim, sp, &d0, dstep);
+    sd->d0 = (float)d0;
     for (int a = 0; a < 3; a++)
-        sd->dstep[a] = (float)(-v[a] * sp[a] / span);
+        sd->dstep[a] = (float)dstep[a];
 }
 
 /* Channel coefficients used: gray = the mean of r, g, b; RGB with equal
@@ -575,3 +569,104 @@ double vw__gradient_max(const size_t hist[256])
 }
 
 double vw_shaded_gradient_max(const vw_shaded *sh) { return vw__gradient_max(sh->ghist); }
+
+/* ---- the camera mode: lights, normal codes ---- */
+
+static void set_light(vw_light *l, double x, double y, double z, double intensity)
+{
+    memset(l, 0, sizeof *l);
+    l->dir[0] = x;
+    l->dir[1] = y;
+    l->dir[2] = z;
+    l->color[0] = l->color[1] = l->color[2] = 1.0;
+    l->intensity = intensity;
+}
+
+void vw_lighting_coefficients(vw_lighting *l, const vw_shading *s)
+{
+    memcpy(l->ambient, s->ambient, sizeof l->ambient);
+    memcpy(l->diffuse, s->diffuse, sizeof l->diffuse);
+    memcpy(l->specular, s->specular, sizeof l->specular);
+    l->shininess = s->shininess;
+    memcpy(l->depth_cue, s->depth_cue, sizeof l->depth_cue);
+    l->two_sided = s->two_sided;
+}
+
+void vw_lighting_init(vw_lighting *l)
+{
+    vw_shading s;
+    vw_shading_init(&s);
+    memset(l, 0, sizeof *l);
+    vw_lighting_coefficients(l, &s);
+    /* the baked mode's default light, in the eye frame of every view */
+    l->nlights = 1;
+    set_light(&l->light[0], -1, 1, 2, 1.0);
+}
+
+int vw_lighting_preset(vw_ctx *ctx, vw_lighting *l, const char *name)
+{
+    if (name && strcmp(name, "headlight") == 0) {
+        l->nlights = 1;
+        set_light(&l->light[0], 0, 0, 1, 1.0);
+    } else if (name && strcmp(name, "three-point") == 0) {
+        /* key: upper left in front; fill: right, lower, weaker; back: behind
+         * and above, rimming the silhouette */
+        l->nlights = 3;
+        set_light(&l->light[0], -1, 1, 2, 1.0);
+        set_light(&l->light[1], 2, -0.5, 1.5, 0.4);
+        set_light(&l->light[2], 0.5, 2, -1.5, 0.6);
+    } else {
+        return vw__err(ctx, VW_ERR_ARG, "lights: unknown preset '%s' (headlight, three-point)",
+                       name ? name : "(null)");
+    }
+    return VW_OK;
+}
+
+int vw_lighting_check(vw_ctx *ctx, const vw_lighting *l)
+{
+    vw_shading s;
+    vw_shading_init(&s);
+    memcpy(s.ambient, l->ambient, sizeof s.ambient);
+    memcpy(s.diffuse, l->diffuse, sizeof s.diffuse);
+    memcpy(s.specular, l->specular, sizeof s.specular);
+    s.shininess = l->shininess;
+    memcpy(s.depth_cue, l->depth_cue, sizeof s.depth_cue);
+    int st = vw_shading_check(ctx, &s);
+    if (st)
+        return st;
+    if (l->nlights < 0 || l->nlights > VW_MAX_LIGHTS)
+        return vw__err(ctx, VW_ERR_ARG, "lights: %d lights: at most %d", l->nlights,
+                       VW_MAX_LIGHTS);
+    for (int n = 0; n < l->nlights; n++) {
+        const vw_light *L = &l->light[n];
+        double u[3];
+        if (unit3(L->dir, u))
+            return vw__err(ctx, VW_ERR_ARG, "light %d: the direction must be a nonzero "
+                           "finite vector", n + 1);
+        if (!(L->intensity >= 0 && L->intensity <= 100))
+            return vw__err(ctx, VW_ERR_ARG, "light %d: intensity %g must be 0..100", n + 1,
+                           L->intensity);
+        for (int c = 0; c < 3; c++)
+            if (!(L->color[c] >= 0 && L->color[c] <= 1))
+                return vw__err(ctx, VW_ERR_ARG, "light %d: color %g must be 0..1", n + 1,
+                               L->color[c]);
+    }
+    return VW_OK;
+}
+
+uint16_t vw_normal_encode(const double n[3])
+{
+    return vw__normal_code((float)n[0], (float)n[1], (float)n[2]);
+}
+
+void vw_normal_decode(uint16_t code, double n[3])
+{
+    if (code == 0) {
+        n[0] = n[1] = n[2] = 0;
+        return;
+    }
+    float d[3];
+    vw__normal_cell(code & 255, code >> 8, d);
+    double v[3] = { d[0], d[1], d[2] };
+    unit3(v, n);
+}

@@ -23,6 +23,7 @@ struct vw_shearwarp {
     size_t scratch_bytes; /* per worker */
     int workers;
     size_t ni_max, w_max, h_max;
+    float *ltab;         /* camera mode: the per-view shading table */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -71,6 +72,7 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->fix);
     vw__free(sw->ctx, sw->rows);
     vw__free(sw->ctx, sw->scratch);
+    vw__free(sw->ctx, sw->ltab);
     vw__free(sw->ctx, sw);
 }
 
@@ -190,12 +192,29 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         fx.bg[c] = (float)(nc == 2 ? (opts->background[0] + opts->background[1] +
                                       opts->background[2]) / 3.0
                                    : opts->background[c]);
+    /* The camera mode: this view's shading table (vw__lit). */
+    vw__lit lit;
+    if (rle->lit) {
+        if (!sw->ltab &&
+            !(sw->ltab = vw__malloc(ctx, VW__NCODES * (size_t)(nc == 4 ? 4 : 1) * sizeof(float))))
+            return vw__err_prefix(ctx, "shear-warp: the shading table");
+        st = vw__lit_build(ctx, &lit, sw->ltab, &opts->lighting, M, rle->dim, rle->spacing,
+                           rle->color, threads);
+        if (st != VW_OK)
+            return vw__err_prefix(ctx, "shear-warp");
+    }
     vw__composite_job job = {
+        .vb = rle->vbytes, .lit = rle->lit ? &lit : NULL,
         .ax = &rle->axis[f->axis], .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
         .early = (float)opts->early_termination, .img = sw->img, .stride = sw->stride,
         .fx = &fx, .row_lo = sw->rows, .row_hi = sw->rows + sw->h_max,
         .scratch = sw->scratch, .scratch_bytes = sw->scratch_bytes, .ctx = ctx,
     };
+    if (rle->lit) {
+        job.cue_d0 = lit.d0;
+        for (int a = 0; a < 3; a++)
+            job.cue_step[a] = lit.dstep[f->perm[a]];
+    }
     st = vw__composite(&job, threads);
     if (st != VW_OK)
         return st;

@@ -10,7 +10,8 @@
  * and non-transparent, starting with a transparent run (possibly of length
  * 0); a run longer than 255 is split by a zero-length run of the other
  * kind.  Its runs start at runs[run_off[s]] and its non-transparent voxels
- * (vbytes each, as in vw_classified: g,a or r,g,b,a) at
+ * (vbytes each: as in vw_classified, g,a or r,g,b,a, with the normal code's
+ * two bytes before the opacity when lit) at
  * vox[vox_off[s] * vbytes], contiguous in i' order; scanline s is empty
  * when vox_off[s + 1] == vox_off[s]. */
 typedef struct vw__rle_axis {
@@ -27,7 +28,9 @@ struct vw_rle {
     size_t dim[3];
     double spacing[3];
     int color;          /* 1 or 3 */
-    int vbytes;         /* 2 or 4 */
+    int lit;            /* camera mode: each voxel carries its normal code */
+    int vbytes;         /* color + 1, plus 2 when lit (g, n0, n1, a or
+                           r, g, b, n0, n1, a: code n0 | n1 << 8) */
     int min_byte;       /* opacity bytes <= this are transparent */
     size_t nvox;        /* non-transparent voxels */
     vw__rle_axis axis[3];
@@ -71,6 +74,10 @@ typedef struct vw__composite_job {
     int nc;
     const float *alpha, *cscale;
     const float *prem;  /* set by vw__composite: 256 x (4 multipliers, 4 addends) */
+    int vb;            /* bytes per encoded voxel (vw_rle.vbytes) */
+    const vw__lit *lit; /* camera mode: this view's shading, else NULL */
+    double cue_d0, cue_step[3]; /* lit with a depth cue: the depth of voxel
+                                   (i', j', k') is d0 + sum step[a] (i', j', k')[a] */
     float early;       /* early-termination opacity */
     float *img;
     size_t stride;

@@ -64,7 +64,17 @@ typedef struct slab_job {
     vw__slicer *s;
     size_t k0, k1, slab;
     uint8_t *out;  /* classified slices k0.., or NULL: the gradient pre-pass */
+    uint16_t *nrm; /* normal codes of slices k0.. (camera mode), or NULL */
 } slab_job;
+
+/* The normal codes of a classified row: N = -grad f / |grad f| where the
+ * voxel is not transparent (o: its classified bytes, vb each), else 0. */
+static void normal_row(const float *gx, const float *gy, const float *gz, const uint8_t *o,
+                       size_t vb, size_t nx, uint16_t *nrm)
+{
+    for (size_t i = 0; i < nx; i++)
+        nrm[i] = o[i * vb + vb - 1] ? vw__normal_code(-gx[i], -gy[i], -gz[i]) : 0;
+}
 
 static void slab_run(void *arg, size_t b, size_t e, int w)
 {
@@ -88,9 +98,12 @@ static void slab_run(void *arg, size_t b, size_t e, int w)
             float cz = lo_edge || hi_edge ? 2.0f * sd->gs[2] : sd->gs[2];
             for (size_t j = 0; j < ny; j++) {
                 uint8_t *o = job->out ? job->out + ((k - job->k0) * ny + j) * nx * vb : NULL;
+                uint16_t *nr = job->nrm ? job->nrm + ((k - job->k0) * ny + j) * nx : NULL;
                 if (o && vw__ctable_row_zero(s->tab, z0 + j * nx, nx)) {
                     /* 0 bytes whatever the gradients: skip them and the shading */
                     memset(o, 0, nx * vb);
+                    if (nr)
+                        memset(nr, 0, nx * sizeof *nr);
                     continue;
                 }
                 vw__gradient_row(zm, z0, zp, cz, nx, ny, j, sd->gs, gx, gy, gz);
@@ -101,13 +114,15 @@ static void slab_run(void *arg, size_t b, size_t e, int w)
                 vw__shade_row(sd, gx, gy, gz, z0 + j * nx, nx, vw__shader_depth(sd, j, k), vg,
                               S, NULL, s->tab);
                 vw__classify_span(s->tab, vg, S, nx, o);
+                if (nr)
+                    normal_row(gx, gy, gz, o, vb, nx, nr);
             }
         }
     }
 }
 
 /* Slices [k0, k1) computed (out != NULL) or gradient-counted (out NULL). */
-static int run(vw__slicer *s, size_t k0, size_t k1, uint8_t *out)
+static int run(vw__slicer *s, size_t k0, size_t k1, uint8_t *out, uint16_t *nrm)
 {
     size_t n = k1 - k0;
     if (n == 0)
@@ -116,7 +131,7 @@ static int run(vw__slicer *s, size_t k0, size_t k1, uint8_t *out)
      * most SLAB slices, so that a slow worker does not hold up the rest */
     size_t slab = (n + (size_t)s->threads - 1) / (size_t)s->threads;
     slab = slab < 1 ? 1 : slab > SLAB ? SLAB : slab;
-    slab_job job = { s, k0, k1, slab, out };
+    slab_job job = { s, k0, k1, slab, out, nrm };
     return vw__parallel_for_int(s->ctx, s->threads, (n + slab - 1) / slab, 1, slab_run, &job);
 }
 
@@ -175,7 +190,7 @@ int vw__slicer_new(vw_ctx *ctx, vw__slicer **out, const vw__slicer_src *src,
 int vw__slicer_gradient_hist(vw__slicer *s, size_t hist[256])
 {
     s->hist = vw__calloc(s->ctx, (size_t)s->threads, sizeof *s->hist);
-    int st = s->hist ? run(s, 0, s->dim[2], NULL) : vw__err_prefix(s->ctx, "classifying");
+    int st = s->hist ? run(s, 0, s->dim[2], NULL, NULL) : vw__err_prefix(s->ctx, "classifying");
     for (int w = 0; w < s->threads && !st; w++)
         for (int q = w ? 0 : 256; q < 4 * 256; q++)
             s->hist[0][q % 256] += s->hist[w][q];
@@ -191,12 +206,12 @@ void vw__slicer_set_table(vw__slicer *s, const vw__ctable *tab)
     s->tab = tab;
 }
 
-int vw__slicer_slices(vw__slicer *s, size_t k0, size_t k1, uint8_t *out)
+int vw__slicer_slices(vw__slicer *s, size_t k0, size_t k1, uint8_t *out, uint16_t *nrm)
 {
     if (k0 > k1 || k1 > s->dim[2])
         return vw__err(s->ctx, VW_ERR_ARG, "classifying: slices %zu..%zu outside 0..%zu", k0,
                        k1, s->dim[2]);
-    return run(s, k0, k1, out);
+    return run(s, k0, k1, out, nrm);
 }
 
 void vw__slicer_free(vw__slicer *s)

@@ -36,8 +36,9 @@ void vw__slicer_set_table(vw__slicer *s, const vw__ctable *tab);
  * vw_classify_volume gives for those slices.  Any ranges in any order
  * work; each call windows two neighbouring slices per slab of work beyond
  * its own, so ranges of 8 slices or more are efficient.  Uses the
- * context's threads. */
-int vw__slicer_slices(vw__slicer *s, size_t k0, size_t k1, uint8_t *out);
+ * context's threads.  nrm (NULL: none) receives the normal codes of the
+ * camera mode (vw_classified.normal's layout; 0 where transparent). */
+int vw__slicer_slices(vw__slicer *s, size_t k0, size_t k1, uint8_t *out, uint16_t *nrm);
 void vw__slicer_free(vw__slicer *s);
 
 #endif

@@ -67,7 +67,7 @@ static void flip_payload(unsigned char *b, size_t *len) { b[*len - 20] ^= 0x10; 
 static void flip_header(unsigned char *b, size_t *len) { (void)len; b[44] ^= 0x01; }
 static void truncate_end(unsigned char *b, size_t *len) { (void)b; *len -= 9; }
 static void truncate_head(unsigned char *b, size_t *len) { (void)b; *len = 30; }
-static void bump_version(unsigned char *b, size_t *len) { (void)len; b[8] = 2; }
+static void bump_version(unsigned char *b, size_t *len) { (void)len; b[8] = 3; }
 static void bad_magic(unsigned char *b, size_t *len) { (void)len; b[0] = 'X'; }
 
 static void test_flipped_payload_byte(void **state) { (void)state; check_damage(flip_payload, "checksum"); }
@@ -78,7 +78,7 @@ static void test_truncated(void **state)
     check_damage(truncate_end, "truncated");
     check_damage(truncate_head, "truncated");
 }
-static void test_wrong_version(void **state) { (void)state; check_damage(bump_version, "version 2"); }
+static void test_wrong_version(void **state) { (void)state; check_damage(bump_version, "version 3"); }
 static void test_wrong_magic(void **state) { (void)state; check_damage(bad_magic, "magic"); }
 
 static void test_missing_file_is_io_error(void **state)

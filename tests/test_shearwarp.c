@@ -569,6 +569,7 @@ static void test_composite_interrupted_spans(void **state)
     vw__fiximg fx = { .fix = fix, .lanes = 1, .W = f.width, .H = f.height };
     fx.fstride = (size_t)(f.width + 2 * VW__PAD);
     vw__composite_job job = {
+        .vb = nc == 4 ? 4 : 2,
         .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .alpha = alpha, .cscale = cscale,
         .early = 1.0f, .img = img, .stride = (size_t)f.width * nc, .fx = &fx,
         .row_lo = rows, .row_hi = rows + h, .scratch = scratch, .scratch_bytes = per,

@@ -75,7 +75,7 @@ static void check_same(const vw_volume *v, const vw_params *p, int threads, cons
     size_t dim[3];
     double sp[3];
     int color;
-    vw__precompute_info(s, dim, sp, &color);
+    vw__precompute_info(s, dim, sp, &color, NULL);
     assert_memory_equal(dim, ref->dim, sizeof dim);
     assert_memory_equal(sp, ref->spacing, sizeof sp);
     assert_int_equal(color, ref->color);
@@ -84,7 +84,7 @@ static void check_same(const vw_volume *v, const vw_params *p, int threads, cons
     size_t k0 = 0;
     for (int c = 0; k0 < dim[2]; c++) {
         size_t k1 = cuts && cuts[c] && cuts[c] < dim[2] ? cuts[c] : dim[2];
-        assert_int_equal(vw__precompute_slices(s, k0, k1, buf + k0 * slice), VW_OK);
+        assert_int_equal(vw__precompute_slices(s, k0, k1, buf + k0 * slice, NULL), VW_OK);
         k0 = k1;
     }
     assert_memory_equal(buf, ref->data, bytes);
@@ -220,7 +220,7 @@ static void test_working_memory_is_a_few_slices(void **state)
     assert_true(used <= bound);
     assert_true(used < slice * 256 * sizeof(float) / 3);
     uint8_t *buf = test_malloc(2 * slice * 10);
-    assert_int_equal(vw__precompute_slices(s, 100, 110, buf), VW_OK);
+    assert_int_equal(vw__precompute_slices(s, 100, 110, buf, NULL), VW_OK);
     assert_int_equal(vw_ctx_memory_in_use(ctx) - base, used); /* no allocation per call */
     test_free(buf);
     vw__precompute_free(s);
@@ -239,9 +239,9 @@ static void test_bad_range_and_bad_crop(void **state)
     vw__precompute *s;
     uint8_t buf[8 * 8 * 2];
     assert_int_equal(vw__precompute_new(ctx, &s, v, &p), VW_OK);
-    assert_int_equal(vw__precompute_slices(s, 7, 9, buf), VW_ERR_ARG);
+    assert_int_equal(vw__precompute_slices(s, 7, 9, buf, NULL), VW_ERR_ARG);
     assert_non_null(strstr(vw_ctx_error(ctx), "slices 7..9"));
-    assert_int_equal(vw__precompute_slices(s, 3, 2, buf), VW_ERR_ARG);
+    assert_int_equal(vw__precompute_slices(s, 3, 2, buf, NULL), VW_ERR_ARG);
     vw__precompute_free(s);
     p.prep.crop = 1;
     p.prep.crop_hi[0] = p.prep.crop_hi[1] = 8;

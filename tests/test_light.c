@@ -1,0 +1,608 @@
+/* test_light.c - the camera ("per-view") lighting mode: the normal code,
+ * the precompute's normal plane and encodings, both renderers shading per
+ * view and agreeing, lights fixed to the camera and to the volume, colored
+ * lights, the depth cue along each view, and the cache of the mode. */
+#include "testutil.h"
+
+#include "rle_build.h"
+#include "shearwarp.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static double angle_deg(const double a[3], const double b[3])
+{
+    double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    d = d > 1 ? 1 : d < -1 ? -1 : d;
+    return acos(d) * 180.0 / M_PI;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The octahedral code's angular error over random directions (the figures
+ * voxwarp.h quotes), every code's direction unit, code 0 for no gradient. */
+static void test_normal_code_error(void **state)
+{
+    (void)state;
+    enum { N = 200000 };
+    double *err = malloc(N * sizeof *err);
+    assert_non_null(err);
+    srand(17);
+    for (int t = 0; t < N; t++) {
+        double n[3], m[3], r = 0;
+        do {
+            r = 0;
+            for (int a = 0; a < 3; a++) {
+                n[a] = 2.0 * rand() / RAND_MAX - 1.0;
+                r += n[a] * n[a];
+            }
+        } while (r > 1 || r < 1e-6);
+        for (int a = 0; a < 3; a++)
+            n[a] /= sqrt(r);
+        uint16_t q = vw_normal_encode(n);
+        assert_true(q != 0);
+        vw_normal_decode(q, m);
+        err[t] = angle_deg(n, m);
+    }
+    qsort(err, N, sizeof *err, cmp_double);
+    double median = err[N / 2], worst = err[N - 1];
+    print_message("normal code: median %.3f, worst %.3f degrees\n", median, worst);
+    assert_true(median < 0.35);
+    assert_true(worst < 0.7);
+    free(err);
+    double zero[3] = { 0, 0, 0 }, d[3];
+    assert_int_equal(vw_normal_encode(zero), 0);
+    vw_normal_decode(0, d);
+    assert_true(d[0] == 0 && d[1] == 0 && d[2] == 0);
+    double down[3] = { 0, 0, -1 };
+    assert_true(vw_normal_encode(down) != 0); /* -z keeps a code of its own */
+    vw_normal_decode(vw_normal_encode(down), d);
+    assert_true(angle_deg(down, d) < 0.01);
+}
+
+/* A sphere (phantom, radius 0.6) classified as one opaque isosurface. */
+static void sphere_params(vw_params *p, int channels, int lighting)
+{
+    vw_params_init(p);
+    p->prep.window_mode = VW_WINDOW_VALUE;
+    p->prep.window[0] = 0;
+    p->prep.window[1] = 1;
+    p->transfer.nopacity = p->transfer.ngradient = 0;
+    p->transfer.niso = 1;
+    /* r = 2.5: the one-voxel edge of the phantom gives an opaque shell */
+    p->transfer.iso[0] = (vw_iso){ 0.5, VW_UNIT_WINDOW, 1.0, 2.5, { 1, 1, 1 } };
+    p->channels = channels;
+    p->lighting = lighting;
+}
+
+/* k_a + k_d + k_s = 1: the baked colors never clip (S <= 1) */
+static void unclipped(vw_shading *s)
+{
+    for (int c = 0; c < 3; c++) {
+        s->ambient[c] = 0.1;
+        s->diffuse[c] = 0.6;
+        s->specular[c] = 0.3;
+    }
+}
+
+static vw_classified *sphere_cv(vw_ctx *ctx, size_t n, int channels, int lighting,
+                                vw_volume **volp)
+{
+    vw_volume *vol = NULL;
+    vw_classified *cv = NULL;
+    vw_params p;
+    assert_int_equal(vw_phantom(ctx, &vol, "sphere", n), VW_OK);
+    sphere_params(&p, channels, lighting);
+    unclipped(&p.shading);
+    assert_int_equal(vw_classify_volume(ctx, &cv, vol, &p), VW_OK);
+    if (volp)
+        *volp = vol;
+    else
+        vw_volume_free(vol);
+    return cv;
+}
+
+static vw_view view_at(int size, double az, double el)
+{
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = size;
+    v.azimuth = az;
+    v.elevation = el;
+    return v;
+}
+
+static vw_image *sw_render(vw_ctx *ctx, const vw_rle *rle, int channels, const vw_view *view,
+                           const vw_render_opts *o)
+{
+    vw_image *img = NULL;
+    vw_shearwarp *sw = NULL;
+    assert_int_equal(vw_image_new(ctx, &img, view->width, view->height, channels, 8), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    int st = vw_shearwarp_render(sw, img, view, o);
+    if (st)
+        fail_msg("shear-warp: %s", vw_ctx_error(ctx));
+    vw_shearwarp_free(sw);
+    return img;
+}
+
+static vw_image *rc_render(vw_ctx *ctx, const vw_classified *cv, const vw_view *view,
+                           const vw_render_opts *o)
+{
+    vw_image *img = NULL;
+    assert_int_equal(vw_image_new(ctx, &img, view->width, view->height, cv->channels, 8),
+                     VW_OK);
+    int st = vw_raycast(ctx, img, cv, view, o);
+    if (st)
+        fail_msg("ray caster: %s", vw_ctx_error(ctx));
+    return img;
+}
+
+static double mean_of(const vw_image *img, int ch)
+{
+    double s = 0;
+    for (int v = 0; v < img->height; v++)
+        for (int u = 0; u < img->width; u++)
+            s += ((const uint8_t *)img->data)[(size_t)v * img->stride +
+                                              (size_t)u * img->channels + ch];
+    return s / ((double)img->width * img->height);
+}
+
+static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
+{
+    vw_image_diff d;
+    assert_int_equal(vw_image_compare(ctx, &d, a, b, 0), VW_OK);
+    return d.psnr;
+}
+
+/* The camera mode's precompute: unshaded colors and a normal per voxel
+ * that points out of the sphere; the streaming encoder gives the bytes of
+ * vw_classify_volume + vw_rle_build, for any thread count. */
+static void test_precompute_camera(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *vol;
+    for (int ch = 1; ch <= 3; ch += 2) {
+        vw_classified *cv = sphere_cv(ctx, 40, ch, VW_LIGHTING_CAMERA, &vol);
+        assert_non_null(cv->normal);
+        size_t n = 0, far = 0;
+        for (size_t k = 0; k < 40; k++)
+            for (size_t j = 0; j < 40; j++)
+                for (size_t i = 0; i < 40; i++) {
+                    size_t v = (k * 40 + j) * 40 + i;
+                    if (cv->data[v * (size_t)(ch + 1) + (size_t)ch] < 128)
+                        continue;
+                    /* unshaded white material: every channel 255 */
+                    assert_int_equal(cv->data[v * (size_t)(ch + 1)], 255);
+                    double r[3] = { i - 19.5, j - 19.5, k - 19.5 }, m[3], rn;
+                    rn = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+                    for (int a = 0; a < 3; a++)
+                        r[a] /= rn;
+                    assert_true(cv->normal[v] != 0);
+                    vw_normal_decode(cv->normal[v], m);
+                    n++;
+                    far += angle_deg(r, m) > 20;
+                }
+        assert_true(n > 1000);
+        assert_true(far * 50 < n); /* central differences of a sampled edge */
+        vw_params p;
+        sphere_params(&p, ch, VW_LIGHTING_CAMERA);
+        vw_rle *a = NULL, *b = NULL;
+        assert_int_equal(vw_rle_build(ctx, &a, cv, 0.0), VW_OK);
+        for (int t = 1; t <= 3; t += 2) {
+            vw_ctx_set_threads(ctx, t);
+            assert_int_equal(vw_rle_classify(ctx, &b, vol, &p, 0.0), VW_OK);
+            assert_true(a->lit && b->lit);
+            assert_int_equal(a->vbytes, ch + 3);
+            assert_int_equal(a->nvox, b->nvox);
+            for (int ax = 0; ax < 3; ax++) {
+                assert_int_equal(a->axis[ax].nruns, b->axis[ax].nruns);
+                assert_memory_equal(a->axis[ax].runs, b->axis[ax].runs, a->axis[ax].nruns);
+                assert_memory_equal(a->axis[ax].vox, b->axis[ax].vox,
+                                    a->nvox * (size_t)a->vbytes);
+            }
+            vw_rle_free(b);
+        }
+        /* and the encodings decode back to the classified volume and its normals */
+        vw_classified *back = NULL;
+        assert_int_equal(vw_classified_new(ctx, &back, cv->dim, cv->spacing, ch), VW_OK);
+        assert_int_equal(vw_classified_add_normals(back), VW_OK);
+        for (int ax = 0; ax < 3; ax++) {
+            assert_int_equal(vw_rle_decode(a, ax, back), VW_OK);
+            assert_memory_equal(back->data, cv->data, 40 * 40 * 40 * (size_t)(ch + 1));
+            for (size_t v = 0; v < 40 * 40 * 40; v++)
+                if (cv->data[v * (size_t)(ch + 1) + (size_t)ch])
+                    assert_int_equal(back->normal[v], cv->normal[v]);
+        }
+        vw_classified_free(back);
+        vw_rle_free(a);
+        vw_classified_free(cv);
+        vw_volume_free(vol);
+    }
+    vw_ctx_set_threads(ctx, 0);
+    tu_ctx_done(ctx);
+}
+
+/* A turntable under lights fixed to the camera keeps the lit side toward
+ * the viewer: the sphere's mean brightness varies by < 10 % over a turn;
+ * baked, the lit side turns away (far more). */
+static void test_turntable_brightness(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *cam = sphere_cv(ctx, 48, 1, VW_LIGHTING_CAMERA, NULL);
+    vw_classified *bak = sphere_cv(ctx, 48, 1, VW_LIGHTING_BAKED, NULL);
+    vw_rle *rc = NULL, *rb = NULL;
+    assert_int_equal(vw_rle_build(ctx, &rc, cam, 0.0), VW_OK);
+    assert_int_equal(vw_rle_build(ctx, &rb, bak, 0.0), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    double lo[2] = { 1e9, 1e9 }, hi[2] = { 0, 0 };
+    for (int az = 0; az < 360; az += 30) {
+        vw_view v = view_at(96, az, 20);
+        vw_image *a = sw_render(ctx, rc, 1, &v, &o), *b = sw_render(ctx, rb, 1, &v, &o);
+        double m[2] = { mean_of(a, 0), mean_of(b, 0) };
+        for (int t = 0; t < 2; t++) {
+            lo[t] = fmin(lo[t], m[t]);
+            hi[t] = fmax(hi[t], m[t]);
+        }
+        vw_image_free(a);
+        vw_image_free(b);
+    }
+    double vc = (hi[0] - lo[0]) / hi[0], vb = (hi[1] - lo[1]) / hi[1];
+    print_message("turntable brightness variation: camera %.3f, baked %.3f\n", vc, vb);
+    assert_true(vc < 0.10);
+    assert_true(vb > 2 * vc && vb > 0.10);
+    vw_rle_free(rc);
+    vw_rle_free(rb);
+    vw_classified_free(cam);
+    vw_classified_free(bak);
+    tu_ctx_done(ctx);
+}
+
+/* The camera-mode lighting equivalent of the baked mode's defaults: the
+ * one light of vw_shading fixed to the volume. */
+static void baked_equivalent(vw_render_opts *o, const vw_shading *s)
+{
+    vw_render_opts_init(o);
+    vw_lighting_coefficients(&o->lighting, s);
+    o->lighting.nlights = 1;
+    o->lighting.light[0] = (vw_light){ { s->light[0], s->light[1], s->light[2] },
+                                       { 1, 1, 1 }, 1.0, 1 };
+}
+
+/* Two images of the sphere (128^2, radius 0.6 / sqrt(3) * 64 = 22 pixels)
+ * differ by more than 2 levels only on its rim, where N.V changes sign:
+ * there the two-sided rule flips the exact normal and its code apart. */
+static void rim_only(const vw_image *a, const vw_image *b)
+{
+    for (int y = 0; y < a->height; y++)
+        for (int x = 0; x < a->width * a->channels; x++) {
+            int pa = ((const uint8_t *)a->data)[(size_t)y * a->stride + (size_t)x];
+            int pb = ((const uint8_t *)b->data)[(size_t)y * b->stride + (size_t)x];
+            if (abs(pa - pb) > 2)
+                assert_true(hypot(x / a->channels - 63.5, y - 63.5) > 19);
+        }
+}
+
+/* A light fixed to the volume reproduces the baked image within the
+ * rounding of the shading byte and of the normal code at the reference
+ * view (where the baked viewer is the view's), with both renderers, gray
+ * and RGB, but on the silhouette (rim_only).  With coefficients whose sum stays <= 1: a baked color byte
+ * clips c S at 1 per voxel, the camera mode only the pixel, so its
+ * highlights are brighter where S > 1. */
+static void test_volume_light_is_baked(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    for (int ch = 1; ch <= 3; ch += 2) {
+        vw_classified *cam = sphere_cv(ctx, 48, ch, VW_LIGHTING_CAMERA, NULL);
+        vw_classified *bak = sphere_cv(ctx, 48, ch, VW_LIGHTING_BAKED, NULL);
+        vw_params p;
+        sphere_params(&p, ch, VW_LIGHTING_BAKED);
+        unclipped(&p.shading);
+        vw_render_opts o, ob;
+        baked_equivalent(&o, &p.shading);
+        vw_render_opts_init(&ob);
+        vw_view v = view_at(128, 0, 0);
+        vw_rle *rc = NULL, *rb = NULL;
+        assert_int_equal(vw_rle_build(ctx, &rc, cam, 0.0), VW_OK);
+        assert_int_equal(vw_rle_build(ctx, &rb, bak, 0.0), VW_OK);
+        vw_image *a = sw_render(ctx, rc, ch, &v, &o), *b = sw_render(ctx, rb, ch, &v, &ob);
+        vw_image_diff d;
+        assert_int_equal(vw_image_compare(ctx, &d, a, b, 2), VW_OK);
+        print_message("volume light vs baked (%d ch, shear-warp): %.1f dB, max %g, %zu pixels "
+                      "> 2\n", ch, d.psnr, d.max_abs, d.differing);
+        assert_true(d.psnr > 50);
+        rim_only(a, b);
+        vw_image_free(a);
+        vw_image_free(b);
+        a = rc_render(ctx, cam, &v, &o);
+        b = rc_render(ctx, bak, &v, &ob);
+        assert_int_equal(vw_image_compare(ctx, &d, a, b, 2), VW_OK);
+        assert_true(d.psnr > 50);
+        rim_only(a, b);
+        vw_image_free(a);
+        vw_image_free(b);
+        vw_rle_free(rc);
+        vw_rle_free(rb);
+        vw_classified_free(cam);
+        vw_classified_free(bak);
+    }
+    tu_ctx_done(ctx);
+}
+
+/* Two colored lights: red from the viewer's left, blue from the right,
+ * on a white sphere; the left half comes out red, the right half blue,
+ * in every view (they are fixed to the camera). */
+static void test_colored_lights(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *cv = sphere_cv(ctx, 48, 3, VW_LIGHTING_CAMERA, NULL);
+    vw_rle *rle = NULL;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.lighting.nlights = 2;
+    o.lighting.ambient[0] = o.lighting.ambient[1] = o.lighting.ambient[2] = 0.1;
+    o.lighting.light[0] = (vw_light){ { -1, 0, 0.3 }, { 1, 0, 0 }, 1.0, 0 };
+    o.lighting.light[1] = (vw_light){ { 1, 0, 0.3 }, { 0, 0, 1 }, 1.0, 0 };
+    for (int az = 0; az < 360; az += 90) {
+        vw_view v = view_at(64, az, 30);
+        vw_image *img = sw_render(ctx, rle, 3, &v, &o);
+        double s[2][3] = { { 0 } };
+        for (int y = 0; y < 64; y++)
+            for (int x = 0; x < 64; x++)
+                for (int c = 0; c < 3; c++)
+                    s[x >= 32][c] += ((uint8_t *)img->data)[(size_t)y * img->stride + 3 * x + c];
+        assert_true(s[0][0] > 1.6 * s[0][2]); /* left: red */
+        assert_true(s[1][2] > 1.6 * s[1][0]); /* right: blue */
+        assert_true(fabs(s[0][0] - s[1][2]) < 0.03 * s[0][0]); /* mirror images */
+        assert_true(s[0][1] < 0.5 * s[0][0] && s[1][1] < 0.5 * s[1][2]); /* no green light */
+        vw_image_free(img);
+    }
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+/* Depth cueing along each view: under a headlight, the cued / uncued
+ * brightness of the sphere falls from its center (nearest) to its rim on
+ * both sides, whichever way it has turned (baked, the depth would be the
+ * reference view's). */
+static void test_depth_cue_per_view(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *cv = sphere_cv(ctx, 48, 1, VW_LIGHTING_CAMERA, NULL);
+    vw_rle *rle = NULL;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_render_opts o0, o1;
+    vw_render_opts_init(&o0);
+    assert_int_equal(vw_lighting_preset(ctx, &o0.lighting, "headlight"), VW_OK);
+    o0.lighting.ambient[0] = o0.lighting.ambient[1] = o0.lighting.ambient[2] = 0;
+    o1 = o0;
+    o1.lighting.depth_cue[1] = 6;
+    for (int az = 0; az < 360; az += 45) {
+        vw_view v = view_at(128, az, 10);
+        for (int r = 0; r < 2; r++) {
+            vw_image *a = r ? rc_render(ctx, cv, &v, &o0) : sw_render(ctx, rle, 1, &v, &o0);
+            vw_image *b = r ? rc_render(ctx, cv, &v, &o1) : sw_render(ctx, rle, 1, &v, &o1);
+            const uint8_t *pa = a->data, *pb = b->data;
+            /* row 64: the center, and 16 pixels to either side (the sphere's
+             * radius is 0.6 / sqrt(3) * 64 = 22 pixels) */
+            double rat[3];
+            int xs[3] = { 64 - 16, 64, 64 + 16 };
+            for (int t = 0; t < 3; t++) {
+                size_t at = 64 * a->stride + (size_t)xs[t];
+                assert_true(pa[at] > 20);
+                rat[t] = (double)pb[at] / pa[at];
+            }
+            assert_true(rat[1] > rat[0] + 0.01 && rat[1] > rat[2] + 0.01);
+            vw_image_free(a);
+            vw_image_free(b);
+        }
+    }
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+/* Both renderers agree in the camera mode as they do baked: median >= 35
+ * dB, worst >= 30 dB over many oblique views, gray and RGB, with the
+ * three-point lights and with a depth cue. */
+static void test_renderers_agree(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    for (int ch = 1; ch <= 3; ch += 2) {
+        vw_classified *cv = sphere_cv(ctx, 40, ch, VW_LIGHTING_CAMERA, NULL);
+        vw_rle *rle = NULL;
+        assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+        vw_render_opts o;
+        vw_render_opts_init(&o);
+        assert_int_equal(vw_lighting_preset(ctx, &o.lighting, "three-point"), VW_OK);
+        o.lighting.light[1].color[0] = 0.5; /* a tinted fill */
+        double p[24];
+        int np = 0;
+        for (int t = 0; t < 12; t++) {
+            vw_view v = view_at(80, 17 + 31 * t, -50 + 9 * t);
+            v.roll = 7 * t;
+            o.lighting.depth_cue[1] = t % 2 ? 1.5 : 0;
+            vw_image *a = sw_render(ctx, rle, ch, &v, &o), *b = rc_render(ctx, cv, &v, &o);
+            p[np++] = psnr(ctx, a, b);
+            vw_image_free(a);
+            vw_image_free(b);
+        }
+        qsort(p, (size_t)np, sizeof *p, cmp_double);
+        print_message("camera mode, shear-warp vs ray caster (%d ch): median %.1f, worst %.1f "
+                      "dB\n", ch, p[np / 2], p[0]);
+        assert_true(p[np / 2] >= 35 && p[0] >= 30);
+        vw_rle_free(rle);
+        vw_classified_free(cv);
+    }
+    tu_ctx_done(ctx);
+}
+
+/* The same image for any thread count, both renderers. */
+static void test_threads_identical(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *cv = sphere_cv(ctx, 40, 3, VW_LIGHTING_CAMERA, NULL);
+    vw_rle *rle = NULL;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    o.lighting.depth_cue[1] = 1;
+    vw_view v = view_at(72, 33, 21);
+    vw_image *ref[2] = { NULL, NULL };
+    for (int t = 1; t <= 4; t++) {
+        o.threads = t;
+        vw_image *img[2] = { sw_render(ctx, rle, 3, &v, &o), rc_render(ctx, cv, &v, &o) };
+        for (int r = 0; r < 2; r++) {
+            if (!ref[r]) {
+                ref[r] = img[r];
+                continue;
+            }
+            assert_memory_equal(ref[r]->data, img[r]->data, 72 * 72 * 3);
+            vw_image_free(img[r]);
+        }
+    }
+    vw_image_free(ref[0]);
+    vw_image_free(ref[1]);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+/* Quantized normals against exact ones: each pixel of a sphere filling a
+ * 512^2 image shaded by equation 2 (the default light and coefficients)
+ * with its exact surface normal and with the direction of that normal's
+ * code; >= 40 dB over the object (the figure in README).  The shading per
+ * pixel isolates the code's error from the sampling of the volume. */
+static void test_quantized_normals_psnr(void **state)
+{
+    (void)state;
+    enum { S = 512 };
+    vw_shading s;
+    vw_shading_init(&s);
+    double l[3] = { -1, 1, 2 }, ln = sqrt(6.0);
+    for (int a = 0; a < 3; a++)
+        s.light[a] = l[a] / ln;
+    s.viewer[0] = s.viewer[1] = 0;
+    s.viewer[2] = 1;
+    double se = 0;
+    size_t n = 0;
+    for (int y = 0; y < S; y++)
+        for (int x = 0; x < S; x++) {
+            double u = (x + 0.5) / S * 2 - 1, v = 1 - (y + 0.5) / S * 2, r2 = u * u + v * v;
+            if (r2 >= 1)
+                continue;
+            double nrm[3] = { u, v, sqrt(1 - r2) }, q[3], S1[3], S2[3];
+            vw_normal_decode(vw_normal_encode(nrm), q);
+            vw_shade(&s, nrm, 0, S1);
+            vw_shade(&s, q, 0, S2);
+            double e = 255 * (S1[0] - S2[0]) / (0.15 + 0.7 + 0.3);
+            se += e * e;
+            n++;
+        }
+    double p = 10 * log10(255.0 * 255.0 / (se / (S * S)));
+    double pobj = 10 * log10(255.0 * 255.0 / (se / (double)n));
+    print_message("quantized vs exact normals, sphere at 512^2: %.1f dB (%.1f dB over the "
+                  "object)\n", p, pobj);
+    assert_true(pobj >= 40);
+}
+
+/* The camera mode's cache: version 2 with the normal plane, read back
+ * equal; a baked cache stays version 1. */
+static void test_cache_round_trip(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *cv = sphere_cv(ctx, 24, 3, VW_LIGHTING_CAMERA, NULL), *back = NULL;
+    const char *path = tu_tmp("camera.vwc");
+    assert_int_equal(vw_cache_write(ctx, path, cv, "lighting=camera"), VW_OK);
+    size_t len;
+    unsigned char *raw = tu_slurp(path, &len);
+    assert_int_equal(raw[8], 2);
+    free(raw);
+    char text[64];
+    assert_int_equal(vw_cache_read(ctx, &back, path, text, sizeof text), VW_OK);
+    assert_string_equal(text, "lighting=camera");
+    assert_non_null(back->normal);
+    assert_memory_equal(back->data, cv->data, 24 * 24 * 24 * 4);
+    assert_memory_equal(back->normal, cv->normal, 24 * 24 * 24 * 2);
+    vw_classified_free(back);
+    /* a damaged normal plane is a checksum error, a short one a size error */
+    raw = tu_slurp(path, &len);
+    raw[len - 10] ^= 1;
+    tu_write(path, raw, len);
+    assert_int_equal(vw_cache_read(ctx, &back, path, NULL, 0), VW_ERR_FORMAT);
+    assert_non_null(strstr(vw_ctx_error(ctx), "checksum"));
+    tu_write(path, raw, len - 2);
+    assert_int_equal(vw_cache_read(ctx, &back, path, NULL, 0), VW_ERR_FORMAT);
+    free(raw);
+    vw_classified *baked = NULL;
+    assert_int_equal(vw_classified_new(ctx, &baked, cv->dim, cv->spacing, 3), VW_OK);
+    assert_int_equal(vw_cache_write(ctx, path, baked, NULL), VW_OK);
+    raw = tu_slurp(path, &len);
+    assert_int_equal(raw[8], 1);
+    free(raw);
+    vw_classified_free(baked);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+static void test_lighting_checks(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_lighting l;
+    vw_lighting_init(&l);
+    assert_int_equal(vw_lighting_check(ctx, &l), VW_OK);
+    assert_int_equal(vw_lighting_preset(ctx, &l, "three-point"), VW_OK);
+    assert_int_equal(l.nlights, 3);
+    assert_int_equal(vw_lighting_preset(ctx, &l, "studio"), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "three-point"));
+    l.nlights = 5;
+    assert_int_equal(vw_lighting_check(ctx, &l), VW_ERR_ARG);
+    l.nlights = 1;
+    l.light[0].dir[0] = l.light[0].dir[1] = l.light[0].dir[2] = 0;
+    assert_int_equal(vw_lighting_check(ctx, &l), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "light 1"));
+    vw_params p;
+    vw_params_init(&p);
+    p.lighting = 7;
+    vw_volume *vol = NULL;
+    vw_classified *cv = NULL;
+    assert_int_equal(vw_phantom(ctx, &vol, "sphere", 8), VW_OK);
+    assert_int_equal(vw_classify_volume(ctx, &cv, vol, &p), VW_ERR_ARG);
+    vw_volume_free(vol);
+    tu_ctx_done(ctx);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_normal_code_error),
+        cmocka_unit_test(test_precompute_camera),
+        cmocka_unit_test(test_turntable_brightness),
+        cmocka_unit_test(test_volume_light_is_baked),
+        cmocka_unit_test(test_colored_lights),
+        cmocka_unit_test(test_depth_cue_per_view),
+        cmocka_unit_test(test_renderers_agree),
+        cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_quantized_normals_psnr),
+        cmocka_unit_test(test_cache_round_trip),
+        cmocka_unit_test(test_lighting_checks),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
