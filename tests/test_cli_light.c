@@ -89,7 +89,7 @@ static void check(int den)
 static void test_light_nrrd(void **s) { (void)s; check(0); }
 static void test_light_den(void **s) { (void)s; check(1); }
 
-/* There is one light: a second --light is a usage error, not a silent
+/* The baked mode has one light: a second --light is a usage error, not a silent
  * replacement of the first (prep, render and rotate alike). */
 static void test_light_twice_refused(void **state)
 {
@@ -113,12 +113,86 @@ static void test_light_twice_refused(void **state)
                             tu_tmpdir()), 0);
 }
 
+/* Mean brightness of a gray PNG. */
+static double mean_png(const char *png)
+{
+    double l, r;
+    halves(png, &l, &r);
+    return l + r;
+}
+
+/* --lighting camera: a turntable keeps the lit side toward the viewer (the
+ * frames' brightness varies by < 10 %, baked by more); several --light and
+ * the presets; a cache of the mode renders as the volume does and takes
+ * the lights, a baked cache refuses them; the errors name the option. */
+static void test_camera_mode(void **state)
+{
+    (void)state;
+    char vol[512], pat[600], f[600], cache[600], a[600], b[600];
+    snprintf(vol, sizeof vol, "%s", tu_tmp("cam.nrrd"));
+    write_sphere(vol, 0);
+    double lo[2] = { 1e30, 1e30 }, hi[2] = { 0, 0 };
+    for (int m = 0; m < 2; m++) {
+        snprintf(pat, sizeof pat, "%s/turn%d_%%d.png", tu_tmpdir(), m);
+        assert_int_equal(tu_run(NULL, NULL, "rotate '%s' --size 48 --elevation 20 --frames 8 "
+                                "--lighting %s -o '%s'", vol, m ? "camera" : "baked", pat), 0);
+        for (int k = 0; k < 8; k++) {
+            snprintf(f, sizeof f, "%s/turn%d_%d.png", tu_tmpdir(), m, k);
+            double v = mean_png(f);
+            lo[m] = v < lo[m] ? v : lo[m];
+            hi[m] = v > hi[m] ? v : hi[m];
+        }
+    }
+    assert_true((hi[1] - lo[1]) / hi[1] < 0.10);
+    assert_true((hi[0] - lo[0]) / hi[0] > 0.10);
+    /* a cache of the camera mode: the lights are the render's */
+    snprintf(cache, sizeof cache, "%s", tu_tmp("cam.vwc"));
+    snprintf(a, sizeof a, "%s", tu_tmp("cam_vol.png"));
+    snprintf(b, sizeof b, "%s", tu_tmp("cam_cache.png"));
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' --lighting camera -o '%s'", vol, cache), 0);
+    const char *lights = "--lights three-point --light -1,0,0:intensity=0.5 --azimuth 120";
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 48 --lighting camera %s -o '%s'",
+                            vol, lights, a), 0);
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 48 %s -o '%s'", cache, lights, b),
+                     0);
+    size_t na, nb;
+    unsigned char *da = tu_slurp(a, &na), *db = tu_slurp(b, &nb);
+    assert_int_equal(na, nb);
+    assert_memory_equal(da, db, na);
+    free(da);
+    free(db);
+    static const struct { const char *args, *needle; } bad[] = {
+        { "'%s' --lighting baked", "holds the camera lighting mode" },
+        { "'%s' --iso 100:1:1", "cannot change it" },
+        { "'%s' --lights studio", "headlight or three-point" },
+        { "'%s' --light 1,0,0:colour=red", "not color=C" },
+    };
+    for (size_t t = 0; t < sizeof bad / sizeof bad[0]; t++) {
+        char *err = NULL, args[700];
+        snprintf(args, sizeof args, bad[t].args, cache);
+        int st = tu_run(NULL, &err, "render %s --size 16 -o '%s'", args, b);
+        if (st != 2 || !strstr(err, bad[t].needle))
+            fail_msg("render %s: status %d, stderr %s", args, st, err);
+        free(err);
+    }
+    char *err = NULL;
+    assert_int_equal(tu_run(NULL, &err, "render '%s' --light 1,0,0:volume --size 16 -o '%s'",
+                            vol, b), 2);
+    assert_non_null(strstr(err, "need --lighting camera"));
+    free(err);
+    assert_int_equal(tu_run(NULL, &err, "render '%s' --lights headlight --size 16 -o '%s'", vol,
+                            b), 2);
+    assert_non_null(strstr(err, "need --lighting camera"));
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_light_nrrd),
         cmocka_unit_test(test_light_den),
         cmocka_unit_test(test_light_twice_refused),
+        cmocka_unit_test(test_camera_mode),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -170,6 +170,13 @@ static void test_frame_equals_render(void **state)
      * which changes the picture */
     rotate_frame_equals_render(vol, "--zoom 2.5 --warp-filter bicubic", "bicubic");
     rotate_frame_equals_render(vol, "--zoom 2 --slice-supersample 3", "ss");
+    /* the camera lighting mode: the same lights in both (and not the baked picture) */
+    rotate_frame_equals_render(vol, "--lighting camera --lights three-point --light "
+                               "0,1,1:color=red --depth-cue 1,1", "camera");
+    rotate_frame_equals_render(vol, "--depth-cue 1,1", "baked");
+    snprintf(frame, sizeof frame, "%s/eq/camera_2.png", tu_tmpdir());
+    snprintf(single, sizeof single, "%s/eq/baked_2.png", tu_tmpdir());
+    assert_false(same_file(frame, single));
     snprintf(frame, sizeof frame, "%s/eq/ss_2.png", tu_tmpdir());
     snprintf(single, sizeof single, "%s/eq/render_ss1.png", tu_tmpdir());
     assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --zoom 2 --slice-supersample auto "

@@ -190,6 +190,10 @@ typedef struct cli_cache_info {
     const char *params;
 } cli_cache_info;
 void cli_cache_text(const char *text, cli_cache_info *out);
+/* After a load, before making renderers: the camera mode's lights and
+ * coefficients (--lighting camera, --light, --lights, the shading
+ * options) into o (a baked input ignores them). */
+void cli_pipeline_lighting(const cli_pipeline *p, vw_render_opts *o);
 struct cli_view;
 /* After a load, unless --up was given: the up axis the load was shaded
  * for (the default up of the volume file, or the one a cache carries). */

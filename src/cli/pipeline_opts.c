@@ -29,7 +29,8 @@ struct cli_pipeline {
     char error[512];        /* the first bad option, reported by load when
                                no command name was known at parse time */
     int classification_given;
-    int light_given;
+    int light_given;        /* --light options */
+    vw_lighting lighting;   /* the camera mode's, of the last load */
     int ref_up_axis, ref_up_sign; /* the reference view's up axis (+z) */
     int up_axis, up_sign;   /* the one the last load was shaded for */
     char desc[2048];        /* the parameters of the last load */
@@ -70,8 +71,15 @@ static const cli_opt class_opts[] = {
 };
 
 static const cli_opt shade_opts[] = {
-    { "light", "X,Y,Z", "toward the light in the reference view: x right, y up, z toward "
-                        "the viewer (default -1,1,2); one light, one --light" },
+    { "light", "X,Y,Z[:color=C][:intensity=I][:volume]",
+      "toward the light in the reference view: x right, y up, z toward the viewer (default "
+      "-1,1,2); baked: one light, one --light; camera: in every view's eye coordinates "
+      "(:volume: the first view's, fixed to the volume), repeatable, up to 4" },
+    { "lighting", "baked|camera", "baked (default): shade once for the first view, the "
+                                  "lights turn with the volume; camera: shade every view, "
+                                  "the lights stay with the viewer" },
+    { "lights", "headlight|three-point", "--lighting camera: preset lights (key, fill, back); "
+                                         "--light adds to them" },
     { "ambient", "K|R,G,B", "ambient coefficient k_a (0.15), one or per channel" },
     { "diffuse", "K|R,G,B", "diffuse coefficient k_d (0.7)" },
     { "specular", "K|R,G,B", "specular coefficient k_s (0.3)" },
@@ -341,14 +349,50 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
     return 0;
 }
 
+/* --light X,Y,Z[:color=C][:intensity=I][:volume] into l (direction in
+ * the eye coordinates given); *plain = 1 when only X,Y,Z was given (the
+ * baked mode's form).  Returns 0 or -1 with the message in err. */
+static int parse_light(const char *value, vw_light *l, int *plain, char *err, size_t errsize)
+{
+    char buf[256], *f[5];
+    int n = split(value, ':', buf, sizeof buf, f, 5);
+    memset(l, 0, sizeof *l);
+    l->color[0] = l->color[1] = l->color[2] = 1;
+    l->intensity = 1;
+    if (n < 1 || cli_parse_doubles(f[0], l->dir, 3) ||
+        (l->dir[0] == 0 && l->dir[1] == 0 && l->dir[2] == 0)) {
+        snprintf(err, errsize, "--light '%s': expected a nonzero direction X,Y,Z", value);
+        return -1;
+    }
+    *plain = n == 1;
+    for (int k = 1; k < n; k++) {
+        if (strncmp(f[k], "color=", 6) == 0 && parse_color(f[k] + 6, l->color) == 0)
+            continue;
+        if (strncmp(f[k], "intensity=", 10) == 0 &&
+            cli_parse_double(f[k] + 10, &l->intensity) == 0 && l->intensity >= 0 &&
+            l->intensity <= 100)
+            continue;
+        if (strcmp(f[k], "volume") == 0) {
+            l->volume = 1;
+            continue;
+        }
+        snprintf(err, errsize, "--light '%s': '%s' is not color=C, intensity=I (0..100) or "
+                 "volume", value, f[k]);
+        return -1;
+    }
+    return 0;
+}
+
 static int apply_shade(vw_params *p, const char *name, const char *value, char *err,
                        size_t errsize)
 {
     vw_shading *s = &p->shading;
     if (strcmp(name, "light") == 0) {
-        double e[3];
-        if (cli_parse_doubles(value, e, 3) || (e[0] == 0 && e[1] == 0 && e[2] == 0))
-            return BAD("--light '%s': expected a nonzero direction X,Y,Z", value);
+        vw_light l;
+        int plain;
+        if (parse_light(value, &l, &plain, err, errsize))
+            return -1;
+        const double *e = l.dir;
         /* reference eye -> object: x = x, y (up) = z, z (toward viewer) = -y */
         s->light[0] = e[0];
         s->light[1] = -e[2];
@@ -369,6 +413,16 @@ static int apply_shade(vw_params *p, const char *name, const char *value, char *
             return BAD("--depth-cue '%s': expected K1,K2 with K1 0.1..100, K2 0..100", value);
         s->depth_cue[0] = k[0];
         s->depth_cue[1] = k[1];
+    } else if (strcmp(name, "lighting") == 0) {
+        if (strcmp(value, "baked") == 0)
+            p->lighting = VW_LIGHTING_BAKED;
+        else if (strcmp(value, "camera") == 0)
+            p->lighting = VW_LIGHTING_CAMERA;
+        else
+            return BAD("--lighting '%s': expected baked or camera", value);
+    } else if (strcmp(name, "lights") == 0) {
+        if (strcmp(value, "headlight") != 0 && strcmp(value, "three-point") != 0)
+            return BAD("--lights '%s': expected headlight or three-point", value);
     } else if (strcmp(name, "two-sided") == 0) {
         s->two_sided = 1;
     } else if (strcmp(name, "one-sided") == 0) {
@@ -431,11 +485,8 @@ static int pipeline_handle(void *state, const char *name, const char *value)
     }
     if (p->nrec >= MAX_RECORDED)
         return report(p, "too many preparation, classification and shading options");
-    if (strcmp(name, "light") == 0 && p->light_given++) {
-        /* the shading has one light: a second --light would replace the
-         * first without a word, and never add a light */
-        snprintf(err, sizeof err, "--light '%s': --light was given already; there is one "
-                 "light source: give one --light", value);
+    if (strcmp(name, "light") == 0 && p->light_given++ >= VW_MAX_LIGHTS) {
+        snprintf(err, sizeof err, "--light '%s': at most %d lights", value, VW_MAX_LIGHTS);
         return report(p, err);
     }
     if (apply_option(&p->scratch, name, value, err, sizeof err))
@@ -558,16 +609,113 @@ void cli_cache_text(const char *text, cli_cache_info *out)
     out->up[2] = 0;
 }
 
+/* The lights of the camera mode from the recorded --lights and --light
+ * (the preset's, then each --light; neither: vw_lighting_init's) with the
+ * coefficients of sh, into p->lighting; in the baked mode, checks that the
+ * options are the baked mode's (one plain --light). */
+static int setup_lighting(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const vw_shading *sh,
+                          int mode)
+{
+    vw_lighting *lg = &p->lighting;
+    char err[400];
+    int given = 0, plain;
+    vw_lighting_init(lg);
+    vw_lighting_coefficients(lg, sh);
+    for (int r = 0; r < p->nrec; r++) {
+        const char *name = p->rec_name[r], *value = p->rec_value[r];
+        vw_light l;
+        if (strcmp(name, "lights") == 0) {
+            if (mode != VW_LIGHTING_CAMERA)
+                return cli_usage_error(cmd, "--lights %s: preset lights need --lighting camera "
+                                       "(the baked mode has one light)", value);
+            if (vw_lighting_preset(ctx, lg, value))
+                return cli_lib_error(cmd, ctx);
+            given = 1;
+        } else if (strcmp(name, "light") == 0) {
+            if (parse_light(value, &l, &plain, err, sizeof err))
+                return cli_usage_error(cmd, "%s", err);
+            if (mode != VW_LIGHTING_CAMERA) {
+                if (!plain)
+                    return cli_usage_error(cmd, "--light '%s': color, intensity and volume need "
+                                           "--lighting camera", value);
+                /* the baked shading has one light: a second --light would
+                 * replace the first without a word, and never add a light */
+                if (given++)
+                    return cli_usage_error(cmd, "--light '%s': --light was given already; the "
+                                           "baked mode has one light source: give one --light "
+                                           "(several need --lighting camera)", value);
+                continue;
+            }
+            if (l.volume) {
+                /* the first view's eye -> object axes, as the baked light */
+                double e[3] = { l.dir[0], l.dir[1], l.dir[2] };
+                l.dir[0] = e[0];
+                l.dir[1] = -e[2];
+                l.dir[2] = e[1];
+                reorient(l.dir, p->ref_up_axis, p->ref_up_sign);
+            }
+            if (!given)
+                lg->nlights = 0;
+            given = 1;
+            if (lg->nlights >= VW_MAX_LIGHTS)
+                return cli_usage_error(cmd, "--light '%s': at most %d lights with the preset's",
+                                       value, VW_MAX_LIGHTS);
+            lg->light[lg->nlights++] = l;
+        }
+    }
+    return CLI_OK;
+}
+
+/* Whether an option is one of the Shading group's. */
+static int is_shading(const char *name)
+{
+    for (int k = 0; shade_opts[k].name; k++)
+        if (strcmp(name, shade_opts[k].name) == 0)
+            return 1;
+    return 0;
+}
+
+/* A cache: a baked one takes none of the precompute's options; one of
+ * the camera mode takes the Shading group's (its lights and coefficients
+ * are the renders', not the precompute's). */
 static int load_cache(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_classified **out)
 {
-    if (p->nrec || p->preset)
+    int r = 0;
+    while (r < p->nrec && is_shading(p->rec_name[r]))
+        r++;
+    if (r < p->nrec || p->preset)
         return cli_usage_error(cmd, "%s is a classified-volume cache: preparation, "
                                "classification and shading options (--%s) cannot change it; "
                                "run voxwarp prep again", path,
                                p->nrec ? p->rec_name[0] : "preset");
     if (vw_cache_read(ctx, out, path, p->desc, sizeof p->desc))
         return cli_lib_error(cmd, ctx);
+    vw_params par;
+    char err[400];
+    vw_params_init(&par);
+    par.lighting = -1;
+    for (r = 0; r < p->nrec; r++)
+        if (apply_option(&par, p->rec_name[r], p->rec_value[r], err, sizeof err))
+            break;
+    int mode = (*out)->normal ? VW_LIGHTING_CAMERA : VW_LIGHTING_BAKED, rc = CLI_OK;
+    if (p->nrec && mode == VW_LIGHTING_BAKED && par.lighting != VW_LIGHTING_CAMERA)
+        rc = cli_usage_error(cmd, "%s is a classified-volume cache: preparation, "
+                             "classification and shading options (--%s) cannot change it; "
+                             "run voxwarp prep again", path, p->rec_name[0]);
+    else if (par.lighting >= 0 && par.lighting != mode)
+        rc = cli_usage_error(cmd, "%s holds the %s lighting mode, not the %s one: make it with "
+                             "voxwarp prep --lighting %s", path,
+                             mode == VW_LIGHTING_CAMERA ? "camera" : "baked",
+                             mode == VW_LIGHTING_CAMERA ? "baked" : "camera",
+                             mode == VW_LIGHTING_CAMERA ? "baked" : "camera");
+    else if (mode == VW_LIGHTING_CAMERA)
+        rc = setup_lighting(cmd, p, ctx, &par.shading, mode);
+    if (rc) {
+        vw_classified_free(*out);
+        *out = NULL;
+        return rc;
+    }
     cli_cache_info ci;
     cli_cache_text(p->desc, &ci);
     p->up_axis = ci.axis;
@@ -758,6 +906,10 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     }
     if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
         return rc;
+    if ((rc = setup_lighting(cmd, p, ctx, &par.shading, par.lighting))) {
+        vw_volume_free(vol);
+        return rc;
+    }
     if ((p->verbose || p->want_thresholds) &&
         (rc = report_thresholds(cmd, p, ctx, path, vol, &par))) {
         vw_volume_free(vol);
@@ -796,6 +948,11 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }
+
+void cli_pipeline_lighting(const cli_pipeline *p, vw_render_opts *o)
+{
+    o->lighting = p->lighting;
+}
 
 void cli_pipeline_view_up(const cli_pipeline *p, cli_view *v)
 {

@@ -160,6 +160,7 @@ int cmd_render(int argc, char **argv)
         if (rc != CLI_OK)
             goto done;
         vw_rle_info(rle, NULL, NULL, &color);
+        cli_pipeline_lighting(p, &v.ropts.render);
         t0 = cli_now();
         int st = vw_renderer_new_rle(ctx, &r, &v.ropts, rle);
         t.encode += cli_now() - t0;
@@ -172,6 +173,7 @@ int cmd_render(int argc, char **argv)
         if (rc != CLI_OK)
             goto done;
         color = cv->color;
+        cli_pipeline_lighting(p, &v.ropts.render);
         if (vw_renderer_new(ctx, &r, v.renderer, &v.ropts, cv) != VW_OK) {
             rc = cli_lib_error(CMD, ctx);
             goto done;

@@ -460,6 +460,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         return cli_signal_status() ? cli_signal_status() : rc;
     r->cv = cv;
     cli_pipeline_view_up(p, v); /* a cache: the up axis it was made for */
+    cli_pipeline_lighting(p, &v->ropts.render); /* the same lights as render's */
     if (r->rle)
         vw_rle_info(r->rle, NULL, NULL, &r->color);
     else
