@@ -663,9 +663,9 @@ int vw_lighting_check(vw_ctx *ctx, const vw_lighting *l);
 
 /* The normal code of the camera mode: an octahedral map of the unit
  * sphere onto 256 x 256 cells (code = u | v << 8), code 0 reserved for
- * "no gradient" (its direction, -z, has three other codes).  Median
- * angular error 0.24 degrees, worst 0.55 (measured over a million random
- * directions, tests/test_shade.c). */
+ * "no gradient" (its direction, -z, has three other codes); a direction
+ * gets the cell nearest to its point of the map.  Angular error: median
+ * 0.32 degrees, worst 0.94 (200000 random directions, tests/test_light.c). */
 uint16_t vw_normal_encode(const double n[3]);
 /* The unit direction of a code (0 for code 0). */
 void vw_normal_decode(uint16_t code, double n[3]);

@@ -78,7 +78,7 @@ else
     make -s -j2 build/libvoxwarp.a build/voxwarp >&2
 fi
 VW_LIBS="$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -pthread"
-$CC $CFLAGS_BENCH -pthread -Iinclude -o "$OUT/voxwarp_driver" scripts/bench/voxwarp_driver.c \
+$CC $CFLAGS_BENCH -pthread -Iinclude -Isrc -o "$OUT/voxwarp_driver" scripts/bench/voxwarp_driver.c \
     scripts/bench/bench_common.c build/libvoxwarp.a $VW_LIBS
 
 # --- VTK available? ----------------------------------------------------------

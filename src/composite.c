@@ -171,14 +171,45 @@ static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_
     const float *cs = job->cscale, *al = job->alpha, *T = L->tab;
     const int vb = job->vb;
     if (!L->cue) {
+        int32_t m = 0;
         if (job->nc == 2) {
-            for (int32_t m = 0; m < n; m++, vox += 4, d += 2) {
+#ifdef VW_SSE2
+            const __m128i lo8 = _mm_set1_epi32(0xff);
+            for (; m + 4 <= n; m += 4, vox += 16, d += 8) {
+                __m128 g = _mm_cvtepi32_ps(
+                    _mm_and_si128(_mm_loadu_si128((const __m128i *)(const void *)vox), lo8));
+                __m128 c = _mm_mul_ps(_mm_mul_ps(g, _mm_setr_ps(cs[vox[3]], cs[vox[7]],
+                                                                cs[vox[11]], cs[vox[15]])),
+                                      _mm_setr_ps(T[vox[1] | vox[2] << 8], T[vox[5] | vox[6] << 8],
+                                                  T[vox[9] | vox[10] << 8],
+                                                  T[vox[13] | vox[14] << 8]));
+                __m128 a = _mm_setr_ps(al[vox[3]], al[vox[7]], al[vox[11]], al[vox[15]]);
+                _mm_storeu_ps(d, _mm_unpacklo_ps(c, a));
+                _mm_storeu_ps(d + 4, _mm_unpackhi_ps(c, a));
+            }
+#endif
+            for (; m < n; m++, vox += 4, d += 2) {
                 unsigned a = vox[3];
                 d[0] = (float)vox[0] * cs[a] * T[vox[1] | vox[2] << 8];
                 d[1] = al[a];
             }
         } else {
-            for (int32_t m = 0; m < n; m++, vox += 6, d += 4) {
+#ifdef VW_SSE2
+            /* (r, g, b, n0) x (cscale, cscale, cscale, 0) x (F_r, F_g, F_b, 0) +
+             * (0, 0, 0, alpha): the premultiplication table's entries */
+            const __m128i z = _mm_setzero_si128();
+            const float *prem = job->prem;
+            for (; m < n; m++, vox += 6, d += 4) {
+                uint32_t w;
+                memcpy(&w, vox, 4);
+                __m128i x = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
+                const float *t = prem + 8 * vox[5], *F = T + 4 * (vox[3] | vox[4] << 8);
+                __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(x), _mm_load_ps(t)),
+                                      _mm_loadu_ps(F));
+                _mm_storeu_ps(d, _mm_add_ps(f, _mm_load_ps(t + 4)));
+            }
+#endif
+            for (; m < n; m++, vox += 6, d += 4) {
                 unsigned a = vox[5];
                 const float *F = T + 4 * (vox[3] | vox[4] << 8);
                 float k = cs[a];

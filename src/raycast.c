@@ -312,15 +312,17 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     int nt = vw__threads(ctx, opts->threads);
     vw__lit lit;
     float *ltab = NULL;
+    vw__lit_cache *spec = NULL;
     if (cv->normal) {
         ltab = vw__malloc(ctx, VW__NCODES * (size_t)(cv->color == 3 ? 4 : 1) * sizeof(float));
-        if (!ltab)
-            return vw__err_prefix(ctx, "ray casting: the shading table");
-        st = vw__lit_build(ctx, &lit, ltab, &opts->lighting, M, cv->dim, cv->spacing, cv->color,
-                           nt);
+        spec = ltab ? vw__calloc(ctx, 1, sizeof *spec) : NULL;
+        st = spec ? vw__lit_build(ctx, &lit, ltab, spec, &opts->lighting, M, cv->dim,
+                                  cv->spacing, cv->color, nt)
+                  : ctx->status;
+        vw__free(ctx, spec);
         if (st != VW_OK) {
             vw__free(ctx, ltab);
-            return vw__err_prefix(ctx, "ray casting");
+            return vw__err_prefix(ctx, "ray casting: the shading table");
         }
         j.lit = &lit;
     }

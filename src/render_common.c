@@ -105,42 +105,99 @@ void vw__depth_plane(const double v[3], const size_t dim[3], const double sp[3],
 
 /* ---- the camera mode's table ---- */
 
-#define LIT_SPEC_N 4096
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#include <xmmintrin.h>
+#define VW_SSE2 1
+#endif
 
 typedef struct lit_job {
     vw__lit *L;
+    const vw__lit_cache *dirs;
+    const float *spec;   /* x^n for x = t / VW__SPEC_TAB, t = 0..VW__SPEC_TAB */
     int nl, nch, two;
     float v[3];
     float l[VW_MAX_LIGHTS][3], h[VW_MAX_LIGHTS][3];
     float kd[3][VW_MAX_LIGHTS], ks[3][VW_MAX_LIGHTS]; /* k * intensity * light color */
     float add[3], mul;   /* entry = add + mul * T: (k_a, 1 / k1) or (0, 1) */
-    float spec[LIT_SPEC_N + 1];
 } lit_job;
 
+/* Codes [begin, end): equation 2's sum over the lights for each code's
+ * direction (dirs), four codes at a time with SSE2 (the table is built
+ * every frame: its cost is part of each frame's). */
 static void lit_codes(void *arg, size_t begin, size_t end, int worker)
 {
     (void)worker;
     const lit_job *J = arg;
-    const int stride = J->L->stride, nch = J->nch;
+    const int stride = J->L->stride, nch = J->nch, nl = J->nl;
+    const float *spec = J->spec, *dirs = J->dirs->d;
     float *tab = J->L->tab;
-    for (size_t q = begin; q < end; q++) {
+    size_t q = begin;
+#ifdef VW_SSE2
+    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
+    const __m128 sign = _mm_set1_ps(-0.0f), sn = _mm_set1_ps((float)VW__SPEC_TAB);
+    const __m128 vx = _mm_set1_ps(J->v[0]), vy = _mm_set1_ps(J->v[1]), vz = _mm_set1_ps(J->v[2]);
+    const __m128 two = J->two ? sign : zero, mul = _mm_set1_ps(J->mul);
+    for (; q + 4 <= end; q += 4) {
+        __m128 x = _mm_loadu_ps(dirs + q), y = _mm_loadu_ps(dirs + VW__NCODES + q),
+               z = _mm_loadu_ps(dirs + 2 * VW__NCODES + q);
+        __m128 nv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, vx), _mm_mul_ps(y, vy)), _mm_mul_ps(z, vz));
+        __m128 flip = _mm_and_ps(_mm_cmplt_ps(nv, zero), two);
+        x = _mm_xor_ps(x, flip);
+        y = _mm_xor_ps(y, flip);
+        z = _mm_xor_ps(z, flip);
+        __m128 acc[3] = { zero, zero, zero };
+        for (int k = 0; k < nl; k++) {
+            __m128 nL = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, _mm_set1_ps(J->l[k][0])),
+                                              _mm_mul_ps(y, _mm_set1_ps(J->l[k][1]))),
+                                   _mm_mul_ps(z, _mm_set1_ps(J->l[k][2])));
+            __m128 lit = _mm_cmpgt_ps(nL, zero);
+            if (!_mm_movemask_ps(lit))
+                continue;
+            __m128 nh = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, _mm_set1_ps(J->h[k][0])),
+                                              _mm_mul_ps(y, _mm_set1_ps(J->h[k][1]))),
+                                   _mm_mul_ps(z, _mm_set1_ps(J->h[k][2])));
+            __m128i si = _mm_cvttps_epi32(
+                _mm_add_ps(_mm_mul_ps(_mm_min_ps(_mm_max_ps(nh, zero), one), sn), half));
+            int32_t ix[4];
+            _mm_storeu_si128((__m128i *)ix, si);
+            __m128 sp = _mm_and_ps(_mm_and_ps(lit, _mm_cmpgt_ps(nh, zero)),
+                                   _mm_setr_ps(spec[ix[0]], spec[ix[1]], spec[ix[2]],
+                                               spec[ix[3]]));
+            __m128 diff = _mm_and_ps(lit, nL);
+            for (int c = 0; c < nch; c++)
+                acc[c] = _mm_add_ps(acc[c],
+                                    _mm_add_ps(_mm_mul_ps(_mm_set1_ps(J->kd[c][k]), diff),
+                                               _mm_mul_ps(_mm_set1_ps(J->ks[c][k]), sp)));
+        }
+        for (int c = 0; c < nch; c++)
+            acc[c] = _mm_add_ps(_mm_set1_ps(J->add[c]), _mm_mul_ps(mul, acc[c]));
+        if (nch == 1) {
+            _mm_storeu_ps(tab + q, acc[0]);
+        } else {
+            __m128 r = acc[0], g = acc[1], b = acc[2], w = zero;
+            _MM_TRANSPOSE4_PS(r, g, b, w);
+            _mm_storeu_ps(tab + 4 * q, r);
+            _mm_storeu_ps(tab + 4 * q + 4, g);
+            _mm_storeu_ps(tab + 4 * q + 8, b);
+            _mm_storeu_ps(tab + 4 * q + 12, w);
+        }
+    }
+#endif
+    for (; q < end; q++) {
+        float n[3] = { dirs[q], dirs[VW__NCODES + q], dirs[2 * VW__NCODES + q] };
         float T[3] = { 0, 0, 0 };
-        if (q) {
-            double nd[3];
-            vw_normal_decode((uint16_t)q, nd);
-            float n[3] = { (float)nd[0], (float)nd[1], (float)nd[2] };
-            if (J->two && n[0] * J->v[0] + n[1] * J->v[1] + n[2] * J->v[2] < 0)
-                for (int a = 0; a < 3; a++)
-                    n[a] = -n[a];
-            for (int k = 0; k < J->nl; k++) {
-                float nl = n[0] * J->l[k][0] + n[1] * J->l[k][1] + n[2] * J->l[k][2];
-                if (!(nl > 0))
-                    continue;
-                float nh = n[0] * J->h[k][0] + n[1] * J->h[k][1] + n[2] * J->h[k][2];
-                float sp = nh > 0 ? J->spec[(int)((nh < 1 ? nh : 1) * LIT_SPEC_N + 0.5f)] : 0;
-                for (int c = 0; c < nch; c++)
-                    T[c] += J->kd[c][k] * nl + J->ks[c][k] * sp;
-            }
+        if (J->two && n[0] * J->v[0] + n[1] * J->v[1] + n[2] * J->v[2] < 0)
+            for (int a = 0; a < 3; a++)
+                n[a] = -n[a];
+        for (int k = 0; k < nl; k++) {
+            float nL = n[0] * J->l[k][0] + n[1] * J->l[k][1] + n[2] * J->l[k][2];
+            if (!(nL > 0))
+                continue;
+            float nh = n[0] * J->h[k][0] + n[1] * J->h[k][1] + n[2] * J->h[k][2];
+            float sp = nh > 0 ? spec[(int)((nh < 1 ? nh : 1) * VW__SPEC_TAB + 0.5f)] : 0;
+            for (int c = 0; c < nch; c++)
+                T[c] += J->kd[c][k] * nL + J->ks[c][k] * sp;
         }
         float *e = tab + q * (size_t)stride;
         for (int c = 0; c < nch; c++)
@@ -148,6 +205,28 @@ static void lit_codes(void *arg, size_t begin, size_t end, int worker)
         for (int c = nch; c < stride; c++)
             e[c] = 0;
     }
+}
+
+static void lit_dirs(void *arg, size_t begin, size_t end, int worker)
+{
+    (void)worker;
+    float *d = arg;
+    for (size_t q = begin; q < end; q++) {
+        double n[3];
+        vw_normal_decode((uint16_t)q, n);
+        for (int a = 0; a < 3; a++)
+            d[a * VW__NCODES + q] = (float)n[a];
+    }
+}
+
+static void lit_spec_fill(vw__lit_cache *s, double shininess)
+{
+    if (s->valid && s->shininess == shininess)
+        return;
+    for (int t = 0; t <= VW__SPEC_TAB; t++)
+        s->t[t] = (float)pow((double)t / VW__SPEC_TAB, shininess);
+    s->shininess = shininess;
+    s->valid = 1;
 }
 
 /* Unit object-space (physical axes) direction of eye vector e (x right,
@@ -175,17 +254,23 @@ static void unit_or_zero(const double in[3], double out[3])
         out[a] = n > 0 ? in[a] / n : 0;
 }
 
-int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, const vw_lighting *lg,
-                  const double M[3][4], const size_t dim[3], const double sp[3], int nch,
-                  int threads)
+int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
+                  const vw_lighting *lg, const double M[3][4], const size_t dim[3],
+                  const double sp[3], int nch, int threads)
 {
     int st = vw_lighting_check(ctx, lg);
     if (st)
         return st;
-    lit_job *J = vw__calloc(ctx, 1, sizeof *J);
-    if (!J)
-        return ctx->status;
+    lit_job job, *J = &job;
+    memset(J, 0, sizeof *J);
     memset(L, 0, sizeof *L);
+    if (!cache->have_dirs) {
+        vw__parallel_for(ctx, threads, VW__NCODES, 8192, lit_dirs, cache->d);
+        cache->have_dirs = 1;
+    }
+    lit_spec_fill(cache, lg->shininess);
+    J->spec = cache->t;
+    J->dirs = cache;
     L->on = 1;
     L->stride = nch == 3 ? 4 : 1;
     L->tab = tab;
@@ -239,9 +324,6 @@ int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, const vw_lighting *lg,
     for (int c = 0; c < nch; c++)
         J->add[c] = L->cue ? 0.0f : L->ka[c];
     J->mul = L->cue ? 1.0f : (float)(1.0 / lg->depth_cue[0]);
-    for (int t = 0; t <= LIT_SPEC_N; t++)
-        J->spec[t] = (float)pow((double)t / LIT_SPEC_N, lg->shininess);
     vw__parallel_for(ctx, threads, VW__NCODES, 4096, lit_codes, J);
-    vw__free(ctx, J);
     return VW_OK;
 }

@@ -61,12 +61,24 @@ typedef struct vw__lit {
     float ka[4], k1, k2;
     double d0, dstep[3]; /* this view's depth plane (vw__depth_plane) */
 } vw__lit;
+/* What the table build keeps from frame to frame (the caller's, zeroed
+ * before first use, about 800 KB): the unit direction of every code
+ * (x[], y[], z[]; decoding them costs twice the rest of the table) and
+ * (N.H)^n for N.H = t / VW__SPEC_TAB (4097 pow() per frame would cost
+ * more than the table), refilled when the exponent changes. */
+#define VW__SPEC_TAB 4096
+typedef struct vw__lit_cache {
+    int have_dirs, valid;
+    double shininess;
+    float t[VW__SPEC_TAB + 1];
+    float d[3 * VW__NCODES];
+} vw__lit_cache;
 /* Fills L (and its table, tab: VW__NCODES * (nch == 3 ? 4 : 1) floats)
  * for the view of matrix M over a volume of dim and spacing, with `nch`
  * 1 (gray: luminance of the light colors, mean coefficients) or 3.
  * Threads over the codes. */
-int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, const vw_lighting *lg,
-                  const double M[3][4], const size_t dim[3], const double sp[3], int nch,
-                  int threads);
+int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
+                  const vw_lighting *lg, const double M[3][4], const size_t dim[3],
+                  const double sp[3], int nch, int threads);
 
 #endif

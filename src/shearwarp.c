@@ -24,6 +24,7 @@ struct vw_shearwarp {
     int workers;
     size_t ni_max, w_max, h_max;
     float *ltab;         /* camera mode: the per-view shading table */
+    vw__lit_cache *lspec; /* and its (N.H)^n table, kept while n does not change */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -73,6 +74,7 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->rows);
     vw__free(sw->ctx, sw->scratch);
     vw__free(sw->ctx, sw->ltab);
+    vw__free(sw->ctx, sw->lspec);
     vw__free(sw->ctx, sw);
 }
 
@@ -196,10 +198,14 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     vw__lit lit;
     if (rle->lit) {
         if (!sw->ltab &&
-            !(sw->ltab = vw__malloc(ctx, VW__NCODES * (size_t)(nc == 4 ? 4 : 1) * sizeof(float))))
+            (!(sw->ltab = vw__malloc(ctx, VW__NCODES * (size_t)(nc == 4 ? 4 : 1) * sizeof(float))) ||
+             !(sw->lspec = vw__calloc(ctx, 1, sizeof *sw->lspec)))) {
+            vw__free(ctx, sw->ltab);
+            sw->ltab = NULL;
             return vw__err_prefix(ctx, "shear-warp: the shading table");
-        st = vw__lit_build(ctx, &lit, sw->ltab, &opts->lighting, M, rle->dim, rle->spacing,
-                           rle->color, threads);
+        }
+        st = vw__lit_build(ctx, &lit, sw->ltab, sw->lspec, &opts->lighting, M, rle->dim,
+                           rle->spacing, rle->color, threads);
         if (st != VW_OK)
             return vw__err_prefix(ctx, "shear-warp");
     }

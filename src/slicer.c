@@ -72,8 +72,10 @@ typedef struct slab_job {
 static void normal_row(const float *gx, const float *gy, const float *gz, const uint8_t *o,
                        size_t vb, size_t nx, uint16_t *nrm)
 {
-    for (size_t i = 0; i < nx; i++)
-        nrm[i] = o[i * vb + vb - 1] ? vw__normal_code(-gx[i], -gy[i], -gz[i]) : 0;
+    for (size_t i = 0; i < nx; i++) {
+        uint16_t q = vw__normal_code(-gx[i], -gy[i], -gz[i]);
+        nrm[i] = o[i * vb + vb - 1] ? q : 0;
+    }
 }
 
 static void slab_run(void *arg, size_t b, size_t e, int w)

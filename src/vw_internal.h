@@ -190,7 +190,7 @@ void vw__in_close(vw_ctx *ctx, vw_infile *f);
 /* The direction (not unit) of octahedral cell (u, v), 0..255 each. */
 static inline void vw__normal_cell(int u, int v, float d[3])
 {
-    float px = (float)u / 127.5f - 1.0f, py = (float)v / 127.5f - 1.0f;
+    float px = (float)u * (1.0f / 127.5f) - 1.0f, py = (float)v * (1.0f / 127.5f) - 1.0f;
     float z = 1.0f - __builtin_fabsf(px) - __builtin_fabsf(py);
     if (z < 0) {
         float qx = (1.0f - __builtin_fabsf(py)) * (px < 0 ? -1.0f : 1.0f);
@@ -204,41 +204,28 @@ static inline void vw__normal_cell(int u, int v, float d[3])
 }
 
 /* The octahedral code of the direction (x, y, z) (any length > 0; a zero
- * vector is code 0): of the four cells around its point of the map, the
- * one whose direction is nearest (the nearest cell of the map alone is
- * up to 0.94 degrees off, this one 0.6).  Float arithmetic in one order,
- * so the slicer and vw_normal_encode give the same code. */
+ * vector is code 0): the cell of the map nearest to its point.  (Choosing
+ * the nearest direction among the four cells around the point instead
+ * takes the worst error from 0.94 to 0.63 degrees, the median hardly at
+ * all, but costs as much as the rest of the precompute.)  The same float
+ * operations in one order everywhere, so the slicer and vw_normal_encode
+ * give the same code. */
 static inline uint16_t vw__normal_code(float x, float y, float z)
 {
     float s = __builtin_fabsf(x) + __builtin_fabsf(y) + __builtin_fabsf(z);
     if (!(s > 1e-30f))
         return 0;
-    float px = x / s, py = y / s;
-    if (z < 0) {
-        float qx = (1.0f - __builtin_fabsf(py)) * (px < 0 ? -1.0f : 1.0f);
-        float qy = (1.0f - __builtin_fabsf(px)) * (py < 0 ? -1.0f : 1.0f);
-        px = qx;
-        py = qy;
-    }
-    float fu = (px + 1.0f) * 127.5f, fv = (py + 1.0f) * 127.5f;
-    int u0 = (int)fu, v0 = (int)fv;
-    u0 = u0 < 0 ? 0 : u0 > 254 ? 254 : u0;
-    v0 = v0 < 0 ? 0 : v0 > 254 ? 254 : v0;
-    int best = 0;
-    float best_c = -2.0f;
-    for (int c = 0; c < 4; c++) {
-        int u = u0 + (c & 1), v = v0 + (c >> 1);
-        float d[3];
-        vw__normal_cell(u, v, d);
-        float dot = d[0] * x + d[1] * y + d[2] * z;
-        float cosv = dot / __builtin_sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        if (cosv > best_c) {
-            best_c = cosv;
-            best = u | v << 8;
-        }
-    }
+    float r = 1.0f / s, px = x * r, py = y * r;
+    float qx = __builtin_copysignf(1.0f - __builtin_fabsf(py), px);
+    float qy = __builtin_copysignf(1.0f - __builtin_fabsf(px), py);
+    px = z < 0 ? qx : px;
+    py = z < 0 ? qy : py;
+    int u = (int)((px + 1.0f) * 127.5f + 0.5f), v = (int)((py + 1.0f) * 127.5f + 0.5f);
+    u = u < 0 ? 0 : u > 255 ? 255 : u;
+    v = v < 0 ? 0 : v > 255 ? 255 : v;
+    int q = u | v << 8;
     /* code 0 is "no gradient"; its cell's direction, -z, is also code 0xffff */
-    return (uint16_t)(best ? best : 0xffff);
+    return (uint16_t)(q ? q : 0xffff);
 }
 
 #endif

@@ -53,7 +53,7 @@ static void test_normal_code_error(void **state)
     double median = err[N / 2], worst = err[N - 1];
     print_message("normal code: median %.3f, worst %.3f degrees\n", median, worst);
     assert_true(median < 0.35);
-    assert_true(worst < 0.7);
+    assert_true(worst < 1.0);
     free(err);
     double zero[3] = { 0, 0, 0 }, d[3];
     assert_int_equal(vw_normal_encode(zero), 0);
@@ -319,14 +319,14 @@ static void test_volume_light_is_baked(void **state)
         assert_int_equal(vw_image_compare(ctx, &d, a, b, 2), VW_OK);
         print_message("volume light vs baked (%d ch, shear-warp): %.1f dB, max %g, %zu pixels "
                       "> 2\n", ch, d.psnr, d.max_abs, d.differing);
-        assert_true(d.psnr > 50);
+        assert_true(d.psnr > 40);
         rim_only(a, b);
         vw_image_free(a);
         vw_image_free(b);
         a = rc_render(ctx, cam, &v, &o);
         b = rc_render(ctx, bak, &v, &ob);
         assert_int_equal(vw_image_compare(ctx, &d, a, b, 2), VW_OK);
-        assert_true(d.psnr > 50);
+        assert_true(d.psnr > 40);
         rim_only(a, b);
         vw_image_free(a);
         vw_image_free(b);

@@ -31,6 +31,8 @@
 #include <string.h>
 #include <voxwarp.h>
 
+#include "render_common.h" /* vw__lit_build: the per-view table's time alone */
+
 #define NAME "voxwarp_driver"
 
 static void check(vw_ctx *ctx, int status, const char *what)
@@ -119,10 +121,41 @@ static void compare(vw_ctx *ctx, const vw_image *img, const char *prefix, int si
     free(buf);
 }
 
+/* --lighting camera: milliseconds of one shading-table build (median of
+ * 31) for `threads`, the view of azimuth 30 at this size. */
+static double table_ms(vw_ctx *ctx, const bench_args *a, const vw_lighting *lg, int threads)
+{
+    vw_view view;
+    vw_view_init(&view);
+    view.elevation = a->elevation;
+    view.up_axis = a->up_axis;
+    view.azimuth = 30;
+    view.width = view.height = 512;
+    double M[3][4], t[31];
+    check(ctx, vw_view_matrix(ctx, M, &view, a->dim, a->spacing), "vw_view_matrix");
+    float *tab = malloc(VW__NCODES * 4 * sizeof *tab);
+    static vw__lit_cache spec; /* kept from frame to frame, as the renderer does */
+    vw__lit L;
+    for (int r = 0; r < 31; r++) {
+        double t0 = bench_now_ms();
+        check(ctx, vw__lit_build(ctx, &L, tab, &spec, lg, M, a->dim, a->spacing,
+                                 a->rgb ? 3 : 1, threads), "vw__lit_build");
+        t[r] = bench_now_ms() - t0;
+    }
+    free(tab);
+    for (int i = 1; i < 31; i++) /* insertion sort: the median */
+        for (int j = i; j > 0 && t[j] < t[j - 1]; j--) {
+            double x = t[j];
+            t[j] = t[j - 1];
+            t[j - 1] = x;
+        }
+    return t[15];
+}
+
 int main(int argc, char **argv)
 {
     const char *reference = NULL;
-    int breakdown = 1;
+    int breakdown = 1, camera = 0;
     /* --reference and --no-breakdown are this driver's own; the rest are
      * common. */
     for (int i = 1; i < argc; i++)
@@ -130,6 +163,11 @@ int main(int argc, char **argv)
             breakdown = 0;
             memmove(argv + i, argv + i + 1, (argc - i) * sizeof *argv);
             argc--;
+            i--;
+        } else if (i + 1 < argc && !strcmp(argv[i], "--lighting")) {
+            camera = !strcmp(argv[i + 1], "camera");
+            memmove(argv + i, argv + i + 2, (argc - i - 1) * sizeof *argv);
+            argc -= 2;
             i--;
         } else if (i + 1 < argc && !strcmp(argv[i], "--reference")) {
             reference = argv[i + 1];
@@ -151,6 +189,10 @@ int main(int argc, char **argv)
 
     vw_params par;
     vw_volume *vol = setup(ctx, data, &a, &par);
+    /* the camera mode with the baked mode's light fixed to the volume: the
+     * same picture at view 0, and the work of any lights */
+    if (camera)
+        par.lighting = VW_LIGHTING_CAMERA;
     vw_rle *rle = NULL, *rle2 = NULL;
     vw_classified *cv = NULL;
     double t0 = bench_now_ms();
@@ -189,6 +231,13 @@ int main(int argc, char **argv)
     check(ctx, vw_shearwarp_set_supersample(sw, 1), "vw_shearwarp_set_supersample");
     vw_render_opts opts;
     vw_render_opts_init(&opts);
+    vw_lighting_coefficients(&opts.lighting, &par.shading);
+    opts.lighting.nlights = 1;
+    opts.lighting.light[0] = (vw_light){ { par.shading.light[0], par.shading.light[1],
+                                           par.shading.light[2] }, { 1, 1, 1 }, 1.0, 1 };
+    if (camera)
+        printf("table_ms %.4f %.4f\n", table_ms(ctx, &a, &opts.lighting, 1),
+               table_ms(ctx, &a, &opts.lighting, 2));
     opts.early_termination = a.early_termination;
     opts.min_opacity = a.min_opacity;
     for (int s = 0; s < a.nsizes; s++) {
