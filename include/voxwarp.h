@@ -886,10 +886,12 @@ int vw_params_resolve(vw_ctx *ctx, const vw_volume *vol, const vw_params *p,
 
 /* ---- the .vwc classified-volume cache ---- */
 
-/* Layout (little-endian): "VWCACHE\0", u32 version (1), u32 channels,
- * u64 dim[3], f64 spacing[3], u32 length of the parameter text, the text
- * (not terminated), u64 payload length, the payload (vw_classified data),
- * then u32 CRC-32 (zlib) of everything before it.  Written atomically.
+/* Layout (little-endian): "VWCACHE\0", u32 version (1; 2 for a volume
+ * with normals, the camera mode), u32 channels, u64 dim[3], f64
+ * spacing[3], u32 length of the parameter text, the text (not
+ * terminated), u64 payload length, the payload (vw_classified data),
+ * version 2: u64 length and the normal plane (u16 per voxel), then u32
+ * CRC-32 (zlib) of everything before it.  Written atomically.
  * params: the text to store (e.g. from vw_params_describe), may be NULL. */
 int vw_cache_write(vw_ctx *ctx, const char *path, const vw_classified *cv, const char *params);
 /* Reads a cache; a truncated file, a wrong magic or version, inconsistent
@@ -1058,6 +1060,9 @@ void vw_render_opts_init(vw_render_opts *opts);
  *        a <= opts->min_opacity  ->  a' = 0, c' = 0 (fully transparent);
  *        otherwise  a' = 1 - (1 - a)^(L / L0),  c' = c * a'.
  *     (A 256-entry table per render; the ray caster's L / L0 = opts->step.)
+ *     A volume with normals (the camera mode) is shaded here too, for this
+ *     view: c' = c * a' * F(code, d), F of vw_lighting (section 5),
+ *     from one table over the codes both renderers build alike.
  *  2. c' and a' are interpolated (trilinearly here, bilinearly within a
  *     slice in shear-warp) from the 8 (4) nearest voxels.
  *  3. Equation 1, front to back, which is the same sum as back to front:

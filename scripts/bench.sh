@@ -21,6 +21,12 @@
 #                               writes itself: no plotting package); a few
 #                               minutes on 2 cores, the volumes (up to
 #                               128 MB each) written once to build/bench/data
+#   scripts/bench.sh --lighting the per-view (camera) lighting mode against the
+#                               baked one on the sweep's volumes: frame time
+#                               gray and RGB, 1 and 2 threads (the two modes
+#                               of a row one after the other), precompute,
+#                               encoding bytes per voxel, the shading table's
+#                               build per frame; a few minutes
 #   scripts/bench.sh --smoke    one tiny configuration of each program, a few
 #                               seconds (run by .ci/run)
 #   make bench                  the same as scripts/bench.sh
@@ -47,7 +53,7 @@ mkdir -p "$OUT"
 
 mode=full
 case "${1:-}" in
---smoke | --rotate | --scale)
+--smoke | --rotate | --scale | --lighting)
     mode=${1#--}
     shift
     ;;

@@ -25,4 +25,12 @@ fi
 "$V" render tests/data/1C3W_10.mrc --preset density-shells --zoom 2 --size 256 -o "$T/density-shells.png"
 montage -label '%t' "$@" "$T/mri-head.png" "$T/density-iso.png" "$T/density-shells.png" \
     -tile 6x1 -geometry 200x200+2+2 -pointsize 14 -background black -fill white doc/img/presets.png
-echo "make-figures.sh: wrote doc/img/rotate.png doc/img/presets.png"
+# The same turn in both lighting modes: baked (the light turns with the head)
+# over camera (the light stays upper left of the viewer)
+for m in baked camera; do
+    "$V" rotate tests/data/ch2.nii.gz --preset mri-head --lighting $m --frames 6 --size 160 --zoom 1.5 \
+        --quiet -o "$T/light_${m}_%d.png"
+done
+python3 scripts/png-grid.py 6 doc/img/lighting.png "$T"/light_baked_[0-5].png \
+    "$T"/light_camera_[0-5].png
+echo "make-figures.sh: wrote doc/img/rotate.png doc/img/presets.png doc/img/lighting.png"

@@ -65,6 +65,8 @@ def parse_report(text):
                                  for i in range(0, len(f) - 1, 2)}
         elif f[0] == "encoding_bytes":
             rec["encoding_bytes"] = int(f[1])
+        elif f[0] == "table_ms":
+            rec["table_ms"] = [float(x) for x in f[1:]]
         elif f[0] == "frame":
             key = "%s/%s" % (f[1], f[2])
             rec["frames"].setdefault(key, []).append(float(f[4]))
@@ -142,7 +144,7 @@ def main():
     ap.add_argument("--root", required=True)
     ap.add_argument("--bin", required=True)
     ap.add_argument("--voxwarp", default="build/voxwarp", help="the command-line tool")
-    ap.add_argument("--mode", choices=("full", "rotate", "scale"), default="full")
+    ap.add_argument("--mode", choices=("full", "rotate", "scale", "lighting"), default="full")
     ap.add_argument("--vtk-run", default="")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--vtk-reps", type=int, default=1,
@@ -160,6 +162,8 @@ def main():
         sections += rotate_run(a)
     if a.mode == "scale":
         sections += scale_run(a)
+    if a.mode == "lighting":
+        sections += lighting_run(a)
     write_results(a.out, sections)
     sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, time.time() - started))
 
@@ -323,6 +327,120 @@ def write_results(path, new):
     with open(path + ".tmp", "w") as f:
         f.write(text)
     os.replace(path + ".tmp", path)
+
+
+# --- per-view ("camera") lighting against the baked mode -------------------
+
+def lighting_run(a):
+    """The camera lighting mode against the baked one: the same sweep's
+    volumes and views (ET 0.95 / min opacity 0.05, the default thresholds),
+    gray and RGB, 1 and 2 threads, the two modes run one after the other
+    for each configuration (so a ratio compares runs seconds apart), plus
+    the precompute, the encodings' size and the per-frame table build."""
+    vols = a.volumes.split(",")
+    if "lung1" in vols and not os.path.exists("samples/lung1_image.nrrd"):
+        vols.remove("lung1")  # offline: the other three
+    data_dir = os.path.join(a.bin, "data")
+    inputs = make_volumes(data_dir, vols)
+    started = time.time()
+    records = []
+    log = open(os.path.join(a.bin, "lighting.log"), "w")
+    et, mo = THRESHOLDS[0]
+    for rep in range(a.reps):
+        for vol in vols:
+            for color in COLORS:
+                for mode in ("baked", "camera"):
+                    cmd = [os.path.join(a.bin, "voxwarp_driver")] + inputs[vol] + \
+                        ["--ramp", VOLUMES[vol]["ramp"], "--gradient-ramp",
+                         VOLUMES[vol]["gramp"], "--up", str(VOLUMES[vol]["up"])] + COMMON + \
+                        ["--color", color, "--early-termination", str(et), "--min-opacity",
+                         str(mo), "--threads", "1,2", "--no-breakdown", "--lighting", mode]
+                    rec = run(cmd, log)
+                    if "failed" in rec:
+                        continue
+                    rec.update(mode=mode, volume=vol, color=color, rep=rep)
+                    records.append(rec)
+                    sys.stderr.write("bench: lighting rep %d %-10s %-4s %-6s %5.1f s\n" %
+                                     (rep + 1, vol, color, mode, rec["wall_s"]))
+    log.close()
+    m = machine()
+
+    def sel(vol, color, mode):
+        return [r for r in records if (r["volume"], r["color"], r["mode"]) == (vol, color, mode)]
+
+    def med(vol, color, mode, key, field="frames"):
+        xs = [x for r in sel(vol, color, mode) for x in r.get(field, {}).get(key, [])]
+        return statistics.median(xs) if xs else None
+
+    L = ["## Per-view (camera) lighting against the baked mode", ""]
+    L.append("Measured by `scripts/bench.sh --lighting` (%d repetitions, %.0f s) at commit %s. "
+             % (a.reps, time.time() - started, m["commit"]) + machine_line(m))
+    L.append("")
+    L.append("The sweep's volumes, transfer functions, 36 views and thresholds (ET 0.95 / min "
+             "opacity 0.05); the camera mode with the same light, fixed to the volume (the "
+             "same picture at view 0 and the same work as any one light). Per-frame time in "
+             "ms, median over 36 views x %d repetitions, wall clock (`wall`) and, for one "
+             "thread, the process CPU time (`cpu`, less disturbed by other load); `x` = camera "
+             "/ baked. The two modes of a row ran one after the other." % a.reps)
+    L.append("")
+    L.append("| volume | color | size | baked 1t | camera 1t | x wall | x cpu | baked 2t | "
+             "camera 2t | x 2t |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    worst = []
+    for vol in vols:
+        for color in COLORS:
+            for size in SIZES:
+                k1, k2 = "%d/1" % size, "%d/2" % size
+                b1, c1 = med(vol, color, "baked", k1), med(vol, color, "camera", k1)
+                b2, c2 = med(vol, color, "baked", k2), med(vol, color, "camera", k2)
+                bc, cc = med(vol, color, "baked", k1, "cpu"), med(vol, color, "camera", k1, "cpu")
+                for x, y in ((c1, b1), (c2, b2), (cc, bc)):
+                    if x and y:
+                        worst.append(x / y)
+                L.append("| %s | %s | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                    vol, color, size, "%.2f" % b1 if b1 else "n/a", "%.2f" % c1 if c1 else "n/a",
+                    ratio(c1, b1), ratio(cc, bc), "%.2f" % b2 if b2 else "n/a",
+                    "%.2f" % c2 if c2 else "n/a", ratio(c2, b2)))
+    if worst:
+        L.append("")
+        L.append("Ratio camera / baked: median %.2fx, largest %.2fx (goal <= 1.3x on every row)."
+                 % (statistics.median(worst), max(worst)))
+    L.append("")
+    L.append("Precompute (vw_rle_classify, all cores; median over repetitions), encodings "
+             "(the three axes together) per non-transparent voxel, and the shading table's "
+             "build per frame (median of 31 builds, 1 and 2 threads) against the 512^2 frame "
+             "(1 and 2 threads) of the same row:")
+    L.append("")
+    L.append("| volume | color | precompute baked ms | camera ms | x | bytes/voxel baked | "
+             "camera | table 1t ms | of frame 1t | table 2t ms | of frame 2t |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    for vol in vols:
+        for color in COLORS:
+            pre = {}
+            bpv = {}
+            for mode in ("baked", "camera"):
+                rs = sel(vol, color, mode)
+                xs = [r["precompute"]["precompute"] for r in rs if "precompute" in r]
+                pre[mode] = statistics.median(xs) if xs else None
+                bs = [r["encoding_bytes"] / r["voxels"] for r in rs
+                      if r.get("voxels") and "encoding_bytes" in r]
+                bpv[mode] = statistics.median(bs) if bs else None
+            tabs = [r["table_ms"] for r in sel(vol, color, "camera") if "table_ms" in r]
+            t1 = statistics.median([t[0] for t in tabs]) if tabs else None
+            t2 = statistics.median([t[1] for t in tabs]) if tabs else None
+            f1 = med(vol, color, "camera", "512/1")
+            f2 = med(vol, color, "camera", "512/2")
+            L.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+                vol, color, "%.0f" % pre["baked"] if pre["baked"] else "n/a",
+                "%.0f" % pre["camera"] if pre["camera"] else "n/a",
+                ratio(pre["camera"], pre["baked"]),
+                "%.1f" % bpv["baked"] if bpv["baked"] else "n/a",
+                "%.1f" % bpv["camera"] if bpv["camera"] else "n/a",
+                "%.3f" % t1 if t1 else "n/a",
+                "%.1f%%" % (100 * t1 / f1) if t1 and f1 else "n/a",
+                "%.3f" % t2 if t2 else "n/a",
+                "%.1f%%" % (100 * t2 / f2) if t2 and f2 else "n/a"))
+    return split_sections(L)
 
 
 # --- the end-to-end rotate job ---------------------------------------------
