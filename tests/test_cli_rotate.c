@@ -205,6 +205,17 @@ static void test_frame_equals_render_raycast(void **state)
                             "--azimuth %.17g -o '%s'", vol, cli_frame_angle(0, 360, 4, 1),
                             single), 0);
     assert_same_file(frame, single);
+    /* and in the camera lighting mode */
+    snprintf(pattern, sizeof pattern, "%s/rc/c_%%d.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "rotate '%s' " OPTS " --renderer raycast --frames 4 "
+                            "--lighting camera --lights three-point --frame-range 1 -o '%s'",
+                            vol, pattern), 0);
+    snprintf(frame, sizeof frame, "%s/rc/c_1.png", tu_tmpdir());
+    snprintf(single, sizeof single, "%s/rc/render_c.png", tu_tmpdir());
+    assert_int_equal(tu_run(NULL, NULL, "render '%s' " OPTS " --renderer raycast --lighting "
+                            "camera --lights three-point --azimuth %.17g -o '%s'", vol,
+                            cli_frame_angle(0, 360, 4, 1), single), 0);
+    assert_same_file(frame, single);
 }
 
 /* The temporary folders `one` and `pieces` hold the same files, frames

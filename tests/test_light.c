@@ -229,6 +229,33 @@ static void test_precompute_camera(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The same with an opacity blur, which holds the whole classified volume
+ * (and its normals) before encoding. */
+static void test_precompute_camera_blur(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *vol = NULL;
+    vw_classified *cv = NULL;
+    vw_rle *a = NULL, *b = NULL;
+    vw_params p;
+    assert_int_equal(vw_phantom(ctx, &vol, "sphere", 32), VW_OK);
+    sphere_params(&p, 3, VW_LIGHTING_CAMERA);
+    p.blur_opacity = 1.0;
+    assert_int_equal(vw_classify_volume(ctx, &cv, vol, &p), VW_OK);
+    assert_non_null(cv->normal);
+    assert_int_equal(vw_rle_build(ctx, &a, cv, 0.02), VW_OK);
+    assert_int_equal(vw_rle_classify(ctx, &b, vol, &p, 0.02), VW_OK);
+    assert_int_equal(a->nvox, b->nvox);
+    for (int ax = 0; ax < 3; ax++)
+        assert_memory_equal(a->axis[ax].vox, b->axis[ax].vox, a->nvox * (size_t)a->vbytes);
+    vw_rle_free(a);
+    vw_rle_free(b);
+    vw_classified_free(cv);
+    vw_volume_free(vol);
+    tu_ctx_done(ctx);
+}
+
 /* A turntable under lights fixed to the camera keeps the lit side toward
  * the viewer: the sphere's mean brightness varies by < 10 % over a turn;
  * baked, the lit side turns away (far more). */
@@ -594,6 +621,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_normal_code_error),
         cmocka_unit_test(test_precompute_camera),
+        cmocka_unit_test(test_precompute_camera_blur),
         cmocka_unit_test(test_turntable_brightness),
         cmocka_unit_test(test_volume_light_is_baked),
         cmocka_unit_test(test_colored_lights),
