@@ -47,6 +47,7 @@ typedef struct args {
     int ss;             /* --supersample: 0 automatic */
     int refdiv;         /* --fine-ref N: also compare with a ray caster at step / N */
     double az_offset;   /* --az-offset D: rotate's frames start D degrees later */
+    int camera;         /* --lighting camera: unshaded colors + normals, three-point lights */
     const char *save;
 } args;
 
@@ -197,6 +198,8 @@ static vw_classified *classify(vw_ctx *ctx, const args *a, size_t *nonzero)
     const double L[3] = { 0.48, 0.36, 0.8 };
     size_t st[3] = { 1, dim[0], dim[0] * dim[1] }, nz = 0;
     int vb = a->color + 1;
+    if (a->camera && vw_classified_add_normals(cv) != VW_OK)
+        die("normal plane", ctx);
     for (size_t k = 0; k < dim[2]; k++)
         for (size_t j = 0; j < dim[1]; j++)
             for (size_t i = 0; i < dim[0]; i++) {
@@ -211,7 +214,11 @@ static vw_classified *classify(vw_ctx *ctx, const args *a, size_t *nonzero)
                 gm = sqrt(gm);
                 double op = ramp_eval(&a->vr, q[v]) * ramp_eval(&a->gr, gm);
                 double nl = gm > 0 ? fabs(g[0] * L[0] + g[1] * L[1] + g[2] * L[2]) / gm : 0;
-                double sh = 0.25 + 0.75 * nl;
+                double sh = a->camera ? 1.0 : 0.25 + 0.75 * nl;
+                if (a->camera) /* the normal code of N = -grad f / |grad f| */
+                    cv->normal[v] = gm > 0 ? vw_normal_encode((double[3]){ -g[0] / gm, -g[1] / gm,
+                                                                           -g[2] / gm })
+                                           : 0;
                 uint8_t *p = cv->data + v * vb;
                 if (a->color == 1) {
                     p[0] = (uint8_t)lrint(255 * sh);
@@ -253,6 +260,8 @@ static void base_opts(const args *a, vw_render_opts *o)
     o->min_opacity = a->min_op;
     o->threads = a->threads;
     o->background[0] = o->background[1] = o->background[2] = 0.1;
+    if (a->camera) /* key, fill and back light, fixed to the camera */
+        vw_lighting_preset(NULL, &o->lighting, "three-point");
 }
 
 static int cmp_double(const void *x, const void *y)
@@ -472,6 +481,7 @@ static void usage(void)
             "  --bicubic  --supersample N (0 = automatic, 1 = off)\n"
             "  --fine-ref N (validate: both renderers against a ray caster at step / N)\n"
             "  --az-offset D (rotate: start D degrees later, e.g. 0.5 to miss 45)\n"
+            "  --lighting baked|camera (camera: per-view shading, three-point lights)\n"
             "  --save PREFIX (PNG of the worst view / view 0)\n");
     exit(2);
 }
@@ -539,6 +549,8 @@ int main(int argc, char **argv)
             a.az_offset = atof(val);
         else if (!strcmp(o, "--fine-ref"))
             a.refdiv = atoi(val);
+        else if (!strcmp(o, "--lighting"))
+            a.camera = !strcmp(val, "camera");
         else if (!strcmp(o, "--save"))
             a.save = val;
         else
