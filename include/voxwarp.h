@@ -856,7 +856,8 @@ double vw_shaded_gradient_max(const vw_shaded *sh);
 /* Classifies: builds the lookup table for `t` (any units; resolved here)
  * and maps every voxel.  If *cv is a classified volume of the same dims
  * and channels it is overwritten in place (no allocation: the fast path of a
- * transfer-function change), else a new one is made (*cv must then be
+ * transfer-function change; the result is baked: a normal plane is
+ * dropped), else a new one is made (*cv must then be
  * NULL).  blur_opacity > 0: the opacities (not the colors) are then
  * blurred with that Gaussian sigma in voxels (section 5.2). */
 int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,

@@ -595,6 +595,10 @@ int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
         vw__ctable_free(ctx, &tab);
         return vw__err_prefix(ctx, "classifying");
     }
+    /* the store is shaded (the baked mode): a camera-mode volume given to be
+     * overwritten loses its normals, which would shade it a second time */
+    vw__free(c->ctx, c->normal);
+    c->normal = NULL;
     classify_job job = { sh, c->data, &tab };
     vw__parallel_for(ctx, 0, sh->dim[0] * sh->dim[1] * sh->dim[2], 65536, classify_range, &job);
     vw__ctable_free(ctx, &tab);

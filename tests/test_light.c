@@ -256,6 +256,35 @@ static void test_precompute_camera_blur(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The two-stage path makes baked volumes: given a camera-mode volume to
+ * overwrite, it drops the normals (else the renderers would shade the
+ * baked colors again). */
+static void test_reclassify_drops_normals(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *vol = NULL, *f1 = NULL;
+    vw_classified *cv = sphere_cv(ctx, 24, 1, VW_LIGHTING_CAMERA, &vol);
+    vw_params p;
+    sphere_params(&p, 1, VW_LIGHTING_BAKED);
+    unclipped(&p.shading); /* as sphere_cv */
+    vw_prep_info info;
+    vw_shaded *sh = NULL;
+    assert_int_equal(vw_prep(ctx, &f1, &info, vol, &p.prep), VW_OK);
+    assert_int_equal(vw_shaded_new(ctx, &sh, f1, &info, &p.shading, 1), VW_OK);
+    assert_non_null(cv->normal);
+    assert_int_equal(vw_shaded_classify(ctx, &cv, sh, &p.transfer, 0), VW_OK);
+    assert_null(cv->normal);
+    vw_classified *baked = sphere_cv(ctx, 24, 1, VW_LIGHTING_BAKED, NULL);
+    assert_memory_equal(cv->data, baked->data, 24 * 24 * 24 * 2);
+    vw_classified_free(baked);
+    vw_shaded_free(sh);
+    vw_volume_free(f1);
+    vw_volume_free(vol);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
 /* A turntable under lights fixed to the camera keeps the lit side toward
  * the viewer: the sphere's mean brightness varies by < 10 % over a turn;
  * baked, the lit side turns away (far more). */
@@ -622,6 +651,7 @@ int main(void)
         cmocka_unit_test(test_normal_code_error),
         cmocka_unit_test(test_precompute_camera),
         cmocka_unit_test(test_precompute_camera_blur),
+        cmocka_unit_test(test_reclassify_drops_normals),
         cmocka_unit_test(test_turntable_brightness),
         cmocka_unit_test(test_volume_light_is_baked),
         cmocka_unit_test(test_colored_lights),
