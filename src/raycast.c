@@ -127,13 +127,10 @@ static double sample(const rc_job *j, const double p[3], double c[3])
     for (int corner = 0; corner < 8; corner++) {
         double w = 1;
         const uint8_t *v = v0;
-        size_t q[3];
         for (int a = 0; a < 3; a++) {
-            q[a] = idx[a];
             if (corner & (1 << a)) {
                 w *= f[a];
                 v += s[a];
-                q[a] += s[a] != 0;
             } else {
                 w *= 1 - f[a];
             }
@@ -144,7 +141,9 @@ static double sample(const rc_job *j, const double p[3], double c[3])
         acc += w * j->alpha[a8];
         double cw = w * j->cscale[a8];
         if (j->lit) {
-            size_t n = (size_t)(v - j->cv->data) / (size_t)(nc + 1);
+            size_t q[3], n = (size_t)(v - j->cv->data) / (size_t)(nc + 1);
+            for (int a = 0; a < 3; a++)
+                q[a] = idx[a] + ((corner >> a & 1) && s[a] != 0);
             for (int ch = 0; ch < nc; ch++)
                 c[ch] += cw * v[ch] * lit_factor(j, n, q, ch);
         } else {
