@@ -54,6 +54,8 @@
  *   4. preparation                   10. images and image files
  *   5. shading and classification    11. utilities
  *   6. the classified volume, the precompute and its cache
+ *  12. merged visualizations (geometry, a second volume)
+ *  13. projection modes (MIP, MinIP, average), colormaps, antialiasing
  */
 #ifndef VOXWARP_H
 #define VOXWARP_H
@@ -239,6 +241,10 @@ typedef struct vw_volume {
                            function that makes a volume but
                            vw_volume_wrap); 0: borrowed from the caller */
     vw_orient orient;   /* the patient frame, all zero if unknown */
+    double origin[3];   /* physical position of voxel (0, 0, 0): MRC/CCP4
+                           maps, Angstrom (the ORIGIN words if not all 0,
+                           else NXSTART NYSTART NZSTART * spacing, as
+                           ChimeraX places maps); 0 for other formats */
 } vw_volume;
 
 /* A zero-filled volume; spacing 1.  Checks dim[0]*dim[1]*dim[2]*size for
@@ -971,6 +977,13 @@ typedef struct vw_view {
                       smaller image side; 2 = twice as large */
     double pan[2]; /* image offset in pixels, +x right, +y up */
     int width, height; /* image size in pixels */
+    /* An optional extra rotation applied after the angles, about an axis
+     * of the camera frame (x right, y up, z toward the viewer): orbits
+     * composed of turns (over the poles, about any axis) instead of
+     * azimuth and elevation, which flip at the poles.  turn_axis (0, 0, 0),
+     * the default, is none; it need not be of unit length. */
+    double turn_axis[3];
+    double turn;   /* degrees, counterclockwise seen from the axis's tip */
 } vw_view;
 
 void vw_view_init(vw_view *view); /* 0 degrees, up +z, zoom 1, 256x256 */
@@ -1305,6 +1318,256 @@ const char *vw_phantom_name(int i);
 
 /* Number of online cores (at least 1). */
 int vw_cpu_count(void);
+
+/* ================================================================== */
+/* 12. Merged visualizations: geometry and a second volume            */
+/* ================================================================== */
+
+/* Levoy's conclusion: to see geometry and sampled data with correct
+ * visibility, scan-convert the geometry into the sampled array and merge
+ * classified volumes voxel by voxel, before the encodings; either
+ * renderer then draws the ensemble as one volume (a merged volume costs
+ * nothing more per frame).  Everything here works on the classified
+ * volume's grid: voxel (i, j, k) lies at the physical position
+ * origin + (i, j, k) * spacing (vw_grid). */
+
+/* Where a grid lies: physical position of voxel (i, j, k) = origin +
+ * (i, j, k) * spacing, per axis. */
+typedef struct vw_grid {
+    size_t dim[3];
+    double origin[3];
+    double spacing[3];
+} vw_grid;
+
+/* The grid of `cv`, the classified volume vw_classify_volume(vol, p) made:
+ * its dims and spacing, and the origin of vol (vw_volume.origin) moved by
+ * p's crop (crop_lo * spacing); a resampling keeps the end voxels'
+ * positions (vw_volume_resample), so it does not move the origin. */
+void vw_classified_grid(const vw_classified *cv, const vw_volume *vol, const vw_params *p,
+                        vw_grid *out);
+
+/* ---- atomic models (PDB, mmCIF) ---- */
+
+typedef struct vw_atom {
+    double pos[3];      /* orthogonal coordinates, Angstrom */
+    char element[4];    /* "C", "FE" (upper case; from the element column,
+                           else from the atom name) */
+    char name[8];       /* atom name ("CA") */
+} vw_atom;
+
+/* An atomic model: the first model of the file, the first alternative
+ * location of each atom (blank or the first letter seen), hydrogens
+ * kept.  Bonds: the file's CONECT records (PDB) if any, else distance
+ * rules (see vw_molecule_bonds). */
+typedef struct vw_molecule {
+    vw_ctx *ctx;
+    size_t natoms;
+    vw_atom *atoms;
+    size_t nbonds;
+    size_t (*bonds)[2]; /* atom indices */
+} vw_molecule;
+
+/* Reads a PDB (ATOM / HETATM / CONECT / MODEL / ENDMDL records, fixed
+ * columns) or mmCIF (_atom_site loop: Cartn_x/y/z, type_symbol,
+ * label_atom_id or auth_atom_id, label_alt_id, pdbx_PDB_model_num) file;
+ * which is decided by the content ("data_" / "loop_" first: mmCIF).
+ * Strict: a malformed coordinate, a non-finite or absurd (|x| > 1e5 A)
+ * coordinate, a line longer than 4096 bytes, more than 10,000,000 atoms
+ * or a CONECT to an unknown serial is VW_ERR_FORMAT, the message naming
+ * the file and line.  No atoms: VW_ERR_FORMAT.  *out is the caller's:
+ * vw_molecule_free.  vw_molecule_parse reads `len` bytes in memory
+ * (`name` for messages). */
+int vw_molecule_read(vw_ctx *ctx, vw_molecule **out, const char *path);
+int vw_molecule_parse(vw_ctx *ctx, vw_molecule **out, const char *name, const void *data,
+                      size_t len);
+void vw_molecule_free(vw_molecule *m);
+/* Bonds by distance, replacing m's: atoms i, j are bonded when their
+ * distance is above 0.4 A and below r_i + r_j + 0.4 A, r the covalent
+ * radius of the element (H 0.31, C 0.76, N 0.71, O 0.66, P 1.07, S 1.05,
+ * others 1.2); found through a grid of cells (linear time). */
+int vw_molecule_bonds(vw_ctx *ctx, vw_molecule *m);
+/* The CPK color of an element (C gray, O red, N blue, S yellow, H white,
+ * P orange, others pink), r, g, b in 0..1. */
+void vw_element_color(const char *element, double rgb[3]);
+
+/* ---- triangle meshes (STL, OBJ) ---- */
+
+typedef struct vw_mesh {
+    vw_ctx *ctx;
+    size_t ntris;
+    float (*tris)[9];   /* three vertices x, y, z each, physical units */
+} vw_mesh;
+
+/* Reads binary STL (80-byte header, u32 count, 50 bytes a triangle: the
+ * count must match the file's size exactly), ASCII STL ("solid" ...
+ * "facet" ... "vertex x y z" ...) or Wavefront OBJ ("v x y z", "f a b c
+ * ..." with a/b/c or negative indices; polygons are fanned; other records
+ * ignored).  Strict: non-finite or absurd (> 1e7) coordinates, a face
+ * index out of range, a line longer than 4096 bytes, more than 50,000,000
+ * triangles, a truncated file: VW_ERR_FORMAT naming the file and line
+ * (or byte offset).  vw_mesh_parse: the same on `len` bytes in memory. */
+int vw_mesh_read(vw_ctx *ctx, vw_mesh **out, const char *path);
+int vw_mesh_parse(vw_ctx *ctx, vw_mesh **out, const char *name, const void *data, size_t len);
+void vw_mesh_free(vw_mesh *m);
+
+/* ---- scan conversion ---- */
+
+/* Geometry scan-converted onto a grid, antialiased as Levoy's isosurfaces
+ * are: from the signed distance d to the surface (negative inside), the
+ * value f = clamp(0.5 - d / h, 0, 1) with h the smallest spacing, a linear
+ * edge one voxel wide (vw_phantom's edges), so the surface is the 0.5
+ * isosurface of a smooth field; and per voxel the color of the nearest
+ * primitive.  vw_geometry_classify makes it a classified volume. */
+typedef struct vw_geometry {
+    vw_volume *field;   /* f32, the grid's dims and spacing */
+    uint8_t *rgb;       /* 3 bytes per voxel, the nearest primitive's color */
+} vw_geometry;
+
+void vw_geometry_free(vw_ctx *ctx, vw_geometry *g);
+
+typedef struct vw_ballstick {
+    double atom_radius;  /* sphere radius, physical units (0.4) */
+    double bond_radius;  /* cylinder radius (0.15); 0 = no bonds */
+} vw_ballstick;
+void vw_ballstick_init(vw_ballstick *o);
+
+/* Atoms as spheres and bonds as cylinders (each half the color of its
+ * atom), CPK colors, at the atoms' coordinates on `grid` (vw_grid:
+ * physical = origin + index * spacing).  Each primitive is written into
+ * the voxels of its bounding box only, so the cost is the number of atoms
+ * times the voxels of one atom (10,000 atoms into 256^3 in well under a
+ * second).  Geometry outside the grid is clipped. */
+int vw_scan_molecule(vw_ctx *ctx, vw_geometry *out, const vw_grid *grid,
+                     const vw_molecule *m, const vw_ballstick *o);
+/* A closed triangle mesh, in the grid's physical frame, colored `rgb`
+ * (0..1): inside from the parity of crossings along each voxel row (x),
+ * distance to the nearest triangle within the edge band.  An open mesh
+ * gives the parity's result (a surface where the rows cross it). */
+int vw_scan_mesh(vw_ctx *ctx, vw_geometry *out, const vw_grid *grid, const vw_mesh *m,
+                 const double rgb[3]);
+/* The classified volume of a geometry (RGB): the field classified by `p`
+ * (vw_classify_volume; p->channels is taken as 3 and the window as the
+ * values 0..1), each voxel's color then multiplied by the geometry's
+ * color (so a white material is tinted; the specular term is tinted
+ * too).  `p` NULL: an isosurface at 0.5, opacity 1, thickness 1 voxel,
+ * default shading. */
+int vw_geometry_classify(vw_ctx *ctx, vw_classified **out, const vw_geometry *g,
+                         const vw_params *p);
+
+/* ---- merging classified volumes ---- */
+
+/* dst and src (same dims; gray or RGB each) merged voxel by voxel into
+ * *dst: opacity 1 - (1 - a1)(1 - a2); color the premultiplied sum
+ * a1 c1 + a2 c2 normalized by a1 + a2 (so each contributes in proportion
+ * to its opacity, and the straight color stays within 0..1), i.e. the
+ * premultiplied color (a1 c1 + a2 c2) a / (a1 + a2).  A gray volume
+ * merged with an RGB one becomes RGB (*dst is then replaced).  Different
+ * dims: VW_ERR_ARG. */
+int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *src);
+/* src (lying at physical origin src_origin) resampled onto `grid`:
+ * trilinear interpolation of premultiplied color and opacity at each grid
+ * voxel's physical position (transparent outside src), the opacity then
+ * corrected from src's reference length min(src spacing) to the grid's
+ * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels). */
+int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified *src,
+                           const double src_origin[3], const vw_grid *grid);
+
+/* ================================================================== */
+/* 13. Projection modes, colormaps and antialiasing                   */
+/* ================================================================== */
+
+/* Besides compositing (sections 6-9), a ray can be reduced to one number
+ * of the windowed data value f1 (vw_prep's output, 0..1): its maximum
+ * (MIP), its minimum (MinIP) or its mean (average, an X-ray-like
+ * picture).  Both renderers do it: a shear-warp projector (fast, over
+ * 8-bit encodings of f1 per principal axis) and a reference ray caster
+ * (trilinear samples every step along each ray, clipped to the box of the
+ * voxel centers as in vw_raycast), on the same vw_view.  Their output is
+ * two float planes, the projected value (0..1) and the coverage (the
+ * fraction of the pixel whose rays meet the box of voxel centers: 0 or 1
+ * per ray, fractional at the box's silhouette in shear-warp), which a
+ * colormap turns into an image over a background; the coverage is also
+ * the alpha a transparent background needs. */
+typedef enum vw_project_mode {
+    VW_PROJECT_MIP = 1,     /* maximum along the ray */
+    VW_PROJECT_MINIP = 2,   /* minimum along the ray */
+    VW_PROJECT_AVERAGE = 3  /* mean of the samples along the ray */
+} vw_project_mode;
+/* "mip", "minip", "average"; NULL for another value. */
+const char *vw_project_mode_name(vw_project_mode mode);
+
+/* The shear-warp projector over f1 (f32, values in 0..1; others are
+ * clamped): builds its three encodings here (1 byte per voxel per axis,
+ * plus per scanline the span of voxels that can matter to `mode`: for MIP
+ * and average those above 0, for MinIP those below 1; the rest is never
+ * visited).  f1 may be freed after this.  *out: vw_projector_free. */
+typedef struct vw_projector vw_projector;
+int vw_projector_new(vw_ctx *ctx, vw_projector **out, const vw_volume *f1,
+                     vw_project_mode mode);
+/* A projector over the encodings of `src` (which must outlive it), with
+ * its own context and buffers: one per thread, the encodings made once. */
+int vw_projector_new_shared(vw_ctx *ctx, vw_projector **out, const vw_projector *src);
+void vw_projector_free(vw_projector *p);
+/* Projects `view` into value[] and coverage[] (caller's, view->width *
+ * view->height floats each, row 0 at the top; coverage may be NULL).
+ * Value is the coverage-weighted mean of the warped intermediate value
+ * where coverage > 0, and 0 where it is 0.  threads 0 = the context's. */
+int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw_view *view,
+                        int threads);
+/* The mode a projector was made for. */
+vw_project_mode vw_projector_mode(const vw_projector *p);
+
+/* The reference: one ray per pixel center (N x N sub-pixel rays averaged,
+ * value weighted by coverage), trilinear samples of f1 every step * L0 on
+ * the same sample planes as vw_raycast (step 0.001..1000, 1 = L0). */
+int vw_project_raycast(vw_ctx *ctx, float *value, float *coverage, const vw_volume *f1,
+                       vw_project_mode mode, const vw_view *view, double step,
+                       int rays_per_pixel, int threads);
+
+/* ---- colormaps ---- */
+
+/* A map from a value in 0..1 to a color (r, g, b, a in 0..1), piecewise
+ * linear between its control points.  Named maps: "gray" (one channel),
+ * "hot", "viridis", "magma", "inferno", "plasma", "cividis" (matplotlib's
+ * 256-entry tables).  Files:
+ *  - a text table, one control point per line, "VALUE R G B [A]" with
+ *    R G B A in 0..1 (A default 1), '#' comments and blank lines allowed,
+ *    VALUEs strictly increasing, at least 2 points;
+ *  - ParaView's JSON colormap (the file ParaView exports: an object or an
+ *    array whose first element is one), its "RGBPoints" [x, r, g, b, ...]
+ *    and "ColorSpace" ("RGB", the default, or "Lab": interpolated in
+ *    CIELAB).
+ * The first value of a file maps to 0 and the last to 1 (as ParaView
+ * rescales a map to the data range).  Errors name the file and line. */
+typedef struct vw_colormap vw_colormap;
+/* A named map, else the file `name_or_path` (.json: ParaView; else a text
+ * table).  Unknown names that are not files list the named maps. */
+int vw_colormap_new(vw_ctx *ctx, vw_colormap **out, const char *name_or_path);
+/* Parses a colormap from memory (`what` names it in errors); json 1 for
+ * ParaView's format, 0 for a text table. */
+int vw_colormap_parse(vw_ctx *ctx, vw_colormap **out, const char *text, size_t n,
+                      int json, const char *what);
+void vw_colormap_free(vw_colormap *cm);
+/* The i-th named map, NULL past the end. */
+const char *vw_colormap_name(int i);
+/* 1 for gray (the output image is gray), 3 otherwise. */
+int vw_colormap_channels(const vw_colormap *cm);
+/* The color at v (clamped to 0..1). */
+void vw_colormap_eval(const vw_colormap *cm, double v, double rgba[4]);
+/* out (caller's: width x height, vw_colormap_channels channels, 8 bits) =
+ * per pixel with k = coverage * a(value): k * rgb(value) + (1 - k) *
+ * background (a gray image's background is the mean of the three),
+ * rounded to nearest.  coverage NULL = 1. */
+int vw_colormap_apply(vw_ctx *ctx, vw_image *out, const vw_colormap *cm, const float *value,
+                      const float *coverage, const double background[3]);
+
+/* ---- antialiasing ---- */
+
+/* Box-filters `in` (8 bits, any channels) by n x n into out (caller's,
+ * in->width / n x in->height / n, same channels): each output sample is
+ * the mean of its n x n input samples, rounded to nearest.  Rendering n
+ * times larger and reducing is what ChimeraX's "supersample" does. */
+int vw_image_reduce(vw_ctx *ctx, vw_image *out, const vw_image *in, int n);
 
 #ifdef __cplusplus
 }

@@ -27,6 +27,10 @@
 #                               of a row one after the other), precompute,
 #                               encoding bytes per voxel, the shading table's
 #                               build per frame; a few minutes
+#   scripts/bench.sh --modes [REPS]  MIP: voxwarp shear-warp, voxwarp ray
+#                               caster and VTK's MIP in one run, PSNR per
+#                               mode, the encoding's precision
+#                               (scripts/bench-modes.sh); about a minute
 #   scripts/bench.sh --smoke    one tiny configuration of each program, a few
 #                               seconds (run by .ci/run)
 #   make bench                  the same as scripts/bench.sh
@@ -52,6 +56,11 @@ OUT=build/bench
 mkdir -p "$OUT"
 
 mode=full
+if [ "${1:-}" = --modes ]; then
+    # the projection modes (MIP against the ray caster and VTK): their own script
+    shift
+    exec scripts/bench-modes.sh "$@"
+fi
 case "${1:-}" in
 --smoke | --rotate | --scale | --lighting)
     mode=${1#--}

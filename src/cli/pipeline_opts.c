@@ -37,6 +37,8 @@ struct cli_pipeline {
     int verbose;            /* --verbose: the thresholds on stderr */
     int want_thresholds;    /* cli_pipeline_want_thresholds was called */
     char thresholds[2048];  /* JSON of the last load's thresholds, "null" */
+    cli_merge *merge;       /* --overlay, --atoms, --mesh (merge_opts.c) */
+    double origin[3];       /* where the last load's grid lies */
 };
 
 static const cli_opt prep_opts[] = {
@@ -118,7 +120,7 @@ static const struct { const char *name; double c[3]; } colors[] = {
 };
 
 /* A color name, #rrggbb / rrggbb, or R,G,B in 0..1. */
-static int parse_color(const char *s, double c[3])
+int cli_parse_color(const char *s, double c[3])
 {
     for (size_t i = 0; i < sizeof colors / sizeof colors[0]; i++)
         if (strcmp(s, colors[i].name) == 0) {
@@ -298,7 +300,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
             return BAD("--iso '%s': ALPHA must be 0..1", value);
         if (cli_parse_double(f[2], &s.r) || !(s.r > 0 && s.r <= 1000))
             return BAD("--iso '%s': R must be a thickness in (0, 1000] voxels", value);
-        if (n == 4 && parse_color(f[3], s.color))
+        if (n == 4 && cli_parse_color(f[3], s.color))
             return BAD("--iso '%s': unknown color '%s' (a name, #rrggbb or R,G,B)", value,
                        f[3]);
         if (t->niso >= VW_MAX_ISO)
@@ -312,7 +314,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
             return BAD("--tissue '%s': expected VALUE:ALPHA[:COLOR], e.g. 400:1:bone", value);
         if (cli_parse_double(f[1], &s.alpha) || !(s.alpha >= 0 && s.alpha <= 1))
             return BAD("--tissue '%s': ALPHA must be 0..1", value);
-        if (n == 3 && parse_color(f[2], s.color))
+        if (n == 3 && cli_parse_color(f[2], s.color))
             return BAD("--tissue '%s': unknown color '%s'", value, f[2]);
         if (t->ntissue >= VW_MAX_TISSUE)
             return BAD("--tissue: at most %d tissues", VW_MAX_TISSUE);
@@ -330,7 +332,7 @@ static int apply_class(vw_params *p, const char *name, const char *value, char *
         if (cli_parse_double(value, &t->gradient_max) || !(t->gradient_max > 0))
             return BAD("--gradient-max '%s': expected a number > 0", value);
     } else if (strcmp(name, "ramp-color") == 0) {
-        if (parse_color(value, t->ramp_color))
+        if (cli_parse_color(value, t->ramp_color))
             return BAD("--ramp-color '%s': unknown color (a name, #rrggbb or R,G,B)", value);
     } else if (strcmp(name, "blur-opacity") == 0) {
         if (cli_parse_double(value, &p->blur_opacity) ||
@@ -366,7 +368,7 @@ static int parse_light(const char *value, vw_light *l, int *plain, char *err, si
     }
     *plain = n == 1;
     for (int k = 1; k < n; k++) {
-        if (strncmp(f[k], "color=", 6) == 0 && parse_color(f[k] + 6, l->color) == 0)
+        if (strncmp(f[k], "color=", 6) == 0 && cli_parse_color(f[k] + 6, l->color) == 0)
             continue;
         if (strncmp(f[k], "intensity=", 10) == 0 &&
             cli_parse_double(f[k] + 10, &l->intensity) == 0 && l->intensity >= 0 &&
@@ -501,8 +503,10 @@ static int pipeline_handle(void *state, const char *name, const char *value)
 cli_pipeline *cli_pipeline_new(void)
 {
     cli_pipeline *p = calloc(1, sizeof *p);
-    if (!p)
+    if (!p || !(p->merge = cli_merge_new())) {
+        free(p);
         return NULL;
+    }
     cli_input_init(&p->input);
     vw_params_init(&p->scratch);
     p->ref_up_axis = p->up_axis = 2;
@@ -534,23 +538,30 @@ static void reorient(double v[3], int u, int sign)
     v[0] = o[0], v[1] = o[1], v[2] = o[2];
 }
 
-void cli_pipeline_free(cli_pipeline *p) { free(p); }
+void cli_pipeline_free(cli_pipeline *p)
+{
+    if (p)
+        cli_merge_free(p->merge);
+    free(p);
+}
 
 void cli_pipeline_set_cmd(cli_pipeline *p, const char *cmd)
 {
     p->cmd = cmd;
     p->input.cmd = cmd;
+    cli_merge_set_cmd(p->merge, cmd);
 }
 
 int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max)
 {
     int n = cli_input_groups(&p->input, groups, max);
-    const cli_group mine[3] = {
+    const cli_group mine[4] = {
         { "Preparation", prep_opts, pipeline_handle, p },
         { "Classification", class_opts, pipeline_handle, p },
         { "Shading", shade_opts, pipeline_handle, p },
+        cli_merge_group(p->merge),
     };
-    for (int g = 0; g < 3 && n < max; g++)
+    for (int g = 0; g < 4 && n < max; g++)
         groups[n++] = mine[g];
     return n;
 }
@@ -769,8 +780,12 @@ static int warn_empty_iso(const char *cmd, vw_ctx *ctx, const vw_volume *vol,
     return CLI_OK;
 }
 
+static int report_thresholds(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                             const vw_volume *vol, const vw_params *par);
+
 /* The volume in path (not a cache) read, and the parameters for it with
- * the light and viewer in the reference view's object axes. */
+ * the light and viewer in the reference view's object axes (and with
+ * --verbose or cli_pipeline_want_thresholds, the thresholds resolved). */
 static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                       vw_volume **vol, vw_params *par)
 {
@@ -787,6 +802,12 @@ static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char 
     if (p->ref_up_axis != 2 || p->ref_up_sign != 1) {
         reorient(par->shading.light, p->ref_up_axis, p->ref_up_sign);
         reorient(par->shading.viewer, p->ref_up_axis, p->ref_up_sign);
+    }
+    if ((p->verbose || p->want_thresholds) &&
+        (rc = report_thresholds(cmd, p, ctx, path, *vol, par))) {
+        vw_volume_free(*vol);
+        *vol = NULL;
+        return rc;
     }
     return CLI_OK;
 }
@@ -887,7 +908,12 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     p->up_axis = p->ref_up_axis;
     p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
+    int merging = cli_merge_active(p->merge);
+    memset(p->origin, 0, sizeof p->origin);
     if (vw_cache_probe(path)) {
+        if (merging) /* a cache has no origin and no transfer function left */
+            return cli_usage_error(cmd, "--overlay, --atoms and --mesh need a volume file, "
+                                   "not a cache (%s): give them to prep", path);
         rc = load_cache(cmd, p, ctx, path, &dense);
         double t1 = cli_now();
         t->load = t1 - t0;
@@ -910,26 +936,49 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         vw_volume_free(vol);
         return rc;
     }
-    if ((p->verbose || p->want_thresholds) &&
-        (rc = report_thresholds(cmd, p, ctx, path, vol, &par))) {
-        vw_volume_free(vol);
-        return rc;
-    }
     double t1 = cli_now();
     t->load = t1 - t0;
     /* One fused pass (window, gradient, shading, classification, and
      * for rle the encodings): the preparation's time is part of
-     * t->classify. */
-    st = rle ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
-             : vw_classify_volume(ctx, cv, vol, &par);
+     * t->classify.  Merging needs the dense classified volume: the
+     * encodings are then made of the merged one. */
+    st = rle && !merging ? vw_rle_classify(ctx, rle, vol, &par, min_opacity)
+                         : vw_classify_volume(ctx, rle ? &dense : cv, vol, &par);
+    vw_grid grid;
+    const vw_classified *made = rle ? dense : *cv;
+    if (!st && made) { /* where it lies: for merging, and for an overlay */
+        vw_classified_grid(made, vol, &par, &grid);
+        memcpy(p->origin, grid.origin, sizeof p->origin);
+    }
     vw_volume_free(vol);
     t->prep = 0;
     t->classify = cli_now() - t1;
     if (st)
         return precompute_error(cmd, ctx, path);
+    if (merging) {
+        rc = cli_merge_apply(cmd, p->merge, ctx, &par, &grid, p->ref_up_axis, p->ref_up_sign,
+                             rle ? &dense : cv);
+        if (!rc && rle) {
+            double t2 = cli_now();
+            if (vw_rle_build(ctx, rle, dense, min_opacity))
+                rc = cli_lib_error(cmd, ctx);
+            t->encode = cli_now() - t2;
+        }
+        vw_classified_free(dense);
+        if (rc) {
+            if (!rle) {
+                vw_classified_free(*cv);
+                *cv = NULL;
+            }
+            return rc;
+        }
+        t->classify = cli_now() - t1 - t->encode;
+    }
     int n = snprintf(p->desc, sizeof p->desc, "up=%c%c ", p->up_sign > 0 ? '+' : '-',
                      "xyz"[p->up_axis]);
     vw_params_describe(&par, p->desc + n, sizeof p->desc - (size_t)n);
+    if (merging)
+        cli_merge_describe(p->merge, p->desc, sizeof p->desc);
     return CLI_OK;
 }
 
@@ -945,6 +994,15 @@ int cli_pipeline_load_rle(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const c
 {
     *out = NULL;
     return load(cmd, p, ctx, path, NULL, out, min_opacity, t);
+}
+
+int cli_pipeline_load_placed(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                             vw_classified **out, double origin[3])
+{
+    *out = NULL;
+    int rc = load(cmd, p, ctx, path, out, NULL, 0, NULL);
+    memcpy(origin, p->origin, sizeof p->origin);
+    return rc;
 }
 
 const char *cli_pipeline_params(const cli_pipeline *p) { return p->desc; }
@@ -967,4 +1025,52 @@ void cli_pipeline_want_thresholds(cli_pipeline *p) { p->want_thresholds = 1; }
 const char *cli_pipeline_thresholds(const cli_pipeline *p)
 {
     return p->thresholds[0] ? p->thresholds : "null";
+}
+
+/* ---- the projection modes: the prepared values, not a classification ---- */
+
+static int is_preparation(const char *name)
+{
+    static const char *const prep[] = { "window", "sigma-window", "blur", "supersample",
+                                        "isotropic", "crop", NULL };
+    for (int i = 0; prep[i]; i++)
+        if (strcmp(name, prep[i]) == 0)
+            return 1;
+    return 0;
+}
+
+int cli_pipeline_load_prepared(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
+                               const char *why, vw_volume **out, cli_timings *t)
+{
+    cli_timings dummy;
+    vw_volume *vol = NULL;
+    vw_params par;
+    int rc;
+    *out = NULL;
+    if (!t)
+        t = &dummy;
+    if (p->error[0])
+        return cli_usage_error(cmd, "%s", p->error);
+    /* a classification or shading option would be ignored without a word */
+    for (int r = 0; r < p->nrec; r++)
+        if (!is_preparation(p->rec_name[r]))
+            return cli_usage_error(cmd, "--%s does not apply to %s, which shows the windowed "
+                                   "values (use --window and --colormap)", p->rec_name[r], why);
+    if (vw_cache_probe(path))
+        return cli_usage_error(cmd, "%s is a classified-volume cache: %s needs the data values; "
+                               "give the volume file", path, why);
+    p->desc[0] = 0;
+    p->up_axis = p->ref_up_axis;
+    p->up_sign = p->ref_up_sign;
+    double t0 = cli_now();
+    if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
+        return rc;
+    double t1 = cli_now();
+    t->load = t1 - t0;
+    int st = vw_prep(ctx, out, NULL, vol, &par.prep);
+    vw_volume_free(vol);
+    t->prep = cli_now() - t1;
+    if (st)
+        return precompute_error(cmd, ctx, path);
+    return CLI_OK;
 }
