@@ -21,6 +21,12 @@
 #                               writes itself: no plotting package); a few
 #                               minutes on 2 cores, the volumes (up to
 #                               128 MB each) written once to build/bench/data
+#   scripts/bench.sh --lighting the per-view (camera) lighting mode against the
+#                               baked one on the sweep's volumes: frame time
+#                               gray and RGB, 1 and 2 threads (the two modes
+#                               of a row one after the other), precompute,
+#                               encoding bytes per voxel, the shading table's
+#                               build per frame; a few minutes
 #   scripts/bench.sh --modes [REPS]  MIP: voxwarp shear-warp, voxwarp ray
 #                               caster and VTK's MIP in one run, PSNR per
 #                               mode, the encoding's precision
@@ -56,7 +62,7 @@ if [ "${1:-}" = --modes ]; then
     exec scripts/bench-modes.sh "$@"
 fi
 case "${1:-}" in
---smoke | --rotate | --scale)
+--smoke | --rotate | --scale | --lighting)
     mode=${1#--}
     shift
     ;;
@@ -87,7 +93,7 @@ else
     make -s -j2 build/libvoxwarp.a build/voxwarp >&2
 fi
 VW_LIBS="$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -pthread"
-$CC $CFLAGS_BENCH -pthread -Iinclude -o "$OUT/voxwarp_driver" scripts/bench/voxwarp_driver.c \
+$CC $CFLAGS_BENCH -pthread -Iinclude -Isrc -o "$OUT/voxwarp_driver" scripts/bench/voxwarp_driver.c \
     scripts/bench/bench_common.c build/libvoxwarp.a $VW_LIBS
 
 # --- VTK available? ----------------------------------------------------------

@@ -160,6 +160,84 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
     }
 }
 
+/* The camera mode's premultiply: n voxels from voxel i of scanline
+ * `row`, each shaded for this view (vw__lit: c' = c cscale[a] F(code, d))
+ * as it is decoded, so that each voxel row is shaded once however many
+ * intermediate rows read it. */
+static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_t *vox,
+                            int32_t n, int32_t i, long row)
+{
+    const vw__lit *L = job->lit;
+    const float *cs = job->cscale, *al = job->alpha, *T = L->tab;
+    const int vb = job->vb;
+    if (!L->cue) {
+        int32_t m = 0;
+        if (job->nc == 2) {
+#ifdef VW_SSE2
+            const __m128i lo8 = _mm_set1_epi32(0xff);
+            for (; m + 4 <= n; m += 4, vox += 16, d += 8) {
+                __m128 g = _mm_cvtepi32_ps(
+                    _mm_and_si128(_mm_loadu_si128((const __m128i *)(const void *)vox), lo8));
+                __m128 c = _mm_mul_ps(_mm_mul_ps(g, _mm_setr_ps(cs[vox[3]], cs[vox[7]],
+                                                                cs[vox[11]], cs[vox[15]])),
+                                      _mm_setr_ps(T[vox[1] | vox[2] << 8], T[vox[5] | vox[6] << 8],
+                                                  T[vox[9] | vox[10] << 8],
+                                                  T[vox[13] | vox[14] << 8]));
+                __m128 a = _mm_setr_ps(al[vox[3]], al[vox[7]], al[vox[11]], al[vox[15]]);
+                _mm_storeu_ps(d, _mm_unpacklo_ps(c, a));
+                _mm_storeu_ps(d + 4, _mm_unpackhi_ps(c, a));
+            }
+#endif
+            for (; m < n; m++, vox += 4, d += 2) {
+                unsigned a = vox[3];
+                d[0] = (float)vox[0] * cs[a] * T[vox[1] | vox[2] << 8];
+                d[1] = al[a];
+            }
+        } else {
+#ifdef VW_SSE2
+            /* (r, g, b, n0) x (cscale, cscale, cscale, 0) x (F_r, F_g, F_b, 0) +
+             * (0, 0, 0, alpha): the premultiplication table's entries */
+            const __m128i z = _mm_setzero_si128();
+            const float *prem = job->prem;
+            for (; m < n; m++, vox += 6, d += 4) {
+                uint32_t w;
+                memcpy(&w, vox, 4);
+                __m128i x = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
+                const float *t = prem + 8 * vox[5], *F = T + 4 * (vox[3] | vox[4] << 8);
+                __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(x), _mm_load_ps(t)),
+                                      _mm_loadu_ps(F));
+                _mm_storeu_ps(d, _mm_add_ps(f, _mm_load_ps(t + 4)));
+            }
+#endif
+            for (; m < n; m++, vox += 6, d += 4) {
+                unsigned a = vox[5];
+                const float *F = T + 4 * (vox[3] | vox[4] << 8);
+                float k = cs[a];
+                d[0] = (float)vox[0] * k * F[0];
+                d[1] = (float)vox[1] * k * F[1];
+                d[2] = (float)vox[2] * k * F[2];
+                d[3] = al[a];
+            }
+        }
+        return;
+    }
+    /* depth along this view, linear in the voxel position */
+    const size_t nj = job->ax->nj;
+    const float d0 = (float)(job->cue_d0 + job->cue_step[1] * (double)((size_t)row % nj) +
+                             job->cue_step[2] * (double)((size_t)row / nj));
+    const float di = (float)job->cue_step[0], k1 = L->k1, k2 = L->k2;
+    const int nch = job->nc == 2 ? 1 : 3, st = L->stride;
+    for (int32_t m = 0; m < n; m++, vox += vb, d += job->nc) {
+        unsigned a = vox[vb - 1];
+        const float *F = T + st * (vox[nch] | vox[nch + 1] << 8);
+        float cue = 1.0f / (k1 + k2 * (d0 + di * (float)(i + m)));
+        float k = cs[a];
+        for (int c = 0; c < nch; c++)
+            d[c] = (float)vox[c] * k * (L->ka[c] + cue * F[c]);
+        d[nch] = al[a];
+    }
+}
+
 /* Clears slot `l` (its decoded intervals back to zero) for scanline
  * `row`, whose runs and voxels start at *run and *vox. */
 static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long row, const uint8_t **run,
@@ -172,7 +250,7 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
     l->niv = 0;
     l->row = row;
     *run = job->ax->runs + job->ax->run_off[row];
-    *vox = job->ax->vox + (size_t)job->ax->vox_off[row] * (nc == 4 ? 4 : 2);
+    *vox = job->ax->vox + (size_t)job->ax->vox_off[row] * (size_t)job->vb;
 }
 
 /* Steps *i past a line's next transparent run (and zero-length voxel
@@ -206,7 +284,10 @@ static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_
         l->iv[2 * l->niv + 1] = i + len;
         l->niv++;
     }
-    premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
+    if (job->lit)
+        premultiply_lit(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, i, l->row);
+    else
+        premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
 }
 
 /* After the rejected run [*i, *i + len): steps past it and past the runs
@@ -238,7 +319,7 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
                    int32_t *nxB, int32_t iu)
 {
     const vw__rle_axis *ax = job->ax;
-    const int vb = job->nc == 4 ? 4 : 2;
+    const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
     int32_t i = 0, ni = (int32_t)ax->ni;
@@ -303,7 +384,7 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
                         int32_t iu)
 {
     const vw__rle_axis *ax = job->ax;
-    const int vb = job->nc == 4 ? 4 : 2;
+    const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
     int32_t i = 0, ni = (int32_t)ax->ni;

@@ -190,4 +190,46 @@ void vw__in_close(vw_ctx *ctx, vw_infile *f);
 int vw__classified_rgb(vw_ctx *ctx, vw_classified **out, const vw_classified *g,
                        const char *what);
 
+/* ---- the camera mode's normal code (vw_normal_encode) ---- */
+/* The direction (not unit) of octahedral cell (u, v), 0..255 each. */
+static inline void vw__normal_cell(int u, int v, float d[3])
+{
+    float px = (float)u * (1.0f / 127.5f) - 1.0f, py = (float)v * (1.0f / 127.5f) - 1.0f;
+    float z = 1.0f - __builtin_fabsf(px) - __builtin_fabsf(py);
+    if (z < 0) {
+        float qx = (1.0f - __builtin_fabsf(py)) * (px < 0 ? -1.0f : 1.0f);
+        float qy = (1.0f - __builtin_fabsf(px)) * (py < 0 ? -1.0f : 1.0f);
+        px = qx;
+        py = qy;
+    }
+    d[0] = px;
+    d[1] = py;
+    d[2] = z;
+}
+
+/* The octahedral code of the direction (x, y, z) (any length > 0; a zero
+ * vector is code 0): the cell of the map nearest to its point.  (Choosing
+ * the nearest direction among the four cells around the point instead
+ * takes the worst error from 0.94 to 0.63 degrees, the median hardly at
+ * all, but costs as much as the rest of the precompute.)  The same float
+ * operations in one order everywhere, so the slicer and vw_normal_encode
+ * give the same code. */
+static inline uint16_t vw__normal_code(float x, float y, float z)
+{
+    float s = __builtin_fabsf(x) + __builtin_fabsf(y) + __builtin_fabsf(z);
+    if (!(s > 1e-30f))
+        return 0;
+    float r = 1.0f / s, px = x * r, py = y * r;
+    float qx = __builtin_copysignf(1.0f - __builtin_fabsf(py), px);
+    float qy = __builtin_copysignf(1.0f - __builtin_fabsf(px), py);
+    px = z < 0 ? qx : px;
+    py = z < 0 ? qy : py;
+    int u = (int)((px + 1.0f) * 127.5f + 0.5f), v = (int)((py + 1.0f) * 127.5f + 0.5f);
+    u = u < 0 ? 0 : u > 255 ? 255 : u;
+    v = v < 0 ? 0 : v > 255 ? 255 : v;
+    int q = u | v << 8;
+    /* code 0 is "no gradient"; its cell's direction, -z, is also code 0xffff */
+    return (uint16_t)(q ? q : 0xffff);
+}
+
 #endif
