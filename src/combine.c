@@ -97,6 +97,8 @@ int vw_classified_select(vw_ctx *ctx, vw_classified **dst, const vw_classified *
                            d->dim[0], d->dim[1], d->dim[2], src->dim[0], src->dim[1],
                            src->dim[2]);
     int st = region_check(ctx, r, d->dim, "combining classified volumes");
+    if (!st)
+        st = vw__classified_same_lighting(ctx, d, src, "combining classified volumes");
     if (st)
         return st;
     if (d->channels < src->channels) {
@@ -114,6 +116,8 @@ int vw_classified_select(vw_ctx *ctx, vw_classified **dst, const vw_classified *
             for (int c = 0; c < cd; c++)
                 p[c] = q[cs == 1 ? 0 : c];
             p[cd] = q[cs];
+            if (d->normal)
+                d->normal[n_] = src->normal[n_];
         }
     });
     return VW_OK;

@@ -36,7 +36,25 @@ int vw__classified_rgb(vw_ctx *ctx, vw_classified **out, const vw_classified *g,
         d[0] = d[1] = d[2] = s[0];
         d[3] = s[1];
     }
+    if (g->normal) {
+        if ((st = vw_classified_add_normals(*out))) {
+            vw_classified_free(*out);
+            *out = NULL;
+            return vw__err_prefix(ctx, "%s", what);
+        }
+        memcpy((*out)->normal, g->normal, n * sizeof *g->normal);
+    }
     return VW_OK;
+}
+
+int vw__classified_same_lighting(vw_ctx *ctx, const vw_classified *a, const vw_classified *b,
+                                 const char *what)
+{
+    if (!a->normal == !b->normal)
+        return VW_OK;
+    return vw__err(ctx, VW_ERR_ARG, "%s: one volume is classified for baked lighting, the "
+                   "other for camera lighting (with normals): classify both the same way",
+                   what);
 }
 
 int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *src)
@@ -48,9 +66,12 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
                            "%zux%zux%zu voxels: resample one onto the other's grid first",
                            d->dim[0], d->dim[1], d->dim[2], src->dim[0], src->dim[1],
                            src->dim[2]);
+    int st = vw__classified_same_lighting(ctx, d, src, "merging");
+    if (st)
+        return st;
     if (d->channels < src->channels) {
         vw_classified *rgb;
-        int st = vw__classified_rgb(ctx, &rgb, d, "merging");
+        st = vw__classified_rgb(ctx, &rgb, d, "merging");
         if (st)
             return st;
         vw_classified_free(d);
@@ -65,6 +86,8 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
         if (!a2)
             continue;
         unsigned a1 = p[cd];
+        if (d->normal && a2 > a1) /* the more opaque contribution's surface */
+            d->normal[i] = src->normal[i];
         /* 1 - (1 - a1)(1 - a2) in bytes */
         double A1 = a1 / 255.0, A2 = a2 / 255.0, sum = A1 + A2;
         p[cd] = (uint8_t)lrint(255 * (1 - (1 - A1) * (1 - A2)));
@@ -80,6 +103,9 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
                            const double src_origin[3], const vw_grid *grid)
 {
     *out = NULL;
+    if (src->normal) /* normal codes do not interpolate */
+        return vw__err(ctx, VW_ERR_ARG, "resampling a classified volume: it has normals "
+                       "(camera lighting); only a baked one can be resampled");
     int st = vw_classified_new(ctx, out, grid->dim, grid->spacing, src->channels);
     if (st)
         return vw__err_prefix(ctx, "resampling a classified volume");

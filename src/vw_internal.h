@@ -189,6 +189,10 @@ void vw__in_close(vw_ctx *ctx, vw_infile *f);
  * on failure the message is prefixed with `what` (merge.c). */
 int vw__classified_rgb(vw_ctx *ctx, vw_classified **out, const vw_classified *g,
                        const char *what);
+/* VW_OK if a and b are classified for the same lighting (both with a
+ * normal plane, or neither), else VW_ERR_ARG prefixed with `what`. */
+int vw__classified_same_lighting(vw_ctx *ctx, const vw_classified *a, const vw_classified *b,
+                                 const char *what);
 
 /* ---- the camera mode's normal code (vw_normal_encode) ---- */
 /* The direction (not unit) of octahedral cell (u, v), 0..255 each. */

@@ -22,6 +22,32 @@ static vw_volume *u8_volume(vw_ctx *ctx, const size_t dim[3])
     return v;
 }
 
+/* Camera-lighting volumes: the selection carries the chosen voxel's
+ * normal code; a baked and a camera volume are refused. */
+static void test_select_normals(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const size_t dim[3] = { 4, 1, 1 };
+    vw_classified *a = pattern(ctx, dim, 3, 1), *b = pattern(ctx, dim, 3, 2);
+    vw_region box = { .kind = VW_REGION_BOX, .lo = { 2, 0, 0 }, .hi = { 3, 0, 0 } };
+    assert_int_equal(vw_classified_add_normals(b), VW_OK);
+    assert_int_equal(vw_classified_select(ctx, &a, b, &box), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "camera lighting"));
+    vw_ctx_clear_error(ctx);
+    assert_int_equal(vw_classified_add_normals(a), VW_OK);
+    for (int v = 0; v < 4; v++) {
+        a->normal[v] = (uint16_t)(10 + v);
+        b->normal[v] = (uint16_t)(20 + v);
+    }
+    assert_int_equal(vw_classified_select(ctx, &a, b, &box), VW_OK);
+    const uint16_t want[4] = { 10, 11, 22, 23 };
+    assert_memory_equal(a->normal, want, sizeof want);
+    vw_classified_free(a);
+    vw_classified_free(b);
+    tu_ctx_done(ctx);
+}
+
 /* Figure 8: a half-space through the center along an oblique normal; the
  * combination holds src's voxel exactly where the plane test (done here
  * independently) says inside, dst's elsewhere, and both parts are
@@ -281,6 +307,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_select_half),
+        cmocka_unit_test(test_select_normals),
         cmocka_unit_test(test_select_gray_rgb_errors),
         cmocka_unit_test(test_cut_mask_and_label),
         cmocka_unit_test(test_probability),

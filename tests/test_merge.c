@@ -57,6 +57,45 @@ static void test_merge_gray_rgb_and_dims(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Camera-lighting volumes (with normal planes) merge with each other, the
+ * normal following the more opaque contribution; a gray one turned RGB
+ * keeps its normals; a baked and a camera volume do not merge, and a
+ * camera volume is not resampled (normal codes do not interpolate). */
+static void test_merge_normals(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const uint8_t g[] = { 100, 200, 50, 10, 0, 0 };
+    const uint8_t c[] = { 1, 2, 3, 100, 4, 5, 6, 90, 7, 8, 9, 30 };
+    vw_classified *d = make_cv(ctx, 3, 1, g), *s = make_cv(ctx, 3, 3, c);
+    assert_int_equal(vw_classified_add_normals(d), VW_OK);
+    assert_int_equal(vw_classified_merge(ctx, &d, s), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "camera lighting"));
+    vw_ctx_clear_error(ctx);
+    assert_int_equal(vw_classified_add_normals(s), VW_OK);
+    const uint16_t nd[] = { 11, 22, 33 }, ns[] = { 44, 55, 66 };
+    memcpy(d->normal, nd, sizeof nd);
+    memcpy(s->normal, ns, sizeof ns);
+    assert_int_equal(vw_classified_merge(ctx, &d, s), VW_OK);
+    assert_int_equal(d->channels, 3);
+    assert_non_null(d->normal);
+    /* voxel 0: 200 > 100 keeps d's; voxel 1: 90 > 10 takes s's; voxel 2:
+     * d transparent, s's */
+    assert_int_equal(d->normal[0], 11);
+    assert_int_equal(d->normal[1], 55);
+    assert_int_equal(d->normal[2], 66);
+    vw_grid grid = { .dim = { 3, 1, 1 }, .spacing = { 1, 1, 1 } };
+    vw_classified *r = NULL;
+    const double o[3] = { 0, 0, 0 };
+    assert_int_equal(vw_classified_resample(ctx, &r, d, o, &grid), VW_ERR_ARG);
+    assert_non_null(strstr(vw_ctx_error(ctx), "normals"));
+    assert_null(r);
+    vw_ctx_clear_error(ctx);
+    vw_classified_free(d);
+    vw_classified_free(s);
+    tu_ctx_done(ctx);
+}
+
 /* A classified volume whose voxels all differ, opacity > 0. */
 static vw_classified *pattern(vw_ctx *ctx, const size_t dim[3], const double sp[3])
 {
@@ -206,6 +245,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_merge_formula),
         cmocka_unit_test(test_merge_gray_rgb_and_dims),
+        cmocka_unit_test(test_merge_normals),
         cmocka_unit_test(test_resample),
         cmocka_unit_test(test_classified_grid),
         cmocka_unit_test(test_merged_in_both_renderers),
