@@ -301,6 +301,15 @@ static void test_label_map(void **state)
     RUN_OK("render '%s' --label-map '%s' --color-table '%s' --label-mode tint -o '%s'",
            phantom, T("lm.nrrd"), T("lm.ctbl"), T("tint.png"));
     assert_true(dominant_by(T("tint.png"), 0, 0.75) > 100 && dominant(T("tint.png"), 1) > 100);
+    /* camera lighting: tinting keeps the normals; a replacing label map
+     * would be a baked volume, refused */
+    RUN_OK("render '%s' --lighting camera --label-map '%s' --color-table '%s' --label-mode tint "
+           "-o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), T("tintc.png"));
+    assert_true(dominant_by(T("tintc.png"), 0, 0.75) > 100);
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "render '%s' --lighting camera --label-map '%s' --color-table '%s' "
+             "-o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), T("no.png"));
+    expect(2, "cannot replace a --lighting camera one", cmd);
 }
 
 /* lung1's tumour label (when fetched): drawn red, and tinting the bone

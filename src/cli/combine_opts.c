@@ -317,6 +317,9 @@ static int apply_labels(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_p
 {
     if (!c->labels || !c->ctable)
         return cli_usage_error(cmd, "--label-map and --color-table go together");
+    if (!c->tint && (*cv)->normal) /* vw_classify_labels shades its own surfaces */
+        return cli_usage_error(cmd, "--label-map draws a baked volume: it cannot replace a "
+                               "--lighting camera one (--label-mode tint can tint it)");
     vw_color_table *t = NULL;
     vw_volume *lab = NULL;
     if (vw_color_table_read(ctx, &t, c->ctable))
