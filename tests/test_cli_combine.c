@@ -121,8 +121,8 @@ static void test_figure8(void **state)
 
 /* A label volume as a mask: remove takes exactly its nonzero voxels
  * away, keep all others, --carve mask:FILE:2 label 2 only; a box carve
- * and a keep box do the same with indices; the mask on a cropped volume
- * is placed by the crop (nearest voxel). */
+ * and a keep box do the same with indices; the mask on a volume cut by
+ * a reframing crop is placed by the crop (nearest voxel). */
 static void test_mask_and_carve(void **state)
 {
     (void)state;
@@ -132,9 +132,9 @@ static void test_mask_and_carve(void **state)
     RUN_OK("prep '%s' --carve 'mask:%s:2' -o '%s'", phantom, T("lab.nrrd"), T("c2.vwc"));
     RUN_OK("prep '%s' --carve box:0,0,0,19,39,39 --keep box:0,0,10,39,39,39 -o '%s'", phantom,
            T("box.vwc"));
-    RUN_OK("prep '%s' --crop 5:35,:,20: --mask '%s' -o '%s'", phantom, T("lab.nrrd"),
-           T("crop.vwc"));
-    RUN_OK("prep '%s' --crop 5:35,:,20: -o '%s'", phantom, T("crop0.vwc"));
+    RUN_OK("prep '%s' --crop 5:35,:,20: --crop-reframe --mask '%s' -o '%s'", phantom,
+           T("lab.nrrd"), T("crop.vwc"));
+    RUN_OK("prep '%s' --crop 5:35,:,20: --crop-reframe -o '%s'", phantom, T("crop0.vwc"));
     vw_ctx *ctx = tu_ctx_new();
     vw_classified *g = read_cache(ctx, gray), *rm = read_cache(ctx, T("rm.vwc")),
                   *kp = read_cache(ctx, T("kp.vwc")), *c2 = read_cache(ctx, T("c2.vwc")),

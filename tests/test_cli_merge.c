@@ -127,7 +127,8 @@ static void test_atoms_with_crop(void **state)
                             "--atom-radius 0.7 --bond-radius 0.3 -o '%s'", map, pdb,
                             T("a.vwc"));
     RUN_OK("prep '%s' --preset density-iso --atoms '%s' "
-                            "--atom-radius 0.7 --bond-radius 0.3 --crop 10:60,5:50,20: -o '%s'",
+                            "--atom-radius 0.7 --bond-radius 0.3 --crop 10:60,5:50,20: --crop-reframe "
+                            "-o '%s'",
                             map, pdb, T("b.vwc"));
     vw_ctx *ctx = tu_ctx_new();
     vw_classified *a = NULL, *b = NULL;

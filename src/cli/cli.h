@@ -263,6 +263,11 @@ void cli_combine_describe(const cli_combine *c, char *buf, size_t size);
  * it starts) and whose labels get the default shading. */
 int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_params *par,
                       const vw_grid *grid, vw_classified **cv);
+/* --crop without --crop-reframe: o's crop box (o NULL or without a crop:
+ * none) kept in the whole volume's frame, as the last step of
+ * cli_combine_apply (the voxels outside it transparent); spacing is the
+ * input volume's. */
+void cli_combine_crop(cli_combine *c, const vw_prep_opts *o, const double spacing[3]);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */

@@ -38,6 +38,12 @@ struct cli_combine {
     double full;           /* --probability's scale: 0 found from the values */
     char error[400];       /* the first bad option (cmd unknown) */
     const char *cmd;
+    /* --crop in the whole volume's frame (cli_combine_crop): the box in
+     * the input's voxel indices, and the input's spacing, to find it on
+     * a resampled grid */
+    int crop;
+    size_t crop_lo[3], crop_hi[3];
+    double crop_spacing[3];
 };
 
 static const cli_opt combine_opts[] = {
@@ -254,7 +260,32 @@ cli_group cli_combine_group(cli_combine *c)
 
 int cli_combine_active(const cli_combine *c)
 {
-    return c && (c->npart || c->ncut || c->prob || c->labels || c->ctable || c->error[0]);
+    return c && (c->npart || c->ncut || c->prob || c->labels || c->ctable || c->error[0] ||
+                 c->crop);
+}
+
+void cli_combine_crop(cli_combine *c, const vw_prep_opts *o, const double spacing[3])
+{
+    c->crop = o && o->crop;
+    if (!c->crop)
+        return;
+    memcpy(c->crop_lo, o->crop_lo, sizeof c->crop_lo);
+    memcpy(c->crop_hi, o->crop_hi, sizeof c->crop_hi);
+    memcpy(c->crop_spacing, spacing, sizeof c->crop_spacing);
+}
+
+/* The crop box on the classified grid: the voxels whose centers lie in
+ * the input's lo .. hi - 1 (a resampling by f puts input voxel x at f x;
+ * the hair of tolerance keeps an end voxel that lands on it exactly). */
+static vw_region crop_region(const cli_combine *c, const vw_grid *grid)
+{
+    vw_region r = { .kind = VW_REGION_BOX };
+    for (int a = 0; a < 3; a++) {
+        double f = c->crop_spacing[a] / grid->spacing[a];
+        r.lo[a] = (long)ceil((double)c->crop_lo[a] * f - 1e-6);
+        r.hi[a] = (long)floor((double)(c->crop_hi[a] - 1) * f + 1e-6);
+    }
+    return r;
 }
 
 void cli_combine_describe(const cli_combine *c, char *buf, size_t size)
@@ -271,7 +302,10 @@ void cli_combine_describe(const cli_combine *c, char *buf, size_t size)
         n += (size_t)snprintf(buf + n, size - n, " %s=%s", c->keep[k] ? "keep" : "carve",
                               c->cut[k].text);
     if (c->prob && n < size)
-        snprintf(buf + n, size - n, " probability=%s:%g", c->prob, c->full);
+        n += (size_t)snprintf(buf + n, size - n, " probability=%s:%g", c->prob, c->full);
+    if (c->crop && n < size)
+        snprintf(buf + n, size - n, " crop=%zu:%zu,%zu:%zu,%zu:%zu frame=whole", c->crop_lo[0],
+                 c->crop_hi[0], c->crop_lo[1], c->crop_hi[1], c->crop_lo[2], c->crop_hi[2]);
 }
 
 /* The volume in `path` placed on `grid` (nearest voxel).  A grid whose
@@ -382,6 +416,13 @@ int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_par
         int st = vw_classified_probability(ctx, *cv, pv, c->full);
         vw_volume_free(pv);
         if (st)
+            return cli_lib_error(cmd, ctx);
+    }
+    /* last: the box removes whatever the other options put outside it, as
+     * cutting the volume before them does */
+    if (c->crop && par) {
+        vw_region r = crop_region(c, grid);
+        if (vw_classified_cut(ctx, *cv, &r, 1))
             return cli_lib_error(cmd, ctx);
     }
     return CLI_OK;

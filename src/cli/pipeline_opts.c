@@ -51,7 +51,9 @@ static const cli_opt prep_opts[] = {
     { "isotropic", NULL, "resample every axis to the smallest voxel spacing" },
     { "crop", "X0:X1,Y0:Y1,Z0:Z1", "keep voxels X0 <= x < X1 ...; an empty bound is the edge "
                                    "(e.g. :,:,20:); percentiles and sigma units stay those of "
-                                   "the whole volume" },
+                                   "the whole volume, and so does the camera's framing" },
+    { "crop-reframe", NULL, "with --crop: cut the grid to the box, so that the camera "
+                            "frames the box (--mode mip, minip and average always cut)" },
     { "verbose", NULL, "print the resolved window and every iso, tissue and opacity-ramp "
                        "value in data units on stderr" },
     { NULL, NULL, NULL },
@@ -279,6 +281,8 @@ static int apply_prep(vw_params *p, const char *name, const char *value, char *e
             if (parse_range(f[a], &o->crop_lo[a], &o->crop_hi[a]))
                 return BAD("--crop '%s': '%s' is not a range A:B with A < B", value, f[a]);
         o->crop = 1;
+    } else if (strcmp(name, "crop-reframe") == 0) {
+        /* read by build_params */
     } else {
         return 1;
     }
@@ -577,8 +581,19 @@ int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max)
 
 /* Defaults, then the preset, then the recorded options (a classification
  * option replaces the preset's whole classification). */
+static int recorded(const cli_pipeline *p, const char *name)
+{
+    for (int r = 0; r < p->nrec; r++)
+        if (strcmp(p->rec_name[r], name) == 0)
+            return 1;
+    return 0;
+}
+
+/* whole_frame: a crop without --crop-reframe leaves the grid whole and
+ * goes to the Regions group as a kept box (the projection modes, which
+ * have no transparent voxel, always cut). */
 static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params *par,
-                        const vw_volume *vol)
+                        const vw_volume *vol, int whole_frame)
 {
     char err[400];
     vw_params_init(par);
@@ -600,6 +615,12 @@ static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params
                                        "volume's 0:%zu", "xyz"[a], par->prep.crop_lo[a],
                                        par->prep.crop_hi[a], vol->dim[a]);
         }
+    int reframe = recorded(p, "crop-reframe");
+    if (reframe && !par->prep.crop)
+        return cli_usage_error(cmd, "--crop-reframe: give --crop X0:X1,Y0:Y1,Z0:Z1 too");
+    cli_combine_crop(p->combine, whole_frame && !reframe ? &par->prep : NULL, vol->spacing);
+    if (whole_frame && !reframe)
+        par->prep.crop = 0;
     return CLI_OK;
 }
 
@@ -794,13 +815,13 @@ static int report_thresholds(const char *cmd, cli_pipeline *p, vw_ctx *ctx, cons
  * the light and viewer in the reference view's object axes (and with
  * --verbose or cli_pipeline_want_thresholds, the thresholds resolved). */
 static int read_input(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
-                      vw_volume **vol, vw_params *par)
+                      vw_volume **vol, vw_params *par, int whole_frame)
 {
     int rc;
     p->input.cmd = cmd;
     if ((rc = cli_input_read(cmd, &p->input, ctx, path, vol)))
         return rc;
-    if ((rc = build_params(cmd, p, ctx, par, *vol)) ||
+    if ((rc = build_params(cmd, p, ctx, par, *vol, whole_frame)) ||
         (rc = warn_empty_iso(cmd, ctx, *vol, par))) {
         vw_volume_free(*vol);
         *vol = NULL;
@@ -916,6 +937,7 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
     p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
     int merging = cli_merge_active(p->merge);
+    cli_combine_crop(p->combine, NULL, NULL); /* read_input sets it for a volume file */
     int combining = cli_combine_active(p->combine);
     memset(p->origin, 0, sizeof p->origin);
     if (vw_cache_probe(path)) {
@@ -950,8 +972,9 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         t->encode = cli_now() - t1;
         return rc;
     }
-    if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
+    if ((rc = read_input(cmd, p, ctx, path, &vol, &par, 1)))
         return rc;
+    combining = cli_combine_active(p->combine);
     if ((rc = setup_lighting(cmd, p, ctx, &par.shading, par.lighting))) {
         vw_volume_free(vol);
         return rc;
@@ -1064,7 +1087,7 @@ const char *cli_pipeline_thresholds(const cli_pipeline *p)
 static int is_preparation(const char *name)
 {
     static const char *const prep[] = { "window", "sigma-window", "blur", "supersample",
-                                        "isotropic", "crop", NULL };
+                                        "isotropic", "crop", "crop-reframe", NULL };
     for (int i = 0; prep[i]; i++)
         if (strcmp(name, prep[i]) == 0)
             return 1;
@@ -1095,7 +1118,7 @@ int cli_pipeline_load_prepared(const char *cmd, cli_pipeline *p, vw_ctx *ctx, co
     p->up_axis = p->ref_up_axis;
     p->up_sign = p->ref_up_sign;
     double t0 = cli_now();
-    if ((rc = read_input(cmd, p, ctx, path, &vol, &par)))
+    if ((rc = read_input(cmd, p, ctx, path, &vol, &par, 0)))
         return rc;
     double t1 = cli_now();
     t->load = t1 - t0;
