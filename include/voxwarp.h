@@ -1585,6 +1585,42 @@ int vw_classify_labels(vw_ctx *ctx, vw_classified **out, const vw_volume *labels
 int vw_classified_tint(vw_ctx *ctx, vw_classified **cv, const vw_volume *labels,
                        const vw_color_table *t);
 
+/* Where the normals of a label map's surfaces come from. */
+typedef enum vw_label_normals {
+    VW_LABEL_NORMALS_LABEL = 0,    /* the smoothed indicator's gradient */
+    VW_LABEL_NORMALS_INTENSITY = 1 /* the intensity volume's gradient (a CT's
+                                      bone surface, not the segmentation's
+                                      voxel steps), turned to the label
+                                      surface's outside */
+} vw_label_normals;
+
+/* How vw_classify_labels_with draws a label map. */
+typedef struct vw_label_opts {
+    double smooth;              /* Gaussian sigma of the indicators, voxels
+                                   (1; 0: the voxel staircase) */
+    vw_label_normals normals;   /* VW_LABEL_NORMALS_LABEL */
+    const vw_volume *intensity; /* for the intensity normals: any type, placed
+                                   by origin and spacing against the labels'
+                                   (its central differences blended
+                                   trilinearly between voxels) */
+    int interfaces;             /* 1: each drawn label its own surface, so two
+                                   touching labels show the boundary between
+                                   them (merged as vw_classified_merge); 0:
+                                   only the surface of all drawn labels
+                                   together */
+} vw_label_opts;
+
+/* smooth 1, label normals, no interfaces. */
+void vw_label_opts_init(vw_label_opts *o);
+/* vw_classify_labels with o's choices (NULL: vw_label_opts_init's; equal
+ * to vw_classify_labels then).  p->lighting VW_LIGHTING_CAMERA gives the
+ * camera mode's volume (material colors and normal codes); intensity
+ * normals or interfaces in the baked mode are made in the camera mode
+ * and shaded for p's reference view (vw_shade, the color times S). */
+int vw_classify_labels_with(vw_ctx *ctx, vw_classified **out, const vw_volume *labels,
+                            const vw_color_table *t, const vw_label_opts *o,
+                            const vw_params *p);
+
 /* ================================================================== */
 /* 13. Projection modes, colormaps and antialiasing                   */
 /* ================================================================== */

@@ -61,6 +61,14 @@ static double labels(size_t i, size_t j, size_t k)
     return k >= 25 ? 2 : i < 20 && (j & 1) ? 1 : 0;
 }
 
+/* labels of the shells phantom's two inner spheres (r 0.55 and 0.3 of
+ * [-1, 1]), as a segmentation of it: 2 inside the inner one, 1 around */
+static double shell_labels(size_t i, size_t j, size_t k)
+{
+    double x = -1 + i / 19.5, y = -1 + j / 19.5, z = -1 + k / 19.5, r = sqrt(x * x + y * y + z * z);
+    return r < 0.3 ? 2 : r < 0.55 ? 1 : 0;
+}
+
 static double half_prob(size_t i, size_t j, size_t k)
 {
     (void)j, (void)k;
@@ -302,14 +310,74 @@ static void test_label_map(void **state)
            phantom, T("lm.nrrd"), T("lm.ctbl"), T("tint.png"));
     assert_true(dominant_by(T("tint.png"), 0, 0.75) > 100 && dominant(T("tint.png"), 1) > 100);
     /* camera lighting: tinting keeps the normals; a replacing label map
-     * would be a baked volume, refused */
+     * is drawn in the camera mode too (its cache has the normals), and
+     * lit by the camera's light it shows its colors from behind as well */
     RUN_OK("render '%s' --lighting camera --label-map '%s' --color-table '%s' --label-mode tint "
            "-o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), T("tintc.png"));
     assert_true(dominant_by(T("tintc.png"), 0, 0.75) > 100);
+    RUN_OK("prep '%s' --lighting camera --label-map '%s' --color-table '%s' -o '%s'", phantom,
+           T("lm.nrrd"), T("lm.ctbl"), T("lmc.vwc"));
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *lc = read_cache(ctx, T("lmc.vwc"));
+    assert_non_null(lc->normal);
+    vw_classified_free(lc);
+    tu_ctx_done(ctx);
+    for (int az = 0; az <= 180; az += 180) {
+        RUN_OK("render '%s' --elevation 20 --azimuth %d -o '%s'", T("lmc.vwc"), az, T("c.png"));
+        RUN_OK("render '%s' --lighting camera --label-map '%s' --color-table '%s' --elevation 20 "
+               "--azimuth %d -o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), az, T("c2.png"));
+        RUN_OK("compare '%s' '%s' --max-rmse 0", T("c.png"), T("c2.png"));
+        assert_true(dominant(T("c.png"), 0) > 300 && dominant(T("c.png"), 1) > 300);
+    }
+}
+
+/* A segmentation of the shells: --label-normals intensity shades its
+ * staircase with the volume's gradient (another image than the labels'
+ * own normals; the cache records it; a cache has no data for it);
+ * --label-interfaces draws each label's surface, so the inner label
+ * appears green through the faint red one, which alone hides it; neither
+ * goes with tinting. */
+static void test_label_surfaces(void **state)
+{
+    (void)state;
+    write_nrrd(T("lm.nrrd"), 0, shell_labels);
+    const char *ct = "1 one 255 0 0 100\n2 two 0 255 0 255\n";
+    tu_write(T("lm.ctbl"), ct, strlen(ct));
+    const char *lm = "--elevation 20 --label-smooth 0";
+    RUN_OK("render '%s' --label-map '%s' --color-table '%s' %s -o '%s'", phantom, T("lm.nrrd"),
+           T("lm.ctbl"), lm, T("a.png"));
+    RUN_OK("render '%s' --label-map '%s' --color-table '%s' %s --label-normals intensity "
+           "-o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), lm, T("b.png"));
+    RUN_OK("render '%s' --label-map '%s' --color-table '%s' %s --label-interfaces -o '%s'",
+           phantom, T("lm.nrrd"), T("lm.ctbl"), lm, T("c.png"));
+    size_t ga = dominant_by(T("a.png"), 1, 0.9), gc = dominant_by(T("c.png"), 1, 0.9);
+    print_message("segmented shells: green %zu pixels as one surface, %zu with interfaces\n",
+                  ga, gc);
+    assert_true(ga < 10 && gc > 100);
+    assert_true(dominant(T("b.png"), 0) > 300);
     char cmd[2048];
-    snprintf(cmd, sizeof cmd, "render '%s' --lighting camera --label-map '%s' --color-table '%s' "
-             "-o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), T("no.png"));
-    expect(2, "cannot replace a --lighting camera one", cmd);
+    /* the shells' edges are a voxel wide: a few voxels of each surface change */
+    snprintf(cmd, sizeof cmd, "compare '%s' '%s' --max-rmse 0.3", T("a.png"), T("b.png"));
+    expect(1, "", cmd);
+    snprintf(cmd, sizeof cmd, "compare '%s' '%s' --max-rmse 1", T("a.png"), T("c.png"));
+    expect(1, "", cmd);
+    RUN_OK("prep '%s' --label-map '%s' --color-table '%s' --label-smooth 0 --label-normals "
+           "intensity -o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), T("b.vwc"));
+    RUN_OK("render '%s' --elevation 20 -o '%s'", T("b.vwc"), T("b2.png"));
+    RUN_OK("compare '%s' '%s' --max-rmse 0", T("b.png"), T("b2.png"));
+    char *out = NULL;
+    assert_int_equal(tu_run(&out, NULL, "info '%s'", T("b.vwc")), 0);
+    assert_non_null(strstr(out, "label-normals=intensity"));
+    free(out);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-map '%s' --color-table '%s' --label-normals "
+             "intensity -o '%s'", gray, T("lm.nrrd"), T("lm.ctbl"), T("x.png"));
+    expect(2, "needs the volume file's data", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-map '%s' --color-table '%s' --label-mode tint "
+             "--label-interfaces -o '%s'", phantom, T("lm.nrrd"), T("lm.ctbl"), T("x.png"));
+    expect(2, "go with --label-mode replace", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --label-normals gradient -o '%s'", phantom,
+             T("x.png"));
+    expect(2, "expected label or intensity", cmd);
 }
 
 /* lung1's tumour label (when fetched): drawn red, and tinting the bone
@@ -408,6 +476,7 @@ int main(void)
         cmocka_unit_test(test_mask_on_cache_with_origin),
         cmocka_unit_test(test_probability),
         cmocka_unit_test(test_label_map),
+        cmocka_unit_test(test_label_surfaces),
         cmocka_unit_test(test_label_map_lung1),
         cmocka_unit_test(test_errors),
     };

@@ -268,6 +268,11 @@ int cli_combine_apply(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_par
  * cli_combine_apply (the voxels outside it transparent); spacing is the
  * input volume's. */
 void cli_combine_crop(cli_combine *c, const vw_prep_opts *o, const double spacing[3]);
+/* --label-normals intensity was given: cli_combine_apply then needs the
+ * input volume's data, given by cli_combine_set_intensity (NULL: none, a
+ * cache), kept until then. */
+int cli_combine_wants_intensity(const cli_combine *c);
+void cli_combine_set_intensity(cli_combine *c, const vw_volume *vol);
 
 /* ---- view_opts.c: camera and renderer options (--azimuth, --size,
  * --renderer, --threads, ...), shared by render and rotate. ---- */

@@ -34,6 +34,9 @@ struct cli_combine {
     const char *labels, *ctable; /* --label-map, --color-table */
     int tint;              /* --label-mode tint (else replace) */
     double smooth;         /* --label-smooth */
+    int normals;           /* --label-normals intensity */
+    int interfaces;        /* --label-interfaces */
+    const vw_volume *intensity; /* the volume file's data (cli_combine_set_intensity) */
     const char *prob;
     double full;           /* --probability's scale: 0 found from the values */
     char error[400];       /* the first bad option (cmd unknown) */
@@ -64,6 +67,13 @@ static const cli_opt combine_opts[] = {
                                     "colors times the labels'" },
     { "label-smooth", "SIGMA", "Gaussian smoothing of the labels' boundaries in voxels "
                                "(default 1; 0: voxel staircase)" },
+    { "label-normals", "label|intensity", "the labels' surfaces shaded with the smoothed "
+                                          "labels' gradient (default) or with the volume's "
+                                          "own (its anatomy's surface, not the voxel steps "
+                                          "of the segmentation)" },
+    { "label-interfaces", NULL, "each label its own surface, so the boundary between two "
+                                "touching labels is a surface too (seen through labels "
+                                "that are not opaque)" },
     { "carve", "REGION", "make the voxels inside REGION (as --part-region) transparent; "
                          "repeatable (8 with --keep and --mask)" },
     { "keep", "REGION", "make the voxels outside REGION transparent; repeatable" },
@@ -209,6 +219,12 @@ static int combine_handle(void *state, const char *name, const char *value)
         if (cli_parse_double(value, &v) || !(v >= 0 && v <= 64))
             return combine_error(c, "--%s '%s': expected a sigma in 0..64 voxels", name, value);
         c->smooth = v;
+    } else if (strcmp(name, "label-normals") == 0) {
+        if (strcmp(value, "label") && strcmp(value, "intensity"))
+            return combine_error(c, "--%s '%s': expected label or intensity", name, value);
+        c->normals = value[0] == 'i';
+    } else if (strcmp(name, "label-interfaces") == 0) {
+        c->interfaces = 1;
     } else if (strcmp(name, "probability") == 0) {
         size_t n;
         if (c->prob)
@@ -258,6 +274,13 @@ cli_group cli_combine_group(cli_combine *c)
     return g;
 }
 
+void cli_combine_set_intensity(cli_combine *c, const vw_volume *vol) { c->intensity = vol; }
+
+int cli_combine_wants_intensity(const cli_combine *c)
+{
+    return c && c->labels && c->normals;
+}
+
 int cli_combine_active(const cli_combine *c)
 {
     return c && (c->npart || c->ncut || c->prob || c->labels || c->ctable || c->error[0] ||
@@ -293,8 +316,10 @@ void cli_combine_describe(const cli_combine *c, char *buf, size_t size)
     size_t n = strlen(buf);
     if (c->labels && n < size)
         n += (size_t)snprintf(buf + n, size - n, " labels=%s color-table=%s label-mode=%s "
-                              "label-smooth=%g", c->labels, c->ctable,
-                              c->tint ? "tint" : "replace", c->smooth);
+                              "label-smooth=%g%s%s", c->labels, c->ctable,
+                              c->tint ? "tint" : "replace", c->smooth,
+                              c->normals ? " label-normals=intensity" : "",
+                              c->interfaces ? " label-interfaces" : "");
     for (int k = 0; k < c->npart && n < size; k++)
         n += (size_t)snprintf(buf + n, size - n, " part=%s region=%s", c->part[k],
                               c->preg[k].text);
@@ -351,9 +376,12 @@ static int apply_labels(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_p
 {
     if (!c->labels || !c->ctable)
         return cli_usage_error(cmd, "--label-map and --color-table go together");
-    if (!c->tint && (*cv)->normal) /* vw_classify_labels shades its own surfaces */
-        return cli_usage_error(cmd, "--label-map draws a baked volume: it cannot replace a "
-                               "--lighting camera one (--label-mode tint can tint it)");
+    if (c->tint && (c->normals || c->interfaces))
+        return cli_usage_error(cmd, "--label-normals and --label-interfaces draw the labels' "
+                               "surfaces: they go with --label-mode replace, not tint");
+    if (c->normals && !c->intensity)
+        return cli_usage_error(cmd, "--label-normals intensity needs the volume file's data, "
+                               "not a cache");
     vw_color_table *t = NULL;
     vw_volume *lab = NULL;
     if (vw_color_table_read(ctx, &t, c->ctable))
@@ -368,7 +396,20 @@ static int apply_labels(const char *cmd, cli_combine *c, vw_ctx *ctx, const vw_p
         st = vw_classified_tint(ctx, cv, lab, t);
     } else {
         vw_classified *lc = NULL;
-        st = vw_classify_labels(ctx, &lc, lab, t, c->smooth, par);
+        vw_label_opts o;
+        vw_label_opts_init(&o);
+        o.smooth = c->smooth;
+        o.normals = c->normals ? VW_LABEL_NORMALS_INTENSITY : VW_LABEL_NORMALS_LABEL;
+        o.intensity = c->intensity;
+        o.interfaces = c->interfaces;
+        /* in the lighting mode of the volume it replaces (p's) */
+        vw_params cam;
+        if (!par && (*cv)->normal) { /* a camera-mode cache: its mode, default shading */
+            vw_params_init(&cam);
+            cam.lighting = VW_LIGHTING_CAMERA;
+        }
+        st = vw_classify_labels_with(ctx, &lc, lab, t, &o, par ? par : (*cv)->normal ? &cam
+                                                                                     : NULL);
         if (!st) {
             vw_classified_free(*cv);
             *cv = lc;

@@ -1000,7 +1000,11 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         vw_classified_grid(made, vol, &par, &grid);
         memcpy(p->origin, grid.origin, sizeof p->origin);
     }
-    vw_volume_free(vol);
+    /* the labels' surfaces shaded by the data's gradient read the data */
+    if (!st && combining && cli_combine_wants_intensity(p->combine))
+        cli_combine_set_intensity(p->combine, vol);
+    else
+        vw_volume_free(vol);
     t->prep = 0;
     t->classify = cli_now() - t1;
     if (st)
@@ -1011,6 +1015,10 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
                      : CLI_OK;
         if (!rc && combining)
             rc = cli_combine_apply(cmd, p->combine, ctx, &par, &grid, rle ? &dense : cv);
+        if (combining && cli_combine_wants_intensity(p->combine)) {
+            cli_combine_set_intensity(p->combine, NULL);
+            vw_volume_free(vol);
+        }
         if (!rc && rle) {
             double t2 = cli_now();
             if (vw_rle_build(ctx, rle, dense, min_opacity))
