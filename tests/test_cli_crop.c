@@ -174,6 +174,30 @@ static void test_crop_cache(void **state)
     RUN_OK("compare '%s' '%s' --max-rmse 0", T("w.png"), T("wc.png"));
 }
 
+/* On a resampled grid the box is where the kept input voxels went: x
+ * resampled by 2 puts input voxels 10 .. 29 at 20 .. 58. */
+static void test_crop_resampled(void **state)
+{
+    (void)state;
+    RUN_OK("prep '%s' --crop 10:30,:,: --supersample 2,1,1 -o '%s'", phantom, T("ss.vwc"));
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *cv = NULL;
+    assert_int_equal(vw_cache_read(ctx, &cv, T("ss.vwc"), NULL, 0), VW_OK);
+    assert_int_equal(cv->dim[0], 79);
+    size_t bpv = (size_t)cv->channels + 1, edge[2] = { 0, 0 };
+    for (size_t v = 0; v < 79 * 40 * 40; v++) {
+        size_t i = v % 79;
+        uint8_t a = cv->data[v * bpv + bpv - 1];
+        if (i < 20 || i > 58)
+            assert_int_equal(a, 0);
+        edge[0] += i == 20 && a;
+        edge[1] += i == 58 && a;
+    }
+    assert_true(edge[0] > 10 && edge[1] > 10); /* the shells reach both faces */
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
 /* The window (percentiles, mean, deviation) is the whole volume's with
  * either crop. */
 static void test_crop_statistics(void **state)
@@ -213,6 +237,7 @@ int main(void)
         cmocka_unit_test(test_crop_keeps_frame),
         cmocka_unit_test(test_reframe_is_the_cut),
         cmocka_unit_test(test_crop_cache),
+        cmocka_unit_test(test_crop_resampled),
         cmocka_unit_test(test_crop_statistics),
         cmocka_unit_test(test_crop_errors),
     };

@@ -579,8 +579,6 @@ int cli_pipeline_groups(cli_pipeline *p, cli_group *groups, int max)
 
 /* ---- loading ---- */
 
-/* Defaults, then the preset, then the recorded options (a classification
- * option replaces the preset's whole classification). */
 static int recorded(const cli_pipeline *p, const char *name)
 {
     for (int r = 0; r < p->nrec; r++)
@@ -589,9 +587,11 @@ static int recorded(const cli_pipeline *p, const char *name)
     return 0;
 }
 
-/* whole_frame: a crop without --crop-reframe leaves the grid whole and
- * goes to the Regions group as a kept box (the projection modes, which
- * have no transparent voxel, always cut). */
+/* Defaults, then the preset, then the recorded options (a classification
+ * option replaces the preset's whole classification).  whole_frame: a
+ * crop without --crop-reframe leaves the grid whole and goes to the
+ * Regions group as a kept box (the projection modes, which have no
+ * transparent voxel, always cut). */
 static int build_params(const char *cmd, cli_pipeline *p, vw_ctx *ctx, vw_params *par,
                         const vw_volume *vol, int whole_frame)
 {
