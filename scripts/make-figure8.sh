@@ -17,8 +17,8 @@ mkdir -p doc/img
 if [ -f "$S/lung1_image.nrrd" ]; then
     # the chest's middle, every slice: skin and ribs, turning about +z
     in="$S/lung1_image.nrrd"
-    "$V" prep "$in" --crop 60:452,100:420,: --preset ct-skin --color rgb -o "$T/skin.vwc"
-    "$V" prep "$in" --crop 60:452,100:420,: --preset ct-bone -o "$T/bone.vwc"
+    "$V" prep "$in" --crop 60:452,100:420,: --crop-reframe --preset ct-skin --color rgb -o "$T/skin.vwc"
+    "$V" prep "$in" --crop 60:452,100:420,: --crop-reframe --preset ct-bone -o "$T/bone.vwc"
     view="--elevation 15 --zoom 1.2"
 else
     "$V" phantom shells --size 96 -o "$T/shells.nrrd"

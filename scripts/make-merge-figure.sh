@@ -17,7 +17,7 @@ mkdir -p doc/img
     --overlay-iso 0.62w:0.6:1:orange --overlay-iso 0.95w:0.95:1:red --azimuth -30 \
     --size 256 -o "$T/a.png"
 "$V" render tests/data/model/1orc_map.ccp4 --supersample 2,2,2 --crop 24:48,24:48,24:48 \
-    --iso 0.6:0.2:1:cyan --color rgb --atoms tests/data/model/1orc.pdb --atom-radius 0.3 \
+    --crop-reframe --iso 0.6:0.2:1:cyan --color rgb --atoms tests/data/model/1orc.pdb --atom-radius 0.3 \
     --bond-radius 0.12 --zoom 1.3 --elevation 20 --azimuth 30 --size 256 -o "$T/b.png"
 python3 scripts/png-row.py "$T/a.png" "$T/b.png" doc/img/merge.png
 echo "make-merge-figure.sh: wrote doc/img/merge.png"
