@@ -1063,6 +1063,9 @@ typedef struct vw_render_opts {
     vw_lighting lighting;     /* camera mode (an input with normals):
                                  the lights and coefficients of every
                                  view; ignored for a baked input */
+    int alpha;                /* 1: a transparent background instead of
+                                 `background` (ignored): the output has
+                                 an alpha channel (see vw_raycast) */
 } vw_render_opts;
 
 void vw_render_opts_init(vw_render_opts *opts);
@@ -1104,7 +1107,14 @@ void vw_render_opts_init(vw_render_opts *opts);
  * the volume center, scale = vw_view_scale), the same planes for every
  * ray; positions are interpolated from the 8 voxels around them.  With
  * N rays per pixel the N x N sub-pixel centers (u + (s + 0.5) / N, v +
- * (t + 0.5) / N) are averaged before rounding. */
+ * (t + 0.5) / N) are averaged before rounding.
+ * Transparent background (opts->alpha 1): the image has one more
+ * channel (2 gray + alpha, 4 RGBA), straight (not premultiplied): alpha =
+ * A and color = C / A (color 0 where A = 0), each times 255, rounded and
+ * clamped as in 4.  A is the opacity point 4 composites with, early
+ * termination included, so the image composited over a color B, color *
+ * alpha + (1 - alpha) * B, is the image rendered with background B to
+ * within one level (each of the two roundings costs at most half a level). */
 int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
                const vw_render_opts *opts);
 
@@ -1119,7 +1129,9 @@ typedef struct vw_shearwarp vw_shearwarp;
  * reads `rle` at every render: rle must outlive it. */
 int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle);
 void vw_shearwarp_free(vw_shearwarp *sw);
-/* Renders `view` into `out` (caller-provided, as for vw_raycast). */
+/* Renders `view` into `out` (caller-provided, as for vw_raycast; with
+ * opts->alpha the same straight-alpha image: the intermediate image's
+ * premultiplied color and opacity are warped and then divided). */
 int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
                         const vw_render_opts *opts);
 
@@ -1181,7 +1193,8 @@ int vw_renderer_new(vw_ctx *ctx, vw_renderer **out, vw_renderer_kind kind,
 int vw_renderer_new_rle(vw_ctx *ctx, vw_renderer **out, const vw_renderer_opts *opts,
                         const vw_rle *rle);
 /* Renders `view` into `out` (caller-provided: the view's size, the input's
- * channels, 8 bits), exactly as vw_shearwarp_render or vw_raycast does. */
+ * channels, plus one with opts->render.alpha, 8 bits), exactly as
+ * vw_shearwarp_render or vw_raycast does. */
 int vw_renderer_render(vw_renderer *r, vw_image *out, const vw_view *view);
 vw_renderer_kind vw_renderer_get_kind(const vw_renderer *r);
 /* Accepts NULL. */
@@ -1670,7 +1683,11 @@ void vw_colormap_eval(const vw_colormap *cm, double v, double rgba[4]);
 /* out (caller's: width x height, vw_colormap_channels channels, 8 bits) =
  * per pixel with k = coverage * a(value): k * rgb(value) + (1 - k) *
  * background (a gray image's background is the mean of the three),
- * rounded to nearest.  coverage NULL = 1. */
+ * rounded to nearest.  coverage NULL = 1.  An image with one channel
+ * more (2 gray + alpha, 4 RGBA) gets a transparent background instead:
+ * straight color rgb(value) and alpha k, so that compositing it over a
+ * color equals applying the map with that background (to within one
+ * level); `background` is then ignored. */
 int vw_colormap_apply(vw_ctx *ctx, vw_image *out, const vw_colormap *cm, const float *value,
                       const float *coverage, const double background[3]);
 
@@ -1679,7 +1696,11 @@ int vw_colormap_apply(vw_ctx *ctx, vw_image *out, const vw_colormap *cm, const f
 /* Box-filters `in` (8 bits, any channels) by n x n into out (caller's,
  * in->width / n x in->height / n, same channels): each output sample is
  * the mean of its n x n input samples, rounded to nearest.  Rendering n
- * times larger and reducing is what ChimeraX's "supersample" does. */
+ * times larger and reducing is what ChimeraX's "supersample" does.  2 and
+ * 4 channels are straight alpha: the alpha is the mean, the colors the
+ * alpha-weighted mean (the mean of the premultiplied colors divided by
+ * the mean alpha; 0 where it is 0), so that the reduced image composites
+ * as the mean of the composited input does. */
 int vw_image_reduce(vw_ctx *ctx, vw_image *out, const vw_image *in, int n);
 
 #ifdef __cplusplus

@@ -677,17 +677,18 @@ int vw_colormap_apply(vw_ctx *ctx, vw_image *out, const vw_colormap *cm, const f
                       const float *coverage, const double background[3])
 {
     if (!out || !cm || !value || !out->data || out->depth != 8 ||
-        out->channels != cm->channels || out->width < 1 || out->height < 1 ||
+        (out->channels != cm->channels && out->channels != cm->channels + 1) ||
+        out->width < 1 || out->height < 1 ||
         out->stride < (size_t)out->width * (size_t)out->channels)
-        return vw__err(ctx, VW_ERR_ARG, "colormap: the image must have %d channel(s) of 8 bits",
-                       cm ? cm->channels : 0);
+        return vw__err(ctx, VW_ERR_ARG, "colormap: the image must have %d channel(s) of 8 bits "
+                       "(%d with alpha)", cm ? cm->channels : 0, cm ? cm->channels + 1 : 0);
     double bg[3] = { 0, 0, 0 };
     if (background)
         for (int c = 0; c < 3; c++)
             bg[c] = background[c];
     if (cm->channels == 1)
         bg[0] = (bg[0] + bg[1] + bg[2]) / 3.0;
-    int nc = cm->channels;
+    int nc = cm->channels, alpha = out->channels > nc, och = out->channels;
     for (int y = 0; y < out->height; y++) {
         uint8_t *row = (uint8_t *)out->data + (size_t)y * out->stride;
         for (int x = 0; x < out->width; x++) {
@@ -697,8 +698,44 @@ int vw_colormap_apply(vw_ctx *ctx, vw_image *out, const vw_colormap *cm, const f
             double cov = coverage ? coverage[i] : 1.0;
             cov = cov < 0 ? 0 : cov > 1 ? 1 : cov;
             double k = cov * rgba[3];
+            uint8_t *o = row + (size_t)x * och;
+            if (alpha) {
+                /* straight alpha: the map's color, the coverage times
+                 * the map's opacity (0 where nothing covers the pixel) */
+                o[nc] = to8(k);
+                for (int c = 0; c < nc; c++)
+                    o[c] = k > 0 ? to8(rgba[c]) : 0;
+                continue;
+            }
             for (int c = 0; c < nc; c++)
-                row[(size_t)x * nc + c] = to8(k * rgba[c] + (1 - k) * bg[c]);
+                o[c] = to8(k * rgba[c] + (1 - k) * bg[c]);
+        }
+    }
+    return VW_OK;
+}
+
+/* vw_image_reduce of a straight-alpha image: alpha the rounded mean,
+ * color the sum of color * alpha over the sum of alpha, rounded. */
+static int reduce_alpha(vw_image *out, const vw_image *in, int n)
+{
+    const int nc = in->channels, L = nc - 1;
+    const unsigned div = (unsigned)(n * n);
+    for (int y = 0; y < out->height; y++) {
+        uint8_t *o = (uint8_t *)out->data + (size_t)y * out->stride;
+        for (int x = 0; x < out->width; x++, o += nc) {
+            unsigned long sum[4] = { 0, 0, 0, 0 }, asum = 0;
+            for (int sy = 0; sy < n; sy++) {
+                const uint8_t *r = (const uint8_t *)in->data + (size_t)(y * n + sy) * in->stride +
+                                   (size_t)x * (size_t)n * (size_t)nc;
+                for (int sx = 0; sx < n; sx++, r += nc) {
+                    asum += r[L];
+                    for (int c = 0; c < L; c++)
+                        sum[c] += (unsigned long)r[c] * r[L];
+                }
+            }
+            o[L] = (uint8_t)((asum + div / 2) / div);
+            for (int c = 0; c < L; c++)
+                o[c] = asum ? (uint8_t)((sum[c] + asum / 2) / asum) : 0;
         }
     }
     return VW_OK;
@@ -714,6 +751,8 @@ int vw_image_reduce(vw_ctx *ctx, vw_image *out, const vw_image *in, int n)
                        in ? in->height / (n > 0 ? n : 1) : 0, in ? in->channels : 0);
     int nc = in->channels;
     unsigned half = (unsigned)(n * n) / 2, div = (unsigned)(n * n);
+    if (nc == 2 || nc == 4)
+        return reduce_alpha(out, in, n);
     for (int y = 0; y < out->height; y++) {
         uint8_t *o = (uint8_t *)out->data + (size_t)y * out->stride;
         for (int x = 0; x < out->width; x++)

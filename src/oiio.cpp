@@ -24,6 +24,7 @@
 #include <memory>
 #include <new>
 #include <string>
+#include <vector>
 
 #include "vw_oiio.h"
 
@@ -161,14 +162,42 @@ int write_image(vw_ctx *ctx, const char *path, const char *ext, const vw_image *
     if (fmt == "openexr")
         dst = TypeDesc::FLOAT; // 0..1: OpenImageIO normalizes integer samples
     ImageSpec spec(img->width, img->height, img->channels, dst);
-    if (img->channels == 2 || img->channels == 4)
+    const bool alpha = img->channels == 2 || img->channels == 4;
+    if (alpha && !out->supports("alpha"))
+        return vw__err(ctx, VW_ERR_UNSUPPORTED, "writing %s: .%s has no alpha channel (a "
+                       "transparent background): use .png, .tif or .exr", path, ext);
+    std::vector<float> prem;
+    if (alpha) {
         spec.alpha_channel = img->channels - 1;
+        if (fmt == "openexr") {
+            // OpenEXR's colors are premultiplied by definition: convert
+            const int nc = img->channels;
+            const float top = img->depth == 16 ? 65535.0f : 255.0f;
+            prem.resize((size_t)img->width * (size_t)img->height * (size_t)nc);
+            for (int y = 0; y < img->height; y++) {
+                const uint8_t *r8 = (const uint8_t *)img->data + (size_t)y * img->stride;
+                const uint16_t *r16 = (const uint16_t *)(const void *)r8;
+                float *o = prem.data() + (size_t)y * (size_t)img->width * (size_t)nc;
+                for (int x = 0; x < img->width; x++, o += nc) {
+                    size_t i = (size_t)x * (size_t)nc;
+                    float a = (img->depth == 16 ? r16[i + nc - 1] : r8[i + nc - 1]) / top;
+                    for (int c = 0; c < nc - 1; c++)
+                        o[c] = (img->depth == 16 ? r16[i + c] : r8[i + c]) / top * a;
+                    o[nc - 1] = a;
+                }
+            }
+        } else {
+            // straight alpha, as PNG holds it (TIFF: "unassociated")
+            spec.attribute("oiio:UnassociatedAlpha", 1);
+        }
+    }
     if (fmt == "jpeg" && quality > 0)
         spec.attribute("Compression", "jpeg:" + std::to_string(quality));
     if (!out->open(path, spec))
         return vw__err(ctx, VW_ERR_IO, "writing %s: %s", path,
                        oiio_message(out.get()).c_str());
-    bool ok = out->write_image(src, img->data, AutoStride, (stride_t)img->stride);
+    bool ok = prem.empty() ? out->write_image(src, img->data, AutoStride, (stride_t)img->stride)
+                           : out->write_image(TypeDesc::FLOAT, prem.data());
     std::string m = ok ? std::string() : oiio_message(out.get());
     if (!out->close() && ok) {
         ok = false;

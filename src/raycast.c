@@ -48,7 +48,8 @@ typedef struct rc_job {
     double zstep;             /* image depth between samples */
     int nray;                 /* N: N x N rays per pixel */
     double et;                /* early termination opacity */
-    double bg[3];             /* background per output channel */
+    double bg[3];             /* background per output channel (0 for alpha) */
+    int transparent;          /* a transparent background: + alpha channel */
     double alpha[256];        /* corrected opacity a' per 8-bit opacity */
     double cscale[256];       /* a' / 255: straight 8-bit color -> c' */
     const vw__lit *lit;       /* camera mode: this view's shading, else NULL */
@@ -155,8 +156,9 @@ static double sample(const rc_job *j, const double p[3], double c[3])
 }
 
 /* One ray through image point (x, y): the composited color over the
- * background, in 0..1, into out[0..nc). */
-static void cast(const rc_job *j, double x, double y, double out[3])
+ * background, in 0..1, into out[0..nc) (a transparent background: C, and
+ * A into out[nc]). */
+static void cast(const rc_job *j, double x, double y, double out[4])
 {
     double p0[3], zlo = -INFINITY, zhi = INFINITY;
     double C[3] = { 0, 0, 0 }, A = 0;
@@ -202,6 +204,7 @@ static void cast(const rc_job *j, double x, double y, double out[3])
     }
     for (int ch = 0; ch < j->nc; ch++)
         out[ch] = C[ch] + (1 - A) * j->bg[ch];
+    out[j->nc] = A;
 }
 
 static uint8_t to8(double v)
@@ -220,20 +223,31 @@ static void render_rows(void *arg, size_t begin, size_t end, int worker)
     const rc_job *j = arg;
     int N = j->nray, nc = j->nc;
     double inv = 1.0 / ((double)N * N);
+    const int och = nc + j->transparent;
     for (size_t row = begin; row < end; row++) {
         if (vw_ctx_interrupted(j->ctx))
             return;
         uint8_t *dst = (uint8_t *)j->out->data + row * j->out->stride;
         for (int u = 0; u < j->out->width; u++) {
-            double sum[3] = { 0, 0, 0 }, c[3];
+            double sum[4] = { 0, 0, 0, 0 }, c[4];
             for (int sy = 0; sy < N; sy++)
                 for (int sx = 0; sx < N; sx++) {
                     cast(j, u + (sx + 0.5) / N, (double)row + (sy + 0.5) / N, c);
-                    for (int ch = 0; ch < nc; ch++)
+                    for (int ch = 0; ch < och; ch++)
                         sum[ch] += c[ch];
                 }
+            uint8_t *o = dst + (size_t)u * och;
+            if (!j->transparent) {
+                for (int ch = 0; ch < nc; ch++)
+                    o[ch] = to8(sum[ch] * inv);
+                continue;
+            }
+            /* straight alpha: the mean premultiplied color over the mean
+             * opacity (the opacity the background compositing uses) */
+            double A = sum[nc] * inv;
+            o[nc] = to8(A);
             for (int ch = 0; ch < nc; ch++)
-                dst[(size_t)u * nc + ch] = to8(sum[ch] * inv);
+                o[ch] = A > 0 ? to8(sum[ch] * inv / A) : 0;
         }
     }
 }
@@ -243,11 +257,12 @@ static int check_args(vw_ctx *ctx, const vw_image *out, const vw_classified *cv,
 {
     if (!out || !cv || !view || !cv->data || !out->data)
         return vw__err(ctx, VW_ERR_ARG, "ray casting: missing image, volume or view");
+    int och = cv->color + (o->alpha != 0); /* a transparent background: + alpha */
     if (out->width != view->width || out->height != view->height || out->depth != 8 ||
-        out->channels != cv->color || out->stride < (size_t)out->width * out->channels)
+        out->channels != och || out->stride < (size_t)out->width * out->channels)
         return vw__err(ctx, VW_ERR_ARG,
                        "ray casting: the image must be %dx%d with %d channel(s) of 8 bits, "
-                       "not %dx%d with %d of %d bits", view->width, view->height, cv->color,
+                       "not %dx%d with %d of %d bits", view->width, view->height, och,
                        out->width, out->height, out->channels, out->depth);
     if (!(o->step >= 1e-3 && o->step <= 1e3))
         return vw__err(ctx, VW_ERR_ARG, "ray casting: step %g: must be in 0.001..1000", o->step);
@@ -301,7 +316,10 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     /* Per-voxel opacity correction for L / L0 = step, once per render. */
     vw__opacity_correct(j.alpha, j.cscale, opts->step,
                         vw__opacity_threshold(opts->min_opacity));
-    if (j.nc == 1) {
+    j.transparent = opts->alpha != 0;
+    if (j.transparent) {
+        /* transparent: nothing composited, C and A kept apart */
+    } else if (j.nc == 1) {
         j.bg[0] = (opts->background[0] + opts->background[1] + opts->background[2]) / 3.0;
     } else {
         for (int c = 0; c < 3; c++)

@@ -156,10 +156,11 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         vw_render_opts_init(&def);
         opts = &def;
     }
+    int och = rle->color + (opts->alpha != 0); /* a transparent background: + alpha */
     if (!out || !out->data || out->width != view->width || out->height != view->height ||
-        out->channels != rle->color || out->depth != 8)
+        out->channels != och || out->depth != 8)
         return vw__err(ctx, VW_ERR_ARG, "shear-warp: the output image must be %dx%d, %d "
-                       "channel(s), 8 bits", view->width, view->height, rle->color);
+                       "channel(s), 8 bits", view->width, view->height, och);
     int st = vw__render_opts_check(ctx, "shear-warp", opts);
     if (st != VW_OK)
         return st;
@@ -186,11 +187,11 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
                        min_byte);
 
     sw->stride = (size_t)f->width * nc;
-    vw__fiximg fx = { .fix = sw->fix, .lanes = nc == 4 ? 4 : 1, .W = f->width,
-                      .H = f->height };
+    vw__fiximg fx = { .fix = sw->fix, .lanes = opts->alpha ? nc : nc == 4 ? 4 : 1,
+                      .W = f->width, .H = f->height, .alpha = opts->alpha != 0 };
     fx.fstride = (size_t)(f->width + 2 * VW__PAD) * fx.lanes;
     /* gray: the mean of the background color, as the ray caster does */
-    for (int c = 0; c < 3; c++)
+    for (int c = 0; c < 3 && !fx.alpha; c++)
         fx.bg[c] = (float)(nc == 2 ? (opts->background[0] + opts->background[1] +
                                       opts->background[2]) / 3.0
                                    : opts->background[c]);

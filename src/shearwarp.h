@@ -40,7 +40,11 @@ struct vw_rle {
  * composited, C + (1 - A) bg, as 15-bit fixed point (value * 255 * 128):
  * `lanes` samples per pixel (1 gray; 4 RGB: r, g, b, unused), VW__PAD
  * background pixels on each side, pixel (u, v) at
- * fix[(v + VW__PAD) * fstride + (u + VW__PAD) * lanes]. */
+ * fix[(v + VW__PAD) * fstride + (u + VW__PAD) * lanes].
+ * With `alpha` (a transparent background) nothing is composited: the
+ * samples are the premultiplied C and A themselves, lanes 2 (g, a) or 4
+ * (r, g, b, a), the border C = A = 0, and bg is 0; the warp resamples
+ * them alike and divides C by A per output pixel. */
 #define VW__PAD 2
 
 /* The largest side of an intermediate image (factor.c refuses views
@@ -56,6 +60,7 @@ typedef struct vw__fiximg {
     float bg[3];       /* background per output channel (gray: the mean) */
     /* bounding box of the pixels the compositor wrote, [u0, u1) x [v0, v1) */
     int32_t u0, u1, v0, v1;
+    int alpha;         /* 1: premultiplied C and A, no background */
 } vw__fiximg;
 /* Samples vw__fiximg needs for an intermediate image of w x h. */
 size_t vw__fix_samples(size_t w, size_t h);

@@ -12,7 +12,16 @@
  * across a row in 32.32 fixed point, and each row is split exactly into
  * the span whose filter footprint touches the image and the background
  * outside it, so the inner loop has no bounds checks and no floor().
- * Catmull-Rom bicubic (for magnified views) uses the same image. */
+ * Catmull-Rom bicubic (for magnified views) uses the same image.
+ *
+ * A transparent background (fx->alpha) composites nothing: the same image
+ * holds the premultiplied C and A (the opacity the background compositing
+ * would use, early termination included), the same filters resample both,
+ * and each output pixel is divided back, color = C / A rounded to nearest
+ * from the 15-bit resampled values, alpha = A rounded as a color is: the
+ * straight alpha image files want.  Dividing after the filter is what
+ * makes it exact: filter(C) / filter(A) composited over any B is
+ * filter(C) + (1 - filter(A)) B, the opaque path's pixel. */
 #include "shearwarp.h"
 
 #include <math.h>
@@ -70,8 +79,30 @@ size_t vw__fix_samples(size_t w, size_t h)
     return (w + 2 * VW__PAD) * (h + 2 * VW__PAD) * 4;
 }
 
+/* vw__resolve_row for a transparent background: C and A as they are
+ * (lanes == nc), zero outside [lo, hi) and in the border. */
+static void resolve_alpha(vw__fiximg *fx, const float *src, int nc, long v, int lo, int hi)
+{
+    const int L = fx->lanes, W = fx->W;
+    int16_t *o = fx->fix + (size_t)(v + VW__PAD) * fx->fstride;
+    if (!src || lo >= hi)
+        lo = hi = 0;
+    memset(o, 0, (size_t)(lo + VW__PAD) * (size_t)L * sizeof *o);
+    memset(o + (size_t)(hi + VW__PAD) * (size_t)L, 0,
+           (size_t)(W + VW__PAD - hi) * (size_t)L * sizeof *o);
+    o += (size_t)(VW__PAD + lo) * (size_t)L;
+    src += (size_t)lo * (size_t)nc;
+    for (int u = lo; u < hi; u++, src += nc, o += L)
+        for (int c = 0; c < L; c++)
+            o[c] = fix15(src[c]);
+}
+
 void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, int hi)
 {
+    if (fx->alpha) {
+        resolve_alpha(fx, src, nc, v, lo, hi);
+        return;
+    }
     const int L = fx->lanes, ncol = L == 4 ? 3 : 1, W = fx->W;
     int16_t bgfix[4] = { 0, 0, 0, 0 };
     for (int c = 0; c < ncol; c++)
@@ -207,7 +238,9 @@ static inline void cubic_w(float t, float w[4])
     w[3] = 0.5f * (t3 - t2);
 }
 
-static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+/* The Catmull-Rom sums (15-bit units, unclamped) of lanes [0, n) at
+ * (U, V). */
+static void bicubic_sums(const warp_job *j, int64_t U, int64_t V, int n, int32_t *out)
 {
     long iu = (long)(U >> 32), iv = (long)(V >> 32);
     float wu[4], wv[4];
@@ -216,13 +249,55 @@ static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
     const int L = j->fx->lanes;
     const int16_t *p = j->fx->fix + (size_t)(iv - 1 + VW__PAD) * j->fx->fstride +
                        (size_t)(iu - 1 + VW__PAD) * L;
-    for (int c = 0; c < (L == 4 ? 3 : 1); c++) {
+    for (int c = 0; c < n; c++) {
         float s = 0;
         for (int r = 0; r < 4; r++) {
             const int16_t *q = p + (size_t)r * j->fx->fstride + c;
             s += wv[r] * (wu[0] * q[0] + wu[1] * q[L] + wu[2] * q[2 * L] + wu[3] * q[3 * L]);
         }
-        o[c] = to8((int32_t)lrintf(s));
+        out[c] = (int32_t)lrintf(s);
+    }
+}
+
+static void bicubic(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+{
+    int32_t s[3];
+    int n = j->fx->lanes == 4 ? 3 : 1;
+    bicubic_sums(j, U, V, n, s);
+    for (int c = 0; c < n; c++)
+        o[c] = to8(s[c]);
+}
+
+/* A transparent background's pixel at (U, V): every lane resampled by
+ * the job's filter (bilinear_gray's integer arithmetic per lane), then
+ * alpha = A and color = C / A rounded to nearest (0 where A is 0). */
+static void alpha_pixel(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
+{
+    const vw__fiximg *fx = j->fx;
+    const int L = fx->lanes;
+    int32_t s[4];
+    if (j->filter == VW_WARP_BICUBIC) {
+        bicubic_sums(j, U, V, L, s);
+    } else {
+        long iu = (long)(U >> 32), iv = (long)(V >> 32);
+        int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
+        int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
+        const int16_t *p = fx->fix + (size_t)(iv + VW__PAD) * fx->fstride +
+                           (size_t)(iu + VW__PAD) * L;
+        const int16_t *q = p + fx->fstride;
+        for (int c = 0; c < L; c++) {
+            int32_t t = (p[c] * (WONE - fu) + p[L + c] * fu + WROUND) >> WBITS;
+            int32_t b = (q[c] * (WONE - fu) + q[L + c] * fu + WROUND) >> WBITS;
+            s[c] = (t * (WONE - fv) + b * fv + WROUND) >> WBITS;
+        }
+    }
+    const int32_t one = (int32_t)FIX_SCALE;
+    int32_t a = s[L - 1] < 0 ? 0 : s[L - 1] > one ? one : s[L - 1];
+    o[L - 1] = to8(a);
+    for (int c = 0; c < L - 1; c++) {
+        int32_t x = s[c] < 0 ? 0 : s[c];
+        int32_t y = a > 0 ? (x * 255 + a / 2) / a : 0;
+        o[c] = (uint8_t)(y > 255 ? 255 : y);
     }
 }
 
@@ -288,7 +363,9 @@ static inline uint32_t rgb_px(const int16_t *fix, size_t fstride, int64_t U, int
  * the job's filter. */
 static void warp_pixel(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
 {
-    if (j->filter == VW_WARP_BICUBIC) {
+    if (j->fx->alpha) {
+        alpha_pixel(j, U, V, o);
+    } else if (j->filter == VW_WARP_BICUBIC) {
         bicubic(j, U, V, o);
     } else if (j->fx->lanes == 1) {
         bilinear_gray(j, U, V, o);
@@ -310,10 +387,10 @@ static void warp_pixel(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
  * touches the written box (floor(u) in [u0 - 1, u1 - 1], as clip_span
  * keeps it; non-finite positions are background). */
 static void warp_row_far(const warp_job *j, uint8_t *row, double u0, double v0,
-                         const uint8_t bg8[3])
+                         const uint8_t bg8[4])
 {
     const vw__fiximg *fx = j->fx;
-    const int ncol = fx->lanes == 4 ? 3 : 1;
+    const int ncol = j->out->channels;
     const double F = 4294967296.0; /* 2^32 */
     for (long x = 0; x < j->out->width; x++) {
         uint8_t *o = row + x * ncol;
@@ -336,8 +413,8 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
     const warp_job *j = varg;
     const vw__fiximg *fx = j->fx;
     const int ncol = fx->lanes == 4 ? 3 : 1, width = j->out->width;
-    uint8_t bg8[3];
-    for (int c = 0; c < ncol; c++)
+    uint8_t bg8[4] = { 0, 0, 0, 0 }; /* a transparent background: all 0 */
+    for (int c = 0; c < ncol && !fx->alpha; c++)
         bg8[c] = to8(fix15(fx->bg[c]));
     const double F = 4294967296.0; /* 2^32 */
     const int64_t dU = j->steps ? (int64_t)llrint(j->inv[0][0] * F) : 0;
@@ -360,6 +437,15 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
         long x0 = 0, x1 = width;
         clip_span(U0, dU, (int64_t)(fx->u0 - 1) * ONE32, (int64_t)fx->u1 * ONE32, &x0, &x1);
         clip_span(V0, dV, (int64_t)(fx->v0 - 1) * ONE32, (int64_t)fx->v1 * ONE32, &x0, &x1);
+        if (fx->alpha) {
+            const size_t och = (size_t)j->out->channels;
+            memset(row, 0, (size_t)x0 * och);
+            memset(row + (size_t)x1 * och, 0, (size_t)(width - x1) * och);
+            int64_t U = U0 + x0 * dU, V = V0 + x0 * dV;
+            for (long x = x0; x < x1; x++, U += dU, V += dV)
+                alpha_pixel(j, U, V, row + (size_t)x * och);
+            continue;
+        }
         if (ncol == 1) {
             memset(row, bg8[0], (size_t)x0);
             memset(row + x1, bg8[0], (size_t)(width - x1));

@@ -202,6 +202,7 @@ int cmd_render(int argc, char **argv)
         }
     }
     cli_pipeline_view_up(p, &v); /* a cache: the up axis it was made for */
+    color += v.ropts.render.alpha; /* --background transparent: + alpha */
     if (vw_image_new(ctx, &img, v.view.width, v.view.height, color, 8) != VW_OK) {
         rc = cli_lib_error(CMD, ctx);
         goto done;

@@ -68,7 +68,8 @@ static const cli_opt rotate_table[] = {
                                         "written)" },
     { "png-level", "0..9", "zlib level of the PNGs through libpng (default: faster settings, as render)" },
     { "raw", NULL, "with -o -: raw frames back to back on stdout" },
-    { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered)" },
+    { "pix-fmt", "gray|rgb24|rgba", "--raw pixel format (default: gray or rgb24 as rendered, "
+                                    "rgba with --background transparent)" },
     { "y4m", NULL, "with -o -: a YUV4MPEG2 stream on stdout (BT.601, 4:2:0)" },
     { "chroma", "420|444", "--y4m chroma subsampling (420)" },
     { "fps", "N[/D]", "frame rate of --y4m and of an animated .gif (30)" },
@@ -446,6 +447,28 @@ static int check_output(rotate_opts *o)
     return 0;
 }
 
+/* --background transparent: outputs without an alpha channel are refused
+ * rather than flattened over some color the user did not ask for; raw
+ * frames default to rgba. */
+static int check_alpha(rotate_opts *o, const cli_view *v)
+{
+    if (!v->ropts.render.alpha)
+        return 0;
+    if (o->y4m)
+        return cli_usage_error(CMD, "--y4m has no alpha channel: with --background transparent "
+                               "stream --raw --pix-fmt rgba, or write .png frames");
+    if (o->kind == OUT_GIF)
+        return cli_usage_error(CMD, "-o %s: GIF has no alpha channel for --background "
+                               "transparent: write .png frames", o->output);
+    if (o->raw && o->pix_channels && o->pix_channels != 4)
+        return cli_usage_error(CMD, "--pix-fmt %s has no alpha channel: with --background "
+                               "transparent use --pix-fmt rgba",
+                               o->pix_channels == 1 ? "gray" : "rgb24");
+    if (o->raw)
+        o->pix_channels = 4;
+    return 0;
+}
+
 static int list_frames(const rotate_opts *o, const cli_movie *mv, long first, long end)
 {
     for (long k = first; k < end; k++) {
@@ -485,6 +508,7 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         vw_rle_info(r->rle, NULL, NULL, &r->color);
     else
         r->color = cv->color;
+    r->color += v->ropts.render.alpha; /* --background transparent: + alpha */
     int threads = v->ropts.render.threads;
     if (threads <= 0)
         threads = vw_ctx_threads(r->ctx);
@@ -607,7 +631,7 @@ int cmd_rotate(int argc, char **argv)
         rc = cli_usage_error(CMD, "needs one input FILE or CACHE (voxwarp rotate --help)");
         goto done;
     }
-    if ((rc = check_output(&o)) || (rc = cli_movie_check(&mv, o.have_to, o.axis >= 0)) ||
+    if ((rc = check_output(&o)) || (rc = check_alpha(&o, &v)) || (rc = cli_movie_check(&mv, o.have_to, o.axis >= 0)) ||
         (rc = cli_modes_check(&md)))
         goto done;
     if (!o.have_from)

@@ -1,7 +1,8 @@
 /* stream.c - frames as a byte stream on stdout, for video encoders.
  *
  * Raw: the frames back to back, rows top to bottom, no header (ffmpeg
- * -f rawvideo -pixel_format gray|rgb24|rgba -video_size WxH).
+ * -f rawvideo -pixel_format gray|rgb24|rgba -video_size WxH); rgba
+ * carries a transparent background's straight alpha (255 otherwise).
  *
  * YUV4MPEG2 (y4m): a one-line header, then per frame "FRAME\n" and the Y,
  * Cb, Cr planes.  Default chroma 4:2:0 with JPEG/MPEG-1 siting (C420jpeg:
@@ -125,8 +126,11 @@ static void convert_raw(const cli_stream *s, const vw_image *img, uint8_t *rec)
             dst[0] = (uint8_t)r;
             dst[1] = (uint8_t)g;
             dst[2] = (uint8_t)b;
-            if (oc == 4)
-                dst[3] = 255; /* the background is opaque */
+            if (oc == 4) /* a transparent background's alpha, else opaque */
+                dst[3] = img->channels == 2 || img->channels == 4
+                             ? src[(size_t)x * (size_t)img->channels +
+                                                      (size_t)img->channels - 1]
+                             : 255;
         }
     }
 }

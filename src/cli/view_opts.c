@@ -27,7 +27,8 @@ static const cli_opt camera_opts[] = {
 
 static const cli_opt render_opts[] = {
     { "renderer", "NAME", "shearwarp (fast, the default) or raycast (the reference)" },
-    { "background", "R,G,B", "opaque background color, components 0..1 (0,0,0: black)" },
+    { "background", "R,G,B|transparent", "background color, components 0..1 (0,0,0: black); "
+                                         "transparent: frames with an alpha channel" },
     { "early-termination", "A", "stop a ray once its opacity reaches A (1: exact)" },
     { "min-opacity", "A", "treat voxels with opacity <= A as transparent (0: exact)" },
     { "step", "S", "raycast: sample spacing in voxels (smallest spacing) (1)" },
@@ -165,10 +166,15 @@ static int render_handle(void *state, const char *name, const char *value)
                                    value);
     } else if (strcmp(name, "background") == 0) {
         double b[3];
+        o->alpha = strcmp(value, "transparent") == 0;
+        if (o->alpha) {
+            memset(o->background, 0, sizeof o->background);
+            return 0;
+        }
         if (cli_parse_doubles(value, b, 3) || b[0] < 0 || b[0] > 1 || b[1] < 0 || b[1] > 1 ||
             b[2] < 0 || b[2] > 1)
             return cli_usage_error(cv->cmd, "--background '%s': expected R,G,B each in 0..1, "
-                                   "e.g. 1,1,1 for white", value);
+                                   "e.g. 1,1,1 for white, or transparent", value);
         memcpy(o->background, b, sizeof b);
     } else if (strcmp(name, "early-termination") == 0) {
         return opacity_value(cv->cmd, name, value, 0, 1, 1, 0, &o->early_termination);
