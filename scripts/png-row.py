@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 # png-row.py IN1.png IN2.png ... OUT.png: 8-bit RGB PNGs of one height put
 # side by side, 4 black pixels apart, for the README's pictures (python3
-# only: no ImageMagick needed).
+# only: no ImageMagick needed).  Gray+alpha and RGBA inputs (straight
+# alpha) are composited over a checkerboard, as image editors show alpha.
 import struct, sys, zlib
 
 def read(path):
@@ -12,11 +13,12 @@ def read(path):
         body = d[pos + 8:pos + 8 + n]
         if kind == b'IHDR':
             w, h, depth, ctype = struct.unpack('>IIBB', body[:10])
-            assert depth == 8 and ctype == 2, 'an 8-bit RGB PNG expected'
+            assert depth == 8 and ctype in (2, 4, 6), 'an 8-bit RGB, gray+alpha or RGBA PNG expected'
+            bpp = {2: 3, 4: 2, 6: 4}[ctype]
         elif kind == b'IDAT':
             idat += body
         pos += 12 + n
-    raw, bpp, stride, rows, prev = zlib.decompress(idat), 3, 3 * w, [], bytearray(3 * w)
+    raw, stride, rows, prev = zlib.decompress(idat), bpp * w, [], bytearray(bpp * w)
     for y in range(h):
         f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
         for i in range(stride):
@@ -31,7 +33,19 @@ def read(path):
                 line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
         rows.append(line)
         prev = line
+    if bpp != 3:
+        rows = [over_checker(r, y, bpp) for y, r in enumerate(rows)]
     return w, h, rows
+
+def over_checker(line, y, bpp):
+    # "over" a checkerboard of 10-pixel light and mid gray squares
+    out = bytearray()
+    for x in range(len(line) // bpp):
+        bg = 200 if (x // 10 + y // 10) % 2 == 0 else 120
+        px = line[bpp * x:bpp * x + bpp]
+        color, a = (px[:1] * 3 if bpp == 2 else px[:3]), px[-1]
+        out += bytes(int(c * a / 255 + (1 - a / 255) * bg + 0.5) for c in color)
+    return out
 
 imgs = [read(p) for p in sys.argv[1:-1]]
 h = imgs[0][1]
