@@ -10,6 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vw_internal.h"
+#include "vw_oiio.h"
+
 static const double BGS[3][3] = { { 0, 0, 0 }, { 1, 1, 1 }, { 0.2, 0.6, 0.9 } };
 
 /* A semi-transparent Marschner-Lobb volume: a soft isosurface of
@@ -272,6 +275,49 @@ static void test_reduce_alpha(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Through OpenImageIO: TIFF keeps the alpha marked unassociated and EXR
+ * stores it premultiplied; OpenImageIO reads both back premultiplied
+ * (its default), so both must read back as color * alpha.  JPEG, which
+ * cannot hold alpha, is refused. */
+static void test_oiio_formats(void **state)
+{
+    (void)state;
+    if (!vw_have_oiio())
+        tu_skip("needs OpenImageIO (built with OIIO=0 or no plugin found)");
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = NULL;
+    assert_int_equal(vw_image_new(ctx, &img, 4, 2, 4, 8), VW_OK);
+    uint8_t *p = img->data;
+    for (int i = 0; i < 8; i++) {
+        p[4 * i] = (uint8_t)(200 - 20 * i);
+        p[4 * i + 1] = (uint8_t)(30 * i);
+        p[4 * i + 2] = 255;
+        p[4 * i + 3] = (uint8_t)(i * 36); /* 0 (transparent) .. 252 */
+    }
+    const char *ext[2] = { "a.tif", "a.exr" };
+    for (int f = 0; f < 2; f++) {
+        const char *path = tu_tmp(ext[f]);
+        if (vw_image_write(ctx, path, img, NULL) != VW_OK)
+            fail_msg("%s: %s", path, vw_ctx_error(ctx));
+        vw__slice s;
+        assert_int_equal(vw__oiio_read(ctx, path, 0, &s), VW_OK);
+        assert_int_equal(s.channels, 4);
+        for (int i = 0; i < 8; i++)
+            for (int c = 0; c < 4; c++) {
+                double want = c == 3 ? p[4 * i + 3] : p[4 * i + c] * (p[4 * i + 3] / 255.0);
+                double got = s.type == VW_F32 ? ((float *)s.data)[4 * i + c] * 255.0
+                                              : ((uint8_t *)s.data)[4 * i + c];
+                if (fabs(got - want) > 1)
+                    fail_msg("%s: pixel %d channel %d: %g, expected %g", ext[f], i, c, got, want);
+            }
+        vw__slice_free(ctx, &s);
+    }
+    assert_int_equal(vw_image_write(ctx, tu_tmp("a.jpg"), img, NULL), VW_ERR_UNSUPPORTED);
+    assert_non_null(strstr(vw_ctx_error(ctx), "no alpha channel"));
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+}
+
 /* ---- the command line ---- */
 
 static vw_image *read_png(vw_ctx *ctx, const char *path)
@@ -288,8 +334,9 @@ static void test_cli_render(void **state)
     vw_ctx *ctx = tu_ctx_new();
     char den[512]; /* tu_data's buffer is tu_tmp's */
     snprintf(den, sizeof den, "%s", tu_data("brainsmall.den"));
-    const char *modes[3] = { "", "--mode mip", "--renderer raycast --lighting camera" };
-    for (int m = 0; m < 3; m++)
+    const char *modes[4] = { "", "--mode mip", "--renderer raycast --lighting camera",
+                             "--antialias 2" };
+    for (int m = 0; m < 4; m++)
         for (int rgb = 0; rgb < 2; rgb++) {
             RUN_OK("render '%s' --preset mri-head --size 48 --azimuth 30 %s %s "
                    "--background transparent -o '%s'", den, modes[m],
@@ -301,7 +348,9 @@ static void test_cli_render(void **state)
             assert_int_equal(ta->channels, rgb ? 4 : 2);
             size_t partial;
             static const double bg[3] = { 1, 0.5, 0 };
-            assert_true(composite_diff(ta, op, bg, &partial) <= 1);
+            int d = composite_diff(ta, op, bg, &partial);
+            print_message("render %s %s: worst %d\n", modes[m], rgb ? "rgb" : "gray", d);
+            assert_true(d <= 1);
             vw_image_free(ta);
             vw_image_free(op);
         }
@@ -359,6 +408,7 @@ int main(void)
         cmocka_unit_test(test_composite_bicubic_magnified),
         cmocka_unit_test(test_projection_modes),
         cmocka_unit_test(test_reduce_alpha),
+        cmocka_unit_test(test_oiio_formats),
         cmocka_unit_test(test_cli_render),
         cmocka_unit_test(test_cli_rotate),
     };
