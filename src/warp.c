@@ -228,6 +228,18 @@ static inline void bilinear_rgb(const warp_job *j, int64_t U, int64_t V, uint8_t
 }
 #endif
 
+void vw__fix_unpremultiply(const int32_t *s, int lanes, uint8_t *o)
+{
+    const int32_t one = (int32_t)FIX_SCALE;
+    int32_t a = s[lanes - 1] < 0 ? 0 : s[lanes - 1] > one ? one : s[lanes - 1];
+    o[lanes - 1] = to8(a);
+    for (int c = 0; c < lanes - 1; c++) {
+        int32_t x = s[c] < 0 ? 0 : s[c];
+        int32_t y = a > 0 ? (x * 255 + a / 2) / a : 0;
+        o[c] = (uint8_t)(y > 255 ? 255 : y);
+    }
+}
+
 /* Catmull-Rom weights for fraction t. */
 static inline void cubic_w(float t, float w[4])
 {
@@ -291,14 +303,7 @@ static void alpha_pixel(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
             s[c] = (t * (WONE - fv) + b * fv + WROUND) >> WBITS;
         }
     }
-    const int32_t one = (int32_t)FIX_SCALE;
-    int32_t a = s[L - 1] < 0 ? 0 : s[L - 1] > one ? one : s[L - 1];
-    o[L - 1] = to8(a);
-    for (int c = 0; c < L - 1; c++) {
-        int32_t x = s[c] < 0 ? 0 : s[c];
-        int32_t y = a > 0 ? (x * 255 + a / 2) / a : 0;
-        o[c] = (uint8_t)(y > 255 ? 255 : y);
-    }
+    vw__fix_unpremultiply(s, L, o);
 }
 
 #ifdef VW_SSE2

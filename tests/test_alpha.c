@@ -355,8 +355,10 @@ static void test_cli_render(void **state)
             vw_image_free(op);
         }
     /* a format without alpha is refused, not flattened */
-    expect(1, "alpha", "render tests/data/brainsmall.den --size 16 --background transparent "
-                       "-o /tmp/vw-alpha-never.jpg");
+    char args[1024];
+    snprintf(args, sizeof args, "render '%s' --size 16 --background transparent -o '%s'", den,
+             T("never.jpg"));
+    expect(1, "no alpha channel", args);
     expect(2, "--background 'transparentx'", "render x --background transparentx");
     tu_ctx_done(ctx);
 }
@@ -395,7 +397,9 @@ static void test_cli_rotate(void **state)
     vw_image_free(f1);
     free(raw);
     expect(2, "--y4m has no alpha", "rotate x --background transparent --y4m -o -");
-    expect(2, "GIF has no alpha", "rotate x --background transparent -o /tmp/vw-never.gif");
+    char args[1024];
+    snprintf(args, sizeof args, "rotate x --background transparent -o '%s'", T("never.gif"));
+    expect(2, "GIF has no alpha", args);
     expect(2, "--pix-fmt rgb24 has no alpha",
            "rotate x --background transparent --raw --pix-fmt rgb24 -o -");
     tu_ctx_done(ctx);
