@@ -354,11 +354,13 @@ static void test_cli_render(void **state)
             vw_image_free(ta);
             vw_image_free(op);
         }
-    /* a format without alpha is refused, not flattened */
+    /* a format without alpha is refused, not flattened (OpenImageIO
+     * writes JPEG, and says which formats hold alpha) */
     char args[1024];
     snprintf(args, sizeof args, "render '%s' --size 16 --background transparent -o '%s'", den,
              T("never.jpg"));
-    expect(1, "no alpha channel", args);
+    if (vw_have_oiio())
+        expect(1, "no alpha channel", args);
     expect(2, "--background 'transparentx'", "render x --background transparentx");
     tu_ctx_done(ctx);
 }
@@ -399,7 +401,8 @@ static void test_cli_rotate(void **state)
     expect(2, "--y4m has no alpha", "rotate x --background transparent --y4m -o -");
     char args[1024];
     snprintf(args, sizeof args, "rotate x --background transparent -o '%s'", T("never.gif"));
-    expect(2, "GIF has no alpha", args);
+    if (vw_have_oiio()) /* else GIF is refused as needing OpenImageIO */
+        expect(2, "GIF has no alpha", args);
     expect(2, "--pix-fmt rgb24 has no alpha",
            "rotate x --background transparent --raw --pix-fmt rgb24 -o -");
     tu_ctx_done(ctx);
