@@ -631,8 +631,8 @@ int cmd_rotate(int argc, char **argv)
         rc = cli_usage_error(CMD, "needs one input FILE or CACHE (voxwarp rotate --help)");
         goto done;
     }
-    if ((rc = check_output(&o)) || (rc = check_alpha(&o, &v)) || (rc = cli_movie_check(&mv, o.have_to, o.axis >= 0)) ||
-        (rc = cli_modes_check(&md)))
+    if ((rc = check_output(&o)) || (rc = check_alpha(&o, &v)) ||
+        (rc = cli_movie_check(&mv, o.have_to, o.axis >= 0)) || (rc = cli_modes_check(&md)))
         goto done;
     if (!o.have_from)
         o.from = mv.turn ? 0 : v.view.azimuth; /* a turn starts from the view as given */

@@ -126,11 +126,11 @@ static void convert_raw(const cli_stream *s, const vw_image *img, uint8_t *rec)
             dst[0] = (uint8_t)r;
             dst[1] = (uint8_t)g;
             dst[2] = (uint8_t)b;
-            if (oc == 4) /* a transparent background's alpha, else opaque */
-                dst[3] = img->channels == 2 || img->channels == 4
-                             ? src[(size_t)x * (size_t)img->channels +
-                                                      (size_t)img->channels - 1]
-                             : 255;
+            /* rgba: a transparent background's alpha (the last channel of
+             * gray+alpha or RGBA), else opaque */
+            int ic = img->channels;
+            if (oc == 4)
+                dst[3] = ic == 2 || ic == 4 ? src[(size_t)x * (size_t)ic + (size_t)ic - 1] : 255;
         }
     }
 }
