@@ -40,7 +40,11 @@ struct vw_rle {
  * composited, C + (1 - A) bg, as 15-bit fixed point (value * 255 * 128):
  * `lanes` samples per pixel (1 gray; 4 RGB: r, g, b, unused), VW__PAD
  * background pixels on each side, pixel (u, v) at
- * fix[(v + VW__PAD) * fstride + (u + VW__PAD) * lanes]. */
+ * fix[(v + VW__PAD) * fstride + (u + VW__PAD) * lanes].
+ * With `alpha` (a transparent background) nothing is composited: the
+ * samples are the premultiplied C and A themselves, lanes 2 (g, a) or 4
+ * (r, g, b, a), the border C = A = 0, and bg is 0; the warp resamples
+ * them alike and divides C by A per output pixel. */
 #define VW__PAD 2
 
 /* The largest side of an intermediate image (factor.c refuses views
@@ -56,6 +60,7 @@ typedef struct vw__fiximg {
     float bg[3];       /* background per output channel (gray: the mean) */
     /* bounding box of the pixels the compositor wrote, [u0, u1) x [v0, v1) */
     int32_t u0, u1, v0, v1;
+    int alpha;         /* 1: premultiplied C and A, no background */
 } vw__fiximg;
 /* Samples vw__fiximg needs for an intermediate image of w x h. */
 size_t vw__fix_samples(size_t w, size_t h);
@@ -93,6 +98,12 @@ size_t vw__composite_scratch(size_t ni, size_t w);
 /* Composites all slices into the intermediate image and resolves it into
  * job->fx (bounding box included); threads over bands of scanlines. */
 int vw__composite(vw__composite_job *job, int threads);
+
+/* A transparent background's output pixel (fx->alpha) from its resampled
+ * 15-bit lanes s[0..lanes) (premultiplied C, then A; unclamped, as a filter
+ * leaves them): alpha = A and color = C / A, rounded to nearest and clamped
+ * to 0..255 (color 0 where A <= 0).  Any warp of a vw__fiximg ends so. */
+void vw__fix_unpremultiply(const int32_t *s, int lanes, uint8_t *o);
 
 /* The warp (warp.c): resamples fx into out (8 bits). */
 int vw__warp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw_factor *f, int filter,
