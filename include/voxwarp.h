@@ -1463,7 +1463,8 @@ int vw_scan_mesh(vw_ctx *ctx, vw_geometry *out, const vw_grid *grid, const vw_me
  * values 0..1), each voxel's color then multiplied by the geometry's
  * color (so a white material is tinted; the specular term is tinted
  * too).  `p` NULL: an isosurface at 0.5, opacity 1, thickness 1 voxel,
- * default shading. */
+ * default shading.  p->lighting camera: unshaded colors and the normals of
+ * the field's gradient (the surface normal). */
 int vw_geometry_classify(vw_ctx *ctx, vw_classified **out, const vw_geometry *g,
                          const vw_params *p);
 
@@ -1481,7 +1482,10 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
  * trilinear interpolation of premultiplied color and opacity at each grid
  * voxel's physical position (transparent outside src), the opacity then
  * corrected from src's reference length min(src spacing) to the grid's
- * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels). */
+ * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels).  A
+ * source with normals (camera lighting) gives one with normals: the
+ * corners' unit normals weighted as their premultiplied colors,
+ * renormalized and re-encoded (code 0 adds nothing; no sum: code 0). */
 int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified *src,
                            const double src_origin[3], const vw_grid *grid);
 

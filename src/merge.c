@@ -103,10 +103,11 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
                            const double src_origin[3], const vw_grid *grid)
 {
     *out = NULL;
-    if (src->normal) /* normal codes do not interpolate */
-        return vw__err(ctx, VW_ERR_ARG, "resampling a classified volume: it has normals "
-                       "(camera lighting); only a baked one can be resampled");
     int st = vw_classified_new(ctx, out, grid->dim, grid->spacing, src->channels);
+    if (!st && src->normal && (st = vw_classified_add_normals(*out))) {
+        vw_classified_free(*out);
+        *out = NULL;
+    }
     if (st)
         return vw__err_prefix(ctx, "resampling a classified volume");
     int ch = src->channels, bpv = ch + 1;
@@ -115,6 +116,7 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
     double expo = lg / ls;
     const size_t *sd = src->dim;
     uint8_t *o = (*out)->data;
+    uint16_t *on = (*out)->normal;
     /* per axis, for each grid index: the source cell and weight, or -1
      * when outside the source */
     for (size_t k = 0; k < grid->dim[2]; k++) {
@@ -125,7 +127,7 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
                            "interrupted");
         }
         for (size_t j = 0; j < grid->dim[1]; j++)
-            for (size_t i = 0; i < grid->dim[0]; i++, o += bpv) {
+            for (size_t i = 0; i < grid->dim[0]; i++, o += bpv, on += on != NULL) {
                 size_t idx[3] = { i, j, k }, c0[3];
                 double w[3];
                 int outside = 0;
@@ -148,7 +150,8 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
                 }
                 if (outside)
                     continue;
-                double acc[4] = { 0, 0, 0, 0 };
+                double acc[4] = { 0, 0, 0, 0 }, nacc[3] = { 0, 0, 0 };
+                int ncode = -1; /* the corners' one code, or -2: several */
                 for (int corner = 0; corner < 8; corner++) {
                     double wt = 1;
                     size_t at[3];
@@ -161,12 +164,23 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
                     }
                     if (wt == 0)
                         continue;
-                    const uint8_t *v =
-                        src->data + ((at[2] * sd[1] + at[1]) * sd[0] + at[0]) * (size_t)bpv;
+                    size_t at_i = (at[2] * sd[1] + at[1]) * sd[0] + at[0];
+                    const uint8_t *v = src->data + at_i * (size_t)bpv;
                     double al = v[ch] / 255.0;
                     for (int c = 0; c < ch; c++)
                         acc[c] += wt * al * v[c];
                     acc[3] += wt * al;
+                    if (on && v[ch]) {
+                        /* the normal weighted as the color is (code 0, no
+                         * gradient, decodes to a zero vector: it adds
+                         * nothing) */
+                        uint16_t code = src->normal[at_i];
+                        ncode = ncode == -1 || ncode == code ? code : -2;
+                        double nv[3];
+                        vw_normal_decode(code, nv);
+                        for (int a = 0; a < 3; a++)
+                            nacc[a] += wt * al * nv[a];
+                    }
                 }
                 if (acc[3] <= 0)
                     continue;
@@ -178,6 +192,15 @@ int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified
                 if (expo != 1)
                     a = 1 - pow(1 - a, expo);
                 o[ch] = (uint8_t)lrint(255 * a);
+                /* one code kept as it is (on the octahedron's folds a
+                 * direction has several codes), else the sum renormalized by
+                 * the encoder; opposite normals that cancel leave no
+                 * gradient (code 0) */
+                if (on && o[ch] && ncode >= 0)
+                    *on = (uint16_t)ncode;
+                else if (on && o[ch] &&
+                         nacc[0] * nacc[0] + nacc[1] * nacc[1] + nacc[2] * nacc[2] > 1e-12)
+                    *on = vw_normal_encode(nacc);
             }
     }
     return VW_OK;

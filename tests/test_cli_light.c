@@ -184,11 +184,6 @@ static void test_camera_mode(void **state)
                             b), 2);
     assert_non_null(strstr(err, "need --lighting camera"));
     free(err);
-    /* merging builds a baked volume: refused, not silently unshaded */
-    assert_int_equal(tu_run(NULL, &err, "render '%s' --lighting camera --overlay '%s' --size 16 "
-                            "-o '%s'", vol, vol, b), 2);
-    assert_non_null(strstr(err, "cannot be given with --lighting camera"));
-    free(err);
 }
 
 int main(void)

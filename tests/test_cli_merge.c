@@ -209,6 +209,90 @@ static void test_errors(void **state)
     assert_false(access(T("x.png"), F_OK) == 0);
 }
 
+/* The whole image's mean level (any channel count). */
+static double mean_level(const char *png)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *img = NULL;
+    assert_int_equal(vw_png_read(ctx, &img, png), VW_OK);
+    double s = 0;
+    const uint8_t *p = img->data;
+    size_t n = (size_t)img->width * (size_t)img->height * (size_t)img->channels;
+    for (size_t i = 0; i < n; i++)
+        s += p[i];
+    vw_image_free(img);
+    tu_ctx_done(ctx);
+    return s / (double)n;
+}
+
+/* Brightness variation over the frames rot_<tag>_0.. 7 of a turn. */
+static double turn_variation(const char *tag)
+{
+    double lo = 1e30, hi = 0;
+    for (int k = 0; k < 8; k++) {
+        char name[64];
+        snprintf(name, sizeof name, "rot_%s_%d.png", tag, k);
+        double m = mean_level(T(name));
+        lo = m < lo ? m : lo;
+        hi = m > hi ? m : hi;
+    }
+    return (hi - lo) / hi;
+}
+
+/* --lighting camera with merged volumes: an atom (a ball on an empty
+ * volume) and an overlay keep their normals, so a turn keeps their lit
+ * side toward the viewer (baked: it turns away); a mesh in camera mode
+ * renders as its prep cache does, and rotate's frame 0 is the render. */
+static void test_camera_lighting(void **state)
+{
+    (void)state;
+    static uint8_t zero[32 * 32 * 32];
+    char hdr[] = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 32 32 32\nencoding: raw\n\n";
+    unsigned char buf[sizeof hdr - 1 + sizeof zero];
+    memcpy(buf, hdr, sizeof hdr - 1);
+    memcpy(buf + sizeof hdr - 1, zero, sizeof zero);
+    tu_write(T("empty.nrrd"), buf, sizeof buf);
+    static const char pdb[] =
+        "ATOM      1  O   HOH A   1      15.500  15.500  15.500  1.00  0.00           O\n";
+    tu_write(T("one.pdb"), pdb, sizeof pdb - 1);
+    double v[2];
+    for (int m = 0; m < 2; m++) {
+        RUN_OK("rotate '%s' --atoms '%s' --atom-radius 9 --elevation 20 --size 64 --frames 8 "
+               "--lighting %s -o '%s'", T("empty.nrrd"), T("one.pdb"), m ? "camera" : "baked",
+               T(m ? "rot_ac_%d.png" : "rot_ab_%d.png"));
+        v[m] = turn_variation(m ? "ac" : "ab");
+    }
+    print_message("atom turn: brightness varies %.3f baked, %.3f camera\n", v[0], v[1]);
+    assert_true(v[1] < 0.10);
+    assert_true(v[0] > 2 * v[1] && v[0] > 0.10);
+    /* an overlay, resampled (half the spacing, off the grid's voxels) */
+    const char *ov = "--overlay-window 0,1 --overlay-iso 0.5w:1:1:red --overlay-spacing "
+                     "0.8,0.8,0.8 --overlay-origin 3.1,3.1,3.1 --elevation 20 --size 64";
+    RUN_OK("rotate '%s' --overlay '%s' %s --frames 8 --lighting camera -o '%s'",
+           T("empty.nrrd"), other, ov, T("rot_oc_%d.png"));
+    double vo = turn_variation("oc");
+    print_message("overlay turn (camera): brightness varies %.3f\n", vo);
+    assert_true(vo < 0.10);
+    assert_true(red_pixels(T("rot_oc_0.png")) > 200);
+    RUN_OK("render '%s' --overlay '%s' %s --lighting camera -o '%s'", T("empty.nrrd"), other,
+           ov, T("oc.png"));
+    RUN_OK("compare '%s' '%s' --max-rmse 0", T("oc.png"), T("rot_oc_0.png"));
+    /* a mesh: prep's camera cache (with the normals) renders as the volume */
+    const char *opts = "--mesh-color red --elevation 10 --azimuth 30 --size 96";
+    RUN_OK("render '%s' --mesh '%s' %s --lighting camera -o '%s'", phantom, stl, opts,
+           T("mc.png"));
+    RUN_OK("prep '%s' --mesh '%s' --mesh-color red --lighting camera -o '%s'", phantom, stl,
+           T("mc.vwc"));
+    RUN_OK("render '%s' --elevation 10 --azimuth 30 --size 96 -o '%s'", T("mc.vwc"),
+           T("mc_cache.png"));
+    RUN_OK("compare '%s' '%s' --max-rmse 0", T("mc.png"), T("mc_cache.png"));
+    assert_true(red_pixels(T("mc.png")) > 100);
+    char *out;
+    assert_int_equal(tu_run(&out, NULL, "info '%s'", T("mc.vwc")), 0);
+    assert_non_null(strstr(out, "lighting=camera"));
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -217,6 +301,7 @@ int main(void)
         cmocka_unit_test(test_atoms_with_crop),
         cmocka_unit_test(test_label_over_ct),
         cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_camera_lighting),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -645,6 +645,204 @@ static void test_lighting_checks(void **state)
     tu_ctx_done(ctx);
 }
 
+/* ---- merged volumes in the camera mode ---- */
+
+/* unclipped, or without its specular term: a merged volume interpolates
+ * the camera mode's normals, the baked mode's shaded colors, which
+ * flattens the highlight's peak (Phong against Gouraud shading); the
+ * diffuse term of a smooth surface interpolates alike either way. */
+static void merged_shading(vw_shading *s, int specular)
+{
+    unclipped(s);
+    if (!specular)
+        for (int c = 0; c < 3; c++) {
+            s->diffuse[c] += s->specular[c];
+            s->specular[c] = 0;
+        }
+}
+
+/* The sphere of sphere_cv (48^3, spacing 1) placed on a grid half a voxel
+ * off its own, so that every voxel is interpolated from eight: what an
+ * --overlay goes through. */
+static vw_classified *resampled_sphere(vw_ctx *ctx, int lighting, int specular)
+{
+    vw_volume *vol = NULL;
+    vw_classified *src = NULL, *out = NULL;
+    vw_params p;
+    assert_int_equal(vw_phantom(ctx, &vol, "sphere", 48), VW_OK);
+    sphere_params(&p, 1, lighting);
+    merged_shading(&p.shading, specular);
+    assert_int_equal(vw_classify_volume(ctx, &src, vol, &p), VW_OK);
+    vw_volume_free(vol);
+    const double org[3] = { 0, 0, 0 };
+    vw_grid g = { { 47, 47, 47 }, { 0.5, 0.5, 0.5 }, { 1, 1, 1 } };
+    assert_int_equal(vw_classified_resample(ctx, &out, src, org, &g), VW_OK);
+    assert_true(!out->normal == !src->normal);
+    vw_classified_free(src);
+    return out;
+}
+
+/* A white atom of radius 0.6 x 23.5 at the center of a 47^3 grid
+ * (sphere_cv's sphere, scan converted), classified as merge_opts.c does,
+ * merged into an empty volume of the same mode. */
+static vw_classified *atom_sphere(vw_ctx *ctx, int lighting, int specular)
+{
+    static const char pdb[] =
+        "ATOM      1  H   HOH A   1      23.000  23.000  23.000  1.00  0.00           H\n";
+    vw_molecule *mol = NULL;
+    assert_int_equal(vw_molecule_parse(ctx, &mol, "atom.pdb", pdb, sizeof pdb - 1), VW_OK);
+    vw_grid g = { { 47, 47, 47 }, { 0, 0, 0 }, { 1, 1, 1 } };
+    vw_ballstick bs = { 0.6 * 23.5, 0 };
+    vw_geometry geo;
+    assert_int_equal(vw_scan_molecule(ctx, &geo, &g, mol, &bs), VW_OK);
+    vw_molecule_free(mol);
+    vw_params q;
+    sphere_params(&q, 3, lighting);
+    merged_shading(&q.shading, specular);
+    q.transfer.iso[0].r = 1.0;
+    vw_classified *gc = NULL, *cv = NULL;
+    assert_int_equal(vw_geometry_classify(ctx, &gc, &geo, &q), VW_OK);
+    vw_geometry_free(ctx, &geo);
+    assert_true(!gc->normal == (lighting == VW_LIGHTING_BAKED));
+    assert_int_equal(vw_classified_new(ctx, &cv, g.dim, g.spacing, 1), VW_OK);
+    if (lighting == VW_LIGHTING_CAMERA)
+        assert_int_equal(vw_classified_add_normals(cv), VW_OK);
+    assert_int_equal(vw_classified_merge(ctx, &cv, gc), VW_OK);
+    vw_classified_free(gc);
+    return cv;
+}
+
+/* Resampled normals: the same grid keeps every code, normals averaged
+ * between two voxels point between them, a transparent corner adds
+ * nothing. */
+static void test_resample_normals(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_classified *src = sphere_cv(ctx, 24, 1, VW_LIGHTING_CAMERA, NULL), *out = NULL;
+    const double org[3] = { 0, 0, 0 };
+    vw_grid same = { { 24, 24, 24 }, { 0, 0, 0 }, { 1, 1, 1 } };
+    assert_int_equal(vw_classified_resample(ctx, &out, src, org, &same), VW_OK);
+    assert_memory_equal(out->data, src->data, 24 * 24 * 24 * 2);
+    assert_memory_equal(out->normal, src->normal, 24 * 24 * 24 * sizeof *src->normal);
+    vw_classified_free(out);
+    vw_classified_free(src);
+    const size_t dim[3] = { 4, 1, 1 };
+    const double sp[3] = { 1, 1, 1 };
+    assert_int_equal(vw_classified_new(ctx, &src, dim, sp, 1), VW_OK);
+    assert_int_equal(vw_classified_add_normals(src), VW_OK);
+    const double x[3] = { 1, 0, 0 }, y[3] = { 0, 1, 0 }, mx[3] = { -1, 0, 0 };
+    const uint8_t vox[] = { 200, 255, 200, 255, 200, 0, 200, 255 };
+    memcpy(src->data, vox, sizeof vox);
+    src->normal[0] = vw_normal_encode(x);
+    src->normal[1] = vw_normal_encode(y);
+    src->normal[2] = vw_normal_encode(y); /* transparent: not used */
+    src->normal[3] = vw_normal_encode(mx);
+    /* at 0.5, 1.5 and 2.5 (x axis, spacing 1) */
+    vw_grid mid = { { 3, 1, 1 }, { 0.5, 0, 0 }, { 1, 1, 1 } };
+    assert_int_equal(vw_classified_resample(ctx, &out, src, org, &mid), VW_OK);
+    double n[3], xy[3] = { M_SQRT1_2, M_SQRT1_2, 0 };
+    vw_normal_decode(out->normal[0], n);
+    assert_true(angle_deg(n, xy) < 1);
+    vw_normal_decode(out->normal[1], n); /* only voxel 1 is opaque */
+    assert_true(angle_deg(n, y) < 1);
+    assert_int_equal(out->normal[2], vw_normal_encode(mx));
+    vw_classified_free(out);
+    vw_classified_free(src);
+    tu_ctx_done(ctx);
+}
+
+/* As rim_only, with a tolerance: interpolating unit normals (and shading
+ * them) and interpolating shaded bytes differ by a few levels on a curved
+ * surface, even without a highlight. */
+static void inside_rim_within(const vw_image *a, const vw_image *b, int tol)
+{
+    int worst = 0;
+    for (int y = 0; y < a->height; y++)
+        for (int x = 0; x < a->width * a->channels; x++) {
+            int pa = ((const uint8_t *)a->data)[(size_t)y * a->stride + (size_t)x];
+            int pb = ((const uint8_t *)b->data)[(size_t)y * b->stride + (size_t)x];
+            if (hypot(x / a->channels - 63.5, y - 63.5) <= 19 && abs(pa - pb) > worst)
+                worst = abs(pa - pb);
+        }
+    print_message("  inside the rim: at most %d levels apart\n", worst);
+    assert_true(worst <= tol);
+}
+
+/* Brightness variation over a turn (12 views, elevation 20) of cv. */
+static double turn_variation(vw_ctx *ctx, const vw_classified *cv)
+{
+    vw_rle *rle = NULL;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    double lo = 1e9, hi = 0;
+    for (int az = 0; az < 360; az += 30) {
+        vw_view v = view_at(96, az, 20);
+        vw_image *a = sw_render(ctx, rle, cv->channels, &v, &o);
+        double m = mean_of(a, 0);
+        lo = fmin(lo, m);
+        hi = fmax(hi, m);
+        vw_image_free(a);
+    }
+    vw_rle_free(rle);
+    return (hi - lo) / hi;
+}
+
+/* Merged volumes (a resampled overlay, a scan-converted atom) in the
+ * camera mode keep their normals: the lit side follows the camera over a
+ * turn (as test_turntable_brightness), and a light fixed to the volume
+ * reproduces the baked merge (as test_volume_light_is_baked: 40 dB; inside
+ * the rim within a few levels, without the specular term, see
+ * merged_shading and inside_rim_within). */
+static void test_merged_camera(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    for (int t = 0; t < 4; t++) {
+        int atom = t & 1, spec = !(t & 2);
+        const char *what = atom ? "atom" : "resampled";
+        vw_classified *cam = atom ? atom_sphere(ctx, VW_LIGHTING_CAMERA, spec)
+                                  : resampled_sphere(ctx, VW_LIGHTING_CAMERA, spec);
+        vw_classified *bak = atom ? atom_sphere(ctx, VW_LIGHTING_BAKED, spec)
+                                  : resampled_sphere(ctx, VW_LIGHTING_BAKED, spec);
+        assert_non_null(cam->normal);
+        assert_null(bak->normal);
+        if (spec) {
+            double vc = turn_variation(ctx, cam), vb = turn_variation(ctx, bak);
+            print_message("%s: turntable variation camera %.3f, baked %.3f\n", what, vc, vb);
+            assert_true(vc < 0.10);
+            assert_true(vb > 2 * vc && vb > 0.10);
+        }
+        vw_params p;
+        sphere_params(&p, cam->channels, VW_LIGHTING_BAKED);
+        merged_shading(&p.shading, spec);
+        vw_render_opts o, ob;
+        baked_equivalent(&o, &p.shading);
+        vw_render_opts_init(&ob);
+        vw_view v = view_at(128, 0, 0);
+        vw_rle *rc = NULL, *rb = NULL;
+        assert_int_equal(vw_rle_build(ctx, &rc, cam, 0.0), VW_OK);
+        assert_int_equal(vw_rle_build(ctx, &rb, bak, 0.0), VW_OK);
+        vw_image *a = sw_render(ctx, rc, cam->channels, &v, &o);
+        vw_image *b = sw_render(ctx, rb, bak->channels, &v, &ob);
+        vw_image_diff d;
+        assert_int_equal(vw_image_compare(ctx, &d, a, b, 2), VW_OK);
+        print_message("%s%s: volume light vs baked: %.1f dB, max %g, %zu pixels > 2\n", what,
+                      spec ? "" : " (diffuse)", d.psnr, d.max_abs, d.differing);
+        assert_true(d.psnr > 40);
+        if (!spec)
+            inside_rim_within(a, b, 6);
+        vw_image_free(a);
+        vw_image_free(b);
+        vw_rle_free(rc);
+        vw_rle_free(rb);
+        vw_classified_free(cam);
+        vw_classified_free(bak);
+    }
+    tu_ctx_done(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -661,6 +859,8 @@ int main(void)
         cmocka_unit_test(test_quantized_normals_psnr),
         cmocka_unit_test(test_cache_round_trip),
         cmocka_unit_test(test_lighting_checks),
+        cmocka_unit_test(test_resample_normals),
+        cmocka_unit_test(test_merged_camera),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -59,8 +59,8 @@ static void test_merge_gray_rgb_and_dims(void **state)
 
 /* Camera-lighting volumes (with normal planes) merge with each other, the
  * normal following the more opaque contribution; a gray one turned RGB
- * keeps its normals; a baked and a camera volume do not merge, and a
- * camera volume is not resampled (normal codes do not interpolate). */
+ * keeps its normals; a baked and a camera volume do not merge; a camera
+ * volume resampled keeps a normal plane (test_light.c checks its values). */
 static void test_merge_normals(void **state)
 {
     (void)state;
@@ -87,10 +87,11 @@ static void test_merge_normals(void **state)
     vw_grid grid = { .dim = { 3, 1, 1 }, .spacing = { 1, 1, 1 } };
     vw_classified *r = NULL;
     const double o[3] = { 0, 0, 0 };
-    assert_int_equal(vw_classified_resample(ctx, &r, d, o, &grid), VW_ERR_ARG);
-    assert_non_null(strstr(vw_ctx_error(ctx), "normals"));
-    assert_null(r);
-    vw_ctx_clear_error(ctx);
+    /* resampled on its own grid: the same normal codes */
+    assert_int_equal(vw_classified_resample(ctx, &r, d, o, &grid), VW_OK);
+    assert_non_null(r->normal);
+    assert_memory_equal(r->normal, d->normal, 3 * sizeof *d->normal);
+    vw_classified_free(r);
     vw_classified_free(d);
     vw_classified_free(s);
     tu_ctx_done(ctx);

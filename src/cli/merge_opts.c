@@ -65,18 +65,27 @@ static int merge_error(cli_merge *m, const char *fmt, const char *name, const ch
     return 0;
 }
 
+/* Overlay k's pipeline option `pname` set to value: the handler's status,
+ * or -1 when the overlay has no such option. */
+static int overlay_set(cli_merge *m, int k, const char *pname, const char *value)
+{
+    cli_group g[8];
+    int n = cli_pipeline_groups(m->opl[k], g, 8);
+    for (int i = 0; i < n; i++)
+        for (const cli_opt *o = g[i].opts; o->name; o++)
+            if (strcmp(o->name, pname) == 0)
+                return g[i].handle(g[i].state, pname, value);
+    return -1;
+}
+
 /* An --overlay-* option: the last overlay's pipeline option `pname`. */
 static int overlay_option(cli_merge *m, const char *name, const char *pname, const char *value)
 {
     if (!m->noverlay)
         return merge_error(m, "--%s '%s': give --overlay FILE first", name, value);
-    cli_group g[8];
-    int n = cli_pipeline_groups(m->opl[m->noverlay - 1], g, 8);
-    for (int k = 0; k < n; k++)
-        for (const cli_opt *o = g[k].opts; o->name; o++)
-            if (strcmp(o->name, pname) == 0)
-                return g[k].handle(g[k].state, pname, value);
-    return merge_error(m, "--%s '%s': not an option of the overlay", name, value);
+    int st = overlay_set(m, m->noverlay - 1, pname, value);
+    return st < 0 ? merge_error(m, "--%s '%s': not an option of the overlay", name, value)
+                   : st;
 }
 
 static int positive(const char *s, double *v, int zero_ok)
@@ -226,10 +235,18 @@ int cli_merge_apply(const char *cmd, cli_merge *m, vw_ctx *ctx, const vw_params 
     for (int k = 0; k < m->noverlay; k++) {
         vw_classified *oc = NULL, *rc = NULL;
         double origin[3];
+        int rc_;
         cli_pipeline_set_up(m->opl[k], up_axis, up_sign);
+        /* an overlay is classified in the main volume's lighting mode (in
+         * the camera mode: with normals, lit per view as the main volume
+         * is); its own lights are never used, the main volume's table
+         * shades both */
+        if (par->lighting == VW_LIGHTING_CAMERA &&
+            (rc_ = overlay_set(m, k, "lighting", "camera")))
+            return rc_ < 0 ? CLI_FAIL : rc_;
         if (!m->cmd) /* not known while parsing (rotate): now */
             snprintf(m->ocmd[k], sizeof m->ocmd[0], "%s: --overlay %d", cmd, k + 1);
-        int rc_ = cli_pipeline_load_placed(m->ocmd[k], m->opl[k], ctx, m->overlay[k], &oc,
+        rc_ = cli_pipeline_load_placed(m->ocmd[k], m->opl[k], ctx, m->overlay[k], &oc,
                                            origin);
         if (rc_)
             return rc_;

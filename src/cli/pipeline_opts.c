@@ -956,13 +956,6 @@ static int load(const char *cmd, cli_pipeline *p, vw_ctx *ctx, const char *path,
         vw_volume_free(vol);
         return rc;
     }
-    if (merging && par.lighting == VW_LIGHTING_CAMERA) {
-        /* the merge builds its volume without the camera mode's normals:
-         * the result would be unshaded, not lit per view */
-        vw_volume_free(vol);
-        return cli_usage_error(cmd, "--overlay, --atoms and --mesh make a baked volume: "
-                               "they cannot be given with --lighting camera");
-    }
     double t1 = cli_now();
     t->load = t1 - t0;
     /* One fused pass (window, gradient, shading, classification, and
