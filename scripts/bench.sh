@@ -26,7 +26,10 @@
 #                               gray and RGB, 1 and 2 threads (the two modes
 #                               of a row one after the other), precompute,
 #                               encoding bytes per voxel, the shading table's
-#                               build per frame; a few minutes
+#                               build per frame, and VolPack re-shading every
+#                               frame (vpShadeTable + render, the camera
+#                               mode's peer) right after each row's two
+#                               modes: camera / VolPack per row; a few minutes
 #   scripts/bench.sh --modes [REPS]  MIP: voxwarp shear-warp, voxwarp ray
 #                               caster and VTK's MIP in one run, PSNR per
 #                               mode, the encoding's precision

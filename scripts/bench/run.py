@@ -349,12 +349,20 @@ def lighting_run(a):
     for rep in range(a.reps):
         for vol in vols:
             for color in COLORS:
-                for mode in ("baked", "camera"):
-                    cmd = [os.path.join(a.bin, "voxwarp_driver")] + inputs[vol] + \
+                for mode in ("baked", "camera", "volpack"):
+                    args = inputs[vol] + \
                         ["--ramp", VOLUMES[vol]["ramp"], "--gradient-ramp",
                          VOLUMES[vol]["gramp"], "--up", str(VOLUMES[vol]["up"])] + COMMON + \
                         ["--color", color, "--early-termination", str(et), "--min-opacity",
-                         str(mo), "--threads", "1,2", "--no-breakdown", "--lighting", mode]
+                         str(mo)]
+                    if mode == "volpack":
+                        # VolPack re-shading every frame (vpShadeTable, then the
+                        # render): the peer of the camera mode, in the same run
+                        cmd = [os.path.join(a.bin, "volpack_driver")] + args + \
+                            ["--shade-per-frame"]
+                    else:
+                        cmd = [os.path.join(a.bin, "voxwarp_driver")] + args + \
+                            ["--threads", "1,2", "--no-breakdown", "--lighting", mode]
                     rec = run(cmd, log)
                     if "failed" in rec:
                         continue
@@ -440,7 +448,55 @@ def lighting_run(a):
                 "%.1f%%" % (100 * t1 / f1) if t1 and f1 else "n/a",
                 "%.3f" % t2 if t2 else "n/a",
                 "%.1f%%" % (100 * t2 / f2) if t2 and f2 else "n/a"))
+    L.append("")
+    L += lighting_volpack_table(vols, med, a.reps, m, time.time() - started)
     return split_sections(L)
+
+
+def lighting_volpack_table(vols, med, reps, m, elapsed):
+    """The camera mode against VolPack re-shading per frame, rows of the
+    lighting run (the same records, measured in the same run)."""
+    L = ["## Camera lighting against VolPack re-shading per frame", ""]
+    L.append("Measured by `scripts/bench.sh --lighting` (%d repetitions, %.0f s) at commit %s. "
+             % (reps, elapsed, m["commit"]) + machine_line(m) + load_note(m["load"]))
+    L.append("")
+    L.append("The same run as the camera / baked table: for each row VolPack ran right after "
+             "voxwarp's two modes, calling vpShadeTable (its table over the 13-bit normal "
+             "codes for this view's lights) before every vpRenderClassifiedVolume, timed "
+             "with the frame: the same per-frame work as voxwarp's camera mode (one table "
+             "per view, one lookup per voxel). VolPack has one thread. Per-frame ms, median "
+             "over 36 views x %d repetitions; `cam/VP` = voxwarp camera / VolPack (below 1: "
+             "voxwarp is faster), by wall clock and, for one thread, by process CPU time."
+             % reps)
+    L.append("")
+    L.append("| volume | color | size | VolPack | camera 1t | cam/VP 1t | cam/VP cpu | "
+             "camera 2t | cam/VP 2t |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    r1, rc, r2 = [], [], []
+    for vol in vols:
+        for color in COLORS:
+            for size in SIZES:
+                k1, k2 = "%d/1" % size, "%d/2" % size
+                vp, vpc = med(vol, color, "volpack", k1), med(vol, color, "volpack", k1, "cpu")
+                c1, c2 = med(vol, color, "camera", k1), med(vol, color, "camera", k2)
+                cc = med(vol, color, "camera", k1, "cpu")
+                for lst, x, y in ((r1, c1, vp), (rc, cc, vpc), (r2, c2, vp)):
+                    if x and y:
+                        lst.append(x / y)
+                L.append("| %s | %s | %d | %s | %s | %s | %s | %s | %s |" % (
+                    vol, color, size, "%.2f" % vp if vp else "n/a",
+                    "%.2f" % c1 if c1 else "n/a", ratio(c1, vp), ratio(cc, vpc),
+                    "%.2f" % c2 if c2 else "n/a", ratio(c2, vp)))
+    if r1:
+        L.append("")
+        L.append("Camera / VolPack over the rows: one thread median %.2fx (%.2f-%.2fx) by wall "
+                 "clock, %s by CPU time; two threads median %.2fx (%.2f-%.2fx)."
+                 % (statistics.median(r1), min(r1), max(r1),
+                    "median %.2fx (%.2f-%.2fx)" % (statistics.median(rc), min(rc), max(rc))
+                    if rc else "n/a",
+                    statistics.median(r2) if r2 else 0, min(r2) if r2 else 0,
+                    max(r2) if r2 else 0))
+    return L
 
 
 # --- the end-to-end rotate job ---------------------------------------------

@@ -8,7 +8,10 @@
  *
  * Precompute = vpVolumeNormals (central-difference gradient -> 13-bit
  * normal index + 8-bit magnitude) + vpClassifyVolume (three run-length
- * encodings) + vpShadeTable.  Per frame: vpRenderClassifiedVolume only.
+ * encodings) + vpShadeTable.  Per frame: vpRenderClassifiedVolume only;
+ * with --shade-per-frame also vpShadeTable before it, timed with the
+ * frame: what VolPack does for lights that move with the camera (the peer
+ * of voxwarp's --lighting camera, which builds its table every frame).
  *
  *   cc -O2 -o volpack_driver volpack_driver.c bench_common.c -lvolpack -lpng -lm
  *   volpack_driver --input brain.u8 --dim 128,128,84 --ramp 0:0,24:1 \
@@ -180,6 +183,15 @@ static void set_view(vpContext *vpc, const bench_args *a, const vp_frame *f,
 int main(int argc, char **argv)
 {
     bench_args a;
+    /* this driver's own flag, taken out before the common options */
+    int shade_per_frame = 0, n = 0;
+    for (int i = 0; i < argc; i++) {
+        if (i > 0 && !strcmp(argv[i], "--shade-per-frame"))
+            shade_per_frame = 1;
+        else
+            argv[n++] = argv[i];
+    }
+    argc = n;
     bench_parse(&a, argc, argv, NAME);
     uint8_t *data = bench_load(&a, NAME);
     int nx = (int)a.dim[0], ny = (int)a.dim[1], nz = (int)a.dim[2];
@@ -264,7 +276,7 @@ int main(int argc, char **argv)
     vpGeti(vpc, VP_VIEW_X_SIZE, &xs);
     vpGeti(vpc, VP_VIEW_Y_SIZE, &ys);
     vpGeti(vpc, VP_VIEW_Z_SIZE, &zs);
-    printf("program volpack\n");
+    printf("program volpack%s\n", shade_per_frame ? " shade-per-frame" : "");
     printf("voxels %zu %zu\n", kept, count);
     printf("precompute_ms %.3f normals_ms %.3f classify_ms %.3f shade_ms %.3f\n", t3 - t0,
            t1 - t0, t2 - t1, t3 - t2);
@@ -290,6 +302,8 @@ int main(int argc, char **argv)
         for (int v = 0; v < a.views; v++) {
             set_view(vpc, &a, &frame, M0, bench_azimuth(&a, v), size);
             double c0 = bench_cpu_ms(), f0 = bench_now_ms();
+            if (shade_per_frame)
+                check(vpc, vpShadeTable(vpc), "vpShadeTable");
             check(vpc, vpRenderClassifiedVolume(vpc), "vpRenderClassifiedVolume");
             double f1 = bench_now_ms(), c1 = bench_cpu_ms();
             printf("frame %d 1 %d %.3f %.3f\n", size, v, f1 - f0, c1 - c0);
