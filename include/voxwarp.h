@@ -158,6 +158,21 @@ void vw_ctx_share_memory(vw_ctx *ctx, vw_ctx *owner);
 /* Bytes currently allocated through the context, and the peak so far. */
 size_t vw_ctx_memory_in_use(const vw_ctx *ctx);
 size_t vw_ctx_memory_peak(const vw_ctx *ctx);
+
+/* Output files (vw_png_write, vw_image_write, vw_cache_write, ...) are
+ * written under a temporary name in their folder and renamed into place
+ * only when complete, so an interrupted or failed write never leaves a
+ * partial file.  By default each file is also fsynced before its rename
+ * (on disk when the call returns).  on = 0 drops that per-file fsync for
+ * this context (the rename still happens only after the complete write, so
+ * an interruption never leaves a partial file; a power failure may lose
+ * the latest files' data, as for most image tools): for a sequence of many
+ * files, whose folder vw_sync_dir then syncs once. */
+void vw_ctx_set_file_sync(vw_ctx *ctx, int on);
+/* Fsyncs the folder `path` (or the folder of the file `path`): its entries,
+ * i.e. the renames of the files written there.  VW_ERR_IO naming path on
+ * failure. */
+int vw_sync_dir(vw_ctx *ctx, const char *path);
 /* Number of successful allocations (malloc + realloc) made so far. */
 size_t vw_ctx_alloc_count(const vw_ctx *ctx);
 

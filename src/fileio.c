@@ -230,7 +230,8 @@ int vw__out_commit(vw_ctx *ctx, vw_outfile *out)
         if (fflush(out->fp) != 0 || ferror(out->fp))
             e = errno ? errno : EIO;
         if (out->fp != out->direct) {
-            if (!e && fsync(fileno(out->fp)) != 0 && errno != EINVAL && errno != EROFS)
+            if (!e && !ctx->no_file_sync && fsync(fileno(out->fp)) != 0 && errno != EINVAL &&
+                errno != EROFS)
                 e = errno;
             if (fclose(out->fp) != 0 && !e)
                 e = errno ? errno : EIO;
@@ -451,4 +452,35 @@ void vw__in_close(vw_ctx *ctx, vw_infile *f)
     vw__uncharge(ctx, f->charged);
     memset(f, 0, sizeof *f);
     f->fd = -1;
+}
+
+void vw_ctx_set_file_sync(vw_ctx *ctx, int on) { ctx->no_file_sync = !on; }
+
+int vw_sync_dir(vw_ctx *ctx, const char *path)
+{
+    struct stat st;
+    char *dir = NULL;
+    if (stat(path, &st) != 0 || !S_ISDIR(st.st_mode)) { /* a file (or a name): its folder */
+        const char *slash = strrchr(path, '/');
+        size_t n = slash ? (size_t)(slash - path) + (slash == path) : 1;
+        if (!(dir = vw__malloc(ctx, n + 1)))
+            return ctx->status;
+        memcpy(dir, slash ? path : ".", n);
+        dir[n] = 0;
+    }
+    /* The folder's entries (the renames) only.  A syncfs of the whole file
+     * system, measured after a 120-frame rotate on a disk shared with
+     * other work, waited 1 s (everyone's dirty pages): as long as the
+     * per-frame fsyncs it would replace, and all of it at the end.  The
+     * files' data follows with the kernel's writeback. */
+    int fd = open(dir ? dir : path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    int e = fd < 0 ? errno : 0;
+    if (!e && fsync(fd) != 0 && errno != EINVAL && errno != EROFS)
+        e = errno;
+    if (fd >= 0)
+        close(fd);
+    vw__free(ctx, dir);
+    if (e)
+        return vw__err(ctx, VW_ERR_IO, "syncing %s: %s", path, strerror(e));
+    return VW_OK;
 }

@@ -32,6 +32,7 @@ struct vw_ctx {
      * atomic is both async-signal-safe and free of data races */
     atomic_int interrupted;
     vw_pool *pool;
+    int no_file_sync; /* vw_ctx_set_file_sync(ctx, 0): no fsync per output file */
 };
 
 /* ---- core.c ---- */

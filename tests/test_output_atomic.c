@@ -15,7 +15,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-enum { W_PNG, W_NRRD, W_CACHE };
+enum { W_PNG, W_NRRD, W_CACHE, W_PNG_NOSYNC };
+
+/* fsync counted (this definition takes the C library's place for the
+ * library linked into this program); it only has to report success */
+static int fsyncs;
+int fsync(int fd)
+{
+    (void)fd;
+    fsyncs++;
+    return 0;
+}
 
 /* Pseudo-random bytes compress badly, so the output exceeds the limit. */
 static void noise(uint8_t *p, size_t n)
@@ -31,7 +41,9 @@ static int write_one(int which, const char *path)
 {
     vw_ctx *ctx = vw_ctx_new(NULL);
     int st = VW_ERR_ARG;
-    if (which == W_PNG) {
+    if (which == W_PNG_NOSYNC)
+        vw_ctx_set_file_sync(ctx, 0);
+    if (which == W_PNG || which == W_PNG_NOSYNC) {
         vw_image *img;
         if (vw_image_new(ctx, &img, 256, 256, 3, 8) != VW_OK)
             return VW_ERR_NOMEM;
@@ -120,6 +132,43 @@ static void check_writer(int which, const char *name)
 static void test_png_full_disk(void **s) { (void)s; check_writer(W_PNG, "png"); }
 static void test_nrrd_full_disk(void **s) { (void)s; check_writer(W_NRRD, "nrrd"); }
 static void test_cache_full_disk(void **s) { (void)s; check_writer(W_CACHE, "cache"); }
+
+/* Without the fsync per file the write is as atomic: temporary name, and
+ * the rename only after the complete write. */
+static void test_png_full_disk_nosync(void **s) { (void)s; check_writer(W_PNG_NOSYNC, "png-ns"); }
+
+/* A file is fsynced before its rename unless the context says not to;
+ * vw_sync_dir then syncs the folder (of a file, or the folder itself). */
+static void test_file_sync(void **s)
+{
+    (void)s;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_image *img;
+    char path[600];
+    snprintf(path, sizeof path, "%s", tu_tmp("sync.png"));
+    assert_int_equal(vw_image_new(ctx, &img, 8, 8, 1, 8), VW_OK);
+    fsyncs = 0;
+    assert_int_equal(vw_png_write(ctx, path, img, 1), VW_OK);
+    assert_int_equal(fsyncs, 1);
+    vw_ctx_set_file_sync(ctx, 0);
+    assert_int_equal(vw_png_write(ctx, path, img, 1), VW_OK);
+    assert_int_equal(fsyncs, 1);
+    vw_image *back = NULL;
+    assert_int_equal(vw_png_read(ctx, &back, path), VW_OK);
+    assert_int_equal(back->width, 8);
+    vw_image_free(back);
+    assert_int_equal(vw_sync_dir(ctx, path), VW_OK);
+    assert_int_equal(fsyncs, 2);
+    assert_int_equal(vw_sync_dir(ctx, tu_tmpdir()), VW_OK);
+    assert_int_equal(vw_sync_dir(ctx, "relative-name.png"), VW_OK); /* "." */
+    vw_ctx_set_file_sync(ctx, 1);
+    assert_int_equal(vw_png_write(ctx, path, img, 1), VW_OK);
+    assert_int_equal(fsyncs, 5);
+    assert_int_equal(vw_sync_dir(ctx, "/nonexistent-folder/x.png"), VW_ERR_IO);
+    assert_non_null(strstr(vw_ctx_error(ctx), "/nonexistent-folder/x.png"));
+    vw_image_free(img);
+    vw_ctx_free(ctx);
+}
 
 static void test_unwritable_folder(void **s)
 {
@@ -259,6 +308,8 @@ int main(void)
         cmocka_unit_test(test_nrrd_full_disk),
         cmocka_unit_test(test_cache_full_disk),
         cmocka_unit_test(test_unwritable_folder),
+        cmocka_unit_test(test_png_full_disk_nosync),
+        cmocka_unit_test(test_file_sync),
         cmocka_unit_test(test_png_fifo),
         cmocka_unit_test(test_nrrd_fifo),
         cmocka_unit_test(test_cache_fifo),

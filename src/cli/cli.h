@@ -392,6 +392,10 @@ typedef struct cli_schedule {
     int (*stop)(void *user);                       /* may be NULL */
 } cli_schedule;
 int cli_schedule_run(const cli_schedule *s);
+/* After the frame files of a sequence were written without a fsync each
+ * (vw_ctx_set_file_sync(ctx, 0)): one fsync of frame `first`'s folder
+ * (vw_sync_dir).  CLI_OK, or CLI_FAIL after a message. */
+int cli_frames_sync(const char *cmd, vw_ctx *ctx, const char *pattern, long first);
 
 /* ---- stream.c: raw and YUV4MPEG2 frame streams (rotate -o -) ---- */
 enum { CLI_STREAM_RAW = 1, CLI_STREAM_Y4M = 2 };

@@ -254,3 +254,11 @@ int cli_schedule_run(const cli_schedule *s)
 #endif
     return st.status;
 }
+
+int cli_frames_sync(const char *cmd, vw_ctx *ctx, const char *pattern, long first)
+{
+    char name[4096];
+    if (cli_frame_name(name, sizeof name, pattern, first))
+        return cli_fail(cmd, "frame %ld: file name too long", first);
+    return vw_sync_dir(ctx, name) ? cli_lib_error(cmd, ctx) : CLI_OK;
+}

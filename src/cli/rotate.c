@@ -327,6 +327,9 @@ static int workers_new(rotate_run *r, int threads_per_job)
         /* --max-memory is the process's: every job charges the run's budget */
         vw_ctx_share_memory(w->ctx, r->ctx);
         vw_ctx_set_threads(w->ctx, threads_per_job);
+        /* frame files: no fsync each (measured: the largest cost of writing
+         * after the encoding), one fsync of the folder at the end */
+        vw_ctx_set_file_sync(w->ctx, 0);
         /* the renderer render makes, shear-warp over the one shared
          * run-length encoding */
         int st = r->md->mode ? VW_OK
@@ -542,6 +545,10 @@ static int run(rotate_run *r, cli_pipeline *p, const char *input, long first, lo
         else if (vw_gif_close(r->gif)) /* closes and frees */
             rc = cli_lib_error(CMD, r->ctx);
         r->gif = NULL;
+    }
+    if ((o->kind == OUT_PNG || o->kind == OUT_IMAGE) && r->written > 0) {
+        int src = cli_frames_sync(CMD, r->ctx, o->output, first);
+        rc = rc ? rc : src;
     }
     double frames_s = cli_now() - t1;
     cli_progress_end(&r->progress);
