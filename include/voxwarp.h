@@ -883,6 +883,14 @@ typedef struct vw_shaded vw_shaded;
  * (which accepts NULL); f1 is not kept. */
 int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
                   const vw_shading *shading, int channels);
+/* The same in a lighting mode (vw_params.lighting): VW_LIGHTING_CAMERA
+ * keeps the unshaded material colors (S = 1) and a normal code per voxel,
+ * so that vw_shaded_classify makes camera-mode volumes (with normals; the
+ * bytes of vw_classify_volume with that lighting); VW_LIGHTING_BAKED is
+ * vw_shaded_new. */
+int vw_shaded_new_lighting(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1,
+                           const vw_prep_info *info, const vw_shading *shading, int channels,
+                           int lighting);
 void vw_shaded_free(vw_shaded *sh);
 /* The automatic gradient_max of this volume (see vw_transfer). */
 double vw_shaded_gradient_max(const vw_shaded *sh);
@@ -890,8 +898,9 @@ double vw_shaded_gradient_max(const vw_shaded *sh);
 /* Classifies: builds the lookup table for `t` (any units; resolved here)
  * and maps every voxel.  If *cv is a classified volume of the same dims
  * and channels it is overwritten in place (no allocation: the fast path of a
- * transfer-function change; the result is baked: a normal plane is
- * dropped), else a new one is made (*cv must then be
+ * transfer-function change; from a baked store the result is baked: a
+ * normal plane is dropped; from a camera-mode store it gets one, zero for
+ * the transparent voxels), else a new one is made (*cv must then be
  * NULL).  blur_opacity > 0: the opacities (not the colors) are then
  * blurred with that Gaussian sigma in voxels (section 5.2). */
 int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,

@@ -371,6 +371,7 @@ typedef struct classify_job {
     const vw_shaded *sh;
     uint8_t *out;
     const vw__ctable *tab;
+    uint16_t *normal; /* the camera mode's codes out, or NULL */
 } classify_job;
 
 static void classify_range(void *arg, size_t b, size_t e, int worker)
@@ -380,6 +381,9 @@ static void classify_range(void *arg, size_t b, size_t e, int worker)
     (void)worker;
     vw__classify_span(job->tab, job->sh->vg + b, job->sh->shade + b * ns, e - b,
                       job->out + b * vb);
+    if (job->normal) /* a transparent voxel has no normal, as in the one-stage path */
+        for (size_t i = b; i < e; i++)
+            job->normal[i] = job->out[i * vb + vb - 1] ? job->sh->normal[i] : 0;
 }
 
 static uint32_t color_fixed(double c, double smax)
@@ -595,11 +599,26 @@ int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
         vw__ctable_free(ctx, &tab);
         return vw__err_prefix(ctx, "classifying");
     }
-    /* the store is shaded (the baked mode): a camera-mode volume given to be
-     * overwritten loses its normals, which would shade it a second time */
-    vw__free(c->ctx, c->normal);
-    c->normal = NULL;
-    classify_job job = { sh, c->data, &tab };
+    if (sh->normal) {
+        /* the camera mode: unshaded colors and the normal plane */
+        if ((st = vw_classified_add_normals(c))) {
+            /* the message is in the volume's context */
+            if (c->ctx != ctx)
+                vw__err(ctx, st, "classifying: %s", vw_ctx_error(c->ctx));
+            else
+                vw__err_prefix(ctx, "classifying");
+            vw__ctable_free(ctx, &tab);
+            if (!*cv)
+                vw_classified_free(c);
+            return st;
+        }
+    } else {
+        /* a shaded store (the baked mode): a camera-mode volume given to be
+         * overwritten loses its normals, which would shade it a second time */
+        vw__free(c->ctx, c->normal);
+        c->normal = NULL;
+    }
+    classify_job job = { sh, c->data, &tab, c->normal };
     vw__parallel_for(ctx, 0, sh->dim[0] * sh->dim[1] * sh->dim[2], 65536, classify_range, &job);
     vw__ctable_free(ctx, &tab);
     if (blur > 0 && (st = vw__blur_opacity(ctx, c, blur))) {

@@ -22,6 +22,9 @@ struct vw_shaded {
     size_t ghist[256];   /* voxels per q_g */
     vw_prep_info info;
     int have_info;
+    uint16_t *normal;    /* camera mode: the normal code per voxel, unmasked
+                            (vw_shaded_classify zeroes the transparent ones);
+                            NULL: baked */
 };
 
 /* ---- stats.c: the statistics of a window ---- */
@@ -98,6 +101,10 @@ typedef struct vw__shader {
 
 /* Checks s and sets up the shading of a volume of these dims and spacing
  * for `color` 1 or 3. */
+/* The camera mode's classification shading: s with S = 1 (k_a = 1, no
+ * diffuse or specular term, no depth cue), so the colors stay the
+ * unshaded material colors that each view then shades. */
+void vw__shading_unlit(const vw_shading *s, vw_shading *out);
 int vw__shader_init(vw_ctx *ctx, vw__shader *sd, const vw_shading *s, int color,
                     const size_t dim[3], const double spacing[3]);
 /* Depth of row (j, k) at i = 0. */

@@ -120,14 +120,8 @@ int vw__precompute_new(vw_ctx *ctx, vw__precompute **out, const vw_volume *vol,
      * specular term, S_max = 1: shading byte 255), so the table's colors
      * are the unshaded material colors; each view shades them. */
     vw_shading unit = p->shading;
-    if (pc->camera) {
-        for (int c = 0; c < 3; c++) {
-            unit.ambient[c] = 1;
-            unit.diffuse[c] = unit.specular[c] = 0;
-        }
-        unit.depth_cue[0] = 1;
-        unit.depth_cue[1] = 0;
-    }
+    if (pc->camera)
+        vw__shading_unlit(&p->shading, &unit);
     int st = setup_source(pc, &src, vol, &p->prep, &info, vw__transfer_uses_sigma(&p->transfer));
     /* the whole-volume preparation does not stop when interrupted: its
      * result is thrown away here instead */

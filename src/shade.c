@@ -439,6 +439,17 @@ int vw__shader_init(vw_ctx *ctx, vw__shader *sd, const vw_shading *s, int color,
 
 /* ---- the store of section 5.1 ---- */
 
+void vw__shading_unlit(const vw_shading *s, vw_shading *out)
+{
+    *out = *s;
+    for (int c = 0; c < 3; c++) {
+        out->ambient[c] = 1;
+        out->diffuse[c] = out->specular[c] = 0;
+    }
+    out->depth_cue[0] = 1;
+    out->depth_cue[1] = 0;
+}
+
 typedef struct shade_job {
     const vw_volume *f1;
     vw_shaded *sh;
@@ -465,12 +476,15 @@ static void shade_slices(void *arg, size_t k0, size_t k1, int worker)
             vw__gradient_row(zm, z0, zp, cz, nx, ny, j, sd->gs, gx, gy, gz);
             vw__shade_row(sd, gx, gy, gz, f + base, nx, vw__shader_depth(sd, j, k),
                           sh->vg + base, sh->shade + base * (size_t)sd->nch, hist, NULL);
+            if (sh->normal) /* N = -grad f / |grad f|, as the slicer's */
+                for (size_t i = 0; i < nx; i++)
+                    sh->normal[base + i] = vw__normal_code(-gx[i], -gy[i], -gz[i]);
         }
     }
 }
 
 static int shaded_alloc(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, int color,
-                        int nshade)
+                        int nshade, int camera)
 {
     size_t count = vw_volume_count(f1);
     vw_shaded *sh = vw__calloc(ctx, 1, sizeof *sh);
@@ -479,7 +493,9 @@ static int shaded_alloc(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, int c
     sh->ctx = ctx;
     sh->vg = vw__malloc(ctx, count * sizeof *sh->vg);
     sh->shade = sh->vg ? vw__calloc(ctx, count, (size_t)nshade) : NULL;
-    if (!sh->shade) {
+    if (sh->shade && camera)
+        sh->normal = vw__malloc(ctx, count * sizeof *sh->normal);
+    if (!sh->shade || (camera && !sh->normal)) {
         vw_shaded_free(sh);
         return ctx->status;
     }
@@ -494,7 +510,23 @@ static int shaded_alloc(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, int c
 int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
                   const vw_shading *s, int color)
 {
+    return vw_shaded_new_lighting(ctx, out, f1, info, s, color, VW_LIGHTING_BAKED);
+}
+
+int vw_shaded_new_lighting(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1,
+                           const vw_prep_info *info, const vw_shading *shading, int color,
+                           int lighting)
+{
     *out = NULL;
+    if (lighting != VW_LIGHTING_BAKED && lighting != VW_LIGHTING_CAMERA)
+        return vw__err(ctx, VW_ERR_ARG, "shading: unknown lighting mode %d", lighting);
+    int camera = lighting == VW_LIGHTING_CAMERA;
+    vw_shading unlit;
+    const vw_shading *s = shading;
+    if (camera) { /* as vw_classify_volume's camera mode */
+        vw__shading_unlit(shading, &unlit);
+        s = &unlit;
+    }
     if (f1->type != VW_F32)
         return vw__err(ctx, VW_ERR_ARG, "shading: needs the f32 output of vw_prep, not %s",
                        vw_type_name(f1->type));
@@ -511,7 +543,7 @@ int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_pr
         vw__free(ctx, job);
         return st;
     }
-    st = shaded_alloc(ctx, out, f1, color, sd->nch);
+    st = shaded_alloc(ctx, out, f1, color, sd->nch, camera);
     job->scratch = st ? NULL : vw__malloc(ctx, (size_t)threads * 3 * f1->dim[0] * sizeof(float));
     job->hist = job->scratch ? vw__calloc(ctx, (size_t)threads, sizeof *job->hist) : NULL;
     if (!job->hist) {
@@ -548,6 +580,7 @@ void vw_shaded_free(vw_shaded *sh)
         return;
     vw__free(sh->ctx, sh->vg);
     vw__free(sh->ctx, sh->shade);
+    vw__free(sh->ctx, sh->normal);
     vw__free(sh->ctx, sh);
 }
 

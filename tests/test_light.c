@@ -843,6 +843,77 @@ static void test_merged_camera(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The two-stage path in the camera mode: vw_prep + vw_shaded_new_lighting
+ * + vw_shaded_classify give the bytes and normal codes of the one-stage
+ * vw_classify_volume, gray and RGB, with an opacity blur too; a baked
+ * volume given to be overwritten gets the normal plane, and a second
+ * transfer function reclassifies in place as the one-stage path does. */
+static void test_two_stage_camera(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_volume *vol = NULL, *f1 = NULL;
+    assert_int_equal(vw_phantom(ctx, &vol, "shells", 32), VW_OK);
+    for (int t = 0; t < 4; t++) {
+        int ch = t & 1 ? 3 : 1;
+        vw_params p;
+        sphere_params(&p, ch, VW_LIGHTING_CAMERA);
+        unclipped(&p.shading);
+        p.transfer.iso[0].color[1] = 0.5; /* a material color to keep */
+        p.blur_opacity = t & 2 ? 0.8 : 0;
+        vw_classified *one = NULL, *two = NULL;
+        assert_int_equal(vw_classify_volume(ctx, &one, vol, &p), VW_OK);
+        vw_prep_info info;
+        vw_shaded *sh = NULL;
+        assert_int_equal(vw_prep(ctx, &f1, &info, vol, &p.prep), VW_OK);
+        assert_int_equal(vw_shaded_new_lighting(ctx, &sh, f1, &info, &p.shading, ch,
+                                                VW_LIGHTING_CAMERA), VW_OK);
+        if (t == 1) { /* overwrite a baked volume of the same shape */
+            vw_params b = p;
+            b.lighting = VW_LIGHTING_BAKED;
+            assert_int_equal(vw_classify_volume(ctx, &two, vol, &b), VW_OK);
+            assert_null(two->normal);
+        }
+        assert_int_equal(vw_shaded_classify(ctx, &two, sh, &p.transfer, p.blur_opacity),
+                         VW_OK);
+        size_t n = 32 * 32 * 32;
+        assert_non_null(one->normal);
+        assert_non_null(two->normal);
+        assert_memory_equal(two->data, one->data, n * (size_t)(ch + 1));
+        assert_memory_equal(two->normal, one->normal, n * sizeof *one->normal);
+        size_t visible = 0;
+        for (size_t i = 0; i < n; i++)
+            visible += one->data[i * (size_t)(ch + 1) + (size_t)ch] != 0;
+        assert_true(visible > 1000);
+        /* another transfer function, in place */
+        p.transfer.iso[0].value = 0.3;
+        vw_classified *one2 = NULL;
+        assert_int_equal(vw_classify_volume(ctx, &one2, vol, &p), VW_OK);
+        uint8_t *data = two->data;
+        assert_int_equal(vw_shaded_classify(ctx, &two, sh, &p.transfer, p.blur_opacity),
+                         VW_OK);
+        assert_ptr_equal(two->data, data);
+        assert_memory_equal(two->data, one2->data, n * (size_t)(ch + 1));
+        assert_memory_equal(two->normal, one2->normal, n * sizeof *one->normal);
+        vw_classified_free(one);
+        vw_classified_free(one2);
+        vw_classified_free(two);
+        vw_shaded_free(sh);
+        vw_volume_free(f1);
+        f1 = NULL;
+    }
+    vw_shaded *sh = NULL;
+    vw_params p;
+    sphere_params(&p, 1, VW_LIGHTING_CAMERA);
+    vw_prep_info info;
+    assert_int_equal(vw_prep(ctx, &f1, &info, vol, &p.prep), VW_OK);
+    assert_int_equal(vw_shaded_new_lighting(ctx, &sh, f1, &info, &p.shading, 1, 7), VW_ERR_ARG);
+    assert_null(sh);
+    vw_volume_free(f1);
+    vw_volume_free(vol);
+    tu_ctx_done(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -861,6 +932,7 @@ int main(void)
         cmocka_unit_test(test_lighting_checks),
         cmocka_unit_test(test_resample_normals),
         cmocka_unit_test(test_merged_camera),
+        cmocka_unit_test(test_two_stage_camera),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
