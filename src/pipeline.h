@@ -99,12 +99,12 @@ typedef struct vw__shader {
     float spec[VW__SPEC_N + 1]; /* x^n for x = t / SPEC_N */
 } vw__shader;
 
-/* Checks s and sets up the shading of a volume of these dims and spacing
- * for `color` 1 or 3. */
 /* The camera mode's classification shading: s with S = 1 (k_a = 1, no
  * diffuse or specular term, no depth cue), so the colors stay the
  * unshaded material colors that each view then shades. */
 void vw__shading_unlit(const vw_shading *s, vw_shading *out);
+/* Checks s and sets up the shading of a volume of these dims and spacing
+ * for `color` 1 or 3. */
 int vw__shader_init(vw_ctx *ctx, vw__shader *sd, const vw_shading *s, int color,
                     const size_t dim[3], const double spacing[3]);
 /* Depth of row (j, k) at i = 0. */
