@@ -247,7 +247,7 @@ int cli_merge_apply(const char *cmd, cli_merge *m, vw_ctx *ctx, const vw_params 
         if (!m->cmd) /* not known while parsing (rotate): now */
             snprintf(m->ocmd[k], sizeof m->ocmd[0], "%s: --overlay %d", cmd, k + 1);
         rc_ = cli_pipeline_load_placed(m->ocmd[k], m->opl[k], ctx, m->overlay[k], &oc,
-                                           origin);
+                                       origin);
         if (rc_)
             return rc_;
         if (m->placed[k])
