@@ -158,6 +158,21 @@ void vw_ctx_share_memory(vw_ctx *ctx, vw_ctx *owner);
 /* Bytes currently allocated through the context, and the peak so far. */
 size_t vw_ctx_memory_in_use(const vw_ctx *ctx);
 size_t vw_ctx_memory_peak(const vw_ctx *ctx);
+
+/* Output files (vw_png_write, vw_image_write, vw_cache_write, ...) are
+ * written under a temporary name in their folder and renamed into place
+ * only when complete, so an interrupted or failed write never leaves a
+ * partial file.  By default each file is also fsynced before its rename
+ * (on disk when the call returns).  on = 0 drops that per-file fsync for
+ * this context (the rename still happens only after the complete write, so
+ * an interruption never leaves a partial file; a power failure may lose
+ * the latest files' data, as for most image tools): for a sequence of many
+ * files, whose folder vw_sync_dir then syncs once. */
+void vw_ctx_set_file_sync(vw_ctx *ctx, int on);
+/* Fsyncs the folder `path` (or the folder of the file `path`): its entries,
+ * i.e. the renames of the files written there.  VW_ERR_IO naming path on
+ * failure. */
+int vw_sync_dir(vw_ctx *ctx, const char *path);
 /* Number of successful allocations (malloc + realloc) made so far. */
 size_t vw_ctx_alloc_count(const vw_ctx *ctx);
 
@@ -868,6 +883,14 @@ typedef struct vw_shaded vw_shaded;
  * (which accepts NULL); f1 is not kept. */
 int vw_shaded_new(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1, const vw_prep_info *info,
                   const vw_shading *shading, int channels);
+/* The same in a lighting mode (vw_params.lighting): VW_LIGHTING_CAMERA
+ * keeps the unshaded material colors (S = 1) and a normal code per voxel,
+ * so that vw_shaded_classify makes camera-mode volumes (with normals; the
+ * bytes of vw_classify_volume with that lighting); VW_LIGHTING_BAKED is
+ * vw_shaded_new. */
+int vw_shaded_new_lighting(vw_ctx *ctx, vw_shaded **out, const vw_volume *f1,
+                           const vw_prep_info *info, const vw_shading *shading, int channels,
+                           int lighting);
 void vw_shaded_free(vw_shaded *sh);
 /* The automatic gradient_max of this volume (see vw_transfer). */
 double vw_shaded_gradient_max(const vw_shaded *sh);
@@ -875,8 +898,9 @@ double vw_shaded_gradient_max(const vw_shaded *sh);
 /* Classifies: builds the lookup table for `t` (any units; resolved here)
  * and maps every voxel.  If *cv is a classified volume of the same dims
  * and channels it is overwritten in place (no allocation: the fast path of a
- * transfer-function change; the result is baked: a normal plane is
- * dropped), else a new one is made (*cv must then be
+ * transfer-function change; from a baked store the result is baked: a
+ * normal plane is dropped; from a camera-mode store it gets one, zero for
+ * the transparent voxels), else a new one is made (*cv must then be
  * NULL).  blur_opacity > 0: the opacities (not the colors) are then
  * blurred with that Gaussian sigma in voxels (section 5.2). */
 int vw_shaded_classify(vw_ctx *ctx, vw_classified **cv, const vw_shaded *sh,
@@ -1476,7 +1500,8 @@ int vw_scan_mesh(vw_ctx *ctx, vw_geometry *out, const vw_grid *grid, const vw_me
  * values 0..1), each voxel's color then multiplied by the geometry's
  * color (so a white material is tinted; the specular term is tinted
  * too).  `p` NULL: an isosurface at 0.5, opacity 1, thickness 1 voxel,
- * default shading. */
+ * default shading.  p->lighting camera: unshaded colors and the normals of
+ * the field's gradient (the surface normal). */
 int vw_geometry_classify(vw_ctx *ctx, vw_classified **out, const vw_geometry *g,
                          const vw_params *p);
 
@@ -1494,7 +1519,10 @@ int vw_classified_merge(vw_ctx *ctx, vw_classified **dst, const vw_classified *s
  * trilinear interpolation of premultiplied color and opacity at each grid
  * voxel's physical position (transparent outside src), the opacity then
  * corrected from src's reference length min(src spacing) to the grid's
- * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels). */
+ * (1 - (1 - a)^(L_grid / L_src)).  *out is new (src's channels).  A
+ * source with normals (camera lighting) gives one with normals: the
+ * corners' unit normals weighted as their premultiplied colors,
+ * renormalized and re-encoded (code 0 adds nothing; no sum: code 0). */
 int vw_classified_resample(vw_ctx *ctx, vw_classified **out, const vw_classified *src,
                            const double src_origin[3], const vw_grid *grid);
 
