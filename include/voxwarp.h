@@ -997,6 +997,13 @@ typedef struct vw_view {
      * the default, is none; it need not be of unit length. */
     double turn_axis[3];
     double turn;   /* degrees, counterclockwise seen from the axis's tip */
+    /* Perspective: the vertical field of view in degrees, in (0, 180); 0
+     * (the default) is the orthographic view.  The eye looks at the volume
+     * center from the distance at which the bounding sphere of the voxel
+     * centers fills zoom times the smaller image side, as it does in the
+     * orthographic view (a larger zoom moves the eye closer); pan shifts
+     * the picture, not the eye (vw_view_perspective). */
+    double fov;
 } vw_view;
 
 void vw_view_init(vw_view *view); /* 0 degrees, up +z, zoom 1, 256x256 */
@@ -1035,6 +1042,20 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view,
 /* Pixels per physical unit of the view (the uniform scale inside M). */
 double vw_view_scale(const vw_view *view, const size_t dim[3],
                      const double spacing[3]);
+
+/* The perspective camera of a view with fov > 0: P (3 rows) takes a voxel
+ * index position (i, j, k, 1) to homogeneous image coordinates (x w, y w,
+ * w), x and y in pixels as for vw_view_matrix and w the distance in front
+ * of the eye along the central viewing direction (physical units, > 0 for
+ * every point of the volume); eye is the eye's voxel index position.  The
+ * camera turns with the view's angles as vw_view_matrix's does; its focal
+ * length is height / (2 tan(fov / 2)) pixels and its distance from the
+ * volume center R sqrt(1 + (2 f / (zoom side))^2), R the bounding radius
+ * and side the smaller image side, so that the bounding sphere's outline
+ * has radius zoom side / 2 pixels.  VW_ERR_ARG for a bad view (as
+ * vw_view_matrix) or fov outside (0, 180). */
+int vw_view_perspective(vw_ctx *ctx, double P[3][4], double eye[3], const vw_view *view,
+                        const size_t dim[3], const double spacing[3]);
 
 /* ================================================================== */
 /* 9. The renderers                                                   */

@@ -1,6 +1,6 @@
 /* camera.c - the orthographic view and the one object-to-image matrix that
- * both renderers use. */
-#include "render_common.h"
+ * both renderers use, and the perspective camera derived from it. */
+#include "camera.h"
 
 #include <math.h>
 #include <string.h>
@@ -58,6 +58,9 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_
     if (!isfinite(view->turn) || !isfinite(view->turn_axis[0]) ||
         !isfinite(view->turn_axis[1]) || !isfinite(view->turn_axis[2]))
         return vw__err(ctx, VW_ERR_ARG, "view turn: its angle and axis must be finite numbers");
+    if (!(view->fov >= 0 && view->fov < 180))
+        return vw__err(ctx, VW_ERR_ARG, "field of view %g degrees: must be 0 (orthographic) "
+                       "or in (0, 180)", view->fov);
     for (int a = 0; a < 2; a++)
         if (fabs(view->pan[a]) > VW_PAN_MAX)
             return vw__err(ctx, VW_ERR_ARG, "pan %g pixels: must be within +-%g", view->pan[a],
@@ -121,3 +124,101 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view, const size_
     return VW_OK;
 }
 
+
+int vw_view_perspective(vw_ctx *ctx, double P[3][4], double eye[3], const vw_view *view,
+                        const size_t dim[3], const double spacing[3])
+{
+    double M[3][4];
+    int st = vw_view_matrix(ctx, M, view, dim, spacing);
+    if (st != VW_OK)
+        return st;
+    if (!(view->fov > 0))
+        return vw__err(ctx, VW_ERR_ARG, "perspective: field of view %g degrees: must be in "
+                       "(0, 180)", view->fov);
+    /* M = [sc F R S | t]: row r of M applied to p is sc times the eye
+     * frame coordinate e_r of p (y flipped) plus the image position o_r of
+     * the volume center (o_z = 0).  The eye sits at e = (0, 0, D); a point
+     * is w = D - e_z in front of it and lands at o + f (e_x, -e_y) / w. */
+    double sc = vw_view_scale(view, dim, spacing);
+    int side = view->width < view->height ? view->width : view->height;
+    double f = 0.5 * view->height / tan(0.5 * view->fov * M_PI / 180.0);
+    double R = bounding_radius(dim, spacing);
+    /* the outline of a sphere of radius R seen from D has radius
+     * f R / sqrt(D^2 - R^2) pixels: zoom side / 2 at this D */
+    double D = R * hypot(1.0, 2.0 * f / (view->zoom * side));
+    double o[2];
+    for (int r = 0; r < 2; r++) {
+        o[r] = M[r][3];
+        for (int c = 0; c < 3; c++)
+            o[r] += M[r][c] * 0.5 * (double)(dim[c] - 1);
+    }
+    for (int c = 0; c < 4; c++) {
+        P[2][c] = -M[2][c] / sc;
+        for (int r = 0; r < 2; r++)
+            P[r][c] = o[r] * P[2][c] + f / sc * M[r][c];
+    }
+    P[2][3] += D;
+    for (int r = 0; r < 2; r++)
+        P[r][3] = o[r] * P[2][3] + f / sc * (M[r][3] - o[r]);
+    /* the eye: M p = (o_x, o_y, sc D); M's linear part is sc F R S with F
+     * a diagonal of +-1, so its inverse is its transpose over (sc S)^2 */
+    double v[3] = { o[0] - M[0][3], o[1] - M[1][3], sc * D - M[2][3] };
+    for (int c = 0; c < 3; c++) {
+        double q = sc * spacing[c];
+        eye[c] = (M[0][c] * v[0] + M[1][c] * v[1] + M[2][c] * v[2]) / (q * q);
+    }
+    return VW_OK;
+}
+
+int vw__persp_init(vw_ctx *ctx, vw__persp *c, const vw_view *view, const size_t dim[3],
+                   const double spacing[3])
+{
+    int st = vw_view_perspective(ctx, c->P, c->eye, view, dim, spacing);
+    if (st != VW_OK)
+        return st;
+    /* P (eye + d) = P3 d (the eye maps to 0): the direction through image
+     * point (x, y) is P3^-1 (x, y, 1), by cofactors */
+    const double(*P)[4] = c->P;
+    double det = 0;
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++) {
+            int r1 = (k + 1) % 3, r2 = (k + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+            c->inv[r][k] = P[r1][c1] * P[r2][c2] - P[r1][c2] * P[r2][c1];
+        }
+    for (int k = 0; k < 3; k++)
+        det += P[0][k] * c->inv[k][0];
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++)
+            c->inv[r][k] /= det;
+    memcpy(c->sp, spacing, sizeof c->sp);
+    return VW_OK;
+}
+
+int vw__persp_ray(const vw__persp *c, double x, double y, const double lim[3], double eps,
+                  double L, double dir[3], double *mlo, double *mhi)
+{
+    double len = 0;
+    for (int a = 0; a < 3; a++) {
+        dir[a] = c->inv[a][0] * x + c->inv[a][1] * y + c->inv[a][2];
+        len += dir[a] * c->sp[a] * dir[a] * c->sp[a];
+    }
+    len = sqrt(len);
+    if (!(len > 0))
+        return 0;
+    double tlo = 0, thi = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        dir[a] /= len;
+        double lo = -eps - c->eye[a], hi = lim[a] + eps - c->eye[a];
+        if (fabs(dir[a]) < 1e-300) {
+            if (lo > 0 || hi < 0)
+                return 0;
+            continue;
+        }
+        double t1 = lo / dir[a], t2 = hi / dir[a];
+        tlo = fmax(tlo, fmin(t1, t2));
+        thi = fmin(thi, fmax(t1, t2));
+    }
+    *mlo = ceil(tlo / L);
+    *mhi = floor(thi / L);
+    return *mlo <= *mhi;
+}

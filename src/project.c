@@ -403,6 +403,9 @@ int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw
     vw_ctx *ctx = p->ctx;
     if (!value || !view)
         return vw__err(ctx, VW_ERR_ARG, "projection: missing image or view");
+    if (view->fov != 0)
+        return vw__err(ctx, VW_ERR_ARG, "projection: the shear-warp projector renders "
+                       "orthographic views only (the ray caster renders perspective ones)");
     double M[3][4];
     if (vw_view_matrix(ctx, M, view, p->dim, p->spacing) != VW_OK)
         return vw__err_prefix(ctx, "projection");

@@ -5,8 +5,10 @@
  * box of the voxel centers and sampled on the image-depth planes
  * m * step * L0 * scale, trilinearly; here the samples of f1 are reduced
  * to their maximum, minimum or mean instead of composited.  A ray that
- * meets the box in at least one sample covers its pixel (coverage 1). */
-#include "render_common.h"
+ * meets the box in at least one sample covers its pixel (coverage 1).
+ * A perspective view's rays leave the eye and are sampled as vw_raycast
+ * samples them (vw__persp_ray). */
+#include "camera.h"
 
 #include <math.h>
 #include <string.h>
@@ -23,6 +25,8 @@ typedef struct prr_job {
     double lim[3];
     double base[3], dx[3], dy[3], dz[3];
     double zstep;
+    const vw__persp *persp; /* perspective: the camera, else NULL */
+    double plen;            /* perspective: physical distance between samples */
     vw_project_mode mode;
     int nray, width;
     float *value, *coverage;
@@ -55,9 +59,40 @@ static double trilinear(const prr_job *j, const double p[3])
     return acc;
 }
 
+/* The running maximum, minimum or sum r with sample s. */
+static double reduce(const prr_job *j, double r, double s)
+{
+    if (j->mode == VW_PROJECT_MIP)
+        return s > r ? s : r;
+    if (j->mode == VW_PROJECT_MINIP)
+        return s < r ? s : r;
+    return r + s;
+}
+
+/* cast() for a perspective view: the samples of vw__persp_ray. */
+static int cast_persp(const prr_job *j, double x, double y, double *val)
+{
+    double d[3], ml, mh;
+    if (!vw__persp_ray(j->persp, x, y, j->lim, PRR_EPS, j->plen, d, &ml, &mh) ||
+        fabs(mh) >= PRR_M_MAX)
+        return 0;
+    double r = j->mode == VW_PROJECT_MINIP ? 1 : 0;
+    long long n = 0;
+    for (long long m = (long long)ml; m <= (long long)mh; m++, n++) {
+        double t = (double)m * j->plen, p[3];
+        for (int a = 0; a < 3; a++)
+            p[a] = j->persp->eye[a] + t * d[a];
+        r = reduce(j, r, trilinear(j, p));
+    }
+    *val = j->mode == VW_PROJECT_AVERAGE ? r / (double)n : r;
+    return 1;
+}
+
 /* One ray: the reduced value into *val, 1 if it met the box, else 0. */
 static int cast(const prr_job *j, double x, double y, double *val)
 {
+    if (j->persp)
+        return cast_persp(j, x, y, val);
     double p0[3], zlo = -INFINITY, zhi = INFINITY;
     for (int a = 0; a < 3; a++) {
         p0[a] = j->base[a] + x * j->dx[a] + y * j->dy[a];
@@ -80,13 +115,7 @@ static int cast(const prr_job *j, double x, double y, double *val)
         double z = (double)m * j->zstep, p[3];
         for (int a = 0; a < 3; a++)
             p[a] = p0[a] + z * j->dz[a];
-        double s = trilinear(j, p);
-        if (j->mode == VW_PROJECT_MIP)
-            r = s > r ? s : r;
-        else if (j->mode == VW_PROJECT_MINIP)
-            r = s < r ? s : r;
-        else
-            r += s;
+        r = reduce(j, r, trilinear(j, p));
     }
     *val = j->mode == VW_PROJECT_AVERAGE ? r / (double)n : r;
     return 1;
@@ -163,6 +192,13 @@ int vw_project_raycast(vw_ctx *ctx, float *value, float *coverage, const vw_volu
         j.base[a] = -(inv[a][0] * M[0][3] + inv[a][1] * M[1][3] + inv[a][2] * M[2][3]);
     }
     j.zstep = step * vw__spacing_min(f1->spacing) * vw_view_scale(view, f1->dim, f1->spacing);
+    vw__persp persp;
+    if (view->fov > 0) {
+        if (vw__persp_init(ctx, &persp, view, f1->dim, f1->spacing) != VW_OK)
+            return vw__err_prefix(ctx, "projection ray casting");
+        j.persp = &persp;
+        j.plen = step * vw__spacing_min(f1->spacing);
+    }
     int st = vw__parallel_for_int(ctx, vw__threads(ctx, threads), (size_t)view->height, 1,
                                   rows, &j);
     if (st != VW_OK)

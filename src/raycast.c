@@ -14,8 +14,12 @@
  * volume center), the same sample planes for every ray of a view, so that
  * neighbouring pixels never see a different sampling phase.  Rays are
  * traced front to back (decreasing z) so that early termination can stop
- * them; without it this is exactly the back-to-front sum of equation 1. */
-#include "render_common.h"
+ * them; without it this is exactly the back-to-front sum of equation 1.
+ *
+ * A perspective view's rays leave the eye (vw__persp_ray): samples sit
+ * step * L0 apart along each ray, on spheres about the eye, so that every
+ * sample has the spacing the opacity correction assumes. */
+#include "camera.h"
 
 #include <math.h>
 #include <string.h>
@@ -52,6 +56,8 @@ typedef struct rc_job {
     double alpha[256];        /* corrected opacity a' per 8-bit opacity */
     double cscale[256];       /* a' / 255: straight 8-bit color -> c' */
     const vw__lit *lit;       /* camera mode: this view's shading, else NULL */
+    const vw__persp *persp;   /* perspective: the camera, else NULL */
+    double plen;              /* perspective: physical distance between samples */
 } rc_job;
 
 /* Inverse of the 3x3 linear part of M (a scaled rotation, never singular
@@ -154,13 +160,14 @@ static double sample(const rc_job *j, const double p[3], double c[3])
     return acc;
 }
 
-/* One ray through image point (x, y): the composited color over the
- * background, in 0..1, into out[0..nc). */
-static void cast(const rc_job *j, double x, double y, double out[3])
+/* The orthographic ray through image point (x, y): samples p0 + (m zstep)
+ * dz for m in [*ml, *mh], front to back by decreasing m. */
+static void ray_ortho(const rc_job *j, double x, double y, double p0[3], double dz[3],
+                      double *zstep, double *ml, double *mh)
 {
-    double p0[3], zlo = -INFINITY, zhi = INFINITY;
-    double C[3] = { 0, 0, 0 }, A = 0;
+    double zlo = -INFINITY, zhi = INFINITY;
     for (int a = 0; a < 3; a++) {
+        dz[a] = j->dz[a];
         p0[a] = j->base[a] + x * j->dx[a] + y * j->dy[a];
         double lo = -RC_EPS, hi = j->lim[a] + RC_EPS;
         if (fabs(j->dz[a]) < 1e-12) {
@@ -179,15 +186,36 @@ static void cast(const rc_job *j, double x, double y, double out[3])
         if (z2 < zhi)
             zhi = z2;
     }
-    double mh = floor(zhi / j->zstep), ml = ceil(zlo / j->zstep);
+    *zstep = j->zstep;
+    *mh = floor(zhi / j->zstep);
+    *ml = ceil(zlo / j->zstep);
+}
+
+/* One ray through image point (x, y): the composited color over the
+ * background, in 0..1, into out[0..nc). */
+static void cast(const rc_job *j, double x, double y, double out[3])
+{
+    double p0[3], dz[3], zstep, ml, mh;
+    double C[3] = { 0, 0, 0 }, A = 0;
+    int64_t dm = -1; /* the front sample is mh (orthographic) or ml (perspective) */
+    if (j->persp) {
+        memcpy(p0, j->persp->eye, sizeof p0);
+        zstep = j->plen;
+        dm = 1;
+        if (!vw__persp_ray(j->persp, x, y, j->lim, RC_EPS, zstep, dz, &ml, &mh))
+            ml = 1, mh = 0;
+    } else {
+        ray_ortho(j, x, y, p0, dz, &zstep, &ml, &mh);
+    }
     if (ml <= mh && fabs(mh) < RC_M_MAX && fabs(ml) < RC_M_MAX) {
-        int64_t mhi = (int64_t)mh, mlo = (int64_t)ml;
-        for (int64_t m = mhi; m >= mlo; m--) {
-            if (((mhi - m) & (RC_POLL - 1)) == RC_POLL - 1 && vw_ctx_interrupted(j->ctx))
+        int64_t n = (int64_t)mh - (int64_t)ml + 1, m0 = (int64_t)(dm < 0 ? mh : ml);
+        for (int64_t s = 0; s < n; s++) {
+            if ((s & (RC_POLL - 1)) == RC_POLL - 1 && vw_ctx_interrupted(j->ctx))
                 break;
-            double z = (double)m * j->zstep, p[3], c[3];
+            int64_t m = m0 + s * dm;
+            double z = (double)m * zstep, p[3], c[3];
             for (int a = 0; a < 3; a++)
-                p[a] = p0[a] + z * j->dz[a];
+                p[a] = p0[a] + z * dz[a];
             double alpha = sample(j, p, c);
             if (alpha <= 0)
                 continue;
@@ -272,6 +300,9 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     st = vw_view_matrix(ctx, M, view, cv->dim, cv->spacing);
     if (st != VW_OK)
         return vw__err_prefix(ctx, "ray casting");
+    vw__persp persp;
+    if (view->fov > 0 && vw__persp_init(ctx, &persp, view, cv->dim, cv->spacing) != VW_OK)
+        return vw__err_prefix(ctx, "ray casting");
 
     rc_job j;
     memset(&j, 0, sizeof j);
@@ -297,6 +328,10 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
      * scale pixels per physical unit. */
     j.zstep = opts->step * vw__spacing_min(cv->spacing) *
               vw_view_scale(view, cv->dim, cv->spacing);
+    if (view->fov > 0) {
+        j.persp = &persp;
+        j.plen = opts->step * vw__spacing_min(cv->spacing);
+    }
 
     /* Per-voxel opacity correction for L / L0 = step, once per render. */
     vw__opacity_correct(j.alpha, j.cscale, opts->step,

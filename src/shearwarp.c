@@ -167,6 +167,9 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
     if (st != VW_OK)
         return st;
+    if (view->fov > 0)
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: perspective views are not supported "
+                       "(the ray caster renders them)");
     vw_factor *f = &sw->f;
     st = vw__factor(ctx, f, M, rle->dim, rle->spacing, sw->ss);
     if (st != VW_OK)

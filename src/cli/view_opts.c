@@ -22,6 +22,9 @@ static const cli_opt camera_opts[] = {
     { "zoom", "Z", "magnification; 1 = the volume's bounding sphere fills the image (1)" },
     { "pan", "X,Y", "shift the picture by X pixels right and Y pixels up (0,0)" },
     { "size", "WxH", "image size in pixels, or N for NxN (256x256)" },
+    { "perspective", "FOV", "perspective projection with a vertical field of view of FOV "
+                            "degrees (0 < FOV < 180); the eye moves closer as --zoom grows "
+                            "(0: orthographic, the default)" },
     { NULL, NULL, NULL },
 };
 
@@ -128,6 +131,11 @@ static int camera_handle(void *state, const char *name, const char *value)
             return cli_usage_error(cv->cmd, "--zoom %s: must be in %g .. %g", value,
                                    VW_ZOOM_MIN, VW_ZOOM_MAX);
         v->zoom = d;
+    } else if (strcmp(name, "perspective") == 0) {
+        if (!(d >= 0 && d < 180))
+            return cli_usage_error(cv->cmd, "--perspective %s: the field of view must be in "
+                                   "0 .. 180 degrees (0 = orthographic, 180 excluded)", value);
+        v->fov = d;
     } else if (strcmp(name, "azimuth") == 0) {
         v->azimuth = view_azimuth(cv) + d;
     } else if (strcmp(name, "elevation") == 0) {

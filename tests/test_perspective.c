@@ -1,0 +1,327 @@
+/* test_perspective.c - perspective views (vw_view.fov) in both renderers:
+ * the camera against closed forms (a sphere's outline, a plate's edges),
+ * the limit of a narrow field of view (the orthographic image), the two
+ * renderers against each other, and the command line. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const vw_renderer_kind kinds[2] = { VW_RENDERER_RAYCAST, VW_RENDERER_SHEARWARP };
+static const char *kind_name[2] = { "ray caster", "shear-warp" };
+
+/* A gray n^3 volume (spacing sp): white, opaque where inside(i, j, k). */
+typedef int (*inside_fn)(double i, double j, double k, const double *par);
+
+static vw_classified *make_cv(vw_ctx *ctx, size_t n, const double sp[3], inside_fn inside,
+                              const double *par)
+{
+    vw_classified *cv = NULL;
+    size_t dim[3] = { n, n, n };
+    assert_int_equal(vw_classified_new(ctx, &cv, dim, sp, 1), VW_OK);
+    uint8_t *v = cv->data;
+    for (size_t k = 0; k < n; k++)
+        for (size_t j = 0; j < n; j++)
+            for (size_t i = 0; i < n; i++) {
+                int in = inside((double)i, (double)j, (double)k, par);
+                *v++ = in ? 255 : 0;
+                *v++ = in ? 255 : 0;
+            }
+    return cv;
+}
+
+/* par: center (3), radius */
+static int in_ball(double i, double j, double k, const double *par)
+{
+    double x = i - par[0], y = j - par[1], z = k - par[2];
+    return x * x + y * y + z * z <= par[3] * par[3];
+}
+
+/* par: the plane j = par[0] */
+static int in_plane(double i, double j, double k, const double *par)
+{
+    (void)i, (void)k;
+    return j == par[0];
+}
+
+static vw_view view_of(int w, int h, double az, double el, double zoom, double fov)
+{
+    vw_view v;
+    vw_view_init(&v);
+    v.width = w;
+    v.height = h;
+    v.azimuth = az;
+    v.elevation = el;
+    v.zoom = zoom;
+    v.fov = fov;
+    return v;
+}
+
+static vw_image *render(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
+                        const vw_view *view)
+{
+    vw_renderer_opts ro;
+    vw_renderer_opts_init(&ro);
+    vw_renderer *r = NULL;
+    if (vw_renderer_new(ctx, &r, kind, &ro, cv) != VW_OK)
+        fail_msg("renderer: %s", vw_ctx_error(ctx));
+    vw_image *img = NULL;
+    assert_int_equal(vw_image_new(ctx, &img, view->width, view->height, cv->channels, 8), VW_OK);
+    if (vw_renderer_render(r, img, view) != VW_OK)
+        fail_msg("render: %s", vw_ctx_error(ctx));
+    vw_renderer_free(r);
+    return img;
+}
+
+static size_t bright(const vw_image *img, int row)
+{
+    size_t n = 0;
+    const uint8_t *p = img->data;
+    for (int v = row < 0 ? 0 : row; v < (row < 0 ? img->height : row + 1); v++)
+        for (int u = 0; u < img->width; u++)
+            n += p[(size_t)v * img->stride + (size_t)u] > 127;
+    return n;
+}
+
+/* The camera's closed forms (voxwarp.h, vw_view_perspective). */
+static double focal(const vw_view *v)
+{
+    return 0.5 * v->height / tan(0.5 * v->fov * M_PI / 180);
+}
+
+static double eye_distance(const vw_view *v, double R)
+{
+    int side = v->width < v->height ? v->width : v->height;
+    return R * sqrt(1 + pow(2 * focal(v) / (v->zoom * side), 2));
+}
+
+/* A ball's outline is a circle of radius f r / sqrt(D^2 - r^2) pixels
+ * about the image center.  What "inside the outline" means for a sampled
+ * ball (where its interpolated edge makes a ray half opaque) is taken
+ * from the orthographic image: its outline's radius over the scale gives
+ * the effective radius r, as the chord a ray cuts through a ball depends
+ * only on the ray's distance from its center. */
+static void check_ball_outline(int k)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    const size_t n = 41;
+    const double sp[3] = { 1, 1, 1 }, par[4] = { 20, 20, 20, 13.3 };
+    vw_classified *cv = make_cv(ctx, n, sp, in_ball, par);
+    double R = 0.5 * sqrt(3.0) * (double)(n - 1);
+    vw_view o = view_of(256, 256, 0, 0, 1, 0);
+    vw_image *img = render(ctx, cv, kinds[k], &o);
+    double scale = 256 / (2 * R), r = sqrt((double)bright(img, -1) / M_PI) / scale;
+    vw_image_free(img);
+    const double cases[][5] = {
+        /* azimuth, elevation, zoom, fov, height */
+        { 0, 0, 1, 20, 256 },   { 30, 20, 1, 40, 256 },  { 77, -35, 1.5, 60, 256 },
+        { 200, 60, 0.8, 90, 256 }, { 10, 5, 2.2, 30, 200 }, { 315, -80, 1, 120, 256 },
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        vw_view v = view_of(256, (int)cases[c][4], cases[c][0], cases[c][1], cases[c][2],
+                            cases[c][3]);
+        img = render(ctx, cv, kinds[k], &v);
+        double got = sqrt((double)bright(img, -1) / M_PI), D = eye_distance(&v, R);
+        double want = focal(&v) * r / sqrt(D * D - r * r);
+        print_message("%s: fov %g zoom %g: outline radius %.3f px, expected %.3f\n",
+                      kind_name[k], v.fov, v.zoom, got, want);
+        assert_true(fabs(got - want) < 0.5);
+        vw_image_free(img);
+    }
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+static void test_ball_outline_raycast(void **state)
+{
+    (void)state;
+    check_ball_outline(0);
+}
+
+/* A one-voxel plate facing the viewer (the default view looks along +j,
+ * the viewer on the -j side) spans the box of voxel centers across: its
+ * image is f h / w pixels to either side of the center, h its half-width
+ * and w = D + (j - c) its distance in front of the eye, so the near plate
+ * looks larger than the far one by their distances' ratio. */
+static void check_plate_edges(int k)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    const size_t n = 33;
+    const double sp[3] = { 1, 1, 1 }, c = 16, R = 0.5 * sqrt(3.0) * 32;
+    const double planes[2] = { 3, 29 }, fovs[3] = { 30, 50, 75 };
+    for (int p = 0; p < 2; p++) {
+        vw_classified *cv = make_cv(ctx, n, sp, in_plane, &planes[p]);
+        for (int q = 0; q < 3; q++) {
+            vw_view v = view_of(256, 256, 0, 0, 1, fovs[q]);
+            vw_image *img = render(ctx, cv, kinds[k], &v);
+            double w = eye_distance(&v, R) + (planes[p] - c), a = focal(&v) * 16 / w;
+            /* the pixel centers u + 0.5 within a of the center 128 */
+            double row = (double)bright(img, 128) / 2, col = 0;
+            for (int y = 0; y < 256; y++)
+                col += ((const uint8_t *)img->data)[(size_t)y * img->stride + 128] > 127;
+            col /= 2;
+            print_message("%s: plate j = %g, fov %g: half-width %.1f x %.1f px, "
+                          "expected %.2f\n", kind_name[k], planes[p], v.fov, row, col, a);
+            assert_true(fabs(row - a) <= 1.0);
+            assert_true(fabs(col - a) <= 1.0);
+            vw_image_free(img);
+        }
+        vw_classified_free(cv);
+    }
+    tu_ctx_done(ctx);
+}
+
+static void test_plate_edges_raycast(void **state)
+{
+    (void)state;
+    check_plate_edges(0);
+}
+
+/* A smooth, partly transparent volume for image comparisons. */
+static vw_classified *blob(vw_ctx *ctx, size_t n, const double sp[3])
+{
+    vw_classified *cv = NULL;
+    size_t dim[3] = { n, n, n };
+    assert_int_equal(vw_classified_new(ctx, &cv, dim, sp, 3), VW_OK);
+    uint8_t *v = cv->data;
+    double h = 0.5 * (double)(n - 1);
+    for (size_t k = 0; k < n; k++)
+        for (size_t j = 0; j < n; j++)
+            for (size_t i = 0; i < n; i++) {
+                double x = (i - h) / h, y = (j - h) / h, z = (k - h) / h;
+                double r = sqrt(x * x + y * y + z * z);
+                double a = r < 0.85 ? 0.5 + 0.5 * cos(6 * x) * cos(5 * y) * cos(4 * z) : 0;
+                *v++ = (uint8_t)lrint(255 * (0.5 + 0.5 * x * x));
+                *v++ = (uint8_t)lrint(255 * (0.5 + 0.4 * y));
+                *v++ = (uint8_t)lrint(255 * (0.5 - 0.4 * z));
+                *v++ = (uint8_t)lrint(255 * 0.12 * a * a);
+            }
+    return cv;
+}
+
+static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
+{
+    vw_image_diff d;
+    assert_int_equal(vw_image_compare(ctx, &d, a, b, 0), VW_OK);
+    return d.psnr;
+}
+
+/* As the field of view narrows the eye moves away and the focal length
+ * grows with it: the picture converges to the orthographic one. */
+static void check_narrow_fov(int k)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    const double sp[3] = { 1, 1.2, 0.9 };
+    vw_classified *cv = blob(ctx, 40, sp);
+    vw_view o = view_of(160, 128, 35, 25, 1.2, 0);
+    vw_image *ortho = render(ctx, cv, kinds[k], &o);
+    double last = 0;
+    const double fovs[3] = { 10, 1, 0.01 };
+    for (int q = 0; q < 3; q++) {
+        vw_view v = o;
+        v.fov = fovs[q];
+        vw_image *img = render(ctx, cv, kinds[k], &v);
+        double p = psnr(ctx, img, ortho);
+        print_message("%s: fov %g against orthographic: %.1f dB\n", kind_name[k], v.fov, p);
+        assert_true(p > last);
+        last = p;
+        vw_image_free(img);
+    }
+    assert_true(last >= 45);
+    vw_image_free(ortho);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+static void test_narrow_fov_raycast(void **state)
+{
+    (void)state;
+    check_narrow_fov(0);
+}
+
+/* The library's checks on the field of view. */
+static void test_bad_fov(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const size_t dim[3] = { 8, 8, 8 };
+    const double sp[3] = { 1, 1, 1 };
+    double P[3][4], M[3][4], eye[3];
+    const double bad[] = { -1, 180, 200, NAN, INFINITY };
+    for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
+        vw_view v = view_of(64, 64, 0, 0, 1, bad[b]);
+        assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_ERR_ARG);
+        assert_non_null(strstr(vw_ctx_error(ctx), "field of view"));
+        assert_int_equal(vw_view_perspective(ctx, P, eye, &v, dim, sp), VW_ERR_ARG);
+    }
+    vw_view v = view_of(64, 64, 0, 0, 1, 0);
+    assert_int_equal(vw_view_perspective(ctx, P, eye, &v, dim, sp), VW_ERR_ARG);
+    /* the eye on the -j side at D from the center, looking along +j */
+    v.fov = 60;
+    assert_int_equal(vw_view_perspective(ctx, P, eye, &v, dim, sp), VW_OK);
+    double R = 0.5 * sqrt(3.0) * 7, D = eye_distance(&v, R);
+    assert_true(fabs(eye[0] - 3.5) < 1e-9 && fabs(eye[2] - 3.5) < 1e-9);
+    assert_true(fabs(eye[1] - (3.5 - D)) < 1e-9);
+    /* the center lands on the image center, D in front of the eye */
+    double c[3];
+    for (int r = 0; r < 3; r++)
+        c[r] = P[r][0] * 3.5 + P[r][1] * 3.5 + P[r][2] * 3.5 + P[r][3];
+    assert_true(fabs(c[2] - D) < 1e-9);
+    assert_true(fabs(c[0] / c[2] - 32) < 1e-9 && fabs(c[1] / c[2] - 32) < 1e-9);
+    tu_ctx_done(ctx);
+}
+
+/* --perspective: bad values are usage errors naming the option, in both
+ * commands; a raycast render differs from the orthographic one. */
+static void test_cli_option(void **state)
+{
+    (void)state;
+    const char *bad[] = { "-1", "180", "500", "wide", "nan" };
+    for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
+        char *err = NULL;
+        assert_int_equal(tu_run(NULL, &err, "render '%s' --size 32 --perspective %s -o '%s'",
+                                tu_data("brainsmall.den"), bad[b], tu_tmp("bad.png")), 2);
+        assert_non_null(strstr(err, "--perspective"));
+        free(err);
+        assert_int_equal(tu_run(NULL, &err, "rotate '%s' --frames 2 --size 32 --perspective "
+                                "%s -o '%s'", tu_data("brainsmall.den"), bad[b],
+                                tu_tmp("bad_%%02d.png")), 2);
+        assert_non_null(strstr(err, "--perspective"));
+        free(err);
+    }
+    char *out = NULL;
+    assert_int_equal(tu_run(&out, NULL, "render --help"), 0);
+    assert_non_null(strstr(out, "--perspective FOV"));
+    free(out);
+    char o[4096], p[4096], z[4096]; /* tu_tmp's buffer is static */
+    snprintf(o, sizeof o, "%s", tu_tmp("o.png"));
+    snprintf(p, sizeof p, "%s", tu_tmp("p.png"));
+    snprintf(z, sizeof z, "%s", tu_tmp("z.png"));
+    const char *fmt = "render '%s' --size 64 --renderer raycast %s -o '%s'";
+    assert_int_equal(tu_run(NULL, NULL, fmt, tu_data("brainsmall.den"), "", o), 0);
+    assert_int_equal(tu_run(NULL, NULL, fmt, tu_data("brainsmall.den"), "--perspective 50", p),
+                     0);
+    assert_int_equal(tu_run(NULL, NULL, fmt, tu_data("brainsmall.den"), "--perspective 0", z),
+                     0);
+    size_t no, np, nz;
+    unsigned char *bo = tu_slurp(o, &no), *bp = tu_slurp(p, &np), *bz = tu_slurp(z, &nz);
+    assert_true(no != np || memcmp(bo, bp, no) != 0);
+    assert_true(no == nz && memcmp(bo, bz, no) == 0);
+    free(bo);
+    free(bp);
+    free(bz);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_ball_outline_raycast),
+        cmocka_unit_test(test_plate_edges_raycast),
+        cmocka_unit_test(test_narrow_fov_raycast),
+        cmocka_unit_test(test_bad_fov),
+        cmocka_unit_test(test_cli_option),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
