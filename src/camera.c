@@ -170,6 +170,22 @@ int vw_view_perspective(vw_ctx *ctx, double P[3][4], double eye[3], const vw_vie
     return VW_OK;
 }
 
+double vw__invert3x3(double out[3][3], const double A[3][3])
+{
+    double det = 0;
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++) {
+            int r1 = (k + 1) % 3, r2 = (k + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+            out[r][k] = A[r1][c1] * A[r2][c2] - A[r1][c2] * A[r2][c1];
+        }
+    for (int k = 0; k < 3; k++)
+        det += A[0][k] * out[k][0];
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++)
+            out[r][k] /= det;
+    return det;
+}
+
 int vw__persp_init(vw_ctx *ctx, vw__persp *c, const vw_view *view, const size_t dim[3],
                    const double spacing[3])
 {
@@ -177,19 +193,12 @@ int vw__persp_init(vw_ctx *ctx, vw__persp *c, const vw_view *view, const size_t 
     if (st != VW_OK)
         return st;
     /* P (eye + d) = P3 d (the eye maps to 0): the direction through image
-     * point (x, y) is P3^-1 (x, y, 1), by cofactors */
-    const double(*P)[4] = c->P;
-    double det = 0;
-    for (int r = 0; r < 3; r++)
-        for (int k = 0; k < 3; k++) {
-            int r1 = (k + 1) % 3, r2 = (k + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
-            c->inv[r][k] = P[r1][c1] * P[r2][c2] - P[r1][c2] * P[r2][c1];
-        }
-    for (int k = 0; k < 3; k++)
-        det += P[0][k] * c->inv[k][0];
+     * point (x, y) is P3^-1 (x, y, 1) */
+    double P3[3][3];
     for (int r = 0; r < 3; r++)
         for (int k = 0; k < 3; k++)
-            c->inv[r][k] /= det;
+            P3[r][k] = c->P[r][k];
+    vw__invert3x3(c->inv, P3);
     memcpy(c->sp, spacing, sizeof c->sp);
     return VW_OK;
 }

@@ -13,6 +13,9 @@ typedef struct vw__persp {
     double sp[3];      /* voxel spacing: physical length of a direction */
 } vw__persp;
 
+/* out = A^-1 by cofactors; returns det A (out is not finite if it is 0). */
+double vw__invert3x3(double out[3][3], const double A[3][3]);
+
 /* The camera of `view` (fov > 0) over a volume of dim and spacing. */
 int vw__persp_init(vw_ctx *ctx, vw__persp *c, const vw_view *view, const size_t dim[3],
                    const double spacing[3]);

@@ -3,7 +3,7 @@
  * image and the per-worker scratch are sized on the first frame for the
  * largest view of any principal axis, so a rotation sequence allocates
  * nothing after its first frame. */
-#include "shearwarp.h"
+#include "persp.h"
 
 #include <math.h>
 #include <string.h>
@@ -25,6 +25,7 @@ struct vw_shearwarp {
     size_t ni_max, w_max, h_max;
     float *ltab;         /* camera mode: the per-view shading table */
     vw__lit_cache *lspec; /* and its (N.H)^n table, kept while n does not change */
+    vw__swp *persp;      /* perspective frames' buffers (persp.h), made on first use */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -75,6 +76,7 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->scratch);
     vw__free(sw->ctx, sw->ltab);
     vw__free(sw->ctx, sw->lspec);
+    vw__swp_free(sw->ctx, sw->persp);
     vw__free(sw->ctx, sw);
 }
 
@@ -167,9 +169,8 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
     if (st != VW_OK)
         return st;
-    if (view->fov > 0)
-        return vw__err(ctx, VW_ERR_ARG, "shear-warp: perspective views are not supported "
-                       "(the ray caster renders them)");
+    if (view->fov > 0) /* its own factorization, compositor and warp */
+        return vw__shearwarp_persp(ctx, &sw->persp, rle, out, view, opts);
     vw_factor *f = &sw->f;
     st = vw__factor(ctx, f, M, rle->dim, rle->spacing, sw->ss);
     if (st != VW_OK)

@@ -12,8 +12,9 @@
 static const vw_renderer_kind kinds[2] = { VW_RENDERER_RAYCAST, VW_RENDERER_SHEARWARP };
 static const char *kind_name[2] = { "ray caster", "shear-warp" };
 
-/* A gray n^3 volume (spacing sp): white, opaque where inside(i, j, k). */
-typedef int (*inside_fn)(double i, double j, double k, const double *par);
+/* A gray n^3 volume (spacing sp): white, of opacity inside(i, j, k)
+ * (0..1). */
+typedef double (*inside_fn)(double i, double j, double k, const double *par);
 
 static vw_classified *make_cv(vw_ctx *ctx, size_t n, const double sp[3], inside_fn inside,
                               const double *par)
@@ -25,25 +26,36 @@ static vw_classified *make_cv(vw_ctx *ctx, size_t n, const double sp[3], inside_
     for (size_t k = 0; k < n; k++)
         for (size_t j = 0; j < n; j++)
             for (size_t i = 0; i < n; i++) {
-                int in = inside((double)i, (double)j, (double)k, par);
-                *v++ = in ? 255 : 0;
-                *v++ = in ? 255 : 0;
+                double a = inside((double)i, (double)j, (double)k, par);
+                *v++ = a > 0 ? 255 : 0;
+                *v++ = (uint8_t)lrint(255 * a);
             }
     return cv;
 }
 
-/* par: center (3), radius */
-static int in_ball(double i, double j, double k, const double *par)
+/* par: center (3), radius: opaque inside, with a linear edge two voxels
+ * wide (smooth enough that neither renderer's interpolation moves it) */
+static double in_ball(double i, double j, double k, const double *par)
 {
     double x = i - par[0], y = j - par[1], z = k - par[2];
-    return x * x + y * y + z * z <= par[3] * par[3];
+    double e = 0.5 + (par[3] - sqrt(x * x + y * y + z * z)) / 2;
+    return e < 0 ? 0 : e > 1 ? 1 : e;
 }
 
 /* par: the plane j = par[0] */
-static int in_plane(double i, double j, double k, const double *par)
+static double in_plane(double i, double j, double k, const double *par)
 {
     (void)i, (void)k;
     return j == par[0];
+}
+
+/* tests/data/brainsmall.den, in a buffer of its own (tu_data and tu_tmp
+ * share theirs) */
+static const char *brainsmall(void)
+{
+    static char path[4096];
+    snprintf(path, sizeof path, "%s", tu_data("brainsmall.den"));
+    return path;
 }
 
 static vw_view view_of(int w, int h, double az, double el, double zoom, double fov)
@@ -110,7 +122,7 @@ static void check_ball_outline(int k)
     const double sp[3] = { 1, 1, 1 }, par[4] = { 20, 20, 20, 13.3 };
     vw_classified *cv = make_cv(ctx, n, sp, in_ball, par);
     double R = 0.5 * sqrt(3.0) * (double)(n - 1);
-    vw_view o = view_of(256, 256, 0, 0, 1, 0);
+    vw_view o = view_of(256, 256, 17, 23, 1, 0);
     vw_image *img = render(ctx, cv, kinds[k], &o);
     double scale = 256 / (2 * R), r = sqrt((double)bright(img, -1) / M_PI) / scale;
     vw_image_free(img);
@@ -140,11 +152,19 @@ static void test_ball_outline_raycast(void **state)
     check_ball_outline(0);
 }
 
+static void test_ball_outline_shearwarp(void **state)
+{
+    (void)state;
+    check_ball_outline(1);
+}
+
 /* A one-voxel plate facing the viewer (the default view looks along +j,
  * the viewer on the -j side) spans the box of voxel centers across: its
  * image is f h / w pixels to either side of the center, h its half-width
  * and w = D + (j - c) its distance in front of the eye, so the near plate
- * looks larger than the far one by their distances' ratio. */
+ * looks larger than the far one by their distances' ratio.  Shear-warp
+ * slices fade out over one voxel past the box (as orthographic ones do),
+ * so there the half-opaque edge is h + 1/2 from the center. */
 static void check_plate_edges(int k)
 {
     vw_ctx *ctx = tu_ctx_new();
@@ -156,7 +176,8 @@ static void check_plate_edges(int k)
         for (int q = 0; q < 3; q++) {
             vw_view v = view_of(256, 256, 0, 0, 1, fovs[q]);
             vw_image *img = render(ctx, cv, kinds[k], &v);
-            double w = eye_distance(&v, R) + (planes[p] - c), a = focal(&v) * 16 / w;
+            double w = eye_distance(&v, R) + (planes[p] - c);
+            double a = focal(&v) * (16 + (kinds[k] == VW_RENDERER_SHEARWARP ? 0.5 : 0)) / w;
             /* the pixel centers u + 0.5 within a of the center 128 */
             double row = (double)bright(img, 128) / 2, col = 0;
             for (int y = 0; y < 256; y++)
@@ -177,6 +198,12 @@ static void test_plate_edges_raycast(void **state)
 {
     (void)state;
     check_plate_edges(0);
+}
+
+static void test_plate_edges_shearwarp(void **state)
+{
+    (void)state;
+    check_plate_edges(1);
 }
 
 /* A smooth, partly transparent volume for image comparisons. */
@@ -241,6 +268,12 @@ static void test_narrow_fov_raycast(void **state)
     check_narrow_fov(0);
 }
 
+static void test_narrow_fov_shearwarp(void **state)
+{
+    (void)state;
+    check_narrow_fov(1);
+}
+
 /* The library's checks on the field of view. */
 static void test_bad_fov(void **state)
 {
@@ -279,15 +312,17 @@ static void test_cli_option(void **state)
 {
     (void)state;
     const char *bad[] = { "-1", "180", "500", "wide", "nan" };
+    char png[4096], pat[4096];
+    snprintf(png, sizeof png, "%s", tu_tmp("bad.png"));
+    snprintf(pat, sizeof pat, "%s", tu_tmp("bad_%02d.png"));
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         char *err = NULL;
         assert_int_equal(tu_run(NULL, &err, "render '%s' --size 32 --perspective %s -o '%s'",
-                                tu_data("brainsmall.den"), bad[b], tu_tmp("bad.png")), 2);
+                                brainsmall(), bad[b], png), 2);
         assert_non_null(strstr(err, "--perspective"));
         free(err);
         assert_int_equal(tu_run(NULL, &err, "rotate '%s' --frames 2 --size 32 --perspective "
-                                "%s -o '%s'", tu_data("brainsmall.den"), bad[b],
-                                tu_tmp("bad_%%02d.png")), 2);
+                                "%s -o '%s'", brainsmall(), bad[b], pat), 2);
         assert_non_null(strstr(err, "--perspective"));
         free(err);
     }
@@ -300,10 +335,10 @@ static void test_cli_option(void **state)
     snprintf(p, sizeof p, "%s", tu_tmp("p.png"));
     snprintf(z, sizeof z, "%s", tu_tmp("z.png"));
     const char *fmt = "render '%s' --size 64 --renderer raycast %s -o '%s'";
-    assert_int_equal(tu_run(NULL, NULL, fmt, tu_data("brainsmall.den"), "", o), 0);
-    assert_int_equal(tu_run(NULL, NULL, fmt, tu_data("brainsmall.den"), "--perspective 50", p),
+    assert_int_equal(tu_run(NULL, NULL, fmt, brainsmall(), "", o), 0);
+    assert_int_equal(tu_run(NULL, NULL, fmt, brainsmall(), "--perspective 50", p),
                      0);
-    assert_int_equal(tu_run(NULL, NULL, fmt, tu_data("brainsmall.den"), "--perspective 0", z),
+    assert_int_equal(tu_run(NULL, NULL, fmt, brainsmall(), "--perspective 0", z),
                      0);
     size_t no, np, nz;
     unsigned char *bo = tu_slurp(o, &no), *bp = tu_slurp(p, &np), *bz = tu_slurp(z, &nz);
@@ -314,14 +349,132 @@ static void test_cli_option(void **state)
     free(bz);
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double png_psnr(const char *a, const char *b)
+{
+    vw_ctx *ctx = tu_ctx_new();
+    vw_image *ia = NULL, *ib = NULL;
+    assert_int_equal(vw_png_read(ctx, &ia, a), VW_OK);
+    assert_int_equal(vw_png_read(ctx, &ib, b), VW_OK);
+    double p = psnr(ctx, ia, ib);
+    vw_image_free(ia);
+    vw_image_free(ib);
+    tu_ctx_done(ctx);
+    return p;
+}
+
+/* Shear-warp against the ray caster in perspective on real data at
+ * `nfov` fields of view from 20, 40, 60 degrees, `frames` views each (a
+ * turn at 25 degrees of elevation from an azimuth of 11: no view along an
+ * axis), with the orthographic goals: median >= 35 dB, worst >= 30 dB. */
+static void check_real(const char *file, const char *prep, int nfov, int frames, int size)
+{
+    char vwc[4096], pat[2][4096], a[4096], b[4096];
+    snprintf(vwc, sizeof vwc, "%s", tu_tmp("real.vwc"));
+    assert_int_equal(tu_run(NULL, NULL, "prep '%s' --preset mri-head %s -o '%s'",
+                            tu_data(file), prep, vwc), 0);
+    const double fovs[3] = { 20, 40, 60 };
+    double p[64];
+    int n = 0;
+    for (int q = 0; q < 3; q++) {
+        if (nfov == 1 && q != 1)
+            continue;
+        for (int k = 0; k < 2; k++) {
+            snprintf(pat[k], sizeof pat[k], "%s", tu_tmp(k ? "rc_%d.png" : "sw_%d.png"));
+            assert_int_equal(tu_run(NULL, NULL, "rotate '%s' --frames %d --size %d --azimuth 11 "
+                                    "--elevation 25 --perspective %g --renderer %s --quiet "
+                                    "-o '%s'", vwc, frames, size, fovs[q],
+                                    k ? "raycast" : "shearwarp", pat[k]), 0);
+        }
+        for (int f = 0; f < frames; f++) {
+            snprintf(a, sizeof a, pat[0], f);
+            snprintf(b, sizeof b, pat[1], f);
+            p[n++] = png_psnr(a, b);
+        }
+    }
+    qsort(p, (size_t)n, sizeof p[0], cmp_double);
+    double med = (p[(n - 1) / 2] + p[n / 2]) / 2;
+    print_message("%s %s, perspective shear-warp vs ray caster: PSNR %.1f .. %.1f dB, "
+                  "median %.1f\n", file, prep, p[0], p[n - 1], med);
+    assert_true(med >= 35);
+    assert_true(p[0] >= 30);
+}
+
+static void test_real_brainsmall(void **state)
+{
+    (void)state;
+    check_real("brainsmall.den", "", 3, 4, 128);
+    /* the camera mode (shaded per view for the central direction, in both) */
+    check_real("brainsmall.den", "--lighting camera", 1, 4, 128);
+}
+
+static void test_real_ch2(void **state)
+{
+    (void)state;
+    check_real("ch2.nii.gz", "", 3, 3, 96);
+}
+
+/* A perspective rotation's frame k is the render at its angle, in both
+ * renderers and in the camera lighting mode. */
+static void test_rotate_frame_equals_render(void **state)
+{
+    (void)state;
+    const char *opts[3] = { "", "--renderer raycast", "--lighting camera --depth-cue 1,1" };
+    for (int o = 0; o < 3; o++) {
+        char pat[4096], frame[4096], single[4096];
+        snprintf(pat, sizeof pat, "%s", tu_tmp("rot_%d.png"));
+        assert_int_equal(tu_run(NULL, NULL, "rotate '%s' --size 64 --elevation 20 --perspective "
+                                "35 --frames 4 %s --quiet -o '%s'", brainsmall(),
+                                opts[o], pat), 0);
+        snprintf(frame, sizeof frame, pat, 1);
+        snprintf(single, sizeof single, "%s", tu_tmp("single.png"));
+        assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 64 --elevation 20 --perspective "
+                                "35 --azimuth 90 %s -o '%s'", brainsmall(), opts[o],
+                                single), 0);
+        size_t na, nb;
+        unsigned char *a = tu_slurp(frame, &na), *b = tu_slurp(single, &nb);
+        assert_true(na == nb && memcmp(a, b, na) == 0);
+        free(a);
+        free(b);
+    }
+}
+
+/* Projection modes in perspective: the ray caster projects; the shear-warp
+ * projector refuses with a message that says so. */
+static void test_modes(void **state)
+{
+    (void)state;
+    char *err = NULL, out[4096];
+    snprintf(out, sizeof out, "%s", tu_tmp("m.png"));
+    const char *cmd = "render '%s' --mode mip --size 48 --perspective 40 %s -o '%s'";
+    assert_int_equal(tu_run(NULL, &err, cmd, brainsmall(), "", out), 1);
+    assert_non_null(strstr(err, "orthographic views only"));
+    free(err);
+    if (tu_run(NULL, &err, cmd, brainsmall(), "--renderer raycast", out) != 0)
+        fail_msg("raycast mip: %s", err);
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_ball_outline_raycast),
+        cmocka_unit_test(test_ball_outline_shearwarp),
         cmocka_unit_test(test_plate_edges_raycast),
+        cmocka_unit_test(test_plate_edges_shearwarp),
         cmocka_unit_test(test_narrow_fov_raycast),
+        cmocka_unit_test(test_narrow_fov_shearwarp),
         cmocka_unit_test(test_bad_fov),
         cmocka_unit_test(test_cli_option),
+        cmocka_unit_test(test_rotate_frame_equals_render),
+        cmocka_unit_test(test_modes),
+        cmocka_unit_test(test_real_brainsmall),
+        cmocka_unit_test(test_real_ch2),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,147 @@
+/* shearwarp_persp.c - a perspective frame of the shear-warp renderer:
+ * factor the camera (factor_persp.c), build the per-view opacity tables
+ * (one per sample-spacing ratio) and the camera mode's shading table,
+ * composite (composite_persp.c), warp (warp_persp.c).  Its buffers grow
+ * to the largest frame and are kept, as the orthographic path's are.
+ *
+ * The camera mode shades every voxel for the central viewing direction
+ * (the specular term's eye vector and the depth cue's planes are those
+ * of the orthographic view with the same angles), as the ray caster does
+ * in perspective: the two renderers agree, and the highlights do not
+ * follow the eye's per-voxel direction. */
+#include "camera.h"
+#include "persp.h"
+
+#include <math.h>
+#include <string.h>
+
+struct vw__swp {
+    float *img;
+    size_t img_floats;
+    int16_t *fix;
+    size_t fix_samples;
+    int32_t *rows;
+    size_t rows_cap;
+    char *scratch;
+    size_t scratch_bytes, scratch_all;
+    float *tab;          /* VW__PERSP_TABLES x 256 alphas, then as many cscales */
+    float *ltab;         /* the camera mode's shading table */
+    vw__lit_cache *lspec;
+};
+
+void vw__swp_free(vw_ctx *ctx, vw__swp *s)
+{
+    if (!s)
+        return;
+    vw__free(ctx, s->img);
+    vw__free(ctx, s->fix);
+    vw__free(ctx, s->rows);
+    vw__free(ctx, s->scratch);
+    vw__free(ctx, s->tab);
+    vw__free(ctx, s->ltab);
+    vw__free(ctx, s->lspec);
+    vw__free(ctx, s);
+}
+
+/* Grows *p to hold n items of `size` bytes (*cap counts items). */
+static int grow(vw_ctx *ctx, void **p, size_t *cap, size_t n, size_t size)
+{
+    if (n <= *cap)
+        return VW_OK;
+    size_t bytes;
+    if (!vw__mul(n, size, &bytes))
+        return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: buffer too large");
+    void *q = vw__realloc(ctx, *p, bytes);
+    if (!q)
+        return vw__err_prefix(ctx, "perspective shear-warp: allocating its buffers");
+    *p = q;
+    *cap = n;
+    return VW_OK;
+}
+
+int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_image *out,
+                        const vw_view *view, const vw_render_opts *opts)
+{
+    double M[3][4], P[3][4], eye[3];
+    int st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
+    if (st != VW_OK)
+        return st;
+    st = vw_view_perspective(ctx, P, eye, view, rle->dim, rle->spacing);
+    if (st != VW_OK)
+        return st;
+    vw__pfactor f;
+    st = vw__factor_persp(ctx, &f, P, eye, rle->dim, rle->spacing);
+    if (st != VW_OK)
+        return st;
+    if (!*state && !(*state = vw__calloc(ctx, 1, sizeof **state)))
+        return vw__err_prefix(ctx, "perspective shear-warp");
+    vw__swp *s = *state;
+    const int nc = rle->color + 1, threads = vw__threads(ctx, opts->threads);
+    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per;
+    if (!vw__mul3(W, H, (size_t)nc, &floats))
+        return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: intermediate image too large");
+    per = vw__pcomposite_scratch(rle->axis[f.axis].ni, nc);
+    if (per > s->scratch_bytes)
+        s->scratch_bytes = per;
+    size_t tabs = 2 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0, rows_cap = 2 * s->rows_cap;
+    if ((st = grow(ctx, (void **)&s->img, &s->img_floats, floats, sizeof(float))) != VW_OK ||
+        (st = grow(ctx, (void **)&s->fix, &s->fix_samples, vw__fix_samples(W, H),
+                   sizeof(int16_t))) != VW_OK ||
+        (st = grow(ctx, (void **)&s->rows, &rows_cap, 2 * H, sizeof(int32_t))) != VW_OK ||
+        (st = grow(ctx, (void **)&s->scratch, &s->scratch_all,
+                   s->scratch_bytes * (size_t)threads, 1)) != VW_OK ||
+        (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK)
+        return st;
+    s->rows_cap = rows_cap / 2;
+
+    /* opacity correction per ratio L / L0 of the rays' slice spacing */
+    int min_byte = vw__opacity_threshold(opts->min_opacity);
+    if (min_byte < rle->min_byte)
+        min_byte = rle->min_byte;
+    float *alpha = s->tab, *cscale = s->tab + VW__PERSP_TABLES * 256;
+    for (int t = 0; t < VW__PERSP_TABLES; t++)
+        vw__opacity_tables(alpha + 256 * t, cscale + 256 * t,
+                           sqrt(f.qmin + (t + 0.5) * f.dq), min_byte);
+
+    vw__fiximg fx = { .fix = s->fix, .lanes = nc == 4 ? 4 : 1, .W = f.width, .H = f.height };
+    fx.fstride = (W + 2 * VW__PAD) * (size_t)fx.lanes;
+    for (int c = 0; c < 3; c++)
+        fx.bg[c] = (float)(nc == 2 ? (opts->background[0] + opts->background[1] +
+                                      opts->background[2]) / 3.0
+                                   : opts->background[c]);
+    vw__lit lit;
+    vw__pcomposite_job job = {
+        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .alpha = alpha,
+        .cscale = cscale, .early = (float)opts->early_termination, .img = s->img,
+        .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
+        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .ctx = ctx,
+    };
+    if (rle->lit) {
+        if (!s->ltab &&
+            (!(s->ltab = vw__malloc(ctx, VW__NCODES * (size_t)(nc == 4 ? 4 : 1) * sizeof(float))) ||
+             !(s->lspec = vw__calloc(ctx, 1, sizeof *s->lspec)))) {
+            vw__free(ctx, s->ltab);
+            s->ltab = NULL;
+            return vw__err_prefix(ctx, "perspective shear-warp: the shading table");
+        }
+        st = vw__lit_build(ctx, &lit, s->ltab, s->lspec, &opts->lighting, M, rle->dim,
+                           rle->spacing, rle->color, threads);
+        if (st != VW_OK)
+            return vw__err_prefix(ctx, "perspective shear-warp");
+        job.lit = &lit;
+        job.cue_d0 = lit.d0;
+        for (int a = 0; a < 3; a++)
+            job.cue_step[a] = lit.dstep[f.perm[a]];
+    }
+    st = vw__pcomposite(&job, threads);
+    if (st != VW_OK)
+        return st;
+    if (vw_ctx_interrupted(ctx))
+        return vw__err(ctx, VW_ERR_INTERRUPTED, "shear-warp: interrupted");
+    st = vw__warp_persp(ctx, out, &fx, &f, threads);
+    if (st != VW_OK)
+        return st;
+    if (vw_ctx_interrupted(ctx))
+        return vw__err(ctx, VW_ERR_INTERRUPTED, "shear-warp: interrupted");
+    return VW_OK;
+}
