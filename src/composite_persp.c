@@ -11,18 +11,27 @@
  * on nothing but the pixel, for any thread count), a voxel row is decoded
  * only along its non-transparent runs (opacity corrected and
  * premultiplied, into a zero-padded buffer) and reused by the next
- * intermediate rows that read it, only the pixels those runs reach are
- * visited, and pixels that reached the early-termination opacity are
- * passed over. */
+ * intermediate rows that read it, and only the pixels those runs reach are
+ * visited.  Pixels that reached the early-termination opacity are skipped
+ * through per-row opaque-pixel links (Lacroute's skip structure), and a
+ * voxel run is decoded only if some row that reads its line has a live
+ * pixel within its reach: opaque regions cost a walk over run lengths. */
 #include "persp.h"
 
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#define VW_SSE2 1
+#endif
+
 #define BAND 16 /* intermediate rows per work item */
 /* transparent gaps up to this long join the decoded intervals around them
  * (they hold zeros): fewer, longer spans */
 #define GAP 6
+/* voxels along a line sharing one opacity table */
+#define TBLOCK 8
 
 typedef struct pline {
     float *buf;  /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
@@ -33,14 +42,45 @@ typedef struct pline {
 
 static size_t al16(size_t n) { return (n + 15) & ~(size_t)15; }
 
-size_t vw__pcomposite_scratch(size_t ni, int nc)
+size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 {
     return 2 * (al16((ni + 2) * (size_t)nc * sizeof(float)) +
-                al16((ni + 4) * sizeof(int32_t))) + 3 * al16((ni + 4) * sizeof(int32_t)) + 16;
+                al16((ni + 4) * sizeof(int32_t))) + 3 * al16((ni + 4) * sizeof(int32_t)) +
+           al16(BAND * (w + 1) * sizeof(int32_t)) + 16;
 }
 
-/* Decodes scanline `row` (voxel row j of slice k) into l. */
-static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, long k)
+/* The first live pixel at or after u (next[u] == u: live; else a link
+ * toward the next live one).  Path halving keeps the chains short. */
+static int32_t find_live_slow(int32_t *next, int32_t u)
+{
+    while (next[u] != u) {
+        int32_t g = next[next[u]];
+        next[u] = g;
+        u = g;
+    }
+    return u;
+}
+
+static inline int32_t find_live(int32_t *next, int32_t u)
+{
+    return next[u] == u ? u : find_live_slow(next, u);
+}
+
+/* The band's rows that may read a line: rows [r0, r1) of the band, their
+ * links at next + r * stride; the slice's scale and column offset. */
+typedef struct readers {
+    int32_t *next;
+    size_t stride;
+    int r0, r1;
+    double s, ou;
+    int32_t W;
+} readers;
+
+/* Decodes scanline `row` (voxel row j of slice k) into l: only its runs
+ * that reach a live pixel of a reader row (voxels [p, q) weigh on pixels
+ * (s (p - 1) + ou, s q + ou)). */
+static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, long k,
+                   const readers *rd)
 {
     const vw__rle_axis *ax = job->ax;
     const vw__pfactor *f = job->f;
@@ -56,6 +96,12 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     const vw__lit *L = job->lit;
     /* the depth cue along this voxel row: d0 + di i */
     double d0 = job->cue_d0 + job->cue_step[1] * (double)j + job->cue_step[2] * (double)k;
+    double qb, qc;
+    vw__persp_line_q(f, (double)j, (double)k, &qb, &qc);
+    const double ei = f->eye[0], qmin = f->qmin, qinv = f->qinv;
+    int32_t first[BAND];
+    for (int r = rd->r0; r < rd->r1; r++)
+        first[r] = -1;
     int32_t i = 0;
     while (i < ni) {
         i += *run++;
@@ -64,6 +110,27 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
         int32_t len = *run++;
         if (len == 0)
             continue;
+        double lo = vw__floor(rd->s * (i - 1) + rd->ou) + 1,
+               hi = vw__ceil(rd->s * (i + len) + rd->ou);
+        int32_t u0 = lo < 0 ? 0 : lo > rd->W ? rd->W : (int32_t)lo;
+        int32_t u1 = hi > rd->W ? rd->W : hi < 0 ? 0 : (int32_t)hi, live = rd->W;
+        int keep = 0;
+        /* first[r]: the first live pixel at or after an earlier run's
+         * start, still the answer while it is >= this run's (no pixel
+         * changes during a decode) */
+        for (int r = rd->r0; r < rd->r1 && !keep; r++) {
+            if (first[r] < u0)
+                first[r] = find_live(rd->next + (size_t)r * rd->stride, u0);
+            keep = first[r] < u1;
+            live = first[r] < live ? first[r] : live;
+        }
+        if (!keep) {
+            if (live >= rd->W)
+                break; /* every reader is opaque to the end */
+            vox += (size_t)len * vb;
+            i += len;
+            continue;
+        }
         if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP) {
             l->iv[2 * l->niv - 1] = i + len;
         } else {
@@ -72,35 +139,58 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
             l->niv++;
         }
         float *d = l->buf + (size_t)(i + 1) * nc;
-        for (int32_t m = 0; m < len; m++, vox += vb, d += nc) {
-            int t = vw__persp_table(f, (double)(i + m), (double)j, (double)k);
-            unsigned a = vox[vb - 1];
-            float cs = job->cscale[256 * t + a];
-            d[nch] = job->alpha[256 * t + a];
-            if (!L) {
-                for (int c = 0; c < nch; c++)
-                    d[c] = (float)vox[c] * cs;
+        /* the table of a voxel is that of its block of TBLOCK along the
+         * line (the ratio hardly changes across it): a function of the
+         * voxel alone, whatever run or band decodes it */
+        for (int32_t m = 0; m < len;) {
+            int32_t blk = (i + m) / TBLOCK, e = (blk + 1) * TBLOCK - i;
+            e = e < len ? e : len;
+            double di = (blk + 0.5) * TBLOCK - 0.5 - ei;
+            int t = (int)((qb + qc * di * di - qmin) * qinv);
+            t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
+            const float *al = job->alpha + 256 * t, *cst = job->cscale + 256 * t;
+            if (!L && nc == 2) {
+                for (; m < e; m++, vox += 2, d += 2) {
+                    d[0] = (float)vox[0] * cst[vox[1]];
+                    d[1] = al[vox[1]];
+                }
                 continue;
             }
-            const float *F = L->tab + (size_t)L->stride * (vox[nch] | vox[nch + 1] << 8);
-            if (!L->cue) {
-                for (int c = 0; c < nch; c++)
-                    d[c] = (float)vox[c] * cs * F[c];
-            } else {
-                float cue = 1.0f / (L->k1 + L->k2 * (float)(d0 + job->cue_step[0] *
-                                                                  (double)(i + m)));
-                for (int c = 0; c < nch; c++)
-                    d[c] = (float)vox[c] * cs * (L->ka[c] + cue * F[c]);
+            if (!L) {
+                for (; m < e; m++, vox += 4, d += 4) {
+                    float cs = cst[vox[3]];
+                    d[0] = (float)vox[0] * cs;
+                    d[1] = (float)vox[1] * cs;
+                    d[2] = (float)vox[2] * cs;
+                    d[3] = al[vox[3]];
+                }
+                continue;
+            }
+            for (; m < e; m++, vox += vb, d += nc) {
+                unsigned a = vox[vb - 1];
+                float cs = cst[a];
+                d[nch] = al[a];
+                const float *F = L->tab + (size_t)L->stride * (vox[nch] | vox[nch + 1] << 8);
+                if (!L->cue) {
+                    for (int c = 0; c < nch; c++)
+                        d[c] = (float)vox[c] * cs * F[c];
+                } else {
+                    float cue = 1.0f / (L->k1 + L->k2 * (float)(d0 + job->cue_step[0] *
+                                                                      (double)(i + m)));
+                    for (int c = 0; c < nch; c++)
+                        d[c] = (float)vox[c] * cs * (L->ka[c] + cue * F[c]);
+                }
             }
         }
         i += len;
     }
 }
 
-/* The slot holding scanline `row` (decoding it into the slot that is not
- * `keep`), or NULL for an empty or missing line. */
+/* The slot holding line j of slice k (decoding it, for the readers `rd`,
+ * into the slot that is not `keep`), or NULL for an empty or missing
+ * line. */
 static pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long k,
-                       const pline *keep)
+                       const pline *keep, const readers *rd)
 {
     const vw__rle_axis *ax = job->ax;
     if (j < 0 || j >= (long)ax->nj)
@@ -112,7 +202,7 @@ static pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long 
         if (ln[n].row == row)
             return &ln[n];
     pline *l = &ln[0] == keep ? &ln[1] : &ln[0];
-    decode(job, l, row, j, k);
+    decode(job, l, row, j, k, rd);
     return l;
 }
 
@@ -133,7 +223,7 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
             q = b->iv[2 * ib + 1];
             ib++;
         }
-        double lo = floor(s * (p - 1) + ou) + 1, hi = ceil(s * q + ou);
+        double lo = vw__floor(s * (p - 1) + ou) + 1, hi = vw__ceil(s * q + ou);
         int32_t u0 = lo < 0 ? 0 : (int32_t)lo, u1 = hi > W ? W : (int32_t)hi;
         if (u0 >= u1)
             continue;
@@ -147,6 +237,69 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
         }
     }
     return n;
+}
+
+/* Composites pixels [p, q) of one row: each live pixel u samples the
+ * lines A (weight wa) and B (wb) at i' = (u - ou) / s. */
+#if defined(__GNUC__)
+#define SPAN_INLINE inline __attribute__((always_inline))
+#else
+#define SPAN_INLINE inline
+#endif
+
+/* (nc a constant at each call: the channel loops unroll) */
+static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
+                 int32_t p, int32_t q, double ou, double inv, double imax, int nc, float early)
+{
+    for (int32_t u = p; u < q; u++) {
+        if (nx[u] != u) {
+            u = find_live(nx, u);
+            if (u >= q)
+                break;
+        }
+        float *d = row + (size_t)u * nc;
+        double x = ((double)u - ou) * inv;
+        /* the spans keep x in [-1, ni) up to rounding; past the last voxel
+         * the sample fades toward the zero beyond it, as before the
+         * first */
+        x = x < -1 ? -1 : x > imax + 1 ? imax + 1 : x;
+        /* x >= -1: the truncation of x + 1 is floor(x) + 1 */
+        int32_t i1 = (int32_t)(x + 1);
+        i1 = i1 > imax + 1 ? (int32_t)imax + 1 : i1;
+        float w1 = (float)(x + 1 - i1), w0 = 1 - w1;
+        size_t o = (size_t)i1 * nc;
+        const float *a = A + o, *b = B + o;
+        /* the rows' blend x = wa a + wb b of voxels i0 and i0 + 1, then
+         * w0 x(i0) + w1 x(i0 + 1): the SSE2 lanes and the plain C below do
+         * the same operations in the same order (the same bits) */
+#ifdef VW_SSE2
+        __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb);
+        if (nc == 2) {
+            __m128 x = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a)), _mm_mul_ps(vb, _mm_loadu_ps(b)));
+            __m128 v = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(w0), x),
+                                  _mm_mul_ps(_mm_set1_ps(w1), _mm_movehl_ps(x, x)));
+            __m128 c = _mm_castpd_ps(_mm_load_sd((const double *)(const void *)d));
+            __m128 t = _mm_sub_ps(_mm_set1_ps(1.0f), _mm_shuffle_ps(c, c, 0x55));
+            _mm_storel_pi((__m64 *)(void *)d, _mm_add_ps(c, _mm_mul_ps(t, v)));
+        } else {
+            __m128 x0 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a)), _mm_mul_ps(vb, _mm_loadu_ps(b)));
+            __m128 x1 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a + 4)),
+                                   _mm_mul_ps(vb, _mm_loadu_ps(b + 4)));
+            __m128 v = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(w0), x0), _mm_mul_ps(_mm_set1_ps(w1), x1));
+            __m128 c = _mm_loadu_ps(d);
+            __m128 t = _mm_sub_ps(_mm_set1_ps(1.0f), _mm_shuffle_ps(c, c, 0xff));
+            _mm_storeu_ps(d, _mm_add_ps(c, _mm_mul_ps(t, v)));
+        }
+#else
+        float t = 1 - d[nc - 1];
+        for (int c = 0; c < nc; c++) {
+            float x0 = wa * a[c] + wb * b[c], x1 = wa * a[nc + c] + wb * b[nc + c];
+            d[c] += t * (w0 * x0 + w1 * x1);
+        }
+#endif
+        if (d[nc - 1] >= early)
+            nx[u] = u + 1;
+    }
 }
 
 static void band(void *varg, size_t begin, size_t end, int worker)
@@ -177,22 +330,40 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         mem += fl + il;
     }
     int32_t *piv = (int32_t *)mem;
+    int32_t *next = (int32_t *)(mem + 3 * il);
+    const size_t nstride = (size_t)W + 1;
+    for (size_t r = 0; r < end - begin; r++)
+        for (int32_t u = 0; u <= W; u++)
+            next[r * nstride + (size_t)u] = u;
     const double ei = f->eye[0], ej = f->eye[1], ek = f->eye[2];
+    const double imax = (double)ax->ni - 1;
     const float early = job->early;
     long k = f->kfirst;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
         double ou = ei * (1 - s) - f->umin, ov = ej * (1 - s) - f->vmin;
         /* rows whose samples j' lie in (-1, nj) */
-        double vlo = floor(ov - s) + 1, vhi = ceil(s * (double)ax->nj + ov);
+        double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
         long r0 = vlo > (double)begin ? (long)vlo : (long)begin;
         long r1 = vhi < (double)end ? (long)vhi : (long)end;
         for (long v = r0; v < r1; v++) {
-            double y = ((double)v - ov) * inv, fj = floor(y);
+            int32_t *nx = next + (size_t)(v - (long)begin) * nstride;
+            if (find_live(nx, 0) >= W)
+                continue;
+            double y = ((double)v - ov) * inv, fj = vw__floor(y);
             long j0 = (long)fj;
             float wy = (float)(y - fj);
-            pline *la = get_line(job, ln, j0, k, NULL);
-            pline *lb = get_line(job, ln, j0 + 1, k, la);
+            /* the band's rows from v on that read line j: y < j + 1 */
+            readers rd[2];
+            for (int t = 0; t < 2; t++) {
+                double h = vw__ceil(s * (double)(j0 + t + 1) + ov);
+                rd[t] = (readers){ .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
+                                   .r1 = h < (double)end ? (int)((long)h - (long)begin)
+                                                         : (int)(end - begin),
+                                   .s = s, .ou = ou, .W = W };
+            }
+            pline *la = get_line(job, ln, j0, k, NULL, &rd[0]);
+            pline *lb = get_line(job, ln, j0 + 1, k, la, &rd[1]);
             if (!la && !lb)
                 continue;
             int np = spans(piv, la, lb, s, ou, W);
@@ -202,8 +373,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 job->row_lo[v] = piv[0];
             if (piv[2 * np - 1] > job->row_hi[v])
                 job->row_hi[v] = piv[2 * np - 1];
-            /* the weights of the two voxel rows, and lines missing read
-             * as zero (the fade past the volume's edge) */
+            /* a missing line reads as zero (the fade past the volume's
+             * edge) */
             const float *A = la ? la->buf : NULL, *B = lb ? lb->buf : NULL;
             float wa = 1 - wy, wb = wy;
             if (!A) {
@@ -215,25 +386,14 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 wb = 0;
             }
             float *row = job->img + (size_t)v * job->stride;
-            const double imax = (double)ax->ni - 1;
-            for (int m = 0; m < np; m++)
-                for (int32_t u = piv[2 * m]; u < piv[2 * m + 1]; u++) {
-                    float *d = row + (size_t)u * nc;
-                    if (d[nc - 1] >= early)
-                        continue;
-                    double x = ((double)u - ou) * inv, fx = floor(x);
-                    if (fx < -1)
-                        fx = -1;
-                    if (fx > imax)
-                        fx = imax;
-                    float w1 = (float)(x - fx), w0 = 1 - w1;
-                    size_t o = (size_t)(fx + 1) * nc;
-                    const float *a = A + o, *b = B + o;
-                    float t = 1 - d[nc - 1];
-                    for (int c = 0; c < nc; c++)
-                        d[c] += t * (wa * (w0 * a[c] + w1 * a[nc + c]) +
-                                     wb * (w0 * b[c] + w1 * b[nc + c]));
-                }
+            for (int m = 0; m < np; m++) {
+                if (nc == 2)
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], ou, inv, imax, 2,
+                         early);
+                else
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], ou, inv, imax, 4,
+                         early);
+            }
         }
     }
     for (size_t v = begin; v < end; v++)

@@ -96,5 +96,6 @@ int vw__factor_persp(vw_ctx *ctx, vw__pfactor *f, const double P[3][4], const do
     f->qmin = s2 * (1 + mn / (bk * bk));
     double qmax = s2 * (1 + mx / (fk * fk));
     f->dq = (qmax - f->qmin) / VW__PERSP_TABLES;
+    f->qinv = f->dq > 0 ? 1 / f->dq : 0;
     return VW_OK;
 }

@@ -43,7 +43,7 @@ typedef struct vw__pfactor {
      * t holds ratio sqrt(qmin + (t + 0.5) dq) */
     double sp[3];         /* spacing along i', j', k' */
     double l0;
-    double qmin, dq;
+    double qmin, dq, qinv; /* qinv = 1 / dq (0 if dq is) */
 } vw__pfactor;
 
 /* Factors the perspective camera (P, eye) of vw_view_perspective.
@@ -52,14 +52,27 @@ typedef struct vw__pfactor {
  * intermediate image beyond VW__SIDE_MAX. */
 int vw__factor_persp(vw_ctx *ctx, vw__pfactor *f, const double P[3][4], const double eye[3],
                      const size_t dim[3], const double spacing[3]);
-/* The table index of voxel (i', j') of slice k'. */
-static inline int vw__persp_table(const vw__pfactor *f, double i, double j, double k)
+/* floor and ceil of x (|x| < 2^62) without libm's calls, which the
+ * compiler does not inline without SSE4.1: the compositor and the warp
+ * take several per pixel. */
+static inline double vw__floor(double x)
 {
-    double a = (i - f->eye[0]) * f->sp[0], b = (j - f->eye[1]) * f->sp[1],
-           c = (k - f->eye[2]) * f->sp[2], s = f->sp[2] / f->l0;
-    double q = s * s * (1 + (a * a + b * b) / (c * c));
-    int t = f->dq > 0 ? (int)((q - f->qmin) / f->dq) : 0;
-    return t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
+    double t = (double)(int64_t)x;
+    return t > x ? t - 1 : t;
+}
+static inline double vw__ceil(double x)
+{
+    double t = (double)(int64_t)x;
+    return t < x ? t + 1 : t;
+}
+
+/* q along voxel row j' of slice k': q = qb + qc (i' - ei)^2. */
+static inline void vw__persp_line_q(const vw__pfactor *f, double j, double k, double *qb,
+                                    double *qc)
+{
+    double b = (j - f->eye[1]) * f->sp[1], c = (k - f->eye[2]) * f->sp[2], s = f->sp[2] / f->l0;
+    *qb = s * s * (1 + b * b / (c * c));
+    *qc = s * s * f->sp[0] * f->sp[0] / (c * c);
 }
 
 /* The compositor: the intermediate image (nc floats per pixel,
@@ -81,7 +94,9 @@ typedef struct vw__pcomposite_job {
     size_t scratch_bytes;
     vw_ctx *ctx;
 } vw__pcomposite_job;
-size_t vw__pcomposite_scratch(size_t ni, int nc);
+/* Scratch bytes per worker for scanlines of ni voxels and an intermediate
+ * image w pixels wide. */
+size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w);
 int vw__pcomposite(vw__pcomposite_job *job, int threads);
 
 /* The projective warp of fx into out (bilinear). */

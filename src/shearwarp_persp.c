@@ -80,7 +80,7 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     size_t W = (size_t)f.width, H = (size_t)f.height, floats, per;
     if (!vw__mul3(W, H, (size_t)nc, &floats))
         return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: intermediate image too large");
-    per = vw__pcomposite_scratch(rle->axis[f.axis].ni, nc);
+    per = vw__pcomposite_scratch(rle->axis[f.axis].ni, nc, W);
     if (per > s->scratch_bytes)
         s->scratch_bytes = per;
     size_t tabs = 2 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0, rows_cap = 2 * s->rows_cap;

@@ -25,34 +25,77 @@ static inline uint8_t to8(double s)
     return v < 0 ? 0 : v > 255 ? 255 : (uint8_t)v;
 }
 
+/* Narrows [*x0, *x1) to the x with a + b x >= 0 (strictly: > 0). */
+static void half_line(double a, double b, int strict, double *x0, double *x1)
+{
+    if (b == 0) {
+        if (strict ? !(a > 0) : !(a >= 0))
+            *x1 = *x0;
+        return;
+    }
+    double r = -a / b;
+    if (b > 0)
+        *x0 = fmax(*x0, r);
+    else
+        *x1 = fmin(*x1, r);
+}
+
 static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 {
     (void)worker;
     const pwarp_job *j = varg;
     const vw__fiximg *fx = j->fx;
-    const int L = fx->lanes, ncol = L == 4 ? 3 : 1;
+    const int L = fx->lanes, ncol = L == 4 ? 3 : 1, width = j->out->width;
+    const double(*I)[3] = j->inv;
     for (size_t y = begin; y < end; y++) {
         uint8_t *row = (uint8_t *)j->out->data + y * j->out->stride;
         double yc = (double)y + 0.5;
-        for (int x = 0; x < j->out->width; x++) {
+        /* (u', v', w') = (a + b xc) per component, xc = x + 0.5: the pixels
+         * whose footprint touches the written box, w' > 0, u in
+         * [u0 - 1, u1), v in [v0 - 1, v1), are the x of one interval,
+         * each bound a linear inequality in xc (times w' > 0) */
+        double au = I[0][1] * yc + I[0][2], av = I[1][1] * yc + I[1][2],
+               aw = I[2][1] * yc + I[2][2];
+        double bu = I[0][0], bv = I[1][0], bw = I[2][0];
+        double lo = 0, hi = width; /* in xc (all centers lie in [0, width)), then x */
+        double ulo = fx->u0 - 1, uhi = fx->u1, vlo = fx->v0 - 1, vhi = fx->v1;
+        half_line(aw, bw, 1, &lo, &hi);
+        half_line(au - ulo * aw, bu - ulo * bw, 0, &lo, &hi);
+        half_line(uhi * aw - au, uhi * bw - bu, 1, &lo, &hi);
+        half_line(av - vlo * aw, bv - vlo * bw, 0, &lo, &hi);
+        half_line(vhi * aw - av, vhi * bw - bv, 1, &lo, &hi);
+        long x0 = 0, x1 = 0;
+        if (lo < hi) {
+            x0 = (long)vw__ceil(lo - 0.5);
+            x1 = (long)vw__ceil(hi - 0.5);
+            x0 = x0 < 0 ? 0 : x0 > width ? width : x0;
+            x1 = x1 < x0 ? x0 : x1 > width ? width : x1;
+        }
+        for (long x = 0; x < width; x++) {
             uint8_t *o = row + (size_t)x * ncol;
-            double xc = x + 0.5;
-            double w = j->inv[2][0] * xc + j->inv[2][1] * yc + j->inv[2][2];
-            double u = (j->inv[0][0] * xc + j->inv[0][1] * yc + j->inv[0][2]) / w;
-            double v = (j->inv[1][0] * xc + j->inv[1][1] * yc + j->inv[1][2]) / w;
-            /* the footprint [floor, floor + 1] must touch the written box */
-            if (!(w > 0 && u >= fx->u0 - 1 && u < fx->u1 && v >= fx->v0 - 1 && v < fx->v1)) {
-                for (int c = 0; c < ncol; c++)
-                    o[c] = j->bg8[c];
-                continue;
+            if (x == x0 && x0 < x1) {
+                for (; x < x1; x++, o += ncol) {
+                    double xc = x + 0.5, w = 1 / (aw + bw * xc);
+                    double u = (au + bu * xc) * w, v = (av + bv * xc) * w;
+                    /* the bounds hold up to rounding: clamp the footprint */
+                    double fu = vw__floor(u), fv = vw__floor(v);
+                    fu = fu < ulo ? ulo : fu > uhi - 1 ? uhi - 1 : fu;
+                    fv = fv < vlo ? vlo : fv > vhi - 1 ? vhi - 1 : fv;
+                    double wu = u - fu, wv = v - fv;
+                    wu = wu < 0 ? 0 : wu > 1 ? 1 : wu;
+                    wv = wv < 0 ? 0 : wv > 1 ? 1 : wv;
+                    const int16_t *p = fx->fix + (size_t)((long)fv + VW__PAD) * fx->fstride +
+                                       (size_t)((long)fu + VW__PAD) * L;
+                    const int16_t *q = p + fx->fstride;
+                    for (int c = 0; c < ncol; c++)
+                        o[c] = to8((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
+                                   wv * ((1 - wu) * q[c] + wu * q[L + c]));
+                }
+                if (x >= width)
+                    break;
             }
-            double fu = floor(u), fv = floor(v), wu = u - fu, wv = v - fv;
-            const int16_t *p = fx->fix + (size_t)((long)fv + VW__PAD) * fx->fstride +
-                               (size_t)((long)fu + VW__PAD) * L;
-            const int16_t *q = p + fx->fstride;
             for (int c = 0; c < ncol; c++)
-                o[c] = to8((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
-                           wv * ((1 - wu) * q[c] + wu * q[L + c]));
+                o[c] = j->bg8[c];
         }
     }
 }
