@@ -94,14 +94,25 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         return st;
     s->rows_cap = rows_cap / 2;
 
-    /* opacity correction per ratio L / L0 of the rays' slice spacing */
+    /* opacity correction per ratio L / L0 of the rays' slice spacing:
+     * vw__opacity_tables' 1 - (1 - a / 255)^r as -expm1(r log1p(-a / 255)),
+     * the logarithms once (a pow() per entry cost about as much as a
+     * small frame's warp) */
     int min_byte = vw__opacity_threshold(opts->min_opacity);
     if (min_byte < rle->min_byte)
         min_byte = rle->min_byte;
     float *alpha = s->tab, *cscale = s->tab + VW__PERSP_TABLES * 256;
-    for (int t = 0; t < VW__PERSP_TABLES; t++)
-        vw__opacity_tables(alpha + 256 * t, cscale + 256 * t,
-                           sqrt(f.qmin + (t + 0.5) * f.dq), min_byte);
+    double lg[256];
+    for (int a = 0; a < 255; a++)
+        lg[a] = log1p(-a / 255.0);
+    for (int t = 0; t < VW__PERSP_TABLES; t++) {
+        double r = sqrt(f.qmin + (t + 0.5) * f.dq);
+        for (int a = 0; a < 256; a++) {
+            double al = a <= min_byte ? 0.0 : a == 255 ? 1.0 : -expm1(r * lg[a]);
+            alpha[256 * t + a] = (float)al;
+            cscale[256 * t + a] = (float)(al / 255.0);
+        }
+    }
 
     vw__fiximg fx = { .fix = s->fix, .lanes = nc == 4 ? 4 : 1, .W = f.width, .H = f.height };
     fx.fstride = (W + 2 * VW__PAD) * (size_t)fx.lanes;
