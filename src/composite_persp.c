@@ -150,6 +150,21 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
             t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
             const float *al = job->alpha + 256 * t, *cst = job->cscale + 256 * t;
             if (!L && nc == 2) {
+#ifdef VW_SSE2
+                /* four (g, a) voxels from one 8-byte load: the plain loop's
+                 * one multiply per voxel, the same bits */
+                const __m128i z = _mm_setzero_si128(), lo16 = _mm_set1_epi32(0xffff);
+                for (; m + 4 <= e; m += 4, vox += 8, d += 8) {
+                    __m128i x = _mm_unpacklo_epi8(
+                        _mm_loadl_epi64((const __m128i *)(const void *)vox), z);
+                    __m128 g = _mm_cvtepi32_ps(_mm_and_si128(x, lo16));
+                    __m128 c = _mm_mul_ps(g, _mm_setr_ps(cst[vox[1]], cst[vox[3]], cst[vox[5]],
+                                                         cst[vox[7]]));
+                    __m128 a = _mm_setr_ps(al[vox[1]], al[vox[3]], al[vox[5]], al[vox[7]]);
+                    _mm_storeu_ps(d, _mm_unpacklo_ps(c, a));
+                    _mm_storeu_ps(d + 4, _mm_unpackhi_ps(c, a));
+                }
+#endif
                 for (; m < e; m++, vox += 2, d += 2) {
                     d[0] = (float)vox[0] * cst[vox[1]];
                     d[1] = al[vox[1]];
@@ -157,6 +172,21 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
                 continue;
             }
             if (!L) {
+#ifdef VW_SSE2
+                /* (r, g, b, a) x (cs, cs, cs, 0) + (0, 0, 0, alpha): the
+                 * plain loop's products, the same bits */
+                const __m128i z = _mm_setzero_si128();
+                for (; m < e; m++, vox += 4, d += 4) {
+                    uint32_t w;
+                    memcpy(&w, vox, 4);
+                    __m128i x = _mm_unpacklo_epi16(
+                        _mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
+                    float cs = cst[vox[3]];
+                    _mm_storeu_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x),
+                                                           _mm_setr_ps(cs, cs, cs, 0.0f)),
+                                                _mm_setr_ps(0.0f, 0.0f, 0.0f, al[vox[3]])));
+                }
+#endif
                 for (; m < e; m++, vox += 4, d += 4) {
                     float cs = cst[vox[3]];
                     d[0] = (float)vox[0] * cs;
