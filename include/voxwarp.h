@@ -1125,7 +1125,12 @@ void vw_render_opts_init(vw_render_opts *opts);
  * the volume center, scale = vw_view_scale), the same planes for every
  * ray; positions are interpolated from the 8 voxels around them.  With
  * N rays per pixel the N x N sub-pixel centers (u + (s + 0.5) / N, v +
- * (t + 0.5) / N) are averaged before rounding. */
+ * (t + 0.5) / N) are averaged before rounding.  A perspective view (fov >
+ * 0, vw_view_perspective): each ray leaves the eye through its image
+ * point, and its samples lie step * L0 apart along it from the eye (on
+ * spheres about the eye, the same for every ray).  The camera mode shades
+ * a perspective view for its central viewing direction (the orthographic
+ * view of the same angles), in both renderers. */
 int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_view *view,
                const vw_render_opts *opts);
 
@@ -1140,7 +1145,13 @@ typedef struct vw_shearwarp vw_shearwarp;
  * reads `rle` at every render: rle must outlive it. */
 int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle);
 void vw_shearwarp_free(vw_shearwarp *sw);
-/* Renders `view` into `out` (caller-provided, as for vw_raycast). */
+/* Renders `view` into `out` (caller-provided, as for vw_raycast).  A
+ * perspective view (fov > 0) takes the perspective factorization: slices
+ * scaled and translated from the eye, composited with per-pixel bilinear
+ * weights and per-ray opacity correction, and one projective warp, always
+ * bilinear (the filter and the supersampling below apply to orthographic
+ * views); VW_ERR_ARG when the eye is within half a voxel of the box of
+ * voxel centers along every axis (only at extreme zoom). */
 int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
                         const vw_render_opts *opts);
 
@@ -1645,7 +1656,9 @@ void vw_projector_free(vw_projector *p);
 /* Projects `view` into value[] and coverage[] (caller's, view->width *
  * view->height floats each, row 0 at the top; coverage may be NULL).
  * Value is the coverage-weighted mean of the warped intermediate value
- * where coverage > 0, and 0 where it is 0.  threads 0 = the context's. */
+ * where coverage > 0, and 0 where it is 0.  threads 0 = the context's.
+ * Orthographic views only: VW_ERR_ARG for a perspective one (fov != 0),
+ * which vw_project_raycast renders. */
 int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw_view *view,
                         int threads);
 /* The mode a projector was made for. */

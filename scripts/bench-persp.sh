@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# Benchmark of perspective against orthographic rendering (not a test: the
+# machine may be shared and noisy).  For brainsmall.den and ch2.nii.gz
+# (--preset mri-head) at 256x256 and 512x512, both renderers, it renders a
+# turn of FRAMES views (RC_FRAMES for the ray caster) with `rotate --jobs 1
+# --threads 1` orthographic and with --perspective FOV, the four
+# configurations interleaved in each of RUNS rounds, and prints the median
+# per-frame CPU time and the perspective / orthographic ratio.  A frame's
+# CPU time is that of a run of N + 1 frames less that of a run of 1 (the
+# load and precompute), over N, from perf stat's task-clock (or, without
+# perf, /usr/bin/time's 10 ms user + system): on a loaded machine the wall
+# time of a few-millisecond frame says more about the scheduler than about
+# the frame (a frame longer than a time slice waits for the next one).
+# With CALLGRIND=1 it also counts the shear-warp frames' instructions
+# (valgrind --tool=callgrind, collecting inside vw_renderer_render only:
+# load does not disturb them).
+# Usage: scripts/bench-persp.sh [BIN]   (RUNS=3 FRAMES=16 RC_FRAMES=1 FOV=40
+#                                         CALLGRIND=1)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${1:-build/voxwarp}
+runs=${RUNS:-3}
+frames=${FRAMES:-16}
+rc_frames=${RC_FRAMES:-1}
+fov=${FOV:-40}
+callgrind=${CALLGRIND:-1}
+[ -x "$bin" ] || { echo "bench-persp.sh: no $bin (run make)" >&2; exit 2; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+# CPU seconds of one rotate run of n frames
+cpu_s() {
+    local vwc=$1 size=$2 r=$3 n=$4; shift 4
+    local cmd=("$bin" rotate "$vwc" --frames "$n" --size "$size" --elevation 20 --renderer "$r"
+               --jobs 1 --threads 1 --png-level 0 --quiet -o "$tmp/f_%d.png" "$@")
+    if command -v perf >/dev/null && perf stat -x, -e task-clock true >/dev/null 2>&1; then
+        perf stat -x, -e task-clock -o "$tmp/perf" "${cmd[@]}" >/dev/null
+        awk -F, '/task-clock/ { printf "%.6f\n", $1 / 1000 }' "$tmp/perf"
+    else
+        /usr/bin/time -f '%U %S' -o "$tmp/time" "${cmd[@]}" >/dev/null
+        awk '{ printf "%.6f\n", $1 + $2 }' "$tmp/time"
+    fi
+}
+# per-frame CPU seconds: (n + 1 frames) - (1 frame), over n
+frame_s() {
+    local vwc=$1 size=$2 r=$3 n=$4; shift 4
+    local a b
+    a=$(cpu_s "$vwc" "$size" "$r" $((n + 1)) "$@")
+    b=$(cpu_s "$vwc" "$size" "$r" 1 "$@")
+    awk -v a="$a" -v b="$b" -v n="$n" 'BEGIN { printf "%.6f\n", (a - b) / n }'
+}
+# instructions of one shear-warp frame (azimuth 37, elevation 20)
+frame_ir() {
+    local vwc=$1 size=$2; shift 2
+    valgrind --tool=callgrind --toggle-collect=vw_renderer_render \
+        --callgrind-out-file="$tmp/cg.out" "$bin" render "$vwc" --size "$size" --azimuth 37 \
+        --elevation 20 --threads 1 -o "$tmp/cg.png" "$@" 2>&1 |
+        sed -n 's/.*Collected : *\([0-9]*\).*/\1/p'
+}
+
+echo "voxwarp perspective benchmark: --perspective $fov against orthographic, --preset mri-head"
+echo "machine: $(nproc) cores, $(sed -n 's/^model name[^:]*: //p' /proc/cpuinfo | head -n 1)"
+echo "date: $(date -u '+%Y-%m-%d %H:%M UTC'), runs: $runs (medians), $frames shear-warp / $rc_frames ray-caster frames per run"
+echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+printf '%-16s %5s %-10s %14s %14s %7s %11s %11s %7s\n' data size renderer "ortho(cpu ms)" "persp(cpu ms)" ratio \
+    "ortho(Mi)" "persp(Mi)" ratio
+for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
+    name=$(basename "$data")
+    "$bin" prep "$data" --preset mri-head -o "$tmp/v.vwc" >/dev/null
+    for size in 256 512; do
+        : >"$tmp/so" ; : >"$tmp/sp" ; : >"$tmp/ro" ; : >"$tmp/rp"
+        for run in $(seq 1 "$runs"); do
+            frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" >>"$tmp/so"
+            frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --perspective "$fov" >>"$tmp/sp"
+            frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" >>"$tmp/ro"
+            frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" --perspective "$fov" >>"$tmp/rp"
+        done
+        iro=- irp=- iratio=-
+        if [ "$callgrind" = 1 ] && command -v valgrind >/dev/null; then
+            iro=$(frame_ir "$tmp/v.vwc" "$size")
+            irp=$(frame_ir "$tmp/v.vwc" "$size" --perspective "$fov")
+            iratio=$(awk -v a="$iro" -v b="$irp" 'BEGIN { printf "%.2f", b / a }')
+            iro=$(awk -v a="$iro" 'BEGIN { printf "%.1f", a / 1e6 }')
+            irp=$(awk -v a="$irp" 'BEGIN { printf "%.1f", a / 1e6 }')
+        fi
+        for r in shearwarp raycast; do
+            o=$(median <"$tmp/${r:0:1}o") p=$(median <"$tmp/${r:0:1}p")
+            if [ "$r" = shearwarp ]; then a=$iro b=$irp c=$iratio; else a=- b=- c=-; fi
+            printf '%-16s %5s %-10s %14.2f %14.2f %7.2f %11s %11s %7s\n' "$name" "$size" "$r" \
+                "$(awk -v x="$o" 'BEGIN { print x * 1000 }')" \
+                "$(awk -v x="$p" 'BEGIN { print x * 1000 }')" \
+                "$(awk -v a="$o" -v b="$p" 'BEGIN { print b / a }')" "$a" "$b" "$c"
+        done
+    done
+done
+echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
