@@ -331,6 +331,39 @@ static void test_eye_inside(void **state)
     tu_ctx_done(ctx);
 }
 
+/* Each pixel depends on nothing but the pixel: one thread and three give
+ * the same perspective images, in both renderers, gray and RGB. */
+static void test_threads_same_image(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const double sp[3] = { 1, 1.3, 0.8 }, par[4] = { 14, 11, 15, 9 };
+    vw_classified *cvs[2] = { blob(ctx, 30, sp), make_cv(ctx, 30, sp, in_ball, par) };
+    for (int c = 0; c < 2; c++)
+        for (int k = 0; k < 2; k++) {
+            vw_image *img[2];
+            for (int t = 0; t < 2; t++) {
+                vw_renderer_opts ro;
+                vw_renderer_opts_init(&ro);
+                ro.render.threads = t ? 3 : 1;
+                vw_renderer *r = NULL;
+                assert_int_equal(vw_renderer_new(ctx, &r, kinds[k], &ro, cvs[c]), VW_OK);
+                vw_view v = view_of(90, 70, 123, -33, 1.7, 55);
+                assert_int_equal(vw_image_new(ctx, &img[t], 90, 70, cvs[c]->channels, 8), VW_OK);
+                assert_int_equal(vw_renderer_render(r, img[t], &v), VW_OK);
+                vw_renderer_free(r);
+            }
+            vw_image_diff d;
+            assert_int_equal(vw_image_compare(ctx, &d, img[0], img[1], 0), VW_OK);
+            assert_true(d.max_abs == 0);
+            vw_image_free(img[0]);
+            vw_image_free(img[1]);
+        }
+    vw_classified_free(cvs[0]);
+    vw_classified_free(cvs[1]);
+    tu_ctx_done(ctx);
+}
+
 /* The library's checks on the field of view. */
 static void test_bad_fov(void **state)
 {
@@ -528,6 +561,7 @@ int main(void)
         cmocka_unit_test(test_narrow_fov_shearwarp),
         cmocka_unit_test(test_close_up_fills_picture),
         cmocka_unit_test(test_eye_inside),
+        cmocka_unit_test(test_threads_same_image),
         cmocka_unit_test(test_bad_fov),
         cmocka_unit_test(test_cli_option),
         cmocka_unit_test(test_rotate_frame_equals_render),
