@@ -1021,6 +1021,13 @@ typedef struct vw_view {
      * the default, is none; it need not be of unit length. */
     double turn_axis[3];
     double turn;   /* degrees, counterclockwise seen from the axis's tip */
+    /* Perspective: the vertical field of view in degrees, in (0, 180); 0
+     * (the default) is the orthographic view.  The eye looks at the volume
+     * center from the distance at which the bounding sphere of the voxel
+     * centers fills zoom times the smaller image side, as it does in the
+     * orthographic view (a larger zoom moves the eye closer); pan shifts
+     * the picture, not the eye (vw_view_perspective). */
+    double fov;
 } vw_view;
 
 void vw_view_init(vw_view *view); /* 0 degrees, up +z, zoom 1, 256x256 */
@@ -1059,6 +1066,20 @@ int vw_view_matrix(vw_ctx *ctx, double M[3][4], const vw_view *view,
 /* Pixels per physical unit of the view (the uniform scale inside M). */
 double vw_view_scale(const vw_view *view, const size_t dim[3],
                      const double spacing[3]);
+
+/* The perspective camera of a view with fov > 0: P (3 rows) takes a voxel
+ * index position (i, j, k, 1) to homogeneous image coordinates (x w, y w,
+ * w), x and y in pixels as for vw_view_matrix and w the distance in front
+ * of the eye along the central viewing direction (physical units, > 0 for
+ * every point of the volume); eye is the eye's voxel index position.  The
+ * camera turns with the view's angles as vw_view_matrix's does; its focal
+ * length is height / (2 tan(fov / 2)) pixels and its distance from the
+ * volume center R sqrt(1 + (2 f / (zoom side))^2), R the bounding radius
+ * and side the smaller image side, so that the bounding sphere's outline
+ * has radius zoom side / 2 pixels.  VW_ERR_ARG for a bad view (as
+ * vw_view_matrix) or fov outside (0, 180). */
+int vw_view_perspective(vw_ctx *ctx, double P[3][4], double eye[3], const vw_view *view,
+                        const size_t dim[3], const double spacing[3]);
 
 /* ================================================================== */
 /* 9. The renderers                                                   */
@@ -1131,7 +1152,12 @@ void vw_render_opts_init(vw_render_opts *opts);
  * the volume center, scale = vw_view_scale), the same planes for every
  * ray; positions are interpolated from the 8 voxels around them.  With
  * N rays per pixel the N x N sub-pixel centers (u + (s + 0.5) / N, v +
- * (t + 0.5) / N) are averaged before rounding.
+ * (t + 0.5) / N) are averaged before rounding.  A perspective view (fov >
+ * 0, vw_view_perspective): each ray leaves the eye through its image
+ * point, and its samples lie step * L0 apart along it from the eye (on
+ * spheres about the eye, the same for every ray).  The camera mode shades
+ * a perspective view for its central viewing direction (the orthographic
+ * view of the same angles), in both renderers.
  * Transparent background (opts->alpha 1): the image has one more
  * channel (2 gray + alpha, 4 RGBA), straight (not premultiplied): alpha =
  * A and color = C / A (color 0 where A = 0), each times 255, rounded and
@@ -1155,7 +1181,13 @@ int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle);
 void vw_shearwarp_free(vw_shearwarp *sw);
 /* Renders `view` into `out` (caller-provided, as for vw_raycast; with
  * opts->alpha the same straight-alpha image: the intermediate image's
- * premultiplied color and opacity are warped and then divided). */
+ * premultiplied color and opacity are warped and then divided).  A
+ * perspective view (fov > 0) takes the perspective factorization: slices
+ * scaled and translated from the eye, composited with per-pixel bilinear
+ * weights and per-ray opacity correction, and one projective warp, always
+ * bilinear (the filter and the supersampling below apply to orthographic
+ * views); VW_ERR_ARG when the eye is within half a voxel of the box of
+ * voxel centers along every axis (only at extreme zoom). */
 int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
                         const vw_render_opts *opts);
 
@@ -1701,7 +1733,9 @@ void vw_projector_free(vw_projector *p);
 /* Projects `view` into value[] and coverage[] (caller's, view->width *
  * view->height floats each, row 0 at the top; coverage may be NULL).
  * Value is the coverage-weighted mean of the warped intermediate value
- * where coverage > 0, and 0 where it is 0.  threads 0 = the context's. */
+ * where coverage > 0, and 0 where it is 0.  threads 0 = the context's.
+ * Orthographic views only: VW_ERR_ARG for a perspective one (fov != 0),
+ * which vw_project_raycast renders. */
 int vw_projector_render(vw_projector *p, float *value, float *coverage, const vw_view *view,
                         int threads);
 /* The mode a projector was made for. */
