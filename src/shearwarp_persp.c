@@ -114,9 +114,11 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         }
     }
 
-    vw__fiximg fx = { .fix = s->fix, .lanes = nc == 4 ? 4 : 1, .W = f.width, .H = f.height };
+    /* as the orthographic path: a transparent background keeps C and A */
+    vw__fiximg fx = { .fix = s->fix, .lanes = opts->alpha ? nc : nc == 4 ? 4 : 1,
+                      .W = f.width, .H = f.height, .alpha = opts->alpha != 0 };
     fx.fstride = (W + 2 * VW__PAD) * (size_t)fx.lanes;
-    for (int c = 0; c < 3; c++)
+    for (int c = 0; c < 3 && !fx.alpha; c++)
         fx.bg[c] = (float)(nc == 2 ? (opts->background[0] + opts->background[1] +
                                       opts->background[2]) / 3.0
                                    : opts->background[c]);

@@ -4,7 +4,10 @@
  * v' / w') and resampled bilinearly from the fixed-point intermediate
  * image (vw__fiximg, background composited, as the orthographic warp
  * reads it).  A pixel whose ray misses the written box, or meets the
- * reference plane behind the eye (w' <= 0), is the background. */
+ * reference plane behind the eye (w' <= 0), is the background.  A
+ * transparent background (fx->alpha) resamples every lane, C and A, and
+ * ends each pixel as every warp does, vw__fix_unpremultiply; its
+ * background pixels are 0 (alpha 0). */
 #include "camera.h"
 #include "persp.h"
 
@@ -16,7 +19,7 @@ typedef struct pwarp_job {
     vw_image *out;
     const vw__fiximg *fx;
     double inv[3][3]; /* image (x, y, 1) -> intermediate (u', v', w') */
-    uint8_t bg8[3];
+    uint8_t bg8[4]; /* all 0 with a transparent background */
 } pwarp_job;
 
 static inline uint8_t to8(double s)
@@ -45,7 +48,8 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
     (void)worker;
     const pwarp_job *j = varg;
     const vw__fiximg *fx = j->fx;
-    const int L = fx->lanes, ncol = L == 4 ? 3 : 1, width = j->out->width;
+    const int L = fx->lanes, width = j->out->width;
+    const int ncol = fx->alpha ? L : L == 4 ? 3 : 1; /* output channels */
     const double(*I)[3] = j->inv;
     for (size_t y = begin; y < end; y++) {
         uint8_t *row = (uint8_t *)j->out->data + y * j->out->stride;
@@ -87,6 +91,14 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
                     const int16_t *p = fx->fix + (size_t)((long)fv + VW__PAD) * fx->fstride +
                                        (size_t)((long)fu + VW__PAD) * L;
                     const int16_t *q = p + fx->fstride;
+                    if (fx->alpha) {
+                        int32_t sum[4];
+                        for (int c = 0; c < L; c++)
+                            sum[c] = (int32_t)lrint((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
+                                                    wv * ((1 - wu) * q[c] + wu * q[L + c]));
+                        vw__fix_unpremultiply(sum, L, o);
+                        continue;
+                    }
                     for (int c = 0; c < ncol; c++)
                         o[c] = to8((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
                                    wv * ((1 - wu) * q[c] + wu * q[L + c]));
@@ -107,7 +119,7 @@ int vw__warp_persp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw__pfactor
     double det = vw__invert3x3(j.inv, f->H);
     if (!(fabs(det) > 0) || !isfinite(det))
         return vw__err(ctx, VW_ERR_ARG, "warping: the view's homography is singular");
-    for (int c = 0; c < 3; c++) {
+    for (int c = 0; c < 3 && !fx->alpha; c++) {
         /* the background as the border pixels hold it */
         double b = fx->bg[c] < 0 ? 0 : fx->bg[c] > 1 ? 1 : fx->bg[c];
         j.bg8[c] = to8((double)(int16_t)(b * FIX_SCALE + 0.5));

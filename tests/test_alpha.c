@@ -181,6 +181,23 @@ static void test_composite_bicubic_magnified(void **state)
     tu_ctx_done(ctx);
 }
 
+/* A perspective view: the projective warp ends its pixels as the
+ * orthographic one does, so the same compositing holds. */
+static void test_composite_perspective(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw_view v = view_at(64, 41, 17);
+    v.fov = 45;
+    for (int ch = 1; ch <= 3; ch += 2) {
+        vw_classified *cv = ml_cv(ctx, ch, VW_LIGHTING_BAKED);
+        check_config(ctx, cv, VW_RENDERER_SHEARWARP, VW_WARP_BILINEAR, 1.0, &v);
+        check_config(ctx, cv, VW_RENDERER_RAYCAST, VW_WARP_BILINEAR, 1.0, &v);
+        vw_classified_free(cv);
+    }
+    tu_ctx_done(ctx);
+}
+
 /* The projection modes: the colormap's alpha output against its opaque
  * output, from the shear-warp projector and the ray caster. */
 static void test_projection_modes(void **state)
@@ -413,6 +430,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_composite_equals_background),
         cmocka_unit_test(test_composite_bicubic_magnified),
+        cmocka_unit_test(test_composite_perspective),
         cmocka_unit_test(test_projection_modes),
         cmocka_unit_test(test_reduce_alpha),
         cmocka_unit_test(test_oiio_formats),
