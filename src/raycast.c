@@ -212,7 +212,9 @@ static void cast(const rc_job *j, double x, double y, double out[4])
     if (ml <= mh && fabs(mh) < RC_M_MAX && fabs(ml) < RC_M_MAX) {
         int64_t n = (int64_t)mh - (int64_t)ml + 1, m0 = (int64_t)(dm < 0 ? mh : ml);
         for (int64_t s = 0; s < n; s++) {
-            if ((s & (RC_POLL - 1)) == RC_POLL - 1 && vw_ctx_interrupted(j->ctx))
+            /* from the first sample on: after an interrupt, every ray still
+             * to be cast (N x N per pixel) stops at once */
+            if ((s & (RC_POLL - 1)) == 0 && vw_ctx_interrupted(j->ctx))
                 break;
             int64_t m = m0 + s * dm;
             double z = (double)m * zstep, p[3], c[3];
