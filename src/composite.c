@@ -249,8 +249,21 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
                (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
     l->niv = 0;
     l->row = row;
-    *run = job->ax->runs + job->ax->run_off[row];
-    *vox = job->ax->vox + (size_t)job->ax->vox_off[row] * (size_t)job->vb;
+    const vw__rle_axis *ax = job->ax;
+    *run = ax->runs + ax->run_off[row];
+    *vox = ax->vox + (size_t)ax->vox_off[row] * (size_t)job->vb;
+    /* The same scanline of the next slice is decoded about one band's
+     * slice later: its voxels are far from these, where no hardware
+     * prefetcher looks, and waiting for them was a third of decode()'s
+     * time.  Fetched now, they arrive while this slice is composited. */
+    long nrow = row + job->f->kstep * (long)ax->nj;
+    if (nrow >= 0 && (size_t)nrow < ax->nj * ax->nk) {
+        const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[nrow] * (size_t)job->vb),
+                   *e = (const char *)(ax->vox + (size_t)ax->vox_off[nrow + 1] * (size_t)job->vb);
+        for (; p < e; p += 64)
+            __builtin_prefetch(p);
+        __builtin_prefetch(ax->runs + ax->run_off[nrow]);
+    }
 }
 
 /* Steps *i past a line's next transparent run (and zero-length voxel
