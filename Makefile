@@ -149,6 +149,15 @@ TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_LIB := $(BUILD)/obj/tests/testutil.o
 HDRS     := include/voxwarp.h src/vw_internal.h $(wildcard src/*.h)
 
+# the compositor's AVX2 kernels (src/composite_avx2.c): an object of
+# their own built with -mavx2 (no FMA, no contraction: the same bits as
+# the SSE2 baseline), used only when the CPU has AVX2; elsewhere the file
+# compiles to a stub and the baseline runs
+ifneq ($(filter x86_64-% i386-% i486-% i586-% i686-%,$(shell $(CC) -dumpmachine)),)
+  SIMD_OBJ := $(BUILD)/obj/composite_avx2.o $(BUILD)/obj/pic/composite_avx2.o
+  $(SIMD_OBJ): CFLAGS += -mavx2 -ffp-contract=off
+endif
+
 LIB := $(BUILD)/libvoxwarp.a
 VERSION := $(shell sed -n 's/.*VW_VERSION_STRING "\(.*\)"/\1/p' include/voxwarp.h)
 MAJOR   := $(firstword $(subst ., ,$(VERSION)))

@@ -17,8 +17,10 @@
  * links" (Lacroute's skip structure): next[u] == u for a live pixel, else
  * a pointer toward the next live one, compressed on lookup. */
 #include "shearwarp.h"
+#include "composite_span.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
@@ -84,22 +86,7 @@ static void scratch_map(scratch *s, char *mem, size_t ni)
     s->next = (int32_t *)p;
 }
 
-/* The first live pixel at or after u.  Path halving (each visited link
- * skips to its grandparent) keeps the chains short in one pass. */
-static int32_t find_live_slow(int32_t *next, int32_t u)
-{
-    while (next[u] != u) {
-        int32_t g = next[next[u]];
-        next[u] = g;
-        u = g;
-    }
-    return u;
-}
-
-static inline int32_t find_live(int32_t *next, int32_t u)
-{
-    return next[u] == u ? u : find_live_slow(next, u);
-}
+#define find_live vw__find_live
 
 /* Premultiplies n voxels (opacity corrected) into d. */
 static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
@@ -199,6 +186,25 @@ static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_
              * (0, 0, 0, alpha): the premultiplication table's entries */
             const __m128i z = _mm_setzero_si128();
             const float *prem = job->prem;
+            /* two voxels per iteration, as the baked mode's premultiply:
+             * both voxels' (r, g, b, n0) widened together */
+            for (; m + 2 <= n; m += 2, vox += 12, d += 8) {
+                uint32_t w0, w1;
+                memcpy(&w0, vox, 4);
+                memcpy(&w1, vox + 6, 4);
+                __m128i b = _mm_unpacklo_epi8(
+                    _mm_unpacklo_epi32(_mm_cvtsi32_si128((int)w0), _mm_cvtsi32_si128((int)w1)), z);
+                const float *t0 = prem + 8 * vox[5], *F0 = T + 4 * (vox[3] | vox[4] << 8);
+                const float *t1 = prem + 8 * vox[11], *F1 = T + 4 * (vox[9] | vox[10] << 8);
+                __m128 f0 = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
+                                                  _mm_load_ps(t0)),
+                                       _mm_loadu_ps(F0));
+                __m128 f1 = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
+                                                  _mm_load_ps(t1)),
+                                       _mm_loadu_ps(F1));
+                _mm_store_ps(d, _mm_add_ps(f0, _mm_load_ps(t0 + 4)));
+                _mm_store_ps(d + 4, _mm_add_ps(f1, _mm_load_ps(t1 + 4)));
+            }
             for (; m < n; m++, vox += 6, d += 4) {
                 uint32_t w;
                 memcpy(&w, vox, 4);
@@ -256,13 +262,19 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
      * slice later: its voxels are far from these, where no hardware
      * prefetcher looks, and waiting for them was a third of decode()'s
      * time.  Fetched now, they arrive while this slice is composited. */
-    long nrow = row + job->f->kstep * (long)ax->nj;
-    if (nrow >= 0 && (size_t)nrow < ax->nj * ax->nk) {
+    const long step = job->f->kstep * (long)ax->nj, nrows = (long)(ax->nj * ax->nk);
+    long nrow = row + step;
+    if (nrow >= 0 && nrow < nrows) {
         const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[nrow] * (size_t)job->vb),
                    *e = (const char *)(ax->vox + (size_t)ax->vox_off[nrow + 1] * (size_t)job->vb);
         for (; p < e; p += 64)
             __builtin_prefetch(p);
         __builtin_prefetch(ax->runs + ax->run_off[nrow]);
+        /* the offsets this needs next time, one slice further */
+        if (nrow + step >= 0 && nrow + step < nrows) {
+            __builtin_prefetch(ax->vox_off + nrow + step);
+            __builtin_prefetch(ax->run_off + nrow + step);
+        }
     }
 }
 
@@ -470,96 +482,104 @@ static int merge(int32_t *out, const line *a, const line *b, int32_t iu, int32_t
     return n;
 }
 
+#ifdef VW_SSE2
+/* The baseline kernels (composite_span.h): RGB one pixel per vector, gray
+ * two. */
+#define SPAN_V __m128
+#define SPAN_VW 4
+#define SPAN_SET1 _mm_set1_ps
+#define SPAN_ADD _mm_add_ps
+#define SPAN_MUL _mm_mul_ps
+#define SPAN_SUB _mm_sub_ps
+#define SPAN_STORE _mm_storeu_ps
+#define SPAN_LO(x) (x)
+
+/* RGB: A, B and the image are 16-byte aligned (aligned loads fold into
+ * the multiplies) */
+#define SPAN_NAME span_rgb
+#define SPAN_NC 4
+#define SPAN_LOAD _mm_load_ps
+#define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xff)
+#define SPAN_OPAQUE(c, e) ((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)) >> 3)
+#define SPAN_ALL_LIVE(nx, u) 1
+#include "composite_span.h"
+#undef SPAN_NAME
+#undef SPAN_NC
+#undef SPAN_LOAD
+#undef SPAN_ALPHA
+#undef SPAN_OPAQUE
+#undef SPAN_ALL_LIVE
+
+#define SPAN_NAME span_gray
+#define SPAN_NC 2
+#define SPAN_LOAD _mm_loadu_ps
+#define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xf5)
+#define SPAN_OPAQUE(c, e) vw__opaque2((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)))
+#define SPAN_ALL_LIVE(nx, u) ((nx)[1] == (u) + 1)
+static inline unsigned vw__opaque2(unsigned m)
+{
+    return (m >> 1 & 1) | (m >> 2 & 2); /* lanes 1 and 3 */
+}
+#include "composite_span.h"
+#else
 /* Composites pixels [p, q) of one row from lines A (weight fv) and B
  * (weight 1 - fv), skipping opaque pixels by their links. */
-static void span_rgb(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                     int32_t q, int32_t iu, const float w[4], float early)
+static void span_nc(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                    int32_t q, int32_t iu, const float w[4], float early, int nc)
 {
-#ifdef VW_SSE2
-    const __m128 w0 = _mm_set1_ps(w[0]), w1 = _mm_set1_ps(w[1]), w2 = _mm_set1_ps(w[2]),
-                 w3 = _mm_set1_ps(w[3]), one = _mm_set1_ps(1.0f);
-#endif
-    int32_t u = p;
-    while (u < q) {
-        if (next[u] != u) {
-            u = find_live(next, u);
-            if (u >= q)
-                break;
-        }
-        /* a stretch of live pixels, by pointers (A, B and the image are
-         * 16-byte aligned: aligned loads fold into the multiplies) */
-        const float *a = A + (size_t)(u - iu) * 4, *b = B + (size_t)(u - iu) * 4;
-        float *d = px + (size_t)u * 4;
-        int32_t *nx = next + u;
-        do {
-#ifdef VW_SSE2
-            __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, _mm_load_ps(a)),
-                                                        _mm_mul_ps(w1, _mm_load_ps(a + 4))),
-                                             _mm_mul_ps(w2, _mm_load_ps(b))),
-                                  _mm_mul_ps(w3, _mm_load_ps(b + 4)));
-            __m128 c = _mm_load_ps(d);
-            __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
-            c = _mm_add_ps(c, _mm_mul_ps(t, v));
-            _mm_store_ps(d, c);
-#else
-            float t = 1.0f - d[3];
-            for (int c = 0; c < 4; c++) {
-                float v = w[0] * a[c] + w[1] * a[4 + c] + w[2] * b[c] + w[3] * b[4 + c];
-                d[c] += t * v;
-            }
-#endif
-            /* a live pixel's link is itself: a select, not a branch */
-            int32_t nu = nx[1];
-            nx[0] = d[3] >= early ? nu : u;
-            u++, a += 4, b += 4, d += 4, nx++;
-        } while (u < q && *nx == u);
-    }
-}
-
-#ifdef VW_SSE2
-static inline __m128 ld2(const float *p)
-{
-    return _mm_castpd_ps(_mm_load_sd((const double *)(const void *)p));
-}
-#endif
-
-static void span_gray(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                      int32_t q, int32_t iu, const float w[4], float early)
-{
-#ifdef VW_SSE2
-    const __m128 w0 = _mm_set1_ps(w[0]), w1 = _mm_set1_ps(w[1]), w2 = _mm_set1_ps(w[2]),
-                 w3 = _mm_set1_ps(w[3]), one = _mm_set1_ps(1.0f);
-#endif
     for (int32_t u = p; u < q; u++) {
         if (next[u] != u) {
             u = find_live(next, u);
             if (u >= q)
                 break;
         }
-        size_t bi = (size_t)(u - iu) * 2;
-        float *d = px + (size_t)u * 2;
-#ifdef VW_SSE2
-        /* (g, a) in the low two lanes; the same operations in the same
-         * order as the plain-C loop below, so the same bits */
-        __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, ld2(A + bi)),
-                                                    _mm_mul_ps(w1, ld2(A + bi + 2))),
-                                         _mm_mul_ps(w2, ld2(B + bi))),
-                              _mm_mul_ps(w3, ld2(B + bi + 2)));
-        __m128 c = ld2(d);
-        __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0x55));
-        c = _mm_add_ps(c, _mm_mul_ps(t, v));
-        _mm_storel_pi((__m64 *)d, c);
-#else
-        float t = 1.0f - d[1];
-        for (int c = 0; c < 2; c++) {
-            float v = w[0] * A[bi + c] + w[1] * A[bi + 2 + c] + w[2] * B[bi + c] +
-                      w[3] * B[bi + 2 + c];
+        const float *a = A + (size_t)(u - iu) * nc, *b = B + (size_t)(u - iu) * nc;
+        float *d = px + (size_t)u * nc, t = 1.0f - d[nc - 1];
+        for (int c = 0; c < nc; c++) {
+            float v = w[0] * a[c] + w[1] * a[nc + c] + w[2] * b[c] + w[3] * b[nc + c];
             d[c] += t * v;
         }
-#endif
-        int32_t nu = next[u + 1];
-        next[u] = d[1] >= early ? nu : u;
+        next[u] = d[nc - 1] >= early ? next[u + 1] : u;
     }
+}
+
+static void span_rgb(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                     int32_t q, int32_t iu, const float w[4], float early)
+{
+    span_nc(px, next, A, B, p, q, iu, w, early, 4);
+}
+
+static void span_gray(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                      int32_t q, int32_t iu, const float w[4], float early)
+{
+    span_nc(px, next, A, B, p, q, iu, w, early, 2);
+}
+#endif
+
+static const vw__span_kernels span_base = {
+#ifdef VW_SSE2
+    "sse2",
+#else
+    "c",
+#endif
+    span_rgb, span_gray
+};
+
+/* The span kernels for this CPU: AVX2 where the build has them and the
+ * CPU runs them, unless the environment asks for the baseline
+ * (VOXWARP_SIMD=sse2; the tests compare both).  They give the same bits. */
+const vw__span_kernels *vw__span_kernels_pick(void)
+{
+    const char *env = getenv("VOXWARP_SIMD");
+    const vw__span_kernels *k = vw__span_avx2();
+    if (env && *env && strcmp(env, "avx2") != 0)
+        return &span_base;
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    if (k && __builtin_cpu_supports("avx2"))
+        return k;
+#endif
+    (void)k;
+    return &span_base;
 }
 
 /* span_rgb / span_gray for ssi pixels per voxel along the scanline:
@@ -607,9 +627,17 @@ static line *get_line(const vw__composite_job *job, scratch *s, long row, const 
     return l;
 }
 
+/* band()'s argument: the job and the span kernels picked for it */
+typedef struct band_arg {
+    vw__composite_job *job;
+    const vw__span_kernels *k;
+} band_arg;
+
 static void band(void *varg, size_t begin, size_t end, int worker)
 {
-    vw__composite_job *job = varg;
+    const band_arg *arg = varg;
+    vw__composite_job *job = arg->job;
+    const vw__span_fn span = job->nc == 4 ? arg->k->rgb : arg->k->gray;
     const vw_factor *f = job->f;
     const vw__rle_axis *ax = job->ax;
     const int nc = job->nc;
@@ -764,10 +792,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
                 if (q > W)
                     q = W;
-                if (nc == 4)
-                    span_rgb(px, nx, A, B, p, q, iu, w[ph], job->early);
-                else
-                    span_gray(px, nx, A, B, p, q, iu, w[ph], job->early);
+                span(px, nx, A, B, p, q, iu, w[ph], job->early);
             }
         }
         if (!live)
@@ -792,7 +817,8 @@ int vw__composite(vw__composite_job *job, int threads)
         }
     }
     job->prem = prem;
-    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
+    band_arg arg = { job, vw__span_kernels_pick() };
+    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, &arg);
     /* the box of written pixels, for the warp to skip the empty rest */
     vw__fiximg *fx = job->fx;
     fx->u0 = job->f->width;

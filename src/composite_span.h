@@ -1,0 +1,140 @@
+/* composite_span.h - the compositor's span kernels (composite.c), shared
+ * by its baseline build and by composite_avx2.c, which compiles the same
+ * kernels for wider vectors and is chosen at run time.
+ *
+ * A span composites pixels [p, q) of one intermediate row from two
+ * decoded voxel lines A (weight fv) and B (weight 1 - fv):
+ *   v = w0 A[i] + w1 A[i + 1] + w2 B[i] + w3 B[i + 1],  C += (1 - A_C) v,
+ * evaluated in this order for every channel, whatever the vector width:
+ * each lane does the same IEEE single operations as the plain-C loop, so
+ * every instruction set gives the same bits.  Opaque pixels are skipped
+ * by their links (next[u] == u: live), as in composite.c. */
+#ifndef VW_COMPOSITE_SPAN_H
+#define VW_COMPOSITE_SPAN_H
+
+#include <stdint.h>
+
+typedef void (*vw__span_fn)(float *px, int32_t *next, const float *A, const float *B,
+                            int32_t p, int32_t q, int32_t iu, const float w[4], float early);
+
+typedef struct vw__span_kernels {
+    const char *name; /* "sse2", "avx2" */
+    vw__span_fn rgb, gray;
+} vw__span_kernels;
+
+/* The kernels vw__composite uses now (composite.c): with VOXWARP_SIMD
+ * unset, empty or "avx2", AVX2 when built and the CPU has it; with any
+ * other value ("sse2") the baseline (SSE2 on x86, else plain C: "c").
+ * Their name tells the tests which path ran. */
+const vw__span_kernels *vw__span_kernels_pick(void);
+
+/* The AVX2 kernels, or NULL when this build has none (not x86, or a
+ * compiler without -mavx2); the caller checks that the CPU has AVX2. */
+const vw__span_kernels *vw__span_avx2(void);
+
+/* The first live pixel at or after u.  Path halving (each visited link
+ * skips to its grandparent) keeps the chains short in one pass. */
+static inline int32_t vw__find_live_slow(int32_t *next, int32_t u)
+{
+    while (next[u] != u) {
+        int32_t g = next[next[u]];
+        next[u] = g;
+        u = g;
+    }
+    return u;
+}
+
+static inline int32_t vw__find_live(int32_t *next, int32_t u)
+{
+    return next[u] == u ? u : vw__find_live_slow(next, u);
+}
+
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+
+static inline __m128 vw__ld2(const float *p)
+{
+    return _mm_castpd_ps(_mm_load_sd((const double *)(const void *)p));
+}
+
+/* One pixel of a span: nc = 4, (r, g, b, a) in one vector; nc = 2,
+ * (g, a) in the low two lanes (a constant: the branches fold away). */
+static inline __m128 vw__span_ld(const float *p, int nc)
+{
+    return nc == 4 ? _mm_load_ps(p) : vw__ld2(p);
+}
+
+static inline void vw__span_one(float *d, const float *a, const float *b, __m128 w0, __m128 w1,
+                                __m128 w2, __m128 w3, __m128 one, int nc)
+{
+    __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w0, vw__span_ld(a, nc)),
+                                                _mm_mul_ps(w1, vw__span_ld(a + nc, nc))),
+                                     _mm_mul_ps(w2, vw__span_ld(b, nc))),
+                          _mm_mul_ps(w3, vw__span_ld(b + nc, nc)));
+    __m128 c = vw__span_ld(d, nc);
+    __m128 t = _mm_sub_ps(one, nc == 4 ? _mm_shuffle_ps(c, c, 0xff) : _mm_shuffle_ps(c, c, 0x55));
+    c = _mm_add_ps(c, _mm_mul_ps(t, v));
+    if (nc == 4)
+        _mm_store_ps(d, c);
+    else
+        _mm_storel_pi((__m64 *)(void *)d, c);
+}
+#endif
+
+#endif
+
+/* ---- the kernel template ----
+ * Defined when SPAN_NAME is: one span function named SPAN_NAME for NC
+ * floats per pixel (2 or 4) over vectors of SPAN_VW floats (SPAN_VW / NC
+ * pixels per group), with the vector operations below given as macros.
+ * The pixels of a group are independent, and a live pixel's old link is
+ * itself, so updating the links after the group from the old values is
+ * what the pixel-by-pixel loop does.  Stretches shorter than a group go
+ * one pixel at a time through vw__span_one, with
+ * SPAN_LO(x) the 128-bit vector of x's lowest four lanes. */
+#ifdef SPAN_NAME
+#define SPAN_P (SPAN_VW / SPAN_NC)
+static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, int32_t p,
+                      int32_t q, int32_t iu, const float w[4], float early)
+{
+    const SPAN_V w0 = SPAN_SET1(w[0]), w1 = SPAN_SET1(w[1]), w2 = SPAN_SET1(w[2]),
+                 w3 = SPAN_SET1(w[3]), one = SPAN_SET1(1.0f), e = SPAN_SET1(early);
+    int32_t u = p;
+    while (u < q) {
+        if (next[u] != u) {
+            u = vw__find_live(next, u);
+            if (u >= q)
+                break;
+        }
+        /* a stretch of live pixels, by pointers */
+        const float *a = A + (size_t)(u - iu) * SPAN_NC, *b = B + (size_t)(u - iu) * SPAN_NC;
+        float *d = px + (size_t)u * SPAN_NC;
+        int32_t *nx = next + u;
+        do {
+            if (u + SPAN_P <= q && SPAN_ALL_LIVE(nx, u)) {
+                SPAN_V v = SPAN_ADD(SPAN_ADD(SPAN_ADD(SPAN_MUL(w0, SPAN_LOAD(a)),
+                                                      SPAN_MUL(w1, SPAN_LOAD(a + SPAN_NC))),
+                                             SPAN_MUL(w2, SPAN_LOAD(b))),
+                                    SPAN_MUL(w3, SPAN_LOAD(b + SPAN_NC)));
+                SPAN_V c = SPAN_LOAD(d);
+                c = SPAN_ADD(c, SPAN_MUL(SPAN_SUB(one, SPAN_ALPHA(c)), v));
+                SPAN_STORE(d, c);
+                /* bit k: pixel k's opacity reached `early` */
+                unsigned op = SPAN_OPAQUE(c, e);
+                int32_t nu = nx[SPAN_P];
+                for (int k = 0; k < SPAN_P; k++)
+                    nx[k] = op >> k & 1 ? (k + 1 < SPAN_P ? u + k + 1 : nu) : u + k;
+                u += SPAN_P, a += SPAN_VW, b += SPAN_VW, d += SPAN_VW, nx += SPAN_P;
+            } else {
+                vw__span_one(d, a, b, SPAN_LO(w0), SPAN_LO(w1), SPAN_LO(w2), SPAN_LO(w3),
+                             SPAN_LO(one), SPAN_NC);
+                /* a live pixel's link is itself: a select, not a branch */
+                int32_t nu = nx[1];
+                nx[0] = d[SPAN_NC - 1] >= early ? nu : u;
+                u++, a += SPAN_NC, b += SPAN_NC, d += SPAN_NC, nx++;
+            }
+        } while (u < q && *nx == u);
+    }
+}
+#undef SPAN_P
+#endif
