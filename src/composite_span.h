@@ -121,9 +121,11 @@ static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, 
                 SPAN_STORE(d, c);
                 /* bit k: pixel k's opacity reached `early` */
                 unsigned op = SPAN_OPAQUE(c, e);
-                int32_t nu = nx[SPAN_P];
-                for (int k = 0; k < SPAN_P; k++)
-                    nx[k] = op >> k & 1 ? (k + 1 < SPAN_P ? u + k + 1 : nu) : u + k;
+                if (op) { /* rare: a live pixel's link is itself already */
+                    int32_t nu = nx[SPAN_P];
+                    for (int k = 0; k < SPAN_P; k++)
+                        nx[k] = op >> k & 1 ? (k + 1 < SPAN_P ? u + k + 1 : nu) : u + k;
+                }
                 u += SPAN_P, a += SPAN_VW, b += SPAN_VW, d += SPAN_VW, nx += SPAN_P;
             } else {
                 vw__span_one(d, a, b, SPAN_LO(w0), SPAN_LO(w1), SPAN_LO(w2), SPAN_LO(w3),
