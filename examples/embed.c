@@ -97,6 +97,12 @@ int main(void)
     vw_shearwarp *sw = NULL;
     if (vw_shearwarp_new(ctx, &sw, rle))
         return fail(ctx, "making the renderer");
+    /* Intermediate slices off: they would build a denser encoding (about
+     * twice a principal axis's) the first time an oblique view needs one,
+     * an allocation after the first frame that a fixed budget may not have
+     * room for. */
+    if (vw_shearwarp_set_slices(sw, 1))
+        return fail(ctx, "setting the renderer up");
 
     /* 5. The program's framebuffer, described to the library (owned = 0:
      * the library never frees it); its channels are the encodings'. */

@@ -1147,6 +1147,26 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
 #define VW_SUPERSAMPLE_MAX 16
 int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
 
+/* Intermediate slices: m - 1 slices interpolated between each pair of
+ * voxel slices, composited with the opacity correction for the 1 / m
+ * step, for views whose one sample per voxel slice lies far apart along
+ * the rays (up to sqrt(3) voxels at the diagonals, against the ray
+ * caster's one smallest spacing).  0 (the default) = automatic: m = 2
+ * when the distance between a ray's samples, in voxel index units
+ * (sqrt(1 + si^2 + sj^2) for the view's shear), exceeds 1.2, else 1, so
+ * views within about 33 degrees of a principal axis are unchanged (same
+ * images, same speed); 1 = never; 2..VW_SLICES_MAX forces m for every
+ * view.  The denser encoding of a principal axis is built the first time
+ * a view needs it and kept by the renderer: about m times that axis's
+ * encoding in memory (vw_shearwarp_slice_bytes), built in about the time
+ * of one frame; a frame with m = 2 costs about 1.5-2 times one without.
+ * VW_ERR_ARG for another value. */
+#define VW_SLICES_MAX 8
+int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices);
+/* Bytes of the denser encodings the renderer holds (0 before a view
+ * needed one). */
+size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw);
+
 /* ---- either renderer behind one object (renderer.c) ---- */
 
 /* The shear-warp renderer (fast) or the ray caster (the reference). */
@@ -1161,8 +1181,10 @@ typedef struct vw_renderer_opts {
     vw_render_opts render;      /* both kinds */
     vw_warp_filter warp_filter; /* shear-warp: as vw_shearwarp_set_filter */
     int supersample;            /* shear-warp: as vw_shearwarp_set_supersample */
+    int slices;                 /* shear-warp: as vw_shearwarp_set_slices */
 } vw_renderer_opts;
-/* vw_render_opts_init's options, bilinear warp, automatic supersampling. */
+/* vw_render_opts_init's options, bilinear warp, automatic supersampling and
+ * intermediate slices. */
 void vw_renderer_opts_init(vw_renderer_opts *opts);
 
 /* A renderer holds its kind, a copy of its options and its input, and

@@ -51,6 +51,7 @@ typedef struct args {
     double bg;          /* background gray level, 0..1 */
     int bicubic;
     int ss;             /* --supersample: 0 automatic */
+    int slices;         /* --slices: 0 automatic, 1 off, N forced */
     int refdiv;         /* --fine-ref N: also compare with a ray caster at step / N */
     double az_offset;   /* --az-offset D: rotate's frames start D degrees later */
     double ref_step;    /* reference: the converged ray caster's step (0.25) */
@@ -434,7 +435,7 @@ static const double spacing_bins[] = { 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1e9 };
  * shear-warp against (b).  The gap a - b per view says how much further
  * from the converged image shear-warp is than the ray caster. */
 static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw,
-                          vw_shearwarp *sw2)
+                          vw_shearwarp *sw2, vw_shearwarp *sw3)
 {
     vw_view v;
     base_view(a, &v);
@@ -446,15 +447,16 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
     vw_image *si = new_image(ctx, &v, cv->color), *ri = new_image(ctx, &v, cv->color);
     vw_image *fi = new_image(ctx, &v, cv->color), *ci = new_image(ctx, &v, cv->color);
     int nv = a->views;
-    double *val[11];
-    for (int k = 0; k < 11; k++)
+    double *val[13];
+    for (int k = 0; k < 13; k++)
         val[k] = malloc(sizeof(double) * nv);
     double *sa = val[0], *rb = val[1], *sc = val[2], *gap = val[3], *cs = val[4], *cr = val[5];
     double *rs = val[6], *s2 = val[7], *p1 = val[8], *sp1 = val[9], *rp1 = val[10];
+    double *sf = val[11], *gapo = val[12];
     vw_image *pi = new_image(ctx, &v, cv->color);
     double *ratio = malloc(sizeof(double) * nv), l0 = fmin(cv->spacing[0],
                                                             fmin(cv->spacing[1], cv->spacing[2]));
-    double t[3] = { 0, 0, 0 };
+    double t[4] = { 0, 0, 0, 0 };
     printf("reference step %g rays %dx%d | default ray caster step %g rays 1 | size %d | "
            "early %g min_opacity %g\n", ro.step, ro.rays_per_pixel, ro.rays_per_pixel, o.step,
            a->size, o.early_termination, o.min_opacity);
@@ -489,6 +491,13 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
         if (vw_shearwarp_render(sw2, ci, &v, &o) != VW_OK)
             die("shear-warp", ctx);
         s2[n] = psnr(ctx, ci, fi);
+        /* shear-warp without intermediate slices (f): what they gain */
+        double t3 = now_ms();
+        if (vw_shearwarp_render(sw3, ci, &v, &o) != VW_OK)
+            die("shear-warp", ctx);
+        t[3] += now_ms() - t3;
+        sf[n] = psnr(ctx, ci, fi);
+        gapo[n] = sf[n] - rb[n];
         /* the reference's step with one ray per pixel center: converged
          * along the ray but point-sampled in the image, like both
          * renderers; against it the sampling along the ray shows alone */
@@ -518,7 +527,7 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
                s2[n], p1[n], sp1[n], rp1[n]);
         if (a->check_ref)
             printf(" ref_vs_half_step %.2f ref_vs_double_rays %.2f", cs[n], cr[n]);
-        printf("\n");
+        printf(" swoff_ref %.2f gapoff %.2f\n", sf[n], gapo[n]);
         if (n == 0 || gap[n] < minimum(gap, n, NULL)) {
             save_png(ctx, a, "gap_sw", si);
             save_png(ctx, a, "gap_rc", ri);
@@ -530,18 +539,22 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
      * part of the gap that more samples along the ray could recover */
     printf("gap_by_spacing");
     double *g = malloc(sizeof(double) * nv), *h = malloc(sizeof(double) * nv);
+    double *go = malloc(sizeof(double) * nv);
     for (int b = 0; b < NBINS; b++) {
         int m = 0;
         for (int n = 0; n < nv; n++)
             if (ratio[n] >= spacing_bins[b] && ratio[n] < spacing_bins[b + 1]) {
                 h[m] = rs[n] - rb[n];
+                go[m] = gapo[n];
                 g[m++] = gap[n];
             }
         if (m)
-            printf(" [%g,%g):%d:%.2f:%.2f:%.2f", spacing_bins[b], fmin(spacing_bins[b + 1], 9),
-                   m, median(g, m), minimum(g, m, NULL), median(h, m));
+            printf(" [%g,%g):%d:%.2f:%.2f:%.2f:%.2f:%.2f", spacing_bins[b],
+                   fmin(spacing_bins[b + 1], 9), m, median(g, m), minimum(g, m, NULL),
+                   median(h, m), median(go, m), minimum(go, m, NULL));
     }
     printf("\n");
+    free(go);
     free(h);
     free(g);
     int wg, ws;
@@ -557,16 +570,19 @@ static void run_reference(vw_ctx *ctx, const args *a, const vw_classified *cv, v
     printf("summary views %d sw_ref %.2f %.2f rc_ref %.2f %.2f sw_rc %.2f %.2f "
            "gap %.2f %.2f gap_view %.1f %.1f sw_ref_view %.1f %.1f ms %.1f %.1f %.1f "
            "rcs_ref %.2f %.2f sw%d_ref %.2f %.2f ref1_ref %.2f %.2f sw_ref1 %.2f %.2f "
-           "rc_ref1 %.2f %.2f\n", nv, median(sa, nv), wsa, median(rb, nv),
+           "rc_ref1 %.2f %.2f swoff_ref %.2f %.2f gapoff %.2f %.2f ms_off %.1f "
+           "slice_bytes %zu\n", nv, median(sa, nv), wsa, median(rb, nv),
            wrb, median(sc, nv), wsc, median(gap, nv), wgap, waz[0], wel[0], waz[1], wel[1],
            t[0] / nv, t[1] / nv, t[2] / nv, median(rs, nv), wrs, a->ss_extra, median(s2, nv),
-           ws2, median(p1, nv), wp1, median(sp1, nv), wsp1, median(rp1, nv), wrp1);
+           ws2, median(p1, nv), wp1, median(sp1, nv), wsp1, median(rp1, nv), wrp1,
+           median(sf, nv), minimum(sf, nv, NULL), median(gapo, nv), minimum(gapo, nv, NULL),
+           t[3] / nv, vw_shearwarp_slice_bytes(sw));
     if (a->check_ref) {
         double wcs = minimum(cs, nv, NULL), wcr = minimum(cr, nv, NULL);
         printf("converged views %d half_step %.2f %.2f double_rays %.2f %.2f\n", nv,
                median(cs, nv), wcs, median(cr, nv), wcr);
     }
-    for (int k = 0; k < 11; k++)
+    for (int k = 0; k < 13; k++)
         free(val[k]);
     vw_image_free(pi);
     free(ratio);
@@ -686,6 +702,7 @@ static void usage(void)
             "  --views N (64; time: 36)  --threads N (0 = all)  --elevation D (20)\n"
             "  --zoom Z (1)  --up 0|1|2 (2)  --early A (0.95)  --min-opacity A (0.05)\n"
             "  --bicubic  --supersample N (0 = automatic, 1 = off)\n"
+            "  --slices N (intermediate slices: 0 = automatic, 1 = off, N forced)\n"
             "  --fine-ref N (validate: both renderers against a ray caster at step / N)\n"
             "  --az-offset D (rotate: start D degrees later, e.g. 0.5 to miss 45)\n"
             "  --ref-step S (reference: 0.25)  --ref-rays N (reference: 4, N x N per pixel)\n"
@@ -772,6 +789,8 @@ int main(int argc, char **argv)
             a.min_op = atof(val);
         else if (!strcmp(o, "--supersample"))
             a.ss = atoi(val);
+        else if (!strcmp(o, "--slices"))
+            a.slices = atoi(val);
         else if (!strcmp(o, "--az-offset"))
             a.az_offset = atof(val);
         else if (!strcmp(o, "--fine-ref"))
@@ -810,10 +829,14 @@ int main(int argc, char **argv)
         die("filter", ctx);
     if (vw_shearwarp_set_supersample(sw, a.ss) != VW_OK)
         die("supersample", ctx);
-    vw_shearwarp *sw2 = NULL;
+    if (vw_shearwarp_set_slices(sw, a.slices) != VW_OK)
+        die("slices", ctx);
+    vw_shearwarp *sw2 = NULL, *sw3 = NULL;
     if (!strcmp(a.mode, "reference") &&
         (vw_shearwarp_new(ctx, &sw2, rle) != VW_OK ||
-         vw_shearwarp_set_supersample(sw2, a.ss_extra) != VW_OK))
+         vw_shearwarp_set_supersample(sw2, a.ss_extra) != VW_OK ||
+         vw_shearwarp_new(ctx, &sw3, rle) != VW_OK ||
+         vw_shearwarp_set_slices(sw3, 1) != VW_OK))
         die("renderer", ctx);
     size_t bytes = 0;
     for (int ax = 0; ax < 3; ax++)
@@ -826,7 +849,7 @@ int main(int argc, char **argv)
     if (!strcmp(a.mode, "validate"))
         run_validate(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "reference"))
-        run_reference(ctx, &a, cv, sw, sw2);
+        run_reference(ctx, &a, cv, sw, sw2, sw3);
     else if (!strcmp(a.mode, "rotate"))
         run_rotate(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "time"))
@@ -835,6 +858,7 @@ int main(int argc, char **argv)
         usage();
     vw_shearwarp_free(sw);
     vw_shearwarp_free(sw2);
+    vw_shearwarp_free(sw3);
     vw_rle_free(rle);
     vw_classified_free(cv);
     vw_ctx_free(ctx);

@@ -29,7 +29,8 @@
 #    spacing along the ray (L / L0: 1 to 1.73 for cubic voxels) against
 #    the reference, what that sampling alone costs; (e) shear-warp with
 #    2 x 2 supersampling forced against the reference, what the in-slice
-#    resampling costs.  gap = (a) - (b) per
+#    resampling costs; (f) shear-warp with intermediate slices off (the
+#    renderer before them; gap off = (f) - (b)), what they gain.  gap = (a) - (b) per
 #    view: how much further from the converged image shear-warp is than
 #    the ray caster (negative: further).  Goals: gap median >= -1 dB and worst >= -2 dB
 #    per volume; (c) median >= 35 dB and worst >= 30 dB.  Two density maps
@@ -148,9 +149,9 @@ echo
 echo "Against the converged reference (ray caster, step 0.25, 4 x 4 rays per pixel):" \
     "$rviews views, ${size:-160} x ${size:-160}, PSNR in dB, median / worst;" \
     "gap = (a) - (b), worst view in brackets (azimuth, elevation)"
-printf '%-11s %-13s %-13s %-13s %-28s %-13s %-13s %s\n' volume "(a) sw-ref" "(b) rc-ref" \
-    "(c) sw-rc" "gap (a)-(b) [worst view]" "(d) rcL-ref" "(e) sw2-ref" \
-    "ms per frame sw / rc / ref"
+printf '%-11s %-13s %-13s %-13s %-28s %-13s %-13s %-13s %-13s %s\n' volume "(a) sw-ref" \
+    "(b) rc-ref" "(c) sw-rc" "gap (a)-(b) [worst view]" "(d) rcL-ref" "(e) sw2-ref" \
+    "(f) swoff-ref" "gap off" "ms per frame sw / sw off / rc / ref"
 for c in "${refs[@]}"; do
     IFS='|' read -r name file opts <<<"$c"
     if ! vol=$(sample "$file"); then
@@ -166,11 +167,13 @@ for c in "${refs[@]}"; do
         gap = sprintf("%5.2f / %5.2f [%s, %s]", $14, $15, $17, $18)
         printf "%-11s %5.2f / %5.2f %5.2f / %5.2f %5.2f / %5.2f %-28s %5.2f / %5.2f %5.2f / %5.2f",
             name, $5, $6, $8, $9, $11, $12, gap, $27, $28, $30, $31
-        printf " %s / %s / %s\n", $23, $24, $25 }' "$out/$name.txt"
+        printf " %5.2f / %5.2f %5.2f / %5.2f", $42, $43, $45, $46
+        printf " %s / %s / %s / %s\n", $23, $48, $24, $25 }' "$out/$name.txt"
 done
 echo
 echo "gap by shear-warp's sample spacing along the ray, L / L0, [bin):views:median:worst of the" \
-    "gap:median of (d) - (b), what sampling at L costs the ray caster"
+    "gap:median of (d) - (b), what sampling at L costs the ray caster:median:worst of the gap" \
+    "without intermediate slices"
 for c in "${refs[@]}"; do
     IFS='|' read -r name file opts <<<"$c"
     [ -f "$out/$name.txt" ] || continue

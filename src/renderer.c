@@ -17,6 +17,7 @@ void vw_renderer_opts_init(vw_renderer_opts *opts)
     vw_render_opts_init(&opts->render);
     opts->warp_filter = VW_WARP_BILINEAR;
     opts->supersample = 0;
+    opts->slices = 0;
 }
 
 /* The renderer without its input. */
@@ -45,7 +46,8 @@ static int shearwarp_setup(vw_renderer **out, const vw_rle *rle)
     vw_renderer *r = *out;
     if (vw_shearwarp_new(r->ctx, &r->sw, rle) != VW_OK ||
         vw_shearwarp_set_filter(r->sw, r->opts.warp_filter) != VW_OK ||
-        vw_shearwarp_set_supersample(r->sw, r->opts.supersample) != VW_OK) {
+        vw_shearwarp_set_supersample(r->sw, r->opts.supersample) != VW_OK ||
+        vw_shearwarp_set_slices(r->sw, r->opts.slices) != VW_OK) {
         int st = r->ctx->status;
         vw_renderer_free(r);
         *out = NULL;

@@ -3,7 +3,7 @@
  * image and the per-worker scratch are sized on the first frame for the
  * largest view of any principal axis, so a rotation sequence allocates
  * nothing after its first frame. */
-#include "shearwarp.h"
+#include "rle_slices.h"
 
 #include <math.h>
 #include <string.h>
@@ -25,6 +25,10 @@ struct vw_shearwarp {
     size_t ni_max, w_max, h_max;
     float *ltab;         /* camera mode: the per-view shading table */
     vw__lit_cache *lspec; /* and its (N.H)^n table, kept while n does not change */
+    int slices;          /* vw_shearwarp_set_slices's setting */
+    vw__rle_axis dense[3]; /* per principal axis: the encoding with intermediate
+                              slices, built when a view first needs it */
+    int dense_m[3];      /* its slices per voxel slice (0: none built) */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -75,6 +79,8 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->scratch);
     vw__free(sw->ctx, sw->ltab);
     vw__free(sw->ctx, sw->lspec);
+    for (int c = 0; c < 3; c++)
+        vw__rle_axis_free(sw->ctx, &sw->dense[c]);
     vw__free(sw->ctx, sw);
 }
 
@@ -92,6 +98,61 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss)
         return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: supersampling %d: must be -%d "
                        "(automatic, capped) .. %d", ss, VW_SUPERSAMPLE_MAX, VW_SUPERSAMPLE_MAX);
     sw->ss = ss;
+    return VW_OK;
+}
+
+int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices)
+{
+    if (slices < 0 || slices > VW_SLICES_MAX)
+        return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: intermediate slices %d: must be 0 "
+                       "(automatic), 1 (off) or 2..%d", slices, VW_SLICES_MAX);
+    sw->slices = slices;
+    return VW_OK;
+}
+
+size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw)
+{
+    size_t n = 0;
+    for (int c = 0; c < 3; c++)
+        n += vw__rle_axis_bytes(&sw->dense[c], sw->rle->vbytes);
+    return n;
+}
+
+/* The view with m - 1 intermediate slices between voxel slices: the
+ * principal axis's denser encoding (built now if this is the first view
+ * to need it with this m) and the factorization of the volume it encodes,
+ * whose index k' is m times the voxel slice's (M's column c over m), with
+ * the sample length of the 1 / m step.  The supersampling is the one of
+ * the voxel volume (its spacing), and so is the axis order (which depends
+ * only on the slice axes' spacings). */
+static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int m,
+                      const vw__rle_axis **ax)
+{
+    vw_ctx *ctx = sw->ctx;
+    const vw_rle *rle = sw->rle;
+    int c = f->axis, st;
+    if (sw->dense_m[c] != m) {
+        vw__rle_axis_free(ctx, &sw->dense[c]);
+        sw->dense_m[c] = 0;
+        if ((st = vw__rle_slices(ctx, rle, c, m, &sw->dense[c])) != VW_OK)
+            return st;
+        sw->dense_m[c] = m;
+    }
+    double Md[3][4];
+    memcpy(Md, M, sizeof Md);
+    for (int r = 0; r < 3; r++)
+        Md[r][c] /= m;
+    size_t dim[3] = { rle->dim[0], rle->dim[1], rle->dim[2] };
+    dim[c] = sw->dense[c].nk;
+    if ((st = vw__factor(ctx, f, Md, dim, rle->spacing, sw->ss)) != VW_OK)
+        return st;
+    if (f->axis != c)
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: intermediate slices changed the "
+                       "principal axis");
+    double li = f->si * rle->spacing[f->perm[0]], lj = f->sj * rle->spacing[f->perm[1]],
+           lk = rle->spacing[c] / m;
+    f->sample_length = sqrt(li * li + lj * lj + lk * lk);
+    *ax = &sw->dense[c];
     return VW_OK;
 }
 
@@ -171,6 +232,12 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     st = vw__factor(ctx, f, M, rle->dim, rle->spacing, sw->ss);
     if (st != VW_OK)
         return st;
+    /* oblique views: intermediate slices where one sample per voxel slice
+     * would be too sparse along the rays */
+    const vw__rle_axis *ax = &rle->axis[f->axis];
+    int m = vw__slices_pick(sw->slices, f->si, f->sj, f->nk);
+    if (m > 1 && (st = dense_view(sw, f, M, m, &ax)) != VW_OK)
+        return st;
     int nc = rle->color + 1;
     int threads = vw__threads(ctx, opts->threads);
     st = size_buffers(sw, threads, nc);
@@ -211,7 +278,7 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     }
     vw__composite_job job = {
         .vb = rle->vbytes, .lit = rle->lit ? &lit : NULL,
-        .ax = &rle->axis[f->axis], .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
+        .ax = ax, .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
         .early = (float)opts->early_termination, .img = sw->img, .stride = sw->stride,
         .fx = &fx, .row_lo = sw->rows, .row_hi = sw->rows + sw->h_max,
         .scratch = sw->scratch, .scratch_bytes = sw->scratch_bytes, .ctx = ctx,
@@ -220,6 +287,7 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         job.cue_d0 = lit.d0;
         for (int a = 0; a < 3; a++)
             job.cue_step[a] = lit.dstep[f->perm[a]];
+        job.cue_step[2] /= m; /* k' counts intermediate slices */
     }
     st = vw__composite(&job, threads);
     if (st != VW_OK)

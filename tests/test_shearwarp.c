@@ -123,6 +123,9 @@ static void check_slice_aligned_ss(int color, const double sp[3], double early, 
     vw_shearwarp *sw;
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
     assert_int_equal(vw_shearwarp_set_supersample(sw, ss), VW_OK);
+    /* the compositor against one sample per voxel slice (the slices are
+     * tests/test_slices.c's) */
+    assert_int_equal(vw_shearwarp_set_slices(sw, 1), VW_OK);
     int seen = 0;
     vw_render_opts o;
     vw_render_opts_init(&o);
@@ -361,6 +364,9 @@ static void check_no_allocation_per_frame(const double sp[3])
     assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
     vw_shearwarp *sw;
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    /* intermediate slices allocate on a principal axis's first oblique
+     * view (tests/test_slices.c) */
+    assert_int_equal(vw_shearwarp_set_slices(sw, 1), VW_OK);
     vw_view view;
     vw_view_init(&view);
     view.width = view.height = 40;

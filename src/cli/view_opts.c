@@ -39,6 +39,10 @@ static const cli_opt render_opts[] = {
       "default) = the axis's spacing over the smallest spacing, when >= 1.5 (e.g. 9 rows per "
       "slice for 0.57 mm pixels and 5 mm slices), else 1; auto:MAX = the same, at most MAX "
       "(faster); 1 = off; N = N x N, at most 16" },
+    { "slices", "auto|off|N",
+      "shearwarp: slices interpolated per voxel slice for oblique views; auto (the "
+      "default) = 2 where a ray's samples lie more than 1.2 voxels apart (views more than "
+      "about 33 degrees off every axis), else none; off; N = N for every view, 2..8" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
@@ -196,6 +200,16 @@ static int render_handle(void *state, const char *name, const char *value)
                                    value, VW_SUPERSAMPLE_MAX);
         else
             cv->ropts.supersample = (int)n;
+    } else if (strcmp(name, "slices") == 0) {
+        if (strcmp(value, "auto") == 0)
+            cv->ropts.slices = 0;
+        else if (strcmp(value, "off") == 0)
+            cv->ropts.slices = 1;
+        else if (cli_parse_int(value, 2, VW_SLICES_MAX, &n))
+            return cli_usage_error(cv->cmd, "--slices '%s': expected auto, off or N in 2..%d",
+                                   value, VW_SLICES_MAX);
+        else
+            cv->ropts.slices = (int)n;
     } else if (strcmp(name, "rays-per-pixel") == 0) {
         if (cli_parse_int(value, 1, 16, &n))
             return cli_usage_error(cv->cmd, "--rays-per-pixel '%s': expected 1..16", value);

@@ -1,0 +1,243 @@
+/* rle_slices.c - denser encodings for oblique views: slices interpolated
+ * between the voxel slices of one principal axis.
+ *
+ * Shear-warp takes one sample per voxel slice along each ray, so at an
+ * oblique view its samples lie up to sqrt(3) voxels apart, while the ray
+ * caster samples every smallest voxel spacing; along such rays the
+ * compositing sum is a coarse quadrature of the ray integral.  Rendering a
+ * volume with m - 1 slices interpolated between each pair of voxel slices
+ * (and the opacity correction for the 1 / m step) closes most of that gap
+ * without any change to the compositor: the denser encoding has exactly
+ * the run-length layout and voxel format of the original one, so the
+ * renderer just hands it to the compositor as a volume of spacing h / m
+ * along k.  It is built per principal axis the first time a view needs it
+ * and kept by the renderer. */
+#include "rle_slices.h"
+
+#include <math.h>
+#include <string.h>
+
+int vw__slices_pick(int setting, double si, double sj, size_t nk)
+{
+    if (nk < 2 || setting == 1)
+        return 1;
+    if (setting > 1)
+        return setting;
+    double q = sqrt(1.0 + si * si + sj * sj);
+    if (!(q > VW__SLICES_BOUND))
+        return 1;
+    int m = (int)ceil(q / VW__SLICES_BOUND);
+    return m < VW__SLICES_AUTO_MAX ? m : VW__SLICES_AUTO_MAX;
+}
+
+void vw__rle_axis_free(vw_ctx *ctx, vw__rle_axis *ax)
+{
+    vw__free(ctx, ax->run_off); /* vox_off is in the same block */
+    vw__free(ctx, ax->runs);
+    vw__free(ctx, ax->vox);
+    memset(ax, 0, sizeof *ax);
+}
+
+size_t vw__rle_axis_bytes(const vw__rle_axis *ax, int vb)
+{
+    if (!ax->run_off)
+        return 0;
+    size_t lines = ax->nj * ax->nk;
+    return ax->nruns + (size_t)ax->vox_off[lines] * (size_t)vb +
+           2 * (lines + 1) * sizeof(uint32_t);
+}
+
+/* Scanline s of ax as ni voxels of vb bytes, transparent ones zero. */
+static void decode_line(const vw__rle_axis *ax, size_t s, int vb, uint8_t *dst)
+{
+    memset(dst, 0, ax->ni * (size_t)vb);
+    const uint8_t *run = ax->runs + ax->run_off[s];
+    const uint8_t *vox = ax->vox + (size_t)ax->vox_off[s] * vb;
+    size_t i = 0;
+    for (int kind = 0; i < ax->ni; kind ^= 1) {
+        size_t len = *run++;
+        if (kind) {
+            memcpy(dst + i * vb, vox, len * (size_t)vb);
+            vox += len * (size_t)vb;
+        }
+        i += len;
+    }
+}
+
+/* Writes one run length at r (runs over 255 split by zero-length runs
+ * of the other kind, as the builder writes them; r NULL: counts only);
+ * returns the bytes it takes. */
+static size_t put_run(uint8_t *r, size_t len)
+{
+    size_t n = len > 255 ? 1 + 2 * ((len - 1) / 255) : 1;
+    if (r) {
+        while (len > 255) {
+            *r++ = 255;
+            *r++ = 0;
+            len -= 255;
+        }
+        *r = (uint8_t)len;
+    }
+    return n;
+}
+
+/* Unit normal of a code, or 0 for code 0 ("no gradient"). */
+static void unit_normal(uint16_t q, float n[3])
+{
+    if (!q) {
+        n[0] = n[1] = n[2] = 0;
+        return;
+    }
+    vw__normal_cell(q & 255, q >> 8, n);
+    float l = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int a = 0; a < 3; a++)
+        n[a] /= l;
+}
+
+/* The interpolated voxel between p0 and p1 at weight t of p1 into d;
+ * returns its opacity byte. */
+static int lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, float t,
+                      uint8_t *d)
+{
+    int vb = rle->vbytes, nc = rle->color;
+    float a0 = p0[vb - 1], a1 = p1[vb - 1];
+    float w0 = (1.0f - t) * a0, w1 = t * a1, a = w0 + w1;
+    int ab = (int)(a + 0.5f);
+    if (ab <= rle->min_byte)
+        return 0;
+    for (int ch = 0; ch < nc; ch++) {
+        float c = (w0 * p0[ch] + w1 * p1[ch]) / a;
+        int cb = (int)(c + 0.5f);
+        d[ch] = (uint8_t)(cb > 255 ? 255 : cb);
+    }
+    if (rle->lit) {
+        float n0[3], n1[3];
+        unit_normal((uint16_t)(p0[nc] | p0[nc + 1] << 8), n0);
+        unit_normal((uint16_t)(p1[nc] | p1[nc + 1] << 8), n1);
+        uint16_t q = vw__normal_code(w0 * n0[0] + w1 * n1[0], w0 * n0[1] + w1 * n1[1],
+                                     w0 * n0[2] + w1 * n1[2]);
+        d[nc] = (uint8_t)(q & 255);
+        d[nc + 1] = (uint8_t)(q >> 8);
+    }
+    d[vb - 1] = (uint8_t)(ab > 255 ? 255 : ab);
+    return ab;
+}
+
+/* The interpolated scanline between decoded lines l0 and l1: its run
+ * bytes (*nr) and voxels (*nv), written at runs and vox unless they are
+ * NULL (the counting pass; vox is then room for one voxel). */
+static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, size_t ni,
+                      float t, uint8_t *runs, uint8_t *vox, size_t *nr, size_t *nv)
+{
+    int vb = rle->vbytes, write = runs != NULL;
+    uint8_t *d = vox;
+    size_t i = 0, r = 0, v = 0;
+    while (i < ni) {
+        /* a transparent run, then a non-transparent one */
+        size_t start = i;
+        while (i < ni && !lerp_voxel(rle, l0 + i * vb, l1 + i * vb, t, d))
+            i++;
+        r += put_run(write ? runs + r : NULL, i - start);
+        if (i == ni) {
+            /* every line is (transparent, non-transparent) pairs: one
+             * ending transparent closes with an empty run */
+            r += put_run(write ? runs + r : NULL, 0);
+            break;
+        }
+        start = i;
+        do {
+            v++;
+            d += write ? vb : 0;
+            i++;
+        } while (i < ni && lerp_voxel(rle, l0 + i * vb, l1 + i * vb, t, d));
+        r += put_run(write ? runs + r : NULL, i - start);
+    }
+    *nr = r;
+    *nv = v;
+}
+
+int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, vw__rle_axis *out)
+{
+    memset(out, 0, sizeof *out);
+    if (c < 0 || c > 2 || m < 1 || rle->axis[c].nk < 1)
+        return vw__err(ctx, VW_ERR_ARG, "intermediate slices: bad axis %d or count %d", c, m);
+    const vw__rle_axis *ax = &rle->axis[c];
+    size_t ni = ax->ni, nj = ax->nj, nk = (size_t)m * (ax->nk - 1) + 1, lines;
+    int vb = rle->vbytes;
+    if (!vw__mul(nj, nk, &lines) || lines >= UINT32_MAX / 2)
+        return vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: %zu x %zu scanlines: too many",
+                       nj, nk);
+    out->ni = ni;
+    out->nj = nj;
+    out->nk = nk;
+    /* run_off and vox_off in one block, the two decoded lines and a
+     * voxel of room for the counting pass in another */
+    out->run_off = vw__malloc(ctx, 2 * (lines + 1) * sizeof(uint32_t));
+    uint8_t *l0 = vw__malloc(ctx, (2 * ni + 1) * (size_t)vb), *l1 = l0 ? l0 + ni * vb : NULL;
+    int st = VW_OK;
+    if (!out->run_off || !l0) {
+        st = vw__err_prefix(ctx, "allocating intermediate slices");
+        goto done;
+    }
+    out->vox_off = out->run_off + lines + 1;
+    /* two passes, counting then writing, so that every block has its
+     * exact size and a build allocates four times whatever its size */
+    for (int pass = 0; pass < 2 && st == VW_OK; pass++) {
+        uint64_t tr = 0, tv = 0;
+        for (size_t K = 0; K < nk; K++) {
+            size_t k = K / (size_t)m, p = K % (size_t)m;
+            for (size_t j = 0; j < nj; j++) {
+                size_t s = K * nj + j, s0 = k * nj + j, nr, nv;
+                uint8_t *rw = pass ? out->runs + out->run_off[s] : NULL;
+                uint8_t *vw = pass ? out->vox + (size_t)out->vox_off[s] * vb : NULL;
+                if (p == 0) {
+                    /* a voxel slice: its scanline as it is */
+                    nr = ax->run_off[s0 + 1] - ax->run_off[s0];
+                    nv = ax->vox_off[s0 + 1] - ax->vox_off[s0];
+                    if (pass) {
+                        memcpy(rw, ax->runs + ax->run_off[s0], nr);
+                        memcpy(vw, ax->vox + (size_t)ax->vox_off[s0] * vb, nv * (size_t)vb);
+                    }
+                } else if (ax->vox_off[s0 + 1] == ax->vox_off[s0] &&
+                           ax->vox_off[s0 + nj + 1] == ax->vox_off[s0 + nj]) {
+                    /* both neighbours empty: one transparent run and the
+                     * empty closing one */
+                    nr = put_run(rw, ni);
+                    nr += put_run(rw ? rw + nr : NULL, 0);
+                    nv = 0;
+                } else {
+                    decode_line(ax, s0, vb, l0);
+                    decode_line(ax, s0 + nj, vb, l1);
+                    lerp_line(rle, l0, l1, ni, (float)p / (float)m, rw,
+                              pass ? vw : l1 + ni * vb, &nr, &nv);
+                }
+                if (!pass) {
+                    out->run_off[s] = (uint32_t)tr;
+                    out->vox_off[s] = (uint32_t)tv;
+                    tr += nr;
+                    tv += nv;
+                    if (tr > UINT32_MAX || tv > UINT32_MAX) {
+                        st = vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: more than 2^32 "
+                                     "voxels or run bytes");
+                        goto done;
+                    }
+                }
+            }
+        }
+        if (!pass) {
+            out->run_off[lines] = (uint32_t)tr;
+            out->vox_off[lines] = (uint32_t)tv;
+            out->nruns = (size_t)tr;
+            /* + 1: never a zero-byte block */
+            out->runs = vw__malloc(ctx, (size_t)tr + 1);
+            out->vox = out->runs ? vw__malloc(ctx, (size_t)tv * vb + 1) : NULL;
+            if (!out->vox)
+                st = vw__err_prefix(ctx, "allocating intermediate slices");
+        }
+    }
+done:
+    vw__free(ctx, l0);
+    if (st != VW_OK)
+        vw__rle_axis_free(ctx, out);
+    return st;
+}

@@ -1,0 +1,36 @@
+/* rle_slices.h - intermediate slices for oblique shear-warp views
+ * (rle_slices.c), private to the library. */
+#ifndef VW_RLE_SLICES_H
+#define VW_RLE_SLICES_H
+
+#include "shearwarp.h"
+
+/* The automatic rule's bound and cap: a view gets m slices per voxel
+ * slice when the distance between its samples along a ray, in voxel
+ * index units (sqrt(1 + si^2 + sj^2), 1 .. sqrt(3)), exceeds
+ * VW__SLICES_BOUND; m = ceil(that / bound), at most VW__SLICES_AUTO_MAX. */
+#define VW__SLICES_BOUND 1.2
+#define VW__SLICES_AUTO_MAX 2
+
+/* Slices per voxel slice for a view of shear (si, sj) over nk voxel
+ * slices: `setting` as vw_shearwarp_set_slices (0 automatic, 1 off, N
+ * forced); 1 when nk < 2. */
+int vw__slices_pick(int setting, double si, double sj, size_t nk);
+
+/* The encoding of principal axis c of rle with m - 1 slices interpolated
+ * between each pair of voxel slices (nk' = m (nk - 1) + 1 slices, dense
+ * slice m k holding voxel slice k's scanlines byte for byte), in the same
+ * layout and voxel format.  An interpolated voxel at t = p / m between
+ * voxels v0 and v1: opacity (1 - t) a0 + t a1, color the
+ * opacity-weighted mean (premultiplied interpolation, as the ray caster
+ * interpolates, so a transparent neighbour does not darken it), normal
+ * (camera mode) the opacity-weighted mean of the unit normals,
+ * renormalized and re-encoded; transparent when its opacity byte is at
+ * or below the encoding's minimum.  *out is zeroed first; free it with
+ * vw__rle_axis_free (also after a failure). */
+int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, vw__rle_axis *out);
+void vw__rle_axis_free(vw_ctx *ctx, vw__rle_axis *ax);
+/* Bytes of an encoding of voxels of vb bytes (as vw_rle_bytes counts). */
+size_t vw__rle_axis_bytes(const vw__rle_axis *ax, int vb);
+
+#endif
