@@ -29,7 +29,8 @@
 #include <time.h>
 
 #include "voxwarp.h"
-#include "vw_test.h" /* vw_factor_view */
+#include "rle_slices.h" /* vw__slices_pick */
+#include "vw_test.h"    /* vw_factor_view */
 
 #define MAXR 16
 typedef struct ramp {
@@ -328,6 +329,16 @@ static vw_factor factor(vw_ctx *ctx, const vw_view *v, const vw_classified *cv)
 
 /* View n of `views` directions spread evenly over the sphere (a Fibonacci
  * lattice), as azimuth and elevation about the view's up axis. */
+/* Shear-warp's sample spacing along the ray over L0 for this view: the
+ * sheared slice spacing, over the slices per voxel slice that its
+ * --slices setting adds (the renderer's own rule). */
+static double sw_step(vw_ctx *ctx, const args *a, const vw_view *v, const vw_classified *cv)
+{
+    vw_factor f = factor(ctx, v, cv);
+    double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    return f.sample_length / l0 / vw__slices_pick(a->slices, f.si, f.sj, f.nk);
+}
+
 static void fib_view(vw_view *v, int n, int views)
 {
     double z = 1 - (2.0 * n + 1) / views, r = sqrt(1 - z * z);
@@ -348,13 +359,12 @@ static void run_validate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw
     vw_image *fa = new_image(ctx, &v, cv->color);
     double *ps = malloc(sizeof(double) * a->views), worst = INFINITY, waz = 0, wel = 0;
     double *pf[2] = { malloc(sizeof(double) * a->views), malloc(sizeof(double) * a->views) };
-    double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
     for (int n = 0; n < a->views; n++) {
         fib_view(&v, n, a->views);
         if (vw_shearwarp_render(sw, sa, &v, &o) != VW_OK)
             die("shear-warp", ctx);
         /* the ray caster samples at the sheared slice spacing */
-        o.step = factor(ctx, &v, cv).sample_length / l0;
+        o.step = sw_step(ctx, a, &v, cv);
         if (vw_raycast(ctx, ra, cv, &v, &o) != VW_OK)
             die("ray caster", ctx);
         vw_image_diff d;
@@ -620,11 +630,11 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
     for (int r = 0; r < 2; r++)
         for (int b = 0; b < 2; b++)
             img[r][b] = new_image(ctx, &v, cv->color);
-    double d[2][10], e[11], l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
+    double d[2][10], e[11];
     double az0 = floor(find_switch(ctx, v, cv)) - 5 + a->az_offset;
     for (int n = 0; n <= 10; n++) {
         v.azimuth = az0 + n;
-        o.step = factor(ctx, &v, cv).sample_length / l0;
+        o.step = sw_step(ctx, a, &v, cv);
         vw_image *s = img[0][n & 1], *r = img[1][n & 1];
         if (vw_shearwarp_render(sw, s, &v, &o) != VW_OK || vw_raycast(ctx, r, cv, &v, &o) != VW_OK)
             die("rendering", ctx);
@@ -665,7 +675,8 @@ static void run_rotate(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_s
 
 /* `views` frames of a rotation about the up axis, after one untimed
  * frame; prints each frame's time and the median. */
-static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw)
+static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_shearwarp *sw,
+                     const vw_rle *rle)
 {
     vw_view v;
     base_view(a, &v);
@@ -685,8 +696,39 @@ static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_she
         if (n == 0)
             save_png(ctx, a, "view0", img);
     }
-    printf("time size %d threads %d views %d median_ms %.3f median_cpu_ms %.3f\n", a->size,
-           a->threads, a->views, median(ms, a->views), median(cpu, a->views));
+    double mean = 0, mean_cpu = 0;
+    for (int n = 0; n < a->views; n++) {
+        mean += ms[n] / a->views;
+        mean_cpu += cpu[n] / a->views;
+    }
+    printf("time size %d threads %d views %d median_ms %.3f median_cpu_ms %.3f mean_ms %.3f "
+           "mean_cpu_ms %.3f slice_bytes %zu\n", a->size, a->threads, a->views,
+           median(ms, a->views), median(cpu, a->views), mean, mean_cpu,
+           vw_shearwarp_slice_bytes(sw));
+    /* the intermediate slices' build: the first oblique view of each
+     * principal axis on a fresh renderer, less the same views again */
+    vw_shearwarp *fresh;
+    if (vw_shearwarp_new(ctx, &fresh, rle) != VW_OK ||
+        vw_shearwarp_set_supersample(fresh, a->ss) != VW_OK ||
+        vw_shearwarp_set_slices(fresh, a->slices) != VW_OK)
+        die("renderer", ctx);
+    double first = 0, again = 0;
+    for (int pass = 0; pass < 2; pass++)
+        for (int c = 0; c < 3; c++) {
+            vw_view w = v;
+            w.up_axis = (c + 1) % 3; /* looking along about c */
+            w.up_sign = 1;
+            w.azimuth = 30;
+            w.elevation = 35;
+            double c0 = cpu_ms();
+            if (vw_shearwarp_render(fresh, img, &w, &o) != VW_OK)
+                die("shear-warp", ctx);
+            *(pass ? &again : &first) += cpu_ms() - c0;
+        }
+    printf("slices_build cpu_ms %.1f slice_bytes %zu rle_bytes %zu\n", first - again,
+           vw_shearwarp_slice_bytes(fresh),
+           vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) + vw_rle_bytes(rle, 2));
+    vw_shearwarp_free(fresh);
     free(ms);
     free(cpu);
     vw_image_free(img);
@@ -853,7 +895,7 @@ int main(int argc, char **argv)
     else if (!strcmp(a.mode, "rotate"))
         run_rotate(ctx, &a, cv, sw);
     else if (!strcmp(a.mode, "time"))
-        run_time(ctx, &a, cv, sw);
+        run_time(ctx, &a, cv, sw, rle);
     else
         usage();
     vw_shearwarp_free(sw);
