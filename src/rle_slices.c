@@ -94,8 +94,9 @@ static void unit_normal(uint16_t q, float n[3])
         n[a] /= l;
 }
 
-/* The interpolated voxel between p0 and p1 at weight t of p1 into d;
- * returns its opacity byte. */
+/* The interpolated voxel between p0 and p1 at weight t of p1 into d
+ * (NULL: the opacity only, for the counting pass); returns its opacity
+ * byte, 0 when transparent. */
 static int lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, float t,
                       uint8_t *d)
 {
@@ -105,6 +106,8 @@ static int lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, f
     int ab = (int)(a + 0.5f);
     if (ab <= rle->min_byte)
         return 0;
+    if (!d)
+        return ab;
     for (int ch = 0; ch < nc; ch++) {
         float c = (w0 * p0[ch] + w1 * p1[ch]) / a;
         int cb = (int)(c + 0.5f);
@@ -125,7 +128,7 @@ static int lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, f
 
 /* The interpolated scanline between decoded lines l0 and l1: its run
  * bytes (*nr) and voxels (*nv), written at runs and vox unless they are
- * NULL (the counting pass; vox is then room for one voxel). */
+ * NULL (the counting pass). */
 static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, size_t ni,
                       float t, uint8_t *runs, uint8_t *vox, size_t *nr, size_t *nv)
 {
@@ -147,7 +150,8 @@ static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, s
         start = i;
         do {
             v++;
-            d += write ? vb : 0;
+            if (write)
+                d += vb;
             i++;
         } while (i < ni && lerp_voxel(rle, l0 + i * vb, l1 + i * vb, t, d));
         r += put_run(write ? runs + r : NULL, i - start);
@@ -156,87 +160,115 @@ static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, s
     *nv = v;
 }
 
-int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, vw__rle_axis *out)
+/* One build: the counting pass stores each dense scanline's run bytes and
+ * voxels at run_off[s + 1] and vox_off[s + 1] (summed into offsets
+ * between the passes), the writing pass fills them in. */
+typedef struct slices_job {
+    const vw_rle *rle;
+    const vw__rle_axis *ax;
+    vw__rle_axis *out;
+    size_t m;
+    int pass;
+    uint8_t *lines; /* per worker: two decoded scanlines */
+} slices_job;
+
+/* Work item K: the scanlines of dense slice K. */
+static void slices_item(void *arg, size_t begin, size_t end, int worker)
+{
+    slices_job *J = arg;
+    const vw__rle_axis *ax = J->ax;
+    vw__rle_axis *out = J->out;
+    size_t ni = ax->ni, nj = ax->nj, m = J->m;
+    int vb = J->rle->vbytes, pass = J->pass;
+    uint8_t *l0 = J->lines + (size_t)worker * 2 * ni * vb, *l1 = l0 + ni * vb;
+    for (size_t K = begin; K < end; K++) {
+        size_t k = K / m, p = K % m;
+        for (size_t j = 0; j < nj; j++) {
+            size_t s = K * nj + j, s0 = k * nj + j, nr, nv;
+            uint8_t *rw = pass ? out->runs + out->run_off[s] : NULL;
+            uint8_t *vw = pass ? out->vox + (size_t)out->vox_off[s] * vb : NULL;
+            if (p == 0) {
+                /* a voxel slice: its scanline as it is */
+                nr = ax->run_off[s0 + 1] - ax->run_off[s0];
+                nv = ax->vox_off[s0 + 1] - ax->vox_off[s0];
+                if (pass) {
+                    memcpy(rw, ax->runs + ax->run_off[s0], nr);
+                    memcpy(vw, ax->vox + (size_t)ax->vox_off[s0] * vb, nv * (size_t)vb);
+                }
+            } else if (ax->vox_off[s0 + 1] == ax->vox_off[s0] &&
+                       ax->vox_off[s0 + nj + 1] == ax->vox_off[s0 + nj]) {
+                /* both neighbours empty: one transparent run and the empty
+                 * closing one */
+                nr = put_run(rw, ni);
+                nr += put_run(rw ? rw + nr : NULL, 0);
+                nv = 0;
+            } else {
+                decode_line(ax, s0, vb, l0);
+                decode_line(ax, s0 + nj, vb, l1);
+                lerp_line(J->rle, l0, l1, ni, (float)p / (float)m, rw, vw, &nr, &nv);
+            }
+            if (!pass) {
+                /* at most 3 ni run bytes and ni voxels: no overflow */
+                out->run_off[s + 1] = (uint32_t)nr;
+                out->vox_off[s + 1] = (uint32_t)nv;
+            }
+        }
+    }
+}
+
+int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
+                   vw__rle_axis *out)
 {
     memset(out, 0, sizeof *out);
     if (c < 0 || c > 2 || m < 1 || rle->axis[c].nk < 1)
         return vw__err(ctx, VW_ERR_ARG, "intermediate slices: bad axis %d or count %d", c, m);
     const vw__rle_axis *ax = &rle->axis[c];
-    size_t ni = ax->ni, nj = ax->nj, nk = (size_t)m * (ax->nk - 1) + 1, lines;
-    int vb = rle->vbytes;
-    if (!vw__mul(nj, nk, &lines) || lines >= UINT32_MAX / 2)
+    size_t ni = ax->ni, nj = ax->nj, nk = (size_t)m * (ax->nk - 1) + 1, lines, lbytes;
+    int vb = rle->vbytes, nt = vw__threads(ctx, threads);
+    if (!vw__mul(nj, nk, &lines) || lines >= UINT32_MAX / 2 ||
+        !vw__mul3((size_t)nt, 2 * ni, (size_t)vb, &lbytes))
         return vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: %zu x %zu scanlines: too many",
                        nj, nk);
     out->ni = ni;
     out->nj = nj;
     out->nk = nk;
-    /* run_off and vox_off in one block, the two decoded lines and a
-     * voxel of room for the counting pass in another */
+    /* run_off and vox_off in one block, the workers' decoded lines in
+     * another: with the runs and the voxels, four allocations per build */
     out->run_off = vw__malloc(ctx, 2 * (lines + 1) * sizeof(uint32_t));
-    uint8_t *l0 = vw__malloc(ctx, (2 * ni + 1) * (size_t)vb), *l1 = l0 ? l0 + ni * vb : NULL;
+    slices_job J = { .rle = rle, .ax = ax, .out = out, .m = (size_t)m,
+                     .lines = vw__malloc(ctx, lbytes) };
     int st = VW_OK;
-    if (!out->run_off || !l0) {
+    if (!out->run_off || !J.lines) {
         st = vw__err_prefix(ctx, "allocating intermediate slices");
         goto done;
     }
     out->vox_off = out->run_off + lines + 1;
-    /* two passes, counting then writing, so that every block has its
-     * exact size and a build allocates four times whatever its size */
-    for (int pass = 0; pass < 2 && st == VW_OK; pass++) {
-        uint64_t tr = 0, tv = 0;
-        for (size_t K = 0; K < nk; K++) {
-            size_t k = K / (size_t)m, p = K % (size_t)m;
-            for (size_t j = 0; j < nj; j++) {
-                size_t s = K * nj + j, s0 = k * nj + j, nr, nv;
-                uint8_t *rw = pass ? out->runs + out->run_off[s] : NULL;
-                uint8_t *vw = pass ? out->vox + (size_t)out->vox_off[s] * vb : NULL;
-                if (p == 0) {
-                    /* a voxel slice: its scanline as it is */
-                    nr = ax->run_off[s0 + 1] - ax->run_off[s0];
-                    nv = ax->vox_off[s0 + 1] - ax->vox_off[s0];
-                    if (pass) {
-                        memcpy(rw, ax->runs + ax->run_off[s0], nr);
-                        memcpy(vw, ax->vox + (size_t)ax->vox_off[s0] * vb, nv * (size_t)vb);
-                    }
-                } else if (ax->vox_off[s0 + 1] == ax->vox_off[s0] &&
-                           ax->vox_off[s0 + nj + 1] == ax->vox_off[s0 + nj]) {
-                    /* both neighbours empty: one transparent run and the
-                     * empty closing one */
-                    nr = put_run(rw, ni);
-                    nr += put_run(rw ? rw + nr : NULL, 0);
-                    nv = 0;
-                } else {
-                    decode_line(ax, s0, vb, l0);
-                    decode_line(ax, s0 + nj, vb, l1);
-                    lerp_line(rle, l0, l1, ni, (float)p / (float)m, rw,
-                              pass ? vw : l1 + ni * vb, &nr, &nv);
-                }
-                if (!pass) {
-                    out->run_off[s] = (uint32_t)tr;
-                    out->vox_off[s] = (uint32_t)tv;
-                    tr += nr;
-                    tv += nv;
-                    if (tr > UINT32_MAX || tv > UINT32_MAX) {
-                        st = vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: more than 2^32 "
-                                     "voxels or run bytes");
-                        goto done;
-                    }
-                }
-            }
+    out->run_off[0] = out->vox_off[0] = 0;
+    vw__parallel_for(ctx, nt, nk, 1, slices_item, &J);
+    uint64_t tr = 0, tv = 0;
+    for (size_t s = 0; s < lines; s++) {
+        tr += out->run_off[s + 1];
+        tv += out->vox_off[s + 1];
+        if (tr > UINT32_MAX || tv > UINT32_MAX) {
+            st = vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: more than 2^32 voxels or "
+                         "run bytes");
+            goto done;
         }
-        if (!pass) {
-            out->run_off[lines] = (uint32_t)tr;
-            out->vox_off[lines] = (uint32_t)tv;
-            out->nruns = (size_t)tr;
-            /* + 1: never a zero-byte block */
-            out->runs = vw__malloc(ctx, (size_t)tr + 1);
-            out->vox = out->runs ? vw__malloc(ctx, (size_t)tv * vb + 1) : NULL;
-            if (!out->vox)
-                st = vw__err_prefix(ctx, "allocating intermediate slices");
-        }
+        out->run_off[s + 1] = (uint32_t)tr;
+        out->vox_off[s + 1] = (uint32_t)tv;
     }
+    out->nruns = (size_t)tr;
+    /* + 1: never a zero-byte block */
+    out->runs = vw__malloc(ctx, (size_t)tr + 1);
+    out->vox = out->runs ? vw__malloc(ctx, (size_t)tv * vb + 1) : NULL;
+    if (!out->vox) {
+        st = vw__err_prefix(ctx, "allocating intermediate slices");
+        goto done;
+    }
+    J.pass = 1;
+    vw__parallel_for(ctx, nt, nk, 1, slices_item, &J);
 done:
-    vw__free(ctx, l0);
+    vw__free(ctx, J.lines);
     if (st != VW_OK)
         vw__rle_axis_free(ctx, out);
     return st;

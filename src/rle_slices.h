@@ -26,9 +26,11 @@ int vw__slices_pick(int setting, double si, double sj, size_t nk);
  * interpolates, so a transparent neighbour does not darken it), normal
  * (camera mode) the opacity-weighted mean of the unit normals,
  * renormalized and re-encoded; transparent when its opacity byte is at
- * or below the encoding's minimum.  *out is zeroed first; free it with
- * vw__rle_axis_free (also after a failure). */
-int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, vw__rle_axis *out);
+ * or below the encoding's minimum.  Threads over the dense slices (0: the
+ * context's setting); the same bytes for any thread count.  *out is
+ * zeroed first; free it with vw__rle_axis_free (also after a failure). */
+int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
+                   vw__rle_axis *out);
 void vw__rle_axis_free(vw_ctx *ctx, vw__rle_axis *ax);
 /* Bytes of an encoding of voxels of vb bytes (as vw_rle_bytes counts). */
 size_t vw__rle_axis_bytes(const vw__rle_axis *ax, int vb);

@@ -126,7 +126,7 @@ size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw)
  * the voxel volume (its spacing), and so is the axis order (which depends
  * only on the slice axes' spacings). */
 static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int m,
-                      const vw__rle_axis **ax)
+                      int threads, const vw__rle_axis **ax)
 {
     vw_ctx *ctx = sw->ctx;
     const vw_rle *rle = sw->rle;
@@ -134,7 +134,7 @@ static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int 
     if (sw->dense_m[c] != m) {
         vw__rle_axis_free(ctx, &sw->dense[c]);
         sw->dense_m[c] = 0;
-        if ((st = vw__rle_slices(ctx, rle, c, m, &sw->dense[c])) != VW_OK)
+        if ((st = vw__rle_slices(ctx, rle, c, m, threads, &sw->dense[c])) != VW_OK)
             return st;
         sw->dense_m[c] = m;
     }
@@ -234,12 +234,12 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         return st;
     /* oblique views: intermediate slices where one sample per voxel slice
      * would be too sparse along the rays */
+    int threads = vw__threads(ctx, opts->threads);
     const vw__rle_axis *ax = &rle->axis[f->axis];
     int m = vw__slices_pick(sw->slices, f->si, f->sj, f->nk);
-    if (m > 1 && (st = dense_view(sw, f, M, m, &ax)) != VW_OK)
+    if (m > 1 && (st = dense_view(sw, f, M, m, threads, &ax)) != VW_OK)
         return st;
     int nc = rle->color + 1;
-    int threads = vw__threads(ctx, opts->threads);
     st = size_buffers(sw, threads, nc);
     if (st != VW_OK)
         return st;

@@ -67,7 +67,8 @@ static vw_classified *decode_dense(vw_ctx *ctx, const vw_rle *rle, int c,
 /* Every axis, m = 2 and 3, gray / RGB, baked / lit: voxel slice k is
  * dense slice m k exactly; an interpolated voxel has the interpolated
  * opacity, the opacity-weighted color and normal; and the builder encodes
- * the decoded dense volume into the same bytes. */
+ * the decoded dense volume into the same bytes (built with 1, 2 and 3
+ * threads: the same bytes for any count). */
 static void check_encoding(int color, int lit, double min_op)
 {
     vw_ctx *ctx = vw_ctx_new(NULL);
@@ -85,7 +86,7 @@ static void check_encoding(int color, int lit, double min_op)
     for (int c = 0; c < 3; c++)
         for (int m = 2; m <= 3; m++) {
             vw__rle_axis d;
-            assert_int_equal(vw__rle_slices(ctx, rle, c, m, &d), VW_OK);
+            assert_int_equal(vw__rle_slices(ctx, rle, c, m, c + 1, &d), VW_OK);
             assert_int_equal(d.nk, m * (dim[c] - 1) + 1);
             vw_classified *dv = decode_dense(ctx, rle, c, &d, m);
             size_t st[3] = { 1, dim[0], dim[0] * dim[1] };
@@ -200,7 +201,7 @@ static void check_is_dense_volume(int color, int lit)
     }
     for (int m = 2; m <= 3; m++) {
         vw__rle_axis d;
-        assert_int_equal(vw__rle_slices(ctx, rle, 2, m, &d), VW_OK);
+        assert_int_equal(vw__rle_slices(ctx, rle, 2, m, 0, &d), VW_OK);
         vw_classified *dv = decode_dense(ctx, rle, 2, &d, m);
         vw__rle_axis_free(ctx, &d);
         vw_rle *drle;
