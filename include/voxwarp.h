@@ -1157,10 +1157,11 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * views within about 33 degrees of a principal axis are unchanged (same
  * images, same speed); 1 = never; 2..VW_SLICES_MAX forces m for every
  * view.  The denser encoding of a principal axis is built the first time
- * a view needs it and kept by the renderer: about m times that axis's
- * encoding in memory (vw_shearwarp_slice_bytes), built in about the time
- * of one frame; a frame with m = 2 costs about 1.5-2 times one without.
- * VW_ERR_ARG for another value. */
+ * a view needs it and kept by the renderer (not shared with other
+ * renderers of the same vw_rle): about m times that axis's encoding in
+ * memory (vw_shearwarp_slice_bytes), built threaded in about 0.15 s of
+ * CPU per axis for a 181 x 217 x 181 head; a frame with m = 2 costs about
+ * 1.6 times one without.  VW_ERR_ARG for another value. */
 #define VW_SLICES_MAX 8
 int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices);
 /* Bytes of the denser encodings the renderer holds (0 before a view
