@@ -1154,7 +1154,7 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * caster's one smallest spacing).  0 (the default) = automatic: m = 2
  * when the distance between a ray's samples, in voxel index units
  * (sqrt(1 + si^2 + sj^2) for the view's shear), exceeds 1.2, else 1, so
- * views within about 33 degrees of a principal axis are unchanged (same
+ * views within about 34 degrees of a principal axis are unchanged (same
  * images, same speed); 1 = never; 2..VW_SLICES_MAX forces m for every
  * view.  The denser encoding of a principal axis is built the first time
  * a view needs it and kept by the renderer (not shared with other

@@ -4,7 +4,9 @@
 # benchmark's volumes and views (scripts/bench.sh: brainsmall, ch2, lung1,
 # ml256; 36 views 10 degrees apart at elevation 20; thresholds 0.95 /
 # 0.05; its value and gradient ramps), one thread, gray and RGB, 256^2
-# and 512^2.  The two settings run interleaved, REPS times each, and the
+# and 512^2, supersampling off (as the benchmark runs it: one intermediate
+# pixel per voxel, which for lung1's 5 mm slices changes the cost most).
+# The two settings run interleaved, REPS times each, and the
 # figures are medians (the median over the views of each run, then the
 # median over the runs), so load on a shared machine falls on both alike.
 # Also: the denser encodings' bytes against the encodings', and their
@@ -61,7 +63,7 @@ for c in "${cases[@]}"; do
                 for s in 1 0; do
                     # shellcheck disable=SC2086
                     $B/swcheck time $opts --color "$color" --size "$size" --threads 1 \
-                        --slices "$s" "$vol" >"$tmp/$s.$r"
+                        --supersample 1 --slices "$s" "$vol" >"$tmp/$s.$r"
                 done
             done
             f() { for r in $(seq "$reps"); do awk -v k="$2" '$1 == "time" {

@@ -2,7 +2,8 @@
  * per-view opacity tables, composite the slices, warp.  The intermediate
  * image and the per-worker scratch are sized on the first frame for the
  * largest view of any principal axis, so a rotation sequence allocates
- * nothing after its first frame. */
+ * nothing after its first frame, except, with intermediate slices, on the
+ * first oblique view of each principal axis (its denser encoding, kept). */
 #include "rle_slices.h"
 
 #include <math.h>

@@ -42,7 +42,7 @@ static const cli_opt render_opts[] = {
     { "slices", "auto|off|N",
       "shearwarp: slices interpolated per voxel slice for oblique views; auto (the "
       "default) = 2 where a ray's samples lie more than 1.2 voxels apart (views more than "
-      "about 33 degrees off every axis), else none; off; N = N for every view, 2..8" },
+      "about 34 degrees off every axis), else none; off; N = N for every view, 2..8" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
