@@ -29,7 +29,8 @@ struct vw_shearwarp {
     int slices;          /* vw_shearwarp_set_slices's setting */
     vw__rle_axis dense[3]; /* per principal axis: the encoding with intermediate
                               slices, built when a view first needs it */
-    int dense_m[3];      /* its slices per voxel slice (0: none built) */
+    int dense_m[3];      /* its slices per voxel slice (0: none built; -1: the
+                            automatic setting found no memory for it) */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -108,6 +109,9 @@ int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices)
         return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: intermediate slices %d: must be 0 "
                        "(automatic), 1 (off) or 2..%d", slices, VW_SLICES_MAX);
     sw->slices = slices;
+    for (int c = 0; c < 3; c++)
+        if (sw->dense_m[c] < 0)
+            sw->dense_m[c] = 0; /* a new setting may try again */
     return VW_OK;
 }
 
@@ -125,17 +129,26 @@ size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw)
  * whose index k' is m times the voxel slice's (M's column c over m), with
  * the sample length of the 1 / m step.  The supersampling is the one of
  * the voxel volume (its spacing), and so is the axis order (which depends
- * only on the slice axes' spacings). */
+ * only on the slice axes' spacings).  The automatic setting renders
+ * without slices (*ax unchanged, VW_OK) where memory does not allow them,
+ * and does not try that axis again. */
 static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int m,
                       int threads, const vw__rle_axis **ax)
 {
     vw_ctx *ctx = sw->ctx;
     const vw_rle *rle = sw->rle;
-    int c = f->axis, st;
+    int c = f->axis, st, optional = sw->slices == 0;
+    if (optional && sw->dense_m[c] < 0)
+        return VW_OK;
     if (sw->dense_m[c] != m) {
         vw__rle_axis_free(ctx, &sw->dense[c]);
         sw->dense_m[c] = 0;
-        if ((st = vw__rle_slices(ctx, rle, c, m, threads, &sw->dense[c])) != VW_OK)
+        st = vw__rle_slices(ctx, rle, c, m, threads, optional, &sw->dense[c]);
+        if (st != VW_OK && optional) {
+            sw->dense_m[c] = -1;
+            return VW_OK;
+        }
+        if (st != VW_OK)
             return st;
         sw->dense_m[c] = m;
     }
@@ -240,6 +253,8 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     int m = vw__slices_pick(sw->slices, f->si, f->sj, f->nk);
     if (m > 1 && (st = dense_view(sw, f, M, m, threads, &ax)) != VW_OK)
         return st;
+    if (ax == &rle->axis[f->axis])
+        m = 1; /* no slices after all */
     int nc = rle->color + 1;
     st = size_buffers(sw, threads, nc);
     if (st != VW_OK)

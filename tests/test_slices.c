@@ -86,7 +86,7 @@ static void check_encoding(int color, int lit, double min_op)
     for (int c = 0; c < 3; c++)
         for (int m = 2; m <= 3; m++) {
             vw__rle_axis d;
-            assert_int_equal(vw__rle_slices(ctx, rle, c, m, c + 1, &d), VW_OK);
+            assert_int_equal(vw__rle_slices(ctx, rle, c, m, c + 1, 0, &d), VW_OK);
             assert_int_equal(d.nk, m * (dim[c] - 1) + 1);
             vw_classified *dv = decode_dense(ctx, rle, c, &d, m);
             size_t st[3] = { 1, dim[0], dim[0] * dim[1] };
@@ -201,7 +201,7 @@ static void check_is_dense_volume(int color, int lit)
     }
     for (int m = 2; m <= 3; m++) {
         vw__rle_axis d;
-        assert_int_equal(vw__rle_slices(ctx, rle, 2, m, 0, &d), VW_OK);
+        assert_int_equal(vw__rle_slices(ctx, rle, 2, m, 0, 0, &d), VW_OK);
         vw_classified *dv = decode_dense(ctx, rle, 2, &d, m);
         vw__rle_axis_free(ctx, &d);
         vw_rle *drle;
@@ -400,6 +400,60 @@ static void test_rule_and_memory(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Where memory does not allow the denser encoding, the automatic setting
+ * renders the view without slices (the context keeps no error), while a
+ * forced setting fails with a message. */
+static void test_no_memory_for_slices(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 40, 40, 40 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = shell(ctx, dim, sp, 3, 0, 2.0);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = 48;
+    v.azimuth = 45;
+    v.elevation = 35;
+    vw_image *ia, *ib;
+    assert_int_equal(vw_image_new(ctx, &ia, 48, 48, 3, 8), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &ib, 48, 48, 3, 8), VW_OK);
+    vw_shearwarp *off, *on;
+    assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(off, 1), VW_OK);
+    assert_int_equal(vw_shearwarp_render(off, ia, &v, NULL), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &on, rle), VW_OK);
+    /* a first frame (near an axis) sizes the renderer's buffers; then no
+     * room for a denser encoding */
+    v.azimuth = v.elevation = 0;
+    assert_int_equal(vw_shearwarp_render(on, ib, &v, NULL), VW_OK);
+    v.azimuth = 45;
+    v.elevation = 35;
+    vw_ctx_set_max_memory(ctx, vw_ctx_memory_in_use(ctx) + 20000);
+    assert_int_equal(vw_shearwarp_render(on, ib, &v, NULL), VW_OK);
+    assert_int_equal(vw_ctx_status(ctx), VW_OK);
+    assert_int_equal(vw_shearwarp_slice_bytes(on), 0);
+    assert_memory_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
+    assert_int_equal(vw_shearwarp_set_slices(on, 2), VW_OK);
+    assert_int_not_equal(vw_shearwarp_render(on, ib, &v, NULL), VW_OK);
+    assert_non_null(strstr(vw_ctx_error(ctx), "intermediate slices"));
+    vw_ctx_set_max_memory(ctx, 0);
+    vw_ctx_clear_error(ctx);
+    assert_int_equal(vw_shearwarp_set_slices(on, 0), VW_OK);
+    assert_int_equal(vw_shearwarp_render(on, ib, &v, NULL), VW_OK);
+    assert_true(vw_shearwarp_slice_bytes(on) > 0);
+    assert_memory_not_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
+    vw_image_free(ia);
+    vw_image_free(ib);
+    vw_shearwarp_free(off);
+    vw_shearwarp_free(on);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 /* The renderer object and the tool pass the setting on. */
 static void test_renderer_and_cli(void **state)
 {
@@ -468,6 +522,7 @@ int main(void)
         cmocka_unit_test(test_is_dense_volume),
         cmocka_unit_test(test_oblique_nearer_the_reference),
         cmocka_unit_test(test_rule_and_memory),
+        cmocka_unit_test(test_no_memory_for_slices),
         cmocka_unit_test(test_renderer_and_cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
