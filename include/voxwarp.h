@@ -1161,9 +1161,9 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * renderers of the same vw_rle): about m times that axis's encoding in
  * memory (vw_shearwarp_slice_bytes), built threaded in about 0.15 s of
  * CPU per axis for a 181 x 217 x 181 head; a frame with m = 2 costs 1.6
- * to 2 times one without.  Where memory does not allow the denser
- * encoding, the automatic setting renders without slices; a forced one
- * fails.  VW_ERR_ARG for another value. */
+ * to 2 times one without.  Where the denser encoding would exceed the
+ * context's memory limit, the automatic setting renders without slices; a
+ * forced one fails.  VW_ERR_ARG for another value. */
 #define VW_SLICES_MAX 8
 int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices);
 /* Bytes of the denser encodings the renderer holds (0 before a view

@@ -216,14 +216,7 @@ static void slices_item(void *arg, size_t begin, size_t end, int worker)
     }
 }
 
-/* vw__malloc, or with `optional` vw__malloc_optional (the context left
- * alone). */
-static void *slices_alloc(vw_ctx *ctx, size_t size, int optional)
-{
-    return optional ? vw__malloc_optional(ctx, size) : vw__malloc(ctx, size);
-}
-
-int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads, int optional,
+int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
                    vw__rle_axis *out)
 {
     memset(out, 0, sizeof *out);
@@ -234,20 +227,19 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads, in
     int vb = rle->vbytes, nt = vw__threads(ctx, threads);
     if (!vw__mul(nj, nk, &lines) || lines >= UINT32_MAX / 2 ||
         !vw__mul3((size_t)nt, 2 * ni, (size_t)vb, &lbytes))
-        return optional ? VW_ERR_LIMIT
-                        : vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: %zu x %zu "
-                                  "scanlines: too many", nj, nk);
+        return vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: %zu x %zu scanlines: too many",
+                       nj, nk);
     out->ni = ni;
     out->nj = nj;
     out->nk = nk;
     /* run_off and vox_off in one block, the workers' decoded lines in
      * another: with the runs and the voxels, four allocations per build */
-    out->run_off = slices_alloc(ctx, 2 * (lines + 1) * sizeof(uint32_t), optional);
+    out->run_off = vw__malloc(ctx, 2 * (lines + 1) * sizeof(uint32_t));
     slices_job J = { .rle = rle, .ax = ax, .out = out, .m = (size_t)m,
-                     .lines = out->run_off ? slices_alloc(ctx, lbytes, optional) : NULL };
+                     .lines = out->run_off ? vw__malloc(ctx, lbytes) : NULL };
     int st = VW_OK;
     if (!J.lines) {
-        st = optional ? VW_ERR_NOMEM : vw__err_prefix(ctx, "allocating intermediate slices");
+        st = vw__err_prefix(ctx, "allocating intermediate slices");
         goto done;
     }
     out->vox_off = out->run_off + lines + 1;
@@ -258,9 +250,8 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads, in
         tr += out->run_off[s + 1];
         tv += out->vox_off[s + 1];
         if (tr > UINT32_MAX || tv > UINT32_MAX) {
-            st = optional ? VW_ERR_LIMIT
-                          : vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: more than 2^32 "
-                                    "voxels or run bytes");
+            st = vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: more than 2^32 voxels or "
+                         "run bytes");
             goto done;
         }
         out->run_off[s + 1] = (uint32_t)tr;
@@ -268,10 +259,10 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads, in
     }
     out->nruns = (size_t)tr;
     /* + 1: never a zero-byte block */
-    out->runs = slices_alloc(ctx, (size_t)tr + 1, optional);
-    out->vox = out->runs ? slices_alloc(ctx, (size_t)tv * vb + 1, optional) : NULL;
+    out->runs = vw__malloc(ctx, (size_t)tr + 1);
+    out->vox = out->runs ? vw__malloc(ctx, (size_t)tv * vb + 1) : NULL;
     if (!out->vox) {
-        st = optional ? VW_ERR_NOMEM : vw__err_prefix(ctx, "allocating intermediate slices");
+        st = vw__err_prefix(ctx, "allocating intermediate slices");
         goto done;
     }
     J.pass = 1;

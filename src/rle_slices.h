@@ -27,12 +27,11 @@ int vw__slices_pick(int setting, double si, double sj, size_t nk);
  * (camera mode) the opacity-weighted mean of the unit normals,
  * renormalized and re-encoded; transparent when its opacity byte is at
  * or below the encoding's minimum.  Threads over the dense slices (0: the
- * context's setting); the same bytes for any thread count.  With
- * `optional` (the automatic setting, which can render without), running
- * out of memory or of 32-bit offsets returns VW_ERR_NOMEM / VW_ERR_LIMIT
- * and leaves the context's error as it was.  *out is zeroed first; free it
- * with vw__rle_axis_free (also after a failure). */
-int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads, int optional,
+ * context's setting); the same bytes for any thread count.  VW_ERR_LIMIT
+ * beyond the memory limit or 32-bit offsets, VW_ERR_NOMEM when an
+ * allocation fails.  *out is zeroed first; free it with vw__rle_axis_free
+ * (also after a failure). */
+int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
                    vw__rle_axis *out);
 void vw__rle_axis_free(vw_ctx *ctx, vw__rle_axis *ax);
 /* Bytes of an encoding of voxels of vb bytes (as vw_rle_bytes counts). */

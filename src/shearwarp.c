@@ -29,8 +29,8 @@ struct vw_shearwarp {
     int slices;          /* vw_shearwarp_set_slices's setting */
     vw__rle_axis dense[3]; /* per principal axis: the encoding with intermediate
                               slices, built when a view first needs it */
-    int dense_m[3];      /* its slices per voxel slice (0: none built; -1: the
-                            automatic setting found no memory for it) */
+    int dense_m[3];      /* its slices per voxel slice (0: none built; -1: it
+                            would exceed the memory limit, automatic setting) */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -130,21 +130,27 @@ size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw)
  * the sample length of the 1 / m step.  The supersampling is the one of
  * the voxel volume (its spacing), and so is the axis order (which depends
  * only on the slice axes' spacings).  The automatic setting renders
- * without slices (*ax unchanged, VW_OK) where memory does not allow them,
- * and does not try that axis again. */
+ * without slices (*ax unchanged, VW_OK, the context's error as it was)
+ * where they would exceed the memory limit, and does not try that axis
+ * again; an allocation that fails is an error as anywhere else. */
 static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int m,
                       int threads, const vw__rle_axis **ax)
 {
     vw_ctx *ctx = sw->ctx;
     const vw_rle *rle = sw->rle;
-    int c = f->axis, st, optional = sw->slices == 0;
-    if (optional && sw->dense_m[c] < 0)
+    int c = f->axis, st, automatic = sw->slices == 0;
+    if (automatic && sw->dense_m[c] < 0)
         return VW_OK;
     if (sw->dense_m[c] != m) {
         vw__rle_axis_free(ctx, &sw->dense[c]);
         sw->dense_m[c] = 0;
-        st = vw__rle_slices(ctx, rle, c, m, threads, optional, &sw->dense[c]);
-        if (st != VW_OK && optional) {
+        int status = ctx->status;
+        char saved[VW_ERRLEN];
+        memcpy(saved, ctx->err, sizeof saved);
+        st = vw__rle_slices(ctx, rle, c, m, threads, &sw->dense[c]);
+        if (st == VW_ERR_LIMIT && automatic) {
+            ctx->status = status;
+            memcpy(ctx->err, saved, sizeof saved);
             sw->dense_m[c] = -1;
             return VW_OK;
         }

@@ -86,7 +86,7 @@ static void check_encoding(int color, int lit, double min_op)
     for (int c = 0; c < 3; c++)
         for (int m = 2; m <= 3; m++) {
             vw__rle_axis d;
-            assert_int_equal(vw__rle_slices(ctx, rle, c, m, c + 1, 0, &d), VW_OK);
+            assert_int_equal(vw__rle_slices(ctx, rle, c, m, c + 1, &d), VW_OK);
             assert_int_equal(d.nk, m * (dim[c] - 1) + 1);
             vw_classified *dv = decode_dense(ctx, rle, c, &d, m);
             size_t st[3] = { 1, dim[0], dim[0] * dim[1] };
@@ -201,7 +201,7 @@ static void check_is_dense_volume(int color, int lit)
     }
     for (int m = 2; m <= 3; m++) {
         vw__rle_axis d;
-        assert_int_equal(vw__rle_slices(ctx, rle, 2, m, 0, 0, &d), VW_OK);
+        assert_int_equal(vw__rle_slices(ctx, rle, 2, m, 0, &d), VW_OK);
         vw_classified *dv = decode_dense(ctx, rle, 2, &d, m);
         vw__rle_axis_free(ctx, &d);
         vw_rle *drle;
@@ -400,9 +400,9 @@ static void test_rule_and_memory(void **state)
     vw_ctx_free(ctx);
 }
 
-/* Where memory does not allow the denser encoding, the automatic setting
- * renders the view without slices (the context keeps no error), while a
- * forced setting fails with a message. */
+/* Where the denser encoding would exceed the memory limit, the automatic
+ * setting renders the view without slices (the context keeps no error),
+ * while a forced setting fails with a message. */
 static void test_no_memory_for_slices(void **state)
 {
     (void)state;
