@@ -2,7 +2,9 @@
  * per-view opacity tables, composite the slices, warp.  The intermediate
  * image and the per-worker scratch are sized on the first frame for the
  * largest view of any principal axis, so a rotation sequence allocates
- * nothing after its first frame. */
+ * nothing after its first frame, except, with intermediate slices, on the
+ * first oblique view of each principal axis (its denser encoding, kept). */
+#include "rle_slices.h"
 #include "persp.h"
 
 #include <math.h>
@@ -26,6 +28,11 @@ struct vw_shearwarp {
     float *ltab;         /* camera mode: the per-view shading table */
     vw__lit_cache *lspec; /* and its (N.H)^n table, kept while n does not change */
     vw__swp *persp;      /* perspective frames' buffers (persp.h), made on first use */
+    int slices;          /* vw_shearwarp_set_slices's setting */
+    vw__rle_axis dense[3]; /* per principal axis: the encoding with intermediate
+                              slices, built when a view first needs it */
+    int dense_m[3];      /* its slices per voxel slice (0: none built; -1: it
+                            would exceed the memory limit, automatic setting) */
     /* the last frame, for the tests */
     vw_factor f;
     size_t stride;
@@ -77,6 +84,8 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->ltab);
     vw__free(sw->ctx, sw->lspec);
     vw__swp_free(sw->ctx, sw->persp);
+    for (int c = 0; c < 3; c++)
+        vw__rle_axis_free(sw->ctx, &sw->dense[c]);
     vw__free(sw->ctx, sw);
 }
 
@@ -94,6 +103,79 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss)
         return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: supersampling %d: must be -%d "
                        "(automatic, capped) .. %d", ss, VW_SUPERSAMPLE_MAX, VW_SUPERSAMPLE_MAX);
     sw->ss = ss;
+    return VW_OK;
+}
+
+int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices)
+{
+    if (slices < 0 || slices > VW_SLICES_MAX)
+        return vw__err(sw->ctx, VW_ERR_ARG, "shear-warp: intermediate slices %d: must be 0 "
+                       "(automatic), 1 (off) or 2..%d", slices, VW_SLICES_MAX);
+    sw->slices = slices;
+    for (int c = 0; c < 3; c++)
+        if (sw->dense_m[c] < 0)
+            sw->dense_m[c] = 0; /* a new setting may try again */
+    return VW_OK;
+}
+
+size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw)
+{
+    size_t n = 0;
+    for (int c = 0; c < 3; c++)
+        n += vw__rle_axis_bytes(&sw->dense[c], sw->rle->vbytes);
+    return n;
+}
+
+/* The view with m - 1 intermediate slices between voxel slices: the
+ * principal axis's denser encoding (built now if this is the first view
+ * to need it with this m) and the factorization of the volume it encodes,
+ * whose index k' is m times the voxel slice's (M's column c over m), with
+ * the sample length of the 1 / m step.  The supersampling is the one of
+ * the voxel volume (its spacing), and so is the axis order (which depends
+ * only on the slice axes' spacings).  The automatic setting renders
+ * without slices (*ax unchanged, VW_OK, the context's error as it was)
+ * where they would exceed the memory limit, and does not try that axis
+ * again; an allocation that fails is an error as anywhere else. */
+static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int m,
+                      int threads, const vw__rle_axis **ax)
+{
+    vw_ctx *ctx = sw->ctx;
+    const vw_rle *rle = sw->rle;
+    int c = f->axis, st, automatic = sw->slices == 0;
+    if (automatic && sw->dense_m[c] < 0)
+        return VW_OK;
+    if (sw->dense_m[c] != m) {
+        vw__rle_axis_free(ctx, &sw->dense[c]);
+        sw->dense_m[c] = 0;
+        int status = ctx->status;
+        char saved[VW_ERRLEN];
+        memcpy(saved, ctx->err, sizeof saved);
+        st = vw__rle_slices(ctx, rle, c, m, threads, &sw->dense[c]);
+        if (st == VW_ERR_LIMIT && automatic) {
+            ctx->status = status;
+            memcpy(ctx->err, saved, sizeof saved);
+            sw->dense_m[c] = -1;
+            return VW_OK;
+        }
+        if (st != VW_OK)
+            return st;
+        sw->dense_m[c] = m;
+    }
+    double Md[3][4];
+    memcpy(Md, M, sizeof Md);
+    for (int r = 0; r < 3; r++)
+        Md[r][c] /= m;
+    size_t dim[3] = { rle->dim[0], rle->dim[1], rle->dim[2] };
+    dim[c] = sw->dense[c].nk;
+    if ((st = vw__factor(ctx, f, Md, dim, rle->spacing, sw->ss)) != VW_OK)
+        return st;
+    if (f->axis != c)
+        return vw__err(ctx, VW_ERR_ARG, "shear-warp: intermediate slices changed the "
+                       "principal axis");
+    double li = f->si * rle->spacing[f->perm[0]], lj = f->sj * rle->spacing[f->perm[1]],
+           lk = rle->spacing[c] / m;
+    f->sample_length = sqrt(li * li + lj * lj + lk * lk);
+    *ax = &sw->dense[c];
     return VW_OK;
 }
 
@@ -176,8 +258,16 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     st = vw__factor(ctx, f, M, rle->dim, rle->spacing, sw->ss);
     if (st != VW_OK)
         return st;
-    int nc = rle->color + 1;
+    /* oblique views: intermediate slices where one sample per voxel slice
+     * would be too sparse along the rays */
     int threads = vw__threads(ctx, opts->threads);
+    const vw__rle_axis *ax = &rle->axis[f->axis];
+    int m = vw__slices_pick(sw->slices, f->si, f->sj, f->nk);
+    if (m > 1 && (st = dense_view(sw, f, M, m, threads, &ax)) != VW_OK)
+        return st;
+    if (ax == &rle->axis[f->axis])
+        m = 1; /* no slices after all */
+    int nc = rle->color + 1;
     st = size_buffers(sw, threads, nc);
     if (st != VW_OK)
         return st;
@@ -216,7 +306,7 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     }
     vw__composite_job job = {
         .vb = rle->vbytes, .lit = rle->lit ? &lit : NULL,
-        .ax = &rle->axis[f->axis], .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
+        .ax = ax, .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
         .early = (float)opts->early_termination, .img = sw->img, .stride = sw->stride,
         .fx = &fx, .row_lo = sw->rows, .row_hi = sw->rows + sw->h_max,
         .scratch = sw->scratch, .scratch_bytes = sw->scratch_bytes, .ctx = ctx,
@@ -225,6 +315,7 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         job.cue_d0 = lit.d0;
         for (int a = 0; a < 3; a++)
             job.cue_step[a] = lit.dstep[f->perm[a]];
+        job.cue_step[2] /= m; /* k' counts intermediate slices */
     }
     st = vw__composite(&job, threads);
     if (st != VW_OK)
