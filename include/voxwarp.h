@@ -1160,7 +1160,7 @@ void vw_render_opts_init(vw_render_opts *opts);
  * view of the same angles), in both renderers.
  * Transparent background (opts->alpha 1): the image has one more
  * channel (2 gray + alpha, 4 RGBA), straight (not premultiplied): alpha =
- * A and color = C / A (color 0 where A = 0), each times 255, rounded and
+ * A and color = C / A (color 0 where alpha rounds to 0), each times 255, rounded and
  * clamped as in 4.  A is the opacity point 4 composites with, early
  * termination included, so the image composited over a color B, color *
  * alpha + (1 - alpha) * B, is the image rendered with background B to

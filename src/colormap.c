@@ -735,7 +735,7 @@ static int reduce_alpha(vw_image *out, const vw_image *in, int n)
             }
             o[L] = (uint8_t)((asum + div / 2) / div);
             for (int c = 0; c < L; c++)
-                o[c] = asum ? (uint8_t)((sum[c] + asum / 2) / asum) : 0;
+                o[c] = o[L] ? (uint8_t)((sum[c] + asum / 2) / asum) : 0; /* alpha 0: color 0 */
         }
     }
     return VW_OK;

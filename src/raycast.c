@@ -277,7 +277,7 @@ static void render_rows(void *arg, size_t begin, size_t end, int worker)
             double A = sum[nc] * inv;
             o[nc] = to8(A);
             for (int ch = 0; ch < nc; ch++)
-                o[ch] = A > 0 ? to8(sum[ch] * inv / A) : 0;
+                o[ch] = o[nc] > 0 ? to8(sum[ch] * inv / A) : 0; /* alpha 0: color 0 */
         }
     }
 }

@@ -102,7 +102,7 @@ int vw__composite(vw__composite_job *job, int threads);
 /* A transparent background's output pixel (fx->alpha) from its resampled
  * 15-bit lanes s[0..lanes) (premultiplied C, then A; unclamped, as a filter
  * leaves them): alpha = A and color = C / A, rounded to nearest and clamped
- * to 0..255 (color 0 where A <= 0).  Any warp of a vw__fiximg ends so. */
+ * to 0..255 (color 0 where alpha rounds to 0).  Any warp of a vw__fiximg ends so. */
 void vw__fix_unpremultiply(const int32_t *s, int lanes, uint8_t *o);
 
 /* The warp (warp.c): resamples fx into out (8 bits). */

@@ -233,6 +233,8 @@ void vw__fix_unpremultiply(const int32_t *s, int lanes, uint8_t *o)
     const int32_t one = (int32_t)FIX_SCALE;
     int32_t a = s[lanes - 1] < 0 ? 0 : s[lanes - 1] > one ? one : s[lanes - 1];
     o[lanes - 1] = to8(a);
+    if (o[lanes - 1] == 0)
+        a = 0; /* alpha 0 in the file: color 0, not C / A of a tiny A */
     for (int c = 0; c < lanes - 1; c++) {
         int32_t x = s[c] < 0 ? 0 : s[c];
         int32_t y = a > 0 ? (x * 255 + a / 2) / a : 0;

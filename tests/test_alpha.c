@@ -77,6 +77,8 @@ static int composite_diff(const vw_image *rgba, const vw_image *opaque, const do
                                (size_t)x * (size_t)nc;
             int a = p[nc];
             *partial += a > 0 && a < 255;
+            for (int c = 0; c < nc && a == 0; c++)
+                assert_int_equal(p[c], 0); /* alpha 0: color 0 (no C / A of a tiny A) */
             for (int c = 0; c < nc; c++) {
                 int d = abs((int)floor(over(p[c], a, b[c]) + 0.5) - q[c]);
                 worst = d > worst ? d : worst;
