@@ -1219,12 +1219,14 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * voxel slices, composited with the opacity correction for the 1 / m
  * step, for views whose one sample per voxel slice lies far apart along
  * the rays (up to sqrt(3) voxels at the diagonals, against the ray
- * caster's one smallest spacing).  0 (the default) = automatic: m = 2
- * when the distance between a ray's samples, in voxel index units
- * (sqrt(1 + si^2 + sj^2) for the view's shear), exceeds 1.2, else 1, so
- * views within about 34 degrees of a principal axis are unchanged (same
- * images, same speed); 1 = never; 2..VW_SLICES_MAX forces m for every
- * view.  The denser encoding of a principal axis is built the first time
+ * caster's one smallest spacing).  0 = automatic: m = 2 when the
+ * distance between a ray's samples, in voxel index units (sqrt(1 + si^2 +
+ * sj^2) for the view's shear), exceeds 1.2, else 1, so views within about
+ * 34 degrees of a principal axis are unchanged (same images, same speed);
+ * 1 (the default) = never; 2..VW_SLICES_MAX forces m for every view.  Off
+ * by default: a rotation sequence meets the oblique views of every axis,
+ * and the automatic setting then costs about 1.9x the CPU and 3x the
+ * memory of a 512^2 ch2 turn (two jobs, each building its encodings).  The denser encoding of a principal axis is built the first time
  * a view needs it and kept by the renderer (not shared with other
  * renderers of the same vw_rle): about m times that axis's encoding in
  * memory (vw_shearwarp_slice_bytes), built threaded in about 0.15 s of

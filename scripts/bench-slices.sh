@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench-slices.sh - what the automatic intermediate slices cost: shear-warp
-# frame time with --slices auto (the default) against off, on the
+# frame time with --slices auto against off (the default), on the
 # benchmark's volumes and views (scripts/bench.sh: brainsmall, ch2, lung1,
 # ml256; 36 views 10 degrees apart at elevation 20; thresholds 0.95 /
 # 0.05; its value and gradient ramps), one thread, gray and RGB, 256^2

@@ -744,7 +744,7 @@ static void usage(void)
             "  --views N (64; time: 36)  --threads N (0 = all)  --elevation D (20)\n"
             "  --zoom Z (1)  --up 0|1|2 (2)  --early A (0.95)  --min-opacity A (0.05)\n"
             "  --bicubic  --supersample N (0 = automatic, 1 = off)\n"
-            "  --slices N (intermediate slices: 0 = automatic, 1 = off, N forced)\n"
+            "  --slices N (intermediate slices: 0 = automatic, 1 = off (default), N forced)\n"
             "  --fine-ref N (validate: both renderers against a ray caster at step / N)\n"
             "  --az-offset D (rotate: start D degrees later, e.g. 0.5 to miss 45)\n"
             "  --ref-step S (reference: 0.25)  --ref-rays N (reference: 4, N x N per pixel)\n"
@@ -760,6 +760,7 @@ int main(int argc, char **argv)
 {
     args a;
     memset(&a, 0, sizeof a);
+    a.slices = 1; /* the library's default: off */
     a.color = 3;
     a.size = 256;
     a.views = -1;

@@ -29,8 +29,9 @@
 #    spacing along the ray (L / L0: 1 to 1.73 for cubic voxels) against
 #    the reference, what that sampling alone costs; (e) shear-warp with
 #    2 x 2 supersampling forced against the reference, what the in-slice
-#    resampling costs; (f) shear-warp with intermediate slices off (the
-#    renderer before them; gap off = (f) - (b)), what they gain.  gap = (a) - (b) per
+#    resampling costs; (a) runs with the automatic intermediate slices
+#    (--slices auto; off is the default) and (f) without them (the
+#    default; gap off = (f) - (b)), what they gain.  gap = (a) - (b) per
 #    view: how much further from the converged image shear-warp is than
 #    the ray caster (negative: further).  Goals: gap median >= -1 dB and worst >= -2 dB
 #    per volume; (c) median >= 35 dB and worst >= 30 dB.  Two density maps
@@ -162,7 +163,7 @@ for c in "${refs[@]}"; do
     $B/voxwarp prep "$vol" $opts --threads "$threads" -o "$tmp/$name.vwc" >/dev/null 2>&1 ||
         { echo "$0: voxwarp prep $vol $opts failed" >&2; exit 1; }
     $B/swcheck reference --views "$rviews" --size "${size:-160}" --threads "$threads" \
-        "$tmp/$name.vwc" >"$out/$name.txt"
+        --slices 0 "$tmp/$name.vwc" >"$out/$name.txt"
     awk -v name="$name" '$1 == "summary" {
         gap = sprintf("%5.2f / %5.2f [%s, %s]", $14, $15, $17, $18)
         printf "%-11s %5.2f / %5.2f %5.2f / %5.2f %5.2f / %5.2f %-28s %5.2f / %5.2f %5.2f / %5.2f",

@@ -17,7 +17,7 @@ void vw_renderer_opts_init(vw_renderer_opts *opts)
     vw_render_opts_init(&opts->render);
     opts->warp_filter = VW_WARP_BILINEAR;
     opts->supersample = 0;
-    opts->slices = 0;
+    opts->slices = 1; /* off: see vw_shearwarp_set_slices */
 }
 
 /* The renderer without its input. */

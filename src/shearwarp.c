@@ -49,6 +49,7 @@ int vw_shearwarp_new(vw_ctx *ctx, vw_shearwarp **out, const vw_rle *rle)
         return ctx->status;
     sw->ctx = ctx;
     sw->rle = rle;
+    sw->slices = 1; /* intermediate slices off unless asked (vw_shearwarp_set_slices) */
     *out = sw;
     return VW_OK;
 }

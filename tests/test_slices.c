@@ -288,7 +288,7 @@ static void test_oblique_nearer_the_reference(void **state)
     vw_shearwarp *on, *off;
     assert_int_equal(vw_shearwarp_new(ctx, &on, rle), VW_OK);
     assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_set_slices(off, 1), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(on, 0), VW_OK);
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 64;
@@ -361,6 +361,7 @@ static void test_rule_and_memory(void **state)
     vw_shearwarp *sw;
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
     assert_int_equal(vw_shearwarp_set_slices(sw, -1), VW_ERR_ARG);
+    assert_int_equal(vw_shearwarp_set_slices(sw, 0), VW_OK);
     assert_non_null(strstr(vw_ctx_error(ctx), "intermediate slices"));
     assert_int_equal(vw_shearwarp_set_slices(sw, VW_SLICES_MAX + 1), VW_ERR_ARG);
     vw_view v;
@@ -425,6 +426,7 @@ static void test_no_memory_for_slices(void **state)
     assert_int_equal(vw_shearwarp_set_slices(off, 1), VW_OK);
     assert_int_equal(vw_shearwarp_render(off, ia, &v, NULL), VW_OK);
     assert_int_equal(vw_shearwarp_new(ctx, &on, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(on, 0), VW_OK);
     /* a first frame (near an axis) sizes the renderer's buffers; then no
      * room for a denser encoding */
     v.azimuth = v.elevation = 0;
@@ -464,7 +466,7 @@ static void test_renderer_and_cli(void **state)
     vw_classified *cv = shell(ctx, dim, sp, 1, 0, 1.5);
     vw_renderer_opts ro;
     vw_renderer_opts_init(&ro);
-    assert_int_equal(ro.slices, 0);
+    assert_int_equal(ro.slices, 1); /* off by default */
     vw_renderer *r;
     ro.slices = VW_SLICES_MAX + 1;
     assert_int_not_equal(vw_renderer_new(ctx, &r, VW_RENDERER_SHEARWARP, &ro, cv), VW_OK);
@@ -500,7 +502,7 @@ static void test_renderer_and_cli(void **state)
         char a[600], b[600];
         snprintf(a, sizeof a, "%s", tu_tmp("auto.png"));
         snprintf(b, sizeof b, "%s", tu_tmp("off.png"));
-        assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 64 %s -o '%s'",
+        assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 64 %s --slices auto -o '%s'",
                                 tu_data("1C3W_10.mrc"), views[n], a), 0);
         assert_int_equal(tu_run(NULL, NULL, "render '%s' --size 64 %s --slices off -o '%s'",
                                 tu_data("1C3W_10.mrc"), views[n], b), 0);

@@ -44,9 +44,9 @@ static const cli_opt render_opts[] = {
       "slice for 0.57 mm pixels and 5 mm slices), else 1; auto:MAX = the same, at most MAX "
       "(faster); 1 = off; N = N x N, at most 16" },
     { "slices", "auto|off|N",
-      "shearwarp: slices interpolated per voxel slice for oblique views; auto (the "
-      "default) = 2 where a ray's samples lie more than 1.2 voxels apart (views more than "
-      "about 34 degrees off every axis), else none; off; N = N for every view, 2..8" },
+      "shearwarp: slices interpolated per voxel slice for oblique views; auto = 2 where "
+      "a ray's samples lie more than 1.2 voxels apart (views more than about 34 degrees "
+      "off every axis), else none; off (the default); N = N for every view, 2..8" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { NULL, NULL, NULL },
 };
