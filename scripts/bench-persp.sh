@@ -13,9 +13,13 @@
 # the frame (a frame longer than a time slice waits for the next one).
 # With CALLGRIND=1 it also counts the shear-warp frames' instructions
 # (valgrind --tool=callgrind, collecting inside vw_renderer_render only:
-# load does not disturb them).
+# load does not disturb them).  With python3-vtk9 (and a display or
+# xvfb-run) it adds VTK's vtkFixedPointVolumeRayCastMapper, one thread, over
+# the same prepared values and ramps (scripts/bench/vtk_persp.py, values
+# dumped by scripts/bench/modes_driver.c): FRAMES views of each projection,
+# interleaved view by view, in each round; median CPU time of a Render().
 # Usage: scripts/bench-persp.sh [BIN]   (RUNS=3 FRAMES=16 RC_FRAMES=1 FOV=40
-#                                         CALLGRIND=1)
+#                                         CALLGRIND=1 VTK=1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-build/voxwarp}
@@ -27,6 +31,24 @@ callgrind=${CALLGRIND:-1}
 [ -x "$bin" ] || { echo "bench-persp.sh: no $bin (run make)" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+# the mri-head preset's ramps (src/preset.c), for VTK
+vtk_ramp=0.12:0,0.35:1 vtk_gramp=0:0,0.3:1
+vtk_run=
+if [ "${VTK:-1}" = 1 ] && [ -f build/libvoxwarp.a ] && /usr/bin/python3 -c "import vtk" 2>/dev/null; then
+    if [ -n "${DISPLAY:-}" ]; then
+        vtk_run=/usr/bin/python3
+    elif command -v xvfb-run >/dev/null; then
+        vtk_run="xvfb-run -a -s -noreset /usr/bin/python3"
+    fi
+fi
+if [ -n "$vtk_run" ]; then
+    libs="$(pkg-config --libs libpng zlib 2>/dev/null || echo -lpng -lz) -lm -ldl -pthread"
+    grep -q LIBDEFLATE build/config 2>/dev/null && libs="$libs -ldeflate"
+    # shellcheck disable=SC2086
+    ${CC:-cc} -std=c11 -O2 -D_DEFAULT_SOURCE -pthread -Iinclude -o "$tmp/modes_driver" \
+        scripts/bench/modes_driver.c build/libvoxwarp.a $libs || vtk_run=
+fi
+[ -n "$vtk_run" ] || echo "bench-persp.sh: no VTK (python3-vtk9, build/libvoxwarp.a, a display or xvfb-run): VTK rows left out" >&2
 
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 # CPU seconds of one rotate run of n frames
@@ -68,14 +90,26 @@ printf '%-16s %5s %-10s %14s %14s %7s %11s %11s %7s\n' data size renderer "ortho
 for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
     name=$(basename "$data")
     "$bin" prep "$data" --preset mri-head -o "$tmp/v.vwc" >/dev/null
+    if [ -n "$vtk_run" ]; then
+        info=$("$tmp/modes_driver" dump "$data" "$tmp/v.raw")
+        vdim=$(awk '{ print $2 "," $3 "," $4 }' <<<"$info")
+        vsp=$(awk '{ print $6 "," $7 "," $8 }' <<<"$info")
+    fi
     for size in 256 512; do
-        : >"$tmp/so" ; : >"$tmp/sp" ; : >"$tmp/ro" ; : >"$tmp/rp"
+        : >"$tmp/so" ; : >"$tmp/sp" ; : >"$tmp/ro" ; : >"$tmp/rp" ; : >"$tmp/vtk"
         for run in $(seq 1 "$runs"); do
             frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" >>"$tmp/so"
             frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --perspective "$fov" >>"$tmp/sp"
             frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" >>"$tmp/ro"
             frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" --perspective "$fov" >>"$tmp/rp"
+            if [ -n "$vtk_run" ]; then
+                $vtk_run scripts/bench/vtk_persp.py --input "$tmp/v.raw" --dim "$vdim" \
+                    --spacing "$vsp" --ramp "$vtk_ramp" --gradient-ramp "$vtk_gramp" \
+                    --size "$size" --views "$frames" --fov "$fov" --threads 1 >>"$tmp/vtk"
+            fi
         done
+        awk '$2 == "ortho" { print $5 / 1000 }' "$tmp/vtk" >"$tmp/vo"
+        awk '$2 == "persp" { print $5 / 1000 }' "$tmp/vtk" >"$tmp/vp"
         iro=- irp=- iratio=-
         if [ "$callgrind" = 1 ] && command -v valgrind >/dev/null; then
             iro=$(frame_ir "$tmp/v.vwc" "$size")
@@ -84,7 +118,9 @@ for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
             iro=$(awk -v a="$iro" 'BEGIN { printf "%.1f", a / 1e6 }')
             irp=$(awk -v a="$irp" 'BEGIN { printf "%.1f", a / 1e6 }')
         fi
-        for r in shearwarp raycast; do
+        rs="shearwarp raycast"
+        [ -s "$tmp/vo" ] && rs="$rs vtk"
+        for r in $rs; do
             o=$(median <"$tmp/${r:0:1}o") p=$(median <"$tmp/${r:0:1}p")
             if [ "$r" = shearwarp ]; then a=$iro b=$irp c=$iratio; else a=- b=- c=-; fi
             printf '%-16s %5s %-10s %14.2f %14.2f %7.2f %11s %11s %7s\n' "$name" "$size" "$r" \
