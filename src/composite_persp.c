@@ -269,25 +269,15 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
     return n;
 }
 
-/* Composites pixels [p, q) of one row: each live pixel u samples the
- * lines A (weight wa) and B (wb) at i' = (u - ou) / s. */
-#if defined(__GNUC__)
-#define SPAN_INLINE inline __attribute__((always_inline))
-#else
-#define SPAN_INLINE inline
-#endif
-
-/* (nc a constant at each call: the channel loops unroll) */
-static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
-                 int32_t p, int32_t q, double ou, double inv, double imax, int nc, float early)
+/* The column samples of slice scale s and offset ou (i' = (u - ou) / s)
+ * for the pixels [0, W) the slice can reach, i' in (-1, ni). */
+static void fill_cols(vw__pcol *cols, double s, double ou, double imax, int32_t W)
 {
-    for (int32_t u = p; u < q; u++) {
-        if (nx[u] != u) {
-            u = find_live(nx, u);
-            if (u >= q)
-                break;
-        }
-        float *d = row + (size_t)u * nc;
+    const double inv = 1.0 / s;
+    double lo = vw__floor(ou - s) + 1, hi = vw__ceil(s * (imax + 1) + ou);
+    int32_t u0 = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
+    int32_t u1 = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
+    for (int32_t u = u0; u < u1; u++) {
         double x = ((double)u - ou) * inv;
         /* the spans keep x in [-1, ni) up to rounding; past the last voxel
          * the sample fades toward the zero beyond it, as before the
@@ -296,8 +286,31 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
         /* x >= -1: the truncation of x + 1 is floor(x) + 1 */
         int32_t i1 = (int32_t)(x + 1);
         i1 = i1 > imax + 1 ? (int32_t)imax + 1 : i1;
-        float w1 = (float)(x + 1 - i1), w0 = 1 - w1;
-        size_t o = (size_t)i1 * nc;
+        cols[u] = (vw__pcol){ .i1 = i1, .w1 = (float)(x + 1 - i1) };
+    }
+}
+
+/* Composites pixels [p, q) of one row: each live pixel u samples the
+ * lines A (weight wa) and B (wb) at cols[u]. */
+#if defined(__GNUC__)
+#define SPAN_INLINE inline __attribute__((always_inline))
+#else
+#define SPAN_INLINE inline
+#endif
+
+/* (nc a constant at each call: the channel loops unroll) */
+static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
+                 int32_t p, int32_t q, const vw__pcol *cols, int nc, float early)
+{
+    for (int32_t u = p; u < q; u++) {
+        if (nx[u] != u) {
+            u = find_live(nx, u);
+            if (u >= q)
+                break;
+        }
+        float *d = row + (size_t)u * nc;
+        float w1 = cols[u].w1, w0 = 1 - w1;
+        size_t o = (size_t)cols[u].i1 * nc;
         const float *a = A + o, *b = B + o;
         /* the rows' blend x = wa a + wb b of voxels i0 and i0 + 1, then
          * w0 x(i0) + w1 x(i0 + 1): the SSE2 lanes and the plain C below do
@@ -366,11 +379,11 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         for (int32_t u = 0; u <= W; u++)
             next[r * nstride + (size_t)u] = u;
     const double ei = f->eye[0], ej = f->eye[1], ek = f->eye[2];
-    const double imax = (double)ax->ni - 1;
     const float early = job->early;
     long k = f->kfirst;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
+        const vw__pcol *cols = job->cols + n * (size_t)W;
         double ou = ei * (1 - s) - f->umin, ov = ej * (1 - s) - f->vmin;
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
@@ -418,11 +431,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             float *row = job->img + (size_t)v * job->stride;
             for (int m = 0; m < np; m++) {
                 if (nc == 2)
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], ou, inv, imax, 2,
-                         early);
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 2, early);
                 else
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], ou, inv, imax, 4,
-                         early);
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 4, early);
             }
         }
     }
@@ -433,6 +444,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
 
 int vw__pcomposite(vw__pcomposite_job *job, int threads)
 {
+    const vw__pfactor *f = job->f;
+    long k = f->kfirst;
+    for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
+        double s = (f->kr - f->eye[2]) / ((double)k - f->eye[2]);
+        fill_cols(job->cols + n * (size_t)f->width, s, f->eye[0] * (1 - s) - f->umin,
+                  (double)job->ax->ni - 1, f->width);
+    }
     int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
     vw__fiximg *fx = job->fx;
     fx->u0 = job->f->width;

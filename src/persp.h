@@ -75,6 +75,13 @@ static inline void vw__persp_line_q(const vw__pfactor *f, double j, double k, do
     *qc = s * s * f->sp[0] * f->sp[0] / (c * c);
 }
 
+/* Where pixel column u samples a slice: voxels i1 - 1 and i1 (buffer
+ * positions i1 and i1 + 1), weight w1 on the second. */
+typedef struct vw__pcol {
+    int32_t i1;
+    float w1;
+} vw__pcol;
+
 /* The compositor: the intermediate image (nc floats per pixel,
  * premultiplied, `stride` floats per row) from all slices front to back,
  * resolved into fx (bounding box included). */
@@ -92,6 +99,9 @@ typedef struct vw__pcomposite_job {
     int32_t *row_lo, *row_hi;
     char *scratch;
     size_t scratch_bytes;
+    /* nk x width column samples, filled by vw__pcomposite (the slice's
+     * position of each pixel column, shared by all rows and bands) */
+    vw__pcol *cols;
     vw_ctx *ctx;
 } vw__pcomposite_job;
 /* Scratch bytes per worker for scanlines of ni voxels and an intermediate

@@ -24,6 +24,8 @@ struct vw__swp {
     size_t rows_cap;
     char *scratch;
     size_t scratch_bytes, scratch_all;
+    vw__pcol *cols;
+    size_t cols_cap;
     float *tab;          /* VW__PERSP_TABLES x 256 alphas, then as many cscales */
     float *ltab;         /* the camera mode's shading table */
     vw__lit_cache *lspec;
@@ -37,6 +39,7 @@ void vw__swp_free(vw_ctx *ctx, vw__swp *s)
     vw__free(ctx, s->fix);
     vw__free(ctx, s->rows);
     vw__free(ctx, s->scratch);
+    vw__free(ctx, s->cols);
     vw__free(ctx, s->tab);
     vw__free(ctx, s->ltab);
     vw__free(ctx, s->lspec);
@@ -77,8 +80,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         return vw__err_prefix(ctx, "perspective shear-warp");
     vw__swp *s = *state;
     const int nc = rle->color + 1, threads = vw__threads(ctx, opts->threads);
-    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per;
-    if (!vw__mul3(W, H, (size_t)nc, &floats))
+    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per, ncols;
+    if (!vw__mul3(W, H, (size_t)nc, &floats) || !vw__mul(W, f.nk, &ncols))
         return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: intermediate image too large");
     per = vw__pcomposite_scratch(rle->axis[f.axis].ni, nc, W);
     if (per > s->scratch_bytes)
@@ -90,7 +93,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         (st = grow(ctx, (void **)&s->rows, &rows_cap, 2 * H, sizeof(int32_t))) != VW_OK ||
         (st = grow(ctx, (void **)&s->scratch, &s->scratch_all,
                    s->scratch_bytes * (size_t)threads, 1)) != VW_OK ||
-        (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK)
+        (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK ||
+        (st = grow(ctx, (void **)&s->cols, &s->cols_cap, ncols, sizeof(vw__pcol))) != VW_OK)
         return st;
     s->rows_cap = rows_cap / 2;
 
@@ -127,7 +131,7 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .alpha = alpha,
         .cscale = cscale, .early = (float)opts->early_termination, .img = s->img,
         .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
-        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .ctx = ctx,
+        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .cols = s->cols, .ctx = ctx,
     };
     if (rle->lit) {
         if (!s->ltab &&
