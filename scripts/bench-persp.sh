@@ -3,11 +3,14 @@
 # machine may be shared and noisy).  For brainsmall.den and ch2.nii.gz
 # (--preset mri-head) at 256x256 and 512x512, both renderers, it renders a
 # turn of FRAMES views (RC_FRAMES for the ray caster) with `rotate --jobs 1
-# --threads 1` orthographic and with --perspective FOV, the four
-# configurations interleaved in each of RUNS rounds, and prints the median
-# per-frame CPU time and the perspective / orthographic ratio.  A frame's
-# CPU time is that of a run of N + 1 frames less that of a run of 1 (the
-# load and precompute), over N, from perf stat's task-clock (or, without
+# --threads 1` orthographic and with --perspective FOV (shear-warp also
+# orthographic with --slices off: one sample per slice, as the perspective
+# path takes, where the default adds intermediate slices in oblique views),
+# the five configurations interleaved in each of RUNS rounds, and prints
+# the median per-frame CPU time and the perspective / orthographic ratio.  A frame's
+# CPU time is that of a run of the turn twice (2 N frames, --to 720) less
+# that of a run of it once, over N (the load, precompute and what each view
+# direction builds once drop out), from perf stat's task-clock (or, without
 # perf, /usr/bin/time's 10 ms user + system): on a loaded machine the wall
 # time of a few-millisecond frame says more about the scheduler than about
 # the frame (a frame longer than a time slice waits for the next one).
@@ -64,28 +67,39 @@ cpu_s() {
         awk '{ printf "%.6f\n", $1 + $2 }' "$tmp/time"
     fi
 }
-# per-frame CPU seconds: (n + 1 frames) - (1 frame), over n
+# per-frame CPU seconds: (the turn of n frames twice) - (once), over n, so
+# that what a view direction builds once (the load, the precompute, the
+# orthographic intermediate slices of each principal axis) drops out
 frame_s() {
     local vwc=$1 size=$2 r=$3 n=$4; shift 4
     local a b
-    a=$(cpu_s "$vwc" "$size" "$r" $((n + 1)) "$@")
-    b=$(cpu_s "$vwc" "$size" "$r" 1 "$@")
+    a=$(cpu_s "$vwc" "$size" "$r" $((2 * n)) --to 720 "$@")
+    b=$(cpu_s "$vwc" "$size" "$r" "$n" "$@")
     awk -v a="$a" -v b="$b" -v n="$n" 'BEGIN { printf "%.6f\n", (a - b) / n }'
 }
-# instructions of one shear-warp frame (azimuth 37, elevation 20)
-frame_ir() {
-    local vwc=$1 size=$2; shift 2
+# instructions of one shear-warp frame at azimuth 37.5, elevation 20: those
+# of a rotate over azimuths 37 and 37.5 less those of one over 37 (the
+# first frame builds what a view direction needs once, such as the
+# orthographic intermediate slices)
+cg_ir() {
+    local vwc=$1 size=$2 n=$3; shift 3
     valgrind --tool=callgrind --toggle-collect=vw_renderer_render \
-        --callgrind-out-file="$tmp/cg.out" "$bin" render "$vwc" --size "$size" --azimuth 37 \
-        --elevation 20 --threads 1 -o "$tmp/cg.png" "$@" 2>&1 |
+        --callgrind-out-file="$tmp/cg.out" "$bin" rotate "$vwc" --size "$size" --from 37 --to 38 \
+        --frames "$n" --elevation 20 --threads 1 --jobs 1 --quiet -o "$tmp/cg_%d.png" "$@" 2>&1 |
         sed -n 's/.*Collected : *\([0-9]*\).*/\1/p'
+}
+frame_ir() {
+    local a b
+    local vwc=$1 size=$2; shift 2
+    a=$(cg_ir "$vwc" "$size" 2 "$@") b=$(cg_ir "$vwc" "$size" 1 "$@")
+    echo $((a - b))
 }
 
 echo "voxwarp perspective benchmark: --perspective $fov against orthographic, --preset mri-head"
 echo "machine: $(nproc) cores, $(sed -n 's/^model name[^:]*: //p' /proc/cpuinfo | head -n 1)"
 echo "date: $(date -u '+%Y-%m-%d %H:%M UTC'), runs: $runs (medians), $frames shear-warp / $rc_frames ray-caster frames per run"
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
-printf '%-16s %5s %-10s %14s %14s %7s %11s %11s %7s\n' data size renderer "ortho(cpu ms)" "persp(cpu ms)" ratio \
+printf '%-16s %5s %-13s %14s %14s %7s %11s %11s %7s\n' data size renderer "ortho(cpu ms)" "persp(cpu ms)" ratio \
     "ortho(Mi)" "persp(Mi)" ratio
 for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
     name=$(basename "$data")
@@ -96,10 +110,11 @@ for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
         vsp=$(awk '{ print $6 "," $7 "," $8 }' <<<"$info")
     fi
     for size in 256 512; do
-        : >"$tmp/so" ; : >"$tmp/sp" ; : >"$tmp/ro" ; : >"$tmp/rp" ; : >"$tmp/vtk"
+        : >"$tmp/so" ; : >"$tmp/sp" ; : >"$tmp/xo" ; : >"$tmp/ro" ; : >"$tmp/rp" ; : >"$tmp/vtk"
         for run in $(seq 1 "$runs"); do
             frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" >>"$tmp/so"
             frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --perspective "$fov" >>"$tmp/sp"
+            frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --slices off >>"$tmp/xo"
             frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" >>"$tmp/ro"
             frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" --perspective "$fov" >>"$tmp/rp"
             if [ -n "$vtk_run" ]; then
@@ -110,20 +125,30 @@ for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
         done
         awk '$2 == "ortho" { print $5 / 1000 }' "$tmp/vtk" >"$tmp/vo"
         awk '$2 == "persp" { print $5 / 1000 }' "$tmp/vtk" >"$tmp/vp"
-        iro=- irp=- iratio=-
+        cp "$tmp/sp" "$tmp/xp" # the perspective path has no intermediate slices
+        iro=- irx=- irp=-
         if [ "$callgrind" = 1 ] && command -v valgrind >/dev/null; then
             iro=$(frame_ir "$tmp/v.vwc" "$size")
+            irx=$(frame_ir "$tmp/v.vwc" "$size" --slices off)
             irp=$(frame_ir "$tmp/v.vwc" "$size" --perspective "$fov")
-            iratio=$(awk -v a="$iro" -v b="$irp" 'BEGIN { printf "%.2f", b / a }')
-            iro=$(awk -v a="$iro" 'BEGIN { printf "%.1f", a / 1e6 }')
-            irp=$(awk -v a="$irp" 'BEGIN { printf "%.1f", a / 1e6 }')
         fi
-        rs="shearwarp raycast"
+        mi() { awk -v a="$1" 'BEGIN { if (a == "-") print "-"; else printf "%.1f", a / 1e6 }'; }
+        mratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a == "-") print "-"; else printf "%.2f", b / a }'; }
+        # shearwarp: against the default orthographic frame (intermediate
+        # slices in oblique views); sw-slices-off: against one sample per
+        # slice, as the perspective path takes
+        rs="shearwarp sw-slices-off raycast"
         [ -s "$tmp/vo" ] && rs="$rs vtk"
         for r in $rs; do
-            o=$(median <"$tmp/${r:0:1}o") p=$(median <"$tmp/${r:0:1}p")
-            if [ "$r" = shearwarp ]; then a=$iro b=$irp c=$iratio; else a=- b=- c=-; fi
-            printf '%-16s %5s %-10s %14.2f %14.2f %7.2f %11s %11s %7s\n' "$name" "$size" "$r" \
+            f=${r:0:1}
+            [ "$r" = sw-slices-off ] && f=x
+            o=$(median <"$tmp/${f}o") p=$(median <"$tmp/${f}p")
+            case $r in
+            shearwarp) a=$(mi "$iro") b=$(mi "$irp") c=$(mratio "$iro" "$irp") ;;
+            sw-slices-off) a=$(mi "$irx") b=$(mi "$irp") c=$(mratio "$irx" "$irp") ;;
+            *) a=- b=- c=- ;;
+            esac
+            printf '%-16s %5s %-13s %14.2f %14.2f %7.2f %11s %11s %7s\n' "$name" "$size" "$r" \
                 "$(awk -v x="$o" 'BEGIN { print x * 1000 }')" \
                 "$(awk -v x="$p" 'BEGIN { print x * 1000 }')" \
                 "$(awk -v a="$o" -v b="$p" 'BEGIN { print b / a }')" "$a" "$b" "$c"
