@@ -4,8 +4,9 @@
 # (--preset mri-head) at 256x256 and 512x512, both renderers, it renders a
 # turn of FRAMES views (RC_FRAMES for the ray caster) with `rotate --jobs 1
 # --threads 1` orthographic and with --perspective FOV (shear-warp also
-# orthographic with --slices off: one sample per slice, as the perspective
-# path takes, where the default adds intermediate slices in oblique views),
+# orthographic with --slices auto, which adds intermediate slices in
+# oblique views; the default, like the perspective path, takes one sample
+# per slice),
 # the five configurations interleaved in each of RUNS rounds, and prints
 # the median per-frame CPU time and the perspective / orthographic ratio.  A frame's
 # CPU time is that of a run of the turn twice (2 N frames, --to 720) less
@@ -114,7 +115,7 @@ for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
         for run in $(seq 1 "$runs"); do
             frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" >>"$tmp/so"
             frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --perspective "$fov" >>"$tmp/sp"
-            frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --slices off >>"$tmp/xo"
+            frame_s "$tmp/v.vwc" "$size" shearwarp "$frames" --slices auto >>"$tmp/xo"
             frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" >>"$tmp/ro"
             frame_s "$tmp/v.vwc" "$size" raycast "$rc_frames" --perspective "$fov" >>"$tmp/rp"
             if [ -n "$vtk_run" ]; then
@@ -129,23 +130,23 @@ for data in tests/data/brainsmall.den tests/data/ch2.nii.gz; do
         iro=- irx=- irp=-
         if [ "$callgrind" = 1 ] && command -v valgrind >/dev/null; then
             iro=$(frame_ir "$tmp/v.vwc" "$size")
-            irx=$(frame_ir "$tmp/v.vwc" "$size" --slices off)
+            irx=$(frame_ir "$tmp/v.vwc" "$size" --slices auto)
             irp=$(frame_ir "$tmp/v.vwc" "$size" --perspective "$fov")
         fi
         mi() { awk -v a="$1" 'BEGIN { if (a == "-") print "-"; else printf "%.1f", a / 1e6 }'; }
         mratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a == "-") print "-"; else printf "%.2f", b / a }'; }
-        # shearwarp: against the default orthographic frame (intermediate
-        # slices in oblique views); sw-slices-off: against one sample per
-        # slice, as the perspective path takes
-        rs="shearwarp sw-slices-off raycast"
+        # shearwarp: against the default orthographic frame (one sample per
+        # slice, as the perspective path takes); sw-slices-auto: against
+        # one with intermediate slices in oblique views
+        rs="shearwarp sw-slices-auto raycast"
         [ -s "$tmp/vo" ] && rs="$rs vtk"
         for r in $rs; do
             f=${r:0:1}
-            [ "$r" = sw-slices-off ] && f=x
+            [ "$r" = sw-slices-auto ] && f=x
             o=$(median <"$tmp/${f}o") p=$(median <"$tmp/${f}p")
             case $r in
             shearwarp) a=$(mi "$iro") b=$(mi "$irp") c=$(mratio "$iro" "$irp") ;;
-            sw-slices-off) a=$(mi "$irx") b=$(mi "$irp") c=$(mratio "$irx" "$irp") ;;
+            sw-slices-auto) a=$(mi "$irx") b=$(mi "$irp") c=$(mratio "$irx" "$irp") ;;
             *) a=- b=- c=- ;;
             esac
             printf '%-16s %5s %-13s %14.2f %14.2f %7.2f %11s %11s %7s\n' "$name" "$size" "$r" \
