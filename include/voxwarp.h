@@ -1095,6 +1095,26 @@ int vw_view_perspective(vw_ctx *ctx, double P[3][4], double eye[3], const vw_vie
 
 /* ---- rendering options shared by both renderers ---- */
 
+/* A clip plane: a half-space both renderers keep, the points x with
+ * dot(normal, x) <= offset (normal need not be unit; with a unit normal,
+ * offset is the signed distance of the plane from the origin).  Frame
+ * VW_CLIP_VOLUME: x in the volume's physical coordinates relative to its
+ * center, (index - (dim - 1) / 2) * spacing per axis, so the cut turns
+ * with the volume; VW_CLIP_CAMERA: x in the camera frame (x right, y up,
+ * z toward the viewer, physical units, origin at the volume center), so
+ * the cut stays fixed in the image.  A sample (of the ray caster or of a
+ * shear-warp slice) is kept when its position satisfies every plane. */
+#define VW_CLIP_MAX 8
+typedef enum vw_clip_frame {
+    VW_CLIP_VOLUME = 0,
+    VW_CLIP_CAMERA = 1
+} vw_clip_frame;
+typedef struct vw_clip_plane {
+    double normal[3];
+    double offset;
+    int frame;                /* vw_clip_frame */
+} vw_clip_plane;
+
 typedef struct vw_render_opts {
     double background[3];     /* opaque background color, 0..1 (black) */
     double early_termination; /* stop a ray once its opacity >= this (1.0:
@@ -1111,6 +1131,10 @@ typedef struct vw_render_opts {
     int alpha;                /* 1: a transparent background instead of
                                  `background` (ignored): the output has
                                  an alpha channel (see vw_raycast) */
+    int nclip;                /* clip planes in use, 0..VW_CLIP_MAX (0); the
+                                 perspective shear-warp renderer refuses
+                                 them (VW_ERR_UNSUPPORTED) */
+    vw_clip_plane clip[VW_CLIP_MAX];
 } vw_render_opts;
 
 void vw_render_opts_init(vw_render_opts *opts);

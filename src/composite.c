@@ -707,6 +707,15 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             ulo = iu + (fou > 0);
             uhi = iu + ((int32_t)ax->ni - 1) * ssi + 1;
         }
+        /* clip planes: sample (u, v) of this slice sits at i' = u / ssi - ou,
+         * j' = v / ss - ov, so plane n keeps ca[n] u + cb[n] + cv[n] v <= 0 */
+        double ca[VW_CLIP_MAX], cb[VW_CLIP_MAX], cv[VW_CLIP_MAX];
+        for (int c = 0; c < job->nclip; c++) {
+            const double *h = job->clip[c];
+            ca[c] = h[0] / ssi;
+            cv[c] = h[1] / ss;
+            cb[c] = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov;
+        }
         int live = 0;
         long base = k * (long)ax->nj;
         for (int r = 0; r < nrows; r++) {
@@ -734,6 +743,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
              * edge would be a band of several pixels); j0 has weight 0
              * only for ph = 0, fo = 0 */
             if (ss > 1 && (j1 >= (long)ax->nj || (j0 < 0 && (ph != 0 || fo != 0))))
+                continue;
+            /* the pixels [clo, chi) of this row the clip planes keep: its
+             * spans are cut to them, so clipped pixels cost nothing */
+            int32_t clo = 0, chi = W;
+            for (int c = 0; c < job->nclip; c++)
+                vw__clip_span(ca[c], cb[c] + cv[c] * (double)v, &clo, &chi);
+            if (clo >= chi)
                 continue;
             int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
             int e1 = j1 >= (long)ax->nj || ax->vox_off[base + j1 + 1] == ax->vox_off[base + j1];
@@ -783,6 +799,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                     int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
                     p = p < ulo ? ulo : p;
                     q = q > uhi ? uhi : q > W ? W : q;
+                    p = p < clo ? clo : p;
+                    q = q > chi ? chi : q;
                     if (p < q)
                         span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
                 }
@@ -792,6 +810,12 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
                 if (q > W)
                     q = W;
+                if (job->nclip > 0) {
+                    p = p < clo ? clo : p;
+                    q = q > chi ? chi : q;
+                    if (p >= q)
+                        continue;
+                }
                 span(px, nx, A, B, p, q, iu, w[ph], job->early);
             }
         }

@@ -59,6 +59,8 @@ typedef struct rc_job {
     const vw__lit *lit;       /* camera mode: this view's shading, else NULL */
     const vw__persp *persp;   /* perspective: the camera, else NULL */
     double plen;              /* perspective: physical distance between samples */
+    int nclip;                /* clip planes (vw__clip_index), index space */
+    double clip[VW_CLIP_MAX][4];
 } rc_job;
 
 /* Inverse of the 3x3 linear part of M (a scaled rotation, never singular
@@ -209,6 +211,11 @@ static void cast(const rc_job *j, double x, double y, double out[4])
     } else {
         ray_ortho(j, x, y, p0, dz, &zstep, &ml, &mh);
     }
+    if (j->nclip > 0 && ml <= mh) {
+        /* the kept samples are one interval of the ray's sample index */
+        double d[3] = { zstep * dz[0], zstep * dz[1], zstep * dz[2] };
+        vw__clip_line(j->clip, j->nclip, p0, d, &ml, &mh);
+    }
     if (ml <= mh && fabs(mh) < RC_M_MAX && fabs(ml) < RC_M_MAX) {
         int64_t n = (int64_t)mh - (int64_t)ml + 1, m0 = (int64_t)(dm < 0 ? mh : ml);
         for (int64_t s = 0; s < n; s++) {
@@ -330,6 +337,9 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     j.nray = opts->rays_per_pixel;
     j.et = opts->early_termination;
     invert3(Ai, M);
+    st = vw__clip_index(ctx, "ray casting", opts, M, cv->dim, cv->spacing, j.clip, &j.nclip);
+    if (st != VW_OK)
+        return st;
     size_t vb = (size_t)cv->color + 1;
     j.stride[0] = vb;
     j.stride[1] = vb * cv->dim[0];

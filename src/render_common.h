@@ -37,6 +37,22 @@ void vw__opacity_tables(float alpha[256], float cscale[256], double ratio, int m
  * 2: must be in (0, 1]"). */
 int vw__render_opts_check(vw_ctx *ctx, const char *who, const vw_render_opts *o);
 
+/* The clip planes of o (checked: VW_ERR_ARG naming `who` for a bad count,
+ * a zero or non-finite normal or offset, or an unknown frame) as functions
+ * of the voxel index position p for the view of matrix M (vw_view_matrix)
+ * of a volume of size dim and spacing sp: the kept points have
+ * h[n][0] p0 + h[n][1] p1 + h[n][2] p2 + h[n][3] <= 0.  *n gets the count. */
+int vw__clip_index(vw_ctx *ctx, const char *who, const vw_render_opts *o,
+                   const double M[3][4], const size_t dim[3], const double sp[3],
+                   double h[VW_CLIP_MAX][4], int *n);
+/* Narrows the samples [*ml, *mh] (integers m, as doubles) of the line
+ * p(m) = p0 + m d (index positions) to those the n planes h keep (an
+ * interval: the line crosses each plane at most once); empty: *ml > *mh. */
+void vw__clip_line(const double h[][4], int n, const double p0[3], const double d[3],
+                   double *ml, double *mh);
+/* The integers u in [*lo, *hi) with a u + b <= 0, narrowing *lo, *hi. */
+void vw__clip_span(double a, double b, int32_t *lo, int32_t *hi);
+
 /* The depth d of equation 2 as a linear function of the voxel index
  * position: distance from the picture plane perpendicular to the unit
  * viewer direction v, 0 at the nearest corner of the box of voxel

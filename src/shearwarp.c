@@ -252,6 +252,9 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     st = vw_view_matrix(ctx, M, view, rle->dim, rle->spacing);
     if (st != VW_OK)
         return st;
+    if (view->fov > 0 && opts->nclip != 0)
+        return vw__err(ctx, VW_ERR_UNSUPPORTED, "shear-warp: clip planes with a perspective "
+                       "view are not supported (the ray caster renders them)");
     if (view->fov > 0) /* its own factorization, compositor and warp */
         return vw__shearwarp_persp(ctx, &sw->persp, rle, out, view, opts);
     vw_factor *f = &sw->f;
@@ -304,6 +307,13 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         if (st != VW_OK)
             return vw__err_prefix(ctx, "shear-warp");
     }
+    /* clip planes in the factorization's index space (i', j', k'): k'
+     * counts m slices per voxel slice */
+    double hv[VW_CLIP_MAX][4];
+    int nclip;
+    if ((st = vw__clip_index(ctx, "shear-warp", opts, M, rle->dim, rle->spacing, hv,
+                             &nclip)) != VW_OK)
+        return st;
     vw__composite_job job = {
         .vb = rle->vbytes, .lit = rle->lit ? &lit : NULL,
         .ax = ax, .f = f, .nc = nc, .alpha = alpha, .cscale = cscale,
@@ -311,6 +321,12 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         .fx = &fx, .row_lo = sw->rows, .row_hi = sw->rows + sw->h_max,
         .scratch = sw->scratch, .scratch_bytes = sw->scratch_bytes, .ctx = ctx,
     };
+    job.nclip = nclip;
+    for (int c = 0; c < nclip; c++) {
+        for (int a = 0; a < 3; a++)
+            job.clip[c][a] = hv[c][f->perm[a]] / (a == 2 ? m : 1);
+        job.clip[c][3] = hv[c][3];
+    }
     if (rle->lit) {
         job.cue_d0 = lit.d0;
         for (int a = 0; a < 3; a++)

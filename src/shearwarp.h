@@ -91,6 +91,10 @@ typedef struct vw__composite_job {
     char *scratch;     /* per worker */
     size_t scratch_bytes;
     vw_ctx *ctx;
+    int nclip;         /* clip planes: sample (i', j', k') is kept where every
+                          clip[n][0] i' + clip[n][1] j' + clip[n][2] k' +
+                          clip[n][3] <= 0 */
+    double clip[VW_CLIP_MAX][4];
 } vw__composite_job;
 /* Scratch bytes one worker needs for intermediate images up to width w
  * along scanlines of up to ni voxels. */

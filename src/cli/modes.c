@@ -88,6 +88,9 @@ int cli_modes_load(cli_modes *m, cli_pipeline *p, vw_ctx *ctx, const char *path,
 {
     if (!m->mode)
         return CLI_OK;
+    if (v->ropts.render.nclip > 0)
+        return cli_usage_error(m->cmd, "--clip applies to composited renders, not to --mode "
+                               "%s", vw_project_mode_name(m->mode));
     if (vw_colormap_new(ctx, &m->cmap, m->colormap ? m->colormap : "gray") != VW_OK) {
         int usage = vw_ctx_status(ctx) == VW_ERR_ARG;
         int rc = cli_lib_error(m->cmd, ctx);

@@ -48,6 +48,12 @@ static const cli_opt render_opts[] = {
       "default) = 2 where a ray's samples lie more than 1.2 voxels apart (views more than "
       "about 34 degrees off every axis), else none; off; N = N for every view, 2..8" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
+    { "clip", "NX,NY,NZ[:D][:camera]",
+      "clip plane (repeatable, at most 8): removes what lies more than D (physical units, "
+      "default 0) from the volume's center along the normal (NX,NY,NZ), keeping the side "
+      "it points away from; the normal is in the volume's axes (the cut turns with it), "
+      "or with :camera in the camera's (x right, y up, z toward the viewer: fixed in the "
+      "picture); not with --mode, and with --perspective raycast only" },
     { NULL, NULL, NULL },
 };
 
@@ -163,6 +169,54 @@ static int opacity_value(const char *cmd, const char *name, const char *value, d
     return 0;
 }
 
+/* --clip NX,NY,NZ[:D][:camera]: a unit normal, offset D, frame */
+static int parse_clip(cli_view *cv, const char *value)
+{
+    vw_render_opts *o = &cv->ropts.render;
+    if (o->nclip >= VW_CLIP_MAX)
+        return cli_usage_error(cv->cmd, "--clip: at most %d planes", VW_CLIP_MAX);
+    char buf[256], *parts[4];
+    int np = 0;
+    if (strlen(value) >= sizeof buf)
+        goto bad;
+    strcpy(buf, value);
+    for (char *p = buf; np < 4;) {
+        parts[np++] = p;
+        p = strchr(p, ':');
+        if (!p)
+            break;
+        *p++ = 0;
+    }
+    vw_clip_plane pl = { { 0, 0, 0 }, 0, VW_CLIP_VOLUME };
+    if (np > 3 || cli_parse_doubles(parts[0], pl.normal, 3))
+        goto bad;
+    int at = 1;
+    if (at < np && strcmp(parts[at], "camera") != 0) {
+        if (cli_parse_double(parts[at], &pl.offset) || !isfinite(pl.offset))
+            goto bad;
+        at++;
+    }
+    if (at < np) {
+        if (strcmp(parts[at], "camera") != 0)
+            goto bad;
+        pl.frame = VW_CLIP_CAMERA;
+        at++;
+    }
+    if (at != np)
+        goto bad;
+    double len = sqrt(pl.normal[0] * pl.normal[0] + pl.normal[1] * pl.normal[1] +
+                      pl.normal[2] * pl.normal[2]);
+    if (!(len > 0) || !isfinite(len))
+        goto bad;
+    for (int a = 0; a < 3; a++)
+        pl.normal[a] /= len;
+    o->clip[o->nclip++] = pl;
+    return 0;
+bad:
+    return cli_usage_error(cv->cmd, "--clip '%s': expected NX,NY,NZ[:D][:camera], a normal "
+                           "not zero and a distance D, e.g. 1,0,0 or 0,0,1:-10:camera", value);
+}
+
 static int render_handle(void *state, const char *name, const char *value)
 {
     cli_view *cv = state;
@@ -224,6 +278,8 @@ static int render_handle(void *state, const char *name, const char *value)
                                    value, VW_SLICES_MAX);
         else
             cv->ropts.slices = (int)n;
+    } else if (strcmp(name, "clip") == 0) {
+        return parse_clip(cv, value);
     } else if (strcmp(name, "rays-per-pixel") == 0) {
         if (cli_parse_int(value, 1, 16, &n))
             return cli_usage_error(cv->cmd, "--rays-per-pixel '%s': expected 1..16", value);

@@ -1,0 +1,82 @@
+/* clip.c - clip planes (vw_clip_plane) as the renderers use them: each
+ * plane becomes an affine function of the voxel index position, so that
+ * along a ray, or along one row of a shear-warp slice, the kept samples
+ * form one interval found once per line instead of testing each sample. */
+#include "render_common.h"
+
+#include <math.h>
+
+int vw__clip_index(vw_ctx *ctx, const char *who, const vw_render_opts *o,
+                   const double M[3][4], const size_t dim[3], const double sp[3],
+                   double h[VW_CLIP_MAX][4], int *n)
+{
+    *n = 0;
+    if (o->nclip < 0 || o->nclip > VW_CLIP_MAX)
+        return vw__err(ctx, VW_ERR_ARG, "%s: %d clip planes: must be 0..%d", who, o->nclip,
+                       VW_CLIP_MAX);
+    /* pixels per physical unit: M's columns are the scale times the spacing */
+    double sc = sqrt(M[0][0] * M[0][0] + M[1][0] * M[1][0] + M[2][0] * M[2][0]) / sp[0];
+    const double flip[3] = { 1, -1, 1 }; /* image y runs down, the camera's y up */
+    for (int c = 0; c < o->nclip; c++) {
+        const vw_clip_plane *pl = &o->clip[c];
+        double nn = 0;
+        for (int a = 0; a < 3; a++)
+            nn += pl->normal[a] * pl->normal[a];
+        if (!isfinite(nn) || !(nn > 0) || !isfinite(pl->offset))
+            return vw__err(ctx, VW_ERR_ARG, "%s: clip plane %d: its normal must be finite and "
+                           "not zero, its offset finite", who, c + 1);
+        if (pl->frame != VW_CLIP_VOLUME && pl->frame != VW_CLIP_CAMERA)
+            return vw__err(ctx, VW_ERR_ARG, "%s: clip plane %d: unknown frame %d", who, c + 1,
+                           pl->frame);
+        double *g = h[c];
+        g[3] = -pl->offset;
+        for (int a = 0; a < 3; a++) {
+            double w = 0;
+            if (pl->frame == VW_CLIP_VOLUME)
+                w = pl->normal[a] * sp[a];
+            else
+                for (int r = 0; r < 3; r++)
+                    w += pl->normal[r] * flip[r] * M[r][a] / sc;
+            g[a] = w;
+            g[3] -= w * 0.5 * (double)(dim[a] - 1);
+        }
+    }
+    *n = o->nclip;
+    return VW_OK;
+}
+
+void vw__clip_line(const double h[][4], int n, const double p0[3], const double d[3],
+                   double *ml, double *mh)
+{
+    for (int c = 0; c < n && *ml <= *mh; c++) {
+        /* g(m) = g0 + m g1 <= 0 */
+        double g0 = h[c][3] + h[c][0] * p0[0] + h[c][1] * p0[1] + h[c][2] * p0[2];
+        double g1 = h[c][0] * d[0] + h[c][1] * d[1] + h[c][2] * d[2];
+        if (g1 > 0) {
+            double m = floor(-g0 / g1);
+            if (m < *mh)
+                *mh = m;
+        } else if (g1 < 0) {
+            double m = ceil(-g0 / g1);
+            if (m > *ml)
+                *ml = m;
+        } else if (g0 > 0) {
+            *ml = 1, *mh = 0;
+        }
+    }
+}
+
+void vw__clip_span(double a, double b, int32_t *lo, int32_t *hi)
+{
+    if (a > 0) {
+        double u = floor(-b / a) + 1;
+        if (u < *hi)
+            *hi = u < *lo ? *lo : (int32_t)u;
+    } else if (a < 0) {
+        double u = ceil(-b / a);
+        if (u > *lo)
+            *lo = u > *hi ? *hi : (int32_t)u;
+    } else if (b > 0) {
+        *lo = *hi;
+    }
+}
