@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # bench-clip.sh - what a clip plane costs in shear-warp: render time per
 # frame of a turn of ch2 (tests/data/ch2.nii.gz, preset mri-head, 12 views
-# at elevation 20, one thread, one job) with no plane, with a plane that
+# 30 degrees apart at elevation 0, so that no view builds intermediate
+# slices, whose one-time cost would hide the frames'; one thread, one
+# job) with no plane, with a plane that
 # clips nothing (200 mm beyond the center) and with one through the center
 # (half the head removed).  The three run interleaved, REPS times each, and
 # the figures are medians over the runs, so load on a shared machine falls
@@ -29,7 +31,7 @@ med() { sort -g | awk '{v[NR] = $1} END {print NR % 2 ? v[(NR + 1) / 2] : (v[NR 
 for ((r = 0; r < reps; r++)); do
     for n in 0 1 2; do
         # shellcheck disable=SC2086
-        "$bin" rotate tests/data/ch2.nii.gz --preset mri-head --frames $frames --elevation 20 \
+        "$bin" rotate tests/data/ch2.nii.gz --preset mri-head --frames $frames --elevation 0 \
             --threads 1 --jobs 1 --size "$size" ${clips[$n]} -o "$tmp/f%02d.png" --json |
             sed -n 's/.*"render": \([0-9.e+-]*\).*/\1/p' |
             awk -v f=$frames '{printf "%.3f\n", 1000 * $1 / f}' >>"$tmp/${names[$n]}"

@@ -341,7 +341,7 @@ static DECODE_INLINE void skip_runs(const uint8_t **run, const uint8_t **vox, in
  * again, so its voxels are never touched: opaque regions cost a walk over
  * the run lengths, as with Lacroute's opaque-pixel links. */
 static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
-                   int32_t *nxB, int32_t iu)
+                   int32_t *nxB, int32_t iu, const int32_t clip[2])
 {
     const vw__rle_axis *ax = job->ax;
     const int vb = job->vb;
@@ -361,6 +361,14 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
         if (len < 0)
             break;
         int32_t p = i + iu, q = i + len + iu + 1;
+        if (q <= clip[0] || p >= clip[1]) {
+            /* a run whose pixels the clip planes remove in every reader */
+            if (p >= clip[1])
+                break;
+            vox += (size_t)len * vb;
+            i += len;
+            continue;
+        }
         if (la < p) {
             la = find_live(nxA, p);
             if (la >= W && lb >= W) /* lb >= p here: it is current */
@@ -406,7 +414,7 @@ static inline int32_t floordiv32(int32_t a, int32_t b)
 /* decode() for the rows `rd`: a run is decoded if some pixel it reaches
  * is live in one of them.  first[r] plays la / lb's part for each row. */
 static void decode_rows(const vw__composite_job *job, line *l, long row, const readers *rd,
-                        int32_t iu)
+                        int32_t iu, const int32_t clip[2])
 {
     const vw__rle_axis *ax = job->ax;
     const int vb = job->vb;
@@ -425,6 +433,13 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
             break;
         int32_t p = iu + (i - 1) * ssi + 1, q = iu + (i + len) * ssi + 1, lo = INT32_MAX;
         p = p < 0 ? 0 : p;
+        if (q <= clip[0] || p >= clip[1]) {
+            if (p >= clip[1])
+                break;
+            vox += (size_t)len * vb;
+            i += len;
+            continue;
+        }
         int keep = 0;
         for (int r = rd->r0; r < rd->r1 && !keep; r++) {
             if (first[r] < p)
@@ -612,7 +627,8 @@ static void span_ss(float *px, int32_t *next, const float *A, const float *B, in
 /* The slot holding scanline `row`, decoding it if needed into the slot
  * that is not `avoid` and does not hold row `keep`. */
 static line *get_line(const vw__composite_job *job, scratch *s, long row, const line *avoid,
-                      long keep, int32_t *nxA, int32_t *nxB, const readers *rd, int32_t iu)
+                      long keep, int32_t *nxA, int32_t *nxB, const readers *rd, int32_t iu,
+                      const int32_t clip[2])
 {
     for (int n = 0; n < 2; n++)
         if (s->ln[n].row == row && &s->ln[n] != avoid)
@@ -621,10 +637,28 @@ static line *get_line(const vw__composite_job *job, scratch *s, long row, const 
     if (l == avoid || (avoid == NULL && l->row == keep))
         l = &s->ln[1];
     if (rd)
-        decode_rows(job, l, row, rd, iu);
+        decode_rows(job, l, row, rd, iu, clip);
     else
-        decode(job, l, row, nxA, nxB, iu);
+        decode(job, l, row, nxA, nxB, iu, clip);
     return l;
+}
+
+/* The hull of the pixels [lo, hi) the clip planes keep (rowclip, per row
+ * of the band) in the band's rows rd->r0 .. rd->r1 - 1: a line read by
+ * those rows needs no voxel outside it. */
+static void clip_readers(const int32_t (*rowclip)[2], const readers *rd, int32_t out[2])
+{
+    out[0] = INT32_MAX;
+    out[1] = 0;
+    for (int r = rd->r0; r < rd->r1; r++) {
+        int32_t lo = rowclip[r][0], hi = rowclip[r][1];
+        if (lo < hi) {
+            out[0] = lo < out[0] ? lo : out[0];
+            out[1] = hi > out[1] ? hi : out[1];
+        }
+    }
+    if (out[0] >= out[1])
+        out[0] = out[1] = 0;
 }
 
 /* band()'s argument: the job and the span kernels picked for it */
@@ -709,12 +743,26 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         }
         /* clip planes: sample (u, v) of this slice sits at i' = u / ssi - ou,
          * j' = v / ss - ov, so plane n keeps ca[n] u + cb[n] + cv[n] v <= 0 */
-        double ca[VW_CLIP_MAX], cb[VW_CLIP_MAX], cv[VW_CLIP_MAX];
+        /* Planes that keep all of this band's part of the slice (a linear
+         * function is largest at a corner) are left out; with none left,
+         * the slice is composited as without planes.  The others give
+         * each row its kept pixels rowclip[r] = [lo, hi). */
+        int nact = 0;
+        int32_t rowclip[BAND][2];
         for (int c = 0; c < job->nclip; c++) {
             const double *h = job->clip[c];
-            ca[c] = h[0] / ssi;
-            cv[c] = h[1] / ss;
-            cb[c] = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov;
+            double a = h[0] / ssi, b = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov,
+                   cv = h[1] / ss;
+            double g = b + fmax(0.0, a * W) + fmax(cv * (double)begin, cv * (double)end);
+            if (g > 0) {
+                for (int r = 0; r < nrows; r++) {
+                    if (nact == 0)
+                        rowclip[r][0] = 0, rowclip[r][1] = W;
+                    vw__clip_span(a, b + cv * (double)(begin + r), &rowclip[r][0],
+                                  &rowclip[r][1]);
+                }
+                nact++;
+            }
         }
         int live = 0;
         long base = k * (long)ax->nj;
@@ -747,10 +795,12 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             /* the pixels [clo, chi) of this row the clip planes keep: its
              * spans are cut to them, so clipped pixels cost nothing */
             int32_t clo = 0, chi = W;
-            for (int c = 0; c < job->nclip; c++)
-                vw__clip_span(ca[c], cb[c] + cv[c] * (double)v, &clo, &chi);
-            if (clo >= chi)
-                continue;
+            if (nact > 0) {
+                clo = rowclip[r][0];
+                chi = rowclip[r][1];
+                if (clo >= chi)
+                    continue;
+            }
             int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
             int e1 = j1 >= (long)ax->nj || ax->vox_off[base + j1 + 1] == ax->vox_off[base + j1];
             if (e0 && e1)
@@ -775,8 +825,17 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 pa = &ra;
                 pb = &rb;
             }
-            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, pa, iu);
-            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, pb, iu);
+            /* the pixels of its readers the clip planes keep bound what a
+             * line decodes (all: [0, INT32_MAX)) */
+            int32_t ca_[2] = { 0, INT32_MAX }, cb_[2] = { 0, INT32_MAX };
+            if (nact > 0) {
+                readers one = { NULL, 0, r, r + 1, 1 }, two = { NULL, 0, r, r + 2, 1 };
+                clip_readers(rowclip, pa ? pa : &one, ca_);
+                clip_readers(rowclip, pb ? pb : nextrow ? &two : &one, cb_);
+            }
+            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, pa, iu,
+                                            ca_);
+            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, pb, iu, cb_);
             int np = merge(s.piv, la, lb, iu, ssi);
             const float *A = la ? la->buf : s.zero, *B = lb ? lb->buf : s.zero;
             float *px = job->img + (size_t)v * job->stride;
@@ -810,7 +869,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
                 if (q > W)
                     q = W;
-                if (job->nclip > 0) {
+                if (nact > 0) {
                     p = p < clo ? clo : p;
                     q = q > chi ? chi : q;
                     if (p >= q)
