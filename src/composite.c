@@ -902,21 +902,6 @@ int vw__composite(vw__composite_job *job, int threads)
     job->prem = prem;
     band_arg arg = { job, vw__span_kernels_pick() };
     int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, &arg);
-    /* the box of written pixels, for the warp to skip the empty rest */
-    vw__fiximg *fx = job->fx;
-    fx->u0 = job->f->width;
-    fx->u1 = 0;
-    fx->v0 = job->f->height;
-    fx->v1 = 0;
-    for (int32_t v = 0; v < job->f->height; v++)
-        if (job->row_lo[v] < job->row_hi[v]) {
-            if (job->row_lo[v] < fx->u0)
-                fx->u0 = job->row_lo[v];
-            if (job->row_hi[v] > fx->u1)
-                fx->u1 = job->row_hi[v];
-            if (v < fx->v0)
-                fx->v0 = v;
-            fx->v1 = v + 1;
-        }
+    vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;
 }

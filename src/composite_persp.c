@@ -17,6 +17,7 @@
  * voxel run is decoded only if some row that reads its line has a live
  * pixel within its reach: opaque regions cost a walk over run lengths. */
 #include "persp.h"
+#include "composite_span.h"
 
 #include <math.h>
 #include <string.h>
@@ -49,22 +50,8 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
            al16(BAND * (w + 1) * sizeof(int32_t)) + 16;
 }
 
-/* The first live pixel at or after u (next[u] == u: live; else a link
- * toward the next live one).  Path halving keeps the chains short. */
-static int32_t find_live_slow(int32_t *next, int32_t u)
-{
-    while (next[u] != u) {
-        int32_t g = next[next[u]];
-        next[u] = g;
-        u = g;
-    }
-    return u;
-}
-
-static inline int32_t find_live(int32_t *next, int32_t u)
-{
-    return next[u] == u ? u : find_live_slow(next, u);
-}
+/* the orthographic compositor's opaque-pixel links (composite_span.h) */
+#define find_live vw__find_live
 
 /* The band's rows that may read a line: rows [r0, r1) of the band, their
  * links at next + r * stride; the slice's scale and column offset. */
@@ -452,20 +439,6 @@ int vw__pcomposite(vw__pcomposite_job *job, int threads)
                   (double)job->ax->ni - 1, f->width);
     }
     int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
-    vw__fiximg *fx = job->fx;
-    fx->u0 = job->f->width;
-    fx->u1 = 0;
-    fx->v0 = job->f->height;
-    fx->v1 = 0;
-    for (int32_t v = 0; v < job->f->height; v++)
-        if (job->row_lo[v] < job->row_hi[v]) {
-            if (job->row_lo[v] < fx->u0)
-                fx->u0 = job->row_lo[v];
-            if (job->row_hi[v] > fx->u1)
-                fx->u1 = job->row_hi[v];
-            if (v < fx->v0)
-                fx->v0 = v;
-            fx->v1 = v + 1;
-        }
+    vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;
 }

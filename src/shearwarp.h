@@ -69,6 +69,11 @@ size_t vw__fix_samples(size_t w, size_t h);
  * first; NULL for an all-background row), whose pixels outside [lo, hi)
  * are all zero (never written: they are written as background). */
 void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, int hi);
+/* Sets fx's box of written pixels from the per-row spans [row_lo[v],
+ * row_hi[v]) of an intermediate image of W x H (empty rows: lo >= hi),
+ * for the warp to skip the empty rest. */
+void vw__fiximg_box(vw__fiximg *fx, const int32_t *row_lo, const int32_t *row_hi, int32_t W,
+                    int32_t H);
 
 /* The compositor (composite.c).  The intermediate image is nc floats per
  * pixel (nc = 2: g, a; nc = 4: r, g, b, a; premultiplied), `stride` floats

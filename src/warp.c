@@ -97,6 +97,25 @@ static void resolve_alpha(vw__fiximg *fx, const float *src, int nc, long v, int 
             o[c] = fix15(src[c]);
 }
 
+void vw__fiximg_box(vw__fiximg *fx, const int32_t *row_lo, const int32_t *row_hi, int32_t W,
+                    int32_t H)
+{
+    fx->u0 = W;
+    fx->u1 = 0;
+    fx->v0 = H;
+    fx->v1 = 0;
+    for (int32_t v = 0; v < H; v++)
+        if (row_lo[v] < row_hi[v]) {
+            if (row_lo[v] < fx->u0)
+                fx->u0 = row_lo[v];
+            if (row_hi[v] > fx->u1)
+                fx->u1 = row_hi[v];
+            if (v < fx->v0)
+                fx->v0 = v;
+            fx->v1 = v + 1;
+        }
+}
+
 void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, int hi)
 {
     if (fx->alpha) {
