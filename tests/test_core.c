@@ -10,6 +10,7 @@
 
 #ifndef VW_NO_THREADS
 #include <pthread.h>
+#include <sched.h>
 #endif
 
 static void test_memory_limit(void **state)
@@ -248,11 +249,16 @@ static void *grab(void *u)
 {
     grab_arg *g = u;
     void *p[64];
-    for (int round = 0; round < 200; round++) {
+    /* 200 rounds, and more until this thread has had some of the budget:
+     * on a loaded machine the other may be descheduled holding all of it
+     * for the whole of this thread's 200 (bounded, so a defect fails) */
+    for (long round = 0; round < 200 || (g->got == 0 && round < 2000000); round++) {
         int n = 0;
         while (n < 64 && (p[n] = vw__malloc_optional(g->ctx, 100)) != NULL)
             n++;
         g->got += n;
+        if (n == 0)
+            sched_yield();
         while (n > 0)
             vw__free(g->ctx, p[--n]);
     }
