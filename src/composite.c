@@ -147,6 +147,52 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
     }
 }
 
+#ifdef VW_SSE2
+/* The camera mode's RGB premultiply without depth cue, SSE2: (r, g, b, n0)
+ * x (cscale, cscale, cscale, 0) x (F_r, F_g, F_b, 0) + (0, 0, 0, alpha), the
+ * middle factor from the premultiplication table, the last from the
+ * shading table: one float per code where it serves the three channels
+ * (`mono`, a constant in each caller), else (r, g, b, 0).  Returns the
+ * voxels done. */
+static inline __attribute__((always_inline)) int32_t
+lit_rgb_sse2(const vw__composite_job *job, float *d, const uint8_t *vox, int32_t n, int mono)
+{
+    const __m128i z = _mm_setzero_si128();
+    const float *prem = job->prem, *T = job->lit->tab;
+#define LIT_F(q) (mono ? _mm_set1_ps(T[q]) : _mm_loadu_ps(T + 4 * (size_t)(q)))
+    int32_t m = 0;
+    /* two voxels per iteration, as the baked mode's premultiply: both
+     * voxels' (r, g, b, n0) widened together */
+    for (; m + 2 <= n; m += 2, vox += 12, d += 8) {
+        uint32_t w0, w1;
+        memcpy(&w0, vox, 4);
+        memcpy(&w1, vox + 6, 4);
+        __m128i b = _mm_unpacklo_epi8(
+            _mm_unpacklo_epi32(_mm_cvtsi32_si128((int)w0), _mm_cvtsi32_si128((int)w1)), z);
+        const float *t0 = prem + 8 * vox[5], *t1 = prem + 8 * vox[11];
+        __m128 f0 = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
+                                          _mm_load_ps(t0)),
+                               LIT_F(vox[3] | vox[4] << 8));
+        __m128 f1 = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
+                                          _mm_load_ps(t1)),
+                               LIT_F(vox[9] | vox[10] << 8));
+        _mm_store_ps(d, _mm_add_ps(f0, _mm_load_ps(t0 + 4)));
+        _mm_store_ps(d + 4, _mm_add_ps(f1, _mm_load_ps(t1 + 4)));
+    }
+    for (; m < n; m++, vox += 6, d += 4) {
+        uint32_t w;
+        memcpy(&w, vox, 4);
+        __m128i x = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
+        const float *t = prem + 8 * vox[5];
+        __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(x), _mm_load_ps(t)),
+                              LIT_F(vox[3] | vox[4] << 8));
+        _mm_storeu_ps(d, _mm_add_ps(f, _mm_load_ps(t + 4)));
+    }
+#undef LIT_F
+    return m;
+}
+#endif
+
 /* The camera mode's premultiply: n voxels from voxel i of scanline
  * `row`, each shaded for this view (vw__lit: c' = c cscale[a] F(code, d))
  * as it is decoded, so that each voxel row is shaded once however many
@@ -156,7 +202,7 @@ static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_
 {
     const vw__lit *L = job->lit;
     const float *cs = job->cscale, *al = job->alpha, *T = L->tab;
-    const int vb = job->vb;
+    const int vb = job->vb, cst = L->chstep;
     if (!L->cue) {
         int32_t m = 0;
         if (job->nc == 2) {
@@ -182,46 +228,17 @@ static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_
             }
         } else {
 #ifdef VW_SSE2
-            /* (r, g, b, n0) x (cscale, cscale, cscale, 0) x (F_r, F_g, F_b, 0) +
-             * (0, 0, 0, alpha): the premultiplication table's entries */
-            const __m128i z = _mm_setzero_si128();
-            const float *prem = job->prem;
-            /* two voxels per iteration, as the baked mode's premultiply:
-             * both voxels' (r, g, b, n0) widened together */
-            for (; m + 2 <= n; m += 2, vox += 12, d += 8) {
-                uint32_t w0, w1;
-                memcpy(&w0, vox, 4);
-                memcpy(&w1, vox + 6, 4);
-                __m128i b = _mm_unpacklo_epi8(
-                    _mm_unpacklo_epi32(_mm_cvtsi32_si128((int)w0), _mm_cvtsi32_si128((int)w1)), z);
-                const float *t0 = prem + 8 * vox[5], *F0 = T + 4 * (vox[3] | vox[4] << 8);
-                const float *t1 = prem + 8 * vox[11], *F1 = T + 4 * (vox[9] | vox[10] << 8);
-                __m128 f0 = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
-                                                  _mm_load_ps(t0)),
-                                       _mm_loadu_ps(F0));
-                __m128 f1 = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
-                                                  _mm_load_ps(t1)),
-                                       _mm_loadu_ps(F1));
-                _mm_store_ps(d, _mm_add_ps(f0, _mm_load_ps(t0 + 4)));
-                _mm_store_ps(d + 4, _mm_add_ps(f1, _mm_load_ps(t1 + 4)));
-            }
-            for (; m < n; m++, vox += 6, d += 4) {
-                uint32_t w;
-                memcpy(&w, vox, 4);
-                __m128i x = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
-                const float *t = prem + 8 * vox[5], *F = T + 4 * (vox[3] | vox[4] << 8);
-                __m128 f = _mm_mul_ps(_mm_mul_ps(_mm_cvtepi32_ps(x), _mm_load_ps(t)),
-                                      _mm_loadu_ps(F));
-                _mm_storeu_ps(d, _mm_add_ps(f, _mm_load_ps(t + 4)));
-            }
+            m = cst ? lit_rgb_sse2(job, d, vox, n, 0) : lit_rgb_sse2(job, d, vox, n, 1);
+            vox += (size_t)m * 6;
+            d += (size_t)m * 4;
 #endif
             for (; m < n; m++, vox += 6, d += 4) {
                 unsigned a = vox[5];
-                const float *F = T + 4 * (vox[3] | vox[4] << 8);
+                const float *F = T + (size_t)L->stride * (vox[3] | vox[4] << 8);
                 float k = cs[a];
                 d[0] = (float)vox[0] * k * F[0];
-                d[1] = (float)vox[1] * k * F[1];
-                d[2] = (float)vox[2] * k * F[2];
+                d[1] = (float)vox[1] * k * F[cst];
+                d[2] = (float)vox[2] * k * F[2 * cst];
                 d[3] = al[a];
             }
         }
@@ -239,7 +256,7 @@ static void premultiply_lit(const vw__composite_job *job, float *d, const uint8_
         float cue = 1.0f / (k1 + k2 * (d0 + di * (float)(i + m)));
         float k = cs[a];
         for (int c = 0; c < nch; c++)
-            d[c] = (float)vox[c] * k * (L->ka[c] + cue * F[c]);
+            d[c] = (float)vox[c] * k * (L->ka[c] + cue * F[c * cst]);
         d[nch] = al[a];
     }
 }
@@ -577,7 +594,7 @@ static const vw__span_kernels span_base = {
 #else
     "c",
 #endif
-    span_rgb, span_gray
+    span_rgb, span_gray, NULL
 };
 
 /* The span kernels for this CPU: AVX2 where the build has them and the

@@ -1,5 +1,6 @@
 /* composite_avx2.c - the compositor's span kernels for AVX2
- * (composite_span.h): two RGB or four gray pixels per 256-bit vector.
+ * (composite_span.h): two RGB or four gray pixels per 256-bit vector; and
+ * the camera mode's shading-table kernel (lit_codes.h), eight codes each.
  * Built with -mavx2 (and without FMA or contraction: the same operations
  * in the same order as the baseline, so the same bits); composite.c calls
  * them only on a CPU that has AVX2. */
@@ -55,7 +56,46 @@ static inline unsigned opaque_gray(unsigned m)
 }
 #include "composite_span.h"
 
-static const vw__span_kernels avx2 = { "avx2", span_rgb_avx2, span_gray_avx2 };
+#define LIT_V __m256
+#define LIT_VW 8
+#define LIT_SET1 _mm256_set1_ps
+#define LIT_LOAD _mm256_loadu_ps
+#define LIT_STORE _mm256_storeu_ps
+#define LIT_ADD _mm256_add_ps
+#define LIT_MUL _mm256_mul_ps
+#define LIT_MIN _mm256_min_ps
+#define LIT_MAX _mm256_max_ps
+#define LIT_AND _mm256_and_ps
+#define LIT_XOR _mm256_xor_ps
+#define LIT_LT(a, b) _mm256_cmp_ps(a, b, _CMP_LT_OQ)
+#define LIT_GT(a, b) _mm256_cmp_ps(a, b, _CMP_GT_OQ)
+#define LIT_ANY _mm256_movemask_ps
+#define LIT_SPEC(spec, t) _mm256_i32gather_ps(spec, _mm256_cvttps_epi32(t), 4)
+/* (r, g, b, 0) for each of the eight codes: two 4 x 4 transposes */
+static inline void lit_store_rgb(float *e, __m256 r, __m256 g, __m256 b)
+{
+    for (int h = 0; h < 2; h++) {
+        __m128 x = h ? _mm256_extractf128_ps(r, 1) : _mm256_castps256_ps128(r);
+        __m128 y = h ? _mm256_extractf128_ps(g, 1) : _mm256_castps256_ps128(g);
+        __m128 z = h ? _mm256_extractf128_ps(b, 1) : _mm256_castps256_ps128(b);
+        __m128 w = _mm_setzero_ps();
+        _MM_TRANSPOSE4_PS(x, y, z, w);
+        _mm_storeu_ps(e + 16 * h, x);
+        _mm_storeu_ps(e + 16 * h + 4, y);
+        _mm_storeu_ps(e + 16 * h + 8, z);
+        _mm_storeu_ps(e + 16 * h + 12, w);
+    }
+}
+#define LIT_STORE_RGB lit_store_rgb
+#define LIT_NAME lit_codes_avx2
+#include "lit_codes.h"
+
+static size_t lit_avx2(const vw__lit_job *J, size_t q, size_t end)
+{
+    return J->nch == 1 ? lit_codes_avx2(J, q, end, 1) : lit_codes_avx2(J, q, end, 3);
+}
+
+static const vw__span_kernels avx2 = { "avx2", span_rgb_avx2, span_gray_avx2, lit_avx2 };
 
 const vw__span_kernels *vw__span_avx2(void)
 {

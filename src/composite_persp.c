@@ -190,12 +190,12 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
                 const float *F = L->tab + (size_t)L->stride * (vox[nch] | vox[nch + 1] << 8);
                 if (!L->cue) {
                     for (int c = 0; c < nch; c++)
-                        d[c] = (float)vox[c] * cs * F[c];
+                        d[c] = (float)vox[c] * cs * F[c * L->chstep];
                 } else {
                     float cue = 1.0f / (L->k1 + L->k2 * (float)(d0 + job->cue_step[0] *
                                                                       (double)(i + m)));
                     for (int c = 0; c < nch; c++)
-                        d[c] = (float)vox[c] * cs * (L->ka[c] + cue * F[c]);
+                        d[c] = (float)vox[c] * cs * (L->ka[c] + cue * F[c * L->chstep]);
                 }
             }
         }

@@ -12,6 +12,8 @@
 #ifndef VW_COMPOSITE_SPAN_H
 #define VW_COMPOSITE_SPAN_H
 
+#include "lit_codes.h"
+
 #include <stdint.h>
 
 typedef void (*vw__span_fn)(float *px, int32_t *next, const float *A, const float *B,
@@ -20,6 +22,7 @@ typedef void (*vw__span_fn)(float *px, int32_t *next, const float *A, const floa
 typedef struct vw__span_kernels {
     const char *name; /* "sse2", "avx2" */
     vw__span_fn rgb, gray;
+    vw__lit_fn lit;   /* the camera mode's table (lit_codes.h); NULL: the baseline's */
 } vw__span_kernels;
 
 /* The kernels vw__composite uses now (composite.c): with VOXWARP_SIMD

@@ -110,12 +110,12 @@ static size_t cell(double p, double lim, size_t stride, double *frac, size_t *st
 static double lit_factor(const rc_job *j, size_t n, const size_t p[3], int ch)
 {
     const vw__lit *L = j->lit;
-    const float *F = L->tab + (size_t)L->stride * j->cv->normal[n];
+    const float *F = L->tab + (size_t)L->stride * j->cv->normal[n] + ch * L->chstep;
     if (!L->cue)
-        return F[ch];
+        return F[0];
     float d = (float)(L->d0 + L->dstep[0] * (double)p[0] + L->dstep[1] * (double)p[1] +
                       L->dstep[2] * (double)p[2]);
-    return L->ka[ch] + F[ch] / (L->k1 + L->k2 * d);
+    return L->ka[ch] + F[0] / (L->k1 + L->k2 * d);
 }
 
 /* Trilinear interpolation (paper figure 2) of the opacity-corrected,

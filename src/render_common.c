@@ -1,6 +1,7 @@
 /* render_common.c - the rendering convention both renderers share (see
  * render_common.h and vw_raycast in voxwarp.h). */
 #include "render_common.h"
+#include "composite_span.h"
 
 #include <math.h>
 #include <string.h>
@@ -111,79 +112,63 @@ void vw__depth_plane(const double v[3], const size_t dim[3], const double sp[3],
 #define VW_SSE2 1
 #endif
 
-typedef struct lit_job {
-    vw__lit *L;
-    const vw__lit_cache *dirs;
-    const float *spec;   /* x^n for x = t / VW__SPEC_TAB, t = 0..VW__SPEC_TAB */
-    int nl, nch, two;
-    float v[3];
-    float l[VW_MAX_LIGHTS][3], h[VW_MAX_LIGHTS][3];
-    float kd[3][VW_MAX_LIGHTS], ks[3][VW_MAX_LIGHTS]; /* k * intensity * light color */
-    float add[3], mul;   /* entry = add + mul * T: (k_a, 1 / k1) or (0, 1) */
-} lit_job;
+#ifdef VW_SSE2
+#define LIT_V __m128
+#define LIT_VW 4
+#define LIT_SET1 _mm_set1_ps
+#define LIT_LOAD _mm_loadu_ps
+#define LIT_STORE _mm_storeu_ps
+#define LIT_ADD _mm_add_ps
+#define LIT_MUL _mm_mul_ps
+#define LIT_MIN _mm_min_ps
+#define LIT_MAX _mm_max_ps
+#define LIT_AND _mm_and_ps
+#define LIT_XOR _mm_xor_ps
+#define LIT_LT _mm_cmplt_ps
+#define LIT_GT _mm_cmpgt_ps
+#define LIT_ANY _mm_movemask_ps
+/* spec[(int)t] for the four lanes of t (> 0) */
+static inline __m128 lit_spec(const float *spec, __m128 t)
+{
+    int32_t ix[4];
+    _mm_storeu_si128((__m128i *)(void *)ix, _mm_cvttps_epi32(t));
+    return _mm_setr_ps(spec[ix[0]], spec[ix[1]], spec[ix[2]], spec[ix[3]]);
+}
+#define LIT_SPEC lit_spec
+/* (r, g, b, 0) for each of the four codes */
+static inline void lit_store_rgb(float *e, __m128 r, __m128 g, __m128 b)
+{
+    __m128 w = _mm_setzero_ps();
+    _MM_TRANSPOSE4_PS(r, g, b, w);
+    _mm_storeu_ps(e, r);
+    _mm_storeu_ps(e + 4, g);
+    _mm_storeu_ps(e + 8, b);
+    _mm_storeu_ps(e + 12, w);
+}
+#define LIT_STORE_RGB lit_store_rgb
+#define LIT_NAME lit_codes_sse2
+#endif
+#include "lit_codes.h"
+
+#ifdef VW_SSE2
+static size_t lit_base(const vw__lit_job *J, size_t q, size_t end)
+{
+    return J->nch == 1 ? lit_codes_sse2(J, q, end, 1) : lit_codes_sse2(J, q, end, 3);
+}
+#endif
 
 /* Codes [begin, end): equation 2's sum over the lights for each code's
- * direction (dirs), four codes at a time with SSE2 (the table is built
- * every frame: its cost is part of each frame's). */
+ * direction (dirs), by the vector kernel of this CPU (lit_codes.h: the
+ * table is built every frame, and its cost is part of each frame's), the
+ * last few in plain C. */
 static void lit_codes(void *arg, size_t begin, size_t end, int worker)
 {
     (void)worker;
-    const lit_job *J = arg;
+    const vw__lit_job *J = arg;
     const int stride = J->L->stride, nch = J->nch, nl = J->nl;
     const float *spec = J->spec, *dirs = J->dirs->d;
     float *tab = J->L->tab;
-    size_t q = begin;
-#ifdef VW_SSE2
-    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), half = _mm_set1_ps(0.5f);
-    const __m128 sign = _mm_set1_ps(-0.0f), sn = _mm_set1_ps((float)VW__SPEC_TAB);
-    const __m128 vx = _mm_set1_ps(J->v[0]), vy = _mm_set1_ps(J->v[1]), vz = _mm_set1_ps(J->v[2]);
-    const __m128 two = J->two ? sign : zero, mul = _mm_set1_ps(J->mul);
-    for (; q + 4 <= end; q += 4) {
-        __m128 x = _mm_loadu_ps(dirs + q), y = _mm_loadu_ps(dirs + VW__NCODES + q),
-               z = _mm_loadu_ps(dirs + 2 * VW__NCODES + q);
-        __m128 nv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, vx), _mm_mul_ps(y, vy)), _mm_mul_ps(z, vz));
-        __m128 flip = _mm_and_ps(_mm_cmplt_ps(nv, zero), two);
-        x = _mm_xor_ps(x, flip);
-        y = _mm_xor_ps(y, flip);
-        z = _mm_xor_ps(z, flip);
-        __m128 acc[3] = { zero, zero, zero };
-        for (int k = 0; k < nl; k++) {
-            __m128 nL = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, _mm_set1_ps(J->l[k][0])),
-                                              _mm_mul_ps(y, _mm_set1_ps(J->l[k][1]))),
-                                   _mm_mul_ps(z, _mm_set1_ps(J->l[k][2])));
-            __m128 lit = _mm_cmpgt_ps(nL, zero);
-            if (!_mm_movemask_ps(lit))
-                continue;
-            __m128 nh = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, _mm_set1_ps(J->h[k][0])),
-                                              _mm_mul_ps(y, _mm_set1_ps(J->h[k][1]))),
-                                   _mm_mul_ps(z, _mm_set1_ps(J->h[k][2])));
-            __m128i si = _mm_cvttps_epi32(
-                _mm_add_ps(_mm_mul_ps(_mm_min_ps(_mm_max_ps(nh, zero), one), sn), half));
-            int32_t ix[4];
-            _mm_storeu_si128((__m128i *)ix, si);
-            __m128 sp = _mm_and_ps(_mm_and_ps(lit, _mm_cmpgt_ps(nh, zero)),
-                                   _mm_setr_ps(spec[ix[0]], spec[ix[1]], spec[ix[2]],
-                                               spec[ix[3]]));
-            __m128 diff = _mm_and_ps(lit, nL);
-            for (int c = 0; c < nch; c++)
-                acc[c] = _mm_add_ps(acc[c],
-                                    _mm_add_ps(_mm_mul_ps(_mm_set1_ps(J->kd[c][k]), diff),
-                                               _mm_mul_ps(_mm_set1_ps(J->ks[c][k]), sp)));
-        }
-        for (int c = 0; c < nch; c++)
-            acc[c] = _mm_add_ps(_mm_set1_ps(J->add[c]), _mm_mul_ps(mul, acc[c]));
-        if (nch == 1) {
-            _mm_storeu_ps(tab + q, acc[0]);
-        } else {
-            __m128 r = acc[0], g = acc[1], b = acc[2], w = zero;
-            _MM_TRANSPOSE4_PS(r, g, b, w);
-            _mm_storeu_ps(tab + 4 * q, r);
-            _mm_storeu_ps(tab + 4 * q + 4, g);
-            _mm_storeu_ps(tab + 4 * q + 8, b);
-            _mm_storeu_ps(tab + 4 * q + 12, w);
-        }
-    }
-#endif
+    size_t q = J->kernel ? J->kernel(J, begin, end) : begin;
     for (; q < end; q++) {
         float n[3] = { dirs[q], dirs[VW__NCODES + q], dirs[2 * VW__NCODES + q] };
         float T[3] = { 0, 0, 0 };
@@ -261,7 +246,7 @@ int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
     int st = vw_lighting_check(ctx, lg);
     if (st)
         return st;
-    lit_job job, *J = &job;
+    vw__lit_job job, *J = &job;
     memset(J, 0, sizeof *J);
     memset(L, 0, sizeof *L);
     if (!cache->have_dirs) {
@@ -270,9 +255,14 @@ int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
     }
     lit_spec_fill(cache, lg->shininess);
     J->spec = cache->t;
+    const vw__span_kernels *kern = vw__span_kernels_pick();
+#ifdef VW_SSE2
+    J->kernel = kern->lit ? kern->lit : lit_base;
+#else
+    J->kernel = kern->lit;
+#endif
     J->dirs = cache;
     L->on = 1;
-    L->stride = nch == 3 ? 4 : 1;
     L->tab = tab;
     L->k1 = (float)lg->depth_cue[0];
     L->k2 = (float)lg->depth_cue[1];
@@ -321,6 +311,18 @@ int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
     for (int c = 0; c < nch; c++)
         L->ka[c] = (float)(nch == 3 ? lg->ambient[c]
                            : (lg->ambient[0] + lg->ambient[1] + lg->ambient[2]) / 3);
+    /* RGB without hue in the lights and coefficients: every channel's entry
+     * would be the same float, so keep one */
+    int hue = 0;
+    for (int c = 1; c < nch; c++) {
+        hue |= L->ka[c] != L->ka[0];
+        for (int k = 0; k < lg->nlights; k++)
+            hue |= J->kd[c][k] != J->kd[0][k] || J->ks[c][k] != J->ks[0][k];
+    }
+    if (!hue)
+        J->nch = nch = 1;
+    L->stride = nch == 3 ? 4 : 1;
+    L->chstep = nch == 3;
     for (int c = 0; c < nch; c++)
         J->add[c] = L->cue ? 0.0f : L->ka[c];
     J->mul = L->cue ? 1.0f : (float)(1.0 / lg->depth_cue[0]);

@@ -67,11 +67,16 @@ void vw__depth_plane(const double v[3], const size_t dim[3], const double sp[3],
  * tab[q] = T(q), d the voxel's depth along this view.  T(q) is the sum
  * over the lights of equation 2's diffuse and specular terms for the
  * direction of code q (code 0: T = 0).  Both renderers use this table
- * (in floats), so they shade every voxel the same way. */
+ * (in floats), so they shade every voxel the same way: channel c of code
+ * q is tab[q * stride + c * chstep]. */
 #define VW__NCODES 65536
 typedef struct vw__lit {
     int on;           /* the input has normals: shade per view */
-    int stride;       /* floats per code: 1 gray, 4 RGB (r, g, b, 0) */
+    int stride;       /* floats per code: 4 for colored RGB (r, g, b, 0), else 1 */
+    int chstep;       /* floats from a code's channel c to c + 1: 1, or 0 where one
+                       * factor serves r, g and b (gray, or RGB under lights and
+                       * coefficients without hue: a quarter of the table, which
+                       * stays in cache, and a third of its build) */
     int cue;          /* k2 > 0: per-voxel depth cue */
     float *tab;       /* VW__NCODES * stride floats (the caller's buffer) */
     float ka[4], k1, k2;

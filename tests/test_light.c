@@ -4,6 +4,7 @@
  * lights, the depth cue along each view, and the cache of the mode. */
 #include "testutil.h"
 
+#include "render_common.h"
 #include "rle_build.h"
 #include "shearwarp.h"
 
@@ -426,6 +427,92 @@ static void test_colored_lights(void **state)
     }
     vw_rle_free(rle);
     vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
+/* Equation 2's factor for direction n (unit), by the closed form in
+ * double: two-sided toward v, lights l[k] (unit), half vectors h[k]. */
+static double eq2_factor(const vw_lighting *lg, const double n0[3], const double v[3],
+                         double l[][3], double h[][3], int c)
+{
+    double n[3] = { n0[0], n0[1], n0[2] }, T = 0;
+    if (lg->two_sided && n[0] * v[0] + n[1] * v[1] + n[2] * v[2] < 0)
+        for (int a = 0; a < 3; a++)
+            n[a] = -n[a];
+    for (int k = 0; k < lg->nlights; k++) {
+        double nl = n[0] * l[k][0] + n[1] * l[k][1] + n[2] * l[k][2];
+        double nh = n[0] * h[k][0] + n[1] * h[k][1] + n[2] * h[k][2];
+        if (nl <= 0)
+            continue;
+        const vw_light *li = &lg->light[k];
+        T += li->color[c] * li->intensity *
+             (lg->diffuse[c] * nl + (nh > 0 ? lg->specular[c] * pow(nh, lg->shininess) : 0));
+    }
+    return lg->ambient[c] + T / lg->depth_cue[0];
+}
+
+/* The per-view table against the closed form for every code: RGB under
+ * white lights keeps one factor per code (a quarter of the table), under a
+ * colored light one per channel; the vector kernels (AVX2 where the CPU
+ * has it, and the SSE2 baseline) build the same bits. */
+static void test_table_entries(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    vw__lit_cache *cache = calloc(1, sizeof *cache);
+    float *tab[2] = { malloc(4 * VW__NCODES * sizeof(float)),
+                      malloc(4 * VW__NCODES * sizeof(float)) };
+    assert_non_null(cache);
+    assert_non_null(tab[0]);
+    assert_non_null(tab[1]);
+    const double M[3][4] = { { 1, 0, 0, 0 }, { 0, 1, 0, 0 }, { 0, 0, 1, 0 } };
+    const size_t dim[3] = { 8, 8, 8 };
+    const double sp[3] = { 1, 1, 1 };
+    for (int colored = 0; colored < 2; colored++) {
+        vw_lighting lg;
+        vw_lighting_init(&lg);
+        lg.nlights = 2;
+        lg.light[0] = (vw_light){ { -1, 1, 2 }, { 1, 1, 1 }, 0.8, 0 };
+        lg.light[1] = (vw_light){ { 2, -0.5, 1 }, { 1, colored ? 0.5 : 1, 1 }, 0.5, 0 };
+        vw__lit L[2];
+        const char *simd[2] = { "sse2", "avx2" };
+        for (int s = 0; s < 2; s++) {
+            setenv("VOXWARP_SIMD", simd[s], 1);
+            assert_int_equal(vw__lit_build(ctx, &L[s], tab[s], cache, &lg, M, dim, sp, 3, 1),
+                             VW_OK);
+        }
+        unsetenv("VOXWARP_SIMD");
+        assert_int_equal(L[0].stride, colored ? 4 : 1);
+        assert_int_equal(L[0].chstep, colored ? 1 : 0);
+        assert_memory_equal(tab[0], tab[1], (size_t)L[0].stride * VW__NCODES * sizeof(float));
+        /* the directions in the eye frame of M (image y down) */
+        double v[3] = { 0, 0, 1 }, l[2][3], h[2][3];
+        for (int k = 0; k < 2; k++) {
+            const double *d = lg.light[k].dir;
+            double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), m = 0;
+            for (int a = 0; a < 3; a++)
+                l[k][a] = (a == 1 ? -d[a] : d[a]) / n;
+            for (int a = 0; a < 3; a++)
+                m += (l[k][a] + v[a]) * (l[k][a] + v[a]);
+            for (int a = 0; a < 3; a++)
+                h[k][a] = (l[k][a] + v[a]) / sqrt(m);
+        }
+        double worst = 0;
+        for (unsigned q = 1; q < VW__NCODES; q++) {
+            double n[3];
+            vw_normal_decode((uint16_t)q, n);
+            for (int c = 0; c < 3; c++) {
+                double want = eq2_factor(&lg, n, v, l, h, c);
+                double got = tab[0][(size_t)q * (size_t)L[0].stride + (size_t)(c * L[0].chstep)];
+                worst = fmax(worst, fabs(got - want));
+            }
+        }
+        /* the (N.H)^n table's step, 1 / 8192 in N.H, at n = shininess */
+        assert_true(worst < 2e-3);
+    }
+    free(tab[0]);
+    free(tab[1]);
+    free(cache);
     tu_ctx_done(ctx);
 }
 
@@ -924,6 +1011,7 @@ int main(void)
         cmocka_unit_test(test_turntable_brightness),
         cmocka_unit_test(test_volume_light_is_baked),
         cmocka_unit_test(test_colored_lights),
+        cmocka_unit_test(test_table_entries),
         cmocka_unit_test(test_depth_cue_per_view),
         cmocka_unit_test(test_renderers_agree),
         cmocka_unit_test(test_threads_identical),
