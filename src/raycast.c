@@ -375,23 +375,15 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
 
     int nt = vw__threads(ctx, opts->threads);
     vw__lit lit;
-    float *ltab = NULL;
-    vw__lit_cache *spec = NULL;
+    vw__lit_buf lb = { NULL, NULL };
     if (cv->normal) {
-        ltab = vw__malloc(ctx, VW__NCODES * (size_t)(cv->color == 3 ? 4 : 1) * sizeof(float));
-        spec = ltab ? vw__calloc(ctx, 1, sizeof *spec) : NULL;
-        st = spec ? vw__lit_build(ctx, &lit, ltab, spec, &opts->lighting, M, cv->dim,
-                                  cv->spacing, cv->color, nt)
-                  : ctx->status;
-        vw__free(ctx, spec);
-        if (st != VW_OK) {
-            vw__free(ctx, ltab);
-            return vw__err_prefix(ctx, "ray casting: the shading table");
-        }
+        if ((st = vw__lit_view(ctx, &lb, "ray casting", &lit, &opts->lighting, M, cv->dim,
+                               cv->spacing, cv->color, nt)) != VW_OK)
+            return st;
         j.lit = &lit;
     }
     st = vw__parallel_for(ctx, nt, (size_t)out->height, 1, render_rows, &j);
-    vw__free(ctx, ltab);
+    vw__lit_buf_free(ctx, &lb);
     if (st != VW_OK)
         return st;
     if (vw_ctx_interrupted(ctx))

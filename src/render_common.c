@@ -329,3 +329,25 @@ int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
     vw__parallel_for(ctx, threads, VW__NCODES, 4096, lit_codes, J);
     return VW_OK;
 }
+
+int vw__lit_view(vw_ctx *ctx, vw__lit_buf *b, const char *who, vw__lit *L,
+                 const vw_lighting *lg, const double M[3][4], const size_t dim[3],
+                 const double sp[3], int nch, int threads)
+{
+    if (!b->tab &&
+        (!(b->tab = vw__malloc(ctx, VW__NCODES * (size_t)(nch == 3 ? 4 : 1) * sizeof(float))) ||
+         !(b->cache = vw__calloc(ctx, 1, sizeof *b->cache)))) {
+        vw__lit_buf_free(ctx, b);
+        return vw__err_prefix(ctx, "%s: the shading table", who);
+    }
+    int st = vw__lit_build(ctx, L, b->tab, b->cache, lg, M, dim, sp, nch, threads);
+    return st == VW_OK ? VW_OK : vw__err_prefix(ctx, "%s", who);
+}
+
+void vw__lit_buf_free(vw_ctx *ctx, vw__lit_buf *b)
+{
+    vw__free(ctx, b->tab);
+    vw__free(ctx, b->cache);
+    b->tab = NULL;
+    b->cache = NULL;
+}

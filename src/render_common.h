@@ -102,4 +102,17 @@ int vw__lit_build(vw_ctx *ctx, vw__lit *L, float *tab, vw__lit_cache *cache,
                   const vw_lighting *lg, const double M[3][4], const size_t dim[3],
                   const double sp[3], int nch, int threads);
 
+/* A renderer's table and cache for vw__lit_build, kept from frame to
+ * frame (zeroed before first use, allocated by the first vw__lit_view). */
+typedef struct vw__lit_buf {
+    float *tab;
+    vw__lit_cache *cache;
+} vw__lit_buf;
+/* vw__lit_build into b's buffers, allocating them on first use; errors
+ * are prefixed with `who` ("shear-warp"). */
+int vw__lit_view(vw_ctx *ctx, vw__lit_buf *b, const char *who, vw__lit *L,
+                 const vw_lighting *lg, const double M[3][4], const size_t dim[3],
+                 const double sp[3], int nch, int threads);
+void vw__lit_buf_free(vw_ctx *ctx, vw__lit_buf *b);
+
 #endif

@@ -25,8 +25,7 @@ struct vw_shearwarp {
     size_t scratch_bytes; /* per worker */
     int workers;
     size_t ni_max, w_max, h_max;
-    float *ltab;         /* camera mode: the per-view shading table */
-    vw__lit_cache *lspec; /* and its (N.H)^n table, kept while n does not change */
+    vw__lit_buf lit;     /* camera mode: the per-view shading table and its cache */
     vw__swp *persp;      /* perspective frames' buffers (persp.h), made on first use */
     int slices;          /* vw_shearwarp_set_slices's setting */
     vw__rle_axis dense[3]; /* per principal axis: the encoding with intermediate
@@ -82,8 +81,7 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->fix);
     vw__free(sw->ctx, sw->rows);
     vw__free(sw->ctx, sw->scratch);
-    vw__free(sw->ctx, sw->ltab);
-    vw__free(sw->ctx, sw->lspec);
+    vw__lit_buf_free(sw->ctx, &sw->lit);
     vw__swp_free(sw->ctx, sw->persp);
     for (int c = 0; c < 3; c++)
         vw__rle_axis_free(sw->ctx, &sw->dense[c]);
@@ -295,19 +293,9 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
                                    : opts->background[c]);
     /* The camera mode: this view's shading table (vw__lit). */
     vw__lit lit;
-    if (rle->lit) {
-        if (!sw->ltab &&
-            (!(sw->ltab = vw__malloc(ctx, VW__NCODES * (size_t)(nc == 4 ? 4 : 1) * sizeof(float))) ||
-             !(sw->lspec = vw__calloc(ctx, 1, sizeof *sw->lspec)))) {
-            vw__free(ctx, sw->ltab);
-            sw->ltab = NULL;
-            return vw__err_prefix(ctx, "shear-warp: the shading table");
-        }
-        st = vw__lit_build(ctx, &lit, sw->ltab, sw->lspec, &opts->lighting, M, rle->dim,
-                           rle->spacing, rle->color, threads);
-        if (st != VW_OK)
-            return vw__err_prefix(ctx, "shear-warp");
-    }
+    if (rle->lit && (st = vw__lit_view(ctx, &sw->lit, "shear-warp", &lit, &opts->lighting, M,
+                                       rle->dim, rle->spacing, rle->color, threads)) != VW_OK)
+        return st;
     /* clip planes in the factorization's index space (i', j', k'): k'
      * counts m slices per voxel slice */
     double hv[VW_CLIP_MAX][4];
