@@ -31,11 +31,17 @@ fi
 # the newest header: every source includes the public one and some private
 newest=include/voxwarp.h
 for h in src/*.h; do [ ! "$h" -nt "$newest" ] || newest=$h; done
+# the AVX2 kernels with the Makefile's flags, so that they are fuzzed too
+# (the CPU picks them at run time; without -mavx2 the file is a stub)
+avx2=""
+case "$($CC -dumpmachine)" in x86_64-* | i?86-*) avx2="-mavx2 -ffp-contract=off" ;; esac
 objs=()
 for s in src/*.c; do
     o="$B/obj/$(basename "${s%.c}").o"
     if [ ! -f "$o" ] || [ "$s" -nt "$o" ] || [ "$newest" -nt "$o" ]; then
-        $CC $flags -fsanitize=fuzzer-no-link -c "$s" -o "$o"
+        extra=""
+        [ "$s" != src/composite_avx2.c ] || extra=$avx2
+        $CC $flags $extra -fsanitize=fuzzer-no-link -c "$s" -o "$o"
     fi
     objs+=("$o")
 done

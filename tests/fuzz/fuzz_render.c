@@ -8,8 +8,9 @@
  * caster, vw_rle_build + the shear-warp renderer, and the streaming
  * precompute vw_rle_classify + shear-warp, whose encodings the header
  * promises are byte for byte those of vw_rle_build (so both shear-warp
- * images must be equal).  The view's angles come from the input's last
- * bytes, so the fuzzer also explores the viewing directions. */
+ * images must be equal).  The view's angles, the color mode and the
+ * lighting mode (baked or per view) come from the input's last bytes, so
+ * the fuzzer also explores them. */
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -65,6 +66,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         view.azimuth = data[size - 1] * (360.0 / 256);
         view.elevation = data[size - 2] * (180.0 / 256) - 90;
         view.up_axis = data[size - 3] % 3;
+    }
+    /* and the color mode and the lighting mode (the camera mode's
+     * per-view table and its decoding) */
+    if (size >= 4) {
+        p.channels = data[size - 4] & 1 ? 3 : 1;
+        p.lighting = data[size - 4] & 2 ? VW_LIGHTING_CAMERA : VW_LIGHTING_BAKED;
     }
     vw_classified *cv = NULL;
     vw_rle *rle = NULL, *streamed = NULL;
