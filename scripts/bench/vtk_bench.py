@@ -93,20 +93,86 @@ def rotation(azimuth, elevation, up):
     return mul(Rx, mul(Ry, B))
 
 
-def main():
-    a = parse()
-    nx, ny, nz = a.dim
+def read_u8(path, dim, spacing, offset=0):
+    """An 8-bit volume of `dim` voxels in file (= index) order, after
+    `offset` header bytes: the reader, updated."""
     reader = vtk.vtkImageReader2()
-    reader.SetFileName(a.input)
+    reader.SetFileName(path)
     reader.SetFileDimensionality(3)
-    reader.SetHeaderSize(a.offset)
+    reader.SetHeaderSize(offset)
     reader.SetDataScalarTypeToUnsignedChar()
     reader.SetNumberOfScalarComponents(1)
-    reader.SetDataExtent(0, nx - 1, 0, ny - 1, 0, nz - 1)
-    reader.SetDataSpacing(*a.spacing)
+    reader.SetDataExtent(0, dim[0] - 1, 0, dim[1] - 1, 0, dim[2] - 1)
+    reader.SetDataSpacing(*spacing)
     reader.SetDataOrigin(0, 0, 0)
     reader.FileLowerLeftOn()  # file order = index order, no row flip
     reader.Update()
+    return reader
+
+
+def center_radius(dim, spacing):
+    """The center of the box of voxel centers and its bounding radius."""
+    center = [0.5 * (d - 1) * s for d, s in zip(dim, spacing)]
+    radius = 0.5 * math.sqrt(sum(((d - 1) * s) ** 2 for d, s in zip(dim, spacing)))
+    return center, radius
+
+
+def scene(port, prop, spacing, threads=None):
+    """The fixed-point ray caster over `port` with one sample per voxel (the
+    smallest spacing) and one ray per pixel, in a volume with `prop`, in a
+    renderer on a black background without automatic lights, in an
+    offscreen window: (mapper, renderer, window)."""
+    mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+    mapper.SetInputConnection(port)
+    mapper.AutoAdjustSampleDistancesOff()
+    mapper.LockSampleDistanceToInputSpacingOff()
+    mapper.SetSampleDistance(min(spacing))  # one sample per voxel, like the slices
+    mapper.SetImageSampleDistance(1.0)
+    if threads is not None:
+        mapper.SetNumberOfThreads(threads)
+    volume = vtk.vtkVolume()
+    volume.SetMapper(mapper)
+    volume.SetProperty(prop)
+    ren = vtk.vtkRenderer()
+    ren.AddVolume(volume)
+    ren.SetBackground(0, 0, 0)
+    ren.AutomaticLightCreationOff()
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.AddRenderer(ren)
+    return mapper, ren, win
+
+
+def volume_light(ren, center, radius, R0, l_eye):
+    """A white directional light fixed to the volume (as the precomputed
+    shading), toward eye direction l_eye of the view with rotation R0."""
+    L = [sum(R0[k][c] * l_eye[k] for k in range(3)) for c in range(3)]
+    n = math.sqrt(sum(v * v for v in L))
+    light = vtk.vtkLight()
+    light.SetLightTypeToSceneLight()
+    light.PositionalOff()
+    light.SetColor(1, 1, 1)
+    light.SetFocalPoint(*center)
+    light.SetPosition(*[c + 4 * radius * v / n for c, v in zip(center, L)])
+    ren.AddLight(light)
+
+
+def save_png(win, path):
+    """The window's image to a PNG file."""
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    png = vtk.vtkPNGWriter()
+    png.SetFileName(path)
+    png.SetInputConnection(grab.GetOutputPort())
+    png.Write()
+
+
+def main():
+    a = parse()
+    nx, ny, nz = a.dim
+    reader = read_u8(a.input, a.dim, a.spacing, a.offset)
 
     opacity = vtk.vtkPiecewiseFunction()
     for x, y in a.ramp:
@@ -135,37 +201,10 @@ def main():
     prop.SetSpecular(a.ks)
     prop.SetSpecularPower(a.shininess)
 
-    mapper = vtk.vtkFixedPointVolumeRayCastMapper()
-    mapper.SetInputConnection(reader.GetOutputPort())
-    mapper.AutoAdjustSampleDistancesOff()
-    mapper.LockSampleDistanceToInputSpacingOff()
-    mapper.SetSampleDistance(min(a.spacing))  # one sample per voxel, like the slices
-    mapper.SetImageSampleDistance(1.0)
-    volume = vtk.vtkVolume()
-    volume.SetMapper(mapper)
-    volume.SetProperty(prop)
+    mapper, ren, win = scene(reader.GetOutputPort(), prop, a.spacing)
+    center, radius = center_radius(a.dim, a.spacing)
+    volume_light(ren, center, radius, rotation(0.0, a.elevation, a.up), a.light)
 
-    ren = vtk.vtkRenderer()
-    ren.AddVolume(volume)
-    ren.SetBackground(0, 0, 0)
-    ren.AutomaticLightCreationOff()
-    center = [0.5 * (d - 1) * s for d, s in zip(a.dim, a.spacing)]
-    radius = 0.5 * math.sqrt(sum(((d - 1) * s) ** 2 for d, s in zip(a.dim, a.spacing)))
-    R0 = rotation(0.0, a.elevation, a.up)
-    l_eye = a.light
-    L = [sum(R0[k][c] * l_eye[k] for k in range(3)) for c in range(3)]
-    n = math.sqrt(sum(v * v for v in L))
-    light = vtk.vtkLight()
-    light.SetLightTypeToSceneLight()  # fixed to the volume, as the precomputed shading
-    light.PositionalOff()
-    light.SetColor(1, 1, 1)
-    light.SetFocalPoint(*center)
-    light.SetPosition(*[c + 4 * radius * v / n for c, v in zip(center, L)])
-    ren.AddLight(light)
-
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.AddRenderer(ren)
     cam = ren.GetActiveCamera()
     cam.ParallelProjectionOn()
 
@@ -206,14 +245,7 @@ def main():
                 print("frame %d %d %d %.3f %.3f" % (size, threads, v, (t1 - t0) * 1e3,
                                                     (c1 - c0) * 1e3))
                 if v == a.save_view and a.save:
-                    grab = vtk.vtkWindowToImageFilter()
-                    grab.SetInput(win)
-                    grab.ReadFrontBufferOff()
-                    grab.Update()
-                    png = vtk.vtkPNGWriter()
-                    png.SetFileName("%s_%d.png" % (a.save, size))
-                    png.SetInputConnection(grab.GetOutputPort())
-                    png.Write()
+                    save_png(win, "%s_%d.png" % (a.save, size))
             sys.stdout.flush()
     print("maxrss_kb %d" % resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 

@@ -16,7 +16,7 @@ import time
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 try:
     import vtk
-    from vtk_bench import rotation
+    from vtk_bench import center_radius, read_u8, rotation, scene
 except ImportError:
     sys.stderr.write("vtk_mip.py: python3-vtk9 is not installed\n")
     sys.exit(3)
@@ -33,16 +33,7 @@ def main():
     a = p.parse_args()
     dim = [int(x) for x in a.dim.split(",")]
     sp = [float(x) for x in a.spacing.split(",")]
-    reader = vtk.vtkImageReader2()
-    reader.SetFileName(a.input)
-    reader.SetFileDimensionality(3)
-    reader.SetDataScalarTypeToUnsignedChar()
-    reader.SetNumberOfScalarComponents(1)
-    reader.SetDataExtent(0, dim[0] - 1, 0, dim[1] - 1, 0, dim[2] - 1)
-    reader.SetDataSpacing(*sp)
-    reader.SetDataOrigin(0, 0, 0)
-    reader.FileLowerLeftOn()
-    reader.Update()
+    reader = read_u8(a.input, dim, sp)
     gray = vtk.vtkPiecewiseFunction()
     gray.AddPoint(0, 0.0)
     gray.AddPoint(255, 1.0)
@@ -54,27 +45,12 @@ def main():
     prop.SetScalarOpacity(opacity)
     prop.SetInterpolationTypeToLinear()
     prop.ShadeOff()
-    mapper = vtk.vtkFixedPointVolumeRayCastMapper()
-    mapper.SetInputConnection(reader.GetOutputPort())
+    mapper, ren, win = scene(reader.GetOutputPort(), prop, sp, a.threads)
     mapper.SetBlendModeToMaximumIntensity()
-    mapper.AutoAdjustSampleDistancesOff()
-    mapper.LockSampleDistanceToInputSpacingOff()
-    mapper.SetSampleDistance(min(sp))
-    mapper.SetImageSampleDistance(1.0)
-    mapper.SetNumberOfThreads(a.threads)
-    volume = vtk.vtkVolume()
-    volume.SetMapper(mapper)
-    volume.SetProperty(prop)
-    ren = vtk.vtkRenderer()
-    ren.AddVolume(volume)
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.AddRenderer(ren)
     win.SetSize(a.size, a.size)
     cam = ren.GetActiveCamera()
     cam.ParallelProjectionOn()
-    center = [0.5 * (d - 1) * s for d, s in zip(dim, sp)]
-    radius = 0.5 * math.sqrt(sum(((d - 1) * s) ** 2 for d, s in zip(dim, sp)))
+    center, radius = center_radius(dim, sp)
 
     def set_view(azimuth):
         R = rotation(azimuth, 20.0, 2)

@@ -27,7 +27,7 @@ import time
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 try:
     import vtk
-    from vtk_bench import ramp, rotation
+    from vtk_bench import center_radius, ramp, read_u8, rotation, save_png, scene, volume_light
 except ImportError:
     sys.stderr.write("vtk_persp.py: python3-vtk9 is not installed\n")
     sys.exit(3)
@@ -81,16 +81,7 @@ def main():
     a = p.parse_args()
     dim = [int(x) for x in a.dim.split(",")]
     sp = [float(x) for x in a.spacing.split(",")]
-    reader = vtk.vtkImageReader2()
-    reader.SetFileName(a.input)
-    reader.SetFileDimensionality(3)
-    reader.SetDataScalarTypeToUnsignedChar()
-    reader.SetNumberOfScalarComponents(1)
-    reader.SetDataExtent(0, dim[0] - 1, 0, dim[1] - 1, 0, dim[2] - 1)
-    reader.SetDataSpacing(*sp)
-    reader.SetDataOrigin(0, 0, 0)
-    reader.FileLowerLeftOn()
-    reader.Update()
+    reader = read_u8(a.input, dim, sp)
     gmax = gradient_p99(reader.GetOutputPort())
 
     opacity = vtk.vtkPiecewiseFunction()
@@ -109,34 +100,9 @@ def main():
     prop.SetScalarOpacityUnitDistance(min(sp))
     prop.SetInterpolationTypeToLinear()
     prop.ShadeOn()
-    mapper = vtk.vtkFixedPointVolumeRayCastMapper()
-    mapper.SetInputConnection(reader.GetOutputPort())
-    mapper.AutoAdjustSampleDistancesOff()
-    mapper.LockSampleDistanceToInputSpacingOff()
-    mapper.SetSampleDistance(min(sp))
-    mapper.SetImageSampleDistance(1.0)
-    mapper.SetNumberOfThreads(a.threads)
-    volume = vtk.vtkVolume()
-    volume.SetMapper(mapper)
-    volume.SetProperty(prop)
-    ren = vtk.vtkRenderer()
-    ren.AddVolume(volume)
-    ren.SetBackground(0, 0, 0)
-    ren.AutomaticLightCreationOff()
-    center = [0.5 * (d - 1) * s for d, s in zip(dim, sp)]
-    radius = 0.5 * math.sqrt(sum(((d - 1) * s) ** 2 for d, s in zip(dim, sp)))
-    R0 = rotation(0.0, a.elevation, 2)
-    L = [sum(R0[k][c] * v for k, v in enumerate((0.3, 0.3, 1.0))) for c in range(3)]
-    n = math.sqrt(sum(v * v for v in L))
-    light = vtk.vtkLight()
-    light.SetLightTypeToSceneLight()
-    light.PositionalOff()
-    light.SetFocalPoint(*center)
-    light.SetPosition(*[c + 4 * radius * v / n for c, v in zip(center, L)])
-    ren.AddLight(light)
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.AddRenderer(ren)
+    mapper, ren, win = scene(reader.GetOutputPort(), prop, sp, a.threads)
+    center, radius = center_radius(dim, sp)
+    volume_light(ren, center, radius, rotation(0.0, a.elevation, 2), (0.3, 0.3, 1.0))
     win.SetSize(a.size, a.size)
     cam = ren.GetActiveCamera()
     persp_dist = radius / math.sin(math.radians(a.fov) / 2)
@@ -164,14 +130,7 @@ def main():
             print("frame %s %d %.3f %.3f" % ("persp" if persp else "ortho", v, (t1 - t0) * 1e3,
                                             (c1 - c0) * 1e3))
             if v == 0 and a.save:
-                grab = vtk.vtkWindowToImageFilter()
-                grab.SetInput(win)
-                grab.ReadFrontBufferOff()
-                grab.Update()
-                png = vtk.vtkPNGWriter()
-                png.SetFileName("%s_%s.png" % (a.save, "persp" if persp else "ortho"))
-                png.SetInputConnection(grab.GetOutputPort())
-                png.Write()
+                save_png(win, "%s_%s.png" % (a.save, "persp" if persp else "ortho"))
     sys.stdout.flush()
 
 
