@@ -34,8 +34,10 @@
  * callers the compiler would stop inlining them into the hot loops. */
 #if defined(__GNUC__)
 #define DECODE_INLINE inline __attribute__((always_inline))
+#define NOINLINE __attribute__((noinline))
 #else
 #define DECODE_INLINE inline
+#define NOINLINE
 #endif
 /* Transparent gaps of up to GAP voxels between decoded runs of a line are
  * taken into its decoded intervals (they hold zeros): fewer intervals to
@@ -340,8 +342,9 @@ static DECODE_INLINE void skip_runs(const uint8_t **run, const uint8_t **vox, in
  * only feeds pixels that are opaque in both rows, which are never visited
  * again, so its voxels are never touched: opaque regions cost a walk over
  * the run lengths, as with Lacroute's opaque-pixel links. */
-static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
-                   int32_t *nxB, int32_t iu, const int32_t clip[2])
+static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, long row,
+                                      int32_t *nxA, int32_t *nxB, int32_t iu,
+                                      const int32_t clip[2], const int clipped)
 {
     const vw__rle_axis *ax = job->ax;
     const int vb = job->vb;
@@ -361,7 +364,7 @@ static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA
         if (len < 0)
             break;
         int32_t p = i + iu, q = i + len + iu + 1;
-        if (q <= clip[0] || p >= clip[1]) {
+        if (clipped && (q <= clip[0] || p >= clip[1])) {
             /* a run whose pixels the clip planes remove in every reader */
             if (p >= clip[1])
                 break;
@@ -413,8 +416,9 @@ static inline int32_t floordiv32(int32_t a, int32_t b)
 
 /* decode() for the rows `rd`: a run is decoded if some pixel it reaches
  * is live in one of them.  first[r] plays la / lb's part for each row. */
-static void decode_rows(const vw__composite_job *job, line *l, long row, const readers *rd,
-                        int32_t iu, const int32_t clip[2])
+static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l, long row,
+                                           const readers *rd, int32_t iu,
+                                           const int32_t clip[2], const int clipped)
 {
     const vw__rle_axis *ax = job->ax;
     const int vb = job->vb;
@@ -433,7 +437,7 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
             break;
         int32_t p = iu + (i - 1) * ssi + 1, q = iu + (i + len) * ssi + 1, lo = INT32_MAX;
         p = p < 0 ? 0 : p;
-        if (q <= clip[0] || p >= clip[1]) {
+        if (clipped && (q <= clip[0] || p >= clip[1])) {
             if (p >= clip[1])
                 break;
             vox += (size_t)len * vb;
@@ -460,10 +464,37 @@ static void decode_rows(const vw__composite_job *job, line *l, long row, const r
     }
 }
 
+/* decode() and decode_rows() with and without clip planes: one source,
+ * the planes' tests compiled out of the variants that have none (clip:
+ * the pixels [clip[0], clip[1]) of the line's readers the planes keep). */
+static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
+                   int32_t *nxB, int32_t iu)
+{
+    decode_body(job, l, row, nxA, nxB, iu, NULL, 0);
+}
+
+static void decode_clip(const vw__composite_job *job, line *l, long row, int32_t *nxA,
+                        int32_t *nxB, int32_t iu, const int32_t clip[2])
+{
+    decode_body(job, l, row, nxA, nxB, iu, clip, 1);
+}
+
+static void decode_rows(const vw__composite_job *job, line *l, long row, const readers *rd,
+                        int32_t iu)
+{
+    decode_rows_body(job, l, row, rd, iu, NULL, 0);
+}
+
+static void decode_rows_clip(const vw__composite_job *job, line *l, long row,
+                             const readers *rd, int32_t iu, const int32_t clip[2])
+{
+    decode_rows_body(job, l, row, rd, iu, clip, 1);
+}
+
 /* Union of the pixel intervals touched by two lines' decoded voxel
  * intervals (voxel [a, b) reaches pixels [iu + (a - 1) ssi + 1,
  * iu + b ssi + 1): [a + iu, b + iu + 1) without supersampling). */
-static int merge(int32_t *out, const line *a, const line *b, int32_t iu, int32_t ssi)
+static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32_t iu, int32_t ssi)
 {
     int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
     while (ia < na || ib < nb) {
@@ -626,9 +657,10 @@ static void span_ss(float *px, int32_t *next, const float *A, const float *B, in
 
 /* The slot holding scanline `row`, decoding it if needed into the slot
  * that is not `avoid` and does not hold row `keep`. */
-static line *get_line(const vw__composite_job *job, scratch *s, long row, const line *avoid,
-                      long keep, int32_t *nxA, int32_t *nxB, const readers *rd, int32_t iu,
-                      const int32_t clip[2])
+static DECODE_INLINE line *get_line(const vw__composite_job *job, scratch *s, long row,
+                                    const line *avoid, long keep, int32_t *nxA, int32_t *nxB,
+                                    const readers *rd, int32_t iu, const int32_t clip[2],
+                                    const int clipped)
 {
     for (int n = 0; n < 2; n++)
         if (s->ln[n].row == row && &s->ln[n] != avoid)
@@ -636,10 +668,14 @@ static line *get_line(const vw__composite_job *job, scratch *s, long row, const 
     line *l = &s->ln[0];
     if (l == avoid || (avoid == NULL && l->row == keep))
         l = &s->ln[1];
-    if (rd)
-        decode_rows(job, l, row, rd, iu, clip);
+    if (rd && clipped)
+        decode_rows_clip(job, l, row, rd, iu, clip);
+    else if (rd)
+        decode_rows(job, l, row, rd, iu);
+    else if (clipped)
+        decode_clip(job, l, row, nxA, nxB, iu, clip);
     else
-        decode(job, l, row, nxA, nxB, iu, clip);
+        decode(job, l, row, nxA, nxB, iu);
     return l;
 }
 
@@ -667,11 +703,146 @@ typedef struct band_arg {
     const vw__span_kernels *k;
 } band_arg;
 
-static void band(void *varg, size_t begin, size_t end, int worker)
+/* Composites one slice into the band's rows; returns whether any row was
+ * still live.  `clipped` (a constant at each call) says whether planes
+ * cut this slice: without, their bookkeeping is compiled out. */
+static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn span, scratch *s,
+                                    const size_t begin, const int nrows, const long base,
+                                    const int32_t iu, const int32_t jv, const int32_t ulo,
+                                    const int32_t uhi, const double fo, const float (*w)[4],
+                                    const float *fvp, const float *fw,
+                                    const int32_t (*rowclip)[2], const int clipped)
+{
+    const vw_factor *f = job->f;
+    const vw__rle_axis *ax = job->ax;
+    const int nc = job->nc, ss = f->ss, ssi = f->ssi;
+    const int32_t W = f->width;
+    int live = 0;
+    for (int r = 0; r < nrows; r++) {
+        long v = (long)begin + r;
+        int32_t *nx = s->next + (size_t)r * (W + 1);
+        if (find_live(nx, 0) >= W)
+            continue;
+        live = 1;
+        long j0, j1;
+        int ph = 0;
+        if (ss == 1) {
+            j1 = v - jv;
+            j0 = j1 - 1;
+        } else {
+            long jm = v - jv, jq = jm >= 0 ? jm / ss : -((-jm + ss - 1) / ss);
+            ph = (int)(jm - jq * ss);
+            j0 = ph == 0 ? jq - 1 : jq;
+            j1 = j0 + 1;
+        }
+        if (j1 < 0 || j0 >= (long)ax->nj)
+            continue;
+        /* supersampled, a row samples only inside the voxel rows'
+         * span [0, nj - 1], as the ray caster clips its rays to the
+         * box of the voxel centers (one coarse row's fade past the
+         * edge would be a band of several pixels); j0 has weight 0
+         * only for ph = 0, fo = 0 */
+        if (ss > 1 && (j1 >= (long)ax->nj || (j0 < 0 && (ph != 0 || fo != 0))))
+            continue;
+        /* the pixels [clo, chi) of this row the clip planes keep: its
+         * spans are cut to them, so clipped pixels cost nothing */
+        int32_t clo = 0, chi = W;
+        if (clipped) {
+            clo = rowclip[r][0];
+            chi = rowclip[r][1];
+            if (clo >= chi)
+                continue;
+        }
+        int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
+        int e1 = j1 >= (long)ax->nj || ax->vox_off[base + j1 + 1] == ax->vox_off[base + j1];
+        if (e0 && e1)
+            continue;
+        /* line j0 is read by rows v - 1 (as B, already done) and v (as
+         * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
+        int32_t *nextrow = r + 1 < nrows ? nx + (W + 1) : NULL;
+        /* supersampled: line L is read by the rows with v - jv in
+         * [(L - 1) ss + 1, (L + 1) ss] */
+        readers ra, rb, *pa = NULL, *pb = NULL;
+        if (ss > 1 || ssi > 1) {
+            readers *rr[2] = { &ra, &rb };
+            for (int t = 0; t < 2; t++) {
+                long L = j0 + t, lo = jv + (L - 1) * ss + 1 - (long)begin,
+                     hi = jv + (L + 1) * ss + 1 - (long)begin;
+                rr[t]->next = s->next;
+                rr[t]->stride = (size_t)W + 1;
+                rr[t]->r0 = lo < 0 ? 0 : (int)lo;
+                rr[t]->r1 = hi > nrows ? nrows : (int)hi;
+                rr[t]->ssi = ssi;
+            }
+            pa = &ra;
+            pb = &rb;
+        }
+        /* the pixels of its readers the clip planes keep bound what a
+         * line decodes */
+        int32_t ca_[2] = { 0, 0 }, cb_[2] = { 0, 0 };
+        if (clipped) {
+            readers one = { NULL, 0, r, r + 1, 1 }, two = { NULL, 0, r, r + 2, 1 };
+            clip_readers(rowclip, pa ? pa : &one, ca_);
+            clip_readers(rowclip, pb ? pb : nextrow ? &two : &one, cb_);
+        }
+        line *la = e0 ? NULL : get_line(job, s, base + j0, NULL, base + j1, nx, NULL, pa, iu,
+                                        ca_, clipped);
+        line *lb = e1 ? NULL : get_line(job, s, base + j1, la, -1, nextrow, nx, pb, iu, cb_,
+                                        clipped);
+        /* ssi = 1 (the usual case) as a constant: merge()'s loop without the test */
+        int np = ssi == 1 ? merge(s->piv, la, lb, iu, 1) : merge(s->piv, la, lb, iu, ssi);
+        const float *A = la ? la->buf : s->zero, *B = lb ? lb->buf : s->zero;
+        float *px = job->img + (size_t)v * job->stride;
+        if (np > 0) {
+            if (s->piv[0] < job->row_lo[v])
+                job->row_lo[v] = s->piv[0];
+            if (s->piv[2 * np - 1] > job->row_hi[v])
+                job->row_hi[v] = s->piv[2 * np - 1] > W ? W : s->piv[2 * np - 1];
+        }
+        if (ssi > 1) {
+            float wt[VW_SUPERSAMPLE_MAX][4];
+            for (int p = 0; p < ssi; p++) {
+                float fv = fvp[ph];
+                wt[p][0] = fv * fw[p];
+                wt[p][1] = fv * (1 - fw[p]);
+                wt[p][2] = (1 - fv) * fw[p];
+                wt[p][3] = (1 - fv) * (1 - fw[p]);
+            }
+            for (int m = 0; m < np; m++) {
+                int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
+                p = p < ulo ? ulo : p;
+                q = q > uhi ? uhi : q > W ? W : q;
+                p = p < clo ? clo : p;
+                q = q > chi ? chi : q;
+                if (p < q)
+                    span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
+            }
+            continue;
+        }
+        for (int m = 0; m < np; m++) {
+            int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
+            if (q > W)
+                q = W;
+            if (clipped) {
+                p = p < clo ? clo : p;
+                q = q > chi ? chi : q;
+                if (p >= q)
+                    continue;
+            }
+            span(px, nx, A, B, p, q, iu, w[ph], job->early);
+        }
+    }
+    return live;
+}
+
+/* A band of rows [begin, end) through all slices; `planes` (a constant
+ * at each call) says whether the job has clip planes at all: without,
+ * the slices' loop exists once, without the planes' bookkeeping. */
+static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int worker,
+                                    const int planes)
 {
     const band_arg *arg = varg;
     vw__composite_job *job = arg->job;
-    const vw__span_fn span = job->nc == 4 ? arg->k->rgb : arg->k->gray;
     const vw_factor *f = job->f;
     const vw__rle_axis *ax = job->ax;
     const int nc = job->nc;
@@ -749,7 +920,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
          * each row its kept pixels rowclip[r] = [lo, hi). */
         int nact = 0;
         int32_t rowclip[BAND][2];
-        for (int c = 0; c < job->nclip; c++) {
+        for (int c = 0; planes && c < job->nclip; c++) {
             const double *h = job->clip[c];
             double a = h[0] / ssi, b = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov,
                    cv = h[1] / ss;
@@ -764,126 +935,29 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 nact++;
             }
         }
-        int live = 0;
-        long base = k * (long)ax->nj;
-        for (int r = 0; r < nrows; r++) {
-            long v = (long)begin + r;
-            int32_t *nx = s.next + (size_t)r * (W + 1);
-            if (find_live(nx, 0) >= W)
-                continue;
-            live = 1;
-            long j0, j1;
-            int ph = 0;
-            if (ss == 1) {
-                j1 = v - jv;
-                j0 = j1 - 1;
-            } else {
-                long jm = v - jv, jq = jm >= 0 ? jm / ss : -((-jm + ss - 1) / ss);
-                ph = (int)(jm - jq * ss);
-                j0 = ph == 0 ? jq - 1 : jq;
-                j1 = j0 + 1;
-            }
-            if (j1 < 0 || j0 >= (long)ax->nj)
-                continue;
-            /* supersampled, a row samples only inside the voxel rows'
-             * span [0, nj - 1], as the ray caster clips its rays to the
-             * box of the voxel centers (one coarse row's fade past the
-             * edge would be a band of several pixels); j0 has weight 0
-             * only for ph = 0, fo = 0 */
-            if (ss > 1 && (j1 >= (long)ax->nj || (j0 < 0 && (ph != 0 || fo != 0))))
-                continue;
-            /* the pixels [clo, chi) of this row the clip planes keep: its
-             * spans are cut to them, so clipped pixels cost nothing */
-            int32_t clo = 0, chi = W;
-            if (nact > 0) {
-                clo = rowclip[r][0];
-                chi = rowclip[r][1];
-                if (clo >= chi)
-                    continue;
-            }
-            int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
-            int e1 = j1 >= (long)ax->nj || ax->vox_off[base + j1 + 1] == ax->vox_off[base + j1];
-            if (e0 && e1)
-                continue;
-            /* line j0 is read by rows v - 1 (as B, already done) and v (as
-             * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
-            int32_t *nextrow = r + 1 < nrows ? nx + (W + 1) : NULL;
-            /* supersampled: line L is read by the rows with v - jv in
-             * [(L - 1) ss + 1, (L + 1) ss] */
-            readers ra, rb, *pa = NULL, *pb = NULL;
-            if (ss > 1 || ssi > 1) {
-                readers *rr[2] = { &ra, &rb };
-                for (int t = 0; t < 2; t++) {
-                    long L = j0 + t, lo = jv + (L - 1) * ss + 1 - (long)begin,
-                         hi = jv + (L + 1) * ss + 1 - (long)begin;
-                    rr[t]->next = s.next;
-                    rr[t]->stride = (size_t)W + 1;
-                    rr[t]->r0 = lo < 0 ? 0 : (int)lo;
-                    rr[t]->r1 = hi > nrows ? nrows : (int)hi;
-                    rr[t]->ssi = ssi;
-                }
-                pa = &ra;
-                pb = &rb;
-            }
-            /* the pixels of its readers the clip planes keep bound what a
-             * line decodes (all: [0, INT32_MAX)) */
-            int32_t ca_[2] = { 0, INT32_MAX }, cb_[2] = { 0, INT32_MAX };
-            if (nact > 0) {
-                readers one = { NULL, 0, r, r + 1, 1 }, two = { NULL, 0, r, r + 2, 1 };
-                clip_readers(rowclip, pa ? pa : &one, ca_);
-                clip_readers(rowclip, pb ? pb : nextrow ? &two : &one, cb_);
-            }
-            line *la = e0 ? NULL : get_line(job, &s, base + j0, NULL, base + j1, nx, NULL, pa, iu,
-                                            ca_);
-            line *lb = e1 ? NULL : get_line(job, &s, base + j1, la, -1, nextrow, nx, pb, iu, cb_);
-            int np = merge(s.piv, la, lb, iu, ssi);
-            const float *A = la ? la->buf : s.zero, *B = lb ? lb->buf : s.zero;
-            float *px = job->img + (size_t)v * job->stride;
-            if (np > 0) {
-                if (s.piv[0] < job->row_lo[v])
-                    job->row_lo[v] = s.piv[0];
-                if (s.piv[2 * np - 1] > job->row_hi[v])
-                    job->row_hi[v] = s.piv[2 * np - 1] > W ? W : s.piv[2 * np - 1];
-            }
-            if (ssi > 1) {
-                float wt[VW_SUPERSAMPLE_MAX][4];
-                for (int p = 0; p < ssi; p++) {
-                    float fv = fvp[ph];
-                    wt[p][0] = fv * fw[p];
-                    wt[p][1] = fv * (1 - fw[p]);
-                    wt[p][2] = (1 - fv) * fw[p];
-                    wt[p][3] = (1 - fv) * (1 - fw[p]);
-                }
-                for (int m = 0; m < np; m++) {
-                    int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
-                    p = p < ulo ? ulo : p;
-                    q = q > uhi ? uhi : q > W ? W : q;
-                    p = p < clo ? clo : p;
-                    q = q > chi ? chi : q;
-                    if (p < q)
-                        span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
-                }
-                continue;
-            }
-            for (int m = 0; m < np; m++) {
-                int32_t p = s.piv[2 * m], q = s.piv[2 * m + 1];
-                if (q > W)
-                    q = W;
-                if (nact > 0) {
-                    p = p < clo ? clo : p;
-                    q = q > chi ? chi : q;
-                    if (p >= q)
-                        continue;
-                }
-                span(px, nx, A, B, p, q, iu, w[ph], job->early);
-            }
-        }
-        if (!live)
+        const vw__span_fn span = job->nc == 4 ? arg->k->rgb : arg->k->gray;
+        const long base = k * (long)ax->nj;
+        if (!(nact > 0 ? slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
+                                    (const float (*)[4])w, fvp, fw,
+                                    (const int32_t (*)[2])rowclip, 1)
+                       : slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
+                                    (const float (*)[4])w, fvp, fw,
+                                    (const int32_t (*)[2])rowclip, 0)))
             break;
     }
     for (size_t v = begin; v < end; v++)
         vw__resolve_row(job->fx, job->img + v * job->stride, nc, (long)v, job->row_lo[v],
                         job->row_hi[v]);
+}
+
+static void band(void *varg, size_t begin, size_t end, int worker)
+{
+    band_body(varg, begin, end, worker, 0);
+}
+
+static void band_clip(void *varg, size_t begin, size_t end, int worker)
+{
+    band_body(varg, begin, end, worker, 1);
 }
 
 int vw__composite(vw__composite_job *job, int threads)
@@ -901,7 +975,7 @@ int vw__composite(vw__composite_job *job, int threads)
     }
     job->prem = prem;
     band_arg arg = { job, vw__span_kernels_pick() };
-    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, &arg);
+    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, job->nclip > 0 ? band_clip : band, &arg);
     vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;
 }
