@@ -358,30 +358,42 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
      * link walk, not one per run.  Once both are past the row's end, no
      * later run can reach a live pixel. */
     const int32_t none = INT32_MAX, W = (int32_t)ax->ni + iu + 1;
+    /* With clip planes, the pixels the readers keep are [clip[0], clip[1]):
+     * the others never turn opaque, so past clip[1] counts as the end */
+    const int32_t Wk = clipped && clip[1] < W ? clip[1] : W;
     int32_t la = nxA ? -1 : none, lb = nxB ? -1 : none;
     while (i < ni) {
         int32_t len = next_run(&run, &i, ni);
         if (len < 0)
             break;
         int32_t p = i + iu, q = i + len + iu + 1;
-        if (clipped && (q <= clip[0] || p >= clip[1])) {
+        int32_t a = i, b = i + len; /* the voxels decoded if the run is kept */
+        if (clipped) {
             /* a run whose pixels the clip planes remove in every reader */
             if (p >= clip[1])
                 break;
-            vox += (size_t)len * vb;
-            i += len;
-            continue;
+            if (q <= clip[0]) {
+                vox += (size_t)len * vb;
+                i += len;
+                continue;
+            }
+            /* else only its part that reaches kept pixels (pixel u reads
+             * voxels u - iu - 1 and u - iu) is tested and decoded */
+            a = clip[0] - iu - 1 > i ? clip[0] - iu - 1 : i;
+            b = clip[1] - iu < b ? clip[1] - iu : b;
+            p = p < clip[0] ? clip[0] : p;
+            q = q > clip[1] ? clip[1] : q;
         }
         if (la < p) {
             la = find_live(nxA, p);
-            if (la >= W && lb >= W) /* lb >= p here: it is current */
+            if (la >= Wk && lb >= Wk) /* lb >= p here: it is current */
                 break;
         }
         int keep = la < q;
         if (!keep) {
             if (lb < p) {
                 lb = find_live(nxB, p);
-                if (la >= W && lb >= W)
+                if (la >= Wk && lb >= Wk)
                     break;
             }
             keep = lb < q;
@@ -393,7 +405,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
             }
         }
         if (keep)
-            keep_run(job, l, i, len, vox);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb);
         vox += (size_t)len * vb;
         i += len;
     }
@@ -428,6 +440,10 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
     /* voxels [a, b) reach pixels [iu + (a - 1) ssi + 1, iu + b ssi + 1)
      * (ssi = 1: [a + iu, b + iu + 1), as in decode) */
     const int32_t ssi = rd->ssi, W = iu + ni * ssi + 1;
+    const int32_t Wk = clipped && clip[1] < W ? clip[1] : W; /* as in decode() */
+    /* the voxels that reach the kept pixels [clip[0], clip[1]) */
+    const int32_t va = clipped ? floordiv32(clip[0] - iu - 1, ssi) : 0,
+                  vb_ = clipped ? -floordiv32(-(clip[1] - iu - 1), ssi) + 1 : ni;
     int32_t first[BAND];
     for (int r = rd->r0; r < rd->r1; r++)
         first[r] = -1;
@@ -437,12 +453,19 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
             break;
         int32_t p = iu + (i - 1) * ssi + 1, q = iu + (i + len) * ssi + 1, lo = INT32_MAX;
         p = p < 0 ? 0 : p;
-        if (clipped && (q <= clip[0] || p >= clip[1])) {
+        int32_t a = i, b = i + len; /* the voxels decoded if the run is kept */
+        if (clipped) {
             if (p >= clip[1])
                 break;
-            vox += (size_t)len * vb;
-            i += len;
-            continue;
+            if (q <= clip[0]) {
+                vox += (size_t)len * vb;
+                i += len;
+                continue;
+            }
+            a = va > i ? va : i;
+            b = vb_ < b ? vb_ : b;
+            p = p < clip[0] ? clip[0] : p;
+            q = q > clip[1] ? clip[1] : q;
         }
         int keep = 0;
         for (int r = rd->r0; r < rd->r1 && !keep; r++) {
@@ -452,10 +475,10 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
             lo = first[r] < lo ? first[r] : lo;
         }
         if (keep) {
-            keep_run(job, l, i, len, vox);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb);
             vox += (size_t)len * vb;
             i += len;
-        } else if (lo >= W) {
+        } else if (lo >= Wk) {
             break; /* every reader is opaque to the end */
         } else {
             /* runs ending at e <= (lo - iu - 1) / ssi reach no pixel >= lo */
@@ -750,7 +773,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
         if (clipped) {
             clo = rowclip[r][0];
             chi = rowclip[r][1];
-            if (clo >= chi)
+            /* nothing kept, or every kept pixel opaque */
+            if (clo >= chi || find_live(nx, clo) >= chi)
                 continue;
         }
         int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
@@ -794,10 +818,19 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
         const float *A = la ? la->buf : s->zero, *B = lb ? lb->buf : s->zero;
         float *px = job->img + (size_t)v * job->stride;
         if (np > 0) {
-            if (s->piv[0] < job->row_lo[v])
-                job->row_lo[v] = s->piv[0];
-            if (s->piv[2 * np - 1] > job->row_hi[v])
-                job->row_hi[v] = s->piv[2 * np - 1] > W ? W : s->piv[2 * np - 1];
+            /* the pixels written, for resolving and warping: with planes,
+             * within the row's kept ones */
+            int32_t lo = s->piv[0], hi = s->piv[2 * np - 1];
+            if (clipped) {
+                lo = lo < clo ? clo : lo;
+                hi = hi > chi ? chi : hi;
+            }
+            if (lo < hi || !clipped) {
+                if (lo < job->row_lo[v])
+                    job->row_lo[v] = lo;
+                if (hi > job->row_hi[v])
+                    job->row_hi[v] = hi > W ? W : hi;
+            }
         }
         if (ssi > 1) {
             float wt[VW_SUPERSAMPLE_MAX][4];
