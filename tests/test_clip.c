@@ -88,15 +88,23 @@ static vw_image *render_opts(vw_ctx *ctx, const vw_classified *cv, vw_renderer_k
     return img;
 }
 
-static vw_image *render(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
-                        const vw_view *view, int nclip, const vw_clip_plane *clip)
+/* render() with shear-warp's supersampling ss (0: automatic) */
+static vw_image *render_ss(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
+                           const vw_view *view, int nclip, const vw_clip_plane *clip, int ss)
 {
     vw_renderer_opts ro;
     vw_renderer_opts_init(&ro);
+    ro.supersample = ss;
     ro.render.nclip = nclip;
     for (int c = 0; c < nclip; c++)
         ro.render.clip[c] = clip[c];
     return render_opts(ctx, cv, kind, view, &ro);
+}
+
+static vw_image *render(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
+                        const vw_view *view, int nclip, const vw_clip_plane *clip)
+{
+    return render_ss(ctx, cv, kind, view, nclip, clip, 0);
 }
 
 static int px(const vw_image *img, int u, int v)
@@ -160,20 +168,21 @@ static double boundary_distance(const double nc[3], double r, double sc, double 
 /* A ball cut by a plane through its center keeps exactly its half: every
  * pixel the renderer shows as covered (> 127) or not agrees with the
  * closed form of the half ball's outline, but for pixels whose center lies
- * within half a pixel of it (shear-warp: 0.75), and for missed pixels whose ray keeps a
- * chord of the half ball's opaque core shorter than the sample spacing
- * (near the rim seen across the cut face, where the chord shrinks to
- * nothing: it holds one opaque sample or none by the sampling phase).  As in the perspective tests, the
- * ball's effective radius (where its interpolated edge makes a ray half
- * opaque) comes from the unclipped image's area. */
-static void check_half_ball(int kind)
+ * within `tol` pixels of it, and for missed pixels whose ray keeps a chord
+ * of the half ball's opaque core shorter than the sample spacing (near the
+ * rim seen across the cut face, where the chord shrinks to nothing: it
+ * holds one opaque sample or none by the sampling phase).  As in the
+ * perspective tests, the ball's effective radius (where its interpolated
+ * edge makes a ray half opaque) comes from the unclipped image's area.
+ * S x S pixels: S / (40 sqrt 3) pixels per voxel; ss: shear-warp's
+ * supersampling (0: automatic, none for these cubic voxels). */
+static void check_half_ball(int kind, int S, int ss, double tol)
 {
     vw_ctx *ctx = tu_ctx_new();
     const double sp[3] = { 1, 1, 1 };
     vw_classified *cv = make_cv(ctx, sp, ball);
-    const int S = 128;
     vw_view o = view_of(S, 17, 23);
-    vw_image *img = render(ctx, cv, kinds[kind], &o, 0, NULL);
+    vw_image *img = render_ss(ctx, cv, kinds[kind], &o, 0, NULL, ss);
     double R = 0.5 * sqrt(3.0) * (N - 1), sc = S / (2 * R);
     double r = sqrt((double)bright(img, 0, S) / M_PI) / sc;
     vw_image_free(img);
@@ -185,13 +194,10 @@ static void check_half_ball(int kind)
         { 80, -47, -1, -1, 0.5 },
     };
     double worst = 0, shorter = 0;
-    /* shear-warp's warp resamples the intermediate image once more
-     * (bilinearly), moving an edge by a fraction of a pixel */
-    const double tol = kinds[kind] == VW_RENDERER_RAYCAST ? 0.5 : 0.75;
     for (size_t c = 0; c < sizeof views / sizeof views[0]; c++) {
         vw_view v = view_of(S, views[c][0], views[c][1]);
         vw_clip_plane pl = plane(views[c][2], views[c][3], views[c][4], 0, VW_CLIP_VOLUME);
-        img = render(ctx, cv, kinds[kind], &v, 1, &pl);
+        img = render_ss(ctx, cv, kinds[kind], &v, 1, &pl, ss);
         /* the plane's normal in the camera frame: M's rows over the
          * scale, y flipped (vw_view_matrix) */
         double M[3][4], nc[3] = { 0, 0, 0 };
@@ -199,6 +205,9 @@ static void check_half_ball(int kind)
         for (int row = 0; row < 3; row++)
             for (int a = 0; a < 3; a++)
                 nc[row] += (row == 1 ? -1 : 1) * M[row][a] / sc * pl.normal[a];
+        if (getenv("CLIP_DEBUG"))
+            print_message("%s view %zu: the plane's normal in the camera frame (%.3f, %.3f, "
+                          "%.3f)\n", kind_name[kind], c, nc[0], nc[1], nc[2]);
         size_t bad = 0, covered = 0;
         for (int y = 0; y < S; y++)
             for (int x = 0; x < S; x++) {
@@ -215,19 +224,20 @@ static void check_half_ball(int kind)
                 *w = d > *w ? d : *w;
                 bad += l >= 1 && d > tol;
                 if (getenv("CLIP_DEBUG"))
-                    print_message("  (%d, %d) got %d, %.2f px, chord %.2f\n", x, y,
+                    print_message("  %s view %zu (%d, %d) got %d, %.2f px, chord %.2f\n",
+                                  kind_name[kind], c, x, y,
                                   px(img, x, y), d, l);
             }
         if (bad)
             fail_msg("%s, view %zu: %zu pixels more than %g px off the half ball's outline",
                      kind_name[kind], c, bad, tol);
         /* not an empty or full image passing by accident */
-        assert_true(covered > 1000);
+        assert_true(covered > (size_t)(S * S) / 17);
         vw_image_free(img);
     }
-    print_message("%s: half ball, worst pixel %.2f px from the outline (%.2f px where the "
-                  "kept chord is shorter than a sample step)\n", kind_name[kind], worst,
-                  shorter);
+    print_message("%s, %dx%d, supersampling %d: half ball, worst pixel %.2f px from the "
+                  "outline (%.2f px where the kept chord is shorter than a sample step)\n",
+                  kind_name[kind], S, S, ss, worst, shorter);
     vw_classified_free(cv);
     tu_ctx_done(ctx);
 }
@@ -235,13 +245,22 @@ static void check_half_ball(int kind)
 static void test_half_ball_raycast(void **state)
 {
     (void)state;
-    check_half_ball(0);
+    check_half_ball(0, 128, 0, 0.5);
 }
 
+/* Shear-warp composites one pixel per voxel and warps that image: a plane
+ * seen nearly edge-on cuts it along a staircase of intermediate pixels,
+ * which the warp magnifies.  Where the picture has no more pixels than
+ * the intermediate image (64 x 64 here: 0.92 pixels per voxel) the cut
+ * is within half a pixel; at 1.85 pixels per voxel (128 x 128) within
+ * 0.65 (measured 0.64), and supersampled 2 x 2, within half a pixel
+ * again (measured 0.28 and 0.36 px). */
 static void test_half_ball_shearwarp(void **state)
 {
     (void)state;
-    check_half_ball(1);
+    check_half_ball(1, 64, 0, 0.4);
+    check_half_ball(1, 128, 0, 0.65);
+    check_half_ball(1, 128, 2, 0.4);
 }
 
 static int cmp_double(const void *a, const void *b)
