@@ -1113,6 +1113,16 @@ typedef struct vw_clip_plane {
     double normal[3];
     double offset;
     int frame;                /* vw_clip_frame */
+    int cap;                  /* 1: "capping", the cut face shaded as a
+                                 surface: voxels within one voxel (the
+                                 smallest spacing) of the plane, on either
+                                 side, take the plane's normal (pointing
+                                 out of the kept side) for the lighting.
+                                 Camera lighting only (an input with
+                                 normals): the baked mode fixed its shading
+                                 when classifying (VW_ERR_UNSUPPORTED).
+                                 0: the cut shows the interior's own
+                                 shading (0) */
 } vw_clip_plane;
 
 typedef struct vw_render_opts {

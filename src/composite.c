@@ -297,9 +297,41 @@ static DECODE_INLINE int32_t next_run(const uint8_t **run, int32_t *i, int32_t n
     }
 }
 
-/* Decodes the run of voxels [i, i + len) into slot `l`. */
+/* Capping: the voxels of [i, i + len) in slot l's scanline within a
+ * capping plane's band decoded again with the plane's normal code in
+ * place of theirs (premultiply_lit on a copy), the planes from the last
+ * to the first so that the first one's code stays, as in the ray
+ * caster's vw__clip_cap_code. */
+static void cap_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
+                    const uint8_t *vox)
+{
+    const int vb = job->vb, nc = job->nc, at = nc == 2 ? 1 : 3; /* the code's bytes */
+    const size_t nj = job->ax->nj;
+    const double j = (double)((size_t)l->row % nj), k = (double)((size_t)l->row / nj);
+    for (int c = job->nclip - 1; c >= 0; c--) {
+        const vw__clip_cap *cp = &job->cap[c];
+        if (!cp->code)
+            continue;
+        const double *h = job->clip[c];
+        int32_t lo = i, hi = i + len;
+        vw__clip_band(h[0], h[1] * j + h[2] * k + h[3], cp->w, &lo, &hi);
+        uint8_t tmp[64 * 6];
+        for (int32_t m = lo; m < hi; m += 64) {
+            int32_t cnt = hi - m < 64 ? hi - m : 64;
+            memcpy(tmp, vox + (size_t)(m - i) * vb, (size_t)cnt * vb);
+            for (int32_t t = 0; t < cnt; t++) {
+                tmp[t * vb + at] = (uint8_t)(cp->code & 255);
+                tmp[t * vb + at + 1] = (uint8_t)(cp->code >> 8);
+            }
+            premultiply_lit(job, l->buf + (size_t)(m + 1) * nc, tmp, cnt, m, l->row);
+        }
+    }
+}
+
+/* Decodes the run of voxels [i, i + len) into slot `l` (clipped: the
+ * job's clip planes are in use in this slice, capping among them). */
 static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
-                            const uint8_t *vox)
+                                   const uint8_t *vox, const int clipped)
 {
     /* a run split by a 0-length gap, or a short gap: its voxels are zero
      * in the buffer, so treating them as decoded changes no pixel
@@ -315,6 +347,8 @@ static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_
         premultiply_lit(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, i, l->row);
     else
         premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
+    if (clipped && job->ncap > 0)
+        cap_run(job, l, i, len, vox);
 }
 
 /* After the rejected run [*i, *i + len): steps past it and past the runs
@@ -405,7 +439,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
             }
         }
         if (keep)
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, clipped);
         vox += (size_t)len * vb;
         i += len;
     }
@@ -475,7 +509,7 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
             lo = first[r] < lo ? first[r] : lo;
         }
         if (keep) {
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, clipped);
             vox += (size_t)len * vb;
             i += len;
         } else if (lo >= Wk) {
@@ -957,7 +991,10 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
             const double *h = job->clip[c];
             double a = h[0] / ssi, b = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov,
                    cv = h[1] / ss;
-            double g = b + fmax(0.0, a * W) + fmax(cv * (double)begin, cv * (double)end);
+            /* a capping plane also where its band of capped voxels (a
+             * voxel's reach beyond the kept samples) reaches the slice */
+            double g = b + fmax(0.0, a * W) + fmax(cv * (double)begin, cv * (double)end) +
+                       (job->cap[c].code ? job->cap[c].w + fabs(h[0]) + fabs(h[1]) : 0);
             if (g > 0) {
                 for (int r = 0; r < nrows; r++) {
                     if (nact == 0)

@@ -61,6 +61,8 @@ typedef struct rc_job {
     double plen;              /* perspective: physical distance between samples */
     int nclip;                /* clip planes (vw__clip_index), index space */
     double clip[VW_CLIP_MAX][4];
+    vw__clip_cap cap[VW_CLIP_MAX]; /* their capping */
+    int ncap;                 /* planes with a cap */
 } rc_job;
 
 /* Inverse of the 3x3 linear part of M (a scaled rotation, never singular
@@ -104,13 +106,14 @@ static size_t cell(double p, double lim, size_t stride, double *frac, size_t *st
     return i;
 }
 
-/* The camera mode's shading factor of voxel n (index position p) for
- * channel ch (vw__lit), applied before interpolation as the shear-warp
- * compositor applies it when it decodes the voxel. */
-static double lit_factor(const rc_job *j, size_t n, const size_t p[3], int ch)
+/* The camera mode's shading factor of a voxel of normal code `code`
+ * (index position p) for channel ch (vw__lit), applied before
+ * interpolation as the shear-warp compositor applies it when it decodes
+ * the voxel. */
+static double lit_factor(const rc_job *j, uint16_t code, const size_t p[3], int ch)
 {
     const vw__lit *L = j->lit;
-    const float *F = L->tab + (size_t)L->stride * j->cv->normal[n];
+    const float *F = L->tab + (size_t)L->stride * code;
     if (!L->cue)
         return F[ch];
     float d = (float)(L->d0 + L->dstep[0] * (double)p[0] + L->dstep[1] * (double)p[1] +
@@ -153,8 +156,11 @@ static double sample(const rc_job *j, const double p[3], double c[3])
             size_t q[3], n = (size_t)(v - j->cv->data) / (size_t)(nc + 1);
             for (int a = 0; a < 3; a++)
                 q[a] = idx[a] + ((corner >> a & 1) && s[a] != 0);
+            uint16_t code = j->cv->normal[n];
+            if (j->ncap > 0) /* capping: the plane's normal near it */
+                code = vw__clip_cap_code(j->clip, j->cap, j->nclip, q, code);
             for (int ch = 0; ch < nc; ch++)
-                c[ch] += cw * v[ch] * lit_factor(j, n, q, ch);
+                c[ch] += cw * v[ch] * lit_factor(j, code, q, ch);
         } else {
             for (int ch = 0; ch < nc; ch++)
                 c[ch] += cw * v[ch];
@@ -337,9 +343,12 @@ int vw_raycast(vw_ctx *ctx, vw_image *out, const vw_classified *cv, const vw_vie
     j.nray = opts->rays_per_pixel;
     j.et = opts->early_termination;
     invert3(Ai, M);
-    st = vw__clip_index(ctx, "ray casting", opts, M, cv->dim, cv->spacing, j.clip, &j.nclip);
+    st = vw__clip_index(ctx, "ray casting", opts, M, cv->dim, cv->spacing, cv->normal != NULL,
+                        j.clip, j.cap, &j.nclip);
     if (st != VW_OK)
         return st;
+    for (int c = 0; c < j.nclip; c++)
+        j.ncap += j.cap[c].code != 0;
     size_t vb = (size_t)cv->color + 1;
     j.stride[0] = vb;
     j.stride[1] = vb * cv->dim[0];

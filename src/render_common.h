@@ -42,9 +42,22 @@ int vw__render_opts_check(vw_ctx *ctx, const char *who, const vw_render_opts *o)
  * of the voxel index position p for the view of matrix M (vw_view_matrix)
  * of a volume of size dim and spacing sp: the kept points have
  * h[n][0] p0 + h[n][1] p1 + h[n][2] p2 + h[n][3] <= 0.  *n gets the count. */
+/* cap[n]: a capping plane's normal code (0: not capped) and w, the half
+ * width of its band of capped voxels (|h . (p, 1)| <= w); lit: the input
+ * has normals (else a capping plane is VW_ERR_UNSUPPORTED). */
+typedef struct vw__clip_cap {
+    uint16_t code;
+    double w;
+} vw__clip_cap;
 int vw__clip_index(vw_ctx *ctx, const char *who, const vw_render_opts *o,
-                   const double M[3][4], const size_t dim[3], const double sp[3],
-                   double h[VW_CLIP_MAX][4], int *n);
+                   const double M[3][4], const size_t dim[3], const double sp[3], int lit,
+                   double h[VW_CLIP_MAX][4], vw__clip_cap cap[VW_CLIP_MAX], int *n);
+/* The normal code of the voxel at index position p: the first capping
+ * plane's whose band holds p, else `code`. */
+uint16_t vw__clip_cap_code(const double h[][4], const vw__clip_cap *cap, int n,
+                           const size_t p[3], uint16_t code);
+/* The integers u in [*lo, *hi) with |a u + b| <= w, narrowing *lo, *hi. */
+void vw__clip_band(double a, double b, double w, int32_t *lo, int32_t *hi);
 /* Narrows the samples [*ml, *mh] (integers m, as doubles) of the line
  * p(m) = p0 + m d (index positions) to those the n planes h keep (an
  * interval: the line crosses each plane at most once); empty: *ml > *mh. */

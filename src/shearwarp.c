@@ -311,9 +311,10 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
     /* clip planes in the factorization's index space (i', j', k'): k'
      * counts m slices per voxel slice */
     double hv[VW_CLIP_MAX][4];
+    vw__clip_cap cap[VW_CLIP_MAX];
     int nclip;
-    if ((st = vw__clip_index(ctx, "shear-warp", opts, M, rle->dim, rle->spacing, hv,
-                             &nclip)) != VW_OK)
+    if ((st = vw__clip_index(ctx, "shear-warp", opts, M, rle->dim, rle->spacing, rle->lit, hv,
+                             cap, &nclip)) != VW_OK)
         return st;
     vw__composite_job job = {
         .vb = rle->vbytes, .lit = rle->lit ? &lit : NULL,
@@ -327,6 +328,8 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
         for (int a = 0; a < 3; a++)
             job.clip[c][a] = hv[c][f->perm[a]] / (a == 2 ? m : 1);
         job.clip[c][3] = hv[c][3];
+        job.cap[c] = cap[c];
+        job.ncap += cap[c].code != 0;
     }
     if (rle->lit) {
         job.cue_d0 = lit.d0;

@@ -100,6 +100,8 @@ typedef struct vw__composite_job {
                           clip[n][0] i' + clip[n][1] j' + clip[n][2] k' +
                           clip[n][3] <= 0 */
     double clip[VW_CLIP_MAX][4];
+    vw__clip_cap cap[VW_CLIP_MAX]; /* capping (code 0: none), clip's units */
+    int ncap;          /* planes with a cap */
 } vw__composite_job;
 /* Scratch bytes one worker needs for intermediate images up to width w
  * along scanlines of up to ni voxels. */

@@ -70,7 +70,7 @@ static vw_view view_of(int size, double az, double el)
 
 static vw_clip_plane plane(double nx, double ny, double nz, double d, int frame)
 {
-    vw_clip_plane p = { { nx, ny, nz }, d, frame };
+    vw_clip_plane p = { { nx, ny, nz }, d, frame, 0 };
     return p;
 }
 
@@ -424,6 +424,130 @@ static void test_perspective(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The disc a capped camera plane through the ball's center leaves (the
+ * front half removed: the cut face toward the viewer), lit by one white
+ * light of intensity 0.6 from direction `dir` (camera frame): the mean and
+ * the spread (max - min) of the pixels within 0.6 of the disc's radius. */
+static void cut_disc(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind, int cap,
+                     double lx, double ly, double lz, double *mean, int *spread)
+{
+    const int S = 96;
+    vw_view v = view_of(S, 35, 25);
+    vw_renderer_opts ro;
+    vw_renderer_opts_init(&ro);
+    vw_lighting *lg = &ro.render.lighting;
+    lg->nlights = 1;
+    lg->light[0].dir[0] = lx;
+    lg->light[0].dir[1] = ly;
+    lg->light[0].dir[2] = lz;
+    lg->light[0].intensity = 0.6;
+    ro.render.nclip = 1;
+    ro.render.clip[0] = plane(0, 0, 1, 0, VW_CLIP_CAMERA);
+    ro.render.clip[0].cap = cap;
+    vw_image *img = render_opts(ctx, cv, kind, &v, &ro);
+    double R = 0.5 * sqrt(3.0) * (N - 1), sc = S / (2 * R), rd = 0.6 * 13.3 * sc, sum = 0;
+    int lo = 255, hi = 0, n = 0;
+    for (int y = 0; y < S; y++)
+        for (int x = 0; x < S; x++) {
+            double dx = x + 0.5 - S / 2.0, dy = y + 0.5 - S / 2.0;
+            if (dx * dx + dy * dy > rd * rd)
+                continue;
+            int p = px(img, x, y);
+            sum += p;
+            n++;
+            lo = p < lo ? p : lo;
+            hi = p > hi ? p : hi;
+        }
+    assert_true(n > 300);
+    *mean = sum / n;
+    *spread = hi - lo;
+    vw_image_free(img);
+}
+
+/* Capping shades the cut face as a surface of the plane's normal: the
+ * ball's interior has no gradient (no normal: ambient only), capped it is
+ * a flat lit disc, its brightness uniform and following equation 2 as the
+ * light turns (from the viewer, then 45 degrees aside: diffuse N.L and
+ * specular (N.H)^n of the plane's normal), in both renderers; uncapped,
+ * the light's direction changes nothing.  The baked mode refuses capping. */
+static void test_capping(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = make_cv(ctx, sp, ball);
+    for (int k = 0; k < 2; k++) {
+        vw_renderer_opts ro;
+        vw_renderer_opts_init(&ro);
+        ro.render.nclip = 1;
+        ro.render.clip[0] = plane(0, 0, 1, 0, VW_CLIP_CAMERA);
+        ro.render.clip[0].cap = 1;
+        vw_renderer *r = NULL;
+        vw_image *img = NULL;
+        vw_view v = view_of(16, 0, 0);
+        assert_int_equal(vw_image_new(ctx, &img, 16, 16, 1, 8), VW_OK);
+        assert_int_equal(vw_renderer_new(ctx, &r, kinds[k], &ro, cv), VW_OK);
+        assert_int_equal(vw_renderer_render(r, img, &v), VW_ERR_UNSUPPORTED);
+        assert_non_null(strstr(vw_ctx_error(ctx), "capping needs camera lighting"));
+        vw_renderer_free(r);
+        vw_image_free(img);
+    }
+    assert_int_equal(vw_classified_add_normals(cv), VW_OK); /* all code 0 */
+    const vw_lighting *lg = NULL;
+    vw_renderer_opts ro;
+    vw_renderer_opts_init(&ro);
+    lg = &ro.render.lighting;
+    assert_true(lg->depth_cue[1] == 0);
+    /* equation 2 for N = V = z, white light of intensity 0.6 along L */
+    double ka = lg->ambient[0], kd = lg->diffuse[0], ks = lg->specular[0], k1 = lg->depth_cue[0];
+    double h45 = cos(M_PI / 8);
+    double f0 = ka + 0.6 * (kd + ks) / k1, f45 = ka + 0.6 * (kd * sqrt(0.5) +
+                                                             ks * pow(h45, lg->shininess)) / k1;
+    assert_true(f0 < 1); /* not saturated */
+    for (int k = 0; k < 2; k++) {
+        double m0, m45, u0, u45;
+        int s0, s45, t0, t45;
+        cut_disc(ctx, cv, kinds[k], 1, 0, 0, 1, &m0, &s0);
+        cut_disc(ctx, cv, kinds[k], 1, 1, 0, 1, &m45, &s45);
+        cut_disc(ctx, cv, kinds[k], 0, 0, 0, 1, &u0, &t0);
+        cut_disc(ctx, cv, kinds[k], 0, 1, 0, 1, &u45, &t45);
+        print_message("%s: capped disc %.1f (spread %d) lit from the viewer, %.1f (spread %d) "
+                      "at 45 degrees, ratio %.3f (equation 2: %.3f); uncapped %.1f, %.1f\n",
+                      kind_name[k], m0, s0, m45, s45, m45 / m0, f45 / f0, u0, u45);
+        assert_true(fabs(m0 - 255 * f0) < 4);
+        assert_true(fabs(m45 / m0 - f45 / f0) < 0.02);
+        assert_true(s0 <= 2 && s45 <= 2);
+        assert_true(fabs(u0 - u45) < 0.5);
+        assert_true(u0 < 0.5 * m45);
+    }
+    vw_classified_free(cv);
+    /* oblique capped planes of both frames through translucent shells:
+     * the renderers agree as without capping (median >= 35 dB, worst >= 30) */
+    cv = make_cv(ctx, sp, shells);
+    assert_int_equal(vw_classified_add_normals(cv), VW_OK);
+    const double views[][2] = { { 20, 30 }, { 130, 25 }, { 250, -15 }, { 35, 70 } };
+    double p[4];
+    for (int c = 0; c < 4; c++) {
+        vw_view v = view_of(96, views[c][0], views[c][1]);
+        ro.render.nclip = 1;
+        ro.render.clip[0] = c % 2 ? plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA)
+                                  : plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 3, VW_CLIP_VOLUME);
+        ro.render.clip[0].cap = 1;
+        vw_image *a = render_opts(ctx, cv, VW_RENDERER_RAYCAST, &v, &ro);
+        vw_image *b = render_opts(ctx, cv, VW_RENDERER_SHEARWARP, &v, &ro);
+        p[c] = psnr(ctx, a, b);
+        vw_image_free(a);
+        vw_image_free(b);
+    }
+    qsort(p, 4, sizeof p[0], cmp_double);
+    print_message("capped planes, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n",
+                  p[0], p[3], (p[1] + p[2]) / 2);
+    assert_true((p[1] + p[2]) / 2 >= 35);
+    assert_true(p[0] >= 30);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
 /* Bad planes: VW_ERR_ARG from both renderers, naming the plane. */
 static void test_bad_planes(void **state)
 {
@@ -434,9 +558,10 @@ static void test_bad_planes(void **state)
     vw_view v = view_of(16, 0, 0);
     vw_image *img = NULL;
     assert_int_equal(vw_image_new(ctx, &img, 16, 16, 1, 8), VW_OK);
-    const char *what[4] = { "must be 0..8", "not zero", "offset finite", "unknown frame" };
+    const char *what[5] = { "must be 0..8", "not zero", "offset finite", "unknown frame",
+                            "cap 2: must be 0 or 1" };
     for (int k = 0; k < 2; k++)
-        for (int b = 0; b < 4; b++) {
+        for (int b = 0; b < 5; b++) {
             vw_renderer_opts ro;
             vw_renderer_opts_init(&ro);
             ro.render.nclip = 1;
@@ -447,8 +572,10 @@ static void test_bad_planes(void **state)
                 ro.render.clip[0].normal[0] = 0;
             else if (b == 2)
                 ro.render.clip[0].offset = NAN;
-            else
+            else if (b == 3)
                 ro.render.clip[0].frame = 7;
+            else
+                ro.render.clip[0].cap = 2;
             vw_renderer *r = NULL;
             assert_int_equal(vw_renderer_new(ctx, &r, kinds[k], &ro, cv), VW_OK);
             assert_int_equal(vw_renderer_render(r, img, &v), VW_ERR_ARG);
@@ -472,8 +599,11 @@ static void test_cli(void **state)
     RUN_OK("render '%s' --iso 0.5:1:1 --size 32 --clip 1,0,0 --clip 0,1,1:-0.2:camera "
            "-o '%s'", in, out);
     RUN_OK("rotate '%s' --iso 0.5:1:1 --size 32 --frames 2 --clip 0,0,1:0.1 -o '%s/f%%02d.png'", in, dir);
+    RUN_OK("render '%s' --iso 0.5:1:1 --lighting camera --size 32 --clip 0,0,1:cap "
+           "--clip 1,0,0:2:camera:cap -o '%s'", in, out);
     const char *bad[] = { "1,0", "0,0,0", "1,0,0:x", "1,0,0:1:cam", "1,0,0:1:camera:2",
-                          "1,0,nan", "1,0,0:inf", "" };
+                          "1,0,nan", "1,0,0:inf", "", "1,0,0:cap:camera", "1,0,0:cap:cap",
+                          "1,0,0:1:camera:cap:x" };
     char cmd[1024];
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         snprintf(cmd, sizeof cmd, "render '%s' --iso 0.5:1:1 --clip '%s' -o '%s'", in, bad[b],
@@ -484,6 +614,8 @@ static void test_cli(void **state)
              "1,0,0 --clip 1,0,0 --clip 1,0,0 --clip 1,0,0 --clip 1,0,0 --clip 1,0,0 --clip "
              "1,0,0 -o '%s'", in, out);
     expect(2, "at most 8", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --iso 0.5:1:1 --clip 1,0,0:cap -o '%s'", in, out);
+    expect(1, "capping needs camera lighting", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --mode mip --clip 1,0,0 -o '%s'", in, out);
     expect(2, "--clip applies to composited renders", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --iso 0.5:1:1 --perspective 30 --clip 1,0,0 -o '%s'",
@@ -500,6 +632,7 @@ int main(void)
         cmocka_unit_test(test_camera_and_volume_frames),
         cmocka_unit_test(test_nothing_everything_threads),
         cmocka_unit_test(test_perspective),
+        cmocka_unit_test(test_capping),
         cmocka_unit_test(test_bad_planes),
         cmocka_unit_test(test_cli),
     };

@@ -48,12 +48,13 @@ static const cli_opt render_opts[] = {
       "a ray's samples lie more than 1.2 voxels apart (views more than about 34 degrees "
       "off every axis), else none; off (the default); N = N for every view, 2..8" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
-    { "clip", "NX,NY,NZ[:D][:camera]",
+    { "clip", "NX,NY,NZ[:D][:camera][:cap]",
       "clip plane (repeatable, at most 8): removes what lies more than D (physical units, "
       "default 0) from the volume's center along the normal (NX,NY,NZ), keeping the side "
       "it points away from; the normal is in the volume's axes (the cut turns with it), "
       "or with :camera in the camera's (x right, y up, z toward the viewer: fixed in the "
-      "picture); not with --mode, and with --perspective raycast only" },
+      "picture); :cap shades the cut face as a surface of the plane's normal (--lighting "
+      "camera only); not with --mode, and with --perspective raycast only" },
     { NULL, NULL, NULL },
 };
 
@@ -169,37 +170,39 @@ static int opacity_value(const char *cmd, const char *name, const char *value, d
     return 0;
 }
 
-/* --clip NX,NY,NZ[:D][:camera]: a unit normal, offset D, frame */
+/* --clip NX,NY,NZ[:D][:camera][:cap]: a unit normal, offset D, frame, capping */
 static int parse_clip(cli_view *cv, const char *value)
 {
     vw_render_opts *o = &cv->ropts.render;
     if (o->nclip >= VW_CLIP_MAX)
         return cli_usage_error(cv->cmd, "--clip: at most %d planes", VW_CLIP_MAX);
-    char buf[256], *parts[4];
+    char buf[256], *parts[5];
     int np = 0;
     if (strlen(value) >= sizeof buf)
         goto bad;
     strcpy(buf, value);
-    for (char *p = buf; np < 4;) {
+    for (char *p = buf; np < 5;) {
         parts[np++] = p;
         p = strchr(p, ':');
         if (!p)
             break;
         *p++ = 0;
     }
-    vw_clip_plane pl = { { 0, 0, 0 }, 0, VW_CLIP_VOLUME };
-    if (np > 3 || cli_parse_doubles(parts[0], pl.normal, 3))
+    vw_clip_plane pl = { { 0, 0, 0 }, 0, VW_CLIP_VOLUME, 0 };
+    if (np > 4 || cli_parse_doubles(parts[0], pl.normal, 3))
         goto bad;
     int at = 1;
-    if (at < np && strcmp(parts[at], "camera") != 0) {
+    if (at < np && strcmp(parts[at], "camera") != 0 && strcmp(parts[at], "cap") != 0) {
         if (cli_parse_double(parts[at], &pl.offset) || !isfinite(pl.offset))
             goto bad;
         at++;
     }
-    if (at < np) {
-        if (strcmp(parts[at], "camera") != 0)
-            goto bad;
+    if (at < np && strcmp(parts[at], "camera") == 0) {
         pl.frame = VW_CLIP_CAMERA;
+        at++;
+    }
+    if (at < np && strcmp(parts[at], "cap") == 0) {
+        pl.cap = 1;
         at++;
     }
     if (at != np)
@@ -213,8 +216,9 @@ static int parse_clip(cli_view *cv, const char *value)
     o->clip[o->nclip++] = pl;
     return 0;
 bad:
-    return cli_usage_error(cv->cmd, "--clip '%s': expected NX,NY,NZ[:D][:camera], a normal "
-                           "not zero and a distance D, e.g. 1,0,0 or 0,0,1:-10:camera", value);
+    return cli_usage_error(cv->cmd, "--clip '%s': expected NX,NY,NZ[:D][:camera][:cap], a "
+                           "normal not zero and a distance D, e.g. 1,0,0 or "
+                           "0,0,1:-10:camera:cap", value);
 }
 
 static int render_handle(void *state, const char *name, const char *value)
