@@ -1114,10 +1114,12 @@ typedef struct vw_clip_plane {
     double offset;
     int frame;                /* vw_clip_frame */
     int cap;                  /* 1: "capping", the cut face shaded as a
-                                 surface: voxels within one voxel (the
+                                 surface: voxels within 3 voxels (the
                                  smallest spacing) of the plane, on either
                                  side, take the plane's normal (pointing
-                                 out of the kept side) for the lighting.
+                                 out of the kept side) for the lighting,
+                                 so that every sample within a voxel of
+                                 it interpolates only such voxels.
                                  Camera lighting only (an input with
                                  normals): the baked mode fixed its shading
                                  when classifying (VW_ERR_UNSUPPORTED).

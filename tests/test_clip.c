@@ -276,6 +276,30 @@ static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
     return d.psnr;
 }
 
+/* Shear-warp's PSNR against the ray caster for one view and options. */
+static double renderers_psnr(vw_ctx *ctx, const vw_classified *cv, const vw_view *v,
+                             const vw_renderer_opts *ro)
+{
+    vw_image *a = render_opts(ctx, cv, VW_RENDERER_RAYCAST, v, ro);
+    vw_image *b = render_opts(ctx, cv, VW_RENDERER_SHEARWARP, v, ro);
+    double d = psnr(ctx, a, b);
+    vw_image_free(a);
+    vw_image_free(b);
+    return d;
+}
+
+/* The validation goals over np PSNRs p (sorted here): median >= 35 dB,
+ * worst >= 30. */
+static void psnr_goals(const char *what, double *p, int np)
+{
+    qsort(p, (size_t)np, sizeof p[0], cmp_double);
+    double med = (p[(np - 1) / 2] + p[np / 2]) / 2;
+    print_message("%s, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n", what,
+                  p[0], p[np - 1], med);
+    assert_true(med >= 35);
+    assert_true(p[0] >= 30);
+}
+
 /* Shear-warp against the ray caster with clip planes (both frames,
  * through and off the center, one and two at once) at oblique views, on an
  * isotropic and an anisotropic grid (supersampled slices): the validation
@@ -295,23 +319,16 @@ static void test_renderers_agree(void **state)
             vw_view v = view_of(96, views[c][0], views[c][1]);
             vw_clip_plane pl[2] = { plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 5, VW_CLIP_VOLUME),
                                     plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA) };
-            int n = c % 3 == 2 ? 2 : 1;
-            if (c % 3 == 1)
-                pl[0] = pl[1];
-            vw_image *a = render(ctx, cv, VW_RENDERER_RAYCAST, &v, n, pl);
-            vw_image *b = render(ctx, cv, VW_RENDERER_SHEARWARP, &v, n, pl);
-            p[np++] = psnr(ctx, a, b);
-            vw_image_free(a);
-            vw_image_free(b);
+            vw_renderer_opts ro;
+            vw_renderer_opts_init(&ro);
+            ro.render.nclip = c % 3 == 2 ? 2 : 1;
+            ro.render.clip[0] = pl[c % 3 == 1];
+            ro.render.clip[1] = pl[1];
+            p[np++] = renderers_psnr(ctx, cv, &v, &ro);
         }
         vw_classified_free(cv);
     }
-    qsort(p, (size_t)np, sizeof p[0], cmp_double);
-    double med = (p[(np - 1) / 2] + p[np / 2]) / 2;
-    print_message("clip planes, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n",
-                  p[0], p[np - 1], med);
-    assert_true(med >= 35);
-    assert_true(p[0] >= 30);
+    psnr_goals("clip planes", p, np);
     tu_ctx_done(ctx);
 }
 
@@ -533,17 +550,9 @@ static void test_capping(void **state)
         ro.render.clip[0] = c % 2 ? plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA)
                                   : plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 3, VW_CLIP_VOLUME);
         ro.render.clip[0].cap = 1;
-        vw_image *a = render_opts(ctx, cv, VW_RENDERER_RAYCAST, &v, &ro);
-        vw_image *b = render_opts(ctx, cv, VW_RENDERER_SHEARWARP, &v, &ro);
-        p[c] = psnr(ctx, a, b);
-        vw_image_free(a);
-        vw_image_free(b);
+        p[c] = renderers_psnr(ctx, cv, &v, &ro);
     }
-    qsort(p, 4, sizeof p[0], cmp_double);
-    print_message("capped planes, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n",
-                  p[0], p[3], (p[1] + p[2]) / 2);
-    assert_true((p[1] + p[2]) / 2 >= 35);
-    assert_true(p[0] >= 30);
+    psnr_goals("capped planes", p, 4);
     vw_classified_free(cv);
     tu_ctx_done(ctx);
 }
