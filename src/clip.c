@@ -85,21 +85,6 @@ void vw__clip_line(const double h[][4], int n, const double p0[3], const double 
     }
 }
 
-void vw__clip_span(double a, double b, int32_t *lo, int32_t *hi)
-{
-    if (a > 0) {
-        double u = floor(-b / a) + 1;
-        if (u < *hi)
-            *hi = u < *lo ? *lo : (int32_t)u;
-    } else if (a < 0) {
-        double u = ceil(-b / a);
-        if (u > *lo)
-            *lo = u > *hi ? *hi : (int32_t)u;
-    } else if (b > 0) {
-        *lo = *hi;
-    }
-}
-
 uint16_t vw__clip_cap_code(const double h[][4], const vw__clip_cap *cap, int n,
                            const size_t p[3], uint16_t code)
 {

@@ -838,10 +838,18 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
         /* the pixels of its readers the clip planes keep bound what a
          * line decodes */
         int32_t ca_[2] = { 0, 0 }, cb_[2] = { 0, 0 };
-        if (clipped) {
-            readers one = { NULL, 0, r, r + 1, 1 }, two = { NULL, 0, r, r + 2, 1 };
-            clip_readers(rowclip, pa ? pa : &one, ca_);
-            clip_readers(rowclip, pb ? pb : nextrow ? &two : &one, cb_);
+        if (clipped && pa) {
+            clip_readers(rowclip, pa, ca_);
+            clip_readers(rowclip, pb, cb_);
+        } else if (clipped) {
+            /* line j0's reader is this row (kept: [clo, chi)), j1's this
+             * one and the next */
+            ca_[0] = cb_[0] = clo;
+            ca_[1] = cb_[1] = chi;
+            if (nextrow && rowclip[r + 1][0] < rowclip[r + 1][1]) {
+                cb_[0] = rowclip[r + 1][0] < clo ? rowclip[r + 1][0] : clo;
+                cb_[1] = rowclip[r + 1][1] > chi ? rowclip[r + 1][1] : chi;
+            }
         }
         line *la = e0 ? NULL : get_line(job, s, base + j0, NULL, base + j1, nx, NULL, pa, iu,
                                         ca_, clipped);

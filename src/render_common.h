@@ -63,8 +63,22 @@ void vw__clip_band(double a, double b, double w, int32_t *lo, int32_t *hi);
  * interval: the line crosses each plane at most once); empty: *ml > *mh. */
 void vw__clip_line(const double h[][4], int n, const double p0[3], const double d[3],
                    double *ml, double *mh);
-/* The integers u in [*lo, *hi) with a u + b <= 0, narrowing *lo, *hi. */
-void vw__clip_span(double a, double b, int32_t *lo, int32_t *hi);
+/* The integers u in [*lo, *hi) with a u + b <= 0, narrowing *lo, *hi
+ * (inline: shear-warp asks once per row of every slice a plane cuts). */
+static inline void vw__clip_span(double a, double b, int32_t *lo, int32_t *hi)
+{
+    if (a > 0) {
+        double u = __builtin_floor(-b / a) + 1;
+        if (u < *hi)
+            *hi = u < *lo ? *lo : (int32_t)u;
+    } else if (a < 0) {
+        double u = __builtin_ceil(-b / a);
+        if (u > *lo)
+            *lo = u > *hi ? *hi : (int32_t)u;
+    } else if (b > 0) {
+        *lo = *hi;
+    }
+}
 
 /* The depth d of equation 2 as a linear function of the voxel index
  * position: distance from the picture plane perpendicular to the unit
