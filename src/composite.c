@@ -34,10 +34,8 @@
  * callers the compiler would stop inlining them into the hot loops. */
 #if defined(__GNUC__)
 #define DECODE_INLINE inline __attribute__((always_inline))
-#define NOINLINE __attribute__((noinline))
 #else
 #define DECODE_INLINE inline
-#define NOINLINE
 #endif
 /* Transparent gaps of up to GAP voxels between decoded runs of a line are
  * taken into its decoded intervals (they hold zeros): fewer intervals to
