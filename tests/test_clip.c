@@ -70,7 +70,7 @@ static vw_view view_of(int size, double az, double el)
 
 static vw_clip_plane plane(double nx, double ny, double nz, double d, int frame)
 {
-    vw_clip_plane p = { { nx, ny, nz }, d, frame };
+    vw_clip_plane p = { { nx, ny, nz }, d, frame, 0 };
     return p;
 }
 
@@ -88,15 +88,23 @@ static vw_image *render_opts(vw_ctx *ctx, const vw_classified *cv, vw_renderer_k
     return img;
 }
 
-static vw_image *render(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
-                        const vw_view *view, int nclip, const vw_clip_plane *clip)
+/* render() with shear-warp's supersampling ss (0: automatic) */
+static vw_image *render_ss(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
+                           const vw_view *view, int nclip, const vw_clip_plane *clip, int ss)
 {
     vw_renderer_opts ro;
     vw_renderer_opts_init(&ro);
+    ro.supersample = ss;
     ro.render.nclip = nclip;
     for (int c = 0; c < nclip; c++)
         ro.render.clip[c] = clip[c];
     return render_opts(ctx, cv, kind, view, &ro);
+}
+
+static vw_image *render(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind,
+                        const vw_view *view, int nclip, const vw_clip_plane *clip)
+{
+    return render_ss(ctx, cv, kind, view, nclip, clip, 0);
 }
 
 static int px(const vw_image *img, int u, int v)
@@ -160,20 +168,21 @@ static double boundary_distance(const double nc[3], double r, double sc, double 
 /* A ball cut by a plane through its center keeps exactly its half: every
  * pixel the renderer shows as covered (> 127) or not agrees with the
  * closed form of the half ball's outline, but for pixels whose center lies
- * within half a pixel of it (shear-warp: 0.75), and for missed pixels whose ray keeps a
- * chord of the half ball's opaque core shorter than the sample spacing
- * (near the rim seen across the cut face, where the chord shrinks to
- * nothing: it holds one opaque sample or none by the sampling phase).  As in the perspective tests, the
- * ball's effective radius (where its interpolated edge makes a ray half
- * opaque) comes from the unclipped image's area. */
-static void check_half_ball(int kind)
+ * within `tol` pixels of it, and for missed pixels whose ray keeps a chord
+ * of the half ball's opaque core shorter than the sample spacing (near the
+ * rim seen across the cut face, where the chord shrinks to nothing: it
+ * holds one opaque sample or none by the sampling phase).  As in the
+ * perspective tests, the ball's effective radius (where its interpolated
+ * edge makes a ray half opaque) comes from the unclipped image's area.
+ * S x S pixels: S / (40 sqrt 3) pixels per voxel; ss: shear-warp's
+ * supersampling (0: automatic, none for these cubic voxels). */
+static void check_half_ball(int kind, int S, int ss, double tol)
 {
     vw_ctx *ctx = tu_ctx_new();
     const double sp[3] = { 1, 1, 1 };
     vw_classified *cv = make_cv(ctx, sp, ball);
-    const int S = 128;
     vw_view o = view_of(S, 17, 23);
-    vw_image *img = render(ctx, cv, kinds[kind], &o, 0, NULL);
+    vw_image *img = render_ss(ctx, cv, kinds[kind], &o, 0, NULL, ss);
     double R = 0.5 * sqrt(3.0) * (N - 1), sc = S / (2 * R);
     double r = sqrt((double)bright(img, 0, S) / M_PI) / sc;
     vw_image_free(img);
@@ -185,13 +194,10 @@ static void check_half_ball(int kind)
         { 80, -47, -1, -1, 0.5 },
     };
     double worst = 0, shorter = 0;
-    /* shear-warp's warp resamples the intermediate image once more
-     * (bilinearly), moving an edge by a fraction of a pixel */
-    const double tol = kinds[kind] == VW_RENDERER_RAYCAST ? 0.5 : 0.75;
     for (size_t c = 0; c < sizeof views / sizeof views[0]; c++) {
         vw_view v = view_of(S, views[c][0], views[c][1]);
         vw_clip_plane pl = plane(views[c][2], views[c][3], views[c][4], 0, VW_CLIP_VOLUME);
-        img = render(ctx, cv, kinds[kind], &v, 1, &pl);
+        img = render_ss(ctx, cv, kinds[kind], &v, 1, &pl, ss);
         /* the plane's normal in the camera frame: M's rows over the
          * scale, y flipped (vw_view_matrix) */
         double M[3][4], nc[3] = { 0, 0, 0 };
@@ -199,6 +205,9 @@ static void check_half_ball(int kind)
         for (int row = 0; row < 3; row++)
             for (int a = 0; a < 3; a++)
                 nc[row] += (row == 1 ? -1 : 1) * M[row][a] / sc * pl.normal[a];
+        if (getenv("CLIP_DEBUG"))
+            print_message("%s view %zu: the plane's normal in the camera frame (%.3f, %.3f, "
+                          "%.3f)\n", kind_name[kind], c, nc[0], nc[1], nc[2]);
         size_t bad = 0, covered = 0;
         for (int y = 0; y < S; y++)
             for (int x = 0; x < S; x++) {
@@ -215,19 +224,20 @@ static void check_half_ball(int kind)
                 *w = d > *w ? d : *w;
                 bad += l >= 1 && d > tol;
                 if (getenv("CLIP_DEBUG"))
-                    print_message("  (%d, %d) got %d, %.2f px, chord %.2f\n", x, y,
+                    print_message("  %s view %zu (%d, %d) got %d, %.2f px, chord %.2f\n",
+                                  kind_name[kind], c, x, y,
                                   px(img, x, y), d, l);
             }
         if (bad)
             fail_msg("%s, view %zu: %zu pixels more than %g px off the half ball's outline",
                      kind_name[kind], c, bad, tol);
         /* not an empty or full image passing by accident */
-        assert_true(covered > 1000);
+        assert_true(covered > (size_t)(S * S) / 17);
         vw_image_free(img);
     }
-    print_message("%s: half ball, worst pixel %.2f px from the outline (%.2f px where the "
-                  "kept chord is shorter than a sample step)\n", kind_name[kind], worst,
-                  shorter);
+    print_message("%s, %dx%d, supersampling %d: half ball, worst pixel %.2f px from the "
+                  "outline (%.2f px where the kept chord is shorter than a sample step)\n",
+                  kind_name[kind], S, S, ss, worst, shorter);
     vw_classified_free(cv);
     tu_ctx_done(ctx);
 }
@@ -235,13 +245,22 @@ static void check_half_ball(int kind)
 static void test_half_ball_raycast(void **state)
 {
     (void)state;
-    check_half_ball(0);
+    check_half_ball(0, 128, 0, 0.5);
 }
 
+/* Shear-warp composites one pixel per voxel and warps that image: a plane
+ * seen nearly edge-on cuts it along a staircase of intermediate pixels,
+ * which the warp magnifies.  Where the picture has no more pixels than
+ * the intermediate image (64 x 64 here: 0.92 pixels per voxel) the cut
+ * is within half a pixel; at 1.85 pixels per voxel (128 x 128) within
+ * 0.65 (measured 0.64), and supersampled 2 x 2, within half a pixel
+ * again (measured 0.28 and 0.36 px). */
 static void test_half_ball_shearwarp(void **state)
 {
     (void)state;
-    check_half_ball(1);
+    check_half_ball(1, 64, 0, 0.4);
+    check_half_ball(1, 128, 0, 0.65);
+    check_half_ball(1, 128, 2, 0.4);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -255,6 +274,30 @@ static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
     vw_image_diff d;
     assert_int_equal(vw_image_compare(ctx, &d, a, b, 0), VW_OK);
     return d.psnr;
+}
+
+/* Shear-warp's PSNR against the ray caster for one view and options. */
+static double renderers_psnr(vw_ctx *ctx, const vw_classified *cv, const vw_view *v,
+                             const vw_renderer_opts *ro)
+{
+    vw_image *a = render_opts(ctx, cv, VW_RENDERER_RAYCAST, v, ro);
+    vw_image *b = render_opts(ctx, cv, VW_RENDERER_SHEARWARP, v, ro);
+    double d = psnr(ctx, a, b);
+    vw_image_free(a);
+    vw_image_free(b);
+    return d;
+}
+
+/* The validation goals over np PSNRs p (sorted here): median >= 35 dB,
+ * worst >= 30. */
+static void psnr_goals(const char *what, double *p, int np)
+{
+    qsort(p, (size_t)np, sizeof p[0], cmp_double);
+    double med = (p[(np - 1) / 2] + p[np / 2]) / 2;
+    print_message("%s, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n", what,
+                  p[0], p[np - 1], med);
+    assert_true(med >= 35);
+    assert_true(p[0] >= 30);
 }
 
 /* Shear-warp against the ray caster with clip planes (both frames,
@@ -276,23 +319,16 @@ static void test_renderers_agree(void **state)
             vw_view v = view_of(96, views[c][0], views[c][1]);
             vw_clip_plane pl[2] = { plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 5, VW_CLIP_VOLUME),
                                     plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA) };
-            int n = c % 3 == 2 ? 2 : 1;
-            if (c % 3 == 1)
-                pl[0] = pl[1];
-            vw_image *a = render(ctx, cv, VW_RENDERER_RAYCAST, &v, n, pl);
-            vw_image *b = render(ctx, cv, VW_RENDERER_SHEARWARP, &v, n, pl);
-            p[np++] = psnr(ctx, a, b);
-            vw_image_free(a);
-            vw_image_free(b);
+            vw_renderer_opts ro;
+            vw_renderer_opts_init(&ro);
+            ro.render.nclip = c % 3 == 2 ? 2 : 1;
+            ro.render.clip[0] = pl[c % 3 == 1];
+            ro.render.clip[1] = pl[1];
+            p[np++] = renderers_psnr(ctx, cv, &v, &ro);
         }
         vw_classified_free(cv);
     }
-    qsort(p, (size_t)np, sizeof p[0], cmp_double);
-    double med = (p[(np - 1) / 2] + p[np / 2]) / 2;
-    print_message("clip planes, shear-warp vs ray caster: PSNR %.1f .. %.1f dB, median %.1f\n",
-                  p[0], p[np - 1], med);
-    assert_true(med >= 35);
-    assert_true(p[0] >= 30);
+    psnr_goals("clip planes", p, np);
     tu_ctx_done(ctx);
 }
 
@@ -405,6 +441,122 @@ static void test_perspective(void **state)
     tu_ctx_done(ctx);
 }
 
+/* The disc a capped camera plane through the ball's center leaves (the
+ * front half removed: the cut face toward the viewer), lit by one white
+ * light of intensity 0.6 from direction `dir` (camera frame): the mean and
+ * the spread (max - min) of the pixels within 0.6 of the disc's radius. */
+static void cut_disc(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind, int cap,
+                     double lx, double ly, double lz, double *mean, int *spread)
+{
+    const int S = 96;
+    vw_view v = view_of(S, 35, 25);
+    vw_renderer_opts ro;
+    vw_renderer_opts_init(&ro);
+    vw_lighting *lg = &ro.render.lighting;
+    lg->nlights = 1;
+    lg->light[0].dir[0] = lx;
+    lg->light[0].dir[1] = ly;
+    lg->light[0].dir[2] = lz;
+    lg->light[0].intensity = 0.6;
+    ro.render.nclip = 1;
+    ro.render.clip[0] = plane(0, 0, 1, 0, VW_CLIP_CAMERA);
+    ro.render.clip[0].cap = cap;
+    vw_image *img = render_opts(ctx, cv, kind, &v, &ro);
+    double R = 0.5 * sqrt(3.0) * (N - 1), sc = S / (2 * R), rd = 0.6 * 13.3 * sc, sum = 0;
+    int lo = 255, hi = 0, n = 0;
+    for (int y = 0; y < S; y++)
+        for (int x = 0; x < S; x++) {
+            double dx = x + 0.5 - S / 2.0, dy = y + 0.5 - S / 2.0;
+            if (dx * dx + dy * dy > rd * rd)
+                continue;
+            int p = px(img, x, y);
+            sum += p;
+            n++;
+            lo = p < lo ? p : lo;
+            hi = p > hi ? p : hi;
+        }
+    assert_true(n > 300);
+    *mean = sum / n;
+    *spread = hi - lo;
+    vw_image_free(img);
+}
+
+/* Capping shades the cut face as a surface of the plane's normal: the
+ * ball's interior has no gradient (no normal: ambient only), capped it is
+ * a flat lit disc, its brightness uniform and following equation 2 as the
+ * light turns (from the viewer, then 45 degrees aside: diffuse N.L and
+ * specular (N.H)^n of the plane's normal), in both renderers; uncapped,
+ * the light's direction changes nothing.  The baked mode refuses capping. */
+static void test_capping(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = tu_ctx_new();
+    const double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = make_cv(ctx, sp, ball);
+    for (int k = 0; k < 2; k++) {
+        vw_renderer_opts ro;
+        vw_renderer_opts_init(&ro);
+        ro.render.nclip = 1;
+        ro.render.clip[0] = plane(0, 0, 1, 0, VW_CLIP_CAMERA);
+        ro.render.clip[0].cap = 1;
+        vw_renderer *r = NULL;
+        vw_image *img = NULL;
+        vw_view v = view_of(16, 0, 0);
+        assert_int_equal(vw_image_new(ctx, &img, 16, 16, 1, 8), VW_OK);
+        assert_int_equal(vw_renderer_new(ctx, &r, kinds[k], &ro, cv), VW_OK);
+        assert_int_equal(vw_renderer_render(r, img, &v), VW_ERR_UNSUPPORTED);
+        assert_non_null(strstr(vw_ctx_error(ctx), "capping needs camera lighting"));
+        vw_renderer_free(r);
+        vw_image_free(img);
+    }
+    assert_int_equal(vw_classified_add_normals(cv), VW_OK); /* all code 0 */
+    const vw_lighting *lg = NULL;
+    vw_renderer_opts ro;
+    vw_renderer_opts_init(&ro);
+    lg = &ro.render.lighting;
+    assert_true(lg->depth_cue[1] == 0);
+    /* equation 2 for N = V = z, white light of intensity 0.6 along L */
+    double ka = lg->ambient[0], kd = lg->diffuse[0], ks = lg->specular[0], k1 = lg->depth_cue[0];
+    double h45 = cos(M_PI / 8);
+    double f0 = ka + 0.6 * (kd + ks) / k1, f45 = ka + 0.6 * (kd * sqrt(0.5) +
+                                                             ks * pow(h45, lg->shininess)) / k1;
+    assert_true(f0 < 1); /* not saturated */
+    for (int k = 0; k < 2; k++) {
+        double m0, m45, u0, u45;
+        int s0, s45, t0, t45;
+        cut_disc(ctx, cv, kinds[k], 1, 0, 0, 1, &m0, &s0);
+        cut_disc(ctx, cv, kinds[k], 1, 1, 0, 1, &m45, &s45);
+        cut_disc(ctx, cv, kinds[k], 0, 0, 0, 1, &u0, &t0);
+        cut_disc(ctx, cv, kinds[k], 0, 1, 0, 1, &u45, &t45);
+        print_message("%s: capped disc %.1f (spread %d) lit from the viewer, %.1f (spread %d) "
+                      "at 45 degrees, ratio %.3f (equation 2: %.3f); uncapped %.1f, %.1f\n",
+                      kind_name[k], m0, s0, m45, s45, m45 / m0, f45 / f0, u0, u45);
+        assert_true(fabs(m0 - 255 * f0) < 4);
+        assert_true(fabs(m45 / m0 - f45 / f0) < 0.02);
+        assert_true(s0 <= 2 && s45 <= 2);
+        assert_true(fabs(u0 - u45) < 0.5);
+        assert_true(u0 < 0.5 * m45);
+    }
+    vw_classified_free(cv);
+    /* oblique capped planes of both frames through translucent shells:
+     * the renderers agree as without capping (median >= 35 dB, worst >= 30) */
+    cv = make_cv(ctx, sp, shells);
+    assert_int_equal(vw_classified_add_normals(cv), VW_OK);
+    const double views[][2] = { { 20, 30 }, { 130, 25 }, { 250, -15 }, { 35, 70 } };
+    double p[4];
+    for (int c = 0; c < 4; c++) {
+        vw_view v = view_of(96, views[c][0], views[c][1]);
+        ro.render.nclip = 1;
+        ro.render.clip[0] = c % 2 ? plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA)
+                                  : plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 3, VW_CLIP_VOLUME);
+        ro.render.clip[0].cap = 1;
+        p[c] = renderers_psnr(ctx, cv, &v, &ro);
+    }
+    psnr_goals("capped planes", p, 4);
+    vw_classified_free(cv);
+    tu_ctx_done(ctx);
+}
+
 /* Bad planes: VW_ERR_ARG from both renderers, naming the plane. */
 static void test_bad_planes(void **state)
 {
@@ -415,9 +567,10 @@ static void test_bad_planes(void **state)
     vw_view v = view_of(16, 0, 0);
     vw_image *img = NULL;
     assert_int_equal(vw_image_new(ctx, &img, 16, 16, 1, 8), VW_OK);
-    const char *what[4] = { "must be 0..8", "not zero", "offset finite", "unknown frame" };
+    const char *what[5] = { "must be 0..8", "not zero", "offset finite", "unknown frame",
+                            "cap 2: must be 0 or 1" };
     for (int k = 0; k < 2; k++)
-        for (int b = 0; b < 4; b++) {
+        for (int b = 0; b < 5; b++) {
             vw_renderer_opts ro;
             vw_renderer_opts_init(&ro);
             ro.render.nclip = 1;
@@ -428,8 +581,10 @@ static void test_bad_planes(void **state)
                 ro.render.clip[0].normal[0] = 0;
             else if (b == 2)
                 ro.render.clip[0].offset = NAN;
-            else
+            else if (b == 3)
                 ro.render.clip[0].frame = 7;
+            else
+                ro.render.clip[0].cap = 2;
             vw_renderer *r = NULL;
             assert_int_equal(vw_renderer_new(ctx, &r, kinds[k], &ro, cv), VW_OK);
             assert_int_equal(vw_renderer_render(r, img, &v), VW_ERR_ARG);
@@ -453,8 +608,11 @@ static void test_cli(void **state)
     RUN_OK("render '%s' --iso 0.5:1:1 --size 32 --clip 1,0,0 --clip 0,1,1:-0.2:camera "
            "-o '%s'", in, out);
     RUN_OK("rotate '%s' --iso 0.5:1:1 --size 32 --frames 2 --clip 0,0,1:0.1 -o '%s/f%%02d.png'", in, dir);
+    RUN_OK("render '%s' --iso 0.5:1:1 --lighting camera --size 32 --clip 0,0,1:cap "
+           "--clip 1,0,0:2:camera:cap -o '%s'", in, out);
     const char *bad[] = { "1,0", "0,0,0", "1,0,0:x", "1,0,0:1:cam", "1,0,0:1:camera:2",
-                          "1,0,nan", "1,0,0:inf", "" };
+                          "1,0,nan", "1,0,0:inf", "", "1,0,0:cap:camera", "1,0,0:cap:cap",
+                          "1,0,0:1:camera:cap:x" };
     char cmd[1024];
     for (size_t b = 0; b < sizeof bad / sizeof bad[0]; b++) {
         snprintf(cmd, sizeof cmd, "render '%s' --iso 0.5:1:1 --clip '%s' -o '%s'", in, bad[b],
@@ -465,6 +623,8 @@ static void test_cli(void **state)
              "1,0,0 --clip 1,0,0 --clip 1,0,0 --clip 1,0,0 --clip 1,0,0 --clip 1,0,0 --clip "
              "1,0,0 -o '%s'", in, out);
     expect(2, "at most 8", cmd);
+    snprintf(cmd, sizeof cmd, "render '%s' --iso 0.5:1:1 --clip 1,0,0:cap -o '%s'", in, out);
+    expect(1, "capping needs camera lighting", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --mode mip --clip 1,0,0 -o '%s'", in, out);
     expect(2, "--clip applies to composited renders", cmd);
     snprintf(cmd, sizeof cmd, "render '%s' --iso 0.5:1:1 --perspective 30 --clip 1,0,0 -o '%s'",
@@ -481,6 +641,7 @@ int main(void)
         cmocka_unit_test(test_camera_and_volume_frames),
         cmocka_unit_test(test_nothing_everything_threads),
         cmocka_unit_test(test_perspective),
+        cmocka_unit_test(test_capping),
         cmocka_unit_test(test_bad_planes),
         cmocka_unit_test(test_cli),
     };
