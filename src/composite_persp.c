@@ -54,18 +54,18 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 #define find_live vw__find_live
 
 /* The band's rows that may read a line: rows [r0, r1) of the band, their
- * links at next + r * stride; the slice's scale and column offset. */
+ * links at next + r * stride; the slice's voxel reaches. */
 typedef struct readers {
     int32_t *next;
     size_t stride;
     int r0, r1;
-    double s, ou;
+    const vw__preach *reach;
     int32_t W;
 } readers;
 
 /* Decodes scanline `row` (voxel row j of slice k) into l: only its runs
  * that reach a live pixel of a reader row (voxels [p, q) weigh on pixels
- * (s (p - 1) + ou, s q + ou)). */
+ * [reach[p].lo, reach[q].hi)). */
 static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, long k,
                    const readers *rd)
 {
@@ -81,6 +81,7 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * (size_t)vb;
     const int32_t ni = (int32_t)ax->ni;
     const vw__lit *L = job->lit;
+    const vw__preach *R = rd->reach;
     /* the depth cue along this voxel row: d0 + di i */
     double d0 = job->cue_d0 + job->cue_step[1] * (double)j + job->cue_step[2] * (double)k;
     double qb, qc;
@@ -89,6 +90,9 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     int32_t first[BAND];
     for (int r = rd->r0; r < rd->r1; r++)
         first[r] = -1;
+    /* the opacity tables of block cblk (a line's runs often share one) */
+    int32_t cblk = -1;
+    const float *al = job->alpha, *cst = job->cscale;
     int32_t i = 0;
     while (i < ni) {
         i += *run++;
@@ -97,10 +101,7 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
         int32_t len = *run++;
         if (len == 0)
             continue;
-        double lo = vw__floor(rd->s * (i - 1) + rd->ou) + 1,
-               hi = vw__ceil(rd->s * (i + len) + rd->ou);
-        int32_t u0 = lo < 0 ? 0 : lo > rd->W ? rd->W : (int32_t)lo;
-        int32_t u1 = hi > rd->W ? rd->W : hi < 0 ? 0 : (int32_t)hi, live = rd->W;
+        int32_t u0 = R[i].lo, u1 = R[i + len].hi, live = rd->W;
         int keep = 0;
         /* first[r]: the first live pixel at or after an earlier run's
          * start, still the answer while it is >= this run's (no pixel
@@ -132,10 +133,14 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
         for (int32_t m = 0; m < len;) {
             int32_t blk = (i + m) / TBLOCK, e = (blk + 1) * TBLOCK - i;
             e = e < len ? e : len;
-            double di = (blk + 0.5) * TBLOCK - 0.5 - ei;
-            int t = (int)((qb + qc * di * di - qmin) * qinv);
-            t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
-            const float *al = job->alpha + 256 * t, *cst = job->cscale + 256 * t;
+            if (blk != cblk) {
+                double di = (blk + 0.5) * TBLOCK - 0.5 - ei;
+                int t = (int)((qb + qc * di * di - qmin) * qinv);
+                t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
+                al = job->alpha + 256 * t;
+                cst = job->cscale + 256 * t;
+                cblk = blk;
+            }
             if (!L && nc == 2) {
 #ifdef VW_SSE2
                 /* four (g, a) voxels from one 8-byte load: the plain loop's
@@ -224,9 +229,8 @@ static pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long 
 }
 
 /* The pixels [out[2n], out[2n + 1]) of a row that the decoded voxel
- * intervals of a and b reach through slice scale s and offset ou: voxels
- * [p, q) weigh on samples i' in (p - 1, q), pixels u = s i' + ou. */
-static int spans(int32_t *out, const pline *a, const pline *b, double s, double ou, int32_t W)
+ * intervals of a and b reach (R: the slice's vw__preach). */
+static int spans(int32_t *out, const pline *a, const pline *b, const vw__preach *R)
 {
     int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
     while (ia < na || ib < nb) {
@@ -240,8 +244,7 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
             q = b->iv[2 * ib + 1];
             ib++;
         }
-        double lo = vw__floor(s * (p - 1) + ou) + 1, hi = vw__ceil(s * q + ou);
-        int32_t u0 = lo < 0 ? 0 : (int32_t)lo, u1 = hi > W ? W : (int32_t)hi;
+        int32_t u0 = R[p].lo, u1 = R[q].hi;
         if (u0 >= u1)
             continue;
         if (n > 0 && u0 <= out[2 * n - 1]) {
@@ -257,17 +260,21 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
 }
 
 /* The column samples of slice scale s and offset ou (i' = (u - ou) / s)
- * for the pixels [0, W) the slice can reach, i' in (-1, ni). */
-static void fill_cols(vw__pcol *cols, double s, double ou, double imax, int32_t W)
+ * for the pixels [0, W) the slice can reach, i' in (-1, ni), and the
+ * pixels each voxel run reaches (vw__preach, ni + 1 entries). */
+static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, int32_t ni,
+                      int32_t W)
 {
-    const double inv = 1.0 / s;
-    double lo = vw__floor(ou - s) + 1, hi = vw__ceil(s * (imax + 1) + ou);
-    int32_t u0 = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
-    int32_t u1 = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
-    for (int32_t u = u0; u < u1; u++) {
+    const double inv = 1.0 / s, imax = (double)ni - 1;
+    for (int32_t i = 0; i <= ni; i++) {
+        double lo = vw__floor(s * (i - 1) + ou) + 1, hi = vw__ceil(s * i + ou);
+        reach[i].lo = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
+        reach[i].hi = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
+    }
+    for (int32_t u = reach[0].lo; u < reach[ni].hi; u++) {
         double x = ((double)u - ou) * inv;
-        /* the spans keep x in [-1, ni) up to rounding; past the last voxel
-         * the sample fades toward the zero beyond it, as before the
+        /* the reaches keep x in [-1, ni) up to rounding; past the last
+         * voxel the sample fades toward the zero beyond it, as before the
          * first */
         x = x < -1 ? -1 : x > imax + 1 ? imax + 1 : x;
         /* x >= -1: the truncation of x + 1 is floor(x) + 1 */
@@ -365,13 +372,14 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     for (size_t r = 0; r < end - begin; r++)
         for (int32_t u = 0; u <= W; u++)
             next[r * nstride + (size_t)u] = u;
-    const double ei = f->eye[0], ej = f->eye[1], ek = f->eye[2];
+    const double ej = f->eye[1], ek = f->eye[2];
     const float early = job->early;
     long k = f->kfirst;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
         const vw__pcol *cols = job->cols + n * (size_t)W;
-        double ou = ei * (1 - s) - f->umin, ov = ej * (1 - s) - f->vmin;
+        const vw__preach *reach = job->reach + n * (ax->ni + 1);
+        double ov = ej * (1 - s) - f->vmin;
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
         long r0 = vlo > (double)begin ? (long)vlo : (long)begin;
@@ -390,13 +398,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 rd[t] = (readers){ .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
                                    .r1 = h < (double)end ? (int)((long)h - (long)begin)
                                                          : (int)(end - begin),
-                                   .s = s, .ou = ou, .W = W };
+                                   .reach = reach, .W = W };
             }
             pline *la = get_line(job, ln, j0, k, NULL, &rd[0]);
             pline *lb = get_line(job, ln, j0 + 1, k, la, &rd[1]);
             if (!la && !lb)
                 continue;
-            int np = spans(piv, la, lb, s, ou, W);
+            int np = spans(piv, la, lb, reach);
             if (np == 0)
                 continue;
             if (piv[0] < job->row_lo[v])
@@ -433,10 +441,11 @@ int vw__pcomposite(vw__pcomposite_job *job, int threads)
 {
     const vw__pfactor *f = job->f;
     long k = f->kfirst;
+    const int32_t ni = (int32_t)job->ax->ni;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - f->eye[2]) / ((double)k - f->eye[2]);
-        fill_cols(job->cols + n * (size_t)f->width, s, f->eye[0] * (1 - s) - f->umin,
-                  (double)job->ax->ni - 1, f->width);
+        fill_cols(job->cols + n * (size_t)f->width, job->reach + n * (size_t)(ni + 1), s,
+                  f->eye[0] * (1 - s) - f->umin, ni, f->width);
     }
     int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
     vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);

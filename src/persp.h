@@ -82,6 +82,13 @@ typedef struct vw__pcol {
     float w1;
 } vw__pcol;
 
+/* The pixels a slice's voxels reach: a run of voxels [p, q) weighs on the
+ * samples i' in (p - 1, q), pixels [reach[p].lo, reach[q].hi) of [0,
+ * width) (lo = floor(s (p - 1) + ou) + 1, hi = ceil(s q + ou), clamped). */
+typedef struct vw__preach {
+    int32_t lo, hi;
+} vw__preach;
+
 /* The compositor: the intermediate image (nc floats per pixel,
  * premultiplied, `stride` floats per row) from all slices front to back,
  * resolved into fx (bounding box included). */
@@ -102,6 +109,8 @@ typedef struct vw__pcomposite_job {
     /* nk x width column samples, filled by vw__pcomposite (the slice's
      * position of each pixel column, shared by all rows and bands) */
     vw__pcol *cols;
+    /* nk x (ni + 1) voxel reaches, filled by vw__pcomposite */
+    vw__preach *reach;
     vw_ctx *ctx;
 } vw__pcomposite_job;
 /* Scratch bytes per worker for scanlines of ni voxels and an intermediate

@@ -26,6 +26,8 @@ struct vw__swp {
     size_t scratch_bytes, scratch_all;
     vw__pcol *cols;
     size_t cols_cap;
+    vw__preach *reach;
+    size_t reach_cap;
     float *tab;          /* VW__PERSP_TABLES x 256 alphas, then as many cscales */
     float *ltab;         /* the camera mode's shading table */
     vw__lit_cache *lspec;
@@ -40,6 +42,7 @@ void vw__swp_free(vw_ctx *ctx, vw__swp *s)
     vw__free(ctx, s->rows);
     vw__free(ctx, s->scratch);
     vw__free(ctx, s->cols);
+    vw__free(ctx, s->reach);
     vw__free(ctx, s->tab);
     vw__free(ctx, s->ltab);
     vw__free(ctx, s->lspec);
@@ -80,10 +83,12 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         return vw__err_prefix(ctx, "perspective shear-warp");
     vw__swp *s = *state;
     const int nc = rle->color + 1, threads = vw__threads(ctx, opts->threads);
-    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per, ncols;
-    if (!vw__mul3(W, H, (size_t)nc, &floats) || !vw__mul(W, f.nk, &ncols))
+    const size_t ni = rle->axis[f.axis].ni;
+    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per, ncols, nreach;
+    if (!vw__mul3(W, H, (size_t)nc, &floats) || !vw__mul(W, f.nk, &ncols) ||
+        !vw__mul(ni + 1, f.nk, &nreach))
         return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: intermediate image too large");
-    per = vw__pcomposite_scratch(rle->axis[f.axis].ni, nc, W);
+    per = vw__pcomposite_scratch(ni, nc, W);
     if (per > s->scratch_bytes)
         s->scratch_bytes = per;
     size_t tabs = 2 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0, rows_cap = 2 * s->rows_cap;
@@ -94,7 +99,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         (st = grow(ctx, (void **)&s->scratch, &s->scratch_all,
                    s->scratch_bytes * (size_t)threads, 1)) != VW_OK ||
         (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK ||
-        (st = grow(ctx, (void **)&s->cols, &s->cols_cap, ncols, sizeof(vw__pcol))) != VW_OK)
+        (st = grow(ctx, (void **)&s->cols, &s->cols_cap, ncols, sizeof(vw__pcol))) != VW_OK ||
+        (st = grow(ctx, (void **)&s->reach, &s->reach_cap, nreach, sizeof(vw__preach))) != VW_OK)
         return st;
     s->rows_cap = rows_cap / 2;
 
@@ -131,7 +137,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .alpha = alpha,
         .cscale = cscale, .early = (float)opts->early_termination, .img = s->img,
         .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
-        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .cols = s->cols, .ctx = ctx,
+        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .cols = s->cols,
+        .reach = s->reach, .ctx = ctx,
     };
     if (rle->lit) {
         if (!s->ltab &&
