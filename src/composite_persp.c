@@ -303,6 +303,33 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
                 break;
         }
         float *d = row + (size_t)u * nc;
+#ifdef VW_SSE2
+        if (nc == 2 && u + 1 < q && nx[u + 1] == u + 1) {
+            /* pixels u and u + 1 together: each one's lanes do the
+             * operations of the single pixel below (the same bits) */
+            const float *a0 = A + (size_t)cols[u].i1 * 2, *b0 = B + (size_t)cols[u].i1 * 2;
+            const float *a1 = A + (size_t)cols[u + 1].i1 * 2, *b1 = B + (size_t)cols[u + 1].i1 * 2;
+            __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
+            __m128 x0 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
+            __m128 x1 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
+            /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
+            __m128 cw = _mm_loadu_ps((const float *)(const void *)(cols + u));
+            __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
+            __m128 v = _mm_add_ps(_mm_mul_ps(w0, _mm_movelh_ps(x0, x1)),
+                                  _mm_mul_ps(w1, _mm_movehl_ps(x1, x0)));
+            __m128 c = _mm_loadu_ps(d);
+            __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xf5));
+            c = _mm_add_ps(c, _mm_mul_ps(t, v));
+            _mm_storeu_ps(d, c);
+            unsigned op = (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early)));
+            if (op & 2)
+                nx[u] = u + 1;
+            if (op & 8)
+                nx[u + 1] = u + 2;
+            u++;
+            continue;
+        }
+#endif
         float w1 = cols[u].w1, w0 = 1 - w1;
         size_t o = (size_t)cols[u].i1 * nc;
         const float *a = A + o, *b = B + o;

@@ -12,6 +12,7 @@
 #include "persp.h"
 
 #include <math.h>
+#include <string.h>
 
 #define FIX_SCALE (255.0 * 128.0) /* vw__fiximg's samples: value * 255 * 128 */
 
@@ -41,6 +42,22 @@ static void half_line(double a, double b, int strict, double *x0, double *x1)
         *x0 = fmax(*x0, r);
     else
         *x1 = fmin(*x1, r);
+}
+
+/* Pixels [x0, x1) of an output row of ncol channels: the background. */
+static void fill_bg(uint8_t *row, long x0, long x1, int ncol, const uint8_t bg[4])
+{
+    if (x0 >= x1)
+        return;
+    int same = 1;
+    for (int c = 1; c < ncol; c++)
+        same &= bg[c] == bg[0];
+    if (same) {
+        memset(row + (size_t)x0 * ncol, bg[0], (size_t)(x1 - x0) * ncol);
+        return;
+    }
+    for (long x = x0; x < x1; x++)
+        memcpy(row + (size_t)x * ncol, bg, (size_t)ncol);
 }
 
 static void warp_rows(void *varg, size_t begin, size_t end, int worker)
@@ -75,39 +92,34 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
             x0 = x0 < 0 ? 0 : x0 > width ? width : x0;
             x1 = x1 < x0 ? x0 : x1 > width ? width : x1;
         }
-        for (long x = 0; x < width; x++) {
-            uint8_t *o = row + (size_t)x * ncol;
-            if (x == x0 && x0 < x1) {
-                for (; x < x1; x++, o += ncol) {
-                    double xc = x + 0.5, w = 1 / (aw + bw * xc);
-                    double u = (au + bu * xc) * w, v = (av + bv * xc) * w;
-                    /* the bounds hold up to rounding: clamp the footprint */
-                    double fu = vw__floor(u), fv = vw__floor(v);
-                    fu = fu < ulo ? ulo : fu > uhi - 1 ? uhi - 1 : fu;
-                    fv = fv < vlo ? vlo : fv > vhi - 1 ? vhi - 1 : fv;
-                    double wu = u - fu, wv = v - fv;
-                    wu = wu < 0 ? 0 : wu > 1 ? 1 : wu;
-                    wv = wv < 0 ? 0 : wv > 1 ? 1 : wv;
-                    const int16_t *p = fx->fix + (size_t)((long)fv + VW__PAD) * fx->fstride +
-                                       (size_t)((long)fu + VW__PAD) * L;
-                    const int16_t *q = p + fx->fstride;
-                    if (fx->alpha) {
-                        int32_t sum[4];
-                        for (int c = 0; c < L; c++)
-                            sum[c] = (int32_t)lrint((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
-                                                    wv * ((1 - wu) * q[c] + wu * q[L + c]));
-                        vw__fix_unpremultiply(sum, L, o);
-                        continue;
-                    }
-                    for (int c = 0; c < ncol; c++)
-                        o[c] = to8((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
-                                   wv * ((1 - wu) * q[c] + wu * q[L + c]));
-                }
-                if (x >= width)
-                    break;
+        /* the background outside [x0, x1), by whole stretches */
+        fill_bg(row, 0, x0, ncol, j->bg8);
+        fill_bg(row, x1, width, ncol, j->bg8);
+        uint8_t *o = row + (size_t)x0 * ncol;
+        for (long x = x0; x < x1; x++, o += ncol) {
+            double xc = x + 0.5, w = 1 / (aw + bw * xc);
+            double u = (au + bu * xc) * w, v = (av + bv * xc) * w;
+            /* the bounds hold up to rounding: clamp the footprint */
+            double fu = vw__floor(u), fv = vw__floor(v);
+            fu = fu < ulo ? ulo : fu > uhi - 1 ? uhi - 1 : fu;
+            fv = fv < vlo ? vlo : fv > vhi - 1 ? vhi - 1 : fv;
+            double wu = u - fu, wv = v - fv;
+            wu = wu < 0 ? 0 : wu > 1 ? 1 : wu;
+            wv = wv < 0 ? 0 : wv > 1 ? 1 : wv;
+            const int16_t *p = fx->fix + (size_t)((long)fv + VW__PAD) * fx->fstride +
+                               (size_t)((long)fu + VW__PAD) * L;
+            const int16_t *q = p + fx->fstride;
+            if (fx->alpha) {
+                int32_t sum[4];
+                for (int c = 0; c < L; c++)
+                    sum[c] = (int32_t)lrint((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
+                                            wv * ((1 - wu) * q[c] + wu * q[L + c]));
+                vw__fix_unpremultiply(sum, L, o);
+                continue;
             }
             for (int c = 0; c < ncol; c++)
-                o[c] = j->bg8[c];
+                o[c] = to8((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
+                           wv * ((1 - wu) * q[c] + wu * q[L + c]));
         }
     }
 }
