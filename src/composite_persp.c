@@ -266,8 +266,13 @@ static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, in
                       int32_t W)
 {
     const double inv = 1.0 / s, imax = (double)ni - 1;
+    /* lo of voxel i is floor(y(i - 1)) + 1, hi ceil(y(i)), y(i) = s i + ou:
+     * both from one truncation of each y */
+    double y = s * -1.0 + ou;
     for (int32_t i = 0; i <= ni; i++) {
-        double lo = vw__floor(s * (i - 1) + ou) + 1, hi = vw__ceil(s * i + ou);
+        double t = (double)(int64_t)y, lo = (t > y ? t - 1 : t) + 1;
+        y = s * i + ou;
+        double h = (double)(int64_t)y, hi = h < y ? h + 1 : h;
         reach[i].lo = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
         reach[i].hi = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
     }
