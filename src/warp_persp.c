@@ -14,6 +14,11 @@
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#define VW_SSE2 1
+#endif
+
 #define FIX_SCALE (255.0 * 128.0) /* vw__fiximg's samples: value * 255 * 128 */
 
 typedef struct pwarp_job {
@@ -60,6 +65,64 @@ static void fill_bg(uint8_t *row, long x0, long x1, int ncol, const uint8_t bg[4
         memcpy(row + (size_t)x * ncol, bg, (size_t)ncol);
 }
 
+#ifdef VW_SSE2
+/* floor of each lane (|x| < 2^31) */
+static inline __m128d floor2(__m128d x)
+{
+    __m128d t = _mm_cvtepi32_pd(_mm_cvttpd_epi32(x));
+    return _mm_sub_pd(t, _mm_and_pd(_mm_cmpgt_pd(t, x), _mm_set1_pd(1.0)));
+}
+
+/* The pixels of a row's footprint [x0, x1) with an opaque background
+ * (ncol channels of L lanes: 1 of 1 or 3 of 4), two at a time, with the
+ * operations of the per-pixel loop in warp_rows in each lane (the same
+ * bits); returns the first pixel left to it. */
+static inline __attribute__((always_inline)) long
+pixel_pairs(const vw__fiximg *fx, uint8_t *o, long x0, long x1, double au, double bu, double av,
+            double bv, double aw, double bw, int L, int ncol)
+{
+    const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5);
+    const __m128d AU = _mm_set1_pd(au), BU = _mm_set1_pd(bu), AV = _mm_set1_pd(av),
+                  BV = _mm_set1_pd(bv), AW = _mm_set1_pd(aw), BW = _mm_set1_pd(bw);
+    const __m128d ULO = _mm_set1_pd(fx->u0 - 1), UHI = _mm_set1_pd(fx->u1 - 1.0),
+                  VLO = _mm_set1_pd(fx->v0 - 1), VHI = _mm_set1_pd(fx->v1 - 1.0),
+                  S = _mm_set1_pd(1 / 128.0);
+    const size_t fs = fx->fstride;
+    long x = x0;
+    for (; x + 2 <= x1; x += 2, o += 2 * ncol) {
+        __m128d xc = _mm_add_pd(_mm_cvtepi32_pd(_mm_setr_epi32((int)x, (int)x + 1, 0, 0)), half);
+        __m128d w = _mm_div_pd(one, _mm_add_pd(AW, _mm_mul_pd(BW, xc)));
+        __m128d u = _mm_mul_pd(_mm_add_pd(AU, _mm_mul_pd(BU, xc)), w);
+        __m128d v = _mm_mul_pd(_mm_add_pd(AV, _mm_mul_pd(BV, xc)), w);
+        __m128d fu = _mm_min_pd(_mm_max_pd(floor2(u), ULO), UHI);
+        __m128d fv = _mm_min_pd(_mm_max_pd(floor2(v), VLO), VHI);
+        __m128d wu = _mm_min_pd(_mm_max_pd(_mm_sub_pd(u, fu), zero), one);
+        __m128d wv = _mm_min_pd(_mm_max_pd(_mm_sub_pd(v, fv), zero), one);
+        __m128i iu = _mm_cvttpd_epi32(fu), iv = _mm_cvttpd_epi32(fv);
+        long u0 = _mm_cvtsi128_si32(iu), u1 = _mm_cvtsi128_si32(_mm_srli_si128(iu, 4));
+        long v0 = _mm_cvtsi128_si32(iv), v1 = _mm_cvtsi128_si32(_mm_srli_si128(iv, 4));
+        const int16_t *p = fx->fix + (size_t)(v0 + VW__PAD) * fs + (size_t)(u0 + VW__PAD) * L;
+        const int16_t *r = fx->fix + (size_t)(v1 + VW__PAD) * fs + (size_t)(u1 + VW__PAD) * L;
+        __m128d mu = _mm_sub_pd(one, wu), mv = _mm_sub_pd(one, wv);
+        for (int c = 0; c < ncol; c++) {
+            __m128d P0 = _mm_setr_pd(p[c], r[c]), P1 = _mm_setr_pd(p[L + c], r[L + c]);
+            __m128d Q0 = _mm_setr_pd(p[fs + c], r[fs + c]),
+                    Q1 = _mm_setr_pd(p[fs + L + c], r[fs + L + c]);
+            __m128d t = _mm_add_pd(_mm_mul_pd(mu, P0), _mm_mul_pd(wu, P1));
+            __m128d b = _mm_add_pd(_mm_mul_pd(mu, Q0), _mm_mul_pd(wu, Q1));
+            __m128d sum = _mm_add_pd(_mm_mul_pd(mv, t), _mm_mul_pd(wv, b));
+            /* to8: (int)(s / 128 + 0.5) clamped to 0..255 */
+            __m128i q = _mm_cvttpd_epi32(_mm_add_pd(_mm_mul_pd(sum, S), half));
+            q = _mm_packus_epi16(_mm_packs_epi32(q, q), q);
+            uint32_t two = (uint32_t)_mm_cvtsi128_si32(q);
+            o[c] = (uint8_t)two;
+            o[ncol + c] = (uint8_t)(two >> 8);
+        }
+    }
+    return x;
+}
+#endif
+
 static void warp_rows(void *varg, size_t begin, size_t end, int worker)
 {
     (void)worker;
@@ -96,7 +159,15 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
         fill_bg(row, 0, x0, ncol, j->bg8);
         fill_bg(row, x1, width, ncol, j->bg8);
         uint8_t *o = row + (size_t)x0 * ncol;
-        for (long x = x0; x < x1; x++, o += ncol) {
+        long x = x0;
+#ifdef VW_SSE2
+        if (!fx->alpha && L == 1)
+            x = pixel_pairs(fx, o, x0, x1, au, bu, av, bv, aw, bw, 1, 1);
+        else if (!fx->alpha)
+            x = pixel_pairs(fx, o, x0, x1, au, bu, av, bv, aw, bw, 4, 3);
+        o = row + (size_t)x * ncol;
+#endif
+        for (; x < x1; x++, o += ncol) {
             double xc = x + 0.5, w = 1 / (aw + bw * xc);
             double u = (au + bu * xc) * w, v = (av + bv * xc) * w;
             /* the bounds hold up to rounding: clamp the footprint */
