@@ -276,7 +276,26 @@ static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, in
         reach[i].lo = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
         reach[i].hi = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
     }
-    for (int32_t u = reach[0].lo; u < reach[ni].hi; u++) {
+    int32_t u = reach[0].lo;
+#ifdef VW_SSE2
+    /* two columns at a time, the loop's operations below in each lane */
+    {
+        const __m128d OU = _mm_set1_pd(ou), INV = _mm_set1_pd(inv), lo = _mm_set1_pd(-1.0),
+                      hi = _mm_set1_pd(imax + 1), one = _mm_set1_pd(1.0);
+        const __m128i NI = _mm_set1_epi32(ni);
+        for (; u + 2 <= reach[ni].hi; u += 2) {
+            __m128d x = _mm_mul_pd(
+                _mm_sub_pd(_mm_cvtepi32_pd(_mm_setr_epi32(u, u + 1, 0, 0)), OU), INV);
+            x = _mm_add_pd(_mm_min_pd(_mm_max_pd(x, lo), hi), one);
+            __m128i i1 = _mm_cvttpd_epi32(x), big = _mm_cmpgt_epi32(i1, NI);
+            i1 = _mm_or_si128(_mm_and_si128(big, NI), _mm_andnot_si128(big, i1));
+            __m128 w1 = _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i1)));
+            _mm_storeu_si128((__m128i *)(void *)(cols + u),
+                             _mm_unpacklo_epi32(i1, _mm_castps_si128(w1)));
+        }
+    }
+#endif
+    for (; u < reach[ni].hi; u++) {
         double x = ((double)u - ou) * inv;
         /* the reaches keep x in [-1, ni) up to rounding; past the last
          * voxel the sample fades toward the zero beyond it, as before the
