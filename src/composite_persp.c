@@ -47,7 +47,7 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 {
     return 2 * (al16((ni + 2) * (size_t)nc * sizeof(float)) +
                 al16((ni + 4) * sizeof(int32_t))) + 3 * al16((ni + 4) * sizeof(int32_t)) +
-           al16(BAND * (w + 1) * sizeof(int32_t)) + 16;
+           al16(BAND * (w + 1) * sizeof(int32_t)) + al16((ni / TBLOCK + 1) * sizeof(double)) + 16;
 }
 
 /* the orthographic compositor's opaque-pixel links (composite_span.h) */
@@ -60,6 +60,7 @@ typedef struct readers {
     size_t stride;
     int r0, r1;
     const vw__preach *reach;
+    const double *di; /* per block of TBLOCK voxels: its center's i' - ei */
     int32_t W;
 } readers;
 
@@ -86,13 +87,13 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     double d0 = job->cue_d0 + job->cue_step[1] * (double)j + job->cue_step[2] * (double)k;
     double qb, qc;
     vw__persp_line_q(f, (double)j, (double)k, &qb, &qc);
-    const double ei = f->eye[0], qmin = f->qmin, qinv = f->qinv;
+    const double qmin = f->qmin, qinv = f->qinv;
     int32_t first[BAND];
     for (int r = rd->r0; r < rd->r1; r++)
         first[r] = -1;
     /* the opacity tables of block cblk (a line's runs often share one) */
     int32_t cblk = -1;
-    const float *al = job->alpha, *cst = job->cscale;
+    const float *al = job->tab, *cst = job->tab + 256;
     int32_t i = 0;
     while (i < ni) {
         i += *run++;
@@ -131,14 +132,14 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
          * line (the ratio hardly changes across it): a function of the
          * voxel alone, whatever run or band decodes it */
         for (int32_t m = 0; m < len;) {
-            int32_t blk = (i + m) / TBLOCK, e = (blk + 1) * TBLOCK - i;
+            int32_t blk = (int32_t)((uint32_t)(i + m) / TBLOCK), e = (blk + 1) * TBLOCK - i;
             e = e < len ? e : len;
             if (blk != cblk) {
-                double di = (blk + 0.5) * TBLOCK - 0.5 - ei;
+                double di = rd->di[blk];
                 int t = (int)((qb + qc * di * di - qmin) * qinv);
                 t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
-                al = job->alpha + 256 * t;
-                cst = job->cscale + 256 * t;
+                al = job->tab + 512 * t;
+                cst = al + 256;
                 cblk = blk;
             }
             if (!L && nc == 2) {
@@ -420,6 +421,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     int32_t *piv = (int32_t *)mem;
     int32_t *next = (int32_t *)(mem + 3 * il);
     const size_t nstride = (size_t)W + 1;
+    double *di = (double *)(mem + 3 * il + al16(BAND * nstride * sizeof(int32_t)));
+    for (size_t b = 0; b <= ax->ni / TBLOCK; b++)
+        di[b] = (b + 0.5) * TBLOCK - 0.5 - f->eye[0];
     for (size_t r = 0; r < end - begin; r++)
         for (int32_t u = 0; u <= W; u++)
             next[r * nstride + (size_t)u] = u;
@@ -449,7 +453,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 rd[t] = (readers){ .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
                                    .r1 = h < (double)end ? (int)((long)h - (long)begin)
                                                          : (int)(end - begin),
-                                   .reach = reach, .W = W };
+                                   .reach = reach, .di = di, .W = W };
             }
             pline *la = get_line(job, ln, j0, k, NULL, &rd[0]);
             pline *lb = get_line(job, ln, j0 + 1, k, la, &rd[1]);

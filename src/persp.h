@@ -96,7 +96,9 @@ typedef struct vw__pcomposite_job {
     const vw__rle_axis *ax;
     const vw__pfactor *f;
     int nc, vb;
-    const float *alpha, *cscale; /* VW__PERSP_TABLES x 256 each */
+    /* VW__PERSP_TABLES opacity tables: table t at tab + 512 t, 256 alphas
+     * then 256 color scales (alpha / 255) */
+    const float *tab;
     const vw__lit *lit;          /* camera mode, else NULL */
     double cue_d0, cue_step[3];  /* lit with a depth cue, in i', j', k' */
     float early;

@@ -28,7 +28,7 @@ struct vw__swp {
     size_t cols_cap;
     vw__preach *reach;
     size_t reach_cap;
-    float *tab;          /* VW__PERSP_TABLES x 256 alphas, then as many cscales */
+    float *tab;          /* VW__PERSP_TABLES x (256 alphas, 256 cscales) */
     float *ltab;         /* the camera mode's shading table */
     vw__lit_cache *lspec;
 };
@@ -111,7 +111,6 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     int min_byte = vw__opacity_threshold(opts->min_opacity);
     if (min_byte < rle->min_byte)
         min_byte = rle->min_byte;
-    float *alpha = s->tab, *cscale = s->tab + VW__PERSP_TABLES * 256;
     double lg[256];
     for (int a = 0; a < 255; a++)
         lg[a] = log1p(-a / 255.0);
@@ -119,8 +118,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         double r = sqrt(f.qmin + (t + 0.5) * f.dq);
         for (int a = 0; a < 256; a++) {
             double al = a <= min_byte ? 0.0 : a == 255 ? 1.0 : -expm1(r * lg[a]);
-            alpha[256 * t + a] = (float)al;
-            cscale[256 * t + a] = (float)(al / 255.0);
+            s->tab[512 * t + a] = (float)al;
+            s->tab[512 * t + 256 + a] = (float)(al / 255.0);
         }
     }
 
@@ -134,8 +133,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
                                    : opts->background[c]);
     vw__lit lit;
     vw__pcomposite_job job = {
-        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .alpha = alpha,
-        .cscale = cscale, .early = (float)opts->early_termination, .img = s->img,
+        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .tab = s->tab,
+        .early = (float)opts->early_termination, .img = s->img,
         .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
         .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .cols = s->cols,
         .reach = s->reach, .ctx = ctx,
