@@ -169,15 +169,31 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
                 /* (r, g, b, a) x (cs, cs, cs, 0) + (0, 0, 0, alpha): the
                  * plain loop's products, the same bits */
                 const __m128i z = _mm_setzero_si128();
+                /* two voxels from one 8-byte load; (cs, 0, 0, 0) and
+                 * (alpha, 0, 0, 0) from the tables, spread by a shuffle; d is
+                 * 16-byte aligned (voxel i at float (i + 1) * 4) */
+                for (; m + 2 <= e; m += 2, vox += 8, d += 8) {
+                    __m128i b = _mm_unpacklo_epi8(
+                        _mm_loadl_epi64((const __m128i *)(const void *)vox), z);
+                    __m128 c0 = _mm_load_ss(cst + vox[3]), a0 = _mm_load_ss(al + vox[3]);
+                    __m128 c1 = _mm_load_ss(cst + vox[7]), a1 = _mm_load_ss(al + vox[7]);
+                    _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
+                                                          _mm_shuffle_ps(c0, c0, 0x40)),
+                                               _mm_shuffle_ps(a0, a0, 0x15)));
+                    _mm_store_ps(d + 4,
+                                 _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
+                                                       _mm_shuffle_ps(c1, c1, 0x40)),
+                                            _mm_shuffle_ps(a1, a1, 0x15)));
+                }
                 for (; m < e; m++, vox += 4, d += 4) {
                     uint32_t w;
                     memcpy(&w, vox, 4);
                     __m128i x = _mm_unpacklo_epi16(
                         _mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
-                    float cs = cst[vox[3]];
-                    _mm_storeu_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x),
-                                                           _mm_setr_ps(cs, cs, cs, 0.0f)),
-                                                _mm_setr_ps(0.0f, 0.0f, 0.0f, al[vox[3]])));
+                    __m128 c0 = _mm_load_ss(cst + vox[3]), a0 = _mm_load_ss(al + vox[3]);
+                    _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x),
+                                                          _mm_shuffle_ps(c0, c0, 0x40)),
+                                               _mm_shuffle_ps(a0, a0, 0x15)));
                 }
 #endif
                 for (; m < e; m++, vox += 4, d += 4) {
