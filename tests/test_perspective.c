@@ -509,6 +509,52 @@ static void test_real_ch2(void **state)
     check_real("ch2.nii.gz", "", 3, 3, 96);
 }
 
+/* A gray classification rendered gray and RGB (the same opacities, r = g
+ * = b = the gray value) gives the same perspective shear-warp image
+ * channel for channel: the compositor's and the warp's gray and RGB
+ * paths (vectors of different widths, their one-pixel or one-voxel
+ * remainders: odd sizes, runs of any length) do the same arithmetic per
+ * channel, so a slip in one of them shows here. */
+static void test_gray_rgb_same(void **state)
+{
+    (void)state;
+    const char *sizes[2] = { "97x61", "130" };
+    const double fovs[2] = { 25, 60 }, az[2] = { 37, 200 };
+    for (int n = 0; n < 8; n++) {
+        char path[2][4096];
+        vw_image *img[2];
+        vw_ctx *ctx = tu_ctx_new();
+        for (int c = 0; c < 2; c++) {
+            snprintf(path[c], sizeof path[c], "%s", tu_tmp(c ? "rgb.png" : "gray.png"));
+            assert_int_equal(tu_run(NULL, NULL, "render '%s' --preset mri-head --size %s "
+                                    "--azimuth %g --elevation 20 --perspective %g %s -o '%s'",
+                                    brainsmall(), sizes[n & 1], az[n >> 1 & 1], fovs[n >> 2],
+                                    c ? "--color rgb" : "", path[c]), 0);
+            assert_int_equal(vw_png_read(ctx, &img[c], path[c]), VW_OK);
+        }
+        assert_int_equal(img[0]->channels, 1);
+        assert_int_equal(img[1]->channels, 3);
+        assert_int_equal(img[0]->width, img[1]->width);
+        assert_int_equal(img[0]->height, img[1]->height);
+        size_t differ = 0, lit = 0;
+        for (int y = 0; y < img[0]->height; y++) {
+            const uint8_t *g = (const uint8_t *)img[0]->data + (size_t)y * img[0]->stride;
+            const uint8_t *rgb = (const uint8_t *)img[1]->data + (size_t)y * img[1]->stride;
+            for (int x = 0; x < img[0]->width; x++) {
+                lit += g[x] != g[0];
+                for (int k = 0; k < 3; k++)
+                    differ += rgb[3 * x + k] != g[x];
+            }
+        }
+        /* the head is in the picture (a tenth of the smaller one) */
+        assert_true(lit > (size_t)img[0]->width * (size_t)img[0]->height / 20);
+        assert_int_equal(differ, 0);
+        vw_image_free(img[0]);
+        vw_image_free(img[1]);
+        tu_ctx_done(ctx);
+    }
+}
+
 /* A perspective rotation's frame k is the render at its angle, in both
  * renderers and in the camera lighting mode. */
 static void test_rotate_frame_equals_render(void **state)
@@ -565,6 +611,7 @@ int main(void)
         cmocka_unit_test(test_bad_fov),
         cmocka_unit_test(test_cli_option),
         cmocka_unit_test(test_rotate_frame_equals_render),
+        cmocka_unit_test(test_gray_rgb_same),
         cmocka_unit_test(test_modes),
         cmocka_unit_test(test_real_brainsmall),
         cmocka_unit_test(test_real_ch2),
