@@ -31,8 +31,9 @@
 /* transparent gaps up to this long join the decoded intervals around them
  * (they hold zeros): fewer, longer spans */
 #define GAP 6
-/* voxels along a line sharing one opacity table */
-#define TBLOCK 8
+/* voxels along a line sharing one opacity table (persp.h,
+ * VW__PERSP_TABLES) */
+#define TBLOCK 16
 
 typedef struct pline {
     float *buf;  /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */

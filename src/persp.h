@@ -10,9 +10,13 @@
 /* Opacity-correction tables per view: rays leave the eye at different
  * angles to the slices, so the distance between slices along a ray
  * varies; voxels are corrected with the table of the nearest of this many
- * ratios L / L0 (their spread in one view is below 2: the error in the
- * exponent stays under a percent). */
-#define VW__PERSP_TABLES 64
+ * ratios L / L0, one per block of voxels along a line (composite_persp.c's
+ * TBLOCK).  In a 60-degree view the ratio changes by about a table step
+ * from one block to the next, so both roundings are about half a step:
+ * a few per cent of the exponent at the corners of the widest views, and
+ * images within 2 of 255 (on about 1% of the pixels) of twice as many
+ * tables and half as long blocks, which cost 7-10% more instructions. */
+#define VW__PERSP_TABLES 32
 
 /* The factorization of a perspective view.  With the principal axis c
  * (among the axes the eye lies outside the slab of, the one most along
