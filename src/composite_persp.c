@@ -287,7 +287,27 @@ static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, in
     /* lo of voxel i is floor(y(i - 1)) + 1, hi ceil(y(i)), y(i) = s i + ou:
      * both from one truncation of each y */
     double y = s * -1.0 + ou;
-    for (int32_t i = 0; i <= ni; i++) {
+    int32_t i = 0;
+#ifdef VW_SSE2
+    /* two voxels at a time, the loop's operations below in each lane */
+    {
+        const __m128d S = _mm_set1_pd(s), OU = _mm_set1_pd(ou), one = _mm_set1_pd(1.0),
+                      zero = _mm_setzero_pd(), WW = _mm_set1_pd((double)W);
+        for (; i + 2 <= ni + 1; i += 2) {
+            __m128d yp = _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i - 1, i, 0, 0))), OU);
+            __m128d yc = _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i, i + 1, 0, 0))), OU);
+            __m128d tp = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yp)), tc = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yc));
+            __m128d lo = _mm_add_pd(_mm_sub_pd(tp, _mm_and_pd(_mm_cmpgt_pd(tp, yp), one)), one);
+            __m128d hi = _mm_add_pd(tc, _mm_and_pd(_mm_cmplt_pd(tc, yc), one));
+            lo = _mm_min_pd(_mm_max_pd(lo, zero), WW);
+            hi = _mm_min_pd(_mm_max_pd(hi, zero), WW);
+            _mm_storeu_si128((__m128i *)(void *)(reach + i),
+                             _mm_unpacklo_epi32(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi)));
+        }
+        y = s * (i - 1) + ou;
+    }
+#endif
+    for (; i <= ni; i++) {
         double t = (double)(int64_t)y, lo = (t > y ? t - 1 : t) + 1;
         y = s * i + ou;
         double h = (double)(int64_t)y, hi = h < y ? h + 1 : h;
