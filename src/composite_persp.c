@@ -428,6 +428,42 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
     }
 }
 
+#if defined(VW_SSE2) && defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#include <immintrin.h>
+#define VW_PERSP_AVX 1
+/* span() for RGB with a 256-bit vector for the two voxels a pixel samples
+ * in each line: the same operations per lane (AVX has no FMA), so the
+ * same bits; run only where the CPU has AVX (vw__pcomposite). */
+__attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx, const float *A,
+                                                        const float *B, float wa, float wb,
+                                                        int32_t p, int32_t q,
+                                                        const vw__pcol *cols, float early)
+{
+    const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb);
+    const __m128 one = _mm_set1_ps(1.0f);
+    for (int32_t u = p; u < q; u++) {
+        if (nx[u] != u) {
+            u = find_live(nx, u);
+            if (u >= q)
+                break;
+        }
+        float *d = row + (size_t)u * 4;
+        float w1 = cols[u].w1, w0 = 1 - w1;
+        size_t o = (size_t)cols[u].i1 * 4;
+        __m256 x = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o)),
+                                 _mm256_mul_ps(vb, _mm256_loadu_ps(B + o)));
+        __m128 v = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(w0), _mm256_castps256_ps128(x)),
+                              _mm_mul_ps(_mm_set1_ps(w1), _mm256_extractf128_ps(x, 1)));
+        __m128 c = _mm_loadu_ps(d);
+        __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
+        c = _mm_add_ps(c, _mm_mul_ps(t, v));
+        _mm_storeu_ps(d, c);
+        if (d[3] >= early)
+            nx[u] = u + 1;
+    }
+}
+#endif
+
 static void band(void *varg, size_t begin, size_t end, int worker)
 {
     vw__pcomposite_job *job = varg;
@@ -519,6 +555,10 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             for (int m = 0; m < np; m++) {
                 if (nc == 2)
                     span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 2, early);
+#ifdef VW_PERSP_AVX
+                else if (job->avx)
+                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, early);
+#endif
                 else
                     span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 4, early);
             }
@@ -539,6 +579,10 @@ int vw__pcomposite(vw__pcomposite_job *job, int threads)
         fill_cols(job->cols + n * (size_t)f->width, job->reach + n * (size_t)(ni + 1), s,
                   f->eye[0] * (1 - s) - f->umin, ni, f->width);
     }
+    /* the AVX span where the orthographic compositor takes its AVX2
+     * kernels (the CPU has them and VOXWARP_SIMD does not ask for the
+     * baseline): the same bits either way */
+    job->avx = strcmp(vw__span_kernels_pick()->name, "avx2") == 0;
     int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
     vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;

@@ -112,6 +112,7 @@ typedef struct vw__pcomposite_job {
     int32_t *row_lo, *row_hi;
     char *scratch;
     size_t scratch_bytes;
+    int avx; /* set by vw__pcomposite: RGB spans with 256-bit vectors */
     /* nk x width column samples, filled by vw__pcomposite (the slice's
      * position of each pixel column, shared by all rows and bands) */
     vw__pcol *cols;
