@@ -60,6 +60,12 @@ typedef struct readers {
     int32_t *next;
     size_t stride;
     int r0, r1;
+    /* r1 for line j (set by get_line when it decodes): the band's rows
+     * from r0 on whose samples j' = (v - ov) / s are below j + 1, the
+     * band's rows starting at `begin`, `nrows` of them */
+    double s, ov;
+    long begin;
+    int nrows;
     const vw__preach *reach;
     const double *di; /* per block of TBLOCK voxels: its center's i' - ei */
     int32_t W;
@@ -242,7 +248,10 @@ static pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long 
         if (ln[n].row == row)
             return &ln[n];
     pline *l = &ln[0] == keep ? &ln[1] : &ln[0];
-    decode(job, l, row, j, k, rd);
+    readers r = *rd;
+    double h = vw__ceil(r.s * (double)(j + 1) + r.ov);
+    r.r1 = h < (double)(r.begin + r.nrows) ? (int)((long)h - r.begin) : r.nrows;
+    decode(job, l, row, j, k, &r);
     return l;
 }
 
@@ -520,16 +529,11 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             long j0 = (long)fj;
             float wy = (float)(y - fj);
             /* the band's rows from v on that read line j: y < j + 1 */
-            readers rd[2];
-            for (int t = 0; t < 2; t++) {
-                double h = vw__ceil(s * (double)(j0 + t + 1) + ov);
-                rd[t] = (readers){ .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
-                                   .r1 = h < (double)end ? (int)((long)h - (long)begin)
-                                                         : (int)(end - begin),
-                                   .reach = reach, .di = di, .W = W };
-            }
-            pline *la = get_line(job, ln, j0, k, NULL, &rd[0]);
-            pline *lb = get_line(job, ln, j0 + 1, k, la, &rd[1]);
+            const readers rd = { .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
+                                 .s = s, .ov = ov, .begin = (long)begin,
+                                 .nrows = (int)(end - begin), .reach = reach, .di = di, .W = W };
+            pline *la = get_line(job, ln, j0, k, NULL, &rd);
+            pline *lb = get_line(job, ln, j0 + 1, k, la, &rd);
             if (!la && !lb)
                 continue;
             int np = spans(piv, la, lb, reach);
