@@ -303,9 +303,12 @@ static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, in
         const __m128d S = _mm_set1_pd(s), OU = _mm_set1_pd(ou), one = _mm_set1_pd(1.0),
                       zero = _mm_setzero_pd(), WW = _mm_set1_pd((double)W);
         for (; i + 2 <= ni + 1; i += 2) {
-            __m128d yp = _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i - 1, i, 0, 0))), OU);
-            __m128d yc = _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i, i + 1, 0, 0))), OU);
-            __m128d tp = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yp)), tc = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yc));
+            __m128d yp =
+                _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i - 1, i, 0, 0))), OU);
+            __m128d yc =
+                _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i, i + 1, 0, 0))), OU);
+            __m128d tp = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yp)),
+                    tc = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yc));
             __m128d lo = _mm_add_pd(_mm_sub_pd(tp, _mm_and_pd(_mm_cmpgt_pd(tp, yp), one)), one);
             __m128d hi = _mm_add_pd(tc, _mm_and_pd(_mm_cmplt_pd(tc, yc), one));
             lo = _mm_min_pd(_mm_max_pd(lo, zero), WW);
@@ -381,8 +384,10 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
             const float *a0 = A + (size_t)cols[u].i1 * 2, *b0 = B + (size_t)cols[u].i1 * 2;
             const float *a1 = A + (size_t)cols[u + 1].i1 * 2, *b1 = B + (size_t)cols[u + 1].i1 * 2;
             __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
-            __m128 x0 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
-            __m128 x1 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
+            __m128 x0 =
+                _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
+            __m128 x1 =
+                _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
             /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
             __m128 cw = _mm_loadu_ps((const float *)(const void *)(cols + u));
             __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
