@@ -31,8 +31,9 @@
 /* transparent gaps up to this long join the decoded intervals around them
  * (they hold zeros): fewer, longer spans */
 #define GAP 6
-/* voxels along a line sharing one opacity table */
-#define TBLOCK 8
+/* voxels along a line sharing one opacity table (persp.h,
+ * VW__PERSP_TABLES) */
+#define TBLOCK 16
 
 typedef struct pline {
     float *buf;  /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
@@ -47,25 +48,32 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 {
     return 2 * (al16((ni + 2) * (size_t)nc * sizeof(float)) +
                 al16((ni + 4) * sizeof(int32_t))) + 3 * al16((ni + 4) * sizeof(int32_t)) +
-           al16(BAND * (w + 1) * sizeof(int32_t)) + 16;
+           al16(BAND * (w + 1) * sizeof(int32_t)) + al16((ni / TBLOCK + 1) * sizeof(double)) + 16;
 }
 
 /* the orthographic compositor's opaque-pixel links (composite_span.h) */
 #define find_live vw__find_live
 
 /* The band's rows that may read a line: rows [r0, r1) of the band, their
- * links at next + r * stride; the slice's scale and column offset. */
+ * links at next + r * stride; the slice's voxel reaches. */
 typedef struct readers {
     int32_t *next;
     size_t stride;
     int r0, r1;
-    double s, ou;
+    /* r1 for line j (set by get_line when it decodes): the band's rows
+     * from r0 on whose samples j' = (v - ov) / s are below j + 1, the
+     * band's rows starting at `begin`, `nrows` of them */
+    double s, ov;
+    long begin;
+    int nrows;
+    const vw__preach *reach;
+    const double *di; /* per block of TBLOCK voxels: its center's i' - ei */
     int32_t W;
 } readers;
 
 /* Decodes scanline `row` (voxel row j of slice k) into l: only its runs
  * that reach a live pixel of a reader row (voxels [p, q) weigh on pixels
- * (s (p - 1) + ou, s q + ou)). */
+ * [reach[p].lo, reach[q].hi)). */
 static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, long k,
                    const readers *rd)
 {
@@ -81,14 +89,18 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * (size_t)vb;
     const int32_t ni = (int32_t)ax->ni;
     const vw__lit *L = job->lit;
+    const vw__preach *R = rd->reach;
     /* the depth cue along this voxel row: d0 + di i */
     double d0 = job->cue_d0 + job->cue_step[1] * (double)j + job->cue_step[2] * (double)k;
     double qb, qc;
     vw__persp_line_q(f, (double)j, (double)k, &qb, &qc);
-    const double ei = f->eye[0], qmin = f->qmin, qinv = f->qinv;
+    const double qmin = f->qmin, qinv = f->qinv;
     int32_t first[BAND];
     for (int r = rd->r0; r < rd->r1; r++)
         first[r] = -1;
+    /* the opacity tables of block cblk (a line's runs often share one) */
+    int32_t cblk = -1;
+    const float *al = job->tab, *cst = job->tab + 256;
     int32_t i = 0;
     while (i < ni) {
         i += *run++;
@@ -97,10 +109,7 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
         int32_t len = *run++;
         if (len == 0)
             continue;
-        double lo = vw__floor(rd->s * (i - 1) + rd->ou) + 1,
-               hi = vw__ceil(rd->s * (i + len) + rd->ou);
-        int32_t u0 = lo < 0 ? 0 : lo > rd->W ? rd->W : (int32_t)lo;
-        int32_t u1 = hi > rd->W ? rd->W : hi < 0 ? 0 : (int32_t)hi, live = rd->W;
+        int32_t u0 = R[i].lo, u1 = R[i + len].hi, live = rd->W;
         int keep = 0;
         /* first[r]: the first live pixel at or after an earlier run's
          * start, still the answer while it is >= this run's (no pixel
@@ -130,12 +139,16 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
          * line (the ratio hardly changes across it): a function of the
          * voxel alone, whatever run or band decodes it */
         for (int32_t m = 0; m < len;) {
-            int32_t blk = (i + m) / TBLOCK, e = (blk + 1) * TBLOCK - i;
+            int32_t blk = (int32_t)((uint32_t)(i + m) / TBLOCK), e = (blk + 1) * TBLOCK - i;
             e = e < len ? e : len;
-            double di = (blk + 0.5) * TBLOCK - 0.5 - ei;
-            int t = (int)((qb + qc * di * di - qmin) * qinv);
-            t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
-            const float *al = job->alpha + 256 * t, *cst = job->cscale + 256 * t;
+            if (blk != cblk) {
+                double di = rd->di[blk];
+                int t = (int)((qb + qc * di * di - qmin) * qinv);
+                t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
+                al = job->tab + 512 * t;
+                cst = al + 256;
+                cblk = blk;
+            }
             if (!L && nc == 2) {
 #ifdef VW_SSE2
                 /* four (g, a) voxels from one 8-byte load: the plain loop's
@@ -163,15 +176,31 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
                 /* (r, g, b, a) x (cs, cs, cs, 0) + (0, 0, 0, alpha): the
                  * plain loop's products, the same bits */
                 const __m128i z = _mm_setzero_si128();
+                /* two voxels from one 8-byte load; (cs, 0, 0, 0) and
+                 * (alpha, 0, 0, 0) from the tables, spread by a shuffle; d is
+                 * 16-byte aligned (voxel i at float (i + 1) * 4) */
+                for (; m + 2 <= e; m += 2, vox += 8, d += 8) {
+                    __m128i b = _mm_unpacklo_epi8(
+                        _mm_loadl_epi64((const __m128i *)(const void *)vox), z);
+                    __m128 c0 = _mm_load_ss(cst + vox[3]), a0 = _mm_load_ss(al + vox[3]);
+                    __m128 c1 = _mm_load_ss(cst + vox[7]), a1 = _mm_load_ss(al + vox[7]);
+                    _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
+                                                          _mm_shuffle_ps(c0, c0, 0x40)),
+                                               _mm_shuffle_ps(a0, a0, 0x15)));
+                    _mm_store_ps(d + 4,
+                                 _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
+                                                       _mm_shuffle_ps(c1, c1, 0x40)),
+                                            _mm_shuffle_ps(a1, a1, 0x15)));
+                }
                 for (; m < e; m++, vox += 4, d += 4) {
                     uint32_t w;
                     memcpy(&w, vox, 4);
                     __m128i x = _mm_unpacklo_epi16(
                         _mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
-                    float cs = cst[vox[3]];
-                    _mm_storeu_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x),
-                                                           _mm_setr_ps(cs, cs, cs, 0.0f)),
-                                                _mm_setr_ps(0.0f, 0.0f, 0.0f, al[vox[3]])));
+                    __m128 c0 = _mm_load_ss(cst + vox[3]), a0 = _mm_load_ss(al + vox[3]);
+                    _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x),
+                                                          _mm_shuffle_ps(c0, c0, 0x40)),
+                                               _mm_shuffle_ps(a0, a0, 0x15)));
                 }
 #endif
                 for (; m < e; m++, vox += 4, d += 4) {
@@ -219,14 +248,16 @@ static pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long 
         if (ln[n].row == row)
             return &ln[n];
     pline *l = &ln[0] == keep ? &ln[1] : &ln[0];
-    decode(job, l, row, j, k, rd);
+    readers r = *rd;
+    double h = vw__ceil(r.s * (double)(j + 1) + r.ov);
+    r.r1 = h < (double)(r.begin + r.nrows) ? (int)((long)h - r.begin) : r.nrows;
+    decode(job, l, row, j, k, &r);
     return l;
 }
 
 /* The pixels [out[2n], out[2n + 1]) of a row that the decoded voxel
- * intervals of a and b reach through slice scale s and offset ou: voxels
- * [p, q) weigh on samples i' in (p - 1, q), pixels u = s i' + ou. */
-static int spans(int32_t *out, const pline *a, const pline *b, double s, double ou, int32_t W)
+ * intervals of a and b reach (R: the slice's vw__preach). */
+static int spans(int32_t *out, const pline *a, const pline *b, const vw__preach *R)
 {
     int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
     while (ia < na || ib < nb) {
@@ -240,8 +271,7 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
             q = b->iv[2 * ib + 1];
             ib++;
         }
-        double lo = vw__floor(s * (p - 1) + ou) + 1, hi = vw__ceil(s * q + ou);
-        int32_t u0 = lo < 0 ? 0 : (int32_t)lo, u1 = hi > W ? W : (int32_t)hi;
+        int32_t u0 = R[p].lo, u1 = R[q].hi;
         if (u0 >= u1)
             continue;
         if (n > 0 && u0 <= out[2 * n - 1]) {
@@ -257,17 +287,68 @@ static int spans(int32_t *out, const pline *a, const pline *b, double s, double 
 }
 
 /* The column samples of slice scale s and offset ou (i' = (u - ou) / s)
- * for the pixels [0, W) the slice can reach, i' in (-1, ni). */
-static void fill_cols(vw__pcol *cols, double s, double ou, double imax, int32_t W)
+ * for the pixels [0, W) the slice can reach, i' in (-1, ni), and the
+ * pixels each voxel run reaches (vw__preach, ni + 1 entries). */
+static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, int32_t ni,
+                      int32_t W)
 {
-    const double inv = 1.0 / s;
-    double lo = vw__floor(ou - s) + 1, hi = vw__ceil(s * (imax + 1) + ou);
-    int32_t u0 = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
-    int32_t u1 = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
-    for (int32_t u = u0; u < u1; u++) {
+    const double inv = 1.0 / s, imax = (double)ni - 1;
+    /* lo of voxel i is floor(y(i - 1)) + 1, hi ceil(y(i)), y(i) = s i + ou:
+     * both from one truncation of each y */
+    double y = s * -1.0 + ou;
+    int32_t i = 0;
+#ifdef VW_SSE2
+    /* two voxels at a time, the loop's operations below in each lane */
+    {
+        const __m128d S = _mm_set1_pd(s), OU = _mm_set1_pd(ou), one = _mm_set1_pd(1.0),
+                      zero = _mm_setzero_pd(), WW = _mm_set1_pd((double)W);
+        for (; i + 2 <= ni + 1; i += 2) {
+            __m128d yp =
+                _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i - 1, i, 0, 0))), OU);
+            __m128d yc =
+                _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i, i + 1, 0, 0))), OU);
+            __m128d tp = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yp)),
+                    tc = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yc));
+            __m128d lo = _mm_add_pd(_mm_sub_pd(tp, _mm_and_pd(_mm_cmpgt_pd(tp, yp), one)), one);
+            __m128d hi = _mm_add_pd(tc, _mm_and_pd(_mm_cmplt_pd(tc, yc), one));
+            lo = _mm_min_pd(_mm_max_pd(lo, zero), WW);
+            hi = _mm_min_pd(_mm_max_pd(hi, zero), WW);
+            _mm_storeu_si128((__m128i *)(void *)(reach + i),
+                             _mm_unpacklo_epi32(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi)));
+        }
+        y = s * (i - 1) + ou;
+    }
+#endif
+    for (; i <= ni; i++) {
+        double t = (double)(int64_t)y, lo = (t > y ? t - 1 : t) + 1;
+        y = s * i + ou;
+        double h = (double)(int64_t)y, hi = h < y ? h + 1 : h;
+        reach[i].lo = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
+        reach[i].hi = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
+    }
+    int32_t u = reach[0].lo;
+#ifdef VW_SSE2
+    /* two columns at a time, the loop's operations below in each lane */
+    {
+        const __m128d OU = _mm_set1_pd(ou), INV = _mm_set1_pd(inv), lo = _mm_set1_pd(-1.0),
+                      hi = _mm_set1_pd(imax + 1), one = _mm_set1_pd(1.0);
+        const __m128i NI = _mm_set1_epi32(ni);
+        for (; u + 2 <= reach[ni].hi; u += 2) {
+            __m128d x = _mm_mul_pd(
+                _mm_sub_pd(_mm_cvtepi32_pd(_mm_setr_epi32(u, u + 1, 0, 0)), OU), INV);
+            x = _mm_add_pd(_mm_min_pd(_mm_max_pd(x, lo), hi), one);
+            __m128i i1 = _mm_cvttpd_epi32(x), big = _mm_cmpgt_epi32(i1, NI);
+            i1 = _mm_or_si128(_mm_and_si128(big, NI), _mm_andnot_si128(big, i1));
+            __m128 w1 = _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i1)));
+            _mm_storeu_si128((__m128i *)(void *)(cols + u),
+                             _mm_unpacklo_epi32(i1, _mm_castps_si128(w1)));
+        }
+    }
+#endif
+    for (; u < reach[ni].hi; u++) {
         double x = ((double)u - ou) * inv;
-        /* the spans keep x in [-1, ni) up to rounding; past the last voxel
-         * the sample fades toward the zero beyond it, as before the
+        /* the reaches keep x in [-1, ni) up to rounding; past the last
+         * voxel the sample fades toward the zero beyond it, as before the
          * first */
         x = x < -1 ? -1 : x > imax + 1 ? imax + 1 : x;
         /* x >= -1: the truncation of x + 1 is floor(x) + 1 */
@@ -296,6 +377,35 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
                 break;
         }
         float *d = row + (size_t)u * nc;
+#ifdef VW_SSE2
+        if (nc == 2 && u + 1 < q && nx[u + 1] == u + 1) {
+            /* pixels u and u + 1 together: each one's lanes do the
+             * operations of the single pixel below (the same bits) */
+            const float *a0 = A + (size_t)cols[u].i1 * 2, *b0 = B + (size_t)cols[u].i1 * 2;
+            const float *a1 = A + (size_t)cols[u + 1].i1 * 2, *b1 = B + (size_t)cols[u + 1].i1 * 2;
+            __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
+            __m128 x0 =
+                _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
+            __m128 x1 =
+                _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
+            /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
+            __m128 cw = _mm_loadu_ps((const float *)(const void *)(cols + u));
+            __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
+            __m128 v = _mm_add_ps(_mm_mul_ps(w0, _mm_movelh_ps(x0, x1)),
+                                  _mm_mul_ps(w1, _mm_movehl_ps(x1, x0)));
+            __m128 c = _mm_loadu_ps(d);
+            __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xf5));
+            c = _mm_add_ps(c, _mm_mul_ps(t, v));
+            _mm_storeu_ps(d, c);
+            unsigned op = (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early)));
+            if (op & 2)
+                nx[u] = u + 1;
+            if (op & 8)
+                nx[u + 1] = u + 2;
+            u++;
+            continue;
+        }
+#endif
         float w1 = cols[u].w1, w0 = 1 - w1;
         size_t o = (size_t)cols[u].i1 * nc;
         const float *a = A + o, *b = B + o;
@@ -332,6 +442,42 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
     }
 }
 
+#if defined(VW_SSE2) && defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#include <immintrin.h>
+#define VW_PERSP_AVX 1
+/* span() for RGB with a 256-bit vector for the two voxels a pixel samples
+ * in each line: the same operations per lane (AVX has no FMA), so the
+ * same bits; run only where the CPU has AVX (vw__pcomposite). */
+__attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx, const float *A,
+                                                        const float *B, float wa, float wb,
+                                                        int32_t p, int32_t q,
+                                                        const vw__pcol *cols, float early)
+{
+    const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb);
+    const __m128 one = _mm_set1_ps(1.0f);
+    for (int32_t u = p; u < q; u++) {
+        if (nx[u] != u) {
+            u = find_live(nx, u);
+            if (u >= q)
+                break;
+        }
+        float *d = row + (size_t)u * 4;
+        float w1 = cols[u].w1, w0 = 1 - w1;
+        size_t o = (size_t)cols[u].i1 * 4;
+        __m256 x = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o)),
+                                 _mm256_mul_ps(vb, _mm256_loadu_ps(B + o)));
+        __m128 v = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(w0), _mm256_castps256_ps128(x)),
+                              _mm_mul_ps(_mm_set1_ps(w1), _mm256_extractf128_ps(x, 1)));
+        __m128 c = _mm_loadu_ps(d);
+        __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
+        c = _mm_add_ps(c, _mm_mul_ps(t, v));
+        _mm_storeu_ps(d, c);
+        if (d[3] >= early)
+            nx[u] = u + 1;
+    }
+}
+#endif
+
 static void band(void *varg, size_t begin, size_t end, int worker)
 {
     vw__pcomposite_job *job = varg;
@@ -362,16 +508,20 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     int32_t *piv = (int32_t *)mem;
     int32_t *next = (int32_t *)(mem + 3 * il);
     const size_t nstride = (size_t)W + 1;
+    double *di = (double *)(mem + 3 * il + al16(BAND * nstride * sizeof(int32_t)));
+    for (size_t b = 0; b <= ax->ni / TBLOCK; b++)
+        di[b] = (b + 0.5) * TBLOCK - 0.5 - f->eye[0];
     for (size_t r = 0; r < end - begin; r++)
         for (int32_t u = 0; u <= W; u++)
             next[r * nstride + (size_t)u] = u;
-    const double ei = f->eye[0], ej = f->eye[1], ek = f->eye[2];
+    const double ej = f->eye[1], ek = f->eye[2];
     const float early = job->early;
     long k = f->kfirst;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
         const vw__pcol *cols = job->cols + n * (size_t)W;
-        double ou = ei * (1 - s) - f->umin, ov = ej * (1 - s) - f->vmin;
+        const vw__preach *reach = job->reach + n * (ax->ni + 1);
+        double ov = ej * (1 - s) - f->vmin;
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
         long r0 = vlo > (double)begin ? (long)vlo : (long)begin;
@@ -384,19 +534,14 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             long j0 = (long)fj;
             float wy = (float)(y - fj);
             /* the band's rows from v on that read line j: y < j + 1 */
-            readers rd[2];
-            for (int t = 0; t < 2; t++) {
-                double h = vw__ceil(s * (double)(j0 + t + 1) + ov);
-                rd[t] = (readers){ .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
-                                   .r1 = h < (double)end ? (int)((long)h - (long)begin)
-                                                         : (int)(end - begin),
-                                   .s = s, .ou = ou, .W = W };
-            }
-            pline *la = get_line(job, ln, j0, k, NULL, &rd[0]);
-            pline *lb = get_line(job, ln, j0 + 1, k, la, &rd[1]);
+            const readers rd = { .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
+                                 .s = s, .ov = ov, .begin = (long)begin,
+                                 .nrows = (int)(end - begin), .reach = reach, .di = di, .W = W };
+            pline *la = get_line(job, ln, j0, k, NULL, &rd);
+            pline *lb = get_line(job, ln, j0 + 1, k, la, &rd);
             if (!la && !lb)
                 continue;
-            int np = spans(piv, la, lb, s, ou, W);
+            int np = spans(piv, la, lb, reach);
             if (np == 0)
                 continue;
             if (piv[0] < job->row_lo[v])
@@ -419,6 +564,10 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             for (int m = 0; m < np; m++) {
                 if (nc == 2)
                     span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 2, early);
+#ifdef VW_PERSP_AVX
+                else if (job->avx)
+                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, early);
+#endif
                 else
                     span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 4, early);
             }
@@ -433,11 +582,16 @@ int vw__pcomposite(vw__pcomposite_job *job, int threads)
 {
     const vw__pfactor *f = job->f;
     long k = f->kfirst;
+    const int32_t ni = (int32_t)job->ax->ni;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - f->eye[2]) / ((double)k - f->eye[2]);
-        fill_cols(job->cols + n * (size_t)f->width, s, f->eye[0] * (1 - s) - f->umin,
-                  (double)job->ax->ni - 1, f->width);
+        fill_cols(job->cols + n * (size_t)f->width, job->reach + n * (size_t)(ni + 1), s,
+                  f->eye[0] * (1 - s) - f->umin, ni, f->width);
     }
+    /* the AVX span where the orthographic compositor takes its AVX2
+     * kernels (the CPU has them and VOXWARP_SIMD does not ask for the
+     * baseline): the same bits either way */
+    job->avx = strcmp(vw__span_kernels_pick()->name, "avx2") == 0;
     int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
     vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;

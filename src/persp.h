@@ -10,9 +10,13 @@
 /* Opacity-correction tables per view: rays leave the eye at different
  * angles to the slices, so the distance between slices along a ray
  * varies; voxels are corrected with the table of the nearest of this many
- * ratios L / L0 (their spread in one view is below 2: the error in the
- * exponent stays under a percent). */
-#define VW__PERSP_TABLES 64
+ * ratios L / L0, one per block of voxels along a line (composite_persp.c's
+ * TBLOCK).  In a 60-degree view the ratio changes by about a table step
+ * from one block to the next, so both roundings are about half a step:
+ * a few per cent of the exponent at the corners of the widest views, and
+ * images within 2 of 255 (on about 1% of the pixels) of twice as many
+ * tables and half as long blocks, which cost 7-10% more instructions. */
+#define VW__PERSP_TABLES 32
 
 /* The factorization of a perspective view.  With the principal axis c
  * (among the axes the eye lies outside the slab of, the one most along
@@ -82,6 +86,13 @@ typedef struct vw__pcol {
     float w1;
 } vw__pcol;
 
+/* The pixels a slice's voxels reach: a run of voxels [p, q) weighs on the
+ * samples i' in (p - 1, q), pixels [reach[p].lo, reach[q].hi) of [0,
+ * width) (lo = floor(s (p - 1) + ou) + 1, hi = ceil(s q + ou), clamped). */
+typedef struct vw__preach {
+    int32_t lo, hi;
+} vw__preach;
+
 /* The compositor: the intermediate image (nc floats per pixel,
  * premultiplied, `stride` floats per row) from all slices front to back,
  * resolved into fx (bounding box included). */
@@ -89,7 +100,9 @@ typedef struct vw__pcomposite_job {
     const vw__rle_axis *ax;
     const vw__pfactor *f;
     int nc, vb;
-    const float *alpha, *cscale; /* VW__PERSP_TABLES x 256 each */
+    /* VW__PERSP_TABLES opacity tables: table t at tab + 512 t, 256 alphas
+     * then 256 color scales (alpha / 255) */
+    const float *tab;
     const vw__lit *lit;          /* camera mode, else NULL */
     double cue_d0, cue_step[3];  /* lit with a depth cue, in i', j', k' */
     float early;
@@ -99,9 +112,12 @@ typedef struct vw__pcomposite_job {
     int32_t *row_lo, *row_hi;
     char *scratch;
     size_t scratch_bytes;
+    int avx; /* set by vw__pcomposite: RGB spans with 256-bit vectors */
     /* nk x width column samples, filled by vw__pcomposite (the slice's
      * position of each pixel column, shared by all rows and bands) */
     vw__pcol *cols;
+    /* nk x (ni + 1) voxel reaches, filled by vw__pcomposite */
+    vw__preach *reach;
     vw_ctx *ctx;
 } vw__pcomposite_job;
 /* Scratch bytes per worker for scanlines of ni voxels and an intermediate
