@@ -29,8 +29,7 @@ struct vw__swp {
     vw__preach *reach;
     size_t reach_cap;
     float *tab;          /* VW__PERSP_TABLES x (256 alphas, 256 cscales) */
-    float *ltab;         /* the camera mode's shading table */
-    vw__lit_cache *lspec;
+    vw__lit_buf lit;     /* the camera mode's shading table and its cache */
 };
 
 void vw__swp_free(vw_ctx *ctx, vw__swp *s)
@@ -44,8 +43,7 @@ void vw__swp_free(vw_ctx *ctx, vw__swp *s)
     vw__free(ctx, s->cols);
     vw__free(ctx, s->reach);
     vw__free(ctx, s->tab);
-    vw__free(ctx, s->ltab);
-    vw__free(ctx, s->lspec);
+    vw__lit_buf_free(ctx, &s->lit);
     vw__free(ctx, s);
 }
 
@@ -140,17 +138,9 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         .reach = s->reach, .ctx = ctx,
     };
     if (rle->lit) {
-        if (!s->ltab &&
-            (!(s->ltab = vw__malloc(ctx, VW__NCODES * (size_t)(nc == 4 ? 4 : 1) * sizeof(float))) ||
-             !(s->lspec = vw__calloc(ctx, 1, sizeof *s->lspec)))) {
-            vw__free(ctx, s->ltab);
-            s->ltab = NULL;
-            return vw__err_prefix(ctx, "perspective shear-warp: the shading table");
-        }
-        st = vw__lit_build(ctx, &lit, s->ltab, s->lspec, &opts->lighting, M, rle->dim,
-                           rle->spacing, rle->color, threads);
-        if (st != VW_OK)
-            return vw__err_prefix(ctx, "perspective shear-warp");
+        if ((st = vw__lit_view(ctx, &s->lit, "perspective shear-warp", &lit, &opts->lighting, M,
+                               rle->dim, rle->spacing, rle->color, threads)) != VW_OK)
+            return st;
         job.lit = &lit;
         job.cue_d0 = lit.d0;
         for (int a = 0; a < 3; a++)
