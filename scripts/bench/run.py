@@ -51,7 +51,12 @@ SAVE_VIEW = 3  # azimuth 30 degrees: the view compared between programs
 
 
 def parse_report(text):
+    """A driver's report; a second mode's lines (prefixed camera_, from
+    voxwarp_driver --lighting both) as a record of their own, rec["camera"]."""
     rec = {"frames": {}, "psnr": {}}
+    second = [line[len("camera_"):] for line in text.splitlines() if line.startswith("camera_")]
+    if second:
+        rec["camera"] = parse_report("\n".join(second))
     for line in text.splitlines():
         f = line.split()
         if not f:
@@ -349,7 +354,7 @@ def lighting_run(a):
     for rep in range(a.reps):
         for vol in vols:
             for color in COLORS:
-                for mode in ("baked", "camera", "volpack"):
+                for mode in ("both", "volpack"):
                     args = inputs[vol] + \
                         ["--ramp", VOLUMES[vol]["ramp"], "--gradient-ramp",
                          VOLUMES[vol]["gramp"], "--up", str(VOLUMES[vol]["up"])] + COMMON + \
@@ -361,13 +366,18 @@ def lighting_run(a):
                         cmd = [os.path.join(a.bin, "volpack_driver")] + args + \
                             ["--shade-per-frame"]
                     else:
+                        # the two modes in one process, their frames
+                        # interleaved in blocks of views
                         cmd = [os.path.join(a.bin, "voxwarp_driver")] + args + \
-                            ["--threads", "1,2", "--no-breakdown", "--lighting", mode]
+                            ["--threads", "1,2", "--no-breakdown", "--lighting", "both"]
                     rec = run(cmd, log)
                     if "failed" in rec:
                         continue
-                    rec.update(mode=mode, volume=vol, color=color, rep=rep)
-                    records.append(rec)
+                    recs = {"volpack": rec} if mode == "volpack" else \
+                        {"camera": rec.pop("camera", {"frames": {}}), "baked": rec}
+                    for md, r in recs.items():
+                        r.update(mode=md, volume=vol, color=color, rep=rep)
+                        records.append(r)
                     sys.stderr.write("bench: lighting rep %d %-10s %-4s %-6s %5.1f s\n" %
                                      (rep + 1, vol, color, mode, rec["wall_s"]))
     log.close()
@@ -389,7 +399,9 @@ def lighting_run(a):
              "same picture at view 0 and the same work as any one light). Per-frame time in "
              "ms, median over 36 views x %d repetitions, wall clock (`wall`) and, for one "
              "thread, the process CPU time (`cpu`, less disturbed by other load); `x` = camera "
-             "/ baked. The two modes of a row ran one after the other." % a.reps)
+             "/ baked. The two modes of a row ran in one process, in blocks of 4 views: "
+             "each block in one mode, then in the other, the first mode alternating, so "
+             "that a machine whose speed drifts shifts both alike." % a.reps)
     L.append("")
     L.append("| volume | color | size | baked 1t | camera 1t | x wall | x cpu | baked 2t | "
              "camera 2t | x 2t |")

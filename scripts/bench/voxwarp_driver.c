@@ -20,8 +20,10 @@
  * saved view with PREFIX_SIZE.raw (another program's image of it) and
  * print "psnr SIZE DB"; --no-breakdown: skip the two-step path, whose dense
  * classified volume would otherwise dominate the peak memory of a large
- * volume (the scale run measures what render and rotate hold).  Output
- * format: bench_common.h.
+ * volume (the scale run measures what render and rotate hold); --lighting
+ * baked|camera|both: the lighting mode, or both (the camera mode's lines
+ * prefixed camera_, its frames measured in blocks interleaved with the
+ * baked ones).  Output format: bench_common.h.
  */
 #include "bench_common.h"
 
@@ -155,7 +157,7 @@ static double table_ms(vw_ctx *ctx, const bench_args *a, const vw_lighting *lg, 
 int main(int argc, char **argv)
 {
     const char *reference = NULL;
-    int breakdown = 1, camera = 0;
+    int breakdown = 1, camera = 0, both = 0;
     /* --reference and --no-breakdown are this driver's own; the rest are
      * common. */
     for (int i = 1; i < argc; i++)
@@ -166,6 +168,7 @@ int main(int argc, char **argv)
             i--;
         } else if (i + 1 < argc && !strcmp(argv[i], "--lighting")) {
             camera = !strcmp(argv[i + 1], "camera");
+            both = !strcmp(argv[i + 1], "both");
             memmove(argv + i, argv + i + 2, (argc - i - 1) * sizeof *argv);
             argc -= 2;
             i--;
@@ -211,6 +214,16 @@ int main(int argc, char **argv)
         vw_rle_free(rle2);
         vw_classified_free(cv); /* the renderer reads only the encodings */
     }
+    /* --lighting both: the camera mode's encodings too (its figures
+     * prefixed camera_), rendered view block by view block with the baked
+     * ones below */
+    vw_rle *crle = NULL;
+    double tc0 = bench_now_ms();
+    if (both) {
+        par.lighting = VW_LIGHTING_CAMERA;
+        check(ctx, vw_rle_classify(ctx, &crle, vol, &par, a.min_opacity), "vw_rle_classify");
+    }
+    double tc1 = bench_now_ms();
     vw_volume_free(vol);
 
     size_t count = a.dim[0] * a.dim[1] * a.dim[2];
@@ -222,22 +235,33 @@ int main(int argc, char **argv)
         printf("precompute_ms %.3f\n", t1 - t0);
     printf("encoding_bytes %zu\n", vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) +
                                        vw_rle_bytes(rle, 2));
+    if (both) {
+        printf("camera_voxels %zu %zu\n", vw_rle_voxels(crle), count);
+        printf("camera_precompute_ms %.3f\n", tc1 - tc0);
+        printf("camera_encoding_bytes %zu\n", vw_rle_bytes(crle, 0) + vw_rle_bytes(crle, 1) +
+                                                  vw_rle_bytes(crle, 2));
+    }
 
-    vw_shearwarp *sw = NULL;
-    check(ctx, vw_shearwarp_new(ctx, &sw, rle), "vw_shearwarp_new");
-    /* The same work as VolPack: one intermediate pixel per voxel.  (voxwarp's
-     * automatic supersampling of thick slices, 9 rows per 5 mm slice of
-     * lung1 in side views, would make those frames about 5x the work.) */
-    check(ctx, vw_shearwarp_set_supersample(sw, 1), "vw_shearwarp_set_supersample");
+    /* sw[0] the mode asked for (baked with --lighting both), sw[1] the
+     * camera mode's with --lighting both */
+    vw_shearwarp *sw[2] = { NULL, NULL };
+    for (int k = 0; k < 1 + both; k++) {
+        check(ctx, vw_shearwarp_new(ctx, &sw[k], k ? crle : rle), "vw_shearwarp_new");
+        /* The same work as VolPack: one intermediate pixel per voxel.
+         * (voxwarp's automatic supersampling of thick slices, 9 rows per
+         * 5 mm slice of lung1 in side views, would make those frames about
+         * 5x the work.) */
+        check(ctx, vw_shearwarp_set_supersample(sw[k], 1), "vw_shearwarp_set_supersample");
+    }
     vw_render_opts opts;
     vw_render_opts_init(&opts);
     vw_lighting_coefficients(&opts.lighting, &par.shading);
     opts.lighting.nlights = 1;
     opts.lighting.light[0] = (vw_light){ { par.shading.light[0], par.shading.light[1],
                                            par.shading.light[2] }, { 1, 1, 1 }, 1.0, 1 };
-    if (camera)
-        printf("table_ms %.4f %.4f\n", table_ms(ctx, &a, &opts.lighting, 1),
-               table_ms(ctx, &a, &opts.lighting, 2));
+    if (camera || both)
+        printf("%stable_ms %.4f %.4f\n", both ? "camera_" : "",
+               table_ms(ctx, &a, &opts.lighting, 1), table_ms(ctx, &a, &opts.lighting, 2));
     opts.early_termination = a.early_termination;
     opts.min_opacity = a.min_opacity;
     for (int s = 0; s < a.nsizes; s++) {
@@ -257,37 +281,55 @@ int main(int argc, char **argv)
             view.zoom = a.zoom;
             view.width = view.height = size;
             for (int w = 0; w < a.warmup; w++)
-                check(ctx, vw_shearwarp_render(sw, &img, &view, &opts), "vw_shearwarp_render");
-            for (int v = 0; v < a.views; v++) {
-                view.azimuth = bench_azimuth(&a, v);
-                /* The VolPack and VTK drivers use bench_view_matrix: it
-                 * must be voxwarp's camera. */
-                double M[3][4], B[3][4];
-                check(ctx, vw_view_matrix(ctx, M, &view, a.dim, a.spacing), "vw_view_matrix");
-                bench_view_matrix(B, NULL, &a, view.azimuth, size);
-                for (int r = 0; r < 3; r++)
-                    for (int c = 0; c < 4; c++)
-                        if (fabs(M[r][c] - B[r][c]) > 1e-9 * (1 + fabs(M[r][c]))) {
-                            fprintf(stderr, NAME ": bench_view_matrix differs from "
-                                            "vw_view_matrix at [%d][%d]\n", r, c);
-                            return 1;
+                for (int k = 0; k < 1 + both; k++)
+                    check(ctx, vw_shearwarp_render(sw[k], &img, &view, &opts),
+                          "vw_shearwarp_render");
+            /* With --lighting both, blocks of BLOCK views in one mode then
+             * the same views in the other, the first mode alternating: the
+             * two modes' frames of a view are measured within a few frames
+             * of each other, so a machine whose speed drifts over seconds
+             * (a shared one) shifts both alike; within a block each mode
+             * runs as a rotation does, frame after frame. */
+            enum { BLOCK = 4 };
+            for (int v0 = 0; v0 < a.views; v0 += BLOCK)
+                for (int pass = 0; pass < 1 + both; pass++) {
+                    int k = both ? (pass + v0 / BLOCK) % 2 : 0;
+                    for (int v = v0; v < a.views && v < v0 + BLOCK; v++) {
+                        view.azimuth = bench_azimuth(&a, v);
+                        /* The VolPack and VTK drivers use bench_view_matrix:
+                         * it must be voxwarp's camera. */
+                        double M[3][4], B[3][4];
+                        check(ctx, vw_view_matrix(ctx, M, &view, a.dim, a.spacing),
+                              "vw_view_matrix");
+                        bench_view_matrix(B, NULL, &a, view.azimuth, size);
+                        for (int r = 0; r < 3; r++)
+                            for (int c = 0; c < 4; c++)
+                                if (fabs(M[r][c] - B[r][c]) > 1e-9 * (1 + fabs(M[r][c]))) {
+                                    fprintf(stderr, NAME ": bench_view_matrix differs from "
+                                                    "vw_view_matrix at [%d][%d]\n", r, c);
+                                    return 1;
+                                }
+                        double c0 = bench_cpu_ms(), f0 = bench_now_ms();
+                        check(ctx, vw_shearwarp_render(sw[k], &img, &view, &opts),
+                              "vw_shearwarp_render");
+                        double f1 = bench_now_ms(), c1 = bench_cpu_ms();
+                        printf("%sframe %d %d %d %.3f %.3f\n", k ? "camera_" : "", size,
+                               opts.threads, v, f1 - f0, c1 - c0);
+                        if (v == a.save_view && t == 0 && k == 0) {
+                            bench_save(&a, size, img.data, channels, NAME);
+                            if (reference)
+                                compare(ctx, &img, reference, size);
                         }
-                double c0 = bench_cpu_ms(), f0 = bench_now_ms();
-                check(ctx, vw_shearwarp_render(sw, &img, &view, &opts), "vw_shearwarp_render");
-                double f1 = bench_now_ms(), c1 = bench_cpu_ms();
-                printf("frame %d %d %d %.3f %.3f\n", size, opts.threads, v, f1 - f0, c1 - c0);
-                if (v == a.save_view && t == 0) {
-                    bench_save(&a, size, img.data, channels, NAME);
-                    if (reference)
-                        compare(ctx, &img, reference, size);
+                    }
                 }
-            }
         }
         free(img.data);
     }
     printf("maxrss_kb %ld\n", bench_maxrss_kb());
-    vw_shearwarp_free(sw);
+    vw_shearwarp_free(sw[0]);
+    vw_shearwarp_free(sw[1]);
     vw_rle_free(rle);
+    vw_rle_free(crle);
     vw_ctx_free(ctx);
     free(data);
     return 0;
