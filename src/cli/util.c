@@ -214,7 +214,7 @@ int cli_usage_error(const char *cmd, const char *fmt, ...)
 int cli_fail(const char *cmd, const char *fmt, ...)
 {
     if (cli_pipe_closed())
-        return CLI_FAIL; /* quietly, as cli_lib_error */
+        return cli_signal_status(); /* quietly, with the signal's status, as cli_lib_error */
     va_list ap;
     va_start(ap, fmt);
     print_escaped(cmd, fmt, ap);
