@@ -27,6 +27,17 @@ static int setup(void **state)
 
 static void interrupt_rotate(int sig, const char *sub)
 {
+#if defined(__SANITIZE_THREAD__)
+    /* ThreadSanitizer delivers an asynchronous signal at its own safe
+     * points, not when it arrives: on a loaded machine a signal that
+     * reaches a thread about to end was seen lost (the rotation ran to
+     * its end) or the process crashed inside the runtime, in a build
+     * whose other runs never do either.  The other builds, ASan's
+     * included, run these tests. */
+    (void)sig;
+    (void)sub;
+    tu_skip("ThreadSanitizer defers asynchronous signals to its own safe points");
+#endif
     char dir[600], pattern[700], first[800];
     snprintf(dir, sizeof dir, "%s", tu_mkdir(sub));
     snprintf(pattern, sizeof pattern, "%s/f_%%05d.png", dir);
