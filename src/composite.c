@@ -769,6 +769,76 @@ static void clip_readers(const int32_t (*rowclip)[2], const readers *rd, int32_t
         out[0] = out[1] = 0;
 }
 
+/* vw__clip_span with fractional coverage along the row: pixel u's
+ * footprint [u - 1/2, u + 1/2] keeps the fraction
+ * clamp(1/2 - g(u) / |a|, 0, 1) of the plane's side g(u) = a u + b <= 0.
+ * The pixels with some coverage are kept (*lo, *hi narrowed); cov[0] and
+ * cov[1] get the coverage of the first and the last kept pixel (the
+ * plane's, where it sets that end; the smaller where it ties), so that the
+ * cut edge is placed within a pixel, not at a whole pixel's staircase. */
+static inline void clip_span_cov(double a, double b, int32_t *lo, int32_t *hi, float cov[2])
+{
+    const double ha = 0.5 * fabs(a);
+    const int32_t lo0 = *lo, hi0 = *hi;
+    vw__clip_span(a, b - ha, lo, hi);
+    if (*lo >= *hi || a == 0)
+        return;
+    const int e = a > 0; /* the end this plane bounds */
+    const int32_t u = e ? *hi - 1 : *lo;
+    double c = 0.5 - (a * (double)u + b) / fabs(a);
+    float cf = c < 1 ? (float)c : 1.0f;
+    if (e ? *hi < hi0 : *lo > lo0)
+        cov[e] = cf;
+    else if (cf < cov[e])
+        cov[e] = cf;
+}
+
+/* Composites the kept row's edge pixel u, covered by the fraction cov of
+ * its footprint: the pixel holds cov times what a fully kept one would,
+ * C += (cov - A) v (exact for a plane parallel to the rays, where cov is
+ * the same in every slice; nothing once A >= cov).  ssi, wt: as in
+ * span_ss (ssi = 1: wt[0] the row's weights). */
+static void clip_edge(float *px, int32_t *next, const float *A, const float *B, int32_t u,
+                      int32_t iu, int32_t ssi, const float (*wt)[4], int nc, float early,
+                      float cov)
+{
+    if (next[u] != u)
+        return;
+    int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
+    size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * nc;
+    const float *w = wt[ph];
+    float *d = px + (size_t)u * nc, t = cov - d[nc - 1];
+    if (!(t > 0))
+        return;
+    for (int c = 0; c < nc; c++) {
+        float v = w[0] * A[bi + c] + w[1] * A[bi + nc + c] + w[2] * B[bi + c] +
+                  w[3] * B[bi + nc + c];
+        d[c] += t * v;
+    }
+    next[u] = d[nc - 1] >= early ? next[u + 1] : u;
+}
+
+/* Cuts the span [*p, *q) of a row to its kept pixels [clo, chi) and
+ * composites the kept edge pixels of coverage cov[0], cov[1] < 1 (clip_edge)
+ * out of it; returns whether pixels are left for the span kernel. */
+static DECODE_INLINE int clip_edges(float *px, int32_t *next, const float *A, const float *B,
+                                    int32_t *p, int32_t *q, int32_t clo, int32_t chi,
+                                    const float cov[2], int32_t iu, int32_t ssi,
+                                    const float (*wt)[4], int nc, float early)
+{
+    *p = *p < clo ? clo : *p;
+    *q = *q > chi ? chi : *q;
+    if (*p >= *q)
+        return 0;
+    /* one kept pixel: both ends' coverage */
+    float cl = clo == chi - 1 ? cov[0] * cov[1] : cov[0], ch = clo == chi - 1 ? 1 : cov[1];
+    if (*p == clo && cl < 1)
+        clip_edge(px, next, A, B, (*p)++, iu, ssi, wt, nc, early, cl);
+    if (*q == chi && ch < 1 && *q > *p)
+        clip_edge(px, next, A, B, --*q, iu, ssi, wt, nc, early, ch);
+    return *p < *q;
+}
+
 /* band()'s argument: the job and the span kernels picked for it */
 typedef struct band_arg {
     vw__composite_job *job;
@@ -783,7 +853,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                                     const int32_t iu, const int32_t jv, const int32_t ulo,
                                     const int32_t uhi, const double fo, const float (*w)[4],
                                     const float *fvp, const float *fw,
-                                    const int32_t (*rowclip)[2], const int clipped)
+                                    const int32_t (*rowclip)[2], const float (*rowcov)[2],
+                                    const int clipped)
 {
     const vw_factor *f = job->f;
     const vw__rle_axis *ax = job->ax;
@@ -902,8 +973,9 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
                 p = p < ulo ? ulo : p;
                 q = q > uhi ? uhi : q > W ? W : q;
-                p = p < clo ? clo : p;
-                q = q > chi ? chi : q;
+                if (clipped && !clip_edges(px, nx, A, B, &p, &q, clo, chi, rowcov[r], iu, ssi,
+                                           (const float (*)[4])wt, nc, job->early))
+                    continue;
                 if (p < q)
                     span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
             }
@@ -913,12 +985,9 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
             int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
             if (q > W)
                 q = W;
-            if (clipped) {
-                p = p < clo ? clo : p;
-                q = q > chi ? chi : q;
-                if (p >= q)
-                    continue;
-            }
+            if (clipped && !clip_edges(px, nx, A, B, &p, &q, clo, chi, rowcov[r], iu, 1,
+                                       w + ph, nc, job->early))
+                continue;
             span(px, nx, A, B, p, q, iu, w[ph], job->early);
         }
     }
@@ -1010,20 +1079,26 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
          * each row its kept pixels rowclip[r] = [lo, hi). */
         int nact = 0;
         int32_t rowclip[BAND][2];
+        float rowcov[BAND][2]; /* the coverage of its first and last kept pixel */
         for (int c = 0; planes && c < job->nclip; c++) {
             const double *h = job->clip[c];
             double a = h[0] / ssi, b = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov,
                    cv = h[1] / ss;
             /* a capping plane also where its band of capped voxels (a
              * voxel's reach beyond the kept samples) reaches the slice */
+            /* (and where a pixel's footprint, half a pixel either side,
+             * reaches past the plane: its coverage) */
             double g = b + fmax(0.0, a * W) + fmax(cv * (double)begin, cv * (double)end) +
+                       0.5 * fabs(a) +
                        (job->cap[c].code ? job->cap[c].w + fabs(h[0]) + fabs(h[1]) : 0);
             if (g > 0) {
                 for (int r = 0; r < nrows; r++) {
-                    if (nact == 0)
+                    if (nact == 0) {
                         rowclip[r][0] = 0, rowclip[r][1] = W;
-                    vw__clip_span(a, b + cv * (double)(begin + r), &rowclip[r][0],
-                                  &rowclip[r][1]);
+                        rowcov[r][0] = rowcov[r][1] = 1;
+                    }
+                    clip_span_cov(a, b + cv * (double)(begin + r), &rowclip[r][0],
+                                  &rowclip[r][1], rowcov[r]);
                 }
                 nact++;
             }
@@ -1032,10 +1107,12 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
         const long base = k * (long)ax->nj;
         if (!(nact > 0 ? slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
                                     (const float (*)[4])w, fvp, fw,
-                                    (const int32_t (*)[2])rowclip, 1)
+                                    (const int32_t (*)[2])rowclip,
+                                    (const float (*)[2])rowcov, 1)
                        : slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
                                     (const float (*)[4])w, fvp, fw,
-                                    (const int32_t (*)[2])rowclip, 0)))
+                                    (const int32_t (*)[2])rowclip,
+                                    (const float (*)[2])rowcov, 0)))
             break;
     }
     for (size_t v = begin; v < end; v++)

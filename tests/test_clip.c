@@ -249,18 +249,20 @@ static void test_half_ball_raycast(void **state)
 }
 
 /* Shear-warp composites one pixel per voxel and warps that image: a plane
- * seen nearly edge-on cuts it along a staircase of intermediate pixels,
- * which the warp magnifies.  Where the picture has no more pixels than
- * the intermediate image (64 x 64 here: 0.92 pixels per voxel) the cut
- * is within half a pixel; at 1.85 pixels per voxel (128 x 128) within
- * 0.65 (measured 0.64), and supersampled 2 x 2, within half a pixel
- * again (measured 0.28 and 0.36 px). */
+ * seen nearly edge-on cuts it along a row of intermediate pixels, which
+ * the warp magnifies (whole pixels kept or removed: a staircase, 0.64 px
+ * off at 1.85 pixels per voxel).  The kept row's edge pixels hold the
+ * fraction of their footprint on the kept side, so the cut sits within
+ * the pixel: at 0.92 pixels per voxel (64 x 64) no pixel is off (measured
+ * 0.00), at 1.85 (128 x 128) within 0.35 (0.32; the rest is along the
+ * columns, where rows are kept or removed whole), supersampled 2 x 2
+ * within 0.15 (0.12). */
 static void test_half_ball_shearwarp(void **state)
 {
     (void)state;
-    check_half_ball(1, 64, 0, 0.4);
-    check_half_ball(1, 128, 0, 0.65);
-    check_half_ball(1, 128, 2, 0.4);
+    check_half_ball(1, 64, 0, 0.05);
+    check_half_ball(1, 128, 0, 0.35);
+    check_half_ball(1, 128, 2, 0.15);
 }
 
 static int cmp_double(const void *a, const void *b)
