@@ -769,35 +769,60 @@ static void clip_readers(const int32_t (*rowclip)[2], const readers *rd, int32_t
         out[0] = out[1] = 0;
 }
 
-/* vw__clip_span with fractional coverage along the row: pixel u's
- * footprint [u - 1/2, u + 1/2] keeps the fraction
- * clamp(1/2 - g(u) / |a|, 0, 1) of the plane's side g(u) = a u + b <= 0.
- * The pixels with some coverage are kept (*lo, *hi narrowed); cov[0] and
- * cov[1] get the coverage of the first and the last kept pixel (the
- * plane's, where it sets that end; the smaller where it ties), so that the
- * cut edge is placed within a pixel, not at a whole pixel's staircase. */
-static inline void clip_span_cov(double a, double b, int32_t *lo, int32_t *hi, float cov[2])
+/* vw__clip_span with fractional coverage along the row, for a plane
+ * g(u) = a u + b <= 0 with a != 0 crossing the row at x (g(x) = 0; up:
+ * a > 0, the kept pixels below x): pixel u's footprint [u - 1/2, u + 1/2]
+ * keeps the fraction clamp(1/2 - g(u) / |a|, 0, 1).  The pixels with some
+ * coverage are kept (*lo, *hi narrowed); cov[0] and cov[1] get the
+ * coverage of the first and the last kept pixel (the plane's, where it
+ * sets that end; the smaller where it ties), so that the cut edge is
+ * placed within a pixel, not at a whole pixel's staircase.  cov[2],
+ * cov[3]: the factor of the early-termination opacity at which that pixel
+ * is done: its coverage (it holds that fraction of a kept pixel), or 1
+ * where `grow` says that a pixel's coverage grows in the slices behind
+ * (it may still become a whole kept pixel there). */
+static inline void clip_span_cov(int up, double x, int grow, int32_t *lo, int32_t *hi,
+                                 float cov[4])
 {
-    const double ha = 0.5 * fabs(a);
-    const int32_t lo0 = *lo, hi0 = *hi;
-    vw__clip_span(a, b - ha, lo, hi);
-    if (*lo >= *hi || a == 0)
-        return;
-    const int e = a > 0; /* the end this plane bounds */
-    const int32_t u = e ? *hi - 1 : *lo;
-    double c = 0.5 - (a * (double)u + b) / fabs(a);
-    float cf = c < 1 ? (float)c : 1.0f;
-    if (e ? *hi < hi0 : *lo > lo0)
-        cov[e] = cf;
-    else if (cf < cov[e])
-        cov[e] = cf;
+    if (up) {
+        double xc = x + 0.5; /* pixels u < xc have coverage xc - u */
+        if (xc < *hi) {
+            if (xc <= *lo) {
+                *hi = *lo;
+                return;
+            }
+            int32_t u = (int32_t)xc; /* the last kept pixel (coverage 0 if xc = u) */
+            float c = (float)(xc - u);
+            if (u + 1 < *hi || c < cov[1]) {
+                *hi = u + 1;
+                cov[1] = c;
+                cov[3] = grow ? 1.0f : c;
+            }
+        }
+    } else {
+        double xc = x - 0.5; /* pixels u > xc have coverage u - xc */
+        if (xc > *lo - 1) {
+            if (xc >= *hi - 1) {
+                *lo = *hi;
+                return;
+            }
+            int32_t u = xc < *lo ? *lo : (int32_t)xc + 1; /* the first kept pixel */
+            float c = (float)(u - xc);
+            if (u > *lo || c < cov[0]) {
+                *lo = u;
+                cov[0] = c;
+                cov[2] = grow ? 1.0f : c;
+            }
+        }
+    }
 }
 
 /* Composites the kept row's edge pixel u, covered by the fraction cov of
  * its footprint: the pixel holds cov times what a fully kept one would,
  * C += (cov - A) v (exact for a plane parallel to the rays, where cov is
- * the same in every slice; nothing once A >= cov).  ssi, wt: as in
- * span_ss (ssi = 1: wt[0] the row's weights). */
+ * the same in every slice; nothing once A >= cov); it is done (skipped
+ * by its link) at the opacity `early`.  ssi, wt: as in span_ss (ssi = 1:
+ * wt[0] the row's weights). */
 static void clip_edge(float *px, int32_t *next, const float *A, const float *B, int32_t u,
                       int32_t iu, int32_t ssi, const float (*wt)[4], int nc, float early,
                       float cov)
@@ -808,35 +833,62 @@ static void clip_edge(float *px, int32_t *next, const float *A, const float *B, 
     size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * nc;
     const float *w = wt[ph];
     float *d = px + (size_t)u * nc, t = cov - d[nc - 1];
-    if (!(t > 0))
-        return;
-    for (int c = 0; c < nc; c++) {
-        float v = w[0] * A[bi + c] + w[1] * A[bi + nc + c] + w[2] * B[bi + c] +
-                  w[3] * B[bi + nc + c];
-        d[c] += t * v;
-    }
+    if (t > 0)
+        for (int c = 0; c < nc; c++) {
+            float v = w[0] * A[bi + c] + w[1] * A[bi + nc + c] + w[2] * B[bi + c] +
+                      w[3] * B[bi + nc + c];
+            d[c] += t * v;
+        }
     next[u] = d[nc - 1] >= early ? next[u + 1] : u;
 }
 
-/* Cuts the span [*p, *q) of a row to its kept pixels [clo, chi) and
- * composites the kept edge pixels of coverage cov[0], cov[1] < 1 (clip_edge)
- * out of it; returns whether pixels are left for the span kernel. */
-static DECODE_INLINE int clip_edges(float *px, int32_t *next, const float *A, const float *B,
-                                    int32_t *p, int32_t *q, int32_t clo, int32_t chi,
-                                    const float cov[2], int32_t iu, int32_t ssi,
-                                    const float (*wt)[4], int nc, float early)
+/* Whether pixel u lies in one of the n pixel intervals iv (merge()'s)
+ * and in [lo, hi). */
+static int in_spans(const int32_t *iv, int n, int32_t u, int32_t lo, int32_t hi)
 {
-    *p = *p < clo ? clo : *p;
-    *q = *q > chi ? chi : *q;
-    if (*p >= *q)
+    if (u < lo || u >= hi)
         return 0;
-    /* one kept pixel: both ends' coverage */
-    float cl = clo == chi - 1 ? cov[0] * cov[1] : cov[0], ch = clo == chi - 1 ? 1 : cov[1];
-    if (*p == clo && cl < 1)
-        clip_edge(px, next, A, B, (*p)++, iu, ssi, wt, nc, early, cl);
-    if (*q == chi && ch < 1 && *q > *p)
-        clip_edge(px, next, A, B, --*q, iu, ssi, wt, nc, early, ch);
-    return *p < *q;
+    for (int m = 0; m < n && iv[2 * m] <= u; m++)
+        if (u < iv[2 * m + 1])
+            return 1;
+    return 0;
+}
+
+/* The edge pixels of a row's kept pixels [*clo, *chi) of coverage
+ * cov[0], cov[1] < 1 (clip_span_cov): composited with clip_edge (done at
+ * early cov[2], early cov[3]) where the row's spans (iv, n, within
+ * [lo, hi)) reach them, and taken out of [*clo, *chi), which the span
+ * kernels composite. */
+#if defined(__GNUC__)
+__attribute__((noinline)) /* off band()'s hot loop: rows with a live edge pixel are few */
+#endif
+static void clip_edges(float *px, int32_t *next, const float *A, const float *B,
+                       const int32_t *iv, int n, int32_t lo, int32_t hi, int32_t *clo,
+                       int32_t *chi, const float cov[4], int32_t iu, int32_t ssi,
+                       const float (*wt)[4], int nc, float early)
+{
+    const int one = *clo == *chi - 1; /* one kept pixel: both ends' coverage */
+    float cl = one ? cov[0] * cov[1] : cov[0], ch = one ? 1 : cov[1];
+    float tl = one ? cov[2] * cov[3] : cov[2], th = cov[3];
+    if (cl < 1) {
+        if (in_spans(iv, n, *clo, lo, hi))
+            clip_edge(px, next, A, B, *clo, iu, ssi, wt, nc, early * tl, cl);
+        ++*clo;
+    }
+    if (ch < 1) {
+        --*chi;
+        if (in_spans(iv, n, *chi, lo, hi))
+            clip_edge(px, next, A, B, *chi, iu, ssi, wt, nc, early * th, ch);
+    }
+}
+
+/* Whether a row's kept pixels [clo, chi) have a live edge pixel of
+ * coverage cov[0], cov[1] < 1 (for clip_edges; an opaque one the span
+ * kernels skip by its link, as clip_edge would). */
+static inline int clip_edge_live(const int32_t *next, int32_t clo, int32_t chi,
+                                 const float cov[4])
+{
+    return (cov[0] < 1 && next[clo] == clo) || (cov[1] < 1 && next[chi - 1] == chi - 1);
 }
 
 /* band()'s argument: the job and the span kernels picked for it */
@@ -853,7 +905,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                                     const int32_t iu, const int32_t jv, const int32_t ulo,
                                     const int32_t uhi, const double fo, const float (*w)[4],
                                     const float *fvp, const float *fw,
-                                    const int32_t (*rowclip)[2], const float (*rowcov)[2],
+                                    const int32_t (*rowclip)[2], const float (*rowcov)[4],
                                     const int clipped)
 {
     const vw_factor *f = job->f;
@@ -969,25 +1021,33 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 wt[p][2] = (1 - fv) * fw[p];
                 wt[p][3] = (1 - fv) * (1 - fw[p]);
             }
+            if (clipped && clip_edge_live(nx, clo, chi, rowcov[r]))
+                clip_edges(px, nx, A, B, s->piv, np, ulo, uhi < W ? uhi : W, &clo, &chi,
+                           rowcov[r], iu, ssi, (const float (*)[4])wt, nc, job->early);
             for (int m = 0; m < np; m++) {
                 int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
                 p = p < ulo ? ulo : p;
                 q = q > uhi ? uhi : q > W ? W : q;
-                if (clipped && !clip_edges(px, nx, A, B, &p, &q, clo, chi, rowcov[r], iu, ssi,
-                                           (const float (*)[4])wt, nc, job->early))
-                    continue;
+                p = p < clo ? clo : p;
+                q = q > chi ? chi : q;
                 if (p < q)
                     span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
             }
             continue;
         }
+        if (clipped && clip_edge_live(nx, clo, chi, rowcov[r]))
+            clip_edges(px, nx, A, B, s->piv, np, 0, W, &clo, &chi, rowcov[r], iu, 1, w + ph,
+                       nc, job->early);
         for (int m = 0; m < np; m++) {
             int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
             if (q > W)
                 q = W;
-            if (clipped && !clip_edges(px, nx, A, B, &p, &q, clo, chi, rowcov[r], iu, 1,
-                                       w + ph, nc, job->early))
-                continue;
+            if (clipped) {
+                p = p < clo ? clo : p;
+                q = q > chi ? chi : q;
+                if (p >= q)
+                    continue;
+            }
             span(px, nx, A, B, p, q, iu, w[ph], job->early);
         }
     }
@@ -1031,6 +1091,15 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
         job->row_hi[begin + r] = 0;
     }
     const double kmax = (double)(f->nk - 1);
+    /* per plane: along a ray (u, v fixed) its b (below) changes by db per
+     * slice; the edge pixels' coverage grows behind where b falls (by
+     * more than 2% of a pixel over the volume's depth) */
+    int grow[VW_CLIP_MAX];
+    for (int c = 0; planes && c < job->nclip; c++) {
+        const double *h = job->clip[c];
+        double db = (h[2] - h[0] * f->si - h[1] * f->sj) * (double)f->kstep;
+        grow[c] = -db * (double)f->nk > 0.02 * fabs(h[0] / f->ssi);
+    }
     long k = f->kfirst;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double ou = f->si * (double)k + f->ti, ov = f->sj * (double)k + f->tj;
@@ -1079,7 +1148,7 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
          * each row its kept pixels rowclip[r] = [lo, hi). */
         int nact = 0;
         int32_t rowclip[BAND][2];
-        float rowcov[BAND][2]; /* the coverage of its first and last kept pixel */
+        float rowcov[BAND][4]; /* its first and last kept pixel's coverage (clip_span_cov) */
         for (int c = 0; planes && c < job->nclip; c++) {
             const double *h = job->clip[c];
             double a = h[0] / ssi, b = h[3] + h[2] * (double)k - h[0] * ou - h[1] * ov,
@@ -1092,13 +1161,18 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
                        0.5 * fabs(a) +
                        (job->cap[c].code ? job->cap[c].w + fabs(h[0]) + fabs(h[1]) : 0);
             if (g > 0) {
+                /* the plane crosses row r at x0 + dx r */
+                double x0 = a != 0 ? -(b + cv * (double)begin) / a : 0, dx = a != 0 ? -cv / a : 0;
                 for (int r = 0; r < nrows; r++) {
                     if (nact == 0) {
                         rowclip[r][0] = 0, rowclip[r][1] = W;
                         rowcov[r][0] = rowcov[r][1] = 1;
                     }
-                    clip_span_cov(a, b + cv * (double)(begin + r), &rowclip[r][0],
-                                  &rowclip[r][1], rowcov[r]);
+                    if (a != 0)
+                        clip_span_cov(a > 0, x0 + dx * r, grow[c], &rowclip[r][0], &rowclip[r][1],
+                                      rowcov[r]);
+                    else if (b + cv * (double)(begin + r) > 0)
+                        rowclip[r][0] = rowclip[r][1];
                 }
                 nact++;
             }
@@ -1108,11 +1182,11 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
         if (!(nact > 0 ? slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
                                     (const float (*)[4])w, fvp, fw,
                                     (const int32_t (*)[2])rowclip,
-                                    (const float (*)[2])rowcov, 1)
+                                    (const float (*)[4])rowcov, 1)
                        : slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
                                     (const float (*)[4])w, fvp, fw,
                                     (const int32_t (*)[2])rowclip,
-                                    (const float (*)[2])rowcov, 0)))
+                                    (const float (*)[4])rowcov, 0)))
             break;
     }
     for (size_t v = begin; v < end; v++)
