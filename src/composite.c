@@ -1054,6 +1054,23 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
     return live;
 }
 
+/* slice_rows() for a slice the planes cut, a function of its own: inlined
+ * into band_clip(), its registers would crowd the loop of the slices that
+ * no plane cuts there */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static int slice_rows_clip(vw__composite_job *job, const vw__span_fn span, scratch *s,
+                           const size_t begin, const int nrows, const long base,
+                           const int32_t iu, const int32_t jv, const int32_t ulo,
+                           const int32_t uhi, const double fo, const float (*w)[4],
+                           const float *fvp, const float *fw, const int32_t (*rowclip)[2],
+                           const float (*rowcov)[4])
+{
+    return slice_rows(job, span, s, begin, nrows, base, iu, jv, ulo, uhi, fo, w, fvp, fw,
+                      rowclip, rowcov, 1);
+}
+
 /* A band of rows [begin, end) through all slices; `planes` (a constant
  * at each call) says whether the job has clip planes at all: without,
  * the slices' loop exists once, without the planes' bookkeeping. */
@@ -1179,10 +1196,10 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
         }
         const vw__span_fn span = job->nc == 4 ? arg->k->rgb : arg->k->gray;
         const long base = k * (long)ax->nj;
-        if (!(nact > 0 ? slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
-                                    (const float (*)[4])w, fvp, fw,
-                                    (const int32_t (*)[2])rowclip,
-                                    (const float (*)[4])rowcov, 1)
+        if (!(nact > 0 ? slice_rows_clip(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi,
+                                         fo, (const float (*)[4])w, fvp, fw,
+                                         (const int32_t (*)[2])rowclip,
+                                         (const float (*)[4])rowcov)
                        : slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
                                     (const float (*)[4])w, fvp, fw,
                                     (const int32_t (*)[2])rowclip,
