@@ -64,7 +64,9 @@ void vw__clip_band(double a, double b, double w, int32_t *lo, int32_t *hi);
 void vw__clip_line(const double h[][4], int n, const double p0[3], const double d[3],
                    double *ml, double *mh);
 /* The integers u in [*lo, *hi) with a u + b <= 0, narrowing *lo, *hi
- * (inline: shear-warp asks once per row of every slice a plane cuts). */
+ * (inline: capping asks once per decoded run a capping plane's band
+ * reaches; the compositor's rows use composite.c's clip_span_cov, which
+ * also gives the edge pixels' coverage). */
 static inline void vw__clip_span(double a, double b, int32_t *lo, int32_t *hi)
 {
     if (a > 0) {
