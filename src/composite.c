@@ -1178,14 +1178,16 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
                        0.5 * fabs(a) +
                        (job->cap[c].code ? job->cap[c].w + fabs(h[0]) + fabs(h[1]) : 0);
             if (g > 0) {
-                /* the plane crosses row r at x0 + dx r */
+                /* the plane crosses row r at x0 + dx r (none: a plane along
+                 * the rows, each kept or removed whole) */
                 double x0 = a != 0 ? -(b + cv * (double)begin) / a : 0, dx = a != 0 ? -cv / a : 0;
+                const int cross = isfinite(x0) && isfinite(dx);
                 for (int r = 0; r < nrows; r++) {
                     if (nact == 0) {
                         rowclip[r][0] = 0, rowclip[r][1] = W;
                         rowcov[r][0] = rowcov[r][1] = 1;
                     }
-                    if (a != 0)
+                    if (cross && a != 0)
                         clip_span_cov(a > 0, x0 + dx * r, grow[c], &rowclip[r][0], &rowclip[r][1],
                                       rowcov[r]);
                     else if (b + cv * (double)(begin + r) > 0)
