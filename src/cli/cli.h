@@ -70,6 +70,9 @@ int cli_parse_size(const char *s, int *w, int *h);
  * a shell shows for a process killed by it.  cli_pipe_closed(): the signal
  * was SIGPIPE (the reader of stdout went away). */
 void cli_install_signals(vw_ctx *ctx);
+/* Before the context is freed: later signals are still recorded (for
+ * cli_signal_status) but interrupt nothing. */
+void cli_release_signals(void);
 int cli_signal_status(void);
 int cli_pipe_closed(void);
 

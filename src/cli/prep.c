@@ -149,6 +149,7 @@ int cmd_prep(int argc, char **argv)
         }
     }
     vw_classified_free(cv);
+    cli_release_signals();
     vw_ctx_free(ctx);
     cli_pipeline_free(p);
     return rc;

@@ -231,6 +231,7 @@ done:
     vw_rle_free(rle);
     vw_classified_free(cv);
     cli_pipeline_free(p);
+    cli_release_signals();
     vw_ctx_free(ctx);
     if (rc == CLI_OK && cli_signal_status())
         rc = cli_signal_status();

@@ -715,6 +715,7 @@ int cmd_rotate(int argc, char **argv)
 done:
     cli_modes_free(&md);
     cli_pipeline_free(p);
+    cli_release_signals();
     vw_ctx_free(ctx);
     return rc;
 }

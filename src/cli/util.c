@@ -302,15 +302,18 @@ int cli_parse_size(const char *s, int *w, int *h)
     return 0;
 }
 
-static vw_ctx *signal_ctx;
-/* atomic, not volatile sig_atomic_t: rotate's frame workers read it */
+/* atomic, not volatile sig_atomic_t: rotate's frame workers read them,
+ * and the context is released while a signal may still come (a SIGPIPE
+ * from flushing stdout at exit) */
+static _Atomic(vw_ctx *) signal_ctx;
 static atomic_int signal_seen;
 
 static void on_signal(int sig)
 {
     signal_seen = sig;
-    if (signal_ctx)
-        vw_ctx_interrupt(signal_ctx);
+    vw_ctx *ctx = signal_ctx;
+    if (ctx)
+        vw_ctx_interrupt(ctx);
 }
 
 /* The signals whose default action ends the process without a core dump
@@ -329,6 +332,11 @@ void cli_install_signals(vw_ctx *ctx)
     signal_ctx = ctx;
     for (size_t i = 0; i < sizeof stop_signals / sizeof stop_signals[0]; i++)
         sigaction(stop_signals[i], &sa, NULL);
+}
+
+void cli_release_signals(void)
+{
+    signal_ctx = NULL;
 }
 
 int cli_signal_status(void)
