@@ -41,11 +41,7 @@ static vw_classified *ml_cv(vw_ctx *ctx, int channels, int lighting)
 
 static vw_view view_at(int n, double az, double el)
 {
-    vw_view v;
-    vw_view_init(&v);
-    v.width = v.height = n;
-    v.azimuth = az;
-    v.elevation = el;
+    vw_view v = tu_view(n, az, el);
     v.zoom = 0.8;
     return v;
 }

@@ -58,16 +58,6 @@ static double shells(double i, double j, double k)
     return a;
 }
 
-static vw_view view_of(int size, double az, double el)
-{
-    vw_view v;
-    vw_view_init(&v);
-    v.width = v.height = size;
-    v.azimuth = az;
-    v.elevation = el;
-    return v;
-}
-
 static vw_clip_plane plane(double nx, double ny, double nz, double d, int frame)
 {
     vw_clip_plane p = { { nx, ny, nz }, d, frame, 0 };
@@ -181,7 +171,7 @@ static void check_half_ball(int kind, int S, int ss, double tol)
     vw_ctx *ctx = tu_ctx_new();
     const double sp[3] = { 1, 1, 1 };
     vw_classified *cv = make_cv(ctx, sp, ball);
-    vw_view o = view_of(S, 17, 23);
+    vw_view o = tu_view(S, 17, 23);
     vw_image *img = render_ss(ctx, cv, kinds[kind], &o, 0, NULL, ss);
     double R = 0.5 * sqrt(3.0) * (N - 1), sc = S / (2 * R);
     double r = sqrt((double)bright(img, 0, S) / M_PI) / sc;
@@ -195,7 +185,7 @@ static void check_half_ball(int kind, int S, int ss, double tol)
     };
     double worst = 0, shorter = 0;
     for (size_t c = 0; c < sizeof views / sizeof views[0]; c++) {
-        vw_view v = view_of(S, views[c][0], views[c][1]);
+        vw_view v = tu_view(S, views[c][0], views[c][1]);
         vw_clip_plane pl = plane(views[c][2], views[c][3], views[c][4], 0, VW_CLIP_VOLUME);
         img = render_ss(ctx, cv, kinds[kind], &v, 1, &pl, ss);
         /* the plane's normal in the camera frame: M's rows over the
@@ -318,7 +308,7 @@ static void test_renderers_agree(void **state)
     for (int g = 0; g < 2; g++) {
         vw_classified *cv = make_cv(ctx, sps[g], shells);
         for (int c = 0; c < 8; c++) {
-            vw_view v = view_of(96, views[c][0], views[c][1]);
+            vw_view v = tu_view(96, views[c][0], views[c][1]);
             vw_clip_plane pl[2] = { plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 5, VW_CLIP_VOLUME),
                                     plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA) };
             vw_renderer_opts ro;
@@ -347,7 +337,7 @@ static void test_camera_and_volume_frames(void **state)
     const int S = 96, h = S / 2 + 2; /* right of the center, past the edge's blur */
     for (int k = 0; k < 2; k++) {
         for (double az = 0; az <= 180; az += 45) {
-            vw_view v = view_of(S, az, 15);
+            vw_view v = tu_view(S, az, 15);
             vw_clip_plane cam = plane(1, 0, 0, 0, VW_CLIP_CAMERA);
             vw_image *img = render(ctx, cv, kinds[k], &v, 1, &cam);
             assert_int_equal(bright(img, h, S), 0);
@@ -355,7 +345,7 @@ static void test_camera_and_volume_frames(void **state)
             vw_image_free(img);
         }
         vw_clip_plane vol = plane(1, 0, 0, 0, VW_CLIP_VOLUME);
-        vw_view v0 = view_of(S, 0, 0), v90 = view_of(S, 90, 0);
+        vw_view v0 = tu_view(S, 0, 0), v90 = tu_view(S, 90, 0);
         vw_image *a = render(ctx, cv, kinds[k], &v0, 1, &vol);
         vw_image *b = render(ctx, cv, kinds[k], &v90, 1, &vol);
         vw_image *full = render(ctx, cv, kinds[k], &v90, 0, NULL);
@@ -383,7 +373,7 @@ static void test_nothing_everything_threads(void **state)
     vw_ctx *ctx = tu_ctx_new();
     const double sp[3] = { 1, 1, 1.5 };
     vw_classified *cv = make_cv(ctx, sp, shells);
-    vw_view v = view_of(80, 37, 28);
+    vw_view v = tu_view(80, 37, 28);
     for (int k = 0; k < 2; k++) {
         vw_clip_plane none = plane(0.3, 1, -0.2, 1000, VW_CLIP_VOLUME);
         vw_clip_plane all = plane(0, 0.5, 1, -1000, VW_CLIP_CAMERA);
@@ -423,7 +413,7 @@ static void test_perspective(void **state)
     vw_ctx *ctx = tu_ctx_new();
     const double sp[3] = { 1, 1, 1 };
     vw_classified *cv = make_cv(ctx, sp, ball);
-    vw_view v = view_of(96, 30, 20);
+    vw_view v = tu_view(96, 30, 20);
     v.fov = 40;
     vw_clip_plane cam = plane(1, 0, 0, 0, VW_CLIP_CAMERA);
     vw_image *img = render(ctx, cv, VW_RENDERER_RAYCAST, &v, 1, &cam);
@@ -451,7 +441,7 @@ static void cut_disc(vw_ctx *ctx, const vw_classified *cv, vw_renderer_kind kind
                      double lx, double ly, double lz, double *mean, int *spread)
 {
     const int S = 96;
-    vw_view v = view_of(S, 35, 25);
+    vw_view v = tu_view(S, 35, 25);
     vw_renderer_opts ro;
     vw_renderer_opts_init(&ro);
     vw_lighting *lg = &ro.render.lighting;
@@ -503,7 +493,7 @@ static void test_capping(void **state)
         ro.render.clip[0].cap = 1;
         vw_renderer *r = NULL;
         vw_image *img = NULL;
-        vw_view v = view_of(16, 0, 0);
+        vw_view v = tu_view(16, 0, 0);
         assert_int_equal(vw_image_new(ctx, &img, 16, 16, 1, 8), VW_OK);
         assert_int_equal(vw_renderer_new(ctx, &r, kinds[k], &ro, cv), VW_OK);
         assert_int_equal(vw_renderer_render(r, img, &v), VW_ERR_UNSUPPORTED);
@@ -547,7 +537,7 @@ static void test_capping(void **state)
     const double views[][2] = { { 20, 30 }, { 130, 25 }, { 250, -15 }, { 35, 70 } };
     double p[4];
     for (int c = 0; c < 4; c++) {
-        vw_view v = view_of(96, views[c][0], views[c][1]);
+        vw_view v = tu_view(96, views[c][0], views[c][1]);
         ro.render.nclip = 1;
         ro.render.clip[0] = c % 2 ? plane(0.2, -0.4, 1, 3, VW_CLIP_CAMERA)
                                   : plane(1, 0.3 * c - 1, 0.5, 2.0 * c - 3, VW_CLIP_VOLUME);
@@ -566,7 +556,7 @@ static void test_bad_planes(void **state)
     vw_ctx *ctx = tu_ctx_new();
     const double sp[3] = { 1, 1, 1 };
     vw_classified *cv = make_cv(ctx, sp, ball);
-    vw_view v = view_of(16, 0, 0);
+    vw_view v = tu_view(16, 0, 0);
     vw_image *img = NULL;
     assert_int_equal(vw_image_new(ctx, &img, 16, 16, 1, 8), VW_OK);
     const char *what[5] = { "must be 0..8", "not zero", "offset finite", "unknown frame",

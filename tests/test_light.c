@@ -108,16 +108,6 @@ static vw_classified *sphere_cv(vw_ctx *ctx, size_t n, int channels, int lightin
     return cv;
 }
 
-static vw_view view_at(int size, double az, double el)
-{
-    vw_view v;
-    vw_view_init(&v);
-    v.width = v.height = size;
-    v.azimuth = az;
-    v.elevation = el;
-    return v;
-}
-
 static vw_image *sw_render(vw_ctx *ctx, const vw_rle *rle, int channels, const vw_view *view,
                            const vw_render_opts *o)
 {
@@ -302,7 +292,7 @@ static void test_turntable_brightness(void **state)
     vw_render_opts_init(&o);
     double lo[2] = { 1e9, 1e9 }, hi[2] = { 0, 0 };
     for (int az = 0; az < 360; az += 30) {
-        vw_view v = view_at(96, az, 20);
+        vw_view v = tu_view(96, az, 20);
         vw_image *a = sw_render(ctx, rc, 1, &v, &o), *b = sw_render(ctx, rb, 1, &v, &o);
         double m[2] = { mean_of(a, 0), mean_of(b, 0) };
         for (int t = 0; t < 2; t++) {
@@ -367,7 +357,7 @@ static void test_volume_light_is_baked(void **state)
         vw_render_opts o, ob;
         baked_equivalent(&o, &p.shading);
         vw_render_opts_init(&ob);
-        vw_view v = view_at(128, 0, 0);
+        vw_view v = tu_view(128, 0, 0);
         vw_rle *rc = NULL, *rb = NULL;
         assert_int_equal(vw_rle_build(ctx, &rc, cam, 0.0), VW_OK);
         assert_int_equal(vw_rle_build(ctx, &rb, bak, 0.0), VW_OK);
@@ -412,7 +402,7 @@ static void test_colored_lights(void **state)
     o.lighting.light[0] = (vw_light){ { -1, 0, 0.3 }, { 1, 0, 0 }, 1.0, 0 };
     o.lighting.light[1] = (vw_light){ { 1, 0, 0.3 }, { 0, 0, 1 }, 1.0, 0 };
     for (int az = 0; az < 360; az += 90) {
-        vw_view v = view_at(64, az, 30);
+        vw_view v = tu_view(64, az, 30);
         vw_image *img = sw_render(ctx, rle, 3, &v, &o);
         double s[2][3] = { { 0 } };
         for (int y = 0; y < 64; y++)
@@ -534,7 +524,7 @@ static void test_depth_cue_per_view(void **state)
     o1 = o0;
     o1.lighting.depth_cue[1] = 6;
     for (int az = 0; az < 360; az += 45) {
-        vw_view v = view_at(128, az, 10);
+        vw_view v = tu_view(128, az, 10);
         for (int r = 0; r < 2; r++) {
             vw_image *a = r ? rc_render(ctx, cv, &v, &o0) : sw_render(ctx, rle, 1, &v, &o0);
             vw_image *b = r ? rc_render(ctx, cv, &v, &o1) : sw_render(ctx, rle, 1, &v, &o1);
@@ -576,7 +566,7 @@ static void test_renderers_agree(void **state)
         double p[24];
         int np = 0;
         for (int t = 0; t < 12; t++) {
-            vw_view v = view_at(80, 17 + 31 * t, -50 + 9 * t);
+            vw_view v = tu_view(80, 17 + 31 * t, -50 + 9 * t);
             v.roll = 7 * t;
             o.lighting.depth_cue[1] = t % 2 ? 1.5 : 0;
             vw_image *a = sw_render(ctx, rle, ch, &v, &o), *b = rc_render(ctx, cv, &v, &o);
@@ -605,7 +595,7 @@ static void test_threads_identical(void **state)
     vw_render_opts o;
     vw_render_opts_init(&o);
     o.lighting.depth_cue[1] = 1;
-    vw_view v = view_at(72, 33, 21);
+    vw_view v = tu_view(72, 33, 21);
     vw_image *ref[2] = { NULL, NULL };
     for (int t = 1; t <= 4; t++) {
         o.threads = t;
@@ -865,7 +855,7 @@ static double turn_variation(vw_ctx *ctx, const vw_classified *cv)
     vw_render_opts_init(&o);
     double lo = 1e9, hi = 0;
     for (int az = 0; az < 360; az += 30) {
-        vw_view v = view_at(96, az, 20);
+        vw_view v = tu_view(96, az, 20);
         vw_image *a = sw_render(ctx, rle, cv->channels, &v, &o);
         double m = mean_of(a, 0);
         lo = fmin(lo, m);
@@ -907,7 +897,7 @@ static void test_merged_camera(void **state)
         vw_render_opts o, ob;
         baked_equivalent(&o, &p.shading);
         vw_render_opts_init(&ob);
-        vw_view v = view_at(128, 0, 0);
+        vw_view v = tu_view(128, 0, 0);
         vw_rle *rc = NULL, *rb = NULL;
         assert_int_equal(vw_rle_build(ctx, &rc, cam, 0.0), VW_OK);
         assert_int_equal(vw_rle_build(ctx, &rb, bak, 0.0), VW_OK);

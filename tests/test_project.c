@@ -11,16 +11,6 @@
 static const vw_project_mode MODES[3] = { VW_PROJECT_MIP, VW_PROJECT_MINIP,
                                           VW_PROJECT_AVERAGE };
 
-static vw_view view_at(int n, double az, double el)
-{
-    vw_view v;
-    vw_view_init(&v);
-    v.width = v.height = n;
-    v.azimuth = az;
-    v.elevation = el;
-    return v;
-}
-
 typedef struct planes {
     float *value, *cov;
     int n;
@@ -95,7 +85,7 @@ static void test_mip_sphere_disc(void **state)
     vw_volume *f = phantom(ctx, "sphere", n);
     const double dirs[3][2] = { { 0, 0 }, { 37, 21 }, { 200, -65 } };
     for (int d = 0; d < 3; d++) {
-        vw_view v = view_at(96, dirs[d][0], dirs[d][1]);
+        vw_view v = tu_view(96, dirs[d][0], dirs[d][1]);
         double R = 0.6 * (n - 1) / 2.0 * vw_view_scale(&v, f->dim, f->spacing);
         for (int r = 0; r < 2; r++) {
             planes p = r ? ray(ctx, f, VW_PROJECT_MIP, &v) : shear(ctx, f, VW_PROJECT_MIP, &v);
@@ -136,7 +126,7 @@ static void test_slab_closed_forms(void **state)
     vw_ctx *ctx = tu_ctx_new();
     const size_t n = 41;
     vw_volume *f = phantom(ctx, "slab", n);
-    vw_view front = view_at(80, 0, 0), side = view_at(80, 90, 0);
+    vw_view front = tu_view(80, 0, 0), side = tu_view(80, 90, 0);
     double sc = vw_view_scale(&front, f->dim, f->spacing), half = 0.5 * (n - 1) / 2.0 * sc;
     double box = (n - 1) / 2.0 * sc;
     const float avg = (float)((n - 1) / 2.0 / n);
@@ -183,7 +173,7 @@ static void check_modes(vw_ctx *ctx, const vw_volume *f, const double (*dirs)[2]
     for (int m = 0; m < 3; m++) {
         double worst = INFINITY;
         for (int d = 0; d < n; d++) {
-            vw_view v = view_at(96, dirs[d][0], dirs[d][1]);
+            vw_view v = tu_view(96, dirs[d][0], dirs[d][1]);
             planes a = shear(ctx, f, MODES[m], &v), b = ray(ctx, f, MODES[m], &v);
             double q = psnr(&a, &b);
             worst = q < worst ? q : worst;
@@ -237,7 +227,7 @@ static void test_mip_ct_phantom(void **state)
                     v = 0.8;
                 d[(k * dim[1] + j) * dim[0] + i] = (float)v;
             }
-    vw_view v = view_at(128, 0, 0);
+    vw_view v = tu_view(128, 0, 0);
     double M[3][4];
     assert_int_equal(vw_view_matrix(ctx, M, &v, f->dim, f->spacing), VW_OK);
     for (int r = 0; r < 2; r++) {
@@ -272,7 +262,7 @@ static void test_mip_density_map(void **state)
     vw_volume_free(raw);
     const double dirs[3][2] = { { 0, 0 }, { 45, 30 }, { 120, -50 } };
     for (int d = 0; d < 3; d++) {
-        vw_view v = view_at(128, dirs[d][0], dirs[d][1]);
+        vw_view v = tu_view(128, dirs[d][0], dirs[d][1]);
         planes a = shear(ctx, f, VW_PROJECT_MIP, &v), b = ray(ctx, f, VW_PROJECT_MIP, &v);
         double q = psnr(&a, &b);
         float top = 0;
@@ -357,7 +347,7 @@ static void test_mip_real_ct(void **state)
     vw_volume_free(raw);
     const double dirs[2][2] = { { 0, 0 }, { 35, 20 } };
     for (int d = 0; d < 2; d++) {
-        vw_view v = view_at(160, dirs[d][0], dirs[d][1]);
+        vw_view v = tu_view(160, dirs[d][0], dirs[d][1]);
         planes a = shear(ctx, f, VW_PROJECT_MIP, &v), b = ray(ctx, f, VW_PROJECT_MIP, &v);
         double q = psnr(&a, &b);
         float top = 0;
@@ -395,7 +385,7 @@ static void test_antialias_reduces_aliasing(void **state)
                 double v = exp(-(a * a + b * b) / 0.8) + exp(-(c * c + a * a) / 0.8);
                 d[(k * 48 + j) * 48 + i] = (float)(v > 1 ? 1 : v);
             }
-    vw_view v = view_at(50, 23, 17);
+    vw_view v = tu_view(50, 23, 17);
     for (int ray = 0; ray < 2; ray++) {
         vw_image *one = aa_render(ctx, f, &v, 1, ray), *aa = aa_render(ctx, f, &v, 3, ray);
         vw_image *ref = aa_render(ctx, f, &v, 12, ray);
@@ -448,7 +438,7 @@ static void test_bad_arguments(void **state)
     f = phantom(ctx, "sphere", 8);
     assert_int_equal(vw_projector_new(ctx, &p, f, (vw_project_mode)7), VW_ERR_ARG);
     float val[16];
-    vw_view v = view_at(4, 0, 0);
+    vw_view v = tu_view(4, 0, 0);
     assert_int_equal(vw_project_raycast(ctx, val, NULL, f, VW_PROJECT_MIP, &v, 0, 1, 0),
                      VW_ERR_ARG);
     assert_int_equal(vw_project_raycast(ctx, val, NULL, f, VW_PROJECT_MIP, &v, 1, 17, 0),
@@ -482,7 +472,7 @@ static void test_shared_projector(void **state)
     assert_int_equal(vw_projector_new_shared(c2, &q, p), VW_OK);
     vw_volume_free(f); /* the encodings do not need it */
     assert_int_equal(vw_projector_mode(q), VW_PROJECT_AVERAGE);
-    vw_view v = view_at(70, 41, -23);
+    vw_view v = tu_view(70, 41, -23);
     planes a = planes_new(70), b = planes_new(70);
     assert_int_equal(vw_projector_render(p, a.value, a.cov, &v, 1), VW_OK);
     assert_int_equal(vw_projector_render(q, b.value, b.cov, &v, 2), VW_OK);

@@ -35,6 +35,16 @@ static void remove_tmpdir(void)
     }
 }
 
+vw_view tu_view(int size, double az, double el)
+{
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = size;
+    v.azimuth = az;
+    v.elevation = el;
+    return v;
+}
+
 const char *tu_tmpdir(void)
 {
     if (!tmpdir[0]) {

@@ -19,6 +19,9 @@ const char *tu_shared(const char *name);
 /* A fresh temporary folder for this test process (created once, removed at
  * exit), and a path inside it (static buffer). */
 const char *tu_tmpdir(void);
+/* A view of size x size pixels at azimuth az, elevation el (degrees),
+ * the other fields vw_view_init's. */
+vw_view tu_view(int size, double az, double el);
 const char *tu_tmp(const char *name);
 /* A fresh temporary folder tu_tmp(name) (path in a static buffer). */
 const char *tu_mkdir(const char *name);
