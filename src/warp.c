@@ -23,6 +23,7 @@
  * makes it exact: filter(C) / filter(A) composited over any B is
  * filter(C) + (1 - filter(A)) B, the opaque path's pixel. */
 #include "shearwarp.h"
+#include "warp_fix.h"
 
 #include <math.h>
 #include <string.h>
@@ -33,9 +34,6 @@
 #endif
 
 #define FIX_SCALE (255.0 * 128.0) /* a 15-bit sample is value * 255 * 128 */
-#define WBITS 14                   /* filter weights: 0..1 << 14 */
-#define WONE (1 << WBITS)
-#define WROUND (1 << (WBITS - 1))
 #define ONE32 ((int64_t)1 << 32)    /* 1.0 in 32.32 fixed point */
 
 /* Intermediate positions (in pixels) the 32.32 fixed-point stepping may
@@ -185,8 +183,7 @@ void vw__resolve_row(vw__fiximg *fx, const float *src, int nc, long v, int lo, i
 
 static inline uint8_t to8(int32_t v) /* 15-bit sample -> 8 bits, rounded */
 {
-    v = (v + 64) >> 7;
-    return v < 0 ? 0 : v > 255 ? 255 : (uint8_t)v;
+    return vw__fix_to8(v);
 }
 
 /* floor(a / b) for b > 0 */
@@ -225,10 +222,7 @@ static inline void bilinear_gray(const warp_job *j, int64_t U, int64_t V, uint8_
     int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
     int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
     const int16_t *p = j->fx->fix + (size_t)(iv + VW__PAD) * j->fx->fstride + (size_t)(iu + VW__PAD);
-    const int16_t *q = p + j->fx->fstride;
-    int32_t t = (p[0] * (WONE - fu) + p[1] * fu + WROUND) >> WBITS;
-    int32_t b = (q[0] * (WONE - fu) + q[1] * fu + WROUND) >> WBITS;
-    o[0] = to8((t * (WONE - fv) + b * fv + WROUND) >> WBITS);
+    o[0] = to8(vw__fix_bilinear(p, j->fx->fstride, 1, 0, fu, fv));
 }
 
 #ifndef VW_SSE2
@@ -238,12 +232,8 @@ static inline void bilinear_rgb(const warp_job *j, int64_t U, int64_t V, uint8_t
     int32_t fu = (int32_t)((U >> (32 - WBITS)) & (WONE - 1));
     int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
     const int16_t *p = j->fx->fix + (size_t)(iv + VW__PAD) * j->fx->fstride + (size_t)(iu + VW__PAD) * 4;
-    const int16_t *q = p + j->fx->fstride;
-    for (int c = 0; c < 3; c++) {
-        int32_t t = (p[c] * (WONE - fu) + p[4 + c] * fu + WROUND) >> WBITS;
-        int32_t b = (q[c] * (WONE - fu) + q[4 + c] * fu + WROUND) >> WBITS;
-        o[c] = to8((t * (WONE - fv) + b * fv + WROUND) >> WBITS);
-    }
+    for (int c = 0; c < 3; c++)
+        o[c] = to8(vw__fix_bilinear(p, j->fx->fstride, 4, c, fu, fv));
 }
 #endif
 
@@ -317,12 +307,8 @@ static void alpha_pixel(const warp_job *j, int64_t U, int64_t V, uint8_t *o)
         int32_t fv = (int32_t)((V >> (32 - WBITS)) & (WONE - 1));
         const int16_t *p = fx->fix + (size_t)(iv + VW__PAD) * fx->fstride +
                            (size_t)(iu + VW__PAD) * L;
-        const int16_t *q = p + fx->fstride;
-        for (int c = 0; c < L; c++) {
-            int32_t t = (p[c] * (WONE - fu) + p[L + c] * fu + WROUND) >> WBITS;
-            int32_t b = (q[c] * (WONE - fu) + q[L + c] * fu + WROUND) >> WBITS;
-            s[c] = (t * (WONE - fv) + b * fv + WROUND) >> WBITS;
-        }
+        for (int c = 0; c < L; c++)
+            s[c] = vw__fix_bilinear(p, fx->fstride, L, c, fu, fv);
     }
     vw__fix_unpremultiply(s, L, o);
 }
@@ -346,31 +332,12 @@ static inline __m128i weights4(int64_t P, __m128i ramp)
 
 /* One RGB pixel at (U, V) (32.32) of fix (pixel (0, 0) first, rows of
  * fstride samples) with horizontal and vertical weight pairs wh, wv
- * ((f << 16) | (WONE - f) in every lane): the 8-bit r, g, b (and a 4th
- * byte) of bilinear_rgb.  Its two roundings, (s + WROUND) >> WBITS then
- * (s + 64) >> 7, are one: floor(floor(y / m) + 64) / n) = floor((y + 64 m)
- * / (m n)) for integers. */
+ * (vw__fix_wpair): the 8-bit r, g, b (and a 4th byte) of bilinear_rgb. */
 static inline uint32_t bilinear_rgb4(const int16_t *fix, size_t fstride, int64_t U, int64_t V,
                                      __m128i wh, __m128i wv)
 {
-    const __m128i round = _mm_set1_epi32(WROUND);
-    const __m128i round2 = _mm_set1_epi32(WROUND + (64 << WBITS));
     long iu = (long)(U >> 32), iv = (long)(V >> 32);
-    const int16_t *p = fix + iv * (long)fstride + iu * 4;
-    /* [p0 | p1] -> [p0r p1r p0g p1g p0b p1b p0x p1x] */
-    __m128i t = _mm_loadu_si128((const __m128i *)(const void *)p);
-    __m128i b = _mm_loadu_si128((const __m128i *)(const void *)(p + fstride));
-    t = _mm_unpacklo_epi16(t, _mm_shuffle_epi32(t, 0x4e));
-    b = _mm_unpacklo_epi16(b, _mm_shuffle_epi32(b, 0x4e));
-    t = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(t, wh), round), WBITS);
-    b = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(b, wh), round), WBITS);
-    /* [t | b] -> [tr br tg bg tb bb tx bx] */
-    __m128i tb = _mm_packs_epi32(t, b);
-    tb = _mm_unpacklo_epi16(tb, _mm_shuffle_epi32(tb, 0x4e));
-    __m128i s = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(tb, wv), round2), WBITS + 7);
-    s = _mm_packs_epi32(s, s);
-    s = _mm_packus_epi16(s, s);
-    return (uint32_t)_mm_cvtsi128_si32(s);
+    return vw__fix_rgb4(fix + iv * (long)fstride + iu * 4, fstride, wh, wv);
 }
 #endif
 
@@ -380,8 +347,7 @@ static inline uint32_t rgb_px(const int16_t *fix, size_t fstride, int64_t U, int
 {
     uint32_t fu = (uint32_t)(U >> (32 - WBITS)) & (WONE - 1);
     uint32_t fv = (uint32_t)(V >> (32 - WBITS)) & (WONE - 1);
-    return bilinear_rgb4(fix, fstride, U, V, _mm_set1_epi32((int)((fu << 16) | (WONE - fu))),
-                         _mm_set1_epi32((int)((fv << 16) | (WONE - fv))));
+    return bilinear_rgb4(fix, fstride, U, V, vw__fix_wpair((int32_t)fu), vw__fix_wpair((int32_t)fv));
 }
 #endif
 
@@ -496,8 +462,6 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
             const int16_t *fix = j->fx->fix + (size_t)VW__PAD * j->fx->fstride + VW__PAD;
             const size_t fstride = j->fx->fstride;
             const __m128i rampU = ramp4(dU), rampV = ramp4(dV);
-            const __m128i round = _mm_set1_epi32(WROUND);
-            const __m128i round2 = _mm_set1_epi32(WROUND + (64 << WBITS));
             for (; x + 4 <= x1; x += 4, o += 4) {
                 __m128i wh = weights4(U, rampU), wv = weights4(V, rampV);
                 int32_t tp[4], bp[4];
@@ -506,15 +470,8 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
                     memcpy(&tp[m], p, 4);
                     memcpy(&bp[m], p + fstride, 4);
                 }
-                __m128i t = _mm_setr_epi32(tp[0], tp[1], tp[2], tp[3]);
-                __m128i b = _mm_setr_epi32(bp[0], bp[1], bp[2], bp[3]);
-                t = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(t, wh), round), WBITS);
-                b = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(b, wh), round), WBITS);
-                __m128i tb = _mm_unpacklo_epi16(_mm_packs_epi32(t, t), _mm_packs_epi32(b, b));
-                __m128i v = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(tb, wv), round2), WBITS + 7);
-                v = _mm_packs_epi32(v, v);
-                v = _mm_packus_epi16(v, v);
-                uint32_t px = (uint32_t)_mm_cvtsi128_si32(v);
+                uint32_t px = vw__fix_gray4(_mm_setr_epi32(tp[0], tp[1], tp[2], tp[3]),
+                                            _mm_setr_epi32(bp[0], bp[1], bp[2], bp[3]), wh, wv);
                 memcpy(o, &px, 4);
             }
 #endif

@@ -3,13 +3,16 @@
  * the factorization's homography to intermediate point (u, v) = (u' / w',
  * v' / w') and resampled bilinearly from the fixed-point intermediate
  * image (vw__fiximg, background composited, as the orthographic warp
- * reads it).  A pixel whose ray misses the written box, or meets the
- * reference plane behind the eye (w' <= 0), is the background.  A
- * transparent background (fx->alpha) resamples every lane, C and A, and
+ * reads it) by the orthographic warp's integer filter (warp_fix.h): the
+ * position in doubles, two pixels per SSE2 step, its fraction truncated
+ * to the filter's weights.  A pixel whose ray misses the written box, or
+ * meets the reference plane behind the eye (w' <= 0), is the background.
+ * A transparent background (fx->alpha) resamples every lane, C and A, and
  * ends each pixel as every warp does, vw__fix_unpremultiply; its
  * background pixels are 0 (alpha 0). */
 #include "camera.h"
 #include "persp.h"
+#include "warp_fix.h"
 
 #include <math.h>
 #include <string.h>
@@ -26,13 +29,8 @@ typedef struct pwarp_job {
     const vw__fiximg *fx;
     double inv[3][3]; /* image (x, y, 1) -> intermediate (u', v', w') */
     uint8_t bg8[4]; /* all 0 with a transparent background */
+    int offsets32;  /* every sample's offset in the image fits an int32 */
 } pwarp_job;
-
-static inline uint8_t to8(double s)
-{
-    int v = (int)(s / 128.0 + 0.5);
-    return v < 0 ? 0 : v > 255 ? 255 : (uint8_t)v;
-}
 
 /* Narrows [*x0, *x1) to the x with a + b x >= 0 (strictly: > 0). */
 static void half_line(double a, double b, int strict, double *x0, double *x1)
@@ -65,6 +63,33 @@ static void fill_bg(uint8_t *row, long x0, long x1, int ncol, const uint8_t bg[4
         memcpy(row + (size_t)x * ncol, bg, (size_t)ncol);
 }
 
+/* Pixel x's footprint from its homogeneous position (u', v', w') = (a +
+ * b xc), xc = x + 0.5: the top left sample (iu, iv) and the bilinear
+ * weights (fu, fv in 0..WONE, truncated as the affine warp's 32.32
+ * positions truncate) of (u, v) = (u' / w', v' / w').  The row's bounds
+ * hold up to rounding, so the footprint is clamped into the written box
+ * [ulo, uhi) x [vlo, vhi) (ulo = u0 - 1, vlo = v0 - 1). */
+typedef struct pspan {
+    double au, bu, av, bv, aw, bw;
+    double ulo, uhi, vlo, vhi;
+} pspan;
+
+static inline void footprint(const pspan *s, long x, long *iu, long *iv, int32_t *fu, int32_t *fv)
+{
+    double xc = (double)x + 0.5, w = 1 / (s->aw + s->bw * xc);
+    double u = (s->au + s->bu * xc) * w, v = (s->av + s->bv * xc) * w;
+    double cu = vw__floor(u), cv = vw__floor(v);
+    cu = cu < s->ulo ? s->ulo : cu > s->uhi - 1 ? s->uhi - 1 : cu;
+    cv = cv < s->vlo ? s->vlo : cv > s->vhi - 1 ? s->vhi - 1 : cv;
+    double wu = u - cu, wv = v - cv;
+    wu = wu < 0 ? 0 : wu > 1 ? 1 : wu;
+    wv = wv < 0 ? 0 : wv > 1 ? 1 : wv;
+    *iu = (long)cu;
+    *iv = (long)cv;
+    *fu = (int32_t)(wu * WONE);
+    *fv = (int32_t)(wv * WONE);
+}
+
 #ifdef VW_SSE2
 /* floor of each lane (|x| < 2^31) */
 static inline __m128d floor2(__m128d x)
@@ -73,51 +98,83 @@ static inline __m128d floor2(__m128d x)
     return _mm_sub_pd(t, _mm_and_pd(_mm_cmpgt_pd(t, x), _mm_set1_pd(1.0)));
 }
 
-/* The pixels of a row's footprint [x0, x1) with an opaque background
- * (ncol channels of L lanes: 1 of 1 or 3 of 4), two at a time, with the
- * operations of the per-pixel loop in warp_rows in each lane (the same
- * bits); returns the first pixel left to it. */
-static inline __attribute__((always_inline)) long
-pixel_pairs(const vw__fiximg *fx, uint8_t *o, long x0, long x1, double au, double bu, double av,
-            double bv, double aw, double bw, int L, int ncol)
+/* footprint() of pixels x and x + 1, each lane the same operations (the
+ * same bits), in the low two int32 lanes: the top left sample's offset
+ * iv fs + iu L from pixel (0, 0) (exact in double; the caller checks
+ * that every offset of the image fits an int32), fu, fv. */
+static inline void footprint2(const pspan *s, long x, double fs, double L, __m128i *off,
+                              __m128i *fu, __m128i *fv)
 {
-    const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5);
-    const __m128d AU = _mm_set1_pd(au), BU = _mm_set1_pd(bu), AV = _mm_set1_pd(av),
-                  BV = _mm_set1_pd(bv), AW = _mm_set1_pd(aw), BW = _mm_set1_pd(bw);
-    const __m128d ULO = _mm_set1_pd(fx->u0 - 1), UHI = _mm_set1_pd(fx->u1 - 1.0),
-                  VLO = _mm_set1_pd(fx->v0 - 1), VHI = _mm_set1_pd(fx->v1 - 1.0),
-                  S = _mm_set1_pd(1 / 128.0);
+    const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd(), W = _mm_set1_pd(WONE);
+    __m128d xc = _mm_add_pd(_mm_cvtepi32_pd(_mm_setr_epi32((int)x, (int)x + 1, 0, 0)),
+                            _mm_set1_pd(0.5));
+    __m128d w = _mm_div_pd(one, _mm_add_pd(_mm_set1_pd(s->aw), _mm_mul_pd(_mm_set1_pd(s->bw), xc)));
+    __m128d u = _mm_mul_pd(_mm_add_pd(_mm_set1_pd(s->au), _mm_mul_pd(_mm_set1_pd(s->bu), xc)), w);
+    __m128d v = _mm_mul_pd(_mm_add_pd(_mm_set1_pd(s->av), _mm_mul_pd(_mm_set1_pd(s->bv), xc)), w);
+    __m128d cu = _mm_min_pd(_mm_max_pd(floor2(u), _mm_set1_pd(s->ulo)), _mm_set1_pd(s->uhi - 1));
+    __m128d cv = _mm_min_pd(_mm_max_pd(floor2(v), _mm_set1_pd(s->vlo)), _mm_set1_pd(s->vhi - 1));
+    __m128d wu = _mm_min_pd(_mm_max_pd(_mm_sub_pd(u, cu), zero), one);
+    __m128d wv = _mm_min_pd(_mm_max_pd(_mm_sub_pd(v, cv), zero), one);
+    *off = _mm_cvttpd_epi32(_mm_add_pd(_mm_mul_pd(cv, _mm_set1_pd(fs)), _mm_mul_pd(cu, _mm_set1_pd(L))));
+    *fu = _mm_cvttpd_epi32(_mm_mul_pd(wu, W));
+    *fv = _mm_cvttpd_epi32(_mm_mul_pd(wv, W));
+}
+
+/* The weight pairs (f << 16) | (WONE - f) of int32 lanes f. */
+static inline __m128i wpairs(__m128i f)
+{
+    return _mm_or_si128(_mm_slli_epi32(f, 16), _mm_sub_epi32(_mm_set1_epi32(WONE), f));
+}
+
+static inline int lane(__m128i x, int k)
+{
+    return _mm_cvtsi128_si32(k ? _mm_srli_si128(x, 4) : x);
+}
+
+/* The pixels [x0, x1) of an opaque background's row, gray: four a step
+ * (two footprint2), vw__fix_gray4; returns the first pixel left. */
+static long gray_pixels(const vw__fiximg *fx, const pspan *s, uint8_t *o, long x0, long x1)
+{
+    const int16_t *fix = fx->fix + (size_t)VW__PAD * fx->fstride + VW__PAD;
     const size_t fs = fx->fstride;
     long x = x0;
-    for (; x + 2 <= x1; x += 2, o += 2 * ncol) {
-        __m128d xc = _mm_add_pd(_mm_cvtepi32_pd(_mm_setr_epi32((int)x, (int)x + 1, 0, 0)), half);
-        __m128d w = _mm_div_pd(one, _mm_add_pd(AW, _mm_mul_pd(BW, xc)));
-        __m128d u = _mm_mul_pd(_mm_add_pd(AU, _mm_mul_pd(BU, xc)), w);
-        __m128d v = _mm_mul_pd(_mm_add_pd(AV, _mm_mul_pd(BV, xc)), w);
-        __m128d fu = _mm_min_pd(_mm_max_pd(floor2(u), ULO), UHI);
-        __m128d fv = _mm_min_pd(_mm_max_pd(floor2(v), VLO), VHI);
-        __m128d wu = _mm_min_pd(_mm_max_pd(_mm_sub_pd(u, fu), zero), one);
-        __m128d wv = _mm_min_pd(_mm_max_pd(_mm_sub_pd(v, fv), zero), one);
-        __m128i iu = _mm_cvttpd_epi32(fu), iv = _mm_cvttpd_epi32(fv);
-        long u0 = _mm_cvtsi128_si32(iu), u1 = _mm_cvtsi128_si32(_mm_srli_si128(iu, 4));
-        long v0 = _mm_cvtsi128_si32(iv), v1 = _mm_cvtsi128_si32(_mm_srli_si128(iv, 4));
-        const int16_t *p = fx->fix + (size_t)(v0 + VW__PAD) * fs + (size_t)(u0 + VW__PAD) * L;
-        const int16_t *r = fx->fix + (size_t)(v1 + VW__PAD) * fs + (size_t)(u1 + VW__PAD) * L;
-        __m128d mu = _mm_sub_pd(one, wu), mv = _mm_sub_pd(one, wv);
-        for (int c = 0; c < ncol; c++) {
-            __m128d P0 = _mm_setr_pd(p[c], r[c]), P1 = _mm_setr_pd(p[L + c], r[L + c]);
-            __m128d Q0 = _mm_setr_pd(p[fs + c], r[fs + c]),
-                    Q1 = _mm_setr_pd(p[fs + L + c], r[fs + L + c]);
-            __m128d t = _mm_add_pd(_mm_mul_pd(mu, P0), _mm_mul_pd(wu, P1));
-            __m128d b = _mm_add_pd(_mm_mul_pd(mu, Q0), _mm_mul_pd(wu, Q1));
-            __m128d sum = _mm_add_pd(_mm_mul_pd(mv, t), _mm_mul_pd(wv, b));
-            /* to8: (int)(s / 128 + 0.5) clamped to 0..255 */
-            __m128i q = _mm_cvttpd_epi32(_mm_add_pd(_mm_mul_pd(sum, S), half));
-            q = _mm_packus_epi16(_mm_packs_epi32(q, q), q);
-            uint32_t two = (uint32_t)_mm_cvtsi128_si32(q);
-            o[c] = (uint8_t)two;
-            o[ncol + c] = (uint8_t)(two >> 8);
+    for (; x + 4 <= x1; x += 4, o += 4) {
+        __m128i off[2], fu[2], fv[2];
+        footprint2(s, x, (double)fs, 1, &off[0], &fu[0], &fv[0]);
+        footprint2(s, x + 2, (double)fs, 1, &off[1], &fu[1], &fv[1]);
+        int32_t tp[4], bp[4];
+        for (int m = 0; m < 4; m++) {
+            const int16_t *p = fix + lane(off[m >> 1], m & 1);
+            memcpy(&tp[m], p, 4);
+            memcpy(&bp[m], p + fs, 4);
         }
+        __m128i wh = wpairs(_mm_unpacklo_epi64(fu[0], fu[1]));
+        __m128i wv = wpairs(_mm_unpacklo_epi64(fv[0], fv[1]));
+        uint32_t px = vw__fix_gray4(_mm_setr_epi32(tp[0], tp[1], tp[2], tp[3]),
+                                    _mm_setr_epi32(bp[0], bp[1], bp[2], bp[3]), wh, wv);
+        memcpy(o, &px, 4);
+    }
+    return x;
+}
+
+/* The same for RGB (lanes 4, 3 bytes out): two a step, vw__fix_rgb4;
+ * each pixel one 4-byte store whose 4th byte the next pixel rewrites,
+ * so the step stops before the row's last pixel. */
+static long rgb_pixels(const vw__fiximg *fx, const pspan *s, uint8_t *o, long x0, long x1)
+{
+    const int16_t *fix = fx->fix + (size_t)VW__PAD * fx->fstride + VW__PAD * 4;
+    const size_t fs = fx->fstride;
+    long x = x0;
+    for (; x + 2 < x1; x += 2, o += 6) {
+        __m128i off, fu, fv;
+        footprint2(s, x, (double)fs, 4, &off, &fu, &fv);
+        __m128i wh = wpairs(fu), wv = wpairs(fv);
+        const int16_t *p = fix + lane(off, 0);
+        uint32_t px = vw__fix_rgb4(p, fs, _mm_shuffle_epi32(wh, 0x00), _mm_shuffle_epi32(wv, 0x00));
+        memcpy(o, &px, 4);
+        p = fix + lane(off, 1);
+        px = vw__fix_rgb4(p, fs, _mm_shuffle_epi32(wh, 0x55), _mm_shuffle_epi32(wv, 0x55));
+        memcpy(o + 3, &px, 4);
     }
     return x;
 }
@@ -138,16 +195,15 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
          * whose footprint touches the written box, w' > 0, u in
          * [u0 - 1, u1), v in [v0 - 1, v1), are the x of one interval,
          * each bound a linear inequality in xc (times w' > 0) */
-        double au = I[0][1] * yc + I[0][2], av = I[1][1] * yc + I[1][2],
-               aw = I[2][1] * yc + I[2][2];
-        double bu = I[0][0], bv = I[1][0], bw = I[2][0];
+        pspan s = { .au = I[0][1] * yc + I[0][2], .av = I[1][1] * yc + I[1][2],
+                    .aw = I[2][1] * yc + I[2][2], .bu = I[0][0], .bv = I[1][0], .bw = I[2][0],
+                    .ulo = fx->u0 - 1, .uhi = fx->u1, .vlo = fx->v0 - 1, .vhi = fx->v1 };
         double lo = 0, hi = width; /* in xc (all centers lie in [0, width)), then x */
-        double ulo = fx->u0 - 1, uhi = fx->u1, vlo = fx->v0 - 1, vhi = fx->v1;
-        half_line(aw, bw, 1, &lo, &hi);
-        half_line(au - ulo * aw, bu - ulo * bw, 0, &lo, &hi);
-        half_line(uhi * aw - au, uhi * bw - bu, 1, &lo, &hi);
-        half_line(av - vlo * aw, bv - vlo * bw, 0, &lo, &hi);
-        half_line(vhi * aw - av, vhi * bw - bv, 1, &lo, &hi);
+        half_line(s.aw, s.bw, 1, &lo, &hi);
+        half_line(s.au - s.ulo * s.aw, s.bu - s.ulo * s.bw, 0, &lo, &hi);
+        half_line(s.uhi * s.aw - s.au, s.uhi * s.bw - s.bu, 1, &lo, &hi);
+        half_line(s.av - s.vlo * s.aw, s.bv - s.vlo * s.bw, 0, &lo, &hi);
+        half_line(s.vhi * s.aw - s.av, s.vhi * s.bw - s.bv, 1, &lo, &hi);
         long x0 = 0, x1 = 0;
         if (lo < hi) {
             x0 = (long)vw__ceil(lo - 0.5);
@@ -158,39 +214,25 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
         /* the background outside [x0, x1), by whole stretches */
         fill_bg(row, 0, x0, ncol, j->bg8);
         fill_bg(row, x1, width, ncol, j->bg8);
-        uint8_t *o = row + (size_t)x0 * ncol;
         long x = x0;
 #ifdef VW_SSE2
-        if (!fx->alpha && L == 1)
-            x = pixel_pairs(fx, o, x0, x1, au, bu, av, bv, aw, bw, 1, 1);
-        else if (!fx->alpha)
-            x = pixel_pairs(fx, o, x0, x1, au, bu, av, bv, aw, bw, 4, 3);
-        o = row + (size_t)x * ncol;
+        if (j->offsets32 && !fx->alpha)
+            x = L == 1 ? gray_pixels(fx, &s, row + x0, x0, x1)
+                       : rgb_pixels(fx, &s, row + (size_t)x0 * 3, x0, x1);
 #endif
-        for (; x < x1; x++, o += ncol) {
-            double xc = x + 0.5, w = 1 / (aw + bw * xc);
-            double u = (au + bu * xc) * w, v = (av + bv * xc) * w;
-            /* the bounds hold up to rounding: clamp the footprint */
-            double fu = vw__floor(u), fv = vw__floor(v);
-            fu = fu < ulo ? ulo : fu > uhi - 1 ? uhi - 1 : fu;
-            fv = fv < vlo ? vlo : fv > vhi - 1 ? vhi - 1 : fv;
-            double wu = u - fu, wv = v - fv;
-            wu = wu < 0 ? 0 : wu > 1 ? 1 : wu;
-            wv = wv < 0 ? 0 : wv > 1 ? 1 : wv;
-            const int16_t *p = fx->fix + (size_t)((long)fv + VW__PAD) * fx->fstride +
-                               (size_t)((long)fu + VW__PAD) * L;
-            const int16_t *q = p + fx->fstride;
-            if (fx->alpha) {
-                int32_t sum[4];
-                for (int c = 0; c < L; c++)
-                    sum[c] = (int32_t)lrint((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
-                                            wv * ((1 - wu) * q[c] + wu * q[L + c]));
+        for (uint8_t *o = row + (size_t)x * ncol; x < x1; x++, o += ncol) {
+            long iu, iv;
+            int32_t fu, fv, sum[4];
+            footprint(&s, x, &iu, &iv, &fu, &fv);
+            const int16_t *p = fx->fix + (size_t)(iv + VW__PAD) * fx->fstride +
+                               (size_t)(iu + VW__PAD) * L;
+            for (int c = 0; c < (fx->alpha ? L : ncol); c++)
+                sum[c] = vw__fix_bilinear(p, fx->fstride, L, c, fu, fv);
+            if (fx->alpha)
                 vw__fix_unpremultiply(sum, L, o);
-                continue;
-            }
-            for (int c = 0; c < ncol; c++)
-                o[c] = to8((1 - wv) * ((1 - wu) * p[c] + wu * p[L + c]) +
-                           wv * ((1 - wu) * q[c] + wu * q[L + c]));
+            else
+                for (int c = 0; c < ncol; c++)
+                    o[c] = vw__fix_to8(sum[c]);
         }
     }
 }
@@ -199,13 +241,14 @@ int vw__warp_persp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw__pfactor
                    int threads)
 {
     pwarp_job j = { .out = out, .fx = fx };
+    j.offsets32 = (double)fx->fstride * (fx->H + 2 * VW__PAD) < 0x1p31;
     double det = vw__invert3x3(j.inv, f->H);
     if (!(fabs(det) > 0) || !isfinite(det))
         return vw__err(ctx, VW_ERR_ARG, "warping: the view's homography is singular");
     for (int c = 0; c < 3 && !fx->alpha; c++) {
         /* the background as the border pixels hold it */
         double b = fx->bg[c] < 0 ? 0 : fx->bg[c] > 1 ? 1 : fx->bg[c];
-        j.bg8[c] = to8((double)(int16_t)(b * FIX_SCALE + 0.5));
+        j.bg8[c] = vw__fix_to8((int16_t)(b * FIX_SCALE + 0.5));
     }
     for (long p = 0; p < VW__PAD; p++) {
         vw__resolve_row(fx, NULL, 0, -1 - p, 0, 0);
