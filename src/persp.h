@@ -129,6 +129,13 @@ int vw__pcomposite(vw__pcomposite_job *job, int threads);
 int vw__warp_persp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw__pfactor *f,
                    int threads);
 
+/* y[n] = 1 - exp(r x[n]) for r x[n] <= 0 (below -700 as at -700), to
+ * a few units in the last place of 1, so within a few 1e-16 of -expm1(r
+ * x), far below the opacity tables' float steps: their 8192 entries per
+ * frame by libm's expm1 cost about 3% of a small perspective frame, this
+ * about a fifth of that. */
+void vw__one_minus_exp(double *y, const double *x, double r, int n);
+
 /* The renderer's perspective state (buffers kept from frame to frame). */
 typedef struct vw__swp vw__swp;
 /* Renders a perspective view (view->fov > 0) of rle into out; *state is

@@ -15,6 +15,11 @@
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
+#include <emmintrin.h>
+#define VW_SSE2 1
+#endif
+
 struct vw__swp {
     float *img;
     size_t img_floats;
@@ -61,6 +66,55 @@ static int grow(vw_ctx *ctx, void **p, size_t *cap, size_t n, size_t size)
     *p = q;
     *cap = n;
     return VW_OK;
+}
+
+/* exp(z) = 2^k exp(d), z = k ln 2 + d, |d| <= ln 2 / 2 (ln 2 in two
+ * parts, so that d is exact to rounding), exp(d) by its Taylor series to
+ * d^13 / 13! (the rest below 2e-16), 2^k from the exponent bits.  The
+ * SSE2 lanes do the plain-C operations in their order: the same bits
+ * either way. */
+/* 1 / m!, the Taylor coefficients of exp */
+static const double taylor[14] = {
+    1.0, 1.0, 1.0 / 2, 1.0 / 6, 1.0 / 24, 1.0 / 120, 1.0 / 720, 1.0 / 5040, 1.0 / 40320,
+    1.0 / 362880, 1.0 / 3628800, 1.0 / 39916800, 1.0 / 479001600, 1.0 / 6227020800.0,
+};
+
+void vw__one_minus_exp(double *y, const double *x, double r, int n)
+{
+    const double ln2hi = 0x1.62e42fee00000p-1, ln2lo = 0x1.a39ef35793c76p-33;
+    const double inv_ln2 = 0x1.71547652b82fep0, shift = 0x1.8p52;
+    int i = 0;
+#ifdef VW_SSE2
+    const __m128d R = _mm_set1_pd(r), IL = _mm_set1_pd(inv_ln2), SH = _mm_set1_pd(shift),
+                  H = _mm_set1_pd(ln2hi), L = _mm_set1_pd(ln2lo), one = _mm_set1_pd(1.0),
+                  LO = _mm_set1_pd(-700.0);
+    for (; i + 2 <= n; i += 2) {
+        __m128d z = _mm_max_pd(_mm_mul_pd(R, _mm_loadu_pd(x + i)), LO);
+        __m128d kd = _mm_sub_pd(_mm_add_pd(_mm_mul_pd(z, IL), SH), SH); /* round(z / ln 2) */
+        __m128d d = _mm_sub_pd(_mm_sub_pd(z, _mm_mul_pd(kd, H)), _mm_mul_pd(kd, L));
+        __m128d p = _mm_set1_pd(taylor[13]);
+#pragma GCC unroll 13
+        for (int m = 12; m >= 0; m--)
+            p = _mm_add_pd(_mm_mul_pd(p, d), _mm_set1_pd(taylor[m]));
+        __m128i k = _mm_cvttpd_epi32(kd);
+        __m128i e = _mm_slli_epi64(_mm_unpacklo_epi32(_mm_add_epi32(k, _mm_set1_epi32(1023)),
+                                                      _mm_setzero_si128()), 52);
+        _mm_storeu_pd(y + i, _mm_sub_pd(one, _mm_mul_pd(p, _mm_castsi128_pd(e))));
+    }
+#endif
+    for (; i < n; i++) {
+        double z = r * x[i];
+        z = z < -700.0 ? -700.0 : z; /* (_mm_max_pd(z, -700)) */
+        double kd = (z * inv_ln2 + shift) - shift;
+        double d = (z - kd * ln2hi) - kd * ln2lo;
+        double p = taylor[13];
+        for (int m = 12; m >= 0; m--)
+            p = p * d + taylor[m];
+        uint64_t bits = (uint64_t)((int64_t)kd + 1023) << 52;
+        double two_k;
+        memcpy(&two_k, &bits, sizeof two_k);
+        y[i] = 1 - p * two_k;
+    }
 }
 
 int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_image *out,
@@ -112,12 +166,14 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     double lg[256];
     for (int a = 0; a < 255; a++)
         lg[a] = log1p(-a / 255.0);
+    lg[255] = 0; /* unused: a = 255 is opaque at every ratio */
     for (int t = 0; t < VW__PERSP_TABLES; t++) {
-        double r = sqrt(f.qmin + (t + 0.5) * f.dq);
+        double r = sqrt(f.qmin + (t + 0.5) * f.dq), al[256];
+        vw__one_minus_exp(al, lg, r, 256);
         for (int a = 0; a < 256; a++) {
-            double al = a <= min_byte ? 0.0 : a == 255 ? 1.0 : -expm1(r * lg[a]);
-            s->tab[512 * t + a] = (float)al;
-            s->tab[512 * t + 256 + a] = (float)(al / 255.0);
+            double v = a <= min_byte ? 0.0 : a == 255 ? 1.0 : al[a];
+            s->tab[512 * t + a] = (float)v;
+            s->tab[512 * t + 256 + a] = (float)(v / 255.0);
         }
     }
 

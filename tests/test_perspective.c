@@ -3,6 +3,7 @@
  * the limit of a narrow field of view (the orthographic image), the two
  * renderers against each other, and the command line. */
 #include "testutil.h"
+#include "persp.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -515,6 +516,32 @@ static void test_real_ch2(void **state)
  * paths (vectors of different widths, their one-pixel or one-voxel
  * remainders: odd sizes, runs of any length) do the same arithmetic per
  * channel, so a slip in one of them shows here. */
+/* The opacity tables' 1 - (1 - a / 255)^r, as vw__one_minus_exp computes
+ * it, against libm's -expm1 for every byte and ratios from the nearest
+ * to the thickest slices (and beyond its clamp); an odd count runs the
+ * SIMD pairs and the plain-C tail. */
+static void test_one_minus_exp(void **state)
+{
+    (void)state;
+    double x[255], y[255];
+    for (int a = 0; a < 255; a++)
+        x[a] = log1p(-a / 255.0);
+    const double r[] = { 0.05, 0.5, 1, 1.2247, 1.7321, 3, 8.8, 60, 200 };
+    double worst = 0;
+    for (size_t t = 0; t < sizeof r / sizeof r[0]; t++) {
+        vw__one_minus_exp(y, x, r[t], 255);
+        for (int a = 0; a < 255; a++) {
+            double want = -expm1(fmax(r[t] * x[a], -700.0));
+            worst = fmax(worst, fabs(y[a] - want));
+        }
+        assert_true(y[0] == 0);
+    }
+    assert_true(worst < 1e-15);
+    double big = -1000, one;
+    vw__one_minus_exp(&one, &big, 1, 1);
+    assert_true(one == 1);
+}
+
 static void test_gray_rgb_same(void **state)
 {
     (void)state;
@@ -611,6 +638,7 @@ int main(void)
         cmocka_unit_test(test_bad_fov),
         cmocka_unit_test(test_cli_option),
         cmocka_unit_test(test_rotate_frame_equals_render),
+        cmocka_unit_test(test_one_minus_exp),
         cmocka_unit_test(test_gray_rgb_same),
         cmocka_unit_test(test_modes),
         cmocka_unit_test(test_real_brainsmall),
