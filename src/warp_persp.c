@@ -4,7 +4,7 @@
  * v' / w') and resampled bilinearly from the fixed-point intermediate
  * image (vw__fiximg, background composited, as the orthographic warp
  * reads it) by the orthographic warp's integer filter (warp_fix.h): the
- * position in doubles, two pixels per SSE2 step, its fraction truncated
+ * position in float, four pixels per SSE2 step, its fraction truncated
  * to the filter's weights.  A pixel whose ray misses the written box, or
  * meets the reference plane behind the eye (w' <= 0), is the background.
  * A transparent background (fx->alpha) resamples every lane, C and A, and
@@ -29,7 +29,7 @@ typedef struct pwarp_job {
     const vw__fiximg *fx;
     double inv[3][3]; /* image (x, y, 1) -> intermediate (u', v', w') */
     uint8_t bg8[4]; /* all 0 with a transparent background */
-    int offsets32;  /* every sample's offset in the image fits an int32 */
+    int offsets16;  /* the image's rows, columns and stride fit int16 */
 } pwarp_job;
 
 /* Narrows [*x0, *x1) to the x with a + b x >= 0 (strictly: > 0). */
@@ -64,24 +64,32 @@ static void fill_bg(uint8_t *row, long x0, long x1, int ncol, const uint8_t bg[4
 }
 
 /* Pixel x's footprint from its homogeneous position (u', v', w') = (a +
- * b xc), xc = x + 0.5: the top left sample (iu, iv) and the bilinear
- * weights (fu, fv in 0..WONE, truncated as the affine warp's 32.32
- * positions truncate) of (u, v) = (u' / w', v' / w').  The row's bounds
- * hold up to rounding, so the footprint is clamped into the written box
- * [ulo, uhi) x [vlo, vhi) (ulo = u0 - 1, vlo = v0 - 1). */
+ * b xc), xc = x + 0.5, in float (a few 1e-5 pixels at the widest
+ * images, below the filter's 1 / WONE steps; four pixels per SSE2
+ * vector): the top left sample (iu, iv) and the bilinear weights (fu, fv
+ * in 0..WONE, truncated as the affine warp's 32.32 positions truncate)
+ * of (u, v) = (u' / w', v' / w').  The row's bounds (in double) hold up
+ * to rounding, so the footprint is clamped into the written box [ulo,
+ * uhi) x [vlo, vhi) (ulo = u0 - 1, vlo = v0 - 1). */
 typedef struct pspan {
-    double au, bu, av, bv, aw, bw;
-    double ulo, uhi, vlo, vhi;
+    float au, bu, av, bv, aw, bw;
+    float ulo, uhi, vlo, vhi;
 } pspan;
+
+static inline float floorf_(float x) /* |x| < 2^31 */
+{
+    float t = (float)(int32_t)x;
+    return t > x ? t - 1 : t;
+}
 
 static inline void footprint(const pspan *s, long x, long *iu, long *iv, int32_t *fu, int32_t *fv)
 {
-    double xc = (double)x + 0.5, w = 1 / (s->aw + s->bw * xc);
-    double u = (s->au + s->bu * xc) * w, v = (s->av + s->bv * xc) * w;
-    double cu = vw__floor(u), cv = vw__floor(v);
+    float xc = (float)x + 0.5f, w = 1 / (s->aw + s->bw * xc);
+    float u = (s->au + s->bu * xc) * w, v = (s->av + s->bv * xc) * w;
+    float cu = floorf_(u), cv = floorf_(v);
     cu = cu < s->ulo ? s->ulo : cu > s->uhi - 1 ? s->uhi - 1 : cu;
     cv = cv < s->vlo ? s->vlo : cv > s->vhi - 1 ? s->vhi - 1 : cv;
-    double wu = u - cu, wv = v - cv;
+    float wu = u - cu, wv = v - cv;
     wu = wu < 0 ? 0 : wu > 1 ? 1 : wu;
     wv = wv < 0 ? 0 : wv > 1 ? 1 : wv;
     *iu = (long)cu;
@@ -91,33 +99,36 @@ static inline void footprint(const pspan *s, long x, long *iu, long *iv, int32_t
 }
 
 #ifdef VW_SSE2
-/* floor of each lane (|x| < 2^31) */
-static inline __m128d floor2(__m128d x)
+/* floor of each lane (|x| < 2^31), as floorf_ */
+static inline __m128 floor4(__m128 x)
 {
-    __m128d t = _mm_cvtepi32_pd(_mm_cvttpd_epi32(x));
-    return _mm_sub_pd(t, _mm_and_pd(_mm_cmpgt_pd(t, x), _mm_set1_pd(1.0)));
+    __m128 t = _mm_cvtepi32_ps(_mm_cvttps_epi32(x));
+    return _mm_sub_ps(t, _mm_and_ps(_mm_cmpgt_ps(t, x), _mm_set1_ps(1.0f)));
 }
 
-/* footprint() of pixels x and x + 1, each lane the same operations (the
- * same bits), in the low two int32 lanes: the top left sample's offset
- * iv fs + iu L from pixel (0, 0) (exact in double; the caller checks
- * that every offset of the image fits an int32), fu, fv. */
-static inline void footprint2(const pspan *s, long x, double fs, double L, __m128i *off,
-                              __m128i *fu, __m128i *fv)
+/* footprint() of pixels x .. x + 3, each lane the same operations (the
+ * same bits): the top left sample's offset iv fs + iu L from pixel (0,
+ * 0) (by pmaddwd: the caller checks that iu, iv, fs and L fit int16),
+ * fu, fv. */
+static inline void footprint4(const pspan *s, long x, __m128i fsL, __m128i *off, __m128i *fu,
+                              __m128i *fv)
 {
-    const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd(), W = _mm_set1_pd(WONE);
-    __m128d xc = _mm_add_pd(_mm_cvtepi32_pd(_mm_setr_epi32((int)x, (int)x + 1, 0, 0)),
-                            _mm_set1_pd(0.5));
-    __m128d w = _mm_div_pd(one, _mm_add_pd(_mm_set1_pd(s->aw), _mm_mul_pd(_mm_set1_pd(s->bw), xc)));
-    __m128d u = _mm_mul_pd(_mm_add_pd(_mm_set1_pd(s->au), _mm_mul_pd(_mm_set1_pd(s->bu), xc)), w);
-    __m128d v = _mm_mul_pd(_mm_add_pd(_mm_set1_pd(s->av), _mm_mul_pd(_mm_set1_pd(s->bv), xc)), w);
-    __m128d cu = _mm_min_pd(_mm_max_pd(floor2(u), _mm_set1_pd(s->ulo)), _mm_set1_pd(s->uhi - 1));
-    __m128d cv = _mm_min_pd(_mm_max_pd(floor2(v), _mm_set1_pd(s->vlo)), _mm_set1_pd(s->vhi - 1));
-    __m128d wu = _mm_min_pd(_mm_max_pd(_mm_sub_pd(u, cu), zero), one);
-    __m128d wv = _mm_min_pd(_mm_max_pd(_mm_sub_pd(v, cv), zero), one);
-    *off = _mm_cvttpd_epi32(_mm_add_pd(_mm_mul_pd(cv, _mm_set1_pd(fs)), _mm_mul_pd(cu, _mm_set1_pd(L))));
-    *fu = _mm_cvttpd_epi32(_mm_mul_pd(wu, W));
-    *fv = _mm_cvttpd_epi32(_mm_mul_pd(wv, W));
+    const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps(), W = _mm_set1_ps(WONE);
+    __m128 xc = _mm_add_ps(_mm_cvtepi32_ps(_mm_add_epi32(_mm_set1_epi32((int)x),
+                                                         _mm_setr_epi32(0, 1, 2, 3))),
+                           _mm_set1_ps(0.5f));
+    __m128 w = _mm_div_ps(one, _mm_add_ps(_mm_set1_ps(s->aw), _mm_mul_ps(_mm_set1_ps(s->bw), xc)));
+    __m128 u = _mm_mul_ps(_mm_add_ps(_mm_set1_ps(s->au), _mm_mul_ps(_mm_set1_ps(s->bu), xc)), w);
+    __m128 v = _mm_mul_ps(_mm_add_ps(_mm_set1_ps(s->av), _mm_mul_ps(_mm_set1_ps(s->bv), xc)), w);
+    __m128 cu = _mm_min_ps(_mm_max_ps(floor4(u), _mm_set1_ps(s->ulo)), _mm_set1_ps(s->uhi - 1));
+    __m128 cv = _mm_min_ps(_mm_max_ps(floor4(v), _mm_set1_ps(s->vlo)), _mm_set1_ps(s->vhi - 1));
+    __m128 wu = _mm_min_ps(_mm_max_ps(_mm_sub_ps(u, cu), zero), one);
+    __m128 wv = _mm_min_ps(_mm_max_ps(_mm_sub_ps(v, cv), zero), one);
+    __m128i iuv = _mm_or_si128(_mm_and_si128(_mm_cvttps_epi32(cu), _mm_set1_epi32(0xffff)),
+                               _mm_slli_epi32(_mm_cvttps_epi32(cv), 16));
+    *off = _mm_madd_epi16(iuv, fsL);
+    *fu = _mm_cvttps_epi32(_mm_mul_ps(wu, W));
+    *fv = _mm_cvttps_epi32(_mm_mul_ps(wv, W));
 }
 
 /* The weight pairs (f << 16) | (WONE - f) of int32 lanes f. */
@@ -126,55 +137,53 @@ static inline __m128i wpairs(__m128i f)
     return _mm_or_si128(_mm_slli_epi32(f, 16), _mm_sub_epi32(_mm_set1_epi32(WONE), f));
 }
 
-static inline int lane(__m128i x, int k)
-{
-    return _mm_cvtsi128_si32(k ? _mm_srli_si128(x, 4) : x);
-}
-
-/* The pixels [x0, x1) of an opaque background's row, gray: four a step
- * (two footprint2), vw__fix_gray4; returns the first pixel left. */
+/* The pixels [x0, x1) of an opaque background's row, gray: four a step,
+ * vw__fix_gray4; returns the first pixel left. */
 static long gray_pixels(const vw__fiximg *fx, const pspan *s, uint8_t *o, long x0, long x1)
 {
     const int16_t *fix = fx->fix + (size_t)VW__PAD * fx->fstride + VW__PAD;
     const size_t fs = fx->fstride;
+    const __m128i fsL = _mm_set1_epi32((int)(fs << 16 | 1));
     long x = x0;
     for (; x + 4 <= x1; x += 4, o += 4) {
-        __m128i off[2], fu[2], fv[2];
-        footprint2(s, x, (double)fs, 1, &off[0], &fu[0], &fv[0]);
-        footprint2(s, x + 2, (double)fs, 1, &off[1], &fu[1], &fv[1]);
-        int32_t tp[4], bp[4];
+        __m128i off, fu, fv;
+        footprint4(s, x, fsL, &off, &fu, &fv);
+        int32_t k[4], tp[4], bp[4];
+        _mm_storeu_si128((__m128i *)(void *)k, off);
         for (int m = 0; m < 4; m++) {
-            const int16_t *p = fix + lane(off[m >> 1], m & 1);
-            memcpy(&tp[m], p, 4);
-            memcpy(&bp[m], p + fs, 4);
+            memcpy(&tp[m], fix + k[m], 4);
+            memcpy(&bp[m], fix + k[m] + fs, 4);
         }
-        __m128i wh = wpairs(_mm_unpacklo_epi64(fu[0], fu[1]));
-        __m128i wv = wpairs(_mm_unpacklo_epi64(fv[0], fv[1]));
         uint32_t px = vw__fix_gray4(_mm_setr_epi32(tp[0], tp[1], tp[2], tp[3]),
-                                    _mm_setr_epi32(bp[0], bp[1], bp[2], bp[3]), wh, wv);
+                                    _mm_setr_epi32(bp[0], bp[1], bp[2], bp[3]), wpairs(fu),
+                                    wpairs(fv));
         memcpy(o, &px, 4);
     }
     return x;
 }
 
-/* The same for RGB (lanes 4, 3 bytes out): two a step, vw__fix_rgb4;
- * each pixel one 4-byte store whose 4th byte the next pixel rewrites,
- * so the step stops before the row's last pixel. */
+/* The same for RGB (lanes 4, 3 bytes out): vw__fix_rgb4 per pixel; each
+ * pixel one 4-byte store whose 4th byte the next pixel rewrites, so the
+ * step stops before the row's last pixel. */
 static long rgb_pixels(const vw__fiximg *fx, const pspan *s, uint8_t *o, long x0, long x1)
 {
     const int16_t *fix = fx->fix + (size_t)VW__PAD * fx->fstride + VW__PAD * 4;
     const size_t fs = fx->fstride;
+    const __m128i fsL = _mm_set1_epi32((int)(fs << 16 | 4));
     long x = x0;
-    for (; x + 2 < x1; x += 2, o += 6) {
+    for (; x + 4 < x1; x += 4, o += 12) {
         __m128i off, fu, fv;
-        footprint2(s, x, (double)fs, 4, &off, &fu, &fv);
+        footprint4(s, x, fsL, &off, &fu, &fv);
         __m128i wh = wpairs(fu), wv = wpairs(fv);
-        const int16_t *p = fix + lane(off, 0);
-        uint32_t px = vw__fix_rgb4(p, fs, _mm_shuffle_epi32(wh, 0x00), _mm_shuffle_epi32(wv, 0x00));
-        memcpy(o, &px, 4);
-        p = fix + lane(off, 1);
-        px = vw__fix_rgb4(p, fs, _mm_shuffle_epi32(wh, 0x55), _mm_shuffle_epi32(wv, 0x55));
-        memcpy(o + 3, &px, 4);
+        int32_t k[4];
+        _mm_storeu_si128((__m128i *)(void *)k, off);
+        uint32_t px[4];
+        px[0] = vw__fix_rgb4(fix + k[0], fs, _mm_shuffle_epi32(wh, 0x00), _mm_shuffle_epi32(wv, 0x00));
+        px[1] = vw__fix_rgb4(fix + k[1], fs, _mm_shuffle_epi32(wh, 0x55), _mm_shuffle_epi32(wv, 0x55));
+        px[2] = vw__fix_rgb4(fix + k[2], fs, _mm_shuffle_epi32(wh, 0xaa), _mm_shuffle_epi32(wv, 0xaa));
+        px[3] = vw__fix_rgb4(fix + k[3], fs, _mm_shuffle_epi32(wh, 0xff), _mm_shuffle_epi32(wv, 0xff));
+        for (int m = 0; m < 4; m++)
+            memcpy(o + 3 * m, &px[m], 4);
     }
     return x;
 }
@@ -195,15 +204,19 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
          * whose footprint touches the written box, w' > 0, u in
          * [u0 - 1, u1), v in [v0 - 1, v1), are the x of one interval,
          * each bound a linear inequality in xc (times w' > 0) */
-        pspan s = { .au = I[0][1] * yc + I[0][2], .av = I[1][1] * yc + I[1][2],
-                    .aw = I[2][1] * yc + I[2][2], .bu = I[0][0], .bv = I[1][0], .bw = I[2][0],
-                    .ulo = fx->u0 - 1, .uhi = fx->u1, .vlo = fx->v0 - 1, .vhi = fx->v1 };
+        double au = I[0][1] * yc + I[0][2], av = I[1][1] * yc + I[1][2],
+               aw = I[2][1] * yc + I[2][2];
+        double bu = I[0][0], bv = I[1][0], bw = I[2][0];
         double lo = 0, hi = width; /* in xc (all centers lie in [0, width)), then x */
-        half_line(s.aw, s.bw, 1, &lo, &hi);
-        half_line(s.au - s.ulo * s.aw, s.bu - s.ulo * s.bw, 0, &lo, &hi);
-        half_line(s.uhi * s.aw - s.au, s.uhi * s.bw - s.bu, 1, &lo, &hi);
-        half_line(s.av - s.vlo * s.aw, s.bv - s.vlo * s.bw, 0, &lo, &hi);
-        half_line(s.vhi * s.aw - s.av, s.vhi * s.bw - s.bv, 1, &lo, &hi);
+        double ulo = fx->u0 - 1, uhi = fx->u1, vlo = fx->v0 - 1, vhi = fx->v1;
+        half_line(aw, bw, 1, &lo, &hi);
+        half_line(au - ulo * aw, bu - ulo * bw, 0, &lo, &hi);
+        half_line(uhi * aw - au, uhi * bw - bu, 1, &lo, &hi);
+        half_line(av - vlo * aw, bv - vlo * bw, 0, &lo, &hi);
+        half_line(vhi * aw - av, vhi * bw - bv, 1, &lo, &hi);
+        pspan s = { .au = (float)au, .av = (float)av, .aw = (float)aw, .bu = (float)bu,
+                    .bv = (float)bv, .bw = (float)bw, .ulo = (float)ulo, .uhi = (float)uhi,
+                    .vlo = (float)vlo, .vhi = (float)vhi };
         long x0 = 0, x1 = 0;
         if (lo < hi) {
             x0 = (long)vw__ceil(lo - 0.5);
@@ -216,7 +229,7 @@ static void warp_rows(void *varg, size_t begin, size_t end, int worker)
         fill_bg(row, x1, width, ncol, j->bg8);
         long x = x0;
 #ifdef VW_SSE2
-        if (j->offsets32 && !fx->alpha)
+        if (j->offsets16 && !fx->alpha)
             x = L == 1 ? gray_pixels(fx, &s, row + x0, x0, x1)
                        : rgb_pixels(fx, &s, row + (size_t)x0 * 3, x0, x1);
 #endif
@@ -241,7 +254,7 @@ int vw__warp_persp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw__pfactor
                    int threads)
 {
     pwarp_job j = { .out = out, .fx = fx };
-    j.offsets32 = (double)fx->fstride * (fx->H + 2 * VW__PAD) < 0x1p31;
+    j.offsets16 = fx->fstride < 32768 && fx->H + 2 * VW__PAD < 32768;
     double det = vw__invert3x3(j.inv, f->H);
     if (!(fabs(det) > 0) || !isfinite(det))
         return vw__err(ctx, VW_ERR_ARG, "warping: the view's homography is singular");
