@@ -26,7 +26,7 @@ struct vw__swp {
     int16_t *fix;
     size_t fix_samples;
     int32_t *rows;
-    size_t rows_cap;
+    size_t rows_cap;     /* int32 items: row_lo and row_hi */
     char *scratch;
     size_t scratch_bytes, scratch_all;
     vw__pcol *cols;
@@ -52,18 +52,22 @@ void vw__swp_free(vw_ctx *ctx, vw__swp *s)
     vw__free(ctx, s);
 }
 
-/* Grows *p to hold n items of `size` bytes (*cap counts items). */
+/* Grows *p to hold n items of `size` bytes (*cap counts items), with an
+ * eighth to spare, since a turn's views need slightly different sizes.
+ * Every buffer is rewritten each frame, so nothing is copied. */
 static int grow(vw_ctx *ctx, void **p, size_t *cap, size_t n, size_t size)
 {
     if (n <= *cap)
         return VW_OK;
     size_t bytes;
+    if (n <= SIZE_MAX - n / 8)
+        n += n / 8;
     if (!vw__mul(n, size, &bytes))
         return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: buffer too large");
-    void *q = vw__realloc(ctx, *p, bytes);
-    if (!q)
+    vw__free(ctx, *p);
+    *cap = 0;
+    if (!(*p = vw__malloc(ctx, bytes)))
         return vw__err_prefix(ctx, "perspective shear-warp: allocating its buffers");
-    *p = q;
     *cap = n;
     return VW_OK;
 }
@@ -143,23 +147,22 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     per = vw__pcomposite_scratch(ni, nc, W);
     if (per > s->scratch_bytes)
         s->scratch_bytes = per;
-    size_t tabs = 2 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0, rows_cap = 2 * s->rows_cap;
+    size_t tabs = 2 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0;
     if ((st = grow(ctx, (void **)&s->img, &s->img_floats, floats, sizeof(float))) != VW_OK ||
         (st = grow(ctx, (void **)&s->fix, &s->fix_samples, vw__fix_samples(W, H),
                    sizeof(int16_t))) != VW_OK ||
-        (st = grow(ctx, (void **)&s->rows, &rows_cap, 2 * H, sizeof(int32_t))) != VW_OK ||
+        (st = grow(ctx, (void **)&s->rows, &s->rows_cap, 2 * H, sizeof(int32_t))) != VW_OK ||
         (st = grow(ctx, (void **)&s->scratch, &s->scratch_all,
                    s->scratch_bytes * (size_t)threads, 1)) != VW_OK ||
         (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK ||
         (st = grow(ctx, (void **)&s->cols, &s->cols_cap, ncols, sizeof(vw__pcol))) != VW_OK ||
         (st = grow(ctx, (void **)&s->reach, &s->reach_cap, nreach, sizeof(vw__preach))) != VW_OK)
         return st;
-    s->rows_cap = rows_cap / 2;
 
     /* opacity correction per ratio L / L0 of the rays' slice spacing:
-     * vw__opacity_tables' 1 - (1 - a / 255)^r as -expm1(r log1p(-a / 255)),
-     * the logarithms once (a pow() per entry cost about as much as a
-     * small frame's warp) */
+     * vw__opacity_tables' 1 - (1 - a / 255)^r as 1 - exp(r log1p(-a / 255))
+     * (vw__one_minus_exp), the logarithms once (a pow() per entry cost
+     * about as much as a small frame's warp) */
     int min_byte = vw__opacity_threshold(opts->min_opacity);
     if (min_byte < rle->min_byte)
         min_byte = rle->min_byte;
