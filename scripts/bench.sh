@@ -30,6 +30,12 @@
 #                               frame (vpShadeTable + render, the camera
 #                               mode's peer) right after each row's two
 #                               modes: camera / VolPack per row; a few minutes
+#   scripts/bench.sh --perspective  the perspective shear-warp frame against
+#                               the orthographic one on the sweep's volumes,
+#                               views and thresholds, gray and RGB, one
+#                               thread, the two projections' frames
+#                               interleaved in one process (--fov DEG, 40);
+#                               a few minutes
 #   scripts/bench.sh --modes [REPS]  MIP: voxwarp shear-warp, voxwarp ray
 #                               caster and VTK's MIP in one run, PSNR per
 #                               mode, the encoding's precision
@@ -41,7 +47,7 @@
 # Each mode rewrites only its own sections of bench/results.md and keeps
 # the others and everything from "# Other measurements" on.  Options after
 # the mode are passed to scripts/bench/run.py:
-#   --reps N (3; full and --rotate)  --volumes brainsmall,ch2,lung1,ml256
+#   --reps N (3)  --volumes brainsmall,ch2,lung1,ml256  --fov DEG (--perspective)
 #   --no-vtk  --out FILE
 #
 # The volumes are tests/data's, except lung1: samples/lung1_image.nrrd,
@@ -65,7 +71,7 @@ if [ "${1:-}" = --modes ]; then
     exec scripts/bench-modes.sh "$@"
 fi
 case "${1:-}" in
---smoke | --rotate | --scale | --lighting)
+--smoke | --rotate | --scale | --lighting | --perspective)
     mode=${1#--}
     shift
     ;;

@@ -51,12 +51,15 @@ SAVE_VIEW = 3  # azimuth 30 degrees: the view compared between programs
 
 
 def parse_report(text):
-    """A driver's report; a second mode's lines (prefixed camera_, from
-    voxwarp_driver --lighting both) as a record of their own, rec["camera"]."""
+    """A driver's report; a second mode's lines (prefixed camera_ or persp_,
+    from voxwarp_driver --lighting both or --perspective FOV) as a record of
+    their own, rec["camera"] or rec["persp"]."""
     rec = {"frames": {}, "psnr": {}}
-    second = [line[len("camera_"):] for line in text.splitlines() if line.startswith("camera_")]
-    if second:
-        rec["camera"] = parse_report("\n".join(second))
+    for mode in ("camera", "persp"):
+        second = [line[len(mode) + 1:] for line in text.splitlines()
+                  if line.startswith(mode + "_")]
+        if second:
+            rec[mode] = parse_report("\n".join(second))
     for line in text.splitlines():
         f = line.split()
         if not f:
@@ -149,7 +152,9 @@ def main():
     ap.add_argument("--root", required=True)
     ap.add_argument("--bin", required=True)
     ap.add_argument("--voxwarp", default="build/voxwarp", help="the command-line tool")
-    ap.add_argument("--mode", choices=("full", "rotate", "scale", "lighting"), default="full")
+    ap.add_argument("--mode", choices=("full", "rotate", "scale", "lighting", "perspective"),
+                    default="full")
+    ap.add_argument("--fov", type=float, default=40, help="--perspective's field of view")
     ap.add_argument("--vtk-run", default="")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--vtk-reps", type=int, default=1,
@@ -169,6 +174,8 @@ def main():
         sections += scale_run(a)
     if a.mode == "lighting":
         sections += lighting_run(a)
+    if a.mode == "perspective":
+        sections += perspective_run(a)
     write_results(a.out, sections)
     sys.stderr.write("bench: wrote %s (%.0f s)\n" % (a.out, time.time() - started))
 
@@ -462,6 +469,81 @@ def lighting_run(a):
                 "%.1f%%" % (100 * t2 / f2) if t2 and f2 else "n/a"))
     L.append("")
     L += lighting_volpack_table(vols, med, a.reps, m, time.time() - started)
+    return split_sections(L)
+
+
+# --- perspective against orthographic ----------------------------------------
+
+def perspective_run(a):
+    """The perspective shear-warp frame against the orthographic one: the
+    sweep's volumes, transfer functions, 36 views, both threshold settings,
+    gray and RGB, one thread, the two projections in one process, their
+    frames interleaved in blocks of views (voxwarp_driver --perspective)."""
+    vols = a.volumes.split(",")
+    if "lung1" in vols and not os.path.exists("samples/lung1_image.nrrd"):
+        vols.remove("lung1")  # offline: the other three
+    inputs = make_volumes(os.path.join(a.bin, "data"), vols)
+    started = time.time()
+    records = []
+    log = open(os.path.join(a.bin, "perspective.log"), "w")
+    for rep in range(a.reps):
+        for vol, color, et, mo in each(vols, sizes=False):
+            args = inputs[vol] + ["--ramp", VOLUMES[vol]["ramp"], "--gradient-ramp",
+                                  VOLUMES[vol]["gramp"], "--up", str(VOLUMES[vol]["up"])] + \
+                COMMON + ["--color", color, "--early-termination", str(et), "--min-opacity",
+                          str(mo), "--threads", "1", "--no-breakdown", "--perspective",
+                          "%g" % a.fov]
+            rec = run([os.path.join(a.bin, "voxwarp_driver")] + args, log)
+            if "failed" in rec:
+                continue
+            for md, r in (("persp", rec.pop("persp", {"frames": {}})), ("ortho", rec)):
+                r.update(mode=md, volume=vol, color=color, th=(et, mo), rep=rep)
+                records.append(r)
+            sys.stderr.write("bench: perspective rep %d %-10s %-4s %g/%g %5.1f s\n" %
+                             (rep + 1, vol, color, et, mo, rec["wall_s"]))
+    log.close()
+    m = machine()
+
+    def med(vol, color, th, mode, key, field):
+        xs = [x for r in records if (r["volume"], r["color"], r["th"], r["mode"]) ==
+              (vol, color, th, mode) for x in r.get(field, {}).get(key, [])]
+        return statistics.median(xs) if xs else None
+
+    L = ["## Perspective against orthographic (`scripts/bench.sh --perspective`)", ""]
+    L.append("Measured by `scripts/bench.sh --perspective` (%d repetitions, %.0f s) at commit "
+             "%s. " % (a.reps, time.time() - started, m["commit"]) + machine_line(m))
+    L.append("")
+    L.append("The sweep's volumes, transfer functions, 36 views (elevation 20) and both "
+             "threshold settings; shear-warp orthographic against `--perspective %g` "
+             "(vw_view.fov), one thread. Per-frame time in ms, median over 36 views x %d "
+             "repetitions: the process CPU time (`cpu`, less disturbed by other load) and "
+             "the ratio perspective / orthographic of it (`x cpu`) and of the wall-clock "
+             "medians (`x wall`). The two projections of a row ran in one process, in "
+             "blocks of 4 views: each block in one projection, then in the other, the first "
+             "alternating, so that a machine whose speed drifts shifts both alike."
+             % (a.fov, a.reps))
+    L.append("")
+    L.append("| volume | color | ET / min | size | ortho cpu | persp cpu | x cpu | x wall |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    xs = []
+    for vol, color, et, mo in each(vols, sizes=False):
+        for size in SIZES:
+            k = "%d/1" % size
+            oc, pc = med(vol, color, (et, mo), "ortho", k, "cpu"), \
+                med(vol, color, (et, mo), "persp", k, "cpu")
+            ow, pw = med(vol, color, (et, mo), "ortho", k, "frames"), \
+                med(vol, color, (et, mo), "persp", k, "frames")
+            if oc and pc:
+                xs.append(pc / oc)
+            L.append("| %s | %s | %g / %g | %d | %s | %s | %s | %s |" % (
+                vol, color, et, mo, size, "%.2f" % oc if oc else "n/a",
+                "%.2f" % pc if pc else "n/a", ratio(pc, oc), ratio(pw, ow)))
+    if xs:
+        L.append("")
+        L.append("Ratio perspective / orthographic (CPU time): median %.2fx, %.2f-%.2fx over "
+                 "the %d rows (goal <= 1.5x)." % (statistics.median(xs), min(xs), max(xs),
+                                                  len(xs)))
+    L.append("")
     return split_sections(L)
 
 

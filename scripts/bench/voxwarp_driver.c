@@ -23,7 +23,9 @@
  * volume (the scale run measures what render and rotate hold); --lighting
  * baked|camera|both: the lighting mode, or both (the camera mode's lines
  * prefixed camera_, its frames measured in blocks interleaved with the
- * baked ones).  Output format: bench_common.h.
+ * baked ones); --perspective FOV: the orthographic frames and, interleaved
+ * with them in the same way, the same views in perspective (vw_view.fov,
+ * lines prefixed persp_).  Output format: bench_common.h.
  */
 #include "bench_common.h"
 
@@ -158,6 +160,7 @@ int main(int argc, char **argv)
 {
     const char *reference = NULL;
     int breakdown = 1, camera = 0, both = 0;
+    double fov = 0;
     /* --reference and --no-breakdown are this driver's own; the rest are
      * common. */
     for (int i = 1; i < argc; i++)
@@ -172,12 +175,29 @@ int main(int argc, char **argv)
             memmove(argv + i, argv + i + 2, (argc - i - 1) * sizeof *argv);
             argc -= 2;
             i--;
+        } else if (i + 1 < argc && !strcmp(argv[i], "--perspective")) {
+            fov = atof(argv[i + 1]);
+            if (!(fov > 0 && fov < 180)) {
+                fprintf(stderr, NAME ": --perspective %s: expected degrees in (0, 180)\n",
+                        argv[i + 1]);
+                return 2;
+            }
+            memmove(argv + i, argv + i + 2, (argc - i - 1) * sizeof *argv);
+            argc -= 2;
+            i--;
         } else if (i + 1 < argc && !strcmp(argv[i], "--reference")) {
             reference = argv[i + 1];
             memmove(argv + i, argv + i + 2, (argc - i - 1) * sizeof *argv);
             argc -= 2;
             i--;
         }
+    if (fov > 0 && both) {
+        fprintf(stderr, NAME ": --perspective and --lighting both: one second mode at a time\n");
+        return 2;
+    }
+    /* a second mode measured beside the first: camera lighting or perspective */
+    const int two = both || fov > 0;
+    const char *second = both ? "camera_" : "persp_";
     bench_args a;
     bench_parse(&a, argc, argv, NAME);
     uint8_t *data = bench_load(&a, NAME);
@@ -243,10 +263,11 @@ int main(int argc, char **argv)
     }
 
     /* sw[0] the mode asked for (baked with --lighting both), sw[1] the
-     * camera mode's with --lighting both */
+     * second mode's: the camera mode's encodings with --lighting both, the
+     * same ones in perspective with --perspective */
     vw_shearwarp *sw[2] = { NULL, NULL };
-    for (int k = 0; k < 1 + both; k++) {
-        check(ctx, vw_shearwarp_new(ctx, &sw[k], k ? crle : rle), "vw_shearwarp_new");
+    for (int k = 0; k < 1 + two; k++) {
+        check(ctx, vw_shearwarp_new(ctx, &sw[k], k && both ? crle : rle), "vw_shearwarp_new");
         /* The same work as VolPack: one intermediate pixel per voxel.
          * (voxwarp's automatic supersampling of thick slices, 9 rows per
          * 5 mm slice of lung1 in side views, would make those frames about
@@ -281,10 +302,12 @@ int main(int argc, char **argv)
             view.zoom = a.zoom;
             view.width = view.height = size;
             for (int w = 0; w < a.warmup; w++)
-                for (int k = 0; k < 1 + both; k++)
+                for (int k = 0; k < 1 + two; k++) {
+                    view.fov = k ? fov : 0;
                     check(ctx, vw_shearwarp_render(sw[k], &img, &view, &opts),
                           "vw_shearwarp_render");
-            /* With --lighting both, blocks of BLOCK views in one mode then
+                }
+            /* With a second mode, blocks of BLOCK views in one mode then
              * the same views in the other, the first mode alternating: the
              * two modes' frames of a view are measured within a few frames
              * of each other, so a machine whose speed drifts over seconds
@@ -292,10 +315,11 @@ int main(int argc, char **argv)
              * runs as a rotation does, frame after frame. */
             enum { BLOCK = 4 };
             for (int v0 = 0; v0 < a.views; v0 += BLOCK)
-                for (int pass = 0; pass < 1 + both; pass++) {
-                    int k = both ? (pass + v0 / BLOCK) % 2 : 0;
+                for (int pass = 0; pass < 1 + two; pass++) {
+                    int k = two ? (pass + v0 / BLOCK) % 2 : 0;
                     for (int v = v0; v < a.views && v < v0 + BLOCK; v++) {
                         view.azimuth = bench_azimuth(&a, v);
+                        view.fov = 0; /* the matrix check is orthographic */
                         /* The VolPack and VTK drivers use bench_view_matrix:
                          * it must be voxwarp's camera. */
                         double M[3][4], B[3][4];
@@ -309,11 +333,12 @@ int main(int argc, char **argv)
                                                     "vw_view_matrix at [%d][%d]\n", r, c);
                                     return 1;
                                 }
+                        view.fov = k ? fov : 0;
                         double c0 = bench_cpu_ms(), f0 = bench_now_ms();
                         check(ctx, vw_shearwarp_render(sw[k], &img, &view, &opts),
                               "vw_shearwarp_render");
                         double f1 = bench_now_ms(), c1 = bench_cpu_ms();
-                        printf("%sframe %d %d %d %.3f %.3f\n", k ? "camera_" : "", size,
+                        printf("%sframe %d %d %d %.3f %.3f\n", k ? second : "", size,
                                opts.threads, v, f1 - f0, c1 - c0);
                         if (v == a.save_view && t == 0 && k == 0) {
                             bench_save(&a, size, img.data, channels, NAME);
