@@ -125,6 +125,18 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
                 break; /* every reader is opaque to the end */
             vox += (size_t)len * vb;
             i += len;
+            /* the runs after it whose reach ends at or before `live`, the
+             * first live pixel of every reader from here on, are rejected
+             * too: skipped by a bare walk of the run lengths, without
+             * asking the readers again */
+            while (i < ni) {
+                int32_t i2 = i + run[0];
+                if (i2 >= ni || R[i2 + run[1]].hi > live)
+                    break;
+                i = i2 + run[1];
+                vox += (size_t)run[1] * vb;
+                run += 2;
+            }
             continue;
         }
         if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP) {
