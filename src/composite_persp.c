@@ -551,6 +551,19 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
         const vw__pcol *cols = job->cols + n * (size_t)W;
         const vw__preach *reach = job->reach + n * (ax->ni + 1);
+        /* the next slice's column samples and voxel reaches: a slice's
+         * are computed before the bands, and all of them together exceed
+         * the caches on a large volume, so each band would wait for them;
+         * fetched now, the span and the decoder find them */
+        if (n + 1 < f->nk) {
+            const char *p = (const char *)(cols + W),
+                       *e = (const char *)(cols + 2 * (size_t)W);
+            for (; p < e; p += 64)
+                __builtin_prefetch(p);
+            for (p = (const char *)(reach + ax->ni + 1), e = (const char *)(reach + 2 * (ax->ni + 1));
+                 p < e; p += 64)
+                __builtin_prefetch(p);
+        }
         double ov = ej * (1 - s) - f->vmin;
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
