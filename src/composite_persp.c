@@ -492,6 +492,30 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
                 break;
         }
         float *d = row + (size_t)u * 4;
+        if (u + 1 < q && nx[u + 1] == u + 1) {
+            /* pixels u and u + 1 together, each 128-bit half the
+             * operations of the single pixel below (the same bits) */
+            size_t o0 = (size_t)cols[u].i1 * 4, o1 = (size_t)cols[u + 1].i1 * 4;
+            __m256 x0 = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o0)),
+                                      _mm256_mul_ps(vb, _mm256_loadu_ps(B + o0)));
+            __m256 x1 = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o1)),
+                                      _mm256_mul_ps(vb, _mm256_loadu_ps(B + o1)));
+            float w1a = cols[u].w1, w1b = cols[u + 1].w1;
+            __m256 w1 = _mm256_setr_ps(w1a, w1a, w1a, w1a, w1b, w1b, w1b, w1b);
+            __m256 w0 = _mm256_sub_ps(_mm256_set1_ps(1.0f), w1);
+            __m256 v = _mm256_add_ps(_mm256_mul_ps(w0, _mm256_permute2f128_ps(x0, x1, 0x20)),
+                                     _mm256_mul_ps(w1, _mm256_permute2f128_ps(x0, x1, 0x31)));
+            __m256 c = _mm256_loadu_ps(d);
+            __m256 t = _mm256_sub_ps(_mm256_set1_ps(1.0f), _mm256_shuffle_ps(c, c, 0xff));
+            c = _mm256_add_ps(c, _mm256_mul_ps(t, v));
+            _mm256_storeu_ps(d, c);
+            if (d[3] >= early)
+                nx[u] = u + 1;
+            if (d[7] >= early)
+                nx[u + 1] = u + 2;
+            u++;
+            continue;
+        }
         float w1 = cols[u].w1, w0 = 1 - w1;
         size_t o = (size_t)cols[u].i1 * 4;
         __m256 x = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o)),
