@@ -618,7 +618,9 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #define SPAN_NC 4
 #define SPAN_LOAD _mm_load_ps
 #define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xff)
-#define SPAN_OPAQUE(c, e) ((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)) >> 3)
+#define SPAN_MASK(c, e) ((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)))
+#define SPAN_ALPHA_LANES 0x8u
+#define SPAN_OPAQUE(m) ((m) >> 3)
 #define SPAN_ALL_LIVE(nx, u) 1
 #include "composite_span.h"
 #undef SPAN_NAME
@@ -626,13 +628,15 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #undef SPAN_LOAD
 #undef SPAN_ALPHA
 #undef SPAN_OPAQUE
+#undef SPAN_ALPHA_LANES
 #undef SPAN_ALL_LIVE
 
 #define SPAN_NAME span_gray
 #define SPAN_NC 2
 #define SPAN_LOAD _mm_loadu_ps
 #define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xf5)
-#define SPAN_OPAQUE(c, e) vw__opaque2((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)))
+#define SPAN_ALPHA_LANES 0xau
+#define SPAN_OPAQUE(m) vw__opaque2(m)
 #define SPAN_ALL_LIVE(nx, u) ((nx)[1] == (u) + 1)
 static inline unsigned vw__opaque2(unsigned m)
 {

@@ -25,7 +25,8 @@
 #define SPAN_NAME span_rgb_avx2
 #define SPAN_NC 4
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xff)
-#define SPAN_OPAQUE(c, e) opaque_rgb(SPAN_MASK(c, e))
+#define SPAN_ALPHA_LANES 0x88u
+#define SPAN_OPAQUE(m) opaque_rgb(m)
 #define SPAN_ALL_LIVE(nx, u) ((nx)[1] == (u) + 1)
 static inline unsigned opaque_rgb(unsigned m)
 {
@@ -36,12 +37,14 @@ static inline unsigned opaque_rgb(unsigned m)
 #undef SPAN_NC
 #undef SPAN_ALPHA
 #undef SPAN_OPAQUE
+#undef SPAN_ALPHA_LANES
 #undef SPAN_ALL_LIVE
 
 #define SPAN_NAME span_gray_avx2
 #define SPAN_NC 2
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xf5)
-#define SPAN_OPAQUE(c, e) opaque_gray(SPAN_MASK(c, e))
+#define SPAN_ALPHA_LANES 0xaau
+#define SPAN_OPAQUE(m) opaque_gray(m)
 #define SPAN_ALL_LIVE(nx, u) all_live4(nx, u)
 /* nx[k] == u + k for k < 4, in one compare */
 static inline int all_live4(const int32_t *nx, int32_t u)

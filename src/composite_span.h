@@ -94,7 +94,9 @@ static inline void vw__span_one(float *d, const float *a, const float *b, __m128
  * itself, so updating the links after the group from the old values is
  * what the pixel-by-pixel loop does.  Stretches shorter than a group go
  * one pixel at a time through vw__span_one, with
- * SPAN_LO(x) the 128-bit vector of x's lowest four lanes. */
+ * SPAN_LO(x) the 128-bit vector of x's lowest four lanes.  SPAN_MASK(c, e)
+ * is the lane mask of c >= e, SPAN_ALPHA_LANES its bits of the pixels'
+ * opacities and SPAN_OPAQUE(m) those bits packed (bit k: pixel k). */
 #ifdef SPAN_NAME
 #define SPAN_P (SPAN_VW / SPAN_NC)
 static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, int32_t p,
@@ -122,9 +124,13 @@ static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, 
                 SPAN_V c = SPAN_LOAD(d);
                 c = SPAN_ADD(c, SPAN_MUL(SPAN_SUB(one, SPAN_ALPHA(c)), v));
                 SPAN_STORE(d, c);
-                /* bit k: pixel k's opacity reached `early` */
-                unsigned op = SPAN_OPAQUE(c, e);
-                if (op) { /* rare: a live pixel's link is itself already */
+                /* the compare's lane mask tested as it is, packed only
+                 * when a pixel turned opaque: rare, and the packing
+                 * costs a few shifts per group */
+                unsigned mk = SPAN_MASK(c, e);
+                if (mk & SPAN_ALPHA_LANES) { /* a live pixel's link is itself already */
+                    /* bit k: pixel k's opacity reached `early` */
+                    unsigned op = SPAN_OPAQUE(mk);
                     int32_t nu = nx[SPAN_P];
                     for (int k = 0; k < SPAN_P; k++)
                         nx[k] = op >> k & 1 ? (k + 1 < SPAN_P ? u + k + 1 : nu) : u + k;
