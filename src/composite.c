@@ -565,21 +565,26 @@ static void decode_rows_clip(const vw__composite_job *job, line *l, long row,
 
 /* Union of the pixel intervals touched by two lines' decoded voxel
  * intervals (voxel [a, b) reaches pixels [iu + (a - 1) ssi + 1,
- * iu + b ssi + 1): [a + iu, b + iu + 1) without supersampling). */
+ * iu + b ssi + 1): [a + iu, b + iu + 1) without supersampling).  Each
+ * line's intervals end with a start of INT32_MAX (get_line), which is
+ * never taken before a real one: one comparison picks the next interval. */
 static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32_t iu, int32_t ssi)
 {
-    int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
-    while (ia < na || ib < nb) {
-        int32_t lo, hi;
-        if (ib >= nb || (ia < na && a->iv[2 * ia] <= b->iv[2 * ib])) {
-            lo = a->iv[2 * ia];
-            hi = a->iv[2 * ia + 1];
-            ia++;
+    static const int32_t none[2] = { INT32_MAX, INT32_MAX };
+    const int32_t *pa = a ? a->iv : none, *pb = b ? b->iv : none;
+    const int cnt = (a ? a->niv : 0) + (b ? b->niv : 0);
+    int n = 0;
+    int32_t last = INT32_MIN; /* the end of the last output interval (lo >= 0) */
+    for (int k = 0; k < cnt; k++) {
+        const int32_t *t;
+        if (pa[0] <= pb[0]) {
+            t = pa;
+            pa += 2;
         } else {
-            lo = b->iv[2 * ib];
-            hi = b->iv[2 * ib + 1];
-            ib++;
+            t = pb;
+            pb += 2;
         }
+        int32_t lo = t[0], hi = t[1];
         if (ssi == 1) {
             lo += iu;
             hi += iu + 1;
@@ -588,12 +593,12 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
             lo = lo < 0 ? 0 : lo; /* voxel 0 reaches back past pixel 0 */
             hi = iu + hi * ssi + 1;
         }
-        if (n > 0 && lo <= out[2 * n - 1]) {
-            if (hi > out[2 * n - 1])
-                out[2 * n - 1] = hi;
+        if (lo <= last) {
+            if (hi > last)
+                out[2 * n - 1] = last = hi;
         } else {
             out[2 * n] = lo;
-            out[2 * n + 1] = hi;
+            out[2 * n + 1] = last = hi;
             n++;
         }
     }
@@ -752,6 +757,7 @@ static DECODE_INLINE line *get_line(const vw__composite_job *job, scratch *s, lo
         decode_clip(job, l, row, nxA, nxB, iu, clip);
     else
         decode(job, l, row, nxA, nxB, iu);
+    l->iv[2 * l->niv] = INT32_MAX; /* merge()'s sentinel */
     return l;
 }
 
