@@ -284,7 +284,15 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
     if (nrow >= 0 && nrow < nrows) {
         const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[nrow] * (size_t)job->vb),
                    *e = (const char *)(ax->vox + (size_t)ax->vox_off[nrow + 1] * (size_t)job->vb);
-        for (; p < e; p += 64)
+        /* the first four cache lines unconditionally (most lines are no
+         * longer; past the end they are the next scanline's, read soon
+         * too): a loop exit mispredicted per line was a tenth of the
+         * decoder's mispredictions */
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + 64);
+        __builtin_prefetch(p + 128);
+        __builtin_prefetch(p + 192);
+        for (p += 256; p < e; p += 64)
             __builtin_prefetch(p);
         __builtin_prefetch(ax->runs + ax->run_off[nrow]);
         /* the offsets this needs next time, one slice further */
