@@ -90,7 +90,7 @@ static void scratch_map(scratch *s, char *mem, size_t ni)
 
 /* Premultiplies n voxels (opacity corrected) into d. */
 static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
-                               int32_t n)
+                               int32_t n, const uint8_t *vend)
 {
     if (job->nc == 4) {
 #ifdef VW_SSE2
@@ -130,8 +130,17 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
         const float *cs = job->cscale, *al = job->alpha;
         int32_t m = 0;
 #ifdef VW_SSE2
+        /* Four voxels per iteration, the last group whole too where the
+         * voxels do not end within it (vend): the voxels after the run
+         * land in the buffer's voxels n .. n + 3, zeroed again below.
+         * Those are zero before (later runs of the line are decoded
+         * after this one) and lie within the buffer (sized for four
+         * floats per voxel), so there is no loop over a last one to
+         * three voxels, whose exit was mispredicted once per run. */
+        float *const d0 = d;
+        const int32_t ng = vox + 8 * (size_t)((n + 3) >> 2) <= vend ? (n + 3) >> 2 : n >> 2;
         const __m128i z = _mm_setzero_si128(), lo16 = _mm_set1_epi32(0xffff);
-        for (; m + 4 <= n; m += 4, vox += 8, d += 8) {
+        for (int32_t g = 0; g < ng; g++, m += 4, vox += 8, d += 8) {
             __m128i x = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(const void *)vox), z);
             __m128 g = _mm_cvtepi32_ps(_mm_and_si128(x, lo16));
             __m128 c = _mm_mul_ps(g, _mm_setr_ps(cs[vox[1]], cs[vox[3]], cs[vox[5]], cs[vox[7]]));
@@ -144,6 +153,11 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
             d[0] = (float)vox[0] * cs[vox[1]];
             d[1] = al[vox[1]];
         }
+#ifdef VW_SSE2
+        _mm_storeu_ps(d0 + 2 * (size_t)n, _mm_setzero_ps());
+        _mm_storeu_ps(d0 + 2 * (size_t)n + 4, _mm_setzero_ps());
+#endif
+        (void)vend;
     }
 }
 
@@ -352,9 +366,10 @@ static void cap_run(const vw__composite_job *job, line *l, int32_t i, int32_t le
 }
 
 /* Decodes the run of voxels [i, i + len) into slot `l` (clipped: the
- * job's clip planes are in use in this slice, capping among them). */
+ * job's clip planes are in use in this slice, capping among them; vend:
+ * the end of the axis' voxels). */
 static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
-                                   const uint8_t *vox, const int clipped)
+                                   const uint8_t *vox, const uint8_t *vend, const int clipped)
 {
     /* a run split by a 0-length gap, or a short gap: its voxels are zero
      * in the buffer, so treating them as decoded changes no pixel
@@ -369,7 +384,7 @@ static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_
     if (job->lit)
         premultiply_lit(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, i, l->row);
     else
-        premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
+        premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, vend);
     if (clipped && job->ncap > 0)
         cap_run(job, l, i, len, vox);
 }
@@ -407,6 +422,8 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
     const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
+    /* the end of the axis' voxels */
+    const uint8_t *vend = ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)vb;
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* The runs and the two rows' opaque-pixel links are walked together:
      * la / lb is the first live pixel at or after some earlier run's
@@ -462,7 +479,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
             }
         }
         if (keep)
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, clipped);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, vend, clipped);
         vox += (size_t)len * vb;
         i += len;
     }
@@ -493,6 +510,8 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
     const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
+    /* the end of the axis' voxels */
+    const uint8_t *vend = ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)vb;
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* voxels [a, b) reach pixels [iu + (a - 1) ssi + 1, iu + b ssi + 1)
      * (ssi = 1: [a + iu, b + iu + 1), as in decode) */
@@ -532,7 +551,7 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
             lo = first[r] < lo ? first[r] : lo;
         }
         if (keep) {
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, clipped);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, vend, clipped);
             vox += (size_t)len * vb;
             i += len;
         } else if (lo >= Wk) {
