@@ -49,6 +49,7 @@ typedef struct line {
     int32_t *iv;  /* decoded voxel intervals [iv[2n], iv[2n+1]) */
     int niv;
     long row;     /* scanline index held (-1 none) */
+    const uint8_t *vend; /* the end of the axis' voxels */
 } line;
 
 typedef struct scratch {
@@ -422,8 +423,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
     const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
-    /* the end of the axis' voxels */
-    const uint8_t *vend = ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)vb;
+    const uint8_t *vend = l->vend;
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* The runs and the two rows' opaque-pixel links are walked together:
      * la / lb is the first live pixel at or after some earlier run's
@@ -510,8 +510,7 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
     const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
-    /* the end of the axis' voxels */
-    const uint8_t *vend = ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)vb;
+    const uint8_t *vend = l->vend;
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* voxels [a, b) reach pixels [iu + (a - 1) ssi + 1, iu + b ssi + 1)
      * (ssi = 1: [a + iu, b + iu + 1), as in decode) */
@@ -1132,6 +1131,8 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
     scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
     s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */
     s.ln[0].niv = s.ln[1].niv = 0;
+    s.ln[0].vend = s.ln[1].vend =
+        ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)job->vb;
     memset(s.ln[0].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.ln[1].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.zero, 0, (ax->ni + 2) * nc * sizeof(float));
