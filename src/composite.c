@@ -49,6 +49,7 @@ typedef struct line {
     int32_t *iv;  /* decoded voxel intervals [iv[2n], iv[2n+1]) */
     int niv;
     long row;     /* scanline index held (-1 none) */
+    const uint8_t *vend; /* the end of the axis' voxels */
 } line;
 
 typedef struct scratch {
@@ -90,7 +91,7 @@ static void scratch_map(scratch *s, char *mem, size_t ni)
 
 /* Premultiplies n voxels (opacity corrected) into d. */
 static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
-                               int32_t n)
+                               int32_t n, const uint8_t *vend)
 {
     if (job->nc == 4) {
 #ifdef VW_SSE2
@@ -130,8 +131,17 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
         const float *cs = job->cscale, *al = job->alpha;
         int32_t m = 0;
 #ifdef VW_SSE2
+        /* Four voxels per iteration, the last group whole too where the
+         * voxels do not end within it (vend): the voxels after the run
+         * land in the buffer's voxels n .. n + 3, zeroed again below.
+         * Those are zero before (later runs of the line are decoded
+         * after this one) and lie within the buffer (sized for four
+         * floats per voxel), so there is no loop over a last one to
+         * three voxels, whose exit was mispredicted once per run. */
+        float *const d0 = d;
+        const int32_t ng = vox + 8 * (size_t)((n + 3) >> 2) <= vend ? (n + 3) >> 2 : n >> 2;
         const __m128i z = _mm_setzero_si128(), lo16 = _mm_set1_epi32(0xffff);
-        for (; m + 4 <= n; m += 4, vox += 8, d += 8) {
+        for (int32_t g = 0; g < ng; g++, m += 4, vox += 8, d += 8) {
             __m128i x = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(const void *)vox), z);
             __m128 g = _mm_cvtepi32_ps(_mm_and_si128(x, lo16));
             __m128 c = _mm_mul_ps(g, _mm_setr_ps(cs[vox[1]], cs[vox[3]], cs[vox[5]], cs[vox[7]]));
@@ -144,6 +154,11 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
             d[0] = (float)vox[0] * cs[vox[1]];
             d[1] = al[vox[1]];
         }
+#ifdef VW_SSE2
+        _mm_storeu_ps(d0 + 2 * (size_t)n, _mm_setzero_ps());
+        _mm_storeu_ps(d0 + 2 * (size_t)n + 4, _mm_setzero_ps());
+#endif
+        (void)vend;
     }
 }
 
@@ -284,7 +299,15 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
     if (nrow >= 0 && nrow < nrows) {
         const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[nrow] * (size_t)job->vb),
                    *e = (const char *)(ax->vox + (size_t)ax->vox_off[nrow + 1] * (size_t)job->vb);
-        for (; p < e; p += 64)
+        /* the first four cache lines unconditionally (most lines are no
+         * longer; past the end they are the next scanline's, read soon
+         * too): a loop exit mispredicted per line was a tenth of the
+         * decoder's mispredictions */
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + 64);
+        __builtin_prefetch(p + 128);
+        __builtin_prefetch(p + 192);
+        for (p += 256; p < e; p += 64)
             __builtin_prefetch(p);
         __builtin_prefetch(ax->runs + ax->run_off[nrow]);
         /* the offsets this needs next time, one slice further */
@@ -344,9 +367,10 @@ static void cap_run(const vw__composite_job *job, line *l, int32_t i, int32_t le
 }
 
 /* Decodes the run of voxels [i, i + len) into slot `l` (clipped: the
- * job's clip planes are in use in this slice, capping among them). */
+ * job's clip planes are in use in this slice, capping among them; vend:
+ * the end of the axis' voxels). */
 static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
-                                   const uint8_t *vox, const int clipped)
+                                   const uint8_t *vox, const uint8_t *vend, const int clipped)
 {
     /* a run split by a 0-length gap, or a short gap: its voxels are zero
      * in the buffer, so treating them as decoded changes no pixel
@@ -361,7 +385,7 @@ static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_
     if (job->lit)
         premultiply_lit(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, i, l->row);
     else
-        premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len);
+        premultiply(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, vend);
     if (clipped && job->ncap > 0)
         cap_run(job, l, i, len, vox);
 }
@@ -399,6 +423,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
     const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
+    const uint8_t *vend = l->vend;
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* The runs and the two rows' opaque-pixel links are walked together:
      * la / lb is the first live pixel at or after some earlier run's
@@ -454,7 +479,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
             }
         }
         if (keep)
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, clipped);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, vend, clipped);
         vox += (size_t)len * vb;
         i += len;
     }
@@ -485,6 +510,7 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
     const int vb = job->vb;
     const uint8_t *run, *vox;
     line_start(job, l, row, &run, &vox);
+    const uint8_t *vend = l->vend;
     int32_t i = 0, ni = (int32_t)ax->ni;
     /* voxels [a, b) reach pixels [iu + (a - 1) ssi + 1, iu + b ssi + 1)
      * (ssi = 1: [a + iu, b + iu + 1), as in decode) */
@@ -524,7 +550,7 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
             lo = first[r] < lo ? first[r] : lo;
         }
         if (keep) {
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, clipped);
+            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, vend, clipped);
             vox += (size_t)len * vb;
             i += len;
         } else if (lo >= Wk) {
@@ -565,21 +591,26 @@ static void decode_rows_clip(const vw__composite_job *job, line *l, long row,
 
 /* Union of the pixel intervals touched by two lines' decoded voxel
  * intervals (voxel [a, b) reaches pixels [iu + (a - 1) ssi + 1,
- * iu + b ssi + 1): [a + iu, b + iu + 1) without supersampling). */
+ * iu + b ssi + 1): [a + iu, b + iu + 1) without supersampling).  Each
+ * line's intervals end with a start of INT32_MAX (get_line), which is
+ * never taken before a real one: one comparison picks the next interval. */
 static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32_t iu, int32_t ssi)
 {
-    int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
-    while (ia < na || ib < nb) {
-        int32_t lo, hi;
-        if (ib >= nb || (ia < na && a->iv[2 * ia] <= b->iv[2 * ib])) {
-            lo = a->iv[2 * ia];
-            hi = a->iv[2 * ia + 1];
-            ia++;
+    static const int32_t none[2] = { INT32_MAX, INT32_MAX };
+    const int32_t *pa = a ? a->iv : none, *pb = b ? b->iv : none;
+    const int cnt = (a ? a->niv : 0) + (b ? b->niv : 0);
+    int n = 0;
+    int32_t last = INT32_MIN; /* the end of the last output interval (lo >= 0) */
+    for (int k = 0; k < cnt; k++) {
+        const int32_t *t;
+        if (pa[0] <= pb[0]) {
+            t = pa;
+            pa += 2;
         } else {
-            lo = b->iv[2 * ib];
-            hi = b->iv[2 * ib + 1];
-            ib++;
+            t = pb;
+            pb += 2;
         }
+        int32_t lo = t[0], hi = t[1];
         if (ssi == 1) {
             lo += iu;
             hi += iu + 1;
@@ -588,12 +619,12 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
             lo = lo < 0 ? 0 : lo; /* voxel 0 reaches back past pixel 0 */
             hi = iu + hi * ssi + 1;
         }
-        if (n > 0 && lo <= out[2 * n - 1]) {
-            if (hi > out[2 * n - 1])
-                out[2 * n - 1] = hi;
+        if (lo <= last) {
+            if (hi > last)
+                out[2 * n - 1] = last = hi;
         } else {
             out[2 * n] = lo;
-            out[2 * n + 1] = hi;
+            out[2 * n + 1] = last = hi;
             n++;
         }
     }
@@ -618,7 +649,9 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #define SPAN_NC 4
 #define SPAN_LOAD _mm_load_ps
 #define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xff)
-#define SPAN_OPAQUE(c, e) ((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)) >> 3)
+#define SPAN_MASK(c, e) ((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)))
+#define SPAN_ALPHA_LANES 0x8u
+#define SPAN_OPAQUE(m) ((m) >> 3)
 #define SPAN_ALL_LIVE(nx, u) 1
 #include "composite_span.h"
 #undef SPAN_NAME
@@ -626,13 +659,15 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #undef SPAN_LOAD
 #undef SPAN_ALPHA
 #undef SPAN_OPAQUE
+#undef SPAN_ALPHA_LANES
 #undef SPAN_ALL_LIVE
 
 #define SPAN_NAME span_gray
 #define SPAN_NC 2
 #define SPAN_LOAD _mm_loadu_ps
 #define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xf5)
-#define SPAN_OPAQUE(c, e) vw__opaque2((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)))
+#define SPAN_ALPHA_LANES 0xau
+#define SPAN_OPAQUE(m) vw__opaque2(m)
 #define SPAN_ALL_LIVE(nx, u) ((nx)[1] == (u) + 1)
 static inline unsigned vw__opaque2(unsigned m)
 {
@@ -748,6 +783,7 @@ static DECODE_INLINE line *get_line(const vw__composite_job *job, scratch *s, lo
         decode_clip(job, l, row, nxA, nxB, iu, clip);
     else
         decode(job, l, row, nxA, nxB, iu);
+    l->iv[2 * l->niv] = INT32_MAX; /* merge()'s sentinel */
     return l;
 }
 
@@ -1095,6 +1131,8 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
     scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
     s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */
     s.ln[0].niv = s.ln[1].niv = 0;
+    s.ln[0].vend = s.ln[1].vend =
+        ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)job->vb;
     memset(s.ln[0].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.ln[1].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.zero, 0, (ax->ni + 2) * nc * sizeof(float));
