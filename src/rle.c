@@ -707,6 +707,7 @@ void vw_rle_free(vw_rle *r)
 {
     if (!r)
         return;
+    vw__rle_dense_free(r);
     for (int c = 0; c < 3; c++) {
         vw__free(r->ctx, r->axis[c].run_off);
         vw__free(r->ctx, r->axis[c].vox_off);

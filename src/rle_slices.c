@@ -10,12 +10,13 @@
  * without any change to the compositor: the denser encoding has exactly
  * the run-length layout and voxel format of the original one, so the
  * renderer just hands it to the compositor as a volume of spacing h / m
- * along k.  It is built per principal axis the first time a view needs it
- * and kept by the renderer. */
+ * along k.  It is built per principal axis and count the first time a
+ * view needs it and kept in the vw_rle, for every renderer of it. */
 #include "rle_slices.h"
 
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 int vw__slices_pick(int setting, double si, double sj, size_t nk)
 {
@@ -30,12 +31,42 @@ int vw__slices_pick(int setting, double si, double sj, size_t nk)
     return m < VW__SLICES_AUTO_MAX ? m : VW__SLICES_AUTO_MAX;
 }
 
-void vw__rle_axis_free(vw_ctx *ctx, vw__rle_axis *ax)
+void vw__rle_axis_free(const vw_rle *rle, vw__rle_axis *ax)
 {
-    vw__free(ctx, ax->run_off); /* vox_off is in the same block */
-    vw__free(ctx, ax->runs);
-    vw__free(ctx, ax->vox);
+    vw__free(rle->ctx, ax->run_off); /* vox_off is in the same block */
+    vw__free(rle->ctx, ax->runs);
+    vw__free(rle->ctx, ax->vox);
     memset(ax, 0, sizeof *ax);
+}
+
+/* Would `size` more bytes stay within c's limit (and its budget's)? */
+static int fits(const vw_ctx *c, size_t size)
+{
+    for (; c; c = c->budget) {
+        size_t total;
+        if (c->max_memory && (!vw__add(atomic_load(&c->in_use), size, &total) ||
+                              total > c->max_memory))
+            return 0;
+    }
+    return 1;
+}
+
+/* A block of a denser encoding: allocated from the vw_rle's context, which
+ * frees it with the vw_rle, within the limits of both that context and
+ * the building renderer's; the error goes to ctx (the renderer's) and the
+ * vw_rle's context keeps its own. */
+static void *encoding_block(vw_ctx *ctx, const vw_rle *rle, size_t size)
+{
+    if (vw__check_budget(ctx, size, "intermediate slices") != VW_OK)
+        return NULL;
+    void *p = vw__malloc_optional(rle->ctx, size);
+    if (!p && !fits(rle->ctx, size))
+        vw__err(ctx, VW_ERR_LIMIT, "intermediate slices need %zu bytes, which exceeds the "
+                "memory limit of the run-length encoding's context", size);
+    else if (!p)
+        vw__err(ctx, VW_ERR_NOMEM, "out of memory allocating %zu bytes of intermediate slices",
+                size);
+    return p;
 }
 
 size_t vw__rle_axis_bytes(const vw__rle_axis *ax, int vb)
@@ -234,7 +265,7 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
     out->nk = nk;
     /* run_off and vox_off in one block, the workers' decoded lines in
      * another: with the runs and the voxels, four allocations per build */
-    out->run_off = vw__malloc(ctx, 2 * (lines + 1) * sizeof(uint32_t));
+    out->run_off = encoding_block(ctx, rle, 2 * (lines + 1) * sizeof(uint32_t));
     slices_job J = { .rle = rle, .ax = ax, .out = out, .m = (size_t)m,
                      .lines = out->run_off ? vw__malloc(ctx, lbytes) : NULL };
     int st = VW_OK;
@@ -259,8 +290,8 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
     }
     out->nruns = (size_t)tr;
     /* + 1: never a zero-byte block */
-    out->runs = vw__malloc(ctx, (size_t)tr + 1);
-    out->vox = out->runs ? vw__malloc(ctx, (size_t)tv * vb + 1) : NULL;
+    out->runs = encoding_block(ctx, rle, (size_t)tr + 1);
+    out->vox = out->runs ? encoding_block(ctx, rle, (size_t)tv * vb + 1) : NULL;
     if (!out->vox) {
         st = vw__err_prefix(ctx, "allocating intermediate slices");
         goto done;
@@ -270,6 +301,64 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
 done:
     vw__free(ctx, J.lines);
     if (st != VW_OK)
-        vw__rle_axis_free(ctx, out);
+        vw__rle_axis_free(rle, out);
     return st;
+}
+
+int vw__rle_dense_get(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
+                      const vw__rle_axis **out)
+{
+    *out = NULL;
+    if (c < 0 || c > 2 || m < 2 || m > VW_SLICES_MAX)
+        return vw__err(ctx, VW_ERR_ARG, "intermediate slices: bad axis %d or count %d", c, m);
+    /* the renderers' vw_rle is const to them; these entries are its one
+     * part they change, and only through the state's atomics */
+    vw_rle *shared = (vw_rle *)rle;
+    vw__rle_dense *d = &shared->dense[c][m - 2];
+    long nap = 20000; /* ns, doubling up to 1 ms while another renderer builds */
+    for (;;) {
+        int state = atomic_load_explicit(&d->state, memory_order_acquire);
+        if (state == 2) {
+            *out = &d->ax;
+            return VW_OK;
+        }
+        int none = 0;
+        if (state == 0 && atomic_compare_exchange_strong_explicit(
+                              &d->state, &none, 1, memory_order_acquire, memory_order_acquire))
+            break; /* this renderer builds it */
+        if (state == 0)
+            continue; /* another one was quicker */
+        if (vw_ctx_interrupted(ctx))
+            return vw__err(ctx, VW_ERR_INTERRUPTED, "intermediate slices: interrupted");
+        struct timespec ts = { 0, nap };
+        nanosleep(&ts, NULL);
+        nap = nap < 500000 ? 2 * nap : 1000000;
+    }
+    vw__rle_axis ax;
+    int st = vw__rle_slices(ctx, rle, c, m, threads, &ax);
+    if (st == VW_OK) {
+        d->ax = ax;
+        atomic_fetch_add(&shared->dense_builds, 1);
+        *out = &d->ax;
+    }
+    /* a failed build leaves it to the next renderer that needs it (its
+     * own memory limit may allow it) */
+    atomic_store_explicit(&d->state, st == VW_OK ? 2 : 0, memory_order_release);
+    return st;
+}
+
+void vw__rle_dense_free(vw_rle *rle)
+{
+    for (int c = 0; c < 3; c++)
+        for (int n = 0; n < VW_SLICES_MAX - 1; n++) {
+            vw__rle_dense *d = &rle->dense[c][n];
+            if (atomic_load(&d->state) == 2)
+                vw__rle_axis_free(rle, &d->ax);
+            atomic_store(&d->state, 0);
+        }
+}
+
+int vw_rle_slice_builds(const vw_rle *rle)
+{
+    return atomic_load(&((vw_rle *)rle)->dense_builds);
 }

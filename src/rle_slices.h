@@ -29,11 +29,23 @@ int vw__slices_pick(int setting, double si, double sj, size_t nk);
  * or below the encoding's minimum.  Threads over the dense slices (0: the
  * context's setting); the same bytes for any thread count.  VW_ERR_LIMIT
  * beyond the memory limit or 32-bit offsets, VW_ERR_NOMEM when an
- * allocation fails.  *out is zeroed first; free it with vw__rle_axis_free
- * (also after a failure). */
+ * allocation fails.  Its blocks come from rle's context (charged there,
+ * within ctx's limit as well); ctx's threads do the work and ctx gets the
+ * error.  *out is zeroed first; free it with vw__rle_axis_free (also
+ * after a failure). */
 int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
                    vw__rle_axis *out);
-void vw__rle_axis_free(vw_ctx *ctx, vw__rle_axis *ax);
+void vw__rle_axis_free(const vw_rle *rle, vw__rle_axis *ax);
+
+/* The denser encoding of axis c with m (2..VW_SLICES_MAX) slices per
+ * voxel slice that every renderer of rle shares (rle->dense): the one
+ * another renderer built, or, if none did yet, built now by vw__rle_slices
+ * with ctx and threads; while another renderer builds it, this waits
+ * (sleeping; VW_ERR_INTERRUPTED if ctx is interrupted meanwhile).  A
+ * failed build (its error in ctx) leaves it unbuilt, for the next
+ * caller to try.  It stays valid until vw_rle_free. */
+int vw__rle_dense_get(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
+                      const vw__rle_axis **out);
 /* Bytes of an encoding of voxels of vb bytes (as vw_rle_bytes counts). */
 size_t vw__rle_axis_bytes(const vw__rle_axis *ax, int vb);
 

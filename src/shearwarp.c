@@ -3,7 +3,9 @@
  * image and the per-worker scratch are sized on the first frame for the
  * largest view of any principal axis, so a rotation sequence allocates
  * nothing after its first frame, except, with intermediate slices, on the
- * first oblique view of each principal axis (its denser encoding, kept). */
+ * first oblique view of each principal axis (its denser encoding, which
+ * the first renderer of the vw_rle to need it builds and keeps there for
+ * all of them). */
 #include "rle_slices.h"
 #include "persp.h"
 
@@ -28,9 +30,9 @@ struct vw_shearwarp {
     vw__lit_buf lit;     /* camera mode: the per-view shading table and its cache */
     vw__swp *persp;      /* perspective frames' buffers (persp.h), made on first use */
     int slices;          /* vw_shearwarp_set_slices's setting */
-    vw__rle_axis dense[3]; /* per principal axis: the encoding with intermediate
-                              slices, built when a view first needs it */
-    int dense_m[3];      /* its slices per voxel slice (0: none built; -1: it
+    const vw__rle_axis *dense[3]; /* per principal axis: the vw_rle's encoding with
+                              intermediate slices this renderer last used */
+    int dense_m[3];      /* its slices per voxel slice (0: none yet; -1: it
                             would exceed the memory limit, automatic setting) */
     /* the last frame, for the tests */
     vw_factor f;
@@ -83,8 +85,6 @@ void vw_shearwarp_free(vw_shearwarp *sw)
     vw__free(sw->ctx, sw->scratch);
     vw__lit_buf_free(sw->ctx, &sw->lit);
     vw__swp_free(sw->ctx, sw->persp);
-    for (int c = 0; c < 3; c++)
-        vw__rle_axis_free(sw->ctx, &sw->dense[c]);
     vw__free(sw->ctx, sw);
 }
 
@@ -121,13 +121,14 @@ size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw)
 {
     size_t n = 0;
     for (int c = 0; c < 3; c++)
-        n += vw__rle_axis_bytes(&sw->dense[c], sw->rle->vbytes);
+        if (sw->dense[c])
+            n += vw__rle_axis_bytes(sw->dense[c], sw->rle->vbytes);
     return n;
 }
 
 /* The view with m - 1 intermediate slices between voxel slices: the
- * principal axis's denser encoding (built now if this is the first view
- * to need it with this m) and the factorization of the volume it encodes,
+ * principal axis's denser encoding (the vw_rle's, built now if no
+ * renderer of it has yet) and the factorization of the volume it encodes,
  * whose index k' is m times the voxel slice's (M's column c over m), with
  * the sample length of the 1 / m step.  The supersampling is the one of
  * the voxel volume (its spacing), and so is the axis order (which depends
@@ -144,12 +145,12 @@ static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int 
     if (automatic && sw->dense_m[c] < 0)
         return VW_OK;
     if (sw->dense_m[c] != m) {
-        vw__rle_axis_free(ctx, &sw->dense[c]);
+        sw->dense[c] = NULL;
         sw->dense_m[c] = 0;
         int status = ctx->status;
         char saved[VW_ERRLEN];
         memcpy(saved, ctx->err, sizeof saved);
-        st = vw__rle_slices(ctx, rle, c, m, threads, &sw->dense[c]);
+        st = vw__rle_dense_get(ctx, rle, c, m, threads, &sw->dense[c]);
         if (st == VW_ERR_LIMIT && automatic) {
             ctx->status = status;
             memcpy(ctx->err, saved, sizeof saved);
@@ -165,7 +166,7 @@ static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int 
     for (int r = 0; r < 3; r++)
         Md[r][c] /= m;
     size_t dim[3] = { rle->dim[0], rle->dim[1], rle->dim[2] };
-    dim[c] = sw->dense[c].nk;
+    dim[c] = sw->dense[c]->nk;
     if ((st = vw__factor(ctx, f, Md, dim, rle->spacing, sw->ss)) != VW_OK)
         return st;
     if (f->axis != c)
@@ -174,7 +175,7 @@ static int dense_view(vw_shearwarp *sw, vw_factor *f, const double M[3][4], int 
     double li = f->si * rle->spacing[f->perm[0]], lj = f->sj * rle->spacing[f->perm[1]],
            lk = rle->spacing[c] / m;
     f->sample_length = sqrt(li * li + lj * lj + lk * lk);
-    *ax = &sw->dense[c];
+    *ax = sw->dense[c];
     return VW_OK;
 }
 

@@ -23,6 +23,14 @@ typedef struct vw__rle_axis {
     size_t nruns;
 } vw__rle_axis;
 
+/* A denser encoding of one principal axis (intermediate slices,
+ * rle_slices.c), shared by every renderer of its vw_rle: built once, by
+ * the first renderer whose view needs it, while the others wait. */
+typedef struct vw__rle_dense {
+    atomic_int state;   /* 0 not built, 1 being built, 2 ready (ax is set) */
+    vw__rle_axis ax;
+} vw__rle_dense;
+
 struct vw_rle {
     vw_ctx *ctx;
     size_t dim[3];
@@ -34,7 +42,14 @@ struct vw_rle {
     int min_byte;       /* opacity bytes <= this are transparent */
     size_t nvox;        /* non-transparent voxels */
     vw__rle_axis axis[3];
+    /* per principal axis and m = 2 .. VW_SLICES_MAX slices per voxel
+     * slice (rle_slices.c; the renderers change them through their const
+     * vw_rle, lock-free), and how many were built (for the tests) */
+    vw__rle_dense dense[3][VW_SLICES_MAX - 1];
+    atomic_int dense_builds;
 };
+/* Frees the denser encodings (vw_rle_free). */
+void vw__rle_dense_free(vw_rle *rle);
 
 /* The warp's input (warp.c): the intermediate image with the background
  * composited, C + (1 - A) bg, as 15-bit fixed point (value * 255 * 128):

@@ -43,4 +43,9 @@ int vw_factor_view(vw_ctx *ctx, vw_factor *f, const double M[3][4], const size_t
  * voxels as stored, transparent ones all zero.  For tests. */
 int vw_rle_decode(const vw_rle *rle, int axis, vw_classified *out);
 
+/* How many denser encodings (intermediate slices, one per principal axis
+ * and count) the renderers of rle have built so far: each is built once
+ * and shared. */
+int vw_rle_slice_builds(const vw_rle *rle);
+
 #endif /* VW_TEST_H */

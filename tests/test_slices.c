@@ -3,12 +3,16 @@
  * interpolated ones as stated, in the builder's own layout; a view with
  * slices is the view of the volume they encode; they bring oblique views
  * nearer a converged ray caster; views the automatic rule leaves alone
- * are byte-identical to views without slices. */
+ * are byte-identical to views without slices; the renderers of one
+ * vw_rle share its denser encodings, each built once. */
 #include "testutil.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifndef VW_NO_THREADS
+#include <pthread.h>
+#endif
 
 #include "rle_slices.h"
 #include "vw_test.h"
@@ -149,7 +153,7 @@ static void check_encoding(int color, int lit, double min_op)
             assert_int_equal(vw__rle_axis_bytes(&d, rle->vbytes), vw_rle_bytes(again, c));
             vw_rle_free(again);
             vw_classified_free(dv);
-            vw__rle_axis_free(ctx, &d);
+            vw__rle_axis_free(rle, &d);
             assert_null(d.runs);
         }
     assert_true(interpolated > 1000);
@@ -203,7 +207,7 @@ static void check_is_dense_volume(int color, int lit)
         vw__rle_axis d;
         assert_int_equal(vw__rle_slices(ctx, rle, 2, m, 0, &d), VW_OK);
         vw_classified *dv = decode_dense(ctx, rle, 2, &d, m);
-        vw__rle_axis_free(ctx, &d);
+        vw__rle_axis_free(rle, &d);
         vw_rle *drle;
         assert_int_equal(vw_rle_build(ctx, &drle, dv, 0.0), VW_OK);
         vw_shearwarp *a, *b;
@@ -456,6 +460,196 @@ static void test_no_memory_for_slices(void **state)
     vw_ctx_free(ctx);
 }
 
+/* Views over every principal axis, oblique ones (slices) and near-axis
+ * ones (none) mixed, for the sharing tests. */
+#define SHARE_VIEWS 10
+static const double share_az[SHARE_VIEWS] = { 0, 45, 130, 40, 10, 225, 95, 300, 170, 60 };
+static const double share_el[SHARE_VIEWS] = { 0, 35, 30, 30, 55, -40, 5, 25, -60, 10 };
+#define SHARE_SIZE 40
+
+/* A renderer of rle on its own context (sharing ctx's memory budget, as
+ * rotate's jobs do), automatic slices, `threads` threads. */
+typedef struct share_job {
+    vw_ctx *owner, *ctx;
+    const vw_rle *rle;
+    int threads, color, status;
+    unsigned char *pixels; /* SHARE_VIEWS images */
+} share_job;
+
+static void *share_run(void *arg)
+{
+    share_job *J = arg;
+    J->ctx = vw_ctx_new(NULL);
+    vw_ctx_share_memory(J->ctx, J->owner);
+    vw_ctx_set_threads(J->ctx, J->threads);
+    vw_shearwarp *sw = NULL;
+    vw_image *img = NULL;
+    size_t bytes = (size_t)SHARE_SIZE * SHARE_SIZE * J->color;
+    J->status = vw_shearwarp_new(J->ctx, &sw, J->rle);
+    if (J->status == VW_OK)
+        J->status = vw_shearwarp_set_slices(sw, 0);
+    if (J->status == VW_OK)
+        J->status = vw_image_new(J->ctx, &img, SHARE_SIZE, SHARE_SIZE, J->color, 8);
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = SHARE_SIZE;
+    for (int n = 0; n < SHARE_VIEWS && J->status == VW_OK; n++) {
+        v.azimuth = share_az[n];
+        v.elevation = share_el[n];
+        J->status = vw_shearwarp_render(sw, img, &v, NULL);
+        if (J->status == VW_OK)
+            memcpy(J->pixels + n * bytes, img->data, bytes);
+    }
+    vw_image_free(img);
+    vw_shearwarp_free(sw);
+    return NULL;
+}
+
+/* Two renderers of one vw_rle, one after the other, on contexts of 1 and
+ * 2 threads: the first builds each axis's denser encoding, the second
+ * builds none; their images are byte for byte those of a renderer that
+ * builds its own (3 threads, its own vw_rle); a forced count is an
+ * encoding of its own, also shared; the encodings are charged to the
+ * vw_rle's context and go with it. */
+static void check_shared(int color, int lit)
+{
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 24, 20, 16 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = shell(ctx, dim, sp, color, lit, 1.5);
+    size_t before = vw_ctx_memory_in_use(ctx);
+    vw_rle *rle, *own;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    size_t with_rle = vw_ctx_memory_in_use(ctx);
+    assert_int_equal(vw_rle_build(ctx, &own, cv, 0.0), VW_OK);
+    size_t bytes = (size_t)SHARE_SIZE * SHARE_SIZE * color;
+    share_job J[3];
+    for (int n = 0; n < 3; n++) {
+        J[n] = (share_job){ .owner = ctx, .rle = n < 2 ? rle : own, .threads = n + 1,
+                            .color = color, .pixels = malloc(SHARE_VIEWS * bytes) };
+        assert_non_null(J[n].pixels);
+    }
+    share_run(&J[0]);
+    assert_int_equal(J[0].status, VW_OK);
+    /* x, y and z each meet an oblique view */
+    assert_int_equal(vw_rle_slice_builds(rle), 3);
+    size_t shared = vw_ctx_memory_in_use(ctx);
+    assert_true(shared > with_rle);
+    share_run(&J[1]);
+    assert_int_equal(J[1].status, VW_OK);
+    assert_int_equal(vw_rle_slice_builds(rle), 3);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), shared);
+    share_run(&J[2]);
+    assert_int_equal(J[2].status, VW_OK);
+    assert_int_equal(vw_rle_slice_builds(own), 3);
+    assert_memory_equal(J[0].pixels, J[1].pixels, SHARE_VIEWS * bytes);
+    assert_memory_equal(J[0].pixels, J[2].pixels, SHARE_VIEWS * bytes);
+    /* the near-axis views are those without slices */
+    vw_shearwarp *off, *three;
+    assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &three, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(three, 3), VW_OK);
+    vw_image *img;
+    assert_int_equal(vw_image_new(ctx, &img, SHARE_SIZE, SHARE_SIZE, color, 8), VW_OK);
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = SHARE_SIZE;
+    v.azimuth = share_az[0];
+    v.elevation = share_el[0];
+    assert_int_equal(vw_shearwarp_render(off, img, &v, NULL), VW_OK);
+    assert_memory_equal(img->data, J[0].pixels, bytes);
+    v.azimuth = share_az[1];
+    v.elevation = share_el[1];
+    assert_int_equal(vw_shearwarp_render(off, img, &v, NULL), VW_OK);
+    assert_memory_not_equal(img->data, J[0].pixels + bytes, bytes);
+    /* three slices per voxel slice: one more encoding, built once */
+    assert_int_equal(vw_shearwarp_render(three, img, &v, NULL), VW_OK);
+    assert_int_equal(vw_rle_slice_builds(rle), 4);
+    vw_shearwarp_free(three);
+    assert_int_equal(vw_shearwarp_new(ctx, &three, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(three, 3), VW_OK);
+    assert_int_equal(vw_shearwarp_render(three, img, &v, NULL), VW_OK);
+    assert_int_equal(vw_rle_slice_builds(rle), 4);
+    vw_image_free(img);
+    vw_shearwarp_free(off);
+    vw_shearwarp_free(three);
+    for (int n = 0; n < 3; n++) {
+        free(J[n].pixels);
+        vw_ctx_free(J[n].ctx);
+    }
+    vw_rle_free(own);
+    vw_rle_free(rle);
+    assert_int_equal(vw_ctx_memory_in_use(ctx), before);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
+static void test_shared_between_renderers(void **state)
+{
+    (void)state;
+    check_shared(1, 0);
+    check_shared(3, 0);
+    check_shared(3, 1);
+}
+
+/* Renderers of one vw_rle on threads of their own at once (rotate's
+ * jobs): each encoding is built once, whoever gets there first, and
+ * every renderer's images are byte for byte those of a renderer alone.
+ * (THREADS=0: the same renderers one after the other.) */
+static void test_shared_at_once(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 36, 30, 26 };
+    double sp[3] = { 1, 1, 1.2 };
+    vw_classified *cv = shell(ctx, dim, sp, 3, 0, 1.5);
+    vw_rle *rle, *alone;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    assert_int_equal(vw_rle_build(ctx, &alone, cv, 0.0), VW_OK);
+    size_t bytes = (size_t)SHARE_SIZE * SHARE_SIZE * 3;
+    share_job ref = { .owner = ctx, .rle = alone, .threads = 1, .color = 3,
+                      .pixels = malloc(SHARE_VIEWS * bytes) };
+    assert_non_null(ref.pixels);
+    share_run(&ref);
+    assert_int_equal(ref.status, VW_OK);
+    for (int round = 0; round < 3; round++) {
+        enum { NJ = 4 };
+        share_job J[NJ];
+        for (int n = 0; n < NJ; n++) {
+            J[n] = (share_job){ .owner = ctx, .rle = rle, .threads = 1 + n % 2, .color = 3,
+                                .pixels = malloc(SHARE_VIEWS * bytes) };
+            assert_non_null(J[n].pixels);
+        }
+#ifndef VW_NO_THREADS
+        pthread_t t[NJ];
+        for (int n = 0; n < NJ; n++)
+            assert_int_equal(pthread_create(&t[n], NULL, share_run, &J[n]), 0);
+        for (int n = 0; n < NJ; n++)
+            pthread_join(t[n], NULL);
+#else
+        for (int n = 0; n < NJ; n++)
+            share_run(&J[n]);
+#endif
+        for (int n = 0; n < NJ; n++) {
+            assert_int_equal(J[n].status, VW_OK);
+            assert_memory_equal(J[n].pixels, ref.pixels, SHARE_VIEWS * bytes);
+            free(J[n].pixels);
+            vw_ctx_free(J[n].ctx);
+        }
+        assert_int_equal(vw_rle_slice_builds(rle), 3);
+        /* a fresh vw_rle for the next round: the race for the builds again */
+        vw_rle_free(rle);
+        assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+        assert_int_equal(vw_rle_slice_builds(rle), 0);
+    }
+    free(ref.pixels);
+    vw_ctx_free(ref.ctx);
+    vw_rle_free(rle);
+    vw_rle_free(alone);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 /* The renderer object and the tool pass the setting on. */
 static void test_renderer_and_cli(void **state)
 {
@@ -515,6 +709,39 @@ static void test_renderer_and_cli(void **state)
     }
 }
 
+/* rotate with the automatic slices: the same stream for one job of one
+ * thread and for two jobs of one or two threads each (the jobs share the
+ * denser encodings), and not the stream without slices. */
+static void test_rotate_jobs(void **state)
+{
+    (void)state;
+    const char *runs[] = { "--jobs 1 --threads 1 --slices auto",
+                           "--jobs 2 --threads 2 --slices auto",
+                           "--jobs 2 --threads 4 --slices auto",
+                           "--jobs 2 --threads 2 --slices off" };
+    unsigned char *first = NULL;
+    size_t nfirst = 0;
+    for (int n = 0; n < 4; n++) {
+        char path[600];
+        snprintf(path, sizeof path, "%s", tu_tmp("turn.raw"));
+        assert_int_equal(tu_run(NULL, NULL, "rotate '%s' --size 48 --elevation 30 --frames 12 "
+                                "%s --raw -o - > '%s'; (exit $?)", tu_data("1C3W_10.mrc"),
+                                runs[n], path), 0);
+        size_t nb;
+        unsigned char *b = tu_slurp(path, &nb);
+        assert_int_equal(nb, (size_t)12 * 48 * 48);
+        if (!first) {
+            first = b;
+            nfirst = nb;
+            continue;
+        }
+        assert_int_equal(nb, nfirst);
+        assert_int_equal(memcmp(first, b, nb) == 0, n < 3);
+        free(b);
+    }
+    free(first);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -526,6 +753,9 @@ int main(void)
         cmocka_unit_test(test_rule_and_memory),
         cmocka_unit_test(test_no_memory_for_slices),
         cmocka_unit_test(test_renderer_and_cli),
+        cmocka_unit_test(test_shared_between_renderers),
+        cmocka_unit_test(test_shared_at_once),
+        cmocka_unit_test(test_rotate_jobs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
