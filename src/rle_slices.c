@@ -78,18 +78,25 @@ size_t vw__rle_axis_bytes(const vw__rle_axis *ax, int vb)
            2 * (lines + 1) * sizeof(uint32_t);
 }
 
-/* Scanline s of ax as ni voxels of vb bytes, transparent ones zero. */
-static void decode_line(const vw__rle_axis *ax, size_t s, int vb, uint8_t *dst)
+/* Scanline s of ax as ni voxels of vb bytes, transparent ones zero;
+ * *first and *end bound its non-transparent voxels (ni and 0 if none). */
+static void decode_line(const vw__rle_axis *ax, size_t s, int vb, uint8_t *dst, size_t *first,
+                        size_t *end)
 {
     memset(dst, 0, ax->ni * (size_t)vb);
     const uint8_t *run = ax->runs + ax->run_off[s];
     const uint8_t *vox = ax->vox + (size_t)ax->vox_off[s] * vb;
     size_t i = 0;
+    *first = ax->ni;
+    *end = 0;
     for (int kind = 0; i < ax->ni; kind ^= 1) {
         size_t len = *run++;
-        if (kind) {
+        if (kind && len) {
             memcpy(dst + i * vb, vox, len * (size_t)vb);
             vox += len * (size_t)vb;
+            if (i < *first)
+                *first = i;
+            *end = i + len;
         }
         i += len;
     }
@@ -125,20 +132,27 @@ static void unit_normal(uint16_t q, float n[3])
         n[a] /= l;
 }
 
-/* The interpolated voxel between p0 and p1 at weight t of p1 into d
- * (NULL: the opacity only, for the counting pass); returns its opacity
- * byte, 0 when transparent. */
-static int lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, float t,
-                      uint8_t *d)
+/* The opacity byte of the voxel interpolated between opacity bytes a0
+ * and a1 at weight t of a1, 0 when transparent.  (1 - t) a0 + t a1
+ * rounds to at most the larger byte: both transparent (as between most
+ * of two scanlines), it is too. */
+static inline int lerp_alpha(int a0, int a1, float t, int min_byte)
+{
+    if (a0 <= min_byte && a1 <= min_byte)
+        return 0;
+    float a = (1.0f - t) * (float)a0 + t * (float)a1;
+    int ab = (int)(a + 0.5f);
+    return ab > min_byte ? ab : 0;
+}
+
+/* The rest of that voxel between p0 and p1, whose opacity byte
+ * lerp_alpha gave as ab (non-zero), into d. */
+static void lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, float t, int ab,
+                       uint8_t *d)
 {
     int vb = rle->vbytes, nc = rle->color;
     float a0 = p0[vb - 1], a1 = p1[vb - 1];
     float w0 = (1.0f - t) * a0, w1 = t * a1, a = w0 + w1;
-    int ab = (int)(a + 0.5f);
-    if (ab <= rle->min_byte)
-        return 0;
-    if (!d)
-        return ab;
     for (int ch = 0; ch < nc; ch++) {
         float c = (w0 * p0[ch] + w1 * p1[ch]) / a;
         int cb = (int)(c + 0.5f);
@@ -154,23 +168,30 @@ static int lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, f
         d[nc + 1] = (uint8_t)(q >> 8);
     }
     d[vb - 1] = (uint8_t)(ab > 255 ? 255 : ab);
-    return ab;
 }
 
-/* The interpolated scanline between decoded lines l0 and l1: its run
- * bytes (*nr) and voxels (*nv), written at runs and vox unless they are
- * NULL (the counting pass). */
+/* The interpolated scanline between decoded lines l0 and l1, whose
+ * non-transparent voxels all lie in [lo, hi): its run bytes (*nr) and
+ * voxels (*nv), written at runs and vox unless they are NULL (the
+ * counting pass, which looks at the opacities only). */
 static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, size_t ni,
-                      float t, uint8_t *runs, uint8_t *vox, size_t *nr, size_t *nv)
+                      size_t lo, size_t hi, float t, uint8_t *runs, uint8_t *vox, size_t *nr,
+                      size_t *nv)
 {
-    int vb = rle->vbytes, write = runs != NULL;
+    int vb = rle->vbytes, min = rle->min_byte, write = runs != NULL, ab = 0;
+    const uint8_t *o0 = l0 + vb - 1, *o1 = l1 + vb - 1; /* opacity bytes */
     uint8_t *d = vox;
     size_t i = 0, r = 0, v = 0;
     while (i < ni) {
-        /* a transparent run, then a non-transparent one */
+        /* a transparent run (all of [0, lo) and [hi, ni)), then a
+         * non-transparent one */
         size_t start = i;
-        while (i < ni && !lerp_voxel(rle, l0 + i * vb, l1 + i * vb, t, d))
+        if (i < lo)
+            i = lo;
+        while (i < hi && !(ab = lerp_alpha(o0[i * vb], o1[i * vb], t, min)))
             i++;
+        if (i >= hi)
+            i = ni;
         r += put_run(write ? runs + r : NULL, i - start);
         if (i == ni) {
             /* every line is (transparent, non-transparent) pairs: one
@@ -180,11 +201,13 @@ static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, s
         }
         start = i;
         do {
-            v++;
-            if (write)
+            if (write) {
+                lerp_voxel(rle, l0 + i * vb, l1 + i * vb, t, ab, d);
                 d += vb;
+            }
+            v++;
             i++;
-        } while (i < ni && lerp_voxel(rle, l0 + i * vb, l1 + i * vb, t, d));
+        } while (i < hi && (ab = lerp_alpha(o0[i * vb], o1[i * vb], t, min)));
         r += put_run(write ? runs + r : NULL, i - start);
     }
     *nr = r;
@@ -234,9 +257,11 @@ static void slices_item(void *arg, size_t begin, size_t end, int worker)
                 nr += put_run(rw ? rw + nr : NULL, 0);
                 nv = 0;
             } else {
-                decode_line(ax, s0, vb, l0);
-                decode_line(ax, s0 + nj, vb, l1);
-                lerp_line(J->rle, l0, l1, ni, (float)p / (float)m, rw, vw, &nr, &nv);
+                size_t f0, e0, f1, e1;
+                decode_line(ax, s0, vb, l0, &f0, &e0);
+                decode_line(ax, s0 + nj, vb, l1, &f1, &e1);
+                lerp_line(J->rle, l0, l1, ni, f0 < f1 ? f0 : f1, e0 > e1 ? e0 : e1,
+                          (float)p / (float)m, rw, vw, &nr, &nv);
             }
             if (!pass) {
                 /* at most 3 ni run bytes and ni voxels: no overflow */
