@@ -706,9 +706,14 @@ static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_she
            median(ms, a->views), median(cpu, a->views), mean, mean_cpu,
            vw_shearwarp_slice_bytes(sw));
     /* the intermediate slices' build: the first oblique view of each
-     * principal axis on a fresh renderer, less the same views again */
+     * principal axis on a fresh renderer, less the same views again; of
+     * a fresh encoding, since the renderers of one share its denser
+     * encodings (the renderer timed above has built some) */
+    vw_rle *own;
     vw_shearwarp *fresh;
-    if (vw_shearwarp_new(ctx, &fresh, rle) != VW_OK ||
+    if (vw_rle_build(ctx, &own, cv, a->min_op) != VW_OK)
+        die("encoding", ctx);
+    if (vw_shearwarp_new(ctx, &fresh, own) != VW_OK ||
         vw_shearwarp_set_supersample(fresh, a->ss) != VW_OK ||
         vw_shearwarp_set_slices(fresh, a->slices) != VW_OK)
         die("renderer", ctx);
@@ -729,6 +734,7 @@ static void run_time(vw_ctx *ctx, const args *a, const vw_classified *cv, vw_she
            vw_shearwarp_slice_bytes(fresh),
            vw_rle_bytes(rle, 0) + vw_rle_bytes(rle, 1) + vw_rle_bytes(rle, 2));
     vw_shearwarp_free(fresh);
+    vw_rle_free(own);
     free(ms);
     free(cpu);
     vw_image_free(img);

@@ -170,15 +170,16 @@ static void lerp_voxel(const vw_rle *rle, const uint8_t *p0, const uint8_t *p1, 
     d[vb - 1] = (uint8_t)(ab > 255 ? 255 : ab);
 }
 
-/* The interpolated scanline between decoded lines l0 and l1, whose
+/* The interpolated scanline at t between decoded lines l0 and l1, whose
  * non-transparent voxels all lie in [lo, hi): its run bytes (*nr) and
  * voxels (*nv), written at runs and vox unless they are NULL (the
- * counting pass, which looks at the opacities only). */
-static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, size_t ni,
-                      size_t lo, size_t hi, float t, uint8_t *runs, uint8_t *vox, size_t *nr,
-                      size_t *nv)
+ * counting pass, which looks at the opacities only).  alpha: lerp_alpha
+ * at t for every pair of opacity bytes, a0 * 256 + a1. */
+static void lerp_line(const vw_rle *rle, const uint8_t *alpha, const uint8_t *l0,
+                      const uint8_t *l1, size_t ni, size_t lo, size_t hi, float t, uint8_t *runs,
+                      uint8_t *vox, size_t *nr, size_t *nv)
 {
-    int vb = rle->vbytes, min = rle->min_byte, write = runs != NULL, ab = 0;
+    int vb = rle->vbytes, write = runs != NULL, ab = 0;
     const uint8_t *o0 = l0 + vb - 1, *o1 = l1 + vb - 1; /* opacity bytes */
     uint8_t *d = vox;
     size_t i = 0, r = 0, v = 0;
@@ -188,7 +189,7 @@ static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, s
         size_t start = i;
         if (i < lo)
             i = lo;
-        while (i < hi && !(ab = lerp_alpha(o0[i * vb], o1[i * vb], t, min)))
+        while (i < hi && !(ab = alpha[o0[i * vb] << 8 | o1[i * vb]]))
             i++;
         if (i >= hi)
             i = ni;
@@ -207,7 +208,7 @@ static void lerp_line(const vw_rle *rle, const uint8_t *l0, const uint8_t *l1, s
             }
             v++;
             i++;
-        } while (i < hi && (ab = lerp_alpha(o0[i * vb], o1[i * vb], t, min)));
+        } while (i < hi && (ab = alpha[o0[i * vb] << 8 | o1[i * vb]]));
         r += put_run(write ? runs + r : NULL, i - start);
     }
     *nr = r;
@@ -223,6 +224,8 @@ typedef struct slices_job {
     vw__rle_axis *out;
     size_t m;
     int pass;
+    uint8_t *alpha; /* per interpolated slice p = 1 .. m - 1: lerp_alpha's
+                       256 x 256 opacity bytes at t = p / m */
     uint8_t *lines; /* per worker: two decoded scanlines */
 } slices_job;
 
@@ -260,8 +263,8 @@ static void slices_item(void *arg, size_t begin, size_t end, int worker)
                 size_t f0, e0, f1, e1;
                 decode_line(ax, s0, vb, l0, &f0, &e0);
                 decode_line(ax, s0 + nj, vb, l1, &f1, &e1);
-                lerp_line(J->rle, l0, l1, ni, f0 < f1 ? f0 : f1, e0 > e1 ? e0 : e1,
-                          (float)p / (float)m, rw, vw, &nr, &nv);
+                lerp_line(J->rle, J->alpha + (p - 1) * 65536, l0, l1, ni, f0 < f1 ? f0 : f1,
+                          e0 > e1 ? e0 : e1, (float)p / (float)m, rw, vw, &nr, &nv);
             }
             if (!pass) {
                 /* at most 3 ni run bytes and ni voxels: no overflow */
@@ -282,22 +285,30 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
     size_t ni = ax->ni, nj = ax->nj, nk = (size_t)m * (ax->nk - 1) + 1, lines, lbytes;
     int vb = rle->vbytes, nt = vw__threads(ctx, threads);
     if (!vw__mul(nj, nk, &lines) || lines >= UINT32_MAX / 2 ||
-        !vw__mul3((size_t)nt, 2 * ni, (size_t)vb, &lbytes))
+        !vw__mul3((size_t)nt, 2 * ni, (size_t)vb, &lbytes) ||
+        !vw__add(lbytes, (size_t)(m - 1) * 65536, &lbytes))
         return vw__err(ctx, VW_ERR_LIMIT, "intermediate slices: %zu x %zu scanlines: too many",
                        nj, nk);
     out->ni = ni;
     out->nj = nj;
     out->nk = nk;
-    /* run_off and vox_off in one block, the workers' decoded lines in
-     * another: with the runs and the voxels, four allocations per build */
+    /* run_off and vox_off in one block, the opacity tables and the
+     * workers' decoded lines in another: with the runs and the voxels,
+     * four allocations per build */
     out->run_off = encoding_block(ctx, rle, 2 * (lines + 1) * sizeof(uint32_t));
     slices_job J = { .rle = rle, .ax = ax, .out = out, .m = (size_t)m,
-                     .lines = out->run_off ? vw__malloc(ctx, lbytes) : NULL };
+                     .alpha = out->run_off ? vw__malloc(ctx, lbytes) : NULL };
     int st = VW_OK;
-    if (!J.lines) {
+    if (!J.alpha) {
         st = vw__err_prefix(ctx, "allocating intermediate slices");
         goto done;
     }
+    J.lines = J.alpha + (size_t)(m - 1) * 65536;
+    for (int p = 1; p < m; p++)
+        for (int a0 = 0; a0 < 256; a0++)
+            for (int a1 = 0; a1 < 256; a1++)
+                J.alpha[(size_t)(p - 1) * 65536 + (size_t)(a0 << 8 | a1)] =
+                    (uint8_t)lerp_alpha(a0, a1, (float)p / (float)m, rle->min_byte);
     out->vox_off = out->run_off + lines + 1;
     out->run_off[0] = out->vox_off[0] = 0;
     vw__parallel_for(ctx, nt, nk, 1, slices_item, &J);
@@ -324,7 +335,7 @@ int vw__rle_slices(vw_ctx *ctx, const vw_rle *rle, int c, int m, int threads,
     J.pass = 1;
     vw__parallel_for(ctx, nt, nk, 1, slices_item, &J);
 done:
-    vw__free(ctx, J.lines);
+    vw__free(ctx, J.alpha);
     if (st != VW_OK)
         vw__rle_axis_free(rle, out);
     return st;
