@@ -1261,19 +1261,21 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * 34 degrees of a principal axis are unchanged (same images, same speed);
  * 1 (the default) = never; 2..VW_SLICES_MAX forces m for every view.  Off
  * by default: a rotation sequence meets the oblique views of every axis,
- * and the automatic setting then costs about 1.9x the CPU and 3x the
- * memory of a 512^2 ch2 turn (two jobs, each building its encodings).  The denser encoding of a principal axis is built the first time
- * a view needs it and kept by the renderer (not shared with other
- * renderers of the same vw_rle): about m times that axis's encoding in
- * memory (vw_shearwarp_slice_bytes), built threaded in about 0.15 s of
- * CPU per axis for a 181 x 217 x 181 head; a frame with m = 2 costs 1.6
- * to 2 times one without.  Where the denser encoding would exceed the
- * context's memory limit, the automatic setting renders without slices; a
- * forced one fails.  VW_ERR_ARG for another value. */
+ * and the automatic setting then costs about 1.45x the CPU and 1.7x (gray)
+ * to 2x (RGB) the memory of a 512^2 ch2 turn.  The denser encoding of a
+ * principal axis is built the first time a view needs it and kept in the
+ * vw_rle, shared by all its renderers (built once, by the first; the
+ * others wait while it is built): about m times that axis's encoding in
+ * memory (vw_shearwarp_slice_bytes), charged to the vw_rle's context and
+ * freed with it, built threaded in about 8 frames' CPU per axis for a
+ * 181 x 217 x 181 head; a frame with m = 2 costs 1.7 to 1.8 times one
+ * without.  Where the denser encoding would exceed the memory limit of
+ * the renderer's context or the vw_rle's, the automatic setting renders
+ * without slices; a forced one fails.  VW_ERR_ARG for another value. */
 #define VW_SLICES_MAX 8
 int vw_shearwarp_set_slices(vw_shearwarp *sw, int slices);
-/* Bytes of the denser encodings the renderer holds (0 before a view
- * needed one). */
+/* Bytes of the denser encodings the renderer uses (the vw_rle's, shared
+ * with its other renderers; 0 before a view needed one). */
 size_t vw_shearwarp_slice_bytes(const vw_shearwarp *sw);
 
 /* ---- either renderer behind one object (renderer.c) ---- */
