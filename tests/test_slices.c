@@ -650,6 +650,82 @@ static void test_shared_at_once(void **state)
     vw_ctx_free(ctx);
 }
 
+/* With renderers on contexts of their own: the building renderer's limit
+ * and the vw_rle's context's both bound a build (the automatic setting
+ * then renders without slices, and neither context keeps an error), while
+ * an encoding another renderer has built costs nothing more to use. */
+static void test_limit_of_each_context(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL), *tight = vw_ctx_new(NULL);
+    size_t dim[3] = { 40, 40, 40 };
+    double sp[3] = { 1, 1, 1 };
+    vw_classified *cv = shell(ctx, dim, sp, 3, 0, 2.0);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = 48;
+    vw_image *ia, *ib;
+    assert_int_equal(vw_image_new(ctx, &ia, 48, 48, 3, 8), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &ib, 48, 48, 3, 8), VW_OK);
+    vw_shearwarp *off, *t, *free_sw;
+    assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(tight, &t, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(tight, &free_sw, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(t, 0), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(free_sw, 0), VW_OK);
+    /* first frames near an axis size the renderers' buffers */
+    assert_int_equal(vw_shearwarp_render(t, ib, &v, NULL), VW_OK);
+    assert_int_equal(vw_shearwarp_render(free_sw, ib, &v, NULL), VW_OK);
+    v.azimuth = 45;
+    v.elevation = 35;
+    assert_int_equal(vw_shearwarp_render(off, ia, &v, NULL), VW_OK);
+    /* the renderer's own limit */
+    vw_ctx_set_max_memory(tight, vw_ctx_memory_in_use(tight) + 20000);
+    assert_int_equal(vw_shearwarp_render(t, ib, &v, NULL), VW_OK);
+    assert_int_equal(vw_ctx_status(tight), VW_OK);
+    assert_int_equal(vw_rle_slice_builds(rle), 0);
+    assert_memory_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
+    /* the vw_rle's context's limit, the renderer's unlimited */
+    vw_ctx_set_max_memory(tight, 0);
+    vw_ctx_set_max_memory(ctx, vw_ctx_memory_in_use(ctx) + 20000);
+    assert_int_equal(vw_shearwarp_render(free_sw, ib, &v, NULL), VW_OK);
+    assert_int_equal(vw_ctx_status(tight), VW_OK);
+    assert_int_equal(vw_ctx_status(ctx), VW_OK);
+    assert_int_equal(vw_rle_slice_builds(rle), 0);
+    assert_int_equal(vw_shearwarp_slice_bytes(free_sw), 0);
+    assert_memory_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
+    /* built by a renderer on the vw_rle's context, unlimited now */
+    vw_ctx_set_max_memory(ctx, 0);
+    vw_shearwarp *own;
+    assert_int_equal(vw_shearwarp_new(ctx, &own, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(own, 0), VW_OK);
+    assert_int_equal(vw_shearwarp_render(own, ia, &v, NULL), VW_OK);
+    assert_int_equal(vw_rle_slice_builds(rle), 1);
+    /* and used by the one with the tight limit (a new setting tries
+     * again), which allocates nothing for it */
+    vw_ctx_set_max_memory(tight, vw_ctx_memory_in_use(tight) + 20000);
+    assert_int_equal(vw_shearwarp_set_slices(t, 0), VW_OK);
+    size_t count = vw_ctx_alloc_count(tight);
+    assert_int_equal(vw_shearwarp_render(t, ib, &v, NULL), VW_OK);
+    assert_int_equal(vw_ctx_alloc_count(tight), count);
+    assert_int_equal(vw_rle_slice_builds(rle), 1);
+    assert_int_equal(vw_shearwarp_slice_bytes(t), vw_shearwarp_slice_bytes(own));
+    assert_true(vw_shearwarp_slice_bytes(t) > 0);
+    assert_memory_equal(ia->data, ib->data, (size_t)48 * 48 * 3);
+    vw_image_free(ia);
+    vw_image_free(ib);
+    vw_shearwarp_free(off);
+    vw_shearwarp_free(t);
+    vw_shearwarp_free(free_sw);
+    vw_shearwarp_free(own);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(tight);
+    vw_ctx_free(ctx);
+}
+
 /* The renderer object and the tool pass the setting on. */
 static void test_renderer_and_cli(void **state)
 {
@@ -755,6 +831,7 @@ int main(void)
         cmocka_unit_test(test_renderer_and_cli),
         cmocka_unit_test(test_shared_between_renderers),
         cmocka_unit_test(test_shared_at_once),
+        cmocka_unit_test(test_limit_of_each_context),
         cmocka_unit_test(test_rotate_jobs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
