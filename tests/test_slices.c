@@ -405,6 +405,17 @@ static void test_rule_and_memory(void **state)
     vw_ctx_free(ctx);
 }
 
+/* The memory tests' volume, a 40^3 RGB shell, and its encoding. */
+static vw_rle *memory_case(vw_ctx *ctx, vw_classified **cv)
+{
+    size_t dim[3] = { 40, 40, 40 };
+    double sp[3] = { 1, 1, 1 };
+    *cv = shell(ctx, dim, sp, 3, 0, 2.0);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, *cv, 0.0), VW_OK);
+    return rle;
+}
+
 /* Where the denser encoding would exceed the memory limit, the automatic
  * setting renders the view without slices (the context keeps no error),
  * while a forced setting fails with a message. */
@@ -412,11 +423,8 @@ static void test_no_memory_for_slices(void **state)
 {
     (void)state;
     vw_ctx *ctx = vw_ctx_new(NULL);
-    size_t dim[3] = { 40, 40, 40 };
-    double sp[3] = { 1, 1, 1 };
-    vw_classified *cv = shell(ctx, dim, sp, 3, 0, 2.0);
-    vw_rle *rle;
-    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_classified *cv;
+    vw_rle *rle = memory_case(ctx, &cv);
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 48;
@@ -658,11 +666,8 @@ static void test_limit_of_each_context(void **state)
 {
     (void)state;
     vw_ctx *ctx = vw_ctx_new(NULL), *tight = vw_ctx_new(NULL);
-    size_t dim[3] = { 40, 40, 40 };
-    double sp[3] = { 1, 1, 1 };
-    vw_classified *cv = shell(ctx, dim, sp, 3, 0, 2.0);
-    vw_rle *rle;
-    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_classified *cv;
+    vw_rle *rle = memory_case(ctx, &cv);
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 48;
