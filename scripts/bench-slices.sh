@@ -11,7 +11,8 @@
 # median over the runs), so load on a shared machine falls on both alike.
 # Also: the denser encodings' bytes against the encodings', and their
 # build time (the first oblique view of each principal axis on a fresh
-# renderer, less the same views again).
+# renderer of a fresh encoding, less the same views again: the renderers
+# of one encoding share its denser encodings).
 #
 #   bash scripts/bench-slices.sh [--reps N] [--volumes a,b,...] [--sizes 256,512]
 #
