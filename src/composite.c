@@ -291,25 +291,12 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
     *run = ax->runs + ax->run_off[row];
     *vox = ax->vox + (size_t)ax->vox_off[row] * (size_t)job->vb;
     /* The same scanline of the next slice is decoded about one band's
-     * slice later: its voxels are far from these, where no hardware
-     * prefetcher looks, and waiting for them was a third of decode()'s
-     * time.  Fetched now, they arrive while this slice is composited. */
+     * slice later: waiting for its voxels was a third of decode()'s time.
+     * Fetched now, they arrive while this slice is composited. */
     const long step = job->f->kstep * (long)ax->nj, nrows = (long)(ax->nj * ax->nk);
     long nrow = row + step;
     if (nrow >= 0 && nrow < nrows) {
-        const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[nrow] * (size_t)job->vb),
-                   *e = (const char *)(ax->vox + (size_t)ax->vox_off[nrow + 1] * (size_t)job->vb);
-        /* the first four cache lines unconditionally (most lines are no
-         * longer; past the end they are the next scanline's, read soon
-         * too): a loop exit mispredicted per line was a tenth of the
-         * decoder's mispredictions */
-        __builtin_prefetch(p);
-        __builtin_prefetch(p + 64);
-        __builtin_prefetch(p + 128);
-        __builtin_prefetch(p + 192);
-        for (p += 256; p < e; p += 64)
-            __builtin_prefetch(p);
-        __builtin_prefetch(ax->runs + ax->run_off[nrow]);
+        vw__prefetch_scanline(ax, nrow, job->vb);
         /* the offsets this needs next time, one slice further */
         if (nrow + step >= 0 && nrow + step < nrows) {
             __builtin_prefetch(ax->vox_off + nrow + step);

@@ -90,22 +90,11 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     const int32_t ni = (int32_t)ax->ni;
     /* The same scanline of the next slice (or one next to it, the scale
      * changing from slice to slice) is decoded about one band's slice
-     * later, far from this one in the encoding, where no hardware
-     * prefetcher looks: waiting for its voxels was a fifth of the
-     * decoder's time on ch2, for its runs a quarter on a CT.  Fetched
-     * now, they arrive while this slice is composited. */
+     * later: waiting for its voxels was a fifth of the decoder's time on
+     * ch2, for its runs a quarter on a CT. */
     const long step = f->kstep * (long)ax->nj, nrows = (long)(ax->nj * ax->nk);
-    if (row + step >= 0 && row + step < nrows) {
-        const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[row + step] * (size_t)vb),
-                   *e = (const char *)(ax->vox + (size_t)ax->vox_off[row + step + 1] * (size_t)vb);
-        for (; p < e; p += 64)
-            __builtin_prefetch(p);
-        /* and its run lengths: a noisy CT's lines hold hundreds */
-        for (p = (const char *)(ax->runs + ax->run_off[row + step]),
-            e = (const char *)(ax->runs + ax->run_off[row + step + 1]);
-             p < e; p += 64)
-            __builtin_prefetch(p);
-    }
+    if (row + step >= 0 && row + step < nrows)
+        vw__prefetch_scanline(ax, row + step, vb);
     const vw__lit *L = job->lit;
     const vw__preach *R = rd->reach;
     /* the depth cue along this voxel row: d0 + di i */

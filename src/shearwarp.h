@@ -51,6 +51,31 @@ struct vw_rle {
 /* Frees the denser encodings (vw_rle_free). */
 void vw__rle_dense_free(vw_rle *rle);
 
+/* Prefetches scanline `row` of ax (voxels of vb bytes and run lengths),
+ * which both compositors call for the same line of the next slice when
+ * they decode one: a band reads it about one slice of work later, far
+ * from the current line in the encoding, where no hardware prefetcher
+ * looks.  The voxels' first four cache lines unconditionally (most lines
+ * are no longer; past the end they are the next scanline's, read soon
+ * too): a loop exit mispredicted per line was a tenth of the orthographic
+ * decoder's mispredictions.  The run lengths whole: a noisy CT's lines
+ * hold hundreds. */
+static inline void vw__prefetch_scanline(const vw__rle_axis *ax, long row, int vb)
+{
+    const char *p = (const char *)(ax->vox + (size_t)ax->vox_off[row] * (size_t)vb),
+               *e = (const char *)(ax->vox + (size_t)ax->vox_off[row + 1] * (size_t)vb);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + 64);
+    __builtin_prefetch(p + 128);
+    __builtin_prefetch(p + 192);
+    for (p += 256; p < e; p += 64)
+        __builtin_prefetch(p);
+    p = (const char *)(ax->runs + ax->run_off[row]);
+    e = (const char *)(ax->runs + ax->run_off[row + 1]);
+    for (; p < e; p += 64)
+        __builtin_prefetch(p);
+}
+
 /* The warp's input (warp.c): the intermediate image with the background
  * composited, C + (1 - A) bg, as 15-bit fixed point (value * 255 * 128):
  * `lanes` samples per pixel (1 gray; 4 RGB: r, g, b, unused), VW__PAD

@@ -33,7 +33,6 @@
 #define VW_SSE2 1
 #endif
 
-#define FIX_SCALE (255.0 * 128.0) /* a 15-bit sample is value * 255 * 128 */
 #define ONE32 ((int64_t)1 << 32)    /* 1.0 in 32.32 fixed point */
 
 /* Intermediate positions (in pixels) the 32.32 fixed-point stepping may

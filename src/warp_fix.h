@@ -15,7 +15,8 @@
 #include <emmintrin.h>
 #endif
 
-#define WBITS 14 /* filter weights: 0..1 << 14 */
+#define FIX_SCALE (255.0 * 128.0) /* a 15-bit sample is value * 255 * 128 */
+#define WBITS 14                   /* filter weights: 0..1 << 14 */
 #define WONE (1 << WBITS)
 #define WROUND (1 << (WBITS - 1))
 

@@ -22,7 +22,6 @@
 #define VW_SSE2 1
 #endif
 
-#define FIX_SCALE (255.0 * 128.0) /* vw__fiximg's samples: value * 255 * 128 */
 
 typedef struct pwarp_job {
     vw_image *out;
