@@ -54,8 +54,78 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 /* the orthographic compositor's opaque-pixel links (composite_span.h) */
 #define find_live vw__find_live
 
+/* Where a slice lies in the intermediate image: pixel column u samples
+ * i' = (u - ou) / s (inv = 1 / s, ni the voxels per line, W the image
+ * width).  The column samples and the voxels' reaches below are computed
+ * where they are needed, not kept in tables: a table per slice for a
+ * frame exceeds the caches on a large volume, and each band would wait
+ * for it slice after slice. */
+typedef struct pslice {
+    double s, ou, inv, nid; /* nid = ni */
+    int32_t ni, W;
+} pslice;
+
+/* The pixels a run of voxels [p, q) weighs on, samples i' in (p - 1, q):
+ * within [reach_lo(p), reach_hi(q)), a bound that may take in a pixel
+ * more at either end, where its samples weigh the run by zero or lie
+ * outside it (the truncation in place of floor and ceil: the decoder
+ * asks for two per run).  A wider bound changes no pixel: a run decoded
+ * for a pixel it does not weigh on adds nothing to it, and a span over
+ * such a pixel composites nothing. */
+static inline int32_t reach_lo(const pslice *c, int32_t p)
+{
+    int32_t lo = (int32_t)(c->s * (double)(p - 1) + c->ou);
+    return lo < 0 ? 0 : lo > c->W ? c->W : lo;
+}
+
+static inline int32_t reach_hi(const pslice *c, int32_t q)
+{
+    int32_t hi = (int32_t)(c->s * (double)q + c->ou) + 1;
+    return hi > c->W ? c->W : hi < 0 ? 0 : hi;
+}
+
+/* A voxel index q such that the voxels before it weigh on no pixel at or
+ * after u: s (q' - 1) + ou < u for every q' <= q (one voxel of margin for
+ * the rounding). */
+static inline int32_t reach_before(const pslice *c, int32_t u)
+{
+    return (int32_t)(((double)u - c->ou) * c->inv) - 1;
+}
+
+/* Where pixel column u samples the slice: voxels i1 - 1 and i1 (buffer
+ * positions i1 and i1 + 1), weight w1 on the second; the sample x clamped
+ * to [-1, ni], past the last voxel fading toward the zero beyond it, as
+ * before the first. */
+static inline int32_t col_at(const pslice *c, int32_t u, float *w1)
+{
+    double x = ((double)u - c->ou) * c->inv;
+    x = x < -1 ? -1 : x > c->nid ? c->nid : x;
+    /* x >= -1: the truncation of x + 1 is floor(x) + 1 */
+    int32_t i1 = (int32_t)(x + 1);
+    i1 = i1 > c->ni ? c->ni : i1;
+    *w1 = (float)(x + 1 - i1);
+    return i1;
+}
+
+#ifdef VW_SSE2
+/* col_at for pixels u and u + 1, the same operations in each lane: their
+ * i1 in *i0 and *i1, their w1 in lanes 0 and 1 of the result. */
+static inline __m128 col_at2(const pslice *c, int32_t u, int32_t *i0, int32_t *i1)
+{
+    __m128d x = _mm_cvtepi32_pd(_mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 0, 0)));
+    x = _mm_mul_pd(_mm_sub_pd(x, _mm_set1_pd(c->ou)), _mm_set1_pd(c->inv));
+    const __m128d nid = _mm_set1_pd(c->nid);
+    x = _mm_add_pd(_mm_min_pd(_mm_max_pd(x, _mm_set1_pd(-1.0)), nid), _mm_set1_pd(1.0));
+    /* the truncation of min(x + 1, ni): col_at's clamp of i1 to ni */
+    __m128i i = _mm_cvttpd_epi32(_mm_min_pd(x, nid));
+    *i0 = _mm_cvtsi128_si32(i);
+    *i1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(i, 1));
+    return _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i)));
+}
+#endif
+
 /* The band's rows that may read a line: rows [r0, r1) of the band, their
- * links at next + r * stride; the slice's voxel reaches. */
+ * links at next + r * stride; the slice's geometry. */
 typedef struct readers {
     int32_t *next;
     size_t stride;
@@ -66,20 +136,30 @@ typedef struct readers {
     double s, ov;
     long begin;
     int nrows;
-    const vw__preach *reach;
+    const pslice *ps;
     const double *di; /* per block of TBLOCK voxels: its center's i' - ei */
     int32_t W;
 } readers;
 
+#if defined(__GNUC__)
+#define DECODE_INLINE inline __attribute__((always_inline))
+#define DECODE_NOINLINE __attribute__((noinline))
+#else
+#define DECODE_INLINE inline
+#define DECODE_NOINLINE
+#endif
+
 /* Decodes scanline `row` (voxel row j of slice k) into l: only its runs
- * that reach a live pixel of a reader row (voxels [p, q) weigh on pixels
- * [reach[p].lo, reach[q].hi)). */
-static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, long k,
-                   const readers *rd)
+ * that reach a live pixel of the reader rows [rd->r0, r1) (voxels [p, q)
+ * weigh on pixels within [reach_lo(p), reach_hi(q))).  nc and lit are
+ * constants in each caller below (the voxel loops' tests fold away). */
+static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, long row, long j,
+                                      long k, const readers *rd, int r1, const int nc,
+                                      const int lit)
 {
     const vw__rle_axis *ax = job->ax;
     const vw__pfactor *f = job->f;
-    const int nc = job->nc, vb = job->vb, nch = nc - 1;
+    const int vb = job->vb, nch = nc - 1;
     for (int n = 0; n < l->niv; n++)
         memset(l->buf + (size_t)(l->iv[2 * n] + 1) * nc, 0,
                (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
@@ -95,16 +175,20 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     const long step = f->kstep * (long)ax->nj, nrows = (long)(ax->nj * ax->nk);
     if (row + step >= 0 && row + step < nrows)
         vw__prefetch_scanline(ax, row + step, vb);
-    const vw__lit *L = job->lit;
-    const vw__preach *R = rd->reach;
+    const vw__lit *L = lit ? job->lit : NULL;
+    const pslice *ps = rd->ps;
     /* the depth cue along this voxel row: d0 + di i */
-    double d0 = job->cue_d0 + job->cue_step[1] * (double)j + job->cue_step[2] * (double)k;
+    double d0 = L && L->cue ? job->cue_d0 + job->cue_step[1] * (double)j +
+                                  job->cue_step[2] * (double)k
+                            : 0;
     double qb, qc;
     vw__persp_line_q(f, (double)j, (double)k, &qb, &qc);
     const double qmin = f->qmin, qinv = f->qinv;
+    /* (INT32_MIN, not -1: a byte pattern turns this loop over two or three
+     * rows into a call of memset) */
     int32_t first[BAND];
-    for (int r = rd->r0; r < rd->r1; r++)
-        first[r] = -1;
+    for (int r = rd->r0; r < r1; r++)
+        first[r] = INT32_MIN;
     /* the opacity tables of block cblk (a line's runs often share one) */
     int32_t cblk = -1;
     const float *al = job->tab, *cst = job->tab + 256;
@@ -116,12 +200,12 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
         int32_t len = *run++;
         if (len == 0)
             continue;
-        int32_t u0 = R[i].lo, u1 = R[i + len].hi, live = rd->W;
+        int32_t u0 = reach_lo(ps, i), u1 = reach_hi(ps, i + len), live = rd->W;
         int keep = 0;
         /* first[r]: the first live pixel at or after an earlier run's
          * start, still the answer while it is >= this run's (no pixel
          * changes during a decode) */
-        for (int r = rd->r0; r < rd->r1 && !keep; r++) {
+        for (int r = rd->r0; r < r1 && !keep; r++) {
             if (first[r] < u0)
                 first[r] = find_live(rd->next + (size_t)r * rd->stride, u0);
             keep = first[r] < u1;
@@ -136,9 +220,10 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
              * first live pixel of every reader from here on, are rejected
              * too: skipped by a bare walk of the run lengths, without
              * asking the readers again */
+            const int32_t qlim = reach_before(ps, live);
             while (i < ni) {
                 int32_t i2 = i + run[0];
-                if (i2 >= ni || R[i2 + run[1]].hi > live)
+                if (i2 >= ni || i2 + run[1] > qlim)
                     break;
                 i = i2 + run[1];
                 vox += (size_t)run[1] * vb;
@@ -251,32 +336,56 @@ static void decode(const vw__pcomposite_job *job, pline *l, long row, long j, lo
     }
 }
 
+static DECODE_NOINLINE void decode_gray(const vw__pcomposite_job *job, pline *l, long row,
+                                        long j, long k, const readers *rd, int r1)
+{
+    decode_body(job, l, row, j, k, rd, r1, 2, 0);
+}
+
+static DECODE_NOINLINE void decode_rgb(const vw__pcomposite_job *job, pline *l, long row,
+                                       long j, long k, const readers *rd, int r1)
+{
+    decode_body(job, l, row, j, k, rd, r1, 4, 0);
+}
+
+/* the camera mode's, gray or RGB */
+static DECODE_NOINLINE void decode_lit(const vw__pcomposite_job *job, pline *l, long row,
+                                       long j, long k, const readers *rd, int r1)
+{
+    decode_body(job, l, row, j, k, rd, r1, job->nc, 1);
+}
+
 /* The slot holding line j of slice k (decoding it, for the readers `rd`,
  * into the slot that is not `keep`), or NULL for an empty or missing
  * line. */
-static pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long k,
-                       const pline *keep, const readers *rd)
+static DECODE_INLINE pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long k,
+                                      const pline *keep, const readers *rd)
 {
     const vw__rle_axis *ax = job->ax;
     if (j < 0 || j >= (long)ax->nj)
         return NULL;
     long row = k * (long)ax->nj + j;
+    if (ln[0].row == row)
+        return &ln[0];
+    if (ln[1].row == row)
+        return &ln[1];
     if (ax->vox_off[row + 1] == ax->vox_off[row])
         return NULL;
-    for (int n = 0; n < 2; n++)
-        if (ln[n].row == row)
-            return &ln[n];
     pline *l = &ln[0] == keep ? &ln[1] : &ln[0];
-    readers r = *rd;
-    double h = vw__ceil(r.s * (double)(j + 1) + r.ov);
-    r.r1 = h < (double)(r.begin + r.nrows) ? (int)((long)h - r.begin) : r.nrows;
-    decode(job, l, row, j, k, &r);
+    double h = vw__ceil(rd->s * (double)(j + 1) + rd->ov);
+    int r1 = h < (double)(rd->begin + rd->nrows) ? (int)((long)h - rd->begin) : rd->nrows;
+    if (job->lit)
+        decode_lit(job, l, row, j, k, rd, r1);
+    else if (job->nc == 2)
+        decode_gray(job, l, row, j, k, rd, r1);
+    else
+        decode_rgb(job, l, row, j, k, rd, r1);
     return l;
 }
 
 /* The pixels [out[2n], out[2n + 1]) of a row that the decoded voxel
- * intervals of a and b reach (R: the slice's vw__preach). */
-static int spans(int32_t *out, const pline *a, const pline *b, const vw__preach *R)
+ * intervals of a and b reach in slice c. */
+static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
 {
     int na = a ? a->niv : 0, nb = b ? b->niv : 0, ia = 0, ib = 0, n = 0;
     while (ia < na || ib < nb) {
@@ -290,7 +399,7 @@ static int spans(int32_t *out, const pline *a, const pline *b, const vw__preach 
             q = b->iv[2 * ib + 1];
             ib++;
         }
-        int32_t u0 = R[p].lo, u1 = R[q].hi;
+        int32_t u0 = reach_lo(c, p), u1 = reach_hi(c, q);
         if (u0 >= u1)
             continue;
         if (n > 0 && u0 <= out[2 * n - 1]) {
@@ -305,80 +414,8 @@ static int spans(int32_t *out, const pline *a, const pline *b, const vw__preach 
     return n;
 }
 
-/* The column samples of slice scale s and offset ou (i' = (u - ou) / s)
- * for the pixels [0, W) the slice can reach, i' in (-1, ni), and the
- * pixels each voxel run reaches (vw__preach, ni + 1 entries). */
-static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, int32_t ni,
-                      int32_t W)
-{
-    const double inv = 1.0 / s, imax = (double)ni - 1;
-    /* lo of voxel i is floor(y(i - 1)) + 1, hi ceil(y(i)), y(i) = s i + ou:
-     * both from one truncation of each y */
-    double y = s * -1.0 + ou;
-    int32_t i = 0;
-#ifdef VW_SSE2
-    /* two voxels at a time, the loop's operations below in each lane */
-    {
-        const __m128d S = _mm_set1_pd(s), OU = _mm_set1_pd(ou), one = _mm_set1_pd(1.0),
-                      zero = _mm_setzero_pd(), WW = _mm_set1_pd((double)W);
-        for (; i + 2 <= ni + 1; i += 2) {
-            __m128d yp =
-                _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i - 1, i, 0, 0))), OU);
-            __m128d yc =
-                _mm_add_pd(_mm_mul_pd(S, _mm_cvtepi32_pd(_mm_setr_epi32(i, i + 1, 0, 0))), OU);
-            __m128d tp = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yp)),
-                    tc = _mm_cvtepi32_pd(_mm_cvttpd_epi32(yc));
-            __m128d lo = _mm_add_pd(_mm_sub_pd(tp, _mm_and_pd(_mm_cmpgt_pd(tp, yp), one)), one);
-            __m128d hi = _mm_add_pd(tc, _mm_and_pd(_mm_cmplt_pd(tc, yc), one));
-            lo = _mm_min_pd(_mm_max_pd(lo, zero), WW);
-            hi = _mm_min_pd(_mm_max_pd(hi, zero), WW);
-            _mm_storeu_si128((__m128i *)(void *)(reach + i),
-                             _mm_unpacklo_epi32(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi)));
-        }
-        y = s * (i - 1) + ou;
-    }
-#endif
-    for (; i <= ni; i++) {
-        double t = (double)(int64_t)y, lo = (t > y ? t - 1 : t) + 1;
-        y = s * i + ou;
-        double h = (double)(int64_t)y, hi = h < y ? h + 1 : h;
-        reach[i].lo = lo < 0 ? 0 : lo > W ? W : (int32_t)lo;
-        reach[i].hi = hi > W ? W : hi < 0 ? 0 : (int32_t)hi;
-    }
-    int32_t u = reach[0].lo;
-#ifdef VW_SSE2
-    /* two columns at a time, the loop's operations below in each lane */
-    {
-        const __m128d OU = _mm_set1_pd(ou), INV = _mm_set1_pd(inv), lo = _mm_set1_pd(-1.0),
-                      hi = _mm_set1_pd(imax + 1), one = _mm_set1_pd(1.0);
-        const __m128i NI = _mm_set1_epi32(ni);
-        for (; u + 2 <= reach[ni].hi; u += 2) {
-            __m128d x = _mm_mul_pd(
-                _mm_sub_pd(_mm_cvtepi32_pd(_mm_setr_epi32(u, u + 1, 0, 0)), OU), INV);
-            x = _mm_add_pd(_mm_min_pd(_mm_max_pd(x, lo), hi), one);
-            __m128i i1 = _mm_cvttpd_epi32(x), big = _mm_cmpgt_epi32(i1, NI);
-            i1 = _mm_or_si128(_mm_and_si128(big, NI), _mm_andnot_si128(big, i1));
-            __m128 w1 = _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i1)));
-            _mm_storeu_si128((__m128i *)(void *)(cols + u),
-                             _mm_unpacklo_epi32(i1, _mm_castps_si128(w1)));
-        }
-    }
-#endif
-    for (; u < reach[ni].hi; u++) {
-        double x = ((double)u - ou) * inv;
-        /* the reaches keep x in [-1, ni) up to rounding; past the last
-         * voxel the sample fades toward the zero beyond it, as before the
-         * first */
-        x = x < -1 ? -1 : x > imax + 1 ? imax + 1 : x;
-        /* x >= -1: the truncation of x + 1 is floor(x) + 1 */
-        int32_t i1 = (int32_t)(x + 1);
-        i1 = i1 > imax + 1 ? (int32_t)imax + 1 : i1;
-        cols[u] = (vw__pcol){ .i1 = i1, .w1 = (float)(x + 1 - i1) };
-    }
-}
-
 /* Composites pixels [p, q) of one row: each live pixel u samples the
- * lines A (weight wa) and B (wb) at cols[u]. */
+ * lines A (weight wa) and B (wb) where col_at puts it in slice c. */
 #if defined(__GNUC__)
 #define SPAN_INLINE inline __attribute__((always_inline))
 #else
@@ -387,7 +424,7 @@ static void fill_cols(vw__pcol *cols, vw__preach *reach, double s, double ou, in
 
 /* (nc a constant at each call: the channel loops unroll) */
 static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
-                 int32_t p, int32_t q, const vw__pcol *cols, int nc, float early)
+                 int32_t p, int32_t q, const pslice *cs, int nc, float early)
 {
     for (int32_t u = p; u < q; u++) {
         if (nx[u] != u) {
@@ -400,16 +437,18 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
         if (nc == 2 && u + 1 < q && nx[u + 1] == u + 1) {
             /* pixels u and u + 1 together: each one's lanes do the
              * operations of the single pixel below (the same bits) */
-            const float *a0 = A + (size_t)cols[u].i1 * 2, *b0 = B + (size_t)cols[u].i1 * 2;
-            const float *a1 = A + (size_t)cols[u + 1].i1 * 2, *b1 = B + (size_t)cols[u + 1].i1 * 2;
+            int32_t i0, i1;
+            /* w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
+            __m128 w1 = col_at2(cs, u, &i0, &i1);
+            w1 = _mm_unpacklo_ps(w1, w1);
+            const float *a0 = A + (size_t)i0 * 2, *b0 = B + (size_t)i0 * 2;
+            const float *a1 = A + (size_t)i1 * 2, *b1 = B + (size_t)i1 * 2;
             __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
             __m128 x0 =
                 _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
             __m128 x1 =
                 _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
-            /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
-            __m128 cw = _mm_loadu_ps((const float *)(const void *)(cols + u));
-            __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
+            __m128 w0 = _mm_sub_ps(one, w1);
             __m128 v = _mm_add_ps(_mm_mul_ps(w0, _mm_movelh_ps(x0, x1)),
                                   _mm_mul_ps(w1, _mm_movehl_ps(x1, x0)));
             __m128 c = _mm_loadu_ps(d);
@@ -425,8 +464,9 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
             continue;
         }
 #endif
-        float w1 = cols[u].w1, w0 = 1 - w1;
-        size_t o = (size_t)cols[u].i1 * nc;
+        float w1;
+        size_t o = (size_t)col_at(cs, u, &w1) * nc;
+        float w0 = 1 - w1;
         const float *a = A + o, *b = B + o;
         /* the rows' blend x = wa a + wb b of voxels i0 and i0 + 1, then
          * w0 x(i0) + w1 x(i0 + 1): the SSE2 lanes and the plain C below do
@@ -470,7 +510,7 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
 __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx, const float *A,
                                                         const float *B, float wa, float wb,
                                                         int32_t p, int32_t q,
-                                                        const vw__pcol *cols, float early)
+                                                        const pslice *cs, float early)
 {
     const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb);
     const __m128 one = _mm_set1_ps(1.0f);
@@ -484,13 +524,15 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
         if (u + 1 < q && nx[u + 1] == u + 1) {
             /* pixels u and u + 1 together, each 128-bit half the
              * operations of the single pixel below (the same bits) */
-            size_t o0 = (size_t)cols[u].i1 * 4, o1 = (size_t)cols[u + 1].i1 * 4;
+            int32_t i0, i1;
+            __m128 w = col_at2(cs, u, &i0, &i1);
+            size_t o0 = (size_t)i0 * 4, o1 = (size_t)i1 * 4;
             __m256 x0 = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o0)),
                                       _mm256_mul_ps(vb, _mm256_loadu_ps(B + o0)));
             __m256 x1 = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o1)),
                                       _mm256_mul_ps(vb, _mm256_loadu_ps(B + o1)));
-            float w1a = cols[u].w1, w1b = cols[u + 1].w1;
-            __m256 w1 = _mm256_setr_ps(w1a, w1a, w1a, w1a, w1b, w1b, w1b, w1b);
+            __m256 w1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_shuffle_ps(w, w, 0)),
+                                             _mm_shuffle_ps(w, w, 0x55), 1);
             __m256 w0 = _mm256_sub_ps(_mm256_set1_ps(1.0f), w1);
             __m256 v = _mm256_add_ps(_mm256_mul_ps(w0, _mm256_permute2f128_ps(x0, x1, 0x20)),
                                      _mm256_mul_ps(w1, _mm256_permute2f128_ps(x0, x1, 0x31)));
@@ -498,15 +540,20 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
             __m256 t = _mm256_sub_ps(_mm256_set1_ps(1.0f), _mm256_shuffle_ps(c, c, 0xff));
             c = _mm256_add_ps(c, _mm256_mul_ps(t, v));
             _mm256_storeu_ps(d, c);
-            if (d[3] >= early)
+            /* the opacities tested in the register: a load of d[7] just
+             * after the 256-bit store waits for it */
+            unsigned op = (unsigned)_mm256_movemask_ps(
+                _mm256_cmp_ps(c, _mm256_set1_ps(early), _CMP_GE_OQ));
+            if (op & 0x08)
                 nx[u] = u + 1;
-            if (d[7] >= early)
+            if (op & 0x80)
                 nx[u + 1] = u + 2;
             u++;
             continue;
         }
-        float w1 = cols[u].w1, w0 = 1 - w1;
-        size_t o = (size_t)cols[u].i1 * 4;
+        float w1;
+        size_t o = (size_t)col_at(cs, u, &w1) * 4;
+        float w0 = 1 - w1;
         __m256 x = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o)),
                                  _mm256_mul_ps(vb, _mm256_loadu_ps(B + o)));
         __m128 v = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(w0), _mm256_castps256_ps128(x)),
@@ -515,7 +562,7 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
         __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
         c = _mm_add_ps(c, _mm_mul_ps(t, v));
         _mm_storeu_ps(d, c);
-        if (d[3] >= early)
+        if (_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early))) & 8)
             nx[u] = u + 1;
     }
 }
@@ -562,21 +609,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     long k = f->kfirst;
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
-        const vw__pcol *cols = job->cols + n * (size_t)W;
-        const vw__preach *reach = job->reach + n * (ax->ni + 1);
-        /* the next slice's column samples and voxel reaches: a slice's
-         * are computed before the bands, and all of them together exceed
-         * the caches on a large volume, so each band would wait for them;
-         * fetched now, the span and the decoder find them */
-        if (n + 1 < f->nk) {
-            const char *p = (const char *)(cols + W),
-                       *e = (const char *)(cols + 2 * (size_t)W);
-            for (; p < e; p += 64)
-                __builtin_prefetch(p);
-            for (p = (const char *)(reach + ax->ni + 1), e = (const char *)(reach + 2 * (ax->ni + 1));
-                 p < e; p += 64)
-                __builtin_prefetch(p);
-        }
+        const pslice ps = { .s = s, .ou = f->eye[0] * (1 - s) - f->umin, .inv = inv,
+                            .nid = (double)ax->ni, .ni = (int32_t)ax->ni, .W = W };
         double ov = ej * (1 - s) - f->vmin;
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
@@ -592,12 +626,12 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             /* the band's rows from v on that read line j: y < j + 1 */
             const readers rd = { .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
                                  .s = s, .ov = ov, .begin = (long)begin,
-                                 .nrows = (int)(end - begin), .reach = reach, .di = di, .W = W };
+                                 .nrows = (int)(end - begin), .ps = &ps, .di = di, .W = W };
             pline *la = get_line(job, ln, j0, k, NULL, &rd);
             pline *lb = get_line(job, ln, j0 + 1, k, la, &rd);
             if (!la && !lb)
                 continue;
-            int np = spans(piv, la, lb, reach);
+            int np = spans(piv, la, lb, &ps);
             if (np == 0)
                 continue;
             if (piv[0] < job->row_lo[v])
@@ -619,13 +653,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             float *row = job->img + (size_t)v * job->stride;
             for (int m = 0; m < np; m++) {
                 if (nc == 2)
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 2, early);
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], &ps, 2, early);
 #ifdef VW_PERSP_AVX
                 else if (job->avx)
-                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, early);
+                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], &ps, early);
 #endif
                 else
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cols, 4, early);
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], &ps, 4, early);
             }
         }
     }
@@ -636,14 +670,6 @@ static void band(void *varg, size_t begin, size_t end, int worker)
 
 int vw__pcomposite(vw__pcomposite_job *job, int threads)
 {
-    const vw__pfactor *f = job->f;
-    long k = f->kfirst;
-    const int32_t ni = (int32_t)job->ax->ni;
-    for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
-        double s = (f->kr - f->eye[2]) / ((double)k - f->eye[2]);
-        fill_cols(job->cols + n * (size_t)f->width, job->reach + n * (size_t)(ni + 1), s,
-                  f->eye[0] * (1 - s) - f->umin, ni, f->width);
-    }
     /* the AVX span where the orthographic compositor takes its AVX2
      * kernels (the CPU has them and VOXWARP_SIMD does not ask for the
      * baseline): the same bits either way */

@@ -62,12 +62,14 @@ int vw__factor_persp(vw_ctx *ctx, vw__pfactor *f, const double P[3][4], const do
 static inline double vw__floor(double x)
 {
     double t = (double)(int64_t)x;
-    return t > x ? t - 1 : t;
+    /* t - (t > x), no branch: one that goes either way (a sample's
+     * sign) was mispredicted half the time */
+    return t - (double)(t > x);
 }
 static inline double vw__ceil(double x)
 {
     double t = (double)(int64_t)x;
-    return t < x ? t + 1 : t;
+    return t + (double)(t < x);
 }
 
 /* q along voxel row j' of slice k': q = qb + qc (i' - ei)^2. */
@@ -78,20 +80,6 @@ static inline void vw__persp_line_q(const vw__pfactor *f, double j, double k, do
     *qb = s * s * (1 + b * b / (c * c));
     *qc = s * s * f->sp[0] * f->sp[0] / (c * c);
 }
-
-/* Where pixel column u samples a slice: voxels i1 - 1 and i1 (buffer
- * positions i1 and i1 + 1), weight w1 on the second. */
-typedef struct vw__pcol {
-    int32_t i1;
-    float w1;
-} vw__pcol;
-
-/* The pixels a slice's voxels reach: a run of voxels [p, q) weighs on the
- * samples i' in (p - 1, q), pixels [reach[p].lo, reach[q].hi) of [0,
- * width) (lo = floor(s (p - 1) + ou) + 1, hi = ceil(s q + ou), clamped). */
-typedef struct vw__preach {
-    int32_t lo, hi;
-} vw__preach;
 
 /* The compositor: the intermediate image (nc floats per pixel,
  * premultiplied, `stride` floats per row) from all slices front to back,
@@ -113,11 +101,6 @@ typedef struct vw__pcomposite_job {
     char *scratch;
     size_t scratch_bytes;
     int avx; /* set by vw__pcomposite: RGB spans with 256-bit vectors */
-    /* nk x width column samples, filled by vw__pcomposite (the slice's
-     * position of each pixel column, shared by all rows and bands) */
-    vw__pcol *cols;
-    /* nk x (ni + 1) voxel reaches, filled by vw__pcomposite */
-    vw__preach *reach;
     vw_ctx *ctx;
 } vw__pcomposite_job;
 /* Scratch bytes per worker for scanlines of ni voxels and an intermediate

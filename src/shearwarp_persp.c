@@ -29,10 +29,6 @@ struct vw__swp {
     size_t rows_cap;     /* int32 items: row_lo and row_hi */
     char *scratch;
     size_t scratch_bytes, scratch_all;
-    vw__pcol *cols;
-    size_t cols_cap;
-    vw__preach *reach;
-    size_t reach_cap;
     float *tab;          /* VW__PERSP_TABLES x (256 alphas, 256 cscales) */
     vw__lit_buf lit;     /* the camera mode's shading table and its cache */
 };
@@ -45,8 +41,6 @@ void vw__swp_free(vw_ctx *ctx, vw__swp *s)
     vw__free(ctx, s->fix);
     vw__free(ctx, s->rows);
     vw__free(ctx, s->scratch);
-    vw__free(ctx, s->cols);
-    vw__free(ctx, s->reach);
     vw__free(ctx, s->tab);
     vw__lit_buf_free(ctx, &s->lit);
     vw__free(ctx, s);
@@ -140,9 +134,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     vw__swp *s = *state;
     const int nc = rle->color + 1, threads = vw__threads(ctx, opts->threads);
     const size_t ni = rle->axis[f.axis].ni;
-    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per, ncols, nreach;
-    if (!vw__mul3(W, H, (size_t)nc, &floats) || !vw__mul(W, f.nk, &ncols) ||
-        !vw__mul(ni + 1, f.nk, &nreach))
+    size_t W = (size_t)f.width, H = (size_t)f.height, floats, per;
+    if (!vw__mul3(W, H, (size_t)nc, &floats))
         return vw__err(ctx, VW_ERR_LIMIT, "perspective shear-warp: intermediate image too large");
     per = vw__pcomposite_scratch(ni, nc, W);
     if (per > s->scratch_bytes)
@@ -154,9 +147,7 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         (st = grow(ctx, (void **)&s->rows, &s->rows_cap, 2 * H, sizeof(int32_t))) != VW_OK ||
         (st = grow(ctx, (void **)&s->scratch, &s->scratch_all,
                    s->scratch_bytes * (size_t)threads, 1)) != VW_OK ||
-        (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK ||
-        (st = grow(ctx, (void **)&s->cols, &s->cols_cap, ncols, sizeof(vw__pcol))) != VW_OK ||
-        (st = grow(ctx, (void **)&s->reach, &s->reach_cap, nreach, sizeof(vw__preach))) != VW_OK)
+        (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK)
         return st;
 
     /* opacity correction per ratio L / L0 of the rays' slice spacing:
@@ -193,8 +184,7 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
         .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .tab = s->tab,
         .early = (float)opts->early_termination, .img = s->img,
         .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
-        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .cols = s->cols,
-        .reach = s->reach, .ctx = ctx,
+        .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .ctx = ctx,
     };
     if (rle->lit) {
         if ((st = vw__lit_view(ctx, &s->lit, "perspective shear-warp", &lit, &opts->lighting, M,
