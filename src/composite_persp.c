@@ -48,7 +48,8 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 {
     return 2 * (al16((ni + 2) * (size_t)nc * sizeof(float)) +
                 al16((ni + 4) * sizeof(int32_t))) + 3 * al16((ni + 4) * sizeof(int32_t)) +
-           al16(BAND * (w + 1) * sizeof(int32_t)) + al16((ni / TBLOCK + 1) * sizeof(double)) + 16;
+           al16(BAND * (w + 1) * sizeof(int32_t)) + al16((ni / TBLOCK + 1) * sizeof(double)) +
+           al16((w + 1) * 2 * sizeof(int32_t)) /* the column cache, pcol */ + 16;
 }
 
 /* the orthographic compositor's opaque-pixel links (composite_span.h) */
@@ -107,22 +108,59 @@ static inline int32_t col_at(const pslice *c, int32_t u, float *w1)
     return i1;
 }
 
-#ifdef VW_SSE2
-/* col_at for pixels u and u + 1, the same operations in each lane: their
- * i1 in *i0 and *i1, their w1 in lanes 0 and 1 of the result. */
-static inline __m128 col_at2(const pslice *c, int32_t u, int32_t *i0, int32_t *i1)
+/* col_at of a pixel column, as the spans read it */
+typedef struct pcol {
+    int32_t i1;
+    float w1;
+} pcol;
+
+/* cols[u] = col_at(c, u) for u in [a, b) */
+static void fill_cols(pcol *cols, const pslice *c, int32_t a, int32_t b)
 {
-    __m128d x = _mm_cvtepi32_pd(_mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 0, 0)));
-    x = _mm_mul_pd(_mm_sub_pd(x, _mm_set1_pd(c->ou)), _mm_set1_pd(c->inv));
-    const __m128d nid = _mm_set1_pd(c->nid);
-    x = _mm_add_pd(_mm_min_pd(_mm_max_pd(x, _mm_set1_pd(-1.0)), nid), _mm_set1_pd(1.0));
-    /* the truncation of min(x + 1, ni): col_at's clamp of i1 to ni */
-    __m128i i = _mm_cvttpd_epi32(_mm_min_pd(x, nid));
-    *i0 = _mm_cvtsi128_si32(i);
-    *i1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(i, 1));
-    return _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i)));
-}
+    int32_t u = a;
+#ifdef VW_SSE2
+    /* two columns at a time, col_at's operations in each lane */
+    const __m128d ou = _mm_set1_pd(c->ou), inv = _mm_set1_pd(c->inv), nid = _mm_set1_pd(c->nid),
+                  m1 = _mm_set1_pd(-1.0), one = _mm_set1_pd(1.0);
+    for (; u + 2 <= b; u += 2) {
+        __m128d x = _mm_cvtepi32_pd(_mm_setr_epi32(u, u + 1, 0, 0));
+        x = _mm_add_pd(_mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(x, ou), inv), m1), nid), one);
+        /* the truncation of min(x + 1, ni): col_at's clamp of i1 to ni */
+        __m128i i = _mm_cvttpd_epi32(_mm_min_pd(x, nid));
+        __m128 w = _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i)));
+        _mm_storeu_si128((__m128i *)(void *)(cols + u), _mm_unpacklo_epi32(i, _mm_castps_si128(w)));
+    }
 #endif
+    for (; u < b; u++)
+        cols[u].i1 = col_at(c, u, &cols[u].w1);
+}
+
+/* The columns of cols filled for the slice at hand: [lo, hi). */
+typedef struct colcache {
+    pcol *cols;
+    int32_t lo, hi;
+} colcache;
+
+/* Makes cc hold the columns [p, q) (and those between them and the ones
+ * it holds).  A band's rows read the same columns of a slice: computed
+ * once, they stay in the first-level cache. */
+static inline void need_cols(colcache *cc, const pslice *c, int32_t p, int32_t q)
+{
+    if (cc->lo >= cc->hi) {
+        fill_cols(cc->cols, c, p, q);
+        cc->lo = p;
+        cc->hi = q;
+        return;
+    }
+    if (p < cc->lo) {
+        fill_cols(cc->cols, c, p, cc->lo);
+        cc->lo = p;
+    }
+    if (q > cc->hi) {
+        fill_cols(cc->cols, c, cc->hi, q);
+        cc->hi = q;
+    }
+}
 
 /* The band's rows that may read a line: rows [r0, r1) of the band, their
  * links at next + r * stride; the slice's geometry. */
@@ -415,7 +453,7 @@ static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
 }
 
 /* Composites pixels [p, q) of one row: each live pixel u samples the
- * lines A (weight wa) and B (wb) where col_at puts it in slice c. */
+ * lines A (weight wa) and B (wb) at cols[u]. */
 #if defined(__GNUC__)
 #define SPAN_INLINE inline __attribute__((always_inline))
 #else
@@ -424,7 +462,7 @@ static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
 
 /* (nc a constant at each call: the channel loops unroll) */
 static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
-                 int32_t p, int32_t q, const pslice *cs, int nc, float early)
+                 int32_t p, int32_t q, const pcol *cols, int nc, float early)
 {
     for (int32_t u = p; u < q; u++) {
         if (nx[u] != u) {
@@ -437,18 +475,16 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
         if (nc == 2 && u + 1 < q && nx[u + 1] == u + 1) {
             /* pixels u and u + 1 together: each one's lanes do the
              * operations of the single pixel below (the same bits) */
-            int32_t i0, i1;
-            /* w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
-            __m128 w1 = col_at2(cs, u, &i0, &i1);
-            w1 = _mm_unpacklo_ps(w1, w1);
-            const float *a0 = A + (size_t)i0 * 2, *b0 = B + (size_t)i0 * 2;
-            const float *a1 = A + (size_t)i1 * 2, *b1 = B + (size_t)i1 * 2;
+            const float *a0 = A + (size_t)cols[u].i1 * 2, *b0 = B + (size_t)cols[u].i1 * 2;
+            const float *a1 = A + (size_t)cols[u + 1].i1 * 2, *b1 = B + (size_t)cols[u + 1].i1 * 2;
             __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
             __m128 x0 =
                 _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
             __m128 x1 =
                 _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
-            __m128 w0 = _mm_sub_ps(one, w1);
+            /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
+            __m128 cw = _mm_loadu_ps((const float *)(const void *)(cols + u));
+            __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
             __m128 v = _mm_add_ps(_mm_mul_ps(w0, _mm_movelh_ps(x0, x1)),
                                   _mm_mul_ps(w1, _mm_movehl_ps(x1, x0)));
             __m128 c = _mm_loadu_ps(d);
@@ -464,9 +500,8 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
             continue;
         }
 #endif
-        float w1;
-        size_t o = (size_t)col_at(cs, u, &w1) * nc;
-        float w0 = 1 - w1;
+        float w1 = cols[u].w1, w0 = 1 - w1;
+        size_t o = (size_t)cols[u].i1 * nc;
         const float *a = A + o, *b = B + o;
         /* the rows' blend x = wa a + wb b of voxels i0 and i0 + 1, then
          * w0 x(i0) + w1 x(i0 + 1): the SSE2 lanes and the plain C below do
@@ -510,7 +545,7 @@ static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const floa
 __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx, const float *A,
                                                         const float *B, float wa, float wb,
                                                         int32_t p, int32_t q,
-                                                        const pslice *cs, float early)
+                                                        const pcol *cols, float early)
 {
     const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb);
     const __m128 one = _mm_set1_ps(1.0f);
@@ -524,15 +559,13 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
         if (u + 1 < q && nx[u + 1] == u + 1) {
             /* pixels u and u + 1 together, each 128-bit half the
              * operations of the single pixel below (the same bits) */
-            int32_t i0, i1;
-            __m128 w = col_at2(cs, u, &i0, &i1);
-            size_t o0 = (size_t)i0 * 4, o1 = (size_t)i1 * 4;
+            size_t o0 = (size_t)cols[u].i1 * 4, o1 = (size_t)cols[u + 1].i1 * 4;
             __m256 x0 = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o0)),
                                       _mm256_mul_ps(vb, _mm256_loadu_ps(B + o0)));
             __m256 x1 = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o1)),
                                       _mm256_mul_ps(vb, _mm256_loadu_ps(B + o1)));
-            __m256 w1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_shuffle_ps(w, w, 0)),
-                                             _mm_shuffle_ps(w, w, 0x55), 1);
+            float w1a = cols[u].w1, w1b = cols[u + 1].w1;
+            __m256 w1 = _mm256_setr_ps(w1a, w1a, w1a, w1a, w1b, w1b, w1b, w1b);
             __m256 w0 = _mm256_sub_ps(_mm256_set1_ps(1.0f), w1);
             __m256 v = _mm256_add_ps(_mm256_mul_ps(w0, _mm256_permute2f128_ps(x0, x1, 0x20)),
                                      _mm256_mul_ps(w1, _mm256_permute2f128_ps(x0, x1, 0x31)));
@@ -551,9 +584,8 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
             u++;
             continue;
         }
-        float w1;
-        size_t o = (size_t)col_at(cs, u, &w1) * 4;
-        float w0 = 1 - w1;
+        float w1 = cols[u].w1, w0 = 1 - w1;
+        size_t o = (size_t)cols[u].i1 * 4;
         __m256 x = _mm256_add_ps(_mm256_mul_ps(va, _mm256_loadu_ps(A + o)),
                                  _mm256_mul_ps(vb, _mm256_loadu_ps(B + o)));
         __m128 v = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(w0), _mm256_castps256_ps128(x)),
@@ -601,6 +633,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     double *di = (double *)(mem + 3 * il + al16(BAND * nstride * sizeof(int32_t)));
     for (size_t b = 0; b <= ax->ni / TBLOCK; b++)
         di[b] = (b + 0.5) * TBLOCK - 0.5 - f->eye[0];
+    colcache cc = { .cols = (pcol *)(void *)((char *)di + al16((ax->ni / TBLOCK + 1) * sizeof(double))) };
     for (size_t r = 0; r < end - begin; r++)
         for (int32_t u = 0; u <= W; u++)
             next[r * nstride + (size_t)u] = u;
@@ -612,6 +645,10 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         const pslice ps = { .s = s, .ou = f->eye[0] * (1 - s) - f->umin, .inv = inv,
                             .nid = (double)ax->ni, .ni = (int32_t)ax->ni, .W = W };
         double ov = ej * (1 - s) - f->vmin;
+        cc.lo = cc.hi = 0;
+        /* the band's rows that read a line (r0 set per row) */
+        readers rd = { .next = next, .stride = nstride, .s = s, .ov = ov, .begin = (long)begin,
+                       .nrows = (int)(end - begin), .ps = &ps, .di = di, .W = W };
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
         long r0 = vlo > (double)begin ? (long)vlo : (long)begin;
@@ -623,10 +660,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             double y = ((double)v - ov) * inv, fj = vw__floor(y);
             long j0 = (long)fj;
             float wy = (float)(y - fj);
-            /* the band's rows from v on that read line j: y < j + 1 */
-            const readers rd = { .next = next, .stride = nstride, .r0 = (int)(v - (long)begin),
-                                 .s = s, .ov = ov, .begin = (long)begin,
-                                 .nrows = (int)(end - begin), .ps = &ps, .di = di, .W = W };
+            rd.r0 = (int)(v - (long)begin);
             pline *la = get_line(job, ln, j0, k, NULL, &rd);
             pline *lb = get_line(job, ln, j0 + 1, k, la, &rd);
             if (!la && !lb)
@@ -638,6 +672,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                 job->row_lo[v] = piv[0];
             if (piv[2 * np - 1] > job->row_hi[v])
                 job->row_hi[v] = piv[2 * np - 1];
+            need_cols(&cc, &ps, piv[0], piv[2 * np - 1]);
             /* a missing line reads as zero (the fade past the volume's
              * edge) */
             const float *A = la ? la->buf : NULL, *B = lb ? lb->buf : NULL;
@@ -653,13 +688,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             float *row = job->img + (size_t)v * job->stride;
             for (int m = 0; m < np; m++) {
                 if (nc == 2)
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], &ps, 2, early);
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, 2, early);
 #ifdef VW_PERSP_AVX
                 else if (job->avx)
-                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], &ps, early);
+                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, early);
 #endif
                 else
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], &ps, 4, early);
+                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, 4, early);
             }
         }
     }
