@@ -62,7 +62,7 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
  * frame exceeds the caches on a large volume, and each band would wait
  * for it slice after slice. */
 typedef struct pslice {
-    double s, ou, inv, nid; /* nid = ni */
+    double s, ou, inv, nid, Wd; /* nid = ni, Wd = W */
     int32_t ni, W;
 } pslice;
 
@@ -75,14 +75,18 @@ typedef struct pslice {
  * such a pixel composites nothing. */
 static inline int32_t reach_lo(const pslice *c, int32_t p)
 {
-    int32_t lo = (int32_t)(c->s * (double)(p - 1) + c->ou);
-    return lo < 0 ? 0 : lo > c->W ? c->W : lo;
+    /* clamped before the truncation (minsd, maxsd: no branch) */
+    double y = c->s * (double)(p - 1) + c->ou;
+    y = y > 0 ? y : 0;
+    return (int32_t)(y < c->Wd ? y : c->Wd);
 }
 
+/* (the truncation of y + 1 is at least ceil(y) for every y) */
 static inline int32_t reach_hi(const pslice *c, int32_t q)
 {
-    int32_t hi = (int32_t)(c->s * (double)q + c->ou) + 1;
-    return hi > c->W ? c->W : hi < 0 ? 0 : hi;
+    double y = c->s * (double)q + c->ou + 1;
+    y = y > 0 ? y : 0;
+    return (int32_t)(y < c->Wd ? y : c->Wd);
 }
 
 /* A voxel index q such that the voxels before it weigh on no pixel at or
@@ -643,7 +647,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     for (size_t n = 0; n < f->nk; n++, k += f->kstep) {
         double s = (f->kr - ek) / ((double)k - ek), inv = 1.0 / s;
         const pslice ps = { .s = s, .ou = f->eye[0] * (1 - s) - f->umin, .inv = inv,
-                            .nid = (double)ax->ni, .ni = (int32_t)ax->ni, .W = W };
+                            .nid = (double)ax->ni, .Wd = (double)W, .ni = (int32_t)ax->ni, .W = W };
         double ov = ej * (1 - s) - f->vmin;
         cc.lo = cc.hi = 0;
         /* the band's rows that read a line (r0 set per row) */
