@@ -233,7 +233,7 @@ static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, l
         first[r] = INT32_MIN;
     /* the opacity tables of block cblk (a line's runs often share one) */
     int32_t cblk = -1;
-    const float *al = job->tab, *cst = job->tab + 256;
+    const float *al = job->tab, *cst = job->tab + 256, *t4 = job->tab4, *t2 = job->tab2;
     int32_t i = 0;
     while (i < ni) {
         i += *run++;
@@ -293,23 +293,28 @@ static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, l
                 t = t < 0 ? 0 : t >= VW__PERSP_TABLES ? VW__PERSP_TABLES - 1 : t;
                 al = job->tab + 512 * t;
                 cst = al + 256;
+                t4 = job->tab4 + 1024 * t;
+                t2 = job->tab2 + 512 * t;
                 cblk = blk;
             }
             if (!L && nc == 2) {
 #ifdef VW_SSE2
-                /* four (g, a) voxels from one 8-byte load: the plain loop's
-                 * one multiply per voxel, the same bits */
-                const __m128i z = _mm_setzero_si128(), lo16 = _mm_set1_epi32(0xffff);
+                /* four (g, a) voxels from one 8-byte load, their alpha
+                 * bytes made 1: (g, 1) x (cs, alpha), one 8-byte table load
+                 * per voxel, the plain loop's products, the same bits */
+                const __m128i z = _mm_setzero_si128(), g16 = _mm_set1_epi32(0xffff),
+                              one = _mm_set1_epi32(0x10000);
+#define T2(a) ((const double *)(const void *)(t2 + 2 * (size_t)(a)))
                 for (; m + 4 <= e; m += 4, vox += 8, d += 8) {
                     __m128i x = _mm_unpacklo_epi8(
                         _mm_loadl_epi64((const __m128i *)(const void *)vox), z);
-                    __m128 g = _mm_cvtepi32_ps(_mm_and_si128(x, lo16));
-                    __m128 c = _mm_mul_ps(g, _mm_setr_ps(cst[vox[1]], cst[vox[3]], cst[vox[5]],
-                                                         cst[vox[7]]));
-                    __m128 a = _mm_setr_ps(al[vox[1]], al[vox[3]], al[vox[5]], al[vox[7]]);
-                    _mm_storeu_ps(d, _mm_unpacklo_ps(c, a));
-                    _mm_storeu_ps(d + 4, _mm_unpackhi_ps(c, a));
+                    x = _mm_or_si128(_mm_and_si128(x, g16), one);
+                    __m128 ta = _mm_castpd_ps(_mm_loadh_pd(_mm_load_sd(T2(vox[1])), T2(vox[3])));
+                    __m128 tb = _mm_castpd_ps(_mm_loadh_pd(_mm_load_sd(T2(vox[5])), T2(vox[7])));
+                    _mm_storeu_ps(d, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(x, z)), ta));
+                    _mm_storeu_ps(d + 4, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(x, z)), tb));
                 }
+#undef T2
 #endif
                 for (; m < e; m++, vox += 2, d += 2) {
                     d[0] = (float)vox[0] * cst[vox[1]];
@@ -319,34 +324,30 @@ static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, l
             }
             if (!L) {
 #ifdef VW_SSE2
-                /* (r, g, b, a) x (cs, cs, cs, 0) + (0, 0, 0, alpha): the
-                 * plain loop's products, the same bits */
-                const __m128i z = _mm_setzero_si128();
-                /* two voxels from one 8-byte load; (cs, 0, 0, 0) and
-                 * (alpha, 0, 0, 0) from the tables, spread by a shuffle; d is
-                 * 16-byte aligned (voxel i at float (i + 1) * 4) */
+                /* (r, g, b, 1) x (cs, cs, cs, alpha), one table load: the
+                 * plain loop's products (1 x alpha is alpha), the same
+                 * bits */
+                const __m128i z = _mm_setzero_si128(),
+                              rgb = _mm_setr_epi16(-1, -1, -1, 0, -1, -1, -1, 0),
+                              one = _mm_setr_epi16(0, 0, 0, 1, 0, 0, 0, 1);
+                /* two voxels from one 8-byte load, their alpha bytes made
+                 * 1; d is 16-byte aligned (voxel i at float (i + 1) * 4) */
                 for (; m + 2 <= e; m += 2, vox += 8, d += 8) {
                     __m128i b = _mm_unpacklo_epi8(
                         _mm_loadl_epi64((const __m128i *)(const void *)vox), z);
-                    __m128 c0 = _mm_load_ss(cst + vox[3]), a0 = _mm_load_ss(al + vox[3]);
-                    __m128 c1 = _mm_load_ss(cst + vox[7]), a1 = _mm_load_ss(al + vox[7]);
-                    _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
-                                                          _mm_shuffle_ps(c0, c0, 0x40)),
-                                               _mm_shuffle_ps(a0, a0, 0x15)));
-                    _mm_store_ps(d + 4,
-                                 _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
-                                                       _mm_shuffle_ps(c1, c1, 0x40)),
-                                            _mm_shuffle_ps(a1, a1, 0x15)));
+                    b = _mm_or_si128(_mm_and_si128(b, rgb), one);
+                    _mm_store_ps(d, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z)),
+                                               _mm_load_ps(t4 + 4 * (size_t)vox[3])));
+                    _mm_store_ps(d + 4, _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpackhi_epi16(b, z)),
+                                                   _mm_load_ps(t4 + 4 * (size_t)vox[7])));
                 }
                 for (; m < e; m++, vox += 4, d += 4) {
                     uint32_t w;
                     memcpy(&w, vox, 4);
-                    __m128i x = _mm_unpacklo_epi16(
-                        _mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z), z);
-                    __m128 c0 = _mm_load_ss(cst + vox[3]), a0 = _mm_load_ss(al + vox[3]);
-                    _mm_store_ps(d, _mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(x),
-                                                          _mm_shuffle_ps(c0, c0, 0x40)),
-                                               _mm_shuffle_ps(a0, a0, 0x15)));
+                    __m128i x = _mm_unpacklo_epi8(_mm_cvtsi32_si128((int)w), z);
+                    x = _mm_unpacklo_epi16(_mm_or_si128(_mm_and_si128(x, rgb), one), z);
+                    _mm_store_ps(d, _mm_mul_ps(_mm_cvtepi32_ps(x),
+                                               _mm_load_ps(t4 + 4 * (size_t)vox[3])));
                 }
 #endif
                 for (; m < e; m++, vox += 4, d += 4) {

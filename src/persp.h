@@ -91,6 +91,12 @@ typedef struct vw__pcomposite_job {
     /* VW__PERSP_TABLES opacity tables: table t at tab + 512 t, 256 alphas
      * then 256 color scales (alpha / 255) */
     const float *tab;
+    /* the same for RGB voxels: per alpha (cscale, cscale, cscale, alpha),
+     * table t at tab4 + 1024 t (16-byte aligned) */
+    const float *tab4;
+    /* and for gray voxels: per alpha (cscale, alpha), table t at tab2 +
+     * 512 t */
+    const float *tab2;
     const vw__lit *lit;          /* camera mode, else NULL */
     double cue_d0, cue_step[3];  /* lit with a depth cue, in i', j', k' */
     float early;

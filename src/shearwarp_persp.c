@@ -140,7 +140,7 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     per = vw__pcomposite_scratch(ni, nc, W);
     if (per > s->scratch_bytes)
         s->scratch_bytes = per;
-    size_t tabs = 2 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0;
+    size_t tabs = 8 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0;
     if ((st = grow(ctx, (void **)&s->img, &s->img_floats, floats, sizeof(float))) != VW_OK ||
         (st = grow(ctx, (void **)&s->fix, &s->fix_samples, vw__fix_samples(W, H),
                    sizeof(int16_t))) != VW_OK ||
@@ -168,6 +168,15 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
             double v = a <= min_byte ? 0.0 : a == 255 ? 1.0 : al[a];
             s->tab[512 * t + a] = (float)v;
             s->tab[512 * t + 256 + a] = (float)(v / 255.0);
+            if (nc == 4) {
+                float *t4 = s->tab + 512 * VW__PERSP_TABLES + 1024 * t + 4 * a;
+                t4[0] = t4[1] = t4[2] = (float)(v / 255.0);
+                t4[3] = (float)v;
+            } else {
+                float *t2 = s->tab + 1536 * VW__PERSP_TABLES + 512 * t + 2 * a;
+                t2[0] = (float)(v / 255.0);
+                t2[1] = (float)v;
+            }
         }
     }
 
@@ -181,7 +190,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
                                    : opts->background[c]);
     vw__lit lit;
     vw__pcomposite_job job = {
-        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .tab = s->tab,
+        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .tab = s->tab, .tab4 = s->tab + 512 * VW__PERSP_TABLES,
+        .tab2 = s->tab + 1536 * VW__PERSP_TABLES,
         .early = (float)opts->early_termination, .img = s->img,
         .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
         .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .ctx = ctx,
