@@ -336,7 +336,7 @@ static double sw_step(vw_ctx *ctx, const args *a, const vw_view *v, const vw_cla
 {
     vw_factor f = factor(ctx, v, cv);
     double l0 = fmin(cv->spacing[0], fmin(cv->spacing[1], cv->spacing[2]));
-    return f.sample_length / l0 / vw__slices_pick(a->slices, f.si, f.sj, f.nk);
+    return f.sample_length / l0 / vw__slices_pick(a->slices, &f, cv->spacing);
 }
 
 static void fib_view(vw_view *v, int n, int views)

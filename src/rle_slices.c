@@ -18,13 +18,22 @@
 #include <string.h>
 #include <time.h>
 
-int vw__slices_pick(int setting, double si, double sj, size_t nk)
+double vw__slices_ratio(const vw_factor *f, const double spacing[3])
 {
-    if (nk < 2 || setting == 1)
+    double l0 = vw__spacing_min(spacing);
+    double ri = spacing[f->perm[0]] / l0, rj = spacing[f->perm[1]] / l0,
+           rk = spacing[f->perm[2]] / l0;
+    /* the same operations as sqrt(1 + si^2 + sj^2) when r = 1 */
+    return sqrt(rk * rk + (f->si * ri) * (f->si * ri) + (f->sj * rj) * (f->sj * rj));
+}
+
+int vw__slices_pick(int setting, const vw_factor *f, const double spacing[3])
+{
+    if (f->nk < 2 || setting == 1)
         return 1;
     if (setting > 1)
         return setting;
-    double q = sqrt(1.0 + si * si + sj * sj);
+    double q = vw__slices_ratio(f, spacing);
     if (!(q > VW__SLICES_BOUND))
         return 1;
     int m = (int)ceil(q / VW__SLICES_BOUND);

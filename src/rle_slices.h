@@ -6,16 +6,23 @@
 #include "shearwarp.h"
 
 /* The automatic rule's bound and cap: a view gets m slices per voxel
- * slice when the distance between its samples along a ray, in voxel
- * index units (sqrt(1 + si^2 + sj^2), 1 .. sqrt(3)), exceeds
- * VW__SLICES_BOUND; m = ceil(that / bound), at most VW__SLICES_AUTO_MAX. */
+ * slice when the physical distance between its samples along a ray, over
+ * the smallest voxel spacing L0 (the ray caster's step), exceeds
+ * VW__SLICES_BOUND; m = ceil(that / bound), at most VW__SLICES_AUTO_MAX.
+ * For cubic voxels that ratio is sqrt(1 + si^2 + sj^2), 1 .. sqrt(3). */
 #define VW__SLICES_BOUND 1.2
 #define VW__SLICES_AUTO_MAX 2
 
-/* Slices per voxel slice for a view of shear (si, sj) over nk voxel
- * slices: `setting` as vw_shearwarp_set_slices (0 automatic, 1 off, N
- * forced); 1 when nk < 2. */
-int vw__slices_pick(int setting, double si, double sj, size_t nk);
+/* The sample spacing along the rays of view f over the smallest of the
+ * volume's voxel spacings: sqrt((si ri)^2 + (sj rj)^2 + rk^2), each r the
+ * spacing of that factor axis over the smallest; exactly
+ * sqrt(1 + si^2 + sj^2) for cubic voxels (r = 1). */
+double vw__slices_ratio(const vw_factor *f, const double spacing[3]);
+
+/* Slices per voxel slice for view f of a volume of voxel spacing
+ * `spacing`: `setting` as vw_shearwarp_set_slices (0 automatic, 1 off, N
+ * forced); 1 when f->nk < 2. */
+int vw__slices_pick(int setting, const vw_factor *f, const double spacing[3]);
 
 /* The encoding of principal axis c of rle with m - 1 slices interpolated
  * between each pair of voxel slices (nk' = m (nk - 1) + 1 slices, dense

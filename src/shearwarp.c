@@ -265,7 +265,7 @@ int vw_shearwarp_render(vw_shearwarp *sw, vw_image *out, const vw_view *view,
      * would be too sparse along the rays */
     int threads = vw__threads(ctx, opts->threads);
     const vw__rle_axis *ax = &rle->axis[f->axis];
-    int m = vw__slices_pick(sw->slices, f->si, f->sj, f->nk);
+    int m = vw__slices_pick(sw->slices, f, rle->spacing);
     if (m > 1 && (st = dense_view(sw, f, M, m, threads, &ax)) != VW_OK)
         return st;
     if (ax == &rle->axis[f->axis])

@@ -342,19 +342,45 @@ static void test_oblique_nearer_the_reference(void **state)
     vw_ctx_free(ctx);
 }
 
+/* vw__slices_pick for a view of shear (si, sj) along axis 2 over nk
+ * slices of spacing sp (factor axes = volume axes). */
+static int pick(int setting, double si, double sj, size_t nk, const double sp[3])
+{
+    vw_factor f;
+    memset(&f, 0, sizeof f);
+    f.axis = 2;
+    f.perm[0] = 0;
+    f.perm[1] = 1;
+    f.perm[2] = 2;
+    f.si = si;
+    f.sj = sj;
+    f.nk = nk;
+    return vw__slices_pick(setting, &f, sp);
+}
+
 /* The rule, the settings, and what a renderer keeps: one denser encoding
  * per principal axis, built on its first oblique view, after which no
  * view allocates. */
 static void test_rule_and_memory(void **state)
 {
     (void)state;
-    assert_int_equal(vw__slices_pick(0, 0, 0, 10), 1);
-    assert_int_equal(vw__slices_pick(0, 0.6, 0.2, 10), 1);  /* 1.18 */
-    assert_int_equal(vw__slices_pick(0, -0.7, 0, 10), 2);   /* 1.22 */
-    assert_int_equal(vw__slices_pick(0, 1, -1, 10), 2);     /* sqrt(3) */
-    assert_int_equal(vw__slices_pick(1, 1, 1, 10), 1);
-    assert_int_equal(vw__slices_pick(3, 0, 0, 10), 3);
-    assert_int_equal(vw__slices_pick(0, 1, 1, 1), 1);       /* one slice */
+    const double cube[3] = { 2, 2, 2 };
+    assert_int_equal(pick(0, 0, 0, 10, cube), 1);
+    assert_int_equal(pick(0, 0.6, 0.2, 10, cube), 1);  /* 1.18 */
+    assert_int_equal(pick(0, -0.7, 0, 10, cube), 2);   /* 1.22 */
+    assert_int_equal(pick(0, 1, -1, 10, cube), 2);     /* sqrt(3) */
+    assert_int_equal(pick(1, 1, 1, 10, cube), 1);
+    assert_int_equal(pick(3, 0, 0, 10, cube), 3);
+    assert_int_equal(pick(0, 1, 1, 1, cube), 1);       /* one slice */
+    /* physical spacing, over the finest: slices 1.3 (or 8.8) times the
+     * finest spacing get slices without any shear; a shear along a
+     * coarse axis counts for more than along a fine one */
+    const double thick[3] = { 1, 1, 1.3 }, lung[3] = { 0.57, 0.57, 5 }, rows[3] = { 1, 2, 1 };
+    assert_int_equal(pick(0, 0, 0, 10, thick), 2);
+    assert_int_equal(pick(0, 0, 0, 10, lung), 2);      /* at most 2 */
+    assert_int_equal(pick(0, 0, 0, 10, rows), 1);
+    assert_int_equal(pick(0, 0.6, 0, 10, rows), 1);    /* sqrt(1.36) */
+    assert_int_equal(pick(0, 0, 0.6, 10, rows), 2);    /* sqrt(2.44) */
     vw_ctx *ctx = vw_ctx_new(NULL);
     vw_ctx_set_threads(ctx, 2);
     size_t dim[3] = { 20, 16, 12 };
@@ -823,6 +849,114 @@ static void test_rotate_jobs(void **state)
     free(first);
 }
 
+/* The automatic rule measures the sample spacing along the rays in
+ * physical units, over the smallest voxel spacing (the ray caster's
+ * step): for cubic voxels (any size) it picks what the rule in voxel index
+ * units, sqrt(1 + si^2 + sj^2) > 1.2, picks, at every view; the ratio is
+ * the factorization's sample length over that spacing for any voxels. */
+static void test_rule_cubic_as_index_units(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    size_t dim[3] = { 30, 22, 17 };
+    const double sizes[] = { 1, 0.39, 2.5 };
+    const double aniso[][3] = { { 1, 1, 1.3 }, { 0.45, 0.39, 0.46 }, { 0.57, 0.57, 5 } };
+    srand(7);
+    int obliques = 0;
+    for (int n = 0; n < 2000; n++) {
+        vw_view v;
+        vw_view_init(&v);
+        v.width = v.height = 64;
+        v.azimuth = 360.0 * rand() / RAND_MAX;
+        v.elevation = 180.0 * rand() / RAND_MAX - 90;
+        v.roll = 30.0 * rand() / RAND_MAX;
+        double M[3][4], sp[3];
+        vw_factor f;
+        for (int a = 0; a < 3; a++)
+            sp[a] = sizes[n % 3];
+        assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+        assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+        double q = sqrt(1.0 + f.si * f.si + f.sj * f.sj);
+        int m = q > VW__SLICES_BOUND ? 2 : 1; /* ceil(sqrt(3) / 1.2) = 2 */
+        assert_int_equal(vw__slices_pick(0, &f, sp), m);
+        assert_true(vw__slices_ratio(&f, sp) == q);
+        obliques += m > 1;
+        const double *as = aniso[n % 3];
+        assert_int_equal(vw_view_matrix(ctx, M, &v, dim, as), VW_OK);
+        assert_int_equal(vw_factor_view(ctx, &f, M, dim, as), VW_OK);
+        assert_true(fabs(vw__slices_ratio(&f, as) - f.sample_length / vw__spacing_min(as)) <
+                    1e-12);
+    }
+    assert_true(obliques > 300 && obliques < 1700);
+    vw_ctx_free(ctx);
+}
+
+/* An anisotropic volume (slices 1.3 times its pixels' spacing, as
+ * brainsmall's) seen 20 degrees off its slice axis: in voxel index units
+ * the rays step 1.11 voxels, below the bound, but 1.38 finest spacings
+ * physically, so the automatic setting renders it with slices (an image
+ * other than without them, nearer the converged ray caster); seen along
+ * the axis it still gets them (1.3), and the cubic volume of the same
+ * voxels does not. */
+static void test_rule_anisotropic(void **state)
+{
+    (void)state;
+    vw_ctx *ctx = vw_ctx_new(NULL);
+    vw_ctx_set_threads(ctx, 1);
+    size_t dim[3] = { 28, 28, 22 };
+    double sp[3] = { 1, 1, 1.3 };
+    vw_classified *cv = shell(ctx, dim, sp, 1, 0, 1.0);
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    vw_shearwarp *on, *off;
+    assert_int_equal(vw_shearwarp_new(ctx, &on, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(on, 0), VW_OK);
+    vw_view v;
+    vw_view_init(&v);
+    v.width = v.height = 64;
+    v.elevation = 70; /* 20 degrees off z */
+    double M[3][4];
+    vw_factor f;
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+    assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+    assert_int_equal(f.axis, 2);
+    assert_true(sqrt(1 + f.si * f.si + f.sj * f.sj) < VW__SLICES_BOUND);
+    assert_true(vw__slices_ratio(&f, sp) > VW__SLICES_BOUND);
+    vw_image *ia, *ib, *ir;
+    assert_int_equal(vw_image_new(ctx, &ia, 64, 64, 1, 8), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &ib, 64, 64, 1, 8), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &ir, 64, 64, 1, 8), VW_OK);
+    vw_render_opts o;
+    vw_render_opts_init(&o);
+    assert_int_equal(vw_shearwarp_render(on, ia, &v, &o), VW_OK);
+    assert_int_equal(vw_shearwarp_render(off, ib, &v, &o), VW_OK);
+    assert_true(vw_shearwarp_slice_bytes(on) > 0);
+    assert_memory_not_equal(ia->data, ib->data, (size_t)64 * 64);
+    o.step = 0.125;
+    assert_int_equal(vw_raycast(ctx, ir, cv, &v, &o), VW_OK);
+    vw_image_diff da, db;
+    assert_int_equal(vw_image_compare(ctx, &da, ia, ir, 0), VW_OK);
+    assert_int_equal(vw_image_compare(ctx, &db, ib, ir, 0), VW_OK);
+    assert_true(da.psnr > db.psnr);
+    v.elevation = 90;
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
+    assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+    assert_int_equal(vw__slices_pick(0, &f, sp), 2);
+    double cube[3] = { 1, 1, 1 };
+    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, cube), VW_OK);
+    assert_int_equal(vw_factor_view(ctx, &f, M, dim, cube), VW_OK);
+    assert_int_equal(vw__slices_pick(0, &f, cube), 1);
+    vw_image_free(ia);
+    vw_image_free(ib);
+    vw_image_free(ir);
+    vw_shearwarp_free(on);
+    vw_shearwarp_free(off);
+    vw_rle_free(rle);
+    vw_classified_free(cv);
+    vw_ctx_free(ctx);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -832,6 +966,8 @@ int main(void)
         cmocka_unit_test(test_is_dense_volume),
         cmocka_unit_test(test_oblique_nearer_the_reference),
         cmocka_unit_test(test_rule_and_memory),
+        cmocka_unit_test(test_rule_cubic_as_index_units),
+        cmocka_unit_test(test_rule_anisotropic),
         cmocka_unit_test(test_no_memory_for_slices),
         cmocka_unit_test(test_renderer_and_cli),
         cmocka_unit_test(test_shared_between_renderers),
