@@ -1256,8 +1256,8 @@ int vw_shearwarp_set_supersample(vw_shearwarp *sw, int ss);
  * step, for views whose one sample per voxel slice lies far apart along
  * the rays (up to sqrt(3) voxels at the diagonals, against the ray
  * caster's one smallest spacing).  0 = automatic: m = 2 when the
- * distance between a ray's samples, in voxel index units (sqrt(1 + si^2 +
- * sj^2) for the view's shear), exceeds 1.2, else 1, so views within about
+ * physical distance between a ray's samples exceeds 1.2 times the
+ * smallest voxel spacing, else 1, so for cubic voxels views within about
  * 34 degrees of a principal axis are unchanged (same images, same speed);
  * 1 (the default) = never; 2..VW_SLICES_MAX forces m for every view.  Off
  * by default: a rotation sequence meets the oblique views of every axis,

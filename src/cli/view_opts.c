@@ -45,8 +45,9 @@ static const cli_opt render_opts[] = {
       "(faster); 1 = off; N = N x N, at most 16" },
     { "slices", "auto|off|N",
       "shearwarp: slices interpolated per voxel slice for oblique views; auto = 2 where "
-      "a ray's samples lie more than 1.2 voxels apart (views more than about 34 degrees "
-      "off every axis), else none; off (the default); N = N for every view, 2..8" },
+      "a ray's samples lie more than 1.2 times the smallest voxel spacing apart (cubic "
+      "voxels: views more than about 34 degrees off every axis), else none; off (the "
+      "default); N = N for every view, 2..8" },
     { "threads", "N", "worker threads; 0 = all cores (0)" },
     { "clip", "NX,NY,NZ[:D][:camera][:cap]",
       "clip plane (repeatable, at most 8): removes what lies more than D (physical units, "
