@@ -276,6 +276,19 @@ static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
     return d.psnr;
 }
 
+/* cv's encoding and two renderers of it: *on with the automatic
+ * intermediate slices, *off without (the default). */
+static vw_rle *on_off(vw_ctx *ctx, const vw_classified *cv, vw_shearwarp **on,
+                      vw_shearwarp **off)
+{
+    vw_rle *rle;
+    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, on, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, off, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(*on, 0), VW_OK);
+    return rle;
+}
+
 /* A thin shell (a density map's isosurface) against a converged ray
  * caster (step 0.25, 4 x 4 rays per pixel): at oblique views the
  * automatic slices bring shear-warp nearer by a margin; at views the rule
@@ -287,12 +300,8 @@ static void test_oblique_nearer_the_reference(void **state)
     size_t dim[3] = { 32, 32, 32 };
     double sp[3] = { 1, 1, 1 };
     vw_classified *cv = shell(ctx, dim, sp, 1, 0, 1.0);
-    vw_rle *rle;
-    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
     vw_shearwarp *on, *off;
-    assert_int_equal(vw_shearwarp_new(ctx, &on, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_set_slices(on, 0), VW_OK);
+    vw_rle *rle = on_off(ctx, cv, &on, &off);
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 64;
@@ -906,12 +915,8 @@ static void test_rule_anisotropic(void **state)
     size_t dim[3] = { 28, 28, 22 };
     double sp[3] = { 1, 1, 1.3 };
     vw_classified *cv = shell(ctx, dim, sp, 1, 0, 1.0);
-    vw_rle *rle;
-    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
     vw_shearwarp *on, *off;
-    assert_int_equal(vw_shearwarp_new(ctx, &on, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_new(ctx, &off, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_set_slices(on, 0), VW_OK);
+    vw_rle *rle = on_off(ctx, cv, &on, &off);
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 64;
@@ -935,10 +940,7 @@ static void test_rule_anisotropic(void **state)
     assert_memory_not_equal(ia->data, ib->data, (size_t)64 * 64);
     o.step = 0.125;
     assert_int_equal(vw_raycast(ctx, ir, cv, &v, &o), VW_OK);
-    vw_image_diff da, db;
-    assert_int_equal(vw_image_compare(ctx, &da, ia, ir, 0), VW_OK);
-    assert_int_equal(vw_image_compare(ctx, &db, ib, ir, 0), VW_OK);
-    assert_true(da.psnr > db.psnr);
+    assert_true(psnr(ctx, ia, ir) > psnr(ctx, ib, ir));
     v.elevation = 90;
     assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
     assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
