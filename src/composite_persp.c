@@ -57,10 +57,11 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 
 /* Where a slice lies in the intermediate image: pixel column u samples
  * i' = (u - ou) / s (inv = 1 / s, ni the voxels per line, W the image
- * width).  The column samples and the voxels' reaches below are computed
- * where they are needed, not kept in tables: a table per slice for a
- * frame exceeds the caches on a large volume, and each band would wait
- * for it slice after slice. */
+ * width).  The voxels' reaches below are computed where the decoder needs
+ * them and the column samples kept in a cache per band and slice
+ * (colcache), not in tables of every slice for the frame: those exceed
+ * the caches on a large volume, and each band would wait for them slice
+ * after slice. */
 typedef struct pslice {
     double s, ou, inv, nid, Wd; /* nid = ni, Wd = W */
     int32_t ni, W;
