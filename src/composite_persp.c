@@ -172,33 +172,32 @@ static inline void need_cols(colcache *cc, const pslice *c, int32_t p, int32_t q
 typedef struct readers {
     int32_t *next;
     size_t stride;
-    int r0, r1;
-    /* r1 for line j (set by get_line when it decodes): the band's rows
-     * from r0 on whose samples j' = (v - ov) / s are below j + 1, the
+    int r0;
+    /* the rows' offset, row v samples j' = (v - ov) / s (get_line works
+     * out which of the band's rows from r0 on read a line from it); the
      * band's rows starting at `begin`, `nrows` of them */
-    double s, ov;
+    double ov;
     long begin;
     int nrows;
     const pslice *ps;
     const double *di; /* per block of TBLOCK voxels: its center's i' - ei */
-    int32_t W;
 } readers;
 
 #if defined(__GNUC__)
-#define DECODE_INLINE inline __attribute__((always_inline))
-#define DECODE_NOINLINE __attribute__((noinline))
+#define FORCE_INLINE inline __attribute__((always_inline))
+#define NO_INLINE __attribute__((noinline))
 #else
-#define DECODE_INLINE inline
-#define DECODE_NOINLINE
+#define FORCE_INLINE inline
+#define NO_INLINE
 #endif
 
 /* Decodes scanline `row` (voxel row j of slice k) into l: only its runs
  * that reach a live pixel of the reader rows [rd->r0, r1) (voxels [p, q)
  * weigh on pixels within [reach_lo(p), reach_hi(q))).  nc and lit are
  * constants in each caller below (the voxel loops' tests fold away). */
-static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, long row, long j,
-                                      long k, const readers *rd, int r1, const int nc,
-                                      const int lit)
+static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, long row, long j,
+                                     long k, const readers *rd, int r1, const int nc,
+                                     const int lit)
 {
     const vw__rle_axis *ax = job->ax;
     const vw__pfactor *f = job->f;
@@ -243,7 +242,7 @@ static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, l
         int32_t len = *run++;
         if (len == 0)
             continue;
-        int32_t u0 = reach_lo(ps, i), u1 = reach_hi(ps, i + len), live = rd->W;
+        int32_t u0 = reach_lo(ps, i), u1 = reach_hi(ps, i + len), live = ps->W;
         int keep = 0;
         /* first[r]: the first live pixel at or after an earlier run's
          * start, still the answer while it is >= this run's (no pixel
@@ -255,7 +254,7 @@ static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, l
             live = first[r] < live ? first[r] : live;
         }
         if (!keep) {
-            if (live >= rd->W)
+            if (live >= ps->W)
                 break; /* every reader is opaque to the end */
             vox += (size_t)len * vb;
             i += len;
@@ -380,21 +379,21 @@ static DECODE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, l
     }
 }
 
-static DECODE_NOINLINE void decode_gray(const vw__pcomposite_job *job, pline *l, long row,
-                                        long j, long k, const readers *rd, int r1)
+static NO_INLINE void decode_gray(const vw__pcomposite_job *job, pline *l, long row, long j,
+                                  long k, const readers *rd, int r1)
 {
     decode_body(job, l, row, j, k, rd, r1, 2, 0);
 }
 
-static DECODE_NOINLINE void decode_rgb(const vw__pcomposite_job *job, pline *l, long row,
-                                       long j, long k, const readers *rd, int r1)
+static NO_INLINE void decode_rgb(const vw__pcomposite_job *job, pline *l, long row, long j,
+                                 long k, const readers *rd, int r1)
 {
     decode_body(job, l, row, j, k, rd, r1, 4, 0);
 }
 
 /* the camera mode's, gray or RGB */
-static DECODE_NOINLINE void decode_lit(const vw__pcomposite_job *job, pline *l, long row,
-                                       long j, long k, const readers *rd, int r1)
+static NO_INLINE void decode_lit(const vw__pcomposite_job *job, pline *l, long row, long j,
+                                 long k, const readers *rd, int r1)
 {
     decode_body(job, l, row, j, k, rd, r1, job->nc, 1);
 }
@@ -402,8 +401,8 @@ static DECODE_NOINLINE void decode_lit(const vw__pcomposite_job *job, pline *l, 
 /* The slot holding line j of slice k (decoding it, for the readers `rd`,
  * into the slot that is not `keep`), or NULL for an empty or missing
  * line. */
-static DECODE_INLINE pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long k,
-                                      const pline *keep, const readers *rd)
+static FORCE_INLINE pline *get_line(const vw__pcomposite_job *job, pline ln[2], long j, long k,
+                                     const pline *keep, const readers *rd)
 {
     const vw__rle_axis *ax = job->ax;
     if (j < 0 || j >= (long)ax->nj)
@@ -416,7 +415,7 @@ static DECODE_INLINE pline *get_line(const vw__pcomposite_job *job, pline ln[2],
     if (ax->vox_off[row + 1] == ax->vox_off[row])
         return NULL;
     pline *l = &ln[0] == keep ? &ln[1] : &ln[0];
-    double h = vw__ceil(rd->s * (double)(j + 1) + rd->ov);
+    double h = vw__ceil(rd->ps->s * (double)(j + 1) + rd->ov);
     int r1 = h < (double)(rd->begin + rd->nrows) ? (int)((long)h - rd->begin) : rd->nrows;
     if (job->lit)
         decode_lit(job, l, row, j, k, rd, r1);
@@ -459,15 +458,9 @@ static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
 }
 
 /* Composites pixels [p, q) of one row: each live pixel u samples the
- * lines A (weight wa) and B (wb) at cols[u]. */
-#if defined(__GNUC__)
-#define SPAN_INLINE inline __attribute__((always_inline))
-#else
-#define SPAN_INLINE inline
-#endif
-
-/* (nc a constant at each call: the channel loops unroll) */
-static SPAN_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
+ * lines A (weight wa) and B (wb) at cols[u] (nc a constant at each call:
+ * the channel loops unroll). */
+static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
                  int32_t p, int32_t q, const pcol *cols, int nc, float early)
 {
     for (int32_t u = p; u < q; u++) {
@@ -639,7 +632,9 @@ static void band(void *varg, size_t begin, size_t end, int worker)
     double *di = (double *)(mem + 3 * il + al16(BAND * nstride * sizeof(int32_t)));
     for (size_t b = 0; b <= ax->ni / TBLOCK; b++)
         di[b] = (b + 0.5) * TBLOCK - 0.5 - f->eye[0];
-    colcache cc = { .cols = (pcol *)(void *)((char *)di + al16((ax->ni / TBLOCK + 1) * sizeof(double))) };
+    colcache cc = {
+        .cols = (pcol *)(void *)((char *)di + al16((ax->ni / TBLOCK + 1) * sizeof(double)))
+    };
     for (size_t r = 0; r < end - begin; r++)
         for (int32_t u = 0; u <= W; u++)
             next[r * nstride + (size_t)u] = u;
@@ -653,8 +648,8 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         double ov = ej * (1 - s) - f->vmin;
         cc.lo = cc.hi = 0;
         /* the band's rows that read a line (r0 set per row) */
-        readers rd = { .next = next, .stride = nstride, .s = s, .ov = ov, .begin = (long)begin,
-                       .nrows = (int)(end - begin), .ps = &ps, .di = di, .W = W };
+        readers rd = { .next = next, .stride = nstride, .ov = ov, .begin = (long)begin,
+                       .nrows = (int)(end - begin), .ps = &ps, .di = di };
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
         long r0 = vlo > (double)begin ? (long)vlo : (long)begin;

@@ -29,7 +29,10 @@ struct vw__swp {
     size_t rows_cap;     /* int32 items: row_lo and row_hi */
     char *scratch;
     size_t scratch_bytes, scratch_all;
-    float *tab;          /* VW__PERSP_TABLES x (256 alphas, 256 cscales) */
+    /* VW__PERSP_TABLES x (256 alphas, 256 cscales), then the same per
+     * alpha as (cscale x 3, alpha) for RGB and as (cscale, alpha) for
+     * gray (vw__pcomposite_job's tab, tab4, tab2) */
+    float *tab;
     vw__lit_buf lit;     /* the camera mode's shading table and its cache */
 };
 
@@ -140,7 +143,7 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
     per = vw__pcomposite_scratch(ni, nc, W);
     if (per > s->scratch_bytes)
         s->scratch_bytes = per;
-    size_t tabs = 8 * VW__PERSP_TABLES * 256, have_tabs = s->tab ? tabs : 0;
+    size_t tabs = (512 + 1024 + 512) * VW__PERSP_TABLES, have_tabs = s->tab ? tabs : 0;
     if ((st = grow(ctx, (void **)&s->img, &s->img_floats, floats, sizeof(float))) != VW_OK ||
         (st = grow(ctx, (void **)&s->fix, &s->fix_samples, vw__fix_samples(W, H),
                    sizeof(int16_t))) != VW_OK ||
@@ -149,6 +152,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
                    s->scratch_bytes * (size_t)threads, 1)) != VW_OK ||
         (st = grow(ctx, (void **)&s->tab, &have_tabs, tabs, sizeof(float))) != VW_OK)
         return st;
+    float *const tab4 = s->tab + 512 * VW__PERSP_TABLES,
+                *const tab2 = tab4 + 1024 * VW__PERSP_TABLES;
 
     /* opacity correction per ratio L / L0 of the rays' slice spacing:
      * vw__opacity_tables' 1 - (1 - a / 255)^r as 1 - exp(r log1p(-a / 255))
@@ -169,11 +174,11 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
             s->tab[512 * t + a] = (float)v;
             s->tab[512 * t + 256 + a] = (float)(v / 255.0);
             if (nc == 4) {
-                float *t4 = s->tab + 512 * VW__PERSP_TABLES + 1024 * t + 4 * a;
+                float *t4 = tab4 + 1024 * t + 4 * a;
                 t4[0] = t4[1] = t4[2] = (float)(v / 255.0);
                 t4[3] = (float)v;
             } else {
-                float *t2 = s->tab + 1536 * VW__PERSP_TABLES + 512 * t + 2 * a;
+                float *t2 = tab2 + 512 * t + 2 * a;
                 t2[0] = (float)(v / 255.0);
                 t2[1] = (float)v;
             }
@@ -190,8 +195,8 @@ int vw__shearwarp_persp(vw_ctx *ctx, vw__swp **state, const vw_rle *rle, vw_imag
                                    : opts->background[c]);
     vw__lit lit;
     vw__pcomposite_job job = {
-        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .tab = s->tab, .tab4 = s->tab + 512 * VW__PERSP_TABLES,
-        .tab2 = s->tab + 1536 * VW__PERSP_TABLES,
+        .ax = &rle->axis[f.axis], .f = &f, .nc = nc, .vb = rle->vbytes, .tab = s->tab,
+        .tab4 = tab4, .tab2 = tab2,
         .early = (float)opts->early_termination, .img = s->img,
         .stride = W * (size_t)nc, .fx = &fx, .row_lo = s->rows, .row_hi = s->rows + H,
         .scratch = s->scratch, .scratch_bytes = s->scratch_bytes, .ctx = ctx,
