@@ -90,6 +90,25 @@ static inline int32_t reach_hi(const pslice *c, int32_t q)
     return (int32_t)(y < c->Wd ? y : c->Wd);
 }
 
+/* reach_lo(p) and reach_hi(q) together, the same operations in the two
+ * lanes of one vector (the same bounds; the compiler had turned the
+ * scalar clamps into branches) */
+static inline void reach(const pslice *c, int32_t p, int32_t q, int32_t *lo, int32_t *hi)
+{
+#ifdef VW_SSE2
+    __m128d y = _mm_cvtepi32_pd(_mm_setr_epi32(p - 1, q, 0, 0));
+    y = _mm_add_pd(_mm_mul_pd(_mm_set1_pd(c->s), y), _mm_set1_pd(c->ou));
+    y = _mm_add_pd(y, _mm_setr_pd(0.0, 1.0));
+    y = _mm_min_pd(_mm_max_pd(y, _mm_setzero_pd()), _mm_set1_pd(c->Wd));
+    __m128i t = _mm_cvttpd_epi32(y);
+    *lo = _mm_cvtsi128_si32(t);
+    *hi = _mm_cvtsi128_si32(_mm_shuffle_epi32(t, 1));
+#else
+    *lo = reach_lo(c, p);
+    *hi = reach_hi(c, q);
+#endif
+}
+
 /* A voxel index q such that the voxels before it weigh on no pixel at or
  * after u: s (q' - 1) + ou < u for every q' <= q (one voxel of margin for
  * the rounding). */
@@ -127,9 +146,12 @@ static void fill_cols(pcol *cols, const pslice *c, int32_t a, int32_t b)
     /* two columns at a time, col_at's operations in each lane */
     const __m128d ou = _mm_set1_pd(c->ou), inv = _mm_set1_pd(c->inv), nid = _mm_set1_pd(c->nid),
                   m1 = _mm_set1_pd(-1.0), one = _mm_set1_pd(1.0);
-    for (; u + 2 <= b; u += 2) {
-        __m128d x = _mm_cvtepi32_pd(_mm_setr_epi32(u, u + 1, 0, 0));
-        x = _mm_add_pd(_mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(x, ou), inv), m1), nid), one);
+    /* (u, u + 1) as doubles, stepped by 2: exact */
+    __m128d U = _mm_setr_pd((double)u, (double)u + 1);
+    const __m128d two = _mm_set1_pd(2.0);
+    for (; u + 2 <= b; u += 2, U = _mm_add_pd(U, two)) {
+        __m128d x =
+            _mm_add_pd(_mm_min_pd(_mm_max_pd(_mm_mul_pd(_mm_sub_pd(U, ou), inv), m1), nid), one);
         /* the truncation of min(x + 1, ni): col_at's clamp of i1 to ni */
         __m128i i = _mm_cvttpd_epi32(_mm_min_pd(x, nid));
         __m128 w = _mm_cvtpd_ps(_mm_sub_pd(x, _mm_cvtepi32_pd(i)));
@@ -215,8 +237,14 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
      * later: waiting for its voxels was a fifth of the decoder's time on
      * ch2, for its runs a quarter on a CT. */
     const long step = f->kstep * (long)ax->nj, nrows = (long)(ax->nj * ax->nk);
-    if (row + step >= 0 && row + step < nrows)
+    if (row + step >= 0 && row + step < nrows) {
         vw__prefetch_scanline(ax, row + step, vb);
+        /* and the offsets of that one's next, one slice further */
+        if (row + 2 * step >= 0 && row + 2 * step < nrows) {
+            __builtin_prefetch(ax->vox_off + row + 2 * step);
+            __builtin_prefetch(ax->run_off + row + 2 * step);
+        }
+    }
     const vw__lit *L = lit ? job->lit : NULL;
     const pslice *ps = rd->ps;
     /* the depth cue along this voxel row: d0 + di i */
@@ -234,6 +262,10 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
     /* the opacity tables of block cblk (a line's runs often share one) */
     int32_t cblk = -1;
     const float *al = job->tab, *cst = job->tab + 256, *t4 = job->tab4, *t2 = job->tab2;
+#ifndef VW_SSE2
+    (void)t4; /* the SIMD loops' tables */
+    (void)t2;
+#endif
     int32_t i = 0;
     while (i < ni) {
         i += *run++;
@@ -242,7 +274,8 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
         int32_t len = *run++;
         if (len == 0)
             continue;
-        int32_t u0 = reach_lo(ps, i), u1 = reach_hi(ps, i + len), live = ps->W;
+        int32_t u0, u1, live = ps->W;
+        reach(ps, i, i + len, &u0, &u1);
         int keep = 0;
         /* first[r]: the first live pixel at or after an earlier run's
          * start, still the answer while it is >= this run's (no pixel
@@ -442,7 +475,8 @@ static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
             q = b->iv[2 * ib + 1];
             ib++;
         }
-        int32_t u0 = reach_lo(c, p), u1 = reach_hi(c, q);
+        int32_t u0, u1;
+        reach(c, p, q, &u0, &u1);
         if (u0 >= u1)
             continue;
         if (n > 0 && u0 <= out[2 * n - 1]) {
@@ -490,11 +524,14 @@ static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const flo
             __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xf5));
             c = _mm_add_ps(c, _mm_mul_ps(t, v));
             _mm_storeu_ps(d, c);
-            unsigned op = (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early)));
-            if (op & 2)
-                nx[u] = u + 1;
-            if (op & 8)
-                nx[u + 1] = u + 2;
+            /* one branch for the usual case, neither opaque */
+            unsigned op = (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early))) & 10;
+            if (op) {
+                if (op & 2)
+                    nx[u] = u + 1;
+                if (op & 8)
+                    nx[u + 1] = u + 2;
+            }
             u++;
             continue;
         }
@@ -575,11 +612,13 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
             /* the opacities tested in the register: a load of d[7] just
              * after the 256-bit store waits for it */
             unsigned op = (unsigned)_mm256_movemask_ps(
-                _mm256_cmp_ps(c, _mm256_set1_ps(early), _CMP_GE_OQ));
-            if (op & 0x08)
-                nx[u] = u + 1;
-            if (op & 0x80)
-                nx[u + 1] = u + 2;
+                              _mm256_cmp_ps(c, _mm256_set1_ps(early), _CMP_GE_OQ)) & 0x88;
+            if (op) {
+                if (op & 0x08)
+                    nx[u] = u + 1;
+                if (op & 0x80)
+                    nx[u + 1] = u + 2;
+            }
             u++;
             continue;
         }
