@@ -494,6 +494,39 @@ static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
     return n;
 }
 
+#ifdef VW_SSE2
+/* nx[k] == u + k for k < 4: four live pixels */
+static FORCE_INLINE int live4(const int32_t *nx, int32_t u)
+{
+    __m128i x = _mm_loadu_si128((const __m128i *)(const void *)nx);
+    __m128i y = _mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 2, 3));
+    return _mm_movemask_epi8(_mm_cmpeq_epi32(x, y)) == 0xffff;
+}
+
+/* Gray pixels u and u + 1 at d (cols at c: theirs), each one's lanes the
+ * operations of span()'s single pixel (the same bits); returns the
+ * opacity-test mask of bits 1 (u) and 3 (u + 1). */
+static FORCE_INLINE unsigned gray_pair(float *d, const float *A, const float *B, float wa,
+                                       float wb, const pcol *c, float early)
+{
+    const float *a0 = A + (size_t)c[0].i1 * 2, *b0 = B + (size_t)c[0].i1 * 2;
+    const float *a1 = A + (size_t)c[1].i1 * 2, *b1 = B + (size_t)c[1].i1 * 2;
+    __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
+    __m128 x0 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
+    __m128 x1 = _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
+    /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
+    __m128 cw = _mm_loadu_ps((const float *)(const void *)c);
+    __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
+    __m128 v = _mm_add_ps(_mm_mul_ps(w0, _mm_movelh_ps(x0, x1)),
+                          _mm_mul_ps(w1, _mm_movehl_ps(x1, x0)));
+    __m128 cc = _mm_loadu_ps(d);
+    __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(cc, cc, 0xf5));
+    cc = _mm_add_ps(cc, _mm_mul_ps(t, v));
+    _mm_storeu_ps(d, cc);
+    return (unsigned)_mm_movemask_ps(_mm_cmpge_ps(cc, _mm_set1_ps(early))) & 10;
+}
+#endif
+
 /* Composites pixels [p, q) of one row: each live pixel u samples the
  * lines A (weight wa) and B (wb) at cols[u] (nc a constant at each call:
  * the channel loops unroll). */
@@ -508,27 +541,20 @@ static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const flo
         }
         float *d = row + (size_t)u * nc;
 #ifdef VW_SSE2
+        if (nc == 2 && u + 3 < q && live4(nx + u, u)) {
+            /* four live pixels, two pairs, without testing their links
+             * one by one */
+            unsigned op = gray_pair(d, A, B, wa, wb, cols + u, early) |
+                          gray_pair(d + 4, A, B, wa, wb, cols + u + 2, early) << 4;
+            if (op)
+                for (int k = 0; k < 4; k++)
+                    if (op >> (2 * k + 1) & 1)
+                        nx[u + k] = u + k + 1;
+            u += 3;
+            continue;
+        }
         if (nc == 2 && u + 1 < q && nx[u + 1] == u + 1) {
-            /* pixels u and u + 1 together: each one's lanes do the
-             * operations of the single pixel below (the same bits) */
-            const float *a0 = A + (size_t)cols[u].i1 * 2, *b0 = B + (size_t)cols[u].i1 * 2;
-            const float *a1 = A + (size_t)cols[u + 1].i1 * 2, *b1 = B + (size_t)cols[u + 1].i1 * 2;
-            __m128 va = _mm_set1_ps(wa), vb = _mm_set1_ps(wb), one = _mm_set1_ps(1.0f);
-            __m128 x0 =
-                _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a0)), _mm_mul_ps(vb, _mm_loadu_ps(b0)));
-            __m128 x1 =
-                _mm_add_ps(_mm_mul_ps(va, _mm_loadu_ps(a1)), _mm_mul_ps(vb, _mm_loadu_ps(b1)));
-            /* (i1, w1) of both: w1 of u in lanes 0, 1, of u + 1 in 2, 3 */
-            __m128 cw = _mm_loadu_ps((const float *)(const void *)(cols + u));
-            __m128 w1 = _mm_shuffle_ps(cw, cw, 0xf5), w0 = _mm_sub_ps(one, w1);
-            __m128 v = _mm_add_ps(_mm_mul_ps(w0, _mm_movelh_ps(x0, x1)),
-                                  _mm_mul_ps(w1, _mm_movehl_ps(x1, x0)));
-            __m128 c = _mm_loadu_ps(d);
-            __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xf5));
-            c = _mm_add_ps(c, _mm_mul_ps(t, v));
-            _mm_storeu_ps(d, c);
-            /* one branch for the usual case, neither opaque */
-            unsigned op = (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early))) & 10;
+            unsigned op = gray_pair(d, A, B, wa, wb, cols + u, early);
             if (op) {
                 if (op & 2)
                     nx[u] = u + 1;
