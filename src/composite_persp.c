@@ -47,6 +47,7 @@ typedef struct pline {
 
 static size_t al16(size_t n) { return (n + 15) & ~(size_t)15; }
 
+#ifndef VW_PERSP_AVX2_BUILD
 size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 {
     return 2 * (al16((ni + 2) * (size_t)nc * sizeof(float)) +
@@ -54,6 +55,7 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
            al16(BAND * (w + 1) * sizeof(int32_t)) + al16((ni / TBLOCK + 1) * sizeof(double)) +
            al16((w + 1) * 2 * sizeof(int32_t)) /* the column cache, pcol */ + 16;
 }
+#endif
 
 /* the orthographic compositor's opaque-pixel links (composite_span.h) */
 #define find_live vw__find_live
@@ -772,13 +774,22 @@ static void band(void *varg, size_t begin, size_t end, int worker)
                         job->row_hi[v]);
 }
 
+#ifdef VW_PERSP_AVX2_BUILD
+vw__pband_fn vw__pband_avx2(void)
+{
+    return band;
+}
+#else
 int vw__pcomposite(vw__pcomposite_job *job, int threads)
 {
-    /* the AVX span where the orthographic compositor takes its AVX2
-     * kernels (the CPU has them and VOXWARP_SIMD does not ask for the
-     * baseline): the same bits either way */
+    /* the AVX span and the AVX2 build of band() where the orthographic
+     * compositor takes its AVX2 kernels (the CPU has them and
+     * VOXWARP_SIMD does not ask for the baseline): the same bits either
+     * way */
     job->avx = strcmp(vw__span_kernels_pick()->name, "avx2") == 0;
-    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, band, job);
+    vw__pband_fn fn = job->avx && vw__pband_avx2() ? vw__pband_avx2() : band;
+    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, fn, job);
     vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;
 }
+#endif

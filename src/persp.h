@@ -113,6 +113,10 @@ typedef struct vw__pcomposite_job {
  * image w pixels wide. */
 size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w);
 int vw__pcomposite(vw__pcomposite_job *job, int threads);
+/* the compositor's work item (a band of rows) built with AVX2
+ * (composite_persp_avx2.c), NULL where it is not */
+typedef void (*vw__pband_fn)(void *job, size_t begin, size_t end, int worker);
+vw__pband_fn vw__pband_avx2(void);
 
 /* The projective warp of fx into out (bilinear). */
 int vw__warp_persp(vw_ctx *ctx, vw_image *out, vw__fiximg *fx, const vw__pfactor *f,

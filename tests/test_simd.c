@@ -1,7 +1,8 @@
 /* test_simd.c - the compositor's instruction-set paths (the SSE2 baseline
  * and, where the build and the CPU have it, AVX2; VOXWARP_SIMD chooses)
  * give the same bits for every thread count: gray and RGB, baked and
- * camera lighting, the intermediate image and the final one. */
+ * camera lighting, the intermediate image and the final one, and the
+ * perspective compositor's final image. */
 #include "testutil.h"
 
 #include <stdlib.h>
@@ -52,20 +53,26 @@ static picture render(vw_ctx *ctx, const vw_rle *rle, int channels, const vw_vie
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
     if (vw_shearwarp_render(sw, img, v, o) != VW_OK)
         fail_msg("shear-warp: %s", vw_ctx_error(ctx));
+    picture pic = { 0 };
+    pic.nout = (size_t)v->width * v->height * channels;
+    pic.out = malloc(pic.nout);
+    assert_non_null(pic.out);
+    memcpy(pic.out, img->data, pic.nout);
+    if (v->fov > 0) { /* the final image only */
+        vw_shearwarp_free(sw);
+        vw_image_free(img);
+        return pic;
+    }
     size_t stride;
     int nc;
     vw_factor f;
     const float *mid = vw__shearwarp_intermediate(sw, &stride, &nc, &f);
     assert_non_null(mid);
     assert_int_equal(nc, channels == 1 ? 2 : 4);
-    picture pic;
     pic.nmid = stride * (size_t)f.height;
     pic.mid = malloc(pic.nmid * sizeof(float));
-    pic.nout = (size_t)v->width * v->height * channels;
-    pic.out = malloc(pic.nout);
-    assert_true(pic.mid && pic.out);
+    assert_non_null(pic.mid);
     memcpy(pic.mid, mid, pic.nmid * sizeof(float));
-    memcpy(pic.out, img->data, pic.nout);
     vw_shearwarp_free(sw);
     vw_image_free(img);
     return pic;
@@ -97,7 +104,7 @@ static int paths(const char *names[2])
     return n;
 }
 
-static void same_bits(int channels, int lighting, int cue)
+static void same_bits(int channels, int lighting, int cue, double fov)
 {
     vw_ctx *ctx = tu_ctx_new();
     vw_rle *rle = ml_rle(ctx, channels, lighting);
@@ -111,6 +118,7 @@ static void same_bits(int channels, int lighting, int cue)
             v.width = v.height = 64;
             v.azimuth = az[view];
             v.elevation = el[view];
+            v.fov = fov;
             vw_render_opts o;
             vw_render_opts_init(&o);
             o.early_termination = et ? 1.0 : 0.9;
@@ -123,12 +131,13 @@ static void same_bits(int channels, int lighting, int cue)
                 for (int t = 1; t <= 3; t++) {
                     o.threads = t;
                     picture pic = render(ctx, rle, channels, &v, &o);
-                    if (!ref.mid) {
+                    if (!ref.out) {
                         ref = pic;
                         continue;
                     }
                     assert_int_equal(pic.nmid, ref.nmid);
-                    assert_memory_equal(pic.mid, ref.mid, ref.nmid * sizeof(float));
+                    if (ref.nmid)
+                        assert_memory_equal(pic.mid, ref.mid, ref.nmid * sizeof(float));
                     assert_memory_equal(pic.out, ref.out, ref.nout);
                     picture_free(&pic);
                 }
@@ -143,27 +152,38 @@ static void same_bits(int channels, int lighting, int cue)
 static void test_gray_baked(void **state)
 {
     (void)state;
-    same_bits(1, VW_LIGHTING_BAKED, 0);
+    same_bits(1, VW_LIGHTING_BAKED, 0, 0);
 }
 
 static void test_rgb_baked(void **state)
 {
     (void)state;
-    same_bits(3, VW_LIGHTING_BAKED, 0);
+    same_bits(3, VW_LIGHTING_BAKED, 0, 0);
 }
 
 static void test_gray_camera(void **state)
 {
     (void)state;
-    same_bits(1, VW_LIGHTING_CAMERA, 0);
-    same_bits(1, VW_LIGHTING_CAMERA, 1);
+    same_bits(1, VW_LIGHTING_CAMERA, 0, 0);
+    same_bits(1, VW_LIGHTING_CAMERA, 1, 0);
 }
 
 static void test_rgb_camera(void **state)
 {
     (void)state;
-    same_bits(3, VW_LIGHTING_CAMERA, 0);
-    same_bits(3, VW_LIGHTING_CAMERA, 1);
+    same_bits(3, VW_LIGHTING_CAMERA, 0, 0);
+    same_bits(3, VW_LIGHTING_CAMERA, 1, 0);
+}
+
+/* The perspective compositor (its AVX2 build and AVX spans against the
+ * baseline), at 40 degrees: gray and RGB, baked and camera lighting. */
+static void test_perspective(void **state)
+{
+    (void)state;
+    same_bits(1, VW_LIGHTING_BAKED, 0, 40);
+    same_bits(3, VW_LIGHTING_BAKED, 0, 40);
+    same_bits(1, VW_LIGHTING_CAMERA, 1, 40);
+    same_bits(3, VW_LIGHTING_CAMERA, 0, 40);
 }
 
 /* Unset or "avx2", VOXWARP_SIMD leaves the choice to the CPU (the widest
@@ -187,7 +207,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_gray_baked),  cmocka_unit_test(test_rgb_baked),
         cmocka_unit_test(test_gray_camera), cmocka_unit_test(test_rgb_camera),
-        cmocka_unit_test(test_choice),
+        cmocka_unit_test(test_perspective), cmocka_unit_test(test_choice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
