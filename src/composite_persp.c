@@ -26,6 +26,9 @@
 #include <emmintrin.h>
 #define VW_SSE2 1
 #endif
+#if defined(__AVX2__) && defined(VW_SSE2)
+#include <immintrin.h> /* the AVX2 build (composite_persp_avx2.c) */
+#endif
 
 #define BAND 16 /* intermediate rows per work item */
 /* transparent gaps up to this long join the decoded intervals around them
@@ -527,6 +530,38 @@ static FORCE_INLINE unsigned gray_pair(float *d, const float *A, const float *B,
     _mm_storeu_ps(d, cc);
     return (unsigned)_mm_movemask_ps(_mm_cmpge_ps(cc, _mm_set1_ps(early))) & 10;
 }
+
+/* gray_pair() of pixels u, u + 1 and of u + 2, u + 3 (bits 1, 3, 5, 7);
+ * in the AVX2 build both pairs in the two halves of 256-bit vectors, the
+ * same operations in each lane */
+static FORCE_INLINE unsigned gray_quad(float *d, const float *A, const float *B, float wa,
+                                       float wb, const pcol *c, float early)
+{
+#ifdef __AVX2__
+    const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb), one = _mm256_set1_ps(1.0f);
+#define LD2(P, k, l)                                                                      \
+    _mm256_loadu2_m128((P) + (size_t)c[l].i1 * 2, (P) + (size_t)c[k].i1 * 2)
+    __m256 x01 = _mm256_add_ps(_mm256_mul_ps(va, LD2(A, 0, 1)), _mm256_mul_ps(vb, LD2(B, 0, 1)));
+    __m256 x23 = _mm256_add_ps(_mm256_mul_ps(va, LD2(A, 2, 3)), _mm256_mul_ps(vb, LD2(B, 2, 3)));
+#undef LD2
+    /* [x0 | x2] and [x1 | x3], then each pixel's first and second voxels */
+    __m256d e = _mm256_castps_pd(_mm256_permute2f128_ps(x01, x23, 0x20)),
+            o = _mm256_castps_pd(_mm256_permute2f128_ps(x01, x23, 0x31));
+    __m256 lo = _mm256_castpd_ps(_mm256_unpacklo_pd(e, o)),
+           hi = _mm256_castpd_ps(_mm256_unpackhi_pd(e, o));
+    __m256 cw = _mm256_loadu_ps((const float *)(const void *)c);
+    __m256 w1 = _mm256_shuffle_ps(cw, cw, 0xf5), w0 = _mm256_sub_ps(one, w1);
+    __m256 v = _mm256_add_ps(_mm256_mul_ps(w0, lo), _mm256_mul_ps(w1, hi));
+    __m256 cc = _mm256_loadu_ps(d);
+    __m256 t = _mm256_sub_ps(one, _mm256_shuffle_ps(cc, cc, 0xf5));
+    cc = _mm256_add_ps(cc, _mm256_mul_ps(t, v));
+    _mm256_storeu_ps(d, cc);
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(cc, _mm256_set1_ps(early), _CMP_GE_OQ)) &
+           0xaa;
+#else
+    return gray_pair(d, A, B, wa, wb, c, early) | gray_pair(d + 4, A, B, wa, wb, c + 2, early) << 4;
+#endif
+}
 #endif
 
 /* Composites pixels [p, q) of one row: each live pixel u samples the
@@ -546,8 +581,7 @@ static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const flo
         if (nc == 2 && u + 3 < q && live4(nx + u, u)) {
             /* four live pixels, two pairs, without testing their links
              * one by one */
-            unsigned op = gray_pair(d, A, B, wa, wb, cols + u, early) |
-                          gray_pair(d + 4, A, B, wa, wb, cols + u + 2, early) << 4;
+            unsigned op = gray_quad(d, A, B, wa, wb, cols + u, early);
             if (op)
                 for (int k = 0; k < 4; k++)
                     if (op >> (2 * k + 1) & 1)
