@@ -153,8 +153,8 @@ HDRS     := include/voxwarp.h src/vw_internal.h $(wildcard src/*.h)
 # perspective compositor's AVX2 build (src/composite_persp_avx2.c):
 # objects of their own built with -mavx2 (no FMA, no contraction: the
 # same bits as the SSE2 baseline), used only when the CPU has AVX2;
-# elsewhere the files compile to stubs and the baseline runs.  override: also when CFLAGS is
-# given on the command line (make CFLAGS=...)
+# elsewhere the files compile to stubs and the baseline runs.  override:
+# also when CFLAGS is given on the command line (make CFLAGS=...)
 ifneq ($(filter x86_64-% i386-% i486-% i586-% i686-%,$(shell $(CC) -dumpmachine)),)
   SIMD_OBJ := $(BUILD)/obj/composite_avx2.o $(BUILD)/obj/pic/composite_avx2.o \
               $(BUILD)/obj/composite_persp_avx2.o $(BUILD)/obj/pic/composite_persp_avx2.o

@@ -45,14 +45,7 @@ static inline unsigned opaque_rgb(unsigned m)
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xf5)
 #define SPAN_ALPHA_LANES 0xaau
 #define SPAN_OPAQUE(m) opaque_gray(m)
-#define SPAN_ALL_LIVE(nx, u) all_live4(nx, u)
-/* nx[k] == u + k for k < 4, in one compare */
-static inline int all_live4(const int32_t *nx, int32_t u)
-{
-    __m128i x = _mm_loadu_si128((const __m128i *)(const void *)nx);
-    __m128i y = _mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 2, 3));
-    return _mm_movemask_epi8(_mm_cmpeq_epi32(x, y)) == 0xffff;
-}
+#define SPAN_ALL_LIVE(nx, u) vw__all_live4(nx, u)
 static inline unsigned opaque_gray(unsigned m)
 {
     return (m >> 1 & 1) | (m >> 2 & 2) | (m >> 3 & 4) | (m >> 4 & 8); /* lanes 1, 3, 5, 7 */

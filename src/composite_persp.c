@@ -500,14 +500,6 @@ static int spans(int32_t *out, const pline *a, const pline *b, const pslice *c)
 }
 
 #ifdef VW_SSE2
-/* nx[k] == u + k for k < 4: four live pixels */
-static FORCE_INLINE int live4(const int32_t *nx, int32_t u)
-{
-    __m128i x = _mm_loadu_si128((const __m128i *)(const void *)nx);
-    __m128i y = _mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 2, 3));
-    return _mm_movemask_epi8(_mm_cmpeq_epi32(x, y)) == 0xffff;
-}
-
 /* Gray pixels u and u + 1 at d (cols at c: theirs), each one's lanes the
  * operations of span()'s single pixel (the same bits); returns the
  * opacity-test mask of bits 1 (u) and 3 (u + 1). */
@@ -578,7 +570,7 @@ static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const flo
         }
         float *d = row + (size_t)u * nc;
 #ifdef VW_SSE2
-        if (nc == 2 && u + 3 < q && live4(nx + u, u)) {
+        if (nc == 2 && u + 3 < q && vw__all_live4(nx + u, u)) {
             /* four live pixels, two pairs, without testing their links
              * one by one */
             unsigned op = gray_quad(d, A, B, wa, wb, cols + u, early);

@@ -55,6 +55,14 @@ static inline int32_t vw__find_live(int32_t *next, int32_t u)
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
 #include <emmintrin.h>
 
+/* nx[k] == u + k for k < 4 (four live pixels), in one compare */
+static inline int vw__all_live4(const int32_t *nx, int32_t u)
+{
+    __m128i x = _mm_loadu_si128((const __m128i *)(const void *)nx);
+    __m128i y = _mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 2, 3));
+    return _mm_movemask_epi8(_mm_cmpeq_epi32(x, y)) == 0xffff;
+}
+
 static inline __m128 vw__ld2(const float *p)
 {
     return _mm_castpd_ps(_mm_load_sd((const double *)(const void *)p));

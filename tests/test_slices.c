@@ -276,17 +276,50 @@ static double psnr(vw_ctx *ctx, const vw_image *a, const vw_image *b)
     return d.psnr;
 }
 
-/* cv's encoding and two renderers of it: *on with the automatic
- * intermediate slices, *off without (the default). */
-static vw_rle *on_off(vw_ctx *ctx, const vw_classified *cv, vw_shearwarp **on,
-                      vw_shearwarp **off)
-{
+/* A thin shell, its encoding and two renderers of it: `on` with the
+ * automatic intermediate slices, `off` without (the default); 64 x 64
+ * gray images for each and for a ray caster (ir). */
+typedef struct on_off {
+    vw_classified *cv;
     vw_rle *rle;
-    assert_int_equal(vw_rle_build(ctx, &rle, cv, 0.0), VW_OK);
-    assert_int_equal(vw_shearwarp_new(ctx, on, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_new(ctx, off, rle), VW_OK);
-    assert_int_equal(vw_shearwarp_set_slices(*on, 0), VW_OK);
-    return rle;
+    vw_shearwarp *on, *off;
+    vw_image *ia, *ib, *ir;
+} on_off;
+
+static on_off on_off_new(vw_ctx *ctx, const size_t dim[3], const double sp[3])
+{
+    on_off r;
+    r.cv = shell(ctx, dim, sp, 1, 0, 1.0);
+    assert_int_equal(vw_rle_build(ctx, &r.rle, r.cv, 0.0), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &r.on, r.rle), VW_OK);
+    assert_int_equal(vw_shearwarp_new(ctx, &r.off, r.rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_slices(r.on, 0), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &r.ia, 64, 64, 1, 8), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &r.ib, 64, 64, 1, 8), VW_OK);
+    assert_int_equal(vw_image_new(ctx, &r.ir, 64, 64, 1, 8), VW_OK);
+    return r;
+}
+
+static void on_off_free(on_off *r)
+{
+    vw_image_free(r->ia);
+    vw_image_free(r->ib);
+    vw_image_free(r->ir);
+    vw_shearwarp_free(r->on);
+    vw_shearwarp_free(r->off);
+    vw_rle_free(r->rle);
+    vw_classified_free(r->cv);
+}
+
+/* The factorization of view v of a volume dim x sp. */
+static vw_factor factor_of(vw_ctx *ctx, const vw_view *v, const size_t dim[3],
+                           const double sp[3])
+{
+    double M[3][4];
+    vw_factor f;
+    assert_int_equal(vw_view_matrix(ctx, M, v, dim, sp), VW_OK);
+    assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+    return f;
 }
 
 /* A thin shell (a density map's isosurface) against a converged ray
@@ -299,9 +332,9 @@ static void test_oblique_nearer_the_reference(void **state)
     vw_ctx *ctx = vw_ctx_new(NULL);
     size_t dim[3] = { 32, 32, 32 };
     double sp[3] = { 1, 1, 1 };
-    vw_classified *cv = shell(ctx, dim, sp, 1, 0, 1.0);
-    vw_shearwarp *on, *off;
-    vw_rle *rle = on_off(ctx, cv, &on, &off);
+    on_off r = on_off_new(ctx, dim, sp);
+    vw_shearwarp *on = r.on, *off = r.off;
+    vw_image *ia = r.ia, *ib = r.ib, *ir = r.ir;
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 64;
@@ -310,10 +343,6 @@ static void test_oblique_nearer_the_reference(void **state)
     ro = o;
     ro.step = 0.25;
     ro.rays_per_pixel = 4;
-    vw_image *ia, *ib, *ir;
-    assert_int_equal(vw_image_new(ctx, &ia, 64, 64, 1, 8), VW_OK);
-    assert_int_equal(vw_image_new(ctx, &ib, 64, 64, 1, 8), VW_OK);
-    assert_int_equal(vw_image_new(ctx, &ir, 64, 64, 1, 8), VW_OK);
     /* oblique: sample distances 1.27 .. 1.73 voxels */
     const double oaz[] = { 45, 135, 30, 300 }, oel[] = { 35, -35, 40, 25 };
     double gain_min = 1e9, gain_sum = 0;
@@ -322,7 +351,7 @@ static void test_oblique_nearer_the_reference(void **state)
         v.elevation = oel[n];
         assert_int_equal(vw_shearwarp_render(on, ia, &v, &o), VW_OK);
         assert_int_equal(vw_shearwarp_render(off, ib, &v, &o), VW_OK);
-        assert_int_equal(vw_raycast(ctx, ir, cv, &v, &ro), VW_OK);
+        assert_int_equal(vw_raycast(ctx, ir, r.cv, &v, &ro), VW_OK);
         double g = psnr(ctx, ia, ir) - psnr(ctx, ib, ir);
         print_message("az %g el %g: %.2f dB without slices, %.2f with\n", v.azimuth,
                       v.elevation, psnr(ctx, ib, ir), psnr(ctx, ia, ir));
@@ -341,13 +370,7 @@ static void test_oblique_nearer_the_reference(void **state)
         assert_memory_equal(ia->data, ib->data, (size_t)64 * 64);
     }
     assert_int_equal(vw_shearwarp_slice_bytes(off), 0);
-    vw_image_free(ia);
-    vw_image_free(ib);
-    vw_image_free(ir);
-    vw_shearwarp_free(on);
-    vw_shearwarp_free(off);
-    vw_rle_free(rle);
-    vw_classified_free(cv);
+    on_off_free(&r);
     vw_ctx_free(ctx);
 }
 
@@ -879,20 +902,17 @@ static void test_rule_cubic_as_index_units(void **state)
         v.azimuth = 360.0 * rand() / RAND_MAX;
         v.elevation = 180.0 * rand() / RAND_MAX - 90;
         v.roll = 30.0 * rand() / RAND_MAX;
-        double M[3][4], sp[3];
-        vw_factor f;
+        double sp[3];
         for (int a = 0; a < 3; a++)
             sp[a] = sizes[n % 3];
-        assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
-        assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+        vw_factor f = factor_of(ctx, &v, dim, sp);
         double q = sqrt(1.0 + f.si * f.si + f.sj * f.sj);
         int m = q > VW__SLICES_BOUND ? 2 : 1; /* ceil(sqrt(3) / 1.2) = 2 */
         assert_int_equal(vw__slices_pick(0, &f, sp), m);
         assert_true(vw__slices_ratio(&f, sp) == q);
         obliques += m > 1;
         const double *as = aniso[n % 3];
-        assert_int_equal(vw_view_matrix(ctx, M, &v, dim, as), VW_OK);
-        assert_int_equal(vw_factor_view(ctx, &f, M, dim, as), VW_OK);
+        f = factor_of(ctx, &v, dim, as);
         assert_true(fabs(vw__slices_ratio(&f, as) - f.sample_length / vw__spacing_min(as)) <
                     1e-12);
     }
@@ -914,48 +934,31 @@ static void test_rule_anisotropic(void **state)
     vw_ctx_set_threads(ctx, 1);
     size_t dim[3] = { 28, 28, 22 };
     double sp[3] = { 1, 1, 1.3 };
-    vw_classified *cv = shell(ctx, dim, sp, 1, 0, 1.0);
-    vw_shearwarp *on, *off;
-    vw_rle *rle = on_off(ctx, cv, &on, &off);
+    on_off r = on_off_new(ctx, dim, sp);
     vw_view v;
     vw_view_init(&v);
     v.width = v.height = 64;
     v.elevation = 70; /* 20 degrees off z */
-    double M[3][4];
-    vw_factor f;
-    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
-    assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+    vw_factor f = factor_of(ctx, &v, dim, sp);
     assert_int_equal(f.axis, 2);
     assert_true(sqrt(1 + f.si * f.si + f.sj * f.sj) < VW__SLICES_BOUND);
     assert_true(vw__slices_ratio(&f, sp) > VW__SLICES_BOUND);
-    vw_image *ia, *ib, *ir;
-    assert_int_equal(vw_image_new(ctx, &ia, 64, 64, 1, 8), VW_OK);
-    assert_int_equal(vw_image_new(ctx, &ib, 64, 64, 1, 8), VW_OK);
-    assert_int_equal(vw_image_new(ctx, &ir, 64, 64, 1, 8), VW_OK);
     vw_render_opts o;
     vw_render_opts_init(&o);
-    assert_int_equal(vw_shearwarp_render(on, ia, &v, &o), VW_OK);
-    assert_int_equal(vw_shearwarp_render(off, ib, &v, &o), VW_OK);
-    assert_true(vw_shearwarp_slice_bytes(on) > 0);
-    assert_memory_not_equal(ia->data, ib->data, (size_t)64 * 64);
+    assert_int_equal(vw_shearwarp_render(r.on, r.ia, &v, &o), VW_OK);
+    assert_int_equal(vw_shearwarp_render(r.off, r.ib, &v, &o), VW_OK);
+    assert_true(vw_shearwarp_slice_bytes(r.on) > 0);
+    assert_memory_not_equal(r.ia->data, r.ib->data, (size_t)64 * 64);
     o.step = 0.125;
-    assert_int_equal(vw_raycast(ctx, ir, cv, &v, &o), VW_OK);
-    assert_true(psnr(ctx, ia, ir) > psnr(ctx, ib, ir));
+    assert_int_equal(vw_raycast(ctx, r.ir, r.cv, &v, &o), VW_OK);
+    assert_true(psnr(ctx, r.ia, r.ir) > psnr(ctx, r.ib, r.ir));
     v.elevation = 90;
-    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, sp), VW_OK);
-    assert_int_equal(vw_factor_view(ctx, &f, M, dim, sp), VW_OK);
+    f = factor_of(ctx, &v, dim, sp);
     assert_int_equal(vw__slices_pick(0, &f, sp), 2);
     double cube[3] = { 1, 1, 1 };
-    assert_int_equal(vw_view_matrix(ctx, M, &v, dim, cube), VW_OK);
-    assert_int_equal(vw_factor_view(ctx, &f, M, dim, cube), VW_OK);
+    f = factor_of(ctx, &v, dim, cube);
     assert_int_equal(vw__slices_pick(0, &f, cube), 1);
-    vw_image_free(ia);
-    vw_image_free(ib);
-    vw_image_free(ir);
-    vw_shearwarp_free(on);
-    vw_shearwarp_free(off);
-    vw_rle_free(rle);
-    vw_classified_free(cv);
+    on_off_free(&r);
     vw_ctx_free(ctx);
 }
 
