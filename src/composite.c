@@ -749,19 +749,18 @@ static void span_ss(float *px, int32_t *next, const float *A, const float *B, in
     }
 }
 
-/* The slot holding scanline `row`, decoding it if needed into the slot
- * that is not `avoid` and does not hold row `keep`. */
+/* The slot holding scanline `row`, decoding it there if needed: scanline
+ * R lives in slot R & 1, so the two lines a row reads (consecutive
+ * scanlines) never share a slot, and the line a row reads second is
+ * still there as the next row's first (a search of both slots mispredicted
+ * about once per row, as the slot holding the line alternates). */
 static DECODE_INLINE line *get_line(const vw__composite_job *job, scratch *s, long row,
-                                    const line *avoid, long keep, int32_t *nxA, int32_t *nxB,
-                                    const readers *rd, int32_t iu, const int32_t clip[2],
-                                    const int clipped)
+                                    int32_t *nxA, int32_t *nxB, const readers *rd, int32_t iu,
+                                    const int32_t clip[2], const int clipped)
 {
-    for (int n = 0; n < 2; n++)
-        if (s->ln[n].row == row && &s->ln[n] != avoid)
-            return &s->ln[n];
-    line *l = &s->ln[0];
-    if (l == avoid || (avoid == NULL && l->row == keep))
-        l = &s->ln[1];
+    line *l = &s->ln[row & 1];
+    if (l->row == row)
+        return l;
     if (rd && clipped)
         decode_rows_clip(job, l, row, rd, iu, clip);
     else if (rd)
@@ -1012,10 +1011,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 cb_[1] = rowclip[r + 1][1] > chi ? rowclip[r + 1][1] : chi;
             }
         }
-        line *la = e0 ? NULL : get_line(job, s, base + j0, NULL, base + j1, nx, NULL, pa, iu,
-                                        ca_, clipped);
-        line *lb = e1 ? NULL : get_line(job, s, base + j1, la, -1, nextrow, nx, pb, iu, cb_,
-                                        clipped);
+        line *la = e0 ? NULL : get_line(job, s, base + j0, nx, NULL, pa, iu, ca_, clipped);
+        line *lb = e1 ? NULL : get_line(job, s, base + j1, nextrow, nx, pb, iu, cb_, clipped);
         /* ssi = 1 (the usual case) as a constant: merge()'s loop without the test */
         int np = ssi == 1 ? merge(s->piv, la, lb, iu, 1) : merge(s->piv, la, lb, iu, ssi);
         const float *A = la ? la->buf : s->zero, *B = lb ? lb->buf : s->zero;
