@@ -160,7 +160,8 @@ ifneq ($(filter x86_64-% i386-% i486-% i586-% i686-%,$(shell $(CC) -dumpmachine)
               $(BUILD)/obj/composite_persp_avx2.o $(BUILD)/obj/pic/composite_persp_avx2.o
   $(SIMD_OBJ): override CFLAGS += -mavx2 -ffp-contract=off
 endif
-# the perspective compositor built again with -mavx2 includes its source
+# the compositors built again with -mavx2 include their sources
+$(BUILD)/obj/composite_avx2.o $(BUILD)/obj/pic/composite_avx2.o: src/composite.c
 $(BUILD)/obj/composite_persp_avx2.o $(BUILD)/obj/pic/composite_persp_avx2.o: src/composite_persp.c
 
 LIB := $(BUILD)/libvoxwarp.a

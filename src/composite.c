@@ -61,6 +61,7 @@ typedef struct scratch {
 
 static size_t al16(size_t n) { return (n + 15) & ~(size_t)15; }
 
+#ifndef VW_COMPOSITE_AVX2_BUILD
 size_t vw__composite_scratch(size_t ni, size_t w)
 {
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
@@ -68,6 +69,7 @@ size_t vw__composite_scratch(size_t ni, size_t w)
     return 3 * fl + 2 * iv + al16(2 * (ni + 4) * sizeof(int32_t)) +
            al16(BAND * (w + 1) * sizeof(int32_t)) + 64;
 }
+#endif
 
 static void scratch_map(scratch *s, char *mem, size_t ni)
 {
@@ -626,6 +628,7 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
     return n;
 }
 
+#ifndef VW_COMPOSITE_AVX2_BUILD /* the baseline's kernels and their choice */
 #ifdef VW_SSE2
 /* The baseline kernels (composite_span.h): RGB one pixel per vector, gray
  * two. */
@@ -704,6 +707,9 @@ static void span_gray(float *px, int32_t *next, const float *A, const float *B, 
 }
 #endif
 
+#define SPAN_RGB span_rgb
+#define SPAN_GRAY span_gray
+
 static const vw__span_kernels span_base = {
 #ifdef VW_SSE2
     "sse2",
@@ -729,6 +735,7 @@ const vw__span_kernels *vw__span_kernels_pick(void)
     (void)k;
     return &span_base;
 }
+#endif
 
 /* span_rgb / span_gray for ssi pixels per voxel along the scanline:
  * pixel u (m = u - iu = q ssi + p, m >= 0) samples between voxels i0 = q
@@ -921,12 +928,6 @@ static inline int clip_edge_live(const int32_t *next, int32_t clo, int32_t chi,
     return (cov[0] < 1 && next[clo] == clo) || (cov[1] < 1 && next[chi - 1] == chi - 1);
 }
 
-/* band()'s argument: the job and the span kernels picked for it */
-typedef struct band_arg {
-    vw__composite_job *job;
-    const vw__span_kernels *k;
-} band_arg;
-
 /* Composites one slice into the band's rows; returns whether any row was
  * still live.  `clipped` (a constant at each call) says whether planes
  * cut this slice: without, their bookkeeping is compiled out. */
@@ -1105,8 +1106,7 @@ static int slice_rows_clip(vw__composite_job *job, const vw__span_fn span, scrat
 static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int worker,
                                     const int planes)
 {
-    const band_arg *arg = varg;
-    vw__composite_job *job = arg->job;
+    vw__composite_job *job = varg;
     const vw_factor *f = job->f;
     const vw__rle_axis *ax = job->ax;
     const int nc = job->nc;
@@ -1226,16 +1226,23 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
                 nact++;
             }
         }
-        const vw__span_fn span = job->nc == 4 ? arg->k->rgb : arg->k->gray;
         const long base = k * (long)ax->nj;
-        if (!(nact > 0 ? slice_rows_clip(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi,
-                                         fo, (const float (*)[4])w, fvp, fw,
-                                         (const int32_t (*)[2])rowclip,
-                                         (const float (*)[4])rowcov)
-                       : slice_rows(job, span, &s, begin, nrows, base, iu, jv, ulo, uhi, fo,
-                                    (const float (*)[4])w, fvp, fw,
-                                    (const int32_t (*)[2])rowclip,
-                                    (const float (*)[4])rowcov, 0)))
+        const float (*wc)[4] = (const float (*)[4])w;
+        const int32_t (*rc)[2] = (const int32_t (*)[2])rowclip;
+        const float (*cc)[4] = (const float (*)[4])rowcov;
+        /* this build's span kernels called directly (inlined where the
+         * compiler sees fit): one copy of the slice loop per color */
+        int live;
+        if (nact > 0)
+            live = slice_rows_clip(job, nc == 4 ? SPAN_RGB : SPAN_GRAY, &s, begin, nrows, base,
+                                   iu, jv, ulo, uhi, fo, wc, fvp, fw, rc, cc);
+        else if (nc == 4)
+            live = slice_rows(job, SPAN_RGB, &s, begin, nrows, base, iu, jv, ulo, uhi, fo, wc,
+                              fvp, fw, rc, cc, 0);
+        else
+            live = slice_rows(job, SPAN_GRAY, &s, begin, nrows, base, iu, jv, ulo, uhi, fo, wc,
+                              fvp, fw, rc, cc, 0);
+        if (!live)
             break;
     }
     for (size_t v = begin; v < end; v++)
@@ -1253,6 +1260,13 @@ static void band_clip(void *varg, size_t begin, size_t end, int worker)
     band_body(varg, begin, end, worker, 1);
 }
 
+#ifdef VW_COMPOSITE_AVX2_BUILD
+const vw__band_fns *vw__band_avx2(void)
+{
+    static const vw__band_fns fns = { band, band_clip };
+    return &fns;
+}
+#else
 int vw__composite(vw__composite_job *job, int threads)
 {
     /* per opacity byte: (cscale x3, 0) to multiply the voxel bytes by and
@@ -1267,8 +1281,14 @@ int vw__composite(vw__composite_job *job, int threads)
         }
     }
     job->prem = prem;
-    band_arg arg = { job, vw__span_kernels_pick() };
-    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, job->nclip > 0 ? band_clip : band, &arg);
+    /* the band loop of the build whose span kernels vw__span_kernels_pick
+     * chooses: the baseline's, or the AVX2 build's (composite_avx2.c) */
+    vw_range_fn fn = job->nclip > 0 ? band_clip : band;
+    const vw__band_fns *avx2 = vw__span_kernels_pick() == vw__span_avx2() ? vw__band_avx2() : NULL;
+    if (avx2)
+        fn = job->nclip > 0 ? avx2->clip : avx2->plain;
+    int st = vw__parallel_for(job->ctx, threads, (size_t)job->f->height, BAND, fn, job);
     vw__fiximg_box(job->fx, job->row_lo, job->row_hi, job->f->width, job->f->height);
     return st;
 }
+#endif

@@ -1,9 +1,11 @@
 /* composite_avx2.c - the compositor's span kernels for AVX2
- * (composite_span.h): two RGB or four gray pixels per 256-bit vector; and
- * the camera mode's shading-table kernel (lit_codes.h), eight codes each.
- * Built with -mavx2 (and without FMA or contraction: the same operations
- * in the same order as the baseline, so the same bits); composite.c calls
- * them only on a CPU that has AVX2. */
+ * (composite_span.h): two RGB or four gray pixels per 256-bit vector; the
+ * camera mode's shading-table kernel (lit_codes.h), eight codes each; and
+ * the compositor (composite.c) compiled again around the span kernels, its
+ * decoder and band loop with three-operand VEX instructions in place of
+ * SSE2's register copies.  Built with -mavx2 (and without FMA or
+ * contraction: the same operations in the same order as the baseline, so
+ * the same bits); composite.c runs them only on a CPU that has AVX2. */
 #include "composite_span.h"
 
 #include <stddef.h>
@@ -97,8 +99,36 @@ const vw__span_kernels *vw__span_avx2(void)
 {
     return &avx2;
 }
+
+#undef SPAN_V
+#undef SPAN_VW
+#undef SPAN_SET1
+#undef SPAN_ADD
+#undef SPAN_MUL
+#undef SPAN_SUB
+#undef SPAN_LOAD
+#undef SPAN_STORE
+#undef SPAN_LO
+#undef SPAN_MASK
+#undef SPAN_NAME
+#undef SPAN_NC
+#undef SPAN_ALPHA
+#undef SPAN_ALPHA_LANES
+#undef SPAN_OPAQUE
+#undef SPAN_ALL_LIVE
+
+/* The compositor itself built again here, calling these kernels */
+#define VW_COMPOSITE_AVX2_BUILD 1
+#define SPAN_RGB span_rgb_avx2
+#define SPAN_GRAY span_gray_avx2
+#include "composite.c"
 #else
 const vw__span_kernels *vw__span_avx2(void)
+{
+    return NULL;
+}
+
+const vw__band_fns *vw__band_avx2(void)
 {
     return NULL;
 }

@@ -14,6 +14,7 @@
 
 #include "lit_codes.h"
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef void (*vw__span_fn)(float *px, int32_t *next, const float *A, const float *B,
@@ -34,6 +35,16 @@ const vw__span_kernels *vw__span_kernels_pick(void);
 /* The AVX2 kernels, or NULL when this build has none (not x86, or a
  * compiler without -mavx2); the caller checks that the CPU has AVX2. */
 const vw__span_kernels *vw__span_avx2(void);
+
+/* The band functions of composite.c's AVX2 build (composite_band_avx2.c:
+ * the whole band loop compiled with -mavx2, no FMA, no contraction, so the
+ * same bits), for vw__composite to run with the AVX2 kernels; NULL when
+ * this build has none.  plain: no clip planes; clip: with them. */
+typedef struct vw__band_fns {
+    void (*plain)(void *arg, size_t begin, size_t end, int worker);
+    void (*clip)(void *arg, size_t begin, size_t end, int worker);
+} vw__band_fns;
+const vw__band_fns *vw__band_avx2(void);
 
 /* The first live pixel at or after u.  Path halving (each visited link
  * skips to its grandparent) keeps the chains short in one pass. */
