@@ -57,9 +57,14 @@ typedef struct scratch {
     float *zero;  /* an always-zero line buffer */
     int32_t *piv; /* merged pixel intervals */
     int32_t *next; /* BAND rows of opaque-pixel links, width + 1 each */
+    uint64_t *live; /* BAND rows of live-pixel bits, live_words(width) each */
 } scratch;
 
 static size_t al16(size_t n) { return (n + 15) & ~(size_t)15; }
+
+/* 64-bit words of a row's live-pixel bits: pixels 0 .. w, the last one a
+ * sentinel that is always set */
+static size_t live_words(size_t w) { return w / 64 + 1; }
 
 #ifndef VW_COMPOSITE_AVX2_BUILD
 size_t vw__composite_scratch(size_t ni, size_t w)
@@ -67,11 +72,12 @@ size_t vw__composite_scratch(size_t ni, size_t w)
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
     size_t iv = al16((ni + 4) * sizeof(int32_t));
     return 3 * fl + 2 * iv + al16(2 * (ni + 4) * sizeof(int32_t)) +
-           al16(BAND * (w + 1) * sizeof(int32_t)) + 64;
+           al16(BAND * (w + 1) * sizeof(int32_t)) + BAND * live_words(w) * sizeof(uint64_t) +
+           64;
 }
 #endif
 
-static void scratch_map(scratch *s, char *mem, size_t ni)
+static void scratch_map(scratch *s, char *mem, size_t ni, size_t w)
 {
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
     size_t iv = al16((ni + 4) * sizeof(int32_t));
@@ -87,9 +93,12 @@ static void scratch_map(scratch *s, char *mem, size_t ni)
     s->piv = (int32_t *)p;
     p += al16(2 * (ni + 4) * sizeof(int32_t));
     s->next = (int32_t *)p;
+    p += al16(BAND * (w + 1) * sizeof(int32_t));
+    s->live = (uint64_t *)(void *)p;
 }
 
-#define find_live vw__find_live
+
+#define next_live vw__next_live
 
 /* Premultiplies n voxels (opacity corrected) into d. */
 static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
@@ -407,13 +416,14 @@ static DECODE_INLINE void skip_runs(const uint8_t **run, const uint8_t **vox, in
 }
 
 /* Decodes scanline `row` into slot `l`: only its runs that reach a live
- * (not yet opaque) pixel of rows nxA / nxB (the rows that read this line
+ * (not yet opaque) pixel of rows lvA / lvB (the live bits of the rows
+ * that read this line
  * with the horizontal offset iu; NULL = not in this band).  A run left out
  * only feeds pixels that are opaque in both rows, which are never visited
  * again, so its voxels are never touched: opaque regions cost a walk over
  * the run lengths, as with Lacroute's opaque-pixel links. */
 static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, long row,
-                                      int32_t *nxA, int32_t *nxB, int32_t iu,
+                                      const uint64_t *lvA, const uint64_t *lvB, int32_t iu,
                                       const int32_t clip[2], const int clipped)
 {
     const vw__rle_axis *ax = job->ax;
@@ -432,7 +442,7 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
     /* With clip planes, the pixels the readers keep are [clip[0], clip[1]):
      * the others never turn opaque, so past clip[1] counts as the end */
     const int32_t Wk = clipped && clip[1] < W ? clip[1] : W;
-    int32_t la = nxA ? -1 : none, lb = nxB ? -1 : none;
+    int32_t la = lvA ? -1 : none, lb = lvB ? -1 : none;
     while (i < ni) {
         int32_t len = next_run(&run, &i, ni);
         if (len < 0)
@@ -456,14 +466,14 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
             q = q > clip[1] ? clip[1] : q;
         }
         if (la < p) {
-            la = find_live(nxA, p);
+            la = next_live(lvA, p);
             if (la >= Wk && lb >= Wk) /* lb >= p here: it is current */
                 break;
         }
         int keep = la < q;
         if (!keep) {
             if (lb < p) {
-                lb = find_live(nxB, p);
+                lb = next_live(lvB, p);
                 if (la >= Wk && lb >= Wk)
                     break;
             }
@@ -483,9 +493,9 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
 }
 
 /* The rows of a band that read a line (supersampled: up to 2 ss - 1 of
- * them): rows [r0, r1), their links at next + r * stride. */
+ * them): rows [r0, r1), their live bits at live + r * stride. */
 typedef struct readers {
-    int32_t *next;
+    const uint64_t *live;
     size_t stride;
     int r0, r1;
     int ssi; /* pixels per voxel along the scanline */
@@ -542,7 +552,7 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
         int keep = 0;
         for (int r = rd->r0; r < rd->r1 && !keep; r++) {
             if (first[r] < p)
-                first[r] = find_live(rd->next + (size_t)r * rd->stride, p);
+                first[r] = next_live(rd->live + (size_t)r * rd->stride, p);
             keep = first[r] < q;
             lo = first[r] < lo ? first[r] : lo;
         }
@@ -562,16 +572,17 @@ static DECODE_INLINE void decode_rows_body(const vw__composite_job *job, line *l
 /* decode() and decode_rows() with and without clip planes: one source,
  * the planes' tests compiled out of the variants that have none (clip:
  * the pixels [clip[0], clip[1]) of the line's readers the planes keep). */
-static void decode(const vw__composite_job *job, line *l, long row, int32_t *nxA,
-                   int32_t *nxB, int32_t iu)
+static void decode(const vw__composite_job *job, line *l, long row, const uint64_t *lvA,
+                   const uint64_t *lvB, int32_t iu)
 {
-    decode_body(job, l, row, nxA, nxB, iu, NULL, 0);
+    decode_body(job, l, row, lvA, lvB, iu, NULL, 0);
 }
 
-static void decode_clip(const vw__composite_job *job, line *l, long row, int32_t *nxA,
-                        int32_t *nxB, int32_t iu, const int32_t clip[2])
+static void decode_clip(const vw__composite_job *job, line *l, long row,
+                        const uint64_t *lvA, const uint64_t *lvB, int32_t iu,
+                        const int32_t clip[2])
 {
-    decode_body(job, l, row, nxA, nxB, iu, clip, 1);
+    decode_body(job, l, row, lvA, lvB, iu, clip, 1);
 }
 
 static void decode_rows(const vw__composite_job *job, line *l, long row, const readers *rd,
@@ -675,12 +686,12 @@ static inline unsigned vw__opaque2(unsigned m)
 #else
 /* Composites pixels [p, q) of one row from lines A (weight fv) and B
  * (weight 1 - fv), skipping opaque pixels by their links. */
-static void span_nc(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                    int32_t q, int32_t iu, const float w[4], float early, int nc)
+static void span_nc(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
+                    int32_t p, int32_t q, int32_t iu, const float w[4], float early, int nc)
 {
     for (int32_t u = p; u < q; u++) {
         if (next[u] != u) {
-            u = find_live(next, u);
+            u = next_live(live, u);
             if (u >= q)
                 break;
         }
@@ -690,20 +701,23 @@ static void span_nc(float *px, int32_t *next, const float *A, const float *B, in
             float v = w[0] * a[c] + w[1] * a[nc + c] + w[2] * b[c] + w[3] * b[nc + c];
             d[c] += t * v;
         }
-        next[u] = d[nc - 1] >= early ? next[u + 1] : u;
+        int opaque = d[nc - 1] >= early;
+        next[u] = opaque ? next[u + 1] : u;
+        vw__live_clear(live, u, opaque);
     }
 }
 
-static void span_rgb(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                     int32_t q, int32_t iu, const float w[4], float early)
+static void span_rgb(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
+                     int32_t p, int32_t q, int32_t iu, const float w[4], float early)
 {
-    span_nc(px, next, A, B, p, q, iu, w, early, 4);
+    span_nc(px, next, live, A, B, p, q, iu, w, early, 4);
 }
 
-static void span_gray(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                      int32_t q, int32_t iu, const float w[4], float early)
+static void span_gray(float *px, int32_t *next, uint64_t *live, const float *A,
+                      const float *B, int32_t p, int32_t q, int32_t iu, const float w[4],
+                      float early)
 {
-    span_nc(px, next, A, B, p, q, iu, w, early, 2);
+    span_nc(px, next, live, A, B, p, q, iu, w, early, 2);
 }
 #endif
 
@@ -741,13 +755,13 @@ const vw__span_kernels *vw__span_kernels_pick(void)
  * pixel u (m = u - iu = q ssi + p, m >= 0) samples between voxels i0 = q
  * (p >= 1) or q - 1 (p = 0) and i0 + 1, with the weights wt[p] of its
  * phase (line A's lower voxel, A's upper, B's lower, B's upper). */
-static void span_ss(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                    int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
+static void span_ss(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
+                    int32_t p, int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
                     float early)
 {
     for (int32_t u = p; u < q; u++) {
         if (next[u] != u) {
-            u = find_live(next, u);
+            u = next_live(live, u);
             if (u >= q)
                 break;
         }
@@ -760,7 +774,9 @@ static void span_ss(float *px, int32_t *next, const float *A, const float *B, in
                       w[3] * B[bi + nc + c];
             d[c] += t * v;
         }
-        next[u] = d[nc - 1] >= early ? next[u + 1] : u;
+        int opaque = d[nc - 1] >= early;
+        next[u] = opaque ? next[u + 1] : u;
+        vw__live_clear(live, u, opaque);
     }
 }
 
@@ -770,8 +786,8 @@ static void span_ss(float *px, int32_t *next, const float *A, const float *B, in
  * still there as the next row's first (a search of both slots mispredicted
  * about once per row, as the slot holding the line alternates). */
 static DECODE_INLINE line *get_line(const vw__composite_job *job, scratch *s, long row,
-                                    int32_t *nxA, int32_t *nxB, const readers *rd, int32_t iu,
-                                    const int32_t clip[2], const int clipped)
+                                    const uint64_t *lvA, const uint64_t *lvB, const readers *rd,
+                                    int32_t iu, const int32_t clip[2], const int clipped)
 {
     line *l = &s->ln[row & 1];
     if (l->row == row)
@@ -781,9 +797,9 @@ static DECODE_INLINE line *get_line(const vw__composite_job *job, scratch *s, lo
     else if (rd)
         decode_rows(job, l, row, rd, iu);
     else if (clipped)
-        decode_clip(job, l, row, nxA, nxB, iu, clip);
+        decode_clip(job, l, row, lvA, lvB, iu, clip);
     else
-        decode(job, l, row, nxA, nxB, iu);
+        decode(job, l, row, lvA, lvB, iu);
     l->iv[2 * l->niv] = INT32_MAX; /* merge()'s sentinel */
     return l;
 }
@@ -860,7 +876,8 @@ static inline void clip_span_cov(int up, double x, int grow, int32_t *lo, int32_
  * the same in every slice; nothing once A >= cov); it is done (skipped
  * by its link) at the opacity `early`.  ssi, wt: as in span_ss (ssi = 1:
  * wt[0] the row's weights). */
-static void clip_edge(float *px, int32_t *next, const float *A, const float *B, int32_t u,
+static void clip_edge(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
+                      int32_t u,
                       int32_t iu, int32_t ssi, const float (*wt)[4], int nc, float early,
                       float cov)
 {
@@ -876,7 +893,9 @@ static void clip_edge(float *px, int32_t *next, const float *A, const float *B, 
                       w[3] * B[bi + nc + c];
             d[c] += t * v;
         }
-    next[u] = d[nc - 1] >= early ? next[u + 1] : u;
+    int opaque = d[nc - 1] >= early;
+    next[u] = opaque ? next[u + 1] : u;
+    vw__live_clear(live, u, opaque);
 }
 
 /* Whether pixel u lies in one of the n pixel intervals iv (merge()'s)
@@ -899,7 +918,7 @@ static int in_spans(const int32_t *iv, int n, int32_t u, int32_t lo, int32_t hi)
 #if defined(__GNUC__)
 __attribute__((noinline)) /* off band()'s hot loop: rows with a live edge pixel are few */
 #endif
-static void clip_edges(float *px, int32_t *next, const float *A, const float *B,
+static void clip_edges(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
                        const int32_t *iv, int n, int32_t lo, int32_t hi, int32_t *clo,
                        int32_t *chi, const float cov[4], int32_t iu, int32_t ssi,
                        const float (*wt)[4], int nc, float early)
@@ -909,13 +928,13 @@ static void clip_edges(float *px, int32_t *next, const float *A, const float *B,
     float tl = one ? cov[2] * cov[3] : cov[2], th = cov[3];
     if (cl < 1) {
         if (in_spans(iv, n, *clo, lo, hi))
-            clip_edge(px, next, A, B, *clo, iu, ssi, wt, nc, early * tl, cl);
+            clip_edge(px, next, live, A, B, *clo, iu, ssi, wt, nc, early * tl, cl);
         ++*clo;
     }
     if (ch < 1) {
         --*chi;
         if (in_spans(iv, n, *chi, lo, hi))
-            clip_edge(px, next, A, B, *chi, iu, ssi, wt, nc, early * th, ch);
+            clip_edge(px, next, live, A, B, *chi, iu, ssi, wt, nc, early * th, ch);
     }
 }
 
@@ -947,7 +966,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
     for (int r = 0; r < nrows; r++) {
         long v = (long)begin + r;
         int32_t *nx = s->next + (size_t)r * (W + 1);
-        if (find_live(nx, 0) >= W)
+        uint64_t *lv = s->live + (size_t)r * live_words((size_t)W);
+        if (next_live(lv, 0) >= W)
             continue;
         live = 1;
         long j0, j1;
@@ -977,7 +997,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
             clo = rowclip[r][0];
             chi = rowclip[r][1];
             /* nothing kept, or every kept pixel opaque */
-            if (clo >= chi || find_live(nx, clo) >= chi)
+            if (clo >= chi || next_live(lv, clo) >= chi)
                 continue;
         }
         int e0 = j0 < 0 || ax->vox_off[base + j0 + 1] == ax->vox_off[base + j0];
@@ -987,6 +1007,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
         /* line j0 is read by rows v - 1 (as B, already done) and v (as
          * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
         int32_t *nextrow = r + 1 < nrows ? nx + (W + 1) : NULL;
+        const uint64_t *nextlv = r + 1 < nrows ? lv + live_words((size_t)W) : NULL;
         /* supersampled: line L is read by the rows with v - jv in
          * [(L - 1) ss + 1, (L + 1) ss] */
         readers ra, rb, *pa = NULL, *pb = NULL;
@@ -995,8 +1016,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
             for (int t = 0; t < 2; t++) {
                 long L = j0 + t, lo = jv + (L - 1) * ss + 1 - (long)begin,
                      hi = jv + (L + 1) * ss + 1 - (long)begin;
-                rr[t]->next = s->next;
-                rr[t]->stride = (size_t)W + 1;
+                rr[t]->live = s->live;
+                rr[t]->stride = live_words((size_t)W);
                 rr[t]->r0 = lo < 0 ? 0 : (int)lo;
                 rr[t]->r1 = hi > nrows ? nrows : (int)hi;
                 rr[t]->ssi = ssi;
@@ -1020,8 +1041,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 cb_[1] = rowclip[r + 1][1] > chi ? rowclip[r + 1][1] : chi;
             }
         }
-        line *la = e0 ? NULL : get_line(job, s, base + j0, nx, NULL, pa, iu, ca_, clipped);
-        line *lb = e1 ? NULL : get_line(job, s, base + j1, nextrow, nx, pb, iu, cb_, clipped);
+        line *la = e0 ? NULL : get_line(job, s, base + j0, lv, NULL, pa, iu, ca_, clipped);
+        line *lb = e1 ? NULL : get_line(job, s, base + j1, nextlv, lv, pb, iu, cb_, clipped);
         /* ssi = 1 (the usual case) as a constant: merge()'s loop without the test */
         int np = ssi == 1 ? merge(s->piv, la, lb, iu, 1) : merge(s->piv, la, lb, iu, ssi);
         const float *A = la ? la->buf : s->zero, *B = lb ? lb->buf : s->zero;
@@ -1051,7 +1072,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 wt[p][3] = (1 - fv) * (1 - fw[p]);
             }
             if (clipped && clip_edge_live(nx, clo, chi, rowcov[r]))
-                clip_edges(px, nx, A, B, s->piv, np, ulo, uhi < W ? uhi : W, &clo, &chi,
+                clip_edges(px, nx, lv, A, B, s->piv, np, ulo, uhi < W ? uhi : W, &clo, &chi,
                            rowcov[r], iu, ssi, (const float (*)[4])wt, nc, job->early);
             for (int m = 0; m < np; m++) {
                 int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
@@ -1060,12 +1081,12 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 p = p < clo ? clo : p;
                 q = q > chi ? chi : q;
                 if (p < q)
-                    span_ss(px, nx, A, B, p, q, iu, ssi, wt, nc, job->early);
+                    span_ss(px, nx, lv, A, B, p, q, iu, ssi, wt, nc, job->early);
             }
             continue;
         }
         if (clipped && clip_edge_live(nx, clo, chi, rowcov[r]))
-            clip_edges(px, nx, A, B, s->piv, np, 0, W, &clo, &chi, rowcov[r], iu, 1, w + ph,
+            clip_edges(px, nx, lv, A, B, s->piv, np, 0, W, &clo, &chi, rowcov[r], iu, 1, w + ph,
                        nc, job->early);
         for (int m = 0; m < np; m++) {
             int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
@@ -1077,7 +1098,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 if (p >= q)
                     continue;
             }
-            span(px, nx, A, B, p, q, iu, w[ph], job->early);
+            span(px, nx, lv, A, B, p, q, iu, w[ph], job->early);
         }
     }
     return live;
@@ -1120,7 +1141,7 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
         return;
     }
     scratch s;
-    scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
+    scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni, (size_t)W);
     s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */
     s.ln[0].niv = s.ln[1].niv = 0;
     s.ln[0].vend = s.ln[1].vend =
@@ -1129,10 +1150,14 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
     memset(s.ln[1].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.zero, 0, (ax->ni + 2) * nc * sizeof(float));
     int nrows = (int)(end - begin);
+    const size_t lw = live_words((size_t)W);
     for (int r = 0; r < nrows; r++) {
         int32_t *nx = s.next + (size_t)r * (W + 1);
         for (int32_t u = 0; u <= W; u++)
             nx[u] = u;
+        uint64_t *lv = s.live + (size_t)r * lw;
+        for (size_t t = 0; t < lw; t++) /* bits 0 .. W */
+            lv[t] = ~UINT64_C(0) >> (t + 1 < lw ? 0 : 63 - W % 64);
         memset(job->img + (begin + r) * job->stride, 0, (size_t)W * nc * sizeof(float));
         job->row_lo[begin + r] = W;
         job->row_hi[begin + r] = 0;

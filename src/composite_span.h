@@ -17,8 +17,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-typedef void (*vw__span_fn)(float *px, int32_t *next, const float *A, const float *B,
-                            int32_t p, int32_t q, int32_t iu, const float w[4], float early);
+typedef void (*vw__span_fn)(float *px, int32_t *next, uint64_t *live, const float *A,
+                            const float *B, int32_t p, int32_t q, int32_t iu, const float w[4],
+                            float early);
 
 typedef struct vw__span_kernels {
     const char *name; /* "sse2", "avx2" */
@@ -61,6 +62,27 @@ static inline int32_t vw__find_live_slow(int32_t *next, int32_t u)
 static inline int32_t vw__find_live(int32_t *next, int32_t u)
 {
     return next[u] == u ? u : vw__find_live_slow(next, u);
+}
+
+/* The first pixel at or after p (<= the row's width W) whose live bit is
+ * set (vw__live_clear): W at the latest, whose bit always is.  A count of
+ * trailing zeros, where a walk along the links takes a chain of
+ * dependent loads of a length the CPU cannot predict. */
+static inline int32_t vw__next_live(const uint64_t *lv, int32_t p)
+{
+    size_t t = (size_t)p >> 6;
+    uint64_t x = lv[t] & (~UINT64_C(0) << (p & 63));
+    while (!x)
+        x = lv[++t];
+    return (int32_t)(t * 64 + (size_t)__builtin_ctzll(x));
+}
+
+/* The live bits that go with the links (composite.c): bit u of word
+ * u / 64 set while pixel u may be live.  Clears it if `opaque` (0 or 1),
+ * without a branch. */
+static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
+{
+    live[u >> 6] &= ~((uint64_t)opaque << (u & 63));
 }
 
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
@@ -118,15 +140,16 @@ static inline void vw__span_one(float *d, const float *a, const float *b, __m128
  * opacities and SPAN_OPAQUE(m) those bits packed (bit k: pixel k). */
 #ifdef SPAN_NAME
 #define SPAN_P (SPAN_VW / SPAN_NC)
-static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, int32_t p,
-                      int32_t q, int32_t iu, const float w[4], float early)
+static void SPAN_NAME(float *px, int32_t *next, uint64_t *live, const float *A,
+                      const float *B, int32_t p, int32_t q, int32_t iu, const float w[4],
+                      float early)
 {
     const SPAN_V w0 = SPAN_SET1(w[0]), w1 = SPAN_SET1(w[1]), w2 = SPAN_SET1(w[2]),
                  w3 = SPAN_SET1(w[3]), one = SPAN_SET1(1.0f), e = SPAN_SET1(early);
     int32_t u = p;
     while (u < q) {
         if (next[u] != u) {
-            u = vw__find_live(next, u);
+            u = vw__next_live(live, u);
             if (u >= q)
                 break;
         }
@@ -151,8 +174,10 @@ static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, 
                     /* bit k: pixel k's opacity reached `early` */
                     unsigned op = SPAN_OPAQUE(mk);
                     int32_t nu = nx[SPAN_P];
-                    for (int k = 0; k < SPAN_P; k++)
+                    for (int k = 0; k < SPAN_P; k++) {
                         nx[k] = op >> k & 1 ? (k + 1 < SPAN_P ? u + k + 1 : nu) : u + k;
+                        vw__live_clear(live, u + k, (int)(op >> k & 1));
+                    }
                 }
                 u += SPAN_P, a += SPAN_VW, b += SPAN_VW, d += SPAN_VW, nx += SPAN_P;
             } else {
@@ -160,7 +185,9 @@ static void SPAN_NAME(float *px, int32_t *next, const float *A, const float *B, 
                              SPAN_LO(one), SPAN_NC);
                 /* a live pixel's link is itself: a select, not a branch */
                 int32_t nu = nx[1];
-                nx[0] = d[SPAN_NC - 1] >= early ? nu : u;
+                int opaque = d[SPAN_NC - 1] >= early;
+                nx[0] = opaque ? nu : u;
+                vw__live_clear(live, u, opaque);
                 u++, a += SPAN_NC, b += SPAN_NC, d += SPAN_NC, nx++;
             }
         } while (u < q && *nx == u);
