@@ -13,9 +13,10 @@
  * Per voxel row, only the non-transparent runs are decoded (premultiplied
  * with the per-view opacity table) into a zero-padded float buffer, and
  * only the pixels those runs touch are visited.  Pixels that reached the
- * early-termination opacity are skipped through per-row "opaque-pixel
- * links" (Lacroute's skip structure): next[u] == u for a live pixel, else
- * a pointer toward the next live one, compressed on lookup. */
+ * early-termination opacity are skipped by a bit per pixel and row, set
+ * while the pixel is live: the next live pixel is a count of trailing
+ * zeros away (the role of Lacroute's opaque-pixel links, whose walks
+ * are chains of dependent loads of a length the CPU cannot predict). */
 #include "shearwarp.h"
 #include "composite_span.h"
 
@@ -56,7 +57,6 @@ typedef struct scratch {
     line ln[2];
     float *zero;  /* an always-zero line buffer */
     int32_t *piv; /* merged pixel intervals */
-    int32_t *next; /* BAND rows of opaque-pixel links, width + 1 each */
     uint64_t *live; /* BAND rows of live-pixel bits, live_words(width) each */
 } scratch;
 
@@ -72,12 +72,11 @@ size_t vw__composite_scratch(size_t ni, size_t w)
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
     size_t iv = al16((ni + 4) * sizeof(int32_t));
     return 3 * fl + 2 * iv + al16(2 * (ni + 4) * sizeof(int32_t)) +
-           al16(BAND * (w + 1) * sizeof(int32_t)) + BAND * live_words(w) * sizeof(uint64_t) +
-           64;
+           BAND * live_words(w) * sizeof(uint64_t) + 64;
 }
 #endif
 
-static void scratch_map(scratch *s, char *mem, size_t ni, size_t w)
+static void scratch_map(scratch *s, char *mem, size_t ni)
 {
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
     size_t iv = al16((ni + 4) * sizeof(int32_t));
@@ -92,8 +91,6 @@ static void scratch_map(scratch *s, char *mem, size_t ni, size_t w)
     p += fl;
     s->piv = (int32_t *)p;
     p += al16(2 * (ni + 4) * sizeof(int32_t));
-    s->next = (int32_t *)p;
-    p += al16(BAND * (w + 1) * sizeof(int32_t));
     s->live = (uint64_t *)(void *)p;
 }
 
@@ -416,12 +413,12 @@ static DECODE_INLINE void skip_runs(const uint8_t **run, const uint8_t **vox, in
 }
 
 /* Decodes scanline `row` into slot `l`: only its runs that reach a live
- * (not yet opaque) pixel of rows lvA / lvB (the live bits of the rows
- * that read this line
- * with the horizontal offset iu; NULL = not in this band).  A run left out
- * only feeds pixels that are opaque in both rows, which are never visited
- * again, so its voxels are never touched: opaque regions cost a walk over
- * the run lengths, as with Lacroute's opaque-pixel links. */
+ * (not yet opaque) pixel of the rows whose live bits are lvA / lvB (the
+ * rows that read this line with the horizontal offset iu; NULL = not in
+ * this band).  A run left out only feeds pixels that are opaque in both
+ * rows, which are never visited again, so its voxels are never touched:
+ * opaque regions cost a walk over the run lengths, as with Lacroute's
+ * opaque-pixel links. */
 static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, long row,
                                       const uint64_t *lvA, const uint64_t *lvB, int32_t iu,
                                       const int32_t clip[2], const int clipped)
@@ -432,12 +429,12 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
     line_start(job, l, row, &run, &vox);
     const uint8_t *vend = l->vend;
     int32_t i = 0, ni = (int32_t)ax->ni;
-    /* The runs and the two rows' opaque-pixel links are walked together:
-     * la / lb is the first live pixel at or after some earlier run's
-     * start, so while it is >= this run's start it is still the answer
-     * (no pixel changes during a decode); a long opaque stretch costs one
-     * link walk, not one per run.  Once both are past the row's end, no
-     * later run can reach a live pixel. */
+    /* The runs and the two rows' live pixels are walked together: la / lb
+     * is the first live pixel at or after some earlier run's start, so
+     * while it is >= this run's start it is still the answer (no pixel
+     * changes during a decode); a long opaque stretch costs one search,
+     * not one per run.  Once both are past the row's end, no later run
+     * can reach a live pixel. */
     const int32_t none = INT32_MAX, W = (int32_t)ax->ni + iu + 1;
     /* With clip planes, the pixels the readers keep are [clip[0], clip[1]):
      * the others never turn opaque, so past clip[1] counts as the end */
@@ -661,7 +658,6 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #define SPAN_MASK(c, e) ((unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e)))
 #define SPAN_ALPHA_LANES 0x8u
 #define SPAN_OPAQUE(m) ((m) >> 3)
-#define SPAN_ALL_LIVE(nx, u) 1
 #include "composite_span.h"
 #undef SPAN_NAME
 #undef SPAN_NC
@@ -669,7 +665,6 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #undef SPAN_ALPHA
 #undef SPAN_OPAQUE
 #undef SPAN_ALPHA_LANES
-#undef SPAN_ALL_LIVE
 
 #define SPAN_NAME span_gray
 #define SPAN_NC 2
@@ -677,7 +672,6 @@ static DECODE_INLINE int merge(int32_t *out, const line *a, const line *b, int32
 #define SPAN_ALPHA(c) _mm_shuffle_ps(c, c, 0xf5)
 #define SPAN_ALPHA_LANES 0xau
 #define SPAN_OPAQUE(m) vw__opaque2(m)
-#define SPAN_ALL_LIVE(nx, u) ((nx)[1] == (u) + 1)
 static inline unsigned vw__opaque2(unsigned m)
 {
     return (m >> 1 & 1) | (m >> 2 & 2); /* lanes 1 and 3 */
@@ -685,12 +679,12 @@ static inline unsigned vw__opaque2(unsigned m)
 #include "composite_span.h"
 #else
 /* Composites pixels [p, q) of one row from lines A (weight fv) and B
- * (weight 1 - fv), skipping opaque pixels by their links. */
-static void span_nc(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
-                    int32_t p, int32_t q, int32_t iu, const float w[4], float early, int nc)
+ * (weight 1 - fv), skipping opaque pixels by their live bits. */
+static void span_nc(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                    int32_t q, int32_t iu, const float w[4], float early, int nc)
 {
     for (int32_t u = p; u < q; u++) {
-        if (next[u] != u) {
+        if (!vw__live_bit(live, u)) {
             u = next_live(live, u);
             if (u >= q)
                 break;
@@ -701,23 +695,20 @@ static void span_nc(float *px, int32_t *next, uint64_t *live, const float *A, co
             float v = w[0] * a[c] + w[1] * a[nc + c] + w[2] * b[c] + w[3] * b[nc + c];
             d[c] += t * v;
         }
-        int opaque = d[nc - 1] >= early;
-        next[u] = opaque ? next[u + 1] : u;
-        vw__live_clear(live, u, opaque);
+        vw__live_clear(live, u, d[nc - 1] >= early);
     }
 }
 
-static void span_rgb(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
-                     int32_t p, int32_t q, int32_t iu, const float w[4], float early)
+static void span_rgb(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                     int32_t q, int32_t iu, const float w[4], float early)
 {
-    span_nc(px, next, live, A, B, p, q, iu, w, early, 4);
+    span_nc(px, live, A, B, p, q, iu, w, early, 4);
 }
 
-static void span_gray(float *px, int32_t *next, uint64_t *live, const float *A,
-                      const float *B, int32_t p, int32_t q, int32_t iu, const float w[4],
-                      float early)
+static void span_gray(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                      int32_t q, int32_t iu, const float w[4], float early)
 {
-    span_nc(px, next, live, A, B, p, q, iu, w, early, 2);
+    span_nc(px, live, A, B, p, q, iu, w, early, 2);
 }
 #endif
 
@@ -755,12 +746,12 @@ const vw__span_kernels *vw__span_kernels_pick(void)
  * pixel u (m = u - iu = q ssi + p, m >= 0) samples between voxels i0 = q
  * (p >= 1) or q - 1 (p = 0) and i0 + 1, with the weights wt[p] of its
  * phase (line A's lower voxel, A's upper, B's lower, B's upper). */
-static void span_ss(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
-                    int32_t p, int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
+static void span_ss(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                    int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
                     float early)
 {
     for (int32_t u = p; u < q; u++) {
-        if (next[u] != u) {
+        if (!vw__live_bit(live, u)) {
             u = next_live(live, u);
             if (u >= q)
                 break;
@@ -774,9 +765,7 @@ static void span_ss(float *px, int32_t *next, uint64_t *live, const float *A, co
                       w[3] * B[bi + nc + c];
             d[c] += t * v;
         }
-        int opaque = d[nc - 1] >= early;
-        next[u] = opaque ? next[u + 1] : u;
-        vw__live_clear(live, u, opaque);
+        vw__live_clear(live, u, d[nc - 1] >= early);
     }
 }
 
@@ -874,14 +863,13 @@ static inline void clip_span_cov(int up, double x, int grow, int32_t *lo, int32_
  * its footprint: the pixel holds cov times what a fully kept one would,
  * C += (cov - A) v (exact for a plane parallel to the rays, where cov is
  * the same in every slice; nothing once A >= cov); it is done (skipped
- * by its link) at the opacity `early`.  ssi, wt: as in span_ss (ssi = 1:
+ * by its live bit) at the opacity `early`.  ssi, wt: as in span_ss (ssi = 1:
  * wt[0] the row's weights). */
-static void clip_edge(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
-                      int32_t u,
+static void clip_edge(float *px, uint64_t *live, const float *A, const float *B, int32_t u,
                       int32_t iu, int32_t ssi, const float (*wt)[4], int nc, float early,
                       float cov)
 {
-    if (next[u] != u)
+    if (!vw__live_bit(live, u))
         return;
     int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
     size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * nc;
@@ -893,9 +881,7 @@ static void clip_edge(float *px, int32_t *next, uint64_t *live, const float *A, 
                       w[3] * B[bi + nc + c];
             d[c] += t * v;
         }
-    int opaque = d[nc - 1] >= early;
-    next[u] = opaque ? next[u + 1] : u;
-    vw__live_clear(live, u, opaque);
+    vw__live_clear(live, u, d[nc - 1] >= early);
 }
 
 /* Whether pixel u lies in one of the n pixel intervals iv (merge()'s)
@@ -918,7 +904,7 @@ static int in_spans(const int32_t *iv, int n, int32_t u, int32_t lo, int32_t hi)
 #if defined(__GNUC__)
 __attribute__((noinline)) /* off band()'s hot loop: rows with a live edge pixel are few */
 #endif
-static void clip_edges(float *px, int32_t *next, uint64_t *live, const float *A, const float *B,
+static void clip_edges(float *px, uint64_t *live, const float *A, const float *B,
                        const int32_t *iv, int n, int32_t lo, int32_t hi, int32_t *clo,
                        int32_t *chi, const float cov[4], int32_t iu, int32_t ssi,
                        const float (*wt)[4], int nc, float early)
@@ -928,23 +914,23 @@ static void clip_edges(float *px, int32_t *next, uint64_t *live, const float *A,
     float tl = one ? cov[2] * cov[3] : cov[2], th = cov[3];
     if (cl < 1) {
         if (in_spans(iv, n, *clo, lo, hi))
-            clip_edge(px, next, live, A, B, *clo, iu, ssi, wt, nc, early * tl, cl);
+            clip_edge(px, live, A, B, *clo, iu, ssi, wt, nc, early * tl, cl);
         ++*clo;
     }
     if (ch < 1) {
         --*chi;
         if (in_spans(iv, n, *chi, lo, hi))
-            clip_edge(px, next, live, A, B, *chi, iu, ssi, wt, nc, early * th, ch);
+            clip_edge(px, live, A, B, *chi, iu, ssi, wt, nc, early * th, ch);
     }
 }
 
 /* Whether a row's kept pixels [clo, chi) have a live edge pixel of
  * coverage cov[0], cov[1] < 1 (for clip_edges; an opaque one the span
- * kernels skip by its link, as clip_edge would). */
-static inline int clip_edge_live(const int32_t *next, int32_t clo, int32_t chi,
+ * kernels skip by its live bit, as clip_edge would). */
+static inline int clip_edge_live(const uint64_t *live, int32_t clo, int32_t chi,
                                  const float cov[4])
 {
-    return (cov[0] < 1 && next[clo] == clo) || (cov[1] < 1 && next[chi - 1] == chi - 1);
+    return (cov[0] < 1 && vw__live_bit(live, clo)) || (cov[1] < 1 && vw__live_bit(live, chi - 1));
 }
 
 /* Composites one slice into the band's rows; returns whether any row was
@@ -965,7 +951,6 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
     int live = 0;
     for (int r = 0; r < nrows; r++) {
         long v = (long)begin + r;
-        int32_t *nx = s->next + (size_t)r * (W + 1);
         uint64_t *lv = s->live + (size_t)r * live_words((size_t)W);
         if (next_live(lv, 0) >= W)
             continue;
@@ -1006,7 +991,6 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
             continue;
         /* line j0 is read by rows v - 1 (as B, already done) and v (as
          * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
-        int32_t *nextrow = r + 1 < nrows ? nx + (W + 1) : NULL;
         const uint64_t *nextlv = r + 1 < nrows ? lv + live_words((size_t)W) : NULL;
         /* supersampled: line L is read by the rows with v - jv in
          * [(L - 1) ss + 1, (L + 1) ss] */
@@ -1036,7 +1020,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
              * one and the next */
             ca_[0] = cb_[0] = clo;
             ca_[1] = cb_[1] = chi;
-            if (nextrow && rowclip[r + 1][0] < rowclip[r + 1][1]) {
+            if (nextlv && rowclip[r + 1][0] < rowclip[r + 1][1]) {
                 cb_[0] = rowclip[r + 1][0] < clo ? rowclip[r + 1][0] : clo;
                 cb_[1] = rowclip[r + 1][1] > chi ? rowclip[r + 1][1] : chi;
             }
@@ -1071,8 +1055,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 wt[p][2] = (1 - fv) * fw[p];
                 wt[p][3] = (1 - fv) * (1 - fw[p]);
             }
-            if (clipped && clip_edge_live(nx, clo, chi, rowcov[r]))
-                clip_edges(px, nx, lv, A, B, s->piv, np, ulo, uhi < W ? uhi : W, &clo, &chi,
+            if (clipped && clip_edge_live(lv, clo, chi, rowcov[r]))
+                clip_edges(px, lv, A, B, s->piv, np, ulo, uhi < W ? uhi : W, &clo, &chi,
                            rowcov[r], iu, ssi, (const float (*)[4])wt, nc, job->early);
             for (int m = 0; m < np; m++) {
                 int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
@@ -1081,12 +1065,12 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 p = p < clo ? clo : p;
                 q = q > chi ? chi : q;
                 if (p < q)
-                    span_ss(px, nx, lv, A, B, p, q, iu, ssi, wt, nc, job->early);
+                    span_ss(px, lv, A, B, p, q, iu, ssi, wt, nc, job->early);
             }
             continue;
         }
-        if (clipped && clip_edge_live(nx, clo, chi, rowcov[r]))
-            clip_edges(px, nx, lv, A, B, s->piv, np, 0, W, &clo, &chi, rowcov[r], iu, 1, w + ph,
+        if (clipped && clip_edge_live(lv, clo, chi, rowcov[r]))
+            clip_edges(px, lv, A, B, s->piv, np, 0, W, &clo, &chi, rowcov[r], iu, 1, w + ph,
                        nc, job->early);
         for (int m = 0; m < np; m++) {
             int32_t p = s->piv[2 * m], q = s->piv[2 * m + 1];
@@ -1098,7 +1082,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 if (p >= q)
                     continue;
             }
-            span(px, nx, lv, A, B, p, q, iu, w[ph], job->early);
+            span(px, lv, A, B, p, q, iu, w[ph], job->early);
         }
     }
     return live;
@@ -1141,7 +1125,7 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
         return;
     }
     scratch s;
-    scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni, (size_t)W);
+    scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
     s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */
     s.ln[0].niv = s.ln[1].niv = 0;
     s.ln[0].vend = s.ln[1].vend =
@@ -1152,9 +1136,6 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
     int nrows = (int)(end - begin);
     const size_t lw = live_words((size_t)W);
     for (int r = 0; r < nrows; r++) {
-        int32_t *nx = s.next + (size_t)r * (W + 1);
-        for (int32_t u = 0; u <= W; u++)
-            nx[u] = u;
         uint64_t *lv = s.live + (size_t)r * lw;
         for (size_t t = 0; t < lw; t++) /* bits 0 .. W */
             lv[t] = ~UINT64_C(0) >> (t + 1 < lw ? 0 : 63 - W % 64);

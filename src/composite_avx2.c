@@ -29,7 +29,6 @@
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xff)
 #define SPAN_ALPHA_LANES 0x88u
 #define SPAN_OPAQUE(m) opaque_rgb(m)
-#define SPAN_ALL_LIVE(nx, u) ((nx)[1] == (u) + 1)
 static inline unsigned opaque_rgb(unsigned m)
 {
     return (m >> 3 & 1) | (m >> 6 & 2); /* lanes 3 and 7 */
@@ -40,14 +39,12 @@ static inline unsigned opaque_rgb(unsigned m)
 #undef SPAN_ALPHA
 #undef SPAN_OPAQUE
 #undef SPAN_ALPHA_LANES
-#undef SPAN_ALL_LIVE
 
 #define SPAN_NAME span_gray_avx2
 #define SPAN_NC 2
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xf5)
 #define SPAN_ALPHA_LANES 0xaau
 #define SPAN_OPAQUE(m) opaque_gray(m)
-#define SPAN_ALL_LIVE(nx, u) vw__all_live4(nx, u)
 static inline unsigned opaque_gray(unsigned m)
 {
     return (m >> 1 & 1) | (m >> 2 & 2) | (m >> 3 & 4) | (m >> 4 & 8); /* lanes 1, 3, 5, 7 */
@@ -115,7 +112,6 @@ const vw__span_kernels *vw__span_avx2(void)
 #undef SPAN_ALPHA
 #undef SPAN_ALPHA_LANES
 #undef SPAN_OPAQUE
-#undef SPAN_ALL_LIVE
 
 /* The compositor itself built again here, calling these kernels */
 #define VW_COMPOSITE_AVX2_BUILD 1

@@ -8,7 +8,7 @@
  * evaluated in this order for every channel, whatever the vector width:
  * each lane does the same IEEE single operations as the plain-C loop, so
  * every instruction set gives the same bits.  Opaque pixels are skipped
- * by their links (next[u] == u: live), as in composite.c. */
+ * by the row's live bits (vw__live_bit), as in composite.c. */
 #ifndef VW_COMPOSITE_SPAN_H
 #define VW_COMPOSITE_SPAN_H
 
@@ -17,9 +17,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-typedef void (*vw__span_fn)(float *px, int32_t *next, uint64_t *live, const float *A,
-                            const float *B, int32_t p, int32_t q, int32_t iu, const float w[4],
-                            float early);
+typedef void (*vw__span_fn)(float *px, uint64_t *live, const float *A, const float *B,
+                            int32_t p, int32_t q, int32_t iu, const float w[4], float early);
 
 typedef struct vw__span_kernels {
     const char *name; /* "sse2", "avx2" */
@@ -47,7 +46,9 @@ typedef struct vw__band_fns {
 } vw__band_fns;
 const vw__band_fns *vw__band_avx2(void);
 
-/* The first live pixel at or after u.  Path halving (each visited link
+/* The perspective compositor's opaque-pixel links (composite_persp.c):
+ * next[u] == u for a live pixel, else a pointer toward the next live one.
+ * The first live pixel at or after u; path halving (each visited link
  * skips to its grandparent) keeps the chains short in one pass. */
 static inline int32_t vw__find_live_slow(int32_t *next, int32_t u)
 {
@@ -64,9 +65,11 @@ static inline int32_t vw__find_live(int32_t *next, int32_t u)
     return next[u] == u ? u : vw__find_live_slow(next, u);
 }
 
-/* The first pixel at or after p (<= the row's width W) whose live bit is
- * set (vw__live_clear): W at the latest, whose bit always is.  A count of
- * trailing zeros, where a walk along the links takes a chain of
+/* The orthographic compositor's live pixels of a row (composite.c): bit
+ * u of word u / 64 set while pixel u is live (its opacity below the
+ * early-termination one).  The first pixel at or after p (<= the row's
+ * width W) whose bit is set: W at the latest, whose bit always is.  A
+ * count of trailing zeros, where a walk along links takes a chain of
  * dependent loads of a length the CPU cannot predict. */
 static inline int32_t vw__next_live(const uint64_t *lv, int32_t p)
 {
@@ -77,9 +80,13 @@ static inline int32_t vw__next_live(const uint64_t *lv, int32_t p)
     return (int32_t)(t * 64 + (size_t)__builtin_ctzll(x));
 }
 
-/* The live bits that go with the links (composite.c): bit u of word
- * u / 64 set while pixel u may be live.  Clears it if `opaque` (0 or 1),
- * without a branch. */
+/* Whether pixel u is live; vw__live_clear clears its bit if `opaque` (0
+ * or 1), without a branch. */
+static inline int vw__live_bit(const uint64_t *live, int32_t u)
+{
+    return (int)(live[u >> 6] >> (u & 63) & 1);
+}
+
 static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
 {
     live[u >> 6] &= ~((uint64_t)opaque << (u & 63));
@@ -131,24 +138,24 @@ static inline void vw__span_one(float *d, const float *a, const float *b, __m128
  * Defined when SPAN_NAME is: one span function named SPAN_NAME for NC
  * floats per pixel (2 or 4) over vectors of SPAN_VW floats (SPAN_VW / NC
  * pixels per group), with the vector operations below given as macros.
- * The pixels of a group are independent, and a live pixel's old link is
- * itself, so updating the links after the group from the old values is
- * what the pixel-by-pixel loop does.  Stretches shorter than a group go
+ * The pixels of a group are independent, so clearing the live bits of
+ * those that turned opaque after the group is what the pixel-by-pixel
+ * loop does.  Stretches shorter than a group go
  * one pixel at a time through vw__span_one, with
  * SPAN_LO(x) the 128-bit vector of x's lowest four lanes.  SPAN_MASK(c, e)
  * is the lane mask of c >= e, SPAN_ALPHA_LANES its bits of the pixels'
  * opacities and SPAN_OPAQUE(m) those bits packed (bit k: pixel k). */
 #ifdef SPAN_NAME
 #define SPAN_P (SPAN_VW / SPAN_NC)
-static void SPAN_NAME(float *px, int32_t *next, uint64_t *live, const float *A,
-                      const float *B, int32_t p, int32_t q, int32_t iu, const float w[4],
-                      float early)
+static void SPAN_NAME(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                      int32_t q, int32_t iu, const float w[4], float early)
 {
     const SPAN_V w0 = SPAN_SET1(w[0]), w1 = SPAN_SET1(w[1]), w2 = SPAN_SET1(w[2]),
                  w3 = SPAN_SET1(w[3]), one = SPAN_SET1(1.0f), e = SPAN_SET1(early);
+    const uint64_t all = (UINT64_C(1) << SPAN_P) - 1;
     int32_t u = p;
     while (u < q) {
-        if (next[u] != u) {
+        if (!vw__live_bit(live, u)) {
             u = vw__next_live(live, u);
             if (u >= q)
                 break;
@@ -156,9 +163,11 @@ static void SPAN_NAME(float *px, int32_t *next, uint64_t *live, const float *A,
         /* a stretch of live pixels, by pointers */
         const float *a = A + (size_t)(u - iu) * SPAN_NC, *b = B + (size_t)(u - iu) * SPAN_NC;
         float *d = px + (size_t)u * SPAN_NC;
-        int32_t *nx = next + u;
         do {
-            if (u + SPAN_P <= q && SPAN_ALL_LIVE(nx, u)) {
+            /* the group's live bits, from u's word: a group that crosses
+             * into the next word reads zeros there and goes pixel by pixel */
+            const uint64_t bits = live[u >> 6] >> (u & 63);
+            if (u + SPAN_P <= q && (bits & all) == all) {
                 SPAN_V v = SPAN_ADD(SPAN_ADD(SPAN_ADD(SPAN_MUL(w0, SPAN_LOAD(a)),
                                                       SPAN_MUL(w1, SPAN_LOAD(a + SPAN_NC))),
                                              SPAN_MUL(w2, SPAN_LOAD(b))),
@@ -170,27 +179,16 @@ static void SPAN_NAME(float *px, int32_t *next, uint64_t *live, const float *A,
                  * when a pixel turned opaque: rare, and the packing
                  * costs a few shifts per group */
                 unsigned mk = SPAN_MASK(c, e);
-                if (mk & SPAN_ALPHA_LANES) { /* a live pixel's link is itself already */
-                    /* bit k: pixel k's opacity reached `early` */
-                    unsigned op = SPAN_OPAQUE(mk);
-                    int32_t nu = nx[SPAN_P];
-                    for (int k = 0; k < SPAN_P; k++) {
-                        nx[k] = op >> k & 1 ? (k + 1 < SPAN_P ? u + k + 1 : nu) : u + k;
-                        vw__live_clear(live, u + k, (int)(op >> k & 1));
-                    }
-                }
-                u += SPAN_P, a += SPAN_VW, b += SPAN_VW, d += SPAN_VW, nx += SPAN_P;
+                if (mk & SPAN_ALPHA_LANES) /* bit k: pixel k's opacity reached `early` */
+                    live[u >> 6] &= ~((uint64_t)SPAN_OPAQUE(mk) << (u & 63));
+                u += SPAN_P, a += SPAN_VW, b += SPAN_VW, d += SPAN_VW;
             } else {
                 vw__span_one(d, a, b, SPAN_LO(w0), SPAN_LO(w1), SPAN_LO(w2), SPAN_LO(w3),
                              SPAN_LO(one), SPAN_NC);
-                /* a live pixel's link is itself: a select, not a branch */
-                int32_t nu = nx[1];
-                int opaque = d[SPAN_NC - 1] >= early;
-                nx[0] = opaque ? nu : u;
-                vw__live_clear(live, u, opaque);
-                u++, a += SPAN_NC, b += SPAN_NC, d += SPAN_NC, nx++;
+                vw__live_clear(live, u, d[SPAN_NC - 1] >= early);
+                u++, a += SPAN_NC, b += SPAN_NC, d += SPAN_NC;
             }
-        } while (u < q && *nx == u);
+        } while (u < q && vw__live_bit(live, u));
     }
 }
 #undef SPAN_P
