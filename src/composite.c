@@ -57,14 +57,10 @@ typedef struct scratch {
     line ln[2];
     float *zero;  /* an always-zero line buffer */
     int32_t *piv; /* merged pixel intervals */
-    uint64_t *live; /* BAND rows of live-pixel bits, live_words(width) each */
+    uint64_t *live; /* BAND rows of live-pixel bits, vw__live_words(width) each */
 } scratch;
 
 static size_t al16(size_t n) { return (n + 15) & ~(size_t)15; }
-
-/* 64-bit words of a row's live-pixel bits: pixels 0 .. w, the last one a
- * sentinel that is always set */
-static size_t live_words(size_t w) { return w / 64 + 1; }
 
 #ifndef VW_COMPOSITE_AVX2_BUILD
 size_t vw__composite_scratch(size_t ni, size_t w)
@@ -72,7 +68,7 @@ size_t vw__composite_scratch(size_t ni, size_t w)
     size_t fl = al16((ni + 2) * 4 * sizeof(float));
     size_t iv = al16((ni + 4) * sizeof(int32_t));
     return 3 * fl + 2 * iv + al16(2 * (ni + 4) * sizeof(int32_t)) +
-           BAND * live_words(w) * sizeof(uint64_t) + 64;
+           BAND * vw__live_words(w) * sizeof(uint64_t) + 64;
 }
 #endif
 
@@ -951,7 +947,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
     int live = 0;
     for (int r = 0; r < nrows; r++) {
         long v = (long)begin + r;
-        uint64_t *lv = s->live + (size_t)r * live_words((size_t)W);
+        uint64_t *lv = s->live + (size_t)r * vw__live_words((size_t)W);
         if (next_live(lv, 0) >= W)
             continue;
         live = 1;
@@ -991,7 +987,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
             continue;
         /* line j0 is read by rows v - 1 (as B, already done) and v (as
          * A); line j1 by rows v (as B) and v + 1 (as A, still to come) */
-        const uint64_t *nextlv = r + 1 < nrows ? lv + live_words((size_t)W) : NULL;
+        const uint64_t *nextlv = r + 1 < nrows ? lv + vw__live_words((size_t)W) : NULL;
         /* supersampled: line L is read by the rows with v - jv in
          * [(L - 1) ss + 1, (L + 1) ss] */
         readers ra, rb, *pa = NULL, *pb = NULL;
@@ -1001,7 +997,7 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 long L = j0 + t, lo = jv + (L - 1) * ss + 1 - (long)begin,
                      hi = jv + (L + 1) * ss + 1 - (long)begin;
                 rr[t]->live = s->live;
-                rr[t]->stride = live_words((size_t)W);
+                rr[t]->stride = vw__live_words((size_t)W);
                 rr[t]->r0 = lo < 0 ? 0 : (int)lo;
                 rr[t]->r1 = hi > nrows ? nrows : (int)hi;
                 rr[t]->ssi = ssi;
@@ -1134,11 +1130,8 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
     memset(s.ln[1].buf, 0, (ax->ni + 2) * nc * sizeof(float));
     memset(s.zero, 0, (ax->ni + 2) * nc * sizeof(float));
     int nrows = (int)(end - begin);
-    const size_t lw = live_words((size_t)W);
     for (int r = 0; r < nrows; r++) {
-        uint64_t *lv = s.live + (size_t)r * lw;
-        for (size_t t = 0; t < lw; t++) /* bits 0 .. W */
-            lv[t] = ~UINT64_C(0) >> (t + 1 < lw ? 0 : 63 - W % 64);
+        vw__live_init(s.live + (size_t)r * vw__live_words((size_t)W), W);
         memset(job->img + (begin + r) * job->stride, 0, (size_t)W * nc * sizeof(float));
         job->row_lo[begin + r] = W;
         job->row_hi[begin + r] = 0;

@@ -55,13 +55,15 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 {
     return 2 * (al16((ni + 2) * (size_t)nc * sizeof(float)) +
                 al16((ni + 4) * sizeof(int32_t))) + 3 * al16((ni + 4) * sizeof(int32_t)) +
-           al16(BAND * (w + 1) * sizeof(int32_t)) + al16((ni / TBLOCK + 1) * sizeof(double)) +
+           al16(BAND * vw__live_words(w) * sizeof(uint64_t)) +
+           al16((ni / TBLOCK + 1) * sizeof(double)) +
            al16((w + 1) * 2 * sizeof(int32_t)) /* the column cache, pcol */ + 16;
 }
 #endif
 
-/* the orthographic compositor's opaque-pixel links (composite_span.h) */
-#define find_live vw__find_live
+/* the rows' live pixels, as in the orthographic compositor (composite_span.h) */
+#define next_live vw__next_live
+#define live_bit vw__live_bit
 
 /* Where a slice lies in the intermediate image: pixel column u samples
  * i' = (u - ou) / s (inv = 1 / s, ni the voxels per line, W the image
@@ -198,9 +200,9 @@ static inline void need_cols(colcache *cc, const pslice *c, int32_t p, int32_t q
 }
 
 /* The band's rows that may read a line: rows [r0, r1) of the band, their
- * links at next + r * stride; the slice's geometry. */
+ * live bits at live + r * stride; the slice's geometry. */
 typedef struct readers {
-    int32_t *next;
+    const uint64_t *live;
     size_t stride;
     int r0;
     /* the rows' offset, row v samples j' = (v - ov) / s (get_line works
@@ -290,7 +292,7 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
          * changes during a decode) */
         for (int r = rd->r0; r < r1 && !keep; r++) {
             if (first[r] < u0)
-                first[r] = find_live(rd->next + (size_t)r * rd->stride, u0);
+                first[r] = next_live(rd->live + (size_t)r * rd->stride, u0);
             keep = first[r] < u1;
             live = first[r] < live ? first[r] : live;
         }
@@ -559,35 +561,32 @@ static FORCE_INLINE unsigned gray_quad(float *d, const float *A, const float *B,
 /* Composites pixels [p, q) of one row: each live pixel u samples the
  * lines A (weight wa) and B (wb) at cols[u] (nc a constant at each call:
  * the channel loops unroll). */
-static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const float *B, float wa, float wb,
+static FORCE_INLINE void span(float *row, uint64_t *lv, const float *A, const float *B, float wa, float wb,
                  int32_t p, int32_t q, const pcol *cols, int nc, float early)
 {
     for (int32_t u = p; u < q; u++) {
-        if (nx[u] != u) {
-            u = find_live(nx, u);
+        if (!live_bit(lv, u)) {
+            u = next_live(lv, u);
             if (u >= q)
                 break;
         }
         float *d = row + (size_t)u * nc;
 #ifdef VW_SSE2
-        if (nc == 2 && u + 3 < q && vw__all_live4(nx + u, u)) {
-            /* four live pixels, two pairs, without testing their links
+        if (nc == 2 && u + 3 < q && vw__live4(lv, u)) {
+            /* four live pixels, two pairs, without testing their bits
              * one by one */
             unsigned op = gray_quad(d, A, B, wa, wb, cols + u, early);
             if (op)
                 for (int k = 0; k < 4; k++)
-                    if (op >> (2 * k + 1) & 1)
-                        nx[u + k] = u + k + 1;
+                    vw__live_clear(lv, u + k, (int)(op >> (2 * k + 1) & 1));
             u += 3;
             continue;
         }
-        if (nc == 2 && u + 1 < q && nx[u + 1] == u + 1) {
+        if (nc == 2 && u + 1 < q && live_bit(lv, u + 1)) {
             unsigned op = gray_pair(d, A, B, wa, wb, cols + u, early);
             if (op) {
-                if (op & 2)
-                    nx[u] = u + 1;
-                if (op & 8)
-                    nx[u + 1] = u + 2;
+                vw__live_clear(lv, u, (int)(op >> 1 & 1));
+                vw__live_clear(lv, u + 1, (int)(op >> 3 & 1));
             }
             u++;
             continue;
@@ -624,8 +623,7 @@ static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const flo
             d[c] += t * (w0 * x0 + w1 * x1);
         }
 #endif
-        if (d[nc - 1] >= early)
-            nx[u] = u + 1;
+        vw__live_clear(lv, u, d[nc - 1] >= early);
     }
 }
 
@@ -635,7 +633,7 @@ static FORCE_INLINE void span(float *row, int32_t *nx, const float *A, const flo
 /* span() for RGB with a 256-bit vector for the two voxels a pixel samples
  * in each line: the same operations per lane (AVX has no FMA), so the
  * same bits; run only where the CPU has AVX (vw__pcomposite). */
-__attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx, const float *A,
+__attribute__((target("avx"))) static void span_rgb_avx(float *row, uint64_t *lv, const float *A,
                                                         const float *B, float wa, float wb,
                                                         int32_t p, int32_t q,
                                                         const pcol *cols, float early)
@@ -643,13 +641,13 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
     const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb);
     const __m128 one = _mm_set1_ps(1.0f);
     for (int32_t u = p; u < q; u++) {
-        if (nx[u] != u) {
-            u = find_live(nx, u);
+        if (!live_bit(lv, u)) {
+            u = next_live(lv, u);
             if (u >= q)
                 break;
         }
         float *d = row + (size_t)u * 4;
-        if (u + 1 < q && nx[u + 1] == u + 1) {
+        if (u + 1 < q && live_bit(lv, u + 1)) {
             /* pixels u and u + 1 together, each 128-bit half the
              * operations of the single pixel below (the same bits) */
             size_t o0 = (size_t)cols[u].i1 * 4, o1 = (size_t)cols[u + 1].i1 * 4;
@@ -671,10 +669,8 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
             unsigned op = (unsigned)_mm256_movemask_ps(
                               _mm256_cmp_ps(c, _mm256_set1_ps(early), _CMP_GE_OQ)) & 0x88;
             if (op) {
-                if (op & 0x08)
-                    nx[u] = u + 1;
-                if (op & 0x80)
-                    nx[u + 1] = u + 2;
+                vw__live_clear(lv, u, (int)(op >> 3 & 1));
+                vw__live_clear(lv, u + 1, (int)(op >> 7 & 1));
             }
             u++;
             continue;
@@ -689,8 +685,7 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, int32_t *nx,
         __m128 t = _mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xff));
         c = _mm_add_ps(c, _mm_mul_ps(t, v));
         _mm_storeu_ps(d, c);
-        if (_mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early))) & 8)
-            nx[u] = u + 1;
+        vw__live_clear(lv, u, _mm_movemask_ps(_mm_cmpge_ps(c, _mm_set1_ps(early))) >> 3 & 1);
     }
 }
 #endif
@@ -723,17 +718,16 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         mem += fl + il;
     }
     int32_t *piv = (int32_t *)mem;
-    int32_t *next = (int32_t *)(mem + 3 * il);
-    const size_t nstride = (size_t)W + 1;
-    double *di = (double *)(mem + 3 * il + al16(BAND * nstride * sizeof(int32_t)));
+    uint64_t *live = (uint64_t *)(void *)(mem + 3 * il);
+    const size_t lw = vw__live_words((size_t)W);
+    double *di = (double *)(void *)(mem + 3 * il + al16(BAND * lw * sizeof(uint64_t)));
     for (size_t b = 0; b <= ax->ni / TBLOCK; b++)
         di[b] = (b + 0.5) * TBLOCK - 0.5 - f->eye[0];
     colcache cc = {
         .cols = (pcol *)(void *)((char *)di + al16((ax->ni / TBLOCK + 1) * sizeof(double)))
     };
     for (size_t r = 0; r < end - begin; r++)
-        for (int32_t u = 0; u <= W; u++)
-            next[r * nstride + (size_t)u] = u;
+        vw__live_init(live + r * lw, W);
     const double ej = f->eye[1], ek = f->eye[2];
     const float early = job->early;
     long k = f->kfirst;
@@ -744,15 +738,15 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         double ov = ej * (1 - s) - f->vmin;
         cc.lo = cc.hi = 0;
         /* the band's rows that read a line (r0 set per row) */
-        readers rd = { .next = next, .stride = nstride, .ov = ov, .begin = (long)begin,
+        readers rd = { .live = live, .stride = lw, .ov = ov, .begin = (long)begin,
                        .nrows = (int)(end - begin), .ps = &ps, .di = di };
         /* rows whose samples j' lie in (-1, nj) */
         double vlo = vw__floor(ov - s) + 1, vhi = vw__ceil(s * (double)ax->nj + ov);
         long r0 = vlo > (double)begin ? (long)vlo : (long)begin;
         long r1 = vhi < (double)end ? (long)vhi : (long)end;
         for (long v = r0; v < r1; v++) {
-            int32_t *nx = next + (size_t)(v - (long)begin) * nstride;
-            if (find_live(nx, 0) >= W)
+            uint64_t *lv = live + (size_t)(v - (long)begin) * lw;
+            if (next_live(lv, 0) >= W)
                 continue;
             double y = ((double)v - ov) * inv, fj = vw__floor(y);
             long j0 = (long)fj;
@@ -785,13 +779,13 @@ static void band(void *varg, size_t begin, size_t end, int worker)
             float *row = job->img + (size_t)v * job->stride;
             for (int m = 0; m < np; m++) {
                 if (nc == 2)
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, 2, early);
+                    span(row, lv, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, 2, early);
 #ifdef VW_PERSP_AVX
                 else if (job->avx)
-                    span_rgb_avx(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, early);
+                    span_rgb_avx(row, lv, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, early);
 #endif
                 else
-                    span(row, nx, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, 4, early);
+                    span(row, lv, A, B, wa, wb, piv[2 * m], piv[2 * m + 1], cc.cols, 4, early);
             }
         }
     }

@@ -46,31 +46,23 @@ typedef struct vw__band_fns {
 } vw__band_fns;
 const vw__band_fns *vw__band_avx2(void);
 
-/* The perspective compositor's opaque-pixel links (composite_persp.c):
- * next[u] == u for a live pixel, else a pointer toward the next live one.
- * The first live pixel at or after u; path halving (each visited link
- * skips to its grandparent) keeps the chains short in one pass. */
-static inline int32_t vw__find_live_slow(int32_t *next, int32_t u)
+/* The compositors' live pixels of a row (composite.c, composite_persp.c):
+ * bit u of word u / 64 set while pixel u is live (its opacity below the
+ * early-termination one), in vw__live_words(W) words for pixels 0 .. W,
+ * the last a sentinel that is always set (vw__live_init). */
+static inline size_t vw__live_words(size_t w) { return w / 64 + 1; }
+
+static inline void vw__live_init(uint64_t *live, int32_t w)
 {
-    while (next[u] != u) {
-        int32_t g = next[next[u]];
-        next[u] = g;
-        u = g;
-    }
-    return u;
+    const size_t n = vw__live_words((size_t)w);
+    for (size_t t = 0; t < n; t++) /* bits 0 .. w */
+        live[t] = ~UINT64_C(0) >> (t + 1 < n ? 0 : 63 - w % 64);
 }
 
-static inline int32_t vw__find_live(int32_t *next, int32_t u)
-{
-    return next[u] == u ? u : vw__find_live_slow(next, u);
-}
-
-/* The orthographic compositor's live pixels of a row (composite.c): bit
- * u of word u / 64 set while pixel u is live (its opacity below the
- * early-termination one).  The first pixel at or after p (<= the row's
- * width W) whose bit is set: W at the latest, whose bit always is.  A
- * count of trailing zeros, where a walk along links takes a chain of
- * dependent loads of a length the CPU cannot predict. */
+/* The first pixel at or after p (<= the row's width W) whose bit is set:
+ * W at the latest.  A count of trailing zeros, where a walk along
+ * Lacroute's opaque-pixel links takes a chain of dependent loads of a
+ * length the CPU cannot predict. */
 static inline int32_t vw__next_live(const uint64_t *lv, int32_t p)
 {
     size_t t = (size_t)p >> 6;
@@ -92,16 +84,15 @@ static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
     live[u >> 6] &= ~((uint64_t)opaque << (u & 63));
 }
 
+/* Whether pixels u .. u + 3 are all live, when they share a word (else
+ * 0: the caller goes pixel by pixel) */
+static inline int vw__live4(const uint64_t *live, int32_t u)
+{
+    return (live[u >> 6] >> (u & 63) & 15) == 15;
+}
+
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
 #include <emmintrin.h>
-
-/* nx[k] == u + k for k < 4 (four live pixels), in one compare */
-static inline int vw__all_live4(const int32_t *nx, int32_t u)
-{
-    __m128i x = _mm_loadu_si128((const __m128i *)(const void *)nx);
-    __m128i y = _mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 2, 3));
-    return _mm_movemask_epi8(_mm_cmpeq_epi32(x, y)) == 0xffff;
-}
 
 static inline __m128 vw__ld2(const float *p)
 {
