@@ -101,17 +101,10 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
 #ifdef VW_SSE2
         const __m128i z = _mm_setzero_si128();
         const float *prem = job->prem;
-        float *const d0 = d;
         int32_t m = 0;
         /* two voxels per iteration from one 8-byte load; d is 16-byte
-         * aligned (voxel i lives at float (i + 1) * 4 of a line buffer).
-         * An odd run's last pair is done whole too where the voxels do
-         * not end within it: its second voxel lands in voxel n of the
-         * buffer, zeroed again below (zero before: later runs are decoded
-         * after this one), so there is no one-voxel tail, whose test
-         * mispredicted on about every other run. */
-        const int32_t np = vox + 8 * (size_t)((n + 1) >> 1) <= vend ? n + 1 : n;
-        for (; m + 2 <= np; m += 2, vox += 8, d += 8) {
+         * aligned (voxel i lives at float (i + 1) * 4 of a line buffer) */
+        for (; m + 2 <= n; m += 2, vox += 8, d += 8) {
             __m128i b = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(const void *)vox), z);
             const float *t0 = prem + 8 * vox[3], *t1 = prem + 8 * vox[7];
             __m128 x0 = _mm_cvtepi32_ps(_mm_unpacklo_epi16(b, z));
@@ -128,7 +121,6 @@ static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, co
                                   _mm_load_ps(t + 4));
             _mm_storeu_ps(d, f);
         }
-        _mm_store_ps(d0 + 4 * (size_t)n, _mm_setzero_ps());
 #else
         for (int32_t m = 0; m < n; m++, vox += 4, d += 4) {
             const float *t = job->prem + 8 * vox[3];
