@@ -72,8 +72,10 @@ static inline int32_t vw__next_live(const uint64_t *lv, int32_t p)
     return (int32_t)(t * 64 + (size_t)__builtin_ctzll(x));
 }
 
-/* Whether pixel u is live; vw__live_clear clears its bit if `opaque` (0
- * or 1), without a branch. */
+/* Whether pixel u is live; vw__live_clear clears its bit if `opaque`.  A
+ * branch, taken once in a pixel's life: a store of the word every time
+ * would put a store-to-load forwarding on the path to the span's test of
+ * the next pixel, which reads the same word. */
 static inline int vw__live_bit(const uint64_t *live, int32_t u)
 {
     return (int)(live[u >> 6] >> (u & 63) & 1);
@@ -81,7 +83,8 @@ static inline int vw__live_bit(const uint64_t *live, int32_t u)
 
 static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
 {
-    live[u >> 6] &= ~((uint64_t)opaque << (u & 63));
+    if (opaque)
+        live[u >> 6] &= ~(UINT64_C(1) << (u & 63));
 }
 
 /* Whether pixels u .. u + 3 are all live, when they share a word (else
