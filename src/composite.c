@@ -703,13 +703,17 @@ static void span_gray(float *px, uint64_t *live, const float *A, const float *B,
 #define SPAN_RGB span_rgb
 #define SPAN_GRAY span_gray
 
+static void span_ss(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                    int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
+                    float early);
+
 static const vw__span_kernels span_base = {
 #ifdef VW_SSE2
     "sse2",
 #else
     "c",
 #endif
-    span_rgb, span_gray, NULL
+    span_rgb, span_gray, NULL, span_ss
 };
 
 /* The span kernels for this CPU: AVX2 where the build has them and the
@@ -730,10 +734,95 @@ const vw__span_kernels *vw__span_kernels_pick(void)
 }
 #endif
 
-/* span_rgb / span_gray for ssi pixels per voxel along the scanline:
- * pixel u (m = u - iu = q ssi + p, m >= 0) samples between voxels i0 = q
- * (p >= 1) or q - 1 (p = 0) and i0 + 1, with the weights wt[p] of its
- * phase (line A's lower voxel, A's upper, B's lower, B's upper). */
+/* span_rgb / span_gray for ssi pixels per voxel along the scanline
+ * (vw__span_ss_fn in composite_span.h): pixel u (m = u - iu = q ssi + p,
+ * m >= 0) samples between voxels i0 = q (p >= 1) or q - 1 (p = 0) and
+ * i0 + 1, with the weights wt[p] of its phase (line A's lower voxel, A's
+ * upper, B's lower, B's upper).  SPAN_SS names this build's: the
+ * baseline's here, the AVX2 build's in composite_avx2.c. */
+#ifndef VW_COMPOSITE_AVX2_BUILD
+#ifdef VW_SSE2
+/* The baseline: a pixel per vector, and with ssi = 2 two pixels (phases
+ * 1 and 0 of one voxel pair) per group: gray in one vector, RGB in two
+ * from the same four loads. */
+#undef SPAN_NAME
+#define SS_V __m128
+#define SS_SET1 _mm_set1_ps
+
+/* lanes (phase 1, phase 0) x (value, alpha) */
+static inline void ss_weights_gray(__m128 *gw, const float (*wt)[4])
+{
+    for (int j = 0; j < 4; j++)
+        gw[j] = _mm_setr_ps(wt[1][j], wt[1][j], wt[0][j], wt[0][j]);
+}
+
+static inline unsigned ss_group_gray(float *d, const float *a, const float *b, const __m128 *gw,
+                                     __m128 one, __m128 e)
+{
+    __m128 x = _mm_loadu_ps(a), y = _mm_loadu_ps(b);
+    __m128 v = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(gw[0], _mm_movelh_ps(x, x)),
+                                                _mm_mul_ps(gw[1], _mm_movehl_ps(x, x))),
+                                     _mm_mul_ps(gw[2], _mm_movelh_ps(y, y))),
+                          _mm_mul_ps(gw[3], _mm_movehl_ps(y, y)));
+    __m128 c = _mm_loadu_ps(d);
+    c = _mm_add_ps(c, _mm_mul_ps(_mm_sub_ps(one, _mm_shuffle_ps(c, c, 0xf5)), v));
+    _mm_storeu_ps(d, c);
+    return (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c, e));
+}
+
+#define SS_NAME ss_gray
+#define SS_NC 2
+#define SS_P 2
+#define SS_WEIGHTS ss_weights_gray
+#define SS_GROUP ss_group_gray
+#define SS_ALPHA_LANES 0xau
+#define SS_OPAQUE(m) vw__opaque2(m)
+#include "composite_span.h"
+
+/* gw[0..3] phase 1's weights, gw[4..7] phase 0's */
+static inline void ss_weights_rgb(__m128 *gw, const float (*wt)[4])
+{
+    for (int j = 0; j < 4; j++) {
+        gw[j] = _mm_set1_ps(wt[1][j]);
+        gw[4 + j] = _mm_set1_ps(wt[0][j]);
+    }
+}
+
+static inline __m128 ss_blend_rgb(const __m128 *w, __m128 a0, __m128 a1, __m128 b0, __m128 b1)
+{
+    return _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(w[0], a0), _mm_mul_ps(w[1], a1)),
+                                 _mm_mul_ps(w[2], b0)),
+                      _mm_mul_ps(w[3], b1));
+}
+
+static inline unsigned ss_group_rgb(float *d, const float *a, const float *b, const __m128 *gw,
+                                    __m128 one, __m128 e)
+{
+    __m128 a0 = _mm_load_ps(a), a1 = _mm_load_ps(a + 4), b0 = _mm_load_ps(b),
+           b1 = _mm_load_ps(b + 4);
+    __m128 v0 = ss_blend_rgb(gw, a0, a1, b0, b1), v1 = ss_blend_rgb(gw + 4, a0, a1, b0, b1);
+    __m128 c0 = _mm_load_ps(d), c1 = _mm_load_ps(d + 4);
+    c0 = _mm_add_ps(c0, _mm_mul_ps(_mm_sub_ps(one, _mm_shuffle_ps(c0, c0, 0xff)), v0));
+    c1 = _mm_add_ps(c1, _mm_mul_ps(_mm_sub_ps(one, _mm_shuffle_ps(c1, c1, 0xff)), v1));
+    _mm_store_ps(d, c0);
+    _mm_store_ps(d + 4, c1);
+    return (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c0, e)) |
+           (unsigned)_mm_movemask_ps(_mm_cmpge_ps(c1, e)) << 4;
+}
+
+#define SS_NAME ss_rgb
+#define SS_NC 4
+#define SS_P 2
+#define SS_WEIGHTS ss_weights_rgb
+#define SS_GROUP ss_group_rgb
+#define SS_ALPHA_LANES 0x88u
+#define SS_OPAQUE(m) vw__opaque_rgb2(m)
+#include "composite_span.h"
+#undef SS_V
+#undef SS_SET1
+
+VW__SPAN_SS_BOTH(span_ss, ss_rgb, ss_gray)
+#else
 static void span_ss(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
                     int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
                     float early)
@@ -756,6 +845,9 @@ static void span_ss(float *px, uint64_t *live, const float *A, const float *B, i
         vw__live_clear(live, u, d[nc - 1] >= early);
     }
 }
+#endif
+#define SPAN_SS span_ss
+#endif
 
 /* The slot holding scanline `row`, decoding it there if needed: scanline
  * R lives in slot R & 1, so the two lines a row reads (consecutive
@@ -1053,7 +1145,8 @@ static DECODE_INLINE int slice_rows(vw__composite_job *job, const vw__span_fn sp
                 p = p < clo ? clo : p;
                 q = q > chi ? chi : q;
                 if (p < q)
-                    span_ss(px, lv, A, B, p, q, iu, ssi, wt, nc, job->early);
+                    SPAN_SS(px, lv, A, B, p, q, iu, ssi, (const float (*)[4])wt, nc,
+                            job->early);
             }
             continue;
         }

@@ -28,11 +28,7 @@
 #define SPAN_NC 4
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xff)
 #define SPAN_ALPHA_LANES 0x88u
-#define SPAN_OPAQUE(m) opaque_rgb(m)
-static inline unsigned opaque_rgb(unsigned m)
-{
-    return (m >> 3 & 1) | (m >> 6 & 2); /* lanes 3 and 7 */
-}
+#define SPAN_OPAQUE(m) vw__opaque_rgb2(m) /* lanes 3 and 7 */
 #include "composite_span.h"
 #undef SPAN_NAME
 #undef SPAN_NC
@@ -50,6 +46,89 @@ static inline unsigned opaque_gray(unsigned m)
     return (m >> 1 & 1) | (m >> 2 & 2) | (m >> 3 & 4) | (m >> 4 & 8); /* lanes 1, 3, 5, 7 */
 }
 #include "composite_span.h"
+#undef SPAN_NAME
+
+/* Supersampled spans (ssi = 2): RGB two pixels (phases 1 and 0 of one
+ * voxel pair) per vector, both halves from the same 128-bit broadcasts;
+ * gray four (two voxel pairs).  Lanes of phase 1 then phase 0. */
+#define SS_V __m256
+#define SS_SET1 _mm256_set1_ps
+static inline __m256 ss_blend(const __m256 *w, __m256 a0, __m256 a1, __m256 b0, __m256 b1)
+{
+    return _mm256_add_ps(
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(w[0], a0), _mm256_mul_ps(w[1], a1)),
+                      _mm256_mul_ps(w[2], b0)),
+        _mm256_mul_ps(w[3], b1));
+}
+
+/* c += (1 - al) v, stored at d; the lane mask of c >= e */
+static inline unsigned ss_over(float *d, __m256 c, __m256 al, __m256 v, __m256 one, __m256 e)
+{
+    c = _mm256_add_ps(c, _mm256_mul_ps(_mm256_sub_ps(one, al), v));
+    _mm256_storeu_ps(d, c);
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(c, e, _CMP_GE_OQ));
+}
+
+static inline void ss_weights_rgb(__m256 *gw, const float (*wt)[4])
+{
+    for (int j = 0; j < 4; j++)
+        gw[j] = _mm256_setr_ps(wt[1][j], wt[1][j], wt[1][j], wt[1][j], wt[0][j], wt[0][j],
+                               wt[0][j], wt[0][j]);
+}
+
+static inline unsigned ss_group_rgb(float *d, const float *a, const float *b, const __m256 *gw,
+                                    __m256 one, __m256 e)
+{
+    const __m128 *va = (const __m128 *)(const void *)a, *vb = (const __m128 *)(const void *)b;
+    __m256 v = ss_blend(gw, _mm256_broadcast_ps(va), _mm256_broadcast_ps(va + 1),
+                        _mm256_broadcast_ps(vb), _mm256_broadcast_ps(vb + 1));
+    __m256 c = _mm256_loadu_ps(d);
+    return ss_over(d, c, _mm256_shuffle_ps(c, c, 0xff), v, one, e);
+}
+
+#define SS_NAME ss_rgb_avx2
+#define SS_NC 4
+#define SS_P 2
+#define SS_WEIGHTS ss_weights_rgb
+#define SS_GROUP ss_group_rgb
+#define SS_ALPHA_LANES 0x88u
+#define SS_OPAQUE(m) vw__opaque_rgb2(m)
+#include "composite_span.h"
+
+static inline void ss_weights_gray(__m256 *gw, const float (*wt)[4])
+{
+    for (int j = 0; j < 4; j++)
+        gw[j] = _mm256_setr_ps(wt[1][j], wt[1][j], wt[0][j], wt[0][j], wt[1][j], wt[1][j],
+                               wt[0][j], wt[0][j]);
+}
+
+/* voxels (v0, v1) at p as (v0, v0, v1, v1) */
+static inline __m256 ss_pair2(const float *p)
+{
+    __m256d x = _mm256_castpd128_pd256(_mm_castps_pd(_mm_loadu_ps(p)));
+    return _mm256_castpd_ps(_mm256_permute4x64_pd(x, 0x50));
+}
+
+static inline unsigned ss_group_gray(float *d, const float *a, const float *b, const __m256 *gw,
+                                     __m256 one, __m256 e)
+{
+    __m256 v = ss_blend(gw, ss_pair2(a), ss_pair2(a + 2), ss_pair2(b), ss_pair2(b + 2));
+    __m256 c = _mm256_loadu_ps(d);
+    return ss_over(d, c, _mm256_shuffle_ps(c, c, 0xf5), v, one, e);
+}
+
+#define SS_NAME ss_gray_avx2
+#define SS_NC 2
+#define SS_P 4
+#define SS_WEIGHTS ss_weights_gray
+#define SS_GROUP ss_group_gray
+#define SS_ALPHA_LANES 0xaau
+#define SS_OPAQUE(m) opaque_gray(m)
+#include "composite_span.h"
+#undef SS_V
+#undef SS_SET1
+
+VW__SPAN_SS_BOTH(ss_avx2, ss_rgb_avx2, ss_gray_avx2)
 
 #define LIT_V __m256
 #define LIT_VW 8
@@ -90,7 +169,7 @@ static size_t lit_avx2(const vw__lit_job *J, size_t q, size_t end)
     return J->nch == 1 ? lit_codes_avx2(J, q, end, 1) : lit_codes_avx2(J, q, end, 3);
 }
 
-static const vw__span_kernels avx2 = { "avx2", span_rgb_avx2, span_gray_avx2, lit_avx2 };
+static const vw__span_kernels avx2 = { "avx2", span_rgb_avx2, span_gray_avx2, lit_avx2, ss_avx2 };
 
 const vw__span_kernels *vw__span_avx2(void)
 {
@@ -117,6 +196,7 @@ const vw__span_kernels *vw__span_avx2(void)
 #define VW_COMPOSITE_AVX2_BUILD 1
 #define SPAN_RGB span_rgb_avx2
 #define SPAN_GRAY span_gray_avx2
+#define SPAN_SS ss_avx2
 #include "composite.c"
 #else
 const vw__span_kernels *vw__span_avx2(void)

@@ -20,10 +20,30 @@
 typedef void (*vw__span_fn)(float *px, uint64_t *live, const float *A, const float *B,
                             int32_t p, int32_t q, int32_t iu, const float w[4], float early);
 
+/* A span of a row with ssi > 1 pixels per voxel along the scanline
+ * (composite.c's span_ss): pixel u (m = u - iu = mq ssi + ph, m >= 0)
+ * samples voxels i0 = mq (ph >= 1) or mq - 1 (ph = 0) and i0 + 1 (stored
+ * at i0 + 1 and i0 + 2 of A and B) with the weights wt[ph] of its phase;
+ * nc = 4 (RGB) or 2 (gray). */
+typedef void (*vw__span_ss_fn)(float *px, uint64_t *live, const float *A, const float *B,
+                               int32_t p, int32_t q, int32_t iu, int32_t ssi,
+                               const float (*wt)[4], int nc, float early);
+
+/* A vw__span_ss_fn `name` calling `rgb` (nc = 4) or `gray`, template
+ * instances (SS_NAME below) without the nc argument. */
+#define VW__SPAN_SS_BOTH(name, rgb, gray)                                                    \
+    static void name(float *px, uint64_t *live, const float *A, const float *B, int32_t p,  \
+                     int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,      \
+                     float early)                                                           \
+    {                                                                                       \
+        (nc == 4 ? rgb : gray)(px, live, A, B, p, q, iu, ssi, wt, early);                   \
+    }
+
 typedef struct vw__span_kernels {
     const char *name; /* "sse2", "avx2" */
     vw__span_fn rgb, gray;
     vw__lit_fn lit;   /* the camera mode's table (lit_codes.h); NULL: the baseline's */
+    vw__span_ss_fn ss; /* supersampled spans, RGB and gray */
 } vw__span_kernels;
 
 /* The kernels vw__composite uses now (composite.c): with VOXWARP_SIMD
@@ -96,6 +116,13 @@ static inline int vw__live4(const uint64_t *live, int32_t u)
 
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
 #include <emmintrin.h>
+
+/* bit k: lane 4 k + 3 of two four-lane masks (m = m0 | m1 << 4, the
+ * opacities of two RGB pixels) */
+static inline unsigned vw__opaque_rgb2(unsigned m)
+{
+    return (m >> 3 & 1) | (m >> 6 & 2);
+}
 
 static inline __m128 vw__ld2(const float *p)
 {
@@ -186,4 +213,75 @@ static void SPAN_NAME(float *px, uint64_t *live, const float *A, const float *B,
     }
 }
 #undef SPAN_P
+#endif
+
+/* ---- the supersampled span template ----
+ * Defined when SS_NAME is: vw__span_ss_fn's work for SS_NC floats per
+ * pixel, named SS_NAME (without the nc argument).  Every pixel is the
+ * scalar loop's operations in its order (vw__span_one with its phase's
+ * weights), so any grouping gives the same bits.  With ssi = 2 the
+ * phases alternate and pixels 2k + 1 (phase 1) and 2k + 2 (phase 0)
+ * read the same two voxels: a group of SS_P live pixels starting at
+ * phase 1 is SS_P / 2 such pairs.  SS_GROUP(d, a, b, gw, one, e)
+ * composites one, with the weight vectors (at most 8) SS_WEIGHTS(gw, wt)
+ * set, and returns the lane mask of c >= e (SS_ALPHA_LANES its
+ * opacities' bits, SS_OPAQUE(m) those packed: bit k pixel k).  Live bits
+ * as in the span template.  The SS_ parameters are undefined after it,
+ * the vector ones (SS_V, SS_SET1) kept. */
+#ifdef SS_NAME
+static void SS_NAME(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                    int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], float early)
+{
+    __m128 w[VW_SUPERSAMPLE_MAX][4];
+    for (int h = 0; h < ssi; h++)
+        for (int j = 0; j < 4; j++)
+            w[h][j] = _mm_set1_ps(wt[h][j]);
+    const __m128 one = _mm_set1_ps(1.0f);
+    SS_V gw[8];
+    SS_WEIGHTS(gw, wt);
+    const SS_V gone = SS_SET1(1.0f), ge = SS_SET1(early);
+    const uint64_t all = (UINT64_C(1) << SS_P) - 1;
+    int32_t u = p;
+    while (u < q) {
+        if (!vw__live_bit(live, u)) {
+            u = vw__next_live(live, u);
+            if (u >= q)
+                break;
+        }
+        int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
+        /* voxel i0 at i0 + 1; it moves on after each phase 0 */
+        size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * SS_NC;
+        const float *a = A + bi, *b = B + bi;
+        float *d = px + (size_t)u * SS_NC;
+        do {
+            if (ssi == 2 && ph == 1) {
+                /* groups while they are whole and live (a group crossing
+                 * into the next word reads zeros there and goes pixel by
+                 * pixel); phase 1 again after each */
+                while (u + SS_P <= q && (live[u >> 6] >> (u & 63) & all) == all) {
+                    unsigned mk = SS_GROUP(d, a, b, gw, gone, ge);
+                    if (mk & SS_ALPHA_LANES)
+                        live[u >> 6] &= ~((uint64_t)SS_OPAQUE(mk) << (u & 63));
+                    u += SS_P, d += SS_P * SS_NC;
+                    a += SS_P / 2 * SS_NC, b += SS_P / 2 * SS_NC;
+                }
+                if (u >= q || !vw__live_bit(live, u))
+                    break;
+            }
+            vw__span_one(d, a, b, w[ph][0], w[ph][1], w[ph][2], w[ph][3], one, SS_NC);
+            vw__live_clear(live, u, d[SS_NC - 1] >= early);
+            if (ph == 0)
+                a += SS_NC, b += SS_NC;
+            ph = ph + 1 == ssi ? 0 : ph + 1;
+            u++, d += SS_NC;
+        } while (u < q && vw__live_bit(live, u));
+    }
+}
+#undef SS_NAME
+#undef SS_NC
+#undef SS_P
+#undef SS_WEIGHTS
+#undef SS_GROUP
+#undef SS_ALPHA_LANES
+#undef SS_OPAQUE
 #endif

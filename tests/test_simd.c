@@ -2,7 +2,9 @@
  * and, where the build and the CPU have it, AVX2; VOXWARP_SIMD chooses)
  * give the same bits for every thread count: gray and RGB, baked and
  * camera lighting, the intermediate image and the final one, and the
- * perspective compositor's final image. */
+ * perspective compositor's final image; with 2 x 2 and 3 x 3
+ * intermediate-image supersampling too (with and without a clip plane),
+ * and each path's supersampled span kernel the bits of the scalar loop. */
 #include "testutil.h"
 
 #include <stdlib.h>
@@ -44,13 +46,15 @@ typedef struct picture {
     size_t nout;
 } picture;
 
+/* ss: as vw_shearwarp_set_supersample (0: automatic) */
 static picture render(vw_ctx *ctx, const vw_rle *rle, int channels, const vw_view *v,
-                      const vw_render_opts *o)
+                      const vw_render_opts *o, int ss)
 {
     vw_image *img = NULL;
     vw_shearwarp *sw = NULL;
     assert_int_equal(vw_image_new(ctx, &img, v->width, v->height, channels, 8), VW_OK);
     assert_int_equal(vw_shearwarp_new(ctx, &sw, rle), VW_OK);
+    assert_int_equal(vw_shearwarp_set_supersample(sw, ss), VW_OK);
     if (vw_shearwarp_render(sw, img, v, o) != VW_OK)
         fail_msg("shear-warp: %s", vw_ctx_error(ctx));
     picture pic = { 0 };
@@ -69,6 +73,10 @@ static picture render(vw_ctx *ctx, const vw_rle *rle, int channels, const vw_vie
     const float *mid = vw__shearwarp_intermediate(sw, &stride, &nc, &f);
     assert_non_null(mid);
     assert_int_equal(nc, channels == 1 ? 2 : 4);
+    if (ss > 1) { /* the supersampled spans ran */
+        assert_int_equal(f.ss, ss);
+        assert_int_equal(f.ssi, ss);
+    }
     pic.nmid = stride * (size_t)f.height;
     pic.mid = malloc(pic.nmid * sizeof(float));
     assert_non_null(pic.mid);
@@ -84,8 +92,9 @@ static void picture_free(picture *p)
     free(p->out);
 }
 
-/* The baseline's name: SSE2 on x86, plain C elsewhere. */
-#if defined(__SSE2__)
+/* The baseline's name: SSE2 on x86, plain C elsewhere (and in a
+ * VW_NO_SIMD build). */
+#if defined(__SSE2__) && !defined(VW_NO_SIMD)
 #define BASE "sse2"
 #else
 #define BASE "c"
@@ -104,7 +113,8 @@ static int paths(const char *names[2])
     return n;
 }
 
-static void same_bits(int channels, int lighting, int cue, double fov)
+/* ss: as render(); nclip: 1 with an oblique clip plane */
+static void same_bits(int channels, int lighting, int cue, double fov, int ss, int nclip)
 {
     vw_ctx *ctx = tu_ctx_new();
     vw_rle *rle = ml_rle(ctx, channels, lighting);
@@ -123,6 +133,8 @@ static void same_bits(int channels, int lighting, int cue, double fov)
             vw_render_opts_init(&o);
             o.early_termination = et ? 1.0 : 0.9;
             o.lighting.depth_cue[1] = cue;
+            o.nclip = nclip;
+            o.clip[0] = (vw_clip_plane){ { 0.6, -0.3, 0.74 }, 0.1, VW_CLIP_VOLUME, 0 };
             picture ref = { 0 };
             for (int p = 0; p < np; p++) {
                 assert_int_equal(setenv("VOXWARP_SIMD", p ? names[p] : "sse2", 1), 0);
@@ -130,7 +142,7 @@ static void same_bits(int channels, int lighting, int cue, double fov)
                 assert_string_equal(vw__span_kernels_pick()->name, names[p]);
                 for (int t = 1; t <= 3; t++) {
                     o.threads = t;
-                    picture pic = render(ctx, rle, channels, &v, &o);
+                    picture pic = render(ctx, rle, channels, &v, &o, ss);
                     if (!ref.out) {
                         ref = pic;
                         continue;
@@ -152,27 +164,27 @@ static void same_bits(int channels, int lighting, int cue, double fov)
 static void test_gray_baked(void **state)
 {
     (void)state;
-    same_bits(1, VW_LIGHTING_BAKED, 0, 0);
+    same_bits(1, VW_LIGHTING_BAKED, 0, 0, 0, 0);
 }
 
 static void test_rgb_baked(void **state)
 {
     (void)state;
-    same_bits(3, VW_LIGHTING_BAKED, 0, 0);
+    same_bits(3, VW_LIGHTING_BAKED, 0, 0, 0, 0);
 }
 
 static void test_gray_camera(void **state)
 {
     (void)state;
-    same_bits(1, VW_LIGHTING_CAMERA, 0, 0);
-    same_bits(1, VW_LIGHTING_CAMERA, 1, 0);
+    same_bits(1, VW_LIGHTING_CAMERA, 0, 0, 0, 0);
+    same_bits(1, VW_LIGHTING_CAMERA, 1, 0, 0, 0);
 }
 
 static void test_rgb_camera(void **state)
 {
     (void)state;
-    same_bits(3, VW_LIGHTING_CAMERA, 0, 0);
-    same_bits(3, VW_LIGHTING_CAMERA, 1, 0);
+    same_bits(3, VW_LIGHTING_CAMERA, 0, 0, 0, 0);
+    same_bits(3, VW_LIGHTING_CAMERA, 1, 0, 0, 0);
 }
 
 /* The perspective compositor (its AVX2 build and AVX spans against the
@@ -180,10 +192,133 @@ static void test_rgb_camera(void **state)
 static void test_perspective(void **state)
 {
     (void)state;
-    same_bits(1, VW_LIGHTING_BAKED, 0, 40);
-    same_bits(3, VW_LIGHTING_BAKED, 0, 40);
-    same_bits(1, VW_LIGHTING_CAMERA, 1, 40);
-    same_bits(3, VW_LIGHTING_CAMERA, 0, 40);
+    same_bits(1, VW_LIGHTING_BAKED, 0, 40, 0, 0);
+    same_bits(3, VW_LIGHTING_BAKED, 0, 40, 0, 0);
+    same_bits(1, VW_LIGHTING_CAMERA, 1, 40, 0, 0);
+    same_bits(3, VW_LIGHTING_CAMERA, 0, 40, 0, 0);
+}
+
+/* Intermediate-image supersampling (the supersampled spans): 2 x 2 (pixel
+ * pairs of a voxel pair in a group) and 3 x 3 (the general phases), gray
+ * and RGB, with and without a clip plane (spans cut at any pixel). */
+static void test_supersampled(void **state)
+{
+    (void)state;
+    for (int ss = 2; ss <= 3; ss++)
+        for (int nclip = 0; nclip < 2; nclip++) {
+            same_bits(1, VW_LIGHTING_BAKED, 0, 0, ss, nclip);
+            same_bits(3, VW_LIGHTING_CAMERA, ss == 3, 0, ss, nclip);
+        }
+}
+
+/* The scalar loop the supersampled span kernels must match bit for bit
+ * (vw__span_ss_fn): for each live pixel its phase's bilinear sample of
+ * lines A and B, composited under the opacity so far; a pixel reaching
+ * `early` is live no more. */
+static void ref_span_ss(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
+                        int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
+                        float early)
+{
+    for (int32_t u = p; u < q; u++) {
+        if (!vw__live_bit(live, u)) {
+            u = vw__next_live(live, u);
+            if (u >= q)
+                break;
+        }
+        int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
+        size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * nc;
+        const float *w = wt[ph];
+        float *d = px + (size_t)u * nc, t = 1.0f - d[nc - 1];
+        for (int c = 0; c < nc; c++)
+            d[c] += t * (w[0] * A[bi + c] + w[1] * A[bi + nc + c] + w[2] * B[bi + c] +
+                         w[3] * B[bi + nc + c]);
+        vw__live_clear(live, u, d[nc - 1] >= early);
+    }
+}
+
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+static float frand(uint32_t *s)
+{
+    return (float)lcg(s) / (float)(1u << 24);
+}
+
+/* Each path's kernel against ref_span_ss on random rows: lines of
+ * premultiplied samples, pixels partly done already (live bit clear) and
+ * others crossing `early` on the way, spans starting and ending at every
+ * phase; the pixels and the live bits must be the same bits. */
+static void test_ss_kernel(void **state)
+{
+    (void)state;
+    enum { NV = 40, W = 200 };
+    const vw__span_kernels *ks[2] = { NULL, NULL };
+    assert_int_equal(setenv("VOXWARP_SIMD", "sse2", 1), 0);
+    ks[0] = vw__span_kernels_pick();
+    unsetenv("VOXWARP_SIMD");
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    if (vw__span_avx2() && __builtin_cpu_supports("avx2"))
+        ks[1] = vw__span_avx2();
+#endif
+    /* 16-byte aligned, as the compositor's lines and image rows */
+    static float A[(NV + 2) * 4] __attribute__((aligned(16))),
+        B[(NV + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16))),
+        px[W * 4] __attribute__((aligned(16))), pr[W * 4];
+    uint64_t lv0[W / 64 + 1], lv[W / 64 + 1], lr[W / 64 + 1];
+    uint32_t seed = 12345;
+    long live = 0;
+    for (int trial = 0; trial < 3000; trial++) {
+        const int nc = trial % 2 ? 4 : 2, ssi = trial % 5 < 3 ? 2 : trial % 5 == 3 ? 3 : 5;
+        for (int i = 0; i < (NV + 2) * nc; i++) {
+            float x = frand(&seed);
+            A[i] = (i % nc == nc - 1) ? x : x * frand(&seed);
+            B[i] = frand(&seed) < 0.2f ? 0.0f : frand(&seed);
+        }
+        float wt[VW_SUPERSAMPLE_MAX][4];
+        float fv = frand(&seed), fou = frand(&seed);
+        for (int h = 0; h < ssi; h++) {
+            float fw = h == 0 ? fou / ssi : (ssi - h + fou) / ssi;
+            wt[h][0] = fv * fw;
+            wt[h][1] = fv * (1 - fw);
+            wt[h][2] = (1 - fv) * fw;
+            wt[h][3] = (1 - fv) * (1 - fw);
+        }
+        const int32_t iu = (int32_t)(lcg(&seed) % 7);
+        /* pixels reaching voxels [0, NV - 1] (the lines' last slot spare) */
+        const int32_t umax = iu + (NV - 1) * ssi + 1 < W ? iu + (NV - 1) * ssi + 1 : W;
+        const int32_t p = iu + (int32_t)(lcg(&seed) % 9), q = umax - (int32_t)(lcg(&seed) % 9);
+        const float early = trial % 3 == 0 ? 1.0f : 0.9f;
+        const float opaque = frand(&seed) * 0.3f, dense = frand(&seed) * 0.6f;
+        for (int32_t u = 0; u < W; u++) {
+            for (int c = 0; c < nc; c++)
+                px0[u * nc + c] = frand(&seed) * 0.5f;
+            px0[u * nc + nc - 1] =
+                frand(&seed) < dense ? 0.85f + 0.15f * frand(&seed) : frand(&seed);
+        }
+        /* pixels done whatever their opacity (a kernel that composited
+         * one would change it) */
+        vw__live_init(lv0, W);
+        for (int32_t u = 0; u < W; u++)
+            vw__live_clear(lv0, u, frand(&seed) < opaque);
+        for (int32_t u = p; u < q; u++)
+            live += vw__live_bit(lv0, u);
+        memcpy(pr, px0, sizeof pr);
+        memcpy(lr, lv0, sizeof lr);
+        ref_span_ss(pr, lr, A, B, p, q, iu, ssi, (const float (*)[4])wt, nc, early);
+        for (int k = 0; k < 2; k++) {
+            if (!ks[k])
+                continue;
+            memcpy(px, px0, sizeof px);
+            memcpy(lv, lv0, sizeof lv);
+            ks[k]->ss(px, lv, A, B, p, q, iu, ssi, (const float (*)[4])wt, nc, early);
+            assert_memory_equal(px, pr, sizeof pr);
+            assert_memory_equal(lv, lr, sizeof lr);
+        }
+    }
+    assert_true(live > 3000 * 40); /* mostly live stretches: the groups ran */
 }
 
 /* Unset or "avx2", VOXWARP_SIMD leaves the choice to the CPU (the widest
@@ -207,7 +342,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_gray_baked),  cmocka_unit_test(test_rgb_baked),
         cmocka_unit_test(test_gray_camera), cmocka_unit_test(test_rgb_camera),
-        cmocka_unit_test(test_perspective), cmocka_unit_test(test_choice),
+        cmocka_unit_test(test_perspective), cmocka_unit_test(test_supersampled),
+        cmocka_unit_test(test_ss_kernel),   cmocka_unit_test(test_choice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
