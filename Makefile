@@ -60,6 +60,9 @@ endif
 ifeq ($(origin DEFLATE)$(DEFLATE),command line0)
   VARIANT := $(VARIANT)-nodeflate
 endif
+# a bare `make` builds everything, whatever rule comes first below
+.DEFAULT_GOAL := all
+
 BUILD ?= build$(VARIANT)
 
 WARN     := -Wall -Wextra

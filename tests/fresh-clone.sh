@@ -6,7 +6,8 @@
 #    that scripts/fetch-samples.sh makes;
 #  - scripts/fetch-samples.sh refuses damaged files: --check fails on a
 #    missing or corrupted sample, and a corrupted sdist is rejected before
-#    anything is written.
+#    anything is written;
+#  - a bare `make` builds everything (the Makefile's default goal is all).
 # Prints "fresh-clone: N checks passed" or the failures; exits 1 on any.
 #   sh tests/fresh-clone.sh        (run by make test)
 set -u
@@ -69,6 +70,14 @@ fi
 
 fetch --sdist "$t/no-such.tar.gz"; rc=$?
 expect_fail "a missing --sdist file" "no-such.tar.gz: no such file"
+
+# --- a bare `make` builds everything (README's first step) ------------------
+goal=$(${MAKE:-make} -pq -f Makefile 2>/dev/null | sed -n 's/^\.DEFAULT_GOAL := //p')
+if [ "$goal" = all ]; then
+    pass
+else
+    fail "the Makefile's default goal is '$goal', not all: a bare make would not build the tool"
+fi
 
 if [ "$fails" -gt 0 ]; then
     echo "fresh-clone: $fails failed, $passed passed" >&2
