@@ -264,10 +264,11 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
     double qb, qc;
     vw__persp_line_q(f, (double)j, (double)k, &qb, &qc);
     const double qmin = f->qmin, qinv = f->qinv;
-    /* (INT32_MIN, not -1: a byte pattern turns this loop over two or three
-     * rows into a call of memset) */
+    /* all BAND entries, a fixed count of stores: over the two or three
+     * readers the loop's exit mispredicted (INT32_MIN, not -1: a byte
+     * pattern would become a call of memset) */
     int32_t first[BAND];
-    for (int r = rd->r0; r < r1; r++)
+    for (int r = 0; r < BAND; r++)
         first[r] = INT32_MIN;
     /* the opacity tables of block cblk (a line's runs often share one) */
     int32_t cblk = -1;
