@@ -672,11 +672,9 @@ static void span_nc(float *px, uint64_t *live, const float *A, const float *B, i
                     int32_t q, int32_t iu, const float w[4], float early, int nc)
 {
     for (int32_t u = p; u < q; u++) {
-        if (!vw__live_bit(live, u)) {
-            u = next_live(live, u);
-            if (u >= q)
-                break;
-        }
+        u = vw__live_from(live, u);
+        if (u >= q)
+            break;
         const float *a = A + (size_t)(u - iu) * nc, *b = B + (size_t)(u - iu) * nc;
         float *d = px + (size_t)u * nc, t = 1.0f - d[nc - 1];
         for (int c = 0; c < nc; c++) {
@@ -828,11 +826,9 @@ static void span_ss(float *px, uint64_t *live, const float *A, const float *B, i
                     float early)
 {
     for (int32_t u = p; u < q; u++) {
-        if (!vw__live_bit(live, u)) {
-            u = next_live(live, u);
-            if (u >= q)
-                break;
-        }
+        u = vw__live_from(live, u);
+        if (u >= q)
+            break;
         int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
         size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * nc; /* voxel i0 at i0 + 1 */
         const float *w = wt[ph];

@@ -566,11 +566,9 @@ static FORCE_INLINE void span(float *row, uint64_t *lv, const float *A, const fl
                  int32_t p, int32_t q, const pcol *cols, int nc, float early)
 {
     for (int32_t u = p; u < q; u++) {
-        if (!live_bit(lv, u)) {
-            u = next_live(lv, u);
-            if (u >= q)
-                break;
-        }
+        u = vw__live_from(lv, u);
+        if (u >= q)
+            break;
         float *d = row + (size_t)u * nc;
 #ifdef VW_SSE2
         if (nc == 2 && u + 3 < q && vw__live4(lv, u)) {
@@ -642,11 +640,9 @@ __attribute__((target("avx"))) static void span_rgb_avx(float *row, uint64_t *lv
     const __m256 va = _mm256_set1_ps(wa), vb = _mm256_set1_ps(wb);
     const __m128 one = _mm_set1_ps(1.0f);
     for (int32_t u = p; u < q; u++) {
-        if (!live_bit(lv, u)) {
-            u = next_live(lv, u);
-            if (u >= q)
-                break;
-        }
+        u = vw__live_from(lv, u);
+        if (u >= q)
+            break;
         float *d = row + (size_t)u * 4;
         if (u + 1 < q && live_bit(lv, u + 1)) {
             /* pixels u and u + 1 together, each 128-bit half the

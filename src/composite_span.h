@@ -101,6 +101,13 @@ static inline int vw__live_bit(const uint64_t *live, int32_t u)
     return (int)(live[u >> 6] >> (u & 63) & 1);
 }
 
+/* u if pixel u is live, else the next live pixel after it (the skip at
+ * the start of each live stretch in the span kernels) */
+static inline int32_t vw__live_from(const uint64_t *live, int32_t u)
+{
+    return vw__live_bit(live, u) ? u : vw__next_live(live, u);
+}
+
 static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
 {
     if (opaque)
@@ -176,11 +183,9 @@ static void SPAN_NAME(float *px, uint64_t *live, const float *A, const float *B,
     const uint64_t all = (UINT64_C(1) << SPAN_P) - 1;
     int32_t u = p;
     while (u < q) {
-        if (!vw__live_bit(live, u)) {
-            u = vw__next_live(live, u);
-            if (u >= q)
-                break;
-        }
+        u = vw__live_from(live, u);
+        if (u >= q)
+            break;
         /* a stretch of live pixels, by pointers */
         const float *a = A + (size_t)(u - iu) * SPAN_NC, *b = B + (size_t)(u - iu) * SPAN_NC;
         float *d = px + (size_t)u * SPAN_NC;
@@ -243,11 +248,9 @@ static void SS_NAME(float *px, uint64_t *live, const float *A, const float *B, i
     const uint64_t all = (UINT64_C(1) << SS_P) - 1;
     int32_t u = p;
     while (u < q) {
-        if (!vw__live_bit(live, u)) {
-            u = vw__next_live(live, u);
-            if (u >= q)
-                break;
-        }
+        u = vw__live_from(live, u);
+        if (u >= q)
+            break;
         int32_t m = u - iu, mq = m / ssi, ph = m - mq * ssi;
         /* voxel i0 at i0 + 1; it moves on after each phase 0 */
         size_t bi = (size_t)(ph == 0 ? mq : mq + 1) * SS_NC;
