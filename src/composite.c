@@ -711,7 +711,7 @@ static const vw__span_kernels span_base = {
 #else
     "c",
 #endif
-    span_rgb, span_gray, NULL, span_ss
+    NULL, span_ss
 };
 
 /* The span kernels for this CPU: AVX2 where the build has them and the

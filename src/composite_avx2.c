@@ -169,7 +169,7 @@ static size_t lit_avx2(const vw__lit_job *J, size_t q, size_t end)
     return J->nch == 1 ? lit_codes_avx2(J, q, end, 1) : lit_codes_avx2(J, q, end, 3);
 }
 
-static const vw__span_kernels avx2 = { "avx2", span_rgb_avx2, span_gray_avx2, lit_avx2, ss_avx2 };
+static const vw__span_kernels avx2 = { "avx2", lit_avx2, ss_avx2 };
 
 const vw__span_kernels *vw__span_avx2(void)
 {

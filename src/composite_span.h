@@ -39,9 +39,11 @@ typedef void (*vw__span_ss_fn)(float *px, uint64_t *live, const float *A, const 
         (nc == 4 ? rgb : gray)(px, live, A, B, p, q, iu, ssi, wt, early);                   \
     }
 
+/* A set of kernels.  The band loop of each build calls its own row
+ * kernels directly (SPAN_RGB, SPAN_GRAY, SPAN_SS in composite.c); this is
+ * what other callers and the tests reach. */
 typedef struct vw__span_kernels {
     const char *name; /* "sse2", "avx2" */
-    vw__span_fn rgb, gray;
     vw__lit_fn lit;   /* the camera mode's table (lit_codes.h); NULL: the baseline's */
     vw__span_ss_fn ss; /* supersampled spans, RGB and gray */
 } vw__span_kernels;
@@ -56,8 +58,8 @@ const vw__span_kernels *vw__span_kernels_pick(void);
  * compiler without -mavx2); the caller checks that the CPU has AVX2. */
 const vw__span_kernels *vw__span_avx2(void);
 
-/* The band functions of composite.c's AVX2 build (composite_band_avx2.c:
- * the whole band loop compiled with -mavx2, no FMA, no contraction, so the
+/* The band functions of composite.c's AVX2 build (composite_avx2.c: the
+ * whole band loop compiled with -mavx2, no FMA, no contraction, so the
  * same bits), for vw__composite to run with the AVX2 kernels; NULL when
  * this build has none.  plain: no clip planes; clip: with them. */
 typedef struct vw__band_fns {
@@ -92,10 +94,7 @@ static inline int32_t vw__next_live(const uint64_t *lv, int32_t p)
     return (int32_t)(t * 64 + (size_t)__builtin_ctzll(x));
 }
 
-/* Whether pixel u is live; vw__live_clear clears its bit if `opaque`.  A
- * branch, taken once in a pixel's life: a store of the word every time
- * would put a store-to-load forwarding on the path to the span's test of
- * the next pixel, which reads the same word. */
+/* Whether pixel u is live */
 static inline int vw__live_bit(const uint64_t *live, int32_t u)
 {
     return (int)(live[u >> 6] >> (u & 63) & 1);
@@ -108,6 +107,10 @@ static inline int32_t vw__live_from(const uint64_t *live, int32_t u)
     return vw__live_bit(live, u) ? u : vw__next_live(live, u);
 }
 
+/* Clears pixel u's bit if `opaque`.  A branch, taken once in a pixel's
+ * life: a store of the word every time would put a store-to-load
+ * forwarding on the path to the span's test of the next pixel, which
+ * reads the same word. */
 static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
 {
     if (opaque)
