@@ -93,6 +93,19 @@ static void scratch_map(scratch *s, char *mem, size_t ni)
 
 #define next_live vw__next_live
 
+/* vw__next_live for the union of two rows' live pixels: the first pixel
+ * at or after p live in row a or row b (W at the latest) */
+static inline int32_t next_live2(const uint64_t *a, const uint64_t *b, int32_t p)
+{
+    size_t t = (size_t)p >> 6;
+    uint64_t x = (a[t] | b[t]) & (~UINT64_C(0) << (p & 63));
+    while (!x) {
+        t++;
+        x = a[t] | b[t];
+    }
+    return (int32_t)(t * 64 + (size_t)__builtin_ctzll(x));
+}
+
 /* Premultiplies n voxels (opacity corrected) into d. */
 static DECODE_INLINE void premultiply(const vw__composite_job *job, float *d, const uint8_t *vox,
                                int32_t n, const uint8_t *vend)
@@ -417,17 +430,19 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
     line_start(job, l, row, &run, &vox);
     const uint8_t *vend = l->vend;
     int32_t i = 0, ni = (int32_t)ax->ni;
-    /* The runs and the two rows' live pixels are walked together: la / lb
-     * is the first live pixel at or after some earlier run's start, so
-     * while it is >= this run's start it is still the answer (no pixel
-     * changes during a decode); a long opaque stretch costs one search,
-     * not one per run.  Once both are past the row's end, no later run
-     * can reach a live pixel. */
-    const int32_t none = INT32_MAX, W = (int32_t)ax->ni + iu + 1;
+    /* The runs and the two rows' live pixels are walked together: `first`
+     * is the first pixel live in either row at or after some earlier
+     * run's start, so while it is >= this run's start it is still the
+     * answer (no pixel changes during a decode); a long opaque stretch
+     * costs one search, not one per run.  Once it is past the row's end,
+     * no later run can reach a live pixel. */
+    const int32_t W = (int32_t)ax->ni + iu + 1;
     /* With clip planes, the pixels the readers keep are [clip[0], clip[1]):
      * the others never turn opaque, so past clip[1] counts as the end */
     const int32_t Wk = clipped && clip[1] < W ? clip[1] : W;
-    int32_t la = lvA ? -1 : none, lb = lvB ? -1 : none;
+    /* a row not in this band: the other one twice (at least one is) */
+    const uint64_t *ra = lvA ? lvA : lvB, *rb = lvB ? lvB : lvA;
+    int32_t first = -1;
     while (i < ni) {
         int32_t len = next_run(&run, &i, ni);
         if (len < 0)
@@ -450,28 +465,18 @@ static DECODE_INLINE void decode_body(const vw__composite_job *job, line *l, lon
             p = p < clip[0] ? clip[0] : p;
             q = q > clip[1] ? clip[1] : q;
         }
-        if (la < p) {
-            la = next_live(lvA, p);
-            if (la >= Wk && lb >= Wk) /* lb >= p here: it is current */
+        if (first < p) {
+            first = next_live2(ra, rb, p);
+            if (first >= Wk)
                 break;
         }
-        int keep = la < q;
-        if (!keep) {
-            if (lb < p) {
-                lb = next_live(lvB, p);
-                if (la >= Wk && lb >= Wk)
-                    break;
-            }
-            keep = lb < q;
-            if (!keep) {
-                /* no live pixel before min(la, lb) in either row: skip the
-                 * runs that end before it */
-                skip_runs(&run, &vox, &i, len, (la < lb ? la : lb) - iu - 1, ni, vb);
-                continue;
-            }
+        if (first >= q) {
+            /* no live pixel before `first` in either row: skip the runs
+             * that end before it */
+            skip_runs(&run, &vox, &i, len, first - iu - 1, ni, vb);
+            continue;
         }
-        if (keep)
-            keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, vend, clipped);
+        keep_run(job, l, a, b - a, vox + (size_t)(a - i) * vb, vend, clipped);
         vox += (size_t)len * vb;
         i += len;
     }
