@@ -65,6 +65,23 @@ size_t vw__pcomposite_scratch(size_t ni, int nc, size_t w)
 #define next_live vw__next_live
 #define live_bit vw__live_bit
 
+/* vw__next_live for the union of n >= 1 rows' live pixels (rows at live +
+ * r * stride): the first pixel at or after p live in any of them */
+static inline int32_t next_live_rows(const uint64_t *live, size_t stride, int n, int32_t p)
+{
+    size_t t = (size_t)p >> 6;
+    uint64_t m = ~UINT64_C(0) << (p & 63);
+    for (;;) {
+        uint64_t x = live[t];
+        for (int r = 1; r < n; r++)
+            x |= live[(size_t)r * stride + t];
+        if ((x &= m) != 0)
+            return (int32_t)(t * 64 + (size_t)__builtin_ctzll(x));
+        m = ~UINT64_C(0);
+        t++;
+    }
+}
+
 /* Where a slice lies in the intermediate image: pixel column u samples
  * i' = (u - ou) / s (inv = 1 / s, ni the voxels per line, W the image
  * width).  The voxels' reaches below are computed where the decoder needs
@@ -264,12 +281,10 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
     double qb, qc;
     vw__persp_line_q(f, (double)j, (double)k, &qb, &qc);
     const double qmin = f->qmin, qinv = f->qinv;
-    /* all BAND entries, a fixed count of stores: over the two or three
-     * readers the loop's exit mispredicted (INT32_MIN, not -1: a byte
-     * pattern would become a call of memset) */
-    int32_t first[BAND];
-    for (int r = 0; r < BAND; r++)
-        first[r] = INT32_MIN;
+    /* the first pixel live in any reader at or after an earlier run's
+     * start: still the answer while it is >= this run's (no pixel changes
+     * during a decode) */
+    int32_t first = INT32_MIN;
     /* the opacity tables of block cblk (a line's runs often share one) */
     int32_t cblk = -1;
     const float *al = job->tab, *cst = job->tab + 256, *t4 = job->tab4, *t2 = job->tab2;
@@ -285,19 +300,14 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
         int32_t len = *run++;
         if (len == 0)
             continue;
-        int32_t u0, u1, live = ps->W;
+        int32_t u0, u1;
         reach(ps, i, i + len, &u0, &u1);
-        int keep = 0;
-        /* first[r]: the first live pixel at or after an earlier run's
-         * start, still the answer while it is >= this run's (no pixel
-         * changes during a decode) */
-        for (int r = rd->r0; r < r1 && !keep; r++) {
-            if (first[r] < u0)
-                first[r] = next_live(rd->live + (size_t)r * rd->stride, u0);
-            keep = first[r] < u1;
-            live = first[r] < live ? first[r] : live;
-        }
-        if (!keep) {
+        if (first < u0) /* (no reader, which rounding might give: none live) */
+            first = r1 > rd->r0 ? next_live_rows(rd->live + (size_t)rd->r0 * rd->stride,
+                                                 rd->stride, r1 - rd->r0, u0)
+                                : ps->W;
+        const int32_t live = first;
+        if (live >= u1) {
             if (live >= ps->W)
                 break; /* every reader is opaque to the end */
             vox += (size_t)len * vb;
