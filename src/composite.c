@@ -706,36 +706,6 @@ static void span_gray(float *px, uint64_t *live, const float *A, const float *B,
 #define SPAN_RGB span_rgb
 #define SPAN_GRAY span_gray
 
-static void span_ss(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
-                    int32_t q, int32_t iu, int32_t ssi, const float (*wt)[4], int nc,
-                    float early);
-
-static const vw__span_kernels span_base = {
-#ifdef VW_SSE2
-    "sse2",
-#else
-    "c",
-#endif
-    NULL, span_ss
-};
-
-/* The span kernels for this CPU: AVX2 where the build has them and the
- * CPU runs them, unless the environment asks for the baseline
- * (VOXWARP_SIMD=sse2; the tests compare both).  They give the same bits. */
-const vw__span_kernels *vw__span_kernels_pick(void)
-{
-    const char *env = getenv("VOXWARP_SIMD");
-    const vw__span_kernels *k = vw__span_avx2();
-    if (env && *env && strcmp(env, "avx2") != 0)
-        return &span_base;
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-    if (k && __builtin_cpu_supports("avx2"))
-        return k;
-#endif
-    (void)k;
-    return &span_base;
-}
-#endif
 
 /* span_rgb / span_gray for ssi pixels per voxel along the scanline
  * (vw__span_ss_fn in composite_span.h): pixel u (m = u - iu = q ssi + p,
@@ -743,7 +713,6 @@ const vw__span_kernels *vw__span_kernels_pick(void)
  * i0 + 1, with the weights wt[p] of its phase (line A's lower voxel, A's
  * upper, B's lower, B's upper).  SPAN_SS names this build's: the
  * baseline's here, the AVX2 build's in composite_avx2.c. */
-#ifndef VW_COMPOSITE_AVX2_BUILD
 #ifdef VW_SSE2
 /* The baseline: a pixel per vector, and with ssi = 2 two pixels (phases
  * 1 and 0 of one voxel pair) per group: gray in one vector, RGB in two
@@ -848,7 +817,33 @@ static void span_ss(float *px, uint64_t *live, const float *A, const float *B, i
 }
 #endif
 #define SPAN_SS span_ss
+
+static const vw__span_kernels span_base = {
+#ifdef VW_SSE2
+    "sse2",
+#else
+    "c",
 #endif
+    NULL, span_ss
+};
+
+/* The span kernels for this CPU: AVX2 where the build has them and the
+ * CPU runs them, unless the environment asks for the baseline
+ * (VOXWARP_SIMD=sse2; the tests compare both).  They give the same bits. */
+const vw__span_kernels *vw__span_kernels_pick(void)
+{
+    const char *env = getenv("VOXWARP_SIMD");
+    const vw__span_kernels *k = vw__span_avx2();
+    if (env && *env && strcmp(env, "avx2") != 0)
+        return &span_base;
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    if (k && __builtin_cpu_supports("avx2"))
+        return k;
+#endif
+    (void)k;
+    return &span_base;
+}
+#endif /* the baseline's kernels */
 
 /* The slot holding scanline `row`, decoding it there if needed: scanline
  * R lives in slot R & 1, so the two lines a row reads (consecutive
