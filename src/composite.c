@@ -824,7 +824,7 @@ static const vw__span_kernels span_base = {
 #else
     "c",
 #endif
-    NULL, span_ss
+    NULL, span_ss, span_rgb, span_gray
 };
 
 /* The span kernels for this CPU: AVX2 where the build has them and the

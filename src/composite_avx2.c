@@ -38,6 +38,15 @@
 
 #define SPAN_NAME span_gray_avx2
 #define SPAN_NC 2
+#define SPAN_MASKED 1
+#define SPAN_VI __m256i
+#define SPAN_SEL _mm256_setr_epi32(1, 1, 2, 2, 4, 4, 8, 8) /* pixel k: lanes 2k, 2k + 1 */
+#define SPAN_LANES(bits, sel)                                                                \
+    _mm256_castsi256_ps(                                                                     \
+        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32((int)(bits)), sel), sel))
+#define SPAN_BLEND(c, n, lm) _mm256_blendv_ps(c, n, lm)
+#define SPAN_MASKM(c, e, lm)                                                                 \
+    ((unsigned)_mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(c, e, _CMP_GE_OQ), lm)))
 #define SPAN_ALPHA(c) _mm256_shuffle_ps(c, c, 0xf5)
 #define SPAN_ALPHA_LANES 0xaau
 #define SPAN_OPAQUE(m) opaque_gray(m)
@@ -47,6 +56,12 @@ static inline unsigned opaque_gray(unsigned m)
 }
 #include "composite_span.h"
 #undef SPAN_NAME
+#undef SPAN_MASKED
+#undef SPAN_VI
+#undef SPAN_SEL
+#undef SPAN_LANES
+#undef SPAN_BLEND
+#undef SPAN_MASKM
 
 /* Supersampled spans (ssi = 2): RGB two pixels (phases 1 and 0 of one
  * voxel pair) per vector, both halves from the same 128-bit broadcasts;
@@ -169,7 +184,8 @@ static size_t lit_avx2(const vw__lit_job *J, size_t q, size_t end)
     return J->nch == 1 ? lit_codes_avx2(J, q, end, 1) : lit_codes_avx2(J, q, end, 3);
 }
 
-static const vw__span_kernels avx2 = { "avx2", lit_avx2, ss_avx2 };
+static const vw__span_kernels avx2 = { "avx2", lit_avx2, ss_avx2, span_rgb_avx2,
+                                        span_gray_avx2 };
 
 const vw__span_kernels *vw__span_avx2(void)
 {

@@ -46,6 +46,7 @@ typedef struct vw__span_kernels {
     const char *name; /* "sse2", "avx2" */
     vw__lit_fn lit;   /* the camera mode's table (lit_codes.h); NULL: the baseline's */
     vw__span_ss_fn ss; /* supersampled spans, RGB and gray */
+    vw__span_fn rgb, gray; /* one pixel per voxel (SPAN_RGB, SPAN_GRAY) */
 } vw__span_kernels;
 
 /* The kernels vw__composite uses now (composite.c): with VOXWARP_SIMD
@@ -175,7 +176,16 @@ static inline void vw__span_one(float *d, const float *a, const float *b, __m128
  * one pixel at a time through vw__span_one, with
  * SPAN_LO(x) the 128-bit vector of x's lowest four lanes.  SPAN_MASK(c, e)
  * is the lane mask of c >= e, SPAN_ALPHA_LANES its bits of the pixels'
- * opacities and SPAN_OPAQUE(m) those bits packed (bit k: pixel k). */
+ * opacities and SPAN_OPAQUE(m) those bits packed (bit k: pixel k).
+ *
+ * With SPAN_MASKED defined, a group starts at every live pixel and takes
+ * the next SPAN_P pixels whatever their bits: those already opaque keep
+ * their value (SPAN_BLEND(c, n, lm) picks n in the lanes of lm,
+ * SPAN_LANES(bits, SPAN_SEL) the lanes of the live pixels in `bits`,
+ * SPAN_MASKM(n, e, lm) SPAN_MASK within lm).  No choice between a group
+ * and a single pixel and no end of a live stretch to mispredict, for a
+ * blend per group: it pays where groups are four pixels (AVX2 gray), not
+ * two (RGB, SSE2 gray), where most groups are whole anyway. */
 #ifdef SPAN_NAME
 #define SPAN_P (SPAN_VW / SPAN_NC)
 static void SPAN_NAME(float *px, uint64_t *live, const float *A, const float *B, int32_t p,
@@ -184,6 +194,48 @@ static void SPAN_NAME(float *px, uint64_t *live, const float *A, const float *B,
     const SPAN_V w0 = SPAN_SET1(w[0]), w1 = SPAN_SET1(w[1]), w2 = SPAN_SET1(w[2]),
                  w3 = SPAN_SET1(w[3]), one = SPAN_SET1(1.0f), e = SPAN_SET1(early);
     const uint64_t all = (UINT64_C(1) << SPAN_P) - 1;
+#ifdef SPAN_MASKED
+    const SPAN_VI sel = SPAN_SEL;
+    int32_t u = p;
+    for (;;) {
+        u = vw__live_from(live, u);
+        if (u + SPAN_P > q)
+            break;
+        const unsigned sh = (unsigned)u & 63;
+        const float *a = A + (size_t)(u - iu) * SPAN_NC, *b = B + (size_t)(u - iu) * SPAN_NC;
+        float *d = px + (size_t)u * SPAN_NC;
+        if (sh > 64 - SPAN_P) {
+            /* a group would cross into the next word: one pixel, until
+             * the groups start at its first bit */
+            vw__span_one(d, a, b, SPAN_LO(w0), SPAN_LO(w1), SPAN_LO(w2), SPAN_LO(w3),
+                         SPAN_LO(one), SPAN_NC);
+            vw__live_clear(live, u, d[SPAN_NC - 1] >= early);
+            u++;
+            continue;
+        }
+        SPAN_V v = SPAN_ADD(SPAN_ADD(SPAN_ADD(SPAN_MUL(w0, SPAN_LOAD(a)),
+                                              SPAN_MUL(w1, SPAN_LOAD(a + SPAN_NC))),
+                                     SPAN_MUL(w2, SPAN_LOAD(b))),
+                            SPAN_MUL(w3, SPAN_LOAD(b + SPAN_NC)));
+        SPAN_V c = SPAN_LOAD(d);
+        const SPAN_V lm = SPAN_LANES((unsigned)(live[u >> 6] >> sh & all), sel);
+        c = SPAN_BLEND(c, SPAN_ADD(c, SPAN_MUL(SPAN_SUB(one, SPAN_ALPHA(c)), v)), lm);
+        SPAN_STORE(d, c);
+        unsigned mk = SPAN_MASKM(c, e, lm);
+        if (mk & SPAN_ALPHA_LANES)
+            live[u >> 6] &= ~((uint64_t)SPAN_OPAQUE(mk) << sh);
+        u += SPAN_P;
+    }
+    /* the last one to SPAN_P - 1 pixels */
+    for (; u < q; u++)
+        if (vw__live_bit(live, u)) {
+            const float *a = A + (size_t)(u - iu) * SPAN_NC, *b = B + (size_t)(u - iu) * SPAN_NC;
+            float *d = px + (size_t)u * SPAN_NC;
+            vw__span_one(d, a, b, SPAN_LO(w0), SPAN_LO(w1), SPAN_LO(w2), SPAN_LO(w3),
+                         SPAN_LO(one), SPAN_NC);
+            vw__live_clear(live, u, d[SPAN_NC - 1] >= early);
+        }
+#else
     int32_t u = p;
     while (u < q) {
         u = vw__live_from(live, u);
@@ -219,6 +271,7 @@ static void SPAN_NAME(float *px, uint64_t *live, const float *A, const float *B,
             }
         } while (u < q && vw__live_bit(live, u));
     }
+#endif
 }
 #undef SPAN_P
 #endif

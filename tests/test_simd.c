@@ -247,15 +247,11 @@ static float frand(uint32_t *s)
     return (float)lcg(s) / (float)(1u << 24);
 }
 
-/* Each path's kernel against ref_span_ss on random rows: lines of
- * premultiplied samples, pixels partly done already (live bit clear) and
- * others crossing `early` on the way, spans starting and ending at every
- * phase; the pixels and the live bits must be the same bits. */
-static void test_ss_kernel(void **state)
+/* The paths' kernels (VOXWARP_SIMD=sse2, then AVX2 where it runs): ks[1]
+ * NULL without AVX2 */
+static void kernel_paths(const vw__span_kernels *ks[2])
 {
-    (void)state;
-    enum { NV = 40, W = 200 };
-    const vw__span_kernels *ks[2] = { NULL, NULL };
+    ks[1] = NULL;
     assert_int_equal(setenv("VOXWARP_SIMD", "sse2", 1), 0);
     ks[0] = vw__span_kernels_pick();
     unsetenv("VOXWARP_SIMD");
@@ -263,6 +259,42 @@ static void test_ss_kernel(void **state)
     if (vw__span_avx2() && __builtin_cpu_supports("avx2"))
         ks[1] = vw__span_avx2();
 #endif
+}
+
+/* A random row for the kernel tests: lines A and B (n samples of nc
+ * floats) of premultiplied samples, B a fifth zeros; w pixels px0 partly
+ * done already, a share of them (`dense`) near opacity 1, so that some
+ * cross `early` on the way; live bits lv0 with a share of the pixels
+ * done whatever their opacity (a kernel that composited one would change
+ * it). */
+static void random_row(uint32_t *seed, int nc, int n, float *A, float *B, int32_t w, float *px0,
+                       uint64_t *lv0)
+{
+    for (int i = 0; i < n * nc; i++) {
+        float x = frand(seed);
+        A[i] = (i % nc == nc - 1) ? x : x * frand(seed);
+        B[i] = frand(seed) < 0.2f ? 0.0f : frand(seed);
+    }
+    const float opaque = frand(seed) * 0.3f, dense = frand(seed) * 0.6f;
+    for (int32_t u = 0; u < w; u++) {
+        for (int c = 0; c < nc; c++)
+            px0[u * nc + c] = frand(seed) * 0.5f;
+        px0[u * nc + nc - 1] = frand(seed) < dense ? 0.85f + 0.15f * frand(seed) : frand(seed);
+    }
+    vw__live_init(lv0, w);
+    for (int32_t u = 0; u < w; u++)
+        vw__live_clear(lv0, u, frand(seed) < opaque);
+}
+
+/* Each path's kernel against ref_span_ss on random rows (random_row),
+ * spans starting and ending at every phase; the pixels and the live bits
+ * must be the same bits. */
+static void test_ss_kernel(void **state)
+{
+    (void)state;
+    enum { NV = 40, W = 200 };
+    const vw__span_kernels *ks[2];
+    kernel_paths(ks);
     /* 16-byte aligned, as the compositor's lines and image rows */
     static float A[(NV + 2) * 4] __attribute__((aligned(16))),
         B[(NV + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16))),
@@ -272,11 +304,7 @@ static void test_ss_kernel(void **state)
     long live = 0;
     for (int trial = 0; trial < 3000; trial++) {
         const int nc = trial % 2 ? 4 : 2, ssi = trial % 5 < 3 ? 2 : trial % 5 == 3 ? 3 : 5;
-        for (int i = 0; i < (NV + 2) * nc; i++) {
-            float x = frand(&seed);
-            A[i] = (i % nc == nc - 1) ? x : x * frand(&seed);
-            B[i] = frand(&seed) < 0.2f ? 0.0f : frand(&seed);
-        }
+        random_row(&seed, nc, NV + 2, A, B, W, px0, lv0);
         float wt[VW_SUPERSAMPLE_MAX][4];
         float fv = frand(&seed), fou = frand(&seed);
         for (int h = 0; h < ssi; h++) {
@@ -291,18 +319,6 @@ static void test_ss_kernel(void **state)
         const int32_t umax = iu + (NV - 1) * ssi + 1 < W ? iu + (NV - 1) * ssi + 1 : W;
         const int32_t p = iu + (int32_t)(lcg(&seed) % 9), q = umax - (int32_t)(lcg(&seed) % 9);
         const float early = trial % 3 == 0 ? 1.0f : 0.9f;
-        const float opaque = frand(&seed) * 0.3f, dense = frand(&seed) * 0.6f;
-        for (int32_t u = 0; u < W; u++) {
-            for (int c = 0; c < nc; c++)
-                px0[u * nc + c] = frand(&seed) * 0.5f;
-            px0[u * nc + nc - 1] =
-                frand(&seed) < dense ? 0.85f + 0.15f * frand(&seed) : frand(&seed);
-        }
-        /* pixels done whatever their opacity (a kernel that composited
-         * one would change it) */
-        vw__live_init(lv0, W);
-        for (int32_t u = 0; u < W; u++)
-            vw__live_clear(lv0, u, frand(&seed) < opaque);
         for (int32_t u = p; u < q; u++)
             live += vw__live_bit(lv0, u);
         memcpy(pr, px0, sizeof pr);
@@ -319,6 +335,57 @@ static void test_ss_kernel(void **state)
         }
     }
     assert_true(live > 3000 * 40); /* mostly live stretches: the groups ran */
+}
+
+/* The one-pixel-per-voxel kernels (gray and RGB) against the scalar loop
+ * (ref_span_ss with one phase: pixel u samples voxels u - iu - 1 and
+ * u - iu, stored at u - iu and u - iu + 1) on random rows three words of
+ * live bits wide: spans from any pixel to any, across the words' ends,
+ * with done pixels inside the groups; the same pixels and live bits. */
+static void test_span_kernel(void **state)
+{
+    (void)state;
+    enum { W = 190 };
+    const vw__span_kernels *ks[2];
+    kernel_paths(ks);
+    static float A[(W + 2) * 4] __attribute__((aligned(16))),
+        B[(W + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16))),
+        px[W * 4] __attribute__((aligned(16))), pr[W * 4];
+    uint64_t lv0[W / 64 + 1], lv[W / 64 + 1], lr[W / 64 + 1];
+    uint32_t seed = 777;
+    long live = 0, done = 0;
+    for (int trial = 0; trial < 4000; trial++) {
+        const int nc = trial % 2 ? 4 : 2;
+        random_row(&seed, nc, W + 2, A, B, W, px0, lv0);
+        float fv = frand(&seed), fu = frand(&seed);
+        const float wt[1][4] = { { fv * fu, fv * (1 - fu), (1 - fv) * fu, (1 - fv) * (1 - fu) } };
+        const int32_t iu = (int32_t)(lcg(&seed) % 5);
+        int32_t p = iu + (int32_t)(lcg(&seed) % (W - iu)), q = iu + (int32_t)(lcg(&seed) % (W - iu));
+        if (p > q) {
+            int32_t t = p;
+            p = q;
+            q = t;
+        }
+        const float early = trial % 3 == 0 ? 1.0f : 0.9f;
+        for (int32_t u = p; u < q; u++) {
+            live += vw__live_bit(lv0, u);
+            done += !vw__live_bit(lv0, u);
+        }
+        memcpy(pr, px0, sizeof pr);
+        memcpy(lr, lv0, sizeof lr);
+        ref_span_ss(pr, lr, A, B, p, q, iu, 1, wt, nc, early);
+        for (int k = 0; k < 2; k++) {
+            if (!ks[k])
+                continue;
+            memcpy(px, px0, sizeof px);
+            memcpy(lv, lv0, sizeof lv);
+            (nc == 4 ? ks[k]->rgb : ks[k]->gray)(px, lv, A, B, p, q, iu, wt[0], early);
+            assert_memory_equal(px, pr, sizeof pr);
+            assert_memory_equal(lv, lr, sizeof lr);
+        }
+    }
+    /* long live stretches with done pixels among them */
+    assert_true(live > 4000 * 40 && done > 4000 * 5);
 }
 
 /* Unset or "avx2", VOXWARP_SIMD leaves the choice to the CPU (the widest
@@ -343,6 +410,7 @@ int main(void)
         cmocka_unit_test(test_gray_baked),  cmocka_unit_test(test_rgb_baked),
         cmocka_unit_test(test_gray_camera), cmocka_unit_test(test_rgb_camera),
         cmocka_unit_test(test_perspective), cmocka_unit_test(test_supersampled),
+        cmocka_unit_test(test_span_kernel),
         cmocka_unit_test(test_ss_kernel),   cmocka_unit_test(test_choice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
