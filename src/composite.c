@@ -49,6 +49,7 @@ typedef struct line {
     float *buf;   /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
     int32_t *iv;  /* decoded voxel intervals [iv[2n], iv[2n+1]) */
     int niv;
+    int32_t gap;  /* voxels between the intervals */
     long row;     /* scanline index held (-1 none) */
     const uint8_t *vend; /* the end of the axis' voxels */
 } line;
@@ -299,10 +300,9 @@ static DECODE_INLINE void line_start(const vw__composite_job *job, line *l, long
                        const uint8_t **vox)
 {
     const int nc = job->nc;
-    for (int n = 0; n < l->niv; n++)
-        memset(l->buf + (size_t)(l->iv[2 * n] + 1) * nc, 0,
-               (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
+    vw__line_zero(l->buf, l->iv, l->niv, l->gap, nc);
     l->niv = 0;
+    l->gap = 0;
     l->row = row;
     const vw__rle_axis *ax = job->ax;
     *run = ax->runs + ax->run_off[row];
@@ -376,16 +376,8 @@ static void cap_run(const vw__composite_job *job, line *l, int32_t i, int32_t le
 static DECODE_INLINE void keep_run(const vw__composite_job *job, line *l, int32_t i, int32_t len,
                                    const uint8_t *vox, const uint8_t *vend, const int clipped)
 {
-    /* a run split by a 0-length gap, or a short gap: its voxels are zero
-     * in the buffer, so treating them as decoded changes no pixel
-     * (C += (1 - A) 0) and saves an interval */
-    if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP)
-        l->iv[2 * l->niv - 1] = i + len;
-    else {
-        l->iv[2 * l->niv] = i;
-        l->iv[2 * l->niv + 1] = i + len;
-        l->niv++;
-    }
+    /* a run split by a 0-length gap, or a short gap: one interval */
+    vw__line_add(l->iv, &l->niv, &l->gap, i, len, GAP);
     if (job->lit)
         premultiply_lit(job, l->buf + (size_t)(i + 1) * job->nc, vox, len, i, l->row);
     else
@@ -1205,6 +1197,7 @@ static DECODE_INLINE void band_body(void *varg, size_t begin, size_t end, int wo
     scratch_map(&s, job->scratch + (size_t)worker * job->scratch_bytes, ax->ni);
     s.ln[0].row = s.ln[1].row = -1; /* slots hold stale data: cleared here */
     s.ln[0].niv = s.ln[1].niv = 0;
+    s.ln[0].gap = s.ln[1].gap = 0;
     s.ln[0].vend = s.ln[1].vend =
         ax->vox + (size_t)ax->vox_off[ax->nj * ax->nk] * (size_t)job->vb;
     memset(s.ln[0].buf, 0, (ax->ni + 2) * nc * sizeof(float));

@@ -45,6 +45,7 @@ typedef struct pline {
     float *buf;  /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
     int32_t *iv; /* decoded voxel intervals [iv[2n], iv[2n + 1]) */
     int niv;
+    int32_t gap; /* voxels between the intervals */
     long row;    /* scanline held (-1 none) */
 } pline;
 
@@ -251,10 +252,9 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
     const vw__rle_axis *ax = job->ax;
     const vw__pfactor *f = job->f;
     const int vb = job->vb, nch = nc - 1;
-    for (int n = 0; n < l->niv; n++)
-        memset(l->buf + (size_t)(l->iv[2 * n] + 1) * nc, 0,
-               (size_t)(l->iv[2 * n + 1] - l->iv[2 * n]) * nc * sizeof(float));
+    vw__line_zero(l->buf, l->iv, l->niv, l->gap, nc);
     l->niv = 0;
+    l->gap = 0;
     l->row = row;
     const uint8_t *run = ax->runs + ax->run_off[row];
     const uint8_t *vox = ax->vox + (size_t)ax->vox_off[row] * (size_t)vb;
@@ -327,13 +327,7 @@ static FORCE_INLINE void decode_body(const vw__pcomposite_job *job, pline *l, lo
             }
             continue;
         }
-        if (l->niv > 0 && l->iv[2 * l->niv - 1] >= i - GAP) {
-            l->iv[2 * l->niv - 1] = i + len;
-        } else {
-            l->iv[2 * l->niv] = i;
-            l->iv[2 * l->niv + 1] = i + len;
-            l->niv++;
-        }
+        vw__line_add(l->iv, &l->niv, &l->gap, i, len, GAP);
         float *d = l->buf + (size_t)(i + 1) * nc;
         /* the table of a voxel is that of its block of TBLOCK along the
          * line (the ratio hardly changes across it): a function of the
@@ -721,6 +715,7 @@ static void band(void *varg, size_t begin, size_t end, int worker)
         memset(ln[n].buf, 0, fl);
         ln[n].iv = (int32_t *)(mem + fl);
         ln[n].niv = 0;
+        ln[n].gap = 0;
         ln[n].row = -1;
         mem += fl + il;
     }

@@ -16,6 +16,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 typedef void (*vw__span_fn)(float *px, uint64_t *live, const float *A, const float *B,
                             int32_t p, int32_t q, int32_t iu, const float w[4], float early);
@@ -123,6 +124,47 @@ static inline void vw__live_clear(uint64_t *live, int32_t u, int opaque)
 static inline int vw__live4(const uint64_t *live, int32_t u)
 {
     return (live[u >> 6] >> (u & 63) & 15) == 15;
+}
+
+/* The compositors' decoded lines: a float buffer (voxel i at (i + 1) nc,
+ * zero elsewhere) and its decoded voxel intervals [iv[2n], iv[2n + 1]),
+ * niv of them, `gap` voxels between them in all (vw__line_add keeps
+ * both). */
+
+/* Adds the decoded voxels [i, i + len) to a line's intervals: to the last
+ * one if at most `join` voxels lie between them (zeros in the buffer:
+ * compositing them changes no pixel, and one interval is one span less). */
+static inline void vw__line_add(int32_t *iv, int *niv, int32_t *gap, int32_t i, int32_t len,
+                                int32_t join)
+{
+    const int n = *niv;
+    if (n > 0 && iv[2 * n - 1] >= i - join)
+        iv[2 * n - 1] = i + len;
+    else {
+        *gap += n > 0 ? i - iv[2 * n - 1] : 0;
+        iv[2 * n] = i;
+        iv[2 * n + 1] = i + len;
+        *niv = n + 1;
+    }
+}
+
+/* Zeroes a line's decoded intervals again: with one memset over all of
+ * them, gaps included (zero already), where the gaps are few bytes for
+ * the calls saved, else one per interval.  A short memset costs little
+ * in stores but mispredicts a branch on its size about once a call
+ * (alternating runs over the benchmark rows, one thread: one call per
+ * line whatever its gaps 0.971x the CPU time on gray, 0.993x on RGB,
+ * 1.03-1.06x on lung1's wide RGB lines; at most 40 RGB voxels (640
+ * bytes) of gap per call saved 0.972x on RGB). */
+static inline void vw__line_zero(float *buf, const int32_t *iv, int niv, int32_t gap, int nc)
+{
+    if (niv > 0 && (nc == 2 || gap <= (niv - 1) * 40))
+        memset(buf + (size_t)(iv[0] + 1) * nc, 0,
+               (size_t)(iv[2 * niv - 1] - iv[0]) * nc * sizeof(float));
+    else
+        for (int n = 0; n < niv; n++)
+            memset(buf + (size_t)(iv[2 * n] + 1) * nc, 0,
+                   (size_t)(iv[2 * n + 1] - iv[2 * n]) * nc * sizeof(float));
 }
 
 #if defined(__SSE2__) && !defined(VW_NO_SIMD)
