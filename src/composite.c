@@ -42,8 +42,10 @@
  * taken into its decoded intervals (they hold zeros): fewer intervals to
  * merge and fewer spans, for a few pixels composited with zero (callgrind,
  * ch2 RGB 1/0: 0 -> 6 saves 3% of the instructions, 25% of the mispredicted
- * branches; 10000, one interval per line, costs 20% more). */
-#define GAP 6
+ * branches; 10000, one interval per line, costs 20% more).  6 -> 16, once
+ * a line's intervals were cleared with one memset: 0.983x the CPU time
+ * (alternating runs, 32 benchmark rows; gray rows most, RGB 1.00x). */
+#define GAP 16
 
 typedef struct line {
     float *buf;   /* (ni + 2) * nc: voxel i at (i + 1) * nc, zero elsewhere */
