@@ -30,10 +30,10 @@
 #include <immintrin.h> /* the AVX2 build (composite_persp_avx2.c) */
 #endif
 
-#define BAND 16 /* intermediate rows per work item */
+#define BAND 24 /* intermediate rows per work item (16: 1.02-1.03x the CPU time) */
 /* transparent gaps up to this long join the decoded intervals around them
  * (they hold zeros): fewer, longer spans */
-#define GAP 6
+#define GAP 16
 /* voxels along a line sharing one opacity table (persp.h,
  * VW__PERSP_TABLES; the ratio changes slowly along a line: against
  * blocks of 16, 65.6 dB or more on 38 perspective renders, no pixel off
