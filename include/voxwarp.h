@@ -1247,7 +1247,7 @@ int vw_shearwarp_set_filter(vw_shearwarp *sw, vw_warp_filter filter);
  * at about half the cost of 9, and still agrees with the ray caster to
  * about 38 dB).  1 = never; 2..VW_SUPERSAMPLE_MAX forces ss x ss pixels
  * per voxel for every view.  Cost: a forced 2 x 2 frame takes about 2.1
- * to 2.5 times the instructions of a 1 x 1 one (the spans composite four
+ * to 2.6 times the instructions of a 1 x 1 one (the spans composite four
  * times the pixels, two per voxel pair at once).  VW_ERR_ARG for another
  * value. */
 #define VW_SUPERSAMPLE_MAX 16
