@@ -286,6 +286,45 @@ static void random_row(uint32_t *seed, int nc, int n, float *A, float *B, int32_
         vw__live_clear(lv0, u, frand(seed) < opaque);
 }
 
+/* One kernel trial: pixels [p, q) of a row of w pixels (px0, live bits
+ * lv0) from lines A and B; ssi = 1 runs the 1 x 1 kernels (gray or RGB by
+ * nc), more the supersampled ones. */
+typedef struct ktrial {
+    const float *A, *B, *px0;
+    const uint64_t *lv0;
+    int32_t w, p, q, iu, ssi;
+    const float (*wt)[4];
+    int nc;
+    float early;
+} ktrial;
+
+/* Each path's kernel against ref_span_ss on trial t: the same pixels and
+ * live bits (rows of up to 256 pixels). */
+static void check_paths(const vw__span_kernels *ks[2], const ktrial *t)
+{
+    static float px[256 * 4] __attribute__((aligned(16))), pr[256 * 4];
+    uint64_t lv[256 / 64 + 1], lr[256 / 64 + 1];
+    const size_t npx = (size_t)t->w * 4 * sizeof(float),
+                 nlv = vw__live_words((size_t)t->w) * sizeof(uint64_t);
+    assert_true(t->w <= 256);
+    memcpy(pr, t->px0, npx);
+    memcpy(lr, t->lv0, nlv);
+    ref_span_ss(pr, lr, t->A, t->B, t->p, t->q, t->iu, t->ssi, t->wt, t->nc, t->early);
+    for (int k = 0; k < 2; k++) {
+        if (!ks[k])
+            continue;
+        memcpy(px, t->px0, npx);
+        memcpy(lv, t->lv0, nlv);
+        if (t->ssi > 1)
+            ks[k]->ss(px, lv, t->A, t->B, t->p, t->q, t->iu, t->ssi, t->wt, t->nc, t->early);
+        else
+            (t->nc == 4 ? ks[k]->rgb : ks[k]->gray)(px, lv, t->A, t->B, t->p, t->q, t->iu,
+                                                    t->wt[0], t->early);
+        assert_memory_equal(px, pr, npx);
+        assert_memory_equal(lv, lr, nlv);
+    }
+}
+
 /* Each path's kernel against ref_span_ss on random rows (random_row),
  * spans starting and ending at every phase; the pixels and the live bits
  * must be the same bits. */
@@ -297,9 +336,8 @@ static void test_ss_kernel(void **state)
     kernel_paths(ks);
     /* 16-byte aligned, as the compositor's lines and image rows */
     static float A[(NV + 2) * 4] __attribute__((aligned(16))),
-        B[(NV + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16))),
-        px[W * 4] __attribute__((aligned(16))), pr[W * 4];
-    uint64_t lv0[W / 64 + 1], lv[W / 64 + 1], lr[W / 64 + 1];
+        B[(NV + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16)));
+    uint64_t lv0[W / 64 + 1];
     uint32_t seed = 12345;
     long live = 0;
     for (int trial = 0; trial < 3000; trial++) {
@@ -321,18 +359,8 @@ static void test_ss_kernel(void **state)
         const float early = trial % 3 == 0 ? 1.0f : 0.9f;
         for (int32_t u = p; u < q; u++)
             live += vw__live_bit(lv0, u);
-        memcpy(pr, px0, sizeof pr);
-        memcpy(lr, lv0, sizeof lr);
-        ref_span_ss(pr, lr, A, B, p, q, iu, ssi, (const float (*)[4])wt, nc, early);
-        for (int k = 0; k < 2; k++) {
-            if (!ks[k])
-                continue;
-            memcpy(px, px0, sizeof px);
-            memcpy(lv, lv0, sizeof lv);
-            ks[k]->ss(px, lv, A, B, p, q, iu, ssi, (const float (*)[4])wt, nc, early);
-            assert_memory_equal(px, pr, sizeof pr);
-            assert_memory_equal(lv, lr, sizeof lr);
-        }
+        const ktrial t = { A, B, px0, lv0, W, p, q, iu, ssi, (const float (*)[4])wt, nc, early };
+        check_paths(ks, &t);
     }
     assert_true(live > 3000 * 40); /* mostly live stretches: the groups ran */
 }
@@ -349,9 +377,8 @@ static void test_span_kernel(void **state)
     const vw__span_kernels *ks[2];
     kernel_paths(ks);
     static float A[(W + 2) * 4] __attribute__((aligned(16))),
-        B[(W + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16))),
-        px[W * 4] __attribute__((aligned(16))), pr[W * 4];
-    uint64_t lv0[W / 64 + 1], lv[W / 64 + 1], lr[W / 64 + 1];
+        B[(W + 2) * 4] __attribute__((aligned(16))), px0[W * 4] __attribute__((aligned(16)));
+    uint64_t lv0[W / 64 + 1];
     uint32_t seed = 777;
     long live = 0, done = 0;
     for (int trial = 0; trial < 4000; trial++) {
@@ -371,18 +398,8 @@ static void test_span_kernel(void **state)
             live += vw__live_bit(lv0, u);
             done += !vw__live_bit(lv0, u);
         }
-        memcpy(pr, px0, sizeof pr);
-        memcpy(lr, lv0, sizeof lr);
-        ref_span_ss(pr, lr, A, B, p, q, iu, 1, wt, nc, early);
-        for (int k = 0; k < 2; k++) {
-            if (!ks[k])
-                continue;
-            memcpy(px, px0, sizeof px);
-            memcpy(lv, lv0, sizeof lv);
-            (nc == 4 ? ks[k]->rgb : ks[k]->gray)(px, lv, A, B, p, q, iu, wt[0], early);
-            assert_memory_equal(px, pr, sizeof pr);
-            assert_memory_equal(lv, lr, sizeof lr);
-        }
+        const ktrial t = { A, B, px0, lv0, W, p, q, iu, 1, wt, nc, early };
+        check_paths(ks, &t);
     }
     /* long live stretches with done pixels among them */
     assert_true(live > 4000 * 40 && done > 4000 * 5);
